@@ -1,0 +1,2 @@
+//! The `vdbench` command line (skeleton).
+fn main() {}

@@ -1,0 +1,1 @@
+//! WORK IN PROGRESS (skeleton): feeds streams to an estimator.

@@ -1,0 +1,198 @@
+//! The plain data that flows between vdbench crates.
+//!
+//! The simulator and the log importer *produce* [`GnssFix`], [`ImuSample`] and
+//! [`TruthSample`] streams; every estimator *consumes* the two sensor streams
+//! and emits one [`Estimate`] per iteration; the metrics compare estimates with
+//! truth. Nothing here knows where the numbers came from.
+//!
+//! Frames (SPEC §1): map frame ENU (x east, y north), body frame x forward,
+//! y left, heading ψ counter-clockwise from map x, wrapped to (−π, π].
+#![warn(missing_docs)]
+
+use std::f64::consts::PI;
+
+/// One GNSS position fix in the map frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GnssFix {
+    /// Sample time [s].
+    pub t_s: f64,
+    /// Map x (east) [m].
+    pub x_m: f64,
+    /// Map y (north) [m].
+    pub y_m: f64,
+}
+
+/// One IMU sample: AHRS heading, gyro yaw rate and body-frame specific force.
+///
+/// `psi_rad` may be NaN when the IMU has no AHRS heading (real logs); an
+/// estimator then skips the heading row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuSample {
+    /// Sample time [s].
+    pub t_s: f64,
+    /// AHRS heading ψ [rad], counter-clockwise from map x; NaN if absent.
+    pub psi_rad: f64,
+    /// Gyro yaw rate r [rad/s].
+    pub r_radps: f64,
+    /// Body-frame specific force, forward [m/s²].
+    pub ax_mps2: f64,
+    /// Body-frame specific force, left [m/s²].
+    pub ay_mps2: f64,
+}
+
+/// The true state of the vehicle at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TruthSample {
+    /// Time [s].
+    pub t_s: f64,
+    /// Map x (east) [m].
+    pub x_m: f64,
+    /// Map y (north) [m].
+    pub y_m: f64,
+    /// Heading ψ [rad], wrapped to (−π, π].
+    pub psi_rad: f64,
+    /// Surge u (body x velocity) [m/s].
+    pub u_mps: f64,
+    /// Sway v (body y velocity) [m/s].
+    pub v_mps: f64,
+    /// Yaw rate r [rad/s].
+    pub r_radps: f64,
+    /// True body specific force, forward [m/s²] (what a perfect accelerometer reads).
+    pub ax_mps2: f64,
+    /// True body specific force, left [m/s²].
+    pub ay_mps2: f64,
+}
+
+/// Diagnostics that only the cascade produces (SPEC §3.3–§3.5): the velocity
+/// pseudo-measurements and the covariance gains of this iteration.
+///
+/// Components that do not exist yet (before n+1 fixes) are NaN.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CascadeDiagnostics {
+    /// Forward difference of the moving mean, body frame (u, v) [m/s].
+    pub v_fd_mps: [f64; 2],
+    /// Trapezoidal integration of acceleration, body frame (u, v) [m/s].
+    pub v_tr_mps: [f64; 2],
+    /// Combined velocity pseudo-measurement z_v (u, v) [m/s].
+    pub z_v_mps: [f64; 2],
+    /// Variance of z_v per axis [(m/s)²].
+    pub var_v: f64,
+    /// Covariance gain applied to the GNSS rows.
+    pub gain_gnss: f64,
+    /// Covariance gain applied to the IMU rows.
+    pub gain_imu: f64,
+    /// Body-frame position measurement b_i (held) [m].
+    pub body_pos_m: [f64; 2],
+}
+
+/// One estimator output, at the time of the iteration that produced it.
+///
+/// Position is in the map frame, velocity in the body frame (surge, sway), so
+/// every estimator is scored alike whatever its internal frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Iteration time [s].
+    pub t_s: f64,
+    /// Map x [m].
+    pub x_m: f64,
+    /// Map y [m].
+    pub y_m: f64,
+    /// Heading ψ [rad].
+    pub psi_rad: f64,
+    /// Surge u [m/s].
+    pub u_mps: f64,
+    /// Sway v [m/s].
+    pub v_mps: f64,
+    /// Yaw rate r [rad/s].
+    pub r_radps: f64,
+    /// Body acceleration, forward [m/s²] (NaN if the estimator has none).
+    pub ax_mps2: f64,
+    /// Body acceleration, left [m/s²] (NaN if the estimator has none).
+    pub ay_mps2: f64,
+    /// Map-position covariance [[xx, xy], [yx, yy]] [m²].
+    pub pos_cov: [[f64; 2]; 2],
+    /// Body-velocity covariance [[uu, uv], [vu, vv]] [(m/s)²].
+    pub vel_cov: [[f64; 2]; 2],
+    /// Heading variance [rad²].
+    pub psi_var: f64,
+    /// Yaw-rate variance [(rad/s)²].
+    pub r_var: f64,
+    /// Whether a fresh GNSS fix entered this iteration (false = dead reckoning).
+    pub fresh_gnss: bool,
+    /// Cascade-only diagnostics.
+    pub cascade: Option<CascadeDiagnostics>,
+}
+
+impl Estimate {
+    /// An estimate with every value NaN at time `t_s`, for estimators to fill.
+    pub fn nan(t_s: f64) -> Self {
+        let n = f64::NAN;
+        Self {
+            t_s,
+            x_m: n,
+            y_m: n,
+            psi_rad: n,
+            u_mps: n,
+            v_mps: n,
+            r_radps: n,
+            ax_mps2: n,
+            ay_mps2: n,
+            pos_cov: [[n; 2]; 2],
+            vel_cov: [[n; 2]; 2],
+            psi_var: n,
+            r_var: n,
+            fresh_gnss: false,
+            cascade: None,
+        }
+    }
+}
+
+/// Wraps an angle to (−π, π] (SPEC §1: every heading difference is wrapped).
+pub fn wrap_angle(a: f64) -> f64 {
+    if !a.is_finite() {
+        return a;
+    }
+    let mut w = a.rem_euclid(2.0 * PI); // [0, 2π)
+    if w > PI {
+        w -= 2.0 * PI;
+    }
+    w
+}
+
+/// Rotates a body-frame vector into the map frame: R(ψ)·(bx, by) (SPEC §1).
+pub fn map_from_body(psi_rad: f64, body: [f64; 2]) -> [f64; 2] {
+    let (s, c) = psi_rad.sin_cos();
+    [c * body[0] - s * body[1], s * body[0] + c * body[1]]
+}
+
+/// Rotates a map-frame vector into the body frame: R(ψ)ᵀ·(mx, my).
+pub fn body_from_map(psi_rad: f64, map: [f64; 2]) -> [f64; 2] {
+    let (s, c) = psi_rad.sin_cos();
+    [c * map[0] + s * map[1], -s * map[0] + c * map[1]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_angle_maps_into_half_open_interval() {
+        assert_eq!(wrap_angle(0.0), 0.0);
+        assert!((wrap_angle(PI) - PI).abs() < 1e-15);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-15, "−π maps to +π");
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+        assert!((wrap_angle(-7.0 * PI / 2.0) - PI / 2.0).abs() < 1e-12);
+        assert!(wrap_angle(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn quarter_turn_rotations() {
+        // ψ = 90°: body forward points map north.
+        let m = map_from_body(PI / 2.0, [1.0, 0.0]);
+        assert!((m[0]).abs() < 1e-15 && (m[1] - 1.0).abs() < 1e-15);
+        let b = body_from_map(PI / 2.0, [0.0, 1.0]);
+        assert!((b[0] - 1.0).abs() < 1e-15 && b[1].abs() < 1e-15);
+        let b = body_from_map(PI / 2.0, [1.0, 0.0]);
+        assert!(b[0].abs() < 1e-15 && (b[1] + 1.0).abs() < 1e-15, "east is to the right");
+    }
+}
