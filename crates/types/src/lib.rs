@@ -83,6 +83,10 @@ pub struct CascadeDiagnostics {
     pub gain_imu: f64,
     /// Body-frame position measurement b_i (held) [m].
     pub body_pos_m: [f64; 2],
+    /// The body filter's state [x_r, y_r, ψ, u, v, r, a_x, a_y, α] after this update.
+    pub body_state: [f64; 9],
+    /// The diagonal of the body filter's covariance after this update.
+    pub body_var: [f64; 9],
 }
 
 /// One estimator output, at the time of the iteration that produced it.
