@@ -1,20 +1,740 @@
-//! WORK IN PROGRESS (skeleton, replaced by the implementation).
+//! `ins-ekf` and `ins-rts` (SPEC §4): a loosely coupled 2D INS/GNSS extended
+//! Kalman filter — the approach of PX4 EKF2, ArduPilot EKF3 and
+//! robot_localization with an IMU — and its Rauch–Tung–Striebel smoother.
+//!
+//! # Model
+//!
+//! State `[x, y, v_x, v_y, ψ]` (map-frame position and velocity, heading),
+//! optionally followed by accelerometer biases `[b_ax, b_ay]` (body frame) and
+//! a gyro bias `b_g` ([`BiasStates`]). The IMU is a *control input*, not a
+//! measurement: over the interval `[t_{k−1}, t_k)` the sample of `t_{k−1}` is
+//! held (zero-order hold). This matches the simulator exactly at forcing
+//! steps, because a segment is active on `t_start ≤ t < t_end` and the
+//! accelerometer reads the new force from the first sample at `t_start` on.
+//!
+//! ```text
+//! ω   = ω_m − b_g,                a = f_m − b_a          (body frame)
+//! ψ_m = ψ + ½ ω dt                                       (mid-interval heading)
+//! p  ← p + v dt + ½ R(ψ_m) a dt²
+//! v  ← v + R(ψ_m) a dt
+//! ψ  ← wrap(ψ + ω dt)                  biases held (random walk)
+//! ```
+//!
+//! The planar accelerometer measures the inertial acceleration expressed in
+//! the body frame (SPEC §2: a = ν̇ + (−r v, r u)), so rotating it into the map
+//! frame needs no Coriolis correction.
+//!
+//! F = ∂f/∂x is the EKF Jacobian (including ∂R(ψ_m)a/∂ψ and the bias columns).
+//! The process noise is the accelerometer and gyro white noise pushed through
+//! the input Jacobian G = ∂f/∂(f_m, ω_m): Q = G diag(σ_a², σ_a², σ_r²) Gᵀ
+//! (per axis: position ¼dt⁴σ_a², velocity dt²σ_a², cross ½dt³σ_a²; heading
+//! dt²σ_r²; plus the small terms through ψ_m), and `σ² dt` per bias random walk.
+//!
+//! Updates: a GNSS fix updates x, y once, when it is fresh; a fix whose time
+//! falls strictly inside an IMU interval is applied at its own time (predict to
+//! the fix, update, predict on; the two parts treat the held sample's noise as
+//! independent, which understates that one interval's velocity noise by up to
+//! half — only where a fix falls between IMU samples, never at the default
+//! rates). The AHRS heading updates ψ every IMU sample
+//! (wrapped innovation; skipped when NaN).
+//!
+//! Initialisation (like SPEC §3.8): at the first IMU sample at or after the
+//! first fix, position = the latest fix (σ_g²), velocity 0 ((1 m/s)²),
+//! ψ = the AHRS heading (σ_ψ²) or 0 with a large σ when it is NaN. The fix and
+//! heading used for initialisation are not used again as updates.
+use nalgebra::{Matrix3, SMatrix, SVector};
+use vdbench_types::{body_from_map, wrap_angle};
+
+use crate::kalman;
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 
-/// Parameters.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct InsEkfParams {}
+/// Map x \[m\].
+pub const X: usize = 0;
+/// Map y \[m\].
+pub const Y: usize = 1;
+/// Map-frame velocity x [m/s].
+pub const VX: usize = 2;
+/// Map-frame velocity y [m/s].
+pub const VY: usize = 3;
+/// Heading ψ \[rad\].
+pub const PSI: usize = 4;
+/// Accelerometer bias, body x [m/s²] (only with [`BiasStates::AccelAndGyro`]).
+pub const BAX: usize = 5;
+/// Accelerometer bias, body y [m/s²] (only with [`BiasStates::AccelAndGyro`]).
+pub const BAY: usize = 6;
+/// Gyro bias [rad/s] (only with [`BiasStates::AccelAndGyro`]).
+pub const BG: usize = 7;
 
-/// Estimator.
+/// Number of states without bias states.
+pub const N_PLAIN: usize = 5;
+/// Number of states with accelerometer and gyro bias states.
+pub const N_BIASED: usize = 8;
+
+/// Which IMU bias states the filter carries (each variant has its own static
+/// state size, so neither allocates).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BiasStates {
+    /// `[x, y, v_x, v_y, ψ]` only (5 states). The simulator's IMU is unbiased
+    /// by default, so this is the default.
+    #[default]
+    None,
+    /// Adds body-frame accelerometer biases and a gyro bias (8 states).
+    AccelAndGyro,
+}
+
+/// Parameters of `ins-ekf` / `ins-rts`. The sensor noise itself (which sets
+/// R and Q) comes from [`SensorNoise`] — by default the simulator's true values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InsEkfParams {
+    /// Bias states to carry. Default [`BiasStates::None`].
+    pub bias_states: BiasStates,
+    /// Initial velocity σ per axis [m/s]. Default 1 (SPEC §3.8).
+    pub init_vel_sigma_mps: f64,
+    /// Initial heading σ when the first AHRS heading is NaN \[rad\]. Default π.
+    pub unknown_heading_sigma_rad: f64,
+    /// Initial accelerometer-bias σ per axis [m/s²]. Default 0.1.
+    pub accel_bias_init_sigma_mps2: f64,
+    /// Initial gyro-bias σ [rad/s]. Default 1 °/s.
+    pub gyro_bias_init_sigma_radps: f64,
+    /// Accelerometer-bias random walk [m/s² per √s]. Default 1e-3.
+    pub accel_bias_rw_mps2_per_sqrt_s: f64,
+    /// Gyro-bias random walk [rad/s per √s]. Default 1e-4.
+    pub gyro_bias_rw_radps_per_sqrt_s: f64,
+}
+
+impl Default for InsEkfParams {
+    fn default() -> Self {
+        Self {
+            bias_states: BiasStates::None,
+            init_vel_sigma_mps: 1.0,
+            unknown_heading_sigma_rad: std::f64::consts::PI,
+            accel_bias_init_sigma_mps2: 0.1,
+            gyro_bias_init_sigma_radps: 1f64.to_radians(),
+            accel_bias_rw_mps2_per_sqrt_s: 1e-3,
+            gyro_bias_rw_radps_per_sqrt_s: 1e-4,
+        }
+    }
+}
+
+/// An invalid `ins-ekf` parameter.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum InsEkfParamsError {
+    /// A field is out of its allowed range.
+    #[error("ins-ekf parameter `{field}` = {value} is invalid; allowed: {allowed}")]
+    InvalidParameter {
+        /// The field name, e.g. `init_vel_sigma_mps`.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
+}
+
+impl InsEkfParams {
+    /// Checks every field: initial σ finite and > 0, random walks finite and ≥ 0.
+    pub fn validate(&self) -> Result<(), InsEkfParamsError> {
+        let positive = [
+            ("init_vel_sigma_mps", self.init_vel_sigma_mps),
+            ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
+            (
+                "accel_bias_init_sigma_mps2",
+                self.accel_bias_init_sigma_mps2,
+            ),
+            (
+                "gyro_bias_init_sigma_radps",
+                self.gyro_bias_init_sigma_radps,
+            ),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(InsEkfParamsError::InvalidParameter {
+                    field,
+                    value,
+                    allowed: "finite and > 0",
+                });
+            }
+        }
+        let non_negative = [
+            (
+                "accel_bias_rw_mps2_per_sqrt_s",
+                self.accel_bias_rw_mps2_per_sqrt_s,
+            ),
+            (
+                "gyro_bias_rw_radps_per_sqrt_s",
+                self.gyro_bias_rw_radps_per_sqrt_s,
+            ),
+        ];
+        for (field, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(InsEkfParamsError::InvalidParameter {
+                    field,
+                    value,
+                    allowed: "finite and >= 0",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Body-frame velocity and its covariance from a map-frame velocity, the
+/// heading and the 3×3 covariance of `[v_x, v_y, ψ]`.
+///
+/// ν = R(ψ)ᵀ v; first order, Σ_ν = J Σ Jᵀ with J = [R(ψ)ᵀ | ∂ν/∂ψ] and
+/// ∂ν/∂ψ = (v_body, −u_body): the heading uncertainty adds sideways velocity
+/// uncertainty proportional to the speed (ignoring it would make the
+/// velocity NEES optimistic when moving).
+pub(crate) fn body_velocity_and_cov(
+    v_map: [f64; 2],
+    psi_rad: f64,
+    cov_v_psi: &Matrix3<f64>,
+) -> ([f64; 2], [[f64; 2]; 2]) {
+    let nu = body_from_map(psi_rad, v_map);
+    let (s, c) = psi_rad.sin_cos();
+    let j = SMatrix::<f64, 2, 3>::new(c, s, nu[1], -s, c, -nu[0]);
+    let cov = j * cov_v_psi * j.transpose();
+    let sym = 0.5 * (cov[(0, 1)] + cov[(1, 0)]);
+    (nu, [[cov[(0, 0)], sym], [sym, cov[(1, 1)]]])
+}
+
+/// The IMU sample held as the control input over the next interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Control {
+    /// Measured specific force, body frame [m/s²].
+    f_mps2: [f64; 2],
+    /// Measured yaw rate [rad/s].
+    omega_radps: f64,
+}
+
+/// Variances the filter needs, from [`SensorNoise`] and [`InsEkfParams`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NoiseVars {
+    accel_var: f64,
+    gyro_var: f64,
+    gnss_var: f64,
+    heading_var: f64,
+    accel_bias_rw_var_per_s: f64,
+    gyro_bias_rw_var_per_s: f64,
+}
+
+impl NoiseVars {
+    fn new(noise: &SensorNoise, p: &InsEkfParams) -> Self {
+        Self {
+            accel_var: noise.accel_sigma_mps2.powi(2),
+            gyro_var: noise.gyro_sigma_radps.powi(2),
+            gnss_var: noise.gnss_sigma_m.powi(2),
+            heading_var: noise.heading_sigma_rad.powi(2),
+            accel_bias_rw_var_per_s: p.accel_bias_rw_mps2_per_sqrt_s.powi(2),
+            gyro_bias_rw_var_per_s: p.gyro_bias_rw_radps_per_sqrt_s.powi(2),
+        }
+    }
+}
+
+/// One EKF time update: the predicted state, F = ∂f/∂x and Q, for a step of
+/// `dt_s` driven by `u` (see the module docs for the equations).
+fn propagate<const N: usize>(
+    x: &SVector<f64, N>,
+    u: &Control,
+    dt_s: f64,
+    nv: &NoiseVars,
+) -> (SVector<f64, N>, SMatrix<f64, N, N>, SMatrix<f64, N, N>) {
+    let biased = N >= N_BIASED;
+    let (bax, bay, bg) = if biased {
+        (x[BAX], x[BAY], x[BG])
+    } else {
+        (0.0, 0.0, 0.0)
+    };
+    let omega = u.omega_radps - bg;
+    let a = [u.f_mps2[0] - bax, u.f_mps2[1] - bay];
+    let psi_mid = x[PSI] + 0.5 * omega * dt_s;
+    let (s, c) = psi_mid.sin_cos();
+    let a_map = [c * a[0] - s * a[1], s * a[0] + c * a[1]];
+    // ∂(R(ψ) a)/∂ψ
+    let da = [-s * a[0] - c * a[1], c * a[0] - s * a[1]];
+    let dt2h = 0.5 * dt_s * dt_s;
+
+    let mut xp = *x;
+    xp[X] += x[VX] * dt_s + dt2h * a_map[0];
+    xp[Y] += x[VY] * dt_s + dt2h * a_map[1];
+    xp[VX] += a_map[0] * dt_s;
+    xp[VY] += a_map[1] * dt_s;
+    xp[PSI] = wrap_angle(x[PSI] + omega * dt_s);
+
+    // Input Jacobian G = ∂f/∂(f_x, f_y, ω_m).
+    let mut g = SMatrix::<f64, N, 3>::zeros();
+    let rot = [[c, -s], [s, c]];
+    for i in 0..2 {
+        for j in 0..2 {
+            g[(X + i, j)] = dt2h * rot[i][j];
+            g[(VX + i, j)] = dt_s * rot[i][j];
+        }
+        // ω enters through ψ_m = ψ + ½ω dt.
+        g[(X + i, 2)] = dt2h * da[i] * 0.5 * dt_s;
+        g[(VX + i, 2)] = dt_s * da[i] * 0.5 * dt_s;
+    }
+    g[(PSI, 2)] = dt_s;
+
+    let mut f = SMatrix::<f64, N, N>::identity();
+    f[(X, VX)] = dt_s;
+    f[(Y, VY)] = dt_s;
+    for i in 0..2 {
+        f[(X + i, PSI)] = dt2h * da[i];
+        f[(VX + i, PSI)] = dt_s * da[i];
+    }
+    if biased {
+        // Biases subtract from the measured inputs: ∂f/∂b = −G (navigation
+        // rows; the bias rows keep their identity).
+        for r in 0..BAX {
+            f[(r, BAX)] = -g[(r, 0)];
+            f[(r, BAY)] = -g[(r, 1)];
+            f[(r, BG)] = -g[(r, 2)];
+        }
+    }
+
+    let sigma = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(
+        nv.accel_var,
+        nv.accel_var,
+        nv.gyro_var,
+    ));
+    let mut q = g * sigma * g.transpose();
+    if biased {
+        q[(BAX, BAX)] += nv.accel_bias_rw_var_per_s * dt_s;
+        q[(BAY, BAY)] += nv.accel_bias_rw_var_per_s * dt_s;
+        q[(BG, BG)] += nv.gyro_bias_rw_var_per_s * dt_s;
+    }
+    (xp, f, q)
+}
+
+/// GNSS position update (rows x, y; R = σ_g²).
+fn update_gnss<const N: usize>(
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    fix: &GnssFix,
+    gnss_var: f64,
+) -> usize {
+    let mut h = SMatrix::<f64, 2, N>::zeros();
+    h[(0, X)] = 1.0;
+    h[(1, Y)] = 1.0;
+    let z = nalgebra::Vector2::new(fix.x_m, fix.y_m);
+    let r = nalgebra::Vector2::new(gnss_var, gnss_var);
+    kalman::update_sequential(x, p, &z, &h, &r, &[false; 2])
+}
+
+/// AHRS heading update (wrapped innovation; a NaN heading is skipped by the core).
+fn update_heading<const N: usize>(
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    psi_rad: f64,
+    heading_var: f64,
+) -> usize {
+    let mut h = SMatrix::<f64, 1, N>::zeros();
+    h[(0, PSI)] = 1.0;
+    let used = kalman::update_sequential(
+        x,
+        p,
+        &nalgebra::Vector1::new(psi_rad),
+        &h,
+        &nalgebra::Vector1::new(heading_var),
+        &[true],
+    );
+    x[PSI] = wrap_angle(x[PSI]);
+    used
+}
+
+/// What an iteration needs, besides x and P, to build its [`Estimate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OutputInputs {
+    /// Measured yaw rate of this sample [rad/s].
+    omega_radps: f64,
+    /// Measured specific force of this sample [m/s²].
+    f_mps2: [f64; 2],
+    /// Whether a fresh fix entered this iteration.
+    fresh_gnss: bool,
+}
+
+fn make_estimate<const N: usize>(
+    t_s: f64,
+    x: &SVector<f64, N>,
+    p: &SMatrix<f64, N, N>,
+    out: &OutputInputs,
+    nv: &NoiseVars,
+) -> Estimate {
+    let biased = N >= N_BIASED;
+    let cov3 = Matrix3::new(
+        p[(VX, VX)],
+        p[(VX, VY)],
+        p[(VX, PSI)],
+        p[(VY, VX)],
+        p[(VY, VY)],
+        p[(VY, PSI)],
+        p[(PSI, VX)],
+        p[(PSI, VY)],
+        p[(PSI, PSI)],
+    );
+    let (nu, vel_cov) = body_velocity_and_cov([x[VX], x[VY]], x[PSI], &cov3);
+    let (bax, bay, bg, bg_var) = if biased {
+        (x[BAX], x[BAY], x[BG], p[(BG, BG)])
+    } else {
+        (0.0, 0.0, 0.0, 0.0)
+    };
+    let pos_sym = 0.5 * (p[(X, Y)] + p[(Y, X)]);
+    Estimate {
+        t_s,
+        x_m: x[X],
+        y_m: x[Y],
+        psi_rad: x[PSI],
+        u_mps: nu[0],
+        v_mps: nu[1],
+        // The gyro is an input, not a state: its (bias-corrected) sample is the estimate.
+        r_radps: out.omega_radps - bg,
+        ax_mps2: out.f_mps2[0] - bax,
+        ay_mps2: out.f_mps2[1] - bay,
+        pos_cov: [[p[(X, X)], pos_sym], [pos_sym, p[(Y, Y)]]],
+        vel_cov,
+        psi_var: p[(PSI, PSI)],
+        r_var: nv.gyro_var + bg_var,
+        fresh_gnss: out.fresh_gnss,
+        cascade: None,
+    }
+}
+
+/// One stored filter step for the smoother: the prediction into this node,
+/// the transition used, and the filtered result.
+#[derive(Debug, Clone, PartialEq)]
+struct Node<const N: usize> {
+    t_s: f64,
+    /// Transition Jacobian from the previous node (identity for the first).
+    f: SMatrix<f64, N, N>,
+    x_prior: SVector<f64, N>,
+    p_prior: SMatrix<f64, N, N>,
+    /// Filtered values; overwritten with the smoothed ones by [`rts_smooth`].
+    x_post: SVector<f64, N>,
+    p_post: SMatrix<f64, N, N>,
+    /// `Some` for IMU iterations (emitted), `None` for fix-time sub-steps.
+    output: Option<OutputInputs>,
+}
+
+/// Rauch–Tung–Striebel backward pass over `nodes` in place (x_post, p_post
+/// become the smoothed values):
+///
+/// ```text
+/// C_k   = P⁺_k F_{k+1}ᵀ (P⁻_{k+1})⁻¹
+/// x^s_k = x⁺_k + C_k (x^s_{k+1} − x⁻_{k+1})
+/// P^s_k = P⁺_k + C_k (P^s_{k+1} − P⁻_{k+1}) C_kᵀ
+/// ```
+///
+/// `angle_state` marks the state whose difference is wrapped. The inverse is
+/// taken by Cholesky (P⁻ is symmetric positive definite); if that fails the
+/// node keeps its filtered value (C = 0).
+fn rts_smooth<const N: usize>(nodes: &mut [Node<N>], angle_state: Option<usize>) {
+    if nodes.len() < 2 {
+        return;
+    }
+    for k in (0..nodes.len() - 1).rev() {
+        let (head, tail) = nodes.split_at_mut(k + 1);
+        let cur = &mut head[k];
+        let next = &tail[0];
+        let Some(chol) = next.p_prior.cholesky() else {
+            continue;
+        };
+        // P⁻ Cᵀ = F P⁺ (P⁺ and P⁻ symmetric) → C = (P⁻⁻¹ F P⁺)ᵀ.
+        let c = chol.solve(&(next.f * cur.p_post)).transpose();
+        let mut dx = next.x_post - next.x_prior;
+        if let Some(a) = angle_state {
+            dx[a] = wrap_angle(dx[a]);
+        }
+        cur.x_post += c * dx;
+        if let Some(a) = angle_state {
+            cur.x_post[a] = wrap_angle(cur.x_post[a]);
+        }
+        cur.p_post += c * (next.p_post - next.p_prior) * c.transpose();
+        kalman::symmetrise(&mut cur.p_post);
+    }
+}
+
+/// The running filter state after initialisation.
+#[derive(Debug, Clone, PartialEq)]
+struct Running<const N: usize> {
+    x: SVector<f64, N>,
+    p: SMatrix<f64, N, N>,
+    /// Time of x and P \[s\].
+    t_s: f64,
+    /// The IMU sample held over the next interval.
+    control: Control,
+}
+
+/// Fixes buffered between IMU samples. A fixed capacity keeps the loop
+/// allocation-free; if a caller delivers more fixes between two IMU samples
+/// than this, the oldest are dropped (only the newest matter to a filter that
+/// then updates with each in time order).
+const PENDING_CAPACITY: usize = 16;
+
+/// The filter of either static size, optionally recording for the smoother.
+#[derive(Debug, Clone, PartialEq)]
+struct Filter<const N: usize> {
+    params: InsEkfParams,
+    nv: NoiseVars,
+    running: Option<Running<N>>,
+    pending: Vec<GnssFix>,
+    /// `Some` when recording nodes for the RTS smoother.
+    history: Option<Vec<Node<N>>>,
+}
+
+impl<const N: usize> Filter<N> {
+    fn new(params: InsEkfParams, noise: &SensorNoise, record: bool) -> Self {
+        let nv = NoiseVars::new(noise, &params);
+        Self {
+            params,
+            nv,
+            running: None,
+            pending: Vec::with_capacity(PENDING_CAPACITY),
+            history: record.then(Vec::new),
+        }
+    }
+
+    fn on_gnss(&mut self, fix: &GnssFix) {
+        if !(fix.t_s.is_finite() && fix.x_m.is_finite() && fix.y_m.is_finite()) {
+            return;
+        }
+        if self.pending.len() == PENDING_CAPACITY {
+            self.pending.remove(0);
+        }
+        self.pending.push(*fix);
+    }
+
+    fn initialise(&mut self, imu: &ImuSample, fix: GnssFix) -> Running<N> {
+        let nv = &self.nv;
+        let p = &self.params;
+        let mut x = SVector::<f64, N>::zeros();
+        let mut p0 = SMatrix::<f64, N, N>::zeros();
+        x[X] = fix.x_m;
+        x[Y] = fix.y_m;
+        p0[(X, X)] = nv.gnss_var;
+        p0[(Y, Y)] = nv.gnss_var;
+        let v0 = p.init_vel_sigma_mps.powi(2);
+        p0[(VX, VX)] = v0;
+        p0[(VY, VY)] = v0;
+        if imu.psi_rad.is_finite() {
+            x[PSI] = wrap_angle(imu.psi_rad);
+            p0[(PSI, PSI)] = nv.heading_var;
+        } else {
+            p0[(PSI, PSI)] = p.unknown_heading_sigma_rad.powi(2);
+        }
+        if N >= N_BIASED {
+            p0[(BAX, BAX)] = p.accel_bias_init_sigma_mps2.powi(2);
+            p0[(BAY, BAY)] = p.accel_bias_init_sigma_mps2.powi(2);
+            p0[(BG, BG)] = p.gyro_bias_init_sigma_radps.powi(2);
+        }
+        Running {
+            x,
+            p: p0,
+            t_s: imu.t_s,
+            control: Control {
+                f_mps2: finite_or([imu.ax_mps2, imu.ay_mps2], [0.0, 0.0]),
+                omega_radps: finite_or([imu.r_radps], [0.0])[0],
+            },
+        }
+    }
+
+    /// Predicts the running state to `t_s` (no-op for t ≤ its time) and
+    /// returns the prior and F for the history.
+    fn predict_to(run: &mut Running<N>, t_s: f64, nv: &NoiseVars) -> SMatrix<f64, N, N> {
+        let dt = t_s - run.t_s;
+        if dt.is_nan() || dt <= 0.0 {
+            return SMatrix::identity();
+        }
+        let (xp, f, q) = propagate(&run.x, &run.control, dt, nv);
+        run.x = xp;
+        run.p = f * run.p * f.transpose() + q;
+        kalman::symmetrise(&mut run.p);
+        run.t_s = t_s;
+        f
+    }
+
+    fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
+        if !imu.t_s.is_finite() {
+            return None;
+        }
+        let t = imu.t_s;
+        let out = OutputInputs {
+            omega_radps: imu.r_radps,
+            f_mps2: [imu.ax_mps2, imu.ay_mps2],
+            fresh_gnss: false,
+        };
+        let Some(mut run) = self.running.take() else {
+            // Initialise on the latest fix at or before this sample.
+            let fix = self
+                .pending
+                .iter()
+                .rev()
+                .find(|f| f.t_s <= t + 1e-9)
+                .copied()?;
+            self.pending.retain(|f| f.t_s > t + 1e-9);
+            let run = self.initialise(imu, fix);
+            let out = OutputInputs {
+                fresh_gnss: true,
+                ..out
+            };
+            if let Some(h) = self.history.as_mut() {
+                h.push(Node {
+                    t_s: t,
+                    f: SMatrix::identity(),
+                    x_prior: run.x,
+                    p_prior: run.p,
+                    x_post: run.x,
+                    p_post: run.p,
+                    output: Some(out),
+                });
+            }
+            let est = make_estimate(t, &run.x, &run.p, &out, &self.nv);
+            self.running = Some(run);
+            return Some(est);
+        };
+
+        // Fixes strictly inside (t_prev, t): their own sub-step nodes.
+        let mut fresh = false;
+        let mut coincident: [Option<GnssFix>; PENDING_CAPACITY] = [None; PENDING_CAPACITY];
+        let mut n_coincident = 0;
+        let mut i = 0;
+        // Unstable sort: in place, no allocation (times are finite, see on_gnss).
+        self.pending
+            .sort_unstable_by(|a, b| a.t_s.total_cmp(&b.t_s));
+        while i < self.pending.len() {
+            let fix = self.pending[i];
+            if fix.t_s > t + 1e-9 {
+                i += 1; // a fix from the future waits for its IMU sample
+                continue;
+            }
+            self.pending.remove(i);
+            fresh = true;
+            if fix.t_s < t - 1e-9 {
+                // Inside (t_prev, t): predict to the fix time and update there.
+                // A stale fix (t ≤ t_prev) is applied at t_prev (dt = 0).
+                let f = Self::predict_to(&mut run, fix.t_s, &self.nv);
+                let (x_prior, p_prior) = (run.x, run.p);
+                update_gnss(&mut run.x, &mut run.p, &fix, self.nv.gnss_var);
+                if let Some(h) = self.history.as_mut() {
+                    h.push(Node {
+                        t_s: run.t_s,
+                        f,
+                        x_prior,
+                        p_prior,
+                        x_post: run.x,
+                        p_post: run.p,
+                        output: None,
+                    });
+                }
+            } else {
+                coincident[n_coincident] = Some(fix);
+                n_coincident += 1;
+            }
+        }
+
+        let f = Self::predict_to(&mut run, t, &self.nv);
+        let (x_prior, p_prior) = (run.x, run.p);
+        for fix in coincident.iter().take(n_coincident).flatten() {
+            update_gnss(&mut run.x, &mut run.p, fix, self.nv.gnss_var);
+        }
+        update_heading(&mut run.x, &mut run.p, imu.psi_rad, self.nv.heading_var);
+        if imu.ax_mps2.is_finite() && imu.ay_mps2.is_finite() {
+            run.control.f_mps2 = [imu.ax_mps2, imu.ay_mps2];
+        }
+        if imu.r_radps.is_finite() {
+            run.control.omega_radps = imu.r_radps;
+        }
+        let out = OutputInputs {
+            fresh_gnss: fresh,
+            ..out
+        };
+        if let Some(h) = self.history.as_mut() {
+            h.push(Node {
+                t_s: t,
+                f,
+                x_prior,
+                p_prior,
+                x_post: run.x,
+                p_post: run.p,
+                output: Some(out),
+            });
+        }
+        let est = make_estimate(t, &run.x, &run.p, &out, &self.nv);
+        self.running = Some(run);
+        Some(est)
+    }
+
+    /// Smooths the recorded pass and returns one estimate per IMU iteration.
+    fn finish(&mut self) -> Vec<Estimate> {
+        let Some(mut nodes) = self.history.replace(Vec::new()) else {
+            return Vec::new();
+        };
+        rts_smooth(&mut nodes, Some(PSI));
+        nodes
+            .iter()
+            .filter_map(|n| {
+                n.output
+                    .map(|o| make_estimate(n.t_s, &n.x_post, &n.p_post, &o, &self.nv))
+            })
+            .collect()
+    }
+}
+
+fn finite_or<const K: usize>(v: [f64; K], fallback: [f64; K]) -> [f64; K] {
+    if v.iter().all(|a| a.is_finite()) {
+        v
+    } else {
+        fallback
+    }
+}
+
+/// The two static sizes behind one type (boxed once, at construction: the
+/// variants differ by hundreds of bytes of inline matrices).
+#[derive(Debug, Clone, PartialEq)]
+enum Core {
+    Plain(Box<Filter<N_PLAIN>>),
+    Biased(Box<Filter<N_BIASED>>),
+}
+
+impl Core {
+    fn new(params: InsEkfParams, noise: &SensorNoise, record: bool) -> Self {
+        match params.bias_states {
+            BiasStates::None => Core::Plain(Box::new(Filter::new(params, noise, record))),
+            BiasStates::AccelAndGyro => Core::Biased(Box::new(Filter::new(params, noise, record))),
+        }
+    }
+    fn on_gnss(&mut self, fix: &GnssFix) {
+        match self {
+            Core::Plain(f) => f.on_gnss(fix),
+            Core::Biased(f) => f.on_gnss(fix),
+        }
+    }
+    fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
+        match self {
+            Core::Plain(f) => f.on_imu(imu),
+            Core::Biased(f) => f.on_imu(imu),
+        }
+    }
+    fn finish(&mut self) -> Vec<Estimate> {
+        match self {
+            Core::Plain(f) => f.finish(),
+            Core::Biased(f) => f.finish(),
+        }
+    }
+}
+
+/// `ins-ekf`: the online loosely coupled INS/GNSS EKF (module docs give the model).
+#[derive(Debug, Clone, PartialEq)]
 pub struct InsEkf {
-    _p: InsEkfParams,
-    _noise: SensorNoise,
+    core: Core,
 }
 
 impl InsEkf {
-    /// Builds it.
-    pub fn new(p: InsEkfParams, noise: SensorNoise) -> Self {
-        Self { _p: p, _noise: noise }
+    /// Builds the filter for sensors described by `noise` (R and Q use its σ).
+    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Self {
+        Self {
+            core: Core::new(params, &noise, false),
+        }
     }
 }
 
@@ -22,19 +742,30 @@ impl Estimator for InsEkf {
     fn name(&self) -> &str {
         "ins-ekf"
     }
-    fn on_gnss(&mut self, _fix: &GnssFix) {}
-    fn on_imu(&mut self, _imu: &ImuSample) -> Option<Estimate> {
-        None
+    fn on_gnss(&mut self, fix: &GnssFix) {
+        self.core.on_gnss(fix);
+    }
+    fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
+        self.core.on_imu(imu)
     }
 }
 
-/// Smoother.
-pub struct InsRts(InsEkf);
+/// `ins-rts`: [`InsEkf`] recording every step, then a Rauch–Tung–Striebel
+/// backward pass in [`Estimator::finish`] (offline: `on_imu` returns `None`).
+///
+/// Stores x⁻, P⁻, x⁺, P⁺ and F per step (about 0.5 kB per step with 5
+/// states): the history grows with the pass, the only allocation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InsRts {
+    core: Core,
+}
 
 impl InsRts {
-    /// Builds it.
-    pub fn new(p: InsEkfParams, noise: SensorNoise) -> Self {
-        Self(InsEkf::new(p, noise))
+    /// Builds the smoother for sensors described by `noise`.
+    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Self {
+        Self {
+            core: Core::new(params, &noise, true),
+        }
     }
 }
 
@@ -43,10 +774,372 @@ impl Estimator for InsRts {
         "ins-rts"
     }
     fn on_gnss(&mut self, fix: &GnssFix) {
-        self.0.on_gnss(fix)
+        self.core.on_gnss(fix);
     }
     fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
-        self.0.on_imu(imu);
+        self.core.on_imu(imu);
         None
+    }
+    fn finish(&mut self) -> Vec<Estimate> {
+        self.core.finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::{Matrix1, Vector1};
+    use std::f64::consts::{FRAC_1_SQRT_2, FRAC_PI_2, PI};
+
+    fn unit_noise() -> NoiseVars {
+        NoiseVars {
+            accel_var: 1.0,
+            gyro_var: 1.0,
+            gnss_var: 4.0,
+            heading_var: 0.01,
+            accel_bias_rw_var_per_s: 0.0,
+            gyro_bias_rw_var_per_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn one_predict_by_hand() {
+        // x = [0, 0, 1, 0, 0], P = I, f = (1, 0), ω = 0, dt = 0.1, σ_a = σ_r = 1.
+        // ψ_m = 0 → a_map = (1, 0), ∂(R a)/∂ψ = (0, 1).
+        let x = SVector::<f64, 5>::new(0.0, 0.0, 1.0, 0.0, 0.0);
+        let u = Control {
+            f_mps2: [1.0, 0.0],
+            omega_radps: 0.0,
+        };
+        let (xp, f, q) = propagate(&x, &u, 0.1, &unit_noise());
+        // p_x = 1·0.1 + ½·1·0.01, v_x = 1 + 0.1.
+        assert_relative_eq!(
+            xp,
+            SVector::<f64, 5>::new(0.105, 0.0, 1.1, 0.0, 0.0),
+            epsilon = 1e-15
+        );
+        assert_relative_eq!(f[(X, VX)], 0.1);
+        assert_relative_eq!(f[(Y, PSI)], 0.005); // ½dt²·1
+        assert_relative_eq!(f[(VY, PSI)], 0.1); // dt·1
+        let p = f * SMatrix::<f64, 5, 5>::identity() * f.transpose() + q;
+        // F Fᵀ + Q, Q from G = [½dt² R, dt R, 0 | ω column (0, 2.5e-4, 0, 5e-3, 0.1)].
+        assert_relative_eq!(p[(X, X)], 1.01 + 2.5e-5, epsilon = 1e-15);
+        assert_relative_eq!(p[(X, VX)], 0.1 + 5e-4, epsilon = 1e-15);
+        assert_relative_eq!(p[(VX, VX)], 1.01, epsilon = 1e-15);
+        assert_relative_eq!(p[(Y, Y)], 1.010025 + 2.5e-5 + 6.25e-8, epsilon = 1e-15);
+        assert_relative_eq!(p[(Y, VY)], 0.1005 + 5e-4 + 1.25e-6, epsilon = 1e-15);
+        assert_relative_eq!(p[(Y, PSI)], 0.005 + 2.5e-5, epsilon = 1e-15);
+        assert_relative_eq!(p[(VY, VY)], 1.01 + 0.01 + 2.5e-5, epsilon = 1e-15);
+        assert_relative_eq!(p[(VY, PSI)], 0.1 + 5e-4, epsilon = 1e-15);
+        assert_relative_eq!(p[(PSI, PSI)], 1.01, epsilon = 1e-15);
+        for (i, j) in [(X, Y), (X, VY), (X, PSI), (Y, VX), (VX, VY), (VX, PSI)] {
+            assert_eq!(p[(i, j)], 0.0, "({i}, {j})");
+        }
+    }
+
+    #[test]
+    fn rotation_uses_the_mid_interval_heading() {
+        // ψ = 0, ω = π/2, dt = 1: ψ_m = π/4, so a body-forward 1 m/s² becomes
+        // (√½, √½) in the map; ψ ends at π/2.
+        let x = SVector::<f64, 5>::zeros();
+        let u = Control {
+            f_mps2: [1.0, 0.0],
+            omega_radps: FRAC_PI_2,
+        };
+        let (xp, _, _) = propagate(&x, &u, 1.0, &unit_noise());
+        assert_relative_eq!(xp[VX], FRAC_1_SQRT_2, epsilon = 1e-15);
+        assert_relative_eq!(xp[VY], FRAC_1_SQRT_2, epsilon = 1e-15);
+        assert_relative_eq!(xp[X], 0.5 * FRAC_1_SQRT_2, epsilon = 1e-15);
+        assert_relative_eq!(xp[PSI], FRAC_PI_2, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn bias_states_subtract_and_jacobian_matches_finite_differences() {
+        // Biases: a = f − b_a = 1 − 0.5, so v_x gains 0.05 over 0.1 s.
+        let mut x = SVector::<f64, 8>::zeros();
+        x[BAX] = 0.5;
+        let u = Control {
+            f_mps2: [1.0, 0.0],
+            omega_radps: 0.0,
+        };
+        let (xp, f, _) = propagate(&x, &u, 0.1, &unit_noise());
+        assert_relative_eq!(xp[VX], 0.05, epsilon = 1e-15);
+        assert_relative_eq!(f[(VX, BAX)], -0.1);
+        assert_relative_eq!(f[(X, BAX)], -0.005);
+        assert_relative_eq!(f[(PSI, BG)], -0.1);
+
+        // Central differences at a generic state.
+        let x0 =
+            SVector::<f64, 8>::from_column_slice(&[1.0, -2.0, 0.7, -0.3, 0.9, 0.1, -0.2, 0.05]);
+        let u = Control {
+            f_mps2: [0.8, -0.4],
+            omega_radps: 0.3,
+        };
+        let (_, f, _) = propagate(&x0, &u, 0.05, &unit_noise());
+        let h = 1e-6;
+        for j in 0..8 {
+            let mut a = x0;
+            let mut b = x0;
+            a[j] += h;
+            b[j] -= h;
+            let d = (propagate(&a, &u, 0.05, &unit_noise()).0
+                - propagate(&b, &u, 0.05, &unit_noise()).0)
+                / (2.0 * h);
+            for i in 0..8 {
+                assert!(
+                    (d[i] - f[(i, j)]).abs() < 1e-8,
+                    "F[{i},{j}] = {} vs {}",
+                    f[(i, j)],
+                    d[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn one_gnss_update_by_hand() {
+        // P_xx = 4, P_x,vx = 1, P_vx = 1, σ_g² = 4, fix (2, 0):
+        // S = 8, K = (0.5, 0.125) → x = 1, v_x = 0.25, P_xx = 2, P_xv = 0.5, P_vv = 0.875.
+        // y: P_yy = 1, K = 0.2, z = 0 → y stays 0, P_yy = 0.8.
+        let mut x = SVector::<f64, 5>::zeros();
+        let mut p = SMatrix::<f64, 5, 5>::identity();
+        p[(X, X)] = 4.0;
+        p[(X, VX)] = 1.0;
+        p[(VX, X)] = 1.0;
+        let fix = GnssFix {
+            t_s: 0.0,
+            x_m: 2.0,
+            y_m: 0.0,
+        };
+        assert_eq!(update_gnss(&mut x, &mut p, &fix, 4.0), 2);
+        assert_relative_eq!(x[X], 1.0, epsilon = 1e-15);
+        assert_relative_eq!(x[VX], 0.25, epsilon = 1e-15);
+        assert_relative_eq!(p[(X, X)], 2.0, epsilon = 1e-15);
+        assert_relative_eq!(p[(X, VX)], 0.5, epsilon = 1e-15);
+        assert_relative_eq!(p[(VX, VX)], 0.875, epsilon = 1e-15);
+        assert_relative_eq!(p[(Y, Y)], 0.8, epsilon = 1e-15);
+        assert_eq!(x[Y], 0.0);
+    }
+
+    #[test]
+    fn heading_update_wraps_and_nan_is_skipped() {
+        // ψ̂ = 170°, z = −170°: innovation +20°; P_ψ = 3σ² → K = 0.75 → 185° = −175°.
+        let deg = PI / 180.0;
+        let mut x = SVector::<f64, 5>::zeros();
+        x[PSI] = 170.0 * deg;
+        let mut p = SMatrix::<f64, 5, 5>::identity();
+        p[(PSI, PSI)] = 0.03;
+        assert_eq!(update_heading(&mut x, &mut p, -170.0 * deg, 0.01), 1);
+        assert_relative_eq!(x[PSI], -175.0 * deg, epsilon = 1e-12);
+        assert_relative_eq!(p[(PSI, PSI)], 0.0075, epsilon = 1e-15);
+        let (x0, p0) = (x, p);
+        assert_eq!(update_heading(&mut x, &mut p, f64::NAN, 0.01), 0);
+        assert_eq!((x, p), (x0, p0));
+    }
+
+    fn imu(t_s: f64, psi_rad: f64, ax: f64) -> ImuSample {
+        ImuSample {
+            t_s,
+            psi_rad,
+            r_radps: 0.0,
+            ax_mps2: ax,
+            ay_mps2: 0.0,
+        }
+    }
+
+    #[test]
+    fn two_iterations_through_the_trait_by_hand() {
+        // SPEC defaults: σ_g = 2.5 m, σ_a = 0.6 m/s², dt = 0.05 s.
+        let mut ekf = InsEkf::new(InsEkfParams::default(), SensorNoise::default());
+        assert!(ekf.on_imu(&imu(-0.05, 0.0, 1.0)).is_none(), "no fix yet");
+        ekf.on_gnss(&GnssFix {
+            t_s: 0.0,
+            x_m: 1.0,
+            y_m: 2.0,
+        });
+        let e0 = ekf.on_imu(&imu(0.0, 0.0, 1.0)).expect("initialised");
+        assert_eq!((e0.x_m, e0.y_m, e0.u_mps, e0.psi_rad), (1.0, 2.0, 0.0, 0.0));
+        assert!(e0.fresh_gnss);
+        assert_relative_eq!(e0.pos_cov[0][0], 6.25);
+        assert_relative_eq!(e0.vel_cov[0][0], 1.0);
+        let e1 = ekf.on_imu(&imu(0.05, 0.0, 1.0)).expect("running");
+        // x = 1 + ½·1·0.05², u = 0.05; the zero heading innovation moves nothing.
+        assert_relative_eq!(e1.x_m, 1.00125, epsilon = 1e-15);
+        assert_relative_eq!(e1.u_mps, 0.05, epsilon = 1e-15);
+        // P_xx = 6.25 + dt²·1 + ¼dt⁴σ_a²; P_uu = 1 + dt²σ_a².
+        assert_relative_eq!(
+            e1.pos_cov[0][0],
+            6.25 + 0.0025 + 0.25 * 0.05f64.powi(4) * 0.36,
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(e1.vel_cov[0][0], 1.0 + 0.0025 * 0.36, epsilon = 1e-12);
+        assert!(!e1.fresh_gnss);
+        assert_eq!(e1.r_var, SensorNoise::default().gyro_sigma_radps.powi(2));
+    }
+
+    #[test]
+    fn nan_heading_initialises_with_large_variance_and_stays_finite() {
+        let noise = SensorNoise::default();
+        let mut ekf = InsEkf::new(InsEkfParams::default(), noise);
+        let mut t = 0.0;
+        let mut last = None;
+        for k in 0..200 {
+            if k % 20 == 0 {
+                ekf.on_gnss(&GnssFix {
+                    t_s: t,
+                    x_m: 0.1 * t,
+                    y_m: 0.0,
+                });
+            }
+            last = ekf.on_imu(&imu(t, f64::NAN, 0.1));
+            let e = last.expect("initialised at the first sample");
+            if k == 0 {
+                assert_eq!(e.psi_rad, 0.0);
+                assert_relative_eq!(e.psi_var, PI * PI);
+            }
+            for v in [
+                e.x_m,
+                e.y_m,
+                e.psi_rad,
+                e.u_mps,
+                e.v_mps,
+                e.psi_var,
+                e.vel_cov[1][1],
+            ] {
+                assert!(v.is_finite(), "k = {k}: {e:?}");
+            }
+            t += 0.05;
+        }
+        // Without an AHRS the heading is only weakly observable: its variance
+        // stays far above the AHRS's σ_ψ².
+        assert!(last.unwrap().psi_var > noise.heading_sigma_rad.powi(2));
+    }
+
+    #[test]
+    fn fix_between_imu_samples_is_applied_at_its_own_time() {
+        // A fix at t = 0.075 between IMU samples 0.05 and 0.1 gives a sub-step node.
+        let mut rts = InsRts::new(InsEkfParams::default(), SensorNoise::default());
+        rts.on_gnss(&GnssFix {
+            t_s: 0.0,
+            x_m: 0.0,
+            y_m: 0.0,
+        });
+        for k in 0..3 {
+            let t = 0.05 * k as f64;
+            if k == 2 {
+                rts.on_gnss(&GnssFix {
+                    t_s: 0.075,
+                    x_m: 1.0,
+                    y_m: 0.0,
+                });
+            }
+            assert!(rts.on_imu(&imu(t, 0.0, 0.0)).is_none(), "offline");
+        }
+        let Core::Plain(f) = &rts.core else {
+            unreachable!()
+        };
+        let h = f.history.as_ref().unwrap();
+        let times: Vec<f64> = h.iter().map(|n| n.t_s).collect();
+        assert_eq!(times, vec![0.0, 0.05, 0.075, 0.1]);
+        assert!(h[2].output.is_none() && h[3].output.unwrap().fresh_gnss);
+        let est = rts.finish();
+        assert_eq!(est.len(), 3, "one estimate per IMU sample");
+    }
+
+    #[test]
+    fn rts_on_a_scalar_random_walk_by_hand() {
+        // x0 ~ N(0, 1), z0 = 1 (R = 1) → x0⁺ = 0.5, P0⁺ = 0.5.
+        // F = 1, Q = 1 → x1⁻ = 0.5, P1⁻ = 1.5; z1 = 2 → K = 0.6, x1⁺ = 1.4, P1⁺ = 0.6.
+        // C0 = 0.5/1.5 = ⅓ → x0ˢ = 0.5 + ⅓·0.9 = 0.8, P0ˢ = 0.5 + ⅑(0.6 − 1.5) = 0.4.
+        // (Batch check: information [[3, −1], [−1, 2]] → P00 = 2/5, x = (0.8, 1.4).)
+        let node = |x_prior: f64, p_prior: f64, x_post: f64, p_post: f64| Node::<1> {
+            t_s: 0.0,
+            f: Matrix1::new(1.0),
+            x_prior: Vector1::new(x_prior),
+            p_prior: Matrix1::new(p_prior),
+            x_post: Vector1::new(x_post),
+            p_post: Matrix1::new(p_post),
+            output: None,
+        };
+        let mut nodes = vec![node(0.0, 1.0, 0.5, 0.5), node(0.5, 1.5, 1.4, 0.6)];
+        rts_smooth(&mut nodes, None);
+        assert_relative_eq!(nodes[0].x_post[0], 0.8, epsilon = 1e-15);
+        assert_relative_eq!(nodes[0].p_post[(0, 0)], 0.4, epsilon = 1e-15);
+        assert_relative_eq!(nodes[1].x_post[0], 1.4, epsilon = 1e-15);
+        assert_relative_eq!(nodes[1].p_post[(0, 0)], 0.6, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn body_velocity_covariance_includes_the_heading_term() {
+        // ψ = 0, v = (2, 0): ν = (2, 0), ∂ν/∂ψ = (0, −2).
+        // Σ = diag(0.1, 0.2, 0.01) → Σ_uu = 0.1, Σ_vv = 0.2 + 4·0.01 = 0.24.
+        let cov = Matrix3::from_diagonal(&nalgebra::Vector3::new(0.1, 0.2, 0.01));
+        let (nu, c) = body_velocity_and_cov([2.0, 0.0], 0.0, &cov);
+        assert_eq!(nu, [2.0, 0.0]);
+        assert_relative_eq!(c[0][0], 0.1, epsilon = 1e-15);
+        assert_relative_eq!(c[1][1], 0.24, epsilon = 1e-15);
+        assert_relative_eq!(c[0][1], 0.0, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn params_validate_names_the_field() {
+        let p = InsEkfParams {
+            init_vel_sigma_mps: -1.0,
+            ..Default::default()
+        };
+        assert_eq!(
+            p.validate(),
+            Err(InsEkfParamsError::InvalidParameter {
+                field: "init_vel_sigma_mps",
+                value: -1.0,
+                allowed: "finite and > 0"
+            })
+        );
+        assert_eq!(InsEkfParams::default().validate(), Ok(()));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(32))]
+        /// Smoothing never increases the variance, and the last smoothed
+        /// estimate is the last filtered one (nothing comes after it).
+        #[test]
+        fn smoothing_never_increases_variance(
+            inputs in proptest::collection::vec((-2.0f64..2.0, -2.0f64..2.0, -1.0f64..1.0, -3.0f64..3.0), 5..60),
+            biased in proptest::bool::ANY,
+        ) {
+            let params = InsEkfParams {
+                bias_states: if biased { BiasStates::AccelAndGyro } else { BiasStates::None },
+                ..Default::default()
+            };
+            let noise = SensorNoise::default();
+            let mut ekf = InsEkf::new(params.clone(), noise);
+            let mut rts = InsRts::new(params, noise);
+            let mut filtered = Vec::new();
+            for (k, (ax, ay, r, psi)) in inputs.iter().enumerate() {
+                let t = 0.05 * k as f64;
+                if k % 20 == 0 {
+                    let fix = GnssFix { t_s: t, x_m: ax * t, y_m: ay * t };
+                    ekf.on_gnss(&fix);
+                    rts.on_gnss(&fix);
+                }
+                let s = ImuSample { t_s: t, psi_rad: *psi, r_radps: *r, ax_mps2: *ax, ay_mps2: *ay };
+                filtered.push(ekf.on_imu(&s).unwrap());
+                proptest::prop_assert!(rts.on_imu(&s).is_none());
+            }
+            let smoothed = rts.finish();
+            proptest::prop_assert_eq!(smoothed.len(), filtered.len());
+            for (f, s) in filtered.iter().zip(&smoothed) {
+                for (a, b) in [
+                    (s.pos_cov[0][0], f.pos_cov[0][0]),
+                    (s.pos_cov[1][1], f.pos_cov[1][1]),
+                    (s.psi_var, f.psi_var),
+                ] {
+                    proptest::prop_assert!(a <= b * (1.0 + 1e-9) + 1e-12, "{} > {}", a, b);
+                }
+            }
+            let (f, s) = (filtered.last().unwrap(), smoothed.last().unwrap());
+            proptest::prop_assert_eq!((f.x_m, f.y_m, f.u_mps), (s.x_m, s.y_m, s.u_mps));
+        }
     }
 }

@@ -124,7 +124,7 @@ pub fn update_sequential<const N: usize, const M: usize>(
         let h_row = h.row(i).transpose(); // N×1
         let ph = *p * h_row; // N×1
         let s = h_row.dot(&ph) + r_diag[i];
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             continue;
         }
         let k = ph / s;
@@ -133,6 +133,74 @@ pub fn update_sequential<const N: usize, const M: usize>(
         // Joseph form for a scalar row: (I − k hᵀ) P (I − k hᵀ)ᵀ + k r kᵀ.
         let i_kh = SMatrix::<f64, N, N>::identity() - k * h_row.transpose();
         *p = i_kh * *p * i_kh.transpose() + k * k.transpose() * r_diag[i];
+        used += 1;
+    }
+    if used > 0 {
+        symmetrise(p);
+    }
+    used
+}
+
+/// EKF time update of the covariance only: P ← J P Jᵀ + Q, then symmetrise.
+///
+/// For filters whose state prediction is a nonlinear f(x) computed by the
+/// caller and whose covariance is propagated with the Jacobian J = ∂f/∂x
+/// (the hybrid filter's `ekf_jacobian` variant, SPEC §3.7).
+pub fn propagate_covariance<const N: usize>(
+    p: &mut SMatrix<f64, N, N>,
+    j: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+) {
+    *p = j * *p * j.transpose() + q;
+    symmetrise(p);
+}
+
+/// Sequential scalar Joseph updates for rows that each measure one state
+/// directly: row i has H = e_{`state_index[i]`}ᵀ (a selection matrix, as in
+/// every vdbench filter: the cascade's H = [I₈ | 0] and H = I₆).
+///
+/// Same result as [`update_sequential`] with that H (up to rounding), in
+/// O(N²) per row instead of O(N³). With h = e_j, s = P_jj + r and k = P e_j / s,
+/// the Joseph product (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ is evaluated without
+/// forming the matrices: A = P − k (P e_j)ᵀ, c = A e_j, then
+/// P' = A − c kᵀ + r k kᵀ, entry by entry as ((P_ab − k_a ph_b) − c_a k_b) + k_a·r k_b.
+/// That keeps the product form's robustness: the measured state's variance
+/// comes out as c_j − c_j k_j + r k_j² with 0 ≤ k_j ≤ 1 and c_j ≥ 0, never
+/// negative. P is symmetrised once after the rows, as in [`update_sequential`].
+/// Rows failing [`row_is_used`] are skipped; returns the number of rows used.
+/// Indices outside 0..N are skipped too (never a panic).
+pub fn update_unit_rows<const N: usize, const M: usize>(
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    z: &SVector<f64, M>,
+    state_index: &[usize; M],
+    r_diag: &SVector<f64, M>,
+    angle_rows: &[bool; M],
+) -> usize {
+    let mut used = 0;
+    for i in 0..M {
+        let j = state_index[i];
+        if j >= N || !row_is_used(z[i], r_diag[i]) {
+            continue;
+        }
+        let ph: SVector<f64, N> = p.column(j).into_owned();
+        let r = r_diag[i];
+        let s = ph[j] + r;
+        if !(s > 0.0) {
+            continue;
+        }
+        let k = ph / s;
+        let y = innovation(z[i], x[j], angle_rows[i]);
+        *x += k * y;
+        // c = A e_j, the measured column of A = (I − k e_jᵀ) P.
+        let c: SVector<f64, N> = ph - k * ph[j];
+        // Column by column (column-major storage), so the inner loop vectorises.
+        for (b, col) in p.as_mut_slice().chunks_exact_mut(N).enumerate() {
+            let (ph_b, k_b, rk_b) = (ph[b], k[b], r * k[b]);
+            for ((p_ab, k_a), c_a) in col.iter_mut().zip(k.iter()).zip(c.iter()) {
+                *p_ab = *p_ab - k_a * ph_b - c_a * k_b + k_a * rk_b;
+            }
+        }
         used += 1;
     }
     if used > 0 {
@@ -210,5 +278,36 @@ mod tests {
         update_sequential(&mut x2, &mut p2, &z, &h, &r, &[false; 2]);
         assert_relative_eq!(x1, x2, epsilon = 1e-12);
         assert_relative_eq!(p1, p2, epsilon = 1e-12);
+    }
+    #[test]
+    fn unit_rows_match_sequential_by_hand_and_generic() {
+        // P = diag(4, 1), measure state 0 with R = 4 (as scalar_update_by_hand).
+        let mut x = Vector2::new(0.0, 0.0);
+        let mut p = Matrix2::new(4.0, 0.0, 0.0, 1.0);
+        let used = update_unit_rows(&mut x, &mut p, &Vector1::new(2.0), &[0], &Vector1::new(4.0), &[false]);
+        assert_eq!(used, 1);
+        assert_relative_eq!(x[0], 1.0);
+        assert_relative_eq!(p[(0, 0)], 2.0);
+        assert_relative_eq!(p[(1, 1)], 1.0);
+        // Correlated 3-state P, two selection rows: same as the generic path.
+        let mut x1 = nalgebra::Vector3::new(1.0, -2.0, 0.5);
+        let mut p1 = nalgebra::Matrix3::new(2.0, 0.3, 0.1, 0.3, 1.5, -0.2, 0.1, -0.2, 0.8);
+        let (mut x2, mut p2) = (x1, p1);
+        let h = nalgebra::Matrix2x3::new(0.0, 0.0, 1.0, 1.0, 0.0, 0.0);
+        let z = Vector2::new(1.7, -1.0);
+        let r = Vector2::new(0.5, 0.25);
+        update_sequential(&mut x1, &mut p1, &z, &h, &r, &[true, false]);
+        update_unit_rows(&mut x2, &mut p2, &z, &[2, 0], &r, &[true, false]);
+        assert_relative_eq!(x1, x2, epsilon = 1e-12);
+        assert_relative_eq!(p1, p2, epsilon = 1e-12);
+        assert_eq!(p2, p2.transpose(), "symmetrised");
+    }
+
+    #[test]
+    fn propagate_covariance_by_hand() {
+        // J = [[1, 0.5], [0, 1]], P = I, Q = 0.1 I: as predict_constant_velocity_by_hand.
+        let mut p = Matrix2::identity();
+        propagate_covariance(&mut p, &Matrix2::new(1.0, 0.5, 0.0, 1.0), &(Matrix2::identity() * 0.1));
+        assert_relative_eq!(p, Matrix2::new(1.35, 0.5, 0.5, 1.1), epsilon = 1e-15);
     }
 }

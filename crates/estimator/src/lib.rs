@@ -13,6 +13,7 @@
 pub mod bound;
 pub mod cascade;
 pub mod driver;
+pub mod gain;
 pub mod ins_ekf;
 pub mod kalman;
 pub mod naive_ca;
@@ -23,17 +24,17 @@ pub use vdbench_types::{Estimate, GnssFix, ImuSample};
 /// and nominal rates. By default these are the simulator's true values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorNoise {
-    /// GNSS position σ per axis [m].
+    /// GNSS position σ per axis \[m\].
     pub gnss_sigma_m: f64,
-    /// Nominal GNSS rate [Hz] (its period T sets the covariance-gain profile).
+    /// Nominal GNSS rate \[Hz\] (its period T sets the covariance-gain profile).
     pub gnss_rate_hz: f64,
-    /// AHRS heading σ [rad].
+    /// AHRS heading σ \[rad\].
     pub heading_sigma_rad: f64,
-    /// Gyro yaw-rate σ [rad/s].
+    /// Gyro yaw-rate σ \[rad/s\].
     pub gyro_sigma_radps: f64,
-    /// Accelerometer σ per axis [m/s²].
+    /// Accelerometer σ per axis \[m/s²\].
     pub accel_sigma_mps2: f64,
-    /// Nominal IMU rate [Hz].
+    /// Nominal IMU rate \[Hz\].
     pub imu_rate_hz: f64,
 }
 

@@ -14,11 +14,11 @@ use std::f64::consts::PI;
 /// One GNSS position fix in the map frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GnssFix {
-    /// Sample time [s].
+    /// Sample time \[s\].
     pub t_s: f64,
-    /// Map x (east) [m].
+    /// Map x (east) \[m\].
     pub x_m: f64,
-    /// Map y (north) [m].
+    /// Map y (north) \[m\].
     pub y_m: f64,
 }
 
@@ -28,38 +28,38 @@ pub struct GnssFix {
 /// estimator then skips the heading row.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImuSample {
-    /// Sample time [s].
+    /// Sample time \[s\].
     pub t_s: f64,
-    /// AHRS heading ψ [rad], counter-clockwise from map x; NaN if absent.
+    /// AHRS heading ψ \[rad\], counter-clockwise from map x; NaN if absent.
     pub psi_rad: f64,
-    /// Gyro yaw rate r [rad/s].
+    /// Gyro yaw rate r \[rad/s\].
     pub r_radps: f64,
-    /// Body-frame specific force, forward [m/s²].
+    /// Body-frame specific force, forward \[m/s²\].
     pub ax_mps2: f64,
-    /// Body-frame specific force, left [m/s²].
+    /// Body-frame specific force, left \[m/s²\].
     pub ay_mps2: f64,
 }
 
 /// The true state of the vehicle at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TruthSample {
-    /// Time [s].
+    /// Time \[s\].
     pub t_s: f64,
-    /// Map x (east) [m].
+    /// Map x (east) \[m\].
     pub x_m: f64,
-    /// Map y (north) [m].
+    /// Map y (north) \[m\].
     pub y_m: f64,
-    /// Heading ψ [rad], wrapped to (−π, π].
+    /// Heading ψ \[rad\], wrapped to (−π, π].
     pub psi_rad: f64,
-    /// Surge u (body x velocity) [m/s].
+    /// Surge u (body x velocity) \[m/s\].
     pub u_mps: f64,
-    /// Sway v (body y velocity) [m/s].
+    /// Sway v (body y velocity) \[m/s\].
     pub v_mps: f64,
-    /// Yaw rate r [rad/s].
+    /// Yaw rate r \[rad/s\].
     pub r_radps: f64,
-    /// True body specific force, forward [m/s²] (what a perfect accelerometer reads).
+    /// True body specific force, forward \[m/s²\] (what a perfect accelerometer reads).
     pub ax_mps2: f64,
-    /// True body specific force, left [m/s²].
+    /// True body specific force, left \[m/s²\].
     pub ay_mps2: f64,
 }
 
@@ -69,19 +69,19 @@ pub struct TruthSample {
 /// Components that do not exist yet (before n+1 fixes) are NaN.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeDiagnostics {
-    /// Forward difference of the moving mean, body frame (u, v) [m/s].
+    /// Forward difference of the moving mean, body frame (u, v) \[m/s\].
     pub v_fd_mps: [f64; 2],
-    /// Trapezoidal integration of acceleration, body frame (u, v) [m/s].
+    /// Trapezoidal integration of acceleration, body frame (u, v) \[m/s\].
     pub v_tr_mps: [f64; 2],
-    /// Combined velocity pseudo-measurement z_v (u, v) [m/s].
+    /// Combined velocity pseudo-measurement z_v (u, v) \[m/s\].
     pub z_v_mps: [f64; 2],
-    /// Variance of z_v per axis [(m/s)²].
+    /// Variance of z_v per axis \[(m/s)²\].
     pub var_v: f64,
     /// Covariance gain applied to the GNSS rows.
     pub gain_gnss: f64,
     /// Covariance gain applied to the IMU rows.
     pub gain_imu: f64,
-    /// Body-frame position measurement b_i (held) [m].
+    /// Body-frame position measurement b_i (held) \[m\].
     pub body_pos_m: [f64; 2],
     /// The body filter's state [x_r, y_r, ψ, u, v, r, a_x, a_y, α] after this update.
     pub body_state: [f64; 9],
@@ -95,31 +95,31 @@ pub struct CascadeDiagnostics {
 /// every estimator is scored alike whatever its internal frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
-    /// Iteration time [s].
+    /// Iteration time \[s\].
     pub t_s: f64,
-    /// Map x [m].
+    /// Map x \[m\].
     pub x_m: f64,
-    /// Map y [m].
+    /// Map y \[m\].
     pub y_m: f64,
-    /// Heading ψ [rad].
+    /// Heading ψ \[rad\].
     pub psi_rad: f64,
-    /// Surge u [m/s].
+    /// Surge u \[m/s\].
     pub u_mps: f64,
-    /// Sway v [m/s].
+    /// Sway v \[m/s\].
     pub v_mps: f64,
-    /// Yaw rate r [rad/s].
+    /// Yaw rate r \[rad/s\].
     pub r_radps: f64,
-    /// Body acceleration, forward [m/s²] (NaN if the estimator has none).
+    /// Body acceleration, forward \[m/s²\] (NaN if the estimator has none).
     pub ax_mps2: f64,
-    /// Body acceleration, left [m/s²] (NaN if the estimator has none).
+    /// Body acceleration, left \[m/s²\] (NaN if the estimator has none).
     pub ay_mps2: f64,
-    /// Map-position covariance [[xx, xy], [yx, yy]] [m²].
+    /// Map-position covariance [[xx, xy], [yx, yy]] \[m²\].
     pub pos_cov: [[f64; 2]; 2],
-    /// Body-velocity covariance [[uu, uv], [vu, vv]] [(m/s)²].
+    /// Body-velocity covariance [[uu, uv], [vu, vv]] \[(m/s)²\].
     pub vel_cov: [[f64; 2]; 2],
-    /// Heading variance [rad²].
+    /// Heading variance \[rad²\].
     pub psi_var: f64,
-    /// Yaw-rate variance [(rad/s)²].
+    /// Yaw-rate variance \[(rad/s)²\].
     pub r_var: f64,
     /// Whether a fresh GNSS fix entered this iteration (false = dead reckoning).
     pub fresh_gnss: bool,
