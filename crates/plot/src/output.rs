@@ -1,0 +1,183 @@
+//! Writing `<base>.png` and `<base>.svg` atomically: each is drawn into a
+//! temporary file in the same directory and renamed over the target, so a
+//! reader (or an interrupted run) never sees a half-written figure.
+
+use std::ffi::OsString;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use plotters::coord::Shift;
+use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
+
+use crate::{font, FigureFiles, PlotError, MAX_SIDE_PX, MIN_SIZE_PX};
+
+/// Which kind of backend is drawn on; thick lines are drawn differently.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Target {
+    /// The PNG bitmap.
+    Raster,
+    /// The SVG document.
+    Vector,
+}
+
+/// A figure that can be drawn on any plotters backend (PNG and SVG get the
+/// same drawing code).
+pub(crate) trait Figure {
+    /// Draw everything onto `root` (already the full image).
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        target: Target,
+    ) -> Result<(), PlotError>;
+}
+
+/// Turn any plotters error into ours, keeping its message.
+pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError::Draw {
+        message: e.to_string(),
+    }
+}
+
+/// Reject sizes outside the supported range before allocating a buffer.
+pub(crate) fn validate_size(size_px: (u32, u32)) -> Result<(), PlotError> {
+    let (w, h) = size_px;
+    if w < MIN_SIZE_PX.0 || h < MIN_SIZE_PX.1 || w > MAX_SIDE_PX || h > MAX_SIDE_PX {
+        return Err(PlotError::InvalidSize {
+            width_px: w,
+            height_px: h,
+        });
+    }
+    Ok(())
+}
+
+/// `<base>.<ext>`: the extension is appended, so a base like `fig.11` keeps
+/// its dot.
+fn with_ext(base: &Path, ext: &str) -> Result<PathBuf, PlotError> {
+    if base.file_name().is_none() {
+        return Err(PlotError::InvalidBase {
+            base: base.to_path_buf(),
+        });
+    }
+    let mut s: OsString = base.as_os_str().to_owned();
+    s.push(".");
+    s.push(ext);
+    Ok(PathBuf::from(s))
+}
+
+/// A fresh temporary name beside `target`, ending in `.<ext>` because the
+/// PNG encoder picks the format from the extension.
+fn temp_beside(target: &Path, ext: &str) -> PathBuf {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let name = target
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    target.with_file_name(format!(".{name}.{}.{n}.tmp.{ext}", std::process::id()))
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> PlotError + '_ {
+    move |source| PlotError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Rename `tmp` over `target`, removing `tmp` if that fails.
+fn commit(tmp: &Path, target: &Path) -> Result<(), PlotError> {
+    fs::rename(tmp, target).map_err(|e| {
+        let _ = fs::remove_file(tmp);
+        io_err(target)(e)
+    })
+}
+
+/// Draw `fig` at `size_px` into `<base>.png` and `<base>.svg`.
+pub(crate) fn write_figure<F: Figure>(
+    base: &Path,
+    size_px: (u32, u32),
+    fig: &F,
+) -> Result<FigureFiles, PlotError> {
+    validate_size(size_px)?;
+    font::ensure_registered()?;
+    let png = with_ext(base, "png")?;
+    let svg = with_ext(base, "svg")?;
+    if let Some(dir) = png.parent().filter(|d| !d.as_os_str().is_empty()) {
+        fs::create_dir_all(dir).map_err(io_err(dir))?;
+    }
+
+    let tmp = temp_beside(&png, "png");
+    let drawn = (|| {
+        let root = BitMapBackend::new(&tmp, size_px).into_drawing_area();
+        fig.draw(&root, Target::Raster)?;
+        root.present().map_err(draw_err)
+        // `root` drops here, before the clean-up below.
+    })();
+    if let Err(e) = drawn {
+        let _ = fs::remove_file(&tmp);
+        return Err(e);
+    }
+    commit(&tmp, &png)?;
+
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, size_px).into_drawing_area();
+        fig.draw(&root, Target::Vector)?;
+        root.present().map_err(draw_err)?;
+    }
+    let tmp = temp_beside(&svg, "svg");
+    fs::write(&tmp, text.as_bytes()).map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        io_err(&svg)(e)
+    })?;
+    commit(&tmp, &svg)?;
+    Ok(FigureFiles { png, svg })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extension_is_appended_not_replaced() {
+        assert_eq!(
+            with_ext(Path::new("out/fig.11"), "png").unwrap(),
+            PathBuf::from("out/fig.11.png")
+        );
+        assert!(matches!(
+            with_ext(Path::new("/"), "png"),
+            Err(PlotError::InvalidBase { .. })
+        ));
+        assert!(matches!(
+            with_ext(Path::new(""), "svg"),
+            Err(PlotError::InvalidBase { .. })
+        ));
+    }
+
+    #[test]
+    fn temp_names_are_unique_hidden_and_keep_the_extension() {
+        let t = Path::new("/tmp/x/fig.png");
+        let (a, b) = (temp_beside(t, "png"), temp_beside(t, "png"));
+        assert_ne!(a, b);
+        assert_eq!(a.parent(), t.parent());
+        let name = a.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            name.starts_with(".fig.png.") && name.ends_with(".tmp.png"),
+            "{name}"
+        );
+    }
+
+    #[test]
+    fn sizes_outside_the_range_are_rejected() {
+        assert!(validate_size((1500, 1100)).is_ok());
+        assert!(matches!(
+            validate_size((0, 700)),
+            Err(PlotError::InvalidSize {
+                width_px: 0,
+                height_px: 700
+            })
+        ));
+        assert!(validate_size((MAX_SIDE_PX + 1, 700)).is_err());
+        assert!(validate_size((MIN_SIZE_PX.0, MIN_SIZE_PX.1 - 1)).is_err());
+    }
+}
