@@ -1,0 +1,103 @@
+//! GPS time as "unix-epoch-style" seconds.
+//!
+//! RTKLIB keeps GPST in a `gtime_t` whose `time` field counts seconds from
+//! 1970-01-01 as if GPST were UTC without leap seconds (`epoch2time`). The
+//! replay crate uses the same scale, so `.pos` epochs, `.tag` start times and
+//! the upstream CSV (`gpst_s` = 1752003258.499 for 2025/07/08 19:34:18.499)
+//! agree without any leap-second shift.
+
+/// Seconds of the GPS epoch 1980-01-06 00:00:00 on this scale.
+pub const GPS_EPOCH_S: f64 = 315_964_800.0;
+
+/// Seconds in one GPS week.
+pub const SECONDS_PER_WEEK: f64 = 604_800.0;
+
+/// Days from 1970-01-01 to the civil date (proleptic Gregorian), after
+/// H. Hinnant's `days_from_civil` (exact for every year).
+pub fn days_from_civil(year: i64, month: u32, day: u32) -> i64 {
+    let y = if month <= 2 { year - 1 } else { year };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400; // [0, 399]
+    let m = i64::from(month);
+    let doy = (153 * (if m > 2 { m - 3 } else { m + 9 }) + 2) / 5 + i64::from(day) - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+/// GPST calendar time → seconds on the unix-epoch-style scale.
+pub fn seconds_from_calendar(
+    year: i64,
+    month: u32,
+    day: u32,
+    hour: u32,
+    minute: u32,
+    second: f64,
+) -> f64 {
+    let days = days_from_civil(year, month, day);
+    let whole = days * 86_400 + i64::from(hour) * 3_600 + i64::from(minute) * 60;
+    whole as f64 + second
+}
+
+/// GPS week and time of week → seconds on the unix-epoch-style scale.
+pub fn seconds_from_week_tow(week: u32, tow_s: f64) -> f64 {
+    GPS_EPOCH_S + f64::from(week) * SECONDS_PER_WEEK + tow_s
+}
+
+/// Parses `YYYY/MM/DD` and `HH:MM:SS.sss` (RTKLIB `.pos` time columns).
+/// Returns `None` for anything malformed or out of range.
+pub fn parse_calendar(date: &str, clock: &str) -> Option<f64> {
+    let mut d = date.split(['/', '-']);
+    let year: i64 = d.next()?.parse().ok()?;
+    let month: u32 = d.next()?.parse().ok()?;
+    let day: u32 = d.next()?.parse().ok()?;
+    if d.next().is_some() || !(1..=12).contains(&month) || !(1..=31).contains(&day) {
+        return None;
+    }
+    let mut c = clock.split(':');
+    let hour: u32 = c.next()?.parse().ok()?;
+    let minute: u32 = c.next()?.parse().ok()?;
+    let second: f64 = c.next()?.parse().ok()?;
+    if c.next().is_some() || hour > 23 || minute > 59 || !(0.0..61.0).contains(&second) {
+        return None;
+    }
+    Some(seconds_from_calendar(
+        year, month, day, hour, minute, second,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unix_epoch_and_gps_epoch() {
+        assert_eq!(days_from_civil(1970, 1, 1), 0);
+        // 1980-01-06 is 3657 days after 1970-01-01 (10 years incl. 2 leap days + 5).
+        assert_eq!(days_from_civil(1980, 1, 6), 3657);
+        assert_eq!(seconds_from_calendar(1980, 1, 6, 0, 0, 0.0), GPS_EPOCH_S);
+        assert_eq!(seconds_from_week_tow(0, 0.0), GPS_EPOCH_S);
+    }
+
+    #[test]
+    fn drive_first_epoch_matches_upstream_csv() {
+        // gnss_1934_sf.pos line 2 and gnss_1934_sf.csv row 1.
+        let t = parse_calendar("2025/07/08", "19:34:18.499").unwrap();
+        assert!((t - 1_752_003_258.499).abs() < 1e-6, "{t}");
+    }
+
+    #[test]
+    fn week_tow_agrees_with_calendar() {
+        // 2025-07-08 is a Tuesday; GPS week 2374 starts Sunday 2025-07-06.
+        let cal = seconds_from_calendar(2025, 7, 8, 19, 34, 18.499);
+        let wk = seconds_from_week_tow(2374, 2.0 * 86_400.0 + 19.0 * 3600.0 + 34.0 * 60.0 + 18.499);
+        assert!((cal - wk).abs() < 1e-6);
+    }
+
+    #[test]
+    fn malformed_calendar_is_none() {
+        assert!(parse_calendar("2025/13/08", "19:34:18").is_none());
+        assert!(parse_calendar("2025/07", "19:34:18").is_none());
+        assert!(parse_calendar("2025/07/08", "19:34").is_none());
+        assert!(parse_calendar("2025/07/08", "xx:34:18").is_none());
+    }
+}

@@ -1,0 +1,317 @@
+//! A synthetic drive written in the documented CSV format and loaded back:
+//! every front-end step against known answers.
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::Path;
+
+use approx::assert_abs_diff_eq;
+use vdbench_replay::geodesy::{
+    geodetic_from_ecef, normal_gravity_mps2, Geodetic, LocalTangentPlane,
+};
+use vdbench_replay::{load_drive, FrontEndOptions, HeadingSource, ImuRate, MountYaw, ReplayData};
+
+const T_GNSS0: f64 = 100.0;
+const T_IMU0: f64 = 100.5;
+const T_END: f64 = 160.0;
+const ROLL: f64 = 0.035; // 2.0°
+const PITCH: f64 = -0.087; // −5.0°
+const SCALE: f64 = 1.01;
+const BIAS: [f64; 3] = [0.001, -0.002, 0.003];
+const R_CIRCLE: f64 = 0.1;
+
+/// Speed, acceleration, heading and yaw rate of the scripted motion at absolute t:
+/// at rest until 110 s facing east, 1 m/s² straight east until 115 s (5 m/s),
+/// then a left circle at 0.1 rad/s.
+fn motion(t: f64) -> (f64, f64, f64, f64) {
+    if t < 110.0 {
+        (0.0, 0.0, 0.0, 0.0)
+    } else if t < 115.0 {
+        (t - 110.0, 1.0, 0.0, 0.0)
+    } else {
+        (5.0, 0.0, R_CIRCLE * (t - 115.0), R_CIRCLE)
+    }
+}
+
+/// sensor = M · level with M = (R_y(pitch) R_x(roll))ᵀ.
+fn tilt(v: [f64; 3]) -> [f64; 3] {
+    let (sr, cr) = ROLL.sin_cos();
+    let (sp, cp) = PITCH.sin_cos();
+    // C = R_y(p) R_x(r); rows of C are columns of M.
+    let c = [
+        [cp, sp * sr, sp * cr],
+        [0.0, cr, -sr],
+        [-sp, cp * sr, cp * cr],
+    ];
+    [0, 1, 2].map(|j| c[0][j] * v[0] + c[1][j] * v[1] + c[2][j] * v[2])
+}
+
+struct Drive {
+    dir: tempfile::TempDir,
+    truth_xy: Vec<(f64, f64, f64)>,
+}
+
+/// Writes the drive with the IMU yawed by `mount_yaw_rad` on the vehicle
+/// (sensor horizontal = R(−α) · body) before the tilt.
+fn write_drive(mount_yaw_rad: f64) -> Drive {
+    let origin = Geodetic::from_degrees(40.0, -105.0, 1600.0);
+    let plane = LocalTangentPlane::new(origin);
+    let g = normal_gravity_mps2(origin.lat_rad, origin.height_m);
+    // Integrate the path at 1 ms (midpoint) and record it every 10 ms.
+    let mut xy = (0.0_f64, 0.0_f64);
+    let mut truth_xy = Vec::new();
+    let dt = 0.001;
+    let n = ((T_END + 1.0 - T_GNSS0) / dt).round() as usize;
+    for k in 0..=n {
+        let t = T_GNSS0 + k as f64 * dt;
+        if k % 10 == 0 {
+            truth_xy.push((t, xy.0, xy.1));
+        }
+        let (v, _, psi, _) = motion(t + dt / 2.0);
+        xy.0 += v * psi.cos() * dt;
+        xy.1 += v * psi.sin() * dt;
+    }
+    let at = |t: f64| {
+        let i = ((t - T_GNSS0) / 0.01).round() as usize;
+        truth_xy[i]
+    };
+    let geo = |x: f64, y: f64| geodetic_from_ecef(plane.ecef_from_enu([x, y, 0.0]));
+    let mut gnss = String::from("t_s,lat_deg,lon_deg,height_m,sigma_m,fix_quality\n");
+    let mut refe =
+        String::from("# the scripted motion\nt_s,ve_mps,vn_mps,vu_mps,lat_deg,lon_deg,height_m\n");
+    for k in 0..=((T_END - T_GNSS0) * 4.0) as usize {
+        let t = T_GNSS0 + k as f64 * 0.25;
+        let (_, x, y) = at(t);
+        let p = geo(x, y);
+        let (v, _, psi, _) = motion(t);
+        writeln!(
+            gnss,
+            "{t},{:.12},{:.12},{:.6},0.01,1",
+            p.lat_rad.to_degrees(),
+            p.lon_rad.to_degrees(),
+            p.height_m
+        )
+        .unwrap();
+        writeln!(
+            refe,
+            "{t},{},{},0,{:.12},{:.12},{:.6}",
+            v * psi.cos(),
+            v * psi.sin(),
+            p.lat_rad.to_degrees(),
+            p.lon_rad.to_degrees(),
+            p.height_m
+        )
+        .unwrap();
+    }
+    let mut imu = String::from("t_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps,psi_rad\n");
+    for k in 0..=((T_END + 1.0 - T_IMU0) * 100.0) as usize {
+        let t = T_IMU0 + k as f64 * 0.01;
+        let (v, a, psi, r) = motion(t);
+        let h = vdbench_types::body_from_map(mount_yaw_rad, [a, v * r]);
+        let f = tilt([h[0], h[1], g]).map(|c| c * SCALE);
+        let w = tilt([0.0, 0.0, r]);
+        writeln!(
+            imu,
+            "{t},{},{},{},{},{},{},{}",
+            f[0],
+            f[1],
+            f[2],
+            w[0] + BIAS[0],
+            w[1] + BIAS[1],
+            w[2] + BIAS[2],
+            vdbench_types::wrap_angle(psi)
+        )
+        .unwrap();
+    }
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(dir.path().join("gnss.csv"), gnss).unwrap();
+    fs::write(dir.path().join("reference.csv"), refe).unwrap();
+    fs::write(dir.path().join("imu.csv"), imu).unwrap();
+    Drive { dir, truth_xy }
+}
+
+fn load(path: &Path, heading: HeadingSource) -> ReplayData {
+    let opts = FrontEndOptions {
+        heading,
+        // Exact checks: the fitted yaw would carry the reference's
+        // central-difference error (tested separately below).
+        mount_yaw: MountYaw::Fixed,
+        ..FrontEndOptions::default()
+    };
+    load_drive(path, &opts).unwrap()
+}
+
+#[test]
+fn synthetic_drive_end_to_end() {
+    let d = write_drive(0.0);
+    // 2.9 m/s: the course-difference speed at 113.0 s is 3.0 up to rounding.
+    let data = load(
+        d.dir.path(),
+        HeadingSource::GyroSeededFromGnssCourse { min_speed_mps: 2.9 },
+    );
+    for n in &data.notes {
+        println!("{n}");
+    }
+    // Common start: the IMU starts later than the GNSS.
+    assert_abs_diff_eq!(data.t0_s, T_IMU0, epsilon = 1e-12);
+    assert_abs_diff_eq!(data.report.span_s, T_END - T_IMU0, epsilon = 1e-9);
+    // Levelling, bias and scale recovered exactly (noise-free static start).
+    let lev = data.report.levelling.expect("levelled");
+    assert_abs_diff_eq!(lev.roll_rad, ROLL, epsilon = 1e-9);
+    assert_abs_diff_eq!(lev.pitch_rad, PITCH, epsilon = 1e-9);
+    assert_abs_diff_eq!(data.report.accel_scale, 1.0 / SCALE, epsilon = 1e-9);
+    for (got, want) in data.report.gyro_bias_radps.iter().zip(BIAS) {
+        assert_abs_diff_eq!(*got, want, epsilon = 1e-12);
+    }
+    // 100 Hz → 20 Hz on the k/20 grid from t0.
+    assert_abs_diff_eq!(data.report.imu_native_rate_hz, 100.0, epsilon = 1e-6);
+    assert_eq!(data.report.imu_rate_hz, 20.0);
+    for (k, s) in data.imu.iter().enumerate() {
+        assert_abs_diff_eq!(s.t_s, k as f64 / 20.0, epsilon = 1e-9);
+    }
+    assert_eq!(data.imu.len(), ((T_END - T_IMU0) * 20.0) as usize + 1);
+    // Levelled body readings in each phase (bins fully inside a phase).
+    for s in &data.imu {
+        let t = s.t_s + T_IMU0;
+        let (_, a, _, r) = motion(t);
+        let inside = |a: f64, b: f64| t > a + 0.03 && t < b - 0.03;
+        if inside(T_IMU0, 110.0) || inside(110.0, 115.0) {
+            assert_abs_diff_eq!(s.ax_mps2, a, epsilon = 1e-9);
+            assert_abs_diff_eq!(s.ay_mps2, 0.0, epsilon = 1e-9);
+            assert_abs_diff_eq!(s.r_radps, 0.0, epsilon = 1e-12);
+        }
+        if inside(115.0, T_END) {
+            assert_abs_diff_eq!(s.ax_mps2, 0.0, epsilon = 1e-9);
+            assert_abs_diff_eq!(s.ay_mps2, 5.0 * r, epsilon = 1e-9);
+            assert_abs_diff_eq!(s.r_radps, R_CIRCLE, epsilon = 1e-12);
+        }
+    }
+    // Heading: seeded from the GNSS position-difference course (gnss.csv has
+    // no velocity) at the first fix with speed ≥ 3 m/s, then the gyro.
+    assert_eq!(
+        data.report.heading_used,
+        HeadingSource::GyroSeededFromGnssCourse { min_speed_mps: 2.9 }
+    );
+    assert_abs_diff_eq!(data.report.heading_seed_t_s + T_IMU0, 113.0, epsilon = 1e-9);
+    for s in &data.imu {
+        let (_, _, psi, _) = motion(s.t_s + T_IMU0);
+        assert_abs_diff_eq!(
+            vdbench_types::wrap_angle(s.psi_rad - psi),
+            0.0,
+            epsilon = 1e-3
+        );
+    }
+    // Reference: positions from lat/lon back to ENU at the first fix (mm),
+    // u = speed, v = 0, r from heading differences.
+    assert_eq!(data.reference.len(), 239);
+    for s in &data.reference {
+        let t = s.t_s + T_IMU0;
+        let (_, x, y) = d.truth_xy[((t - T_GNSS0) / 0.01).round() as usize];
+        assert_abs_diff_eq!(s.x_m, x, epsilon = 1e-3);
+        assert_abs_diff_eq!(s.y_m, y, epsilon = 1e-3);
+        let (v, _, psi, r) = motion(t);
+        assert_abs_diff_eq!(s.u_mps, v, epsilon = 1e-9);
+        assert_abs_diff_eq!(s.v_mps, 0.0, epsilon = 1e-9);
+        if t > 115.3 && t < T_END - 0.3 {
+            assert_abs_diff_eq!(s.psi_rad, vdbench_types::wrap_angle(psi), epsilon = 1e-9);
+            assert_abs_diff_eq!(s.r_radps, r, epsilon = 1e-9);
+        }
+        if t < 110.0 {
+            // Held before motion at the first moving heading (east).
+            assert_abs_diff_eq!(s.psi_rad, 0.0, epsilon = 1e-12);
+        }
+    }
+    assert_eq!(data.rtk_fixes.len(), 239);
+    assert_abs_diff_eq!(data.rtk_fixes[0].t_s, 0.0, epsilon = 1e-9);
+    assert_eq!(data.reference_at_imu_times().len(), data.imu.len());
+    assert!(
+        data.notes
+            .iter()
+            .any(|n| n.contains("levelled: roll 2.005°")),
+        "{:?}",
+        data.notes
+    );
+}
+
+#[test]
+fn heading_sources_and_duration_cut() {
+    let d = write_drive(0.0);
+    let ahrs = load(d.dir.path(), HeadingSource::Ahrs);
+    assert_eq!(ahrs.report.heading_used, HeadingSource::Ahrs);
+    let refh = load(
+        d.dir.path(),
+        HeadingSource::Reference {
+            noise_sigma_rad: 0.0,
+            seed: 1,
+        },
+    );
+    let none = load(d.dir.path(), HeadingSource::None);
+    assert!(none.imu.iter().all(|s| s.psi_rad.is_nan()));
+    for (a, r) in ahrs.imu.iter().zip(&refh.imu) {
+        let (_, _, psi, _) = motion(a.t_s + T_IMU0);
+        assert_abs_diff_eq!(
+            vdbench_types::wrap_angle(a.psi_rad - psi),
+            0.0,
+            epsilon = 1e-3
+        );
+        assert_abs_diff_eq!(
+            vdbench_types::wrap_angle(r.psi_rad - psi),
+            0.0,
+            epsilon = 2e-3
+        );
+    }
+    // Noisy reference heading: deterministic per seed, std ≈ σ.
+    let noisy = |seed| {
+        load(
+            d.dir.path(),
+            HeadingSource::Reference {
+                noise_sigma_rad: 0.1,
+                seed,
+            },
+        )
+    };
+    let (n1, n2, n3) = (noisy(5), noisy(5), noisy(6));
+    assert_eq!(n1.imu, n2.imu);
+    assert_ne!(n1.imu, n3.imu);
+    let e: Vec<f64> = n1
+        .imu
+        .iter()
+        .zip(&refh.imu)
+        .map(|(a, b)| vdbench_types::wrap_angle(a.psi_rad - b.psi_rad))
+        .collect();
+    let std = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+    assert!((std - 0.1).abs() < 0.01, "{std}");
+    // Native rate and a duration cut.
+    let opts = FrontEndOptions {
+        imu_rate: ImuRate::Native,
+        max_duration_s: Some(20.0),
+        ..FrontEndOptions::default()
+    };
+    let cut = load_drive(d.dir.path(), &opts).unwrap();
+    assert_abs_diff_eq!(cut.report.span_s, 20.0, epsilon = 1e-9);
+    assert_eq!(cut.imu.len(), 2001);
+    assert!(cut.rtk_fixes.last().unwrap().t_s <= 20.0 + 1e-9);
+    assert!(cut.reference.last().unwrap().t_s <= 20.0 + 1e-9);
+}
+
+#[test]
+fn mount_yaw_is_fitted_from_the_reference() {
+    // Mounted 150° round (like the real drive's ≈174°): the fit recovers it to
+    // within the error of the reference's 4 Hz central-difference accelerations.
+    for yaw_deg in [0.0_f64, 150.0] {
+        let d = write_drive(yaw_deg.to_radians());
+        let data = load_drive(d.dir.path(), &FrontEndOptions::default()).unwrap();
+        let got = data.report.mount_yaw_rad.to_degrees();
+        println!("mount yaw {yaw_deg}° → fitted {got:.4}°");
+        assert!(
+            vdbench_types::wrap_angle((got - yaw_deg).to_radians()).abs() < 0.05_f64.to_radians()
+        );
+        for s in &data.imu {
+            let t = s.t_s + T_IMU0;
+            if t > 115.1 && t < T_END - 0.1 {
+                assert_abs_diff_eq!(s.ay_mps2, 5.0 * R_CIRCLE, epsilon = 1e-3);
+                assert_abs_diff_eq!(s.ax_mps2, 0.0, epsilon = 1e-3);
+            }
+        }
+    }
+}
