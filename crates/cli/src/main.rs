@@ -1,2 +1,88 @@
-//! The `vdbench` command line (skeleton).
-fn main() {}
+//! `vdbench`: a workbench for state estimation on velocity-denied planar
+//! robots (GNSS + IMU only). See SPEC §6 for the commands and files.
+//!
+//! This file only parses arguments and dispatches. Each subcommand lives in
+//! its own `cmd_<name>.rs` with an `Args` struct (clap derive) and a
+//! `run(&Args) -> anyhow::Result<()>`; adding one is a `mod` line, a variant
+//! of [`Command`] and a match arm.
+#![warn(missing_docs)]
+
+mod cmd_check;
+mod cmd_run;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+const EXAMPLES: &str = "\
+Examples:
+  vdbench check scenarios/*.toml
+  vdbench run scenarios/straight.toml
+  vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf --out /tmp/circle
+  vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --set estimators.cascade.beta=1.35
+
+Exit status: 0 success, 2 invalid input (arguments, scenario files), 1 other failures.";
+
+/// State estimation workbench for velocity-denied robots (GNSS + IMU only).
+///
+/// Simulates a planar robot, runs the cascading dual-frame estimator of
+/// Yamamoto (2019) next to textbook baselines, and scores them against truth.
+#[derive(Debug, Parser)]
+#[command(name = "vdbench", version, after_help = EXAMPLES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate a scenario, run the estimators and write CSV, TUM and metrics files.
+    Run(cmd_run::RunArgs),
+    /// Validate scenario files without running anything.
+    Check(cmd_check::CheckArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version are "errors" that exit 0; usage errors exit 2.
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    let result = match &cli.command {
+        Command::Run(args) => cmd_run::run(args),
+        Command::Check(args) => cmd_check::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS, // `vdbench … | head`
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+/// 2 when the user's input is at fault (a config error anywhere in the
+/// chain), 1 otherwise (IO, simulation failures).
+fn exit_code(e: &anyhow::Error) -> u8 {
+    let input = e.chain().any(|c| {
+        c.downcast_ref::<vdbench_cli::config::ConfigError>()
+            .is_some()
+            || c.downcast_ref::<vdbench_cli::UsageError>().is_some()
+    });
+    if input {
+        2
+    } else {
+        1
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}

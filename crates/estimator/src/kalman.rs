@@ -186,7 +186,7 @@ pub fn update_unit_rows<const N: usize, const M: usize>(
         let ph: SVector<f64, N> = p.column(j).into_owned();
         let r = r_diag[i];
         let s = ph[j] + r;
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             continue;
         }
         let k = ph / s;
@@ -197,6 +197,11 @@ pub fn update_unit_rows<const N: usize, const M: usize>(
         // Column by column (column-major storage), so the inner loop vectorises.
         for (b, col) in p.as_mut_slice().chunks_exact_mut(N).enumerate() {
             let (ph_b, k_b, rk_b) = (ph[b], k[b], r * k[b]);
+            if ph_b == 0.0 {
+                // Uncorrelated with the measured state: k_b = c_b = 0, the
+                // column is unchanged (exactly), so skip it (sparse P).
+                continue;
+            }
             for ((p_ab, k_a), c_a) in col.iter_mut().zip(k.iter()).zip(c.iter()) {
                 *p_ab = *p_ab - k_a * ph_b - c_a * k_b + k_a * rk_b;
             }
@@ -235,7 +240,14 @@ mod tests {
         let mut x = Vector2::new(0.0, 0.0);
         let mut p = Matrix2::new(4.0, 0.0, 0.0, 1.0);
         let h = nalgebra::Matrix1x2::new(1.0, 0.0);
-        let used = update_dense(&mut x, &mut p, &Vector1::new(2.0), &h, &Vector1::new(4.0), &[false]);
+        let used = update_dense(
+            &mut x,
+            &mut p,
+            &Vector1::new(2.0),
+            &h,
+            &Vector1::new(4.0),
+            &[false],
+        );
         assert_eq!(used, 1);
         assert_relative_eq!(x[0], 1.0);
         assert_relative_eq!(p[(0, 0)], 2.0);
@@ -250,7 +262,10 @@ mod tests {
         let z = Vector2::new(f64::NAN, 1.0);
         let r = Vector2::new(1.0, f64::INFINITY);
         assert_eq!(update_dense(&mut x, &mut p, &z, &h, &r, &[false; 2]), 0);
-        assert_eq!(update_sequential(&mut x, &mut p, &z, &h, &r, &[false; 2]), 0);
+        assert_eq!(
+            update_sequential(&mut x, &mut p, &z, &h, &r, &[false; 2]),
+            0
+        );
         assert_eq!(x, Vector2::zeros());
         assert_eq!(p, Matrix2::identity());
     }
@@ -262,7 +277,14 @@ mod tests {
         let mut x = Vector1::new(179.0 * deg);
         let mut p = nalgebra::Matrix1::new(1.0);
         let h = nalgebra::Matrix1::new(1.0);
-        update_dense(&mut x, &mut p, &Vector1::new(-179.0 * deg), &h, &Vector1::new(1.0), &[true]);
+        update_dense(
+            &mut x,
+            &mut p,
+            &Vector1::new(-179.0 * deg),
+            &h,
+            &Vector1::new(1.0),
+            &[true],
+        );
         assert_relative_eq!(x[0], 180.0 * deg, epsilon = 1e-12);
     }
 
@@ -284,7 +306,14 @@ mod tests {
         // P = diag(4, 1), measure state 0 with R = 4 (as scalar_update_by_hand).
         let mut x = Vector2::new(0.0, 0.0);
         let mut p = Matrix2::new(4.0, 0.0, 0.0, 1.0);
-        let used = update_unit_rows(&mut x, &mut p, &Vector1::new(2.0), &[0], &Vector1::new(4.0), &[false]);
+        let used = update_unit_rows(
+            &mut x,
+            &mut p,
+            &Vector1::new(2.0),
+            &[0],
+            &Vector1::new(4.0),
+            &[false],
+        );
         assert_eq!(used, 1);
         assert_relative_eq!(x[0], 1.0);
         assert_relative_eq!(p[(0, 0)], 2.0);
@@ -307,7 +336,11 @@ mod tests {
     fn propagate_covariance_by_hand() {
         // J = [[1, 0.5], [0, 1]], P = I, Q = 0.1 I: as predict_constant_velocity_by_hand.
         let mut p = Matrix2::identity();
-        propagate_covariance(&mut p, &Matrix2::new(1.0, 0.5, 0.0, 1.0), &(Matrix2::identity() * 0.1));
+        propagate_covariance(
+            &mut p,
+            &Matrix2::new(1.0, 0.5, 0.0, 1.0),
+            &(Matrix2::identity() * 0.1),
+        );
         assert_relative_eq!(p, Matrix2::new(1.35, 0.5, 0.5, 1.1), epsilon = 1e-15);
     }
 }

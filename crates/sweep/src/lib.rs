@@ -1,1 +1,36 @@
-//! WORK IN PROGRESS (skeleton).
+//! vdbench-sweep: Monte Carlo runs, online metrics, statistics and tables
+//! (SPEC §5, §7).
+//!
+//! * [`metrics`] — per-run metrics of SPEC §5, accumulated online in
+//!   constant memory ([`MetricsAccumulator`] → [`Metrics`]).
+//! * [`pipeline`] — one run: simulate, drive every estimator, score against
+//!   truth ([`run_once`]); [`score_streams`] scores any truth/GNSS/IMU triple
+//!   (real-log replay uses it with its RTK reference).
+//! * [`stats`] — mean, standard deviation, median and Student-t 95 % CI
+//!   ([`Summary`]), paired differences under common random numbers.
+//! * [`engine`] — a grid of cells × seeds on a local rayon pool, resumable
+//!   and cancellable, bit-identical for any number of jobs ([`run_grid`]).
+//! * [`table`] — `table.csv`, `table.md`, `paired.csv` and [`write_atomic`].
+//!
+//! Architecture invariant: no TOML, no files other than the resume store and
+//! the tables, no terminal output; progress goes through a callback.
+#![deny(missing_docs)]
+
+pub mod engine;
+pub mod metrics;
+pub mod pipeline;
+pub mod stats;
+pub mod table;
+
+pub use engine::{
+    run_grid, run_grid_with, Cell, CellResult, EngineError, Grid, GridResult, Progress,
+};
+pub use metrics::{
+    Metrics, MetricsAccumulator, MetricsConfig, MetricsError, RunResult, METRIC_NAMES,
+};
+pub use pipeline::{
+    noise_of, run_once, run_once_with_traces, score_estimators, score_estimators_with_traces,
+    score_streams, score_streams_with_traces, EstimateTraces, PipelineError, RunSpec, RunTraces,
+};
+pub use stats::{paired_difference, Summary};
+pub use table::{build_table, write_atomic, Table, TableError, TableOptions};

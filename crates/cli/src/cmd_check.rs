@@ -1,0 +1,132 @@
+//! `vdbench check FILE…`: validate configuration files without running
+//! anything (SPEC §6).
+//!
+//! The kind of file is read from its content, not its name: a file with a
+//! top-level `base` key is a sweep file (SPEC §7: "a sweep file names a base
+//! scenario"); anything else is a scenario.
+
+use anyhow::Result;
+use std::io::Write;
+use std::path::PathBuf;
+use vdbench_cli::config::{self, ConfigError, SourceDoc};
+use vdbench_cli::UsageError;
+
+/// Arguments of `vdbench check`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Examples:\n  vdbench check scenarios/straight.toml\n  vdbench check scenarios/*.toml\n  vdbench check scenarios/straight.toml --set gnss.rate_hz=4"
+)]
+pub struct CheckArgs {
+    /// Scenario files to validate; every error names file, line, column and key.
+    #[arg(required = true, value_name = "FILE")]
+    pub files: Vec<PathBuf>,
+    /// Override a scenario key before validation (repeatable), as for `run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// What a configuration file is, read from its content.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileKind {
+    /// A scenario file (SPEC §7).
+    Scenario,
+    /// A sweep file: it names a `base` scenario.
+    Sweep,
+}
+
+/// Classifies a parsed file by its top-level keys.
+pub fn file_kind(src: &SourceDoc) -> FileKind {
+    if src.document().as_table().contains_key("base") {
+        FileKind::Sweep
+    } else {
+        FileKind::Scenario
+    }
+}
+
+/// Checks every file, printing one line per valid file and one error per
+/// invalid one; fails (exit 2) if any file is invalid.
+pub fn run(args: &CheckArgs) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    if let [only] = args.files.as_slice() {
+        let line = check_one(only, &args.set)?;
+        writeln!(out, "{line}")?;
+        return Ok(());
+    }
+    let mut invalid = 0;
+    for path in &args.files {
+        match check_one(path, &args.set) {
+            Ok(line) => writeln!(out, "{line}")?,
+            Err(e) => {
+                eprintln!("error: {e}");
+                invalid += 1;
+            }
+        }
+    }
+    if invalid == 0 {
+        Ok(())
+    } else {
+        Err(UsageError(format!(
+            "{invalid} of {} files are invalid",
+            args.files.len()
+        ))
+        .into())
+    }
+}
+
+fn check_one(path: &std::path::Path, set: &[String]) -> Result<String, ConfigError> {
+    let src = SourceDoc::read(path)?;
+    match file_kind(&src) {
+        FileKind::Scenario => {
+            let s = config::load_scenario_with_overrides(&src, set)?;
+            Ok(format!("{}: ok: {}", src.file(), summary(&s)))
+        }
+        FileKind::Sweep => {
+            let (line, column, _) = src.position("base");
+            Err(ConfigError::InvalidValue {
+                file: src.file().to_string(),
+                line,
+                column,
+                key: "base".into(),
+                value: src.literal("base").unwrap_or_default(),
+                allowed: "absent: this is a sweep file, and this build of vdbench has no \
+                          `sweep` command to check it"
+                    .into(),
+                defaulted: false,
+            })
+        }
+    }
+}
+
+/// One line describing a valid scenario.
+fn summary(s: &config::Scenario) -> String {
+    let names: Vec<&str> = s.estimators.iter().map(|e| e.name()).collect();
+    let g = &s.sim.gnss;
+    let mut extras = Vec::new();
+    if g.gauss_markov.is_some() {
+        extras.push("Gauss–Markov".to_string());
+    }
+    if !g.outages.is_empty() {
+        extras.push(format!("{} outage(s)", g.outages.len()));
+    }
+    if g.outliers.is_some() {
+        extras.push("outliers".to_string());
+    }
+    if s.sim.imu.bias.is_some() {
+        extras.push("IMU bias".to_string());
+    }
+    format!(
+        "scenario \"{}\", {} s, {} forcing segment(s), GNSS {} Hz σ {} m, IMU {} Hz{}; estimators {}",
+        s.name,
+        s.sim.sim.duration_s,
+        s.sim.forcing.len(),
+        g.rate_hz,
+        g.sigma_m,
+        s.sim.imu.rate_hz,
+        if extras.is_empty() {
+            String::new()
+        } else {
+            format!(" (+ {})", extras.join(", "))
+        },
+        names.join(", ")
+    )
+}

@@ -1,0 +1,697 @@
+//! `vdbench reproduce`: every thesis figure of SPEC §8 from the bundled
+//! scenarios, with one command.
+//!
+//! [`FIGURES`] is the table: thesis figure number, file stem, scenario file,
+//! the `--set`-style overrides that make the thesis's variant (GNSS 2/4/8 Hz,
+//! n = 4/8/16, β = 1.35, the binary GNSS profile, the unmitigated and the
+//! synchronised staircase) and the figure kind. Every variant is the loaded
+//! scenario file edited through the config API
+//! ([`config::load_scenario_with_overrides`]), so it is validated exactly as
+//! a user's `vdbench run --set …` would be. Figures land in
+//! `<out>/figures/<stem>.png` and `.svg`, one progress line per figure.
+//!
+//! **Decision (β for the circle):** the thesis says it keeps β = 1.35 "in the
+//! simulations going forward" after Fig 24, so Figs 25–30 use β = 1.35 too;
+//! the caption of every figure states its β.
+//!
+//! `reproduce` has a second step: the sweep tables, sweep plots and
+//! CLAIMS.md, which the sweep crate provides. It is passed in as a
+//! [`SweepStep`] to [`run_with`]; [`run`] (what `main.rs` calls today) runs
+//! the figures only and says so.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use vdbench_estimator::cascade::CascadeParams;
+use vdbench_plot::FigureFiles;
+use vdbench_sweep::pipeline::{run_once_with_traces, PipelineError, RunTraces};
+
+use crate::config::{self, ConfigError, Scenario, SourceDoc};
+use crate::figures::{self, FigureError, RunView};
+use crate::UsageError;
+
+/// What a figure draws.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FigureKind {
+    /// [`figures::map_view`].
+    Map,
+    /// [`figures::body_states`].
+    Body,
+    /// [`figures::hybrid_states`].
+    Hybrid,
+    /// [`figures::gain_profile`] of the scenario's cascade GNSS profile.
+    Gain,
+    /// [`figures::staircase`] over `[t_start_s, t_end_s]`.
+    Staircase {
+        /// Window start \[s\].
+        t_start_s: f64,
+        /// Window end \[s\].
+        t_end_s: f64,
+    },
+}
+
+/// One thesis figure: where it comes from and what it is called.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FigureSpec {
+    /// The thesis figure number.
+    pub number: u32,
+    /// File stem in `<out>/figures/` (`.png` and `.svg` are appended).
+    pub stem: &'static str,
+    /// Scenario file name in the scenarios directory.
+    pub scenario_file: &'static str,
+    /// `KEY=VALUE` overrides applied to the loaded file (as `--set`).
+    pub overrides: &'static [&'static str],
+    /// What is drawn.
+    pub kind: FigureKind,
+    /// What the figure shows, for its caption.
+    pub shows: &'static str,
+}
+
+const STRAIGHT: &str = "straight.toml";
+const FBF: &str = "forward_backward_forward.toml";
+const CIRCLE: &str = "circle.toml";
+const BETA: &str = "estimators.cascade.beta=1.35";
+/// The staircase window: steady surge (2 m/s after ~10 s), ten fixes.
+const STAIRS: (f64, f64) = (20.0, 30.0);
+
+/// Every thesis figure `reproduce` draws (SPEC §8), in thesis order.
+pub const FIGURES: &[FigureSpec] = &[
+    FigureSpec {
+        number: 7,
+        stem: "fig07_straight_staircase_unmitigated",
+        scenario_file: STRAIGHT,
+        overrides: &["estimators.cascade.gnss_gain.kind=\"none\""],
+        kind: FigureKind::Staircase {
+            t_start_s: STAIRS.0,
+            t_end_s: STAIRS.1,
+        },
+        shows: "unmitigated 1 Hz GNSS reused every iteration (staircase)",
+    },
+    FigureSpec {
+        number: 8,
+        stem: "fig08_straight_staircase_synchronised",
+        scenario_file: STRAIGHT,
+        overrides: &[
+            "estimators.cascade.gnss_gain.kind=\"none\"",
+            "estimators.cascade.rate=\"gnss\"",
+        ],
+        kind: FigureKind::Staircase {
+            t_start_s: STAIRS.0,
+            t_end_s: STAIRS.1,
+        },
+        shows: "update synchronisation: the filter iterates only on fixes",
+    },
+    FigureSpec {
+        number: 9,
+        stem: "fig09_gain_profile",
+        scenario_file: STRAIGHT,
+        overrides: &[],
+        kind: FigureKind::Gain,
+        shows: "sliding adaptive covariance gain G(Δt), one 1 s GNSS interval",
+    },
+    FigureSpec {
+        number: 11,
+        stem: "fig11_straight_map",
+        scenario_file: STRAIGHT,
+        overrides: &[],
+        kind: FigureKind::Map,
+        shows: "map frame top-down view",
+    },
+    FigureSpec {
+        number: 12,
+        stem: "fig12_straight_body",
+        scenario_file: STRAIGHT,
+        overrides: &[],
+        kind: FigureKind::Body,
+        shows: "body-frame states",
+    },
+    FigureSpec {
+        number: 13,
+        stem: "fig13_straight_hybrid",
+        scenario_file: STRAIGHT,
+        overrides: &[],
+        kind: FigureKind::Hybrid,
+        shows: "hybrid-frame states",
+    },
+    FigureSpec {
+        number: 14,
+        stem: "fig14_straight_body_gnss2hz",
+        scenario_file: STRAIGHT,
+        overrides: &["gnss.rate_hz=2"],
+        kind: FigureKind::Body,
+        shows: "body-frame states, GNSS at 2 Hz",
+    },
+    FigureSpec {
+        number: 15,
+        stem: "fig15_straight_body_gnss4hz",
+        scenario_file: STRAIGHT,
+        overrides: &["gnss.rate_hz=4"],
+        kind: FigureKind::Body,
+        shows: "body-frame states, GNSS at 4 Hz",
+    },
+    FigureSpec {
+        number: 16,
+        stem: "fig16_straight_body_gnss8hz",
+        scenario_file: STRAIGHT,
+        overrides: &["gnss.rate_hz=8"],
+        kind: FigureKind::Body,
+        shows: "body-frame states, GNSS at 8 Hz",
+    },
+    FigureSpec {
+        number: 17,
+        stem: "fig17_straight_body_n4",
+        scenario_file: STRAIGHT,
+        overrides: &["estimators.cascade.n=4"],
+        kind: FigureKind::Body,
+        shows: "body-frame states, n = 4",
+    },
+    FigureSpec {
+        number: 18,
+        stem: "fig18_straight_body_n8",
+        scenario_file: STRAIGHT,
+        overrides: &["estimators.cascade.n=8"],
+        kind: FigureKind::Body,
+        shows: "body-frame states, n = 8",
+    },
+    FigureSpec {
+        number: 19,
+        stem: "fig19_straight_body_n16",
+        scenario_file: STRAIGHT,
+        overrides: &["estimators.cascade.n=16"],
+        kind: FigureKind::Body,
+        shows: "body-frame states, n = 16",
+    },
+    FigureSpec {
+        number: 20,
+        stem: "fig20_fbf_map",
+        scenario_file: FBF,
+        overrides: &[],
+        kind: FigureKind::Map,
+        shows: "map frame top-down view",
+    },
+    FigureSpec {
+        number: 21,
+        stem: "fig21_fbf_body",
+        scenario_file: FBF,
+        overrides: &[],
+        kind: FigureKind::Body,
+        shows: "body-frame states",
+    },
+    FigureSpec {
+        number: 22,
+        stem: "fig22_fbf_hybrid",
+        scenario_file: FBF,
+        overrides: &[],
+        kind: FigureKind::Hybrid,
+        shows: "hybrid-frame states",
+    },
+    FigureSpec {
+        number: 23,
+        stem: "fig23_fbf_body_beta135",
+        scenario_file: FBF,
+        overrides: &[BETA],
+        kind: FigureKind::Body,
+        shows: "body-frame states, open-loop velocity bias β = 1.35",
+    },
+    FigureSpec {
+        number: 24,
+        stem: "fig24_straight_body_beta135",
+        scenario_file: STRAIGHT,
+        overrides: &[BETA],
+        kind: FigureKind::Body,
+        shows: "body-frame states, open-loop velocity bias β = 1.35",
+    },
+    FigureSpec {
+        number: 25,
+        stem: "fig25_circle_map",
+        scenario_file: CIRCLE,
+        overrides: &[BETA],
+        kind: FigureKind::Map,
+        shows: "map frame top-down view",
+    },
+    FigureSpec {
+        number: 26,
+        stem: "fig26_circle_body",
+        scenario_file: CIRCLE,
+        overrides: &[BETA],
+        kind: FigureKind::Body,
+        shows: "body-frame states",
+    },
+    FigureSpec {
+        number: 27,
+        stem: "fig27_circle_hybrid",
+        scenario_file: CIRCLE,
+        overrides: &[BETA],
+        kind: FigureKind::Hybrid,
+        shows: "hybrid-frame states",
+    },
+    FigureSpec {
+        number: 28,
+        stem: "fig28_circle_binary_map",
+        scenario_file: CIRCLE,
+        overrides: &[BETA, "estimators.cascade.gnss_gain.kind=\"binary\""],
+        kind: FigureKind::Map,
+        shows: "map frame top-down view, binary GNSS covariance profile",
+    },
+    FigureSpec {
+        number: 29,
+        stem: "fig29_circle_binary_body",
+        scenario_file: CIRCLE,
+        overrides: &[BETA, "estimators.cascade.gnss_gain.kind=\"binary\""],
+        kind: FigureKind::Body,
+        shows: "body-frame states, binary GNSS covariance profile",
+    },
+    FigureSpec {
+        number: 30,
+        stem: "fig30_circle_binary_hybrid",
+        scenario_file: CIRCLE,
+        overrides: &[BETA, "estimators.cascade.gnss_gain.kind=\"binary\""],
+        kind: FigureKind::Hybrid,
+        shows: "hybrid-frame states, binary GNSS covariance profile",
+    },
+];
+
+/// The estimators a figure run needs: the cascade and its comparison
+/// (skipping the others keeps `reproduce` fast).
+const RUN_ESTIMATORS: &str = "estimators.run=[\"cascade\", \"ins-ekf\"]";
+
+/// Where `reproduce` reads from and what it draws.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReproduceOptions {
+    /// Directory with the bundled scenario files (default `scenarios`).
+    pub scenarios_dir: PathBuf,
+    /// Seed of every run (default 1).
+    pub seed: u64,
+    /// Only these thesis figure numbers (`None`: all of [`FIGURES`]).
+    pub only: Option<Vec<u32>>,
+}
+
+impl Default for ReproduceOptions {
+    fn default() -> Self {
+        Self {
+            scenarios_dir: PathBuf::from("scenarios"),
+            seed: 1,
+            only: None,
+        }
+    }
+}
+
+/// Why a figure could not be reproduced. Each variant names the figure.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReproduceError {
+    /// `only` asked for a figure number that is not in [`FIGURES`].
+    #[error("no reproducible thesis figure {number}; available: {available}")]
+    UnknownFigure {
+        /// The number asked for.
+        number: u32,
+        /// The numbers in [`FIGURES`], comma separated.
+        available: String,
+    },
+    /// The scenario file (with the figure's overrides) did not load.
+    #[error("fig {number} ({stem})")]
+    Config {
+        /// Thesis figure number.
+        number: u32,
+        /// File stem.
+        stem: &'static str,
+        /// The loader's error (file, line, column, key).
+        #[source]
+        source: ConfigError,
+    },
+    /// Simulating or running the estimators failed.
+    #[error("fig {number} ({stem}): running scenario {scenario}")]
+    Run {
+        /// Thesis figure number.
+        number: u32,
+        /// File stem.
+        stem: &'static str,
+        /// Scenario name.
+        scenario: String,
+        /// The pipeline's error.
+        #[source]
+        source: PipelineError,
+    },
+    /// Drawing the figure failed.
+    #[error("fig {number} ({stem}): drawing")]
+    Figure {
+        /// Thesis figure number.
+        number: u32,
+        /// File stem.
+        stem: &'static str,
+        /// The figure module's error.
+        #[source]
+        source: FigureError,
+    },
+    /// The output directory could not be created.
+    #[error("creating {path:?}")]
+    Io {
+        /// The directory.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// The specs `only` selects, in table order; an unknown number is an error.
+pub fn select(only: Option<&[u32]>) -> Result<Vec<&'static FigureSpec>, ReproduceError> {
+    let Some(only) = only else {
+        return Ok(FIGURES.iter().collect());
+    };
+    if let Some(&number) = only
+        .iter()
+        .find(|n| !FIGURES.iter().any(|f| f.number == **n))
+    {
+        let available: Vec<String> = FIGURES.iter().map(|f| f.number.to_string()).collect();
+        return Err(ReproduceError::UnknownFigure {
+            number,
+            available: available.join(", "),
+        });
+    }
+    Ok(FIGURES
+        .iter()
+        .filter(|f| only.contains(&f.number))
+        .collect())
+}
+
+/// The run a figure comes from (figures with equal keys share one run).
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct RunKey {
+    scenario_file: &'static str,
+    overrides: &'static [&'static str],
+}
+
+/// A loaded scenario and, except for the gain figure, its run.
+struct Loaded {
+    key: RunKey,
+    scenario: Scenario,
+    traces: Option<RunTraces>,
+}
+
+fn load(
+    spec: &'static FigureSpec,
+    opts: &ReproduceOptions,
+) -> Result<Scenario, ReproduceError> {
+    let cfg_err = |source| ReproduceError::Config {
+        number: spec.number,
+        stem: spec.stem,
+        source,
+    };
+    let src =
+        SourceDoc::read(&opts.scenarios_dir.join(spec.scenario_file)).map_err(cfg_err)?;
+    let mut assignments: Vec<String> = spec.overrides.iter().map(|s| s.to_string()).collect();
+    assignments.push(RUN_ESTIMATORS.to_string());
+    config::load_scenario_with_overrides(&src, &assignments).map_err(cfg_err)
+}
+
+/// Regenerates the thesis figures of SPEC §8 ([`FIGURES`], or those in
+/// `opts.only`) into `<out>/figures/` as PNG + SVG, calling `progress` with
+/// one line per figure. Returns the files written, in table order.
+///
+/// Deterministic: the same seed and scenario files give the same figures.
+pub fn reproduce(
+    out: &Path,
+    opts: &ReproduceOptions,
+    progress: &mut dyn FnMut(&str),
+) -> Result<Vec<FigureFiles>, ReproduceError> {
+    let specs = select(opts.only.as_deref())?;
+    let dir = out.join("figures");
+    std::fs::create_dir_all(&dir).map_err(|source| ReproduceError::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    let mut written = Vec::with_capacity(specs.len());
+    let mut current: Option<Loaded> = None;
+    for (i, spec) in specs.iter().enumerate() {
+        let started = Instant::now();
+        let key = RunKey {
+            scenario_file: spec.scenario_file,
+            overrides: spec.overrides,
+        };
+        let needs_run = spec.kind != FigureKind::Gain;
+        let reuse = current
+            .as_ref()
+            .is_some_and(|c| c.key == key && (c.traces.is_some() || !needs_run));
+        if !reuse {
+            let scenario = load(spec, opts)?;
+            let traces = if needs_run {
+                Some(
+                    run_once_with_traces(&scenario.run_spec(), opts.seed).map_err(|source| {
+                        ReproduceError::Run {
+                            number: spec.number,
+                            stem: spec.stem,
+                            scenario: scenario.name.clone(),
+                            source,
+                        }
+                    })?,
+                )
+            } else {
+                None
+            };
+            current = Some(Loaded {
+                key,
+                scenario,
+                traces,
+            });
+        }
+        let loaded = current.as_ref().expect("loaded above");
+        let files = draw(spec, loaded, &dir.join(spec.stem), opts.seed).map_err(|source| {
+            ReproduceError::Figure {
+                number: spec.number,
+                stem: spec.stem,
+                source,
+            }
+        })?;
+        progress(&format!(
+            "[{:>2}/{}] fig {:>2}: {} (.png, .svg) — {}, seed {} ({:.1} s)",
+            i + 1,
+            specs.len(),
+            spec.number,
+            files.png.with_extension("").display(),
+            loaded.scenario.name,
+            opts.seed,
+            started.elapsed().as_secs_f64()
+        ));
+        written.push(files);
+    }
+    Ok(written)
+}
+
+/// Draws one figure from its loaded scenario and run.
+fn draw(
+    spec: &FigureSpec,
+    loaded: &Loaded,
+    base: &Path,
+    seed: u64,
+) -> Result<FigureFiles, FigureError> {
+    let sc = &loaded.scenario;
+    let cascade: &CascadeParams = &sc.estimator_params.cascade;
+    let what = format!("Fig {}: {}", spec.number, spec.shows);
+    let caption = figures::caption(&what, &sc.name, cascade, &sc.noise, seed);
+    let Some(traces) = &loaded.traces else {
+        return figures::gain_profile(
+            base,
+            &caption,
+            &cascade.gnss_gain,
+            1.0 / sc.noise.gnss_rate_hz,
+            sc.noise.imu_rate_hz,
+        );
+    };
+    let view = RunView {
+        truth: &traces.sim.truth,
+        gnss: &traces.sim.gnss,
+        imu: &traces.sim.imu,
+        estimates: &traces.estimates,
+        caption: &caption,
+    };
+    match spec.kind {
+        FigureKind::Map => figures::map_view(base, &view),
+        FigureKind::Body => figures::body_states(base, &view),
+        FigureKind::Hybrid => figures::hybrid_states(base, &view),
+        FigureKind::Staircase {
+            t_start_s,
+            t_end_s,
+        } => figures::staircase(base, &view, (t_start_s, t_end_s)),
+        FigureKind::Gain => figures::gain_profile(
+            base,
+            &caption,
+            &cascade.gnss_gain,
+            1.0 / sc.noise.gnss_rate_hz,
+            sc.noise.imu_rate_hz,
+        ),
+    }
+}
+
+/// The second step of `reproduce`: sweep tables, sweep plots and CLAIMS.md
+/// (provided by the sweep crate's owner). It gets the output root (`--out`)
+/// and a progress sink (one line per item, printed on stderr).
+pub type SweepStep<'a> = &'a dyn Fn(&Path, &mut dyn FnMut(&str)) -> anyhow::Result<()>;
+
+/// Arguments of `vdbench reproduce`.
+#[derive(Debug, Clone, clap::Args)]
+#[command(after_help = "\
+Writes <out>/figures/figNN_<name>.png and .svg for thesis figures 7, 8, 9 and
+11–30 (SPEC §8), each captioned with its scenario, estimator settings and seed.
+results/README.md says what each figure shows.
+
+Examples:
+  vdbench reproduce
+  vdbench reproduce --out /tmp/r --only 12,14,15,16 --seed 7")]
+pub struct ReproduceArgs {
+    /// Output root; figures go to <OUT>/figures/.
+    #[arg(long, default_value = "results", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Seed of every run.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub seed: u64,
+    /// Directory with the bundled scenario files.
+    #[arg(long, default_value = "scenarios", value_name = "DIR")]
+    pub scenarios: PathBuf,
+    /// Comma-separated thesis figure numbers to draw (e.g. 11,12,13); the
+    /// sweep step is skipped when given [default: every figure].
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub only: Option<Vec<u32>>,
+}
+
+/// Runs the command: the figures; the sweep step is not wired (see
+/// [`run_with`]).
+pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
+    run_with(args, None)
+}
+
+/// Runs the figures, then `sweeps` (unless `--only` selects figures).
+pub fn run_with(args: &ReproduceArgs, sweeps: Option<SweepStep>) -> anyhow::Result<()> {
+    if let Err(e) = select(args.only.as_deref()) {
+        return Err(UsageError(format!("--only: {e}")).into());
+    }
+    let opts = ReproduceOptions {
+        scenarios_dir: args.scenarios.clone(),
+        seed: args.seed,
+        only: args.only.clone(),
+    };
+    let mut progress = |line: &str| eprintln!("{line}");
+    let files = reproduce(&args.out, &opts, &mut progress)?;
+    println!(
+        "wrote {} figures ({} files) to {}",
+        files.len(),
+        2 * files.len(),
+        args.out.join("figures").display()
+    );
+    match (sweeps, &args.only) {
+        (_, Some(_)) => {}
+        (Some(step), None) => step(&args.out, &mut progress)?,
+        (None, None) => eprintln!(
+            "note: the sweep tables, sweep plots and CLAIMS.md are not part of this build's \
+             `reproduce`; only the figures were written"
+        ),
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_covers_spec_section_8_once_each() {
+        let numbers: Vec<u32> = FIGURES.iter().map(|f| f.number).collect();
+        let want: Vec<u32> = [7, 8, 9].into_iter().chain(11..=30).collect();
+        assert_eq!(numbers, want);
+        for f in FIGURES {
+            assert!(
+                f.stem.starts_with(&format!("fig{:02}_", f.number)),
+                "{}",
+                f.stem
+            );
+            assert!(
+                f.stem
+                    .chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_'),
+                "{}",
+                f.stem
+            );
+        }
+        let mut stems: Vec<&str> = FIGURES.iter().map(|f| f.stem).collect();
+        stems.sort_unstable();
+        stems.dedup();
+        assert_eq!(stems.len(), FIGURES.len());
+    }
+
+    #[test]
+    fn only_selects_in_table_order_and_rejects_unknown_numbers() {
+        let s = select(Some(&[13, 11])).expect("known");
+        assert_eq!(s.iter().map(|f| f.number).collect::<Vec<_>>(), [11, 13]);
+        match select(Some(&[11, 10])) {
+            Err(ReproduceError::UnknownFigure { number, available }) => {
+                assert_eq!(number, 10);
+                assert!(available.starts_with("7, 8, 9, 11,"), "{available}");
+            }
+            other => panic!("expected UnknownFigure, got {other:?}"),
+        }
+        assert_eq!(select(None).expect("all").len(), 23);
+    }
+
+    /// Every variant loads through the real config API from the bundled
+    /// files and carries the setting its figure is about.
+    #[test]
+    fn every_variant_loads_with_its_setting() {
+        use vdbench_estimator::cascade::IterationRate;
+        use vdbench_estimator::gain::ProfileKind;
+        let opts = ReproduceOptions {
+            scenarios_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios"),
+            ..Default::default()
+        };
+        for spec in FIGURES {
+            let sc = load(spec, &opts).unwrap_or_else(|e| panic!("{}: {e:#?}", spec.stem));
+            let names: Vec<&str> = sc.estimators.iter().map(|e| e.name()).collect();
+            assert_eq!(names, ["cascade", "ins-ekf"], "{}", spec.stem);
+            let c = &sc.estimator_params.cascade;
+            let expect_beta = if spec.number >= 23 { 1.35 } else { 1.0 };
+            assert_eq!(c.beta, expect_beta, "{}", spec.stem);
+            let expect_n = match spec.number {
+                17 => 4,
+                18 => 8,
+                19 => 16,
+                _ => 2,
+            };
+            assert_eq!(c.n, expect_n, "{}", spec.stem);
+            let expect_rate = match spec.number {
+                14 => 2.0,
+                15 => 4.0,
+                16 => 8.0,
+                _ => 1.0,
+            };
+            assert_eq!(sc.sim.gnss.rate_hz, expect_rate, "{}", spec.stem);
+            assert_eq!(sc.noise.gnss_rate_hz, expect_rate, "{}", spec.stem);
+            let expect_kind = match spec.number {
+                7 | 8 => ProfileKind::None,
+                28..=30 => ProfileKind::Binary,
+                _ => ProfileKind::Sliding,
+            };
+            assert_eq!(c.gnss_gain.kind, expect_kind, "{}", spec.stem);
+            let expect_iter = if spec.number == 8 {
+                IterationRate::Gnss
+            } else {
+                IterationRate::Imu
+            };
+            assert_eq!(c.rate, expect_iter, "{}", spec.stem);
+        }
+    }
+
+    #[test]
+    fn a_missing_scenario_directory_is_a_config_error_naming_the_figure() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let opts = ReproduceOptions {
+            scenarios_dir: dir.path().join("nowhere"),
+            only: Some(vec![12]),
+            ..Default::default()
+        };
+        let err = reproduce(dir.path(), &opts, &mut |_| {}).unwrap_err();
+        assert!(
+            matches!(err, ReproduceError::Config { number: 12, .. }),
+            "{err:?}"
+        );
+        assert!(err.to_string().contains("fig12_straight_body"), "{err}");
+    }
+}

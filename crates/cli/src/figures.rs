@@ -1,0 +1,1046 @@
+//! Thesis-style figures assembled from one run's traces (SPEC §8).
+//!
+//! The plot crate draws labelled series and knows nothing of estimators;
+//! this module decides *what* each thesis figure shows and turns the
+//! simulator's truth, the sensor streams and the estimates into series:
+//!
+//! * [`map_view`] — top-down map (Figs 11, 20, 25, 28): truth black dashed,
+//!   GNSS red markers, the cascade green, `ins-ekf` blue; equal axes;
+//! * [`body_states`] — the body filter's 3×3 grid (Figs 12, 14–19, 21,
+//!   23, 24, 26, 29): rows x, y, ψ; columns position, velocity,
+//!   acceleration;
+//! * [`hybrid_states`] — the hybrid filter's 3×2 grid (Figs 13, 22, 27,
+//!   30): rows x_m, y_m, ψ; columns position, velocity;
+//! * [`gain_profile`] — the sliding covariance gain G(Δt) over one GNSS
+//!   interval (Fig 9);
+//! * [`staircase`] — position and velocity over a few seconds, to show the
+//!   staircase of an unmitigated held 1 Hz fix (Fig 7) or its absence under
+//!   update synchronisation (Fig 8).
+//!
+//! What "truth" means where the estimate lives in a frame the simulator
+//! does not have:
+//!
+//! * **Body-frame position x_r, y_r** ([`truth_body_positions`]): the
+//!   cascade's discrete-time body frame (SPEC §3.2) re-anchors at every fix:
+//!   b_i = b_{i−1} + R(ψ_ref)ᵀ(p_i − p_{i−1}). Its truth is the same
+//!   recursion on noise-free data — the true map positions at the fix times
+//!   rotated by the *true* heading at the previous fix — and, between two
+//!   fixes, b(t) = b_{i−1} + R(ψ_{i−1})ᵀ(p(t) − p_{i−1}). It equals what
+//!   the cascade's b_i would be with perfect GNSS and a perfect AHRS, so the
+//!   plotted measurement minus truth is the sensor noise alone.
+//! * **Yaw acceleration α**: the simulator does not output ṙ; its truth is
+//!   the central difference of the true yaw rate ([`truth_yaw_accel`]).
+//! * **Accelerations a_x, a_y**: the true body specific force (what a
+//!   perfect accelerometer reads), which is what the body filter's
+//!   acceleration states estimate (SPEC §2, §3.6).
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use vdbench_estimator::cascade::{CascadeParams, IterationRate};
+use vdbench_estimator::gain::{GainProfile, ProfileKind};
+use vdbench_estimator::SensorNoise;
+use vdbench_plot::{
+    break_at_jumps, grid_figure, line_figure, map_figure, FigureFiles, Panel, PlotError, Series,
+    SeriesStyle, GRID_SIZE_PX, LINE_SIZE_PX, MAP_SIZE_PX,
+};
+use vdbench_types::{body_from_map, Estimate, GnssFix, ImuSample, TruthSample};
+
+/// The estimator drawn as the estimate under test (green line).
+pub const PRIMARY_ESTIMATOR: &str = "cascade";
+/// The estimator drawn for comparison (blue line) where it is present.
+pub const SECONDARY_ESTIMATOR: &str = "ins-ekf";
+
+/// Size of a [`body_states`] figure (3×3 panels).
+pub const BODY_SIZE_PX: (u32, u32) = GRID_SIZE_PX;
+/// Size of a [`hybrid_states`] figure (3×2 panels).
+pub const HYBRID_SIZE_PX: (u32, u32) = (1300, 1100);
+/// Size of a [`map_view`] figure.
+pub const MAP_VIEW_SIZE_PX: (u32, u32) = MAP_SIZE_PX;
+/// Size of a [`gain_profile`] figure.
+pub const GAIN_SIZE_PX: (u32, u32) = LINE_SIZE_PX;
+/// Size of a [`staircase`] figure (1×2 panels).
+pub const STAIRCASE_SIZE_PX: (u32, u32) = (1500, 650);
+
+/// Step of the fine-grained G(Δt) curve of [`gain_profile`] \[s\]; the
+/// ramps' half lives are 15 ms and 10 ms at 1 Hz, so 1 ms resolves them.
+pub const GAIN_FINE_STEP_S: f64 = 0.001;
+
+/// Heading lines are broken where consecutive values differ by more than
+/// this \[rad\] (a wrap at ±π, SPEC §1), instead of drawing a vertical line.
+const HEADING_WRAP_JUMP_RAD: f64 = PI;
+
+/// Times closer than this are the same sample time \[s\] (as the simulator's
+/// `truth_at`).
+const SAME_TIME_S: f64 = 1e-9;
+
+/// One run's traces, as the figure functions read them.
+#[derive(Debug, Clone, Copy)]
+pub struct RunView<'a> {
+    /// The true state at every sensor sample time, sorted by time.
+    pub truth: &'a [TruthSample],
+    /// The GNSS fixes the estimators saw.
+    pub gnss: &'a [GnssFix],
+    /// The IMU samples the estimators saw.
+    pub imu: &'a [ImuSample],
+    /// `(estimator name, its estimates)`; [`PRIMARY_ESTIMATOR`] must be
+    /// among them, [`SECONDARY_ESTIMATOR`] is drawn where present.
+    pub estimates: &'a [(String, Vec<Estimate>)],
+    /// Caption above the panels: scenario, estimator settings and seed
+    /// (see [`caption`]).
+    pub caption: &'a str,
+}
+
+/// Why a figure could not be assembled.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FigureError {
+    /// The figure needs an estimator the run did not include.
+    #[error("the figure needs estimator `{needed}`, but the run has only [{}]", available.join(", "))]
+    MissingEstimator {
+        /// The estimator name the figure needs.
+        needed: &'static str,
+        /// The estimators the run has.
+        available: Vec<String>,
+    },
+    /// The estimator produced no estimate at all (it never initialised:
+    /// e.g. no GNSS fix, or invalid parameters).
+    #[error("estimator `{estimator}` produced no estimates")]
+    NoEstimates {
+        /// The estimator name.
+        estimator: String,
+    },
+    /// A body-frame figure needs the cascade's diagnostics (body state,
+    /// pseudo-measurements), and these estimates have none.
+    #[error("estimator `{estimator}` has no cascade diagnostics for the body-frame figure")]
+    NoDiagnostics {
+        /// The estimator name.
+        estimator: String,
+    },
+    /// A [`gain_profile`] request with a period or rate that is not finite
+    /// and > 0.
+    #[error("gain figure: {field} = {value} must be finite and > 0")]
+    InvalidRate {
+        /// `"gnss_period_s"` or `"iteration_rate_hz"`.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
+    /// A [`staircase`] window that is not finite with start < end.
+    #[error("staircase window {t_start_s}..{t_end_s} s is not a finite interval with start < end")]
+    InvalidWindow {
+        /// Window start \[s\].
+        t_start_s: f64,
+        /// Window end \[s\].
+        t_end_s: f64,
+    },
+    /// The plot crate refused or failed to draw.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// The caption of a figure: what it shows, the scenario, the cascade's
+/// settings, the sensors and the seed, e.g.
+/// `"Fig 12 — straight: body-frame states | cascade n = 2, β = 1, GNSS gain
+/// sliding (G_max 10), IMU gain binary (G_max 10), 20 Hz iterations | GNSS
+/// 1 Hz σ 2.5 m, IMU 20 Hz | seed 1"`.
+pub fn caption(
+    what: &str,
+    scenario: &str,
+    cascade: &CascadeParams,
+    noise: &SensorNoise,
+    seed: u64,
+) -> String {
+    format!(
+        "{what} — {scenario} | {} | {} | seed {seed}",
+        cascade_settings(cascade, noise),
+        sensor_settings(noise)
+    )
+}
+
+/// The cascade settings a thesis figure varies: n, β, both gain profiles
+/// and the iteration rate.
+pub fn cascade_settings(p: &CascadeParams, noise: &SensorNoise) -> String {
+    let rate = match p.rate {
+        IterationRate::Imu => format!("{} Hz iterations", num(noise.imu_rate_hz)),
+        IterationRate::Gnss => "iterations synchronised to GNSS".to_string(),
+    };
+    format!(
+        "cascade n = {}, β = {}, GNSS gain {}, IMU gain {}, {rate}",
+        p.n,
+        num(p.beta),
+        profile_name(&p.gnss_gain),
+        profile_name(&p.imu_gain),
+    )
+}
+
+/// The sensors as the estimators assume them.
+pub fn sensor_settings(noise: &SensorNoise) -> String {
+    format!(
+        "GNSS {} Hz σ {} m, IMU {} Hz",
+        num(noise.gnss_rate_hz),
+        num(noise.gnss_sigma_m),
+        num(noise.imu_rate_hz)
+    )
+}
+
+fn profile_name(g: &GainProfile) -> String {
+    match g.kind {
+        ProfileKind::None => "none (G = 1)".to_string(),
+        ProfileKind::Binary => format!("binary (G_max {})", num(g.g_max)),
+        ProfileKind::Sliding => format!("sliding (G_max {})", num(g.g_max)),
+    }
+}
+
+/// A number without trailing zeros: 2, 1.35, 0.125, inf.
+fn num(v: f64) -> String {
+    if v.is_finite() {
+        let s = format!("{v:.6}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The estimates of `name`, if the run has them.
+fn find<'a>(run: &RunView<'a>, name: &str) -> Option<&'a [Estimate]> {
+    run.estimates
+        .iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, e)| e.as_slice())
+}
+
+/// The primary estimator's estimates, non-empty.
+fn primary<'a>(run: &RunView<'a>) -> Result<&'a [Estimate], FigureError> {
+    let est = find(run, PRIMARY_ESTIMATOR).ok_or_else(|| FigureError::MissingEstimator {
+        needed: PRIMARY_ESTIMATOR,
+        available: run.estimates.iter().map(|(n, _)| n.clone()).collect(),
+    })?;
+    if est.is_empty() {
+        return Err(FigureError::NoEstimates {
+            estimator: PRIMARY_ESTIMATOR.to_string(),
+        });
+    }
+    Ok(est)
+}
+
+/// The true body-frame position in the cascade's discrete-time body frame
+/// (SPEC §3.2; see the module docs), at every truth sample from the first
+/// fix on: `(t_s, [x_r, y_r])`.
+///
+/// Anchors are the truth samples at (or, for a fix time that is not a
+/// truth sample time, first after) each fix time; the first anchor is
+/// b = (0, 0), as the cascade's b_0.
+pub fn truth_body_positions(truth: &[TruthSample], gnss: &[GnssFix]) -> Vec<(f64, [f64; 2])> {
+    let mut fixes = gnss
+        .iter()
+        .map(|f| f.t_s)
+        .filter(|t| t.is_finite())
+        .peekable();
+    let Some(first_fix) = fixes.next() else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    // Anchor: (map position, true heading, body position) at the previous fix.
+    let mut anchor: Option<([f64; 2], f64, [f64; 2])> = None;
+    for s in truth {
+        if s.t_s < first_fix - SAME_TIME_S {
+            continue;
+        }
+        let p = [s.x_m, s.y_m];
+        let b = match anchor {
+            None => [0.0, 0.0],
+            Some((pa, psi_a, ba)) => {
+                let d = body_from_map(psi_a, [p[0] - pa[0], p[1] - pa[1]]);
+                [ba[0] + d[0], ba[1] + d[1]]
+            }
+        };
+        out.push((s.t_s, b));
+        // This sample is the anchor of the next interval when it is the
+        // first sample at or after a fix (several fixes before it: the
+        // latest counts, as the cascade uses only the latest fix).
+        let mut is_anchor = anchor.is_none();
+        while fixes.peek().is_some_and(|&t| t <= s.t_s + SAME_TIME_S) {
+            fixes.next();
+            is_anchor = true;
+        }
+        if is_anchor {
+            anchor = Some((p, s.psi_rad, b));
+        }
+    }
+    out
+}
+
+/// The true yaw acceleration α = ṙ as the central difference of the true
+/// yaw rate (one-sided at the ends): `(t_s, α)`. Fewer than two samples
+/// give nothing.
+pub fn truth_yaw_accel(truth: &[TruthSample]) -> Vec<(f64, f64)> {
+    let n = truth.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    (0..n)
+        .map(|k| {
+            let (a, b) = (truth[k.saturating_sub(1)], truth[(k + 1).min(n - 1)]);
+            (truth[k].t_s, (b.r_radps - a.r_radps) / (b.t_s - a.t_s))
+        })
+        .collect()
+}
+
+fn series(label: &str, style: SeriesStyle, points: Vec<(f64, f64)>) -> Series {
+    Series::new(label, points, style)
+}
+
+/// A heading line, broken at the ±π wraps.
+fn heading_line(label: &str, style: SeriesStyle, points: Vec<(f64, f64)>) -> Series {
+    Series::new(
+        label,
+        break_at_jumps(&points, HEADING_WRAP_JUMP_RAD),
+        style,
+    )
+}
+
+fn panel(title: &str, y_label: &str, series: Vec<Series>) -> Panel {
+    Panel {
+        title: title.to_string(),
+        x_label: "t (s)".to_string(),
+        y_label: y_label.to_string(),
+        series,
+    }
+}
+
+fn truth_pts(truth: &[TruthSample], f: impl Fn(&TruthSample) -> f64) -> Vec<(f64, f64)> {
+    truth.iter().map(|s| (s.t_s, f(s))).collect()
+}
+
+fn est_pts(est: &[Estimate], f: impl Fn(&Estimate) -> f64) -> Vec<(f64, f64)> {
+    est.iter().map(|e| (e.t_s, f(e))).collect()
+}
+
+fn imu_pts(imu: &[ImuSample], f: impl Fn(&ImuSample) -> f64) -> Vec<(f64, f64)> {
+    imu.iter().map(|s| (s.t_s, f(s))).collect()
+}
+
+/// Legend labels shared by every figure.
+const TRUTH: &str = "truth";
+const MEAS: &str = "measurement (panel title)";
+
+/// The top-down map view (Figs 11, 20, 25, 28): x east against y north with
+/// equal metres per pixel; truth black dashed, GNSS red markers, the cascade
+/// green, `ins-ekf` blue when the run has it. Size [`MAP_VIEW_SIZE_PX`].
+pub fn map_view(base: &Path, run: &RunView) -> Result<FigureFiles, FigureError> {
+    let est = primary(run)?;
+    let mut s = vec![
+        series(
+            TRUTH,
+            SeriesStyle::Truth,
+            run.truth.iter().map(|t| (t.x_m, t.y_m)).collect(),
+        ),
+        series(
+            "GNSS fix",
+            SeriesStyle::Measurement,
+            run.gnss.iter().map(|g| (g.x_m, g.y_m)).collect(),
+        ),
+        series(
+            PRIMARY_ESTIMATOR,
+            SeriesStyle::Estimate,
+            est.iter().map(|e| (e.x_m, e.y_m)).collect(),
+        ),
+    ];
+    if let Some(sec) = find(run, SECONDARY_ESTIMATOR) {
+        s.push(series(
+            SECONDARY_ESTIMATOR,
+            SeriesStyle::Secondary,
+            sec.iter().map(|e| (e.x_m, e.y_m)).collect(),
+        ));
+    }
+    let p = Panel {
+        title: "map frame, top-down".to_string(),
+        x_label: "x east (m)".to_string(),
+        y_label: "y north (m)".to_string(),
+        series: s,
+    };
+    Ok(map_figure(base, run.caption, &p, MAP_VIEW_SIZE_PX)?)
+}
+
+/// The body filter's states (Figs 12, 14–19, 21, 23, 24, 26, 29): a 3×3 grid,
+/// rows x, y, ψ; columns position, velocity, acceleration. Green: the body
+/// filter's state (`CascadeDiagnostics::body_state`); red markers: what it
+/// measured — b_i at each fresh fix, the velocity pseudo-measurement z_v at
+/// every iteration, the IMU heading, yaw rate and accelerations (α is not
+/// measured); black dashed: truth (module docs). Size [`BODY_SIZE_PX`].
+pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureError> {
+    let est = primary(run)?;
+    let diag: Vec<(f64, vdbench_types::CascadeDiagnostics)> = est
+        .iter()
+        .filter_map(|e| e.cascade.map(|d| (e.t_s, d)))
+        .collect();
+    if diag.is_empty() {
+        return Err(FigureError::NoDiagnostics {
+            estimator: PRIMARY_ESTIMATOR.to_string(),
+        });
+    }
+    let state = |i: usize| -> Vec<(f64, f64)> {
+        diag.iter().map(|(t, d)| (*t, d.body_state[i])).collect()
+    };
+    let b_meas = |axis: usize| -> Vec<(f64, f64)> {
+        est.iter()
+            .filter(|e| e.fresh_gnss)
+            .filter_map(|e| e.cascade.map(|d| (e.t_s, d.body_pos_m[axis])))
+            .collect()
+    };
+    let z_v = |axis: usize| -> Vec<(f64, f64)> {
+        diag.iter().map(|(t, d)| (*t, d.z_v_mps[axis])).collect()
+    };
+    let b_truth = truth_body_positions(run.truth, run.gnss);
+    let b_truth_axis =
+        |axis: usize| -> Vec<(f64, f64)> { b_truth.iter().map(|(t, b)| (*t, b[axis])).collect() };
+    let (truth, imu) = (run.truth, run.imu);
+    let est_s = |pts| series(PRIMARY_ESTIMATOR, SeriesStyle::Estimate, pts);
+    let meas_s = |pts| series(MEAS, SeriesStyle::Measurement, pts);
+    let truth_s = |pts| series(TRUTH, SeriesStyle::Truth, pts);
+
+    let panels = vec![
+        panel(
+            "x_r, body-frame position (meas. b_x)",
+            "x_r (m)",
+            vec![meas_s(b_meas(0)), est_s(state(0)), truth_s(b_truth_axis(0))],
+        ),
+        panel(
+            "u, surge velocity (meas. pseudo z_v)",
+            "u (m/s)",
+            vec![
+                meas_s(z_v(0)),
+                est_s(state(3)),
+                truth_s(truth_pts(truth, |s| s.u_mps)),
+            ],
+        ),
+        panel(
+            "a_x, surge acceleration (meas. IMU)",
+            "a_x (m/s²)",
+            vec![
+                meas_s(imu_pts(imu, |s| s.ax_mps2)),
+                est_s(state(6)),
+                truth_s(truth_pts(truth, |s| s.ax_mps2)),
+            ],
+        ),
+        panel(
+            "y_r, body-frame position (meas. b_y)",
+            "y_r (m)",
+            vec![meas_s(b_meas(1)), est_s(state(1)), truth_s(b_truth_axis(1))],
+        ),
+        panel(
+            "v, sway velocity (meas. pseudo z_v)",
+            "v (m/s)",
+            vec![
+                meas_s(z_v(1)),
+                est_s(state(4)),
+                truth_s(truth_pts(truth, |s| s.v_mps)),
+            ],
+        ),
+        panel(
+            "a_y, sway acceleration (meas. IMU)",
+            "a_y (m/s²)",
+            vec![
+                meas_s(imu_pts(imu, |s| s.ay_mps2)),
+                est_s(state(7)),
+                truth_s(truth_pts(truth, |s| s.ay_mps2)),
+            ],
+        ),
+        panel(
+            "ψ, heading (meas. IMU AHRS)",
+            "ψ (rad)",
+            vec![
+                meas_s(imu_pts(imu, |s| s.psi_rad)),
+                heading_line(PRIMARY_ESTIMATOR, SeriesStyle::Estimate, state(2)),
+                heading_line(TRUTH, SeriesStyle::Truth, truth_pts(truth, |s| s.psi_rad)),
+            ],
+        ),
+        panel(
+            "r, yaw rate (meas. IMU gyro)",
+            "r (rad/s)",
+            vec![
+                meas_s(imu_pts(imu, |s| s.r_radps)),
+                est_s(state(5)),
+                truth_s(truth_pts(truth, |s| s.r_radps)),
+            ],
+        ),
+        panel(
+            "α, yaw acceleration (not measured)",
+            "α (rad/s²)",
+            vec![est_s(state(8)), truth_s(truth_yaw_accel(truth))],
+        ),
+    ];
+    Ok(grid_figure(
+        base,
+        run.caption,
+        3,
+        3,
+        &panels,
+        BODY_SIZE_PX,
+    )?)
+}
+
+/// The hybrid filter's states (Figs 13, 22, 27, 30): a 3×2 grid, rows
+/// x_m, y_m, ψ; columns position (map x, map y, heading) and velocity
+/// (u, v, r). Green: the cascade's output (SPEC §3.9: map position from the
+/// hybrid filter, ψ and the twist from the body filter, which the hybrid
+/// filter takes as measurements); red markers: GNSS for map position, the
+/// pseudo-measurement z_v for u and v, the IMU for ψ and r; blue: `ins-ekf`
+/// where present. Size [`HYBRID_SIZE_PX`].
+pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureError> {
+    let est = primary(run)?;
+    let sec = find(run, SECONDARY_ESTIMATOR);
+    let (truth, imu) = (run.truth, run.imu);
+    let z_v = |axis: usize| -> Vec<(f64, f64)> {
+        est.iter()
+            .filter_map(|e| e.cascade.map(|d| (e.t_s, d.z_v_mps[axis])))
+            .collect()
+    };
+    // One panel: measurements, the cascade, ins-ekf (if any) and truth.
+    let make = |title: &str,
+                y_label: &str,
+                meas: Vec<(f64, f64)>,
+                f_est: fn(&Estimate) -> f64,
+                f_truth: fn(&TruthSample) -> f64,
+                heading: bool| {
+        let line: fn(&str, SeriesStyle, Vec<(f64, f64)>) -> Series =
+            if heading { heading_line } else { series };
+        let mut s = vec![series(MEAS, SeriesStyle::Measurement, meas)];
+        s.push(line(PRIMARY_ESTIMATOR, SeriesStyle::Estimate, est_pts(est, f_est)));
+        if let Some(sec) = sec {
+            s.push(line(
+                SECONDARY_ESTIMATOR,
+                SeriesStyle::Secondary,
+                est_pts(sec, f_est),
+            ));
+        }
+        s.push(line(TRUTH, SeriesStyle::Truth, truth_pts(truth, f_truth)));
+        panel(title, y_label, s)
+    };
+    let gnss = |f: fn(&GnssFix) -> f64| -> Vec<(f64, f64)> {
+        run.gnss.iter().map(|g| (g.t_s, f(g))).collect()
+    };
+    let panels = vec![
+        make(
+            "x_m, map east position (meas. GNSS)",
+            "x_m (m)",
+            gnss(|g| g.x_m),
+            |e| e.x_m,
+            |s| s.x_m,
+            false,
+        ),
+        make(
+            "u, surge velocity (meas. pseudo z_v)",
+            "u (m/s)",
+            z_v(0),
+            |e| e.u_mps,
+            |s| s.u_mps,
+            false,
+        ),
+        make(
+            "y_m, map north position (meas. GNSS)",
+            "y_m (m)",
+            gnss(|g| g.y_m),
+            |e| e.y_m,
+            |s| s.y_m,
+            false,
+        ),
+        make(
+            "v, sway velocity (meas. pseudo z_v)",
+            "v (m/s)",
+            z_v(1),
+            |e| e.v_mps,
+            |s| s.v_mps,
+            false,
+        ),
+        make(
+            "ψ, heading (meas. IMU AHRS)",
+            "ψ (rad)",
+            imu_pts(imu, |s| s.psi_rad),
+            |e| e.psi_rad,
+            |s| s.psi_rad,
+            true,
+        ),
+        make(
+            "r, yaw rate (meas. IMU gyro)",
+            "r (rad/s)",
+            imu_pts(imu, |s| s.r_radps),
+            |e| e.r_radps,
+            |s| s.r_radps,
+            false,
+        ),
+    ];
+    Ok(grid_figure(
+        base,
+        run.caption,
+        3,
+        2,
+        &panels,
+        HYBRID_SIZE_PX,
+    )?)
+}
+
+/// The covariance gain of one GNSS interval as the filter sees it (Fig 9):
+/// `(iterations, fine)`, where `iterations` are the ages Δt = k /
+/// `iteration_rate_hz` in [0, T) with their G (the fix is fresh at Δt = 0)
+/// and `fine` samples [0, T) every [`GAIN_FINE_STEP_S`] (T = `period_s`).
+pub fn gain_curve(
+    profile: &GainProfile,
+    period_s: f64,
+    iteration_rate_hz: f64,
+) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    let at = |age: f64| (age, profile.gain(age, period_s, age == 0.0));
+    // Integer counts, so that the ages are exact multiples (no float drift).
+    let n_iter = (period_s * iteration_rate_hz - 1e-9).ceil().max(0.0) as usize;
+    let iterations = (0..n_iter)
+        .map(|k| at(k as f64 / iteration_rate_hz))
+        .collect();
+    let n_fine = (period_s / GAIN_FINE_STEP_S - 1e-9).ceil().max(0.0) as usize;
+    let fine = (0..n_fine).map(|k| at(k as f64 * GAIN_FINE_STEP_S)).collect();
+    (iterations, fine)
+}
+
+/// Fig 9: the covariance gain G(Δt) of `profile` over one GNSS interval of
+/// `gnss_period_s`, as a fine curve (green) and at the filter's iterations
+/// of `iteration_rate_hz` (red markers), with the region boundaries
+/// t1 = c_smooth·T and t1 + t2 (grey dotted). Size [`GAIN_SIZE_PX`].
+pub fn gain_profile(
+    base: &Path,
+    caption: &str,
+    profile: &GainProfile,
+    gnss_period_s: f64,
+    iteration_rate_hz: f64,
+) -> Result<FigureFiles, FigureError> {
+    for (field, value) in [
+        ("gnss_period_s", gnss_period_s),
+        ("iteration_rate_hz", iteration_rate_hz),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(FigureError::InvalidRate { field, value });
+        }
+    }
+    let (iterations, fine) = gain_curve(profile, gnss_period_s, iteration_rate_hz);
+    let g_top = if profile.g_max.is_finite() {
+        profile.g_max
+    } else {
+        fine.iter()
+            .map(|p| p.1)
+            .filter(|g| g.is_finite())
+            .fold(1.0, f64::max)
+    };
+    let t1 = profile.c_smooth * gnss_period_s;
+    let t12 = t1 + profile.c_scale * gnss_period_s;
+    let mut s = vec![
+        series(
+            &format!("G at {} Hz iterations", num(iteration_rate_hz)),
+            SeriesStyle::Measurement,
+            iterations,
+        ),
+        series(
+            &format!("G(Δt), {} ms steps", num(GAIN_FINE_STEP_S * 1e3)),
+            SeriesStyle::Estimate,
+            fine,
+        ),
+    ];
+    if profile.kind == ProfileKind::Sliding && t12 > 0.0 {
+        // Vertical boundaries: two points each, separated by a NaN break.
+        let pts = vec![
+            (t1, 0.0),
+            (t1, g_top),
+            (f64::NAN, f64::NAN),
+            (t12, 0.0),
+            (t12, g_top),
+        ];
+        s.push(series(
+            &format!(
+                "region boundaries t1 = {} s, t1 + t2 = {} s",
+                num(t1),
+                num(t12)
+            ),
+            SeriesStyle::Reference,
+            pts,
+        ));
+    }
+    let p = Panel {
+        title: format!(
+            "{} covariance gain over one {} s GNSS interval",
+            match profile.kind {
+                ProfileKind::Sliding => "sliding",
+                ProfileKind::Binary => "binary",
+                ProfileKind::None => "no",
+            },
+            num(gnss_period_s)
+        ),
+        x_label: "Δt, time since the latest fix (s)".to_string(),
+        y_label: "covariance gain G (-)".to_string(),
+        series: s,
+    };
+    Ok(line_figure(base, caption, &p, GAIN_SIZE_PX)?)
+}
+
+/// Figs 7 and 8: the map x position and the surge velocity u over
+/// `window_s`, so that the staircase of a held fix reused at full weight
+/// (profile `none`, Fig 7) — or its absence when the filter iterates only
+/// on fixes (Fig 8) — is visible: truth, GNSS fixes (red markers), the
+/// cascade's output (green; under synchronisation one point per fix,
+/// joined by straight lines). Size [`STAIRCASE_SIZE_PX`].
+pub fn staircase(
+    base: &Path,
+    run: &RunView,
+    window_s: (f64, f64),
+) -> Result<FigureFiles, FigureError> {
+    let (t0, t1) = window_s;
+    if !(t0.is_finite() && t1.is_finite() && t0 < t1) {
+        return Err(FigureError::InvalidWindow {
+            t_start_s: t0,
+            t_end_s: t1,
+        });
+    }
+    let est = primary(run)?;
+    let inside = |t: f64| t >= t0 - SAME_TIME_S && t <= t1 + SAME_TIME_S;
+    let truth: Vec<TruthSample> = run.truth.iter().filter(|s| inside(s.t_s)).copied().collect();
+    let est: Vec<Estimate> = est.iter().filter(|e| inside(e.t_s)).copied().collect();
+    let gnss: Vec<(f64, f64)> = run
+        .gnss
+        .iter()
+        .filter(|g| inside(g.t_s))
+        .map(|g| (g.t_s, g.x_m))
+        .collect();
+    let z_v: Vec<(f64, f64)> = est
+        .iter()
+        .filter_map(|e| e.cascade.map(|d| (e.t_s, d.z_v_mps[0])))
+        .collect();
+    let panels = vec![
+        panel(
+            "x_m, map east position (meas. GNSS)",
+            "x_m (m)",
+            vec![
+                series(MEAS, SeriesStyle::Measurement, gnss),
+                series(
+                    PRIMARY_ESTIMATOR,
+                    SeriesStyle::Estimate,
+                    est_pts(&est, |e| e.x_m),
+                ),
+                series(TRUTH, SeriesStyle::Truth, truth_pts(&truth, |s| s.x_m)),
+            ],
+        ),
+        panel(
+            "u, surge velocity (meas. pseudo z_v)",
+            "u (m/s)",
+            vec![
+                series(MEAS, SeriesStyle::Measurement, z_v),
+                series(
+                    PRIMARY_ESTIMATOR,
+                    SeriesStyle::Estimate,
+                    est_pts(&est, |e| e.u_mps),
+                ),
+                series(TRUTH, SeriesStyle::Truth, truth_pts(&truth, |s| s.u_mps)),
+            ],
+        ),
+    ];
+    Ok(grid_figure(
+        base,
+        run.caption,
+        1,
+        2,
+        &panels,
+        STAIRCASE_SIZE_PX,
+    )?)
+}
+
+/// The three figures of one run, for `vdbench run --plot`: `<dir>/map`,
+/// `<dir>/body_states` and `<dir>/hybrid_states` (PNG + SVG each). Every
+/// one of them needs the cascade's estimates: a run without `cascade` is
+/// [`FigureError::MissingEstimator`] and draws nothing.
+pub fn run_figures(dir: &Path, run: &RunView) -> Result<Vec<FigureFiles>, FigureError> {
+    Ok(vec![
+        map_view(&dir.join("map"), run)?,
+        body_states(&dir.join("body_states"), run)?,
+        hybrid_states(&dir.join("hybrid_states"), run)?,
+    ])
+}
+
+/// Width and height of a PNG file from its IHDR chunk, or `None` if the
+/// bytes are not a PNG (used by the tests and by `reproduce`'s checks).
+pub fn png_size(bytes: &[u8]) -> Option<(u32, u32)> {
+    const SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
+    if bytes.len() < 24 || bytes[..8] != SIGNATURE || &bytes[12..16] != b"IHDR" {
+        return None;
+    }
+    let be = |i: usize| u32::from_be_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+    Some((be(16), be(20)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn truth_at(t_s: f64, x_m: f64, y_m: f64, psi_rad: f64) -> TruthSample {
+        TruthSample {
+            t_s,
+            x_m,
+            y_m,
+            psi_rad,
+            ..Default::default()
+        }
+    }
+
+    fn fix(t_s: f64) -> GnssFix {
+        GnssFix {
+            t_s,
+            x_m: f64::NAN,
+            y_m: f64::NAN,
+        }
+    }
+
+    /// Hand-computed: heading 90° (north) at the first fix, the vehicle
+    /// moves 1 m north then 1 m east. In the frame of the first fix north is
+    /// body forward (+x_r) and east is body right (−y_r).
+    #[test]
+    fn truth_body_position_rotates_by_the_heading_at_the_previous_fix() {
+        let h = PI / 2.0;
+        let truth = [
+            truth_at(0.0, 0.0, 0.0, h),
+            truth_at(0.5, 0.0, 0.5, h),
+            truth_at(1.0, 0.0, 1.0, 0.0), // second fix: now heading east
+            truth_at(1.5, 0.5, 1.0, 0.0),
+            truth_at(2.0, 1.0, 1.0, 0.0),
+        ];
+        let b = truth_body_positions(&truth, &[fix(0.0), fix(1.0), fix(2.0)]);
+        let want = [
+            [0.0, 0.0],
+            [0.5, 0.0],
+            [1.0, 0.0],
+            // From t = 1 s the anchor heading is 0: east is body forward.
+            [1.5, 0.0],
+            [2.0, 0.0],
+        ];
+        assert_eq!(b.len(), 5);
+        for ((t, got), (s, w)) in b.iter().zip(truth.iter().zip(want)) {
+            assert_eq!(*t, s.t_s);
+            assert_relative_eq!(got[0], w[0], epsilon = 1e-12);
+            assert_relative_eq!(got[1], w[1], epsilon = 1e-12);
+        }
+    }
+
+    /// Same path with the anchor heading held (no fix at 1 s): the east leg
+    /// is then measured in the north-facing frame, i.e. to the right.
+    #[test]
+    fn truth_body_position_keeps_the_anchor_between_fixes() {
+        let h = PI / 2.0;
+        let truth = [
+            truth_at(0.0, 0.0, 0.0, h),
+            truth_at(1.0, 0.0, 1.0, 0.0),
+            truth_at(2.0, 1.0, 1.0, 0.0),
+        ];
+        let b = truth_body_positions(&truth, &[fix(0.0), fix(2.0)]);
+        assert_relative_eq!(b[2].1[0], 1.0, epsilon = 1e-12);
+        assert_relative_eq!(b[2].1[1], -1.0, epsilon = 1e-12);
+    }
+
+    /// Truth before the first fix is skipped; a fix between truth samples
+    /// anchors at the next sample; no fix gives nothing.
+    #[test]
+    fn truth_body_position_starts_at_the_first_fix() {
+        let truth = [
+            truth_at(0.0, 5.0, 0.0, 0.0),
+            truth_at(1.0, 6.0, 0.0, 0.0),
+            truth_at(2.0, 8.0, 0.0, 0.0),
+        ];
+        let b = truth_body_positions(&truth, &[fix(0.7)]);
+        assert_eq!(b.len(), 2);
+        assert_eq!(b[0], (1.0, [0.0, 0.0]));
+        assert_relative_eq!(b[1].1[0], 2.0, epsilon = 1e-12);
+        assert!(truth_body_positions(&truth, &[]).is_empty());
+    }
+
+    #[test]
+    fn yaw_acceleration_is_the_central_difference() {
+        let mk = |t_s: f64, r_radps: f64| TruthSample {
+            t_s,
+            r_radps,
+            ..Default::default()
+        };
+        let a = truth_yaw_accel(&[mk(0.0, 0.0), mk(0.1, 0.1), mk(0.2, 0.4)]);
+        // Ends one-sided: 0.1/0.1 = 1 and 0.3/0.1 = 3; middle 0.4/0.2 = 2.
+        let want = [1.0, 2.0, 3.0];
+        for ((_, got), w) in a.iter().zip(want) {
+            assert_relative_eq!(*got, w, epsilon = 1e-12);
+        }
+        assert!(truth_yaw_accel(&[mk(0.0, 1.0)]).is_empty());
+    }
+
+    /// SPEC §3.1 worked values at 20 Hz: 10, 1, 1, 1, 1, 10, 10 for
+    /// Δt = 0 … 0.30 s, and the rejected region to the end of the interval.
+    #[test]
+    fn gain_curve_matches_the_worked_values() {
+        let (it, fine) = gain_curve(&GainProfile::sliding_default(), 1.0, 20.0);
+        assert_eq!(it.len(), 20);
+        let g: Vec<f64> = it.iter().map(|p| p.1).collect();
+        assert_eq!(&g[..7], &[10.0, 1.0, 1.0, 1.0, 1.0, 10.0, 10.0]);
+        assert!(g[7..].iter().all(|&v| v == 10.0));
+        assert_relative_eq!(it[19].0, 0.95, epsilon = 1e-15);
+        assert_eq!(fine.len(), 1000);
+        // Half life h1 = 0.1·0.15 s = 15 ms: G(15 ms) = 10/2 = 5.
+        assert_relative_eq!(fine[15].1, 5.0, epsilon = 1e-9);
+        // Scaling region: G(0.24 s) = 10·2^(−0.01/0.01) = 5.
+        assert_relative_eq!(fine[240].1, 5.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn captions_name_the_settings_and_seed() {
+        let p = CascadeParams {
+            beta: 1.35,
+            n: 4,
+            rate: IterationRate::Gnss,
+            gnss_gain: GainProfile::none(),
+            ..Default::default()
+        };
+        let c = caption("Fig 7", "straight", &p, &SensorNoise::default(), 7);
+        assert_eq!(
+            c,
+            "Fig 7 — straight | cascade n = 4, β = 1.35, GNSS gain none (G = 1), IMU gain \
+             binary (G_max 10), iterations synchronised to GNSS | GNSS 1 Hz σ 2.5 m, IMU 20 Hz \
+             | seed 7"
+        );
+        assert_eq!(num(0.125), "0.125");
+        assert_eq!(num(f64::INFINITY), "inf");
+    }
+
+    #[test]
+    fn png_size_reads_the_header() {
+        let mut b = vec![0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
+        b.extend_from_slice(&[0, 0, 0, 13]);
+        b.extend_from_slice(b"IHDR");
+        b.extend_from_slice(&1500u32.to_be_bytes());
+        b.extend_from_slice(&1100u32.to_be_bytes());
+        assert_eq!(png_size(&b), Some((1500, 1100)));
+        assert_eq!(png_size(&b[..20]), None);
+        assert_eq!(png_size(b"GIF89a and some more bytes.."), None);
+    }
+
+    /// A short real run (simulator + cascade + ins-ekf) drawn as every
+    /// figure kind: each writes a PNG of the documented size and an SVG.
+    #[test]
+    fn every_figure_kind_writes_png_and_svg_of_the_documented_size() {
+        use vdbench_estimator::driver::run_streams;
+        use vdbench_estimator::ins_ekf::InsEkfParams;
+        use vdbench_estimator::EstimatorConfig;
+        let scenario = vdbench_sim::SimScenario {
+            sim: vdbench_sim::SimSettings {
+                dt_s: 0.001,
+                duration_s: 8.0,
+            },
+            ..Default::default()
+        };
+        let sim = vdbench_sim::simulate(&scenario, 3).expect("valid scenario");
+        let noise = vdbench_sweep::pipeline::noise_of(&scenario);
+        let configs = [
+            EstimatorConfig::Cascade(CascadeParams::default()),
+            EstimatorConfig::InsEkf(InsEkfParams::default()),
+        ];
+        let estimates: Vec<(String, Vec<Estimate>)> = configs
+            .iter()
+            .map(|c| {
+                let mut e = c.build(&noise);
+                let mut out = Vec::new();
+                run_streams(e.as_mut(), &sim.gnss, &sim.imu, &mut |x| out.push(*x))
+                    .expect("sorted streams");
+                (c.name().to_string(), out)
+            })
+            .collect();
+        let cap = caption(
+            "test",
+            "straight (8 s)",
+            &CascadeParams::default(),
+            &noise,
+            3,
+        );
+        let run = RunView {
+            truth: &sim.truth,
+            gnss: &sim.gnss,
+            imu: &sim.imu,
+            estimates: &estimates,
+            caption: &cap,
+        };
+        let dir = tempfile::tempdir().expect("tempdir");
+        let d = dir.path();
+        let checks = [
+            (map_view(&d.join("map"), &run), MAP_VIEW_SIZE_PX),
+            (body_states(&d.join("body"), &run), BODY_SIZE_PX),
+            (hybrid_states(&d.join("hybrid"), &run), HYBRID_SIZE_PX),
+            (staircase(&d.join("stairs"), &run, (2.0, 6.0)), STAIRCASE_SIZE_PX),
+            (
+                gain_profile(
+                    &d.join("gain"),
+                    &cap,
+                    &GainProfile::sliding_default(),
+                    1.0,
+                    20.0,
+                ),
+                GAIN_SIZE_PX,
+            ),
+        ];
+        for (files, size) in checks {
+            let files = files.expect("figure drawn");
+            let png = std::fs::read(&files.png).expect("png written");
+            assert_eq!(png_size(&png), Some(size), "{:?}", files.png);
+            let svg = std::fs::read_to_string(&files.svg).expect("svg written");
+            assert!(svg.contains("<svg") && svg.len() > 1000, "{:?}", files.svg);
+        }
+        assert_eq!(
+            run_figures(&d.join("run"), &run).expect("drawn").len(),
+            3
+        );
+    }
+
+    #[test]
+    fn missing_inputs_are_typed_errors() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let only_ekf = vec![("ins-ekf".to_string(), vec![Estimate::nan(0.0)])];
+        let run = RunView {
+            truth: &[],
+            gnss: &[],
+            imu: &[],
+            estimates: &only_ekf,
+            caption: "",
+        };
+        match map_view(&dir.path().join("m"), &run) {
+            Err(FigureError::MissingEstimator { needed, available }) => {
+                assert_eq!(needed, "cascade");
+                assert_eq!(available, vec!["ins-ekf".to_string()]);
+            }
+            other => panic!("expected MissingEstimator, got {other:?}"),
+        }
+        let no_diag = vec![("cascade".to_string(), vec![Estimate::nan(0.0)])];
+        let run = RunView {
+            estimates: &no_diag,
+            ..run
+        };
+        assert!(matches!(
+            body_states(&dir.path().join("b"), &run),
+            Err(FigureError::NoDiagnostics { .. })
+        ));
+        let empty = vec![("cascade".to_string(), Vec::new())];
+        let run = RunView {
+            estimates: &empty,
+            ..run
+        };
+        assert!(matches!(
+            hybrid_states(&dir.path().join("h"), &run),
+            Err(FigureError::NoEstimates { .. })
+        ));
+        assert!(matches!(
+            staircase(&dir.path().join("s"), &run, (3.0, 3.0)),
+            Err(FigureError::InvalidWindow { .. })
+        ));
+        assert!(matches!(
+            gain_profile(&dir.path().join("g"), "", &GainProfile::sliding_default(), 0.0, 20.0),
+            Err(FigureError::InvalidRate { field: "gnss_period_s", .. })
+        ));
+        // Nothing was written for a refused figure.
+        assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 0);
+    }
+}

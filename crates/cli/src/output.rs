@@ -1,0 +1,290 @@
+//! The files `vdbench run` writes (SPEC §6): CSV with a header row, SI units
+//! and radians, TUM trajectories for `evo`, and `metrics.json`.
+//!
+//! Every function here builds the file's text in memory; the caller writes
+//! it with `vdbench_sweep::write_atomic`, so a file on disk is always
+//! complete. Numbers use Rust's shortest round-trip `Display` of `f64`:
+//! deterministic, platform-independent and bit-exact when read back.
+
+use std::fmt::Write as _;
+use vdbench_types::{Estimate, GnssFix, ImuSample, TruthSample};
+
+/// Header of `truth.csv`.
+pub const TRUTH_HEADER: &str = "t_s,x_m,y_m,psi_rad,u_mps,v_mps,r_radps,ax_mps2,ay_mps2";
+/// Header of `gnss.csv`.
+pub const GNSS_HEADER: &str = "t_s,x_m,y_m";
+/// Header of `imu.csv`.
+pub const IMU_HEADER: &str = "t_s,psi_rad,r_radps,ax_mps2,ay_mps2";
+/// Columns of `estimates/<name>.csv` every estimator has.
+pub const ESTIMATE_HEADER: &str = "t_s,x_m,y_m,psi_rad,u_mps,v_mps,r_radps,ax_mps2,ay_mps2,\
+var_x_m2,var_y_m2,var_psi_rad2,var_u_m2ps2,var_v_m2ps2,var_r_rad2ps2,fresh_gnss";
+/// Extra columns of `estimates/cascade.csv` (SPEC §3.3–§3.6): the velocity
+/// pseudo-measurements, their variance, the covariance gains, the held
+/// body-frame GNSS position b and the body filter's position (x_r, y_r).
+pub const CASCADE_HEADER: &str = "v_fd_u_mps,v_fd_v_mps,v_tr_u_mps,v_tr_v_mps,z_v_u_mps,z_v_v_mps,\
+var_zv_m2ps2,gain_gnss,gain_imu,b_x_m,b_y_m,body_x_m,body_y_m";
+/// The comment line that opens a TUM file (`evo` skips lines starting with `#`).
+pub const TUM_HEADER: &str = "# t x y z qx qy qz qw";
+
+/// `truth.csv`: one row per truth sample.
+pub fn truth_csv(truth: &[TruthSample]) -> String {
+    let mut s = String::with_capacity(64 * (truth.len() + 1));
+    s.push_str(TRUTH_HEADER);
+    s.push('\n');
+    for t in truth {
+        row(
+            &mut s,
+            &[
+                t.t_s, t.x_m, t.y_m, t.psi_rad, t.u_mps, t.v_mps, t.r_radps, t.ax_mps2, t.ay_mps2,
+            ],
+        );
+    }
+    s
+}
+
+/// `gnss.csv`: one row per fix (after outages).
+pub fn gnss_csv(gnss: &[GnssFix]) -> String {
+    let mut s = String::with_capacity(32 * (gnss.len() + 1));
+    s.push_str(GNSS_HEADER);
+    s.push('\n');
+    for g in gnss {
+        row(&mut s, &[g.t_s, g.x_m, g.y_m]);
+    }
+    s
+}
+
+/// `imu.csv`: one row per IMU sample.
+pub fn imu_csv(imu: &[ImuSample]) -> String {
+    let mut s = String::with_capacity(48 * (imu.len() + 1));
+    s.push_str(IMU_HEADER);
+    s.push('\n');
+    for m in imu {
+        row(&mut s, &[m.t_s, m.psi_rad, m.r_radps, m.ax_mps2, m.ay_mps2]);
+    }
+    s
+}
+
+/// `estimates/<name>.csv`. With `cascade_columns` the [`CASCADE_HEADER`]
+/// columns follow (NaN where an estimate carries no diagnostics).
+/// `fresh_gnss` is written 1 or 0 so that the file is all numbers.
+pub fn estimates_csv(estimates: &[Estimate], cascade_columns: bool) -> String {
+    let mut s = String::with_capacity(256 * (estimates.len() + 1));
+    s.push_str(ESTIMATE_HEADER);
+    if cascade_columns {
+        s.push(',');
+        s.push_str(CASCADE_HEADER);
+    }
+    s.push('\n');
+    let mut values = Vec::with_capacity(29);
+    for e in estimates {
+        values.clear();
+        values.extend_from_slice(&[
+            e.t_s,
+            e.x_m,
+            e.y_m,
+            e.psi_rad,
+            e.u_mps,
+            e.v_mps,
+            e.r_radps,
+            e.ax_mps2,
+            e.ay_mps2,
+            e.pos_cov[0][0],
+            e.pos_cov[1][1],
+            e.psi_var,
+            e.vel_cov[0][0],
+            e.vel_cov[1][1],
+            e.r_var,
+            if e.fresh_gnss { 1.0 } else { 0.0 },
+        ]);
+        if cascade_columns {
+            match &e.cascade {
+                Some(c) => values.extend_from_slice(&[
+                    c.v_fd_mps[0],
+                    c.v_fd_mps[1],
+                    c.v_tr_mps[0],
+                    c.v_tr_mps[1],
+                    c.z_v_mps[0],
+                    c.z_v_mps[1],
+                    c.var_v,
+                    c.gain_gnss,
+                    c.gain_imu,
+                    c.body_pos_m[0],
+                    c.body_pos_m[1],
+                    c.body_state[0],
+                    c.body_state[1],
+                ]),
+                None => values.extend_from_slice(&[f64::NAN; 13]),
+            }
+        }
+        row(&mut s, &values);
+    }
+    s
+}
+
+/// A TUM trajectory (`t x y z qx qy qz qw`, z = 0, yaw-only quaternion
+/// qz = sin(ψ/2), qw = cos(ψ/2)) from `(t_s, x_m, y_m, psi_rad)` poses.
+/// Poses with a non-finite value are left out: TUM readers cannot parse NaN.
+pub fn tum(poses: impl IntoIterator<Item = (f64, f64, f64, f64)>) -> String {
+    let mut s = String::new();
+    s.push_str(TUM_HEADER);
+    s.push('\n');
+    for (t, x, y, psi) in poses {
+        if !(t.is_finite() && x.is_finite() && y.is_finite() && psi.is_finite()) {
+            continue;
+        }
+        let (qz, qw) = (psi / 2.0).sin_cos();
+        // `{}` of 0.0 is "0": still a valid number for every TUM reader.
+        let _ = writeln!(s, "{t} {x} {y} 0 0 0 {qz} {qw}");
+    }
+    s
+}
+
+/// The truth trajectory as TUM poses.
+pub fn truth_tum(truth: &[TruthSample]) -> String {
+    tum(truth.iter().map(|t| (t.t_s, t.x_m, t.y_m, t.psi_rad)))
+}
+
+/// An estimator's trajectory as TUM poses.
+pub fn estimates_tum(estimates: &[Estimate]) -> String {
+    tum(estimates.iter().map(|e| (e.t_s, e.x_m, e.y_m, e.psi_rad)))
+}
+
+fn row(s: &mut String, values: &[f64]) {
+    for (i, v) in values.iter().enumerate() {
+        if i > 0 {
+            s.push(',');
+        }
+        let _ = write!(s, "{v}");
+    }
+    s.push('\n');
+}
+
+/// `metrics.json` in the SPEC §6 shape:
+/// `{"scenario": …, "seed": …, "gnss_rmse_m": …, "estimators": {name: {metric: value}}}`,
+/// estimators in run order, metrics in `METRIC_NAMES` order, NaN → `null`.
+pub fn metrics_json(
+    scenario: &str,
+    seed: u64,
+    gnss_rmse_m: f64,
+    per_estimator: &[(String, vdbench_sweep::Metrics)],
+) -> String {
+    use serde::ser::{SerializeMap, Serializer};
+    struct Estimators<'a>(&'a [(String, vdbench_sweep::Metrics)]);
+    impl serde::Serialize for Estimators<'_> {
+        fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+            let mut m = ser.serialize_map(Some(self.0.len()))?;
+            for (name, metrics) in self.0 {
+                m.serialize_entry(name, metrics)?;
+            }
+            m.end()
+        }
+    }
+    #[derive(serde::Serialize)]
+    struct File<'a> {
+        scenario: &'a str,
+        seed: u64,
+        gnss_rmse_m: Option<f64>,
+        estimators: Estimators<'a>,
+    }
+    let file = File {
+        scenario,
+        seed,
+        gnss_rmse_m: gnss_rmse_m.is_finite().then_some(gnss_rmse_m),
+        estimators: Estimators(per_estimator),
+    };
+    // Serialising plain numbers and strings cannot fail.
+    let mut text = serde_json::to_string_pretty(&file).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn csv_rows_use_shortest_round_trip_numbers() {
+        let g = [
+            GnssFix {
+                t_s: 0.0,
+                x_m: 0.1,
+                y_m: -2.5,
+            },
+            GnssFix {
+                t_s: 1.0,
+                x_m: 1.0 / 3.0,
+                y_m: f64::NAN,
+            },
+        ];
+        assert_eq!(
+            gnss_csv(&g),
+            "t_s,x_m,y_m\n0,0.1,-2.5\n1,0.3333333333333333,NaN\n"
+        );
+        // Read back bit-exactly.
+        let back: f64 = "0.3333333333333333".parse().unwrap();
+        assert_eq!(back.to_bits(), (1.0f64 / 3.0).to_bits());
+    }
+
+    #[test]
+    fn tum_quaternion_is_yaw_only_and_skips_nan() {
+        let text = tum([
+            (0.0, 1.0, 2.0, PI / 2.0),
+            (0.05, f64::NAN, 0.0, 0.0),
+            (0.1, 0.0, 0.0, 0.0),
+        ]);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], TUM_HEADER);
+        assert_eq!(lines.len(), 3, "the NaN pose is left out");
+        let f: Vec<f64> = lines[1].split(' ').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(f.len(), 8);
+        // ψ = 90°: qz = qw = √½.
+        assert!((f[6] - 0.5f64.sqrt()).abs() < 1e-15 && (f[7] - 0.5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(lines[2], "0.1 0 0 0 0 0 0 1");
+    }
+
+    #[test]
+    fn estimate_rows_carry_cascade_columns_or_nan() {
+        let mut e = Estimate::nan(0.5);
+        e.fresh_gnss = true;
+        let text = estimates_csv(&[e], true);
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(header.len(), 29);
+        assert_eq!(row.len(), 29);
+        assert_eq!(header[15], "fresh_gnss");
+        assert_eq!(row[15], "1");
+        assert_eq!(header[16], "v_fd_u_mps");
+        assert_eq!(row[16], "NaN");
+        assert_eq!(
+            estimates_csv(&[e], false)
+                .lines()
+                .nth(1)
+                .unwrap()
+                .split(',')
+                .count(),
+            16
+        );
+    }
+
+    #[test]
+    fn metrics_json_has_the_spec_shape() {
+        let mut m = vdbench_sweep::Metrics::nan();
+        m.pos_rmse_m = 1.5;
+        let text = metrics_json(
+            "straight",
+            1,
+            3.5,
+            &[("cascade".into(), m), ("ins-ekf".into(), m)],
+        );
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v["scenario"], "straight");
+        assert_eq!(v["seed"], 1);
+        assert_eq!(v["gnss_rmse_m"], 3.5);
+        assert_eq!(v["estimators"]["cascade"]["pos_rmse_m"], 1.5);
+        assert!(v["estimators"]["cascade"]["vel_ss_ratio"].is_null());
+        // Run order, not alphabetical.
+        assert!(text.find("\"cascade\"").unwrap() < text.find("\"ins-ekf\"").unwrap());
+    }
+}

@@ -1,0 +1,397 @@
+//! The 9-state body-frame filter (SPEC §3.6; thesis eqs 3–7, 12, 45–47).
+//!
+//! State [x_r, y_r, ψ, u, v, r, a_x, a_y, α]: three axes (x, y, ψ), each a
+//! constant-acceleration chain (position, rate, acceleration). Index
+//! `3·order + axis`. Nothing in F, Q, H or P0 couples the axes, so P stays
+//! block diagonal and [`UpdatePath::Structured`] runs three 3-state filters.
+
+use super::params::{BodyModel, BodyProcessNoise, UpdatePath};
+use crate::kalman;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use vdbench_types::wrap_angle;
+
+/// Body filter state [x_r, y_r, ψ, u, v, r, a_x, a_y, α].
+pub type BodyState = SVector<f64, 9>;
+/// Body filter covariance.
+pub type BodyCov = SMatrix<f64, 9, 9>;
+/// Body filter measurement [b_x, b_y, ψ_imu, z_vx, z_vy, r_imu, a_x, a_y].
+pub type BodyMeas = SVector<f64, 8>;
+
+/// Index of x_r, the body-frame x position [m].
+pub const X_R: usize = 0;
+/// Index of y_r [m].
+pub const Y_R: usize = 1;
+/// Index of ψ [rad].
+pub const PSI: usize = 2;
+/// Index of u (surge) [m/s].
+pub const U: usize = 3;
+/// Index of v (sway) [m/s].
+pub const V: usize = 4;
+/// Index of r (yaw rate) [rad/s].
+pub const R: usize = 5;
+/// Index of a_x [m/s²].
+pub const AX: usize = 6;
+/// Index of a_y [m/s²].
+pub const AY: usize = 7;
+/// Index of α (yaw acceleration) [rad/s²], not measured.
+pub const ALPHA: usize = 8;
+
+/// One axis's transition: [[1, dt, c], [0, 1, dt], [0, 0, 1]] with c = 0 (thesis
+/// eq 12) or ½dt² (second order).
+fn axis_transition(dt_s: f64, model: BodyModel) -> Matrix3<f64> {
+    let c = match model {
+        BodyModel::Thesis => 0.0,
+        BodyModel::SecondOrder => 0.5 * dt_s * dt_s,
+    };
+    Matrix3::new(1.0, dt_s, c, 0.0, 1.0, dt_s, 0.0, 0.0, 1.0)
+}
+
+/// One axis's process noise block over (position, rate, acceleration).
+fn axis_noise(q: &BodyProcessNoise, axis: usize, dt_s: f64) -> Matrix3<f64> {
+    match q {
+        BodyProcessNoise::Diagonal { density } => Matrix3::from_diagonal(
+            &(Vector3::new(density[axis], density[3 + axis], density[6 + axis]) * dt_s),
+        ),
+        BodyProcessNoise::WhiteJerk { jerk_psd } => {
+            let q = jerk_psd[axis];
+            let (t, t2) = (dt_s, dt_s * dt_s);
+            let (t3, t4, t5) = (t2 * t, t2 * t2, t2 * t2 * t);
+            Matrix3::new(
+                t5 / 20.0,
+                t4 / 8.0,
+                t3 / 6.0,
+                t4 / 8.0,
+                t3 / 3.0,
+                t2 / 2.0,
+                t3 / 6.0,
+                t2 / 2.0,
+                t,
+            ) * q
+        }
+    }
+}
+
+/// The full 9×9 transition F(dt) = [[I₃, dt·I₃, c·I₃], [0, I₃, dt·I₃], [0, 0, I₃]]
+/// (SPEC §3.6; c = 0 for the thesis model, ½dt² for the second-order one).
+pub fn body_transition(dt_s: f64, model: BodyModel) -> BodyCov {
+    let a = axis_transition(dt_s, model);
+    let mut f = BodyCov::zeros();
+    for axis in 0..3 {
+        for o in 0..3 {
+            for p in 0..3 {
+                f[(3 * o + axis, 3 * p + axis)] = a[(o, p)];
+            }
+        }
+    }
+    f
+}
+
+/// The full 9×9 process noise Q(dt).
+pub fn body_process_noise(q: &BodyProcessNoise, dt_s: f64) -> BodyCov {
+    let mut out = BodyCov::zeros();
+    for axis in 0..3 {
+        let b = axis_noise(q, axis, dt_s);
+        for o in 0..3 {
+            for p in 0..3 {
+                out[(3 * o + axis, 3 * p + axis)] = b[(o, p)];
+            }
+        }
+    }
+    out
+}
+
+/// H = [I₈ | 0]: every row measures one state; α is unmeasured.
+pub fn body_measurement_matrix() -> SMatrix<f64, 8, 9> {
+    SMatrix::<f64, 8, 9>::identity()
+}
+
+const ANGLE_ROWS: [bool; 8] = [false, false, true, false, false, false, false, false];
+
+/// The body filter: three decoupled constant-acceleration axes (x, y, ψ),
+/// each a 3-state filter over (position, rate, acceleration).
+///
+/// Stored per axis because nothing couples the axes (F, Q, H, R and P0 are all
+/// block diagonal per axis, so P stays so): that makes
+/// [`UpdatePath::Structured`] three 3-state filters. The dense paths assemble
+/// the 9×9 matrices, run the generic core and split the result back (the
+/// off-axis blocks they compute are exactly zero: every term multiplies a
+/// zero entry).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyFilter {
+    /// Per axis (x, y, ψ): [position, rate, acceleration].
+    x: [Vector3<f64>; 3],
+    /// Per axis covariance.
+    p: [Matrix3<f64>; 3],
+}
+
+/// The 9-state index of (axis, order).
+#[inline]
+fn index(axis: usize, order: usize) -> usize {
+    3 * order + axis
+}
+
+impl BodyFilter {
+    /// A filter at state `x` with diagonal covariance `var` (SPEC §3.8).
+    pub fn new(x: &BodyState, var: &BodyState) -> Self {
+        let mut f = Self {
+            x: [Vector3::zeros(); 3],
+            p: [Matrix3::zeros(); 3],
+        };
+        for axis in 0..3 {
+            for o in 0..3 {
+                f.x[axis][o] = x[index(axis, o)];
+                f.p[axis][(o, o)] = var[index(axis, o)];
+            }
+        }
+        f
+    }
+
+    /// State element `i` (use the index constants, e.g. [`U`]); NaN if out of range.
+    #[inline]
+    pub fn get(&self, i: usize) -> f64 {
+        if i < 9 {
+            self.x[i % 3][i / 3]
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Covariance entry (i, j); 0 across axes, NaN if out of range.
+    #[inline]
+    pub fn cov_entry(&self, i: usize, j: usize) -> f64 {
+        if i >= 9 || j >= 9 {
+            f64::NAN
+        } else if i % 3 != j % 3 {
+            0.0
+        } else {
+            self.p[i % 3][(i / 3, j / 3)]
+        }
+    }
+
+    /// The full state [x_r, y_r, ψ, u, v, r, a_x, a_y, α].
+    pub fn state(&self) -> BodyState {
+        BodyState::from_fn(|i, _| self.get(i))
+    }
+
+    /// The full 9×9 covariance.
+    pub fn cov(&self) -> BodyCov {
+        BodyCov::from_fn(|i, j| self.cov_entry(i, j))
+    }
+
+    fn set_dense(&mut self, x: &BodyState, p: &BodyCov) {
+        for axis in 0..3 {
+            for o in 0..3 {
+                self.x[axis][o] = x[index(axis, o)];
+                for q in 0..3 {
+                    self.p[axis][(o, q)] = p[(index(axis, o), index(axis, q))];
+                }
+            }
+        }
+    }
+
+    /// Time update over `dt_s` (x ← F x, P ← F P Fᵀ + Q); ψ is wrapped after.
+    pub fn predict(&mut self, dt_s: f64, model: BodyModel, q: &BodyProcessNoise, path: UpdatePath) {
+        match path {
+            UpdatePath::Dense | UpdatePath::Sequential => {
+                let (mut x, mut p) = (self.state(), self.cov());
+                let f = body_transition(dt_s, model);
+                let qm = body_process_noise(q, dt_s);
+                kalman::predict(&mut x, &mut p, &f, &qm);
+                self.set_dense(&x, &p);
+            }
+            UpdatePath::Structured => {
+                let f = axis_transition(dt_s, model);
+                for axis in 0..3 {
+                    kalman::predict(
+                        &mut self.x[axis],
+                        &mut self.p[axis],
+                        &f,
+                        &axis_noise(q, axis, dt_s),
+                    );
+                }
+            }
+        }
+        self.x[PSI][0] = wrap_angle(self.x[PSI][0]);
+    }
+
+    /// Measurement update in Joseph form with z = [b_x, b_y, ψ_imu, z_vx, z_vy,
+    /// r_imu, a_x, a_y] and variances `r_var` (R diagonal, SPEC §3.6). NaN
+    /// values or non-finite variances skip their row; the heading innovation
+    /// is wrapped and ψ re-wrapped after. Returns the number of rows used.
+    pub fn update(&mut self, z: &BodyMeas, r_var: &BodyMeas, path: UpdatePath) -> usize {
+        let used = match path {
+            UpdatePath::Dense | UpdatePath::Sequential => {
+                let (mut x, mut p) = (self.state(), self.cov());
+                let h = body_measurement_matrix();
+                let used = if path == UpdatePath::Dense {
+                    kalman::update_dense(&mut x, &mut p, z, &h, r_var, &ANGLE_ROWS)
+                } else {
+                    kalman::update_sequential(&mut x, &mut p, z, &h, r_var, &ANGLE_ROWS)
+                };
+                self.set_dense(&x, &p);
+                used
+            }
+            UpdatePath::Structured => {
+                let mut used = 0;
+                for axis in 0..3 {
+                    // Rows of this axis: position, rate, acceleration (α unmeasured).
+                    let (za, ra) = if axis == PSI {
+                        (
+                            Vector3::new(z[PSI], z[R], f64::NAN),
+                            Vector3::new(r_var[PSI], r_var[R], f64::NAN),
+                        )
+                    } else {
+                        (
+                            Vector3::new(z[axis], z[3 + axis], z[6 + axis]),
+                            Vector3::new(r_var[axis], r_var[3 + axis], r_var[6 + axis]),
+                        )
+                    };
+                    let angles = [axis == PSI, false, false];
+                    used += kalman::update_unit_rows(
+                        &mut self.x[axis],
+                        &mut self.p[axis],
+                        &za,
+                        &[0, 1, 2],
+                        &ra,
+                        &angles,
+                    );
+                }
+                used
+            }
+        };
+        self.x[PSI][0] = wrap_angle(self.x[PSI][0]);
+        used
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn filter() -> BodyFilter {
+        // x = [1, 2, 0.1, 0.5, −0.2, 0.05, 0.3, 0.1, 0.01], P = diag(1, 1, 0.01, 0.25, 0.25, 0.01, 0.36, 0.36, 1).
+        let x = BodyState::from_column_slice(&[1.0, 2.0, 0.1, 0.5, -0.2, 0.05, 0.3, 0.1, 0.01]);
+        let var =
+            BodyState::from_column_slice(&[1.0, 1.0, 0.01, 0.25, 0.25, 0.01, 0.36, 0.36, 1.0]);
+        BodyFilter::new(&x, &var)
+    }
+
+    /// dt = 0.1, thesis F, Q = diag(q)·dt with q = 0.1 for every state.
+    /// x axis: x_r = 1 + 0.1·0.5 = 1.05, u = 0.5 + 0.1·0.3 = 0.53, a_x = 0.3.
+    /// P_xx = 1 + 0.01·0.25 + 0.01 = 1.0125, P_xu = 0.1·0.25 = 0.025
+    /// (F P Fᵀ: row x = [1, dt, 0]), P_uu = 0.25 + 0.01·0.36 + 0.01 = 0.2636,
+    /// P_ua = 0.1·0.36 = 0.036, P_aa = 0.37, P_xa = 0.
+    /// ψ axis: ψ = 0.1 + 0.1·0.05 = 0.105, r = 0.05 + 0.1·0.01 = 0.051.
+    #[test]
+    fn predict_by_hand_all_paths() {
+        let q = BodyProcessNoise::Diagonal { density: [0.1; 9] };
+        for path in [
+            UpdatePath::Dense,
+            UpdatePath::Sequential,
+            UpdatePath::Structured,
+        ] {
+            let mut f = filter();
+            f.predict(0.1, BodyModel::Thesis, &q, path);
+            assert_relative_eq!(f.get(X_R), 1.05, epsilon = 1e-15);
+            assert_relative_eq!(f.get(U), 0.53, epsilon = 1e-15);
+            assert_relative_eq!(f.get(AX), 0.3, epsilon = 1e-15);
+            assert_relative_eq!(f.get(PSI), 0.105, epsilon = 1e-15);
+            assert_relative_eq!(f.get(R), 0.051, epsilon = 1e-15);
+            assert_relative_eq!(f.cov_entry(X_R, X_R), 1.0125, epsilon = 1e-14);
+            assert_relative_eq!(f.cov_entry(X_R, U), 0.025, epsilon = 1e-15);
+            assert_relative_eq!(f.cov_entry(U, U), 0.2636, epsilon = 1e-14);
+            assert_relative_eq!(f.cov_entry(U, AX), 0.036, epsilon = 1e-15);
+            assert_relative_eq!(f.cov_entry(AX, AX), 0.37, epsilon = 1e-14);
+            assert_eq!(f.cov_entry(X_R, AX), 0.0);
+            assert_eq!(f.cov_entry(X_R, Y_R), 0.0, "axes stay decoupled");
+            assert_eq!(f.cov_entry(U, V), 0.0);
+        }
+        // Second order adds ½dt²·a = 0.005·0.3 to x_r.
+        let mut f = filter();
+        f.predict(0.1, BodyModel::SecondOrder, &q, UpdatePath::Structured);
+        assert_relative_eq!(f.get(X_R), 1.0515, epsilon = 1e-15);
+    }
+
+    /// White jerk block for q = 2, dt = 0.5: [dt⁵/20, dt⁴/8, dt³/6; …; dt]·q.
+    #[test]
+    fn white_jerk_block_by_hand() {
+        let q = body_process_noise(
+            &BodyProcessNoise::WhiteJerk {
+                jerk_psd: [2.0, 0.0, 0.0],
+            },
+            0.5,
+        );
+        assert_relative_eq!(q[(X_R, X_R)], 2.0 * 0.03125 / 20.0);
+        assert_relative_eq!(q[(X_R, U)], 2.0 * 0.0625 / 8.0);
+        assert_relative_eq!(q[(X_R, AX)], 2.0 * 0.125 / 6.0);
+        assert_relative_eq!(q[(U, U)], 2.0 * 0.125 / 3.0);
+        assert_relative_eq!(q[(U, AX)], 2.0 * 0.25 / 2.0);
+        assert_relative_eq!(q[(AX, AX)], 1.0);
+        assert_eq!(q[(Y_R, Y_R)], 0.0);
+    }
+
+    /// One update from `filter()`: z = [1.5, 2, 0.1, 0.5, −0.2, 0.05, 0.3, 0.1]
+    /// with R = [1, ∞, ∞, 0.25, NaN, …] measures x_r and u only (their P block
+    /// is diagonal, so each is a scalar update):
+    /// x_r: K = 1/(1+1) = 0.5 → 1 + 0.5·0.5 = 1.25, P = 0.5.
+    /// u: z = 0.8, K = 0.25/0.5 = 0.5 → 0.5 + 0.5·0.3 = 0.65, P = 0.125.
+    /// ψ row: z = −π + 0.05 against 0.1 with R = 0.01: the wrapped innovation
+    /// is −π + 0.05 − 0.1 + 2π… i.e. wrap(−3.1916) = 3.0916 → ψ = 0.1 + 0.5·3.0916.
+    #[test]
+    fn update_by_hand_all_paths() {
+        let pi = std::f64::consts::PI;
+        let z = BodyMeas::from_column_slice(&[1.5, 0.0, -pi + 0.05, 0.8, 0.0, 0.0, 0.0, 0.0]);
+        let inf = f64::INFINITY;
+        let r = BodyMeas::from_column_slice(&[1.0, inf, 0.01, 0.25, f64::NAN, inf, inf, inf]);
+        for path in [
+            UpdatePath::Dense,
+            UpdatePath::Sequential,
+            UpdatePath::Structured,
+        ] {
+            let mut f = filter();
+            let used = f.update(&z, &r, path);
+            assert_eq!(used, 3, "{path:?}");
+            assert_relative_eq!(f.get(X_R), 1.25, epsilon = 1e-15);
+            assert_relative_eq!(f.cov_entry(X_R, X_R), 0.5, epsilon = 1e-15);
+            assert_relative_eq!(f.get(U), 0.65, epsilon = 1e-15);
+            assert_relative_eq!(f.cov_entry(U, U), 0.125, epsilon = 1e-15);
+            let innov = wrap_angle(-pi + 0.05 - 0.1);
+            assert_relative_eq!(innov, pi - 0.05, epsilon = 1e-12);
+            assert_relative_eq!(f.get(PSI), wrap_angle(0.1 + 0.5 * innov), epsilon = 1e-12);
+            assert_relative_eq!(f.cov_entry(PSI, PSI), 0.005, epsilon = 1e-15);
+            // Unmeasured states untouched (diagonal P: no cross gain).
+            assert_eq!(f.get(Y_R), 2.0);
+            assert_eq!(f.get(V), -0.2);
+            assert_eq!(f.cov_entry(ALPHA, ALPHA), 1.0);
+        }
+    }
+
+    /// A correlated block: after a predict x_r and u correlate, so measuring
+    /// x_r moves u. P_xx = 1.0125, P_xu = 0.025 (from `predict_by_hand`),
+    /// R = 1, innovation 1.5 − 1.05 = 0.45: K = [1.0125, 0.025]/2.0125,
+    /// u = 0.53 + 0.025/2.0125·0.45.
+    #[test]
+    fn correlated_update_by_hand() {
+        let q = BodyProcessNoise::Diagonal { density: [0.1; 9] };
+        let nan = f64::NAN;
+        let z = BodyMeas::from_column_slice(&[1.5, nan, nan, nan, nan, nan, nan, nan]);
+        let r = BodyMeas::from_column_slice(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]);
+        for path in [
+            UpdatePath::Dense,
+            UpdatePath::Sequential,
+            UpdatePath::Structured,
+        ] {
+            let mut f = filter();
+            f.predict(0.1, BodyModel::Thesis, &q, path);
+            f.update(&z, &r, path);
+            assert_relative_eq!(f.get(X_R), 1.05 + 1.0125 / 2.0125 * 0.45, epsilon = 1e-14);
+            assert_relative_eq!(f.get(U), 0.53 + 0.025 / 2.0125 * 0.45, epsilon = 1e-14);
+            assert_relative_eq!(
+                f.cov_entry(U, U),
+                0.2636 - 0.025 * 0.025 / 2.0125,
+                epsilon = 1e-14
+            );
+        }
+    }
+}

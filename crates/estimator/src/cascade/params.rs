@@ -1,0 +1,526 @@
+//! Parameters of the cascade (SPEC §3): every thesis variant is a runtime enum
+//! so that one binary can sweep them side by side.
+
+use crate::gain::GainProfile;
+use crate::SensorNoise;
+
+/// The largest moving-mean length `n` (SPEC §3.3). The last n + 1 fixes live in
+/// a fixed ring buffer of this capacity + 1, so an iteration never allocates.
+pub const MAX_WINDOW_N: usize = 64;
+
+/// A parameter outside its allowed range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// `field` (a dotted path, e.g. `"gnss_gain.g_max"`, `"body_q.density[3]"`)
+    /// has `value`, which is outside `allowed`.
+    #[error("{field} = {value} is out of range (allowed: {allowed})")]
+    OutOfRange {
+        /// Dotted path of the offending field.
+        field: String,
+        /// The rejected value.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
+}
+
+/// Which heading rotates a GNSS increment into the discrete-time body frame
+/// (SPEC §3.2, ψ_ref of eqs 15–19).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PsiRef {
+    /// SPEC decision: the IMU heading measurement of the iteration in which the
+    /// previous fix arrived (the body frame "at k−1"). If that sample had no
+    /// heading (NaN), the body filter's estimate of that iteration is used.
+    #[default]
+    ImuAtPreviousFix,
+    /// The body filter's heading estimate (posterior) of the iteration in which
+    /// the previous fix arrived — the same epoch as the default, estimate
+    /// instead of measurement.
+    BodyFilterEstimate,
+    /// The midpoint of the interval: ψ_prev + ½·wrap(ψ_now − ψ_prev), with
+    /// ψ_prev as the default and ψ_now the IMU heading of the current
+    /// iteration (the body filter's prediction if NaN). The chord of a
+    /// constant-rate turn points along this heading.
+    Midpoint,
+}
+
+/// The frame of the trapezoidal integration of acceleration (SPEC §3.4, eq 39).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TrapezoidFrame {
+    /// Thesis eq 39: v_tr = v̂_{k−1} + ½(a_{k−1} + a_k)·dt (rotating-frame terms omitted).
+    #[default]
+    Body,
+    /// Adds the terms the thesis omits: u̇ = a_x + r v, v̇ = a_y − r u, with
+    /// r the mean of the two gyro samples and (u, v) = v̂_{k−1}.
+    Rotating,
+}
+
+/// How the two velocity pseudo-measurements are combined (SPEC §3.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Combination {
+    /// Thesis eqs 43–44: z_v = ½(v_fd + v_tr), var_v = ½·var_fd.
+    #[default]
+    Mean,
+    /// Eqs 41–42: the inverse-variance weighted mean, with
+    /// var_tr = P_vv,k−1 + ½·dt²·σ_a².
+    InverseVariance,
+}
+
+/// The body filter's state-transition model (SPEC §3.6, eq 12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BodyModel {
+    /// Eq 12 as printed: F = [[I, dt·I, 0], [0, I, dt·I], [0, 0, I]] (no ½dt² terms).
+    #[default]
+    Thesis,
+    /// The exact constant-acceleration model: the ½dt²·I block added.
+    SecondOrder,
+}
+
+/// The hybrid filter's covariance propagation (SPEC §3.7, eq 49).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HybridModel {
+    /// F evaluated at the current ψ̂, no derivative terms in ψ (thesis).
+    #[default]
+    Thesis,
+    /// The EKF Jacobian: adds ∂x/∂ψ = −(u sin ψ + v cos ψ)·dt and
+    /// ∂y/∂ψ = (u cos ψ − v sin ψ)·dt to the covariance propagation.
+    EkfJacobian,
+}
+
+/// When the cascade iterates (SPEC §3, §3.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum IterationRate {
+    /// Once per IMU sample (thesis default).
+    #[default]
+    Imu,
+    /// Synchronisation (thesis Figure 8): iterate only at the first IMU sample
+    /// at or after each GNSS fix; dt is the time between those iterations.
+    /// Pair it with [`GainProfile::none`] for the GNSS rows to reproduce the
+    /// figure (every iteration then sees a fresh fix at full weight).
+    Gnss,
+}
+
+/// Which Kalman-core path the filters use. All give the same output up to
+/// rounding (a test checks 1e-9 over a whole run); they differ in cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UpdatePath {
+    /// Full matrices: `kalman::predict` and the batch `kalman::update_dense`.
+    Dense,
+    /// Full-matrix predict, `kalman::update_sequential` (one scalar row at a time).
+    Sequential,
+    /// The structure exploited (default, the fastest): the body filter is three
+    /// decoupled 3-state axes (x, y, ψ — F, Q, P0 and H never couple them, so
+    /// P stays block diagonal), and every row of both filters measures one
+    /// state directly (`kalman::update_unit_rows`, O(N²) per row).
+    #[default]
+    Structured,
+}
+
+/// Process noise of the 9-state body filter (SPEC §3.6: not given in the
+/// thesis; configurable, defaults tuned by `examples/tune_q.rs`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BodyProcessNoise {
+    /// Q = diag(density)·dt, one spectral density per state in the state order
+    /// [x_r, y_r, ψ, u, v, r, a_x, a_y, α] (units: state unit² per second).
+    Diagonal {
+        /// Per-state densities.
+        density: [f64; 9],
+    },
+    /// Continuous white jerk per axis (x, y, ψ) with spectral density q, the
+    /// standard constant-acceleration discretisation per axis:
+    /// q·[[dt⁵/20, dt⁴/8, dt³/6], [dt⁴/8, dt³/3, dt²/2], [dt³/6, dt²/2, dt]]
+    /// (units m²/s⁵, m²/s⁵, rad²/s⁵).
+    WhiteJerk {
+        /// Jerk densities of the x, y and ψ axes.
+        jerk_psd: [f64; 3],
+    },
+}
+
+impl BodyProcessNoise {
+    /// The tuned default (crate README, "Choosing Q"; `examples/tune_q.rs`):
+    /// white jerk with q = 0.003 m²/s⁵ on the x and y axes and 1e-6 rad²/s⁵
+    /// on the heading axis.
+    ///
+    /// Chosen over held-back seeds 1000–1019 of the three thesis scenarios
+    /// (60 runs): the linear value minimises the mean body-frame velocity RMSE
+    /// (0.958 m/s) over a grid of 17 white-jerk values (1e-7…100) and 75
+    /// per-state diagonal triples (best diagonal 0.968 m/s). The heading axis
+    /// does not affect velocity and its RMSE falls monotonically towards zero
+    /// noise on these scenarios, so it is the grid value whose mean heading
+    /// NEES is closest to 1 (0.97).
+    pub const TUNED: Self = Self::WhiteJerk {
+        jerk_psd: [0.003, 0.003, 1e-6],
+    };
+
+    /// Every density multiplied by `scale` (the tuning grid's axis).
+    pub fn scaled(self, scale: f64) -> Self {
+        match self {
+            Self::Diagonal { density } => Self::Diagonal {
+                density: density.map(|q| q * scale),
+            },
+            Self::WhiteJerk { jerk_psd } => Self::WhiteJerk {
+                jerk_psd: jerk_psd.map(|q| q * scale),
+            },
+        }
+    }
+}
+
+impl Default for BodyProcessNoise {
+    /// [`BodyProcessNoise::TUNED`].
+    fn default() -> Self {
+        Self::TUNED
+    }
+}
+
+/// Process noise of the 6-state hybrid filter: Q = diag(density)·dt in the
+/// state order [x_m, y_m, ψ, u, v, r] (SPEC §3.7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HybridProcessNoise {
+    /// Per-state spectral densities [state unit² per second]. ψ, u, v, r are
+    /// "arbitrarily large" (1e6, thesis §3.4) so that the body filter's values,
+    /// fed in as measurements, dominate; the position densities are small and
+    /// tuned (crate README, "Choosing Q").
+    pub density: [f64; 6],
+}
+
+impl HybridProcessNoise {
+    /// The tuned default (crate README, "Choosing Q"): position density
+    /// 0.01 m²/s per axis, 1e6 for ψ, u, v, r. Over the same 60 tuning runs
+    /// the mean position RMSE is flat from 0 to 1e-3 (2.6668 m) and 2.6674 m
+    /// at 0.01; the largest density within 0.1 % of the best is taken, keeping
+    /// some process noise for motion the constant-velocity model misses.
+    pub const TUNED: Self = Self {
+        density: [0.01, 0.01, 1e6, 1e6, 1e6, 1e6],
+    };
+}
+
+impl Default for HybridProcessNoise {
+    /// [`HybridProcessNoise::TUNED`].
+    fn default() -> Self {
+        Self::TUNED
+    }
+}
+
+/// A standard deviation of the initial covariance: the matching sensor's σ
+/// (SPEC §3.8) or an explicit value.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum InitialSigma {
+    /// The sensor's σ from [`SensorNoise`] (σ_g, σ_ψ, σ_r or σ_a).
+    #[default]
+    FromSensor,
+    /// An explicit standard deviation (in the state's unit).
+    Value(f64),
+}
+
+impl InitialSigma {
+    fn resolve(self, sensor_sigma: f64) -> f64 {
+        match self {
+            Self::FromSensor => sensor_sigma,
+            Self::Value(s) => s,
+        }
+    }
+}
+
+/// The diagonal initial covariance of both filters (SPEC §3.8), as standard
+/// deviations (squared when P0 is built).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitialCovariance {
+    /// Position σ [m] (default σ_g).
+    pub position_sigma_m: InitialSigma,
+    /// Heading σ [rad] (default σ_ψ). With no AHRS heading at the first sample
+    /// the heading starts at 0 with at least π/√3 (a uniform heading).
+    pub heading_sigma_rad: InitialSigma,
+    /// Velocity σ [m/s] (default 1).
+    pub velocity_sigma_mps: f64,
+    /// Yaw-rate σ [rad/s] (default σ_r).
+    pub yaw_rate_sigma_radps: InitialSigma,
+    /// Acceleration σ [m/s²] (default σ_a).
+    pub accel_sigma_mps2: InitialSigma,
+    /// Yaw-acceleration σ [rad/s²] (default 1).
+    pub yaw_accel_sigma_radps2: f64,
+}
+
+impl Default for InitialCovariance {
+    fn default() -> Self {
+        Self {
+            position_sigma_m: InitialSigma::FromSensor,
+            heading_sigma_rad: InitialSigma::FromSensor,
+            velocity_sigma_mps: 1.0,
+            yaw_rate_sigma_radps: InitialSigma::FromSensor,
+            accel_sigma_mps2: InitialSigma::FromSensor,
+            yaw_accel_sigma_radps2: 1.0,
+        }
+    }
+}
+
+/// Resolved initial standard deviations (internal).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct InitialSigmas {
+    pub pos: f64,
+    pub psi: f64,
+    pub vel: f64,
+    pub r: f64,
+    pub acc: f64,
+    pub alpha: f64,
+}
+
+impl InitialCovariance {
+    pub(crate) fn resolve(&self, noise: &SensorNoise) -> InitialSigmas {
+        InitialSigmas {
+            pos: self.position_sigma_m.resolve(noise.gnss_sigma_m),
+            psi: self.heading_sigma_rad.resolve(noise.heading_sigma_rad),
+            vel: self.velocity_sigma_mps,
+            r: self.yaw_rate_sigma_radps.resolve(noise.gyro_sigma_radps),
+            acc: self.accel_sigma_mps2.resolve(noise.accel_sigma_mps2),
+            alpha: self.yaw_accel_sigma_radps2,
+        }
+    }
+}
+
+/// Every parameter of the cascade. `Default` is the thesis-faithful
+/// configuration (SPEC §3), with the tuned process noise.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CascadeParams {
+    /// Gain profile of the GNSS rows (default: thesis sliding, SPEC §3.1).
+    pub gnss_gain: GainProfile,
+    /// Gain profile of the IMU rows (default: thesis binary, SPEC §3.1).
+    pub imu_gain: GainProfile,
+    /// Reference heading of the GNSS body-frame transform (SPEC §3.2).
+    pub psi_ref: PsiRef,
+    /// Moving-mean length n of the forward difference, 1..=[`MAX_WINDOW_N`]
+    /// (default 2, the thesis minimum; SPEC §3.3).
+    pub n: usize,
+    /// Open-loop velocity bias factor β multiplying v_fd (default 1.0; the
+    /// thesis uses 1.35 from its Figure 23 on; SPEC §3.3).
+    pub beta: f64,
+    /// Frame of the trapezoidal integration (SPEC §3.4).
+    pub trapezoid_frame: TrapezoidFrame,
+    /// Combination rule of the pseudo-measurements (SPEC §3.5).
+    pub combination: Combination,
+    /// Body filter transition model (SPEC §3.6).
+    pub body_model: BodyModel,
+    /// Hybrid filter covariance propagation (SPEC §3.7).
+    pub hybrid_model: HybridModel,
+    /// Iterate per IMU sample or per GNSS fix (SPEC §3.1).
+    pub rate: IterationRate,
+    /// Body filter process noise (SPEC §3.6).
+    pub body_q: BodyProcessNoise,
+    /// Hybrid filter process noise (SPEC §3.7).
+    pub hybrid_q: HybridProcessNoise,
+    /// Initial covariance of both filters (SPEC §3.8).
+    pub p0: InitialCovariance,
+    /// Kalman-core path (identical output; default the fastest).
+    pub update_path: UpdatePath,
+}
+
+impl Default for CascadeParams {
+    fn default() -> Self {
+        Self {
+            gnss_gain: GainProfile::sliding_default(),
+            imu_gain: GainProfile::binary_default(),
+            psi_ref: PsiRef::default(),
+            n: 2,
+            beta: 1.0,
+            trapezoid_frame: TrapezoidFrame::default(),
+            combination: Combination::default(),
+            body_model: BodyModel::default(),
+            hybrid_model: HybridModel::default(),
+            rate: IterationRate::default(),
+            body_q: BodyProcessNoise::default(),
+            hybrid_q: HybridProcessNoise::default(),
+            p0: InitialCovariance::default(),
+            update_path: UpdatePath::default(),
+        }
+    }
+}
+
+fn out_of_range(field: impl Into<String>, value: f64, allowed: &'static str) -> ParamError {
+    ParamError::OutOfRange {
+        field: field.into(),
+        value,
+        allowed,
+    }
+}
+
+fn check_nonneg(field: impl Into<String>, v: f64) -> Result<(), ParamError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(out_of_range(field, v, "finite and >= 0"))
+    }
+}
+
+fn check_positive(field: impl Into<String>, v: f64) -> Result<(), ParamError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(out_of_range(field, v, "finite and > 0"))
+    }
+}
+
+impl CascadeParams {
+    /// Checks every field; the error names the first offending field and its
+    /// allowed range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.gnss_gain.validate("gnss_gain")?;
+        self.imu_gain.validate("imu_gain")?;
+        if !(1..=MAX_WINDOW_N).contains(&self.n) {
+            return Err(out_of_range("n", self.n as f64, "an integer in 1..=64"));
+        }
+        check_positive("beta", self.beta)?;
+        match self.body_q {
+            BodyProcessNoise::Diagonal { density } => {
+                for (i, q) in density.iter().enumerate() {
+                    check_nonneg(format!("body_q.density[{i}]"), *q)?;
+                }
+            }
+            BodyProcessNoise::WhiteJerk { jerk_psd } => {
+                for (i, q) in jerk_psd.iter().enumerate() {
+                    check_nonneg(format!("body_q.jerk_psd[{i}]"), *q)?;
+                }
+            }
+        }
+        for (i, q) in self.hybrid_q.density.iter().enumerate() {
+            check_nonneg(format!("hybrid_q.density[{i}]"), *q)?;
+        }
+        let p0 = &self.p0;
+        for (name, s) in [
+            ("p0.position_sigma_m", p0.position_sigma_m),
+            ("p0.heading_sigma_rad", p0.heading_sigma_rad),
+            ("p0.yaw_rate_sigma_radps", p0.yaw_rate_sigma_radps),
+            ("p0.accel_sigma_mps2", p0.accel_sigma_mps2),
+        ] {
+            if let InitialSigma::Value(v) = s {
+                check_positive(name, v)?;
+            }
+        }
+        check_positive("p0.velocity_sigma_mps", p0.velocity_sigma_mps)?;
+        check_positive("p0.yaw_accel_sigma_radps2", p0.yaw_accel_sigma_radps2)?;
+        Ok(())
+    }
+}
+
+/// Checks the sensor description the cascade is built for: every σ and rate
+/// finite and > 0 (field names prefixed `noise.`).
+pub fn validate_noise(noise: &SensorNoise) -> Result<(), ParamError> {
+    check_positive("noise.gnss_sigma_m", noise.gnss_sigma_m)?;
+    check_positive("noise.gnss_rate_hz", noise.gnss_rate_hz)?;
+    check_positive("noise.heading_sigma_rad", noise.heading_sigma_rad)?;
+    check_positive("noise.gyro_sigma_radps", noise.gyro_sigma_radps)?;
+    check_positive("noise.accel_sigma_mps2", noise.accel_sigma_mps2)?;
+    check_positive("noise.imu_rate_hz", noise.imu_rate_hz)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_faithful() {
+        let p = CascadeParams::default();
+        assert_eq!(p.validate(), Ok(()));
+        assert_eq!(p.n, 2);
+        assert_eq!(p.beta, 1.0);
+        assert_eq!(p.gnss_gain, GainProfile::sliding_default());
+        assert_eq!(p.imu_gain, GainProfile::binary_default());
+        assert_eq!(p.psi_ref, PsiRef::ImuAtPreviousFix);
+        assert_eq!(p.combination, Combination::Mean);
+        assert_eq!(p.body_model, BodyModel::Thesis);
+        assert_eq!(p.hybrid_model, HybridModel::Thesis);
+        assert_eq!(p.rate, IterationRate::Imu);
+        assert_eq!(&p.hybrid_q.density[2..], &[1e6; 4]);
+        assert_eq!(validate_noise(&SensorNoise::default()), Ok(()));
+    }
+
+    #[test]
+    fn validation_errors_name_field_and_range() {
+        let err = |p: CascadeParams| match p.validate().unwrap_err() {
+            ParamError::OutOfRange { field, value, .. } => (field, value),
+        };
+        assert_eq!(
+            err(CascadeParams {
+                n: 0,
+                ..Default::default()
+            }),
+            ("n".into(), 0.0)
+        );
+        assert_eq!(
+            err(CascadeParams {
+                n: 65,
+                ..Default::default()
+            }),
+            ("n".into(), 65.0)
+        );
+        assert!(CascadeParams {
+            n: 64,
+            ..Default::default()
+        }
+        .validate()
+        .is_ok());
+        assert_eq!(
+            err(CascadeParams {
+                beta: 0.0,
+                ..Default::default()
+            }),
+            ("beta".into(), 0.0)
+        );
+        let q = BodyProcessNoise::Diagonal {
+            density: [0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        };
+        assert_eq!(
+            err(CascadeParams {
+                body_q: q,
+                ..Default::default()
+            }),
+            ("body_q.density[3]".into(), -1.0)
+        );
+        let h = HybridProcessNoise {
+            density: [0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0],
+        };
+        let (f, v) = err(CascadeParams {
+            hybrid_q: h,
+            ..Default::default()
+        });
+        assert_eq!(f, "hybrid_q.density[1]");
+        assert!(v.is_nan());
+        let g = GainProfile {
+            g_max: 0.9,
+            ..GainProfile::binary_default()
+        };
+        assert_eq!(
+            err(CascadeParams {
+                imu_gain: g,
+                ..Default::default()
+            }),
+            ("imu_gain.g_max".into(), 0.9)
+        );
+        let p0 = InitialCovariance {
+            heading_sigma_rad: InitialSigma::Value(0.0),
+            ..Default::default()
+        };
+        assert_eq!(
+            err(CascadeParams {
+                p0,
+                ..Default::default()
+            }),
+            ("p0.heading_sigma_rad".into(), 0.0)
+        );
+        let msg = CascadeParams {
+            n: 0,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(msg.contains("n = 0") && msg.contains("1..=64"), "{msg}");
+        let noise = SensorNoise {
+            gnss_rate_hz: 0.0,
+            ..Default::default()
+        };
+        assert!(
+            matches!(validate_noise(&noise), Err(ParamError::OutOfRange { field, .. }) if field == "noise.gnss_rate_hz")
+        );
+    }
+}

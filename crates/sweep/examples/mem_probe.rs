@@ -1,0 +1,108 @@
+//! Peak-memory probe for the engine: N runs of a cheap spec, then VmHWM.
+//!
+//! ```text
+//! cargo run --release -p vdbench-sweep --example mem_probe -- 1000
+//! cargo run --release -p vdbench-sweep --example mem_probe -- 10000 [jobs] [cascade]
+//! ```
+//!
+//! The spec: a 10 s straight scenario (Fx = 20 N), the cheap online
+//! estimators (`ins-ekf`, `naive-ca`; a third argument `cascade` adds the
+//! cascade), one cell × N runs. Prints the wall
+//! time and the process's peak resident set (VmHWM from /proc/self/status;
+//! Linux only). Since the engine keeps only metrics per run, peak RSS should
+//! grow by a few hundred bytes per run, not by the per-run sample streams.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use vdbench_estimator::EstimatorConfig;
+use vdbench_sim::{ForcingSegment, SimScenario, SimSettings};
+use vdbench_sweep::engine::{run_grid, Cell, Grid, Progress};
+use vdbench_sweep::{build_table, MetricsConfig, RunSpec, TableOptions};
+
+fn vm_hwm_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let runs: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1000);
+    let jobs: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
+    let with_cascade = args.next().is_some_and(|a| a == "cascade");
+    let duration_s = 10.0;
+    let scenario = SimScenario {
+        forcing: vec![ForcingSegment {
+            t_start_s: 0.0,
+            t_end_s: duration_s,
+            fx_n: 20.0,
+            fy_n: 0.0,
+            mz_nm: 0.0,
+        }],
+        sim: SimSettings {
+            dt_s: 0.001,
+            duration_s,
+        },
+        ..SimScenario::default()
+    };
+    let mut estimators = vec![
+        EstimatorConfig::InsEkf(Default::default()),
+        EstimatorConfig::NaiveCa(Default::default()),
+    ];
+    if with_cascade {
+        estimators.push(EstimatorConfig::Cascade(Default::default()));
+    }
+    let spec = RunSpec::matched(
+        scenario,
+        estimators,
+        MetricsConfig {
+            warmup_s: 1.0,
+            steady_state_window_s: Some((5.0, duration_s)),
+        },
+    );
+    let grid = Grid {
+        cells: vec![Cell {
+            params: vec![],
+            spec,
+        }],
+    };
+    let before = vm_hwm_kib();
+    let start = Instant::now();
+    let cancel = AtomicBool::new(false);
+    let quiet = |_: Progress| {};
+    let result = match run_grid(&grid, runs, 1, jobs, None, &cancel, &quiet) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    };
+    let table = match build_table(&result, &TableOptions::default()) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    };
+    let elapsed_s = start.elapsed().as_secs_f64();
+    let fmt = |k: Option<u64>| k.map_or("n/a".to_string(), |k| format!("{k} KiB"));
+    println!(
+        "runs={runs} jobs={jobs} wall={elapsed_s:.1}s VmHWM before={} after={} table_csv_bytes={}",
+        fmt(before),
+        fmt(vm_hwm_kib()),
+        table.to_csv().len()
+    );
+    // A sanity line: the numbers are real, not NaN.
+    for row in table
+        .rows
+        .iter()
+        .filter(|r| r.metric == "pos_rmse_m" || r.metric == "vel_rmse_mps")
+    {
+        let s = &row.summary;
+        println!(
+            "  {} {}: mean {:.4} [{:.4}, {:.4}] n={}",
+            row.estimator, row.metric, s.mean, s.ci_low, s.ci_high, s.n
+        );
+    }
+}

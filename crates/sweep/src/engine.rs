@@ -1,0 +1,537 @@
+//! The Monte Carlo engine: every cell of a grid × `runs` seeds, in parallel,
+//! with resume and cancellation.
+//!
+//! * Common random numbers (SPEC §7): run i of every cell uses seed
+//!   `seed0 + i`, so cells differ by their parameters only.
+//! * Determinism: each (cell, run) result goes into its own fixed slot and
+//!   cells are aggregated in order, so the result is bit-identical for any
+//!   number of jobs.
+//! * Memory: only the metrics of each run are kept, never a sample.
+//! * Resume: a finished cell is written atomically to
+//!   `store/cells/<index>-<hash>.json`, the hash covering the cell's
+//!   parameters, its spec's `Debug` text, `runs`, `seed0` and the metric
+//!   names. A later call loads such cells instead of recomputing them. The
+//!   hash does not cover the code: after changing an estimator, use a fresh
+//!   store directory.
+//! * Cancellation: once `cancel` is set no new run starts; runs in flight
+//!   finish, incomplete cells are dropped and the result says `interrupted`.
+//!
+//! Architecture invariant: the engine knows nothing of the simulator or the
+//! estimators; [`run_grid_with`] takes any `Fn(&spec, seed) -> RunResult`,
+//! and [`run_grid`] plugs in [`crate::pipeline::run_once`].
+
+use std::error::Error as StdError;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Mutex, OnceLock};
+use std::time::Instant;
+
+use serde_json::{json, Value};
+
+use crate::metrics::{Metrics, RunResult, METRIC_COUNT, METRIC_NAMES};
+use crate::pipeline::{run_once, RunSpec};
+use crate::table::write_atomic;
+
+/// One cell of a sweep: its axis values and the spec they produce.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell<S = RunSpec> {
+    /// `(axis path, value text)` pairs, e.g. `("gnss.rate_hz", "2")`, in axis order.
+    pub params: Vec<(String, String)>,
+    /// What one run of this cell does.
+    pub spec: S,
+}
+
+/// The cells of a sweep, in table order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid<S = RunSpec> {
+    /// The cells.
+    pub cells: Vec<Cell<S>>,
+}
+
+/// A snapshot of the engine's progress, passed to the progress callback at
+/// the start (after loading stored cells) and after every finished run.
+///
+/// Callbacks run on worker threads; snapshots from different threads may
+/// arrive slightly out of order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Cells complete (loaded or computed).
+    pub cells_done: usize,
+    /// Cells in the grid.
+    pub cells_total: usize,
+    /// Runs complete (loaded cells count all their runs).
+    pub runs_done: usize,
+    /// `cells_total × runs`.
+    pub runs_total: usize,
+    /// Wall-clock time since the call began \[s\].
+    pub elapsed_s: f64,
+}
+
+/// The runs of one complete cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellResult {
+    /// Position of the cell in the grid.
+    pub index: usize,
+    /// The cell's `(axis path, value text)` pairs.
+    pub params: Vec<(String, String)>,
+    /// Run i used seed `seed0 + i`.
+    pub runs: Vec<RunResult>,
+}
+
+/// The complete cells of a grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridResult {
+    /// Runs per cell.
+    pub runs: usize,
+    /// Seed of run 0.
+    pub seed0: u64,
+    /// Cells in the grid.
+    pub cells_total: usize,
+    /// Complete cells in grid order (all of them unless `interrupted`).
+    pub cells: Vec<CellResult>,
+    /// Of `cells`, how many were loaded from the store.
+    pub cells_loaded: usize,
+    /// Whether cancellation left some cells incomplete.
+    pub interrupted: bool,
+}
+
+/// Why a grid could not run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EngineError {
+    /// `jobs` must be at least 1.
+    #[error("jobs = 0: at least one worker thread is needed")]
+    ZeroJobs,
+    /// `runs` must be at least 1.
+    #[error("runs = 0: at least one Monte Carlo run per cell is needed")]
+    ZeroRuns,
+    /// `seed0 + runs − 1` does not fit in a u64.
+    #[error("seed0 = {seed0} with {runs} runs overflows a 64-bit seed")]
+    SeedOverflow {
+        /// The first seed.
+        seed0: u64,
+        /// Runs per cell.
+        runs: usize,
+    },
+    /// The worker pool could not be built.
+    #[error("cannot start {jobs} worker threads: {reason}")]
+    ThreadPool {
+        /// Requested threads.
+        jobs: usize,
+        /// The pool builder's message.
+        reason: String,
+    },
+    /// One run failed (an invalid spec, an estimator error).
+    #[error("cell {cell}, seed {seed}: {source}")]
+    Run {
+        /// Cell index.
+        cell: usize,
+        /// The run's seed.
+        seed: u64,
+        /// The runner's error.
+        source: Box<dyn StdError + Send + Sync>,
+    },
+    /// Reading or writing the resume store failed.
+    #[error("resume store {}: {source}", path.display())]
+    StoreIo {
+        /// The file or directory.
+        path: PathBuf,
+        /// The IO error.
+        source: std::io::Error,
+    },
+    /// A stored cell file has the right name but unusable content.
+    #[error("resume store file {} is unusable ({reason}); delete it to recompute the cell", path.display())]
+    StoreCorrupt {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Runs every cell of `grid` `runs` times with [`run_once`]; see
+/// [`run_grid_with`].
+pub fn run_grid(
+    grid: &Grid,
+    runs: usize,
+    seed0: u64,
+    jobs: usize,
+    store: Option<&Path>,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<GridResult, EngineError> {
+    run_grid_with(grid, runs, seed0, jobs, store, cancel, progress, &run_once)
+}
+
+/// FNV-1a, 64 bit: a hash that is stable across platforms and Rust versions
+/// (std's `DefaultHasher` promises neither), so store files stay valid.
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The resume key of a cell: parameters, spec, runs, seed0 and metric names.
+fn cell_hash<S: std::fmt::Debug>(cell: &Cell<S>, runs: usize, seed0: u64) -> String {
+    let key = format!(
+        "vdbench-sweep cell v1\nparams={:?}\nspec={:?}\nruns={runs}\nseed0={seed0}\nmetrics={:?}",
+        cell.params, cell.spec, METRIC_NAMES
+    );
+    format!("{:016x}", fnv1a64(key.as_bytes()))
+}
+
+fn cell_path(store: &Path, index: usize, hash: &str) -> PathBuf {
+    store.join("cells").join(format!("{index}-{hash}.json"))
+}
+
+/// JSON has no NaN or ∞: finite → number, NaN → null, ±∞ → "inf"/"-inf", so
+/// a loaded cell gives back the very bits it stored.
+fn encode_f64(x: f64) -> Value {
+    match serde_json::Number::from_f64(x) {
+        Some(n) => Value::Number(n),
+        None if x.is_nan() => Value::Null,
+        None if x > 0.0 => Value::String("inf".into()),
+        None => Value::String("-inf".into()),
+    }
+}
+
+fn decode_f64(v: &Value) -> Option<f64> {
+    match v {
+        Value::Null => Some(f64::NAN),
+        Value::Number(n) => n.as_f64(),
+        Value::String(s) if s == "inf" => Some(f64::INFINITY),
+        Value::String(s) if s == "-inf" => Some(f64::NEG_INFINITY),
+        _ => None,
+    }
+}
+
+fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value {
+    let results: Vec<Value> = cell
+        .runs
+        .iter()
+        .map(|r| {
+            let ests: Vec<Value> = r
+                .per_estimator
+                .iter()
+                .map(|(name, m)| {
+                    let metrics: serde_json::Map<String, Value> = m
+                        .iter()
+                        .map(|(k, v)| (k.to_string(), encode_f64(v)))
+                        .collect();
+                    json!({ "name": name, "metrics": metrics })
+                })
+                .collect();
+            json!({ "gnss_rmse_m": encode_f64(r.gnss_rmse_m), "estimators": ests })
+        })
+        .collect();
+    json!({
+        "format": 1,
+        "index": cell.index,
+        "hash": hash,
+        "runs": runs,
+        "seed0": seed0,
+        "params": cell.params,
+        "results": results,
+    })
+}
+
+fn decode_cell(
+    v: &Value,
+    index: usize,
+    params: &[(String, String)],
+    hash: &str,
+    runs: usize,
+) -> Result<CellResult, String> {
+    if v.get("hash").and_then(Value::as_str) != Some(hash) {
+        return Err(format!("hash field is not {hash}"));
+    }
+    if v.get("runs").and_then(Value::as_u64) != Some(runs as u64) {
+        return Err(format!("runs field is not {runs}"));
+    }
+    let results = v
+        .get("results")
+        .and_then(Value::as_array)
+        .ok_or("no results array")?;
+    if results.len() != runs {
+        return Err(format!("{} results, expected {runs}", results.len()));
+    }
+    let mut out = Vec::with_capacity(runs);
+    for (i, r) in results.iter().enumerate() {
+        let gnss_rmse_m = r
+            .get("gnss_rmse_m")
+            .and_then(decode_f64)
+            .ok_or_else(|| format!("run {i}: bad gnss_rmse_m"))?;
+        let ests = r
+            .get("estimators")
+            .and_then(Value::as_array)
+            .ok_or_else(|| format!("run {i}: no estimators array"))?;
+        let mut per_estimator = Vec::with_capacity(ests.len());
+        for e in ests {
+            let name = e
+                .get("name")
+                .and_then(Value::as_str)
+                .ok_or_else(|| format!("run {i}: estimator without a name"))?;
+            let mut vals = [f64::NAN; METRIC_COUNT];
+            for (slot, metric) in vals.iter_mut().zip(METRIC_NAMES) {
+                *slot = e
+                    .get("metrics")
+                    .and_then(|m| m.get(metric))
+                    .and_then(decode_f64)
+                    .ok_or_else(|| format!("run {i}, {name}: bad or missing {metric}"))?;
+            }
+            per_estimator.push((name.to_string(), Metrics::from_values(vals)));
+        }
+        out.push(RunResult {
+            gnss_rmse_m,
+            per_estimator,
+        });
+    }
+    Ok(CellResult {
+        index,
+        params: params.to_vec(),
+        runs: out,
+    })
+}
+
+fn load_cell(
+    path: &Path,
+    index: usize,
+    params: &[(String, String)],
+    hash: &str,
+    runs: usize,
+) -> Result<Option<CellResult>, EngineError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => {
+            return Err(EngineError::StoreIo {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+    };
+    let corrupt = |reason: String| EngineError::StoreCorrupt {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let v: Value = serde_json::from_str(&text).map_err(|e| corrupt(e.to_string()))?;
+    decode_cell(&v, index, params, hash, runs)
+        .map(Some)
+        .map_err(corrupt)
+}
+
+/// Runs every cell of `grid` `runs` times through `runner` on a local pool
+/// of `jobs` threads. See the [module docs](self) for seeds, determinism,
+/// resume (`store`) and cancellation (`cancel`).
+///
+/// The first failing run stops the grid (no new runs start) and is returned
+/// as [`EngineError::Run`]; cells finished before it are already stored.
+#[allow(clippy::too_many_arguments)] // the engine's knobs, each documented
+pub fn run_grid_with<S, F, E>(
+    grid: &Grid<S>,
+    runs: usize,
+    seed0: u64,
+    jobs: usize,
+    store: Option<&Path>,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(Progress) + Sync),
+    runner: &F,
+) -> Result<GridResult, EngineError>
+where
+    S: std::fmt::Debug + Sync,
+    F: Fn(&S, u64) -> Result<RunResult, E> + Sync,
+    E: Into<Box<dyn StdError + Send + Sync>>,
+{
+    let start = Instant::now();
+    if jobs == 0 {
+        return Err(EngineError::ZeroJobs);
+    }
+    if runs == 0 {
+        return Err(EngineError::ZeroRuns);
+    }
+    if seed0.checked_add(runs as u64 - 1).is_none() {
+        return Err(EngineError::SeedOverflow { seed0, runs });
+    }
+    let cells_total = grid.cells.len();
+    let runs_total = cells_total * runs;
+    let hashes: Vec<String> = grid
+        .cells
+        .iter()
+        .map(|c| cell_hash(c, runs, seed0))
+        .collect();
+
+    // Load what a previous call finished.
+    let mut done: Vec<Option<CellResult>> = vec![None; cells_total];
+    if let Some(store) = store {
+        let dir = store.join("cells");
+        std::fs::create_dir_all(&dir)
+            .map_err(|source| EngineError::StoreIo { path: dir, source })?;
+        for (i, cell) in grid.cells.iter().enumerate() {
+            done[i] = load_cell(
+                &cell_path(store, i, &hashes[i]),
+                i,
+                &cell.params,
+                &hashes[i],
+                runs,
+            )?;
+        }
+    }
+    let cells_loaded = done.iter().filter(|c| c.is_some()).count();
+    let pending: Vec<usize> = (0..cells_total).filter(|&i| done[i].is_none()).collect();
+
+    let cells_done = AtomicUsize::new(cells_loaded);
+    let runs_done = AtomicUsize::new(cells_loaded * runs);
+    let snapshot = || Progress {
+        cells_done: cells_done.load(Ordering::SeqCst),
+        cells_total,
+        runs_done: runs_done.load(Ordering::SeqCst),
+        runs_total,
+        elapsed_s: start.elapsed().as_secs_f64(),
+    };
+    progress(snapshot());
+
+    // One slot per pending (cell, run); tasks are handed out in cell-major
+    // order so that cells complete roughly in grid order.
+    let n_tasks = pending.len() * runs;
+    let slots: Vec<OnceLock<RunResult>> = (0..n_tasks).map(|_| OnceLock::new()).collect();
+    let remaining: Vec<AtomicUsize> = pending.iter().map(|_| AtomicUsize::new(runs)).collect();
+    let next_task = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let first_error: Mutex<Option<EngineError>> = Mutex::new(None);
+    let fail = |e: EngineError| {
+        failed.store(true, Ordering::SeqCst);
+        let mut slot = first_error.lock().unwrap_or_else(|p| p.into_inner());
+        slot.get_or_insert(e);
+    };
+
+    if n_tasks > 0 {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs)
+            .build()
+            .map_err(|e| EngineError::ThreadPool {
+                jobs,
+                reason: e.to_string(),
+            })?;
+        let worker = || loop {
+            if cancel.load(Ordering::SeqCst) || failed.load(Ordering::SeqCst) {
+                break;
+            }
+            let k = next_task.fetch_add(1, Ordering::SeqCst);
+            if k >= n_tasks {
+                break;
+            }
+            let (p, run) = (k / runs, k % runs);
+            let index = pending[p];
+            let seed = seed0 + run as u64;
+            match runner(&grid.cells[index].spec, seed) {
+                Ok(result) => {
+                    // Each slot is set exactly once: task k is handed out once.
+                    let _ = slots[k].set(result);
+                    runs_done.fetch_add(1, Ordering::SeqCst);
+                    if remaining[p].fetch_sub(1, Ordering::AcqRel) == 1 {
+                        // Last run of the cell: all its slots are set.
+                        if let Some(store) = store {
+                            let cell = CellResult {
+                                index,
+                                params: grid.cells[index].params.clone(),
+                                runs: slots[p * runs..(p + 1) * runs]
+                                    .iter()
+                                    .filter_map(|s| s.get().cloned())
+                                    .collect(),
+                            };
+                            let path = cell_path(store, index, &hashes[index]);
+                            let text = encode_cell(&cell, &hashes[index], runs, seed0).to_string();
+                            if let Err(source) = write_atomic(&path, text.as_bytes()) {
+                                fail(EngineError::StoreIo { path, source });
+                                break;
+                            }
+                        }
+                        cells_done.fetch_add(1, Ordering::SeqCst);
+                    }
+                    progress(snapshot());
+                }
+                Err(e) => {
+                    fail(EngineError::Run {
+                        cell: index,
+                        seed,
+                        source: e.into(),
+                    });
+                    break;
+                }
+            }
+        };
+        pool.scope(|s| {
+            for _ in 0..jobs {
+                s.spawn(|_| worker());
+            }
+        });
+    }
+
+    if let Some(e) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+
+    // Gather complete cells in grid order.
+    let mut slots = slots.into_iter();
+    for (p, &index) in pending.iter().enumerate() {
+        let cell_runs: Vec<RunResult> = slots
+            .by_ref()
+            .take(runs)
+            .filter_map(OnceLock::into_inner)
+            .collect();
+        if remaining[p].load(Ordering::SeqCst) == 0 && cell_runs.len() == runs {
+            done[index] = Some(CellResult {
+                index,
+                params: grid.cells[index].params.clone(),
+                runs: cell_runs,
+            });
+        }
+    }
+    let cells: Vec<CellResult> = done.into_iter().flatten().collect();
+    Ok(GridResult {
+        runs,
+        seed0,
+        cells_total,
+        interrupted: cells.len() < cells_total,
+        cells,
+        cells_loaded,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fnv1a_reference_values() {
+        // Published FNV-1a 64 test vectors.
+        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn f64_encoding_round_trips_every_class() {
+        for x in [
+            0.1 + 0.2,
+            -0.0,
+            1e-300,
+            5e-324,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ] {
+            let text = encode_f64(x).to_string();
+            let back: Value = serde_json::from_str(&text).unwrap_or(Value::Bool(false));
+            assert_eq!(
+                decode_f64(&back).map(f64::to_bits),
+                Some(x.to_bits()),
+                "{x}"
+            );
+        }
+        assert!(decode_f64(&encode_f64(f64::NAN)).is_some_and(f64::is_nan));
+    }
+}

@@ -1,0 +1,182 @@
+//! Monte Carlo aggregates (SPEC §5): mean, standard deviation, median and a
+//! 95 % Student-t confidence interval of the mean; paired differences for
+//! common-random-number comparisons (run i of every cell uses the same seed).
+
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// Confidence level of [`Summary::ci_low`]/[`Summary::ci_high`].
+pub const CI_LEVEL: f64 = 0.95;
+
+/// Aggregate of one metric over the runs of one cell.
+///
+/// NaN values (a metric that could not be computed in a run) are excluded
+/// and counted in `n_nan`; `n` counts the values used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    /// Sample mean (NaN when n = 0).
+    pub mean: f64,
+    /// Sample standard deviation with n − 1 in the denominator (NaN when n < 2).
+    pub std: f64,
+    /// Median (mean of the two middle values for even n; NaN when n = 0).
+    pub median: f64,
+    /// Lower end of the 95 % CI of the mean: mean − t₀.₉₇₅,ₙ₋₁ · std/√n (NaN when n < 2).
+    pub ci_low: f64,
+    /// Upper end of the 95 % CI of the mean (NaN when n < 2).
+    pub ci_high: f64,
+    /// Number of values used.
+    pub n: usize,
+    /// Number of NaN values excluded.
+    pub n_nan: usize,
+}
+
+impl Summary {
+    /// Summarises `values`, excluding NaNs.
+    pub fn from_slice(values: &[f64]) -> Self {
+        let mut finite: Vec<f64> = values.iter().copied().filter(|v| !v.is_nan()).collect();
+        let n_nan = values.len() - finite.len();
+        let n = finite.len();
+        let nan = f64::NAN;
+        if n == 0 {
+            return Self {
+                mean: nan,
+                std: nan,
+                median: nan,
+                ci_low: nan,
+                ci_high: nan,
+                n,
+                n_nan,
+            };
+        }
+        // Summed in input order: the same runs give the same bits.
+        let mean = finite.iter().sum::<f64>() / n as f64;
+        finite.sort_by(f64::total_cmp);
+        let median = if n % 2 == 1 {
+            finite[n / 2]
+        } else {
+            0.5 * (finite[n / 2 - 1] + finite[n / 2])
+        };
+        let (std, ci_low, ci_high) = if n < 2 {
+            (nan, nan, nan)
+        } else {
+            let ss: f64 = values
+                .iter()
+                .filter(|v| !v.is_nan())
+                .map(|v| (v - mean) * (v - mean))
+                .sum();
+            let std = (ss / (n - 1) as f64).sqrt();
+            let half =
+                t_quantile(1.0 - (1.0 - CI_LEVEL) / 2.0, (n - 1) as f64) * std / (n as f64).sqrt();
+            (std, mean - half, mean + half)
+        };
+        Self {
+            mean,
+            std,
+            median,
+            ci_low,
+            ci_high,
+            n,
+            n_nan,
+        }
+    }
+}
+
+/// The `p` quantile of Student's t with `dof` degrees of freedom (NaN for
+/// dof ≤ 0).
+pub fn t_quantile(p: f64, dof: f64) -> f64 {
+    match StudentsT::new(0.0, 1.0, dof) {
+        Ok(t) if (0.0..=1.0).contains(&p) => t.inverse_cdf(p),
+        _ => f64::NAN,
+    }
+}
+
+/// Two paired samples of different lengths.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StatsError {
+    /// `paired_difference` needs one value per seed on both sides.
+    #[error("paired samples differ in length: {a_len} vs {b_len}")]
+    LengthMismatch {
+        /// Length of the first sample.
+        a_len: usize,
+        /// Length of the second sample.
+        b_len: usize,
+    },
+}
+
+/// Summary of the per-seed differences `a[i] − b[i]` (same seeds on both sides,
+/// so the common noise cancels). Pairs where either side is NaN are excluded
+/// and counted in `n_nan`.
+pub fn paired_difference(a: &[f64], b: &[f64]) -> Result<Summary, StatsError> {
+    if a.len() != b.len() {
+        return Err(StatsError::LengthMismatch {
+            a_len: a.len(),
+            b_len: b.len(),
+        });
+    }
+    // a − b is NaN exactly when either side is NaN (or ∞ − ∞): excluded below.
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    Ok(Summary::from_slice(&d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn hand_values_one_to_four() {
+        // mean 2.5; sd = sqrt(((1.5² + 0.5²)·2)/3) = sqrt(5/3) = 1.290994;
+        // t₀.₉₇₅,₃ = 3.182446; half width = 3.182446·1.290994/2 = 2.054260.
+        let s = Summary::from_slice(&[1.0, 2.0, 3.0, 4.0]);
+        assert_relative_eq!(s.mean, 2.5, epsilon = 1e-15);
+        assert_relative_eq!(s.std, (5.0f64 / 3.0).sqrt(), epsilon = 1e-15);
+        assert_relative_eq!(s.median, 2.5, epsilon = 1e-15);
+        assert_relative_eq!(s.ci_low, 2.5 - 2.054260, epsilon = 1e-5);
+        assert_relative_eq!(s.ci_high, 2.5 + 2.054260, epsilon = 1e-5);
+        assert_eq!((s.n, s.n_nan), (4, 0));
+    }
+
+    #[test]
+    fn t_quantiles_match_tables() {
+        assert_relative_eq!(t_quantile(0.975, 3.0), 3.182446, epsilon = 1e-5);
+        assert_relative_eq!(t_quantile(0.975, 9.0), 2.262157, epsilon = 1e-5);
+        assert_relative_eq!(t_quantile(0.975, 1.0), 12.706205, epsilon = 1e-4);
+        assert!(t_quantile(0.975, 0.0).is_nan());
+    }
+
+    #[test]
+    fn nans_are_excluded_and_counted() {
+        let s = Summary::from_slice(&[3.0, f64::NAN, 1.0, 2.0]);
+        assert_eq!((s.n, s.n_nan), (3, 1));
+        assert_relative_eq!(s.mean, 2.0, epsilon = 1e-15);
+        assert_relative_eq!(s.median, 2.0, epsilon = 1e-15);
+        assert_relative_eq!(s.std, 1.0, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn degenerate_sizes() {
+        let s = Summary::from_slice(&[]);
+        assert!(s.mean.is_nan() && s.median.is_nan() && s.ci_low.is_nan());
+        let s = Summary::from_slice(&[7.0]);
+        assert_eq!((s.mean, s.median, s.n), (7.0, 7.0, 1));
+        assert!(s.std.is_nan() && s.ci_low.is_nan() && s.ci_high.is_nan());
+        let s = Summary::from_slice(&[2.0, 2.0, 2.0]);
+        assert_eq!((s.std, s.ci_low, s.ci_high), (0.0, 2.0, 2.0));
+    }
+
+    #[test]
+    fn paired_difference_by_hand() {
+        // d = (1, 2, NaN, 3): mean 2, sd 1, t₀.₉₇₅,₂ = 4.302653 → ± 4.302653/√3.
+        let a = [2.0, 4.0, f64::NAN, 6.0];
+        let b = [1.0, 2.0, 1.0, 3.0];
+        let s = paired_difference(&a, &b).expect("same length");
+        assert_eq!((s.n, s.n_nan), (3, 1));
+        assert_relative_eq!(s.mean, 2.0, epsilon = 1e-15);
+        assert_relative_eq!(s.std, 1.0, epsilon = 1e-15);
+        assert_relative_eq!(s.ci_high - s.mean, 4.302653 / 3f64.sqrt(), epsilon = 1e-5);
+        assert_eq!(
+            paired_difference(&a, &b[..2]),
+            Err(StatsError::LengthMismatch { a_len: 4, b_len: 2 })
+        );
+    }
+}

@@ -1,0 +1,589 @@
+//! Sweep tables: a long-format `table.csv`, a readable `table.md` pivot and
+//! paired differences against a reference estimator (`paired.csv`).
+//!
+//! Floats in CSV are written in Rust's shortest round-trip form (plain
+//! decimal for 1e-5 ≤ |x| < 1e16, scientific otherwise; `NaN`, `inf`,
+//! `-inf`), so the text is a deterministic function of the bits: equal
+//! tables mean equal results.
+
+use std::io::Write;
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::engine::GridResult;
+use crate::metrics::{metric_index, METRIC_NAMES};
+use crate::stats::{paired_difference, Summary};
+
+/// What goes into the table.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TableOptions {
+    /// Metric names to include, in column order; empty = all of
+    /// [`METRIC_NAMES`].
+    pub metrics: Vec<String>,
+    /// Estimator against which every other one is compared per seed
+    /// (`estimator − reference`); `None` = no paired rows.
+    pub reference: Option<String>,
+}
+
+/// One row of the long table: one metric of one estimator in one cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Cell index in the grid.
+    pub cell: usize,
+    /// The cell's parameter values, in [`Table::param_names`] order.
+    pub params: Vec<String>,
+    /// Estimator name.
+    pub estimator: String,
+    /// Metric name.
+    pub metric: &'static str,
+    /// Aggregate over the cell's runs.
+    pub summary: Summary,
+}
+
+/// One paired-difference row: `estimator − reference` per seed, aggregated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairedRow {
+    /// Cell index in the grid.
+    pub cell: usize,
+    /// The cell's parameter values.
+    pub params: Vec<String>,
+    /// The compared estimator.
+    pub estimator: String,
+    /// The reference estimator.
+    pub reference: String,
+    /// Metric name.
+    pub metric: &'static str,
+    /// Aggregate of the per-seed differences.
+    pub summary: Summary,
+}
+
+/// The aggregated results of a grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// Axis paths (parameter column names).
+    pub param_names: Vec<String>,
+    /// Selected metric names, in column order.
+    pub metrics: Vec<&'static str>,
+    /// Rows in cell, estimator, metric order.
+    pub rows: Vec<Row>,
+    /// Paired rows (empty without a reference).
+    pub paired: Vec<PairedRow>,
+    /// The reference estimator of `paired`.
+    pub reference: Option<String>,
+    /// Cells in the grid (more than the cells in `rows` after an interruption).
+    pub cells_total: usize,
+    /// Cells present in `rows`.
+    pub cells_complete: usize,
+}
+
+/// Why a table could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TableError {
+    /// A selected metric does not exist.
+    #[error("unknown metric {name:?}; allowed: {}", METRIC_NAMES.join(", "))]
+    UnknownMetric {
+        /// The name given.
+        name: String,
+    },
+    /// The reference estimator is not in a cell.
+    #[error("reference estimator {name:?} is not in cell {cell}; present: {}", available.join(", "))]
+    UnknownReference {
+        /// The name given.
+        name: String,
+        /// Cell index.
+        cell: usize,
+        /// Estimators present in that cell.
+        available: Vec<String>,
+    },
+    /// Cells of one grid must share their axis paths.
+    #[error("cell {cell} has axes {found:?}, cell 0 has {expected:?}")]
+    ParamMismatch {
+        /// Cell index.
+        cell: usize,
+        /// Axis paths of the first cell.
+        expected: Vec<String>,
+        /// Axis paths of this cell.
+        found: Vec<String>,
+    },
+    /// Runs of one cell must report the same estimators in the same order.
+    #[error("cell {cell}, run {run} reports estimators {found:?}, run 0 {expected:?}")]
+    EstimatorMismatch {
+        /// Cell index.
+        cell: usize,
+        /// Run index.
+        run: usize,
+        /// Estimators of run 0.
+        expected: Vec<String>,
+        /// Estimators of this run.
+        found: Vec<String>,
+    },
+}
+
+/// Builds the table of `result`'s complete cells.
+pub fn build_table(result: &GridResult, opts: &TableOptions) -> Result<Table, TableError> {
+    let metrics: Vec<&'static str> = if opts.metrics.is_empty() {
+        METRIC_NAMES.to_vec()
+    } else {
+        opts.metrics
+            .iter()
+            .map(|m| {
+                metric_index(m)
+                    .map(|i| METRIC_NAMES[i])
+                    .ok_or_else(|| TableError::UnknownMetric { name: m.clone() })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let param_names: Vec<String> = result
+        .cells
+        .first()
+        .map(|c| c.params.iter().map(|(k, _)| k.clone()).collect())
+        .unwrap_or_default();
+    let mut rows = Vec::new();
+    let mut paired = Vec::new();
+    for cell in &result.cells {
+        let names: Vec<String> = cell.params.iter().map(|(k, _)| k.clone()).collect();
+        if names != param_names {
+            return Err(TableError::ParamMismatch {
+                cell: cell.index,
+                expected: param_names,
+                found: names,
+            });
+        }
+        let values: Vec<String> = cell.params.iter().map(|(_, v)| v.clone()).collect();
+        let estimators: Vec<String> = cell
+            .runs
+            .first()
+            .map(|r| r.per_estimator.iter().map(|(n, _)| n.clone()).collect())
+            .unwrap_or_default();
+        for (run, r) in cell.runs.iter().enumerate() {
+            let found: Vec<String> = r.per_estimator.iter().map(|(n, _)| n.clone()).collect();
+            if found != estimators {
+                return Err(TableError::EstimatorMismatch {
+                    cell: cell.index,
+                    run,
+                    expected: estimators,
+                    found,
+                });
+            }
+        }
+        // series[e][m] = the metric over the runs, in seed order.
+        let series = |e: usize, metric: &str| -> Vec<f64> {
+            cell.runs
+                .iter()
+                .map(|r| r.per_estimator[e].1.get(metric).unwrap_or(f64::NAN))
+                .collect()
+        };
+        for (e, est) in estimators.iter().enumerate() {
+            for &metric in &metrics {
+                rows.push(Row {
+                    cell: cell.index,
+                    params: values.clone(),
+                    estimator: est.clone(),
+                    metric,
+                    summary: Summary::from_slice(&series(e, metric)),
+                });
+            }
+        }
+        if let Some(reference) = &opts.reference {
+            let r = estimators
+                .iter()
+                .position(|n| n == reference)
+                .ok_or_else(|| TableError::UnknownReference {
+                    name: reference.clone(),
+                    cell: cell.index,
+                    available: estimators.clone(),
+                })?;
+            for (e, est) in estimators.iter().enumerate().filter(|&(e, _)| e != r) {
+                for &metric in &metrics {
+                    // Same runs on both sides, so the lengths always agree.
+                    let a = series(e, metric);
+                    let b = series(r, metric);
+                    if let Ok(summary) = paired_difference(&a, &b) {
+                        paired.push(PairedRow {
+                            cell: cell.index,
+                            params: values.clone(),
+                            estimator: est.clone(),
+                            reference: reference.clone(),
+                            metric,
+                            summary,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    Ok(Table {
+        param_names,
+        metrics,
+        rows,
+        paired,
+        reference: opts.reference.clone(),
+        cells_total: result.cells_total,
+        cells_complete: result.cells.len(),
+    })
+}
+
+/// A float in its shortest round-trip form (see the module docs).
+pub fn format_f64(x: f64) -> String {
+    if x.is_nan() {
+        "NaN".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else if x == 0.0 || (1e-5..1e16).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A float with 4 significant digits, for the Markdown table.
+fn format_sig4(x: f64) -> String {
+    if !x.is_finite() {
+        return format_f64(x);
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let exp = x.abs().log10().floor() as i32;
+    if (-3..6).contains(&exp) {
+        format!("{:.*}", (3 - exp).max(0) as usize, x)
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// One CSV field, quoted when it holds a comma, quote or line break (RFC 4180).
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn summary_fields(s: &Summary) -> [String; 7] {
+    [
+        format_f64(s.mean),
+        format_f64(s.std),
+        format_f64(s.median),
+        format_f64(s.ci_low),
+        format_f64(s.ci_high),
+        s.n.to_string(),
+        s.n_nan.to_string(),
+    ]
+}
+
+const SUMMARY_HEADER: [&str; 7] = ["mean", "std", "median", "ci_low", "ci_high", "n", "n_nan"];
+
+fn csv_line(fields: impl IntoIterator<Item = String>) -> String {
+    let mut line = fields
+        .into_iter()
+        .map(|f| csv_field(&f))
+        .collect::<Vec<_>>()
+        .join(",");
+    line.push('\n');
+    line
+}
+
+/// The cell of a Markdown pivot: `mean [ci_low, ci_high]`, plus `(n=k)` when
+/// some runs gave NaN.
+fn md_cell(s: &Summary) -> String {
+    let mut text = format!(
+        "{} [{}, {}]",
+        format_sig4(s.mean),
+        format_sig4(s.ci_low),
+        format_sig4(s.ci_high)
+    );
+    if s.n_nan > 0 {
+        text.push_str(&format!(" (n={})", s.n));
+    }
+    text
+}
+
+fn md_escape(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+impl Table {
+    /// Long format: `params…, estimator, metric, mean, std, median, ci_low,
+    /// ci_high, n, n_nan`, with a header row.
+    pub fn to_csv(&self) -> String {
+        let mut out = csv_line(
+            self.param_names
+                .iter()
+                .cloned()
+                .chain(["estimator".into(), "metric".into()])
+                .chain(SUMMARY_HEADER.map(String::from)),
+        );
+        for r in &self.rows {
+            out.push_str(&csv_line(
+                r.params
+                    .iter()
+                    .cloned()
+                    .chain([r.estimator.clone(), r.metric.to_string()])
+                    .chain(summary_fields(&r.summary)),
+            ));
+        }
+        out
+    }
+
+    /// Paired differences: `params…, estimator, reference, metric, mean, std,
+    /// median, ci_low, ci_high, n, n_nan` (statistics of estimator − reference).
+    pub fn paired_to_csv(&self) -> String {
+        let mut out = csv_line(
+            self.param_names
+                .iter()
+                .cloned()
+                .chain(["estimator".into(), "reference".into(), "metric".into()])
+                .chain(SUMMARY_HEADER.map(String::from)),
+        );
+        for r in &self.paired {
+            out.push_str(&csv_line(
+                r.params
+                    .iter()
+                    .cloned()
+                    .chain([
+                        r.estimator.clone(),
+                        r.reference.clone(),
+                        r.metric.to_string(),
+                    ])
+                    .chain(summary_fields(&r.summary)),
+            ));
+        }
+        out
+    }
+
+    /// A pivot with one row per cell × estimator and one column per metric
+    /// (`mean [95 % CI]`), then the paired differences in the same layout.
+    pub fn to_markdown(&self) -> String {
+        let mut out = String::from("# Sweep results\n\n");
+        out.push_str("Each entry: mean [95 % CI of the mean, Student t] over the runs.\n");
+        if self.cells_complete < self.cells_total {
+            out.push_str(&format!(
+                "\n**Interrupted:** {} of {} cells complete.\n",
+                self.cells_complete, self.cells_total
+            ));
+        }
+        out.push('\n');
+        let pivot = |out: &mut String, lead: &[&str], rows: Vec<(Vec<String>, Vec<String>)>| {
+            let header: Vec<String> = self
+                .param_names
+                .iter()
+                .map(|p| md_escape(p))
+                .chain(lead.iter().map(|s| s.to_string()))
+                .chain(self.metrics.iter().map(|m| m.to_string()))
+                .collect();
+            out.push_str(&format!("| {} |\n", header.join(" | ")));
+            out.push_str(&format!("|{}\n", "---|".repeat(header.len())));
+            for (keys, cells) in rows {
+                let all: Vec<String> = keys.iter().map(|k| md_escape(k)).chain(cells).collect();
+                out.push_str(&format!("| {} |\n", all.join(" | ")));
+            }
+        };
+        // Rows come grouped by (cell, estimator) with the metrics in order.
+        let group = self.metrics.len().max(1);
+        let main: Vec<(Vec<String>, Vec<String>)> = self
+            .rows
+            .chunks(group)
+            .map(|chunk| {
+                let mut keys = chunk[0].params.clone();
+                keys.push(chunk[0].estimator.clone());
+                (keys, chunk.iter().map(|r| md_cell(&r.summary)).collect())
+            })
+            .collect();
+        pivot(&mut out, &["estimator"], main);
+        if let Some(reference) = &self.reference {
+            out.push_str(&format!(
+                "\n## Paired differences (estimator − {reference}, same seeds)\n\n"
+            ));
+            let paired: Vec<(Vec<String>, Vec<String>)> = self
+                .paired
+                .chunks(group)
+                .map(|chunk| {
+                    let mut keys = chunk[0].params.clone();
+                    keys.push(chunk[0].estimator.clone());
+                    (keys, chunk.iter().map(|r| md_cell(&r.summary)).collect())
+                })
+                .collect();
+            pivot(&mut out, &["estimator"], paired);
+        }
+        out
+    }
+
+    /// Writes `table.csv`, `table.md` and, with a reference, `paired.csv`
+    /// into `dir` (created if missing), each atomically.
+    pub fn write_dir(&self, dir: &Path) -> std::io::Result<()> {
+        std::fs::create_dir_all(dir)?;
+        write_atomic(&dir.join("table.csv"), self.to_csv().as_bytes())?;
+        write_atomic(&dir.join("table.md"), self.to_markdown().as_bytes())?;
+        if self.reference.is_some() {
+            write_atomic(&dir.join("paired.csv"), self.paired_to_csv().as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same
+/// directory, flushed to disk, then renamed over `path`, so a reader (or a
+/// resumed sweep after a crash) sees the old file or the new one, never half.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = path.file_name().ok_or_else(|| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{} has no file name", path.display()),
+        )
+    })?;
+    let tmp = dir.join(format!(
+        ".{}.{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::CellResult;
+    use crate::metrics::{Metrics, RunResult};
+
+    fn run(a: f64, b: f64) -> RunResult {
+        let mut ma = Metrics::nan();
+        ma.pos_rmse_m = a;
+        ma.gnss_rmse_m = 3.0;
+        let mut mb = Metrics::nan();
+        mb.pos_rmse_m = b;
+        mb.gnss_rmse_m = 3.0;
+        RunResult {
+            gnss_rmse_m: 3.0,
+            per_estimator: vec![("cascade".into(), ma), ("ins-ekf".into(), mb)],
+        }
+    }
+
+    fn grid() -> GridResult {
+        GridResult {
+            runs: 4,
+            seed0: 1,
+            cells_total: 1,
+            cells: vec![CellResult {
+                index: 0,
+                params: vec![("gnss.rate_hz".into(), "1, 2".into())],
+                runs: vec![run(1.0, 0.5), run(2.0, 1.0), run(3.0, 1.0), run(4.0, 1.5)],
+            }],
+            cells_loaded: 0,
+            interrupted: false,
+        }
+    }
+
+    #[test]
+    fn formats_are_deterministic_and_round_trip() {
+        assert_eq!(format_f64(0.1 + 0.2), "0.30000000000000004");
+        assert_eq!(format_f64(2.5), "2.5");
+        assert_eq!(format_f64(1e-7), "1e-7");
+        assert_eq!(format_f64(1e20), "1e20");
+        assert_eq!(format_f64(f64::NAN), "NaN");
+        assert_eq!(format_f64(0.0), "0");
+        for x in [0.1 + 0.2, 1e-7, 123456.789, -3.25e-12] {
+            assert_eq!(format_f64(x).parse::<f64>().ok(), Some(x));
+        }
+        assert_eq!(format_sig4(2.054260), "2.054");
+        assert_eq!(format_sig4(0.0123456), "0.01235");
+        assert_eq!(format_sig4(12345.6), "12346");
+        assert_eq!(format_sig4(1e-7), "1.000e-7");
+    }
+
+    #[test]
+    fn long_csv_by_hand() {
+        let opts = TableOptions {
+            metrics: vec!["pos_rmse_m".into(), "gnss_rmse_m".into()],
+            reference: Some("ins-ekf".into()),
+        };
+        let t = build_table(&grid(), &opts).expect("valid options");
+        let csv = t.to_csv();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            lines[0],
+            "gnss.rate_hz,estimator,metric,mean,std,median,ci_low,ci_high,n,n_nan"
+        );
+        // cascade pos: [1, 2, 3, 4] → mean 2.5, CI 2.5 ± 2.0543 (see stats tests).
+        assert!(
+            lines[1].starts_with("\"1, 2\",cascade,pos_rmse_m,2.5,1.29099444873580"),
+            "{}",
+            lines[1]
+        );
+        assert!(lines[1].ends_with(",4,0"));
+        // gnss constant 3 → std 0, CI [3, 3].
+        assert_eq!(lines[2], "\"1, 2\",cascade,gnss_rmse_m,3,0,3,3,3,4,0");
+        assert_eq!(lines.len(), 5);
+        // Paired: cascade − ins-ekf = [0.5, 1, 2, 2.5] → mean 1.5.
+        let paired = t.paired_to_csv();
+        let p: Vec<&str> = paired.lines().collect();
+        assert!(
+            p[1].starts_with("\"1, 2\",cascade,ins-ekf,pos_rmse_m,1.5,"),
+            "{}",
+            p[1]
+        );
+        assert_eq!(p.len(), 3);
+        let md = t.to_markdown();
+        assert!(
+            md.contains("| gnss.rate_hz | estimator | pos_rmse_m | gnss_rmse_m |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| 1, 2 | cascade | 2.500 [0.4457, 4.554] | 3.000 [3.000, 3.000] |"),
+            "{md}"
+        );
+        assert!(md.contains("## Paired differences (estimator − ins-ekf"));
+    }
+
+    #[test]
+    fn unknown_names_are_errors() {
+        let opts = TableOptions {
+            metrics: vec!["pos_rmse".into()],
+            reference: None,
+        };
+        assert_eq!(
+            build_table(&grid(), &opts),
+            Err(TableError::UnknownMetric {
+                name: "pos_rmse".into()
+            })
+        );
+        let opts = TableOptions {
+            metrics: vec![],
+            reference: Some("naive-ca".into()),
+        };
+        assert!(matches!(
+            build_table(&grid(), &opts),
+            Err(TableError::UnknownReference { cell: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temp() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("x.txt");
+        write_atomic(&path, b"one").expect("write");
+        write_atomic(&path, b"two").expect("overwrite");
+        assert_eq!(std::fs::read_to_string(&path).ok().as_deref(), Some("two"));
+        let entries = std::fs::read_dir(dir.path())
+            .map(|d| d.count())
+            .unwrap_or(0);
+        assert_eq!(entries, 1);
+    }
+}

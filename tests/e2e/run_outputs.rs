@@ -1,0 +1,361 @@
+//! `vdbench run`: the files of SPEC §6 and their properties.
+
+use crate::common::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const TRUTH: &str = "t_s,x_m,y_m,psi_rad,u_mps,v_mps,r_radps,ax_mps2,ay_mps2";
+const GNSS: &str = "t_s,x_m,y_m";
+const IMU: &str = "t_s,psi_rad,r_radps,ax_mps2,ay_mps2";
+const ESTIMATE: &str = "t_s,x_m,y_m,psi_rad,u_mps,v_mps,r_radps,ax_mps2,ay_mps2,var_x_m2,var_y_m2,var_psi_rad2,var_u_m2ps2,var_v_m2ps2,var_r_rad2ps2,fresh_gnss";
+const CASCADE_EXTRA: &str = "v_fd_u_mps,v_fd_v_mps,v_tr_u_mps,v_tr_v_mps,z_v_u_mps,z_v_v_mps,var_zv_m2ps2,gain_gnss,gain_imu";
+const ESTIMATORS: [&str; 4] = ["cascade", "naive-ca", "ins-ekf", "ins-rts"];
+
+/// Every file of a run directory, relative path → bytes.
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for sub in ["", "estimates"] {
+        for e in std::fs::read_dir(dir.join(sub)).expect("run dir") {
+            let e = e.expect("entry");
+            if e.file_type().expect("type").is_file() {
+                let rel = Path::new(sub).join(e.file_name());
+                out.insert(
+                    rel.to_string_lossy().into_owned(),
+                    std::fs::read(e.path()).expect("read"),
+                );
+            }
+        }
+    }
+    out
+}
+
+fn run_into(dir: &Path, scenario_path: &Path, extra: &[&str]) -> String {
+    let mut args: Vec<std::ffi::OsString> = vec![
+        "run".into(),
+        scenario_path.into(),
+        "--out".into(),
+        dir.into(),
+    ];
+    args.extend(extra.iter().map(|s| s.into()));
+    assert_ok(&vdbench(args)).to_string()
+}
+
+fn numbers(line: &str, sep: char) -> Vec<f64> {
+    line.split(sep)
+        .map(|v| {
+            v.parse::<f64>()
+                .unwrap_or_else(|_| panic!("not a number: {v:?} in {line:?}"))
+        })
+        .collect()
+}
+
+#[test]
+fn straight_writes_every_file_with_its_header() {
+    let dir = straight_seed1();
+    let f = files(dir);
+    let mut expected: Vec<String> = [
+        "gnss.csv",
+        "imu.csv",
+        "metrics.json",
+        "truth.csv",
+        "truth.tum",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for e in ESTIMATORS {
+        expected.push(format!("estimates/{e}.csv"));
+        expected.push(format!("estimates/{e}.tum"));
+    }
+    expected.sort();
+    let got: Vec<String> = f.keys().cloned().collect();
+    assert_eq!(got, expected, "no stray (e.g. temporary) files");
+
+    let truth = read(&dir.join("truth.csv"));
+    let gnss = read(&dir.join("gnss.csv"));
+    let imu = read(&dir.join("imu.csv"));
+    assert_eq!(truth.lines().next(), Some(TRUTH));
+    assert_eq!(gnss.lines().next(), Some(GNSS));
+    assert_eq!(imu.lines().next(), Some(IMU));
+    // 60 s: fixes at 0, 1, …, 60 (61), IMU at 0, 0.05, …, 60 (1201); every
+    // fix time is an IMU time, so the truth has 1201 rows too.
+    assert_eq!(gnss.lines().count(), 1 + 61);
+    assert_eq!(imu.lines().count(), 1 + 1201);
+    assert_eq!(truth.lines().count(), 1 + 1201);
+    for (name, text, cols) in [("truth", &truth, 9), ("gnss", &gnss, 3), ("imu", &imu, 5)] {
+        for line in text.lines().skip(1) {
+            assert_eq!(numbers(line, ',').len(), cols, "{name}: {line}");
+        }
+    }
+    // The truth ends at the 2 m/s steady surge (SPEC §2: Fx / bx) after 30
+    // time constants.
+    let last = numbers(truth.lines().last().unwrap(), ',');
+    assert_eq!(last[0], 60.0);
+    assert!((last[4] - 2.0).abs() < 1e-9, "u(60) = {}", last[4]);
+
+    for e in ESTIMATORS {
+        let text = read(&dir.join(format!("estimates/{e}.csv")));
+        let header = text.lines().next().unwrap();
+        if e == "cascade" {
+            assert!(
+                header.starts_with(&format!("{ESTIMATE},{CASCADE_EXTRA}")),
+                "{header}"
+            );
+        } else {
+            assert_eq!(header, ESTIMATE, "{e}");
+        }
+        let n_cols = header.split(',').count();
+        let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| numbers(l, ',')).collect();
+        assert!(rows.len() > 1000, "{e}: {} rows", rows.len());
+        for r in &rows {
+            assert_eq!(r.len(), n_cols);
+            assert!(r[15] == 0.0 || r[15] == 1.0, "fresh_gnss is 0 or 1");
+        }
+        // About one iteration in 20 has a fresh fix (1 Hz GNSS, 20 Hz IMU).
+        let fresh = rows.iter().filter(|r| r[15] == 1.0).count();
+        assert!((55..=61).contains(&fresh), "{e}: {fresh} fresh iterations");
+    }
+}
+
+#[test]
+fn tum_files_have_eight_columns_and_the_heading_quaternion() {
+    let dir = straight_seed1();
+    let truth_csv = read(&dir.join("truth.csv"));
+    let truth_tum = read(&dir.join("truth.tum"));
+    let csv_rows: Vec<Vec<f64>> = truth_csv.lines().skip(1).map(|l| numbers(l, ',')).collect();
+    let tum_rows: Vec<Vec<f64>> = truth_tum
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| numbers(l, ' '))
+        .collect();
+    assert_eq!(csv_rows.len(), tum_rows.len());
+    for (c, t) in csv_rows.iter().zip(&tum_rows) {
+        assert_eq!(t.len(), 8);
+        assert_eq!(t[0], c[0]);
+        assert_eq!((t[1], t[2], t[3], t[4], t[5]), (c[1], c[2], 0.0, 0.0, 0.0));
+        assert!((t[6] - (c[3] / 2.0).sin()).abs() < 1e-15);
+        assert!((t[7] - (c[3] / 2.0).cos()).abs() < 1e-15);
+    }
+    for e in ESTIMATORS {
+        let text = read(&dir.join(format!("estimates/{e}.tum")));
+        let mut n = 0;
+        for line in text.lines().filter(|l| !l.starts_with('#')) {
+            let v = numbers(line, ' ');
+            assert_eq!(v.len(), 8, "{e}: {line}");
+            assert!(v.iter().all(|x| x.is_finite()));
+            let norm = v[4] * v[4] + v[5] * v[5] + v[6] * v[6] + v[7] * v[7];
+            assert!((norm - 1.0).abs() < 1e-12, "{e}: |q|² = {norm}");
+            n += 1;
+        }
+        assert!(n > 1000, "{e}: {n} poses");
+    }
+}
+
+#[test]
+fn metrics_json_has_the_spec_shape() {
+    let dir = straight_seed1();
+    let text = read(&dir.join("metrics.json"));
+    let v: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    let top: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+    let mut top_sorted = top.clone();
+    top_sorted.sort();
+    assert_eq!(
+        top_sorted,
+        ["estimators", "gnss_rmse_m", "scenario", "seed"]
+    );
+    assert_eq!(v["scenario"], "straight");
+    assert_eq!(v["seed"], 1);
+    // 2D RMSE of σ = 2.5 m per axis white noise over 61 fixes: near 2.5·√2.
+    let g = v["gnss_rmse_m"].as_f64().unwrap();
+    assert!((2.5..5.0).contains(&g), "gnss_rmse_m = {g}");
+    // Estimators in run order (the text, not the parsed map, keeps order).
+    let positions: Vec<usize> = ESTIMATORS
+        .iter()
+        .map(|e| {
+            text.find(&format!("\"{e}\": {{"))
+                .unwrap_or_else(|| panic!("{e} missing"))
+        })
+        .collect();
+    assert!(positions.windows(2).all(|w| w[0] < w[1]), "{positions:?}");
+    for e in ESTIMATORS {
+        let m = v["estimators"][e]
+            .as_object()
+            .unwrap_or_else(|| panic!("{e}"));
+        for key in [
+            "pos_rmse_m",
+            "dr_rmse_m",
+            "vel_rmse_mps",
+            "vel_u_rmse_mps",
+            "vel_v_rmse_mps",
+            "heading_rmse_deg",
+            "yaw_rate_rmse_dps",
+            "vel_ss_ratio",
+            "pseudo_vel_rmse_mps",
+            "nees_pos",
+            "nees_vel",
+        ] {
+            let x = &m[key];
+            assert!(x.is_number() || x.is_null(), "{e}.{key} = {x}");
+        }
+        for key in ["pos_rmse_m", "vel_rmse_mps", "vel_ss_ratio"] {
+            assert!(
+                m[key].as_f64().is_some_and(|x| x.is_finite() && x > 0.0),
+                "{e}.{key}"
+            );
+        }
+        // NaN becomes null: only the cascade has a pseudo-measurement.
+        assert_eq!(m["pseudo_vel_rmse_mps"].is_null(), e != "cascade", "{e}");
+    }
+}
+
+#[test]
+fn the_same_seed_gives_byte_identical_files() {
+    let a = straight_seed1();
+    let b = tempdir();
+    run_into(b.path(), &scenario("straight.toml"), &["--seed", "1"]);
+    let (fa, fb) = (files(a), files(b.path()));
+    assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
+    for (name, bytes) in &fa {
+        assert!(
+            bytes == &fb[name],
+            "{name} differs between two runs with seed 1"
+        );
+    }
+    // And another seed changes the noise.
+    let c = tempdir();
+    run_into(c.path(), &scenario("straight.toml"), &["--seed", "2"]);
+    let fc = files(c.path());
+    assert_eq!(fa["truth.csv"], fc["truth.csv"], "truth has no noise");
+    assert_ne!(fa["gnss.csv"], fc["gnss.csv"]);
+    assert_ne!(fa["imu.csv"], fc["imu.csv"]);
+}
+
+#[test]
+fn changing_the_gnss_rate_leaves_the_imu_stream_identical() {
+    // A scenario copy with 2 Hz GNSS (SPEC §2: one noise stream per source).
+    let tmp = tempdir();
+    let text = read(&scenario("straight.toml"));
+    let needle =
+        "[gnss]                     # map-frame position fixes (thesis Table 3)\nrate_hz = 1.0";
+    assert!(text.contains(needle), "straight.toml layout changed");
+    let copy = tmp.path().join("straight_2hz.toml");
+    std::fs::write(&copy, text.replace(needle, &needle.replace("1.0", "2.0"))).unwrap();
+    let out = tmp.path().join("out");
+    run_into(&out, &copy, &["--seed", "1"]);
+    let base = straight_seed1();
+    assert_eq!(read(&out.join("imu.csv")), read(&base.join("imu.csv")));
+    // GNSS times on the 20 Hz grid: the trajectory is unchanged as well.
+    assert_eq!(read(&out.join("truth.csv")), read(&base.join("truth.csv")));
+    let gnss = read(&out.join("gnss.csv"));
+    assert_eq!(gnss.lines().count(), 1 + 121);
+    // The same through --set, without a copy.
+    let out2 = tmp.path().join("out2");
+    run_into(
+        &out2,
+        &scenario("straight.toml"),
+        &["--set", "gnss.rate_hz=2"],
+    );
+    assert_eq!(read(&out2.join("gnss.csv")), gnss);
+    assert_eq!(read(&out2.join("imu.csv")), read(&base.join("imu.csv")));
+}
+
+#[test]
+fn an_existing_output_dir_is_reused_and_describes_one_run() {
+    let tmp = tempdir();
+    let out = tmp.path().join("run");
+    run_into(&out, &scenario("circle.toml"), &[]);
+    assert!(out.join("estimates/naive-ca.csv").exists());
+    let stdout = run_into(
+        &out,
+        &scenario("circle.toml"),
+        &["--estimators", "cascade,ins-ekf"],
+    );
+    assert!(stdout.contains("removed 4 stale"), "{stdout}");
+    let names: Vec<String> = files(&out).into_keys().collect();
+    assert_eq!(
+        names,
+        [
+            "estimates/cascade.csv",
+            "estimates/cascade.tum",
+            "estimates/ins-ekf.csv",
+            "estimates/ins-ekf.tum",
+            "gnss.csv",
+            "imu.csv",
+            "metrics.json",
+            "truth.csv",
+            "truth.tum"
+        ]
+    );
+    let v: serde_json::Value = serde_json::from_str(&read(&out.join("metrics.json"))).unwrap();
+    let est: Vec<&String> = v["estimators"].as_object().unwrap().keys().collect();
+    assert_eq!(est.len(), 2);
+    assert_eq!(v["scenario"], "circle");
+}
+
+#[test]
+fn run_prints_a_summary_and_a_metrics_table_with_the_bound() {
+    let tmp = tempdir();
+    let stdout = run_into(
+        tmp.path(),
+        &scenario("forward_backward_forward.toml"),
+        &["--estimators", "cascade,naive-ca", "--seed", "5"],
+    );
+    let first = stdout.lines().next().unwrap();
+    assert!(
+        first.starts_with("scenario forward_backward_forward (seed 5): 45 s, 901 truth samples, 46 GNSS fixes, 901 IMU samples; GNSS RMSE "),
+        "{first}"
+    );
+    let rows: Vec<&str> = stdout.lines().collect();
+    assert!(rows[1].starts_with("estimator"), "{stdout}");
+    assert!(rows[2].starts_with("cascade "), "{stdout}");
+    assert!(rows[3].starts_with("naive-ca "), "{stdout}");
+    assert!(rows[4].starts_with("bound "), "{stdout}");
+    // The bound's position column is a number below the GNSS σ·√2.
+    let b: f64 = rows[4].split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!(b > 0.0 && b < 2.5 * 2f64.sqrt(), "bound {b}");
+}
+
+#[test]
+fn plot_flag_says_it_is_not_available_yet() {
+    let tmp = tempdir();
+    let r = vdbench([
+        "run".as_ref(),
+        scenario("straight.toml").as_os_str(),
+        "--estimators".as_ref(),
+        "ins-ekf".as_ref(),
+        "--plot".as_ref(),
+        "--out".as_ref(),
+        tmp.path().as_os_str(),
+    ]);
+    assert_ok(&r);
+    assert!(r.stderr.contains("--plot is not available"), "{}", r.stderr);
+}
+
+#[test]
+fn every_bundled_scenario_runs() {
+    for name in ["slalom.toml", "gnss_degraded.toml", "imu_bias.toml"] {
+        let tmp = tempdir();
+        let stdout = run_into(
+            tmp.path(),
+            &scenario(name),
+            &["--estimators", "cascade,ins-ekf"],
+        );
+        assert!(stdout.contains("cascade"), "{name}: {stdout}");
+        let v: serde_json::Value =
+            serde_json::from_str(&read(&tmp.path().join("metrics.json"))).unwrap();
+        assert!(
+            v["estimators"]["ins-ekf"]["pos_rmse_m"].is_number(),
+            "{name}"
+        );
+    }
+    // The outage removes 10 fixes from gnss_degraded (25 ≤ t < 35).
+    let tmp = tempdir();
+    run_into(
+        tmp.path(),
+        &scenario("gnss_degraded.toml"),
+        &["--estimators", "ins-ekf"],
+    );
+    let gnss = read(&tmp.path().join("gnss.csv"));
+    assert_eq!(gnss.lines().count(), 1 + 61 - 10);
+    assert!(!gnss.lines().any(|l| l.starts_with("30,")));
+}
