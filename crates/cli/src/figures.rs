@@ -22,12 +22,15 @@
 //!
 //! * **Body-frame position x_r, y_r** ([`truth_body_positions`]): the
 //!   cascade's discrete-time body frame (SPEC §3.2) re-anchors at every fix:
-//!   b_i = b_{i−1} + R(ψ_ref)ᵀ(p_i − p_{i−1}). Its truth is the same
-//!   recursion on noise-free data — the true map positions at the fix times
-//!   rotated by the *true* heading at the previous fix — and, between two
-//!   fixes, b(t) = b_{i−1} + R(ψ_{i−1})ᵀ(p(t) − p_{i−1}). It equals what
-//!   the cascade's b_i would be with perfect GNSS and a perfect AHRS, so the
-//!   plotted measurement minus truth is the sensor noise alone.
+//!   b_i = b_{i−1} + R(ψ_ref)ᵀ(p_i − p_{i−1}), with its origin b_0 = 0 at
+//!   the *first fix* (a noisy point, not the vehicle's true start). Its
+//!   truth is the same recursion on noise-free data — the true map
+//!   positions at the fix times rotated by the *true* heading at the
+//!   previous fix — started from where the vehicle truly is in that frame,
+//!   b_true,0 = R(ψ_0)ᵀ(p(t_0) − p̃_0) (p̃_0 the first fix); between two
+//!   fixes, b(t) = b_{i−1} + R(ψ_{i−1})ᵀ(p(t) − p_{i−1}). The plotted
+//!   measurement minus truth is then the sensor noise alone (no constant
+//!   offset from the first fix's error).
 //! * **Yaw acceleration α**: the simulator does not output ṙ; its truth is
 //!   the central difference of the true yaw rate ([`truth_yaw_accel`]).
 //! * **Accelerations a_x, a_y**: the true body specific force (what a
@@ -229,14 +232,11 @@ fn primary<'a>(run: &RunView<'a>) -> Result<&'a [Estimate], FigureError> {
 /// fix on: `(t_s, [x_r, y_r])`.
 ///
 /// Anchors are the truth samples at (or, for a fix time that is not a
-/// truth sample time, first after) each fix time; the first anchor is
-/// b = (0, 0), as the cascade's b_0.
+/// truth sample time, first after) each fix time. The frame's origin is the
+/// first fix's measured position, as the cascade's b_0 = (0, 0) (the true
+/// position if that fix has a non-finite coordinate).
 pub fn truth_body_positions(truth: &[TruthSample], gnss: &[GnssFix]) -> Vec<(f64, [f64; 2])> {
-    let mut fixes = gnss
-        .iter()
-        .map(|f| f.t_s)
-        .filter(|t| t.is_finite())
-        .peekable();
+    let mut fixes = gnss.iter().filter(|f| f.t_s.is_finite()).peekable();
     let Some(first_fix) = fixes.next() else {
         return Vec::new();
     };
@@ -244,23 +244,26 @@ pub fn truth_body_positions(truth: &[TruthSample], gnss: &[GnssFix]) -> Vec<(f64
     // Anchor: (map position, true heading, body position) at the previous fix.
     let mut anchor: Option<([f64; 2], f64, [f64; 2])> = None;
     for s in truth {
-        if s.t_s < first_fix - SAME_TIME_S {
+        if s.t_s < first_fix.t_s - SAME_TIME_S {
             continue;
         }
         let p = [s.x_m, s.y_m];
-        let b = match anchor {
-            None => [0.0, 0.0],
-            Some((pa, psi_a, ba)) => {
-                let d = body_from_map(psi_a, [p[0] - pa[0], p[1] - pa[1]]);
-                [ba[0] + d[0], ba[1] + d[1]]
-            }
-        };
+        let (pa, psi_a, ba) = anchor.unwrap_or_else(|| {
+            let origin = if first_fix.x_m.is_finite() && first_fix.y_m.is_finite() {
+                [first_fix.x_m, first_fix.y_m]
+            } else {
+                p
+            };
+            (origin, s.psi_rad, [0.0, 0.0])
+        });
+        let d = body_from_map(psi_a, [p[0] - pa[0], p[1] - pa[1]]);
+        let b = [ba[0] + d[0], ba[1] + d[1]];
         out.push((s.t_s, b));
         // This sample is the anchor of the next interval when it is the
         // first sample at or after a fix (several fixes before it: the
         // latest counts, as the cascade uses only the latest fix).
         let mut is_anchor = anchor.is_none();
-        while fixes.peek().is_some_and(|&t| t <= s.t_s + SAME_TIME_S) {
+        while fixes.peek().is_some_and(|f| f.t_s <= s.t_s + SAME_TIME_S) {
             fixes.next();
             is_anchor = true;
         }
@@ -854,6 +857,26 @@ mod tests {
         assert_eq!(b[0], (1.0, [0.0, 0.0]));
         assert_relative_eq!(b[1].1[0], 2.0, epsilon = 1e-12);
         assert!(truth_body_positions(&truth, &[]).is_empty());
+    }
+
+    /// The origin is the first fix's measured position: with the fix 3 m
+    /// east and 4 m north of the true start and heading 90° (north), the
+    /// vehicle is 4 m behind the origin (x_r = −4) and 3 m west of it, which
+    /// is to the left of a north-facing body (y_r = +3).
+    #[test]
+    fn truth_body_position_starts_at_the_first_fix_position() {
+        let h = PI / 2.0;
+        let truth = [truth_at(0.0, 0.0, 0.0, h), truth_at(1.0, 0.0, 2.0, h)];
+        let fixes = [GnssFix {
+            t_s: 0.0,
+            x_m: 3.0,
+            y_m: 4.0,
+        }];
+        let b = truth_body_positions(&truth, &fixes);
+        assert_relative_eq!(b[0].1[0], -4.0, epsilon = 1e-12);
+        assert_relative_eq!(b[0].1[1], 3.0, epsilon = 1e-12);
+        assert_relative_eq!(b[1].1[0], -2.0, epsilon = 1e-12);
+        assert_relative_eq!(b[1].1[1], 3.0, epsilon = 1e-12);
     }
 
     #[test]

@@ -58,8 +58,11 @@ fn circle() -> SimScenario {
     }
 }
 
+/// Builds a fresh estimator.
+type Make = Box<dyn Fn() -> Box<dyn Estimator>>;
+
 /// Every estimator under test, by its file name.
-fn estimators() -> Vec<(&'static str, Box<dyn Fn() -> Box<dyn Estimator>>)> {
+fn estimators() -> Vec<(&'static str, Make)> {
     let n = noise();
     let dense = CascadeParams {
         update_path: UpdatePath::Dense,
@@ -68,7 +71,9 @@ fn estimators() -> Vec<(&'static str, Box<dyn Fn() -> Box<dyn Estimator>>)> {
     vec![
         (
             "cascade",
-            Box::new(move || Box::new(Cascade::new(CascadeParams::default(), n)) as Box<dyn Estimator>),
+            Box::new(move || {
+                Box::new(Cascade::new(CascadeParams::default(), n)) as Box<dyn Estimator>
+            }),
         ),
         (
             "cascade-dense",
@@ -76,15 +81,21 @@ fn estimators() -> Vec<(&'static str, Box<dyn Fn() -> Box<dyn Estimator>>)> {
         ),
         (
             "naive-ca",
-            Box::new(move || Box::new(NaiveCa::new(NaiveCaParams::default(), n)) as Box<dyn Estimator>),
+            Box::new(move || {
+                Box::new(NaiveCa::new(NaiveCaParams::default(), n)) as Box<dyn Estimator>
+            }),
         ),
         (
             "ins-ekf",
-            Box::new(move || Box::new(InsEkf::new(InsEkfParams::default(), n)) as Box<dyn Estimator>),
+            Box::new(move || {
+                Box::new(InsEkf::new(InsEkfParams::default(), n)) as Box<dyn Estimator>
+            }),
         ),
         (
             "ins-rts",
-            Box::new(move || Box::new(InsRts::new(InsEkfParams::default(), n)) as Box<dyn Estimator>),
+            Box::new(move || {
+                Box::new(InsRts::new(InsEkfParams::default(), n)) as Box<dyn Estimator>
+            }),
         ),
     ]
 }
@@ -116,7 +127,11 @@ fn bench_iteration(c: &mut Criterion) {
 
 /// Warms `est` up over the samples before `t_warm_s` and returns it with the
 /// next IMU sample that has no fresh fix.
-fn warmed<E: Estimator>(mut est: E, sim: &SimOutput, t_warm_s: f64) -> (E, vdbench_estimator::ImuSample) {
+fn warmed<E: Estimator>(
+    mut est: E,
+    sim: &SimOutput,
+    t_warm_s: f64,
+) -> (E, vdbench_estimator::ImuSample) {
     let mut g = 0;
     for s in sim.imu.iter().filter(|s| s.t_s < t_warm_s) {
         while g < sim.gnss.len() && sim.gnss[g].t_s <= s.t_s {

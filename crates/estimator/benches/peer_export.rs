@@ -94,7 +94,11 @@ fn write_csvs(dir: &std::path::Path, sim: &SimOutput, est: &[Estimate]) -> std::
     std::fs::write(dir.join("gnss.csv"), s)?;
     let mut s = String::from("t_s,psi_rad,r_radps,ax_mps2,ay_mps2\n");
     for m in &sim.imu {
-        let _ = writeln!(s, "{},{},{},{},{}", m.t_s, m.psi_rad, m.r_radps, m.ax_mps2, m.ay_mps2);
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{}",
+            m.t_s, m.psi_rad, m.r_radps, m.ax_mps2, m.ay_mps2
+        );
     }
     std::fs::write(dir.join("imu.csv"), s)?;
     // Body state and variances (9 + 9), hybrid position and its variances.

@@ -34,9 +34,9 @@ pub enum StreamError {
         stream: &'static str,
         /// Index of the offending row.
         index: usize,
-        /// Time of the previous row [s].
+        /// Time of the previous row \[s\].
         t_prev_s: f64,
-        /// Time of the offending row [s].
+        /// Time of the offending row \[s\].
         t_s: f64,
     },
     /// Row `index` of `stream` has a NaN or infinite time.

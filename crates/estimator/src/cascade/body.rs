@@ -17,11 +17,11 @@ pub type BodyCov = SMatrix<f64, 9, 9>;
 /// Body filter measurement [b_x, b_y, ψ_imu, z_vx, z_vy, r_imu, a_x, a_y].
 pub type BodyMeas = SVector<f64, 8>;
 
-/// Index of x_r, the body-frame x position [m].
+/// Index of x_r, the body-frame x position \[m\].
 pub const X_R: usize = 0;
-/// Index of y_r [m].
+/// Index of y_r \[m\].
 pub const Y_R: usize = 1;
-/// Index of ψ [rad].
+/// Index of ψ \[rad\].
 pub const PSI: usize = 2;
 /// Index of u (surge) [m/s].
 pub const U: usize = 3;

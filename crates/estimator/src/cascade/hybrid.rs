@@ -13,11 +13,11 @@ pub type HybridState = SVector<f64, 6>;
 /// Hybrid covariance.
 pub type HybridCov = SMatrix<f64, 6, 6>;
 
-/// Index of x_m (map east) [m].
+/// Index of x_m (map east) \[m\].
 pub const XM: usize = 0;
-/// Index of y_m (map north) [m].
+/// Index of y_m (map north) \[m\].
 pub const YM: usize = 1;
-/// Index of ψ [rad].
+/// Index of ψ \[rad\].
 pub const HPSI: usize = 2;
 /// Index of u [m/s].
 pub const HU: usize = 3;

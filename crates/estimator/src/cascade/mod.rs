@@ -49,7 +49,7 @@ use vdbench_types::{wrap_angle, CascadeDiagnostics};
 struct Running {
     body: BodyFilter,
     hybrid: HybridFilter,
-    /// Time of the previous iteration [s].
+    /// Time of the previous iteration \[s\].
     t_prev_s: f64,
     /// Accelerometer sample of the previous iteration [m/s²].
     a_prev_mps2: [f64; 2],
@@ -57,11 +57,11 @@ struct Running {
     r_prev_radps: f64,
     /// Body-frame positions of the last fixes.
     ring: FixRing,
-    /// Current body-frame position measurement b_i [m] (held).
+    /// Current body-frame position measurement b_i \[m\] (held).
     b_m: [f64; 2],
-    /// Latest fix, map frame [m] (held).
+    /// Latest fix, map frame \[m\] (held).
     fix_map_m: [f64; 2],
-    /// Time of the latest fix [s].
+    /// Time of the latest fix \[s\].
     fix_t_s: f64,
     /// IMU heading of the iteration in which the latest fix arrived (NaN if absent).
     psi_at_fix_imu_rad: f64,
@@ -69,7 +69,7 @@ struct Running {
     psi_at_fix_est_rad: f64,
     /// Held forward difference β·v_fd [m/s] (NaN before n + 1 fixes).
     v_fd_mps: [f64; 2],
-    /// Its span t_i − t_{i−n} [s].
+    /// Its span t_i − t_{i−n} \[s\].
     fd_span_s: f64,
 }
 
@@ -197,7 +197,7 @@ fn reference_heading(psi_ref: PsiRef, run: &Running, psi_now_imu: f64) -> f64 {
     }
 }
 
-/// Sensor periods that set the gain windows [s].
+/// Sensor periods that set the gain windows \[s\].
 #[derive(Debug, Clone, Copy)]
 struct Periods {
     gnss_s: f64,

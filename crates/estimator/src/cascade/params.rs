@@ -226,9 +226,9 @@ impl InitialSigma {
 /// deviations (squared when P0 is built).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InitialCovariance {
-    /// Position σ [m] (default σ_g).
+    /// Position σ \[m\] (default σ_g).
     pub position_sigma_m: InitialSigma,
-    /// Heading σ [rad] (default σ_ψ). With no AHRS heading at the first sample
+    /// Heading σ \[rad\] (default σ_ψ). With no AHRS heading at the first sample
     /// the heading starts at 0 with at least π/√3 (a uniform heading).
     pub heading_sigma_rad: InitialSigma,
     /// Velocity σ [m/s] (default 1).

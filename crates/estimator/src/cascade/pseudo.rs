@@ -63,7 +63,7 @@ impl FixRing {
     /// The forward difference of the moving mean (SPEC §3.3, eqs 35–36): with
     /// the last n + 1 positions all inner terms of the two means cancel, so
     /// v_fd = (b_i − b_{i−n}) / (t_i − t_{i−n}). Returns (v_fd [m/s], span
-    /// t_i − t_{i−n} [s]), or `None` before n + 1 fixes exist (or for n outside
+    /// t_i − t_{i−n} \[s\]), or `None` before n + 1 fixes exist (or for n outside
     /// 1..=[`MAX_WINDOW_N`]).
     ///
     /// **Decision:** the span is the measured time between the two fixes, which
