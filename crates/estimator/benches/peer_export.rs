@@ -4,7 +4,8 @@
 //! Python peer (`benches/peer/cascade_filterpy.py`) consumes the very same
 //! numbers, writes the cascade's estimates for the equality check, and times
 //! the cascade on the same stream (median over `--reps` replays, per
-//! iteration).
+//! iteration). `params.txt` lists the cascade's defaults (the peer reads
+//! them instead of repeating them, so it follows a change of the defaults).
 //!
 //! ```text
 //! cargo bench -p vdbench-estimator --bench peer_export -- \
@@ -22,8 +23,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use vdbench_estimator::cascade::{Cascade, CascadeParams};
+use vdbench_estimator::cascade::{BodyProcessNoise, Cascade, CascadeParams, InitialSigma};
 use vdbench_estimator::driver::run_streams;
+use vdbench_estimator::gain::GainProfile;
 use vdbench_estimator::{Estimate, SensorNoise};
 use vdbench_sim::{simulate, ForcingSegment, SimOutput, SimScenario};
 
@@ -85,6 +87,81 @@ fn estimates(sim: &SimOutput, noise: SensorNoise) -> Vec<Estimate> {
     out
 }
 
+/// The parameters the peer must use, as `key=value` lines: numbers resolved
+/// (P0 σ from the sensors where the default says so), enum variants as their
+/// `Debug` text so the peer can refuse variants it does not implement.
+fn params_text(p: &CascadeParams, nz: &SensorNoise) -> String {
+    let mut s = String::new();
+    let mut kv = |k: &str, v: String| {
+        let _ = writeln!(s, "{k}={v}");
+    };
+    kv("gnss_sigma_m", nz.gnss_sigma_m.to_string());
+    kv("gnss_rate_hz", nz.gnss_rate_hz.to_string());
+    kv("heading_sigma_rad", nz.heading_sigma_rad.to_string());
+    kv("gyro_sigma_radps", nz.gyro_sigma_radps.to_string());
+    kv("accel_sigma_mps2", nz.accel_sigma_mps2.to_string());
+    kv("imu_rate_hz", nz.imu_rate_hz.to_string());
+    let gain = |kv: &mut dyn FnMut(&str, String), name: &str, g: &GainProfile| {
+        kv(&format!("{name}.kind"), format!("{:?}", g.kind));
+        kv(&format!("{name}.g_max"), g.g_max.to_string());
+        kv(&format!("{name}.c_smooth"), g.c_smooth.to_string());
+        kv(&format!("{name}.c_scale"), g.c_scale.to_string());
+        kv(&format!("{name}.c_half"), g.c_half.to_string());
+    };
+    gain(&mut kv, "gnss_gain", &p.gnss_gain);
+    gain(&mut kv, "imu_gain", &p.imu_gain);
+    kv("n", p.n.to_string());
+    kv("beta", p.beta.to_string());
+    kv("psi_ref", format!("{:?}", p.psi_ref));
+    kv("trapezoid_frame", format!("{:?}", p.trapezoid_frame));
+    kv("combination", format!("{:?}", p.combination));
+    kv("body_model", format!("{:?}", p.body_model));
+    kv("body_frame", format!("{:?}", p.body_frame));
+    kv("velocity_gain", format!("{:?}", p.velocity_gain));
+    kv(
+        "hybrid_twist_variance",
+        format!("{:?}", p.hybrid_twist_variance),
+    );
+    kv("hybrid_model", format!("{:?}", p.hybrid_model));
+    kv("rate", format!("{:?}", p.rate));
+    let join = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+    if let BodyProcessNoise::WhiteJerk { jerk_psd } = p.body_q {
+        kv("body_q.white_jerk_psd", join(&jerk_psd));
+    } else if let BodyProcessNoise::Diagonal { density } = p.body_q {
+        kv("body_q.diagonal_density", join(&density));
+    } else {
+        kv("body_q", format!("{:?}", p.body_q));
+    }
+    kv("hybrid_q.density", join(&p.hybrid_q.density));
+    let resolve = |s: InitialSigma, sensor: f64| match s {
+        InitialSigma::FromSensor => sensor,
+        InitialSigma::Value(v) => v,
+    };
+    let p0 = &p.p0;
+    kv(
+        "p0.position_sigma_m",
+        resolve(p0.position_sigma_m, nz.gnss_sigma_m).to_string(),
+    );
+    kv(
+        "p0.heading_sigma_rad",
+        resolve(p0.heading_sigma_rad, nz.heading_sigma_rad).to_string(),
+    );
+    kv("p0.velocity_sigma_mps", p0.velocity_sigma_mps.to_string());
+    kv(
+        "p0.yaw_rate_sigma_radps",
+        resolve(p0.yaw_rate_sigma_radps, nz.gyro_sigma_radps).to_string(),
+    );
+    kv(
+        "p0.accel_sigma_mps2",
+        resolve(p0.accel_sigma_mps2, nz.accel_sigma_mps2).to_string(),
+    );
+    kv(
+        "p0.yaw_accel_sigma_radps2",
+        p0.yaw_accel_sigma_radps2.to_string(),
+    );
+    s
+}
+
 fn write_csvs(dir: &std::path::Path, sim: &SimOutput, est: &[Estimate]) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let mut s = String::from("t_s,x_m,y_m\n");
@@ -122,7 +199,11 @@ fn write_csvs(dir: &std::path::Path, sim: &SimOutput, est: &[Estimate]) -> std::
             e.x_m, e.y_m, e.pos_cov[0][0], e.pos_cov[1][1], d.z_v_mps[0], d.z_v_mps[1]
         );
     }
-    std::fs::write(dir.join("rust_estimates.csv"), s)
+    std::fs::write(dir.join("rust_estimates.csv"), s)?;
+    std::fs::write(
+        dir.join("params.txt"),
+        params_text(&CascadeParams::default(), &SensorNoise::default()),
+    )
 }
 
 fn main() {

@@ -16,8 +16,9 @@ use super::source::SourceDoc;
 use super::validate::{unit_of_key, with_unit};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use vdbench_estimator::cascade::{
-    self, BodyModel, BodyProcessNoise, CascadeParams, Combination, HybridModel, HybridProcessNoise,
-    InitialSigma, IterationRate, ParamError, PsiRef, TrapezoidFrame, UpdatePath,
+    self, BodyFrame, BodyModel, BodyProcessNoise, CascadeParams, Combination, HybridModel,
+    HybridProcessNoise, HybridTwistVariance, InitialSigma, IterationRate, ParamError, PsiRef,
+    TrapezoidFrame, UpdatePath, VelocityGain,
 };
 use vdbench_estimator::gain::{GainProfile, ProfileKind};
 use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams, InsEkfParamsError};
@@ -86,6 +87,16 @@ pub struct CascadeTable {
     /// Body filter transition model (SPEC §3.6).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub body_model: Option<ModelName>,
+    /// Rotating-frame terms in the body filter (improvement variant; crate
+    /// README of vdbench-estimator, "Variants").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body_frame: Option<BodyFrameName>,
+    /// Weighting of the held v_fd between fixes (improvement variant).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_gain: Option<VelocityGainName>,
+    /// Variance of the hybrid filter's twist rows (improvement variant).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hybrid_twist_variance: Option<HybridTwistVarianceName>,
     /// Hybrid filter covariance propagation (SPEC §3.7).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hybrid_model: Option<HybridModelName>,
@@ -299,6 +310,39 @@ names!(
     }
 );
 names!(
+    /// `body_frame` values.
+    BodyFrameName => BodyFrame {
+        /// Eq 12: u̇ = a_x, v̇ = a_y (default).
+        Thesis = BodyFrame::Thesis,
+        /// u̇ = a_x + r v, v̇ = a_y − r u (EKF Jacobian).
+        Rotating = BodyFrame::Rotating,
+    }
+);
+names!(
+    /// `velocity_gain` values.
+    VelocityGainName => VelocityGain {
+        /// var_fd follows the GNSS rows' gain (thesis, default).
+        SameAsGnss = VelocityGain::SameAsGnss,
+        /// v_fd once per fix at G = 1, no velocity rows in between.
+        FreshOnly = VelocityGain::FreshOnly,
+        /// v_fd once per fix, v_tr alone in between.
+        FreshThenTrapezoid = VelocityGain::FreshThenTrapezoid,
+        /// No velocity pseudo-measurement.
+        Never = VelocityGain::Never,
+    }
+);
+names!(
+    /// `hybrid_twist_variance` values.
+    HybridTwistVarianceName => HybridTwistVariance {
+        /// var_v of the pseudo-measurement (eq 51, default).
+        PseudoMeasurement = HybridTwistVariance::PseudoMeasurement,
+        /// The body filter's posterior P_uu, P_vv.
+        BodyPosterior = HybridTwistVariance::BodyPosterior,
+        /// That posterior times max(T_gnss/dt, 1).
+        BodyPosteriorPerFix = HybridTwistVariance::BodyPosteriorPerFix,
+    }
+);
+names!(
     /// `hybrid_model` values.
     HybridModelName => HybridModel {
         /// F at the current ψ̂ (default).
@@ -452,6 +496,9 @@ impl EstimatorsTable {
                 trapezoid_frame: Some(TrapezoidFrameName::Body),
                 combination: Some(CombinationName::Mean),
                 body_model: Some(ModelName::Thesis),
+                body_frame: Some(BodyFrameName::Thesis),
+                velocity_gain: Some(VelocityGainName::SameAsGnss),
+                hybrid_twist_variance: Some(HybridTwistVarianceName::PseudoMeasurement),
                 hybrid_model: Some(HybridModelName::Thesis),
                 rate: Some(RateName::Imu),
                 body_q: Some(q()),
@@ -619,6 +666,11 @@ fn resolve_cascade(src: &SourceDoc, t: &CascadeTable) -> Result<CascadeParams, C
         trapezoid_frame: t.trapezoid_frame.map_or(dflt.trapezoid_frame, Into::into),
         combination: t.combination.map_or(dflt.combination, Into::into),
         body_model: t.body_model.map_or(dflt.body_model, Into::into),
+        body_frame: t.body_frame.map_or(dflt.body_frame, Into::into),
+        velocity_gain: t.velocity_gain.map_or(dflt.velocity_gain, Into::into),
+        hybrid_twist_variance: t
+            .hybrid_twist_variance
+            .map_or(dflt.hybrid_twist_variance, Into::into),
         hybrid_model: t.hybrid_model.map_or(dflt.hybrid_model, Into::into),
         rate: t.rate.map_or(dflt.rate, Into::into),
         body_q: process_noise(src, "estimators.cascade.body_q", &t.body_q, dflt.body_q)?,
@@ -837,6 +889,91 @@ mod tests {
             file_key_of_estimator_field("estimators.cascade", "body_q.density[3]"),
             ("estimators.cascade.body_q.density[3]".to_string(), 1.0)
         );
+    }
+
+    /// The improvement variants' TOML strings (crate README of
+    /// vdbench-estimator, "Variants"): each maps to its enum value, left out
+    /// they are the thesis defaults, and a wrong string names the allowed ones.
+    #[test]
+    fn cascade_variant_strings_map_to_the_enums() {
+        let load = |body: &str| {
+            super::super::load_scenario_str(
+                &format!("name = \"x\"\n[estimators.cascade]\n{body}"),
+                "f.toml",
+            )
+        };
+        let p = load(
+            "body_frame = \"rotating\"\nvelocity_gain = \"fresh_only\"\n\
+             hybrid_twist_variance = \"body_posterior_per_fix\"\n",
+        )
+        .unwrap()
+        .estimator_params
+        .cascade;
+        assert_eq!(p.body_frame, BodyFrame::Rotating);
+        assert_eq!(p.velocity_gain, VelocityGain::FreshOnly);
+        assert_eq!(
+            p.hybrid_twist_variance,
+            HybridTwistVariance::BodyPosteriorPerFix
+        );
+        for (text, want) in [
+            ("same_as_gnss", VelocityGain::SameAsGnss),
+            ("fresh_then_trapezoid", VelocityGain::FreshThenTrapezoid),
+            ("never", VelocityGain::Never),
+        ] {
+            let p = load(&format!("velocity_gain = \"{text}\"\n")).unwrap();
+            assert_eq!(p.estimator_params.cascade.velocity_gain, want, "{text}");
+        }
+        for (text, want) in [
+            ("pseudo_measurement", HybridTwistVariance::PseudoMeasurement),
+            ("body_posterior", HybridTwistVariance::BodyPosterior),
+        ] {
+            let p = load(&format!("hybrid_twist_variance = \"{text}\"\n")).unwrap();
+            assert_eq!(
+                p.estimator_params.cascade.hybrid_twist_variance, want,
+                "{text}"
+            );
+        }
+        let p = load("body_frame = \"thesis\"\n").unwrap();
+        assert_eq!(p.estimator_params.cascade, CascadeParams::default());
+        let e = load("body_frame = \"rotating_frame\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("must be one of thesis, rotating"), "{e}");
+        let e = load("velocity_gain = \"fresh\"\n").unwrap_err().to_string();
+        assert!(
+            e.contains("same_as_gnss, fresh_only, fresh_then_trapezoid, never"),
+            "{e}"
+        );
+    }
+
+    /// scenarios/variants/cascade_improved_*.toml spell out
+    /// `CascadeParams::improved()`.
+    #[test]
+    fn improved_scenario_files_are_the_preset() {
+        for (name, text) in [
+            (
+                "straight",
+                include_str!("../../../../scenarios/variants/cascade_improved_straight.toml"),
+            ),
+            (
+                "circle",
+                include_str!("../../../../scenarios/variants/cascade_improved_circle.toml"),
+            ),
+            (
+                "forward_backward_forward",
+                include_str!(
+                    "../../../../scenarios/variants/cascade_improved_forward_backward_forward.toml"
+                ),
+            ),
+        ] {
+            let s = super::super::load_scenario_str(text, "f.toml").unwrap();
+            assert_eq!(
+                s.estimator_params.cascade,
+                CascadeParams::improved(),
+                "{name}"
+            );
+            assert_eq!(s.name, format!("cascade_improved_{name}"));
+        }
     }
 
     #[test]

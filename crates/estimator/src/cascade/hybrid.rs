@@ -3,7 +3,7 @@
 //! noise and are measured by the body filter's update, so they follow it; its
 //! job is the map position, predicted through the rotation written into F.
 
-use super::params::{HybridModel, HybridProcessNoise, UpdatePath};
+use super::params::{HybridModel, HybridProcessNoise, HybridTwistVariance, UpdatePath};
 use crate::kalman;
 use nalgebra::{SMatrix, SVector};
 use vdbench_types::wrap_angle;
@@ -52,6 +52,27 @@ pub fn hybrid_jacobian(x: &HybridState, dt_s: f64) -> HybridCov {
 /// Q(dt) = diag(density)·dt.
 pub fn hybrid_process_noise(q: &HybridProcessNoise, dt_s: f64) -> HybridCov {
     HybridCov::from_diagonal(&(HybridState::from_column_slice(&q.density) * dt_s))
+}
+
+/// Variances of the hybrid filter's û, v̂ rows (SPEC §3.7, eq 51; the
+/// [`HybridTwistVariance`] variants): the pseudo-measurement's `var_v`, the
+/// body filter's posterior `body_var` = [P_uu, P_vv], or that posterior times
+/// max(T/dt, 1) with T = `gnss_period_s` and dt = `dt_s`.
+pub fn twist_variance(
+    kind: HybridTwistVariance,
+    var_v: [f64; 2],
+    body_var: [f64; 2],
+    gnss_period_s: f64,
+    dt_s: f64,
+) -> [f64; 2] {
+    match kind {
+        HybridTwistVariance::PseudoMeasurement => var_v,
+        HybridTwistVariance::BodyPosterior => body_var,
+        HybridTwistVariance::BodyPosteriorPerFix => {
+            let k = (gnss_period_s / dt_s).max(1.0);
+            [k * body_var[0], k * body_var[1]]
+        }
+    }
 }
 
 const ANGLE_ROWS: [bool; 6] = [false, false, true, false, false, false];
@@ -219,5 +240,29 @@ mod tests {
             assert_eq!(f.x[HV], 0.5);
             assert_eq!(f.p[(HR, HR)], 0.01);
         }
+    }
+
+    /// var_v = (1.5, 1.6), body posterior (0.04, 0.09), T = 1 s: at
+    /// dt = 0.05 s the per-fix rule scales by 20 → (0.8, 1.8); an iteration
+    /// longer than the GNSS period (dt = 2 s) does not shrink it (factor 1).
+    #[test]
+    fn twist_variance_by_hand() {
+        let (vv, bv) = ([1.5, 1.6], [0.04, 0.09]);
+        let tv = twist_variance;
+        assert_eq!(
+            tv(HybridTwistVariance::PseudoMeasurement, vv, bv, 1.0, 0.05),
+            vv
+        );
+        assert_eq!(
+            tv(HybridTwistVariance::BodyPosterior, vv, bv, 1.0, 0.05),
+            bv
+        );
+        let per_fix = tv(HybridTwistVariance::BodyPosteriorPerFix, vv, bv, 1.0, 0.05);
+        assert_relative_eq!(per_fix[0], 0.8, epsilon = 1e-15);
+        assert_relative_eq!(per_fix[1], 1.8, epsilon = 1e-15);
+        assert_eq!(
+            tv(HybridTwistVariance::BodyPosteriorPerFix, vv, bv, 1.0, 2.0),
+            bv
+        );
     }
 }

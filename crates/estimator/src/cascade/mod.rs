@@ -26,6 +26,12 @@
 //!
 //! Every iteration is allocation free: statically sized matrices and a fixed
 //! ring buffer ([`MAX_WINDOW_N`]).
+//!
+//! Improvement variants beyond the thesis (crate README, "Variants"; all
+//! default to the thesis, bit for bit): [`BodyFrame`] (rotating-frame terms
+//! in step 1), [`VelocityGain`] (how the held v_fd enters step 4) and
+//! [`HybridTwistVariance`] (the twist rows' R in step 6);
+//! [`CascadeParams::improved`] combines them.
 
 pub mod body;
 pub mod hybrid;
@@ -33,9 +39,9 @@ mod params;
 pub mod pseudo;
 
 pub use params::{
-    validate_noise, BodyModel, BodyProcessNoise, CascadeParams, Combination, HybridModel,
-    HybridProcessNoise, InitialCovariance, InitialSigma, IterationRate, ParamError, PsiRef,
-    TrapezoidFrame, UpdatePath, MAX_WINDOW_N,
+    validate_noise, BodyFrame, BodyModel, BodyProcessNoise, CascadeParams, Combination,
+    HybridModel, HybridProcessNoise, HybridTwistVariance, InitialCovariance, InitialSigma,
+    IterationRate, ParamError, PsiRef, TrapezoidFrame, UpdatePath, VelocityGain, MAX_WINDOW_N,
 };
 
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
@@ -223,7 +229,8 @@ fn iterate(
     ];
 
     // 1. Predict.
-    run.body.predict(dt, p.body_model, &p.body_q, p.update_path);
+    run.body
+        .predict_in_frame(dt, p.body_model, p.body_frame, &p.body_q, p.update_path);
     run.hybrid
         .predict(dt, p.hybrid_model, &p.hybrid_q, p.update_path);
 
@@ -262,13 +269,19 @@ fn iterate(
         imu.r_radps,
         dt,
     );
-    let var_fd = pseudo::forward_difference_variance(nz.gnss_sigma_m, g_g, run.fd_span_s);
     let mut z_v = [f64::NAN; 2];
     let mut var_v = [f64::NAN; 2];
     for ax in 0..2 {
-        let var_tr = pseudo::trapezoid_variance(p_vel_prev[ax], nz.accel_sigma_mps2, dt);
-        (z_v[ax], var_v[ax]) =
-            pseudo::combine(p.combination, run.v_fd_mps[ax], var_fd, v_tr[ax], var_tr);
+        let inputs = pseudo::PseudoInputs {
+            fresh: fresh.is_some(),
+            v_fd_mps: run.v_fd_mps[ax],
+            span_s: run.fd_span_s,
+            v_tr_mps: v_tr[ax],
+            var_tr: pseudo::trapezoid_variance(p_vel_prev[ax], nz.accel_sigma_mps2, dt),
+            gnss_sigma_m: nz.gnss_sigma_m,
+            gain_gnss: g_g,
+        };
+        (z_v[ax], var_v[ax]) = pseudo::velocity_pseudo(p.velocity_gain, p.combination, &inputs);
     }
 
     // 5. Body filter update (§3.6).
@@ -301,7 +314,18 @@ fn iterate(
         bf.get(body::V),
         bf.get(body::R),
     ]);
-    let rh = HybridState::from_column_slice(&[var_g, var_g, var_psi, var_v[0], var_v[1], var_r]);
+    let var_twist = hybrid::twist_variance(
+        p.hybrid_twist_variance,
+        var_v,
+        [
+            bf.cov_entry(body::U, body::U),
+            bf.cov_entry(body::V, body::V),
+        ],
+        periods.gnss_s,
+        dt,
+    );
+    let rh =
+        HybridState::from_column_slice(&[var_g, var_g, var_psi, var_twist[0], var_twist[1], var_r]);
     run.hybrid.update(&zh, &rh, p.update_path);
 
     if fresh.is_some() {

@@ -77,6 +77,88 @@ pub enum BodyModel {
     SecondOrder,
 }
 
+/// Whether the body filter's transition accounts for the rotation of the body
+/// frame (an improvement variant, crate README "Variants"; SPEC §3.4, §3.6).
+///
+/// An accelerometer on a turning body measures the specific force
+/// (u̇ − r v, v̇ + r u), not (u̇, v̇). Eq 12 integrates it as if the frame did
+/// not turn (v̇ = a_y), so on a steady turn the centripetal term r·u drives the
+/// sway estimate away from the truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BodyFrame {
+    /// Thesis eq 12: u̇ = a_x, v̇ = a_y — three decoupled axes.
+    #[default]
+    Thesis,
+    /// u̇ = a_x + r v, v̇ = a_y − r u, propagated as an EKF: the state through
+    /// the nonlinear Euler step, the covariance through its Jacobian at the
+    /// previous estimate (∂u̇/∂v = r, ∂u̇/∂r = v, ∂v̇/∂u = −r, ∂v̇/∂r = −u). The
+    /// Jacobian couples the x, y and ψ axes, so both filters' updates then run
+    /// on the full 9×9 covariance (every [`UpdatePath`]). Pair it with
+    /// [`TrapezoidFrame::Rotating`] so the pseudo-measurement uses the same
+    /// kinematics.
+    Rotating,
+}
+
+/// How the held forward difference v_fd is weighted over the interval between
+/// two fixes (an improvement variant, crate README "Variants"; SPEC §3.1,
+/// §3.3, §3.5).
+///
+/// v_fd changes only when a fix arrives, but the filter iterates 20 times per
+/// fix. Under the thesis rule its variance follows the GNSS rows' sliding
+/// gain, G = 1 for Δt in [0.05, 0.2] s: the same v_fd enters four times at
+/// full weight, as if it were four independent measurements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum VelocityGain {
+    /// Thesis: var_fd = 2σ_g²·G_g/span² with the GNSS rows' gain G_g, every
+    /// iteration (combined with v_tr by [`Combination`]).
+    #[default]
+    SameAsGnss,
+    /// v_fd enters once, on the iteration in which its fix arrives, with its
+    /// nominal variance 2σ_g²/span² (G = 1), combined with v_tr by
+    /// [`Combination`]; on every other iteration there is no velocity
+    /// pseudo-measurement (the rows are skipped: the prediction already
+    /// integrates the accelerometer, and v_tr is built from the filter's own
+    /// previous estimate, so it carries no new information).
+    FreshOnly,
+    /// As [`VelocityGain::FreshOnly`] on the fresh iteration; on every other
+    /// iteration the trapezoid alone, z_v = v_tr with var_tr =
+    /// P_vv,k−1 + ½dt²σ_a². Measured for comparison: v_tr is the filter's
+    /// previous estimate plus the accelerometer increment, so this counts the
+    /// prior a second time on every iteration.
+    FreshThenTrapezoid,
+    /// No velocity pseudo-measurement at all: the body filter estimates its
+    /// velocity from the b rows and the accelerometer alone. The ablation of
+    /// v_fd: v_fd = (b_i − b_{i−n})/span is a linear function of the very
+    /// positions the b rows already measure (its correlation with the b_i row
+    /// is 1/√2), so it adds no information the filter does not have.
+    Never,
+}
+
+/// The variance of the hybrid filter's û, v̂ rows (an improvement variant,
+/// crate README "Variants"; SPEC §3.7, eq 51).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HybridTwistVariance {
+    /// Eq 51: the combined pseudo-measurement variance var_v (the rows are
+    /// skipped on iterations without a pseudo-measurement).
+    #[default]
+    PseudoMeasurement,
+    /// The body filter's posterior variances P_uu, P_vv of this iteration: û
+    /// and v̂ are the body filter's estimates, so their own variance is what
+    /// they carry. Measured for comparison: the hybrid treats each
+    /// iteration's û as an independent measurement, but the body filter's
+    /// velocity error changes little between fixes, so the integrated
+    /// position variance is underestimated about T/dt-fold.
+    BodyPosterior,
+    /// The body posterior scaled for that correlation: R = P_uu·max(T/dt, 1)
+    /// with T the GNSS period and dt the iteration step. A velocity error
+    /// constant over one fix interval integrates to a position variance
+    /// T²·P_uu; N = T/dt independent rows of variance R give N·dt²·R = T·dt·R,
+    /// equal when R = (T/dt)·P_uu. Gives the hybrid twist rows a variance on
+    /// every iteration, which [`VelocityGain::FreshOnly`] and
+    /// [`VelocityGain::Never`] need (var_v exists at most once per fix).
+    BodyPosteriorPerFix,
+}
+
 /// The hybrid filter's covariance propagation (SPEC §3.7, eq 49).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum HybridModel {
@@ -300,6 +382,12 @@ pub struct CascadeParams {
     pub combination: Combination,
     /// Body filter transition model (SPEC §3.6).
     pub body_model: BodyModel,
+    /// Rotating-frame terms in the body filter (variant; default thesis).
+    pub body_frame: BodyFrame,
+    /// Weighting of the held v_fd between fixes (variant; default thesis).
+    pub velocity_gain: VelocityGain,
+    /// Variance of the hybrid filter's twist rows (variant; default thesis).
+    pub hybrid_twist_variance: HybridTwistVariance,
     /// Hybrid filter covariance propagation (SPEC §3.7).
     pub hybrid_model: HybridModel,
     /// Iterate per IMU sample or per GNSS fix (SPEC §3.1).
@@ -325,12 +413,46 @@ impl Default for CascadeParams {
             trapezoid_frame: TrapezoidFrame::default(),
             combination: Combination::default(),
             body_model: BodyModel::default(),
+            body_frame: BodyFrame::default(),
+            velocity_gain: VelocityGain::default(),
+            hybrid_twist_variance: HybridTwistVariance::default(),
             hybrid_model: HybridModel::default(),
             rate: IterationRate::default(),
             body_q: BodyProcessNoise::default(),
             hybrid_q: HybridProcessNoise::default(),
             p0: InitialCovariance::default(),
             update_path: UpdatePath::default(),
+        }
+    }
+}
+
+impl CascadeParams {
+    /// The combined improvement preset (crate README, "Variants"; each part
+    /// is an independent field, so sweeps can cross them): the thesis
+    /// defaults with
+    ///
+    /// * the rotating-frame body model and trapezoid ([`BodyFrame::Rotating`],
+    ///   [`TrapezoidFrame::Rotating`]) — removes the circle's sway bias;
+    /// * the midpoint reference heading ([`PsiRef::Midpoint`]) — removes the
+    ///   chord tilt of the GNSS increments on a turn;
+    /// * every sample used once: GNSS rows with update limiting (binary
+    ///   profile, G_max = ∞: a fix at full weight on its own iteration, dropped
+    ///   afterwards) and v_fd once per fix ([`VelocityGain::FreshOnly`]);
+    /// * hybrid twist rows weighted by the body posterior, scaled for its
+    ///   correlation over a fix interval
+    ///   ([`HybridTwistVariance::BodyPosteriorPerFix`]).
+    pub fn improved() -> Self {
+        Self {
+            body_frame: BodyFrame::Rotating,
+            trapezoid_frame: TrapezoidFrame::Rotating,
+            psi_ref: PsiRef::Midpoint,
+            gnss_gain: GainProfile {
+                g_max: f64::INFINITY,
+                ..GainProfile::binary_default()
+            },
+            velocity_gain: VelocityGain::FreshOnly,
+            hybrid_twist_variance: HybridTwistVariance::BodyPosteriorPerFix,
+            ..Self::default()
         }
     }
 }
@@ -521,6 +643,42 @@ mod tests {
         };
         assert!(
             matches!(validate_noise(&noise), Err(ParamError::OutOfRange { field, .. }) if field == "noise.gnss_rate_hz")
+        );
+    }
+
+    #[test]
+    fn variant_defaults_are_the_thesis_and_the_preset_is_valid() {
+        let p = CascadeParams::default();
+        assert_eq!(p.body_frame, BodyFrame::Thesis);
+        assert_eq!(p.velocity_gain, VelocityGain::SameAsGnss);
+        assert_eq!(
+            p.hybrid_twist_variance,
+            HybridTwistVariance::PseudoMeasurement
+        );
+        let i = CascadeParams::improved();
+        assert_eq!(i.validate(), Ok(()));
+        assert_eq!(i.body_frame, BodyFrame::Rotating);
+        assert_eq!(i.trapezoid_frame, TrapezoidFrame::Rotating);
+        assert_eq!(i.psi_ref, PsiRef::Midpoint);
+        assert_eq!(i.velocity_gain, VelocityGain::FreshOnly);
+        assert_eq!(
+            i.hybrid_twist_variance,
+            HybridTwistVariance::BodyPosteriorPerFix
+        );
+        assert_eq!(i.gnss_gain.kind, crate::gain::ProfileKind::Binary);
+        assert_eq!(i.gnss_gain.g_max, f64::INFINITY);
+        // Everything else stays at the thesis default.
+        assert_eq!(
+            CascadeParams {
+                body_frame: p.body_frame,
+                trapezoid_frame: p.trapezoid_frame,
+                psi_ref: p.psi_ref,
+                gnss_gain: p.gnss_gain,
+                velocity_gain: p.velocity_gain,
+                hybrid_twist_variance: p.hybrid_twist_variance,
+                ..i
+            },
+            p
         );
     }
 }

@@ -3,7 +3,7 @@
 //! trapezoidal integration of acceleration and their combination. Plain
 //! functions on numbers, so that each equation has a hand-worked test.
 
-use super::params::{Combination, TrapezoidFrame, MAX_WINDOW_N};
+use super::params::{Combination, TrapezoidFrame, VelocityGain, MAX_WINDOW_N};
 use vdbench_types::body_from_map;
 
 /// The body-frame increment between two fixes (SPEC §3.2, eqs 15–19):
@@ -154,6 +154,56 @@ pub fn combine(rule: Combination, v_fd: f64, var_fd: f64, v_tr: f64, var_tr: f64
     }
 }
 
+/// The quantities one iteration's velocity pseudo-measurement is built from
+/// (one axis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PseudoInputs {
+    /// Whether a fresh fix arrived this iteration (v_fd was just recomputed).
+    pub fresh: bool,
+    /// The held forward difference β·v_fd [m/s] (NaN before n + 1 fixes).
+    pub v_fd_mps: f64,
+    /// Its span t_i − t_{i−n} \[s\].
+    pub span_s: f64,
+    /// The trapezoid v_tr [m/s].
+    pub v_tr_mps: f64,
+    /// Its variance var_tr [(m/s)²].
+    pub var_tr: f64,
+    /// GNSS σ_g \[m\].
+    pub gnss_sigma_m: f64,
+    /// The GNSS rows' covariance gain G_g of this iteration.
+    pub gain_gnss: f64,
+}
+
+/// One axis of the velocity pseudo-measurement (z_v, var_v) under the
+/// velocity-gain variant `gain` and the combination rule `rule` (SPEC §3.3,
+/// §3.5; crate README "Variants"). NaN results mean "no velocity row".
+///
+/// * [`VelocityGain::SameAsGnss`] (thesis): var_fd = 2σ_g²G_g/span², then
+///   [`combine`], every iteration.
+/// * [`VelocityGain::FreshOnly`]: on the fresh iteration var_fd =
+///   2σ_g²/span² (G = 1), then [`combine`]; otherwise none.
+/// * [`VelocityGain::FreshThenTrapezoid`]: the fresh iteration as
+///   `FreshOnly`; otherwise (v_tr, var_tr) once a forward difference exists
+///   (none before n + 1 fixes, as for every rule).
+/// * [`VelocityGain::Never`]: none, ever.
+pub fn velocity_pseudo(gain: VelocityGain, rule: Combination, inp: &PseudoInputs) -> (f64, f64) {
+    let g_fd = match gain {
+        VelocityGain::Never => return (f64::NAN, f64::NAN),
+        VelocityGain::SameAsGnss => inp.gain_gnss,
+        VelocityGain::FreshOnly | VelocityGain::FreshThenTrapezoid if inp.fresh => 1.0,
+        VelocityGain::FreshOnly => return (f64::NAN, f64::NAN),
+        VelocityGain::FreshThenTrapezoid => {
+            return if inp.v_fd_mps.is_finite() && inp.v_tr_mps.is_finite() {
+                (inp.v_tr_mps, inp.var_tr)
+            } else {
+                (f64::NAN, f64::NAN)
+            };
+        }
+    };
+    let var_fd = forward_difference_variance(inp.gnss_sigma_m, g_fd, inp.span_s);
+    combine(rule, inp.v_fd_mps, var_fd, inp.v_tr_mps, inp.var_tr)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,5 +325,62 @@ mod tests {
             combine(Combination::Mean, 2.0, 3.125, f64::NAN, 0.125),
             (2.0, 3.125)
         );
+    }
+
+    /// v_fd = 2.0 over a 2 s span, σ_g = 2.5, v_tr = 1.0 (var 0.125):
+    /// var_fd = 2·6.25·G/4 = 3.125·G.
+    /// Thesis (SameAsGnss) follows G_g: fresh (G = 10) → (1.5, 15.625),
+    /// held (G = 1) → (1.5, 1.5625). FreshOnly: fresh at G = 1 whatever G_g
+    /// → (1.5, 1.5625), held → none. FreshThenTrapezoid: held → (1.0, 0.125).
+    /// Never: none.
+    #[test]
+    fn velocity_gain_variants_by_hand() {
+        let inp = |fresh: bool, gain_gnss: f64| PseudoInputs {
+            fresh,
+            v_fd_mps: 2.0,
+            span_s: 2.0,
+            v_tr_mps: 1.0,
+            var_tr: 0.125,
+            gnss_sigma_m: 2.5,
+            gain_gnss,
+        };
+        let m = Combination::Mean;
+        let none = |(z, v): (f64, f64)| z.is_nan() && v.is_nan();
+        let vp = velocity_pseudo;
+        assert_eq!(
+            vp(VelocityGain::SameAsGnss, m, &inp(true, 10.0)),
+            (1.5, 15.625)
+        );
+        assert_eq!(
+            vp(VelocityGain::SameAsGnss, m, &inp(false, 1.0)),
+            (1.5, 1.5625)
+        );
+        assert_eq!(
+            vp(VelocityGain::FreshOnly, m, &inp(true, 10.0)),
+            (1.5, 1.5625)
+        );
+        assert!(none(vp(VelocityGain::FreshOnly, m, &inp(false, 1.0))));
+        let ftt = VelocityGain::FreshThenTrapezoid;
+        assert_eq!(vp(ftt, m, &inp(true, 10.0)), (1.5, 1.5625));
+        assert_eq!(vp(ftt, m, &inp(false, 1.0)), (1.0, 0.125));
+        assert_eq!(vp(ftt, m, &inp(false, f64::INFINITY)), (1.0, 0.125));
+        for g in [VelocityGain::Never, ftt, VelocityGain::FreshOnly] {
+            // Before n + 1 fixes (v_fd NaN) no rule has a pseudo-measurement.
+            let early = PseudoInputs {
+                v_fd_mps: f64::NAN,
+                ..inp(false, 1.0)
+            };
+            assert!(none(vp(g, m, &early)), "{g:?}");
+        }
+        assert!(none(vp(VelocityGain::Never, m, &inp(true, 1.0))));
+        // The combination rule still applies on the fresh iteration:
+        // inverse variance of (2.0, 3.125) and (1.0, 0.125), as above.
+        let (z, var) = vp(
+            VelocityGain::FreshOnly,
+            Combination::InverseVariance,
+            &inp(true, 10.0),
+        );
+        assert_relative_eq!(var, 1.0 / 8.32, epsilon = 1e-15);
+        assert_relative_eq!(z, 8.64 / 8.32, epsilon = 1e-15);
     }
 }
