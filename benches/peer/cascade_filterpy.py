@@ -3,9 +3,10 @@
 
 The peer of the Rust cascade for BENCHMARKS.md: the same equations with the
 same defaults (``CascadeParams::default()`` and ``SensorNoise::default()`` of
-crates/estimator), run over the same sensor streams (CSV files written by the
-``peer_export`` bench of crates/estimator). It checks that it reproduces the
-Rust estimates (that proves it is the same computation) and times itself.
+crates/estimator, read from the params.txt that the ``peer_export`` bench
+writes), run over the same sensor streams (CSV files written by that bench).
+It checks that it reproduces the Rust estimates (that proves it is the same
+computation) and times itself.
 
 What a user would write with FilterPy: one ``KalmanFilter(dim_x=9, dim_z=8)``
 for the body frame and one ``KalmanFilter(dim_x=6, dim_z=6)`` for the hybrid
@@ -18,7 +19,7 @@ FilterPy forms is the wrapped innovation. P is symmetrised after each predict
 and update, as the Rust Kalman core does.
 
 Usage: cascade_filterpy.py DIR [--reps N] [--check-iterations K]
-DIR holds gnss.csv, imu.csv and rust_estimates.csv.
+DIR holds gnss.csv, imu.csv, rust_estimates.csv and params.txt.
 """
 
 import argparse
@@ -46,48 +47,97 @@ def wrap_angle(a):
     return w
 
 
-# --- SensorNoise::default() (SPEC §2 Table 3) ---------------------------------
-GNSS_SIGMA_M = 2.5
-GNSS_RATE_HZ = 1.0
-HEADING_SIGMA_RAD = math.radians(5.0)
-GYRO_SIGMA_RADPS = math.radians(5.0)
-ACCEL_SIGMA_MPS2 = 0.6
-
-# --- CascadeParams::default() --------------------------------------------------
-G_MAX = 10.0  # both profiles (SPEC §3.1)
-C_SMOOTH, C_SCALE, C_HALF = 0.15, 0.1, 0.1  # sliding profile of the GNSS rows
-N_WINDOW = 2  # moving-mean length n (SPEC §3.3)
-BETA = 1.0  # open-loop velocity bias factor
-JERK_PSD = (1.0, 1.0, 1.0)  # BodyProcessNoise::TUNED (white jerk per axis x, y, ψ)
-HYBRID_DENSITY = (0.01, 0.01, 1e6, 1e6, 1e6, 1e6)  # HybridProcessNoise::TUNED
-VEL0_SIGMA, ALPHA0_SIGMA = 1.0, 1.0  # InitialCovariance defaults
+# The thesis variants this peer implements: CascadeParams::default() at the
+# time of writing. params.txt (written by peer_export from the Rust defaults)
+# must name exactly these; its numbers are used as they are.
+SUPPORTED_VARIANTS = {
+    "psi_ref": "ImuAtPreviousFix",
+    "trapezoid_frame": "Body",
+    "combination": "Mean",
+    "body_model": "Thesis",
+    "body_frame": "Thesis",
+    "velocity_gain": "SameAsGnss",
+    "hybrid_twist_variance": "PseudoMeasurement",
+    "hybrid_model": "Thesis",
+    "rate": "Imu",
+}
 
 # Body state [x_r, y_r, ψ, u, v, r, a_x, a_y, α]; hybrid [x_m, y_m, ψ, u, v, r].
 PSI, U, V, R_ = 2, 3, 4, 5
 
 
-def sliding_gain(age_s, period_s, fresh):
-    """GainProfile::gain for the sliding kind (SPEC §3.1, eq 25)."""
-    t1 = C_SMOOTH * period_s
-    t2 = C_SCALE * period_s
-    if not (t1 + t2 > 0.0):
-        return 1.0 if fresh else G_MAX
-    dt = max(age_s, 0.0)
+class Params:
+    """The cascade's defaults as peer_export wrote them (params.txt)."""
 
-    def ramp(d, half_life):
+    def __init__(self, path):
+        kv = {}
+        with open(path) as f:
+            for line in f:
+                if "=" in line:
+                    k, v = line.rstrip("\n").split("=", 1)
+                    kv[k] = v
+        bad = {k: kv.get(k) for k, v in SUPPORTED_VARIANTS.items() if kv.get(k) != v}
+        if bad:
+            raise SystemExit(f"peer implements only {SUPPORTED_VARIANTS}; params.txt has {bad}")
+        num = lambda k: float(kv[k])  # noqa: E731
+        nums = lambda k: [float(v) for v in kv[k].split(",")]  # noqa: E731
+        self.gnss_sigma = num("gnss_sigma_m")
+        self.gnss_period = 1.0 / num("gnss_rate_hz")
+        self.imu_period = 1.0 / num("imu_rate_hz")
+        self.psi_sigma = num("heading_sigma_rad")
+        self.gyro_sigma = num("gyro_sigma_radps")
+        self.accel_sigma = num("accel_sigma_mps2")
+        self.gnss_gain = Gain(kv, "gnss_gain")
+        self.imu_gain = Gain(kv, "imu_gain")
+        self.n = int(kv["n"])
+        self.beta = num("beta")
+        if "body_q.white_jerk_psd" in kv:
+            self.body_q = ("white_jerk", nums("body_q.white_jerk_psd"))
+        elif "body_q.diagonal_density" in kv:
+            self.body_q = ("diagonal", nums("body_q.diagonal_density"))
+        else:
+            raise SystemExit(f"unsupported body_q {kv.get('body_q')}")
+        self.hybrid_density = np.array(nums("hybrid_q.density"))
+        self.p0 = {k: num("p0." + k) for k in (
+            "position_sigma_m", "heading_sigma_rad", "velocity_sigma_mps",
+            "yaw_rate_sigma_radps", "accel_sigma_mps2", "yaw_accel_sigma_radps2")}
+
+
+class Gain:
+    """GainProfile::gain (SPEC §3.1, eq 25; gain.rs), every profile kind."""
+
+    def __init__(self, kv, name):
+        self.kind = kv[f"{name}.kind"]
+        self.g_max = float(kv[f"{name}.g_max"])
+        self.c_smooth = float(kv[f"{name}.c_smooth"])
+        self.c_scale = float(kv[f"{name}.c_scale"])
+        self.c_half = float(kv[f"{name}.c_half"])
+        if self.kind not in ("Sliding", "Binary", "None"):
+            raise SystemExit(f"unsupported gain kind {self.kind}")
+
+    def binary(self, fresh):
+        return 1.0 if fresh else self.g_max
+
+    def ramp(self, d, half_life):
         exponent = 0.0 if d == 0.0 else d / half_life
-        return max(G_MAX * 2.0 ** (-exponent), 1.0)
+        return max(self.g_max * 2.0 ** (-exponent), 1.0)
 
-    if dt < t1:
-        return ramp(dt, C_HALF * t1)
-    if dt < t1 + t2:
-        return ramp(t1 + t2 - dt, C_HALF * t2)
-    return G_MAX
-
-
-def binary_gain(fresh):
-    """GainProfile::gain for the binary kind."""
-    return 1.0 if fresh else G_MAX
+    def gain(self, age_s, period_s, fresh):
+        if self.kind == "None":
+            return 1.0
+        if self.kind == "Binary":
+            return self.binary(fresh)
+        t1 = self.c_smooth * period_s
+        t2 = self.c_scale * period_s
+        if not (t1 + t2 > 0.0):
+            return self.binary(fresh)
+        dt = max(age_s, 0.0)
+        infinite = self.g_max == math.inf
+        if dt < t1:
+            return 1.0 if infinite else self.ramp(dt, self.c_half * t1)
+        if dt < t1 + t2:
+            return 1.0 if infinite else self.ramp(t1 + t2 - dt, self.c_half * t2)
+        return self.g_max
 
 
 def body_F(dt):
@@ -99,8 +149,12 @@ def body_F(dt):
     return f
 
 
-def body_Q(dt):
-    """White jerk per axis, the standard constant-acceleration block."""
+def body_Q(dt, body_q):
+    """White jerk per axis (the standard constant-acceleration block), or
+    diag(density)·dt."""
+    kind, values = body_q
+    if kind == "diagonal":
+        return np.diag(np.array(values) * dt)
     q = np.zeros((9, 9))
     t, t2 = dt, dt * dt
     t3, t4, t5 = t2 * t, t2 * t2, t2 * t2 * t
@@ -113,7 +167,7 @@ def body_Q(dt):
     )
     for axis in range(3):
         ix = [axis, 3 + axis, 6 + axis]
-        q[np.ix_(ix, ix)] = block * JERK_PSD[axis]
+        q[np.ix_(ix, ix)] = block * values[axis]
     return q
 
 
@@ -164,7 +218,8 @@ def masked_update(kf, z, r_var, h_full, angle_row):
 class CascadePeer:
     """Cascade (SPEC §3) with the defaults of CascadeParams::default()."""
 
-    def __init__(self):
+    def __init__(self, params):
+        self.p = params
         self.pending = None
         self.last_fix_t = math.nan
         self.running = False
@@ -179,15 +234,20 @@ class CascadePeer:
 
     def _initialise(self, imu, fix):
         t, psi_imu, r_imu, ax, ay = imu
-        psi0 = wrap_angle(psi_imu)
+        p0 = self.p.p0
+        if math.isfinite(psi_imu):
+            psi0, sp = wrap_angle(psi_imu), p0["heading_sigma_rad"]
+        else:  # no AHRS heading: 0, at least as uncertain as a uniform heading
+            psi0, sp = 0.0, max(p0["heading_sigma_rad"], math.pi / math.sqrt(3.0))
+        sg, sv, sr = p0["position_sigma_m"], p0["velocity_sigma_mps"], p0["yaw_rate_sigma_radps"]
+        sa, sal = p0["accel_sigma_mps2"], p0["yaw_accel_sigma_radps2"]
         self.body = KalmanFilter(dim_x=9, dim_z=8)
         self.body.x = np.zeros((9, 1))
         self.body.x[PSI, 0] = psi0
-        sg, sp, sr, sa = GNSS_SIGMA_M, HEADING_SIGMA_RAD, GYRO_SIGMA_RADPS, ACCEL_SIGMA_MPS2
-        self.body.P = np.diag(np.array([sg, sg, sp, VEL0_SIGMA, VEL0_SIGMA, sr, sa, sa, ALPHA0_SIGMA]) ** 2)
+        self.body.P = np.diag(np.array([sg, sg, sp, sv, sv, sr, sa, sa, sal]) ** 2)
         self.hybrid = KalmanFilter(dim_x=6, dim_z=6)
         self.hybrid.x = np.array([[fix[1]], [fix[2]], [psi0], [0.0], [0.0], [0.0]])
-        self.hybrid.P = np.diag(np.array([sg, sg, sp, VEL0_SIGMA, VEL0_SIGMA, sr]) ** 2)
+        self.hybrid.P = np.diag(np.array([sg, sg, sp, sv, sv, sr]) ** 2)
         self.t_prev = t
         self.a_prev = (ax, ay)
         self.r_prev = r_imu
@@ -223,15 +283,15 @@ class CascadePeer:
     def _iterate(self, imu, fresh):
         t, psi_imu, r_imu, ax, ay = imu
         dt = t - self.t_prev
-        body, hybrid = self.body, self.hybrid
+        body, hybrid, prm = self.body, self.hybrid, self.p
         v_prev = (body.x[U, 0], body.x[V, 0])
         p_vel_prev = (body.P[U, U], body.P[V, V])
 
         # 1. Predict (F·x, F P Fᵀ + Q), symmetrise, wrap ψ.
-        body.predict(F=body_F(dt), Q=body_Q(dt))
+        body.predict(F=body_F(dt), Q=body_Q(dt, prm.body_q))
         symmetrise(body)
         body.x[PSI, 0] = wrap_angle(body.x[PSI, 0])
-        hybrid.predict(F=hybrid_F(hybrid.x[PSI, 0], dt), Q=np.diag(HYBRID_DENSITY) * dt)
+        hybrid.predict(F=hybrid_F(hybrid.x[PSI, 0], dt), Q=np.diag(prm.hybrid_density * dt))
         symmetrise(hybrid)
         hybrid.x[PSI, 0] = wrap_angle(hybrid.x[PSI, 0])
 
@@ -242,13 +302,13 @@ class CascadePeer:
             dx, dy = fresh[1] - self.fix_map[0], fresh[2] - self.fix_map[1]
             self.b = (self.b[0] + (c * dx + s * dy), self.b[1] + (-s * dx + c * dy))
             self.ring.append((fresh[0], self.b))
-            del self.ring[: -(N_WINDOW + 1)]
-            if len(self.ring) == N_WINDOW + 1:
+            del self.ring[: -(prm.n + 1)]
+            if len(self.ring) == prm.n + 1:
                 (t_old, b_old), (t_new, b_new) = self.ring[0], self.ring[-1]
                 span = t_new - t_old
                 if span > 0.0:
                     v = ((b_new[0] - b_old[0]) / span, (b_new[1] - b_old[1]) / span)
-                    self.v_fd = (BETA * v[0], BETA * v[1])
+                    self.v_fd = (prm.beta * v[0], prm.beta * v[1])
                     self.fd_span = span
             self.fix_map = (fresh[1], fresh[2])
             self.fix_t = fresh[0]
@@ -256,18 +316,19 @@ class CascadePeer:
 
         # 3. Gains (§3.1).
         age = 0.0 if fresh is not None else t - self.fix_t
-        g_g = sliding_gain(age, 1.0 / GNSS_RATE_HZ, fresh is not None)
-        g_i = binary_gain(True)
+        g_g = prm.gnss_gain.gain(age, prm.gnss_period, fresh is not None)
+        g_i = prm.imu_gain.gain(0.0, prm.imu_period, True)
 
         # 4. Pseudo-measurements (§3.4–3.5), the thesis mean.
         v_tr = (
             v_prev[0] + 0.5 * (self.a_prev[0] + ax) * dt,
             v_prev[1] + 0.5 * (self.a_prev[1] + ay) * dt,
         )
-        var_fd = 2.0 * GNSS_SIGMA_M * GNSS_SIGMA_M * g_g / (self.fd_span * self.fd_span)
+        sg, sa = prm.gnss_sigma, prm.accel_sigma
+        var_fd = 2.0 * sg * sg * g_g / (self.fd_span * self.fd_span)
         z_v, var_v = [math.nan, math.nan], [math.nan, math.nan]
         for a in range(2):
-            var_tr = p_vel_prev[a] + 0.5 * dt * dt * ACCEL_SIGMA_MPS2 * ACCEL_SIGMA_MPS2
+            var_tr = p_vel_prev[a] + 0.5 * dt * dt * sa * sa
             if not math.isfinite(self.v_fd[a]):
                 continue
             if not (math.isfinite(v_tr[a]) and math.isfinite(var_tr)):
@@ -276,10 +337,10 @@ class CascadePeer:
                 z_v[a], var_v[a] = 0.5 * (self.v_fd[a] + v_tr[a]), 0.5 * var_fd
 
         # 5. Body filter update (§3.6).
-        var_g = GNSS_SIGMA_M * GNSS_SIGMA_M * g_g
-        var_psi = HEADING_SIGMA_RAD * HEADING_SIGMA_RAD * g_i
-        var_r = GYRO_SIGMA_RADPS * GYRO_SIGMA_RADPS * g_i
-        var_a = ACCEL_SIGMA_MPS2 * ACCEL_SIGMA_MPS2 * g_i
+        var_g = sg * sg * g_g
+        var_psi = prm.psi_sigma * prm.psi_sigma * g_i
+        var_r = prm.gyro_sigma * prm.gyro_sigma * g_i
+        var_a = sa * sa * g_i
         zb = [self.b[0], self.b[1], psi_imu, z_v[0], z_v[1], r_imu, ax, ay]
         rb = [var_g, var_g, var_psi, var_v[0], var_v[1], var_r, var_a, var_a]
         masked_update(body, zb, rb, H_BODY, PSI)
@@ -314,9 +375,9 @@ def read_csv(path):
     return rows[0], [[float(v) for v in r] for r in rows[1:]]
 
 
-def run(gnss, imu, record):
+def run(params, gnss, imu, record):
     """The driver's merge rule: every fix with t ≤ an IMU sample's time first."""
-    peer = CascadePeer()
+    peer = CascadePeer(params)
     out = []
     g = 0
     for sample in imu:
@@ -338,10 +399,11 @@ def main():
     _, gnss = read_csv(f"{args.dir}/gnss.csv")
     _, imu = read_csv(f"{args.dir}/imu.csv")
     header, rust = read_csv(f"{args.dir}/rust_estimates.csv")
+    params = Params(f"{args.dir}/params.txt")
     ncols = 1 + 9 + 9 + 4
     rust = [r[:ncols] for r in rust]
 
-    peer = run(gnss, imu, record=True)
+    peer = run(params, gnss, imu, record=True)
     if len(peer) != len(rust):
         print(f"FAIL: {len(peer)} peer estimates, {len(rust)} Rust estimates")
         return 1
@@ -367,7 +429,7 @@ def main():
     times = []
     for _ in range(args.reps):
         start = time.perf_counter()
-        run(gnss, imu, record=False)
+        run(params, gnss, imu, record=False)
         times.append((time.perf_counter() - start) / len(imu))
     med = statistics.median(times)
     print(

@@ -22,7 +22,7 @@ trap 'rm -rf "$out"' EXIT
 if [ ! -x "$venv/bin/python" ]; then
     "${PYTHON:-python3}" -m venv "$venv"
 fi
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check filterpy numpy
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check "filterpy==2.0.0" "numpy>=1.24"
 
 rust_line="$(cargo bench --quiet -p vdbench-estimator --bench peer_export -- \
     --out "$out" --scenario "$scenario" --seed "$seed" --reps 300 | grep '^rust cascade:')"

@@ -6,11 +6,16 @@
 //! * [`check_files`] — `vdbench check` on every bundled scenario;
 //! * [`validation`] — one test case per validation rule, asserting the
 //!   whole message (file, line, column, key, value, allowed range);
+//! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
+//!   errors), `calibrate-bias` and `claims` on tiny sweeps;
 //! * [`robustness`] — bad input of every kind exits 1 or 2, never panics.
 
 mod common;
 
 mod check_files;
+mod figures;
+mod replay;
 mod robustness;
 mod run_outputs;
+mod sweep;
 mod validation;

@@ -316,22 +316,6 @@ fn run_prints_a_summary_and_a_metrics_table_with_the_bound() {
 }
 
 #[test]
-fn plot_flag_says_it_is_not_available_yet() {
-    let tmp = tempdir();
-    let r = vdbench([
-        "run".as_ref(),
-        scenario("straight.toml").as_os_str(),
-        "--estimators".as_ref(),
-        "ins-ekf".as_ref(),
-        "--plot".as_ref(),
-        "--out".as_ref(),
-        tmp.path().as_os_str(),
-    ]);
-    assert_ok(&r);
-    assert!(r.stderr.contains("--plot is not available"), "{}", r.stderr);
-}
-
-#[test]
 fn every_bundled_scenario_runs() {
     for name in ["slalom.toml", "gnss_degraded.toml", "imu_bias.toml"] {
         let tmp = tempdir();

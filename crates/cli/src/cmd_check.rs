@@ -8,7 +8,8 @@
 use anyhow::Result;
 use std::io::Write;
 use std::path::PathBuf;
-use vdbench_cli::config::{self, ConfigError, SourceDoc};
+use vdbench_cli::config::{self, SourceDoc};
+use vdbench_cli::sweepfile;
 use vdbench_cli::UsageError;
 
 /// Arguments of `vdbench check`.
@@ -17,7 +18,7 @@ use vdbench_cli::UsageError;
     after_help = "Examples:\n  vdbench check scenarios/straight.toml\n  vdbench check scenarios/*.toml\n  vdbench check scenarios/straight.toml --set gnss.rate_hz=4"
 )]
 pub struct CheckArgs {
-    /// Scenario files to validate; every error names file, line, column and key.
+    /// Scenario or sweep files to validate; every error names file, line, column and key.
     #[arg(required = true, value_name = "FILE")]
     pub files: Vec<PathBuf>,
     /// Override a scenario key before validation (repeatable), as for `run`.
@@ -57,7 +58,7 @@ pub fn run(args: &CheckArgs) -> Result<()> {
         match check_one(path, &args.set) {
             Ok(line) => writeln!(out, "{line}")?,
             Err(e) => {
-                eprintln!("error: {e}");
+                eprintln!("error: {e:#}");
                 invalid += 1;
             }
         }
@@ -73,7 +74,7 @@ pub fn run(args: &CheckArgs) -> Result<()> {
     }
 }
 
-fn check_one(path: &std::path::Path, set: &[String]) -> Result<String, ConfigError> {
+fn check_one(path: &std::path::Path, set: &[String]) -> Result<String> {
     let src = SourceDoc::read(path)?;
     match file_kind(&src) {
         FileKind::Scenario => {
@@ -81,18 +82,39 @@ fn check_one(path: &std::path::Path, set: &[String]) -> Result<String, ConfigErr
             Ok(format!("{}: ok: {}", src.file(), summary(&s)))
         }
         FileKind::Sweep => {
-            let (line, column, _) = src.position("base");
-            Err(ConfigError::InvalidValue {
-                file: src.file().to_string(),
-                line,
-                column,
-                key: "base".into(),
-                value: src.literal("base").unwrap_or_default(),
-                allowed: "absent: this is a sweep file, and this build of vdbench has no \
-                          `sweep` command to check it"
-                    .into(),
-                defaulted: false,
-            })
+            if !set.is_empty() {
+                return Err(UsageError(format!(
+                    "{}: --set applies to scenario files; a sweep file sets its values in `set` and its axes",
+                    src.file()
+                ))
+                .into());
+            }
+            let dir = path.parent().unwrap_or(std::path::Path::new(""));
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let plan = sweepfile::load_sweep_source(&src, dir, &stem, &Default::default())
+                .map_err(sweepfile::SweepError::into_anyhow)?;
+            let axes: Vec<String> = plan
+                .axes
+                .iter()
+                .map(|a| format!("{} ({} values)", a.column, a.values.len()))
+                .collect();
+            Ok(format!(
+                "{}: ok: sweep \"{}\" on {}, {} cells × {} runs; axes {}; estimators {}",
+                src.file(),
+                plan.name,
+                plan.base.display(),
+                plan.cells.len(),
+                plan.runs,
+                if axes.is_empty() {
+                    "none".to_string()
+                } else {
+                    axes.join(", ")
+                },
+                plan.estimators.join(", ")
+            ))
         }
     }
 }

@@ -10,14 +10,20 @@
 //! a user's `vdbench run --set …` would be. Figures land in
 //! `<out>/figures/<stem>.png` and `.svg`, one progress line per figure.
 //!
+//! **Decision (GNSS noise of Figs 7, 8):** at the scenario's σ = 2.5 m the
+//! fixes scatter more than the vehicle moves between two of them (2 m), so
+//! the staircase the figures are about drowns in noise. Figs 7 and 8 use
+//! σ = 0.25 m (stated in their captions) so that the effect of holding a
+//! 1 Hz fix is visible; every other figure uses the scenario's σ.
+//!
 //! **Decision (β for the circle):** the thesis says it keeps β = 1.35 "in the
 //! simulations going forward" after Fig 24, so Figs 25–30 use β = 1.35 too;
 //! the caption of every figure states its β.
 //!
 //! `reproduce` has a second step: the sweep tables, sweep plots and
-//! CLAIMS.md, which the sweep crate provides. It is passed in as a
-//! [`SweepStep`] to [`run_with`]; [`run`] (what `main.rs` calls today) runs
-//! the figures only and says so.
+//! CLAIMS.md ([`crate::cmd_sweep::reproduce_sweeps`]). It is a [`SweepStep`]
+//! passed to [`run_with`], so the figures can be drawn without it (tests,
+//! `--part figures`).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -80,7 +86,10 @@ pub const FIGURES: &[FigureSpec] = &[
         number: 7,
         stem: "fig07_straight_staircase_unmitigated",
         scenario_file: STRAIGHT,
-        overrides: &["estimators.cascade.gnss_gain.kind=\"none\""],
+        overrides: &[
+            "gnss.sigma_m=0.25",
+            "estimators.cascade.gnss_gain.kind=\"none\"",
+        ],
         kind: FigureKind::Staircase {
             t_start_s: STAIRS.0,
             t_end_s: STAIRS.1,
@@ -92,6 +101,7 @@ pub const FIGURES: &[FigureSpec] = &[
         stem: "fig08_straight_staircase_synchronised",
         scenario_file: STRAIGHT,
         overrides: &[
+            "gnss.sigma_m=0.25",
             "estimators.cascade.gnss_gain.kind=\"none\"",
             "estimators.cascade.rate=\"gnss\"",
         ],
@@ -297,6 +307,11 @@ impl Default for ReproduceOptions {
 }
 
 /// Why a figure could not be reproduced. Each variant names the figure.
+///
+/// Large (it carries a [`ConfigError`] by value), and deliberately not
+/// boxed: `main` finds the [`ConfigError`] in the error chain by downcasting
+/// to choose exit status 2, which a `Box<ConfigError>` source would hide.
+/// The error path runs once per command, so the size costs nothing.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ReproduceError {
@@ -355,6 +370,7 @@ pub enum ReproduceError {
 }
 
 /// The specs `only` selects, in table order; an unknown number is an error.
+#[allow(clippy::result_large_err)] // see ReproduceError
 pub fn select(only: Option<&[u32]>) -> Result<Vec<&'static FigureSpec>, ReproduceError> {
     let Some(only) = only else {
         return Ok(FIGURES.iter().collect());
@@ -389,17 +405,14 @@ struct Loaded {
     traces: Option<RunTraces>,
 }
 
-fn load(
-    spec: &'static FigureSpec,
-    opts: &ReproduceOptions,
-) -> Result<Scenario, ReproduceError> {
+#[allow(clippy::result_large_err)] // see ReproduceError
+fn load(spec: &'static FigureSpec, opts: &ReproduceOptions) -> Result<Scenario, ReproduceError> {
     let cfg_err = |source| ReproduceError::Config {
         number: spec.number,
         stem: spec.stem,
         source,
     };
-    let src =
-        SourceDoc::read(&opts.scenarios_dir.join(spec.scenario_file)).map_err(cfg_err)?;
+    let src = SourceDoc::read(&opts.scenarios_dir.join(spec.scenario_file)).map_err(cfg_err)?;
     let mut assignments: Vec<String> = spec.overrides.iter().map(|s| s.to_string()).collect();
     assignments.push(RUN_ESTIMATORS.to_string());
     config::load_scenario_with_overrides(&src, &assignments).map_err(cfg_err)
@@ -410,6 +423,7 @@ fn load(
 /// one line per figure. Returns the files written, in table order.
 ///
 /// Deterministic: the same seed and scenario files give the same figures.
+#[allow(clippy::result_large_err)] // see ReproduceError
 pub fn reproduce(
     out: &Path,
     opts: &ReproduceOptions,
@@ -509,10 +523,9 @@ fn draw(
         FigureKind::Map => figures::map_view(base, &view),
         FigureKind::Body => figures::body_states(base, &view),
         FigureKind::Hybrid => figures::hybrid_states(base, &view),
-        FigureKind::Staircase {
-            t_start_s,
-            t_end_s,
-        } => figures::staircase(base, &view, (t_start_s, t_end_s)),
+        FigureKind::Staircase { t_start_s, t_end_s } => {
+            figures::staircase(base, &view, (t_start_s, t_end_s))
+        }
         FigureKind::Gain => figures::gain_profile(
             base,
             &caption,
@@ -523,68 +536,114 @@ fn draw(
     }
 }
 
-/// The second step of `reproduce`: sweep tables, sweep plots and CLAIMS.md
-/// (provided by the sweep crate's owner). It gets the output root (`--out`)
-/// and a progress sink (one line per item, printed on stderr).
+/// The second step of `reproduce`: sweep tables, sweep plots and CLAIMS.md.
+/// It gets the output root (`--out`) and a progress sink (one line per
+/// item, printed on stderr). [`run`] passes
+/// [`crate::cmd_sweep::reproduce_sweeps`] over `<scenarios>/sweeps/`.
 pub type SweepStep<'a> = &'a dyn Fn(&Path, &mut dyn FnMut(&str)) -> anyhow::Result<()>;
+
+/// Which steps `reproduce` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Part {
+    /// The figures, then the sweeps and CLAIMS.md.
+    All,
+    /// The thesis figures only.
+    Figures,
+    /// The sweep tables, sweep plots and CLAIMS.md only.
+    Sweeps,
+}
+
+impl Part {
+    fn figures(self) -> bool {
+        matches!(self, Self::All | Self::Figures)
+    }
+
+    fn sweeps(self) -> bool {
+        matches!(self, Self::All | Self::Sweeps)
+    }
+}
 
 /// Arguments of `vdbench reproduce`.
 #[derive(Debug, Clone, clap::Args)]
 #[command(after_help = "\
 Writes <out>/figures/figNN_<name>.png and .svg for thesis figures 7, 8, 9 and
-11–30 (SPEC §8), each captioned with its scenario, estimator settings and seed.
-results/README.md says what each figure shows.
+11–30 (SPEC §8), each captioned with its scenario, estimator settings and seed
+(results/README.md says what each figure shows), then runs every sweep file in
+<scenarios>/sweeps/ into <out>/tables/ and writes <out>/CLAIMS.md.
 
 Examples:
   vdbench reproduce
+  vdbench reproduce --part figures --out /tmp/r
   vdbench reproduce --out /tmp/r --only 12,14,15,16 --seed 7")]
 pub struct ReproduceArgs {
-    /// Output root; figures go to <OUT>/figures/.
+    /// Output root: <OUT>/figures/, <OUT>/tables/, <OUT>/CLAIMS.md.
     #[arg(long, default_value = "results", value_name = "DIR")]
     pub out: PathBuf,
-    /// Seed of every run.
+    /// Seed of every figure's run.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub seed: u64,
-    /// Directory with the bundled scenario files.
+    /// Directory with the bundled scenario files (and their sweeps/).
     #[arg(long, default_value = "scenarios", value_name = "DIR")]
     pub scenarios: PathBuf,
+    /// Which steps to run.
+    #[arg(long, value_enum, default_value_t = Part::All)]
+    pub part: Part,
     /// Comma-separated thesis figure numbers to draw (e.g. 11,12,13); the
     /// sweep step is skipped when given [default: every figure].
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub only: Option<Vec<u32>>,
+    /// Worker threads of the sweep step [default: the number of CPUs].
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
 }
 
-/// Runs the command: the figures; the sweep step is not wired (see
-/// [`run_with`]).
+/// Runs the command: the figures, then the sweep step of the sweep
+/// module ([`crate::cmd_sweep::reproduce_sweeps`]).
 pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
-    run_with(args, None)
+    let jobs = args.jobs.unwrap_or_else(crate::cmd_sweep::default_jobs);
+    if jobs == 0 {
+        return Err(UsageError("--jobs 0: at least one worker thread is needed".into()).into());
+    }
+    let sweeps_dir = args.scenarios.join("sweeps");
+    let step = move |out: &Path, progress: &mut dyn FnMut(&str)| {
+        crate::cmd_sweep::reproduce_sweeps(&sweeps_dir, out, jobs, progress)
+    };
+    run_with(args, Some(&step))
 }
 
-/// Runs the figures, then `sweeps` (unless `--only` selects figures).
+/// Runs the figures (unless `--part sweeps`), then `sweeps` (unless
+/// `--part figures` or `--only`); without a sweep step it says that none
+/// ran.
 pub fn run_with(args: &ReproduceArgs, sweeps: Option<SweepStep>) -> anyhow::Result<()> {
     if let Err(e) = select(args.only.as_deref()) {
         return Err(UsageError(format!("--only: {e}")).into());
     }
-    let opts = ReproduceOptions {
-        scenarios_dir: args.scenarios.clone(),
-        seed: args.seed,
-        only: args.only.clone(),
-    };
+    if args.only.is_some() && args.part == Part::Sweeps {
+        return Err(UsageError(
+            "--only selects figures; it cannot be combined with --part sweeps".into(),
+        )
+        .into());
+    }
     let mut progress = |line: &str| eprintln!("{line}");
-    let files = reproduce(&args.out, &opts, &mut progress)?;
-    println!(
-        "wrote {} figures ({} files) to {}",
-        files.len(),
-        2 * files.len(),
-        args.out.join("figures").display()
-    );
-    match (sweeps, &args.only) {
-        (_, Some(_)) => {}
-        (Some(step), None) => step(&args.out, &mut progress)?,
-        (None, None) => eprintln!(
-            "note: the sweep tables, sweep plots and CLAIMS.md are not part of this build's \
-             `reproduce`; only the figures were written"
-        ),
+    if args.part.figures() {
+        let opts = ReproduceOptions {
+            scenarios_dir: args.scenarios.clone(),
+            seed: args.seed,
+            only: args.only.clone(),
+        };
+        let files = reproduce(&args.out, &opts, &mut progress)?;
+        println!(
+            "wrote {} figures ({} files) to {}",
+            files.len(),
+            2 * files.len(),
+            args.out.join("figures").display()
+        );
+    }
+    if args.part.sweeps() && args.only.is_none() {
+        match sweeps {
+            Some(step) => step(&args.out, &mut progress)?,
+            None => eprintln!("note: no sweep step in this build; only the figures were written"),
+        }
     }
     Ok(())
 }

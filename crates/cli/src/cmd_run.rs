@@ -46,6 +46,13 @@ pub struct RunArgs {
 /// Runs the command.
 pub fn run(args: &RunArgs) -> Result<()> {
     let scenario = load(args)?;
+    if args.plot && !scenario.estimators.iter().any(|e| e.name() == "cascade") {
+        return Err(UsageError(
+            "--plot draws the cascade's figures: include cascade in --estimators (or estimators.run)"
+                .to_string(),
+        )
+        .into());
+    }
     let out_dir = args
         .out
         .clone()
@@ -128,7 +135,29 @@ pub fn run(args: &RunArgs) -> Result<()> {
         )?;
     }
     if args.plot {
-        eprintln!("note: --plot is not available yet in this build; no figures were drawn");
+        let fig_dir = out_dir.join("figures");
+        let caption = vdbench_cli::figures::caption(
+            &format!("vdbench run {}", args.scenario.display()),
+            &scenario.name,
+            &scenario.estimator_params.cascade,
+            &scenario.noise,
+            args.seed,
+        );
+        let view = vdbench_cli::figures::RunView {
+            truth: &sim.truth,
+            gnss: &sim.gnss,
+            imu: &sim.imu,
+            estimates: &traces.estimates,
+            caption: &caption,
+        };
+        let figs = vdbench_cli::figures::run_figures(&fig_dir, &view)
+            .with_context(|| format!("drawing figures into {}", fig_dir.display()))?;
+        writeln!(
+            out,
+            "drew {} figures (PNG + SVG) in {}",
+            figs.len(),
+            fig_dir.display()
+        )?;
     }
     Ok(())
 }

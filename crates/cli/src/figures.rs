@@ -44,8 +44,8 @@ use vdbench_estimator::cascade::{CascadeParams, IterationRate};
 use vdbench_estimator::gain::{GainProfile, ProfileKind};
 use vdbench_estimator::SensorNoise;
 use vdbench_plot::{
-    break_at_jumps, grid_figure, line_figure, map_figure, FigureFiles, Panel, PlotError, Series,
-    SeriesStyle, GRID_SIZE_PX, LINE_SIZE_PX, MAP_SIZE_PX,
+    break_at_jumps, grid_figure, line_figure, map_figure, step_points, FigureFiles, Mark, Panel,
+    PlotError, Series, SeriesStyle, GRID_SIZE_PX, LINE_SIZE_PX, MAP_SIZE_PX,
 };
 use vdbench_types::{body_from_map, Estimate, GnssFix, ImuSample, TruthSample};
 
@@ -58,8 +58,11 @@ pub const SECONDARY_ESTIMATOR: &str = "ins-ekf";
 pub const BODY_SIZE_PX: (u32, u32) = GRID_SIZE_PX;
 /// Size of a [`hybrid_states`] figure (3×2 panels).
 pub const HYBRID_SIZE_PX: (u32, u32) = (1300, 1100);
-/// Size of a [`map_view`] figure.
+/// Size of a [`map_view`] figure of a compact path (the circle).
 pub const MAP_VIEW_SIZE_PX: (u32, u32) = MAP_SIZE_PX;
+/// Size of a [`map_view`] figure of an elongated path (straight,
+/// forward-backward-forward), see [`map_size_for`].
+pub const MAP_WIDE_SIZE_PX: (u32, u32) = (1400, 700);
 /// Size of a [`gain_profile`] figure.
 pub const GAIN_SIZE_PX: (u32, u32) = LINE_SIZE_PX;
 /// Size of a [`staircase`] figure (1×2 panels).
@@ -68,6 +71,10 @@ pub const STAIRCASE_SIZE_PX: (u32, u32) = (1500, 650);
 /// Step of the fine-grained G(Δt) curve of [`gain_profile`] \[s\]; the
 /// ramps' half lives are 15 ms and 10 ms at 1 Hz, so 1 ms resolves them.
 pub const GAIN_FINE_STEP_S: f64 = 0.001;
+
+/// Colour of the held-fix staircase line of [`staircase`] (a light red, so
+/// that it reads as "the measurement, held" beside the red fix markers).
+const HELD_FIX_RGB: (u8, u8, u8) = (240, 150, 150);
 
 /// Heading lines are broken where consecutive values differ by more than
 /// this \[rad\] (a wrap at ±π, SPEC §1), instead of drawing a vertical line.
@@ -128,6 +135,13 @@ pub enum FigureError {
         field: &'static str,
         /// The rejected value.
         value: f64,
+    },
+    /// A [`gain_profile`] whose period and rate need more than
+    /// [`MAX_GAIN_POINTS`] samples.
+    #[error("gain figure: {points} samples needed, at most {MAX_GAIN_POINTS} are drawn")]
+    TooManyGainPoints {
+        /// Samples the request needs.
+        points: f64,
     },
     /// A [`staircase`] window that is not finite with start < end.
     #[error("staircase window {t_start_s}..{t_end_s} s is not a finite interval with start < end")]
@@ -296,11 +310,7 @@ fn series(label: &str, style: SeriesStyle, points: Vec<(f64, f64)>) -> Series {
 
 /// A heading line, broken at the ±π wraps.
 fn heading_line(label: &str, style: SeriesStyle, points: Vec<(f64, f64)>) -> Series {
-    Series::new(
-        label,
-        break_at_jumps(&points, HEADING_WRAP_JUMP_RAD),
-        style,
-    )
+    Series::new(label, break_at_jumps(&points, HEADING_WRAP_JUMP_RAD), style)
 }
 
 fn panel(title: &str, y_label: &str, series: Vec<Series>) -> Panel {
@@ -324,13 +334,23 @@ fn imu_pts(imu: &[ImuSample], f: impl Fn(&ImuSample) -> f64) -> Vec<(f64, f64)> 
     imu.iter().map(|s| (s.t_s, f(s))).collect()
 }
 
+/// How a state's line is drawn.
+#[derive(Debug, Clone, Copy)]
+enum LineKind {
+    /// Straight through the points.
+    Plain,
+    /// A wrapped angle: broken at the ±π wraps.
+    Heading,
+}
+
 /// Legend labels shared by every figure.
 const TRUTH: &str = "truth";
 const MEAS: &str = "measurement (panel title)";
 
 /// The top-down map view (Figs 11, 20, 25, 28): x east against y north with
 /// equal metres per pixel; truth black dashed, GNSS red markers, the cascade
-/// green, `ins-ekf` blue when the run has it. Size [`MAP_VIEW_SIZE_PX`].
+/// green, `ins-ekf` blue when the run has it. Size [`map_size_for`] the
+/// true path.
 pub fn map_view(base: &Path, run: &RunView) -> Result<FigureFiles, FigureError> {
     let est = primary(run)?;
     let mut s = vec![
@@ -363,7 +383,29 @@ pub fn map_view(base: &Path, run: &RunView) -> Result<FigureFiles, FigureError> 
         y_label: "y north (m)".to_string(),
         series: s,
     };
-    Ok(map_figure(base, run.caption, &p, MAP_VIEW_SIZE_PX)?)
+    Ok(map_figure(base, run.caption, &p, map_size_for(run.truth))?)
+}
+
+/// The image size of a [`map_view`]: [`MAP_WIDE_SIZE_PX`] when the true
+/// path is at least twice as long east–west as north–south (equal axes
+/// would leave most of a square image empty), else [`MAP_VIEW_SIZE_PX`].
+pub fn map_size_for(truth: &[TruthSample]) -> (u32, u32) {
+    let extent = |f: fn(&TruthSample) -> f64| {
+        let (lo, hi) = truth
+            .iter()
+            .map(f)
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        (hi - lo).max(0.0)
+    };
+    let (dx, dy) = (extent(|s| s.x_m), extent(|s| s.y_m));
+    if dx > 0.0 && dx >= 2.0 * dy {
+        MAP_WIDE_SIZE_PX
+    } else {
+        MAP_VIEW_SIZE_PX
+    }
 }
 
 /// The body filter's states (Figs 12, 14–19, 21, 23, 24, 26, 29): a 3×3 grid,
@@ -383,9 +425,8 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
             estimator: PRIMARY_ESTIMATOR.to_string(),
         });
     }
-    let state = |i: usize| -> Vec<(f64, f64)> {
-        diag.iter().map(|(t, d)| (*t, d.body_state[i])).collect()
-    };
+    let state =
+        |i: usize| -> Vec<(f64, f64)> { diag.iter().map(|(t, d)| (*t, d.body_state[i])).collect() };
     let b_meas = |axis: usize| -> Vec<(f64, f64)> {
         est.iter()
             .filter(|e| e.fresh_gnss)
@@ -474,14 +515,7 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
             vec![est_s(state(8)), truth_s(truth_yaw_accel(truth))],
         ),
     ];
-    Ok(grid_figure(
-        base,
-        run.caption,
-        3,
-        3,
-        &panels,
-        BODY_SIZE_PX,
-    )?)
+    Ok(grid_figure(base, run.caption, 3, 3, &panels, BODY_SIZE_PX)?)
 }
 
 /// The hybrid filter's states (Figs 13, 22, 27, 30): a 3×2 grid, rows
@@ -490,7 +524,8 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
 /// hybrid filter, ψ and the twist from the body filter, which the hybrid
 /// filter takes as measurements); red markers: GNSS for map position, the
 /// pseudo-measurement z_v for u and v, the IMU for ψ and r; blue: `ins-ekf`
-/// where present. Size [`HYBRID_SIZE_PX`].
+/// where present (not for r, which ins-ekf takes from the gyro as a control
+/// input). Size [`HYBRID_SIZE_PX`].
 pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureError> {
     let est = primary(run)?;
     let sec = find(run, SECONDARY_ESTIMATOR);
@@ -500,17 +535,24 @@ pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureEr
             .filter_map(|e| e.cascade.map(|d| (e.t_s, d.z_v_mps[axis])))
             .collect()
     };
-    // One panel: measurements, the cascade, ins-ekf (if any) and truth.
+    // One panel: measurements, the cascade, ins-ekf (if given) and truth.
     let make = |title: &str,
                 y_label: &str,
                 meas: Vec<(f64, f64)>,
                 f_est: fn(&Estimate) -> f64,
                 f_truth: fn(&TruthSample) -> f64,
-                heading: bool| {
-        let line: fn(&str, SeriesStyle, Vec<(f64, f64)>) -> Series =
-            if heading { heading_line } else { series };
+                kind: LineKind,
+                sec: Option<&[Estimate]>| {
+        let line: fn(&str, SeriesStyle, Vec<(f64, f64)>) -> Series = match kind {
+            LineKind::Plain => series,
+            LineKind::Heading => heading_line,
+        };
         let mut s = vec![series(MEAS, SeriesStyle::Measurement, meas)];
-        s.push(line(PRIMARY_ESTIMATOR, SeriesStyle::Estimate, est_pts(est, f_est)));
+        s.push(line(
+            PRIMARY_ESTIMATOR,
+            SeriesStyle::Estimate,
+            est_pts(est, f_est),
+        ));
         if let Some(sec) = sec {
             s.push(line(
                 SECONDARY_ESTIMATOR,
@@ -524,6 +566,7 @@ pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureEr
     let gnss = |f: fn(&GnssFix) -> f64| -> Vec<(f64, f64)> {
         run.gnss.iter().map(|g| (g.t_s, f(g))).collect()
     };
+    use LineKind::{Heading, Plain};
     let panels = vec![
         make(
             "x_m, map east position (meas. GNSS)",
@@ -531,7 +574,8 @@ pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureEr
             gnss(|g| g.x_m),
             |e| e.x_m,
             |s| s.x_m,
-            false,
+            Plain,
+            sec,
         ),
         make(
             "u, surge velocity (meas. pseudo z_v)",
@@ -539,7 +583,8 @@ pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureEr
             z_v(0),
             |e| e.u_mps,
             |s| s.u_mps,
-            false,
+            Plain,
+            sec,
         ),
         make(
             "y_m, map north position (meas. GNSS)",
@@ -547,7 +592,8 @@ pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureEr
             gnss(|g| g.y_m),
             |e| e.y_m,
             |s| s.y_m,
-            false,
+            Plain,
+            sec,
         ),
         make(
             "v, sway velocity (meas. pseudo z_v)",
@@ -555,7 +601,8 @@ pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureEr
             z_v(1),
             |e| e.v_mps,
             |s| s.v_mps,
-            false,
+            Plain,
+            sec,
         ),
         make(
             "ψ, heading (meas. IMU AHRS)",
@@ -563,15 +610,19 @@ pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureEr
             imu_pts(imu, |s| s.psi_rad),
             |e| e.psi_rad,
             |s| s.psi_rad,
-            true,
+            Heading,
+            sec,
         ),
+        // ins-ekf's yaw rate is its gyro input (a control input, not a
+        // state): drawn, it would only retrace the red markers.
         make(
             "r, yaw rate (meas. IMU gyro)",
             "r (rad/s)",
             imu_pts(imu, |s| s.r_radps),
             |e| e.r_radps,
             |s| s.r_radps,
-            false,
+            Plain,
+            None,
         ),
     ];
     Ok(grid_figure(
@@ -584,24 +635,40 @@ pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureEr
     )?)
 }
 
-/// The covariance gain of one GNSS interval as the filter sees it (Fig 9):
-/// `(iterations, fine)`, where `iterations` are the ages Δt = k /
-/// `iteration_rate_hz` in [0, T) with their G (the fix is fresh at Δt = 0)
-/// and `fine` samples [0, T) every [`GAIN_FINE_STEP_S`] (T = `period_s`).
-pub fn gain_curve(
-    profile: &GainProfile,
-    period_s: f64,
-    iteration_rate_hz: f64,
-) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+/// Most points of either [`GainCurve`] series (a 1000 s GNSS period at
+/// 1 ms steps); [`gain_profile`] refuses requests that need more.
+pub const MAX_GAIN_POINTS: usize = 1_000_000;
+
+/// The covariance gain over one sensor interval, as [`gain_curve`] samples it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GainCurve {
+    /// `(Δt, G)` at the filter's iterations, Δt = k / rate in [0, T).
+    pub iterations: Vec<(f64, f64)>,
+    /// `(Δt, G)` every [`GAIN_FINE_STEP_S`] in [0, T).
+    pub fine: Vec<(f64, f64)>,
+}
+
+/// The number of samples k·step in [0, period): ⌈period/step⌉ (exact
+/// multiples of the step not counted twice).
+fn samples_in(period_s: f64, step_s: f64) -> f64 {
+    (period_s / step_s - 1e-9).ceil().max(0.0)
+}
+
+/// The covariance gain of one interval of `period_s` as the filter sees it
+/// (Fig 9): at its iterations of `iteration_rate_hz` (the sample is fresh
+/// at Δt = 0) and on a fine grid. Each series is cut at
+/// [`MAX_GAIN_POINTS`].
+pub fn gain_curve(profile: &GainProfile, period_s: f64, iteration_rate_hz: f64) -> GainCurve {
     let at = |age: f64| (age, profile.gain(age, period_s, age == 0.0));
-    // Integer counts, so that the ages are exact multiples (no float drift).
-    let n_iter = (period_s * iteration_rate_hz - 1e-9).ceil().max(0.0) as usize;
-    let iterations = (0..n_iter)
+    let count = |period: f64, step: f64| (samples_in(period, step) as usize).min(MAX_GAIN_POINTS);
+    // Ages from integer counts, so they are exact multiples (no float drift).
+    let iterations = (0..count(period_s, 1.0 / iteration_rate_hz))
         .map(|k| at(k as f64 / iteration_rate_hz))
         .collect();
-    let n_fine = (period_s / GAIN_FINE_STEP_S - 1e-9).ceil().max(0.0) as usize;
-    let fine = (0..n_fine).map(|k| at(k as f64 * GAIN_FINE_STEP_S)).collect();
-    (iterations, fine)
+    let fine = (0..count(period_s, GAIN_FINE_STEP_S))
+        .map(|k| at(k as f64 * GAIN_FINE_STEP_S))
+        .collect();
+    GainCurve { iterations, fine }
 }
 
 /// Fig 9: the covariance gain G(Δt) of `profile` over one GNSS interval of
@@ -623,7 +690,12 @@ pub fn gain_profile(
             return Err(FigureError::InvalidRate { field, value });
         }
     }
-    let (iterations, fine) = gain_curve(profile, gnss_period_s, iteration_rate_hz);
+    let points = samples_in(gnss_period_s, GAIN_FINE_STEP_S)
+        .max(samples_in(gnss_period_s, 1.0 / iteration_rate_hz));
+    if points > MAX_GAIN_POINTS as f64 {
+        return Err(FigureError::TooManyGainPoints { points });
+    }
+    let GainCurve { iterations, fine } = gain_curve(profile, gnss_period_s, iteration_rate_hz);
     let g_top = if profile.g_max.is_finite() {
         profile.g_max
     } else {
@@ -687,7 +759,8 @@ pub fn gain_profile(
 /// (profile `none`, Fig 7) — or its absence when the filter iterates only
 /// on fixes (Fig 8) — is visible: truth, GNSS fixes (red markers), the
 /// cascade's output (green; under synchronisation one point per fix,
-/// joined by straight lines). Size [`STAIRCASE_SIZE_PX`].
+/// joined by straight lines) and, light red, the held fix each iteration
+/// is given. Size [`STAIRCASE_SIZE_PX`].
 pub fn staircase(
     base: &Path,
     run: &RunView,
@@ -702,7 +775,12 @@ pub fn staircase(
     }
     let est = primary(run)?;
     let inside = |t: f64| t >= t0 - SAME_TIME_S && t <= t1 + SAME_TIME_S;
-    let truth: Vec<TruthSample> = run.truth.iter().filter(|s| inside(s.t_s)).copied().collect();
+    let truth: Vec<TruthSample> = run
+        .truth
+        .iter()
+        .filter(|s| inside(s.t_s))
+        .copied()
+        .collect();
     let est: Vec<Estimate> = est.iter().filter(|e| inside(e.t_s)).copied().collect();
     let gnss: Vec<(f64, f64)> = run
         .gnss
@@ -714,11 +792,25 @@ pub fn staircase(
         .iter()
         .filter_map(|e| e.cascade.map(|d| (e.t_s, d.z_v_mps[0])))
         .collect();
+    // The latest fix held to the next one (and the last to the window's end):
+    // what an iteration between fixes is given.
+    let mut held = gnss.clone();
+    if let Some(&(_, x_last)) = gnss.last() {
+        held.push((t1, x_last));
+    }
     let panels = vec![
         panel(
             "x_m, map east position (meas. GNSS)",
             "x_m (m)",
             vec![
+                series(
+                    "held GNSS fix",
+                    SeriesStyle::Custom {
+                        rgb: HELD_FIX_RGB,
+                        mark: Mark::Line,
+                    },
+                    step_points(&held),
+                ),
                 series(MEAS, SeriesStyle::Measurement, gnss),
                 series(
                     PRIMARY_ESTIMATOR,
@@ -753,19 +845,45 @@ pub fn staircase(
 }
 
 /// The three figures of one run, for `vdbench run --plot`: `<dir>/map`,
-/// `<dir>/body_states` and `<dir>/hybrid_states` (PNG + SVG each). Every
-/// one of them needs the cascade's estimates: a run without `cascade` is
+/// `<dir>/body_states` and `<dir>/hybrid_states` (PNG + SVG each), each
+/// captioned "<what it shows> — <run.caption>". Every one of them needs
+/// the cascade's estimates: a run without `cascade` is
 /// [`FigureError::MissingEstimator`] and draws nothing.
 pub fn run_figures(dir: &Path, run: &RunView) -> Result<Vec<FigureFiles>, FigureError> {
+    primary(run)?;
+    let with = |what: &str| format!("{what} — {}", run.caption);
+    let (map_c, body_c, hybrid_c) = (
+        with("map frame top-down view"),
+        with("body-frame states"),
+        with("hybrid-frame states"),
+    );
     Ok(vec![
-        map_view(&dir.join("map"), run)?,
-        body_states(&dir.join("body_states"), run)?,
-        hybrid_states(&dir.join("hybrid_states"), run)?,
+        map_view(
+            &dir.join("map"),
+            &RunView {
+                caption: &map_c,
+                ..*run
+            },
+        )?,
+        body_states(
+            &dir.join("body_states"),
+            &RunView {
+                caption: &body_c,
+                ..*run
+            },
+        )?,
+        hybrid_states(
+            &dir.join("hybrid_states"),
+            &RunView {
+                caption: &hybrid_c,
+                ..*run
+            },
+        )?,
     ])
 }
 
 /// Width and height of a PNG file from its IHDR chunk, or `None` if the
-/// bytes are not a PNG (used by the tests and by `reproduce`'s checks).
+/// bytes are not a PNG (for tests that check a figure's pixel size).
 pub fn png_size(bytes: &[u8]) -> Option<(u32, u32)> {
     const SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n'];
     if bytes.len() < 24 || bytes[..8] != SIGNATURE || &bytes[12..16] != b"IHDR" {
@@ -899,7 +1017,10 @@ mod tests {
     /// Δt = 0 … 0.30 s, and the rejected region to the end of the interval.
     #[test]
     fn gain_curve_matches_the_worked_values() {
-        let (it, fine) = gain_curve(&GainProfile::sliding_default(), 1.0, 20.0);
+        let GainCurve {
+            iterations: it,
+            fine,
+        } = gain_curve(&GainProfile::sliding_default(), 1.0, 20.0);
         assert_eq!(it.len(), 20);
         let g: Vec<f64> = it.iter().map(|p| p.1).collect();
         assert_eq!(&g[..7], &[10.0, 1.0, 1.0, 1.0, 1.0, 10.0, 10.0]);
@@ -930,6 +1051,34 @@ mod tests {
         );
         assert_eq!(num(0.125), "0.125");
         assert_eq!(num(f64::INFINITY), "inf");
+    }
+
+    #[test]
+    fn elongated_paths_get_a_wide_map() {
+        let line: Vec<TruthSample> = (0..=10)
+            .map(|i| {
+                truth_at(
+                    f64::from(i),
+                    10.0 * f64::from(i),
+                    0.5 * f64::from(i % 2),
+                    0.0,
+                )
+            })
+            .collect();
+        assert_eq!(map_size_for(&line), MAP_WIDE_SIZE_PX);
+        let circle: Vec<TruthSample> = (0..64)
+            .map(|i| {
+                let a = f64::from(i) * PI / 32.0;
+                truth_at(f64::from(i), 10.0 * a.cos(), 10.0 * a.sin(), a)
+            })
+            .collect();
+        assert_eq!(map_size_for(&circle), MAP_VIEW_SIZE_PX);
+        // North–south paths and empty tracks keep the square.
+        let north: Vec<TruthSample> = (0..=10)
+            .map(|i| truth_at(f64::from(i), 0.0, f64::from(i), PI / 2.0))
+            .collect();
+        assert_eq!(map_size_for(&north), MAP_VIEW_SIZE_PX);
+        assert_eq!(map_size_for(&[]), MAP_VIEW_SIZE_PX);
     }
 
     #[test]
@@ -991,10 +1140,13 @@ mod tests {
         let dir = tempfile::tempdir().expect("tempdir");
         let d = dir.path();
         let checks = [
-            (map_view(&d.join("map"), &run), MAP_VIEW_SIZE_PX),
+            (map_view(&d.join("map"), &run), map_size_for(&sim.truth)),
             (body_states(&d.join("body"), &run), BODY_SIZE_PX),
             (hybrid_states(&d.join("hybrid"), &run), HYBRID_SIZE_PX),
-            (staircase(&d.join("stairs"), &run, (2.0, 6.0)), STAIRCASE_SIZE_PX),
+            (
+                staircase(&d.join("stairs"), &run, (2.0, 6.0)),
+                STAIRCASE_SIZE_PX,
+            ),
             (
                 gain_profile(
                     &d.join("gain"),
@@ -1013,10 +1165,7 @@ mod tests {
             let svg = std::fs::read_to_string(&files.svg).expect("svg written");
             assert!(svg.contains("<svg") && svg.len() > 1000, "{:?}", files.svg);
         }
-        assert_eq!(
-            run_figures(&d.join("run"), &run).expect("drawn").len(),
-            3
-        );
+        assert_eq!(run_figures(&d.join("run"), &run).expect("drawn").len(), 3);
     }
 
     #[test]
@@ -1060,8 +1209,21 @@ mod tests {
             Err(FigureError::InvalidWindow { .. })
         ));
         assert!(matches!(
-            gain_profile(&dir.path().join("g"), "", &GainProfile::sliding_default(), 0.0, 20.0),
-            Err(FigureError::InvalidRate { field: "gnss_period_s", .. })
+            gain_profile(
+                &dir.path().join("g"),
+                "",
+                &GainProfile::sliding_default(),
+                0.0,
+                20.0
+            ),
+            Err(FigureError::InvalidRate {
+                field: "gnss_period_s",
+                ..
+            })
+        ));
+        assert!(matches!(
+            gain_profile(&dir.path().join("g"), "", &GainProfile::sliding_default(), 1e4, 20.0),
+            Err(FigureError::TooManyGainPoints { points }) if points == 1e7
         ));
         // Nothing was written for a refused figure.
         assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 0);

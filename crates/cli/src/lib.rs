@@ -5,10 +5,15 @@
 //! files; the simulator, estimators and metrics never do IO.
 #![warn(missing_docs)]
 
+pub mod claims;
+pub mod cmd_calibrate;
+pub mod cmd_replay;
 pub mod cmd_reproduce;
+pub mod cmd_sweep;
 pub mod config;
 pub mod figures;
 pub mod output;
+pub mod sweepfile;
 
 /// An error in what the user asked for (command-line arguments, input
 /// files) rather than in the machine: `vdbench` exits with status 2.

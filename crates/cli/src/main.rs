@@ -40,6 +40,16 @@ enum Command {
     Run(cmd_run::RunArgs),
     /// Validate scenario files without running anything.
     Check(cmd_check::CheckArgs),
+    /// Regenerate every thesis figure (SPEC §8) into <OUT>/figures/.
+    Reproduce(vdbench_cli::cmd_reproduce::ReproduceArgs),
+    /// Run a Monte Carlo parameter sweep: tables with 95 % CIs, paired differences, plots.
+    Sweep(vdbench_cli::cmd_sweep::SweepArgs),
+    /// Find the open-loop velocity bias β that minimises the cascade's velocity RMSE.
+    CalibrateBias(vdbench_cli::cmd_calibrate::CalibrateArgs),
+    /// Write results/CLAIMS.md: the SPEC §8 claims tested against the sweep tables.
+    Claims(vdbench_cli::claims::ClaimsArgs),
+    /// Replay a recorded GNSS + IMU log: run the estimators on it, scored against its RTK reference.
+    Replay(Box<vdbench_cli::cmd_replay::ReplayArgs>),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +64,11 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Run(args) => cmd_run::run(args),
         Command::Check(args) => cmd_check::run(args),
+        Command::Reproduce(args) => vdbench_cli::cmd_reproduce::run(args),
+        Command::Sweep(args) => vdbench_cli::cmd_sweep::run(args),
+        Command::CalibrateBias(args) => vdbench_cli::cmd_calibrate::run(args),
+        Command::Claims(args) => vdbench_cli::claims::run(args),
+        Command::Replay(args) => vdbench_cli::cmd_replay::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -197,6 +197,9 @@ mod tests {
         let b = body_from_map(PI / 2.0, [0.0, 1.0]);
         assert!((b[0] - 1.0).abs() < 1e-15 && b[1].abs() < 1e-15);
         let b = body_from_map(PI / 2.0, [1.0, 0.0]);
-        assert!(b[0].abs() < 1e-15 && (b[1] + 1.0).abs() < 1e-15, "east is to the right");
+        assert!(
+            b[0].abs() < 1e-15 && (b[1] + 1.0).abs() < 1e-15,
+            "east is to the right"
+        );
     }
 }
