@@ -28,41 +28,13 @@ use vdbench_estimator::cascade::{
 };
 use vdbench_estimator::driver::run_streams;
 use vdbench_estimator::{Estimator, SensorNoise};
-use vdbench_sim::{simulate, ForcingSegment, SimOutput, SimScenario, SimSettings};
+use vdbench_sim::{simulate, SimOutput, SimScenario};
 use vdbench_types::wrap_angle;
 
 /// The three thesis scenarios (SPEC §7). forward_backward_forward runs 45 s:
 /// the forcing ends at 45 s and the thesis describes no coasting after it.
 fn scenarios() -> Vec<(&'static str, SimScenario)> {
-    let seg = |t0: f64, t1: f64, fx: f64, mz: f64| ForcingSegment {
-        t_start_s: t0,
-        t_end_s: t1,
-        fx_n: fx,
-        fy_n: 0.0,
-        mz_nm: mz,
-    };
-    let straight = SimScenario::default();
-    let fbf = SimScenario {
-        forcing: vec![
-            seg(0.0, 15.0, 20.0, 0.0),
-            seg(15.0, 30.0, -20.0, 0.0),
-            seg(30.0, 45.0, 20.0, 0.0),
-        ],
-        sim: SimSettings {
-            duration_s: 45.0,
-            ..SimSettings::default()
-        },
-        ..SimScenario::default()
-    };
-    let circle = SimScenario {
-        forcing: vec![seg(0.0, 60.0, 20.0, 1.0)],
-        ..SimScenario::default()
-    };
-    vec![
-        ("straight", straight),
-        ("forward_backward_forward", fbf),
-        ("circle", circle),
-    ]
+    vdbench_sim::presets::thesis_scenarios().into()
 }
 
 #[derive(Debug, Clone, Copy, Default)]

@@ -10,7 +10,7 @@ use vdbench_estimator::driver::run_streams;
 use vdbench_estimator::ins_ekf::{BiasStates, InsEkf, InsEkfParams, InsRts};
 use vdbench_estimator::naive_ca::{NaiveCa, NaiveCaParams};
 use vdbench_estimator::{Estimate, Estimator, SensorNoise};
-use vdbench_sim::{simulate, ForcingSegment, ImuBiasParams, SimOutput, SimScenario};
+use vdbench_sim::{simulate, ImuBiasParams, SimOutput, SimScenario};
 
 /// Feeds the streams through the crate's driver (every fix with t ≤ an IMU
 /// sample's time before that sample) and collects online and offline estimates.
@@ -74,42 +74,7 @@ fn score(est: &[Estimate], out: &SimOutput, warmup_s: f64) -> Score {
     s
 }
 
-fn straight() -> SimScenario {
-    SimScenario::default()
-}
-
-fn forward_backward_forward() -> SimScenario {
-    let seg = |t0: f64, t1: f64, fx: f64| ForcingSegment {
-        t_start_s: t0,
-        t_end_s: t1,
-        fx_n: fx,
-        fy_n: 0.0,
-        mz_nm: 0.0,
-    };
-    let mut s = SimScenario {
-        forcing: vec![
-            seg(0.0, 15.0, 20.0),
-            seg(15.0, 30.0, -20.0),
-            seg(30.0, 45.0, 20.0),
-        ],
-        ..Default::default()
-    };
-    s.sim.duration_s = 45.0;
-    s
-}
-
-fn circle() -> SimScenario {
-    SimScenario {
-        forcing: vec![ForcingSegment {
-            t_start_s: 0.0,
-            t_end_s: 60.0,
-            fx_n: 20.0,
-            fy_n: 0.0,
-            mz_nm: 1.0,
-        }],
-        ..Default::default()
-    }
-}
+use vdbench_sim::presets::{circle, forward_backward_forward, straight};
 
 /// The estimator's belief = the simulator's true noise (SPEC §4 defaults).
 fn true_noise(s: &SimScenario) -> SensorNoise {

@@ -14,48 +14,11 @@ use vdbench_estimator::cascade::{
 use vdbench_estimator::driver::run_streams;
 use vdbench_estimator::gain::GainProfile;
 use vdbench_estimator::{Estimate, SensorNoise};
-use vdbench_sim::{simulate, ForcingSegment, SimOutput, SimScenario, SimSettings};
+use vdbench_sim::{simulate, SimOutput, SimScenario};
 
 const SEEDS: std::ops::RangeInclusive<u64> = 1..=10;
 
-fn seg(t0: f64, t1: f64, fx: f64, mz: f64) -> ForcingSegment {
-    ForcingSegment {
-        t_start_s: t0,
-        t_end_s: t1,
-        fx_n: fx,
-        fy_n: 0.0,
-        mz_nm: mz,
-    }
-}
-
-fn scenarios() -> [(&'static str, SimScenario); 3] {
-    [
-        ("straight", SimScenario::default()),
-        (
-            "forward_backward_forward",
-            SimScenario {
-                forcing: vec![
-                    seg(0.0, 15.0, 20.0, 0.0),
-                    seg(15.0, 30.0, -20.0, 0.0),
-                    seg(30.0, 45.0, 20.0, 0.0),
-                ],
-                sim: SimSettings {
-                    duration_s: 45.0,
-                    ..SimSettings::default()
-                },
-                ..SimScenario::default()
-            },
-        ),
-        ("circle", circle()),
-    ]
-}
-
-fn circle() -> SimScenario {
-    SimScenario {
-        forcing: vec![seg(0.0, 60.0, 20.0, 1.0)],
-        ..SimScenario::default()
-    }
-}
+use vdbench_sim::presets::{circle, thesis_scenarios as scenarios};
 
 fn run(params: &CascadeParams, out: &SimOutput) -> Vec<Estimate> {
     let mut est = Cascade::try_new(params.clone(), SensorNoise::default()).expect("valid params");

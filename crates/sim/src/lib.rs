@@ -113,6 +113,7 @@
 mod dynamics;
 mod error;
 mod params;
+pub mod presets;
 pub mod rng;
 mod sensors;
 mod simulate;

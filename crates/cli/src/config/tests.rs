@@ -279,3 +279,24 @@ fn estimator_errors_are_positioned() {
         "f.toml:3:11: gnss.sigma_m = 0: must be > 0 (m): the estimators weight measurements by 1/σ²"
     );
 }
+
+#[test]
+fn the_thesis_scenario_files_equal_the_simulator_presets() {
+    // vdbench_sim::presets documents that it equals these three files.
+    let files = [
+        ("straight", STRAIGHT),
+        (
+            "forward_backward_forward",
+            include_str!("../../../../scenarios/forward_backward_forward.toml"),
+        ),
+        ("circle", include_str!("../../../../scenarios/circle.toml")),
+    ];
+    for ((name, text), (preset_name, preset)) in files
+        .into_iter()
+        .zip(vdbench_sim::presets::thesis_scenarios())
+    {
+        assert_eq!(name, preset_name);
+        let s = load_scenario_str(text, &format!("{name}.toml")).unwrap();
+        assert_eq!(s.sim, preset, "{name}.toml");
+    }
+}

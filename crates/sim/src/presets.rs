@@ -1,0 +1,57 @@
+//! The three thesis scenarios of SPEC §7 as plain values, for tests,
+//! examples and benchmarks that drive the simulator without a TOML file.
+//!
+//! They equal `scenarios/straight.toml`, `scenarios/forward_backward_forward.toml`
+//! and `scenarios/circle.toml` (the CLI's tests check that the files load to
+//! these values).
+use crate::{ForcingSegment, SimScenario, SimSettings};
+
+/// A body-frame forcing segment with no sway force.
+fn surge_and_yaw(t_start_s: f64, t_end_s: f64, fx_n: f64, mz_nm: f64) -> ForcingSegment {
+    ForcingSegment {
+        t_start_s,
+        t_end_s,
+        fx_n,
+        fy_n: 0.0,
+        mz_nm,
+    }
+}
+
+/// Straight: Fx = 20 N on [0, 60) s, 60 s (the [`SimScenario`] default).
+pub fn straight() -> SimScenario {
+    SimScenario::default()
+}
+
+/// Forward-backward-forward: Fx = +20, −20, +20 N over 0–15, 15–30, 30–45 s;
+/// 45 s (the forcing ends there and the thesis describes no coasting).
+pub fn forward_backward_forward() -> SimScenario {
+    SimScenario {
+        forcing: vec![
+            surge_and_yaw(0.0, 15.0, 20.0, 0.0),
+            surge_and_yaw(15.0, 30.0, -20.0, 0.0),
+            surge_and_yaw(30.0, 45.0, 20.0, 0.0),
+        ],
+        sim: SimSettings {
+            duration_s: 45.0,
+            ..SimSettings::default()
+        },
+        ..SimScenario::default()
+    }
+}
+
+/// Circle: Fx = 20 N and Mz = 1 N·m on [0, 60) s, 60 s.
+pub fn circle() -> SimScenario {
+    SimScenario {
+        forcing: vec![surge_and_yaw(0.0, 60.0, 20.0, 1.0)],
+        ..SimScenario::default()
+    }
+}
+
+/// The three, named as their scenario files.
+pub fn thesis_scenarios() -> [(&'static str, SimScenario); 3] {
+    [
+        ("straight", straight()),
+        ("forward_backward_forward", forward_backward_forward()),
+        ("circle", circle()),
+    ]
+}
