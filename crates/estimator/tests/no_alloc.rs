@@ -1,0 +1,92 @@
+//! The filter loops are allocation-free (STYLE: static nalgebra sizes, a
+//! fixed ring of fixes): after initialisation, feeding GNSS fixes and IMU
+//! samples to the online estimators performs no heap allocation.
+//!
+//! This file is its own test binary, so the counting allocator sees only
+//! this test's thread while the region is open.
+
+use stats_alloc::{Region, StatsAlloc, INSTRUMENTED_SYSTEM};
+use std::alloc::System;
+use vdbench_estimator::cascade::CascadeParams;
+use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
+use vdbench_estimator::naive_ca::NaiveCaParams;
+use vdbench_estimator::{Estimator, EstimatorConfig, SensorNoise};
+use vdbench_sim::{presets, simulate};
+
+#[global_allocator]
+static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
+
+/// Feeds the streams in time order (the driver's rule, written out here so
+/// that nothing but the estimator runs inside the counted region).
+fn feed(
+    est: &mut dyn Estimator,
+    gnss: &[vdbench_estimator::GnssFix],
+    imu: &[vdbench_estimator::ImuSample],
+) -> usize {
+    let mut g = 0;
+    let mut emitted = 0;
+    for s in imu {
+        while g < gnss.len() && gnss[g].t_s <= s.t_s {
+            est.on_gnss(&gnss[g]);
+            g += 1;
+        }
+        if est.on_imu(s).is_some() {
+            emitted += 1;
+        }
+    }
+    emitted
+}
+
+#[test]
+fn online_estimators_do_not_allocate_per_iteration() {
+    // The counter itself works: a boxed value inside a region is seen.
+    let probe = Region::new(GLOBAL);
+    let boxed = std::hint::black_box(Box::new([0u8; 64]));
+    assert!(
+        probe.change().allocations >= 1,
+        "the counting allocator is not installed"
+    );
+    drop(boxed);
+
+    let out = simulate(&presets::circle(), 3).expect("valid preset");
+    // Warm up on the first 10 s (initialisation may allocate once, e.g. a
+    // boxed filter), then count allocations over the remaining 50 s.
+    let split_imu = out.imu.partition_point(|s| s.t_s < 10.0);
+    let split_gnss = out.gnss.partition_point(|f| f.t_s < 10.0);
+    let noise = SensorNoise::default();
+    let configs = [
+        EstimatorConfig::Cascade(CascadeParams::default()),
+        EstimatorConfig::Cascade(CascadeParams::improved()),
+        EstimatorConfig::NaiveCa(NaiveCaParams::default()),
+        EstimatorConfig::InsEkf(InsEkfParams::default()),
+        EstimatorConfig::InsEkf(InsEkfParams {
+            bias_states: BiasStates::AccelAndGyro,
+            ..InsEkfParams::default()
+        }),
+    ];
+    for cfg in &configs {
+        let mut est = cfg.build(&noise);
+        let warm = feed(est.as_mut(), &out.gnss[..split_gnss], &out.imu[..split_imu]);
+        assert!(
+            warm > 0,
+            "{} produced no estimate in the warm-up",
+            cfg.name()
+        );
+        let region = Region::new(GLOBAL);
+        let n = feed(est.as_mut(), &out.gnss[split_gnss..], &out.imu[split_imu..]);
+        let stats = region.change();
+        assert_eq!(
+            n,
+            out.imu.len() - split_imu,
+            "{}: one estimate per sample",
+            cfg.name()
+        );
+        assert_eq!(
+            (stats.allocations, stats.reallocations),
+            (0, 0),
+            "{}: {} iterations allocated",
+            cfg.name(),
+            n
+        );
+    }
+}
