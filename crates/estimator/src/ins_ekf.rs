@@ -179,6 +179,15 @@ impl InsEkfParams {
     }
 }
 
+/// The 3×3 covariance block of (v_x, v_y, ψ) at state indices `idx`, the
+/// input [`body_velocity_and_cov`] needs (shared with `naive-ca`).
+pub(crate) fn velocity_heading_cov<const N: usize>(
+    p: &nalgebra::SMatrix<f64, N, N>,
+    idx: [usize; 3],
+) -> Matrix3<f64> {
+    Matrix3::from_fn(|r, c| p[(idx[r], idx[c])])
+}
+
 /// Body-frame velocity and its covariance from a map-frame velocity, the
 /// heading and the 3×3 covariance of `[v_x, v_y, ψ]`.
 ///
@@ -362,17 +371,7 @@ fn make_estimate<const N: usize>(
     nv: &NoiseVars,
 ) -> Estimate {
     let biased = N >= N_BIASED;
-    let cov3 = Matrix3::new(
-        p[(VX, VX)],
-        p[(VX, VY)],
-        p[(VX, PSI)],
-        p[(VY, VX)],
-        p[(VY, VY)],
-        p[(VY, PSI)],
-        p[(PSI, VX)],
-        p[(PSI, VY)],
-        p[(PSI, PSI)],
-    );
+    let cov3 = velocity_heading_cov(p, [VX, VY, PSI]);
     let (nu, vel_cov) = body_velocity_and_cov([x[VX], x[VY]], x[PSI], &cov3);
     let (bax, bay, bg, bg_var) = if biased {
         (x[BAX], x[BAY], x[BG], p[(BG, BG)])

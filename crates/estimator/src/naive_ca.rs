@@ -38,13 +38,13 @@
 //!
 //! Output: body velocity ν = R(ψ̂)ᵀ v_map with its covariance rotated (plus
 //! the heading term, see [`crate::ins_ekf`]), body accelerations R(ψ̂)ᵀ a_map.
-use nalgebra::{Matrix3, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 use vdbench_types::{body_from_map, map_from_body, wrap_angle};
 
 use crate::cascade::body::{body_process_noise, body_transition};
 use crate::cascade::{BodyModel, BodyProcessNoise, ParamError};
 use crate::gain::GainProfile;
-use crate::ins_ekf::body_velocity_and_cov;
+use crate::ins_ekf::{body_velocity_and_cov, velocity_heading_cov};
 use crate::kalman;
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 
@@ -300,17 +300,7 @@ impl NaiveCa {
 
     fn estimate(&self, run: &Running, fresh_gnss: bool) -> Estimate {
         let (x, p) = (&run.x, &run.p);
-        let cov3 = Matrix3::new(
-            p[(VX, VX)],
-            p[(VX, VY)],
-            p[(VX, PSI)],
-            p[(VY, VX)],
-            p[(VY, VY)],
-            p[(VY, PSI)],
-            p[(PSI, VX)],
-            p[(PSI, VY)],
-            p[(PSI, PSI)],
-        );
+        let cov3 = velocity_heading_cov(p, [VX, VY, PSI]);
         let (nu, vel_cov) = body_velocity_and_cov([x[VX], x[VY]], x[PSI], &cov3);
         let a_body = body_from_map(x[PSI], [x[AX], x[AY]]);
         let pos_sym = 0.5 * (p[(X, Y)] + p[(Y, X)]);

@@ -2,8 +2,9 @@
 //! fixed ring of fixes): after initialisation, feeding GNSS fixes and IMU
 //! samples to the online estimators performs no heap allocation.
 //!
-//! This file is its own test binary, so the counting allocator sees only
-//! this test's thread while the region is open.
+//! This file is its own test binary without the libtest harness
+//! (`harness = false`): the counting allocator is global, and the harness's
+//! own threads would otherwise allocate while the region is open.
 
 use stats_alloc::{Region, StatsAlloc, INSTRUMENTED_SYSTEM};
 use std::alloc::System;
@@ -37,8 +38,7 @@ fn feed(
     emitted
 }
 
-#[test]
-fn online_estimators_do_not_allocate_per_iteration() {
+fn main() {
     // The counter itself works: a boxed value inside a region is seen.
     let probe = Region::new(GLOBAL);
     let boxed = std::hint::black_box(Box::new([0u8; 64]));
@@ -89,4 +89,9 @@ fn online_estimators_do_not_allocate_per_iteration() {
             n
         );
     }
+    println!(
+        "no_alloc: {} online estimators, 0 allocations over {} iterations each",
+        configs.len(),
+        out.imu.len() - split_imu
+    );
 }
