@@ -325,21 +325,7 @@ pub fn score_streams(
     noise: &SensorNoise,
     metrics_cfg: &MetricsConfig,
 ) -> Result<RunResult, PipelineError> {
-    let mut built = build_all(estimators, noise);
-    let mut refs: Vec<&mut dyn Estimator> = built
-        .iter_mut()
-        .map(|b| &mut **b as &mut dyn Estimator)
-        .collect();
-    score_impl(
-        truth,
-        gnss,
-        imu,
-        &mut refs,
-        &config_names(estimators),
-        metrics_cfg,
-        false,
-    )
-    .map(|(r, _)| r)
+    score_configs(truth, gnss, imu, estimators, noise, metrics_cfg, false).map(|(r, _)| r)
 }
 
 /// [`score_streams`] that also returns every estimate of every estimator.
@@ -350,6 +336,20 @@ pub fn score_streams_with_traces(
     estimators: &[EstimatorConfig],
     noise: &SensorNoise,
     metrics_cfg: &MetricsConfig,
+) -> Result<(RunResult, EstimateTraces), PipelineError> {
+    score_configs(truth, gnss, imu, estimators, noise, metrics_cfg, true)
+}
+
+/// Builds the configured estimators and scores them; `keep_traces` decides
+/// whether every estimate is kept (the two public entry points above).
+fn score_configs(
+    truth: &[TruthSample],
+    gnss: &[GnssFix],
+    imu: &[ImuSample],
+    estimators: &[EstimatorConfig],
+    noise: &SensorNoise,
+    metrics_cfg: &MetricsConfig,
+    keep_traces: bool,
 ) -> Result<(RunResult, EstimateTraces), PipelineError> {
     let mut built = build_all(estimators, noise);
     let mut refs: Vec<&mut dyn Estimator> = built
@@ -363,7 +363,7 @@ pub fn score_streams_with_traces(
         &mut refs,
         &config_names(estimators),
         metrics_cfg,
-        true,
+        keep_traces,
     )
 }
 
