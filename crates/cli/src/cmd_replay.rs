@@ -2115,6 +2115,7 @@ mod tests {
             r_radps: r,
             ax_mps2: ax,
             ay_mps2: ay,
+            imu3d: None,
         }
     }
 

@@ -157,6 +157,8 @@ mod tests {
             t_s,
             x_m: 0.0,
             y_m: 0.0,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         }
     }
 
@@ -167,6 +169,7 @@ mod tests {
             r_radps: 0.0,
             ax_mps2: 0.0,
             ay_mps2: 0.0,
+            imu3d: None,
         }
     }
 

@@ -910,6 +910,8 @@ mod tests {
             t_s: 0.0,
             x_m: 2.0,
             y_m: 0.0,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         };
         assert_eq!(update_gnss(&mut x, &mut p, &fix, 4.0), 2);
         assert_relative_eq!(x[X], 1.0, epsilon = 1e-15);
@@ -944,6 +946,7 @@ mod tests {
             r_radps: 0.0,
             ax_mps2: ax,
             ay_mps2: 0.0,
+            imu3d: None,
         }
     }
 
@@ -956,6 +959,8 @@ mod tests {
             t_s: 0.0,
             x_m: 1.0,
             y_m: 2.0,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         });
         let e0 = ekf.on_imu(&imu(0.0, 0.0, 1.0)).expect("initialised");
         assert_eq!((e0.x_m, e0.y_m, e0.u_mps, e0.psi_rad), (1.0, 2.0, 0.0, 0.0));
@@ -989,6 +994,8 @@ mod tests {
                     t_s: t,
                     x_m: 0.1 * t,
                     y_m: 0.0,
+                    vel_enu_mps: [f64::NAN; 2],
+                    sigma_m: f64::NAN,
                 });
             }
             last = ekf.on_imu(&imu(t, f64::NAN, 0.1));
@@ -1023,6 +1030,8 @@ mod tests {
             t_s: 0.0,
             x_m: 0.0,
             y_m: 0.0,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         });
         for k in 0..3 {
             let t = 0.05 * k as f64;
@@ -1031,6 +1040,8 @@ mod tests {
                     t_s: 0.075,
                     x_m: 1.0,
                     y_m: 0.0,
+                    vel_enu_mps: [f64::NAN; 2],
+                    sigma_m: f64::NAN,
                 });
             }
             assert!(rts.on_imu(&imu(t, 0.0, 0.0)).is_none(), "offline");
@@ -1118,11 +1129,11 @@ mod tests {
             for (k, (ax, ay, r, psi)) in inputs.iter().enumerate() {
                 let t = 0.05 * k as f64;
                 if k % 20 == 0 {
-                    let fix = GnssFix { t_s: t, x_m: ax * t, y_m: ay * t };
+                    let fix = GnssFix { t_s: t, x_m: ax * t, y_m: ay * t, vel_enu_mps: [f64::NAN; 2], sigma_m: f64::NAN };
                     ekf.on_gnss(&fix);
                     rts.on_gnss(&fix);
                 }
-                let s = ImuSample { t_s: t, psi_rad: *psi, r_radps: *r, ax_mps2: *ax, ay_mps2: *ay };
+                let s = ImuSample { t_s: t, psi_rad: *psi, r_radps: *r, ax_mps2: *ax, ay_mps2: *ay, imu3d: None };
                 filtered.push(ekf.on_imu(&s).unwrap());
                 proptest::prop_assert!(rts.on_imu(&s).is_none());
             }

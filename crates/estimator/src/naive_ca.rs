@@ -397,6 +397,7 @@ mod tests {
             r_radps: r,
             ax_mps2: ax,
             ay_mps2: 0.0,
+            imu3d: None,
         }
     }
 
@@ -441,6 +442,8 @@ mod tests {
                 t_s: 1.0,
                 x_m: 1.0,
                 y_m: 2.0,
+                vel_enu_mps: [f64::NAN; 2],
+                sigma_m: f64::NAN,
             },
             fresh: false,
         };
@@ -495,6 +498,8 @@ mod tests {
                 t_s: 0.0,
                 x_m: 1.0,
                 y_m: 2.0,
+                vel_enu_mps: [f64::NAN; 2],
+                sigma_m: f64::NAN,
             },
             fresh: false,
         };
@@ -538,6 +543,8 @@ mod tests {
             t_s: 0.05,
             x_m: 3.0,
             y_m: 4.0,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         });
         let e = ca.on_imu(&imu(0.05, FRAC_PI_2, 0.1, 1.0)).unwrap();
         assert_eq!(
@@ -567,6 +574,8 @@ mod tests {
                     t_s: t,
                     x_m: 0.05 * t * t,
                     y_m: 0.0,
+                    vel_enu_mps: [f64::NAN; 2],
+                    sigma_m: f64::NAN,
                 });
             }
             let e = ca.on_imu(&imu(t, f64::NAN, 0.0, 0.1)).unwrap();

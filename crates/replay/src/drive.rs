@@ -740,6 +740,8 @@ pub fn process_drive(raw: RawDrive, opts: &FrontEndOptions) -> Result<ReplayData
             t_s: p.t_s - t0,
             x_m: p.x_m,
             y_m: p.y_m,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         })
         .collect();
     let gnss_not_fixed = gnss_kept
@@ -1070,6 +1072,7 @@ pub fn process_drive(raw: RawDrive, opts: &FrontEndOptions) -> Result<ReplayData
             r_radps: v[2],
             ax_mps2: v[0],
             ay_mps2: v[1],
+            imu3d: None,
         })
         .collect();
     let report = FrontEndReport {

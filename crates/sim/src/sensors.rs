@@ -116,6 +116,8 @@ impl<'a> GnssModel<'a> {
             t_s,
             x_m: truth.x_m + ex,
             y_m: truth.y_m + ey,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         })
     }
 }
@@ -191,6 +193,7 @@ impl ImuModel {
             r_radps: r,
             ax_mps2: ax,
             ay_mps2: ay,
+            imu3d: None,
         }
     }
 }

@@ -591,7 +591,13 @@ mod tests {
             steady_state_window_s: None,
         };
         let mut acc = MetricsAccumulator::new(cfg, 0.0);
-        let fix = |t_s, x_m, y_m| GnssFix { t_s, x_m, y_m };
+        let fix = |t_s, x_m, y_m| GnssFix {
+            t_s,
+            x_m,
+            y_m,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
+        };
         acc.push_gnss(&fix(0.0, 100.0, 0.0), &truth(0.0)); // warm-up: excluded
         acc.push_gnss(&fix(1.0, 3.0, 4.0), &truth(1.0)); // 25
         acc.push_gnss(&fix(2.0, 1.0, 0.0), &truth(2.0)); // 1

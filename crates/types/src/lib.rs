@@ -20,6 +20,36 @@ pub struct GnssFix {
     pub x_m: f64,
     /// Map y (north) \[m\].
     pub y_m: f64,
+    /// Receiver-reported horizontal velocity (east, north) \[m/s\]; NaN when
+    /// the log has none (the simulator never reports one).
+    pub vel_enu_mps: [f64; 2],
+    /// Receiver-reported horizontal position σ per axis \[m\]; NaN when the
+    /// log has none (estimators then use their nominal σ).
+    pub sigma_m: f64,
+}
+
+impl GnssFix {
+    /// A position-only fix (no receiver velocity, no per-fix σ).
+    pub fn position(t_s: f64, x_m: f64, y_m: f64) -> Self {
+        Self {
+            t_s,
+            x_m,
+            y_m,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
+        }
+    }
+}
+
+/// The full 3D IMU reading in vehicle axes (x forward, y left, z up; mount
+/// rotation applied, *not* levelled), for estimators that model attitude in
+/// 3D. Planar streams (the simulator) carry none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Imu3d {
+    /// Specific force (x, y, z) \[m/s²\]; at rest on level ground z reads +g.
+    pub f_mps2: [f64; 3],
+    /// Angular rate (x, y, z) \[rad/s\].
+    pub w_radps: [f64; 3],
 }
 
 /// One IMU sample: AHRS heading, gyro yaw rate and body-frame specific force.
@@ -38,6 +68,8 @@ pub struct ImuSample {
     pub ax_mps2: f64,
     /// Body-frame specific force, left \[m/s²\].
     pub ay_mps2: f64,
+    /// The unlevelled 3D reading, when the source has one (real logs).
+    pub imu3d: Option<Imu3d>,
 }
 
 /// The true state of the vehicle at one instant.

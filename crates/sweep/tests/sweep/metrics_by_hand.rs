@@ -77,6 +77,8 @@ fn all_metrics_on_three_iterations() {
             t_s: 0.0,
             x_m: 3.0,
             y_m: 4.0,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         },
         &truth(0.0, 2.0, 0.0, 0.0),
     );
@@ -85,6 +87,8 @@ fn all_metrics_on_three_iterations() {
             t_s: 1.0,
             x_m: 1.0,
             y_m: 1.0,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         },
         &truth(1.0, 2.0, 0.0, 0.0),
     );

@@ -71,6 +71,7 @@ fn interpolated_truth_makes_an_exact_estimator_score_zero() {
             r_radps: s.r_radps,
             ax_mps2: 0.0,
             ay_mps2: 0.0,
+            imu3d: None,
         })
         .collect();
     // Fixes off by (3, 4) m: gnss_rmse_m = 5.
@@ -79,6 +80,8 @@ fn interpolated_truth_makes_an_exact_estimator_score_zero() {
             t_s: t,
             x_m: 2.0 * t + 3.0,
             y_m: -t + 4.0,
+            vel_enu_mps: [f64::NAN; 2],
+            sigma_m: f64::NAN,
         })
         .to_vec();
     let mut exact = Oracle {
