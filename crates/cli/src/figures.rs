@@ -913,8 +913,8 @@ mod tests {
             t_s,
             x_m: f64::NAN,
             y_m: f64::NAN,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         }
     }
 
@@ -991,8 +991,8 @@ mod tests {
             t_s: 0.0,
             x_m: 3.0,
             y_m: 4.0,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         }];
         let b = truth_body_positions(&truth, &fixes);
         assert_relative_eq!(b[0].1[0], -4.0, epsilon = 1e-12);

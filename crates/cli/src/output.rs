@@ -210,15 +210,15 @@ mod tests {
                 t_s: 0.0,
                 x_m: 0.1,
                 y_m: -2.5,
-                vel_enu_mps: [f64::NAN; 2],
-                sigma_m: f64::NAN,
+                vel_enu_mps: None,
+                sigma_m: None,
             },
             GnssFix {
                 t_s: 1.0,
                 x_m: 1.0 / 3.0,
                 y_m: f64::NAN,
-                vel_enu_mps: [f64::NAN; 2],
-                sigma_m: f64::NAN,
+                vel_enu_mps: None,
+                sigma_m: None,
             },
         ];
         assert_eq!(

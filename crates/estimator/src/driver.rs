@@ -157,8 +157,8 @@ mod tests {
             t_s,
             x_m: 0.0,
             y_m: 0.0,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         }
     }
 

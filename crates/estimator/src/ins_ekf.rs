@@ -910,8 +910,8 @@ mod tests {
             t_s: 0.0,
             x_m: 2.0,
             y_m: 0.0,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         };
         assert_eq!(update_gnss(&mut x, &mut p, &fix, 4.0), 2);
         assert_relative_eq!(x[X], 1.0, epsilon = 1e-15);
@@ -959,8 +959,8 @@ mod tests {
             t_s: 0.0,
             x_m: 1.0,
             y_m: 2.0,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         });
         let e0 = ekf.on_imu(&imu(0.0, 0.0, 1.0)).expect("initialised");
         assert_eq!((e0.x_m, e0.y_m, e0.u_mps, e0.psi_rad), (1.0, 2.0, 0.0, 0.0));
@@ -994,8 +994,8 @@ mod tests {
                     t_s: t,
                     x_m: 0.1 * t,
                     y_m: 0.0,
-                    vel_enu_mps: [f64::NAN; 2],
-                    sigma_m: f64::NAN,
+                    vel_enu_mps: None,
+                    sigma_m: None,
                 });
             }
             last = ekf.on_imu(&imu(t, f64::NAN, 0.1));
@@ -1030,8 +1030,8 @@ mod tests {
             t_s: 0.0,
             x_m: 0.0,
             y_m: 0.0,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         });
         for k in 0..3 {
             let t = 0.05 * k as f64;
@@ -1040,8 +1040,8 @@ mod tests {
                     t_s: 0.075,
                     x_m: 1.0,
                     y_m: 0.0,
-                    vel_enu_mps: [f64::NAN; 2],
-                    sigma_m: f64::NAN,
+                    vel_enu_mps: None,
+                    sigma_m: None,
                 });
             }
             assert!(rts.on_imu(&imu(t, 0.0, 0.0)).is_none(), "offline");
@@ -1129,7 +1129,7 @@ mod tests {
             for (k, (ax, ay, r, psi)) in inputs.iter().enumerate() {
                 let t = 0.05 * k as f64;
                 if k % 20 == 0 {
-                    let fix = GnssFix { t_s: t, x_m: ax * t, y_m: ay * t, vel_enu_mps: [f64::NAN; 2], sigma_m: f64::NAN };
+                    let fix = GnssFix { t_s: t, x_m: ax * t, y_m: ay * t, vel_enu_mps: None, sigma_m: None };
                     ekf.on_gnss(&fix);
                     rts.on_gnss(&fix);
                 }

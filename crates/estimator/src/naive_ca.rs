@@ -442,8 +442,8 @@ mod tests {
                 t_s: 1.0,
                 x_m: 1.0,
                 y_m: 2.0,
-                vel_enu_mps: [f64::NAN; 2],
-                sigma_m: f64::NAN,
+                vel_enu_mps: None,
+                sigma_m: None,
             },
             fresh: false,
         };
@@ -498,8 +498,8 @@ mod tests {
                 t_s: 0.0,
                 x_m: 1.0,
                 y_m: 2.0,
-                vel_enu_mps: [f64::NAN; 2],
-                sigma_m: f64::NAN,
+                vel_enu_mps: None,
+                sigma_m: None,
             },
             fresh: false,
         };
@@ -543,8 +543,8 @@ mod tests {
             t_s: 0.05,
             x_m: 3.0,
             y_m: 4.0,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         });
         let e = ca.on_imu(&imu(0.05, FRAC_PI_2, 0.1, 1.0)).unwrap();
         assert_eq!(
@@ -574,8 +574,8 @@ mod tests {
                     t_s: t,
                     x_m: 0.05 * t * t,
                     y_m: 0.0,
-                    vel_enu_mps: [f64::NAN; 2],
-                    sigma_m: f64::NAN,
+                    vel_enu_mps: None,
+                    sigma_m: None,
                 });
             }
             let e = ca.on_imu(&imu(t, f64::NAN, 0.0, 0.1)).unwrap();

@@ -182,8 +182,8 @@ pub fn degrade<P: PlanarPosition>(
             t_s: t,
             x_m: xy[0] + err[0],
             y_m: xy[1] + err[1],
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         });
     }
     Ok(out)
@@ -199,8 +199,8 @@ mod tests {
                 t_s: 0.145 + k as f64 / rate,
                 x_m: k as f64,
                 y_m: -(k as f64),
-                vel_enu_mps: [f64::NAN; 2],
-                sigma_m: f64::NAN,
+                vel_enu_mps: None,
+                sigma_m: None,
             })
             .collect()
     }

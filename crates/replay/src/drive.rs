@@ -740,8 +740,8 @@ pub fn process_drive(raw: RawDrive, opts: &FrontEndOptions) -> Result<ReplayData
             t_s: p.t_s - t0,
             x_m: p.x_m,
             y_m: p.y_m,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         })
         .collect();
     let gnss_not_fixed = gnss_kept

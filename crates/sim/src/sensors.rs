@@ -116,8 +116,8 @@ impl<'a> GnssModel<'a> {
             t_s,
             x_m: truth.x_m + ex,
             y_m: truth.y_m + ey,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         })
     }
 }

@@ -595,8 +595,8 @@ mod tests {
             t_s,
             x_m,
             y_m,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         };
         acc.push_gnss(&fix(0.0, 100.0, 0.0), &truth(0.0)); // warm-up: excluded
         acc.push_gnss(&fix(1.0, 3.0, 4.0), &truth(1.0)); // 25

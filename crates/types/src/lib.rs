@@ -20,12 +20,12 @@ pub struct GnssFix {
     pub x_m: f64,
     /// Map y (north) \[m\].
     pub y_m: f64,
-    /// Receiver-reported horizontal velocity (east, north) \[m/s\]; NaN when
-    /// the log has none (the simulator never reports one).
-    pub vel_enu_mps: [f64; 2],
-    /// Receiver-reported horizontal position σ per axis \[m\]; NaN when the
-    /// log has none (estimators then use their nominal σ).
-    pub sigma_m: f64,
+    /// Receiver-reported horizontal velocity (east, north) \[m/s\]; `None`
+    /// when the log has none (the simulator never reports one).
+    pub vel_enu_mps: Option<[f64; 2]>,
+    /// Receiver-reported horizontal position σ per axis \[m\]; `None` when
+    /// the log has none (estimators then use their nominal σ).
+    pub sigma_m: Option<f64>,
 }
 
 impl GnssFix {
@@ -35,8 +35,8 @@ impl GnssFix {
             t_s,
             x_m,
             y_m,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         }
     }
 }

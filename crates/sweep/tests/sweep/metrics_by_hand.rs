@@ -77,8 +77,8 @@ fn all_metrics_on_three_iterations() {
             t_s: 0.0,
             x_m: 3.0,
             y_m: 4.0,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         },
         &truth(0.0, 2.0, 0.0, 0.0),
     );
@@ -87,8 +87,8 @@ fn all_metrics_on_three_iterations() {
             t_s: 1.0,
             x_m: 1.0,
             y_m: 1.0,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         },
         &truth(1.0, 2.0, 0.0, 0.0),
     );

@@ -80,8 +80,8 @@ fn interpolated_truth_makes_an_exact_estimator_score_zero() {
             t_s: t,
             x_m: 2.0 * t + 3.0,
             y_m: -t + 4.0,
-            vel_enu_mps: [f64::NAN; 2],
-            sigma_m: f64::NAN,
+            vel_enu_mps: None,
+            sigma_m: None,
         })
         .to_vec();
     let mut exact = Oracle {
