@@ -112,6 +112,7 @@
 
 mod dynamics;
 mod error;
+pub mod floor;
 mod params;
 pub mod presets;
 pub mod rng;

@@ -10,6 +10,8 @@
 //!   ([`Summary`]), paired differences under common random numbers.
 //! * [`engine`] — a grid of cells × seeds on a local rayon pool, resumable
 //!   and cancellable, bit-identical for any number of jobs ([`run_grid`]).
+//! * [`floor`] — each estimator's efficiency floor² / MSE against the causal
+//!   Cramér–Rao bound of the simulated run ([`vdbench_sim::floor`]).
 //! * [`table`] — `table.csv`, `table.md`, `paired.csv` and [`write_atomic`].
 //!
 //! Architecture invariant: no TOML, no files other than the resume store and
@@ -17,6 +19,7 @@
 #![deny(missing_docs)]
 
 pub mod engine;
+pub mod floor;
 pub mod metrics;
 pub mod pipeline;
 pub mod stats;

@@ -1,0 +1,225 @@
+use super::*;
+use crate::params::{ForcingSegment, GnssParams, InitialState, Outage, SimSettings, VehicleParams};
+use crate::{presets, simulate};
+use nalgebra::{Matrix3, Vector3};
+use vdbench_types::wrap_angle;
+
+fn gnss_only(sc: &SimScenario) -> FloorInputs {
+    FloorInputs {
+        gnss_sigma_m: Some(sc.gnss.sigma_m),
+        heading_sigma_rad: None,
+        gyro_sigma_radps: None,
+        accel_sigma_mps2: None,
+        ignored: Vec::new(),
+    }
+}
+
+/// Undamped, unforced, u = 2 m/s east: constant velocity.
+fn constant_velocity() -> SimScenario {
+    SimScenario {
+        vehicle: VehicleParams {
+            damping_surge_nspm: 0.0,
+            damping_sway_nspm: 0.0,
+            damping_yaw_nmsprad: 0.0,
+            ..VehicleParams::default()
+        },
+        forcing: vec![],
+        initial: InitialState {
+            x_m: 3.0,
+            y_m: -1.0,
+            u_mps: 2.0,
+            ..InitialState::default()
+        },
+        gnss: GnssParams {
+            rate_hz: 1.0,
+            sigma_m: 2.5,
+            ..GnssParams::default()
+        },
+        sim: SimSettings {
+            dt_s: 0.01,
+            duration_s: 20.0,
+        },
+        ..SimScenario::default()
+    }
+}
+
+#[test]
+fn nominal_trajectory_is_the_simulators_truth_bit_for_bit() {
+    let mut split = presets::forward_backward_forward();
+    // A boundary and a sensor time off the grid make the loop split steps.
+    split.forcing[0].t_end_s += 0.00037;
+    split.imu.rate_hz = 13.0;
+    for sc in [presets::straight(), presets::circle(), split] {
+        let truth = simulate(&sc, 1).unwrap().truth;
+        let track = crb_floor(&sc, &FloorInputs::of(&sc)).unwrap();
+        assert_eq!(truth.len(), track.samples.len());
+        for ((t, f), n) in truth.iter().zip(&track.samples).zip(&track.nominal) {
+            assert_eq!(t.t_s, f.t_s);
+            assert_eq!(
+                [t.x_m, t.y_m, t.psi_rad, t.u_mps, t.v_mps, t.r_radps],
+                [n[0], n[1], wrap_angle(n[2]), n[3], n[4], n[5]]
+            );
+        }
+    }
+}
+
+/// The closed form: with GNSS only and constant velocity along x, each map
+/// axis is a linear regression on (position₀, velocity₀, force of the one
+/// forcing piece): after n Euler steps of h, p(t) = p₀ + v₀ t + (F/m) t (t − h)/2
+/// (heading and yaw rate drop out of the map position along this truth: the
+/// Coriolis terms turn the body velocity with the body). The CRB of p(t) is
+/// then the least-squares covariance σ² gᵀ (AᵀA)⁻¹ g, g = (1, t, t (t − h)/(2m)),
+/// and that of the surge u(t) = u₀ + F t/m uses g = (0, 1, t/m).
+#[test]
+fn constant_velocity_gnss_only_equals_least_squares_covariance() {
+    let sc = constant_velocity();
+    let (h, m, sigma) = (sc.sim.dt_s, sc.vehicle.mass_kg, sc.gnss.sigma_m);
+    let track = crb_floor(&sc, &gnss_only(&sc)).unwrap();
+    assert_eq!(track.n_unknowns, 9);
+    let mut ata = Matrix3::<f64>::zeros();
+    let mut checked = 0;
+    for s in &track.samples {
+        let t = s.t_s;
+        let reg = Vector3::new(1.0, t, t * (t - h) / (2.0 * m));
+        if s.fresh_gnss {
+            ata += reg * reg.transpose();
+        }
+        let n_fixes = t.floor() as usize + 1;
+        if n_fixes < 3 && s.fresh_gnss {
+            // With fewer fixes than unknowns per axis, only the fix taken at t
+            // itself says anything about p(t): σ².
+            for got in s.pos_var_m2 {
+                assert!((got - sigma * sigma).abs() < 1e-9, "t = {t}: {got}");
+            }
+            continue;
+        }
+        if n_fixes < 3 {
+            // Three unknowns per axis need three fixes.
+            assert_eq!(s.pos_var_m2, [f64::INFINITY; 2], "t = {t}");
+            continue;
+        }
+        let inv = ata.try_inverse().unwrap() * (sigma * sigma);
+        let want_pos = (reg.transpose() * inv * reg)[0];
+        let g_u = Vector3::new(0.0, 1.0, t / m);
+        let want_u = (g_u.transpose() * inv * g_u)[0];
+        for got in s.pos_var_m2 {
+            assert!(
+                ((got - want_pos) / want_pos).abs() < 1e-9,
+                "t = {t}: {got} vs {want_pos}"
+            );
+        }
+        let got_u = s.vel_var_m2ps2[0];
+        assert!(
+            ((got_u - want_u) / want_u).abs() < 1e-9,
+            "t = {t}: {got_u} vs {want_u}"
+        );
+        // Without an AHRS the heading, and with it the body sway and the yaw
+        // rate, cannot be told apart from the map velocity direction.
+        assert_eq!(s.heading_var_rad2, f64::INFINITY);
+        assert_eq!(s.yaw_rate_var_rad2ps2, f64::INFINITY);
+        assert_eq!(s.vel_var_m2ps2[1], f64::INFINITY);
+        checked += 1;
+    }
+    // IMU samples at 20 Hz between fixes read the same information.
+    assert_eq!(checked, track.samples.len() - 2 * 20);
+}
+
+#[test]
+fn summary_averages_identified_samples_after_warmup() {
+    let sc = constant_velocity();
+    let track = crb_floor(&sc, &gnss_only(&sc)).unwrap();
+    let sum = track.summary(5.0);
+    let scored: Vec<_> = track.samples.iter().filter(|s| s.t_s >= 5.0).collect();
+    assert_eq!(sum.n_samples, scored.len());
+    // Heading is never identified here, so every sample counts as unidentified.
+    assert_eq!(sum.n_unidentified, scored.len());
+    assert!(sum.heading_rmse_deg.is_nan());
+    let mean_pos = scored
+        .iter()
+        .map(|s| s.pos_var_m2[0] + s.pos_var_m2[1])
+        .sum::<f64>()
+        / scored.len() as f64;
+    assert!((sum.pos_rmse_m - mean_pos.sqrt()).abs() < 1e-12);
+    let dr: Vec<_> = scored.iter().filter(|s| !s.fresh_gnss).collect();
+    let mean_dr = dr
+        .iter()
+        .map(|s| s.pos_var_m2[0] + s.pos_var_m2[1])
+        .sum::<f64>()
+        / dr.len() as f64;
+    assert!((sum.dr_rmse_m - mean_dr.sqrt()).abs() < 1e-12);
+}
+
+#[test]
+fn more_sensors_never_raise_the_floor_and_outages_do() {
+    let sc = presets::straight();
+    let all = crb_floor(&sc, &FloorInputs::of(&sc)).unwrap();
+    let gnss = crb_floor(&sc, &gnss_only(&sc)).unwrap();
+    let mut out = sc.clone();
+    out.gnss.outages = vec![Outage {
+        t_start_s: 20.0,
+        t_end_s: 40.0,
+    }];
+    let outage = crb_floor(&out, &FloorInputs::of(&out)).unwrap();
+    for ((a, g), o) in all.samples.iter().zip(&gnss.samples).zip(&outage.samples) {
+        for i in 0..2 {
+            assert!(
+                a.pos_var_m2[i] <= g.pos_var_m2[i] * (1.0 + 1e-9),
+                "t = {}",
+                a.t_s
+            );
+            assert!(
+                a.pos_var_m2[i] <= o.pos_var_m2[i] * (1.0 + 1e-9),
+                "t = {}",
+                a.t_s
+            );
+        }
+        // The AHRS reading at t alone gives heading σ²; the rest only adds.
+        let ahrs = sc.imu.heading_sigma_rad.powi(2);
+        assert!(a.heading_var_rad2 <= ahrs * (1.0 + 1e-9), "t = {}", a.t_s);
+    }
+    assert!(!outage
+        .samples
+        .iter()
+        .any(|s| s.t_s >= 20.0 && s.t_s < 40.0 && s.fresh_gnss));
+    let (sa, so) = (all.summary(0.0), outage.summary(0.0));
+    assert!(so.pos_rmse_m > sa.pos_rmse_m);
+    // Body velocity is identified once two fixes pin the motion (t ≥ 1 s).
+    assert!(all
+        .samples
+        .iter()
+        .filter(|s| s.t_s >= 1.0)
+        .all(|s| s.vel_var_m2ps2.iter().all(|v| v.is_finite())));
+    assert!(sa.vel_rmse_mps.is_finite() && sa.vel_rmse_mps > 0.0);
+}
+
+#[test]
+fn forcing_pieces_are_the_intervals_between_switch_times() {
+    let mut sc = presets::straight();
+    // Two overlapping segments inside the run: boundaries 10, 20, 30 → 4 pieces.
+    sc.forcing = vec![
+        ForcingSegment {
+            t_start_s: 10.0,
+            t_end_s: 30.0,
+            fx_n: 20.0,
+            ..ForcingSegment::default()
+        },
+        ForcingSegment {
+            t_start_s: 20.0,
+            t_end_s: 30.0,
+            mz_nm: 1.0,
+            ..ForcingSegment::default()
+        },
+    ];
+    let track = crb_floor(&sc, &FloorInputs::of(&sc)).unwrap();
+    assert_eq!(track.n_unknowns, 6 + 3 * 4);
+}
+
+#[test]
+fn a_bad_sigma_is_an_error_naming_it() {
+    let sc = presets::straight();
+    let mut inputs = FloorInputs::of(&sc);
+    inputs.accel_sigma_mps2 = Some(0.0);
+    let e = crb_floor(&sc, &inputs).unwrap_err();
+    assert!(e.to_string().contains("floor.accel_sigma_mps2"), "{e}");
+    assert!(FloorInputs::of(&sc).ignored.is_empty());
+}
