@@ -309,10 +309,57 @@ fn run_prints_a_summary_and_a_metrics_table_with_the_bound() {
     assert!(rows[1].starts_with("estimator"), "{stdout}");
     assert!(rows[2].starts_with("cascade "), "{stdout}");
     assert!(rows[3].starts_with("naive-ca "), "{stdout}");
-    assert!(rows[4].starts_with("bound "), "{stdout}");
-    // The bound's position column is a number below the GNSS σ·√2.
-    let b: f64 = rows[4].split_whitespace().nth(1).unwrap().parse().unwrap();
-    assert!(b > 0.0 && b < 2.5 * 2f64.sqrt(), "bound {b}");
+    assert!(rows[4].starts_with("ekf model "), "{stdout}");
+    assert!(rows[4].contains("ins-ekf model steady state"), "{stdout}");
+    // The reference's position column is a number below the GNSS σ·√2.
+    let b: f64 = rows[4].split_whitespace().nth(2).unwrap().parse().unwrap();
+    assert!(
+        b > 0.0 && b < 2.5 * 2f64.sqrt(),
+        "ins-ekf model steady state {b}"
+    );
+}
+
+/// Issue 12: `run` prints the true floor (causal CRB) and every estimator's
+/// efficiency, and metrics.json carries them in a `crb` block.
+#[test]
+fn run_prints_the_floor_and_every_estimators_efficiency() {
+    let tmp = tempdir();
+    let stdout = run_into(tmp.path(), &scenario("straight.toml"), &["--seed", "3"]);
+    let rows: Vec<&str> = stdout.lines().collect();
+    let f = rows
+        .iter()
+        .position(|r| r.starts_with("floor CRB "))
+        .expect(&stdout);
+    let floor_pos: f64 = rows[f].split_whitespace().nth(2).unwrap().parse().unwrap();
+    assert!(floor_pos > 0.0 && floor_pos < 2.5 * 2f64.sqrt(), "{stdout}");
+    // The smoother's all-data floor, then the efficiency table.
+    assert!(rows[f + 1].starts_with("floor all "), "{stdout}");
+    assert!(rows[f + 2].starts_with("efficiency"), "{stdout}");
+    for (i, name) in ["cascade", "naive-ca", "ins-ekf", "ins-rts"]
+        .iter()
+        .enumerate()
+    {
+        assert!(rows[f + 3 + i].starts_with(name), "{stdout}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&read(&tmp.path().join("metrics.json"))).unwrap();
+    let crb = &v["crb"];
+    // The printed floor is the file's, to the printed 3 decimals.
+    assert!((crb["floor"]["pos_rmse_m"].as_f64().unwrap() - floor_pos).abs() <= 5e-4);
+    for name in ["cascade", "naive-ca", "ins-ekf", "ins-rts"] {
+        let e = crb["estimators"][name]["efficiency"]["pos_rmse_m"]
+            .as_f64()
+            .unwrap();
+        let rmse = v["estimators"][name]["pos_rmse_m"].as_f64().unwrap();
+        // The smoother is held to the floor from all the run's data.
+        let which = if name == "ins-rts" {
+            "floor_smoothed"
+        } else {
+            "floor"
+        };
+        let floor = crb[which]["pos_rmse_m"].as_f64().unwrap();
+        assert!((e - floor * floor / (rmse * rmse)).abs() < 1e-12, "{name}");
+    }
 }
 
 #[test]

@@ -43,6 +43,7 @@ fn one_and_two_jobs_give_byte_identical_tables() {
         "paired.csv",
         "axis_paired.csv",
         "bound.csv",
+        "crb.csv",
         "table.md",
     ] {
         let (x, y) = (read(&a.join(name)), read(&b.join(name)));
@@ -60,6 +61,14 @@ fn one_and_two_jobs_give_byte_identical_tables() {
     // table.md is printed on stdout too.
     assert!(out.starts_with("# Sweep `tiny`"), "{out}");
     assert!(out.contains("## Differences along `gnss.rate_hz`"), "{out}");
+    // The floor: one row per cell and estimator, efficiency = floor² / mean(RMSE²).
+    let crb = read(&a.join("crb.csv"));
+    assert_eq!(crb.lines().count(), 1 + 3 * 2, "{crb}");
+    assert!(
+        crb.starts_with("gnss.rate_hz,estimator,floor_pos_rmse_m,efficiency_pos_rmse_m,"),
+        "{crb}"
+    );
+    assert!(out.contains("## Floor (causal Cramér–Rao bound"), "{out}");
     let paired = read(&a.join("paired.csv"));
     assert!(
         paired.contains("\n1,cascade,ins-ekf,pos_rmse_m,"),

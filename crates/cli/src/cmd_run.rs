@@ -60,6 +60,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let spec = scenario.run_spec();
     let traces = vdbench_sweep::pipeline::run_once_with_traces(&spec, args.seed)
         .with_context(|| format!("running scenario {}", scenario.name))?;
+    // The true floor (causal CRB of the run's deterministic unknowns).
+    let floor = vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s)
+        .with_context(|| format!("computing the floor of scenario {}", scenario.name))?;
 
     let est_dir = out_dir.join("estimates");
     std::fs::create_dir_all(&est_dir)
@@ -84,11 +87,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
         f.push((
             out_dir.join("metrics.json"),
-            output::metrics_json(
-                &scenario.name,
-                args.seed,
-                traces.result.gnss_rmse_m,
-                &traces.result.per_estimator,
+            vdbench_cli::floor_report::with_block(
+                &output::metrics_json(
+                    &scenario.name,
+                    args.seed,
+                    traces.result.gnss_rmse_m,
+                    &traces.result.per_estimator,
+                ),
+                "crb",
+                &vdbench_cli::floor_report::crb_json(&floor, &traces.result.per_estimator),
             ),
         ));
         f
@@ -112,21 +119,24 @@ pub fn run(args: &RunArgs) -> Result<()> {
         traces.result.gnss_rmse_m
     )?;
     write_metrics_table(&mut out, &traces.result.per_estimator)?;
-    // SPEC §4: the physical limit beside the measured errors.
+    // SPEC §4: ins-ekf's own model in steady state — a reference, not a limit
+    // of this motion (the truth is not white-acceleration noise).
     match vdbench_estimator::bound::steady_state_bound(&scenario.noise) {
         Ok(b) => {
-            write!(out, "{:<10}", "bound")?;
+            write!(out, "{:<10}", "ekf model")?;
             for v in [b.pos_rmse_m, b.dr_pos_rmse_m, b.vel_rmse_mps] {
                 write!(out, " {:>9}", fmt3(v))?;
             }
             writeln!(
                 out,
-                "   (steady-state ins-ekf limit with the true noise; settles after {:.1} s)",
+                "   (ins-ekf model steady state: the best any estimator could do if the motion were \
+                 ins-ekf's white-acceleration process; settles after {:.1} s)",
                 b.settling_time_s
             )?;
         }
-        Err(e) => writeln!(out, "bound: not available ({e})")?,
+        Err(e) => writeln!(out, "ins-ekf model steady state: not available ({e})")?,
     }
+    vdbench_cli::floor_report::write_floor_rows(&mut out, &floor, &traces.result.per_estimator)?;
     writeln!(out, "wrote {} files to {}", files.len(), out_dir.display())?;
     if removed > 0 {
         writeln!(

@@ -11,12 +11,18 @@
 //! * `axis_paired.csv` — per-seed differences `cell − baseline cell` along
 //!   the paired axis (baseline = its first value, other axes equal): common
 //!   random numbers make these far tighter than comparing two CIs;
-//! * `bound.csv` — the `ins-ekf` steady-state bound of each cell (SPEC §4);
+//! * `bound.csv` — the `ins-ekf` model steady state of each cell (SPEC §4):
+//!   the best any estimator could do *if* the motion were the
+//!   white-acceleration process `ins-ekf` assumes (a reference, not a limit);
+//! * `crb.csv` — the true floor of each cell (causal Cramér–Rao bound of its
+//!   deterministic unknowns, `vdbench_sim::floor`) with every estimator's
+//!   efficiency floor² / MSE and the metrics below the floor;
 //! * `table.md` — all of the above as Markdown (also printed on stdout);
 //! * `meta.json` — the sweep's definition (file, base, runs, seeds, axes);
 //! * `<metric>.png` / `.svg` — the metric against the last axis, 95 % CI
 //!   bars, one line per estimator (and per value of the other axes), the
-//!   bound as a reference for the position and velocity RMSEs.
+//!   `ins-ekf` model steady state as a reference for the position and
+//!   velocity RMSEs.
 //!
 //! **Decision (resume store):** finished cells go to a store directory,
 //! by default `results/runs/sweeps/<name>/` (scratch, not committed) or
@@ -52,7 +58,8 @@ use crate::UsageError;
 #[derive(Debug, Clone, clap::Args)]
 #[command(after_help = "\
 Writes into the output directory (default results/tables/<name>/):
-  table.csv, paired.csv, axis_paired.csv, bound.csv, table.md (also printed), meta.json,
+  table.csv, paired.csv, axis_paired.csv, bound.csv (ins-ekf model steady state),
+  crb.csv (the true floor and each estimator's efficiency), table.md (also printed), meta.json,
   <metric>.png and <metric>.svg for every metric of the sweep
 
 Examples:
@@ -541,7 +548,8 @@ fn write_outputs(
         md.push_str(pivot_only(&t.to_markdown()));
     }
 
-    // The physical limit of each cell (SPEC §4).
+    // ins-ekf's own model in steady state for each cell (SPEC §4): a
+    // reference, not a limit of the simulated motion (that is crb.csv).
     let bounds: Vec<[f64; 4]> = plan
         .cells
         .iter()
@@ -573,7 +581,10 @@ fn write_outputs(
         .collect::<Vec<_>>()
         .join(",");
     bound_csv.push('\n');
-    md.push_str("\n## Bound (steady-state `ins-ekf` with the true white-noise σ, SPEC §4)\n\n");
+    md.push_str(
+        "\n## `ins-ekf` model steady state (the best any estimator could do if the motion were \
+         the white-acceleration process `ins-ekf` assumes; true white-noise σ, SPEC §4)\n\n",
+    );
     let head: Vec<String> = main
         .param_names
         .iter()
@@ -608,6 +619,20 @@ fn write_outputs(
         ));
     }
     write("bound.csv", &bound_csv)?;
+    // The true floor of each cell and every estimator's efficiency (issue 12).
+    let floor_cells: Vec<crate::floor_report::FloorCell<'_>> = plan
+        .cells
+        .iter()
+        .map(|c| crate::floor_report::FloorCell {
+            params: &c.params,
+            scenario: &c.scenario.sim,
+            warmup_s: c.scenario.metrics.warmup_s,
+        })
+        .collect();
+    let (crb_csv, crb_md) = crate::floor_report::sweep_tables(&floor_cells, result)
+        .context("computing the floor (CRB) of the sweep's cells")?;
+    write("crb.csv", &crb_csv)?;
+    md.push_str(&crb_md);
     write("table.md", &md)?;
 
     let meta = json!({
@@ -767,7 +792,7 @@ fn plot_metric(
         let vals: Vec<f64> = bounds.iter().map(|b| b[col]).collect();
         let finite = vals.iter().all(|v| v.is_finite());
         if finite && vals.windows(2).all(|w| w[0] == w[1]) {
-            reference = vals.first().map(|&v| ("bound (ins-ekf steady state)", v));
+            reference = vals.first().map(|&v| ("ins-ekf model steady state", v));
         } else if finite {
             let mut groups: Vec<(Vec<usize>, Vec<PlotPoint>)> = Vec::new();
             for (c, v) in plan.cells.iter().zip(&vals) {
@@ -781,13 +806,13 @@ fn plot_metric(
             let same = groups.windows(2).all(|w| bits(&w[0].1) == bits(&w[1].1));
             if same {
                 out.push(SweepLine {
-                    label: "bound (ins-ekf steady state)".into(),
+                    label: "ins-ekf model steady state".into(),
                     points: groups[0].1.clone(),
                 });
             } else {
                 for (g, pts) in groups {
                     out.push(SweepLine {
-                        label: format!("bound ({})", group_label(&g)),
+                        label: format!("ins-ekf model steady state ({})", group_label(&g)),
                         points: pts,
                     });
                 }

@@ -12,6 +12,7 @@ pub mod cmd_reproduce;
 pub mod cmd_sweep;
 pub mod config;
 pub mod figures;
+pub mod floor_report;
 pub mod output;
 pub mod sweepfile;
 

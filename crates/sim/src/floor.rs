@@ -126,6 +126,8 @@ pub struct FloorTrack {
     /// The nominal (noise-free) truth trajectory (x, y, ψ unwrapped, u, v, r)
     /// at each sample, for the consistency test against the simulator.
     pub nominal: Vec<[f64; 6]>,
+    /// The Fisher information of the whole run (p × p).
+    pub info_final: DMatrix<f64>,
 }
 
 /// The RMS floor over a scored part of the run: sqrt of the mean bound
@@ -321,6 +323,28 @@ fn sample_time(k: usize, n: usize, rate_hz: f64) -> f64 {
 /// Steps exactly as [`crate::simulate`] does (same grid, same splits onto
 /// sample times and forcing boundaries), carrying the sensitivities along.
 pub fn crb_floor(scenario: &SimScenario, inputs: &FloorInputs) -> Result<FloorTrack, SimError> {
+    walk(scenario, inputs, None)
+}
+
+/// The floor of an offline smoother: the CRB of the state at each sample
+/// time from *all* the run's data (the causal floor does not bind an
+/// estimator that looks ahead). Two passes: the first collects the whole
+/// run's information, the second evaluates it along the sensitivities.
+pub fn crb_floor_smoothed(
+    scenario: &SimScenario,
+    inputs: &FloorInputs,
+) -> Result<FloorTrack, SimError> {
+    let causal = walk(scenario, inputs, None)?;
+    walk(scenario, inputs, Some(&causal.info_final))
+}
+
+/// The event loop shared by both floors; `all_data` replaces the running
+/// information in the bounds.
+fn walk(
+    scenario: &SimScenario,
+    inputs: &FloorInputs,
+    all_data: Option<&DMatrix<f64>>,
+) -> Result<FloorTrack, SimError> {
     scenario.validate()?;
     for (field, v) in [
         ("floor.gnss_sigma_m", inputs.gnss_sigma_m),
@@ -360,6 +384,7 @@ pub fn crb_floor(scenario: &SimScenario, inputs: &FloorInputs) -> Result<FloorTr
         samples: Vec::with_capacity(n_g + n_i),
         n_unknowns: n_theta,
         nominal: Vec::with_capacity(n_g + n_i),
+        info_final: DMatrix::zeros(0, 0),
     };
 
     let mut s = State::from(&scenario.initial);
@@ -381,7 +406,10 @@ pub fn crb_floor(scenario: &SimScenario, inputs: &FloorInputs) -> Result<FloorTr
                     .iter()
                     .any(|o| o.t_start_s <= t_g && t_g < o.t_end_s);
             measure(&mut var, scenario, inputs, piece, fresh_gnss, imu_now);
-            track.samples.push(sample_bounds(&var, t_s, fresh_gnss));
+            let info = all_data.unwrap_or(&var.info);
+            track
+                .samples
+                .push(sample_bounds(&var.sens, info, t_s, fresh_gnss));
             track.nominal.push([s.x, s.y, s.psi, s.u, s.v, s.r]);
             if gnss_now {
                 gi += 1;
@@ -418,6 +446,7 @@ pub fn crb_floor(scenario: &SimScenario, inputs: &FloorInputs) -> Result<FloorTr
             force = forcing_at(&scenario.forcing, t_cur, tol);
         }
     }
+    track.info_final = var.info;
     Ok(track)
 }
 
@@ -469,10 +498,15 @@ fn measure(
 }
 
 /// The bounds of the current information at one sample.
-fn sample_bounds(var: &Variational, t_s: f64, fresh_gnss: bool) -> FloorSample {
+fn sample_bounds(
+    sens: &DMatrix<f64>,
+    info: &DMatrix<f64>,
+    t_s: f64,
+    fresh_gnss: bool,
+) -> FloorSample {
     let rows = [X, Y, U, V, PSI, R];
-    let grads = DMatrix::from_fn(rows.len(), var.sens.ncols(), |k, j| var.sens[(rows[k], j)]);
-    let b = bounds(&var.info, &grads);
+    let grads = DMatrix::from_fn(rows.len(), sens.ncols(), |k, j| sens[(rows[k], j)]);
+    let b = bounds(info, &grads);
     FloorSample {
         t_s,
         fresh_gnss,

@@ -223,3 +223,32 @@ fn a_bad_sigma_is_an_error_naming_it() {
     assert!(e.to_string().contains("floor.accel_sigma_mps2"), "{e}");
     assert!(FloorInputs::of(&sc).ignored.is_empty());
 }
+
+#[test]
+fn the_smoothed_floor_uses_all_data_and_ends_at_the_causal_one() {
+    let sc = presets::straight();
+    let inputs = FloorInputs::of(&sc);
+    let causal = crb_floor(&sc, &inputs).unwrap();
+    let smooth = crb_floor_smoothed(&sc, &inputs).unwrap();
+    for (c, s) in causal.samples.iter().zip(&smooth.samples) {
+        for i in 0..2 {
+            assert!(
+                s.pos_var_m2[i] <= c.pos_var_m2[i] * (1.0 + 1e-9),
+                "t = {}",
+                c.t_s
+            );
+        }
+    }
+    // At the last sample both have seen the same data.
+    let (c, s) = (
+        causal.samples.last().unwrap(),
+        smooth.samples.last().unwrap(),
+    );
+    assert!(((c.pos_var_m2[0] - s.pos_var_m2[0]) / c.pos_var_m2[0]).abs() < 1e-9);
+    // Everything is identified from the whole run, even at t = 0.
+    assert!(smooth.samples[0]
+        .vel_var_m2ps2
+        .iter()
+        .all(|v| v.is_finite()));
+    assert!(smooth.summary(0.0).vel_rmse_mps < causal.summary(0.0).vel_rmse_mps);
+}

@@ -14,7 +14,7 @@
 //! bias that happens to point at the truth; in a single run, noise alone can
 //! also do it.
 
-use vdbench_sim::floor::{crb_floor, FloorInputs, FloorSummary};
+use vdbench_sim::floor::{crb_floor, crb_floor_smoothed, FloorInputs, FloorSummary};
 use vdbench_sim::SimError;
 
 use crate::metrics::Metrics;
@@ -31,8 +31,12 @@ pub const FLOOR_METRICS: [&str; 5] = [
 /// The floor of one scenario: the RMS bound per metric and what it leaves out.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Floor {
-    /// The summary over the scored samples.
+    /// The causal floor (data up to each time, as an online filter has)
+    /// over the scored samples.
     pub summary: FloorSummary,
+    /// The floor from all the run's data, which binds an offline smoother
+    /// (`ins-rts`).
+    pub smoothed: FloorSummary,
     /// Error processes of the scenario the floor does not model (it is
     /// optimistic when this is not empty).
     pub ignored: Vec<&'static str>,
@@ -41,7 +45,21 @@ pub struct Floor {
 impl Floor {
     /// The floor value of a metric in [`FLOOR_METRICS`], `None` otherwise.
     pub fn get(&self, metric: &str) -> Option<f64> {
-        let s = &self.summary;
+        Self::value(&self.summary, metric)
+    }
+
+    /// The floor that binds estimator `name`: the smoothed one for an
+    /// offline smoother (`ins-rts`, also `ins-rts#2`), else the causal one.
+    pub fn for_estimator(&self, name: &str) -> &FloorSummary {
+        if is_smoother(name) {
+            &self.smoothed
+        } else {
+            &self.summary
+        }
+    }
+
+    /// A metric of [`FLOOR_METRICS`] (or `vel_u`/`vel_v`) from a summary.
+    pub fn value(s: &FloorSummary, metric: &str) -> Option<f64> {
         Some(match metric {
             "pos_rmse_m" => s.pos_rmse_m,
             "dr_rmse_m" => s.dr_rmse_m,
@@ -59,10 +77,17 @@ impl Floor {
 pub fn floor_of(scenario: &vdbench_sim::SimScenario, warmup_s: f64) -> Result<Floor, SimError> {
     let inputs = FloorInputs::of(scenario);
     let track = crb_floor(scenario, &inputs)?;
+    let smoothed = crb_floor_smoothed(scenario, &inputs)?;
     Ok(Floor {
         summary: track.summary(warmup_s),
+        smoothed: smoothed.summary(warmup_s),
         ignored: inputs.ignored,
     })
+}
+
+/// Whether output name `name` is an offline smoother (looks ahead in time).
+pub fn is_smoother(name: &str) -> bool {
+    name.split('#').next() == Some("ins-rts")
 }
 
 /// floor² / MSE; NaN when either is missing, and +∞ for a zero MSE.
@@ -87,11 +112,14 @@ pub struct Efficiencies {
     pub below_floor: Vec<&'static str>,
 }
 
-/// The efficiencies of one estimator whose per-run metrics are `runs`.
+/// The efficiencies of estimator `name` whose per-run metrics are `runs`,
+/// against the floor that binds it ([`Floor::for_estimator`]).
 pub fn efficiencies<'m>(
     floor: &Floor,
+    name: &str,
     runs: impl IntoIterator<Item = &'m Metrics>,
 ) -> Efficiencies {
+    let summary = floor.for_estimator(name);
     let runs: Vec<&Metrics> = runs.into_iter().collect();
     let mut values = Vec::new();
     let mut below_floor = Vec::new();
@@ -105,7 +133,7 @@ pub fn efficiencies<'m>(
         } else {
             sq.iter().sum::<f64>() / sq.len() as f64
         };
-        let e = efficiency(floor.get(metric).unwrap_or(f64::NAN), mse);
+        let e = efficiency(Floor::value(summary, metric).unwrap_or(f64::NAN), mse);
         if e > 1.0 {
             below_floor.push(metric);
         }
@@ -138,18 +166,22 @@ mod tests {
 
     #[test]
     fn mse_is_the_mean_of_squared_rmse_and_below_floor_is_flagged() {
+        let summary = FloorSummary {
+            pos_rmse_m: 1.0,
+            dr_rmse_m: 1.0,
+            vel_rmse_mps: 0.1,
+            vel_u_rmse_mps: 0.1,
+            vel_v_rmse_mps: 0.0,
+            heading_rmse_deg: 1.0,
+            yaw_rate_rmse_dps: f64::NAN,
+            n_samples: 10,
+            n_unidentified: 0,
+        };
+        let mut smoothed = summary;
+        smoothed.pos_rmse_m = 0.5;
         let floor = Floor {
-            summary: FloorSummary {
-                pos_rmse_m: 1.0,
-                dr_rmse_m: 1.0,
-                vel_rmse_mps: 0.1,
-                vel_u_rmse_mps: 0.1,
-                vel_v_rmse_mps: 0.0,
-                heading_rmse_deg: 1.0,
-                yaw_rate_rmse_dps: f64::NAN,
-                n_samples: 10,
-                n_unidentified: 0,
-            },
+            summary,
+            smoothed,
             ignored: vec![],
         };
         let mut a = Metrics::nan();
@@ -158,12 +190,16 @@ mod tests {
         let mut b = a;
         b.pos_rmse_m = 3.0;
         b.vel_rmse_mps = 0.05;
-        let e = efficiencies(&floor, [&a, &b]);
+        let e = efficiencies(&floor, "cascade", [&a, &b]);
         // pos: MSE = (1 + 9)/2 = 5 → 1/5; vel: MSE = 0.0025 → 0.01/0.0025 = 4.
         assert_eq!(e.values[0], ("pos_rmse_m", 0.2));
         assert!((e.values[2].1 - 4.0).abs() < 1e-12);
         assert!(e.values[1].1.is_nan() && e.values[4].1.is_nan());
         assert_eq!(e.below_floor, vec!["vel_rmse_mps"]);
+        // A smoother is held to the all-data floor: 0.25 / 5.
+        let e = efficiencies(&floor, "ins-rts#2", [&a, &b]);
+        assert_eq!(e.values[0], ("pos_rmse_m", 0.05));
+        assert!(is_smoother("ins-rts") && !is_smoother("ins-ekf"));
     }
 
     #[test]
