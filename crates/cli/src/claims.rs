@@ -700,7 +700,7 @@ fn claims() -> Vec<Claim> {
             note: "Read as SPEC §5 reads the thesis headline (DR error 0.4–1.2 m, velocity 0.1–0.8 m/s \
                    on real data): the cascade's dr_rmse_m and vel_rmse_mps, each with its 95 % CI \
                    at most 1.2 (\"about 1\": within 20 %). The relative reading (DR error minus the raw \
-                   GNSS error) is shown too. Each table's bound.csv gives the ins-ekf limit.",
+                   GNSS error) is shown too. Each table's bound.csv gives the ins-ekf model steady state and crb.csv the true floor (causal CRB) with each estimator's efficiency.",
             parts: vec![
                 Part {
                     id: "a",

@@ -1234,10 +1234,10 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     match &bound {
         Ok(b) => writeln!(
             out,
-            "bound: pos {:.3} m, DR {:.3} m, vel {:.3} m/s (ins-ekf steady state if the assumed noise were the truth)",
+            "ins-ekf model steady state: pos {:.3} m, DR {:.3} m, vel {:.3} m/s (if the motion were ins-ekf's white-acceleration process and the assumed noise the truth)",
             b.pos_rmse_m, b.dr_pos_rmse_m, b.vel_rmse_mps
         )?,
-        Err(e) => writeln!(out, "bound: not available ({e})")?,
+        Err(e) => writeln!(out, "ins-ekf model steady state: not available ({e})")?,
     }
     writeln!(
         out,
@@ -1733,7 +1733,7 @@ pub fn markdown_report(ctx: &ReportContext<'_>) -> String {
     if let Some(b) = &ctx.bound {
         let _ = writeln!(
             s,
-            "The `ins-ekf` steady-state bound for the *assumed* noise (SPEC §4; a physical limit only if that noise were the truth): \
+            "The `ins-ekf` model steady state for the *assumed* noise (SPEC §4: what `ins-ekf` would reach if the motion were its white-acceleration process and that noise the truth; not a limit of the real motion): \
              position {:.3} m, dead reckoning {:.3} m, velocity {:.3} m/s.",
             b.pos_rmse_m, b.dr_pos_rmse_m, b.vel_rmse_mps
         );

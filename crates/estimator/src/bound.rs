@@ -1,6 +1,10 @@
-//! `bound` (SPEC §4): the steady-state accuracy of the `ins-ekf` position /
-//! velocity model with the true noise values — the physical limit printed next
-//! to the measured errors.
+//! `bound` (SPEC §4): the *`ins-ekf` model steady state* — the steady-state
+//! accuracy of the `ins-ekf` position / velocity model with the true noise
+//! values: the best any estimator could do *if* the motion were the
+//! white-acceleration process `ins-ekf` assumes. The simulated motion is not
+//! that process (it is deterministic, fixed by the initial state and the
+//! forcing), so this is a reference, not a limit of the run; the true floor
+//! of a simulated run is `vdbench_sim::floor` (issue 12).
 //!
 //! # Model
 //!

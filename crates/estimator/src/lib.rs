@@ -2,8 +2,10 @@
 //!
 //! * [`kalman`] — the shared Kalman core (predict, row-selective Joseph update).
 //! * [`cascade`] — the thesis's cascading, dual-frame, motion-tracking estimator.
-//! * [`naive_ca`], [`ins_ekf`] (with its RTS smoother) and [`bound`] — the
-//!   baselines a user would pick instead.
+//! * [`naive_ca`], [`ins_ekf`] (with its RTS smoother) — the baselines a
+//!   user would pick instead — and [`bound`], the `ins-ekf` model steady
+//!   state (the best any estimator could do *if* the motion were the
+//!   white-acceleration process `ins-ekf` assumes; a reference, not a limit).
 //! * [`driver`] — feeds time-ordered GNSS/IMU streams to any [`Estimator`].
 //!
 //! Architecture invariant: estimators consume sensor streams only. They never
