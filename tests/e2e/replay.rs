@@ -81,9 +81,19 @@ fn first_minute_of_the_drive_ins_ekf_beats_the_gnss_it_fuses() {
         "gnss.csv",
         "imu.csv",
         "metrics.json",
+        "meta.json",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
+    // Issue 12: provenance of the replay, with the log's files hashed.
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("meta.json")).unwrap()).unwrap();
+    assert!(meta["provenance"]["git_revision"].is_string(), "{meta}");
+    assert!(
+        meta["provenance"]["inputs"].as_array().unwrap().len() > 2,
+        "{meta}"
+    );
+    assert_eq!(meta["provenance"]["command_line"][1], "replay", "{meta}");
     for name in ["cascade", "naive-ca", "ins-ekf", "ins-rts"] {
         for ext in ["csv", "tum"] {
             let p = out.join("estimates").join(format!("{name}.{ext}"));

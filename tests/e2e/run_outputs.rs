@@ -56,6 +56,7 @@ fn straight_writes_every_file_with_its_header() {
     let mut expected: Vec<String> = [
         "gnss.csv",
         "imu.csv",
+        "meta.json",
         "metrics.json",
         "truth.csv",
         "truth.tum",
@@ -161,7 +162,7 @@ fn metrics_json_has_the_spec_shape() {
     top_sorted.sort();
     assert_eq!(
         top_sorted,
-        ["estimators", "gnss_rmse_m", "scenario", "seed"]
+        ["crb", "estimators", "gnss_rmse_m", "scenario", "seed"]
     );
     assert_eq!(v["scenario"], "straight");
     assert_eq!(v["seed"], 1);
@@ -216,6 +217,16 @@ fn the_same_seed_gives_byte_identical_files() {
     let (fa, fb) = (files(a), files(b.path()));
     assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
     for (name, bytes) in &fa {
+        if name == "meta.json" {
+            // It records the command line, whose --out differs; the rest agrees.
+            let parse = |b: &[u8]| {
+                let mut v: serde_json::Value = serde_json::from_slice(b).unwrap();
+                v["provenance"]["command_line"] = serde_json::Value::Null;
+                v
+            };
+            assert_eq!(parse(bytes), parse(&fb[name]));
+            continue;
+        }
         assert!(
             bytes == &fb[name],
             "{name} differs between two runs with seed 1"
@@ -281,6 +292,7 @@ fn an_existing_output_dir_is_reused_and_describes_one_run() {
             "estimates/ins-ekf.tum",
             "gnss.csv",
             "imu.csv",
+            "meta.json",
             "metrics.json",
             "truth.csv",
             "truth.tum"
@@ -389,4 +401,32 @@ fn every_bundled_scenario_runs() {
     let gnss = read(&tmp.path().join("gnss.csv"));
     assert_eq!(gnss.lines().count(), 1 + 61 - 10);
     assert!(!gnss.lines().any(|l| l.starts_with("30,")));
+}
+
+/// Issue 12: meta.json records the code revision, rustc, the command line
+/// and a hash of the inputs, which changes with an override.
+#[test]
+fn run_meta_records_provenance() {
+    let tmp = tempdir();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    run_into(&a, &scenario("straight.toml"), &["--estimators", "ins-ekf"]);
+    run_into(
+        &b,
+        &scenario("straight.toml"),
+        &["--estimators", "ins-ekf", "--set", "gnss.rate_hz=2"],
+    );
+    let ma: serde_json::Value = serde_json::from_str(&read(&a.join("meta.json"))).unwrap();
+    let mb: serde_json::Value = serde_json::from_str(&read(&b.join("meta.json"))).unwrap();
+    let p = &ma["provenance"];
+    assert!(
+        p["git_revision"].as_str().is_some_and(|r| !r.is_empty()),
+        "{ma}"
+    );
+    assert!(p["rustc"].as_str().unwrap().starts_with("rustc"), "{ma}");
+    assert_eq!(p["command_line"][1], "run", "{ma}");
+    assert!(
+        p["inputs"][0].as_str().unwrap().ends_with("straight.toml"),
+        "{ma}"
+    );
+    assert_ne!(p["inputs_fnv1a64"], mb["provenance"]["inputs_fnv1a64"]);
 }

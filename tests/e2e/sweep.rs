@@ -61,6 +61,10 @@ fn one_and_two_jobs_give_byte_identical_tables() {
     // table.md is printed on stdout too.
     assert!(out.starts_with("# Sweep `tiny`"), "{out}");
     assert!(out.contains("## Differences along `gnss.rate_hz`"), "{out}");
+    // Issue 12: the sweep's meta.json says which code made it.
+    let meta: serde_json::Value = serde_json::from_str(&read(&a.join("meta.json"))).unwrap();
+    assert!(meta["provenance"]["git_revision"].is_string(), "{meta}");
+    assert!(meta["provenance"]["inputs_fnv1a64"].is_string(), "{meta}");
     // The floor: one row per cell and estimator, efficiency = floor² / mean(RMSE²).
     let crb = read(&a.join("crb.csv"));
     assert_eq!(crb.lines().count(), 1 + 3 * 2, "{crb}");

@@ -1190,6 +1190,18 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     if seeds.len() > 1 {
         files.push((out_dir.join("summary.json"), mc.to_json(&log_name)));
     }
+    // Provenance (issue 12): code revision, rustc, command line, inputs.
+    let mut inputs: Vec<&Path> = vec![args.log.as_path()];
+    if let Some(c) = &args.config {
+        inputs.push(c.as_path());
+    }
+    let meta = serde_json::json!({
+        "log": log_name,
+        "seeds": seeds,
+        "provenance": crate::provenance::block(&inputs, &[])
+            .with_context(|| format!("hashing the inputs under {}", args.log.display()))?,
+    });
+    files.push((out_dir.join("meta.json"), format!("{meta:#}\n")));
     for (path, text) in &files {
         write_atomic(path, text.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;

@@ -14,7 +14,13 @@ use vdbench_sweep::write_atomic;
 #[command(after_help = "\
 Writes into the output directory (created if needed; existing files are replaced atomically):
   truth.csv, gnss.csv, imu.csv, truth.tum,
-  estimates/<estimator>.csv, estimates/<estimator>.tum, metrics.json
+  estimates/<estimator>.csv, estimates/<estimator>.tum,
+  metrics.json (with a `crb` block: the true floor and every estimator's efficiency floor²/MSE),
+  meta.json (provenance: git revision and dirty flag, rustc, command line, hash of the inputs)
+
+Prints the metrics, the ins-ekf model steady state (what ins-ekf would reach if the motion were
+its white-acceleration process) and the floor: the causal Cramér–Rao bound of the run's
+deterministic unknowns (initial pose and twist, each forcing piece's Fx, Fy, Mz).
 
 Examples:
   vdbench run scenarios/straight.toml
@@ -85,6 +91,24 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 output::estimates_tum(estimates),
             ));
         }
+        // Provenance (issue 12): code revision, rustc, command line, inputs.
+        let overrides: Vec<(String, String)> = args
+            .set
+            .iter()
+            .map(|s| ("--set".to_string(), s.clone()))
+            .chain(
+                args.estimators
+                    .iter()
+                    .map(|e| ("--estimators".to_string(), e.join(","))),
+            )
+            .collect();
+        let meta = serde_json::json!({
+            "scenario": scenario.name,
+            "seed": args.seed,
+            "provenance": vdbench_cli::provenance::block(&[args.scenario.as_path()], &overrides)
+                .with_context(|| format!("hashing {}", args.scenario.display()))?,
+        });
+        f.push((out_dir.join("meta.json"), format!("{meta:#}\n")));
         f.push((
             out_dir.join("metrics.json"),
             vdbench_cli::floor_report::with_block(

@@ -651,6 +651,8 @@ fn write_outputs(
             "column": a.column, "label": a.label, "values": a.values,
         })).collect::<Vec<_>>(),
         "cells": plan.cells.len(),
+        "provenance": crate::provenance::block(&[Path::new(&plan.file), plan.base.as_path()], &[])
+            .with_context(|| format!("hashing the inputs {} and {}", plan.file, plan.base.display()))?,
     });
     write("meta.json", &format!("{:#}\n", meta))?;
 

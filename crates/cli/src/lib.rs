@@ -14,6 +14,7 @@ pub mod config;
 pub mod figures;
 pub mod floor_report;
 pub mod output;
+pub mod provenance;
 pub mod sweepfile;
 
 /// An error in what the user asked for (command-line arguments, input

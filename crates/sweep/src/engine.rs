@@ -10,9 +10,12 @@
 //! * Resume: a finished cell is written atomically to
 //!   `store/cells/<index>-<hash>.json`, the hash covering the cell's
 //!   parameters, its spec's `Debug` text, `runs`, `seed0` and the metric
-//!   names. A later call loads such cells instead of recomputing them. The
-//!   hash does not cover the code: after changing an estimator, use a fresh
-//!   store directory.
+//!   names, and the code's identity ([`crate::provenance::code_identity`]:
+//!   the git revision, plus a hash of the uncommitted changes of a dirty
+//!   tree). A later call loads such cells instead of recomputing them; a
+//!   changed estimator gets new keys, so stale cells are never reused. A
+//!   build without git has the revision "unknown": then the key cannot see
+//!   code changes, so use a fresh store directory after changing the code.
 //! * Cancellation: once `cancel` is set no new run starts; runs in flight
 //!   finish, incomplete cells are dropped and the result says `interrupted`.
 //!
@@ -165,7 +168,7 @@ pub fn run_grid(
 
 /// FNV-1a, 64 bit: a hash that is stable across platforms and Rust versions
 /// (std's `DefaultHasher` promises neither), so store files stay valid.
-fn fnv1a64(bytes: &[u8]) -> u64 {
+pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in bytes {
         h ^= u64::from(b);
@@ -174,10 +177,20 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
     h
 }
 
-/// The resume key of a cell: parameters, spec, runs, seed0 and metric names.
+/// The resume key of a cell: parameters, spec, runs, seed0, metric names and
+/// the code's identity (revision and dirty-changes hash).
 fn cell_hash<S: std::fmt::Debug>(cell: &Cell<S>, runs: usize, seed0: u64) -> String {
+    cell_hash_for_code(cell, runs, seed0, &crate::provenance::code_identity())
+}
+
+fn cell_hash_for_code<S: std::fmt::Debug>(
+    cell: &Cell<S>,
+    runs: usize,
+    seed0: u64,
+    code: &str,
+) -> String {
     let key = format!(
-        "vdbench-sweep cell v1\nparams={:?}\nspec={:?}\nruns={runs}\nseed0={seed0}\nmetrics={:?}",
+        "vdbench-sweep cell v2\nparams={:?}\nspec={:?}\nruns={runs}\nseed0={seed0}\nmetrics={:?}\ncode={code}",
         cell.params, cell.spec, METRIC_NAMES
     );
     format!("{:016x}", fnv1a64(key.as_bytes()))
@@ -511,6 +524,24 @@ mod tests {
         assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
         assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
         assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    /// Issue 12: the resume key covers the code, so a changed estimator
+    /// (a new revision or other uncommitted changes) never reuses a cell.
+    #[test]
+    fn the_resume_key_changes_with_the_code() {
+        let cell = Cell {
+            params: vec![("a".to_string(), "1".to_string())],
+            spec: 7u32,
+        };
+        let k1 = cell_hash_for_code(&cell, 3, 1, "abc");
+        assert_eq!(k1, cell_hash_for_code(&cell, 3, 1, "abc"));
+        assert_ne!(k1, cell_hash_for_code(&cell, 3, 1, "abd"));
+        assert_ne!(k1, cell_hash_for_code(&cell, 3, 1, "abc+dirty.0123"));
+        assert_eq!(
+            cell_hash(&cell, 3, 1),
+            cell_hash_for_code(&cell, 3, 1, &crate::provenance::code_identity())
+        );
     }
 
     #[test]

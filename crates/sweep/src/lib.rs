@@ -12,6 +12,8 @@
 //!   and cancellable, bit-identical for any number of jobs ([`run_grid`]).
 //! * [`floor`] — each estimator's efficiency floor² / MSE against the causal
 //!   Cramér–Rao bound of the simulated run ([`vdbench_sim::floor`]).
+//! * [`provenance`] — the code revision, rustc version and input hashes for
+//!   meta.json files and the resume store's key.
 //! * [`table`] — `table.csv`, `table.md`, `paired.csv` and [`write_atomic`].
 //!
 //! Architecture invariant: no TOML, no files other than the resume store and
@@ -22,6 +24,7 @@ pub mod engine;
 pub mod floor;
 pub mod metrics;
 pub mod pipeline;
+pub mod provenance;
 pub mod stats;
 pub mod table;
 
