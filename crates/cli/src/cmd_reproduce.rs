@@ -1,24 +1,12 @@
 //! `vdbench reproduce`: every thesis figure of SPEC §8 from the bundled
 //! scenarios, with one command.
 //!
-//! [`FIGURES`] is the table: thesis figure number, file stem, scenario file,
-//! the `--set`-style overrides that make the thesis's variant (GNSS 2/4/8 Hz,
-//! n = 4/8/16, β = 1.35, the binary GNSS profile, the unmitigated and the
-//! synchronised staircase) and the figure kind. Every variant is the loaded
+//! The table of figures and their drawing are in [`vdbench_study::reproduce`]
+//! ([`FIGURES`](vdbench_study::reproduce::FIGURES), [`draw`]); this module loads each figure's variant — the
 //! scenario file edited through the config API
 //! ([`config::load_scenario_with_overrides`]), so it is validated exactly as
-//! a user's `vdbench run --set …` would be. Figures land in
-//! `<out>/figures/<stem>.png` and `.svg`, one progress line per figure.
-//!
-//! **Decision (GNSS noise of Figs 7, 8):** at the scenario's σ = 2.5 m the
-//! fixes scatter more than the vehicle moves between two of them (2 m), so
-//! the staircase the figures are about drowns in noise. Figs 7 and 8 use
-//! σ = 0.25 m (stated in their captions) so that the effect of holding a
-//! 1 Hz fix is visible; every other figure uses the scenario's σ.
-//!
-//! **Decision (β for the circle):** the thesis says it keeps β = 1.35 "in the
-//! simulations going forward" after Fig 24, so Figs 25–30 use β = 1.35 too;
-//! the caption of every figure states its β.
+//! a user's `vdbench run --set …` would be — runs it, and prints one progress
+//! line per figure. Figures land in `<out>/figures/<stem>.png` and `.svg`.
 //!
 //! `reproduce` has a second step: the sweep tables, sweep plots and
 //! CLAIMS.md ([`crate::cmd_sweep::reproduce_sweeps`]). It is a [`SweepStep`]
@@ -28,262 +16,15 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use vdbench_estimator::cascade::CascadeParams;
 use vdbench_plot::FigureFiles;
+use vdbench_study::figures::FigureError;
+use vdbench_study::reproduce::{
+    draw, FigureKind, FigureSource, FigureSpec, UnknownFigure, RUN_ESTIMATORS,
+};
 use vdbench_sweep::pipeline::{run_once_with_traces, PipelineError, RunTraces};
 
 use crate::config::{self, ConfigError, Scenario, SourceDoc};
-use crate::figures::{self, FigureError, RunView};
 use crate::UsageError;
-
-/// What a figure draws.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum FigureKind {
-    /// [`figures::map_view`].
-    Map,
-    /// [`figures::body_states`].
-    Body,
-    /// [`figures::hybrid_states`].
-    Hybrid,
-    /// [`figures::gain_profile`] of the scenario's cascade GNSS profile.
-    Gain,
-    /// [`figures::staircase`] over `[t_start_s, t_end_s]`.
-    Staircase {
-        /// Window start \[s\].
-        t_start_s: f64,
-        /// Window end \[s\].
-        t_end_s: f64,
-    },
-}
-
-/// One thesis figure: where it comes from and what it is called.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FigureSpec {
-    /// The thesis figure number.
-    pub number: u32,
-    /// File stem in `<out>/figures/` (`.png` and `.svg` are appended).
-    pub stem: &'static str,
-    /// Scenario file name in the scenarios directory.
-    pub scenario_file: &'static str,
-    /// `KEY=VALUE` overrides applied to the loaded file (as `--set`).
-    pub overrides: &'static [&'static str],
-    /// What is drawn.
-    pub kind: FigureKind,
-    /// What the figure shows, for its caption.
-    pub shows: &'static str,
-}
-
-const STRAIGHT: &str = "straight.toml";
-const FBF: &str = "forward_backward_forward.toml";
-const CIRCLE: &str = "circle.toml";
-const BETA: &str = "estimators.cascade.beta=1.35";
-/// The staircase window: steady surge (2 m/s after ~10 s), ten fixes.
-const STAIRS: (f64, f64) = (20.0, 30.0);
-
-/// Every thesis figure `reproduce` draws (SPEC §8), in thesis order.
-pub const FIGURES: &[FigureSpec] = &[
-    FigureSpec {
-        number: 7,
-        stem: "fig07_straight_staircase_unmitigated",
-        scenario_file: STRAIGHT,
-        overrides: &[
-            "gnss.sigma_m=0.25",
-            "estimators.cascade.gnss_gain.kind=\"none\"",
-        ],
-        kind: FigureKind::Staircase {
-            t_start_s: STAIRS.0,
-            t_end_s: STAIRS.1,
-        },
-        shows: "unmitigated 1 Hz GNSS reused every iteration (staircase)",
-    },
-    FigureSpec {
-        number: 8,
-        stem: "fig08_straight_staircase_synchronised",
-        scenario_file: STRAIGHT,
-        overrides: &[
-            "gnss.sigma_m=0.25",
-            "estimators.cascade.gnss_gain.kind=\"none\"",
-            "estimators.cascade.rate=\"gnss\"",
-        ],
-        kind: FigureKind::Staircase {
-            t_start_s: STAIRS.0,
-            t_end_s: STAIRS.1,
-        },
-        shows: "update synchronisation: the filter iterates only on fixes",
-    },
-    FigureSpec {
-        number: 9,
-        stem: "fig09_gain_profile",
-        scenario_file: STRAIGHT,
-        overrides: &[],
-        kind: FigureKind::Gain,
-        shows: "sliding adaptive covariance gain G(Δt), one 1 s GNSS interval",
-    },
-    FigureSpec {
-        number: 11,
-        stem: "fig11_straight_map",
-        scenario_file: STRAIGHT,
-        overrides: &[],
-        kind: FigureKind::Map,
-        shows: "map frame top-down view",
-    },
-    FigureSpec {
-        number: 12,
-        stem: "fig12_straight_body",
-        scenario_file: STRAIGHT,
-        overrides: &[],
-        kind: FigureKind::Body,
-        shows: "body-frame states",
-    },
-    FigureSpec {
-        number: 13,
-        stem: "fig13_straight_hybrid",
-        scenario_file: STRAIGHT,
-        overrides: &[],
-        kind: FigureKind::Hybrid,
-        shows: "hybrid-frame states",
-    },
-    FigureSpec {
-        number: 14,
-        stem: "fig14_straight_body_gnss2hz",
-        scenario_file: STRAIGHT,
-        overrides: &["gnss.rate_hz=2"],
-        kind: FigureKind::Body,
-        shows: "body-frame states, GNSS at 2 Hz",
-    },
-    FigureSpec {
-        number: 15,
-        stem: "fig15_straight_body_gnss4hz",
-        scenario_file: STRAIGHT,
-        overrides: &["gnss.rate_hz=4"],
-        kind: FigureKind::Body,
-        shows: "body-frame states, GNSS at 4 Hz",
-    },
-    FigureSpec {
-        number: 16,
-        stem: "fig16_straight_body_gnss8hz",
-        scenario_file: STRAIGHT,
-        overrides: &["gnss.rate_hz=8"],
-        kind: FigureKind::Body,
-        shows: "body-frame states, GNSS at 8 Hz",
-    },
-    FigureSpec {
-        number: 17,
-        stem: "fig17_straight_body_n4",
-        scenario_file: STRAIGHT,
-        overrides: &["estimators.cascade.n=4"],
-        kind: FigureKind::Body,
-        shows: "body-frame states, n = 4",
-    },
-    FigureSpec {
-        number: 18,
-        stem: "fig18_straight_body_n8",
-        scenario_file: STRAIGHT,
-        overrides: &["estimators.cascade.n=8"],
-        kind: FigureKind::Body,
-        shows: "body-frame states, n = 8",
-    },
-    FigureSpec {
-        number: 19,
-        stem: "fig19_straight_body_n16",
-        scenario_file: STRAIGHT,
-        overrides: &["estimators.cascade.n=16"],
-        kind: FigureKind::Body,
-        shows: "body-frame states, n = 16",
-    },
-    FigureSpec {
-        number: 20,
-        stem: "fig20_fbf_map",
-        scenario_file: FBF,
-        overrides: &[],
-        kind: FigureKind::Map,
-        shows: "map frame top-down view",
-    },
-    FigureSpec {
-        number: 21,
-        stem: "fig21_fbf_body",
-        scenario_file: FBF,
-        overrides: &[],
-        kind: FigureKind::Body,
-        shows: "body-frame states",
-    },
-    FigureSpec {
-        number: 22,
-        stem: "fig22_fbf_hybrid",
-        scenario_file: FBF,
-        overrides: &[],
-        kind: FigureKind::Hybrid,
-        shows: "hybrid-frame states",
-    },
-    FigureSpec {
-        number: 23,
-        stem: "fig23_fbf_body_beta135",
-        scenario_file: FBF,
-        overrides: &[BETA],
-        kind: FigureKind::Body,
-        shows: "body-frame states, open-loop velocity bias β = 1.35",
-    },
-    FigureSpec {
-        number: 24,
-        stem: "fig24_straight_body_beta135",
-        scenario_file: STRAIGHT,
-        overrides: &[BETA],
-        kind: FigureKind::Body,
-        shows: "body-frame states, open-loop velocity bias β = 1.35",
-    },
-    FigureSpec {
-        number: 25,
-        stem: "fig25_circle_map",
-        scenario_file: CIRCLE,
-        overrides: &[BETA],
-        kind: FigureKind::Map,
-        shows: "map frame top-down view",
-    },
-    FigureSpec {
-        number: 26,
-        stem: "fig26_circle_body",
-        scenario_file: CIRCLE,
-        overrides: &[BETA],
-        kind: FigureKind::Body,
-        shows: "body-frame states",
-    },
-    FigureSpec {
-        number: 27,
-        stem: "fig27_circle_hybrid",
-        scenario_file: CIRCLE,
-        overrides: &[BETA],
-        kind: FigureKind::Hybrid,
-        shows: "hybrid-frame states",
-    },
-    FigureSpec {
-        number: 28,
-        stem: "fig28_circle_binary_map",
-        scenario_file: CIRCLE,
-        overrides: &[BETA, "estimators.cascade.gnss_gain.kind=\"binary\""],
-        kind: FigureKind::Map,
-        shows: "map frame top-down view, binary GNSS covariance profile",
-    },
-    FigureSpec {
-        number: 29,
-        stem: "fig29_circle_binary_body",
-        scenario_file: CIRCLE,
-        overrides: &[BETA, "estimators.cascade.gnss_gain.kind=\"binary\""],
-        kind: FigureKind::Body,
-        shows: "body-frame states, binary GNSS covariance profile",
-    },
-    FigureSpec {
-        number: 30,
-        stem: "fig30_circle_binary_hybrid",
-        scenario_file: CIRCLE,
-        overrides: &[BETA, "estimators.cascade.gnss_gain.kind=\"binary\""],
-        kind: FigureKind::Hybrid,
-        shows: "hybrid-frame states, binary GNSS covariance profile",
-    },
-];
-
-/// The estimators a figure run needs: the cascade and its comparison
-/// (skipping the others keeps `reproduce` fast).
-const RUN_ESTIMATORS: &str = "estimators.run=[\"cascade\", \"ins-ekf\"]";
 
 /// Where `reproduce` reads from and what it draws.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -292,7 +33,7 @@ pub struct ReproduceOptions {
     pub scenarios_dir: PathBuf,
     /// Seed of every run (default 1).
     pub seed: u64,
-    /// Only these thesis figure numbers (`None`: all of [`FIGURES`]).
+    /// Only these thesis figure numbers (`None`: all of [`FIGURES`](vdbench_study::reproduce::FIGURES)).
     pub only: Option<Vec<u32>>,
 }
 
@@ -315,14 +56,9 @@ impl Default for ReproduceOptions {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ReproduceError {
-    /// `only` asked for a figure number that is not in [`FIGURES`].
-    #[error("no reproducible thesis figure {number}; available: {available}")]
-    UnknownFigure {
-        /// The number asked for.
-        number: u32,
-        /// The numbers in [`FIGURES`], comma separated.
-        available: String,
-    },
+    /// `only` asked for a figure number that is not in [`FIGURES`](vdbench_study::reproduce::FIGURES).
+    #[error(transparent)]
+    UnknownFigure(#[from] UnknownFigure),
     /// The scenario file (with the figure's overrides) did not load.
     #[error("fig {number} ({stem})")]
     Config {
@@ -369,28 +105,6 @@ pub enum ReproduceError {
     },
 }
 
-/// The specs `only` selects, in table order; an unknown number is an error.
-#[allow(clippy::result_large_err)] // see ReproduceError
-pub fn select(only: Option<&[u32]>) -> Result<Vec<&'static FigureSpec>, ReproduceError> {
-    let Some(only) = only else {
-        return Ok(FIGURES.iter().collect());
-    };
-    if let Some(&number) = only
-        .iter()
-        .find(|n| !FIGURES.iter().any(|f| f.number == **n))
-    {
-        let available: Vec<String> = FIGURES.iter().map(|f| f.number.to_string()).collect();
-        return Err(ReproduceError::UnknownFigure {
-            number,
-            available: available.join(", "),
-        });
-    }
-    Ok(FIGURES
-        .iter()
-        .filter(|f| only.contains(&f.number))
-        .collect())
-}
-
 /// The run a figure comes from (figures with equal keys share one run).
 #[derive(Debug, Clone, PartialEq, Eq)]
 struct RunKey {
@@ -403,6 +117,12 @@ struct Loaded {
     key: RunKey,
     scenario: Scenario,
     traces: Option<RunTraces>,
+}
+
+/// The specs `only` selects, in table order; an unknown number is an error.
+#[allow(clippy::result_large_err)] // see ReproduceError
+pub fn select(only: Option<&[u32]>) -> Result<Vec<&'static FigureSpec>, ReproduceError> {
+    Ok(vdbench_study::reproduce::select(only)?)
 }
 
 #[allow(clippy::result_large_err)] // see ReproduceError
@@ -418,7 +138,7 @@ fn load(spec: &'static FigureSpec, opts: &ReproduceOptions) -> Result<Scenario, 
     config::load_scenario_with_overrides(&src, &assignments).map_err(cfg_err)
 }
 
-/// Regenerates the thesis figures of SPEC §8 ([`FIGURES`], or those in
+/// Regenerates the thesis figures of SPEC §8 ([`FIGURES`](vdbench_study::reproduce::FIGURES), or those in
 /// `opts.only`) into `<out>/figures/` as PNG + SVG, calling `progress` with
 /// one line per figure. Returns the files written, in table order.
 ///
@@ -470,7 +190,13 @@ pub fn reproduce(
             });
         }
         let loaded = current.as_ref().expect("loaded above");
-        let files = draw(spec, loaded, &dir.join(spec.stem), opts.seed).map_err(|source| {
+        let src = FigureSource {
+            scenario_name: &loaded.scenario.name,
+            cascade: &loaded.scenario.estimator_params.cascade,
+            noise: &loaded.scenario.noise,
+            traces: loaded.traces.as_ref(),
+        };
+        let files = draw(spec, &src, &dir.join(spec.stem), opts.seed).map_err(|source| {
             ReproduceError::Figure {
                 number: spec.number,
                 stem: spec.stem,
@@ -490,50 +216,6 @@ pub fn reproduce(
         written.push(files);
     }
     Ok(written)
-}
-
-/// Draws one figure from its loaded scenario and run.
-fn draw(
-    spec: &FigureSpec,
-    loaded: &Loaded,
-    base: &Path,
-    seed: u64,
-) -> Result<FigureFiles, FigureError> {
-    let sc = &loaded.scenario;
-    let cascade: &CascadeParams = &sc.estimator_params.cascade;
-    let what = format!("Fig {}: {}", spec.number, spec.shows);
-    let caption = figures::caption(&what, &sc.name, cascade, &sc.noise, seed);
-    let Some(traces) = &loaded.traces else {
-        return figures::gain_profile(
-            base,
-            &caption,
-            &cascade.gnss_gain,
-            1.0 / sc.noise.gnss_rate_hz,
-            sc.noise.imu_rate_hz,
-        );
-    };
-    let view = RunView {
-        truth: &traces.sim.truth,
-        gnss: &traces.sim.gnss,
-        imu: &traces.sim.imu,
-        estimates: &traces.estimates,
-        caption: &caption,
-    };
-    match spec.kind {
-        FigureKind::Map => figures::map_view(base, &view),
-        FigureKind::Body => figures::body_states(base, &view),
-        FigureKind::Hybrid => figures::hybrid_states(base, &view),
-        FigureKind::Staircase { t_start_s, t_end_s } => {
-            figures::staircase(base, &view, (t_start_s, t_end_s))
-        }
-        FigureKind::Gain => figures::gain_profile(
-            base,
-            &caption,
-            &cascade.gnss_gain,
-            1.0 / sc.noise.gnss_rate_hz,
-            sc.noise.imu_rate_hz,
-        ),
-    }
 }
 
 /// The second step of `reproduce`: sweep tables, sweep plots and CLAIMS.md.
@@ -652,45 +334,6 @@ pub fn run_with(args: &ReproduceArgs, sweeps: Option<SweepStep>) -> anyhow::Resu
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_table_covers_spec_section_8_once_each() {
-        let numbers: Vec<u32> = FIGURES.iter().map(|f| f.number).collect();
-        let want: Vec<u32> = [7, 8, 9].into_iter().chain(11..=30).collect();
-        assert_eq!(numbers, want);
-        for f in FIGURES {
-            assert!(
-                f.stem.starts_with(&format!("fig{:02}_", f.number)),
-                "{}",
-                f.stem
-            );
-            assert!(
-                f.stem
-                    .chars()
-                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_'),
-                "{}",
-                f.stem
-            );
-        }
-        let mut stems: Vec<&str> = FIGURES.iter().map(|f| f.stem).collect();
-        stems.sort_unstable();
-        stems.dedup();
-        assert_eq!(stems.len(), FIGURES.len());
-    }
-
-    #[test]
-    fn only_selects_in_table_order_and_rejects_unknown_numbers() {
-        let s = select(Some(&[13, 11])).expect("known");
-        assert_eq!(s.iter().map(|f| f.number).collect::<Vec<_>>(), [11, 13]);
-        match select(Some(&[11, 10])) {
-            Err(ReproduceError::UnknownFigure { number, available }) => {
-                assert_eq!(number, 10);
-                assert!(available.starts_with("7, 8, 9, 11,"), "{available}");
-            }
-            other => panic!("expected UnknownFigure, got {other:?}"),
-        }
-        assert_eq!(select(None).expect("all").len(), 23);
-    }
-
     /// Every variant loads through the real config API from the bundled
     /// files and carries the setting its figure is about.
     #[test]
@@ -701,7 +344,7 @@ mod tests {
             scenarios_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios"),
             ..Default::default()
         };
-        for spec in FIGURES {
+        for spec in vdbench_study::reproduce::FIGURES {
             let sc = load(spec, &opts).unwrap_or_else(|e| panic!("{}: {e:#?}", spec.stem));
             let names: Vec<&str> = sc.estimators.iter().map(|e| e.name()).collect();
             assert_eq!(names, ["cascade", "ins-ekf"], "{}", spec.stem);

@@ -136,21 +136,21 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     if args.plot {
         let fig_dir = out_dir.join("figures");
-        let caption = vdbench_cli::figures::caption(
+        let caption = vdbench_study::figures::caption(
             &format!("vdbench run {}", args.scenario.display()),
             &scenario.name,
             &scenario.estimator_params.cascade,
             &scenario.noise,
             args.seed,
         );
-        let view = vdbench_cli::figures::RunView {
+        let view = vdbench_study::figures::RunView {
             truth: &sim.truth,
             gnss: &sim.gnss,
             imu: &sim.imu,
             estimates: &traces.estimates,
             caption: &caption,
         };
-        let figs = vdbench_cli::figures::run_figures(&fig_dir, &view)
+        let figs = vdbench_study::figures::run_figures(&fig_dir, &view)
             .with_context(|| format!("drawing figures into {}", fig_dir.display()))?;
         writeln!(
             out,

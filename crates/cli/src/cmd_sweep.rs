@@ -817,7 +817,7 @@ fn plot_metric(
 /// The sweep step of `vdbench reproduce` (its `SweepStep`): every sweep
 /// file in `sweeps_dir` in name order, tables into `<out>/tables/<name>/`,
 /// stores in `<out>/runs/sweeps/<name>/`, then `<out>/CLAIMS.md`
-/// ([`crate::claims::write_claims`]).
+/// ([`vdbench_study::claims::write_claims`]).
 pub fn reproduce_sweeps(
     sweeps_dir: &Path,
     out_root: &Path,
@@ -877,7 +877,7 @@ pub fn reproduce_sweeps(
         let started = std::time::Instant::now();
         let c = crate::cmd_calibrate::calibrate(&args)?;
         let dir = tables.join(format!("calibrate_{scenario}"));
-        crate::cmd_calibrate::write_files(&c, &dir)?;
+        vdbench_study::calibrate::write_files(&c, &dir)?;
         progress(&format!(
             "calibrate-bias {scenario}: {} ({:.1} s)",
             dir.display(),
@@ -885,7 +885,7 @@ pub fn reproduce_sweeps(
         ));
     }
     let claims = out_root.join("CLAIMS.md");
-    crate::claims::write_claims(&tables, &claims)?;
+    vdbench_study::claims::write_claims(&tables, &claims)?;
     progress(&format!("wrote {}", claims.display()));
     Ok(())
 }

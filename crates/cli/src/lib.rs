@@ -1,22 +1,20 @@
 //! The library half of the `vdbench` binary: scenario configuration and
-//! output files, shared by every subcommand (`run`, `check`, `sweep`, …).
+//! output files, shared by every subcommand (`run`, `check`, `sweep`, …),
+//! and the subcommands that wire the experiments of `vdbench-study`.
 //!
-//! Architecture invariant: this crate is the edge. It reads TOML and writes
-//! files; the simulator, estimators and metrics never do IO.
+//! Architecture invariant: this crate is the edge. It parses flags, reads
+//! TOML and shows progress; the simulator, estimators and metrics never do
+//! IO, and the experiments and reports (`vdbench-study`) are fed plain
+//! parameter structs.
 #![warn(missing_docs)]
 
-pub mod claims;
 pub mod cmd_calibrate;
+pub mod cmd_claims;
 pub mod cmd_replay;
 pub mod cmd_reproduce;
 pub mod cmd_sweep;
 pub mod config;
-pub mod figures;
 pub mod output;
 pub mod sweepfile;
 
-/// An error in what the user asked for (command-line arguments, input
-/// files) rather than in the machine: `vdbench` exits with status 2.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
+pub use vdbench_study::UsageError;

@@ -47,7 +47,7 @@ enum Command {
     /// Find the open-loop velocity bias β that minimises the cascade's velocity RMSE.
     CalibrateBias(vdbench_cli::cmd_calibrate::CalibrateArgs),
     /// Write results/CLAIMS.md: the SPEC §8 claims tested against the sweep tables.
-    Claims(vdbench_cli::claims::ClaimsArgs),
+    Claims(vdbench_cli::cmd_claims::ClaimsArgs),
     /// Replay a recorded GNSS + IMU log: run the estimators on it, scored against its RTK reference.
     Replay(Box<vdbench_cli::cmd_replay::ReplayArgs>),
 }
@@ -67,7 +67,7 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => vdbench_cli::cmd_reproduce::run(args),
         Command::Sweep(args) => vdbench_cli::cmd_sweep::run(args),
         Command::CalibrateBias(args) => vdbench_cli::cmd_calibrate::run(args),
-        Command::Claims(args) => vdbench_cli::claims::run(args),
+        Command::Claims(args) => vdbench_cli::cmd_claims::run(args),
         Command::Replay(args) => vdbench_cli::cmd_replay::run(args),
     };
     match result {

@@ -25,8 +25,7 @@ use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams, InsEkfParamsError};
 use vdbench_estimator::naive_ca::NaiveCaParams;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 
-/// The estimator names `estimators.run` and `--estimators` accept.
-pub const ESTIMATOR_NAMES: [&str; 4] = ["cascade", "naive-ca", "ins-ekf", "ins-rts"];
+pub use vdbench_study::estimators::{ResolvedEstimators, ESTIMATOR_NAMES};
 
 /// `[estimators]`.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -534,30 +533,6 @@ impl EstimatorsTable {
                 gyro_bias_rw_dps_per_sqrt_s: Some(1e-4),
             },
         }
-    }
-}
-
-/// The estimator parameters of a scenario, resolved and validated.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ResolvedEstimators {
-    /// `[estimators.cascade]`.
-    pub cascade: CascadeParams,
-    /// `[estimators.naive-ca]`.
-    pub naive_ca: NaiveCaParams,
-    /// `[estimators.ins-ekf]` (also `ins-rts`).
-    pub ins_ekf: InsEkfParams,
-}
-
-impl ResolvedEstimators {
-    /// The configuration of the estimator called `name`, if it exists.
-    pub fn config(&self, name: &str) -> Option<EstimatorConfig> {
-        Some(match name {
-            "cascade" => EstimatorConfig::Cascade(self.cascade.clone()),
-            "naive-ca" => EstimatorConfig::NaiveCa(self.naive_ca.clone()),
-            "ins-ekf" => EstimatorConfig::InsEkf(self.ins_ekf.clone()),
-            "ins-rts" => EstimatorConfig::InsRts(self.ins_ekf.clone()),
-            _ => return None,
-        })
     }
 }
 

@@ -1,0 +1,599 @@
+//! `results/CLAIMS.md`: every claim of SPEC §8 with the sweep that tests
+//! it, the numbers with their 95 % CIs (read from the sweeps' `table.csv`,
+//! `paired.csv` and `axis_paired.csv`) and a verdict computed by a rule
+//! written here and stated in the file.
+//!
+//! Each claim is split into **parts**, each a rule on one sweep's tables at
+//! the thesis defaults. Parts that fail at the defaults are evaluated again
+//! on their *condition sweep* (`cond_*`): the same axis crossed with a
+//! `condition` axis that changes one thing the thesis does not pin down —
+//! the vehicle time constant (mass), the body filter's process noise Q, the
+//! GNSS gain's G_max, the GNSS noise model (white vs Gauss–Markov) and the
+//! GNSS accuracy. Verdicts:
+//!
+//! * **holds** — every part holds at the defaults;
+//! * **holds only when …** — some part fails at the defaults, and under
+//!   each listed condition every part holds;
+//! * **holds in part** — some parts hold at the defaults and no single
+//!   swept condition makes all of them hold;
+//! * **does not hold** — no part holds at the defaults and no condition
+//!   makes the claim hold;
+//! * **not evaluated** — a table is missing.
+//!
+//! The thresholds are written below, next to each rule, and were fixed
+//! before the sweeps were run; nothing is tuned to make a claim hold.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use vdbench_sweep::write_atomic;
+
+mod rules;
+#[cfg(test)]
+mod tests;
+
+use rules::{calibrate_command, claims, CALIBRATIONS};
+
+/// Mean and 95 % CI of one table row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stat {
+    /// Mean over the runs (or of the per-seed differences).
+    pub mean: f64,
+    /// Lower end of the 95 % CI.
+    pub ci_low: f64,
+    /// Upper end of the 95 % CI.
+    pub ci_high: f64,
+    /// Runs used.
+    pub n: usize,
+}
+
+impl Stat {
+    /// Whether the CI contains `x`.
+    pub fn ci_contains(&self, x: f64) -> bool {
+        self.ci_low <= x && x <= self.ci_high
+    }
+}
+
+/// `mean [low, high]` with 4 significant digits.
+fn fs(s: &Stat) -> String {
+    format!("{} [{}, {}]", sig(s.mean), sig(s.ci_low), sig(s.ci_high))
+}
+
+fn sig(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let e = x.abs().log10().floor() as i32;
+    if (-3..6).contains(&e) {
+        format!("{:.*}", (3 - e).max(0) as usize, x)
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// One row of a long-format table.
+#[derive(Debug, Clone)]
+struct Rec {
+    params: Vec<String>,
+    estimator: String,
+    reference: Option<String>,
+    metric: String,
+    s: Stat,
+}
+
+/// The tables of one sweep.
+#[derive(Debug, Clone, Default)]
+struct SweepTables {
+    params: Vec<String>,
+    table: Vec<Rec>,
+    paired: Vec<Rec>,
+    axis_paired: Vec<Rec>,
+    runs: Option<u64>,
+}
+
+/// Which file of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Table,
+    Paired,
+    AxisPaired,
+}
+
+fn read_long(path: &Path, with_reference: bool) -> Result<(Vec<String>, Vec<Rec>)> {
+    let mut rdr =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let header: Vec<String> = rdr
+        .headers()
+        .with_context(|| format!("reading {}", path.display()))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let est = header
+        .iter()
+        .position(|h| h == "estimator")
+        .with_context(|| format!("{}: no `estimator` column", path.display()))?;
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .with_context(|| format!("{}: no `{name}` column", path.display()))
+    };
+    let (metric, mean, lo, hi, n) = (
+        col("metric")?,
+        col("mean")?,
+        col("ci_low")?,
+        col("ci_high")?,
+        col("n")?,
+    );
+    let reference = if with_reference {
+        Some(col("reference")?)
+    } else {
+        None
+    };
+    let mut rows = Vec::new();
+    for (i, rec) in rdr.records().enumerate() {
+        let rec = rec.with_context(|| format!("{}: row {}", path.display(), i + 2))?;
+        let num = |c: usize| -> Result<f64> {
+            rec.get(c)
+                .unwrap_or("")
+                .parse::<f64>()
+                .with_context(|| format!("{}: row {}: not a number", path.display(), i + 2))
+        };
+        rows.push(Rec {
+            params: (0..est)
+                .map(|c| rec.get(c).unwrap_or("").to_string())
+                .collect(),
+            estimator: rec.get(est).unwrap_or("").to_string(),
+            reference: reference.map(|c| rec.get(c).unwrap_or("").to_string()),
+            metric: rec.get(metric).unwrap_or("").to_string(),
+            s: Stat {
+                mean: num(mean)?,
+                ci_low: num(lo)?,
+                ci_high: num(hi)?,
+                n: rec.get(n).unwrap_or("0").parse().unwrap_or(0),
+            },
+        });
+    }
+    Ok((header[..est].to_vec(), rows))
+}
+
+fn load_sweep_tables(dir: &Path) -> Result<SweepTables> {
+    let (params, table) = read_long(&dir.join("table.csv"), false)?;
+    let optional = |name: &str, r: bool| -> Result<Vec<Rec>> {
+        let p = dir.join(name);
+        if p.exists() {
+            Ok(read_long(&p, r)?.1)
+        } else {
+            Ok(Vec::new())
+        }
+    };
+    let runs = std::fs::read_to_string(dir.join("meta.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v.get("runs").and_then(serde_json::Value::as_u64));
+    Ok(SweepTables {
+        params,
+        table,
+        paired: optional("paired.csv", true)?,
+        axis_paired: optional("axis_paired.csv", false)?,
+        runs,
+    })
+}
+
+/// A sweep's tables restricted to some parameter values (a condition).
+#[derive(Clone, Copy)]
+struct View<'a> {
+    t: &'a SweepTables,
+    fixed: &'a [(String, String)],
+}
+
+impl View<'_> {
+    fn matches(&self, r: &Rec, sel: &[(&str, &str)]) -> bool {
+        let ok = |col: &str, val: &str| {
+            self.t
+                .params
+                .iter()
+                .position(|p| p == col)
+                .is_some_and(|i| r.params[i] == val)
+        };
+        self.fixed.iter().all(|(c, v)| ok(c, v)) && sel.iter().all(|(c, v)| ok(c, v))
+    }
+
+    fn find(
+        &self,
+        kind: Kind,
+        sel: &[(&str, &str)],
+        est: &str,
+        reference: Option<&str>,
+        metric: &str,
+    ) -> Result<Stat, String> {
+        let rows = match kind {
+            Kind::Table => &self.t.table,
+            Kind::Paired => &self.t.paired,
+            Kind::AxisPaired => &self.t.axis_paired,
+        };
+        rows.iter()
+            .find(|r| {
+                r.estimator == est
+                    && r.metric == metric
+                    && r.reference.as_deref() == reference
+                    && self.matches(r, sel)
+            })
+            .map(|r| r.s)
+            .ok_or_else(|| {
+                let mut what = format!("{metric} of {est}");
+                if let Some(r) = reference {
+                    what.push_str(&format!(" − {r}"));
+                }
+                let at: Vec<String> = self
+                    .fixed
+                    .iter()
+                    .map(|(c, v)| format!("{c} = {v}"))
+                    .chain(sel.iter().map(|(c, v)| format!("{c} = {v}")))
+                    .collect();
+                format!("no {kind:?} row for {what} at {}", at.join(", "))
+            })
+    }
+
+    fn stat(&self, col: &str, val: &str, est: &str, metric: &str) -> Result<Stat, String> {
+        self.find(Kind::Table, &[(col, val)], est, None, metric)
+    }
+
+    /// `cell(col = val) − cell(col = first value)`, per seed.
+    fn along(&self, col: &str, val: &str, est: &str, metric: &str) -> Result<Stat, String> {
+        self.find(Kind::AxisPaired, &[(col, val)], est, None, metric)
+    }
+
+    /// `est − reference` per seed, at `col = val`.
+    fn versus(
+        &self,
+        col: &str,
+        val: &str,
+        est: &str,
+        reference: &str,
+        metric: &str,
+    ) -> Result<Stat, String> {
+        self.find(Kind::Paired, &[(col, val)], est, Some(reference), metric)
+    }
+
+    /// Values of `col` in table order.
+    fn values(&self, col: &str) -> Vec<String> {
+        let Some(i) = self.t.params.iter().position(|p| p == col) else {
+            return Vec::new();
+        };
+        let mut out: Vec<String> = Vec::new();
+        for r in &self.t.table {
+            if self.matches(r, &[]) && !out.contains(&r.params[i]) {
+                out.push(r.params[i].clone());
+            }
+        }
+        out
+    }
+}
+
+/// The outcome of one rule on one view.
+#[derive(Debug, Clone, PartialEq)]
+struct Eval {
+    holds: bool,
+    evidence: Vec<String>,
+}
+
+type Rule = Box<dyn Fn(&View) -> Result<Eval, String>>;
+
+struct Part {
+    id: &'static str,
+    rule_text: String,
+    sweep: &'static str,
+    cond_sweep: Option<&'static str>,
+    rule: Rule,
+}
+
+struct Claim {
+    number: u32,
+    statement: &'static str,
+    note: &'static str,
+    parts: Vec<Part>,
+    /// More evidence read from the tables folder (not part of the verdict).
+    extra: Option<fn(&Path) -> String>,
+}
+
+/// The column of the condition axis in every `cond_*` sweep.
+pub const CONDITION_COLUMN: &str = "condition";
+/// The condition label that reproduces the thesis defaults.
+pub const DEFAULTS_LABEL: &str = "defaults";
+/// "About x" in claim 5: at most this factor times x.
+pub const ABOUT_FACTOR: f64 = 1.2;
+/// "Slightly" in claim 4: a relative difference below this.
+pub const SLIGHT_FRACTION: f64 = 0.05;
+
+/// A claim's verdict.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Verdict {
+    /// Every part holds at the defaults.
+    Holds,
+    /// Every part holds under each of these conditions, not at the defaults.
+    HoldsOnlyWhen(Vec<String>),
+    /// Some parts hold at the defaults (their ids).
+    HoldsInPart(Vec<String>),
+    /// No part holds and no condition makes the claim hold.
+    DoesNotHold,
+    /// A table is missing or incomplete.
+    NotEvaluated(String),
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Holds => write!(f, "holds"),
+            Self::HoldsOnlyWhen(c) => write!(f, "holds only when {}", c.join("; or ")),
+            Self::HoldsInPart(p) => write!(f, "holds in part (part {} only)", p.join(", ")),
+            Self::DoesNotHold => write!(f, "does not hold"),
+            Self::NotEvaluated(why) => write!(f, "not evaluated ({why})"),
+        }
+    }
+}
+
+fn command_of(sweep: &str) -> String {
+    format!("cargo run --release -p vdbench -- sweep scenarios/sweeps/{sweep}.toml --jobs 2")
+}
+
+/// Writes the claims report for the tables under `tables_dir` to `out_path`.
+pub fn write_claims(tables_dir: &Path, out_path: &Path) -> Result<()> {
+    let text = claims_markdown(tables_dir)?;
+    if let Some(dir) = out_path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    write_atomic(out_path, text.as_bytes())
+        .with_context(|| format!("writing {}", out_path.display()))
+}
+
+/// The report as text (see the module docs).
+pub fn claims_markdown(tables_dir: &Path) -> Result<String> {
+    let claims = claims();
+    let mut cache: BTreeMap<&str, Result<SweepTables, String>> = BTreeMap::new();
+    for c in &claims {
+        for p in &c.parts {
+            for s in std::iter::once(p.sweep).chain(p.cond_sweep) {
+                cache.entry(s).or_insert_with(|| {
+                    load_sweep_tables(&tables_dir.join(s)).map_err(|e| format!("{e:#}"))
+                });
+            }
+        }
+    }
+    let mut md = String::new();
+    md.push_str("# Thesis claims (SPEC §8), tested\n\n");
+    md.push_str(
+        "Generated by `vdbench claims` (`crates/cli/src/claims.rs`) from the sweep tables in \
+         `results/tables/`; do not edit by hand. Each claim is split into parts, each with a rule \
+         stated below; numbers are mean [95 % CI] over the Monte Carlo runs, differences are per \
+         seed (common random numbers). Parts that fail at the thesis defaults are re-evaluated on \
+         a condition sweep (`cond_*`: the same axis × one changed condition: vehicle time \
+         constant, process noise Q, G_max, GNSS noise model, GNSS accuracy).\n\n",
+    );
+    md.push_str(
+        "Verdicts: **holds** (every part at the defaults); **holds only when …** (under each listed \
+         condition every part holds); **holds in part** (some parts at the defaults, no single \
+         condition makes all hold); **does not hold**; **not evaluated** (a table is missing). \
+         Thresholds were fixed before the sweeps ran.\n\n",
+    );
+    md.push_str("| claim | verdict |\n|---|---|\n");
+    let mut sections = String::new();
+    for c in &claims {
+        let (verdict, section) = evaluate(c, &cache, tables_dir);
+        let _ = writeln!(md, "| {} | {} |", c.number, verdict);
+        sections.push_str(&section);
+    }
+    md.push('\n');
+    md.push_str(&sections);
+    md.push_str("\n## Reproduce\n\n");
+    let mut sweeps: Vec<&str> = cache.keys().copied().collect();
+    sweeps.sort_unstable();
+    md.push_str("```sh\n");
+    for s in sweeps {
+        let _ = writeln!(md, "{}", command_of(s));
+    }
+    for sc in CALIBRATIONS {
+        let _ = writeln!(md, "{}", calibrate_command(sc));
+    }
+    md.push_str("cargo run --release -p vdbench -- claims --tables results/tables --out results/CLAIMS.md\n```\n");
+    Ok(md)
+}
+
+fn runs_text(t: &SweepTables) -> String {
+    t.runs
+        .map_or_else(String::new, |r| format!(", {r} runs per cell"))
+}
+
+/// Each part's rule, sweep, command and its evidence at the defaults.
+fn parts_text(
+    c: &Claim,
+    at_defaults: &[Result<Eval, String>],
+    cache: &BTreeMap<&str, Result<SweepTables, String>>,
+) -> String {
+    let mut body = String::new();
+    for (p, r) in c.parts.iter().zip(at_defaults) {
+        let runs = cache[p.sweep].as_ref().map(runs_text).unwrap_or_default();
+        let _ = writeln!(
+            body,
+            "**Part ({})** — rule: {}. Sweep `{}`{} (`{}`).",
+            p.id,
+            p.rule_text,
+            p.sweep,
+            runs,
+            command_of(p.sweep)
+        );
+        match r {
+            Ok(e) => {
+                let _ = writeln!(
+                    body,
+                    "At the defaults: **{}**.\n",
+                    if e.holds { "holds" } else { "does not hold" }
+                );
+                for line in &e.evidence {
+                    let _ = writeln!(body, "* {line}");
+                }
+            }
+            Err(why) => {
+                let _ = writeln!(body, "Not evaluated: {why}.");
+            }
+        }
+        body.push('\n');
+    }
+    body
+}
+
+/// Every part's rule under every condition label of its condition sweep:
+/// the labels, `[part][label]` (None: no data) and notes on missing sweeps.
+#[allow(clippy::type_complexity)]
+fn condition_grid(
+    c: &Claim,
+    cache: &BTreeMap<&str, Result<SweepTables, String>>,
+) -> (Vec<String>, Vec<Vec<Option<bool>>>, String) {
+    let no_fixed: Vec<(String, String)> = Vec::new();
+    let mut labels: Vec<String> = Vec::new();
+    let mut grid: Vec<Vec<Option<bool>>> = Vec::new(); // [part][label]
+    let mut cond_notes = String::new();
+    for p in &c.parts {
+        if let Some(cs) = p.cond_sweep {
+            match &cache[cs] {
+                Ok(t) => {
+                    let all = View {
+                        t,
+                        fixed: &no_fixed,
+                    };
+                    for l in all.values(CONDITION_COLUMN) {
+                        if !labels.contains(&l) {
+                            labels.push(l);
+                        }
+                    }
+                }
+                Err(e) => {
+                    let _ = writeln!(cond_notes, "* condition sweep `{cs}` not available: {e}");
+                }
+            }
+        }
+        grid.push(Vec::new());
+    }
+    for (pi, p) in c.parts.iter().enumerate() {
+        for l in &labels {
+            let r = p
+                .cond_sweep
+                .and_then(|cs| cache[cs].as_ref().ok())
+                .map(|t| {
+                    let fixed = vec![(CONDITION_COLUMN.to_string(), l.clone())];
+                    (p.rule)(&View { t, fixed: &fixed })
+                });
+            grid[pi].push(match r {
+                Some(Ok(e)) => Some(e.holds),
+                _ => None,
+            });
+        }
+    }
+    (labels, grid, cond_notes)
+}
+
+/// The ✓/✗ table of the parts under each condition.
+fn condition_table(c: &Claim, labels: &[String], grid: &[Vec<Option<bool>>]) -> String {
+    let mut s = String::new();
+    let ids: Vec<String> = c.parts.iter().map(|p| format!("({})", p.id)).collect();
+    let _ = writeln!(
+        s,
+        "Conditions (each part's rule on its `cond_*` sweep; ✓ holds, ✗ does not, – no data):\n"
+    );
+    let _ = writeln!(
+        s,
+        "| condition | {} |\n|---|{}",
+        ids.join(" | "),
+        "---|".repeat(ids.len())
+    );
+    for (li, l) in labels.iter().enumerate() {
+        let marks: Vec<&str> = grid
+            .iter()
+            .map(|row| match row.get(li).copied().flatten() {
+                Some(true) => "✓",
+                Some(false) => "✗",
+                None => "–",
+            })
+            .collect();
+        let _ = writeln!(s, "| {l} | {} |", marks.join(" | "));
+    }
+    s.push('\n');
+    s
+}
+
+/// Evaluates one claim; returns its verdict and its Markdown section.
+fn evaluate(
+    c: &Claim,
+    cache: &BTreeMap<&str, Result<SweepTables, String>>,
+    tables_dir: &Path,
+) -> (Verdict, String) {
+    let mut s = format!("\n## Claim {}\n\n> {}\n\n", c.number, c.statement);
+    let _ = writeln!(s, "{}\n", c.note);
+    let no_fixed: Vec<(String, String)> = Vec::new();
+    let mut at_defaults: Vec<Result<Eval, String>> = Vec::new();
+    for p in &c.parts {
+        let r = match &cache[p.sweep] {
+            Ok(t) => (p.rule)(&View {
+                t,
+                fixed: &no_fixed,
+            }),
+            Err(e) => Err(e.clone()),
+        };
+        at_defaults.push(r);
+    }
+    let mut body = parts_text(c, &at_defaults, cache);
+    let extra = c.extra.map(|f| f(tables_dir)).unwrap_or_default();
+    body.push_str(&extra);
+    if let Some(why) = at_defaults.iter().find_map(|r| r.as_ref().err()) {
+        let v = Verdict::NotEvaluated(why.clone());
+        let _ = write!(s, "**Verdict: {v}.**\n\n{body}");
+        return (v, s);
+    }
+    let holds: Vec<bool> = at_defaults
+        .iter()
+        .map(|r| r.as_ref().is_ok_and(|e| e.holds))
+        .collect();
+    if holds.iter().all(|&h| h) {
+        let v = Verdict::Holds;
+        let _ = write!(s, "**Verdict: {v}.**\n\n{body}");
+        return (v, s);
+    }
+
+    // Conditions: every part under every condition of its condition sweep.
+    let (labels, grid, cond_notes) = condition_grid(c, cache);
+    let rescuing: Vec<String> = labels
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.as_str() != DEFAULTS_LABEL)
+        .filter(|(li, _)| {
+            grid.iter()
+                .all(|row| row.get(*li).copied().flatten() == Some(true))
+        })
+        .map(|(_, l)| l.clone())
+        .collect();
+    let held: Vec<String> = c
+        .parts
+        .iter()
+        .zip(&holds)
+        .filter(|(_, &h)| h)
+        .map(|(p, _)| p.id.to_string())
+        .collect();
+    let v = if !rescuing.is_empty() {
+        Verdict::HoldsOnlyWhen(rescuing)
+    } else if !held.is_empty() {
+        Verdict::HoldsInPart(held)
+    } else {
+        Verdict::DoesNotHold
+    };
+    let _ = write!(s, "**Verdict: {v}.**\n\n{body}");
+    if !labels.is_empty() {
+        s.push_str(&condition_table(c, &labels, &grid));
+    }
+    s.push_str(&cond_notes);
+    (v, s)
+}

@@ -1,0 +1,566 @@
+//! The rules of every claim (see the module docs of [`super`]): which sweep
+//! tests it, the rule's text as CLAIMS.md states it, and the rule itself.
+//! The thresholds were fixed before the sweeps were run.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::{fs, sig, Claim, Eval, Part, Rule, Stat, View, ABOUT_FACTOR, SLIGHT_FRACTION};
+
+pub(super) const CASCADE: &str = "cascade";
+
+/// A number at one axis value, with its evidence text.
+type ValueAt<'a> = dyn Fn(&View, &str) -> Result<(f64, String), String> + 'a;
+
+/// Strictly monotone means along `values` (`increasing` or decreasing) of
+/// `f(value)`; evidence lists each.
+fn monotone(
+    v: &View,
+    col: &str,
+    values: &[&str],
+    increasing: bool,
+    f: &ValueAt<'_>,
+) -> Result<Eval, String> {
+    let mut xs = Vec::new();
+    let mut ev = Vec::new();
+    for val in values {
+        let (x, text) = f(v, val)?;
+        xs.push(x);
+        ev.push(format!("{col} = {val}: {text}"));
+    }
+    let holds = xs
+        .windows(2)
+        .all(|w| if increasing { w[1] > w[0] } else { w[1] < w[0] });
+    Ok(Eval {
+        holds,
+        evidence: ev,
+    })
+}
+
+const RATE: &str = "gnss.rate_hz";
+const RATES: [&str; 4] = ["1", "2", "4", "8"];
+const N: &str = "estimators.cascade.n";
+const NS: [&str; 4] = ["2", "4", "8", "16"];
+const BETA: &str = "estimators.cascade.beta";
+const WARMUP: &str = "metrics.warmup_s";
+const PROFILE: &str = "profile";
+
+/// Every claim of SPEC §8, in order.
+pub(super) fn claims() -> Vec<Claim> {
+    vec![
+        claim_1(),
+        claim_2(),
+        claim_3(),
+        claim_4(),
+        claim_5(),
+        claim_6(),
+    ]
+}
+
+/// The cascade's steady-state error |1 − mean vel_ss_ratio| at one axis value.
+fn ss_error(v: &View, col: &str, val: &str) -> Result<(f64, String), String> {
+    let s = v.stat(col, val, CASCADE, "vel_ss_ratio")?;
+    Ok((
+        (1.0 - s.mean).abs(),
+        format!(
+            "vel_ss_ratio {} (|1 − mean| = {})",
+            fs(&s),
+            sig((1.0 - s.mean).abs())
+        ),
+    ))
+}
+
+/// The cascade's mean of `metric` at one axis value.
+fn mean_of(metric: &'static str) -> impl Fn(&View, &str, &str) -> Result<(f64, String), String> {
+    move |v: &View, col: &str, val: &str| -> Result<(f64, String), String> {
+        let s = v.stat(col, val, CASCADE, metric)?;
+        Ok((s.mean, format!("{metric} {}", fs(&s))))
+    }
+}
+
+/// Claim 3: the β grid around 1.35.
+fn beta_rule() -> Rule {
+    Box::new(|v: &View| {
+        let s = v.stat(BETA, "1.35", CASCADE, "vel_ss_ratio")?;
+        let s1 = v.stat(BETA, "1", CASCADE, "vel_ss_ratio")?;
+        let betas = v.values(BETA);
+        let mut containing = Vec::new();
+        let mut best_rmse: Option<(String, f64)> = None;
+        let mut prev: Option<(f64, f64)> = None;
+        let mut crossing = None;
+        for b in &betas {
+            let r = v.stat(BETA, b, CASCADE, "vel_ss_ratio")?;
+            let e = v.stat(BETA, b, CASCADE, "vel_rmse_mps")?;
+            if r.ci_contains(1.0) {
+                containing.push(b.clone());
+            }
+            if best_rmse.as_ref().is_none_or(|(_, m)| e.mean < *m) {
+                best_rmse = Some((b.clone(), e.mean));
+            }
+            let x: f64 = b.parse().unwrap_or(f64::NAN);
+            if let Some((px, py)) = prev {
+                if crossing.is_none() && (py - 1.0) * (r.mean - 1.0) <= 0.0 && py != r.mean {
+                    crossing = Some(px + (x - px) * (1.0 - py) / (r.mean - py));
+                }
+            }
+            prev = Some((x, r.mean));
+        }
+        let mut ev = vec![
+            format!("β = 1: vel_ss_ratio {}", fs(&s1)),
+            format!("β = 1.35: vel_ss_ratio {}", fs(&s)),
+            match crossing {
+                Some(c) => {
+                    format!("mean vel_ss_ratio crosses 1 at β ≈ {c:.3} (linear interpolation)")
+                }
+                None => "mean vel_ss_ratio does not cross 1 on the grid".into(),
+            },
+            format!(
+                "β whose ratio CI contains 1: {}",
+                if containing.is_empty() {
+                    "none".to_string()
+                } else {
+                    containing.join(", ")
+                }
+            ),
+        ];
+        if let Some((b, m)) = best_rmse {
+            ev.push(format!("lowest mean vel_rmse_mps at β = {b} ({})", sig(m)));
+        }
+        Ok(Eval {
+            holds: s.ci_contains(1.0),
+            evidence: ev,
+        })
+    })
+}
+
+/// Claim 5 at one default cell of a sweep.
+fn accuracy_rule(col: &'static str, val: fn(&View) -> String) -> Rule {
+    Box::new(move |v: &View| {
+        let val = val(v);
+        let dr = v.stat(col, &val, CASCADE, "dr_rmse_m")?;
+        let vel = v.stat(col, &val, CASCADE, "vel_rmse_mps")?;
+        let gnss = v.stat(col, &val, CASCADE, "gnss_rmse_m")?;
+        let holds = dr.ci_high <= ABOUT_FACTOR && vel.ci_high <= ABOUT_FACTOR;
+        Ok(Eval {
+            holds,
+            evidence: vec![
+                format!("dr_rmse_m {} (raw GNSS {})", fs(&dr), fs(&gnss)),
+                format!("vel_rmse_mps {}", fs(&vel)),
+                format!(
+                    "relative reading: DR error − raw GNSS error = {} m",
+                    sig(dr.mean - gnss.mean)
+                ),
+            ],
+        })
+    })
+}
+
+/// Claim 6 at one default cell of a sweep.
+fn beats_rule(col: &'static str, val: fn(&View) -> String) -> Rule {
+    Box::new(move |v: &View| {
+        let val = val(v);
+        let mut holds = true;
+        let mut ev = Vec::new();
+        for m in ["pos_rmse_m", "vel_rmse_mps"] {
+            let d = v.versus(col, &val, CASCADE, "naive-ca", m)?;
+            holds &= d.ci_high < 0.0;
+            ev.push(format!("{m}: cascade − naive-ca = {}", fs(&d)));
+        }
+        for m in ["pos_rmse_m", "vel_rmse_mps"] {
+            if let Ok(d) = v.versus(col, &val, CASCADE, "ins-ekf", m) {
+                ev.push(format!(
+                    "(not in the verdict) {m}: cascade − ins-ekf = {}",
+                    fs(&d)
+                ));
+            }
+        }
+        Ok(Eval {
+            holds,
+            evidence: ev,
+        })
+    })
+}
+
+fn one(_: &View) -> String {
+    "1".into()
+}
+
+fn first_profile(v: &View) -> String {
+    v.values("profile").first().cloned().unwrap_or_default()
+}
+
+fn claim_1() -> Claim {
+    Claim {
+        number: 1,
+        statement: "At 1 Hz GNSS the velocity pseudo-measurement and estimate underestimate the \
+                        steady-state velocity (vel_ss_ratio < 1); the error shrinks at 2, 4, 8 Hz \
+                        while pseudo-measurement noise grows.",
+        note: "Tested on the cascade's estimate (SPEC §5 has no steady-state ratio of the \
+                   pseudo-measurement itself); pseudo-measurement noise is measured by \
+                   pseudo_vel_rmse_mps, which also contains its bias.",
+        parts: vec![
+            Part {
+                id: "a",
+                rule_text: "at 1 Hz the 95 % CI of the cascade's vel_ss_ratio lies below 1".into(),
+                sweep: "gnss_rate",
+                cond_sweep: Some("cond_gnss_rate"),
+                rule: Box::new(|v: &View| {
+                    let s = v.stat(RATE, "1", CASCADE, "vel_ss_ratio")?;
+                    Ok(Eval {
+                        holds: s.ci_high < 1.0,
+                        evidence: vec![format!("1 Hz: vel_ss_ratio {}", fs(&s))],
+                    })
+                }),
+            },
+            Part {
+                id: "b",
+                rule_text: "|1 − mean vel_ss_ratio| decreases at every step 1 → 2 → 4 → 8 Hz"
+                    .into(),
+                sweep: "gnss_rate",
+                cond_sweep: Some("cond_gnss_rate"),
+                rule: Box::new(move |v: &View| {
+                    monotone(v, RATE, &RATES, false, &|v, x| ss_error(v, RATE, x))
+                }),
+            },
+            Part {
+                id: "c",
+                rule_text: "mean pseudo_vel_rmse_mps increases at every step 1 → 2 → 4 → 8 Hz"
+                    .into(),
+                sweep: "gnss_rate",
+                cond_sweep: Some("cond_gnss_rate"),
+                rule: Box::new(move |v: &View| {
+                    let f = mean_of("pseudo_vel_rmse_mps");
+                    monotone(v, RATE, &RATES, true, &|v, x| f(v, RATE, x))
+                }),
+            },
+        ],
+        extra: None,
+    }
+}
+
+fn claim_2() -> Claim {
+    Claim {
+            number: 2,
+            statement: "Larger n lowers the pseudo-measurement variance and the steady-state error \
+                        but slows the response; n = 2 is the best balance at 1 Hz.",
+            note: "Variance and steady-state error on straight (thesis Figs 17–19); response and \
+                   balance on forward-backward-forward, whose reversals are what a slow response \
+                   costs (the thesis argues for a transient robot).",
+            parts: vec![
+                Part {
+                    id: "a",
+                    rule_text: "straight: mean pseudo_vel_rmse_mps decreases at every step n = 2 → 4 → 8 → 16".into(),
+                    sweep: "moving_mean_n",
+                    cond_sweep: Some("cond_moving_mean_n"),
+                    rule: Box::new(move |v: &View| {
+                        let f = mean_of("pseudo_vel_rmse_mps");
+                        monotone(v, N, &NS, false, &|v, x| f(v, N, x))
+                    }),
+                },
+                Part {
+                    id: "b",
+                    rule_text: "straight: |1 − mean vel_ss_ratio| decreases at every step n = 2 → 4 → 8 → 16".into(),
+                    sweep: "moving_mean_n",
+                    cond_sweep: Some("cond_moving_mean_n"),
+                    rule: Box::new(move |v: &View| monotone(v, N, &NS, false, &|v, x| ss_error(v, N, x))),
+                },
+                Part {
+                    id: "c",
+                    rule_text: "forward-backward-forward: the cascade's vel_rmse_mps at n = 16 exceeds n = 2 \
+                                (per-seed paired difference, 95 % CI above 0)".into(),
+                    sweep: "moving_mean_n_fbf",
+                    cond_sweep: Some("cond_moving_mean_n_fbf"),
+                    rule: Box::new(|v: &View| {
+                        let d = v.along(N, "16", CASCADE, "vel_rmse_mps")?;
+                        Ok(Eval { holds: d.ci_low > 0.0, evidence: vec![format!("vel_rmse_mps(n = 16) − vel_rmse_mps(n = 2) = {}", fs(&d))] })
+                    }),
+                },
+                Part {
+                    id: "d",
+                    rule_text: "forward-backward-forward: n = 2 has the lowest mean vel_rmse_mps of n = 2, 4, 8, 16".into(),
+                    sweep: "moving_mean_n_fbf",
+                    cond_sweep: Some("cond_moving_mean_n_fbf"),
+                    rule: Box::new(move |v: &View| {
+                        let mut ev = Vec::new();
+                        let mut means = Vec::new();
+                        for n in NS {
+                            let s = v.stat(N, n, CASCADE, "vel_rmse_mps")?;
+                            ev.push(format!("n = {n}: vel_rmse_mps {}", fs(&s)));
+                            means.push(s.mean);
+                        }
+                        let holds = means[1..].iter().all(|&m| m > means[0]);
+                        Ok(Eval { holds, evidence: ev })
+                    }),
+                },
+            ],
+            extra: None,
+        }
+}
+
+fn claim_3() -> Claim {
+    Claim {
+            number: 3,
+            statement: "β = 1.35 best compensates the steady-state error (1 Hz GNSS, 20 Hz IMU), on \
+                        forward-backward-forward and on straight.",
+            note: "`vdbench calibrate-bias` gives the β that minimises the velocity RMSE with a \
+                   bootstrap CI (a different objective, reported in the evidence when its output \
+                   is in the tables folder).",
+            parts: vec![
+                Part {
+                    id: "a",
+                    rule_text: "forward-backward-forward: the 95 % CI of the cascade's vel_ss_ratio at β = 1.35 contains 1".into(),
+                    sweep: "beta_fbf",
+                    cond_sweep: Some("cond_beta_fbf"),
+                    rule: beta_rule(),
+                },
+                Part {
+                    id: "b",
+                    rule_text: "straight: the 95 % CI of the cascade's vel_ss_ratio at β = 1.35 contains 1".into(),
+                    sweep: "beta_straight",
+                    cond_sweep: Some("cond_beta_straight"),
+                    rule: beta_rule(),
+                },
+            ],
+            extra: Some(calibration_evidence),
+        }
+}
+
+fn claim_4() -> Claim {
+    Claim {
+        number: 4,
+        statement:
+            "On the circle the velocity estimate is worst at the start; the sliding profile \
+                        smooths GNSS jumps slightly compared with the binary one.",
+        note: "\"Smooths the jumps\" has no SPEC §5 metric; what is measurable is its effect on \
+                   the position and velocity errors (the thesis: \"without significantly impacting \
+                   the output\"). Profiles compared per seed at G_max = 10, the thesis value.",
+        parts: vec![
+            Part {
+                id: "a",
+                rule_text: "the cascade's vel_rmse_mps over 20–60 s is below that over 0–60 s \
+                                (per-seed paired difference, 95 % CI below 0)"
+                    .into(),
+                sweep: "circle_start",
+                cond_sweep: Some("cond_circle_start"),
+                rule: Box::new(|v: &View| {
+                    let d = v.along(WARMUP, "20", CASCADE, "vel_rmse_mps")?;
+                    let all = v.stat(WARMUP, "0", CASCADE, "vel_rmse_mps")?;
+                    let late = v.stat(WARMUP, "20", CASCADE, "vel_rmse_mps")?;
+                    Ok(Eval {
+                        holds: d.ci_high < 0.0,
+                        evidence: vec![
+                            format!("0–60 s: vel_rmse_mps {}", fs(&all)),
+                            format!("20–60 s: vel_rmse_mps {}", fs(&late)),
+                            format!("difference (20–60 s − 0–60 s) {}", fs(&d)),
+                        ],
+                    })
+                }),
+            },
+            Part {
+                id: "b",
+                rule_text: "sliding is not worse in position: the per-seed paired difference \
+                                pos_rmse_m(binary) − pos_rmse_m(sliding) has a mean ≥ 0"
+                    .into(),
+                sweep: "gain_profile_circle",
+                cond_sweep: Some("cond_gain_profile_circle"),
+                rule: Box::new(|v: &View| {
+                    let vals = v.values(PROFILE);
+                    let binary = vals.get(1).cloned().ok_or("no second profile value")?;
+                    let d = v.along(PROFILE, &binary, CASCADE, "pos_rmse_m")?;
+                    Ok(Eval {
+                        // along = binary − sliding (sliding is the first value).
+                        holds: d.mean >= 0.0,
+                        evidence: vec![format!(
+                            "pos_rmse_m({binary}) − pos_rmse_m({}) = {}",
+                            vals[0],
+                            fs(&d)
+                        )],
+                    })
+                }),
+            },
+            Part {
+                id: "c",
+                rule_text: format!(
+                    "the effect is slight: |binary − sliding| < {:.0} % of binary's mean for \
+                         pos_rmse_m and vel_rmse_mps",
+                    100.0 * SLIGHT_FRACTION
+                ),
+                sweep: "gain_profile_circle",
+                cond_sweep: Some("cond_gain_profile_circle"),
+                rule: Box::new(|v: &View| {
+                    let vals = v.values(PROFILE);
+                    let binary = vals.get(1).cloned().ok_or("no second profile value")?;
+                    let mut holds = true;
+                    let mut ev = Vec::new();
+                    for m in ["pos_rmse_m", "vel_rmse_mps"] {
+                        let d = v.along(PROFILE, &binary, CASCADE, m)?;
+                        let b = v.stat(PROFILE, &binary, CASCADE, m)?;
+                        let s = v.stat(PROFILE, &vals[0], CASCADE, m)?;
+                        let rel = d.mean.abs() / b.mean;
+                        holds &= rel < SLIGHT_FRACTION;
+                        ev.push(format!(
+                            "{m}: sliding {}, binary {}, binary − sliding {} ({:.1} %)",
+                            fs(&s),
+                            fs(&b),
+                            fs(&d),
+                            100.0 * d.mean / b.mean
+                        ));
+                    }
+                    Ok(Eval {
+                        holds,
+                        evidence: ev,
+                    })
+                }),
+            },
+        ],
+        extra: None,
+    }
+}
+
+fn claim_5() -> Claim {
+    Claim {
+            number: 5,
+            statement: "Dead-reckoning position error stays within about 1 m of the pose measurements \
+                        and velocity error within about 1 m/s.",
+            note: "Read as SPEC §5 reads the thesis headline (DR error 0.4–1.2 m, velocity 0.1–0.8 m/s \
+                   on real data): the cascade's dr_rmse_m and vel_rmse_mps, each with its 95 % CI \
+                   at most 1.2 (\"about 1\": within 20 %). The relative reading (DR error minus the raw \
+                   GNSS error) is shown too. Each table's bound.csv gives the ins-ekf limit.",
+            parts: vec![
+                Part {
+                    id: "a",
+                    rule_text: "straight (1 Hz): dr_rmse_m and vel_rmse_mps CI high ≤ 1.2".into(),
+                    sweep: "gnss_rate",
+                    cond_sweep: Some("cond_gnss_rate"),
+                    rule: accuracy_rule(RATE, one),
+                },
+                Part {
+                    id: "b",
+                    rule_text: "forward-backward-forward (β = 1): dr_rmse_m and vel_rmse_mps CI high ≤ 1.2".into(),
+                    sweep: "beta_fbf",
+                    cond_sweep: Some("cond_beta_fbf"),
+                    rule: accuracy_rule(BETA, one),
+                },
+                Part {
+                    id: "c",
+                    rule_text: "circle (sliding, G_max = 10): dr_rmse_m and vel_rmse_mps CI high ≤ 1.2".into(),
+                    sweep: "gain_profile_circle",
+                    cond_sweep: Some("cond_gain_profile_circle"),
+                    rule: accuracy_rule(PROFILE, first_profile),
+                },
+            ],
+            extra: None,
+        }
+}
+
+fn claim_6() -> Claim {
+    Claim {
+            number: 6,
+            statement: "The cascade beats a single map-frame estimator (naive-ca). Not a thesis claim \
+                        but the question its users ask: how does it compare with ins-ekf?",
+            note: "Verdict on cascade vs naive-ca only; cascade − ins-ekf is reported beside it.",
+            parts: vec![
+                Part {
+                    id: "a",
+                    rule_text: "straight (1 Hz): cascade − naive-ca per seed has a 95 % CI below 0 for pos_rmse_m and vel_rmse_mps".into(),
+                    sweep: "gnss_rate",
+                    cond_sweep: Some("cond_gnss_rate"),
+                    rule: beats_rule(RATE, one),
+                },
+                Part {
+                    id: "b",
+                    rule_text: "forward-backward-forward (β = 1): the same".into(),
+                    sweep: "beta_fbf",
+                    cond_sweep: Some("cond_beta_fbf"),
+                    rule: beats_rule(BETA, one),
+                },
+                Part {
+                    id: "c",
+                    rule_text: "circle (sliding, G_max = 10): the same".into(),
+                    sweep: "gain_profile_circle",
+                    cond_sweep: Some("cond_gain_profile_circle"),
+                    rule: beats_rule(PROFILE, first_profile),
+                },
+            ],
+            extra: None,
+        }
+}
+
+/// The commands of `calibrate-bias` whose output claim 3 quotes.
+pub(super) const CALIBRATIONS: [&str; 2] = ["forward_backward_forward", "straight"];
+
+pub(super) fn calibrate_command(scenario: &str) -> String {
+    format!(
+        "cargo run --release -p vdbench -- calibrate-bias scenarios/{scenario}.toml --jobs 2 \
+         --out results/tables/calibrate_{scenario}"
+    )
+}
+
+/// Claim 3's extra evidence: `calibrate-bias` (β minimising the velocity
+/// RMSE) on both scenarios, from `calibrate_<scenario>/calibration.json`.
+fn calibration_evidence(tables_dir: &Path) -> String {
+    let mut s = String::from(
+        "`vdbench calibrate-bias` (objective: mean velocity RMSE, not the steady-state ratio; \
+         not part of the verdict):\n\n",
+    );
+    for sc in CALIBRATIONS {
+        let path = tables_dir
+            .join(format!("calibrate_{sc}"))
+            .join("calibration.json");
+        let v: Option<serde_json::Value> = std::fs::read_to_string(&path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+        let Some(v) = v else {
+            let _ = writeln!(
+                s,
+                "* {sc}: no `{}` (run `{}`)",
+                path.display(),
+                calibrate_command(sc)
+            );
+            continue;
+        };
+        let f = |k: &str| {
+            v.get(k)
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(f64::NAN)
+        };
+        let pair = |k: &str, i: usize| {
+            v.get(k)
+                .and_then(|a| a.get(i))
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(f64::NAN)
+        };
+        let d = |k: &str| {
+            v.get("thesis_minus_star_vel_rmse_mps")
+                .and_then(|o| o.get(k))
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(f64::NAN)
+        };
+        let _ = writeln!(
+            s,
+            "* {sc} ({} runs per β): β* = {:.3}{}, 95 % CI [{:.3}, {:.3}] (bootstrap); velocity RMSE \
+             at β = 1.35 minus at β* = {} m/s; {} (`{}`)",
+            v.get("runs").and_then(serde_json::Value::as_u64).unwrap_or(0),
+            f("beta_star"),
+            if v.get("at_grid_edge").and_then(serde_json::Value::as_bool) == Some(true) {
+                format!(
+                    " (on the edge of the searched grid {} … {}: the RMSE still falls past it)",
+                    pair("grid", 0),
+                    pair("grid", 1)
+                )
+            } else {
+                String::new()
+            },
+            pair("beta_ci", 0),
+            pair("beta_ci", 1),
+            fs(&Stat { mean: d("mean"), ci_low: d("ci_low"), ci_high: d("ci_high"), n: 0 }),
+            match f("ss_ratio_unity_beta") {
+                x if x.is_nan() => "mean vel_ss_ratio does not cross 1 on its grid".to_string(),
+                x => format!("mean vel_ss_ratio = 1 at β ≈ {x:.3}"),
+            },
+            calibrate_command(sc)
+        );
+    }
+    s.push('\n');
+    s
+}

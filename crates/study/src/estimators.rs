@@ -1,0 +1,158 @@
+//! Estimator names and what they resolve to: the four of SPEC §4 plus the
+//! replay's variants (`cascade-b<β>`, `ins-ekf-bias`, `ins-rts-bias`).
+
+use vdbench_estimator::cascade::CascadeParams;
+use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
+use vdbench_estimator::naive_ca::NaiveCaParams;
+use vdbench_estimator::EstimatorConfig;
+
+use crate::UsageError;
+
+/// The estimator names `estimators.run` and `--estimators` accept.
+pub const ESTIMATOR_NAMES: [&str; 4] = ["cascade", "naive-ca", "ins-ekf", "ins-rts"];
+
+/// The estimator parameters of a scenario, resolved and validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedEstimators {
+    /// `[estimators.cascade]`.
+    pub cascade: CascadeParams,
+    /// `[estimators.naive-ca]`.
+    pub naive_ca: NaiveCaParams,
+    /// `[estimators.ins-ekf]` (also `ins-rts`).
+    pub ins_ekf: InsEkfParams,
+}
+
+impl ResolvedEstimators {
+    /// The configuration of the estimator called `name`, if it exists.
+    pub fn config(&self, name: &str) -> Option<EstimatorConfig> {
+        Some(match name {
+            "cascade" => EstimatorConfig::Cascade(self.cascade.clone()),
+            "naive-ca" => EstimatorConfig::NaiveCa(self.naive_ca.clone()),
+            "ins-ekf" => EstimatorConfig::InsEkf(self.ins_ekf.clone()),
+            "ins-rts" => EstimatorConfig::InsRts(self.ins_ekf.clone()),
+            _ => return None,
+        })
+    }
+}
+
+/// One estimator of a replay: its output name and configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedEstimator {
+    /// Output name (files, tables): a name of [`ESTIMATOR_NAMES`] or `cascade-b<β>`.
+    pub name: String,
+    /// What to build.
+    pub config: EstimatorConfig,
+}
+
+/// The estimator parameters used when no `--config` is given: every
+/// estimator crate's own defaults.
+pub fn default_estimator_params() -> ResolvedEstimators {
+    ResolvedEstimators {
+        cascade: CascadeParams::default(),
+        naive_ca: NaiveCaParams::default(),
+        ins_ekf: InsEkfParams::default(),
+    }
+}
+
+/// Resolves output names to configurations: a name of [`ESTIMATOR_NAMES`]
+/// takes `base`'s parameters; `cascade-b<β>` is `base`'s cascade with
+/// `beta = β` (finite, > 0); `ins-ekf-bias` / `ins-rts-bias` are `base`'s
+/// ins-ekf / ins-rts with accelerometer and gyro bias states (their
+/// initial σ and random walks from `base`). Names must be unique.
+pub fn resolve_estimators(
+    names: &[String],
+    base: &ResolvedEstimators,
+) -> std::result::Result<Vec<NamedEstimator>, UsageError> {
+    if names.is_empty() {
+        return Err(UsageError("--estimators: the list is empty".into()));
+    }
+    let unknown = |name: &str| {
+        UsageError(format!(
+            "--estimators: unknown estimator `{name}`; allowed: {}, cascade-b<β>, ins-ekf-bias, ins-rts-bias",
+            ESTIMATOR_NAMES.join(", ")
+        ))
+    };
+    let mut out: Vec<NamedEstimator> = Vec::with_capacity(names.len());
+    for name in names {
+        if out.iter().any(|e| &e.name == name) {
+            return Err(UsageError(format!(
+                "--estimators: `{name}` is listed twice (each estimator runs once)"
+            )));
+        }
+        let config = if let Some(beta) = name.strip_prefix("cascade-b") {
+            let beta: f64 = beta
+                .parse()
+                .ok()
+                .filter(|b: &f64| b.is_finite() && *b > 0.0)
+                .ok_or_else(|| {
+                    UsageError(format!(
+                        "--estimators: `{name}`: β must be a finite number > 0, e.g. cascade-b1.35"
+                    ))
+                })?;
+            EstimatorConfig::Cascade(CascadeParams {
+                beta,
+                ..base.cascade.clone()
+            })
+        } else if let Some(plain) = name.strip_suffix("-bias") {
+            let ins = InsEkfParams {
+                bias_states: BiasStates::AccelAndGyro,
+                ..base.ins_ekf.clone()
+            };
+            match plain {
+                "ins-ekf" => EstimatorConfig::InsEkf(ins),
+                "ins-rts" => EstimatorConfig::InsRts(ins),
+                _ => return Err(unknown(name)),
+            }
+        } else {
+            base.config(name).ok_or_else(|| unknown(name))?
+        };
+        out.push(NamedEstimator {
+            name: name.clone(),
+            config,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn estimator_names_resolve_with_beta_variants() {
+        let base = default_estimator_params();
+        let names: Vec<String> = ["ins-ekf", "cascade", "cascade-b1.35"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let e = resolve_estimators(&names, &base).unwrap();
+        assert_eq!(e.len(), 3);
+        assert_eq!(e[0].config.name(), "ins-ekf");
+        match (&e[1].config, &e[2].config) {
+            (EstimatorConfig::Cascade(a), EstimatorConfig::Cascade(b)) => {
+                assert_eq!(a.beta, 1.0);
+                assert_eq!(b.beta, 1.35);
+                assert_eq!(b.n, a.n, "other parameters from the base");
+            }
+            other => panic!("{other:?}"),
+        }
+        let e = resolve_estimators(&["ins-rts-bias".to_string()], &base).unwrap();
+        match &e[0].config {
+            EstimatorConfig::InsRts(p) => assert_eq!(p.bias_states, BiasStates::AccelAndGyro),
+            other => panic!("{other:?}"),
+        }
+        for (bad, needle) in [
+            (vec!["kalman"], "unknown estimator `kalman`"),
+            (vec!["naive-ca-bias"], "unknown estimator `naive-ca-bias`"),
+            (vec!["cascade-bx"], "β must be"),
+            (vec!["cascade-b-1"], "β must be"),
+            (vec!["cascade-binf"], "β must be"),
+            (vec!["ins-ekf", "ins-ekf"], "listed twice"),
+            (vec![], "empty"),
+        ] {
+            let names: Vec<String> = bad.iter().map(|s| s.to_string()).collect();
+            let err = resolve_estimators(&names, &base).unwrap_err();
+            assert!(err.0.contains(needle), "{}", err.0);
+        }
+    }
+}

@@ -1,0 +1,31 @@
+//! vdbench's experiments and their reports, fed plain parameter structs:
+//!
+//! * [`claims`]: the SPEC §8 claims, judged by written rules against the
+//!   sweep tables, and the `results/CLAIMS.md` writer;
+//! * [`replay`]: the real-data experiment (Monte Carlo over degraded GNSS,
+//!   ablations, the comparison with simulation) and its Markdown report
+//!   (`results/REAL_DATA.md`);
+//! * [`calibrate`]: the search for the open-loop velocity bias β with its
+//!   bootstrap statistics;
+//! * [`figures`] and [`reproduce`]: the thesis figures of SPEC §8 and the
+//!   table that says how each is made;
+//! * [`estimators`]: estimator names and the parameters they resolve to.
+//!
+//! Architecture invariant: no command-line flags, no TOML, no progress
+//! bars. The `vdbench` binary (crates/cli) parses and validates those and
+//! calls in here; what this crate writes (reports, figures) it writes
+//! atomically.
+#![warn(missing_docs)]
+
+pub mod calibrate;
+pub mod claims;
+pub mod estimators;
+pub mod figures;
+pub mod replay;
+pub mod reproduce;
+
+/// An error in what the user asked for (command-line arguments, input
+/// files) rather than in the machine: `vdbench` exits with status 2.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);

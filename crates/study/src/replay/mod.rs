@@ -1,0 +1,588 @@
+//! `vdbench replay LOG`: run every estimator on a recorded GNSS + IMU log and
+//! score it against the log's RTK reference, with the metrics of simulation
+//! (SPEC §5) and the files of `vdbench run` (SPEC §6).
+//!
+//! The experiment (issue "Real-log replay"):
+//!
+//! 1. The log goes through the replay front end ([`vdbench_replay::load_drive`]):
+//!    repeated rows dropped, levelled from the static start, gyro bias
+//!    removed, block-averaged to 20 Hz, mount yaw fitted, heading per
+//!    `--heading`.
+//! 2. The cm-level RTK track is degraded to the receiver the estimators are
+//!    meant for ([`vdbench_replay::degrade`]: 1 Hz, 2.5 m white noise by
+//!    default, SPEC Table 3), one independent draw per noise seed.
+//! 3. Every estimator runs on (degraded GNSS, IMU) and is scored against the
+//!    full-rate RTK reference, interpolated to each estimate's time
+//!    ([`vdbench_sweep::pipeline::score_streams`]).
+//!
+//! What the estimators are told about their sensors ([`SensorNoise`]): the
+//! GNSS σ is the injected one; the IMU σ's are estimated from the static
+//! start (`--imu-noise static`, the default), from the in-motion residual
+//! against the reference, or SPEC Table 3's values; the heading σ is
+//! `--heading-sigma-deg` (SPEC Table 3's 5° by default). The output says
+//! which.
+//!
+//! Everything here is deterministic per seed: seeds run in parallel (rayon)
+//! and are collected in seed order.
+
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use vdbench_estimator::{EstimatorConfig, SensorNoise};
+use vdbench_replay::{
+    degrade, process_drive, DegradeParams, FrontEndOptions, GradeCompensation, HeadingSource,
+    RawDrive, ReplayData, ReplayError,
+};
+use vdbench_sweep::metrics::{MetricsConfig, RunResult};
+use vdbench_sweep::pipeline::EstimateTraces;
+use vdbench_types::{GnssFix, TruthSample};
+
+use crate::estimators::NamedEstimator;
+use crate::UsageError;
+
+mod commentary;
+pub mod noise;
+pub mod plot;
+pub mod report;
+pub mod tables;
+#[cfg(test)]
+mod tests;
+
+pub use noise::{assumed_noise, AssumedNoise, ImuFacts, ImuNoiseEstimate};
+use noise::{HEADING_CHECK_MIN_SPEED_MPS, RESIDUAL_MIN_SPEED_MPS};
+pub use plot::plot_first_seed;
+pub use report::{
+    markdown_report, verdict, ReportContext, THESIS_DR_RANGE_M, THESIS_VEL_RANGE_MPS,
+};
+pub use tables::{fmt_ci, metrics_table, summary_table, MonteCarlo};
+
+/// The replay's default degraded GNSS: white noise per axis [m] (SPEC Table 3).
+pub const DEFAULT_GNSS_SIGMA_M: f64 = 2.5;
+/// The replay's default degraded-GNSS rate [Hz] (SPEC Table 3).
+pub const DEFAULT_GNSS_RATE_HZ: f64 = 1.0;
+/// The heading σ the estimators assume by default [°] (SPEC Table 3).
+pub const DEFAULT_HEADING_SIGMA_DEG: f64 = 5.0;
+
+/// What one replay experiment runs: the degraded GNSS, the heading and
+/// grade choices, where the IMU σ come from, the warm-up. The binary fills
+/// it from `vdbench replay`'s flags (the names below are theirs; the error
+/// messages of [`validate`] name the flags).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayParams {
+    /// The log (for messages).
+    pub log: PathBuf,
+    /// Keep only the first S seconds of the log (`--max-duration`) \[s\].
+    pub max_duration_s: Option<f64>,
+    /// White noise added to the RTK track, per axis (`--gnss-sigma`) \[m\].
+    pub gnss_sigma_m: f64,
+    /// Rate of the degraded GNSS (`--gnss-rate`) \[Hz\].
+    pub gnss_rate_hz: f64,
+    /// Gauss–Markov GNSS error: stationary σ \[m\], correlation time τ \[s\].
+    pub gauss_markov: Option<(f64, f64)>,
+    /// Dropped fixes in \[T0, T1) seconds after the log's start (`--outage`).
+    pub outages_s: Vec<(f64, f64)>,
+    /// The heading source (`--heading`).
+    pub heading: HeadingChoice,
+    /// Heading σ the estimators assume (`--heading-sigma-deg`) \[°\].
+    pub heading_sigma_deg: f64,
+    /// Where the IMU σ come from (`--imu-noise`).
+    pub imu_noise: ImuNoiseChoice,
+    /// Accelerometer σ replacing `imu_noise`'s (`--accel-sigma`) \[m/s²\].
+    pub accel_sigma_mps2: Option<f64>,
+    /// Gyro σ replacing `imu_noise`'s (`--gyro-sigma-dps`) \[°/s\].
+    pub gyro_sigma_dps: Option<f64>,
+    /// Road-grade handling (`--grade`).
+    pub grade: GradeChoice,
+    /// Exclude the first S seconds from every metric (`--warmup`) \[s\].
+    pub warmup_s: f64,
+    /// Worker threads for the seeds (None: rayon's global pool).
+    pub jobs: Option<u64>,
+}
+
+impl Default for ReplayParams {
+    /// The defaults of `vdbench replay` (the binary's flags take theirs from here).
+    fn default() -> Self {
+        Self {
+            log: PathBuf::new(),
+            max_duration_s: None,
+            gnss_sigma_m: DEFAULT_GNSS_SIGMA_M,
+            gnss_rate_hz: DEFAULT_GNSS_RATE_HZ,
+            gauss_markov: None,
+            outages_s: Vec::new(),
+            heading: HeadingChoice::Gyro,
+            heading_sigma_deg: DEFAULT_HEADING_SIGMA_DEG,
+            imu_noise: ImuNoiseChoice::Spec,
+            accel_sigma_mps2: None,
+            gyro_sigma_dps: None,
+            grade: GradeChoice::None,
+            warmup_s: 0.0,
+            jobs: None,
+        }
+    }
+}
+
+/// The heading source of `--heading`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum HeadingChoice {
+    /// Gyro z integrated, seeded from the GNSS course once above 3 m/s.
+    Gyro,
+    /// The reference (RTK course) heading plus white noise (semi-synthetic).
+    Reference,
+}
+
+/// Road-grade handling (`--grade`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum GradeChoice {
+    /// Leave a_x as levelled: on a grade θ it carries g·sin θ.
+    None,
+    /// Subtract g·sin θ, θ from the reference's vertical velocity (semi-synthetic).
+    Reference,
+}
+
+/// The source of the estimators' IMU σ (`--imu-noise`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum ImuNoiseChoice {
+    /// Standard deviation over the front end's static window (sensor noise at rest).
+    Static,
+    /// RMS of IMU − reference while moving (≥ 2 m/s): sensor noise plus what
+    /// the planar model leaves out (grade, vibration, lever arm).
+    Residual,
+    /// SPEC Table 3: 0.6 m/s², 5 °/s.
+    Spec,
+}
+
+/// Checks the numeric parameters; errors name the flag.
+pub fn validate(params: &ReplayParams) -> std::result::Result<(), UsageError> {
+    let bad = |flag: &str, value: f64, allowed: &str| {
+        Err(UsageError(format!("{flag} {value}: allowed {allowed}")))
+    };
+    if let Some(d) = params.max_duration_s {
+        if !(d.is_finite() && d > 0.0) {
+            return bad("--max-duration", d, "a finite time > 0 s");
+        }
+    }
+    if !(params.gnss_sigma_m.is_finite() && params.gnss_sigma_m > 0.0) {
+        return bad(
+            "--gnss-sigma",
+            params.gnss_sigma_m,
+            "a finite σ > 0 m (the estimators weight fixes by 1/σ²)",
+        );
+    }
+    if !(params.gnss_rate_hz.is_finite() && params.gnss_rate_hz > 0.0) {
+        return bad("--gnss-rate", params.gnss_rate_hz, "a finite rate > 0 Hz");
+    }
+    if let Some((s, tau)) = params.gauss_markov {
+        if s < 0.0 {
+            return bad("--gauss-markov SIGMA", s, "σ ≥ 0 m");
+        }
+        if tau <= 0.0 {
+            return bad("--gauss-markov TAU", tau, "τ > 0 s");
+        }
+    }
+    for &(a, b) in &params.outages_s {
+        if a >= b {
+            return Err(UsageError(format!(
+                "--outage {a},{b}: allowed T0 < T1 (seconds after the log's start)"
+            )));
+        }
+    }
+    if !(params.heading_sigma_deg.is_finite() && params.heading_sigma_deg > 0.0) {
+        return bad(
+            "--heading-sigma-deg",
+            params.heading_sigma_deg,
+            "a finite σ > 0° (the estimators weight the heading by 1/σ²)",
+        );
+    }
+    if let Some(a) = params.accel_sigma_mps2 {
+        if !(a.is_finite() && a > 0.0) {
+            return bad("--accel-sigma", a, "a finite σ > 0 m/s²");
+        }
+    }
+    if let Some(g) = params.gyro_sigma_dps {
+        if !(g.is_finite() && g > 0.0) {
+            return bad("--gyro-sigma-dps", g, "a finite σ > 0 °/s");
+        }
+    }
+    if !(params.warmup_s.is_finite() && params.warmup_s >= 0.0) {
+        return bad("--warmup", params.warmup_s, "a finite time ≥ 0 s");
+    }
+    Ok(())
+}
+
+/// A replay error is the user's input (a malformed log, an impossible
+/// option): exit status 2, the message as the replay crate wrote it (file,
+/// line, column).
+pub fn input_error(e: ReplayError) -> anyhow::Error {
+    UsageError(e.to_string()).into()
+}
+
+/// The front-end options of a replay with this heading seed.
+fn frontend_options(params: &ReplayParams, seed: u64) -> FrontEndOptions {
+    let heading = match params.heading {
+        HeadingChoice::Gyro => FrontEndOptions::default().heading,
+        HeadingChoice::Reference => HeadingSource::Reference {
+            noise_sigma_rad: params.heading_sigma_deg.to_radians(),
+            seed,
+        },
+    };
+    FrontEndOptions {
+        heading,
+        grade: match params.grade {
+            GradeChoice::None => GradeCompensation::None,
+            GradeChoice::Reference => GradeCompensation::FromReference,
+        },
+        max_duration_s: params.max_duration_s,
+        ..FrontEndOptions::default()
+    }
+}
+
+/// The degraded-GNSS parameters of the arguments.
+fn degrade_params(params: &ReplayParams) -> DegradeParams {
+    DegradeParams {
+        rate_hz: params.gnss_rate_hz,
+        white_sigma_m: params.gnss_sigma_m,
+        gauss_markov: params.gauss_markov,
+        outages: params.outages_s.clone(),
+    }
+}
+
+/// The streams of one seed: with a noisy reference heading the front end
+/// runs per seed (its heading noise is seeded), else once.
+enum Streams {
+    Shared(Box<ReplayData>),
+    PerSeed(Box<RawDrive>),
+}
+
+/// What one seed produced.
+pub struct SeedRun {
+    /// Its metrics.
+    pub result: RunResult,
+    /// Every estimate (kept for the first seed only).
+    pub traces: Option<EstimateTraces>,
+    /// The degraded GNSS the estimators saw.
+    pub gnss: Vec<GnssFix>,
+}
+
+/// What every seed shares.
+struct SeedJob<'a> {
+    streams: &'a Streams,
+    params: &'a ReplayParams,
+    estimators: &'a [NamedEstimator],
+    noise: &'a SensorNoise,
+    metrics: &'a MetricsConfig,
+}
+
+impl SeedJob<'_> {
+    /// Runs one seed: degrade, replay every estimator, score; `keep` keeps
+    /// every estimate. Output names are the replay's (the pipeline would
+    /// call a second cascade `cascade#2`).
+    fn run(&self, seed: u64, keep: bool) -> Result<SeedRun> {
+        let own;
+        let data: &ReplayData = match self.streams {
+            Streams::Shared(d) => d,
+            Streams::PerSeed(raw) => {
+                own = process_drive((**raw).clone(), &frontend_options(self.params, seed))
+                    .map_err(input_error)?;
+                &own
+            }
+        };
+        let gnss =
+            degrade(&data.rtk_fixes, &degrade_params(self.params), seed).map_err(input_error)?;
+        let configs: Vec<EstimatorConfig> =
+            self.estimators.iter().map(|e| e.config.clone()).collect();
+        let score = |keep: bool| {
+            if keep {
+                vdbench_sweep::pipeline::score_streams_with_traces(
+                    &data.reference,
+                    &gnss,
+                    &data.imu,
+                    &configs,
+                    self.noise,
+                    self.metrics,
+                )
+                .map(|(r, t)| (r, Some(t)))
+            } else {
+                vdbench_sweep::pipeline::score_streams(
+                    &data.reference,
+                    &gnss,
+                    &data.imu,
+                    &configs,
+                    self.noise,
+                    self.metrics,
+                )
+                .map(|r| (r, None))
+            }
+        };
+        let (mut result, mut traces) =
+            score(keep).with_context(|| format!("replaying seed {seed}"))?;
+        for ((name, _), e) in result.per_estimator.iter_mut().zip(self.estimators) {
+            name.clone_from(&e.name);
+        }
+        for t in traces.iter_mut() {
+            for ((name, _), e) in t.iter_mut().zip(self.estimators) {
+                name.clone_from(&e.name);
+            }
+        }
+        Ok(SeedRun {
+            result,
+            traces,
+            gnss,
+        })
+    }
+}
+
+/// One configuration of the replay run over every seed.
+pub struct Experiment {
+    /// The first seed's front-end output.
+    pub first: ReplayData,
+    /// The reference at the IMU times.
+    pub reference_at_imu: Vec<TruthSample>,
+    /// Measured IMU facts.
+    pub facts: ImuFacts,
+    /// What the estimators assumed.
+    pub assumed: AssumedNoise,
+    /// Every seed, in order (the first keeps its estimates).
+    pub runs: Vec<SeedRun>,
+    /// The Monte Carlo summary.
+    pub mc: MonteCarlo,
+}
+
+/// Runs the front end and every seed for `params` (on `raw`, read once).
+pub fn experiment(
+    params: &ReplayParams,
+    raw: &RawDrive,
+    estimators: &[NamedEstimator],
+    seeds: &[u64],
+) -> Result<Experiment> {
+    let first_seed = seeds[0];
+    let first =
+        process_drive(raw.clone(), &frontend_options(params, first_seed)).map_err(input_error)?;
+    if first.reference.is_empty() {
+        return Err(UsageError(format!(
+            "{}: the log has no reference track to score against (documented CSV logs need reference.csv)",
+            params.log.display()
+        ))
+        .into());
+    }
+    let reference_at_imu = first.reference_at_imu_times();
+    let facts = ImuFacts::measure(&first, &reference_at_imu);
+    let assumed = assumed_noise(params, &facts, first.report.imu_rate_hz)?;
+    vdbench_estimator::cascade::validate_noise(&assumed.noise)
+        .map_err(|e| UsageError(format!("assumed sensor noise: {e}")))?;
+    let metrics = MetricsConfig {
+        warmup_s: params.warmup_s,
+        steady_state_window_s: None,
+    };
+    let streams = match params.heading {
+        HeadingChoice::Reference => Streams::PerSeed(Box::new(raw.clone())),
+        HeadingChoice::Gyro => Streams::Shared(Box::new(first.clone())),
+    };
+    // Seeds in parallel, collected in seed order: the same bits for any
+    // number of threads.
+    let job = SeedJob {
+        streams: &streams,
+        params,
+        estimators,
+        noise: &assumed.noise,
+        metrics: &metrics,
+    };
+    let runs: Vec<SeedRun> = in_pool(params.jobs, || {
+        seeds
+            .par_iter()
+            .map(|&seed| job.run(seed, seed == first_seed))
+            .collect()
+    })?;
+    let results: Vec<RunResult> = runs.iter().map(|r| r.result.clone()).collect();
+    let mc = MonteCarlo::from_runs(seeds.to_vec(), &results);
+    Ok(Experiment {
+        first,
+        reference_at_imu,
+        facts,
+        assumed,
+        runs,
+        mc,
+    })
+}
+
+/// The variants `--ablation` runs: each flips one choice of `params`.
+pub fn ablation_variants(params: &ReplayParams) -> Vec<(String, ReplayParams)> {
+    let mut v = Vec::new();
+    let with = |f: &dyn Fn(&mut ReplayParams)| {
+        let mut a = params.clone();
+        f(&mut a);
+        a
+    };
+    v.push(match params.grade {
+        GradeChoice::Reference => (
+            "`--grade none` (a_x keeps g·sin θ)".to_string(),
+            with(&|a| a.grade = GradeChoice::None),
+        ),
+        GradeChoice::None => (
+            "`--grade reference` (semi-synthetic)".to_string(),
+            with(&|a| a.grade = GradeChoice::Reference),
+        ),
+    });
+    for (choice, label) in [
+        (ImuNoiseChoice::Static, "`--imu-noise static` (σ at rest)"),
+        (
+            ImuNoiseChoice::Residual,
+            "`--imu-noise residual` (σ of IMU − reference)",
+        ),
+        (ImuNoiseChoice::Spec, "`--imu-noise spec` (SPEC Table 3)"),
+    ] {
+        if params.imu_noise != choice
+            || params.accel_sigma_mps2.is_some()
+            || params.gyro_sigma_dps.is_some()
+        {
+            v.push((
+                label.to_string(),
+                with(&|a| {
+                    a.imu_noise = choice;
+                    a.accel_sigma_mps2 = None;
+                    a.gyro_sigma_dps = None;
+                }),
+            ));
+        }
+    }
+    v.push(match params.heading {
+        HeadingChoice::Gyro => (
+            format!(
+                "`--heading reference` (RTK course + N(0, {}°), semi-synthetic)",
+                params.heading_sigma_deg
+            ),
+            with(&|a| a.heading = HeadingChoice::Reference),
+        ),
+        HeadingChoice::Reference => (
+            "`--heading gyro`".to_string(),
+            with(&|a| a.heading = HeadingChoice::Gyro),
+        ),
+    });
+    v
+}
+
+/// One `--ablation` variant's result.
+#[derive(Debug, Clone)]
+pub struct Ablation {
+    /// What was changed, in words.
+    pub label: String,
+    /// What the estimators assumed in it.
+    pub provenance: Vec<String>,
+    /// Its Monte Carlo summary (same seeds and estimators).
+    pub mc: MonteCarlo,
+}
+
+/// Runs every [`ablation_variants`] of `params` over the same seeds and
+/// estimators.
+pub fn ablations(
+    params: &ReplayParams,
+    raw: &RawDrive,
+    estimators: &[NamedEstimator],
+    seeds: &[u64],
+) -> Result<Vec<Ablation>> {
+    let mut ablation = Vec::new();
+    for (label, variant) in ablation_variants(params) {
+        let v = experiment(&variant, raw, estimators, seeds)
+            .with_context(|| format!("ablation {label}"))?;
+        ablation.push(Ablation {
+            label,
+            provenance: v.assumed.provenance,
+            mc: v.mc,
+        });
+    }
+    Ok(ablation)
+}
+
+/// Runs `work` on a pool of `jobs` threads (rayon's global pool when None).
+pub fn in_pool<T: Send>(jobs: Option<u64>, work: impl FnOnce() -> Result<T> + Send) -> Result<T> {
+    match jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(usize::try_from(j).unwrap_or(1))
+            .build()
+            .context("starting the worker threads")?
+            .install(work),
+        None => work(),
+    }
+}
+
+/// The degraded-GNSS recipe, in words.
+pub fn gnss_description(params: &ReplayParams) -> String {
+    let mut s = format!(
+        "RTK track decimated to {} Hz + white N(0, {} m²) per axis",
+        params.gnss_rate_hz,
+        params.gnss_sigma_m * params.gnss_sigma_m
+    );
+    if let Some((sig, tau)) = params.gauss_markov {
+        let _ = write!(s, " + Gauss–Markov σ {sig} m, τ {tau} s");
+    }
+    for (a, b) in &params.outages_s {
+        let _ = write!(s, ", outage [{a}, {b}) s");
+    }
+    s
+}
+
+/// The measured IMU facts, in one line.
+pub fn facts_line(f: &ImuFacts) -> String {
+    let st = f.static_noise.map_or_else(
+        || "no static window".to_string(),
+        |s| {
+            format!(
+                "static σ: accel {:.4} m/s², gyro {:.4} °/s",
+                s.accel_sigma_mps2,
+                s.gyro_sigma_radps.to_degrees()
+            )
+        },
+    );
+    format!(
+        "{st}; in-motion residual vs reference (≥ {RESIDUAL_MIN_SPEED_MPS} m/s): accel {:.4} m/s², gyro {:.4} °/s; heading error vs reference (≥ {HEADING_CHECK_MIN_SPEED_MPS} m/s) RMS {:.2}°",
+        f.residual.accel_sigma_mps2,
+        f.residual.gyro_sigma_radps.to_degrees(),
+        f.heading_error_rms_rad.to_degrees()
+    )
+}
+
+/// The same estimators and seeds on a simulated scenario, for the report.
+#[derive(Debug, Clone)]
+pub struct SimComparison {
+    /// Scenario name.
+    pub name: String,
+    /// Its file.
+    pub file: PathBuf,
+    /// Its Monte Carlo summary.
+    pub mc: MonteCarlo,
+}
+
+/// Runs the scenario `name` (loaded from `file` as `spec`) with the replay's
+/// estimators and seeds.
+pub fn simulate_comparison(
+    name: &str,
+    file: &Path,
+    mut spec: vdbench_sweep::RunSpec,
+    estimators: &[NamedEstimator],
+    seeds: &[u64],
+    jobs: Option<u64>,
+) -> Result<SimComparison> {
+    spec.estimators = estimators.iter().map(|e| e.config.clone()).collect();
+    let work = || -> Result<Vec<RunResult>> {
+        seeds
+            .par_iter()
+            .map(|&seed| {
+                let mut r = vdbench_sweep::pipeline::run_once(&spec, seed)
+                    .with_context(|| format!("simulating {name} seed {seed}"))?;
+                for ((name, _), e) in r.per_estimator.iter_mut().zip(estimators) {
+                    name.clone_from(&e.name);
+                }
+                Ok(r)
+            })
+            .collect()
+    };
+    let runs = in_pool(jobs, work)?;
+    Ok(SimComparison {
+        name: name.to_string(),
+        file: file.to_path_buf(),
+        mc: MonteCarlo::from_runs(seeds.to_vec(), &runs),
+    })
+}
