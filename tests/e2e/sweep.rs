@@ -44,6 +44,7 @@ fn one_and_two_jobs_give_byte_identical_tables() {
         "axis_paired.csv",
         "bound.csv",
         "crb.csv",
+        "steps_paired.csv",
         "table.md",
     ] {
         let (x, y) = (read(&a.join(name)), read(&b.join(name)));
@@ -61,6 +62,9 @@ fn one_and_two_jobs_give_byte_identical_tables() {
     // table.md is printed on stdout too.
     assert!(out.starts_with("# Sweep `tiny`"), "{out}");
     assert!(out.contains("## Differences along `gnss.rate_hz`"), "{out}");
+    // Consecutive steps 1 → 2 → 4: two steps × 2 estimators × 3 metrics.
+    let steps = read(&a.join("steps_paired.csv"));
+    assert_eq!(steps.lines().count(), 1 + 2 * 2 * 3, "{steps}");
     // Issue 12: the sweep's meta.json says which code made it.
     let meta: serde_json::Value = serde_json::from_str(&read(&a.join("meta.json"))).unwrap();
     assert!(meta["provenance"]["git_revision"].is_string(), "{meta}");

@@ -11,6 +11,9 @@
 //! * `axis_paired.csv` — per-seed differences `cell − baseline cell` along
 //!   the paired axis (baseline = its first value, other axes equal): common
 //!   random numbers make these far tighter than comparing two CIs;
+//! * `steps_paired.csv` — per-seed differences between consecutive values of
+//!   the paired axis, `cell(k) − cell(k − 1)`: trend claims are judged on
+//!   these (with a Holm correction over the steps);
 //! * `bound.csv` — the `ins-ekf` model steady state of each cell (SPEC §4):
 //!   the best any estimator could do *if* the motion were the
 //!   white-acceleration process `ins-ekf` assumes (a reference, not a limit);
@@ -58,7 +61,7 @@ use crate::UsageError;
 #[derive(Debug, Clone, clap::Args)]
 #[command(after_help = "\
 Writes into the output directory (default results/tables/<name>/):
-  table.csv, paired.csv, axis_paired.csv, bound.csv (ins-ekf model steady state),
+  table.csv, paired.csv, axis_paired.csv, steps_paired.csv, bound.csv (ins-ekf model steady state),
   crb.csv (the true floor and each estimator's efficiency), table.md (also printed), meta.json,
   <metric>.png and <metric>.svg for every metric of the sweep
 
@@ -403,6 +406,24 @@ fn is_cell_file(name: &str) -> bool {
 /// (baseline: the axis's first value, every other axis equal), as a
 /// [`Table`] with one row per non-baseline cell × estimator × metric.
 pub fn axis_paired_table(plan: &SweepPlan, result: &GridResult, main: &Table) -> Option<Table> {
+    paired_along(plan, result, main, false)
+}
+
+/// Per-seed differences between *consecutive* values of the paired axis,
+/// `cell(k) − cell(k − 1)` (other axes equal): what a trend claim is judged
+/// on (issue 12; `steps_paired.csv`).
+pub fn steps_paired_table(plan: &SweepPlan, result: &GridResult, main: &Table) -> Option<Table> {
+    paired_along(plan, result, main, true)
+}
+
+/// Per-seed differences along the paired axis against its first value, or
+/// (`consecutive`) against the previous value.
+fn paired_along(
+    plan: &SweepPlan,
+    result: &GridResult,
+    main: &Table,
+    consecutive: bool,
+) -> Option<Table> {
     let a = plan.paired_axis?;
     if plan.axes[a].values.len() < 2 || result.cells.len() != plan.cells.len() {
         return None;
@@ -413,7 +434,7 @@ pub fn axis_paired_table(plan: &SweepPlan, result: &GridResult, main: &Table) ->
             continue;
         }
         let mut base_coords = cell.coords.clone();
-        base_coords[a] = 0;
+        base_coords[a] = if consecutive { cell.coords[a] - 1 } else { 0 };
         let bi = plan.cell_index(&base_coords);
         let (c, b) = (&result.cells[ci], &result.cells[bi]);
         let values: Vec<String> = cell.params.iter().map(|(_, v)| v.clone()).collect();
@@ -538,6 +559,9 @@ fn write_outputs(
         write("paired.csv", &main.paired_to_csv())?;
     }
 
+    if let Some(t) = steps_paired_table(plan, result, &main) {
+        write("steps_paired.csv", &t.to_csv())?;
+    }
     if let Some(t) = axis_paired_table(plan, result, &main) {
         let a = &plan.axes[plan.paired_axis.unwrap_or(0)];
         write("axis_paired.csv", &t.to_csv())?;
