@@ -18,6 +18,18 @@
 //!   swept condition makes all of them hold;
 //! * **does not hold** — no part holds at the defaults and no condition
 //!   makes the claim hold;
+//! * **not resolved at N runs** — no part is refuted at the defaults but some
+//!   part can neither be confirmed nor refuted with the runs there are; the
+//!   verdict gives an estimate of the runs needed from the observed paired
+//!   standard deviation (80 % power at the Holm-corrected level);
+//!
+//! Trends ("decreases at every step") are judged on the per-seed paired
+//! differences between consecutive levels (`steps_paired.csv`), each step a
+//! one-sided Student-t test, with a Holm correction over the steps at a
+//! family-wise 5 %: the trend holds when every step is significant in the
+//! claimed direction, is refuted when some step is significant the other
+//! way, and is otherwise not resolved. Every row used must have `n_nan = 0`
+//! and `n` equal to the sweep's run count.
 //! * **not evaluated** — a table is missing.
 //!
 //! The thresholds are written below, next to each rule, and were fixed
@@ -45,8 +57,13 @@ pub struct Stat {
     pub ci_low: f64,
     /// Upper end of the 95 % CI.
     pub ci_high: f64,
-    /// Runs used.
+    /// Runs used (non-NaN).
     pub n: usize,
+    /// Standard deviation over the runs (of the per-seed differences for a
+    /// paired row); NaN where the table has no `std` column.
+    pub sd: f64,
+    /// Runs whose value was NaN.
+    pub n_nan: usize,
 }
 
 impl Stat {
@@ -93,6 +110,7 @@ struct SweepTables {
     table: Vec<Rec>,
     paired: Vec<Rec>,
     axis_paired: Vec<Rec>,
+    steps_paired: Vec<Rec>,
     runs: Option<u64>,
 }
 
@@ -102,6 +120,7 @@ enum Kind {
     Table,
     Paired,
     AxisPaired,
+    StepsPaired,
 }
 
 fn read_long(path: &Path, with_reference: bool) -> Result<(Vec<String>, Vec<Rec>)> {
@@ -130,6 +149,7 @@ fn read_long(path: &Path, with_reference: bool) -> Result<(Vec<String>, Vec<Rec>
         col("ci_high")?,
         col("n")?,
     );
+    let (sd, n_nan) = (col("std").ok(), col("n_nan").ok());
     let reference = if with_reference {
         Some(col("reference")?)
     } else {
@@ -144,6 +164,23 @@ fn read_long(path: &Path, with_reference: bool) -> Result<(Vec<String>, Vec<Rec>
                 .parse::<f64>()
                 .with_context(|| format!("{}: row {}: not a number", path.display(), i + 2))
         };
+        let count = |c: Option<usize>, name: &str| -> Result<usize> {
+            let Some(c) = c else { return Ok(0) };
+            let text = rec.get(c).unwrap_or("");
+            text.parse::<usize>().with_context(|| {
+                format!(
+                    "{}: row {}: {name} = {text:?} is not a run count",
+                    path.display(),
+                    i + 2
+                )
+            })
+        };
+        let n_runs = count(Some(n), "n")?;
+        let n_nan_runs = count(n_nan, "n_nan")?;
+        let sd_value = match sd {
+            Some(c) => num(c)?,
+            None => f64::NAN,
+        };
         rows.push(Rec {
             params: (0..est)
                 .map(|c| rec.get(c).unwrap_or("").to_string())
@@ -155,7 +192,9 @@ fn read_long(path: &Path, with_reference: bool) -> Result<(Vec<String>, Vec<Rec>
                 mean: num(mean)?,
                 ci_low: num(lo)?,
                 ci_high: num(hi)?,
-                n: rec.get(n).unwrap_or("0").parse().unwrap_or(0),
+                n: n_runs,
+                sd: sd_value,
+                n_nan: n_nan_runs,
             },
         });
     }
@@ -172,15 +211,26 @@ fn load_sweep_tables(dir: &Path) -> Result<SweepTables> {
             Ok(Vec::new())
         }
     };
-    let runs = std::fs::read_to_string(dir.join("meta.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v.get("runs").and_then(serde_json::Value::as_u64));
+    let meta = dir.join("meta.json");
+    let runs = match std::fs::read_to_string(&meta) {
+        Err(_) => None,
+        Ok(t) => {
+            let v: serde_json::Value = serde_json::from_str(&t)
+                .with_context(|| format!("{}: not JSON", meta.display()))?;
+            match v.get("runs") {
+                None => None,
+                Some(r) => Some(r.as_u64().with_context(|| {
+                    format!("{}: runs = {r} is not a run count", meta.display())
+                })?),
+            }
+        }
+    };
     Ok(SweepTables {
         params,
         table,
         paired: optional("paired.csv", true)?,
         axis_paired: optional("axis_paired.csv", false)?,
+        steps_paired: optional("steps_paired.csv", false)?,
         runs,
     })
 }
@@ -216,8 +266,10 @@ impl View<'_> {
             Kind::Table => &self.t.table,
             Kind::Paired => &self.t.paired,
             Kind::AxisPaired => &self.t.axis_paired,
+            Kind::StepsPaired => &self.t.steps_paired,
         };
-        rows.iter()
+        let found = rows
+            .iter()
             .find(|r| {
                 r.estimator == est
                     && r.metric == metric
@@ -237,7 +289,50 @@ impl View<'_> {
                     .chain(sel.iter().map(|(c, v)| format!("{c} = {v}")))
                     .collect();
                 format!("no {kind:?} row for {what} at {}", at.join(", "))
-            })
+            })?;
+        // Every run must have counted: a NaN run or a short row is not data.
+        if found.n_nan > 0 {
+            return Err(format!(
+                "{metric} of {est} is NaN in {} of {} runs ({kind:?} row)",
+                found.n_nan,
+                found.n + found.n_nan
+            ));
+        }
+        if let Some(runs) = self.t.runs {
+            if found.n as u64 != runs {
+                return Err(format!(
+                    "{metric} of {est}: n = {} but the sweep has {runs} runs ({kind:?} row)",
+                    found.n
+                ));
+            }
+        }
+        if found.n == 0 {
+            return Err(format!("{metric} of {est}: n = 0 ({kind:?} row)"));
+        }
+        Ok(found)
+    }
+
+    /// `cell(col = val) − cell(col = the previous value)`, per seed.
+    fn step(&self, col: &str, val: &str, est: &str, metric: &str) -> Result<Stat, String> {
+        self.find(Kind::StepsPaired, &[(col, val)], est, None, metric)
+    }
+
+    /// The one value of `col` that starts with `prefix` (cells found by
+    /// name, not by position); an error if none or several do.
+    fn value_named(&self, col: &str, prefix: &str) -> Result<String, String> {
+        let hits: Vec<String> = self
+            .values(col)
+            .into_iter()
+            .filter(|v| v.starts_with(prefix))
+            .collect();
+        match hits.as_slice() {
+            [one] => Ok(one.clone()),
+            [] => Err(format!("no `{col}` value starting with `{prefix}`")),
+            _ => Err(format!(
+                "several `{col}` values start with `{prefix}`: {}",
+                hits.join(", ")
+            )),
+        }
     }
 
     fn stat(&self, col: &str, val: &str, est: &str, metric: &str) -> Result<Stat, String> {
@@ -281,6 +376,10 @@ impl View<'_> {
 struct Eval {
     holds: bool,
     evidence: Vec<String>,
+    /// Neither confirmed nor refuted at these runs: `Some(None)` when no run
+    /// count can be estimated (the observed effect goes against the claim),
+    /// `Some(Some(n))` with the runs per cell an estimate says are needed.
+    unresolved: Option<Option<u64>>,
 }
 
 type Rule = Box<dyn Fn(&View) -> Result<Eval, String>>;
@@ -322,6 +421,16 @@ pub enum Verdict {
     HoldsInPart(Vec<String>),
     /// No part holds and no condition makes the claim hold.
     DoesNotHold,
+    /// No part refuted, some not resolved at `runs` runs per cell (parts,
+    /// and the runs an estimate says are needed; None: cannot say).
+    NotResolved {
+        /// Runs per cell of the sweeps.
+        runs: Option<u64>,
+        /// The unresolved parts.
+        parts: Vec<String>,
+        /// Estimated runs per cell needed to resolve them.
+        needed: Option<u64>,
+    },
     /// A table is missing or incomplete.
     NotEvaluated(String),
 }
@@ -333,6 +442,18 @@ impl std::fmt::Display for Verdict {
             Self::HoldsOnlyWhen(c) => write!(f, "holds only when {}", c.join("; or ")),
             Self::HoldsInPart(p) => write!(f, "holds in part (part {} only)", p.join(", ")),
             Self::DoesNotHold => write!(f, "does not hold"),
+            Self::NotResolved {
+                runs,
+                parts,
+                needed,
+            } => {
+                let at = runs.map_or_else(|| "these".to_string(), |r| r.to_string());
+                write!(f, "not resolved at {at} runs (part {}; ", parts.join(", "))?;
+                match needed {
+                    Some(n) => write!(f, "≈ {n} runs per cell needed)"),
+                    None => write!(f, "the observed effect goes against the claim)"),
+                }
+            }
             Self::NotEvaluated(why) => write!(f, "not evaluated ({why})"),
         }
     }
@@ -429,11 +550,15 @@ fn parts_text(
         );
         match r {
             Ok(e) => {
-                let _ = writeln!(
-                    body,
-                    "At the defaults: **{}**.\n",
-                    if e.holds { "holds" } else { "does not hold" }
-                );
+                let outcome = match (e.holds, e.unresolved) {
+                    (true, _) => "holds".to_string(),
+                    (false, None) => "does not hold".to_string(),
+                    (false, Some(Some(n))) => format!("not resolved (≈ {n} runs per cell needed)"),
+                    (false, Some(None)) => {
+                        "not resolved (the observed effect goes against the claim)".to_string()
+                    }
+                };
+                let _ = writeln!(body, "At the defaults: **{outcome}**.\n");
                 for line in &e.evidence {
                     let _ = writeln!(body, "* {line}");
                 }
@@ -458,6 +583,7 @@ fn condition_grid(
     let mut labels: Vec<String> = Vec::new();
     let mut grid: Vec<Vec<Option<bool>>> = Vec::new(); // [part][label]
     let mut cond_notes = String::new();
+    let mut unresolved_cells: Vec<(usize, usize)> = Vec::new();
     for p in &c.parts {
         if let Some(cs) = p.cond_sweep {
             match &cache[cs] {
@@ -488,11 +614,27 @@ fn condition_grid(
                     let fixed = vec![(CONDITION_COLUMN.to_string(), l.clone())];
                     (p.rule)(&View { t, fixed: &fixed })
                 });
-            grid[pi].push(match r {
+            grid[pi].push(match &r {
                 Some(Ok(e)) => Some(e.holds),
                 _ => None,
             });
+            if let Some(Ok(e)) = &r {
+                if !e.holds && e.unresolved.is_some() {
+                    unresolved_cells.push((pi, grid[pi].len() - 1));
+                }
+            }
         }
+    }
+    if !unresolved_cells.is_empty() {
+        let cells: Vec<String> = unresolved_cells
+            .iter()
+            .map(|&(pi, li)| format!("({}) under {}", c.parts[pi].id, labels[li]))
+            .collect();
+        let _ = writeln!(
+            cond_notes,
+            "* ✗ marks that are not resolved rather than refuted: {}",
+            cells.join(", ")
+        );
     }
     (labels, grid, cond_notes)
 }
@@ -561,6 +703,38 @@ fn evaluate(
     if holds.iter().all(|&h| h) {
         let v = Verdict::Holds;
         let _ = write!(s, "**Verdict: {v}.**\n\n{body}");
+        return (v, s);
+    }
+    // No part refuted, some unresolved: say so, with the runs needed.
+    let evals: Vec<&Eval> = at_defaults.iter().filter_map(|r| r.as_ref().ok()).collect();
+    if evals.iter().all(|e| e.holds || e.unresolved.is_some()) {
+        let parts: Vec<String> = c
+            .parts
+            .iter()
+            .zip(&evals)
+            .filter(|(_, e)| !e.holds)
+            .map(|(p, _)| p.id.to_string())
+            .collect();
+        let needed = evals
+            .iter()
+            .filter(|e| !e.holds)
+            .map(|e| e.unresolved.flatten())
+            .try_fold(0u64, |acc, n| n.map(|n| acc.max(n)));
+        let runs = c
+            .parts
+            .iter()
+            .find_map(|p| cache[p.sweep].as_ref().ok().and_then(|t| t.runs));
+        let v = Verdict::NotResolved {
+            runs,
+            parts,
+            needed,
+        };
+        let _ = write!(s, "**Verdict: {v}.**\n\n{body}");
+        let (labels, grid, cond_notes) = condition_grid(c, cache);
+        if !labels.is_empty() {
+            s.push_str(&condition_table(c, &labels, &grid));
+        }
+        s.push_str(&cond_notes);
         return (v, s);
     }
 

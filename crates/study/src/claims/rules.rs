@@ -9,32 +9,166 @@ use super::{fs, sig, Claim, Eval, Part, Rule, Stat, View, ABOUT_FACTOR, SLIGHT_F
 
 pub(super) const CASCADE: &str = "cascade";
 
-/// A number at one axis value, with its evidence text.
-type ValueAt<'a> = dyn Fn(&View, &str) -> Result<(f64, String), String> + 'a;
+/// Family-wise error rate of every multi-test rule (Holm).
+pub(super) const ALPHA: f64 = 0.05;
+/// Power at which the runs needed to resolve a rule are estimated.
+pub(super) const POWER: f64 = 0.8;
 
-/// Strictly monotone means along `values` (`increasing` or decreasing) of
-/// `f(value)`; evidence lists each.
-fn monotone(
-    v: &View,
-    col: &str,
-    values: &[&str],
-    increasing: bool,
-    f: &ValueAt<'_>,
-) -> Result<Eval, String> {
-    let mut xs = Vec::new();
-    let mut ev = Vec::new();
-    for val in values {
-        let (x, text) = f(v, val)?;
-        xs.push(x);
-        ev.push(format!("{col} = {val}: {text}"));
+/// One one-sided test of a rule: a per-seed paired difference whose mean
+/// the claim says has sign `want` (+1 or −1).
+pub(super) struct Test {
+    /// What is tested, for the evidence.
+    pub label: String,
+    /// The paired difference (mean, sd, n).
+    pub d: Stat,
+    /// The sign the claim predicts.
+    pub want: f64,
+}
+
+/// One-sided p-value of H0 "mean·want ≤ 0" (Student t, n − 1 dof).
+pub(super) fn p_one_sided(d: &Stat, want: f64) -> f64 {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    let n = d.n as f64;
+    if d.n < 2 || !(d.sd.is_finite() && d.mean.is_finite()) {
+        return f64::NAN;
     }
-    let holds = xs
-        .windows(2)
-        .all(|w| if increasing { w[1] > w[0] } else { w[1] < w[0] });
-    Ok(Eval {
-        holds,
-        evidence: ev,
-    })
+    if d.sd == 0.0 {
+        return if d.mean * want > 0.0 { 0.0 } else { 1.0 };
+    }
+    let t = want * d.mean / (d.sd / n.sqrt());
+    match StudentsT::new(0.0, 1.0, n - 1.0) {
+        Ok(dist) => 1.0 - dist.cdf(t),
+        Err(_) => f64::NAN,
+    }
+}
+
+/// Holm-adjusted p-values (same order as `p`): the step-down
+/// max_{j ≤ i} min(1, (m − j + 1) p_(j)) over the sorted p.
+pub(super) fn holm(p: &[f64]) -> Vec<f64> {
+    let m = p.len();
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| p[a].total_cmp(&p[b]));
+    let mut adj = vec![f64::NAN; m];
+    let mut running: f64 = 0.0;
+    for (rank, &i) in order.iter().enumerate() {
+        let a = ((m - rank) as f64 * p[i]).min(1.0);
+        running = running.max(a);
+        adj[i] = running;
+    }
+    adj
+}
+
+/// Runs per cell for a one-sided test at level `alpha` to detect the
+/// observed mean with power [`POWER`]: ((z_{1−α} + z_power) sd / |mean|)².
+/// `None` when the observed mean has the wrong sign (no run count helps).
+pub(super) fn runs_needed(d: &Stat, want: f64, alpha: f64) -> Option<u64> {
+    use statrs::distribution::{ContinuousCDF, Normal};
+    if d.mean * want <= 0.0 || !d.mean.is_finite() || !d.sd.is_finite() {
+        return None;
+    }
+    let z = Normal::new(0.0, 1.0).ok()?;
+    let k = z.inverse_cdf(1.0 - alpha) + z.inverse_cdf(POWER);
+    Some(((k * d.sd / d.mean.abs()).powi(2)).ceil() as u64)
+}
+
+/// Every test must hold (Holm over the tests at a family-wise [`ALPHA`]):
+/// holds when all are significant in the claimed direction; refuted when
+/// some is significant the other way; otherwise not resolved, with the runs
+/// needed for the weakest test at the Bonferroni level α/m (conservative).
+pub(super) fn all_hold(tests: &[Test]) -> Eval {
+    let m = tests.len().max(1);
+    let p_for: Vec<f64> = tests.iter().map(|t| p_one_sided(&t.d, t.want)).collect();
+    let p_against: Vec<f64> = tests.iter().map(|t| p_one_sided(&t.d, -t.want)).collect();
+    let (adj_for, adj_against) = (holm(&p_for), holm(&p_against));
+    let mut evidence = Vec::new();
+    for (i, t) in tests.iter().enumerate() {
+        evidence.push(format!(
+            "{}: {} (sd {}, n = {}); Holm-adjusted one-sided p = {}",
+            t.label,
+            fs(&t.d),
+            sig(t.d.sd),
+            t.d.n,
+            sig(adj_for[i])
+        ));
+    }
+    let confirmed = adj_for.iter().all(|&p| p <= ALPHA);
+    let refuted = adj_against.iter().any(|&p| p <= ALPHA);
+    let unresolved = if confirmed || refuted {
+        None
+    } else {
+        let alpha_m = ALPHA / m as f64;
+        Some(
+            tests
+                .iter()
+                .zip(&adj_for)
+                .filter(|(_, &p)| p.is_nan() || p > ALPHA)
+                .map(|(t, _)| runs_needed(&t.d, t.want, alpha_m))
+                .try_fold(0u64, |acc, n| n.map(|n| acc.max(n))),
+        )
+    };
+    if refuted {
+        for (t, p) in tests.iter().zip(&adj_against) {
+            if *p <= ALPHA {
+                evidence.push(format!(
+                    "refuted: {} goes against the claim (Holm-adjusted p = {})",
+                    t.label,
+                    sig(*p)
+                ));
+            }
+        }
+    }
+    Eval {
+        holds: confirmed,
+        evidence,
+        unresolved,
+    }
+}
+
+/// A trend along `values` of `col`: each consecutive step's per-seed paired
+/// difference (`steps_paired.csv`) has sign `want` (+1 increasing, −1
+/// decreasing), judged by [`all_hold`].
+fn trend(v: &View, col: &str, values: &[&str], metric: &str, want: f64) -> Result<Eval, String> {
+    let mut tests = Vec::new();
+    for w in values.windows(2) {
+        let d = v.step(col, w[1], CASCADE, metric)?;
+        tests.push(Test {
+            label: format!("{metric}({col} = {}) − {metric}({col} = {})", w[1], w[0]),
+            d,
+            want,
+        });
+    }
+    let mut e = all_hold(&tests);
+    for val in values {
+        let s = v.stat(col, val, CASCADE, metric)?;
+        e.evidence
+            .push(format!("{col} = {val}: {metric} {}", fs(&s)));
+    }
+    Ok(e)
+}
+
+/// |1 − vel_ss_ratio| decreasing along `values`: per step, the per-seed
+/// ratio difference must point toward 1 from the earlier level's mean (for
+/// means below 1 the ratio must rise). Judged by [`all_hold`].
+fn ss_error_trend(v: &View, col: &str, values: &[&str]) -> Result<Eval, String> {
+    let mut tests = Vec::new();
+    for w in values.windows(2) {
+        let before = v.stat(col, w[0], CASCADE, "vel_ss_ratio")?;
+        let d = v.step(col, w[1], CASCADE, "vel_ss_ratio")?;
+        tests.push(Test {
+            label: format!(
+                "vel_ss_ratio({col} = {}) − vel_ss_ratio({col} = {})",
+                w[1], w[0]
+            ),
+            d,
+            want: if before.mean < 1.0 { 1.0 } else { -1.0 },
+        });
+    }
+    let mut e = all_hold(&tests);
+    for val in values {
+        let (_, text) = ss_error(v, col, val)?;
+        e.evidence.push(format!("{col} = {val}: {text}"));
+    }
+    Ok(e)
 }
 
 const RATE: &str = "gnss.rate_hz";
@@ -68,14 +202,6 @@ fn ss_error(v: &View, col: &str, val: &str) -> Result<(f64, String), String> {
             sig((1.0 - s.mean).abs())
         ),
     ))
-}
-
-/// The cascade's mean of `metric` at one axis value.
-fn mean_of(metric: &'static str) -> impl Fn(&View, &str, &str) -> Result<(f64, String), String> {
-    move |v: &View, col: &str, val: &str| -> Result<(f64, String), String> {
-        let s = v.stat(col, val, CASCADE, metric)?;
-        Ok((s.mean, format!("{metric} {}", fs(&s))))
-    }
 }
 
 /// Claim 3: the β grid around 1.35.
@@ -127,6 +253,7 @@ fn beta_rule() -> Rule {
             ev.push(format!("lowest mean vel_rmse_mps at β = {b} ({})", sig(m)));
         }
         Ok(Eval {
+            unresolved: None,
             holds: s.ci_contains(1.0),
             evidence: ev,
         })
@@ -142,6 +269,7 @@ fn accuracy_rule(col: &'static str, val: fn(&View) -> String) -> Rule {
         let gnss = v.stat(col, &val, CASCADE, "gnss_rmse_m")?;
         let holds = dr.ci_high <= ABOUT_FACTOR && vel.ci_high <= ABOUT_FACTOR;
         Ok(Eval {
+            unresolved: None,
             holds,
             evidence: vec![
                 format!("dr_rmse_m {} (raw GNSS {})", fs(&dr), fs(&gnss)),
@@ -175,6 +303,7 @@ fn beats_rule(col: &'static str, val: fn(&View) -> String) -> Rule {
             }
         }
         Ok(Eval {
+            unresolved: None,
             holds,
             evidence: ev,
         })
@@ -185,8 +314,63 @@ fn one(_: &View) -> String {
     "1".into()
 }
 
-fn first_profile(v: &View) -> String {
-    v.values("profile").first().cloned().unwrap_or_default()
+/// The sliding-profile cell, found by name.
+fn sliding_profile(v: &View) -> String {
+    v.value_named(PROFILE, "sliding").unwrap_or_else(|e| e)
+}
+
+/// (sliding value, binary value, per-seed binary − sliding) of `metric`,
+/// with both cells found by name. `along` is cell − the first value of the
+/// axis, so the first value must be the sliding one.
+fn binary_minus_sliding(v: &View, metric: &str) -> Result<(String, String, Stat), String> {
+    let sliding = v.value_named(PROFILE, "sliding")?;
+    let binary = v.value_named(PROFILE, "binary")?;
+    if v.values(PROFILE).first() != Some(&sliding) {
+        return Err(format!(
+            "the paired baseline of `{PROFILE}` is not the sliding cell `{sliding}`"
+        ));
+    }
+    let d = v.along(PROFILE, &binary, CASCADE, metric)?;
+    Ok((sliding, binary, d))
+}
+
+/// A CI rule on an interval: holds when the 95 % CI lies inside (lo, hi),
+/// refuted when it lies wholly outside, else not resolved, with the runs
+/// needed to shrink the half-width below the mean's distance to the nearer
+/// bound (the half-width scales as 1/√n) when the mean is inside.
+pub(super) fn within(d: Stat, lo: f64, hi: f64, evidence: Vec<String>) -> Eval {
+    let holds = d.ci_low > lo && d.ci_high < hi;
+    let refuted = d.ci_high <= lo || d.ci_low >= hi;
+    let unresolved = (!holds && !refuted).then(|| {
+        let room = (d.mean - lo).min(hi - d.mean);
+        let half = 0.5 * (d.ci_high - d.ci_low);
+        (room > 0.0 && half.is_finite() && d.n > 0)
+            .then(|| ((half / room).powi(2) * d.n as f64).ceil() as u64)
+    });
+    Eval {
+        holds,
+        evidence,
+        unresolved,
+    }
+}
+
+/// Both sub-rules: holds if both hold, refuted if either is, else not
+/// resolved (runs needed: the larger estimate).
+fn both(parts: Vec<Eval>) -> Eval {
+    let holds = parts.iter().all(|e| e.holds);
+    let refuted = parts.iter().any(|e| !e.holds && e.unresolved.is_none());
+    let unresolved = (!holds && !refuted).then(|| {
+        parts
+            .iter()
+            .filter(|e| !e.holds)
+            .map(|e| e.unresolved.flatten())
+            .try_fold(0u64, |acc, n| n.map(|n| acc.max(n)))
+    });
+    Eval {
+        holds,
+        evidence: parts.into_iter().flat_map(|e| e.evidence).collect(),
+        unresolved,
+    }
 }
 
 fn claim_1() -> Claim {
@@ -207,6 +391,7 @@ fn claim_1() -> Claim {
                 rule: Box::new(|v: &View| {
                     let s = v.stat(RATE, "1", CASCADE, "vel_ss_ratio")?;
                     Ok(Eval {
+                        unresolved: None,
                         holds: s.ci_high < 1.0,
                         evidence: vec![format!("1 Hz: vel_ss_ratio {}", fs(&s))],
                     })
@@ -214,24 +399,22 @@ fn claim_1() -> Claim {
             },
             Part {
                 id: "b",
-                rule_text: "|1 − mean vel_ss_ratio| decreases at every step 1 → 2 → 4 → 8 Hz"
+                rule_text: "|1 − vel_ss_ratio| decreases at every step 1 → 2 → 4 → 8 Hz (per-seed \
+                            paired steps, one-sided t tests, Holm over the steps at 5 %)"
                     .into(),
                 sweep: "gnss_rate",
                 cond_sweep: Some("cond_gnss_rate"),
-                rule: Box::new(move |v: &View| {
-                    monotone(v, RATE, &RATES, false, &|v, x| ss_error(v, RATE, x))
-                }),
+                rule: Box::new(move |v: &View| ss_error_trend(v, RATE, &RATES)),
             },
             Part {
                 id: "c",
-                rule_text: "mean pseudo_vel_rmse_mps increases at every step 1 → 2 → 4 → 8 Hz"
-                    .into(),
+                rule_text:
+                    "pseudo_vel_rmse_mps increases at every step 1 → 2 → 4 → 8 Hz (per-seed \
+                            paired steps, Holm at 5 %)"
+                        .into(),
                 sweep: "gnss_rate",
                 cond_sweep: Some("cond_gnss_rate"),
-                rule: Box::new(move |v: &View| {
-                    let f = mean_of("pseudo_vel_rmse_mps");
-                    monotone(v, RATE, &RATES, true, &|v, x| f(v, RATE, x))
-                }),
+                rule: Box::new(move |v: &View| trend(v, RATE, &RATES, "pseudo_vel_rmse_mps", 1.0)),
             },
         ],
         extra: None,
@@ -249,20 +432,17 @@ fn claim_2() -> Claim {
             parts: vec![
                 Part {
                     id: "a",
-                    rule_text: "straight: mean pseudo_vel_rmse_mps decreases at every step n = 2 → 4 → 8 → 16".into(),
+                    rule_text: "straight: pseudo_vel_rmse_mps decreases at every step n = 2 → 4 → 8 → 16 (per-seed paired steps, Holm at 5 %)".into(),
                     sweep: "moving_mean_n",
                     cond_sweep: Some("cond_moving_mean_n"),
-                    rule: Box::new(move |v: &View| {
-                        let f = mean_of("pseudo_vel_rmse_mps");
-                        monotone(v, N, &NS, false, &|v, x| f(v, N, x))
-                    }),
+                    rule: Box::new(move |v: &View| trend(v, N, &NS, "pseudo_vel_rmse_mps", -1.0)),
                 },
                 Part {
                     id: "b",
-                    rule_text: "straight: |1 − mean vel_ss_ratio| decreases at every step n = 2 → 4 → 8 → 16".into(),
+                    rule_text: "straight: |1 − vel_ss_ratio| decreases at every step n = 2 → 4 → 8 → 16 (per-seed paired steps, Holm at 5 %)".into(),
                     sweep: "moving_mean_n",
                     cond_sweep: Some("cond_moving_mean_n"),
-                    rule: Box::new(move |v: &View| monotone(v, N, &NS, false, &|v, x| ss_error(v, N, x))),
+                    rule: Box::new(move |v: &View| ss_error_trend(v, N, &NS)),
                 },
                 Part {
                     id: "c",
@@ -272,24 +452,24 @@ fn claim_2() -> Claim {
                     cond_sweep: Some("cond_moving_mean_n_fbf"),
                     rule: Box::new(|v: &View| {
                         let d = v.along(N, "16", CASCADE, "vel_rmse_mps")?;
-                        Ok(Eval { holds: d.ci_low > 0.0, evidence: vec![format!("vel_rmse_mps(n = 16) − vel_rmse_mps(n = 2) = {}", fs(&d))] })
+                        Ok(Eval { unresolved: None, holds: d.ci_low > 0.0, evidence: vec![format!("vel_rmse_mps(n = 16) − vel_rmse_mps(n = 2) = {}", fs(&d))] })
                     }),
                 },
                 Part {
                     id: "d",
-                    rule_text: "forward-backward-forward: n = 2 has the lowest mean vel_rmse_mps of n = 2, 4, 8, 16".into(),
+                    rule_text: "forward-backward-forward: n = 2 has the lowest vel_rmse_mps of n = 2, 4, 8, 16 (per-seed paired differences to n = 2, Holm at 5 %)".into(),
                     sweep: "moving_mean_n_fbf",
                     cond_sweep: Some("cond_moving_mean_n_fbf"),
                     rule: Box::new(move |v: &View| {
-                        let mut ev = Vec::new();
-                        let mut means = Vec::new();
-                        for n in NS {
-                            let s = v.stat(N, n, CASCADE, "vel_rmse_mps")?;
-                            ev.push(format!("n = {n}: vel_rmse_mps {}", fs(&s)));
-                            means.push(s.mean);
+                        let mut tests = Vec::new();
+                        for n in &NS[1..] {
+                            tests.push(Test {
+                                label: format!("vel_rmse_mps(n = {n}) − vel_rmse_mps(n = 2)"),
+                                d: v.along(N, n, CASCADE, "vel_rmse_mps")?,
+                                want: 1.0,
+                            });
                         }
-                        let holds = means[1..].iter().all(|&m| m > means[0]);
-                        Ok(Eval { holds, evidence: ev })
+                        Ok(all_hold(&tests))
                     }),
                 },
             ],
@@ -346,7 +526,7 @@ fn claim_4() -> Claim {
                     let d = v.along(WARMUP, "20", CASCADE, "vel_rmse_mps")?;
                     let all = v.stat(WARMUP, "0", CASCADE, "vel_rmse_mps")?;
                     let late = v.stat(WARMUP, "20", CASCADE, "vel_rmse_mps")?;
-                    Ok(Eval {
+                    Ok(Eval { unresolved: None,
                         holds: d.ci_high < 0.0,
                         evidence: vec![
                             format!("0–60 s: vel_rmse_mps {}", fs(&all)),
@@ -358,58 +538,53 @@ fn claim_4() -> Claim {
             },
             Part {
                 id: "b",
-                rule_text: "sliding is not worse in position: the per-seed paired difference \
-                                pos_rmse_m(binary) − pos_rmse_m(sliding) has a mean ≥ 0"
-                    .into(),
-                sweep: "gain_profile_circle",
-                cond_sweep: Some("cond_gain_profile_circle"),
-                rule: Box::new(|v: &View| {
-                    let vals = v.values(PROFILE);
-                    let binary = vals.get(1).cloned().ok_or("no second profile value")?;
-                    let d = v.along(PROFILE, &binary, CASCADE, "pos_rmse_m")?;
-                    Ok(Eval {
-                        // along = binary − sliding (sliding is the first value).
-                        holds: d.mean >= 0.0,
-                        evidence: vec![format!(
-                            "pos_rmse_m({binary}) − pos_rmse_m({}) = {}",
-                            vals[0],
-                            fs(&d)
-                        )],
-                    })
-                }),
-            },
-            Part {
-                id: "c",
                 rule_text: format!(
-                    "the effect is slight: |binary − sliding| < {:.0} % of binary's mean for \
-                         pos_rmse_m and vel_rmse_mps",
+                    "sliding is not worse in position (non-inferiority): the 95 % CI of the \
+                     per-seed difference pos_rmse_m(binary) − pos_rmse_m(sliding) lies above \
+                     −{:.0} % of binary's mean (refuted when it lies below; else not resolved)",
                     100.0 * SLIGHT_FRACTION
                 ),
                 sweep: "gain_profile_circle",
                 cond_sweep: Some("cond_gain_profile_circle"),
                 rule: Box::new(|v: &View| {
-                    let vals = v.values(PROFILE);
-                    let binary = vals.get(1).cloned().ok_or("no second profile value")?;
-                    let mut holds = true;
-                    let mut ev = Vec::new();
+                    let (sliding, binary, d) = binary_minus_sliding(v, "pos_rmse_m")?;
+                    let b = v.stat(PROFILE, &binary, CASCADE, "pos_rmse_m")?;
+                    let margin = SLIGHT_FRACTION * b.mean;
+                    let evidence = vec![format!(
+                        "pos_rmse_m({binary}) − pos_rmse_m({sliding}) = {} (margin −{} m)",
+                        fs(&d),
+                        sig(margin)
+                    )];
+                    Ok(within(d, -margin, f64::INFINITY, evidence))
+                }),
+            },
+            Part {
+                id: "c",
+                rule_text: format!(
+                    "the effect is slight: the 95 % CI of the per-seed binary − sliding lies within \
+                     ±{:.0} % of binary's mean for pos_rmse_m and vel_rmse_mps (refuted when a CI \
+                     lies wholly outside; else not resolved)",
+                    100.0 * SLIGHT_FRACTION
+                ),
+                sweep: "gain_profile_circle",
+                cond_sweep: Some("cond_gain_profile_circle"),
+                rule: Box::new(|v: &View| {
+                    let mut parts = Vec::new();
                     for m in ["pos_rmse_m", "vel_rmse_mps"] {
-                        let d = v.along(PROFILE, &binary, CASCADE, m)?;
+                        let (sliding, binary, d) = binary_minus_sliding(v, m)?;
                         let b = v.stat(PROFILE, &binary, CASCADE, m)?;
-                        let s = v.stat(PROFILE, &vals[0], CASCADE, m)?;
-                        let rel = d.mean.abs() / b.mean;
-                        holds &= rel < SLIGHT_FRACTION;
-                        ev.push(format!(
+                        let s = v.stat(PROFILE, &sliding, CASCADE, m)?;
+                        let margin = SLIGHT_FRACTION * b.mean;
+                        let ev = vec![format!(
                             "{m}: sliding {}, binary {}, binary − sliding {} ({:.1} %)",
                             fs(&s),
                             fs(&b),
                             fs(&d),
                             100.0 * d.mean / b.mean
-                        ));
+                        )];
+                        parts.push(within(d, -margin, margin, ev));
                     }
-                    Ok(Eval {
-                        holds,
-                        evidence: ev,
-                    })
+                    Ok(both(parts))
                 }),
             },
         ],
@@ -446,7 +621,7 @@ fn claim_5() -> Claim {
                     rule_text: "circle (sliding, G_max = 10): dr_rmse_m and vel_rmse_mps CI high ≤ 1.2".into(),
                     sweep: "gain_profile_circle",
                     cond_sweep: Some("cond_gain_profile_circle"),
-                    rule: accuracy_rule(PROFILE, first_profile),
+                    rule: accuracy_rule(PROFILE, sliding_profile),
                 },
             ],
             extra: None,
@@ -479,7 +654,7 @@ fn claim_6() -> Claim {
                     rule_text: "circle (sliding, G_max = 10): the same".into(),
                     sweep: "gain_profile_circle",
                     cond_sweep: Some("cond_gain_profile_circle"),
-                    rule: beats_rule(PROFILE, first_profile),
+                    rule: beats_rule(PROFILE, sliding_profile),
                 },
             ],
             extra: None,
@@ -553,7 +728,7 @@ fn calibration_evidence(tables_dir: &Path) -> String {
             },
             pair("beta_ci", 0),
             pair("beta_ci", 1),
-            fs(&Stat { mean: d("mean"), ci_low: d("ci_low"), ci_high: d("ci_high"), n: 0 }),
+            fs(&Stat { mean: d("mean"), ci_low: d("ci_low"), ci_high: d("ci_high"), n: 0, sd: f64::NAN, n_nan: 0 }),
             match f("ss_ratio_unity_beta") {
                 x if x.is_nan() => "mean vel_ss_ratio does not cross 1 on its grid".to_string(),
                 x => format!("mean vel_ss_ratio = 1 at β ≈ {x:.3}"),
