@@ -367,3 +367,31 @@ fn ctrl_c_keeps_finished_cells_and_says_how_to_resume() {
     assert!(!out.join("table.csv").exists());
     assert!(std::fs::read_dir(&cells).map_or(0, |d| d.count()) >= 1);
 }
+
+/// Issue 12 (CI check): `vdbench claims` regenerates the committed
+/// results/CLAIMS.md byte for byte from the committed tables, so a hand edit
+/// of CLAIMS.md (or a table changed without regenerating it) fails here.
+#[test]
+fn committed_claims_md_is_regenerated_byte_for_byte() {
+    let dir = tempdir();
+    let out = dir.path().join("CLAIMS.md");
+    let tables = root().join("results").join("tables");
+    assert_ok(&vdbench([
+        "claims".as_ref(),
+        "--tables".as_ref(),
+        tables.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]));
+    let committed = read(&root().join("results").join("CLAIMS.md"));
+    let regenerated = read(&out);
+    assert!(
+        committed == regenerated,
+        "results/CLAIMS.md differs from `vdbench claims --tables results/tables` \
+         (edited by hand, or a table changed without regenerating it); first differing line: {:?}",
+        committed
+            .lines()
+            .zip(regenerated.lines())
+            .find(|(a, b)| a != b)
+    );
+}

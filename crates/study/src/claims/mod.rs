@@ -317,21 +317,17 @@ impl View<'_> {
         self.find(Kind::StepsPaired, &[(col, val)], est, None, metric)
     }
 
-    /// The one value of `col` that starts with `prefix` (cells found by
-    /// name, not by position); an error if none or several do.
-    fn value_named(&self, col: &str, prefix: &str) -> Result<String, String> {
-        let hits: Vec<String> = self
-            .values(col)
-            .into_iter()
-            .filter(|v| v.starts_with(prefix))
-            .collect();
-        match hits.as_slice() {
-            [one] => Ok(one.clone()),
-            [] => Err(format!("no `{col}` value starting with `{prefix}`")),
-            _ => Err(format!(
-                "several `{col}` values start with `{prefix}`: {}",
-                hits.join(", ")
-            )),
+    /// The value of `col` called `name` (cells found by name, not by
+    /// position); an error naming the values there are if it is absent.
+    fn value_named(&self, col: &str, name: &str) -> Result<String, String> {
+        let values = self.values(col);
+        if values.iter().any(|v| v == name) {
+            Ok(name.to_string())
+        } else {
+            Err(format!(
+                "no `{col}` value `{name}` (there are: {})",
+                values.join(", ")
+            ))
         }
     }
 

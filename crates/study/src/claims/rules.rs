@@ -178,6 +178,9 @@ const NS: [&str; 4] = ["2", "4", "8", "16"];
 const BETA: &str = "estimators.cascade.beta";
 const WARMUP: &str = "metrics.warmup_s";
 const PROFILE: &str = "profile";
+/// The cells claims 4–6 compare, by name: G_max = 10, the thesis value.
+const SLIDING: &str = "sliding 10";
+const BINARY: &str = "binary 10";
 
 /// Every claim of SPEC §8, in order.
 pub(super) fn claims() -> Vec<Claim> {
@@ -314,17 +317,17 @@ fn one(_: &View) -> String {
     "1".into()
 }
 
-/// The sliding-profile cell, found by name.
+/// The sliding-profile cell at G_max = 10, found by name.
 fn sliding_profile(v: &View) -> String {
-    v.value_named(PROFILE, "sliding").unwrap_or_else(|e| e)
+    v.value_named(PROFILE, SLIDING).unwrap_or_else(|e| e)
 }
 
 /// (sliding value, binary value, per-seed binary − sliding) of `metric`,
 /// with both cells found by name. `along` is cell − the first value of the
 /// axis, so the first value must be the sliding one.
 fn binary_minus_sliding(v: &View, metric: &str) -> Result<(String, String, Stat), String> {
-    let sliding = v.value_named(PROFILE, "sliding")?;
-    let binary = v.value_named(PROFILE, "binary")?;
+    let sliding = v.value_named(PROFILE, SLIDING)?;
+    let binary = v.value_named(PROFILE, BINARY)?;
     if v.values(PROFILE).first() != Some(&sliding) {
         return Err(format!(
             "the paired baseline of `{PROFILE}` is not the sliding cell `{sliding}`"

@@ -142,7 +142,11 @@ fn profile_cells_are_found_by_name() {
     );
     let t = load_sweep_tables(d.path()).unwrap();
     let v = View { t: &t, fixed: &[] };
-    assert_eq!(v.value_named("profile", "binary").unwrap(), "binary 10");
+    assert_eq!(v.value_named("profile", "binary 10").unwrap(), "binary 10");
+    assert!(v
+        .value_named("profile", "binary 1")
+        .unwrap_err()
+        .contains("there are: sliding 10, binary 10"));
     let c = &claims()[3];
     // Part (b): CI [−0.004, 0.024] above −5 % of 3 = −0.15: holds.
     let e = (c.parts[1].rule)(&v).unwrap();
