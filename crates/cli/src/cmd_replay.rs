@@ -68,6 +68,8 @@ Examples:
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --seeds 50 \\
       --estimators cascade,cascade-b1.35,naive-ca,ins-ekf,ins-rts \\
       --compare-sim scenarios/slalom.toml --report results/REAL_DATA.md
+  vdbench replay my_log/ --init moving --imu-rate native
+  vdbench replay my_log/ --init static --static-max-speed 0.2 --static-window 3
 
 Exit status: 0 success, 2 invalid input (arguments, malformed log files), 1 other failures.";
 
@@ -157,6 +159,9 @@ pub struct ReplayArgs {
     /// Also draw the path (map) and the body velocities of the first seed.
     #[arg(long)]
     pub plot: bool,
+    /// The front end's IMU rate, initialisation and static-window thresholds.
+    #[command(flatten)]
+    pub frontend: crate::replay_frontend::FrontEndFlags,
 }
 
 /// The heading source of `--heading`.
@@ -672,7 +677,7 @@ pub fn validate_args(args: &ReplayArgs) -> std::result::Result<(), UsageError> {
     if !(args.warmup.is_finite() && args.warmup >= 0.0) {
         return bad("--warmup", args.warmup, "a finite time ≥ 0 s");
     }
-    Ok(())
+    args.frontend.validate().map_err(UsageError)
 }
 
 /// A replay error is the user's input (a malformed log, an impossible
@@ -691,7 +696,7 @@ fn frontend_options(args: &ReplayArgs, seed: u64) -> FrontEndOptions {
             seed,
         },
     };
-    FrontEndOptions {
+    let mut opts = FrontEndOptions {
         heading,
         grade: match args.grade {
             GradeChoice::None => GradeCompensation::None,
@@ -699,7 +704,9 @@ fn frontend_options(args: &ReplayArgs, seed: u64) -> FrontEndOptions {
         },
         max_duration_s: args.max_duration,
         ..FrontEndOptions::default()
-    }
+    };
+    args.frontend.apply(&mut opts);
+    opts
 }
 
 /// The degraded-GNSS parameters of the arguments.
@@ -2467,6 +2474,7 @@ mod tests {
             notes: vec!["a front-end note".into()],
             t0_s: 0.0,
             report,
+            init: Default::default(),
         };
         let runs: Vec<RunResult> = [(1.0, 0.5), (2.0, 0.7)]
             .iter()

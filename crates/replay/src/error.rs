@@ -138,8 +138,10 @@ pub enum ReplayError {
     /// No static window for levelling was found at the start of the IMU log.
     #[error(
         "no static window of {window_s} s in the first {search_s} s of the IMU log \
-         (quietest window: accel std {best_accel_std_mps2:.3} m/s² (max {max_accel_std_mps2}), \
-         gyro std {best_gyro_std_radps:.4} rad/s (max {max_gyro_std_radps}))"
+         (quietest window: accel std {best_accel_std_mps2:.3} m/s² (max {max_accel_std_mps2}, \
+         --static-max-accel-std), gyro std {best_gyro_std_radps:.4} rad/s (max \
+         {max_gyro_std_radps}, --static-max-gyro-std)); a log that starts in motion needs \
+         --init moving (or auto)"
     )]
     NoStaticWindow {
         /// Window length asked for \[s\].
@@ -154,6 +156,42 @@ pub enum ReplayError {
         max_accel_std_mps2: f64,
         /// Threshold on the gyro std [rad/s].
         max_gyro_std_radps: f64,
+    },
+    /// The only windows quiet enough for the IMU are moving by the GNSS.
+    #[error(
+        "static window {t_start_s:.2}–{t_end_s:.2} s is not static: the GNSS speed there is \
+         {speed_mps:.2} m/s, above --static-max-speed {max_speed_mps} m/s; initialise in motion \
+         with --init moving (or auto), or raise --static-max-speed if the vehicle really stands"
+    )]
+    StaticWindowMoving {
+        /// Window start, relative to the log's common start \[s\].
+        t_start_s: f64,
+        /// Window end \[s\].
+        t_end_s: f64,
+        /// The largest GNSS speed in the window [m/s].
+        speed_mps: f64,
+        /// The threshold [m/s].
+        max_speed_mps: f64,
+    },
+    /// The reference does not cover enough of the replayed span to score it.
+    #[error(
+        "{file}: the reference covers {reference_start_s:.3}–{reference_end_s:.3} s, \
+         {percent:.1} % of the replayed span {span_start_s:.3}–{span_end_s:.3} s \
+         (needs ≥ 90 %; times from the log's common start)"
+    )]
+    ReferenceCoverage {
+        /// The reference file (or the `.pos` that serves as one).
+        file: PathBuf,
+        /// First reference time inside the span \[s\] (NaN if none).
+        reference_start_s: f64,
+        /// Last reference time inside the span \[s\] (NaN if none).
+        reference_end_s: f64,
+        /// Replayed span start \[s\] (0).
+        span_start_s: f64,
+        /// Replayed span end \[s\].
+        span_end_s: f64,
+        /// Coverage \[%\].
+        percent: f64,
     },
     /// The levelling window's mean specific force is too small or not finite.
     #[error("cannot level: mean specific force {norm_mps2} m/s² (needs ≥ 1 m/s² and a z axis)")]

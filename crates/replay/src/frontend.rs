@@ -163,6 +163,12 @@ pub struct StaticDetect {
     /// Largest per-axis gyro standard deviation in the window [rad/s].
     /// Default 0.1 (the drive idles at 0.001–0.046).
     pub max_gyro_std_radps: f64,
+    /// Largest GNSS speed inside the window [m/s] (`--static-max-speed`).
+    /// Default 0.5: a window the IMU finds quiet but the GNSS sees moving
+    /// (a steady curve) is not static. The speed is the receiver velocity
+    /// where the log has one, else the slope of a straight-line fit of the
+    /// window's positions (noisy GNSS without velocity may need more).
+    pub max_gnss_speed_mps: f64,
 }
 
 impl Default for StaticDetect {
@@ -172,6 +178,7 @@ impl Default for StaticDetect {
             max_search_s: 60.0,
             max_accel_std_mps2: 0.3,
             max_gyro_std_radps: 0.1,
+            max_gnss_speed_mps: 0.5,
         }
     }
 }
@@ -207,24 +214,68 @@ fn mean_std(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
 /// Slides a window (in 0.5 s steps) over the first `max_search_s` of
 /// `samples` and returns the first one whose per-axis accelerometer and gyro
 /// standard deviations are all below the thresholds. Axes that are NaN
-/// (absent) are skipped.
+/// (absent) are skipped. No GNSS check: see [`find_static_window_checked`].
 pub fn find_static_window(
     samples: &[RawImuSample],
     params: &StaticDetect,
 ) -> Result<StaticWindow, ReplayError> {
+    find_static_window_checked(samples, params, |_, _| 0.0)
+}
+
+/// Per-axis mean and the largest per-axis std of a window (NaN axes skipped).
+fn window_stats(w: &[RawImuSample]) -> ([f64; 3], [f64; 3], f64, f64) {
+    let mut accel_mean = [f64::NAN; 3];
+    let mut gyro_mean = [f64::NAN; 3];
+    let (mut a_std, mut g_std) = (0.0_f64, 0.0_f64);
+    for ax in 0..3 {
+        if w.iter().all(|s| s.accel_mps2[ax].is_finite()) {
+            let (m, s) = mean_std(w.iter().map(|s| s.accel_mps2[ax]));
+            accel_mean[ax] = m;
+            a_std = a_std.max(s);
+        }
+        if w.iter().all(|s| s.gyro_radps[ax].is_finite()) {
+            let (m, s) = mean_std(w.iter().map(|s| s.gyro_radps[ax]));
+            gyro_mean[ax] = m;
+            g_std = g_std.max(s);
+        }
+    }
+    (accel_mean, gyro_mean, a_std, g_std)
+}
+
+/// As [`find_static_window`], and the window must also be static by the
+/// GNSS: `gnss_speed_mps(t_start, t_end)` (the largest GNSS speed in the
+/// window, NaN when unknown) must not exceed
+/// [`StaticDetect::max_gnss_speed_mps`]. Quiet windows the GNSS sees moving
+/// are skipped; when no window passes and one was skipped, the error is
+/// [`ReplayError::StaticWindowMoving`] naming the first such window and its
+/// speed (a steady curve is quiet to the IMU but not static).
+pub fn find_static_window_checked(
+    samples: &[RawImuSample],
+    params: &StaticDetect,
+    gnss_speed_mps: impl Fn(f64, f64) -> f64,
+) -> Result<StaticWindow, ReplayError> {
     // The quietest window seen, for the error message: (accel std, gyro std).
     let mut best = (f64::INFINITY, f64::INFINITY);
+    let mut first_moving: Option<(f64, f64, f64)> = None;
     let score = |a: f64, g: f64| (a / params.max_accel_std_mps2).max(g / params.max_gyro_std_radps);
-    let fail = |best: (f64, f64)| ReplayError::NoStaticWindow {
-        window_s: params.window_s,
-        search_s: params.max_search_s,
-        best_accel_std_mps2: best.0,
-        best_gyro_std_radps: best.1,
-        max_accel_std_mps2: params.max_accel_std_mps2,
-        max_gyro_std_radps: params.max_gyro_std_radps,
+    let fail = |best: (f64, f64), moving: Option<(f64, f64, f64)>| match moving {
+        Some((t_start_s, t_end_s, speed_mps)) => ReplayError::StaticWindowMoving {
+            t_start_s,
+            t_end_s,
+            speed_mps,
+            max_speed_mps: params.max_gnss_speed_mps,
+        },
+        None => ReplayError::NoStaticWindow {
+            window_s: params.window_s,
+            search_s: params.max_search_s,
+            best_accel_std_mps2: best.0,
+            best_gyro_std_radps: best.1,
+            max_accel_std_mps2: params.max_accel_std_mps2,
+            max_gyro_std_radps: params.max_gyro_std_radps,
+        },
     };
     let Some(first) = samples.first() else {
-        return Err(fail(best));
+        return Err(fail(best, None));
     };
     let t_first = first.t_s;
     let mut start = 0;
@@ -237,36 +288,26 @@ pub fn find_static_window(
             .position(|s| s.t_s >= t_start + params.window_s)
             .map(|p| start + p);
         let Some(end) = end else { break };
-        let w = &samples[start..end];
-        let mut accel_mean = [f64::NAN; 3];
-        let mut gyro_mean = [f64::NAN; 3];
-        let (mut a_std, mut g_std) = (0.0_f64, 0.0_f64);
-        for ax in 0..3 {
-            if w.iter().all(|s| s.accel_mps2[ax].is_finite()) {
-                let (m, s) = mean_std(w.iter().map(|s| s.accel_mps2[ax]));
-                accel_mean[ax] = m;
-                a_std = a_std.max(s);
-            }
-            if w.iter().all(|s| s.gyro_radps[ax].is_finite()) {
-                let (m, s) = mean_std(w.iter().map(|s| s.gyro_radps[ax]));
-                gyro_mean[ax] = m;
-                g_std = g_std.max(s);
-            }
-        }
+        let (accel_mean, gyro_mean, a_std, g_std) = window_stats(&samples[start..end]);
         if score(a_std, g_std) < score(best.0, best.1) {
             best = (a_std, g_std);
         }
         if a_std <= params.max_accel_std_mps2 && g_std <= params.max_gyro_std_radps {
-            return Ok(StaticWindow {
-                start,
-                end,
-                t_start_s: t_start,
-                t_end_s: samples[end - 1].t_s,
-                accel_mean_mps2: accel_mean,
-                gyro_mean_radps: gyro_mean,
-                accel_std_mps2: a_std,
-                gyro_std_radps: g_std,
-            });
+            let t_end = samples[end - 1].t_s;
+            let speed = gnss_speed_mps(t_start, t_end);
+            if speed.is_nan() || speed <= params.max_gnss_speed_mps {
+                return Ok(StaticWindow {
+                    start,
+                    end,
+                    t_start_s: t_start,
+                    t_end_s: t_end,
+                    accel_mean_mps2: accel_mean,
+                    gyro_mean_radps: gyro_mean,
+                    accel_std_mps2: a_std,
+                    gyro_std_radps: g_std,
+                });
+            }
+            first_moving.get_or_insert((t_start, t_end, speed));
         }
         let next_t = t_start + 0.5;
         start += samples[start..]
@@ -274,7 +315,7 @@ pub fn find_static_window(
             .position(|s| s.t_s >= next_t)
             .unwrap_or(samples.len() - start);
     }
-    Err(fail(best))
+    Err(fail(best, first_moving))
 }
 
 // ------------------------------------------------------------ levelling ----
@@ -315,6 +356,15 @@ impl Levelling {
         }
         let roll = fy.atan2(fz);
         let pitch = (-fx).atan2(fy.hypot(fz));
+        let mut l = Self::from_roll_pitch(roll, pitch);
+        l.gravity_norm_mps2 = norm;
+        Ok(l)
+    }
+
+    /// From a roll φ and pitch θ (an AHRS's, in this type's convention:
+    /// right-handed about body x forward and y left). `gravity_norm_mps2`
+    /// is NaN (no reading).
+    pub fn from_roll_pitch(roll: f64, pitch: f64) -> Self {
         let (sr, cr) = roll.sin_cos();
         let (sp, cp) = pitch.sin_cos();
         let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr);
@@ -326,12 +376,12 @@ impl Levelling {
                 *v = c[(i, j)];
             }
         }
-        Ok(Self {
+        Self {
             level_from_body: m,
             roll_rad: roll,
             pitch_rad: pitch,
-            gravity_norm_mps2: norm,
-        })
+            gravity_norm_mps2: f64::NAN,
+        }
     }
 
     /// Rotates a body-axis vector into the level frame.
@@ -609,6 +659,7 @@ mod tests {
             accel_mps2: a,
             gyro_radps: g,
             ahrs_psi_rad: f64::NAN,
+            ahrs_roll_pitch_rad: [f64::NAN; 2],
         }
     }
 

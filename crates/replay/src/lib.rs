@@ -6,7 +6,10 @@ mod drive;
 mod error;
 pub mod frontend;
 pub mod geodesy;
+pub mod init;
 pub mod logcsv;
+pub mod options;
+mod process;
 pub mod records;
 pub mod rtklib;
 mod table;
@@ -14,11 +17,15 @@ pub mod time;
 
 pub use degrade::{degrade, DegradeParams, PlanarPosition};
 pub use drive::{
-    detect_format, load_drive, process_drive, read_drive, AccelScale, DriveFormat, FrontEndOptions,
-    FrontEndReport, GradeCompensation, GyroBias, HeadingSource, ImuRate, LevelMode, MountYaw,
-    RawDrive, RepeatedRows, ReplayData,
+    detect_format, load_drive, read_drive, DriveFormat, FrontEndReport, RawDrive, ReplayData,
 };
 pub use error::ReplayError;
 pub use frontend::{interpolate_truth, AxisMap, Levelling, SensorAxis, StaticDetect};
+pub use init::{InitUsed, Initialisation};
+pub use options::{
+    AccelScale, FrontEndOptions, GradeCompensation, GyroBias, HeadingSource, ImuRate, InitMode,
+    LevelMode, MountYaw, MovingInit, RepeatedRows,
+};
+pub use process::process_drive;
 pub use records::{FixQuality, Position, PositionRecord, RawImuSample, TrackPoint};
 pub use rtklib::ImuTimeBase;

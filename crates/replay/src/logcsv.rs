@@ -8,6 +8,30 @@ use crate::records::{FixQuality, Position, PositionRecord, RawImuSample};
 use crate::table::{check_time_order, Table};
 use crate::ReplayError;
 
+/// Physical ranges of the columns: a value outside is an error naming the
+/// file, line and column (a typo such as `1e308`, or wrong units).
+mod range {
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    /// Local map coordinates [m] (beyond Earth's size is a unit error).
+    pub const XY_M: (f64, f64) = (-1e8, 1e8);
+    /// Ellipsoidal height [m].
+    pub const HEIGHT_M: (f64, f64) = (-1e4, 1e5);
+    /// Position σ [m].
+    pub const SIGMA_M: (f64, f64) = (0.0, 1e4);
+    /// Velocity components [m/s].
+    pub const VEL_MPS: (f64, f64) = (-1e3, 1e3);
+    /// Heading ψ [rad]: (−π, π] or [0, 2π) conventions both fit.
+    pub const PSI_RAD: (f64, f64) = (-TAU, TAU);
+    /// Roll [rad].
+    pub const ROLL_RAD: (f64, f64) = (-PI, PI);
+    /// Pitch [rad].
+    pub const PITCH_RAD: (f64, f64) = (-FRAC_PI_2, FRAC_PI_2);
+    /// Specific force [m/s²] (≈ ±100 g: beyond any IMU's range).
+    pub const ACCEL_MPS2: (f64, f64) = (-1e3, 1e3);
+    /// Angular rate [rad/s] (≈ ±5700 °/s).
+    pub const GYRO_RADPS: (f64, f64) = (-100.0, 100.0);
+}
+
 /// Reads `gnss.csv` or `reference.csv`: `t_s`, then `lat_deg,lon_deg[,height_m]`
 /// or `x_m,y_m`; optional `sigma_m`, `fix_quality`, `ve_mps`, `vn_mps`,
 /// `vu_mps`, `psi_rad`.
@@ -50,7 +74,13 @@ fn positions_from_table(t: &Table) -> Result<Vec<PositionRecord>, ReplayError> {
         let position = match layout {
             Layout::Geodetic(la, lo, h) => {
                 let height_m = match h {
-                    Some(c) => t.num(row, c)?,
+                    Some(c) => t.check_range(
+                        row,
+                        h,
+                        t.num(row, c)?,
+                        range::HEIGHT_M,
+                        "a height in [−10 km, 100 km]",
+                    )?,
                     None => 0.0,
                 };
                 let lat = t.num(row, la)?;
@@ -71,10 +101,13 @@ fn positions_from_table(t: &Table) -> Result<Vec<PositionRecord>, ReplayError> {
                 }
                 Position::Geodetic(Geodetic::from_degrees(lat, lon, height_m))
             }
-            Layout::Local(x, y) => Position::Local {
-                x_m: t.num(row, x)?,
-                y_m: t.num(row, y)?,
-            },
+            Layout::Local(x, y) => {
+                let xy = "a coordinate within ±1e8 m";
+                Position::Local {
+                    x_m: t.check_range(row, Some(x), t.num(row, x)?, range::XY_M, xy)?,
+                    y_m: t.check_range(row, Some(y), t.num(row, y)?, range::XY_M, xy)?,
+                }
+            }
         };
         let q = t.opt_num(row, quality)?;
         let quality = if q.is_nan() {
@@ -90,24 +123,42 @@ fn positions_from_table(t: &Table) -> Result<Vec<PositionRecord>, ReplayError> {
                 allowed: "an integer 0..=255 (RTKLIB Q: 1 fix, 2 float, … 5 single)",
             });
         };
+        let v = |c: Option<usize>| {
+            t.check_range(
+                row,
+                c,
+                t.opt_num(row, c)?,
+                range::VEL_MPS,
+                "a velocity within ±1000 m/s",
+            )
+        };
         out.push(PositionRecord {
             t_s,
             position,
-            sigma_m: t.opt_num(row, sigma)?,
+            sigma_m: t.check_range(
+                row,
+                sigma,
+                t.opt_num(row, sigma)?,
+                range::SIGMA_M,
+                "a σ in [0, 10 000] m",
+            )?,
             quality,
-            vel_enu_mps: [
-                t.opt_num(row, vel[0])?,
-                t.opt_num(row, vel[1])?,
-                t.opt_num(row, vel[2])?,
-            ],
-            psi_rad: t.opt_num(row, psi)?,
+            vel_enu_mps: [v(vel[0])?, v(vel[1])?, v(vel[2])?],
+            psi_rad: t.check_range(
+                row,
+                psi,
+                t.opt_num(row, psi)?,
+                range::PSI_RAD,
+                "a heading in [−2π, 2π] rad",
+            )?,
         });
     }
     Ok(out)
 }
 
 /// Reads `imu.csv`: `t_s, ax_mps2, ay_mps2[, az_mps2]`, then
-/// `gx_radps, gy_radps, gz_radps` or just `r_radps`; optional `psi_rad`.
+/// `gx_radps, gy_radps, gz_radps` or just `r_radps`; optional `psi_rad`,
+/// `roll_rad`, `pitch_rad` (an AHRS).
 pub fn read_imu(path: &Path) -> Result<Vec<RawImuSample>, ReplayError> {
     imu_from_table(&Table::read(path)?)
 }
@@ -134,18 +185,32 @@ fn imu_from_table(t: &Table) -> Result<Vec<RawImuSample>, ReplayError> {
         return Err(t.missing("gx_radps,gy_radps,gz_radps | r_radps"));
     };
     let psi = t.col("psi_rad");
+    let (roll, pitch) = (t.col("roll_rad"), t.col("pitch_rad"));
     let mut out = Vec::with_capacity(t.len());
     let mut prev = f64::NAN;
     for row in 0..t.len() {
         let t_s = t.num(row, t_col)?;
         check_time_order(&t.file, t.line(row), t_s, prev)?;
         prev = t_s;
-        let req = |c: Option<usize>| c.map_or(Ok(f64::NAN), |c| t.num(row, c));
+        let req = |c: Option<usize>, r: (f64, f64), allowed: &'static str| {
+            let v = c.map_or(Ok(f64::NAN), |c| t.num(row, c))?;
+            t.check_range(row, c, v, r, allowed)
+        };
+        let acc =
+            |c: Option<usize>| req(c, range::ACCEL_MPS2, "a specific force within ±1000 m/s²");
+        let gyr = |c: Option<usize>| req(c, range::GYRO_RADPS, "an angular rate within ±100 rad/s");
+        let opt = |c: Option<usize>, r: (f64, f64), allowed: &'static str| {
+            t.check_range(row, c, t.opt_num(row, c)?, r, allowed)
+        };
         out.push(RawImuSample {
             t_s,
-            accel_mps2: [t.num(row, ax)?, t.num(row, ay)?, req(az)?],
-            gyro_radps: [req(gyro[0])?, req(gyro[1])?, req(gyro[2])?],
-            ahrs_psi_rad: t.opt_num(row, psi)?,
+            accel_mps2: [acc(Some(ax))?, acc(Some(ay))?, acc(az)?],
+            gyro_radps: [gyr(gyro[0])?, gyr(gyro[1])?, gyr(gyro[2])?],
+            ahrs_psi_rad: opt(psi, range::PSI_RAD, "a heading in [−2π, 2π] rad")?,
+            ahrs_roll_pitch_rad: [
+                opt(roll, range::ROLL_RAD, "a roll in [−π, π] rad")?,
+                opt(pitch, range::PITCH_RAD, "a pitch in [−π/2, π/2] rad")?,
+            ],
         });
     }
     Ok(out)

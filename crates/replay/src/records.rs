@@ -81,6 +81,9 @@ pub struct RawImuSample {
     pub gyro_radps: [f64; 3],
     /// AHRS heading ψ \[rad\], CCW from east; NaN if absent.
     pub ahrs_psi_rad: f64,
+    /// AHRS roll and pitch of the (axis-mapped) body axes \[rad\], the
+    /// convention of [`crate::Levelling`]; NaN if absent.
+    pub ahrs_roll_pitch_rad: [f64; 2],
 }
 
 /// A position record projected into the map frame (ENU at the origin fix).

@@ -23,22 +23,67 @@ impl Table {
         Self::parse(path, &bytes)
     }
 
-    /// Parses CSV bytes: one record per line, fields split at commas and
-    /// trimmed (no quoting: the format is numeric). Blank lines and lines
-    /// starting with `#` are skipped but counted, so line numbers match an
-    /// editor's.
+    /// Parses CSV bytes with the `csv` crate: a UTF-8 byte-order mark is
+    /// skipped, fields may be quoted (`"1.5"`, `"t_s"`), and are trimmed.
+    /// Blank lines and lines starting with `#` are skipped but counted, so
+    /// line numbers match an editor's.
     pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<Self, ReplayError> {
         let file = path.to_path_buf();
-        let text = String::from_utf8_lossy(bytes);
+        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .from_reader(bytes);
+        // Line numbers from byte offsets (the csv crate does not count
+        // blank lines).
+        let line_starts: Vec<u64> = std::iter::once(0)
+            .chain(
+                bytes
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &b)| b == b'\n')
+                    .map(|(i, _)| i as u64 + 1),
+            )
+            .collect();
+        // A record's position may be where the reader began, before the
+        // blank lines it skipped: step over blank space to the first byte.
+        let line_of = |p: Option<&csv::Position>| {
+            p.map_or(0, |p| {
+                let start = usize::try_from(p.byte())
+                    .unwrap_or(usize::MAX)
+                    .min(bytes.len());
+                let skip = bytes[start..]
+                    .iter()
+                    .take_while(|b| b.is_ascii_whitespace())
+                    .count();
+                line_starts.partition_point(|&s| s <= (start + skip) as u64) as u64
+            })
+        };
+        let unquote = |f: &[u8]| {
+            let t = String::from_utf8_lossy(f);
+            let t = t.trim();
+            // A quoted field after a space (`a, "b"`) is not unquoted by csv.
+            match t.strip_prefix('"').and_then(|r| r.strip_suffix('"')) {
+                Some(inner) if t.len() >= 2 => inner.trim().to_owned(),
+                _ => t.to_owned(),
+            }
+        };
         let mut header: Option<(u64, Vec<String>)> = None;
         let mut rows = Vec::new();
-        for (i, raw) in text.split('\n').enumerate() {
-            let line = i as u64 + 1;
-            let l = raw.trim();
-            if l.is_empty() || l.starts_with('#') {
+        for record in reader.byte_records() {
+            let record = record.map_err(|e| ReplayError::MalformedRow {
+                file: file.clone(),
+                line: line_of(e.position()),
+                detail: e.to_string(),
+            })?;
+            let line = line_of(record.position());
+            let fields: Vec<String> = record.iter().map(unquote).collect();
+            let blank = fields.iter().all(String::is_empty);
+            if blank || fields.first().is_some_and(|f| f.starts_with('#')) {
                 continue;
             }
-            let fields: Vec<String> = l.split(',').map(|f| f.trim().to_owned()).collect();
             match &header {
                 None => header = Some((line, fields)),
                 Some((_, cols)) => {
@@ -127,12 +172,38 @@ impl Table {
         }
     }
 
-    /// An optional number: an absent column or an empty cell reads as NaN.
+    /// An optional number: an absent column or an empty cell reads as NaN
+    /// (absent); a cell that is present must be finite (`nan`, `inf` are
+    /// errors, not "absent").
     pub(crate) fn opt_num(&self, row: usize, col: Option<usize>) -> Result<f64, ReplayError> {
         match col {
             None => Ok(f64::NAN),
             Some(c) if self.rows[row].1[c].is_empty() => Ok(f64::NAN),
-            Some(c) => self.parse_cell(row, c),
+            Some(c) => self.num(row, c),
+        }
+    }
+
+    /// Checks that a value read from `col` (NaN = absent, passes) lies in
+    /// `[min, max]`; the error names file, line, column and the range.
+    pub(crate) fn check_range(
+        &self,
+        row: usize,
+        col: Option<usize>,
+        value: f64,
+        (min, max): (f64, f64),
+        allowed: &'static str,
+    ) -> Result<f64, ReplayError> {
+        match col {
+            Some(c) if !value.is_nan() && !(min..=max).contains(&value) => {
+                Err(ReplayError::InvalidValue {
+                    file: self.file.clone(),
+                    line: self.line(row),
+                    column: self.columns[c].clone(),
+                    value,
+                    allowed,
+                })
+            }
+            _ => Ok(value),
         }
     }
 
@@ -177,6 +248,37 @@ mod tests {
         assert_eq!(t.line(0), 3);
         assert_eq!(t.line(1), 5);
         assert_eq!(t.num(1, t.require("a").unwrap()).unwrap(), 4.0);
+    }
+
+    #[test]
+    fn bom_quotes_and_comments() {
+        let text =
+            "\u{feff}# a comment\n\"t_s\", \"a\"\n\"1.5\",2\n  # indented comment\n3,\"4\"\n";
+        let t = Table::parse(Path::new("x.csv"), text.as_bytes()).unwrap();
+        assert_eq!(t.len(), 2);
+        assert_eq!((t.line(0), t.line(1)), (3, 5));
+        assert_eq!(t.num(0, t.require("t_s").unwrap()).unwrap(), 1.5);
+        assert_eq!(t.num(1, t.require("a").unwrap()).unwrap(), 4.0);
+    }
+
+    #[test]
+    fn present_optional_cells_must_be_finite_and_in_range() {
+        let t = Table::parse(Path::new("x.csv"), b"t_s,a\n1,nan\n2,inf\n3,7\n").unwrap();
+        for row in 0..2 {
+            assert!(matches!(
+                t.opt_num(row, t.col("a")),
+                Err(ReplayError::NonFinite { .. })
+            ));
+        }
+        let v = t.opt_num(2, t.col("a")).unwrap();
+        assert!(matches!(
+            t.check_range(2, t.col("a"), v, (0.0, 5.0), "0..5"),
+            Err(ReplayError::InvalidValue { line: 4, .. })
+        ));
+        assert_eq!(
+            t.check_range(2, t.col("a"), v, (0.0, 7.0), "0..7").unwrap(),
+            7.0
+        );
     }
 
     #[test]

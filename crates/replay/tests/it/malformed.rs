@@ -254,7 +254,7 @@ fn invalid_options_are_named() {
         ..FrontEndOptions::default()
     };
     match load_drive(dir.path(), &opts) {
-        Err(ReplayError::InvalidParameter { field, .. }) => assert_eq!(field, "imu_rate.rate_hz"),
+        Err(ReplayError::InvalidParameter { field, .. }) => assert_eq!(field, "imu_rate"),
         other => panic!("{other:?}"),
     }
     let opts = FrontEndOptions {

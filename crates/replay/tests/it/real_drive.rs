@@ -472,3 +472,39 @@ fn max_duration_cuts_every_stream() {
     assert!(d.rtk_fixes.last().unwrap().t_s <= 60.0 + 1e-9);
     assert!(d.reference.last().unwrap().t_s <= 60.0 + 1e-9);
 }
+
+#[test]
+fn receiver_velocity_sigma_and_the_3d_stream() {
+    let d = drive();
+    // The .pos carries vn, ve and sdn, sde on every epoch.
+    assert!(d
+        .rtk_fixes
+        .iter()
+        .all(|f| f.vel_enu_mps.is_some() && f.sigma_m.is_some()));
+    // RTK velocity against the reference's (the same .pos): equal.
+    let f = d.rtk_fixes[d.rtk_fixes.len() / 2];
+    let r = d.reference_at(f.t_s).unwrap();
+    let v = f.vel_enu_mps.unwrap();
+    assert!((v[0].hypot(v[1]) - r.u_mps.hypot(r.v_mps)).abs() < 1e-9);
+    // imu3d: all six axes, not levelled, bias in: at rest its mean is the
+    // raw specific force (|f| 9.933 m/s² before the scale) and levelling
+    // it by the reported C gives the vertical.
+    let init = d.init;
+    assert_eq!(init.used, vdbench_replay::InitUsed::Static);
+    let rest: Vec<[f64; 3]> = d
+        .imu
+        .iter()
+        .filter(|s| (10.0..=30.0).contains(&s.t_s))
+        .map(|s| s.imu3d.expect("six axes").f_mps2)
+        .collect();
+    let n = rest.len() as f64;
+    let mean = [0, 1, 2].map(|i| rest.iter().map(|v| v[i]).sum::<f64>() / n);
+    let norm = (mean[0].powi(2) + mean[1].powi(2) + mean[2].powi(2)).sqrt();
+    println!("imu3d f at rest 10–30 s: {mean:?}, |f| {norm:.4}, init {init:?}");
+    assert!((norm * d.report.accel_scale - d.report.gravity_mps2).abs() < 0.05);
+    let lev = d.report.levelling.unwrap();
+    let l = lev.apply(mean);
+    assert!(l[0].abs() < 0.05 && l[1].abs() < 0.05, "{l:?}");
+    assert!((init.roll_rad - lev.roll_rad).abs() < 1e-12);
+    assert!((init.pitch_rad - lev.pitch_rad).abs() < 1e-12);
+}

@@ -315,3 +315,49 @@ fn mount_yaw_is_fitted_from_the_reference() {
         }
     }
 }
+
+#[test]
+fn imu3d_gnss_velocity_and_the_initialisation() {
+    // The IMU's vehicle axes, not levelled: with a fixed mount yaw of 0 the
+    // 3D reading is the logged one (tilt, scale and gyro bias all still in),
+    // block-averaged like the planar stream; levelling it by the reported
+    // C, scaling and de-biasing gives the planar stream back.
+    let d = write_drive(0.0);
+    let data = load(d.dir.path(), HeadingSource::None);
+    let g = normal_gravity_mps2(40f64.to_radians(), 1600.0);
+    let lev = data.report.levelling.expect("levelled");
+    for s in &data.imu {
+        let t = s.t_s + T_IMU0;
+        let m = s.imu3d.expect("all six axes logged");
+        let (v, a, _, r) = motion(t);
+        let inside = |a: f64, b: f64| t > a + 0.03 && t < b - 0.03;
+        if inside(T_IMU0, 110.0) || inside(115.0, T_END) {
+            let f = tilt([a, v * r, g]).map(|c| c * SCALE);
+            let w = tilt([0.0, 0.0, r]);
+            for i in 0..3 {
+                assert_abs_diff_eq!(m.f_mps2[i], f[i], epsilon = 1e-6);
+                assert_abs_diff_eq!(m.w_radps[i], w[i] + BIAS[i], epsilon = 1e-12);
+            }
+        }
+        let l = lev.apply(m.f_mps2);
+        assert_abs_diff_eq!(l[0] * data.report.accel_scale, s.ax_mps2, epsilon = 1e-9);
+        assert_abs_diff_eq!(l[1] * data.report.accel_scale, s.ay_mps2, epsilon = 1e-9);
+    }
+    // gnss.csv has σ but no velocity.
+    assert!(data.rtk_fixes.iter().all(|f| f.sigma_m == Some(0.01)));
+    assert!(data.rtk_fixes.iter().all(|f| f.vel_enu_mps.is_none()));
+    // The initialisation: static, the window's tilt, the bias in imu3d axes.
+    let init = data.init;
+    assert_eq!(init.used, vdbench_replay::InitUsed::Static);
+    assert_abs_diff_eq!(init.roll_rad, ROLL, epsilon = 1e-9);
+    assert_abs_diff_eq!(init.pitch_rad, PITCH, epsilon = 1e-9);
+    for (got, want) in init.gyro_bias_radps.iter().zip(BIAS) {
+        assert_abs_diff_eq!(*got, want, epsilon = 1e-12);
+    }
+    assert!(init.psi_rad.is_nan(), "standing: no course");
+    assert_abs_diff_eq!(
+        init.vel_enu_mps[0].hypot(init.vel_enu_mps[1]),
+        0.0,
+        epsilon = 1e-6
+    );
+}
