@@ -135,12 +135,25 @@ pub fn track_velocities(track: &[TrackPoint]) -> Vec<[f64; 3]> {
     (0..track.len())
         .map(|i| {
             let v = track[i].vel_enu_mps;
+            let n = track.len();
             if v[0].is_finite() && v[1].is_finite() {
                 v
-            } else if track.len() < 2 {
+            } else if n < 2 {
                 [0.0, 0.0, f64::NAN]
+            } else if n >= 3 && (i == 0 || i == n - 1) {
+                // The ends: the derivative of the quadratic through three
+                // fixes (second order, as the central difference inside; a
+                // two-point difference is off by a·h/2 when accelerating).
+                let j = if i == 0 { 0 } else { n - 3 };
+                let (p, q, r) = (&track[j], &track[j + 1], &track[j + 2]);
+                let w = end_weights(p.t_s, q.t_s, r.t_s, i != 0);
+                [
+                    w[0] * p.x_m + w[1] * q.x_m + w[2] * r.x_m,
+                    w[0] * p.y_m + w[1] * q.y_m + w[2] * r.y_m,
+                    v[2],
+                ]
             } else {
-                let (a, b) = (i.saturating_sub(1), (i + 1).min(track.len() - 1));
+                let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
                 let dt = track[b].t_s - track[a].t_s;
                 [
                     (track[b].x_m - track[a].x_m) / dt,
@@ -150,6 +163,25 @@ pub fn track_velocities(track: &[TrackPoint]) -> Vec<[f64; 3]> {
             }
         })
         .collect()
+}
+
+/// Weights of f(t0), f(t1), f(t2) in the derivative of their interpolating
+/// quadratic at t0 (`at_last` false) or at t2.
+fn end_weights(t0: f64, t1: f64, t2: f64, at_last: bool) -> [f64; 3] {
+    let (h1, h2) = (t1 - t0, t2 - t1);
+    if at_last {
+        [
+            h2 / (h1 * (h1 + h2)),
+            -(h1 + h2) / (h1 * h2),
+            (h1 + 2.0 * h2) / (h2 * (h1 + h2)),
+        ]
+    } else {
+        [
+            -(2.0 * h1 + h2) / (h1 * (h1 + h2)),
+            (h1 + h2) / (h1 * h2),
+            -h1 / (h2 * (h1 + h2)),
+        ]
+    }
 }
 
 /// The GNSS acceleration over [t_a, t_b] from the track's velocities
@@ -290,6 +322,20 @@ mod tests {
         // One fix inside: its neighbours join; none at all: NaN.
         assert_abs_diff_eq!(window_speed_mps(&v, 1.9, 2.1), 0.3, epsilon = 1e-12);
         assert!(window_speed_mps(&[], 0.0, 1.0).is_nan());
+    }
+
+    #[test]
+    fn end_velocities_are_second_order() {
+        // x = 3 t² + t at t = 0, 0.5, 1.5 (uneven): x'(0) = 1, x'(1.5) = 10.
+        let nan = [f64::NAN; 3];
+        let x = |t: f64| 3.0 * t * t + t;
+        let track: Vec<TrackPoint> = [0.0, 0.5, 1.5]
+            .iter()
+            .map(|&t| tp(t, x(t), 0.0, nan))
+            .collect();
+        let v = track_velocities(&track);
+        assert_abs_diff_eq!(v[0][0], 1.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(v[2][0], 10.0, epsilon = 1e-12);
     }
 
     #[test]

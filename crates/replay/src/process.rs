@@ -28,6 +28,9 @@ use crate::records::{project, FixQuality, Position, PositionRecord, RawImuSample
 use crate::rtklib::STANDARD_GRAVITY_MPS2;
 use crate::ReplayError;
 
+/// Most levelling ↔ mount-yaw rounds of the in-motion initialisation.
+const MAX_MOVING_PASSES: usize = 20;
+
 /// The reference must cover at least this fraction of the replayed span.
 const MIN_REFERENCE_COVERAGE: f64 = 0.9;
 
@@ -88,8 +91,20 @@ pub fn process_drive(raw: RawDrive, opts: &FrontEndOptions) -> Result<ReplayData
     let mut scratch = Vec::new();
     let first = initialise(&imu_rel, &gnss, opts, gravity, alpha, &mut scratch)?;
     if first.used != InitUsed::Static && matches!(opts.mount_yaw, MountYaw::FitToReference { .. }) {
-        let s = level_and_decimate(&imu_rel, &first, opts, native_rate, &mut scratch)?;
-        alpha = mount_yaw(&s, core, opts, &mut scratch);
+        // Levelling and yaw are coupled in motion (a tilt error leaks g·sin
+        // into the horizontal force the yaw is fitted on): iterate to a
+        // fixed point.
+        let mut init = first;
+        for _ in 0..MAX_MOVING_PASSES {
+            let s = level_and_decimate(&imu_rel, &init, opts, native_rate, &mut scratch)?;
+            let a = mount_yaw(&s, core, opts, &mut scratch);
+            let converged = wrap_angle(a - alpha).abs() < 1e-6;
+            alpha = a;
+            if converged {
+                break;
+            }
+            init = initialise(&imu_rel, &gnss, opts, gravity, alpha, &mut scratch)?;
+        }
     }
     let init = initialise(&imu_rel, &gnss, opts, gravity, alpha, &mut notes)?;
     let mut stream = level_and_decimate(&imu_rel, &init, opts, native_rate, &mut notes)?;
@@ -302,7 +317,11 @@ fn reference_stream(
         cut.first().map_or(f64::NAN, |s| s.t_s),
         cut.last().map_or(f64::NAN, |s| s.t_s),
     );
-    let covered = if a.is_finite() && b.is_finite() { (b - a) / len } else { 0.0 };
+    let covered = if a.is_finite() && b.is_finite() {
+        (b - a) / len
+    } else {
+        0.0
+    };
     if covered.is_nan() || covered < MIN_REFERENCE_COVERAGE {
         return Err(ReplayError::ReferenceCoverage {
             file: reference_file(format),

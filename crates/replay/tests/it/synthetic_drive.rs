@@ -11,19 +11,19 @@ use vdbench_replay::geodesy::{
 };
 use vdbench_replay::{load_drive, FrontEndOptions, HeadingSource, ImuRate, MountYaw, ReplayData};
 
-const T_GNSS0: f64 = 100.0;
-const T_IMU0: f64 = 100.5;
-const T_END: f64 = 160.0;
-const ROLL: f64 = 0.035; // 2.0°
-const PITCH: f64 = -0.087; // −5.0°
-const SCALE: f64 = 1.01;
-const BIAS: [f64; 3] = [0.001, -0.002, 0.003];
+pub(crate) const T_GNSS0: f64 = 100.0;
+pub(crate) const T_IMU0: f64 = 100.5;
+pub(crate) const T_END: f64 = 160.0;
+pub(crate) const ROLL: f64 = 0.035; // 2.0°
+pub(crate) const PITCH: f64 = -0.087; // −5.0°
+pub(crate) const SCALE: f64 = 1.01;
+pub(crate) const BIAS: [f64; 3] = [0.001, -0.002, 0.003];
 const R_CIRCLE: f64 = 0.1;
 
 /// Speed, acceleration, heading and yaw rate of the scripted motion at absolute t:
 /// at rest until 110 s facing east, 1 m/s² straight east until 115 s (5 m/s),
 /// then a left circle at 0.1 rad/s.
-fn motion(t: f64) -> (f64, f64, f64, f64) {
+pub(crate) fn motion(t: f64) -> (f64, f64, f64, f64) {
     if t < 110.0 {
         (0.0, 0.0, 0.0, 0.0)
     } else if t < 115.0 {
@@ -34,7 +34,7 @@ fn motion(t: f64) -> (f64, f64, f64, f64) {
 }
 
 /// sensor = M · level with M = (R_y(pitch) R_x(roll))ᵀ.
-fn tilt(v: [f64; 3]) -> [f64; 3] {
+pub(crate) fn tilt(v: [f64; 3]) -> [f64; 3] {
     let (sr, cr) = ROLL.sin_cos();
     let (sp, cp) = PITCH.sin_cos();
     // C = R_y(p) R_x(r); rows of C are columns of M.
@@ -46,14 +46,14 @@ fn tilt(v: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|j| c[0][j] * v[0] + c[1][j] * v[1] + c[2][j] * v[2])
 }
 
-struct Drive {
-    dir: tempfile::TempDir,
+pub(crate) struct Drive {
+    pub(crate) dir: tempfile::TempDir,
     truth_xy: Vec<(f64, f64, f64)>,
 }
 
 /// Writes the drive with the IMU yawed by `mount_yaw_rad` on the vehicle
 /// (sensor horizontal = R(−α) · body) before the tilt.
-fn write_drive(mount_yaw_rad: f64) -> Drive {
+pub(crate) fn write_drive(mount_yaw_rad: f64) -> Drive {
     let origin = Geodetic::from_degrees(40.0, -105.0, 1600.0);
     let plane = LocalTangentPlane::new(origin);
     let g = normal_gravity_mps2(origin.lat_rad, origin.height_m);

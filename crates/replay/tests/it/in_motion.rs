@@ -1,0 +1,189 @@
+//! Logs that start in motion, and logs at low IMU rates: the synthetic drive
+//! of `synthetic_drive.rs` cut to start while it accelerates or turns, and
+//! decimated to 10 Hz.
+
+use std::fs;
+use std::path::Path;
+
+use approx::assert_abs_diff_eq;
+use vdbench_replay::{
+    load_drive, FrontEndOptions, HeadingSource, ImuRate, InitMode, InitUsed, MountYaw, ReplayError,
+};
+
+use crate::synthetic_drive::{write_drive, Drive, PITCH, ROLL, T_IMU0};
+
+/// Keeps, in every CSV of the drive, the data rows with `t_s ≥ t_from` and
+/// (IMU only) every `imu_every`-th of them.
+fn cut(d: &Drive, t_from: f64, imu_every: usize) {
+    for name in ["gnss.csv", "imu.csv", "reference.csv"] {
+        let p = d.dir.path().join(name);
+        let text = fs::read_to_string(&p).unwrap();
+        let mut out = String::new();
+        let mut k = 0usize;
+        for line in text.lines() {
+            let t = line.split(',').next().and_then(|c| c.parse::<f64>().ok());
+            match t {
+                None => out.push_str(line),
+                Some(t) if t < t_from - 1e-9 => continue,
+                Some(_) => {
+                    k += 1;
+                    if name == "imu.csv" && (k - 1) % imu_every != 0 {
+                        continue;
+                    }
+                    out.push_str(line);
+                }
+            }
+            out.push('\n');
+        }
+        fs::write(&p, out).unwrap();
+    }
+}
+
+fn opts(init: InitMode, mount_yaw: MountYaw) -> FrontEndOptions {
+    FrontEndOptions {
+        init,
+        mount_yaw,
+        heading: HeadingSource::None,
+        ..FrontEndOptions::default()
+    }
+}
+
+fn load(path: &Path, o: &FrontEndOptions) -> Result<vdbench_replay::ReplayData, ReplayError> {
+    load_drive(path, o)
+}
+
+#[test]
+fn a_quiet_but_moving_window_is_refused_as_static() {
+    // From 116 s the drive circles steadily at 5 m/s: the noise-free IMU is
+    // perfectly quiet (constant centripetal force and yaw rate), so only the
+    // GNSS can tell the window is not static.
+    let d = write_drive(0.0);
+    cut(&d, 116.0, 1);
+    let err = load(d.dir.path(), &opts(InitMode::Static, MountYaw::Fixed)).unwrap_err();
+    let msg = err.to_string();
+    println!("{msg}");
+    match err {
+        ReplayError::StaticWindowMoving {
+            t_start_s,
+            speed_mps,
+            max_speed_mps,
+            ..
+        } => {
+            assert_abs_diff_eq!(t_start_s, 0.0, epsilon = 1e-9);
+            // Speed from a line fit of 4 Hz positions on a 0.1 rad/s circle:
+            // the chord of the 5 s arc, 5 m/s · sinc-shortened by < 0.2 %.
+            assert!((speed_mps - 5.0).abs() < 0.05, "{speed_mps}");
+            assert_eq!(max_speed_mps, 0.5);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(
+        msg.contains("--static-max-speed") && msg.contains("--init moving"),
+        "{msg}"
+    );
+    // Raising the threshold is the override the message names.
+    let mut o = opts(InitMode::Static, MountYaw::Fixed);
+    o.static_detect.max_gnss_speed_mps = 6.0;
+    assert_eq!(load(d.dir.path(), &o).unwrap().init.used, InitUsed::Static);
+    // Auto falls back to the in-motion initialisation, and says why.
+    let auto = load(d.dir.path(), &opts(InitMode::Auto, MountYaw::Fixed)).unwrap();
+    assert_eq!(auto.init.used, InitUsed::MovingGnss);
+    assert!(auto
+        .notes
+        .iter()
+        .any(|n| n.contains("init auto: in motion")));
+}
+
+#[test]
+fn in_motion_initialisation_recovers_roll_and_pitch() {
+    // Cut while accelerating at 1 m/s² (112 s) and while circling (116 s,
+    // 0.5 m/s² centripetal): f̄ alone would be off by 5.8° and 2.9°. With
+    // the mount yaw fitted, levelling and yaw are found together, which
+    // needs the body acceleration to change direction over the log (the
+    // 112 s cut: straight, then the circle). From 116 s the log is one
+    // steady circle, whose constant body force a tilt error and a yaw can
+    // trade off exactly: no front end can separate them, so that case is
+    // only run with the yaw known.
+    for (t_from, fixed) in [(112.0, true), (116.0, true), (112.0, false)] {
+        let d = write_drive(if fixed { 0.0 } else { 2.5 });
+        cut(&d, t_from, 1);
+        let yaw = if fixed {
+            MountYaw::Fixed
+        } else {
+            MountYaw::FitToReference { min_speed_mps: 2.0 }
+        };
+        let data = load(d.dir.path(), &opts(InitMode::Moving, yaw)).unwrap();
+        let i = data.init;
+        println!(
+            "cut at {t_from} s, mount yaw {}: roll {:.4}°, pitch {:.4}° (true {:.4}°, {:.4}°), α {:.3}°",
+            if fixed { "fixed" } else { "fitted" },
+            i.roll_rad.to_degrees(),
+            i.pitch_rad.to_degrees(),
+            ROLL.to_degrees(),
+            PITCH.to_degrees(),
+            data.report.mount_yaw_rad.to_degrees()
+        );
+        assert_eq!(i.used, InitUsed::MovingGnss);
+        assert!((i.roll_rad - ROLL).abs().to_degrees() < 0.5);
+        assert!((i.pitch_rad - PITCH).abs().to_degrees() < 0.5);
+        // In motion: no gyro bias removed, the course as heading.
+        assert_eq!(data.report.gyro_bias_radps, [0.0; 3]);
+        assert!(i.psi_rad.is_finite());
+        assert!(data.report.static_window_s.is_none());
+        assert_abs_diff_eq!(data.t0_s, t_from, epsilon = 1e-9);
+    }
+}
+
+#[test]
+fn an_ahrs_attitude_levels_a_moving_log() {
+    // roll_rad / pitch_rad columns take precedence over f̄ − ā in motion.
+    let d = write_drive(0.0);
+    cut(&d, 112.0, 1);
+    let p = d.dir.path().join("imu.csv");
+    let text = fs::read_to_string(&p).unwrap();
+    let mut out = String::new();
+    for (k, line) in text.lines().enumerate() {
+        if k == 0 {
+            out.push_str(&format!("{line},roll_rad,pitch_rad\n"));
+        } else {
+            out.push_str(&format!("{line},0.01,-0.02\n"));
+        }
+    }
+    fs::write(&p, out).unwrap();
+    let data = load(d.dir.path(), &opts(InitMode::Moving, MountYaw::Fixed)).unwrap();
+    assert_eq!(data.init.used, InitUsed::MovingAhrs);
+    assert_abs_diff_eq!(data.init.roll_rad, 0.01, epsilon = 1e-12);
+    assert_abs_diff_eq!(data.init.pitch_rad, -0.02, epsilon = 1e-12);
+}
+
+#[test]
+fn a_10_hz_log_runs_at_its_own_rate() {
+    let d = write_drive(0.0);
+    cut(&d, T_IMU0, 10);
+    let data = load(d.dir.path(), &FrontEndOptions::default()).unwrap();
+    assert_abs_diff_eq!(data.report.imu_native_rate_hz, 10.0, epsilon = 1e-6);
+    assert_eq!(data.report.imu_rate_hz, data.report.imu_native_rate_hz);
+    for (k, s) in data.imu.iter().enumerate() {
+        assert_abs_diff_eq!(s.t_s, k as f64 / 10.0, epsilon = 1e-9);
+    }
+    // The standing start is found at 10 Hz too.
+    assert_eq!(data.init.used, InitUsed::Static);
+    assert_abs_diff_eq!(data.init.roll_rad, ROLL, epsilon = 1e-9);
+    // Asking for more than the log has names the option, not a type.
+    let o = FrontEndOptions {
+        imu_rate: ImuRate::BlockAverage { rate_hz: 20.0 },
+        ..FrontEndOptions::default()
+    };
+    let msg = load(d.dir.path(), &o).unwrap_err().to_string();
+    assert!(
+        msg.contains("`imu_rate` = 20") && msg.contains("`native`"),
+        "{msg}"
+    );
+    assert!(!msg.contains("ImuRate"), "{msg}");
+    // The native rate asked for by number runs natively.
+    let o = FrontEndOptions {
+        imu_rate: ImuRate::BlockAverage { rate_hz: 10.0 },
+        ..FrontEndOptions::default()
+    };
+    assert_eq!(load(d.dir.path(), &o).unwrap().imu.len(), data.imu.len());
+}
