@@ -15,6 +15,7 @@ mod common;
 mod check_files;
 mod figures;
 mod replay;
+mod replay_logs;
 mod robustness;
 mod run_outputs;
 mod sweep;

@@ -651,8 +651,9 @@ fn moving_init(
     };
     notes.push(format!(
         "init in motion over {t_a:.2}–{t_b:.2} s: {}, GNSS acceleration ({:.3}, {:.3}, {:.3}) m/s² (forward, left, up), mean f = ({:.4}, {:.4}, {:.4}) m/s², mount yaw {:.2}°",
-        match used {
-            InitUsed::MovingAhrs => "levelled from the log's roll_rad/pitch_rad",
+        match (used, &levelling) {
+            (_, None) => "not levelled",
+            (InitUsed::MovingAhrs, _) => "levelled from the log's roll_rad/pitch_rad",
             _ => "levelled from the mean specific force minus the GNSS acceleration",
         },
         a[0], a[1], a[2], f[0], f[1], f[2], alpha.to_degrees()
