@@ -508,3 +508,44 @@ fn receiver_velocity_sigma_and_the_3d_stream() {
     assert!((init.roll_rad - lev.roll_rad).abs() < 1e-12);
     assert!((init.pitch_rad - lev.pitch_rad).abs() < 1e-12);
 }
+
+#[test]
+fn the_drive_cut_in_motion_at_10_hz() {
+    // Experiment (a) of issue 10: the drive from 120 s on, its IMU decimated
+    // to 10 Hz, with the default options (no flag).
+    let fmt = detect_format(&data_dir()).unwrap();
+    let mut raw = read_drive(&fmt, ImuTimeBase::default()).unwrap();
+    let t_cut = drive().t0_s + 120.0;
+    raw.imu.retain(|s| s.t_s >= t_cut);
+    raw.imu = raw.imu.into_iter().step_by(10).collect();
+    raw.gnss.retain(|p| p.t_s >= t_cut);
+    let d = vdbench_replay::process_drive(raw, &FrontEndOptions::default()).unwrap();
+    for n in &d.notes {
+        println!("{n}");
+    }
+    println!("init {:?}", d.init);
+    assert_eq!(d.init.used, vdbench_replay::InitUsed::MovingGnss);
+    assert!(
+        (d.report.imu_rate_hz - 10.0).abs() < 0.5,
+        "{}",
+        d.report.imu_rate_hz
+    );
+    assert_eq!(d.report.imu_rate_hz, d.report.imu_native_rate_hz);
+    // The mount yaw is the whole drive's (≈174°) within a few degrees: the
+    // in-motion window lies on a ≈7 % climb (v_up 0.38 m/s at 5.6 m/s) in a right turn, so its
+    // levelling (pitch −3.3° against −6.7° parked) carries the road's
+    // attitude into the one constant rotation of the planar stream, and
+    // that leaks into the yaw fit (measured 171.3° against 174.4°).
+    let full = drive().report.mount_yaw_rad;
+    println!(
+        "mount yaw: cut {:.2}°, full drive {:.2}°",
+        d.report.mount_yaw_rad.to_degrees(),
+        full.to_degrees()
+    );
+    assert!(wrap_angle(d.report.mount_yaw_rad - full).abs().to_degrees() < 5.0);
+    assert!(d.imu.iter().all(|s| s.imu3d.is_some()));
+    assert!(
+        d.init.psi_rad.is_finite(),
+        "moving: the course is the heading"
+    );
+}
