@@ -758,7 +758,7 @@ fn unknown_keys_list_the_allowed_ones() {
     serde_case(
         "foo = 1\n",
         "foo",
-        "unknown key `foo`; allowed keys here: name, description, vehicle, forcing, initial, sim, gnss, imu, metrics, estimators",
+        "unknown key `foo`; allowed keys here: name, description, vehicle, forcing, initial, sim, gnss, imu, metrics, estimators, replay",
     );
     serde_case(
         "[vehicle]\nmass = 3\n",
@@ -773,7 +773,7 @@ fn unknown_keys_list_the_allowed_ones() {
     serde_case(
         "[gps]\nrate_hz = 1\n",
         "gps",
-        "unknown key `gps`; allowed keys here: name, description, vehicle, forcing, initial, sim, gnss, imu, metrics, estimators",
+        "unknown key `gps`; allowed keys here: name, description, vehicle, forcing, initial, sim, gnss, imu, metrics, estimators, replay",
     );
     serde_case(
         "[gnss.outliers]\nprobability = 0.1\nmagnitude_m = 1\nradius_m = 3\n",

@@ -1117,6 +1117,7 @@ fn ablation_variants(args: &ReplayArgs) -> Vec<(String, ReplayArgs)> {
 /// Runs the command.
 pub fn run(args: &ReplayArgs) -> Result<()> {
     validate_args(args)?;
+    let args = &crate::replay_frontend::with_config(args)?;
     let log_name = log_name(&args.log);
     let out_dir = args.out.clone().unwrap_or_else(|| {
         Path::new("results")

@@ -5,6 +5,9 @@
 
 use vdbench_replay::{FrontEndOptions, ImuRate, InitMode, StaticDetect};
 
+use crate::cmd_replay::ReplayArgs;
+use crate::config::{ConfigError, SourceDoc};
+
 /// `--imu-rate`: `native`, `auto` or a rate in Hz.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ImuRateChoice {
@@ -30,8 +33,11 @@ pub fn parse_imu_rate(s: &str) -> Result<ImuRateChoice, String> {
     }
 }
 
-/// `--init`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+/// `--init`, and `init` of the `[replay]` table.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Deserialize, serde::Serialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum InitChoice {
     /// From a static window: it must be still by the IMU and by the GNSS
     /// (a window the GNSS sees moving is an error).
@@ -44,108 +50,253 @@ pub enum InitChoice {
     Auto,
 }
 
-/// The front-end flags of `vdbench replay`.
-#[derive(Debug, Clone, PartialEq, clap::Args)]
+/// `imu_rate` of the `[replay]` table: `"native"`, `"auto"` or a rate in Hz.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(untagged)]
+pub enum ImuRateKey {
+    /// A rate in Hz.
+    Hz(f64),
+    /// `"native"` or `"auto"`.
+    Name(String),
+}
+
+/// The `[replay]` table of the file given to `vdbench replay --config`: the
+/// same settings as the front-end flags, which override it. Only `vdbench
+/// replay` reads it; `vdbench run` ignores it.
+#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReplayTable {
+    /// `--imu-rate`: `"native"`, `"auto"` or a rate \[Hz\]. Default `"auto"`.
+    pub imu_rate: Option<ImuRateKey>,
+    /// `--init`: `"static"`, `"moving"` or `"auto"`. Default `"auto"`.
+    pub init: Option<InitChoice>,
+    /// `--static-max-speed` [m/s]. Default 0.5.
+    pub static_max_speed_mps: Option<f64>,
+    /// `--static-window` \[s\]. Default 5.
+    pub static_window_s: Option<f64>,
+    /// `--static-search` \[s\]. Default 60.
+    pub static_search_s: Option<f64>,
+    /// `--static-max-accel-std` [m/s²]. Default 0.3.
+    pub static_max_accel_std_mps2: Option<f64>,
+    /// `--static-max-gyro-std` [rad/s]. Default 0.1.
+    pub static_max_gyro_std_radps: Option<f64>,
+    /// `--moving-init-window` \[s\]. Default 2.
+    pub moving_init_window_s: Option<f64>,
+}
+
+impl ReplayTable {
+    /// Every key set (for the schema's key list).
+    pub fn full_example() -> Self {
+        Self {
+            imu_rate: Some(ImuRateKey::Name("auto".into())),
+            init: Some(InitChoice::Auto),
+            static_max_speed_mps: Some(0.5),
+            static_window_s: Some(5.0),
+            static_search_s: Some(60.0),
+            static_max_accel_std_mps2: Some(0.3),
+            static_max_gyro_std_radps: Some(0.1),
+            moving_init_window_s: Some(2.0),
+        }
+    }
+}
+
+/// The front-end flags of `vdbench replay`. Each one left out takes the
+/// `[replay]` table's key of the `--config` file, else the default shown.
+#[derive(Debug, Clone, Default, PartialEq, clap::Args)]
 pub struct FrontEndFlags {
     /// Estimator iteration rate: `native` (every IMU sample), a rate in Hz
-    /// to block-average down to, or `auto` (default: native below 40 Hz,
-    /// else block-averaged to 20 Hz).
-    #[arg(long, value_name = "native|HZ", value_parser = parse_imu_rate, default_value = "auto")]
-    pub imu_rate: ImuRateChoice,
-    /// Initialisation of levelling, gyro bias and accelerometer scale.
-    #[arg(long, value_enum, default_value_t = InitChoice::Auto)]
-    pub init: InitChoice,
-    /// Largest GNSS speed in a static window [m/s].
-    #[arg(long, value_name = "MPS", default_value_t = StaticDetect::default().max_gnss_speed_mps)]
-    pub static_max_speed: f64,
-    /// Static-window length [s].
-    #[arg(long, value_name = "S", default_value_t = StaticDetect::default().window_s)]
-    pub static_window: f64,
-    /// Search the first S seconds of the log for the static window [s].
-    #[arg(long, value_name = "S", default_value_t = StaticDetect::default().max_search_s)]
-    pub static_search: f64,
-    /// Largest per-axis accelerometer std in a static window [m/s²].
-    #[arg(long, value_name = "MPS2", default_value_t = StaticDetect::default().max_accel_std_mps2)]
-    pub static_max_accel_std: f64,
-    /// Largest per-axis gyro std in a static window [rad/s].
-    #[arg(long, value_name = "RADPS", default_value_t = StaticDetect::default().max_gyro_std_radps)]
-    pub static_max_gyro_std: f64,
-    /// Averaging window of the in-motion initialisation at the log's start [s].
-    #[arg(long, value_name = "S", default_value_t = vdbench_replay::MovingInit::default().window_s)]
-    pub moving_init_window: f64,
+    /// to block-average down to, or `auto` (native below 40 Hz, else
+    /// block-averaged to 20 Hz) [default: auto; key replay.imu_rate]
+    #[arg(long, value_name = "native|HZ", value_parser = parse_imu_rate)]
+    pub imu_rate: Option<ImuRateChoice>,
+    /// Initialisation of levelling, gyro bias and accelerometer scale
+    /// [default: auto; key replay.init]
+    #[arg(long, value_enum)]
+    pub init: Option<InitChoice>,
+    /// Largest GNSS speed in a static window [m/s] [default: 0.5; key
+    /// replay.static_max_speed_mps]
+    #[arg(long, value_name = "MPS")]
+    pub static_max_speed: Option<f64>,
+    /// Static-window length [s] [default: 5; key replay.static_window_s]
+    #[arg(long, value_name = "S")]
+    pub static_window: Option<f64>,
+    /// Search the first S seconds of the log for the static window [s]
+    /// [default: 60; key replay.static_search_s]
+    #[arg(long, value_name = "S")]
+    pub static_search: Option<f64>,
+    /// Largest per-axis accelerometer std in a static window [m/s²]
+    /// [default: 0.3; key replay.static_max_accel_std_mps2]
+    #[arg(long, value_name = "MPS2")]
+    pub static_max_accel_std: Option<f64>,
+    /// Largest per-axis gyro std in a static window [rad/s] [default: 0.1;
+    /// key replay.static_max_gyro_std_radps]
+    #[arg(long, value_name = "RADPS")]
+    pub static_max_gyro_std: Option<f64>,
+    /// Averaging window of the in-motion initialisation at the log's start
+    /// [s] [default: 2; key replay.moving_init_window_s]
+    #[arg(long, value_name = "S")]
+    pub moving_init_window: Option<f64>,
 }
 
 impl FrontEndFlags {
-    /// Sets the options these flags control. The ranges are checked by
-    /// [`FrontEndOptions::validate`], whose errors name the option key.
-    pub fn apply(&self, opts: &mut FrontEndOptions) {
-        opts.imu_rate = match self.imu_rate {
-            ImuRateChoice::Auto => ImuRate::Auto,
-            ImuRateChoice::Native => ImuRate::Native,
-            ImuRateChoice::Hz(rate_hz) => ImuRate::BlockAverage { rate_hz },
-        };
-        opts.init = match self.init {
-            InitChoice::Static => InitMode::Static,
-            InitChoice::Moving => InitMode::Moving,
-            InitChoice::Auto => InitMode::Auto,
-        };
-        opts.static_detect = StaticDetect {
-            window_s: self.static_window,
-            max_search_s: self.static_search,
-            max_accel_std_mps2: self.static_max_accel_std,
-            max_gyro_std_radps: self.static_max_gyro_std,
-            max_gnss_speed_mps: self.static_max_speed,
-        };
-        opts.moving_init.window_s = self.moving_init_window;
+    /// Fills every flag left out from the `[replay]` table (already checked
+    /// by [`check_table`]).
+    pub fn fill_from(&mut self, t: &ReplayTable) {
+        self.imu_rate = self.imu_rate.or(match &t.imu_rate {
+            Some(ImuRateKey::Hz(h)) => Some(ImuRateChoice::Hz(*h)),
+            Some(ImuRateKey::Name(n)) => parse_imu_rate(n).ok(),
+            None => None,
+        });
+        self.init = self.init.or(t.init);
+        let fill = |f: &mut Option<f64>, v: Option<f64>| *f = f.or(v);
+        fill(&mut self.static_max_speed, t.static_max_speed_mps);
+        fill(&mut self.static_window, t.static_window_s);
+        fill(&mut self.static_search, t.static_search_s);
+        fill(&mut self.static_max_accel_std, t.static_max_accel_std_mps2);
+        fill(&mut self.static_max_gyro_std, t.static_max_gyro_std_radps);
+        fill(&mut self.moving_init_window, t.moving_init_window_s);
     }
 
-    /// Checks the values clap cannot; errors name the flag.
+    /// Sets the options these flags control (defaults: the library's).
+    pub fn apply(&self, opts: &mut FrontEndOptions) {
+        let d = FrontEndOptions::default();
+        opts.imu_rate = match self.imu_rate {
+            None | Some(ImuRateChoice::Auto) => ImuRate::Auto,
+            Some(ImuRateChoice::Native) => ImuRate::Native,
+            Some(ImuRateChoice::Hz(rate_hz)) => ImuRate::BlockAverage { rate_hz },
+        };
+        opts.init = match self.init {
+            Some(InitChoice::Static) => InitMode::Static,
+            Some(InitChoice::Moving) => InitMode::Moving,
+            None | Some(InitChoice::Auto) => InitMode::Auto,
+        };
+        let sd = d.static_detect;
+        opts.static_detect = StaticDetect {
+            window_s: self.static_window.unwrap_or(sd.window_s),
+            max_search_s: self.static_search.unwrap_or(sd.max_search_s),
+            max_accel_std_mps2: self.static_max_accel_std.unwrap_or(sd.max_accel_std_mps2),
+            max_gyro_std_radps: self.static_max_gyro_std.unwrap_or(sd.max_gyro_std_radps),
+            max_gnss_speed_mps: self.static_max_speed.unwrap_or(sd.max_gnss_speed_mps),
+        };
+        opts.moving_init.window_s = self.moving_init_window.unwrap_or(d.moving_init.window_s);
+    }
+
+    /// Checks the values given on the command line; errors name the flag.
     pub fn validate(&self) -> Result<(), String> {
-        let checks = [
-            (
-                "--static-max-speed",
-                self.static_max_speed,
-                0.0,
-                "a finite speed ≥ 0 m/s",
-            ),
-            (
-                "--static-window",
-                self.static_window,
-                f64::MIN_POSITIVE,
-                "a finite time > 0 s",
-            ),
-            (
-                "--static-search",
-                self.static_search,
-                self.static_window,
-                "finite and ≥ --static-window",
-            ),
-            (
-                "--static-max-accel-std",
-                self.static_max_accel_std,
-                f64::MIN_POSITIVE,
-                "a finite std > 0 m/s²",
-            ),
-            (
-                "--static-max-gyro-std",
-                self.static_max_gyro_std,
-                f64::MIN_POSITIVE,
-                "a finite std > 0 rad/s",
-            ),
-            (
-                "--moving-init-window",
-                self.moving_init_window,
-                f64::MIN_POSITIVE,
-                "a finite time > 0 s",
-            ),
-        ];
-        for (flag, value, min, allowed) in checks {
-            if !(value.is_finite() && value >= min) {
-                return Err(format!("{flag} {value}: allowed {allowed}"));
+        for (flag, value, rule) in self.values() {
+            if let Some(v) = value {
+                if let Err(allowed) = rule.check(v, self) {
+                    return Err(format!("{flag} {v}: allowed {allowed}"));
+                }
             }
         }
         Ok(())
     }
+
+    fn values(&self) -> [(&'static str, Option<f64>, Rule); 6] {
+        [
+            (
+                "--static-max-speed",
+                self.static_max_speed,
+                Rule::NonNegative,
+            ),
+            ("--static-window", self.static_window, Rule::Positive),
+            ("--static-search", self.static_search, Rule::AtLeastWindow),
+            (
+                "--static-max-accel-std",
+                self.static_max_accel_std,
+                Rule::Positive,
+            ),
+            (
+                "--static-max-gyro-std",
+                self.static_max_gyro_std,
+                Rule::Positive,
+            ),
+            (
+                "--moving-init-window",
+                self.moving_init_window,
+                Rule::Positive,
+            ),
+        ]
+    }
+}
+
+/// The range rule of one front-end value.
+#[derive(Debug, Clone, Copy)]
+enum Rule {
+    Positive,
+    NonNegative,
+    AtLeastWindow,
+}
+
+impl Rule {
+    fn check(self, v: f64, f: &FrontEndFlags) -> Result<(), &'static str> {
+        let window = f.static_window.unwrap_or(StaticDetect::default().window_s);
+        let ok = v.is_finite()
+            && match self {
+                Self::Positive => v > 0.0,
+                Self::NonNegative => v >= 0.0,
+                Self::AtLeastWindow => v >= window,
+            };
+        match (ok, self) {
+            (true, _) => Ok(()),
+            (false, Self::Positive) => Err("a finite value > 0"),
+            (false, Self::NonNegative) => Err("a finite value ≥ 0"),
+            (false, Self::AtLeastWindow) => Err("finite and ≥ the static window"),
+        }
+    }
+}
+
+/// Checks the `[replay]` table of a scenario file; errors are positioned
+/// (file, line, column, key, value, allowed).
+pub fn check_table(src: &SourceDoc, t: &ReplayTable) -> Result<(), ConfigError> {
+    if let Some(ImuRateKey::Name(n)) = &t.imu_rate {
+        if !matches!(n.as_str(), "native" | "auto") {
+            return Err(src.invalid_value(
+                "replay.imu_rate",
+                n,
+                "\"native\", \"auto\" or a rate > 0 Hz",
+            ));
+        }
+    }
+    if let Some(ImuRateKey::Hz(h)) = t.imu_rate {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(src.invalid_value(
+                "replay.imu_rate",
+                h,
+                "\"native\", \"auto\" or a rate > 0 Hz",
+            ));
+        }
+    }
+    let mut flags = FrontEndFlags::default();
+    flags.fill_from(t);
+    let keys = [
+        "replay.static_max_speed_mps",
+        "replay.static_window_s",
+        "replay.static_search_s",
+        "replay.static_max_accel_std_mps2",
+        "replay.static_max_gyro_std_radps",
+        "replay.moving_init_window_s",
+    ];
+    for ((_, value, rule), key) in flags.values().into_iter().zip(keys) {
+        if let Some(v) = value {
+            if let Err(allowed) = rule.check(v, &flags) {
+                return Err(src.invalid_value(key, v, allowed));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `args` with the front-end flags it leaves out taken from the `[replay]`
+/// table of its `--config` file (when there is one).
+pub fn with_config(args: &ReplayArgs) -> Result<ReplayArgs, ConfigError> {
+    let mut a = args.clone();
+    if let Some(path) = &args.config {
+        let sc = crate::config::load_scenario(path)?;
+        a.frontend.fill_from(&sc.file.replay);
+    }
+    Ok(a)
 }
 
 #[cfg(test)]
@@ -193,5 +344,57 @@ mod tests {
         assert!(parse_imu_rate("-3").is_err());
         let c = Cli::parse_from(["x", "--static-window", "10", "--static-search", "5"]);
         assert!(c.f.validate().unwrap_err().starts_with("--static-search 5"));
+    }
+
+    fn table(text: &str) -> Result<ReplayTable, ConfigError> {
+        let src = SourceDoc::parse(text, "r.toml")?;
+        #[derive(serde::Deserialize)]
+        struct F {
+            #[serde(default)]
+            replay: ReplayTable,
+        }
+        let f: F = src.deserialize()?;
+        check_table(&src, &f.replay)?;
+        Ok(f.replay)
+    }
+
+    #[test]
+    fn the_replay_table_fills_what_the_flags_leave_out() {
+        let t = table(
+            "[replay]\nimu_rate = \"native\"\ninit = \"moving\"\nstatic_max_speed_mps = 1.5\n",
+        )
+        .unwrap();
+        let mut c = Cli::parse_from(["x", "--static-max-speed", "0.2"]);
+        c.f.fill_from(&t);
+        let mut o = FrontEndOptions::default();
+        c.f.apply(&mut o);
+        assert_eq!((o.imu_rate, o.init), (ImuRate::Native, InitMode::Moving));
+        assert_eq!(o.static_detect.max_gnss_speed_mps, 0.2, "the flag wins");
+        let t = table("[replay]\nimu_rate = 10.0\n").unwrap();
+        assert_eq!(t.imu_rate, Some(ImuRateKey::Hz(10.0)));
+    }
+
+    #[test]
+    fn bad_replay_keys_are_positioned() {
+        let e = table("[replay]\nimu_rate = \"fast\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("r.toml:2:") && e.contains("replay.imu_rate"),
+            "{e}"
+        );
+        let e = table("[replay]\n\nstatic_window_s = -1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("r.toml:3:") && e.contains("replay.static_window_s"),
+            "{e}"
+        );
+        let e = table("[replay]\nwindow = 3\n").unwrap_err().to_string();
+        assert!(e.contains("window"), "{e}");
+        let e = table("[replay]\ninit = \"later\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("replay.init") || e.contains("later"), "{e}");
     }
 }

@@ -139,6 +139,7 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
         .map_err(|e| validate::from_metrics_error(src, &e))?;
     let noise = vdbench_sweep::pipeline::noise_of(&sim);
     let (estimator_params, estimators) = estimators::resolve(src, &file.estimators, &noise)?;
+    crate::replay_frontend::check_table(src, &file.replay)?;
     Ok(Scenario {
         name: file.name.clone(),
         description: file.description.clone(),

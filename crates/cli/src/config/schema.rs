@@ -45,6 +45,10 @@ pub struct ScenarioFile {
     /// `[estimators]`.
     #[serde(default)]
     pub estimators: EstimatorsTable,
+    /// `[replay]`: the replay front end's settings (read by `vdbench replay
+    /// --config` only).
+    #[serde(default)]
+    pub replay: crate::replay_frontend::ReplayTable,
 }
 
 /// `[vehicle]`: the planar rigid body of SPEC §2.
