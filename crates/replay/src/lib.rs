@@ -7,6 +7,7 @@ mod error;
 pub mod frontend;
 pub mod geodesy;
 pub mod init;
+mod init_step;
 pub mod logcsv;
 pub mod options;
 mod process;
