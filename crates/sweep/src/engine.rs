@@ -165,7 +165,7 @@ pub fn run_grid(
 
 /// FNV-1a, 64 bit: a hash that is stable across platforms and Rust versions
 /// (std's `DefaultHasher` promises neither), so store files stay valid.
-fn fnv1a64(bytes: &[u8]) -> u64 {
+pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for &b in bytes {
         h ^= u64::from(b);
@@ -175,7 +175,7 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
 }
 
 /// The resume key of a cell: parameters, spec, runs, seed0 and metric names.
-fn cell_hash<S: std::fmt::Debug>(cell: &Cell<S>, runs: usize, seed0: u64) -> String {
+pub(crate) fn cell_hash<S: std::fmt::Debug>(cell: &Cell<S>, runs: usize, seed0: u64) -> String {
     let key = format!(
         "vdbench-sweep cell v1\nparams={:?}\nspec={:?}\nruns={runs}\nseed0={seed0}\nmetrics={:?}",
         cell.params, cell.spec, METRIC_NAMES
@@ -208,25 +208,25 @@ fn decode_f64(v: &Value) -> Option<f64> {
     }
 }
 
-fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value {
-    let results: Vec<Value> = cell
-        .runs
+/// One run's metrics as JSON (exact: see [`encode_f64`]); shared by the
+/// resume store and sweep shards.
+pub(crate) fn encode_run(r: &RunResult) -> Value {
+    let ests: Vec<Value> = r
+        .per_estimator
         .iter()
-        .map(|r| {
-            let ests: Vec<Value> = r
-                .per_estimator
+        .map(|(name, m)| {
+            let metrics: serde_json::Map<String, Value> = m
                 .iter()
-                .map(|(name, m)| {
-                    let metrics: serde_json::Map<String, Value> = m
-                        .iter()
-                        .map(|(k, v)| (k.to_string(), encode_f64(v)))
-                        .collect();
-                    json!({ "name": name, "metrics": metrics })
-                })
+                .map(|(k, v)| (k.to_string(), encode_f64(v)))
                 .collect();
-            json!({ "gnss_rmse_m": encode_f64(r.gnss_rmse_m), "estimators": ests })
+            json!({ "name": name, "metrics": metrics })
         })
         .collect();
+    json!({ "gnss_rmse_m": encode_f64(r.gnss_rmse_m), "estimators": ests })
+}
+
+fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value {
+    let results: Vec<Value> = cell.runs.iter().map(encode_run).collect();
     json!({
         "format": 1,
         "index": cell.index,
@@ -235,6 +235,38 @@ fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value 
         "seed0": seed0,
         "params": cell.params,
         "results": results,
+    })
+}
+
+/// The inverse of [`encode_run`]; `i` names the run in errors.
+pub(crate) fn decode_run(r: &Value, i: usize) -> Result<RunResult, String> {
+    let gnss_rmse_m = r
+        .get("gnss_rmse_m")
+        .and_then(decode_f64)
+        .ok_or_else(|| format!("run {i}: bad gnss_rmse_m"))?;
+    let ests = r
+        .get("estimators")
+        .and_then(Value::as_array)
+        .ok_or_else(|| format!("run {i}: no estimators array"))?;
+    let mut per_estimator = Vec::with_capacity(ests.len());
+    for e in ests {
+        let name = e
+            .get("name")
+            .and_then(Value::as_str)
+            .ok_or_else(|| format!("run {i}: estimator without a name"))?;
+        let mut vals = [f64::NAN; METRIC_COUNT];
+        for (slot, metric) in vals.iter_mut().zip(METRIC_NAMES) {
+            *slot = e
+                .get("metrics")
+                .and_then(|m| m.get(metric))
+                .and_then(decode_f64)
+                .ok_or_else(|| format!("run {i}, {name}: bad or missing {metric}"))?;
+        }
+        per_estimator.push((name.to_string(), Metrics::from_values(vals)));
+    }
+    Ok(RunResult {
+        gnss_rmse_m,
+        per_estimator,
     })
 }
 
@@ -258,37 +290,11 @@ fn decode_cell(
     if results.len() != runs {
         return Err(format!("{} results, expected {runs}", results.len()));
     }
-    let mut out = Vec::with_capacity(runs);
-    for (i, r) in results.iter().enumerate() {
-        let gnss_rmse_m = r
-            .get("gnss_rmse_m")
-            .and_then(decode_f64)
-            .ok_or_else(|| format!("run {i}: bad gnss_rmse_m"))?;
-        let ests = r
-            .get("estimators")
-            .and_then(Value::as_array)
-            .ok_or_else(|| format!("run {i}: no estimators array"))?;
-        let mut per_estimator = Vec::with_capacity(ests.len());
-        for e in ests {
-            let name = e
-                .get("name")
-                .and_then(Value::as_str)
-                .ok_or_else(|| format!("run {i}: estimator without a name"))?;
-            let mut vals = [f64::NAN; METRIC_COUNT];
-            for (slot, metric) in vals.iter_mut().zip(METRIC_NAMES) {
-                *slot = e
-                    .get("metrics")
-                    .and_then(|m| m.get(metric))
-                    .and_then(decode_f64)
-                    .ok_or_else(|| format!("run {i}, {name}: bad or missing {metric}"))?;
-            }
-            per_estimator.push((name.to_string(), Metrics::from_values(vals)));
-        }
-        out.push(RunResult {
-            gnss_rmse_m,
-            per_estimator,
-        });
-    }
+    let out = results
+        .iter()
+        .enumerate()
+        .map(|(i, r)| decode_run(r, i))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(CellResult {
         index,
         params: params.to_vec(),
@@ -323,6 +329,20 @@ fn load_cell(
         .map_err(corrupt)
 }
 
+/// The engine's argument checks, shared with sweep shards.
+pub(crate) fn check_grid_args(jobs: usize, runs: usize, seed0: u64) -> Result<(), EngineError> {
+    if jobs == 0 {
+        return Err(EngineError::ZeroJobs);
+    }
+    if runs == 0 {
+        return Err(EngineError::ZeroRuns);
+    }
+    if seed0.checked_add(runs as u64 - 1).is_none() {
+        return Err(EngineError::SeedOverflow { seed0, runs });
+    }
+    Ok(())
+}
+
 /// Runs every cell of `grid` `runs` times through `runner` on a local pool
 /// of `jobs` threads. See the [module docs](self) for seeds, determinism,
 /// resume (`store`) and cancellation (`cancel`).
@@ -346,15 +366,7 @@ where
     E: Into<Box<dyn StdError + Send + Sync>>,
 {
     let start = Instant::now();
-    if jobs == 0 {
-        return Err(EngineError::ZeroJobs);
-    }
-    if runs == 0 {
-        return Err(EngineError::ZeroRuns);
-    }
-    if seed0.checked_add(runs as u64 - 1).is_none() {
-        return Err(EngineError::SeedOverflow { seed0, runs });
-    }
+    check_grid_args(jobs, runs, seed0)?;
     let cells_total = grid.cells.len();
     let runs_total = cells_total * runs;
     let hashes: Vec<String> = grid
@@ -395,93 +407,42 @@ where
 
     // One slot per pending (cell, run); tasks are handed out in cell-major
     // order so that cells complete roughly in grid order.
-    let n_tasks = pending.len() * runs;
-    let slots: Vec<OnceLock<RunResult>> = (0..n_tasks).map(|_| OnceLock::new()).collect();
+    let tasks: Vec<(usize, usize)> = pending
+        .iter()
+        .flat_map(|&index| (0..runs).map(move |run| (index, run)))
+        .collect();
     let remaining: Vec<AtomicUsize> = pending.iter().map(|_| AtomicUsize::new(runs)).collect();
-    let next_task = AtomicUsize::new(0);
-    let failed = AtomicBool::new(false);
-    let first_error: Mutex<Option<EngineError>> = Mutex::new(None);
-    let fail = |e: EngineError| {
-        failed.store(true, Ordering::SeqCst);
-        let mut slot = first_error.lock().unwrap_or_else(|p| p.into_inner());
-        slot.get_or_insert(e);
-    };
-
-    if n_tasks > 0 {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs)
-            .build()
-            .map_err(|e| EngineError::ThreadPool {
-                jobs,
-                reason: e.to_string(),
-            })?;
-        let worker = || loop {
-            if cancel.load(Ordering::SeqCst) || failed.load(Ordering::SeqCst) {
-                break;
-            }
-            let k = next_task.fetch_add(1, Ordering::SeqCst);
-            if k >= n_tasks {
-                break;
-            }
-            let (p, run) = (k / runs, k % runs);
+    let on_done = |k: usize, slots: &[OnceLock<RunResult>]| -> Result<(), EngineError> {
+        runs_done.fetch_add(1, Ordering::SeqCst);
+        let p = k / runs;
+        if remaining[p].fetch_sub(1, Ordering::AcqRel) == 1 {
+            // Last run of the cell: all its slots are set.
             let index = pending[p];
-            let seed = seed0 + run as u64;
-            match runner(&grid.cells[index].spec, seed) {
-                Ok(result) => {
-                    // Each slot is set exactly once: task k is handed out once.
-                    let _ = slots[k].set(result);
-                    runs_done.fetch_add(1, Ordering::SeqCst);
-                    if remaining[p].fetch_sub(1, Ordering::AcqRel) == 1 {
-                        // Last run of the cell: all its slots are set.
-                        if let Some(store) = store {
-                            let cell = CellResult {
-                                index,
-                                params: grid.cells[index].params.clone(),
-                                runs: slots[p * runs..(p + 1) * runs]
-                                    .iter()
-                                    .filter_map(|s| s.get().cloned())
-                                    .collect(),
-                            };
-                            let path = cell_path(store, index, &hashes[index]);
-                            let text = encode_cell(&cell, &hashes[index], runs, seed0).to_string();
-                            if let Err(source) = write_atomic(&path, text.as_bytes()) {
-                                fail(EngineError::StoreIo { path, source });
-                                break;
-                            }
-                        }
-                        cells_done.fetch_add(1, Ordering::SeqCst);
-                    }
-                    progress(snapshot());
-                }
-                Err(e) => {
-                    fail(EngineError::Run {
-                        cell: index,
-                        seed,
-                        source: e.into(),
-                    });
-                    break;
-                }
+            if let Some(store) = store {
+                let cell = CellResult {
+                    index,
+                    params: grid.cells[index].params.clone(),
+                    runs: slots[p * runs..(p + 1) * runs]
+                        .iter()
+                        .filter_map(|s| s.get().cloned())
+                        .collect(),
+                };
+                let path = cell_path(store, index, &hashes[index]);
+                let text = encode_cell(&cell, &hashes[index], runs, seed0).to_string();
+                write_atomic(&path, text.as_bytes())
+                    .map_err(|source| EngineError::StoreIo { path, source })?;
             }
-        };
-        pool.scope(|s| {
-            for _ in 0..jobs {
-                s.spawn(|_| worker());
-            }
-        });
-    }
-
-    if let Some(e) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
-        return Err(e);
-    }
+            cells_done.fetch_add(1, Ordering::SeqCst);
+        }
+        progress(snapshot());
+        Ok(())
+    };
+    let slots = run_tasks(grid, &tasks, seed0, jobs, cancel, runner, &on_done)?;
 
     // Gather complete cells in grid order.
     let mut slots = slots.into_iter();
     for (p, &index) in pending.iter().enumerate() {
-        let cell_runs: Vec<RunResult> = slots
-            .by_ref()
-            .take(runs)
-            .filter_map(OnceLock::into_inner)
-            .collect();
+        let cell_runs: Vec<RunResult> = slots.by_ref().take(runs).flatten().collect();
         if remaining[p].load(Ordering::SeqCst) == 0 && cell_runs.len() == runs {
             done[index] = Some(CellResult {
                 index,
@@ -499,6 +460,89 @@ where
         cells,
         cells_loaded,
     })
+}
+
+/// Called on a worker after task `k`'s result is stored in `slots[k]`.
+pub(crate) type TaskDone<'a> =
+    dyn Fn(usize, &[OnceLock<RunResult>]) -> Result<(), EngineError> + Sync + 'a;
+
+/// Runs each `(cell index, run index)` task once on a pool of `jobs`
+/// threads (run i uses seed `seed0 + i`), in task order as far as the pool
+/// allows; `on_done(k, slots)` runs on the worker after task k's result is in
+/// `slots[k]`. Returns every task's result in task order (`None` where
+/// cancellation or a failure stopped it first). The first error (a failing
+/// run or a failing `on_done`) stops new tasks and is returned.
+pub(crate) fn run_tasks<S, F, E>(
+    grid: &Grid<S>,
+    tasks: &[(usize, usize)],
+    seed0: u64,
+    jobs: usize,
+    cancel: &AtomicBool,
+    runner: &F,
+    on_done: &TaskDone<'_>,
+) -> Result<Vec<Option<RunResult>>, EngineError>
+where
+    S: Sync,
+    F: Fn(&S, u64) -> Result<RunResult, E> + Sync,
+    E: Into<Box<dyn StdError + Send + Sync>>,
+{
+    let n_tasks = tasks.len();
+    let slots: Vec<OnceLock<RunResult>> = (0..n_tasks).map(|_| OnceLock::new()).collect();
+    let next_task = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let first_error: Mutex<Option<EngineError>> = Mutex::new(None);
+    let fail = |e: EngineError| {
+        failed.store(true, Ordering::SeqCst);
+        let mut slot = first_error.lock().unwrap_or_else(|p| p.into_inner());
+        slot.get_or_insert(e);
+    };
+    if n_tasks > 0 {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs)
+            .build()
+            .map_err(|e| EngineError::ThreadPool {
+                jobs,
+                reason: e.to_string(),
+            })?;
+        let worker = || loop {
+            if cancel.load(Ordering::SeqCst) || failed.load(Ordering::SeqCst) {
+                break;
+            }
+            let k = next_task.fetch_add(1, Ordering::SeqCst);
+            if k >= n_tasks {
+                break;
+            }
+            let (cell, run) = tasks[k];
+            let seed = seed0 + run as u64;
+            match runner(&grid.cells[cell].spec, seed) {
+                Ok(result) => {
+                    // Each slot is set exactly once: task k is handed out once.
+                    let _ = slots[k].set(result);
+                    if let Err(e) = on_done(k, &slots) {
+                        fail(e);
+                        break;
+                    }
+                }
+                Err(e) => {
+                    fail(EngineError::Run {
+                        cell,
+                        seed,
+                        source: e.into(),
+                    });
+                    break;
+                }
+            }
+        };
+        pool.scope(|s| {
+            for _ in 0..jobs {
+                s.spawn(|_| worker());
+            }
+        });
+    }
+    if let Some(e) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    Ok(slots.into_iter().map(OnceLock::into_inner).collect())
 }
 
 #[cfg(test)]

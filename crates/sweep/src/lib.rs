@@ -10,6 +10,8 @@
 //!   ([`Summary`]), paired differences under common random numbers.
 //! * [`engine`] — a grid of cells × seeds on a local rayon pool, resumable
 //!   and cancellable, bit-identical for any number of jobs ([`run_grid`]).
+//! * [`shard`] — one part of a sweep's grid for a cluster array task, and
+//!   the bit-exact merge of all parts ([`merge_shards`]).
 //! * [`table`] — `table.csv`, `table.md`, `paired.csv` and [`write_atomic`].
 //!
 //! Architecture invariant: no TOML, no files other than the resume store and
@@ -19,6 +21,7 @@
 pub mod engine;
 pub mod metrics;
 pub mod pipeline;
+pub mod shard;
 pub mod stats;
 pub mod table;
 
@@ -31,6 +34,10 @@ pub use metrics::{
 pub use pipeline::{
     noise_of, run_once, run_once_with_traces, score_estimators, score_estimators_with_traces,
     score_streams, score_streams_with_traces, EstimateTraces, PipelineError, RunSpec, RunTraces,
+};
+pub use shard::{
+    merge_shards, read_shard, read_shard_dir, run_shard_with, write_shard, Shard, ShardError,
+    ShardIdentity, ShardSpec,
 };
 pub use stats::{paired_difference, Summary};
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};
