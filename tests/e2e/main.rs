@@ -8,6 +8,7 @@
 //!   whole message (file, line, column, key, value, allowed range);
 //! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
+//! * [`shards`] — `sweep --shard K/N` + `sweep merge` equal one run;
 //! * [`robustness`] — bad input of every kind exits 1 or 2, never panics.
 
 mod common;
@@ -17,5 +18,6 @@ mod figures;
 mod replay;
 mod robustness;
 mod run_outputs;
+mod shards;
 mod sweep;
 mod validation;

@@ -45,24 +45,39 @@ use vdbench_sweep::{
     TableOptions,
 };
 
+use crate::cmd_sweep_shard::{run_merge, run_shard, MergeArgs, ShardFlags};
 use crate::sweepfile::{self, AxisScale, LoadOptions, SweepPlan};
 use crate::UsageError;
 
 /// Arguments of `vdbench sweep`.
 #[derive(Debug, Clone, clap::Args)]
-#[command(after_help = "\
+#[command(
+    after_help = "\
 Writes into the output directory (default results/tables/<name>/):
   table.csv, paired.csv, axis_paired.csv, bound.csv, table.md (also printed), meta.json,
   <metric>.png and <metric>.svg for every metric of the sweep
 
+With --shard K/N (or --shard-from slurm|env:VAR) it runs only that part of the
+(cell, run) grid and writes one shard file; `vdbench sweep merge` turns all shards
+into the tables above, byte-identical to an unsharded run (scripts/slurm/ has a
+Slurm job-array script).
+
 Examples:
   vdbench sweep scenarios/sweeps/gnss_rate.toml --jobs 2
   vdbench sweep scenarios/sweeps/beta_fbf.toml --runs 20 --out /tmp/beta
-  vdbench sweep scenarios/sweeps/beta_fbf.toml --resume     # after Ctrl-C")]
+  vdbench sweep scenarios/sweeps/beta_fbf.toml --resume     # after Ctrl-C
+  vdbench sweep scenarios/sweeps/gnss_rate.toml --shard 0/4 --shard-dir /scratch/s   # … 3/4
+  vdbench sweep merge /scratch/s --out results/tables/gnss_rate",
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
 pub struct SweepArgs {
+    /// `merge`: combine shard files into the sweep's tables.
+    #[command(subcommand)]
+    pub action: Option<SweepAction>,
     /// Sweep file (TOML; see scenarios/sweeps/ for examples).
-    #[arg(value_name = "SWEEP")]
-    pub file: PathBuf,
+    #[arg(value_name = "SWEEP", required = true)]
+    pub file: Option<PathBuf>,
     /// Output directory [default: results/tables/NAME/, NAME = the sweep's name].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -84,6 +99,16 @@ pub struct SweepArgs {
     /// Testing aid: stop (as Ctrl-C does) once this many cells are complete.
     #[arg(long, value_name = "K", hide = true)]
     pub stop_after_cells: Option<usize>,
+    /// Sharding for clusters.
+    #[command(flatten)]
+    pub shard: ShardFlags,
+}
+
+/// Subcommands of `vdbench sweep`.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum SweepAction {
+    /// Merge shard files (from --shard runs) into the sweep's tables and plots.
+    Merge(MergeArgs),
 }
 
 /// How a sweep is executed (what the command line decides besides the file).
@@ -236,8 +261,21 @@ pub fn default_jobs() -> usize {
 
 /// Runs the command.
 pub fn run(args: &SweepArgs) -> Result<()> {
-    let plan = sweepfile::load_sweep(&args.file, &LoadOptions { runs: args.runs })
+    if let Some(SweepAction::Merge(m)) = &args.action {
+        return run_merge(m);
+    }
+    let Some(file) = &args.file else {
+        return Err(UsageError("no sweep file given".into()).into());
+    };
+    let plan = sweepfile::load_sweep(file, &LoadOptions { runs: args.runs })
         .map_err(sweepfile::SweepError::into_anyhow)?;
+    if args.shard.requested() {
+        let jobs = args.jobs.unwrap_or_else(default_jobs);
+        if jobs == 0 {
+            return Err(UsageError("--jobs 0: at least one worker thread is needed".into()).into());
+        }
+        return run_shard(file, &plan, &args.shard, jobs).map(|_| ());
+    }
     let out_dir = args
         .out
         .clone()
@@ -254,7 +292,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     if jobs == 0 {
         return Err(UsageError("--jobs 0: at least one worker thread is needed".into()).into());
     }
-    let mut hint = format!("vdbench sweep {} --resume", args.file.display());
+    let mut hint = format!("vdbench sweep {} --resume", file.display());
     for (flag, v) in [
         ("--out", args.out.as_ref().map(|p| p.display().to_string())),
         (
@@ -456,7 +494,7 @@ fn pivot_only(md: &str) -> &str {
 }
 
 /// Builds every table and writes the output files; returns the Markdown.
-fn write_outputs(
+pub(crate) fn write_outputs(
     plan: &SweepPlan,
     result: &GridResult,
     opts: &ExecOptions,

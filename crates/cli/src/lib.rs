@@ -10,9 +10,11 @@ pub mod cmd_calibrate;
 pub mod cmd_replay;
 pub mod cmd_reproduce;
 pub mod cmd_sweep;
+pub mod cmd_sweep_shard;
 pub mod config;
 pub mod figures;
 pub mod output;
+pub mod provenance;
 pub mod sweepfile;
 
 /// An error in what the user asked for (command-line arguments, input
