@@ -131,4 +131,4 @@ n=$(ls shards/shard-*-of-0004.json 2>/dev/null | wc -l)
 for f in table.csv table.md paired.csv axis_paired.csv; do
   cmp -s "local/$f" "merged/$f" || { echo "slurm_e2e: merged/$f differs from the local run" >&2; exit 1; }
 done
-echo "slurm_e2e: 1 passed, 0 failed ($(( $(date +%s) - start )) s: 4 shards on Slurm merged byte-identical to the local run)"
+echo "slurm_e2e: ok in $(( $(date +%s) - start )) s: a 4-task Slurm array and its merge job gave tables byte-identical to the local run"
