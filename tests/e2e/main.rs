@@ -8,10 +8,12 @@
 //!   whole message (file, line, column, key, value, allowed range);
 //! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
-//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics.
+//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
+//! * [`architecture`] — the paths and functions ARCHITECTURE.md names exist.
 
 mod common;
 
+mod architecture;
 mod check_files;
 mod figures;
 mod replay;

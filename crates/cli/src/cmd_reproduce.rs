@@ -282,7 +282,7 @@ pub struct ReproduceArgs {
 /// Runs the command: the figures, then the sweep step of the sweep
 /// module ([`crate::cmd_sweep::reproduce_sweeps`]).
 pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
-    let jobs = args.jobs.unwrap_or_else(crate::cmd_sweep::default_jobs);
+    let jobs = args.jobs.unwrap_or_else(crate::progress::default_jobs);
     if jobs == 0 {
         return Err(UsageError("--jobs 0: at least one worker thread is needed".into()).into());
     }

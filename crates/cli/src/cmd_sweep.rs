@@ -31,12 +31,10 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::OnceLock;
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use vdbench_plot::{sweep_figure, SweepAxis, SweepLine, SWEEP_SIZE_PX};
 use vdbench_sweep::table::{format_f64, Row};
@@ -45,6 +43,8 @@ use vdbench_sweep::{
     TableOptions,
 };
 
+pub use crate::progress::default_jobs;
+use crate::progress::{ctrl_c_pressed, install_ctrl_c, RunProgress};
 use crate::sweepfile::{self, AxisScale, LoadOptions, SweepPlan};
 use crate::UsageError;
 
@@ -139,101 +139,6 @@ pub struct Interrupted {
     pub hint: String,
 }
 
-/// Set by Ctrl-C; every running sweep checks it after each run.
-static CTRL_C: AtomicBool = AtomicBool::new(false);
-
-/// Installs the Ctrl-C handler once per process: the first Ctrl-C asks the
-/// sweeps to stop after the runs in flight, the second quits at once.
-fn install_ctrl_c() {
-    static INSTALLED: OnceLock<bool> = OnceLock::new();
-    INSTALLED.get_or_init(|| {
-        ctrlc::set_handler(|| {
-            if CTRL_C.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-            eprintln!(
-                "\nstopping after the runs in flight (finished cells are kept); Ctrl-C again quits now"
-            );
-        })
-        .is_ok()
-    });
-}
-
-/// The progress bar of a Monte Carlo grid on stderr (hidden when stderr is
-/// not a terminal): runs done, cells done, runs/s and ETA, fed from the
-/// engine's [`Progress`] callback. It also turns Ctrl-C (and the testing
-/// aid `stop_after_cells`) into the engine's cancel flag.
-pub(crate) struct RunProgress {
-    bar: ProgressBar,
-    /// Runs of earlier grids shown on the same bar.
-    offset: AtomicU64,
-    highest: AtomicU64,
-    first: AtomicBool,
-    stop_after_cells: Option<usize>,
-}
-
-impl RunProgress {
-    /// A bar for `total_runs` runs, labelled `prefix`.
-    pub(crate) fn new(prefix: &str, total_runs: u64, stop_after_cells: Option<usize>) -> Self {
-        install_ctrl_c();
-        let bar = ProgressBar::with_draw_target(Some(total_runs), ProgressDrawTarget::stderr());
-        let style = ProgressStyle::with_template(
-            "{prefix} [{bar:30}] {pos}/{len} runs, {msg}, {per_sec}, ETA {eta}",
-        )
-        .map(|s| s.progress_chars("=> "))
-        .unwrap_or_else(|_| ProgressStyle::default_bar());
-        bar.set_style(style);
-        bar.set_prefix(prefix.to_string());
-        Self {
-            bar,
-            offset: AtomicU64::new(0),
-            highest: AtomicU64::new(0),
-            first: AtomicBool::new(true),
-            stop_after_cells,
-        }
-    }
-
-    /// Counts `runs` more as done by earlier grids (for a bar spanning
-    /// several grids).
-    pub(crate) fn advance(&self, runs: u64) {
-        self.offset.fetch_add(runs, Ordering::SeqCst);
-    }
-
-    /// Adds `runs` to the bar's length (work found on the way).
-    pub(crate) fn extend(&self, runs: u64) {
-        self.bar.inc_length(runs);
-    }
-
-    /// The engine's callback: moves the bar (never backwards: snapshots
-    /// from different workers may arrive out of order) and sets `cancel`
-    /// after Ctrl-C or once `stop_after_cells` cells are complete.
-    pub(crate) fn update(&self, p: Progress, cancel: &AtomicBool) {
-        let pos = self.offset.load(Ordering::SeqCst) + p.runs_done as u64;
-        let pos = self.highest.fetch_max(pos, Ordering::SeqCst).max(pos);
-        self.bar.set_position(pos);
-        self.bar
-            .set_message(format!("cells {}/{}", p.cells_done, p.cells_total));
-        if self.first.swap(false, Ordering::SeqCst) {
-            // Loaded cells are not work done now: measure the rate from here.
-            self.bar.reset_eta();
-        }
-        if CTRL_C.load(Ordering::SeqCst) || self.stop_after_cells.is_some_and(|k| p.cells_done >= k)
-        {
-            cancel.store(true, Ordering::SeqCst);
-        }
-    }
-
-    /// Removes the bar.
-    pub(crate) fn finish(&self) {
-        self.bar.finish_and_clear();
-    }
-}
-
-/// The number of CPUs (1 if unknown).
-pub fn default_jobs() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
 /// Runs the command.
 pub fn run(args: &SweepArgs) -> Result<()> {
     let plan = sweepfile::load_sweep(&args.file, &LoadOptions { runs: args.runs })
@@ -299,7 +204,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
 /// error is [`Interrupted`].
 pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
     install_ctrl_c();
-    if CTRL_C.load(Ordering::SeqCst) {
+    if ctrl_c_pressed() {
         anyhow::bail!("interrupted (Ctrl-C) before sweep {} started", plan.name);
     }
     if !opts.resume {
@@ -455,6 +360,99 @@ fn pivot_only(md: &str) -> &str {
     md.find("\n| ").map_or(md, |i| &md[i + 1..])
 }
 
+/// The steady-state `ins-ekf` bound of every cell (SPEC §4): the values
+/// (for the plots), bound.csv, and its Markdown table appended to `md`.
+fn bounds_of(plan: &SweepPlan, main: &Table, md: &mut String) -> (Vec<[f64; 4]>, String) {
+    let bounds: Vec<[f64; 4]> = plan
+        .cells
+        .iter()
+        .map(
+            |c| match vdbench_estimator::bound::steady_state_bound(&c.scenario.noise) {
+                Ok(b) => [
+                    b.pos_rmse_m,
+                    b.dr_pos_rmse_m,
+                    b.vel_rmse_mps,
+                    b.settling_time_s,
+                ],
+                Err(_) => [f64::NAN; 4],
+            },
+        )
+        .collect();
+    let mut bound_csv: String = main
+        .param_names
+        .iter()
+        .map(|p| csv_field(p))
+        .chain(
+            [
+                "pos_rmse_m",
+                "dr_pos_rmse_m",
+                "vel_rmse_mps",
+                "settling_time_s",
+            ]
+            .map(String::from),
+        )
+        .collect::<Vec<_>>()
+        .join(",");
+    bound_csv.push('\n');
+    md.push_str("\n## Bound (steady-state `ins-ekf` with the true white-noise σ, SPEC §4)\n\n");
+    let head: Vec<String> = main
+        .param_names
+        .iter()
+        .cloned()
+        .chain(["pos_rmse_m", "dr_rmse_m", "vel_rmse_mps", "settling_time_s"].map(String::from))
+        .collect();
+    md.push_str(&format!(
+        "| {} |\n|{}\n",
+        head.join(" | "),
+        "---|".repeat(head.len())
+    ));
+    for (c, b) in plan.cells.iter().zip(&bounds) {
+        let vals: Vec<String> = c.params.iter().map(|(_, v)| v.clone()).collect();
+        let nums: Vec<String> = b.iter().map(|&x| format_f64(x)).collect();
+        bound_csv.push_str(
+            &vals
+                .iter()
+                .map(|v| csv_field(v))
+                .chain(nums.iter().cloned())
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        bound_csv.push('\n');
+        let short: Vec<String> = b.iter().map(|&x| format!("{x:.4}")).collect();
+        md.push_str(&format!(
+            "| {} |\n",
+            vals.iter()
+                .chain(&short)
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(" | ")
+        ));
+    }
+    (bounds, bound_csv)
+}
+
+/// meta.json: what the sweep ran.
+fn meta_json(plan: &SweepPlan) -> String {
+    let meta = json!({
+        "name": plan.name,
+        "description": plan.description,
+        "file": plan.file,
+        "base": plan.base.display().to_string(),
+        "runs": plan.runs,
+        "seed": plan.seed,
+        "estimators": plan.estimators,
+        "metrics": plan.metrics,
+        "references": plan.references,
+        "paired_axis": plan.paired_axis.map(|a| plan.axes[a].column.clone()),
+        "plot_estimators": plan.plot_estimators,
+        "axes": plan.axes.iter().map(|a| json!({
+            "column": a.column, "label": a.label, "values": a.values,
+        })).collect::<Vec<_>>(),
+        "cells": plan.cells.len(),
+    });
+    format!("{:#}\n", meta)
+}
+
 /// Builds every table and writes the output files; returns the Markdown.
 fn write_outputs(
     plan: &SweepPlan,
@@ -542,92 +540,11 @@ fn write_outputs(
     }
 
     // The physical limit of each cell (SPEC §4).
-    let bounds: Vec<[f64; 4]> = plan
-        .cells
-        .iter()
-        .map(
-            |c| match vdbench_estimator::bound::steady_state_bound(&c.scenario.noise) {
-                Ok(b) => [
-                    b.pos_rmse_m,
-                    b.dr_pos_rmse_m,
-                    b.vel_rmse_mps,
-                    b.settling_time_s,
-                ],
-                Err(_) => [f64::NAN; 4],
-            },
-        )
-        .collect();
-    let mut bound_csv: String = main
-        .param_names
-        .iter()
-        .map(|p| csv_field(p))
-        .chain(
-            [
-                "pos_rmse_m",
-                "dr_pos_rmse_m",
-                "vel_rmse_mps",
-                "settling_time_s",
-            ]
-            .map(String::from),
-        )
-        .collect::<Vec<_>>()
-        .join(",");
-    bound_csv.push('\n');
-    md.push_str("\n## Bound (steady-state `ins-ekf` with the true white-noise σ, SPEC §4)\n\n");
-    let head: Vec<String> = main
-        .param_names
-        .iter()
-        .cloned()
-        .chain(["pos_rmse_m", "dr_rmse_m", "vel_rmse_mps", "settling_time_s"].map(String::from))
-        .collect();
-    md.push_str(&format!(
-        "| {} |\n|{}\n",
-        head.join(" | "),
-        "---|".repeat(head.len())
-    ));
-    for (c, b) in plan.cells.iter().zip(&bounds) {
-        let vals: Vec<String> = c.params.iter().map(|(_, v)| v.clone()).collect();
-        let nums: Vec<String> = b.iter().map(|&x| format_f64(x)).collect();
-        bound_csv.push_str(
-            &vals
-                .iter()
-                .map(|v| csv_field(v))
-                .chain(nums.iter().cloned())
-                .collect::<Vec<_>>()
-                .join(","),
-        );
-        bound_csv.push('\n');
-        let short: Vec<String> = b.iter().map(|&x| format!("{x:.4}")).collect();
-        md.push_str(&format!(
-            "| {} |\n",
-            vals.iter()
-                .chain(&short)
-                .cloned()
-                .collect::<Vec<_>>()
-                .join(" | ")
-        ));
-    }
+    let (bounds, bound_csv) = bounds_of(plan, &main, &mut md);
     write("bound.csv", &bound_csv)?;
     write("table.md", &md)?;
 
-    let meta = json!({
-        "name": plan.name,
-        "description": plan.description,
-        "file": plan.file,
-        "base": plan.base.display().to_string(),
-        "runs": plan.runs,
-        "seed": plan.seed,
-        "estimators": plan.estimators,
-        "metrics": plan.metrics,
-        "references": plan.references,
-        "paired_axis": plan.paired_axis.map(|a| plan.axes[a].column.clone()),
-        "plot_estimators": plan.plot_estimators,
-        "axes": plan.axes.iter().map(|a| json!({
-            "column": a.column, "label": a.label, "values": a.values,
-        })).collect::<Vec<_>>(),
-        "cells": plan.cells.len(),
-    });
-    write("meta.json", &format!("{:#}\n", meta))?;
+    write("meta.json", &meta_json(plan))?;
 
     if opts.plots && !plan.axes.is_empty() {
         for metric in &main.metrics {

@@ -15,6 +15,7 @@ pub mod cmd_reproduce;
 pub mod cmd_sweep;
 pub mod config;
 pub mod output;
+pub mod progress;
 pub mod sweepfile;
 
 pub use vdbench_study::UsageError;

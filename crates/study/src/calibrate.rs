@@ -35,6 +35,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result};
 use serde_json::json;
+use vdbench_sweep::stats::{quantile_sorted, SplitMix64};
 use vdbench_sweep::table::format_f64;
 use vdbench_sweep::{paired_difference, run_grid, write_atomic, Cell, Grid, RunSpec, Summary};
 
@@ -189,40 +190,6 @@ pub fn parabola_vertex(x0: f64, h: f64, y0: f64, y1: f64, y2: f64) -> f64 {
         return x0;
     }
     (x0 - h * (y2 - y0) / (2.0 * curv)).clamp(x0 - h, x0 + h)
-}
-
-/// SplitMix64 (Steele, Lea & Flood 2014): a tiny portable generator for
-/// the bootstrap indices, so the CI is the same on every platform.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// A uniform index in `0..n` (Lemire's multiply-shift; the bias for
-    /// n ≪ 2⁶⁴ is negligible).
-    pub fn below(&mut self, n: usize) -> usize {
-        ((u128::from(self.next_u64()) * n as u128) >> 64) as usize
-    }
-}
-
-/// The `q` quantile (0..=1) of sorted values, linear interpolation between
-/// order statistics (type 7).
-pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
-    let lo = pos.floor() as usize;
-    let hi = pos.ceil() as usize;
-    sorted[lo] + (pos - lo as f64) * (sorted[hi] - sorted[lo])
 }
 
 /// The minimiser of grid means `m` (equally spaced `betas`), refined by the
@@ -686,26 +653,6 @@ mod tests {
         assert!((parabola_vertex(1.0, 1.0, 3.0, 1.0, 2.0) - 7.0 / 6.0).abs() < 1e-15);
         // Not convex: the middle point.
         assert_eq!(parabola_vertex(1.0, 1.0, 1.0, 2.0, 1.0), 1.0);
-    }
-
-    #[test]
-    fn splitmix64_reference_values() {
-        // Published first outputs of SplitMix64 from state 0.
-        let mut r = SplitMix64(0);
-        assert_eq!(r.next_u64(), 0xe220_a839_7b1d_cdaf);
-        assert_eq!(r.next_u64(), 0x6e78_9e6a_a1b9_65f4);
-        let mut r = SplitMix64(7);
-        assert!((0..1000).all(|_| r.below(3) < 3));
-    }
-
-    #[test]
-    fn quantiles_interpolate_order_statistics() {
-        let v = [1.0, 2.0, 3.0, 4.0, 5.0];
-        assert_eq!(quantile_sorted(&v, 0.5), 3.0);
-        assert_eq!(quantile_sorted(&v, 0.0), 1.0);
-        assert_eq!(quantile_sorted(&v, 1.0), 5.0);
-        // 0.1 · 4 = 0.4 → 1 + 0.4 · (2 − 1).
-        assert!((quantile_sorted(&v, 0.1) - 1.4).abs() < 1e-15);
     }
 
     #[test]

@@ -118,6 +118,63 @@ pub fn paired_difference(a: &[f64], b: &[f64]) -> Result<Summary, StatsError> {
     Ok(Summary::from_slice(&d))
 }
 
+/// Sample standard deviation (n − 1) of `values`; NaN for fewer than 2.
+pub fn sample_std(values: impl IntoIterator<Item = f64>) -> f64 {
+    let v: Vec<f64> = values.into_iter().collect();
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)).sqrt()
+}
+
+/// Root mean square of `values`; NaN when empty.
+pub fn rms(values: impl IntoIterator<Item = f64>) -> f64 {
+    let (sum, n) = values
+        .into_iter()
+        .fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        (sum / n as f64).sqrt()
+    }
+}
+
+/// SplitMix64 (Steele, Lea & Flood 2014): a tiny portable generator for
+/// the bootstrap indices, so the CI is the same on every platform.
+#[derive(Debug, Clone)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform index in `0..n` (Lemire's multiply-shift; the bias for
+    /// n ≪ 2⁶⁴ is negligible).
+    pub fn below(&mut self, n: usize) -> usize {
+        ((u128::from(self.next_u64()) * n as u128) >> 64) as usize
+    }
+}
+
+/// The `q` quantile (0..=1) of sorted values, linear interpolation between
+/// order statistics (type 7).
+pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    sorted[lo] + (pos - lo as f64) * (sorted[hi] - sorted[lo])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -178,5 +235,39 @@ mod tests {
             paired_difference(&a, &b[..2]),
             Err(StatsError::LengthMismatch { a_len: 4, b_len: 2 })
         );
+    }
+
+    #[test]
+    fn sample_std_and_rms_by_hand() {
+        // 1, 2, 3, 4: mean 2.5, Σ(x − x̄)² = 5, s = √(5/3).
+        assert_relative_eq!(
+            sample_std([1.0, 2.0, 3.0, 4.0]),
+            (5.0f64 / 3.0).sqrt(),
+            epsilon = 1e-15
+        );
+        assert!(sample_std([1.0]).is_nan());
+        // RMS of 3, 4: √(25/2).
+        assert_relative_eq!(rms([3.0, 4.0]), 12.5f64.sqrt(), epsilon = 1e-15);
+        assert!(rms(std::iter::empty()).is_nan());
+    }
+
+    #[test]
+    fn splitmix64_reference_values() {
+        // Published first outputs of SplitMix64 from state 0.
+        let mut r = SplitMix64(0);
+        assert_eq!(r.next_u64(), 0xe220_a839_7b1d_cdaf);
+        assert_eq!(r.next_u64(), 0x6e78_9e6a_a1b9_65f4);
+        let mut r = SplitMix64(7);
+        assert!((0..1000).all(|_| r.below(3) < 3));
+    }
+
+    #[test]
+    fn quantiles_interpolate_order_statistics() {
+        let v = [1.0, 2.0, 3.0, 4.0, 5.0];
+        assert_eq!(quantile_sorted(&v, 0.5), 3.0);
+        assert_eq!(quantile_sorted(&v, 0.0), 1.0);
+        assert_eq!(quantile_sorted(&v, 1.0), 5.0);
+        // 0.1 · 4 = 0.4 → 1 + 0.4 · (2 − 1).
+        assert!((quantile_sorted(&v, 0.1) - 1.4).abs() < 1e-15);
     }
 }

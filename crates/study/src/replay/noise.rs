@@ -4,6 +4,7 @@
 
 use vdbench_estimator::SensorNoise;
 use vdbench_replay::ReplayData;
+use vdbench_sweep::stats::{rms, sample_std};
 use vdbench_types::{wrap_angle, ImuSample, TruthSample};
 
 use super::{HeadingChoice, ImuNoiseChoice, ReplayParams};
@@ -25,29 +26,6 @@ pub struct ImuNoiseEstimate {
     pub gyro_sigma_radps: f64,
     /// Samples used.
     pub samples: usize,
-}
-
-/// Sample standard deviation (n − 1) of `values`; NaN for fewer than 2.
-pub fn sample_std(values: impl IntoIterator<Item = f64>) -> f64 {
-    let v: Vec<f64> = values.into_iter().collect();
-    if v.len() < 2 {
-        return f64::NAN;
-    }
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)).sqrt()
-}
-
-/// Root mean square of `values`; NaN when empty.
-pub fn rms(values: impl IntoIterator<Item = f64>) -> f64 {
-    let (sum, n) = values
-        .into_iter()
-        .fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
-    if n == 0 {
-        f64::NAN
-    } else {
-        (sum / n as f64).sqrt()
-    }
 }
 
 /// Accelerometer and gyro σ over the samples with `t_s` in `[t0, t1]`: the

@@ -6,20 +6,6 @@ use approx::assert_relative_eq;
 use vdbench_sweep::metrics::{Metrics, RunResult};
 use vdbench_types::ImuSample;
 
-#[test]
-fn sample_std_and_rms_by_hand() {
-    // 1, 2, 3, 4: mean 2.5, Σ(x − x̄)² = 5, s = √(5/3).
-    assert_relative_eq!(
-        sample_std([1.0, 2.0, 3.0, 4.0]),
-        (5.0f64 / 3.0).sqrt(),
-        epsilon = 1e-15
-    );
-    assert!(sample_std([1.0]).is_nan());
-    // RMS of 3, 4: √(25/2).
-    assert_relative_eq!(rms([3.0, 4.0]), 12.5f64.sqrt(), epsilon = 1e-15);
-    assert!(rms(std::iter::empty()).is_nan());
-}
-
 fn imu(t_s: f64, ax: f64, ay: f64, r: f64, psi: f64) -> ImuSample {
     ImuSample {
         t_s,
