@@ -72,29 +72,36 @@ fn estimators() -> Vec<(&'static str, Make)> {
         (
             "cascade",
             Box::new(move || {
-                Box::new(Cascade::new(CascadeParams::default(), n)) as Box<dyn Estimator>
+                Box::new(Cascade::new(CascadeParams::default(), n).expect("valid parameters"))
+                    as Box<dyn Estimator>
             }),
         ),
         (
             "cascade-dense",
-            Box::new(move || Box::new(Cascade::new(dense.clone(), n)) as Box<dyn Estimator>),
+            Box::new(move || {
+                Box::new(Cascade::new(dense.clone(), n).expect("valid parameters"))
+                    as Box<dyn Estimator>
+            }),
         ),
         (
             "naive-ca",
             Box::new(move || {
-                Box::new(NaiveCa::new(NaiveCaParams::default(), n)) as Box<dyn Estimator>
+                Box::new(NaiveCa::new(NaiveCaParams::default(), n).expect("valid parameters"))
+                    as Box<dyn Estimator>
             }),
         ),
         (
             "ins-ekf",
             Box::new(move || {
-                Box::new(InsEkf::new(InsEkfParams::default(), n)) as Box<dyn Estimator>
+                Box::new(InsEkf::new(InsEkfParams::default(), n).expect("valid parameters"))
+                    as Box<dyn Estimator>
             }),
         ),
         (
             "ins-rts",
             Box::new(move || {
-                Box::new(InsRts::new(InsEkfParams::default(), n)) as Box<dyn Estimator>
+                Box::new(InsRts::new(InsEkfParams::default(), n).expect("valid parameters"))
+                    as Box<dyn Estimator>
             }),
         ),
     ]
@@ -165,7 +172,10 @@ fn bench_step(c: &mut Criterion) {
             });
         }};
     }
-    step!("cascade", Cascade::new(CascadeParams::default(), n));
+    step!(
+        "cascade",
+        Cascade::new(CascadeParams::default(), n).expect("valid parameters")
+    );
     step!(
         "cascade-dense",
         Cascade::new(
@@ -175,9 +185,16 @@ fn bench_step(c: &mut Criterion) {
             },
             n
         )
+        .expect("valid parameters")
     );
-    step!("naive-ca", NaiveCa::new(NaiveCaParams::default(), n));
-    step!("ins-ekf", InsEkf::new(InsEkfParams::default(), n));
+    step!(
+        "naive-ca",
+        NaiveCa::new(NaiveCaParams::default(), n).expect("valid parameters")
+    );
+    step!(
+        "ins-ekf",
+        InsEkf::new(InsEkfParams::default(), n).expect("valid parameters")
+    );
     group.finish();
 }
 
@@ -188,7 +205,7 @@ fn bench_scenario(c: &mut Criterion) {
     group.bench_with_input(BenchmarkId::new("cascade", "straight_60s"), &sc, |b, sc| {
         b.iter(|| {
             let sim = simulate(black_box(sc), SEED).expect("valid scenario");
-            let mut est = Cascade::new(CascadeParams::default(), n);
+            let mut est = Cascade::new(CascadeParams::default(), n).expect("valid parameters");
             replay(&mut est, &sim)
         })
     });

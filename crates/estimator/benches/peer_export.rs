@@ -81,7 +81,7 @@ fn scenario(name: &str) -> Result<SimScenario, String> {
 }
 
 fn estimates(sim: &SimOutput, noise: SensorNoise) -> Vec<Estimate> {
-    let mut est = Cascade::new(CascadeParams::default(), noise);
+    let mut est = Cascade::new(CascadeParams::default(), noise).expect("valid parameters");
     let mut out = Vec::with_capacity(sim.imu.len());
     run_streams(&mut est, &sim.gnss, &sim.imu, &mut |e| out.push(*e)).expect("ordered streams");
     out
@@ -235,7 +235,7 @@ fn main() {
     let mut per_iter_ns: Vec<f64> = (0..args.reps)
         .map(|_| {
             let start = Instant::now();
-            let mut est = Cascade::new(CascadeParams::default(), noise);
+            let mut est = Cascade::new(CascadeParams::default(), noise).expect("valid parameters");
             let mut acc = 0.0;
             run_streams(&mut est, &sim.gnss, &sim.imu, &mut |e| acc += e.x_m).expect("ordered");
             std::hint::black_box(acc);

@@ -80,23 +80,31 @@ fn main() {
     let estimators: Vec<(&str, Make)> = vec![
         (
             "cascade",
-            Box::new(move || Box::new(Cascade::new(CascadeParams::default(), n))),
+            Box::new(move || {
+                Box::new(Cascade::new(CascadeParams::default(), n).expect("valid parameters"))
+            }),
         ),
         (
             "cascade-dense",
-            Box::new(move || Box::new(Cascade::new(dense.clone(), n))),
+            Box::new(move || Box::new(Cascade::new(dense.clone(), n).expect("valid parameters"))),
         ),
         (
             "naive-ca",
-            Box::new(move || Box::new(NaiveCa::new(NaiveCaParams::default(), n))),
+            Box::new(move || {
+                Box::new(NaiveCa::new(NaiveCaParams::default(), n).expect("valid parameters"))
+            }),
         ),
         (
             "ins-ekf",
-            Box::new(move || Box::new(InsEkf::new(InsEkfParams::default(), n))),
+            Box::new(move || {
+                Box::new(InsEkf::new(InsEkfParams::default(), n).expect("valid parameters"))
+            }),
         ),
         (
             "ins-rts",
-            Box::new(move || Box::new(InsRts::new(InsEkfParams::default(), n))),
+            Box::new(move || {
+                Box::new(InsRts::new(InsEkfParams::default(), n).expect("valid parameters"))
+            }),
         ),
     ];
     println!("| bench | median | min |");
@@ -130,7 +138,10 @@ fn main() {
     });
     let (all_med, all_min) = time_reps(reps, || {
         let sim = simulate(&straight, 1).expect("valid scenario");
-        replay(&mut Cascade::new(CascadeParams::default(), n), &sim)
+        replay(
+            &mut Cascade::new(CascadeParams::default(), n).expect("valid parameters"),
+            &sim,
+        )
     });
     println!(
         "| simulate/straight_60s/dt_1ms | {:.3} ms | {:.3} ms |",

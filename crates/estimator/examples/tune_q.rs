@@ -47,7 +47,7 @@ struct Scores {
 }
 
 fn score(params: &CascadeParams, out: &SimOutput, noise: SensorNoise) -> Scores {
-    let mut est = Cascade::try_new(params.clone(), noise).expect("grid parameters are valid");
+    let mut est = Cascade::new(params.clone(), noise).expect("grid parameters are valid");
     let (mut n, mut sv, mut sp, mut sh, mut sr, mut nh) = (0usize, 0.0, 0.0, 0.0, 0.0, 0.0);
     run_streams(&mut est, &out.gnss, &out.imu, &mut |e| {
         let Some(t) = out.truth_at(e.t_s) else { return };
@@ -278,7 +278,7 @@ fn main() {
             let mut iterations = 0usize;
             let start = Instant::now();
             for _ in 0..20 {
-                let mut est = Cascade::new(p.clone(), noise);
+                let mut est = Cascade::new(p.clone(), noise).expect("valid parameters");
                 let mut g = 0;
                 for s in &out.imu {
                     while g < out.gnss.len() && out.gnss[g].t_s <= s.t_s {

@@ -279,9 +279,11 @@ fn main() {
                 .map(|out| {
                     let mut est: Box<dyn Estimator> = match params {
                         Some(p) => Box::new(
-                            Cascade::try_new(p.clone(), noise).expect("valid variant parameters"),
+                            Cascade::new(p.clone(), noise).expect("valid variant parameters"),
                         ),
-                        None => Box::new(InsEkf::new(InsEkfParams::default(), noise)),
+                        None => Box::new(
+                            InsEkf::new(InsEkfParams::default(), noise).expect("valid parameters"),
+                        ),
                     };
                     score(est.as_mut(), out, sc.window_s).values()
                 })

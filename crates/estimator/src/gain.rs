@@ -31,7 +31,7 @@
 //! thesis's worked values require (a fresh fix enters at G_max and is trusted
 //! fully only from the next iteration on).
 
-use crate::cascade::ParamError;
+use crate::ParamError;
 
 /// Which covariance-gain curve a sensor's rows follow (SPEC §3.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -46,7 +46,7 @@ use nalgebra::{Matrix3, SMatrix, SVector};
 use vdbench_types::{body_from_map, wrap_angle};
 
 use crate::kalman;
-use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
+use crate::{Estimate, Estimator, GnssFix, ImuSample, ParamError, SensorNoise};
 
 /// Map x \[m\].
 pub const X: usize = 0;
@@ -116,25 +116,9 @@ impl Default for InsEkfParams {
     }
 }
 
-/// An invalid `ins-ekf` parameter.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum InsEkfParamsError {
-    /// A field is out of its allowed range.
-    #[error("ins-ekf parameter `{field}` = {value} is invalid; allowed: {allowed}")]
-    InvalidParameter {
-        /// The field name, e.g. `init_vel_sigma_mps`.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-        /// The allowed range, in words.
-        allowed: &'static str,
-    },
-}
-
 impl InsEkfParams {
     /// Checks every field: initial σ finite and > 0, random walks finite and ≥ 0.
-    pub fn validate(&self) -> Result<(), InsEkfParamsError> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let positive = [
             ("init_vel_sigma_mps", self.init_vel_sigma_mps),
             ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
@@ -149,8 +133,8 @@ impl InsEkfParams {
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(InsEkfParamsError::InvalidParameter {
-                    field,
+                return Err(ParamError::OutOfRange {
+                    field: field.into(),
                     value,
                     allowed: "finite and > 0",
                 });
@@ -168,8 +152,8 @@ impl InsEkfParams {
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(InsEkfParamsError::InvalidParameter {
-                    field,
+                return Err(ParamError::OutOfRange {
+                    field: field.into(),
                     value,
                     allowed: "finite and >= 0",
                 });
@@ -729,11 +713,14 @@ pub struct InsEkf {
 }
 
 impl InsEkf {
-    /// Builds the filter for sensors described by `noise` (R and Q use its σ).
-    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Self {
-        Self {
+    /// Builds the filter for sensors described by `noise` (R and Q use its
+    /// σ), or returns the first invalid parameter.
+    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Result<Self, ParamError> {
+        params.validate()?;
+        noise.validate()?;
+        Ok(Self {
             core: Core::new(params, &noise, false),
-        }
+        })
     }
 }
 
@@ -760,11 +747,14 @@ pub struct InsRts {
 }
 
 impl InsRts {
-    /// Builds the smoother for sensors described by `noise`.
-    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Self {
-        Self {
+    /// Builds the smoother for sensors described by `noise`, or returns the
+    /// first invalid parameter.
+    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Result<Self, ParamError> {
+        params.validate()?;
+        noise.validate()?;
+        Ok(Self {
             core: Core::new(params, &noise, true),
-        }
+        })
     }
 }
 
@@ -953,7 +943,8 @@ mod tests {
     #[test]
     fn two_iterations_through_the_trait_by_hand() {
         // SPEC defaults: σ_g = 2.5 m, σ_a = 0.6 m/s², dt = 0.05 s.
-        let mut ekf = InsEkf::new(InsEkfParams::default(), SensorNoise::default());
+        let mut ekf =
+            InsEkf::new(InsEkfParams::default(), SensorNoise::default()).expect("valid parameters");
         assert!(ekf.on_imu(&imu(-0.05, 0.0, 1.0)).is_none(), "no fix yet");
         ekf.on_gnss(&GnssFix {
             t_s: 0.0,
@@ -985,7 +976,7 @@ mod tests {
     #[test]
     fn nan_heading_initialises_with_large_variance_and_stays_finite() {
         let noise = SensorNoise::default();
-        let mut ekf = InsEkf::new(InsEkfParams::default(), noise);
+        let mut ekf = InsEkf::new(InsEkfParams::default(), noise).expect("valid parameters");
         let mut t = 0.0;
         let mut last = None;
         for k in 0..200 {
@@ -1025,7 +1016,8 @@ mod tests {
     #[test]
     fn fix_between_imu_samples_is_applied_at_its_own_time() {
         // A fix at t = 0.075 between IMU samples 0.05 and 0.1 gives a sub-step node.
-        let mut rts = InsRts::new(InsEkfParams::default(), SensorNoise::default());
+        let mut rts =
+            InsRts::new(InsEkfParams::default(), SensorNoise::default()).expect("valid parameters");
         rts.on_gnss(&GnssFix {
             t_s: 0.0,
             x_m: 0.0,
@@ -1100,8 +1092,8 @@ mod tests {
         };
         assert_eq!(
             p.validate(),
-            Err(InsEkfParamsError::InvalidParameter {
-                field: "init_vel_sigma_mps",
+            Err(ParamError::OutOfRange {
+                field: "init_vel_sigma_mps".into(),
                 value: -1.0,
                 allowed: "finite and > 0"
             })
@@ -1123,8 +1115,8 @@ mod tests {
                 ..Default::default()
             };
             let noise = SensorNoise::default();
-            let mut ekf = InsEkf::new(params.clone(), noise);
-            let mut rts = InsRts::new(params, noise);
+            let mut ekf = InsEkf::new(params.clone(), noise).expect("valid parameters");
+            let mut rts = InsRts::new(params, noise).expect("valid parameters");
             let mut filtered = Vec::new();
             for (k, (ax, ay, r, psi)) in inputs.iter().enumerate() {
                 let t = 0.05 * k as f64;

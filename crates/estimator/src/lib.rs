@@ -17,6 +17,9 @@ pub mod gain;
 pub mod ins_ekf;
 pub mod kalman;
 pub mod naive_ca;
+mod param_error;
+
+pub use param_error::ParamError;
 
 pub use vdbench_types::{Estimate, GnssFix, ImuSample};
 
@@ -49,6 +52,22 @@ impl Default for SensorNoise {
             accel_sigma_mps2: 0.6,
             imu_rate_hz: 20.0,
         }
+    }
+}
+
+impl SensorNoise {
+    /// Checks the sensor description an estimator is built for: every σ and
+    /// rate finite and > 0 (the filters weight by 1/σ² and divide by the
+    /// rates; field names prefixed `noise.`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use param_error::check_positive;
+        check_positive("noise.gnss_sigma_m", self.gnss_sigma_m)?;
+        check_positive("noise.gnss_rate_hz", self.gnss_rate_hz)?;
+        check_positive("noise.heading_sigma_rad", self.heading_sigma_rad)?;
+        check_positive("noise.gyro_sigma_radps", self.gyro_sigma_radps)?;
+        check_positive("noise.accel_sigma_mps2", self.accel_sigma_mps2)?;
+        check_positive("noise.imu_rate_hz", self.imu_rate_hz)?;
+        Ok(())
     }
 }
 
@@ -98,13 +117,65 @@ impl EstimatorConfig {
         }
     }
 
-    /// Builds the estimator for sensors described by `noise`.
-    pub fn build(&self, noise: &SensorNoise) -> Box<dyn Estimator> {
+    /// Checks the parameters and the sensor description once, into a
+    /// configuration that always builds a working estimator.
+    pub fn check(&self, noise: &SensorNoise) -> Result<CheckedEstimatorConfig, ParamError> {
+        noise.validate()?;
         match self {
-            Self::Cascade(p) => Box::new(cascade::Cascade::new(p.clone(), *noise)),
-            Self::NaiveCa(p) => Box::new(naive_ca::NaiveCa::new(p.clone(), *noise)),
-            Self::InsEkf(p) => Box::new(ins_ekf::InsEkf::new(p.clone(), *noise)),
-            Self::InsRts(p) => Box::new(ins_ekf::InsRts::new(p.clone(), *noise)),
+            Self::Cascade(p) => p.validate()?,
+            Self::NaiveCa(p) => p.validate()?,
+            Self::InsEkf(p) | Self::InsRts(p) => p.validate()?,
+        }
+        Ok(CheckedEstimatorConfig {
+            config: self.clone(),
+            noise: *noise,
+        })
+    }
+
+    /// Builds the estimator for sensors described by `noise`, or returns
+    /// the first invalid parameter ([`EstimatorConfig::check`]).
+    pub fn try_build(&self, noise: &SensorNoise) -> Result<Box<dyn Estimator>, ParamError> {
+        Ok(self.check(noise)?.build())
+    }
+}
+
+/// An [`EstimatorConfig`] with its [`SensorNoise`], both validated
+/// ([`EstimatorConfig::check`]): building it cannot fail.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedEstimatorConfig {
+    config: EstimatorConfig,
+    noise: SensorNoise,
+}
+
+impl CheckedEstimatorConfig {
+    /// The configuration.
+    pub fn config(&self) -> &EstimatorConfig {
+        &self.config
+    }
+
+    /// The sensor description.
+    pub fn noise(&self) -> &SensorNoise {
+        &self.noise
+    }
+
+    /// Builds the estimator.
+    pub fn build(&self) -> Box<dyn Estimator> {
+        // Checked in `EstimatorConfig::check`: every constructor succeeds.
+        let invalid = "parameters checked by EstimatorConfig::check";
+        let noise = self.noise;
+        match &self.config {
+            EstimatorConfig::Cascade(p) => {
+                Box::new(cascade::Cascade::new(p.clone(), noise).expect(invalid))
+            }
+            EstimatorConfig::NaiveCa(p) => {
+                Box::new(naive_ca::NaiveCa::new(p.clone(), noise).expect(invalid))
+            }
+            EstimatorConfig::InsEkf(p) => {
+                Box::new(ins_ekf::InsEkf::new(p.clone(), noise).expect(invalid))
+            }
+            EstimatorConfig::InsRts(p) => {
+                Box::new(ins_ekf::InsRts::new(p.clone(), noise).expect(invalid))
+            }
         }
     }
 }

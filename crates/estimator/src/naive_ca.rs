@@ -42,10 +42,11 @@ use nalgebra::{SMatrix, SVector};
 use vdbench_types::{body_from_map, map_from_body, wrap_angle};
 
 use crate::cascade::body::{body_process_noise, body_transition};
-use crate::cascade::{BodyModel, BodyProcessNoise, ParamError};
+use crate::cascade::{BodyModel, BodyProcessNoise};
 use crate::gain::GainProfile;
 use crate::ins_ekf::{body_velocity_and_cov, velocity_heading_cov};
 use crate::kalman;
+use crate::ParamError;
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 
 /// State vector `[x, y, ψ, v_x, v_y, r, a_x, a_y, α]` (map frame).
@@ -253,15 +254,19 @@ pub struct NaiveCa {
 }
 
 impl NaiveCa {
-    /// Builds the filter for sensors described by `noise`.
-    pub fn new(params: NaiveCaParams, noise: SensorNoise) -> Self {
-        Self {
+    /// Builds the filter for sensors described by `noise`, or returns the
+    /// first invalid parameter ([`NaiveCaParams::validate`],
+    /// [`SensorNoise::validate`]).
+    pub fn new(params: NaiveCaParams, noise: SensorNoise) -> Result<Self, ParamError> {
+        params.validate()?;
+        noise.validate()?;
+        Ok(Self {
             params,
             noise,
             h: measurement_matrix(),
             held: None,
             running: None,
-        }
+        })
     }
 
     fn initialise(&self, imu: &ImuSample, fix: &GnssFix) -> Running {
@@ -534,7 +539,8 @@ mod tests {
 
     #[test]
     fn initialisation_uses_the_measurements_and_outputs_body_frame() {
-        let mut ca = NaiveCa::new(NaiveCaParams::default(), SensorNoise::default());
+        let mut ca = NaiveCa::new(NaiveCaParams::default(), SensorNoise::default())
+            .expect("valid parameters");
         assert!(
             ca.on_imu(&imu(0.0, FRAC_PI_2, 0.1, 1.0)).is_none(),
             "no fix yet"
@@ -565,7 +571,8 @@ mod tests {
 
     #[test]
     fn nan_heading_is_handled() {
-        let mut ca = NaiveCa::new(NaiveCaParams::default(), SensorNoise::default());
+        let mut ca = NaiveCa::new(NaiveCaParams::default(), SensorNoise::default())
+            .expect("valid parameters");
         let mut last = None;
         for k in 0..400 {
             let t = 0.05 * k as f64;

@@ -109,7 +109,10 @@ fn ins_ekf_is_consistent_and_near_the_bound_on_straight() {
     let (mut all, mut steady) = (Score::default(), Score::default());
     for seed in SEEDS {
         let out = simulate(&scen, seed).unwrap();
-        let est = run(&mut InsEkf::new(InsEkfParams::default(), noise), &out);
+        let est = run(
+            &mut InsEkf::new(InsEkfParams::default(), noise).expect("valid parameters"),
+            &out,
+        );
         assert_eq!(est.len(), out.imu.len(), "initialised at t = 0");
         all.add(&score(&est, &out, 0.0));
         steady.add(&score(&est, &out, warmup_s));
@@ -174,12 +177,18 @@ fn ins_rts_beats_ins_ekf_on_the_thesis_scenarios() {
         for seed in seeds {
             let out = simulate(&scen, seed).unwrap();
             let e = score(
-                &run(&mut InsEkf::new(InsEkfParams::default(), noise), &out),
+                &run(
+                    &mut InsEkf::new(InsEkfParams::default(), noise).expect("valid parameters"),
+                    &out,
+                ),
                 &out,
                 0.0,
             );
             let r = score(
-                &run(&mut InsRts::new(InsEkfParams::default(), noise), &out),
+                &run(
+                    &mut InsRts::new(InsEkfParams::default(), noise).expect("valid parameters"),
+                    &out,
+                ),
                 &out,
                 0.0,
             );
@@ -216,8 +225,14 @@ fn bias_states_learn_a_constant_imu_bias() {
     let n = (seeds.end - seeds.start) as f64;
     for seed in seeds {
         let out = simulate(&scen, seed).unwrap();
-        let ep = run(&mut InsEkf::new(InsEkfParams::default(), noise), &out);
-        let eb = run(&mut InsEkf::new(biased.clone(), noise), &out);
+        let ep = run(
+            &mut InsEkf::new(InsEkfParams::default(), noise).expect("valid parameters"),
+            &out,
+        );
+        let eb = run(
+            &mut InsEkf::new(biased.clone(), noise).expect("valid parameters"),
+            &out,
+        );
         plain_v += score(&ep, &out, 20.0).vel_rmse() / n;
         bias_v += score(&eb, &out, 20.0).vel_rmse() / n;
         // Mean yaw-rate offset over the last 30 s.
@@ -256,7 +271,10 @@ fn naive_ca_runs_with_and_without_heading() {
     let scen = circle();
     let noise = true_noise(&scen);
     let mut out = simulate(&scen, 7).unwrap();
-    let est = run(&mut NaiveCa::new(NaiveCaParams::default(), noise), &out);
+    let est = run(
+        &mut NaiveCa::new(NaiveCaParams::default(), noise).expect("valid parameters"),
+        &out,
+    );
     let s = score(&est, &out, 0.0);
     println!(
         "naive-ca circle seed 7: pos {:.3} m vel {:.3} m/s",
@@ -267,12 +285,18 @@ fn naive_ca_runs_with_and_without_heading() {
     for imu in &mut out.imu {
         imu.psi_rad = f64::NAN;
     }
-    let est = run(&mut NaiveCa::new(NaiveCaParams::default(), noise), &out);
+    let est = run(
+        &mut NaiveCa::new(NaiveCaParams::default(), noise).expect("valid parameters"),
+        &out,
+    );
     assert_eq!(est.len(), out.imu.len());
     assert!(est
         .iter()
         .all(|e| e.x_m.is_finite() && e.u_mps.is_finite() && e.psi_var.is_finite()));
-    let est = run(&mut InsEkf::new(InsEkfParams::default(), noise), &out);
+    let est = run(
+        &mut InsEkf::new(InsEkfParams::default(), noise).expect("valid parameters"),
+        &out,
+    );
     assert!(est
         .iter()
         .all(|e| e.x_m.is_finite() && e.u_mps.is_finite() && e.psi_var.is_finite()));

@@ -10,13 +10,13 @@ use vdbench_estimator::cascade::{
 };
 use vdbench_estimator::driver::run_streams;
 use vdbench_estimator::gain::GainProfile;
-use vdbench_estimator::{Estimate, Estimator, SensorNoise};
+use vdbench_estimator::{Estimate, EstimatorConfig, SensorNoise};
 use vdbench_sim::{simulate, SimOutput};
 
 use vdbench_sim::presets::{circle, forward_backward_forward, straight};
 
 fn run(params: &CascadeParams, out: &SimOutput) -> Vec<Estimate> {
-    let mut est = Cascade::try_new(params.clone(), SensorNoise::default()).expect("valid params");
+    let mut est = Cascade::new(params.clone(), SensorNoise::default()).expect("valid params");
     let mut v = Vec::new();
     run_streams(&mut est, &out.gnss, &out.imu, &mut |e| v.push(*e)).expect("ordered streams");
     v
@@ -286,7 +286,8 @@ fn real_timestamps_fix_between_samples_and_irregular_dt() {
     for (k, s) in out.imu.iter_mut().enumerate() {
         s.t_s += [0.0, 0.004, -0.003, 0.002][k % 4]; // monotonic, uneven dt
     }
-    let mut est = Cascade::new(CascadeParams::default(), SensorNoise::default());
+    let mut est =
+        Cascade::new(CascadeParams::default(), SensorNoise::default()).expect("valid parameters");
     let mut rows = Vec::new();
     run_streams(&mut est, &out.gnss, &out.imu, &mut |e| rows.push(*e)).unwrap();
     let profile = GainProfile::sliding_default();
@@ -409,17 +410,37 @@ fn infinite_g_max_drops_stale_rows() {
 }
 
 #[test]
-fn invalid_parameters_make_an_inert_estimator() {
+fn invalid_parameters_build_no_estimator() {
     let bad = CascadeParams {
         n: 0,
         ..Default::default()
     };
-    let err = Cascade::try_new(bad.clone(), SensorNoise::default()).unwrap_err();
+    let err = Cascade::new(bad.clone(), SensorNoise::default()).unwrap_err();
     assert!(matches!(&err, ParamError::OutOfRange { field, .. } if field == "n"));
-    let mut est = Cascade::new(bad, SensorNoise::default());
-    assert_eq!(est.error(), Some(&err));
-    let out = simulate(&straight(), 1).unwrap();
-    let report = run_streams(&mut est, &out.gnss, &out.imu, &mut |_| {}).unwrap();
-    assert_eq!(report.estimates, 0);
-    assert_eq!(est.name(), "cascade");
+    // The same error through the one configuration enum, checked once.
+    let cfg = EstimatorConfig::Cascade(bad);
+    assert_eq!(cfg.check(&SensorNoise::default()).unwrap_err(), err);
+    assert!(cfg.try_build(&SensorNoise::default()).is_err());
+    // A bad sensor description is refused for every estimator.
+    let noise = SensorNoise {
+        gnss_rate_hz: 0.0,
+        ..SensorNoise::default()
+    };
+    for cfg in [
+        EstimatorConfig::Cascade(CascadeParams::default()),
+        EstimatorConfig::NaiveCa(Default::default()),
+        EstimatorConfig::InsEkf(Default::default()),
+        EstimatorConfig::InsRts(Default::default()),
+    ] {
+        let e = cfg.check(&noise).unwrap_err();
+        assert!(
+            matches!(&e, ParamError::OutOfRange { field, .. } if field == "noise.gnss_rate_hz"),
+            "{}: {e}",
+            cfg.name()
+        );
+    }
+    let ok = EstimatorConfig::Cascade(CascadeParams::default())
+        .check(&SensorNoise::default())
+        .unwrap();
+    assert_eq!(ok.build().name(), "cascade");
 }

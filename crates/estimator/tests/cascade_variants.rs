@@ -21,7 +21,7 @@ const SEEDS: std::ops::RangeInclusive<u64> = 1..=10;
 use vdbench_sim::presets::{circle, thesis_scenarios as scenarios};
 
 fn run(params: &CascadeParams, out: &SimOutput) -> Vec<Estimate> {
-    let mut est = Cascade::try_new(params.clone(), SensorNoise::default()).expect("valid params");
+    let mut est = Cascade::new(params.clone(), SensorNoise::default()).expect("valid params");
     let mut v = Vec::new();
     run_streams(&mut est, &out.gnss, &out.imu, &mut |e| v.push(*e)).expect("ordered streams");
     v

@@ -65,7 +65,7 @@ fn main() {
         }),
     ];
     for cfg in &configs {
-        let mut est = cfg.build(&noise);
+        let mut est = cfg.try_build(&noise).expect("valid parameters");
         let warm = feed(est.as_mut(), &out.gnss[..split_gnss], &out.imu[..split_imu]);
         assert!(
             warm > 0,

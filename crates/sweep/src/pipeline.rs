@@ -7,7 +7,7 @@
 //! simulator's output).
 
 use vdbench_estimator::driver::{run_streams, StreamError};
-use vdbench_estimator::{Estimator, EstimatorConfig, SensorNoise};
+use vdbench_estimator::{Estimator, EstimatorConfig, ParamError, SensorNoise};
 use vdbench_sim::{simulate, SimError, SimOutput, SimScenario};
 use vdbench_types::{wrap_angle, Estimate, GnssFix, ImuSample, TruthSample};
 
@@ -76,6 +76,14 @@ pub enum PipelineError {
         estimator: String,
         /// The driver's error.
         source: StreamError,
+    },
+    /// An estimator's parameters (or the sensor description) are invalid.
+    #[error("estimator {estimator}: {source}")]
+    Params {
+        /// Estimator name.
+        estimator: String,
+        /// The first invalid parameter.
+        source: ParamError,
     },
     /// There is no truth to score against.
     #[error("the truth track is empty")]
@@ -276,9 +284,21 @@ fn config_names(estimators: &[EstimatorConfig]) -> Vec<&'static str> {
     estimators.iter().map(EstimatorConfig::name).collect()
 }
 
-/// Builds every configured estimator for `noise`.
-fn build_all(estimators: &[EstimatorConfig], noise: &SensorNoise) -> Vec<Box<dyn Estimator>> {
-    estimators.iter().map(|c| c.build(noise)).collect()
+/// Builds every configured estimator for `noise`; an invalid parameter is
+/// an error naming the estimator (never a silently inert estimator).
+fn build_all(
+    estimators: &[EstimatorConfig],
+    noise: &SensorNoise,
+) -> Result<Vec<Box<dyn Estimator>>, PipelineError> {
+    estimators
+        .iter()
+        .map(|c| {
+            c.try_build(noise).map_err(|source| PipelineError::Params {
+                estimator: c.name().to_string(),
+                source,
+            })
+        })
+        .collect()
 }
 
 /// Scores already-built estimators (any [`Estimator`], e.g. one under
@@ -351,7 +371,7 @@ fn score_configs(
     metrics_cfg: &MetricsConfig,
     keep_traces: bool,
 ) -> Result<(RunResult, EstimateTraces), PipelineError> {
-    let mut built = build_all(estimators, noise);
+    let mut built = build_all(estimators, noise)?;
     let mut refs: Vec<&mut dyn Estimator> = built
         .iter_mut()
         .map(|b| &mut **b as &mut dyn Estimator)

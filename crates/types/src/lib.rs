@@ -101,13 +101,17 @@ pub struct TruthSample {
 /// Components that do not exist yet (before n+1 fixes) are NaN.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeDiagnostics {
-    /// Forward difference of the moving mean, body frame (u, v) \[m/s\].
+    /// The forward difference of the moving mean *after* the open-loop
+    /// bias, β·v_fd (SPEC §3.3), body frame (u, v) \[m/s\]: what enters
+    /// z_v (equal to v_fd at the default β = 1).
     pub v_fd_mps: [f64; 2],
     /// Trapezoidal integration of acceleration, body frame (u, v) \[m/s\].
     pub v_tr_mps: [f64; 2],
     /// Combined velocity pseudo-measurement z_v (u, v) \[m/s\].
     pub z_v_mps: [f64; 2],
-    /// Variance of z_v per axis \[(m/s)²\].
+    /// Variance of z_v on the **surge** (u) axis \[(m/s)²\]. The two axes
+    /// differ only under `Combination::InverseVariance` (SPEC §3.5); the
+    /// sway variance is not reported.
     pub var_v: f64,
     /// Covariance gain applied to the GNSS rows.
     pub gain_gnss: f64,

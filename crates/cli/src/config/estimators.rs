@@ -21,7 +21,7 @@ use vdbench_estimator::cascade::{
     TrapezoidFrame, UpdatePath, VelocityGain,
 };
 use vdbench_estimator::gain::{GainProfile, ProfileKind};
-use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams, InsEkfParamsError};
+use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
 use vdbench_estimator::naive_ca::NaiveCaParams;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 
@@ -734,25 +734,11 @@ fn from_param_error(src: &SourceDoc, prefix: &str, e: &ParamError) -> ConfigErro
     }
 }
 
-fn from_ins_error(src: &SourceDoc, e: &InsEkfParamsError) -> ConfigError {
-    match e {
-        InsEkfParamsError::InvalidParameter {
-            field,
-            value,
-            allowed,
-        } => {
-            let (key, factor) = file_key_of_estimator_field("estimators.ins-ekf", field);
-            src.invalid_value(&key, value * factor, with_unit(&key, allowed))
-        }
-        other => src.invalid_value("estimators.ins-ekf", "", other.to_string()),
-    }
-}
-
 /// The sensor σ the estimators weight by must be > 0 (they divide by σ²);
 /// the simulator accepts σ = 0 (noise-free sensors), so the rule lives here,
 /// and is reported on the scenario key that sets the σ.
 fn check_noise(src: &SourceDoc, noise: &SensorNoise) -> Result<(), ConfigError> {
-    match cascade::validate_noise(noise) {
+    match noise.validate() {
         Ok(()) => Ok(()),
         Err(ParamError::OutOfRange { field, value, .. }) => {
             let deg = 180.0 / std::f64::consts::PI;
@@ -796,7 +782,9 @@ pub fn resolve(
         .validate()
         .map_err(|e| from_param_error(src, "estimators.naive-ca", &e))?;
     let ins_ekf = resolve_ins_ekf(&t.ins_ekf);
-    ins_ekf.validate().map_err(|e| from_ins_error(src, &e))?;
+    ins_ekf
+        .validate()
+        .map_err(|e| from_param_error(src, "estimators.ins-ekf", &e))?;
     let resolved = ResolvedEstimators {
         cascade,
         naive_ca,

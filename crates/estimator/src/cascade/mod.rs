@@ -80,12 +80,11 @@ struct Running {
 }
 
 /// The cascading dual-frame estimator (SPEC §3). Build it with
-/// [`Cascade::new`] or [`Cascade::try_new`]; drive it through [`Estimator`].
+/// [`Cascade::new`] (or [`crate::EstimatorConfig::try_build`]); drive it through [`Estimator`].
 #[derive(Debug, Clone)]
 pub struct Cascade {
     params: CascadeParams,
     noise: SensorNoise,
-    error: Option<ParamError>,
     gnss_period_s: f64,
     imu_period_s: f64,
     /// The latest fix not yet used by an iteration.
@@ -96,41 +95,21 @@ pub struct Cascade {
 }
 
 impl Cascade {
-    /// Builds the cascade for sensors described by `noise`.
-    ///
-    /// Never panics: invalid parameters (see [`CascadeParams::validate`] and
-    /// [`validate_noise`]) make an *inert* estimator that emits no estimates
-    /// and reports the reason through [`Cascade::error`]. Use
-    /// [`Cascade::try_new`] to get the error up front.
-    pub fn new(params: CascadeParams, noise: SensorNoise) -> Self {
-        let error = params
-            .validate()
-            .and_then(|()| validate_noise(&noise))
-            .err();
-        Self {
+    /// Builds the cascade for sensors described by `noise`, or returns the
+    /// first invalid parameter ([`CascadeParams::validate`],
+    /// [`SensorNoise::validate`]): there is no inert cascade.
+    pub fn new(params: CascadeParams, noise: SensorNoise) -> Result<Self, ParamError> {
+        params.validate()?;
+        noise.validate()?;
+        Ok(Self {
             gnss_period_s: 1.0 / noise.gnss_rate_hz,
             imu_period_s: 1.0 / noise.imu_rate_hz,
             params,
             noise,
-            error,
             pending: None,
             last_fix_t_s: f64::NAN,
             run: None,
-        }
-    }
-
-    /// Builds the cascade, or returns the first invalid parameter.
-    pub fn try_new(params: CascadeParams, noise: SensorNoise) -> Result<Self, ParamError> {
-        let c = Self::new(params, noise);
-        match c.error {
-            Some(e) => Err(e),
-            None => Ok(c),
-        }
-    }
-
-    /// Why this estimator is inert, if its parameters were invalid.
-    pub fn error(&self) -> Option<&ParamError> {
-        self.error.as_ref()
+        })
     }
 
     /// The parameters it was built with.
@@ -391,9 +370,7 @@ impl Estimator for Cascade {
     /// Holds the fix for the next iteration. Ignored: non-finite fixes, and
     /// fixes not later than the latest accepted one (out of sequence).
     fn on_gnss(&mut self, fix: &GnssFix) {
-        if self.error.is_some()
-            || !(fix.t_s.is_finite() && fix.x_m.is_finite() && fix.y_m.is_finite())
-        {
+        if !(fix.t_s.is_finite() && fix.x_m.is_finite() && fix.y_m.is_finite()) {
             return;
         }
         if fix.t_s <= self.last_fix_t_s {
@@ -409,7 +386,7 @@ impl Estimator for Cascade {
     /// iteration's, and (under [`IterationRate::Gnss`]) for samples without a
     /// fresh fix.
     fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
-        if self.error.is_some() || !imu.t_s.is_finite() {
+        if !imu.t_s.is_finite() {
             return None;
         }
         match &self.run {

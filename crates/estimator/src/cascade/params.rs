@@ -8,22 +8,7 @@ use crate::SensorNoise;
 /// a fixed ring buffer of this capacity + 1, so an iteration never allocates.
 pub const MAX_WINDOW_N: usize = 64;
 
-/// A parameter outside its allowed range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum ParamError {
-    /// `field` (a dotted path, e.g. `"gnss_gain.g_max"`, `"body_q.density[3]"`)
-    /// has `value`, which is outside `allowed`.
-    #[error("{field} = {value} is out of range (allowed: {allowed})")]
-    OutOfRange {
-        /// Dotted path of the offending field.
-        field: String,
-        /// The rejected value.
-        value: f64,
-        /// The allowed range, in words.
-        allowed: &'static str,
-    },
-}
+pub use crate::ParamError;
 
 /// Which heading rotates a GNSS increment into the discrete-time body frame
 /// (SPEC §3.2, ψ_ref of eqs 15–19).
@@ -457,29 +442,7 @@ impl CascadeParams {
     }
 }
 
-fn out_of_range(field: impl Into<String>, value: f64, allowed: &'static str) -> ParamError {
-    ParamError::OutOfRange {
-        field: field.into(),
-        value,
-        allowed,
-    }
-}
-
-fn check_nonneg(field: impl Into<String>, v: f64) -> Result<(), ParamError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(out_of_range(field, v, "finite and >= 0"))
-    }
-}
-
-fn check_positive(field: impl Into<String>, v: f64) -> Result<(), ParamError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(out_of_range(field, v, "finite and > 0"))
-    }
-}
+use crate::param_error::{check_nonneg, check_positive, out_of_range};
 
 impl CascadeParams {
     /// Checks every field; the error names the first offending field and its
@@ -523,16 +486,10 @@ impl CascadeParams {
     }
 }
 
-/// Checks the sensor description the cascade is built for: every σ and rate
-/// finite and > 0 (field names prefixed `noise.`).
+/// Checks the sensor description the cascade is built for (see
+/// [`SensorNoise::validate`]; every estimator checks the same).
 pub fn validate_noise(noise: &SensorNoise) -> Result<(), ParamError> {
-    check_positive("noise.gnss_sigma_m", noise.gnss_sigma_m)?;
-    check_positive("noise.gnss_rate_hz", noise.gnss_rate_hz)?;
-    check_positive("noise.heading_sigma_rad", noise.heading_sigma_rad)?;
-    check_positive("noise.gyro_sigma_radps", noise.gyro_sigma_radps)?;
-    check_positive("noise.accel_sigma_mps2", noise.accel_sigma_mps2)?;
-    check_positive("noise.imu_rate_hz", noise.imu_rate_hz)?;
-    Ok(())
+    noise.validate()
 }
 
 #[cfg(test)]

@@ -40,7 +40,7 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use vdbench_estimator::cascade::{CascadeParams, IterationRate};
+use vdbench_estimator::cascade::{body, CascadeParams, IterationRate};
 use vdbench_estimator::gain::{GainProfile, ProfileKind};
 use vdbench_estimator::SensorNoise;
 use vdbench_plot::{
@@ -448,14 +448,18 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
         panel(
             "x_r, body-frame position (meas. b_x)",
             "x_r (m)",
-            vec![meas_s(b_meas(0)), est_s(state(0)), truth_s(b_truth_axis(0))],
+            vec![
+                meas_s(b_meas(0)),
+                est_s(state(body::X_R)),
+                truth_s(b_truth_axis(0)),
+            ],
         ),
         panel(
             "u, surge velocity (meas. pseudo z_v)",
             "u (m/s)",
             vec![
                 meas_s(z_v(0)),
-                est_s(state(3)),
+                est_s(state(body::U)),
                 truth_s(truth_pts(truth, |s| s.u_mps)),
             ],
         ),
@@ -464,21 +468,25 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
             "a_x (m/s²)",
             vec![
                 meas_s(imu_pts(imu, |s| s.ax_mps2)),
-                est_s(state(6)),
+                est_s(state(body::AX)),
                 truth_s(truth_pts(truth, |s| s.ax_mps2)),
             ],
         ),
         panel(
             "y_r, body-frame position (meas. b_y)",
             "y_r (m)",
-            vec![meas_s(b_meas(1)), est_s(state(1)), truth_s(b_truth_axis(1))],
+            vec![
+                meas_s(b_meas(1)),
+                est_s(state(body::Y_R)),
+                truth_s(b_truth_axis(1)),
+            ],
         ),
         panel(
             "v, sway velocity (meas. pseudo z_v)",
             "v (m/s)",
             vec![
                 meas_s(z_v(1)),
-                est_s(state(4)),
+                est_s(state(body::V)),
                 truth_s(truth_pts(truth, |s| s.v_mps)),
             ],
         ),
@@ -487,7 +495,7 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
             "a_y (m/s²)",
             vec![
                 meas_s(imu_pts(imu, |s| s.ay_mps2)),
-                est_s(state(7)),
+                est_s(state(body::AY)),
                 truth_s(truth_pts(truth, |s| s.ay_mps2)),
             ],
         ),
@@ -496,7 +504,7 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
             "ψ (rad)",
             vec![
                 meas_s(imu_pts(imu, |s| s.psi_rad)),
-                heading_line(PRIMARY_ESTIMATOR, SeriesStyle::Estimate, state(2)),
+                heading_line(PRIMARY_ESTIMATOR, SeriesStyle::Estimate, state(body::PSI)),
                 heading_line(TRUTH, SeriesStyle::Truth, truth_pts(truth, |s| s.psi_rad)),
             ],
         ),
@@ -505,14 +513,14 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
             "r (rad/s)",
             vec![
                 meas_s(imu_pts(imu, |s| s.r_radps)),
-                est_s(state(5)),
+                est_s(state(body::R)),
                 truth_s(truth_pts(truth, |s| s.r_radps)),
             ],
         ),
         panel(
             "α, yaw acceleration (not measured)",
             "α (rad/s²)",
-            vec![est_s(state(8)), truth_s(truth_yaw_accel(truth))],
+            vec![est_s(state(body::ALPHA)), truth_s(truth_yaw_accel(truth))],
         ),
     ];
     Ok(grid_figure(base, run.caption, 3, 3, &panels, BODY_SIZE_PX)?)

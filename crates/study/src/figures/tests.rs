@@ -225,7 +225,7 @@ fn every_figure_kind_writes_png_and_svg_of_the_documented_size() {
     let estimates: Vec<(String, Vec<Estimate>)> = configs
         .iter()
         .map(|c| {
-            let mut e = c.build(&noise);
+            let mut e = c.try_build(&noise).expect("valid parameters");
             let mut out = Vec::new();
             run_streams(e.as_mut(), &sim.gnss, &sim.imu, &mut |x| out.push(*x))
                 .expect("sorted streams");

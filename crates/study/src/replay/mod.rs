@@ -371,7 +371,9 @@ pub fn experiment(
     let reference_at_imu = first.reference_at_imu_times();
     let facts = ImuFacts::measure(&first, &reference_at_imu);
     let assumed = assumed_noise(params, &facts, first.report.imu_rate_hz)?;
-    vdbench_estimator::cascade::validate_noise(&assumed.noise)
+    assumed
+        .noise
+        .validate()
         .map_err(|e| UsageError(format!("assumed sensor noise: {e}")))?;
     let metrics = MetricsConfig {
         warmup_s: params.warmup_s,
