@@ -11,6 +11,7 @@
 #![warn(missing_docs)]
 
 pub mod bound;
+pub mod ca_model;
 pub mod cascade;
 pub mod driver;
 pub mod gain;
@@ -45,8 +46,8 @@ impl Default for SensorNoise {
     /// SPEC §2 Table 3: 2.5 m at 1 Hz, 5°, 5 °/s, 0.6 m/s² at 20 Hz.
     fn default() -> Self {
         Self {
-            gnss_sigma_m: 2.5,
-            gnss_rate_hz: 1.0,
+            gnss_sigma_m: vdbench_types::spec_gnss::SIGMA_M,
+            gnss_rate_hz: vdbench_types::spec_gnss::RATE_HZ,
             heading_sigma_rad: 5f64.to_radians(),
             gyro_sigma_radps: 5f64.to_radians(),
             accel_sigma_mps2: 0.6,

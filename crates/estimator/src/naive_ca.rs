@@ -5,8 +5,8 @@
 //! State `[x, y, ψ, v_x, v_y, r, a_x, a_y, α]` (map-frame position, velocity
 //! and acceleration per axis x, y, ψ), with the same transition and process
 //! noise types as the cascade's body filter (eq 12,
-//! [`crate::cascade::body::body_transition`] and
-//! [`crate::cascade::body::body_process_noise`]), so the two differ only in
+//! [`crate::ca_model::body_transition`] and
+//! [`crate::ca_model::body_process_noise`]), so the two differ only in
 //! frame and measurements. Every IMU sample is one iteration, using the latest
 //! sample of every sensor (SPEC §3):
 //!
@@ -41,7 +41,7 @@
 use nalgebra::{SMatrix, SVector};
 use vdbench_types::{body_from_map, map_from_body, wrap_angle};
 
-use crate::cascade::body::{body_process_noise, body_transition};
+use crate::ca_model::{body_process_noise, body_transition};
 use crate::cascade::{BodyModel, BodyProcessNoise};
 use crate::gain::GainProfile;
 use crate::ins_ekf::{body_velocity_and_cov, velocity_heading_cov};

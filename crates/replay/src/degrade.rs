@@ -56,8 +56,8 @@ pub struct DegradeParams {
 impl Default for DegradeParams {
     fn default() -> Self {
         Self {
-            rate_hz: 1.0,
-            white_sigma_m: 2.5,
+            rate_hz: vdbench_types::spec_gnss::RATE_HZ,
+            white_sigma_m: vdbench_types::spec_gnss::SIGMA_M,
             gauss_markov: None,
             outages: Vec::new(),
         }

@@ -155,8 +155,8 @@ pub struct GnssParams {
 impl Default for GnssParams {
     fn default() -> Self {
         Self {
-            rate_hz: 1.0,
-            sigma_m: 2.5,
+            rate_hz: vdbench_types::spec_gnss::RATE_HZ,
+            sigma_m: vdbench_types::spec_gnss::SIGMA_M,
             gauss_markov: None,
             outages: Vec::new(),
             outliers: None,

@@ -239,3 +239,13 @@ mod tests {
         );
     }
 }
+
+/// The GNSS receiver of SPEC §2 Table 3, written once: the simulator's
+/// default sensor, the estimators' default assumption, and the replay's
+/// degraded GNSS all take it from here.
+pub mod spec_gnss {
+    /// GNSS rate \[Hz\].
+    pub const RATE_HZ: f64 = 1.0;
+    /// GNSS white noise per axis \[m\] (Table 3's "variance" column read as σ).
+    pub const SIGMA_M: f64 = 2.5;
+}

@@ -33,9 +33,9 @@ pub const DT_S: f64 = 0.001;
 pub const DURATION_S: f64 = 60.0;
 
 /// `gnss.rate_hz`: 1 Hz (thesis Table 3).
-pub const GNSS_RATE_HZ: f64 = 1.0;
+pub const GNSS_RATE_HZ: f64 = vdbench_types::spec_gnss::RATE_HZ;
 /// `gnss.sigma_m`: 2.5 m per axis (Table 3's "variance" column read as σ).
-pub const GNSS_SIGMA_M: f64 = 2.5;
+pub const GNSS_SIGMA_M: f64 = vdbench_types::spec_gnss::SIGMA_M;
 /// `[gnss.gauss_markov]` (`sigma_m`, `tau_s`, both required inside the table):
 /// absent — no time-correlated GNSS error.
 pub const GNSS_GAUSS_MARKOV: Option<(f64, f64)> = None;

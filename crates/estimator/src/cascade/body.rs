@@ -9,6 +9,8 @@
 //! blocks and runs on the full 9×9 covariance.
 
 use super::params::{BodyFrame, BodyModel, BodyProcessNoise, UpdatePath};
+use crate::ca_model::{axis_noise, axis_transition};
+pub use crate::ca_model::{body_process_noise, body_transition};
 use crate::kalman;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use vdbench_types::wrap_angle;
@@ -39,56 +41,6 @@ pub const AY: usize = 7;
 /// Index of α (yaw acceleration) [rad/s²], not measured.
 pub const ALPHA: usize = 8;
 
-/// One axis's transition: [[1, dt, c], [0, 1, dt], [0, 0, 1]] with c = 0 (thesis
-/// eq 12) or ½dt² (second order).
-fn axis_transition(dt_s: f64, model: BodyModel) -> Matrix3<f64> {
-    let c = match model {
-        BodyModel::Thesis => 0.0,
-        BodyModel::SecondOrder => 0.5 * dt_s * dt_s,
-    };
-    Matrix3::new(1.0, dt_s, c, 0.0, 1.0, dt_s, 0.0, 0.0, 1.0)
-}
-
-/// One axis's process noise block over (position, rate, acceleration).
-fn axis_noise(q: &BodyProcessNoise, axis: usize, dt_s: f64) -> Matrix3<f64> {
-    match q {
-        BodyProcessNoise::Diagonal { density } => Matrix3::from_diagonal(
-            &(Vector3::new(density[axis], density[3 + axis], density[6 + axis]) * dt_s),
-        ),
-        BodyProcessNoise::WhiteJerk { jerk_psd } => {
-            let q = jerk_psd[axis];
-            let (t, t2) = (dt_s, dt_s * dt_s);
-            let (t3, t4, t5) = (t2 * t, t2 * t2, t2 * t2 * t);
-            Matrix3::new(
-                t5 / 20.0,
-                t4 / 8.0,
-                t3 / 6.0,
-                t4 / 8.0,
-                t3 / 3.0,
-                t2 / 2.0,
-                t3 / 6.0,
-                t2 / 2.0,
-                t,
-            ) * q
-        }
-    }
-}
-
-/// The full 9×9 transition F(dt) = [[I₃, dt·I₃, c·I₃], [0, I₃, dt·I₃], [0, 0, I₃]]
-/// (SPEC §3.6; c = 0 for the thesis model, ½dt² for the second-order one).
-pub fn body_transition(dt_s: f64, model: BodyModel) -> BodyCov {
-    let a = axis_transition(dt_s, model);
-    let mut f = BodyCov::zeros();
-    for axis in 0..3 {
-        for o in 0..3 {
-            for p in 0..3 {
-                f[(3 * o + axis, 3 * p + axis)] = a[(o, p)];
-            }
-        }
-    }
-    f
-}
-
 /// The rotating-frame prediction of the state (SPEC §3.4 variant, crate
 /// README "Variants"): x ← F(dt)·x of `model`, then the Euler terms of
 /// u̇ = a_x + r v, v̇ = a_y − r u evaluated at the previous state:
@@ -111,20 +63,6 @@ pub fn rotating_jacobian(x: &BodyState, dt_s: f64, model: BodyModel) -> BodyCov 
     j[(V, U)] = -dt_s * r;
     j[(V, R)] = -dt_s * u;
     j
-}
-
-/// The full 9×9 process noise Q(dt).
-pub fn body_process_noise(q: &BodyProcessNoise, dt_s: f64) -> BodyCov {
-    let mut out = BodyCov::zeros();
-    for axis in 0..3 {
-        let b = axis_noise(q, axis, dt_s);
-        for o in 0..3 {
-            for p in 0..3 {
-                out[(3 * o + axis, 3 * p + axis)] = b[(o, p)];
-            }
-        }
-    }
-    out
 }
 
 /// H = [I₈ | 0]: every row measures one state; α is unmeasured.

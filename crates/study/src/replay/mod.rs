@@ -58,9 +58,9 @@ pub use report::{
 pub use tables::{fmt_ci, metrics_table, summary_table, MonteCarlo};
 
 /// The replay's default degraded GNSS: white noise per axis [m] (SPEC Table 3).
-pub const DEFAULT_GNSS_SIGMA_M: f64 = 2.5;
+pub const DEFAULT_GNSS_SIGMA_M: f64 = vdbench_types::spec_gnss::SIGMA_M;
 /// The replay's default degraded-GNSS rate [Hz] (SPEC Table 3).
-pub const DEFAULT_GNSS_RATE_HZ: f64 = 1.0;
+pub const DEFAULT_GNSS_RATE_HZ: f64 = vdbench_types::spec_gnss::RATE_HZ;
 /// The heading σ the estimators assume by default [°] (SPEC Table 3).
 pub const DEFAULT_HEADING_SIGMA_DEG: f64 = 5.0;
 
