@@ -20,7 +20,8 @@ use vdbench_sweep::{
     ShardSpec,
 };
 
-use crate::cmd_sweep::{default_jobs, write_outputs, ExecOptions, RunProgress};
+use crate::cmd_sweep::{default_jobs, write_outputs, ExecOptions};
+use crate::progress::RunProgress;
 use crate::provenance::{code_revision, fnv1a64_hex};
 use crate::sweepfile::{self, LoadOptions, SweepPlan};
 use crate::UsageError;

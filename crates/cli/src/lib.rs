@@ -16,6 +16,7 @@ pub mod cmd_sweep;
 pub mod cmd_sweep_shard;
 pub mod config;
 pub mod output;
+pub mod progress;
 pub mod provenance;
 pub mod replay_frontend;
 pub mod sweepfile;
