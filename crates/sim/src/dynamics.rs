@@ -72,6 +72,7 @@ pub(crate) fn euler_step(p: &VehicleParams, f: Force, s: &mut State, h: f64) {
 ///
 /// Times within `tol` of a boundary count as on it, matching the event
 /// loop, which merges event times closer than `tol`.
+#[cfg(test)]
 pub(crate) fn forcing_at(segments: &[ForcingSegment], t: f64, tol: f64) -> Force {
     let mut f = Force::default();
     for s in segments {
@@ -82,6 +83,69 @@ pub(crate) fn forcing_at(segments: &[ForcingSegment], t: f64, tol: f64) -> Force
         }
     }
     f
+}
+
+/// [`forcing_at`] for non-decreasing query times in O(active + log n) per
+/// query instead of O(n): segments enter an active set in start order and
+/// leave it in end order, and the active ones are summed in segment order,
+/// so the sum is bit-identical to [`forcing_at`] at the same time.
+#[derive(Debug, Clone)]
+pub(crate) struct ForcingCursor {
+    /// Segment indices by `t_start_s`.
+    by_start: Vec<usize>,
+    /// Segment indices by `t_end_s`.
+    by_end: Vec<usize>,
+    next_start: usize,
+    next_end: usize,
+    /// Started and not yet ended, in index order (the summation order).
+    active: std::collections::BTreeSet<usize>,
+    tol: f64,
+}
+
+impl ForcingCursor {
+    pub(crate) fn new(segments: &[ForcingSegment], tol: f64) -> Self {
+        let mut by_start: Vec<usize> = (0..segments.len()).collect();
+        by_start.sort_by(|&a, &b| segments[a].t_start_s.total_cmp(&segments[b].t_start_s));
+        let mut by_end: Vec<usize> = (0..segments.len()).collect();
+        by_end.sort_by(|&a, &b| segments[a].t_end_s.total_cmp(&segments[b].t_end_s));
+        Self {
+            by_start,
+            by_end,
+            next_start: 0,
+            next_end: 0,
+            active: std::collections::BTreeSet::new(),
+            tol,
+        }
+    }
+
+    /// The forcing at `t`, which must not be earlier than the previous query.
+    pub(crate) fn at(&mut self, segments: &[ForcingSegment], t: f64) -> Force {
+        let tol = self.tol;
+        while let Some(&i) = self.by_start.get(self.next_start) {
+            if t < segments[i].t_start_s - tol {
+                break;
+            }
+            self.active.insert(i);
+            self.next_start += 1;
+        }
+        while let Some(&i) = self.by_end.get(self.next_end) {
+            if t < segments[i].t_end_s - tol {
+                break;
+            }
+            self.active.remove(&i);
+            self.next_end += 1;
+        }
+        let mut f = Force::default();
+        for &i in &self.active {
+            let s = &segments[i];
+            // An ended segment is removed above; one not yet started is never
+            // inserted, so this is forcing_at's predicate.
+            f.fx += s.fx_n;
+            f.fy += s.fy_n;
+            f.mz += s.mz_nm;
+        }
+        f
+    }
 }
 
 /// Every segment start and end, sorted, with near-duplicates (closer than
@@ -216,5 +280,21 @@ mod tests {
         // Within tol of a boundary counts as on it.
         assert_eq!(forcing_at(&segs, 10.0 - 1e-12, tol).fx, -5.0);
         assert_eq!(forcing_boundaries(&segs, tol), vec![0.0, 5.0, 10.0, 15.0]);
+    }
+
+    #[test]
+    fn cursor_equals_forcing_at_on_overlapping_segments() {
+        let segs = [
+            seg(0.0, 10.0, 20.0, 0.0, 1.0),
+            seg(5.0, 15.0, -5.0, 2.0, 0.0),
+            seg(5.0, 6.0, 0.1, 0.2, 0.3),
+            seg(12.0, 13.0, 1.0 / 3.0, 0.0, 0.0),
+        ];
+        let tol = 1e-9;
+        let mut c = ForcingCursor::new(&segs, tol);
+        for k in 0..400 {
+            let t = f64::from(k) * 0.05;
+            assert_eq!(c.at(&segs, t), forcing_at(&segs, t, tol), "t = {t}");
+        }
     }
 }

@@ -122,6 +122,7 @@ pub use error::SimError;
 pub use params::{
     ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams, InitialState, Outage,
     OutlierParams, SimScenario, SimSettings, VehicleParams, MAX_SAMPLES_PER_SENSOR, MAX_STEPS,
+    MIN_FIXES,
 };
-pub use simulate::{simulate, SimOutput, TRUTH_AT_TOLERANCE_S};
+pub use simulate::{simulate, SimEvent, SimOutput, Simulation, TRUTH_AT_TOLERANCE_S};
 pub use vdbench_types::{GnssFix, ImuSample, TruthSample};

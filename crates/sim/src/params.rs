@@ -14,6 +14,10 @@ pub const MAX_SAMPLES_PER_SENSOR: f64 = 1e7;
 /// Most explicit-Euler steps one run may take (about ten seconds of CPU).
 pub const MAX_STEPS: f64 = 1e9;
 
+/// The fewest GNSS fixes outside the outages a run must keep: one to
+/// initialise an estimator, one more to correct it.
+pub const MIN_FIXES: usize = 2;
+
 /// Rigid-body parameters of the planar vehicle (SPEC §2).
 ///
 /// The thesis gives no vehicle values; the defaults reproduce its described
@@ -302,6 +306,21 @@ fn probability(field: &str, v: f64) -> Result<(), SimError> {
     }
 }
 
+/// `lo <= v <= hi` (v already known finite): the physical range of a value,
+/// outside which a run is not meaningful or its numbers overflow.
+fn within(field: &str, v: f64, lo: f64, hi: f64) -> Result<(), SimError> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(SimError::invalid(field, v, format!("in [{lo}, {hi}]")))
+    }
+}
+
+/// `|v| <= hi`.
+fn magnitude(field: &str, v: f64, hi: f64) -> Result<(), SimError> {
+    within(field, v, -hi, hi)
+}
+
 /// `t_end` must be finite and strictly after `t_start` (already checked finite).
 fn after(field: &str, t_end: f64, start_field: &str, t_start: f64) -> Result<(), SimError> {
     if t_end.is_finite() && t_end > t_start {
@@ -321,7 +340,27 @@ impl VehicleParams {
         positive("vehicle.inertia_kgm2", self.inertia_kgm2)?;
         non_negative("vehicle.damping_surge_nspm", self.damping_surge_nspm)?;
         non_negative("vehicle.damping_sway_nspm", self.damping_sway_nspm)?;
-        non_negative("vehicle.damping_yaw_nmsprad", self.damping_yaw_nmsprad)
+        non_negative("vehicle.damping_yaw_nmsprad", self.damping_yaw_nmsprad)?;
+        within("vehicle.mass_kg", self.mass_kg, 1e-2, 1e6)?;
+        within("vehicle.inertia_kgm2", self.inertia_kgm2, 1e-4, 1e8)?;
+        within(
+            "vehicle.damping_surge_nspm",
+            self.damping_surge_nspm,
+            0.0,
+            1e7,
+        )?;
+        within(
+            "vehicle.damping_sway_nspm",
+            self.damping_sway_nspm,
+            0.0,
+            1e7,
+        )?;
+        within(
+            "vehicle.damping_yaw_nmsprad",
+            self.damping_yaw_nmsprad,
+            0.0,
+            1e7,
+        )
     }
 }
 
@@ -332,7 +371,11 @@ impl ForcingSegment {
         after(&f("t_end_s"), self.t_end_s, &f("t_start_s"), self.t_start_s)?;
         finite(&f("fx_n"), self.fx_n)?;
         finite(&f("fy_n"), self.fy_n)?;
-        finite(&f("mz_nm"), self.mz_nm)
+        finite(&f("mz_nm"), self.mz_nm)?;
+        within(&f("t_end_s"), self.t_end_s, 0.0, 1e9)?;
+        magnitude(&f("fx_n"), self.fx_n, 1e7)?;
+        magnitude(&f("fy_n"), self.fy_n, 1e7)?;
+        magnitude(&f("mz_nm"), self.mz_nm, 1e7)
     }
 }
 
@@ -343,7 +386,13 @@ impl InitialState {
         finite("initial.psi_rad", self.psi_rad)?;
         finite("initial.u_mps", self.u_mps)?;
         finite("initial.v_mps", self.v_mps)?;
-        finite("initial.r_radps", self.r_radps)
+        finite("initial.r_radps", self.r_radps)?;
+        magnitude("initial.x_m", self.x_m, 1e7)?;
+        magnitude("initial.y_m", self.y_m, 1e7)?;
+        magnitude("initial.psi_rad", self.psi_rad, 1e3)?;
+        magnitude("initial.u_mps", self.u_mps, 1e3)?;
+        magnitude("initial.v_mps", self.v_mps, 1e3)?;
+        magnitude("initial.r_radps", self.r_radps, 20.0)
     }
 }
 
@@ -351,9 +400,13 @@ impl GnssParams {
     fn validate(&self) -> Result<(), SimError> {
         positive("gnss.rate_hz", self.rate_hz)?;
         non_negative("gnss.sigma_m", self.sigma_m)?;
+        within("gnss.rate_hz", self.rate_hz, 0.0, 1e3)?;
+        within("gnss.sigma_m", self.sigma_m, 0.0, 1e4)?;
         if let Some(gm) = &self.gauss_markov {
             non_negative("gnss.gauss_markov.sigma_m", gm.sigma_m)?;
             positive("gnss.gauss_markov.tau_s", gm.tau_s)?;
+            within("gnss.gauss_markov.sigma_m", gm.sigma_m, 0.0, 1e4)?;
+            within("gnss.gauss_markov.tau_s", gm.tau_s, 0.0, 1e9)?;
         }
         for (i, o) in self.outages.iter().enumerate() {
             let start = format!("gnss.outages[{i}].t_start_s");
@@ -364,10 +417,13 @@ impl GnssParams {
                 &start,
                 o.t_start_s,
             )?;
+            magnitude(&start, o.t_start_s, 1e9)?;
+            magnitude(&format!("gnss.outages[{i}].t_end_s"), o.t_end_s, 1e9)?;
         }
         if let Some(o) = &self.outliers {
             probability("gnss.outliers.probability", o.probability)?;
             non_negative("gnss.outliers.magnitude_m", o.magnitude_m)?;
+            within("gnss.outliers.magnitude_m", o.magnitude_m, 0.0, 1e6)?;
         }
         Ok(())
     }
@@ -379,6 +435,15 @@ impl ImuParams {
         non_negative("imu.heading_sigma_rad", self.heading_sigma_rad)?;
         non_negative("imu.gyro_sigma_radps", self.gyro_sigma_radps)?;
         non_negative("imu.accel_sigma_mps2", self.accel_sigma_mps2)?;
+        within("imu.rate_hz", self.rate_hz, 0.0, 1e5)?;
+        within(
+            "imu.heading_sigma_rad",
+            self.heading_sigma_rad,
+            0.0,
+            std::f64::consts::PI,
+        )?;
+        within("imu.gyro_sigma_radps", self.gyro_sigma_radps, 0.0, 20.0)?;
+        within("imu.accel_sigma_mps2", self.accel_sigma_mps2, 0.0, 1e3)?;
         if let Some(b) = &self.bias {
             finite("imu.bias.accel_bias_mps2[0]", b.accel_bias_mps2[0])?;
             finite("imu.bias.accel_bias_mps2[1]", b.accel_bias_mps2[1])?;
@@ -391,6 +456,21 @@ impl ImuParams {
                 "imu.bias.gyro_bias_rw_radps_per_sqrt_s",
                 b.gyro_bias_rw_radps_per_sqrt_s,
             )?;
+            magnitude("imu.bias.accel_bias_mps2[0]", b.accel_bias_mps2[0], 1e3)?;
+            magnitude("imu.bias.accel_bias_mps2[1]", b.accel_bias_mps2[1], 1e3)?;
+            magnitude("imu.bias.gyro_bias_radps", b.gyro_bias_radps, 20.0)?;
+            within(
+                "imu.bias.accel_bias_rw_mps2_per_sqrt_s",
+                b.accel_bias_rw_mps2_per_sqrt_s,
+                0.0,
+                10.0,
+            )?;
+            within(
+                "imu.bias.gyro_bias_rw_radps_per_sqrt_s",
+                b.gyro_bias_rw_radps_per_sqrt_s,
+                0.0,
+                1.0,
+            )?;
         }
         Ok(())
     }
@@ -400,6 +480,36 @@ impl SimScenario {
     /// Checks every parameter; returns the first violation found, in the
     /// order vehicle, forcing, initial, gnss, imu, sim, then the cross-field
     /// rules (step vs. sensor periods, duration vs. GNSS period, run size).
+    ///
+    /// Physical ranges (issue 11): outside them a run is not meaningful for a
+    /// ground or surface robot, or its numbers overflow; a value outside its
+    /// range is refused with the range in the message.
+    ///
+    /// | value | range |
+    /// |---|---|
+    /// | `vehicle.mass_kg` | [1e-2, 1e6] kg |
+    /// | `vehicle.inertia_kgm2` | [1e-4, 1e8] kg·m² |
+    /// | `vehicle.damping_*` | [0, 1e7] |
+    /// | `forcing[i].fx_n`, `fy_n`, `mz_nm` | \|·\| <= 1e7 N (N·m) |
+    /// | `forcing[i].t_*_s`, `gnss.outages[i].t_*_s` | \|·\| <= 1e9 s |
+    /// | `initial.x_m`, `y_m` | \|·\| <= 1e7 m |
+    /// | `initial.psi_rad` | \|·\| <= 1e3 rad |
+    /// | `initial.u_mps`, `v_mps` | \|·\| <= 1e3 m/s |
+    /// | `initial.r_radps` | \|·\| <= 20 rad/s |
+    /// | `gnss.rate_hz` | <= 1e3 Hz; for scoring ([`SimScenario::validate_for_scoring`]) also <= `imu.rate_hz` / 2 |
+    /// | `gnss.sigma_m`, `gnss.gauss_markov.sigma_m` | <= 1e4 m |
+    /// | `gnss.gauss_markov.tau_s` | <= 1e9 s |
+    /// | `gnss.outliers.magnitude_m` | <= 1e6 m |
+    /// | `gnss.outages` | for scoring: leave at least [`MIN_FIXES`] fixes |
+    /// | `imu.rate_hz` | <= 1e5 Hz |
+    /// | `imu.heading_sigma_rad` | <= π rad |
+    /// | `imu.gyro_sigma_radps` | <= 20 rad/s |
+    /// | `imu.accel_sigma_mps2` | <= 1e3 m/s² |
+    /// | `imu.bias.accel_bias_mps2` | \|·\| <= 1e3 m/s² |
+    /// | `imu.bias.gyro_bias_radps` | \|·\| <= 20 rad/s |
+    /// | `imu.bias.accel_bias_rw_mps2_per_sqrt_s` | <= 10 m/s²/√s |
+    /// | `imu.bias.gyro_bias_rw_radps_per_sqrt_s` | <= 1 rad/s/√s |
+    /// | `sim.dt_s` | <= every damping time constant m/bx, m/by, I/bψ (explicit Euler is unstable past 2×) |
     pub fn validate(&self) -> Result<(), SimError> {
         self.vehicle.validate()?;
         for (i, seg) in self.forcing.iter().enumerate() {
@@ -451,6 +561,7 @@ impl SimScenario {
                 ));
             }
         }
+        self.check_physics()?;
         if dur / dt > MAX_STEPS {
             return Err(SimError::invalid(
                 "sim.dt_s",
@@ -463,6 +574,135 @@ impl SimScenario {
         }
         Ok(())
     }
+}
+
+impl SimScenario {
+    /// The cross-field rule that keeps a run's numbers finite: a stable
+    /// integrator step.
+    fn check_physics(&self) -> Result<(), SimError> {
+        let dt = self.sim.dt_s;
+        let v = &self.vehicle;
+        // Explicit Euler on u̇ = −(b/m) u is stable for dt < 2 m / b and free
+        // of sign flips for dt <= m / b (SPEC §2 integrates with explicit Euler).
+        let constants = [
+            (
+                "vehicle.mass_kg / vehicle.damping_surge_nspm",
+                v.mass_kg,
+                v.damping_surge_nspm,
+            ),
+            (
+                "vehicle.mass_kg / vehicle.damping_sway_nspm",
+                v.mass_kg,
+                v.damping_sway_nspm,
+            ),
+            (
+                "vehicle.inertia_kgm2 / vehicle.damping_yaw_nmsprad",
+                v.inertia_kgm2,
+                v.damping_yaw_nmsprad,
+            ),
+        ];
+        for (words, num, den) in constants {
+            if den > 0.0 && dt > num / den {
+                return Err(SimError::invalid(
+                    "sim.dt_s",
+                    dt,
+                    format!(
+                        "<= {words} (= {} s, the damping time constant; explicit Euler \
+                         is unstable past twice it)",
+                        num / den
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// [`SimScenario::validate`] plus the rules that make a run's *scores*
+    /// defined (SPEC §5), which a bare simulation does not need: IMU samples
+    /// between fixes (else there is no dead reckoning to score) and outages
+    /// that leave at least [`MIN_FIXES`] fixes (else no estimator starts).
+    pub fn validate_for_scoring(&self) -> Result<(), SimError> {
+        self.validate()?;
+        // A fix at every IMU sample leaves no dead reckoning to score (SPEC §5 DR RMSE).
+        let max_gnss = self.imu.rate_hz / 2.0;
+        if self.gnss.rate_hz > max_gnss {
+            return Err(SimError::invalid(
+                "gnss.rate_hz",
+                self.gnss.rate_hz,
+                format!(
+                    "<= imu.rate_hz / 2 (= {max_gnss} Hz, so that IMU samples fall between fixes)"
+                ),
+            ));
+        }
+        let kept = fixes_outside_outages(
+            self.gnss.rate_hz,
+            self.sim.duration_s,
+            &self.gnss.outages,
+            MIN_FIXES,
+        );
+        if kept < MIN_FIXES {
+            let last = self.gnss.outages.len().saturating_sub(1);
+            return Err(SimError::invalid(
+                format!("gnss.outages[{last}].t_end_s"),
+                self.gnss.outages.get(last).map_or(f64::NAN, |o| o.t_end_s),
+                format!(
+                    "outages that leave at least {MIN_FIXES} GNSS fixes in [0, sim.duration_s] \
+                     (these leave {kept}; an estimator needs one fix to start and one to correct)"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// How many fix times k / rate (k = 0, 1, …, t <= duration) lie outside
+/// every outage, counted up to `enough`: the outages are merged into
+/// disjoint spans and each span is jumped over, so the cost is
+/// O(outages · log outages + enough), not O(fixes).
+fn fixes_outside_outages(
+    rate_hz: f64,
+    duration_s: f64,
+    outages: &[Outage],
+    enough: usize,
+) -> usize {
+    let mut spans: Vec<(f64, f64)> = outages.iter().map(|o| (o.t_start_s, o.t_end_s)).collect();
+    spans.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut merged: Vec<(f64, f64)> = Vec::with_capacity(spans.len());
+    for (start, end) in spans {
+        match merged.last_mut() {
+            Some(last) if start <= last.1 => last.1 = last.1.max(end),
+            _ => merged.push((start, end)),
+        }
+    }
+    let (mut kept, mut k, mut i) = (0usize, 0u64, 0usize);
+    while kept < enough {
+        let t = k as f64 / rate_hz;
+        if t > duration_s {
+            break;
+        }
+        while i < merged.len() && merged[i].1 <= t {
+            i += 1;
+        }
+        match merged.get(i) {
+            Some(&(start, end)) if start <= t => {
+                // First fix time at or after the span's end (computed from k as
+                // the simulator does; the float guess is corrected both ways).
+                let mut next = ((end * rate_hz).floor() as u64).max(k + 1);
+                while next > k + 1 && (next - 1) as f64 / rate_hz >= end {
+                    next -= 1;
+                }
+                while (next as f64 / rate_hz) < end {
+                    next += 1;
+                }
+                k = next;
+            }
+            _ => {
+                kept += 1;
+                k += 1;
+            }
+        }
+    }
+    kept
 }
 
 #[cfg(test)]
@@ -498,5 +738,58 @@ mod tests {
         let mut s = SimScenario::default();
         s.sim.dt_s = 0.05; // = 1 / 20 Hz
         assert_eq!(s.validate(), Ok(()));
+    }
+
+    #[test]
+    fn fixes_outside_outages_by_hand() {
+        let o = |a: f64, b: f64| Outage {
+            t_start_s: a,
+            t_end_s: b,
+        };
+        // 1 Hz over [0, 10]: 11 fixes; [0, 10) drops 0…9, leaves 10.
+        assert_eq!(fixes_outside_outages(1.0, 10.0, &[o(0.0, 10.0)], 5), 1);
+        assert_eq!(fixes_outside_outages(1.0, 10.0, &[o(0.0, 11.0)], 5), 0);
+        assert_eq!(fixes_outside_outages(1.0, 10.0, &[], 5), 5);
+        // Overlapping and unsorted: [2, 5) ∪ [0, 3) ∪ [5, 9.5) leave 10 only.
+        assert_eq!(
+            fixes_outside_outages(1.0, 10.0, &[o(2.0, 5.0), o(0.0, 3.0), o(5.0, 9.5)], 5),
+            1
+        );
+        // [0.5, 9.5) at 1 Hz drops 1…9 and leaves 0 and 10.
+        assert_eq!(fixes_outside_outages(1.0, 10.0, &[o(0.5, 9.5)], 5), 2);
+    }
+
+    #[test]
+    fn physical_ranges_refuse_the_issue_11_values() {
+        let field_of = |s: &SimScenario| match s.validate_for_scoring() {
+            Err(SimError::InvalidParameter { field, .. }) => field,
+            Ok(()) => "accepted".into(),
+        };
+        let mut s = SimScenario::default();
+        s.vehicle.mass_kg = 1e-300;
+        assert_eq!(field_of(&s), "vehicle.mass_kg");
+        let mut s = SimScenario::default();
+        s.forcing[0].fx_n = 1e300;
+        assert_eq!(field_of(&s), "forcing[0].fx_n");
+        let mut s = SimScenario::default();
+        s.initial.r_radps = 1e300;
+        assert_eq!(field_of(&s), "initial.r_radps");
+        let mut s = SimScenario::default();
+        s.imu.accel_sigma_mps2 = 1e300;
+        assert_eq!(field_of(&s), "imu.accel_sigma_mps2");
+        let mut s = SimScenario::default();
+        s.gnss.rate_hz = 20.0;
+        assert_eq!(field_of(&s), "gnss.rate_hz");
+        let mut s = SimScenario::default();
+        s.gnss.outages.push(Outage {
+            t_start_s: 0.0,
+            t_end_s: 61.0,
+        });
+        assert_eq!(field_of(&s), "gnss.outages[0].t_end_s");
+        let mut s = SimScenario::default();
+        s.vehicle.mass_kg = 0.2; // m / by = 5 ms >= dt = 1 ms is fine …
+        assert_eq!(field_of(&s), "accepted");
+        s.sim.dt_s = 0.006; // … 6 ms is not
+        assert_eq!(field_of(&s), "sim.dt_s");
     }
 }

@@ -3,7 +3,9 @@
 
 use vdbench_types::{wrap_angle, GnssFix, ImuSample, TruthSample};
 
-use crate::dynamics::{euler_step, forcing_at, forcing_boundaries, specific_force, State};
+use crate::dynamics::{
+    euler_step, forcing_boundaries, specific_force, Force, ForcingCursor, State,
+};
 use crate::error::SimError;
 use crate::params::SimScenario;
 use crate::sensors::{GnssModel, ImuModel};
@@ -60,7 +62,19 @@ fn sample_time(k: usize, n: usize, rate_hz: f64) -> f64 {
     }
 }
 
-/// Simulates `scenario` with noise seed `seed` (validates first).
+/// One sample time of a run: the truth there and what the sensors produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimEvent {
+    /// Truth at this sample time (the GNSS time where both sensors sample).
+    pub truth: TruthSample,
+    /// The fix taken now: `None` between fix times and during outages.
+    pub gnss: Option<GnssFix>,
+    /// The IMU sample taken now: `None` between IMU times.
+    pub imu: Option<ImuSample>,
+}
+
+/// A run as a stream of [`SimEvent`]s in time order, in constant memory:
+/// [`simulate`] collects exactly these events, so the two are bit-identical.
 ///
 /// Integration runs on the grid t = k·dt (k an integer). A sensor sample
 /// time or forcing boundary that falls between two grid points splits that
@@ -69,92 +83,195 @@ fn sample_time(k: usize, n: usize, rate_hz: f64) -> f64 {
 /// whole grid cell is always stepped with h = dt exactly, so changing one
 /// sensor's rate among rates whose times lie on the grid leaves the
 /// trajectory, and the other sensor's output, bit-identical.
+pub struct Simulation<'a> {
+    scenario: &'a SimScenario,
+    dt: f64,
+    tol: f64,
+    rate_g: f64,
+    rate_i: f64,
+    n_g: usize,
+    n_i: usize,
+    boundaries: Vec<f64>,
+    bi: usize,
+    cursor: ForcingCursor,
+    force: Force,
+    gnss: GnssModel<'a>,
+    imu: ImuModel,
+    s: State,
+    /// Index of the last grid point at or before `t_cur`.
+    k_grid: u64,
+    t_cur: f64,
+    at_grid: bool,
+    gi: usize,
+    ii: usize,
+    t_g: f64,
+    t_i: f64,
+    done: bool,
+}
+
+impl<'a> Simulation<'a> {
+    /// Validates `scenario` and sets up its run with noise seed `seed`.
+    pub fn new(scenario: &'a SimScenario, seed: u64) -> Result<Self, SimError> {
+        scenario.validate()?;
+        let dt = scenario.sim.dt_s;
+        let duration = scenario.sim.duration_s;
+        let tol = (1e-6 * dt).min(1e-9);
+        let (rate_g, rate_i) = (scenario.gnss.rate_hz, scenario.imu.rate_hz);
+        let n_g = sample_count(rate_g, duration);
+        let n_i = sample_count(rate_i, duration);
+        let boundaries = forcing_boundaries(&scenario.forcing, tol);
+        // Boundaries at t = 0 are taken care of by the initial forcing.
+        let bi = boundaries.partition_point(|&b| b <= tol);
+        let mut cursor = ForcingCursor::new(&scenario.forcing, tol);
+        let force = cursor.at(&scenario.forcing, 0.0);
+        Ok(Self {
+            scenario,
+            dt,
+            tol,
+            rate_g,
+            rate_i,
+            n_g,
+            n_i,
+            boundaries,
+            bi,
+            cursor,
+            force,
+            gnss: GnssModel::new(&scenario.gnss, seed),
+            imu: ImuModel::new(&scenario.imu, seed),
+            s: State::from(&scenario.initial),
+            k_grid: 0,
+            t_cur: 0.0,
+            at_grid: true,
+            gi: 0,
+            ii: 0,
+            t_g: sample_time(0, n_g, rate_g),
+            t_i: sample_time(0, n_i, rate_i),
+            done: false,
+        })
+    }
+
+    /// Nominal (GNSS fix times, IMU samples) of the run, outage fixes included.
+    pub fn sample_counts(&self) -> (usize, usize) {
+        (self.n_g, self.n_i)
+    }
+
+    /// The event at the current time, if a sensor samples now.
+    fn sample_if_due(&mut self) -> Option<SimEvent> {
+        let gnss_now = self.t_g <= self.t_cur + self.tol;
+        let imu_now = self.t_i <= self.t_cur + self.tol;
+        if !(gnss_now || imu_now) {
+            return None;
+        }
+        let s = &self.s;
+        let [ax, ay] = specific_force(&self.scenario.vehicle, self.force, s);
+        let truth = TruthSample {
+            t_s: if gnss_now { self.t_g } else { self.t_i },
+            x_m: s.x,
+            y_m: s.y,
+            psi_rad: wrap_angle(s.psi),
+            u_mps: s.u,
+            v_mps: s.v,
+            r_radps: s.r,
+            ax_mps2: ax,
+            ay_mps2: ay,
+        };
+        let mut event = SimEvent {
+            truth,
+            gnss: None,
+            imu: None,
+        };
+        if gnss_now {
+            event.gnss = self.gnss.measure(self.t_g, &truth);
+            self.gi += 1;
+            self.t_g = sample_time(self.gi, self.n_g, self.rate_g);
+        }
+        if imu_now {
+            event.imu = Some(self.imu.measure(self.t_i, &truth));
+            self.ii += 1;
+            self.t_i = sample_time(self.ii, self.n_i, self.rate_i);
+        }
+        Some(event)
+    }
+
+    /// One integration step onto the next grid point or event time.
+    fn step(&mut self) {
+        let t_b = self
+            .boundaries
+            .get(self.bi)
+            .copied()
+            .unwrap_or(f64::INFINITY);
+        let t_event = self.t_g.min(self.t_i).min(t_b);
+        let t_grid = (self.k_grid + 1) as f64 * self.dt;
+        let to_grid = t_grid <= t_event + self.tol;
+        let t_to = if to_grid { t_grid } else { t_event };
+        let h = if self.at_grid && to_grid {
+            self.dt
+        } else {
+            t_to - self.t_cur
+        };
+        euler_step(&self.scenario.vehicle, self.force, &mut self.s, h);
+        if to_grid {
+            self.k_grid += 1;
+        }
+        self.t_cur = t_to;
+        self.at_grid = to_grid;
+
+        let mut crossed = false;
+        while self.bi < self.boundaries.len() && self.boundaries[self.bi] <= self.t_cur + self.tol {
+            self.bi += 1;
+            crossed = true;
+        }
+        if crossed {
+            self.force = self.cursor.at(&self.scenario.forcing, self.t_cur);
+        }
+    }
+}
+
+impl std::fmt::Debug for Simulation<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("t_s", &self.t_cur)
+            .field("gnss_fixes_done", &self.gi)
+            .field("imu_samples_done", &self.ii)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Iterator for Simulation<'_> {
+    type Item = SimEvent;
+
+    fn next(&mut self) -> Option<SimEvent> {
+        loop {
+            if self.done {
+                return None;
+            }
+            let event = self.sample_if_due();
+            if self.gi >= self.n_g && self.ii >= self.n_i {
+                self.done = true;
+            } else {
+                self.step();
+            }
+            if event.is_some() {
+                return event;
+            }
+        }
+    }
+}
+
+/// Simulates `scenario` with noise seed `seed` (validates first): every
+/// event of [`Simulation`], collected.
 pub fn simulate(scenario: &SimScenario, seed: u64) -> Result<SimOutput, SimError> {
-    scenario.validate()?;
-    let p = &scenario.vehicle;
-    let dt = scenario.sim.dt_s;
-    let duration = scenario.sim.duration_s;
-    let tol = (1e-6 * dt).min(1e-9);
-    let (rate_g, rate_i) = (scenario.gnss.rate_hz, scenario.imu.rate_hz);
-    let n_g = sample_count(rate_g, duration);
-    let n_i = sample_count(rate_i, duration);
-
-    let boundaries = forcing_boundaries(&scenario.forcing, tol);
-    // Boundaries at t = 0 are taken care of by the initial forcing.
-    let mut bi = boundaries.partition_point(|&b| b <= tol);
-    let mut force = forcing_at(&scenario.forcing, 0.0, tol);
-
-    let mut gnss = GnssModel::new(&scenario.gnss, seed);
-    let mut imu = ImuModel::new(&scenario.imu, seed);
+    let run = Simulation::new(scenario, seed)?;
+    let (n_g, n_i) = run.sample_counts();
     let mut out = SimOutput {
         truth: Vec::with_capacity(n_g + n_i),
         gnss: Vec::with_capacity(n_g),
         imu: Vec::with_capacity(n_i),
     };
-
-    let mut s = State::from(&scenario.initial);
-    let mut k_grid: u64 = 0; // index of the last grid point at or before t_cur
-    let mut t_cur = 0.0;
-    let mut at_grid = true;
-    let (mut gi, mut ii) = (0usize, 0usize);
-    let mut t_g = sample_time(gi, n_g, rate_g);
-    let mut t_i = sample_time(ii, n_i, rate_i);
-
-    loop {
-        let gnss_now = t_g <= t_cur + tol;
-        let imu_now = t_i <= t_cur + tol;
-        if gnss_now || imu_now {
-            let [ax, ay] = specific_force(p, force, &s);
-            let truth = TruthSample {
-                t_s: if gnss_now { t_g } else { t_i },
-                x_m: s.x,
-                y_m: s.y,
-                psi_rad: wrap_angle(s.psi),
-                u_mps: s.u,
-                v_mps: s.v,
-                r_radps: s.r,
-                ax_mps2: ax,
-                ay_mps2: ay,
-            };
-            out.truth.push(truth);
-            if gnss_now {
-                if let Some(fix) = gnss.measure(t_g, &truth) {
-                    out.gnss.push(fix);
-                }
-                gi += 1;
-                t_g = sample_time(gi, n_g, rate_g);
-            }
-            if imu_now {
-                out.imu.push(imu.measure(t_i, &truth));
-                ii += 1;
-                t_i = sample_time(ii, n_i, rate_i);
-            }
-        }
-        if gi >= n_g && ii >= n_i {
-            break;
-        }
-
-        let t_b = boundaries.get(bi).copied().unwrap_or(f64::INFINITY);
-        let t_event = t_g.min(t_i).min(t_b);
-        let t_grid = (k_grid + 1) as f64 * dt;
-        let to_grid = t_grid <= t_event + tol;
-        let t_to = if to_grid { t_grid } else { t_event };
-        let h = if at_grid && to_grid { dt } else { t_to - t_cur };
-        euler_step(p, force, &mut s, h);
-        if to_grid {
-            k_grid += 1;
-        }
-        t_cur = t_to;
-        at_grid = to_grid;
-
-        let mut crossed = false;
-        while bi < boundaries.len() && boundaries[bi] <= t_cur + tol {
-            bi += 1;
-            crossed = true;
-        }
-        if crossed {
-            force = forcing_at(&scenario.forcing, t_cur, tol);
-        }
+    for event in run {
+        out.truth.push(event.truth);
+        out.gnss.extend(event.gnss);
+        out.imu.extend(event.imu);
     }
     Ok(out)
 }

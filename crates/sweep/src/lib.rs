@@ -20,6 +20,7 @@ pub mod engine;
 pub mod metrics;
 pub mod pipeline;
 pub mod stats;
+pub mod stream;
 pub mod table;
 
 pub use engine::{
@@ -33,4 +34,5 @@ pub use pipeline::{
     score_streams, score_streams_with_traces, EstimateTraces, PipelineError, RunSpec, RunTraces,
 };
 pub use stats::{paired_difference, Summary};
+pub use stream::{run_streamed, Divergence, NoSink, RunSink, StreamedRun};
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};

@@ -77,6 +77,16 @@ pub enum PipelineError {
         /// The driver's error.
         source: StreamError,
     },
+    /// The simulated truth went non-finite (the scenario's dynamics overflowed).
+    #[error(
+        "the simulated truth went non-finite at t = {} s: x = {} m, y = {} m, ψ = {} rad, \
+         u = {} m/s, v = {} m/s, r = {} rad/s",
+        truth.t_s, truth.x_m, truth.y_m, truth.psi_rad, truth.u_mps, truth.v_mps, truth.r_radps
+    )]
+    TruthNotFinite {
+        /// The first non-finite truth sample.
+        truth: TruthSample,
+    },
     /// There is no truth to score against.
     #[error("the truth track is empty")]
     EmptyTruth,
@@ -148,7 +158,7 @@ impl<'a> TruthCursor<'a> {
 }
 
 /// Linear interpolation between two truth samples at `t_s`, wrapping ψ.
-fn interpolate(a: &TruthSample, b: &TruthSample, t_s: f64) -> TruthSample {
+pub(crate) fn interpolate(a: &TruthSample, b: &TruthSample, t_s: f64) -> TruthSample {
     let s = (t_s - a.t_s) / (b.t_s - a.t_s);
     let lerp = |x: f64, y: f64| x + s * (y - x);
     TruthSample {
@@ -188,7 +198,7 @@ fn check_truth(truth: &[TruthSample]) -> Result<(), PipelineError> {
 }
 
 /// Unique output names: the second `cascade` of a spec is `cascade#2`.
-fn unique_names<'n>(names: impl IntoIterator<Item = &'n str>) -> Vec<String> {
+pub(crate) fn unique_names<'n>(names: impl IntoIterator<Item = &'n str>) -> Vec<String> {
     let names: Vec<&str> = names.into_iter().collect();
     names
         .iter()

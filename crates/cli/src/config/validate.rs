@@ -85,9 +85,28 @@ pub fn from_sim_error(src: &SourceDoc, e: &vdbench_sim::SimError) -> ConfigError
             allowed,
         } => {
             let (key, factor) = file_key_of_sim_field(field);
-            src.invalid_value(&key, value * factor, with_unit(&key, allowed))
+            let allowed = scale_range(allowed, factor);
+            src.invalid_value(&key, value * factor, with_unit(&key, &allowed))
         }
         other => src.invalid_value("(scenario)", "", other.to_string()),
+    }
+}
+
+/// A simulator range `in [lo, hi]` in the file's unit (`factor` from
+/// [`file_key_of_sim_field`]); any other wording is kept as it is.
+fn scale_range(allowed: &str, factor: f64) -> String {
+    let bounds = allowed
+        .strip_prefix("in [")
+        .and_then(|r| r.strip_suffix(']'))
+        .and_then(|r| r.split_once(", "))
+        .and_then(|(lo, hi)| Some((lo.parse::<f64>().ok()?, hi.parse::<f64>().ok()?)));
+    match bounds {
+        // Three decimals are plenty for a range shown to a person.
+        Some((lo, hi)) if factor != 1.0 => {
+            let r = |v: f64| (v * factor * 1e3).round() / 1e3;
+            format!("in [{}, {}]", r(lo), r(hi))
+        }
+        _ => allowed.to_string(),
     }
 }
 
@@ -216,6 +235,14 @@ mod tests {
         );
         assert_eq!(with_unit("vehicle.mass_kg", "> 0"), "> 0 (kg)");
         assert_eq!(with_unit("gnss.outliers.probability", "[0, 1]"), "[0, 1]");
+    }
+
+    #[test]
+    fn ranges_in_radians_are_shown_in_degrees() {
+        let deg = 180.0 / std::f64::consts::PI;
+        assert_eq!(scale_range("in [-20, 20]", deg), "in [-1145.916, 1145.916]");
+        assert_eq!(scale_range("in [0, 1000]", 1.0), "in [0, 1000]");
+        assert_eq!(scale_range("> 0 and finite", deg), "> 0 and finite");
     }
 
     #[test]

@@ -1,0 +1,267 @@
+//! One simulated run in constant memory (issue 11): the simulator's events
+//! go straight to every estimator (the driver's merge rule, all estimators
+//! in lockstep), to the metrics and to a [`RunSink`] that may write them,
+//! so nothing per sample is kept — except what an offline estimator (the
+//! RTS smoother) keeps itself. Its estimates arrive at the end of the
+//! streams; they are scored against a second, identical simulation (same
+//! seed, same bits) instead of a stored truth track.
+//!
+//! A run whose truth goes non-finite stops with
+//! [`PipelineError::TruthNotFinite`]; an estimator whose state goes
+//! non-finite is stopped there, its metrics are all NaN and the run reports a
+//! [`Divergence`] (time and state), so that a caller can refuse to call the
+//! run a success.
+
+use vdbench_estimator::Estimator;
+use vdbench_sim::{SimEvent, Simulation};
+use vdbench_types::{Estimate, TruthSample};
+
+use crate::metrics::{Metrics, MetricsAccumulator, RunResult};
+use crate::pipeline::{PipelineError, RunSpec};
+
+/// Receives a streamed run's samples in time order (all of one event's
+/// estimates after the event itself).
+pub trait RunSink {
+    /// A sample time of the simulation: truth, and the fix / IMU sample taken.
+    fn on_event(&mut self, event: &SimEvent);
+    /// Estimate `e` of estimator number `estimator` (spec order).
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate);
+}
+
+/// A sink that drops everything (metrics only).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NoSink;
+
+impl RunSink for NoSink {
+    fn on_event(&mut self, _: &SimEvent) {}
+    fn on_estimate(&mut self, _: usize, _: &Estimate) {}
+}
+
+/// An estimator whose state went non-finite.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    /// Output name of the estimator.
+    pub estimator: String,
+    /// Time of the first non-finite estimate \[s\].
+    pub t_s: f64,
+    /// Its state there: x, y (m), ψ (rad), u, v (m/s), r (rad/s).
+    pub state: [f64; 6],
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [x, y, psi, u, v, r] = self.state;
+        write!(
+            f,
+            "estimator {} diverged at t = {} s: x = {x} m, y = {y} m, ψ = {psi} rad, \
+             u = {u} m/s, v = {v} m/s, r = {r} rad/s (its metrics are NaN)",
+            self.estimator, self.t_s
+        )
+    }
+}
+
+/// What a streamed run produced besides what went to the sink.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StreamedRun {
+    /// The metrics (all NaN for a diverged estimator).
+    pub result: RunResult,
+    /// Estimators whose state went non-finite, in spec order.
+    pub diverged: Vec<Divergence>,
+    /// Truth samples, GNSS fixes and IMU samples the simulation produced.
+    pub counts: [usize; 3],
+}
+
+/// The estimate's state if every component is finite, else the divergence.
+fn state_of(e: &Estimate) -> Result<(), [f64; 6]> {
+    let s = [e.x_m, e.y_m, e.psi_rad, e.u_mps, e.v_mps, e.r_radps];
+    if s.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(s)
+    }
+}
+
+fn truth_is_finite(t: &TruthSample) -> bool {
+    [
+        t.x_m, t.y_m, t.psi_rad, t.u_mps, t.v_mps, t.r_radps, t.ax_mps2, t.ay_mps2,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
+}
+
+/// Truth at an estimate's time from the current simulation event: exact at
+/// the event's time (within 1 ns, as the batch pipeline pairs them), else
+/// linearly interpolated from the previous event.
+struct StreamTruth {
+    prev: Option<TruthSample>,
+    cur: Option<TruthSample>,
+}
+
+impl StreamTruth {
+    fn push(&mut self, t: TruthSample) {
+        self.prev = self.cur.replace(t);
+    }
+
+    fn at(&self, t_s: f64) -> Option<TruthSample> {
+        let cur = self.cur?;
+        if (cur.t_s - t_s).abs() <= 1e-9 {
+            return Some(cur);
+        }
+        let prev = self.prev?;
+        (prev.t_s < t_s && t_s < cur.t_s).then(|| crate::pipeline::interpolate(&prev, &cur, t_s))
+    }
+}
+
+/// One estimator's running state in a streamed run.
+struct Lane {
+    est: Box<dyn Estimator>,
+    name: String,
+    acc: MetricsAccumulator,
+    diverged: Option<Divergence>,
+}
+
+impl Lane {
+    /// Scores (and forwards) one estimate; stops the lane at a non-finite state.
+    fn take(&mut self, e: &Estimate, truth: Option<TruthSample>) -> bool {
+        if self.diverged.is_some() {
+            return false;
+        }
+        if let Err(state) = state_of(e) {
+            self.diverged = Some(Divergence {
+                estimator: self.name.clone(),
+                t_s: e.t_s,
+                state,
+            });
+            return false;
+        }
+        if let Some(t) = truth {
+            self.acc.push(e, &t);
+        }
+        true
+    }
+}
+
+/// Simulates `spec.scenario` with `seed` and runs every estimator on the
+/// events as they are produced, in constant memory (see the module docs).
+/// Metrics are bit-identical to [`crate::pipeline::run_once`] for estimators
+/// that do not diverge.
+pub fn run_streamed(
+    spec: &RunSpec,
+    seed: u64,
+    sink: &mut dyn RunSink,
+) -> Result<StreamedRun, PipelineError> {
+    spec.metrics.validate()?;
+    let names = crate::pipeline::unique_names(spec.estimators.iter().map(|c| c.name()));
+    // The simulation starts at t = 0 with a truth sample: the metrics' origin.
+    let t0_s = 0.0;
+    let mut lanes: Vec<Lane> = spec
+        .estimators
+        .iter()
+        .zip(names)
+        .map(|(c, name)| Lane {
+            est: c.build(&spec.noise),
+            name,
+            acc: MetricsAccumulator::new(spec.metrics, t0_s),
+            diverged: None,
+        })
+        .collect();
+    let mut gnss_acc = MetricsAccumulator::new(spec.metrics, t0_s);
+    let mut truth = StreamTruth {
+        prev: None,
+        cur: None,
+    };
+    let mut counts = [0usize; 3];
+    for event in Simulation::new(&spec.scenario, seed)? {
+        if !truth_is_finite(&event.truth) {
+            return Err(PipelineError::TruthNotFinite { truth: event.truth });
+        }
+        truth.push(event.truth);
+        sink.on_event(&event);
+        counts[0] += 1;
+        // Driver merge rule: a fix enters the iteration of the IMU sample at
+        // its time (the simulator emits both in one event).
+        if let Some(fix) = &event.gnss {
+            counts[1] += 1;
+            gnss_acc.push_gnss(fix, &event.truth);
+            for lane in &mut lanes {
+                lane.acc.push_gnss(fix, &event.truth);
+                if lane.diverged.is_none() {
+                    lane.est.on_gnss(fix);
+                }
+            }
+        }
+        if let Some(imu) = &event.imu {
+            counts[2] += 1;
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                if lane.diverged.is_some() {
+                    continue;
+                }
+                if let Some(e) = lane.est.on_imu(imu) {
+                    if lane.take(&e, truth.at(e.t_s)) {
+                        sink.on_estimate(i, &e);
+                    }
+                }
+            }
+        }
+    }
+    finish_offline(spec, seed, &mut lanes, sink)?;
+    let gnss_rmse_m = gnss_acc.finish().gnss_rmse_m;
+    let mut diverged = Vec::new();
+    let per_estimator = lanes
+        .into_iter()
+        .map(|lane| match lane.diverged {
+            Some(d) => {
+                diverged.push(d);
+                (lane.name, Metrics::nan())
+            }
+            None => (lane.name, lane.acc.finish()),
+        })
+        .collect();
+    Ok(StreamedRun {
+        result: RunResult {
+            gnss_rmse_m,
+            per_estimator,
+        },
+        diverged,
+        counts,
+    })
+}
+
+/// Collects what offline estimators emit at the end of the streams and
+/// scores it against a replayed simulation (their estimates are in time
+/// order, at sample times of the same run).
+fn finish_offline(
+    spec: &RunSpec,
+    seed: u64,
+    lanes: &mut [Lane],
+    sink: &mut dyn RunSink,
+) -> Result<(), PipelineError> {
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if lane.diverged.is_some() {
+            continue;
+        }
+        let late = lane.est.finish();
+        if late.is_empty() {
+            continue;
+        }
+        let mut replay = Simulation::new(&spec.scenario, seed)?;
+        let mut truth = StreamTruth {
+            prev: None,
+            cur: None,
+        };
+        for e in &late {
+            while truth.cur.is_none_or(|c| c.t_s < e.t_s - 1e-9) {
+                match replay.next() {
+                    Some(SimEvent { truth: t, .. }) => truth.push(t),
+                    None => break,
+                }
+            }
+            if lane.take(e, truth.at(e.t_s)) {
+                sink.on_estimate(i, e);
+            } else {
+                break;
+            }
+        }
+    }
+    Ok(())
+}
