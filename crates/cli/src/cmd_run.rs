@@ -6,6 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use vdbench_cli::config::{self, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
 use vdbench_cli::output;
+use vdbench_cli::run_files::RunFiles;
 use vdbench_cli::UsageError;
 use vdbench_sweep::write_atomic;
 
@@ -19,7 +20,13 @@ Writes into the output directory (created if needed; existing files are replaced
 Examples:
   vdbench run scenarios/straight.toml
   vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf
-  vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --out /tmp/straight-4hz")]
+  vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --out /tmp/straight-4hz
+  vdbench run scenarios/circle.toml --set sim.duration_s=86400 --estimators cascade,ins-ekf --write-every 20
+
+Memory does not grow with the run length: samples are written and scored as they are
+simulated (ins-rts, an offline smoother, keeps its history and has its own duration limit).
+Exit status 1 when an estimator's state goes non-finite (its time and state are printed;
+the files are still written).")]
 pub struct RunArgs {
     /// Scenario file (TOML; see scenarios/straight.toml for every key).
     #[arg(value_name = "SCENARIO")]
@@ -38,9 +45,13 @@ pub struct RunArgs {
     /// `--set gnss.rate_hz=2` or `--set metrics.steady_state_window_s=[8,15]`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Also draw the thesis-style figures of this run.
+    /// Also draw the thesis-style figures of this run (keeps every sample in memory).
     #[arg(long)]
     pub plot: bool,
+    /// Write only every N-th row of each CSV and TUM file (1 = every row), for
+    /// long runs; the metrics still use every sample.
+    #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub write_every: u64,
 }
 
 /// Runs the command.
@@ -58,47 +69,26 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| Path::new("results").join("runs").join(&scenario.name));
     let spec = scenario.run_spec();
-    let traces = vdbench_sweep::pipeline::run_once_with_traces(&spec, args.seed)
-        .with_context(|| format!("running scenario {}", scenario.name))?;
-
+    let names = vdbench_sweep::output_names(&spec);
     let est_dir = out_dir.join("estimates");
-    std::fs::create_dir_all(&est_dir)
-        .with_context(|| format!("creating output directory {}", est_dir.display()))?;
-    let sim = &traces.sim;
-    let files: Vec<(PathBuf, String)> = {
-        let mut f = vec![
-            (out_dir.join("truth.csv"), output::truth_csv(&sim.truth)),
-            (out_dir.join("gnss.csv"), output::gnss_csv(&sim.gnss)),
-            (out_dir.join("imu.csv"), output::imu_csv(&sim.imu)),
-            (out_dir.join("truth.tum"), output::truth_tum(&sim.truth)),
-        ];
-        for (name, estimates) in &traces.estimates {
-            f.push((
-                est_dir.join(format!("{name}.csv")),
-                output::estimates_csv(estimates, name == "cascade"),
-            ));
-            f.push((
-                est_dir.join(format!("{name}.tum")),
-                output::estimates_tum(estimates),
-            ));
-        }
-        f.push((
-            out_dir.join("metrics.json"),
-            output::metrics_json(
-                &scenario.name,
-                args.seed,
-                traces.result.gnss_rmse_m,
-                &traces.result.per_estimator,
-            ),
-        ));
-        f
-    };
-    for (path, text) in &files {
-        write_atomic(path, text.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
-    let removed = remove_stale(&est_dir, &traces.estimates)?;
-
+    let mut sink = RunFiles::create(&out_dir, &names, args.write_every, args.plot)?;
+    let run = vdbench_sweep::run_streamed(&spec, args.seed, &mut sink)
+        .with_context(|| format!("running scenario {}", scenario.name))?;
+    let (mut files, collected) = sink.commit()?;
+    let metrics_path = out_dir.join("metrics.json");
+    write_atomic(
+        &metrics_path,
+        output::metrics_json(
+            &scenario.name,
+            args.seed,
+            run.result.gnss_rmse_m,
+            &run.result.per_estimator,
+        )
+        .as_bytes(),
+    )
+    .with_context(|| format!("writing {}", metrics_path.display()))?;
+    files.push(metrics_path);
+    let removed = remove_stale(&est_dir, &names)?;
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
@@ -106,12 +96,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
         scenario.name,
         args.seed,
         scenario.sim.sim.duration_s,
-        sim.truth.len(),
-        sim.gnss.len(),
-        sim.imu.len(),
-        traces.result.gnss_rmse_m
+        run.counts[0],
+        run.counts[1],
+        run.counts[2],
+        run.result.gnss_rmse_m
     )?;
-    write_metrics_table(&mut out, &traces.result.per_estimator)?;
+    write_metrics_table(&mut out, &run.result.per_estimator)?;
     // SPEC §4: the physical limit beside the measured errors.
     match vdbench_estimator::bound::steady_state_bound(&scenario.noise) {
         Ok(b) => {
@@ -134,7 +124,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
             "removed {removed} stale estimates file(s) of estimators not in this run"
         )?;
     }
-    if args.plot {
+    if let Some(c) = &collected {
         let fig_dir = out_dir.join("figures");
         let caption = vdbench_cli::figures::caption(
             &format!("vdbench run {}", args.scenario.display()),
@@ -144,10 +134,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
             args.seed,
         );
         let view = vdbench_cli::figures::RunView {
-            truth: &sim.truth,
-            gnss: &sim.gnss,
-            imu: &sim.imu,
-            estimates: &traces.estimates,
+            truth: &c.truth,
+            gnss: &c.gnss,
+            imu: &c.imu,
+            estimates: &c.estimates,
             caption: &caption,
         };
         let figs = vdbench_cli::figures::run_figures(&fig_dir, &view)
@@ -159,8 +149,50 @@ pub fn run(args: &RunArgs) -> Result<()> {
             fig_dir.display()
         )?;
     }
-    Ok(())
+    finite_or_error(&run)
 }
+
+/// Exit 0 means every number is finite (issue 11): a diverged estimator,
+/// or a scored metric that came out NaN, fails the run after its files
+/// and table were written.
+fn finite_or_error(run: &vdbench_sweep::StreamedRun) -> Result<()> {
+    let mut problems: Vec<String> = run.diverged.iter().map(ToString::to_string).collect();
+    if !run.result.gnss_rmse_m.is_finite() {
+        problems.push(format!(
+            "GNSS RMSE is {} (no fix after the warm-up)",
+            run.result.gnss_rmse_m
+        ));
+    }
+    for (name, m) in &run.result.per_estimator {
+        if run.diverged.iter().any(|d| &d.estimator == name) {
+            continue;
+        }
+        let bad: Vec<&str> = CORE_METRICS
+            .iter()
+            .copied()
+            .filter(|k| !m.get(k).is_some_and(f64::is_finite))
+            .collect();
+        if !bad.is_empty() {
+            problems.push(format!("estimator {name}: {} not finite", bad.join(", ")));
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        anyhow::bail!("the run is not all finite:\n  {}", problems.join("\n  "))
+    }
+}
+
+/// The metrics every estimator has on every valid scenario (the others are
+/// per estimator or need a steady-state window).
+const CORE_METRICS: [&str; 6] = [
+    "pos_rmse_m",
+    "vel_rmse_mps",
+    "heading_rmse_deg",
+    "yaw_rate_rmse_dps",
+    "nees_pos",
+    "nees_vel",
+];
 
 /// Loads the scenario, applying `--set` and then `--estimators` (as an
 /// `estimators.run` override) so that both are validated exactly like keys
@@ -187,13 +219,10 @@ fn load(args: &RunArgs) -> Result<Scenario> {
 /// Removes `estimates/<name>.{csv,tum}` of known estimators that this run did
 /// not produce, so that the directory describes one run. Files with other
 /// names are left alone.
-fn remove_stale(
-    est_dir: &Path,
-    produced: &[(String, Vec<vdbench_types::Estimate>)],
-) -> Result<usize> {
+fn remove_stale(est_dir: &Path, produced: &[String]) -> Result<usize> {
     let mut removed = 0;
     for name in ESTIMATOR_NAMES {
-        if produced.iter().any(|(n, _)| n == name) {
+        if produced.iter().any(|n| n == name) {
             continue;
         }
         for ext in ["csv", "tum"] {

@@ -13,6 +13,7 @@ pub mod cmd_sweep;
 pub mod config;
 pub mod figures;
 pub mod output;
+pub mod run_files;
 pub mod sweepfile;
 
 /// An error in what the user asked for (command-line arguments, input

@@ -31,15 +31,18 @@ pub fn truth_csv(truth: &[TruthSample]) -> String {
     let mut s = String::with_capacity(64 * (truth.len() + 1));
     s.push_str(TRUTH_HEADER);
     s.push('\n');
-    for t in truth {
-        row(
-            &mut s,
-            &[
-                t.t_s, t.x_m, t.y_m, t.psi_rad, t.u_mps, t.v_mps, t.r_radps, t.ax_mps2, t.ay_mps2,
-            ],
-        );
-    }
+    truth.iter().for_each(|t| truth_row(&mut s, t));
     s
+}
+
+/// One `truth.csv` row.
+pub fn truth_row(s: &mut String, t: &TruthSample) {
+    row(
+        s,
+        &[
+            t.t_s, t.x_m, t.y_m, t.psi_rad, t.u_mps, t.v_mps, t.r_radps, t.ax_mps2, t.ay_mps2,
+        ],
+    );
 }
 
 /// `gnss.csv`: one row per fix (after outages).
@@ -47,10 +50,13 @@ pub fn gnss_csv(gnss: &[GnssFix]) -> String {
     let mut s = String::with_capacity(32 * (gnss.len() + 1));
     s.push_str(GNSS_HEADER);
     s.push('\n');
-    for g in gnss {
-        row(&mut s, &[g.t_s, g.x_m, g.y_m]);
-    }
+    gnss.iter().for_each(|g| gnss_row(&mut s, g));
     s
+}
+
+/// One `gnss.csv` row.
+pub fn gnss_row(s: &mut String, g: &GnssFix) {
+    row(s, &[g.t_s, g.x_m, g.y_m]);
 }
 
 /// `imu.csv`: one row per IMU sample.
@@ -58,9 +64,23 @@ pub fn imu_csv(imu: &[ImuSample]) -> String {
     let mut s = String::with_capacity(48 * (imu.len() + 1));
     s.push_str(IMU_HEADER);
     s.push('\n');
-    for m in imu {
-        row(&mut s, &[m.t_s, m.psi_rad, m.r_radps, m.ax_mps2, m.ay_mps2]);
+    imu.iter().for_each(|m| imu_row(&mut s, m));
+    s
+}
+
+/// One `imu.csv` row.
+pub fn imu_row(s: &mut String, m: &ImuSample) {
+    row(s, &[m.t_s, m.psi_rad, m.r_radps, m.ax_mps2, m.ay_mps2]);
+}
+
+/// The header line (with newline) of `estimates/<name>.csv`.
+pub fn estimates_header(cascade_columns: bool) -> String {
+    let mut s = String::from(ESTIMATE_HEADER);
+    if cascade_columns {
+        s.push(',');
+        s.push_str(CASCADE_HEADER);
     }
+    s.push('\n');
     s
 }
 
@@ -69,56 +89,56 @@ pub fn imu_csv(imu: &[ImuSample]) -> String {
 /// `fresh_gnss` is written 1 or 0 so that the file is all numbers.
 pub fn estimates_csv(estimates: &[Estimate], cascade_columns: bool) -> String {
     let mut s = String::with_capacity(256 * (estimates.len() + 1));
-    s.push_str(ESTIMATE_HEADER);
-    if cascade_columns {
-        s.push(',');
-        s.push_str(CASCADE_HEADER);
-    }
-    s.push('\n');
-    let mut values = Vec::with_capacity(29);
-    for e in estimates {
-        values.clear();
-        values.extend_from_slice(&[
-            e.t_s,
-            e.x_m,
-            e.y_m,
-            e.psi_rad,
-            e.u_mps,
-            e.v_mps,
-            e.r_radps,
-            e.ax_mps2,
-            e.ay_mps2,
-            e.pos_cov[0][0],
-            e.pos_cov[1][1],
-            e.psi_var,
-            e.vel_cov[0][0],
-            e.vel_cov[1][1],
-            e.r_var,
-            if e.fresh_gnss { 1.0 } else { 0.0 },
-        ]);
-        if cascade_columns {
-            match &e.cascade {
-                Some(c) => values.extend_from_slice(&[
-                    c.v_fd_mps[0],
-                    c.v_fd_mps[1],
-                    c.v_tr_mps[0],
-                    c.v_tr_mps[1],
-                    c.z_v_mps[0],
-                    c.z_v_mps[1],
-                    c.var_v,
-                    c.gain_gnss,
-                    c.gain_imu,
-                    c.body_pos_m[0],
-                    c.body_pos_m[1],
-                    c.body_state[0],
-                    c.body_state[1],
-                ]),
-                None => values.extend_from_slice(&[f64::NAN; 13]),
-            }
-        }
-        row(&mut s, &values);
-    }
+    s.push_str(&estimates_header(cascade_columns));
+    estimates
+        .iter()
+        .for_each(|e| estimate_row(&mut s, e, cascade_columns));
     s
+}
+
+/// One `estimates/<name>.csv` row.
+pub fn estimate_row(s: &mut String, e: &Estimate, cascade_columns: bool) {
+    let mut values = [f64::NAN; 29];
+    values[..16].copy_from_slice(&[
+        e.t_s,
+        e.x_m,
+        e.y_m,
+        e.psi_rad,
+        e.u_mps,
+        e.v_mps,
+        e.r_radps,
+        e.ax_mps2,
+        e.ay_mps2,
+        e.pos_cov[0][0],
+        e.pos_cov[1][1],
+        e.psi_var,
+        e.vel_cov[0][0],
+        e.vel_cov[1][1],
+        e.r_var,
+        if e.fresh_gnss { 1.0 } else { 0.0 },
+    ]);
+    if !cascade_columns {
+        row(s, &values[..16]);
+        return;
+    }
+    if let Some(c) = &e.cascade {
+        values[16..].copy_from_slice(&[
+            c.v_fd_mps[0],
+            c.v_fd_mps[1],
+            c.v_tr_mps[0],
+            c.v_tr_mps[1],
+            c.z_v_mps[0],
+            c.z_v_mps[1],
+            c.var_v,
+            c.gain_gnss,
+            c.gain_imu,
+            c.body_pos_m[0],
+            c.body_pos_m[1],
+            c.body_state[0],
+            c.body_state[1],
+        ]);
+    }
+    row(s, &values);
 }
 
 /// A TUM trajectory (`t x y z qx qy qz qw`, z = 0, yaw-only quaternion
@@ -129,14 +149,19 @@ pub fn tum(poses: impl IntoIterator<Item = (f64, f64, f64, f64)>) -> String {
     s.push_str(TUM_HEADER);
     s.push('\n');
     for (t, x, y, psi) in poses {
-        if !(t.is_finite() && x.is_finite() && y.is_finite() && psi.is_finite()) {
-            continue;
-        }
-        let (qz, qw) = (psi / 2.0).sin_cos();
-        // `{}` of 0.0 is "0": still a valid number for every TUM reader.
-        let _ = writeln!(s, "{t} {x} {y} 0 0 0 {qz} {qw}");
+        tum_row(&mut s, t, x, y, psi);
     }
     s
+}
+
+/// One TUM pose line; nothing for a pose with a non-finite value.
+pub fn tum_row(s: &mut String, t: f64, x: f64, y: f64, psi: f64) {
+    if !(t.is_finite() && x.is_finite() && y.is_finite() && psi.is_finite()) {
+        return;
+    }
+    let (qz, qw) = (psi / 2.0).sin_cos();
+    // `{}` of 0.0 is "0": still a valid number for every TUM reader.
+    let _ = writeln!(s, "{t} {x} {y} 0 0 0 {qz} {qw}");
 }
 
 /// The truth trajectory as TUM poses.

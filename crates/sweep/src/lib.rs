@@ -16,6 +16,7 @@
 //! the tables, no terminal output; progress goes through a callback.
 #![deny(missing_docs)]
 
+pub mod atomic;
 pub mod engine;
 pub mod metrics;
 pub mod pipeline;
@@ -23,6 +24,7 @@ pub mod stats;
 pub mod stream;
 pub mod table;
 
+pub use atomic::{clean_stale_temps, AtomicWriter};
 pub use engine::{
     run_grid, run_grid_with, Cell, CellResult, EngineError, Grid, GridResult, Progress,
 };
@@ -34,5 +36,5 @@ pub use pipeline::{
     score_streams, score_streams_with_traces, EstimateTraces, PipelineError, RunSpec, RunTraces,
 };
 pub use stats::{paired_difference, Summary};
-pub use stream::{run_streamed, Divergence, NoSink, RunSink, StreamedRun};
+pub use stream::{output_names, run_streamed, Divergence, NoSink, RunSink, StreamedRun};
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};

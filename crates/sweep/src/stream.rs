@@ -71,6 +71,12 @@ pub struct StreamedRun {
     pub counts: [usize; 3],
 }
 
+/// The output names of a spec's estimators, in order (`cascade`, then
+/// `cascade#2` for a repeat), as [`StreamedRun::result`] names them.
+pub fn output_names(spec: &RunSpec) -> Vec<String> {
+    crate::pipeline::unique_names(spec.estimators.iter().map(|c| c.name()))
+}
+
 /// The estimate's state if every component is finite, else the divergence.
 fn state_of(e: &Estimate) -> Result<(), [f64; 6]> {
     let s = [e.x_m, e.y_m, e.psi_rad, e.u_mps, e.v_mps, e.r_radps];
@@ -151,7 +157,7 @@ pub fn run_streamed(
     sink: &mut dyn RunSink,
 ) -> Result<StreamedRun, PipelineError> {
     spec.metrics.validate()?;
-    let names = crate::pipeline::unique_names(spec.estimators.iter().map(|c| c.name()));
+    let names = output_names(spec);
     // The simulation starts at t = 0 with a truth sample: the metrics' origin.
     let t0_s = 0.0;
     let mut lanes: Vec<Lane> = spec

@@ -123,7 +123,7 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
     // relate other keys to a (by then valid) duration.
     validate::check_name(src, &file)?;
     let sim = to_sim(&file);
-    sim.validate()
+    sim.validate_for_scoring()
         .map_err(|e| validate::from_sim_error(src, &e))?;
     validate::check_metrics_window(src, &file)?;
     let metrics = MetricsConfig {
@@ -139,6 +139,7 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
         .map_err(|e| validate::from_metrics_error(src, &e))?;
     let noise = vdbench_sweep::pipeline::noise_of(&sim);
     let (estimator_params, estimators) = estimators::resolve(src, &file.estimators, &noise)?;
+    validate::check_smoother_length(src, &sim, &estimators)?;
     Ok(Scenario {
         name: file.name.clone(),
         description: file.description.clone(),

@@ -193,6 +193,38 @@ pub fn check_metrics_window(src: &SourceDoc, file: &ScenarioFile) -> Result<(), 
     Ok(())
 }
 
+/// Most IMU samples a run with `ins-rts` may have. The smoother keeps every
+/// filter step (state, covariances and transition, about 1 KB) and all its
+/// estimates until the end of the run, so its memory grows with the run;
+/// this keeps a run within 1 GiB (BENCHMARKS.md, "Memory"). The online
+/// estimators have no such limit.
+pub const MAX_SMOOTHER_IMU_SAMPLES: f64 = 5e5;
+
+/// `ins-rts` only on runs whose smoother history fits in memory.
+pub fn check_smoother_length(
+    src: &SourceDoc,
+    sim: &vdbench_sim::SimScenario,
+    estimators: &[vdbench_estimator::EstimatorConfig],
+) -> Result<(), ConfigError> {
+    let smoothed = estimators
+        .iter()
+        .any(|e| matches!(e, vdbench_estimator::EstimatorConfig::InsRts(_)));
+    let samples = sim.sim.duration_s * sim.imu.rate_hz;
+    if smoothed && samples > MAX_SMOOTHER_IMU_SAMPLES {
+        let limit = MAX_SMOOTHER_IMU_SAMPLES / sim.imu.rate_hz;
+        return Err(src.invalid_value(
+            "sim.duration_s",
+            sim.sim.duration_s,
+            format!(
+                "<= {limit} s with ins-rts in estimators.run (at most {MAX_SMOOTHER_IMU_SAMPLES:e} \
+                 IMU samples: the smoother keeps every step in memory; leave ins-rts out of \
+                 estimators.run for longer runs)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
