@@ -25,6 +25,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
@@ -50,7 +51,7 @@ pub struct ClaimsArgs {
 /// Runs the command.
 pub fn run(args: &ClaimsArgs) -> Result<()> {
     write_claims(&args.tables, &args.out)?;
-    println!("wrote {}", args.out.display());
+    writeln!(std::io::stdout(), "wrote {}", args.out.display())?;
     Ok(())
 }
 

@@ -58,7 +58,8 @@ pub fn run(args: &CheckArgs) -> Result<()> {
         match check_one(path, &args.set) {
             Ok(line) => writeln!(out, "{line}")?,
             Err(e) => {
-                eprintln!("error: {e:#}");
+                // The exit status already says "invalid" if stderr fails too.
+                let _ = writeln!(std::io::stderr(), "error: {e:#}");
                 invalid += 1;
             }
         }

@@ -25,6 +25,7 @@
 //! passed to [`run_with`], so the figures can be drawn without it (tests,
 //! `--part figures`).
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -624,7 +625,10 @@ pub fn run_with(args: &ReproduceArgs, sweeps: Option<SweepStep>) -> anyhow::Resu
         )
         .into());
     }
-    let mut progress = |line: &str| eprintln!("{line}");
+    // Progress is informational: a failed stderr must not panic or stop the work.
+    let mut progress = |line: &str| {
+        let _ = writeln!(std::io::stderr(), "{line}");
+    };
     if args.part.figures() {
         let opts = ReproduceOptions {
             scenarios_dir: args.scenarios.clone(),
@@ -632,17 +636,23 @@ pub fn run_with(args: &ReproduceArgs, sweeps: Option<SweepStep>) -> anyhow::Resu
             only: args.only.clone(),
         };
         let files = reproduce(&args.out, &opts, &mut progress)?;
-        println!(
+        writeln!(
+            std::io::stdout(),
             "wrote {} figures ({} files) to {}",
             files.len(),
             2 * files.len(),
             args.out.join("figures").display()
-        );
+        )?;
     }
     if args.part.sweeps() && args.only.is_none() {
         match sweeps {
             Some(step) => step(&args.out, &mut progress)?,
-            None => eprintln!("note: no sweep step in this build; only the figures were written"),
+            None => {
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "note: no sweep step in this build; only the figures were written"
+                );
+            }
         }
     }
     Ok(())

@@ -151,7 +151,9 @@ fn install_ctrl_c() {
             if CTRL_C.swap(true, Ordering::SeqCst) {
                 std::process::exit(130);
             }
-            eprintln!(
+            // A failed stderr must not panic inside the handler.
+            let _ = writeln!(
+                std::io::stderr(),
                 "\nstopping after the runs in flight (finished cells are kept); Ctrl-C again quits now"
             );
         })
@@ -337,7 +339,11 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         }
         .into());
     }
-    eprintln!(
+    // Tables and plots first: a summary line that cannot be written (a full
+    // or closed stderr) must not cost the results (issue 11).
+    let (markdown, files) = write_outputs(plan, &result, opts)?;
+    writeln!(
+        std::io::stderr(),
         "sweep {}: {} cells × {} runs: {} computed, {} cells loaded from {}; {:.1} s ({:.0} runs/s, {} jobs)",
         plan.name,
         result.cells_total,
@@ -348,8 +354,8 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         wall_s,
         runs_computed as f64 / wall_s.max(1e-9),
         opts.jobs
-    );
-    let (markdown, files) = write_outputs(plan, &result, opts)?;
+    )
+    .context("writing the sweep summary to stderr (the tables were written)")?;
     Ok(SweepOutcome {
         markdown,
         files,

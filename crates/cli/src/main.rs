@@ -11,6 +11,7 @@ mod cmd_check;
 mod cmd_run;
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::process::ExitCode;
 
 const EXAMPLES: &str = "\
@@ -57,6 +58,7 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             // --help and --version are "errors" that exit 0; usage errors exit 2.
+            // `print` reports a failed write as an error, never a panic.
             let _ = e.print();
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
@@ -74,7 +76,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS, // `vdbench … | head`
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Never panic on a failed stderr (`2>/dev/full`): the exit status
+            // still says what happened.
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
             ExitCode::from(exit_code(&e))
         }
     }
