@@ -30,7 +30,8 @@ pub enum ConfigError {
     },
     /// A key that the schema does not have.
     #[error(
-        "{file}:{line}:{column}: unknown key `{key}`; allowed keys here: {}",
+        "{file}:{line}:{column}: unknown key `{key}`;{} allowed keys here: {}",
+        suggestion(key.rsplit('.').next().unwrap_or(key), allowed),
         list(allowed)
     )]
     UnknownKey {
@@ -94,7 +95,11 @@ pub enum ConfigError {
         defaulted: bool,
     },
     /// An override (`--set`, a sweep axis) names a path the schema lacks.
-    #[error("unknown config path `{path}`; valid paths: {}", list(valid))]
+    #[error(
+        "unknown config path `{path}`;{} {}",
+        suggestion(path, valid),
+        nearby_paths(path, valid)
+    )]
     UnknownPath {
         /// The path as given.
         path: String,
@@ -110,6 +115,52 @@ pub enum ConfigError {
         /// Why it cannot be applied.
         message: String,
     },
+}
+
+/// The candidate closest to `word` if it is close enough to be a typo
+/// (normalised Damerau–Levenshtein similarity ≥ 0.7, strsim as clap uses).
+pub fn did_you_mean<'c>(word: &str, candidates: &'c [String]) -> Option<&'c str> {
+    candidates
+        .iter()
+        .map(|c| (strsim::normalized_damerau_levenshtein(word, c), c))
+        .filter(|(score, _)| *score >= 0.7)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| c.as_str())
+}
+
+/// ` did you mean `x`?` or nothing.
+fn suggestion(word: &str, candidates: &[String]) -> String {
+    did_you_mean(word, candidates).map_or_else(String::new, |c| format!(" did you mean `{c}`?"))
+}
+
+/// The valid paths next to an unknown one: those under its longest valid
+/// parent (`gnss.rat_hz` → the keys of `gnss`), or the top-level keys; not
+/// all of the several hundred paths.
+fn nearby_paths(path: &str, valid: &[String]) -> String {
+    let mut parent = path;
+    let under: Vec<String> = loop {
+        let Some((p, _)) = parent.rsplit_once('.') else {
+            break valid.iter().filter(|v| !v.contains('.')).cloned().collect();
+        };
+        parent = p;
+        let prefix = format!("{p}.");
+        let children: Vec<String> = valid
+            .iter()
+            .filter(|v| {
+                v.strip_prefix(&prefix)
+                    .is_some_and(|rest| !rest.contains('.'))
+            })
+            .cloned()
+            .collect();
+        if !children.is_empty() {
+            break children;
+        }
+    };
+    if under.iter().any(|u| u.contains('.')) {
+        format!("valid paths under `{parent}`: {}", list(&under))
+    } else {
+        format!("valid top-level keys: {}", list(&under))
+    }
 }
 
 fn list(items: &[String]) -> String {

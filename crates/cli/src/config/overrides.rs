@@ -129,6 +129,12 @@ pub fn parse_override(assignment: &str) -> Result<(String, Value), ConfigError> 
     };
     let key = key.trim();
     let value = value.trim();
+    if let Some(message) = super::source::too_large_number(value) {
+        return Err(ConfigError::BadOverride {
+            path: assignment.to_string(),
+            message,
+        });
+    }
     let parsed = match Value::from_str(value) {
         Ok(v) => v,
         Err(_)

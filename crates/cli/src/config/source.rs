@@ -9,6 +9,32 @@ use serde::de::DeserializeOwned;
 use std::fmt::Display;
 use toml_edit::{DocumentMut, ImDocument};
 
+/// The number-like token starting at `offset` of `text` (digits, signs,
+/// `.`, `e`, `_`), or "" if there is none.
+fn number_token_at(text: &str, offset: usize) -> &str {
+    let rest = text.get(offset..).unwrap_or("");
+    let end = rest
+        .find(|c: char| !(c.is_ascii_digit() || "+-._eE".contains(c)))
+        .unwrap_or(rest.len());
+    &rest[..end]
+}
+
+/// A message for a decimal number that overflows a 64-bit float (`1e400`),
+/// `None` for anything else.
+pub(crate) fn too_large_number(token: &str) -> Option<String> {
+    let plain = token.replace('_', "");
+    if !plain.bytes().any(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    match plain.parse::<f64>() {
+        Ok(v) if v.is_infinite() => Some(format!(
+            "the number {token} is too large: a 64-bit float holds at most about 1.8e308 \
+             (write `inf` if infinity is meant and the key allows it)"
+        )),
+        _ => None,
+    }
+}
+
 /// A TOML document with its file name and spans.
 #[derive(Debug, Clone)]
 pub struct SourceDoc {
@@ -25,12 +51,17 @@ impl SourceDoc {
                 doc,
             }),
             Err(e) => {
-                let (line, column) = line_col(text, e.span().map_or(0, |s| s.start));
+                let span = e.span().unwrap_or(0..0);
+                let (line, column) = line_col(text, span.start);
+                // A number past f64's range is a syntax error to the TOML
+                // parser; say so in plain words (issue 11).
+                let token = number_token_at(text, span.start);
+                let message = too_large_number(token).unwrap_or_else(|| one_line(e.message()));
                 Err(ConfigError::Syntax {
                     file: file.to_string(),
                     line,
                     column,
-                    message: one_line(e.message()),
+                    message,
                 })
             }
         }
@@ -39,9 +70,24 @@ impl SourceDoc {
     /// Reads and parses the file at `path` (its display form names it in errors).
     pub fn read(path: &std::path::Path) -> Result<Self, ConfigError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+        let bytes = std::fs::read(path).map_err(|e| ConfigError::Io {
             file: file.clone(),
             message: e.to_string(),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            // Position of the first bad byte, so that it can be found.
+            let at = e.utf8_error().valid_up_to();
+            let valid = std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or("");
+            let (line, column) = line_col(valid, at);
+            ConfigError::Syntax {
+                file: file.clone(),
+                line,
+                column,
+                message: format!(
+                    "the file is not valid UTF-8 (byte offset {at}, byte 0x{:02x}); TOML files are UTF-8 text",
+                    e.as_bytes()[at]
+                ),
+            }
         })?;
         Self::parse(&text, &file)
     }
@@ -174,6 +220,12 @@ impl SourceDoc {
         }
         let expected = match msg.rfind("expected ") {
             Some(i) if msg.starts_with("invalid ") => pretty_expected(&msg[i + 9..]),
+            // serde's words for an untagged enum name a Rust type; the
+            // user needs the accepted shapes of the key (issue 11).
+            _ if msg.contains("did not match any variant of untagged enum OneOrMany") => {
+                "a string or an array of strings, e.g. \"ins-ekf\" or [\"ins-ekf\", \"naive-ca\"]"
+                    .to_string()
+            }
             _ => msg.clone(),
         };
         ConfigError::WrongType {
