@@ -8,12 +8,16 @@
 //!   whole message (file, line, column, key, value, allowed range);
 //! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
-//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics.
+//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
+//! * [`issue11_corpus`] — each finding of issue 11 as a regression test;
+//! * [`fuzz`] — bounded mutation fuzzing of scenario, sweep and log files.
 
 mod common;
 
 mod check_files;
 mod figures;
+mod fuzz;
+mod issue11_corpus;
 mod replay;
 mod robustness;
 mod run_outputs;

@@ -197,3 +197,45 @@ impl RunSink for RunFiles {
         Self::put(&mut self.line, &mut f.tum, &mut self.error);
     }
 }
+
+/// Exit 0 means every number is finite (issue 11): a diverged estimator,
+/// or a scored metric that came out NaN, fails the run after its files
+/// and table were written.
+pub fn check_finite(run: &vdbench_sweep::StreamedRun) -> Result<()> {
+    let mut problems: Vec<String> = run.diverged.iter().map(ToString::to_string).collect();
+    if !run.result.gnss_rmse_m.is_finite() {
+        problems.push(format!(
+            "GNSS RMSE is {} (no fix after the warm-up)",
+            run.result.gnss_rmse_m
+        ));
+    }
+    for (name, m) in &run.result.per_estimator {
+        if run.diverged.iter().any(|d| &d.estimator == name) {
+            continue;
+        }
+        let bad: Vec<&str> = CORE_METRICS
+            .iter()
+            .copied()
+            .filter(|k| !m.get(k).is_some_and(f64::is_finite))
+            .collect();
+        if !bad.is_empty() {
+            problems.push(format!("estimator {name}: {} not finite", bad.join(", ")));
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        anyhow::bail!("the run is not all finite:\n  {}", problems.join("\n  "))
+    }
+}
+
+/// The metrics every estimator has on every valid scenario (the others are
+/// per estimator or need a steady-state window).
+pub const CORE_METRICS: [&str; 6] = [
+    "pos_rmse_m",
+    "vel_rmse_mps",
+    "heading_rmse_deg",
+    "yaw_rate_rmse_dps",
+    "nees_pos",
+    "nees_vel",
+];

@@ -249,7 +249,7 @@ pub enum PlotError {
         file: &'static str,
     },
     /// Writing, renaming or creating a directory failed.
-    #[error("{path:?}: {source}")]
+    #[error("cannot write {}: {source}", path.display())]
     Io {
         /// The path being written.
         path: PathBuf,

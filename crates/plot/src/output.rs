@@ -39,6 +39,29 @@ pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
     }
 }
 
+/// The PNG encoder's error in plain words with the file it was writing
+/// (issue 11: a full disk surfaced as `Drawing backend error:
+/// ImageError(IoError(…))`). An I/O cause becomes [`PlotError::Io`] on the
+/// target path; anything else stays a drawing error.
+fn present_err<E: std::error::Error + 'static>(target: &Path, e: &E) -> PlotError {
+    let mut cause: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(c) = cause {
+        if let Some(io) = c.downcast_ref::<std::io::Error>() {
+            return io_err(target)(std::io::Error::new(io.kind(), io.to_string()));
+        }
+        cause = c.source();
+    }
+    // plotters wraps the encoder's io::Error without exposing it as a
+    // source; its Debug text still carries the operating system's words.
+    let text = format!("{e:?}");
+    if let Some(rest) = text.split("message: \"").nth(1) {
+        if let Some(msg) = rest.split('"').next() {
+            return io_err(target)(std::io::Error::other(msg.to_string()));
+        }
+    }
+    draw_err(e)
+}
+
 /// Reject sizes outside the supported range before allocating a buffer.
 pub(crate) fn validate_size(size_px: (u32, u32)) -> Result<(), PlotError> {
     let (w, h) = size_px;
@@ -110,7 +133,7 @@ pub(crate) fn write_figure<F: Figure>(
     let drawn = (|| {
         let root = BitMapBackend::new(&tmp, size_px).into_drawing_area();
         fig.draw(&root, Target::Raster)?;
-        root.present().map_err(draw_err)
+        root.present().map_err(|e| present_err(&png, &e))
         // `root` drops here, before the clean-up below.
     })();
     if let Err(e) = drawn {

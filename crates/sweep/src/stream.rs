@@ -271,3 +271,77 @@ fn finish_offline(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vdbench_types::{GnssFix, ImuSample};
+
+    /// Emits x = t until t = 1 s, then NaN.
+    struct Blows;
+
+    impl Estimator for Blows {
+        fn name(&self) -> &str {
+            "blows"
+        }
+        fn on_gnss(&mut self, _: &GnssFix) {}
+        fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
+            let mut e = Estimate::nan(imu.t_s);
+            let x = if imu.t_s < 1.0 { imu.t_s } else { f64::NAN };
+            (e.x_m, e.y_m, e.psi_rad, e.u_mps, e.v_mps, e.r_radps) = (x, 0.0, 0.0, 0.0, 0.0, 0.0);
+            Some(e)
+        }
+    }
+
+    #[test]
+    fn a_non_finite_state_stops_the_lane_with_time_and_state() {
+        let mut lane = Lane {
+            est: Box::new(Blows),
+            name: "blows".into(),
+            acc: MetricsAccumulator::new(crate::MetricsConfig::default(), 0.0),
+            diverged: None,
+        };
+        let truth = TruthSample::default();
+        let mut taken = 0;
+        for k in 0..40 {
+            let imu = ImuSample {
+                t_s: f64::from(k) * 0.05,
+                psi_rad: 0.0,
+                r_radps: 0.0,
+                ax_mps2: 0.0,
+                ay_mps2: 0.0,
+                imu3d: None,
+            };
+            if let Some(e) = lane.est.on_imu(&imu) {
+                taken += usize::from(lane.take(&e, Some(truth)));
+            }
+        }
+        assert_eq!(taken, 20, "t = 0 … 0.95 s are scored, nothing after");
+        let d = lane.diverged.expect("diverged");
+        assert_eq!(d.t_s, 1.0);
+        assert!(d.state[0].is_nan() && d.state[1] == 0.0);
+        assert!(d
+            .to_string()
+            .starts_with("estimator blows diverged at t = 1 s: x = NaN m"));
+    }
+
+    #[test]
+    fn truth_between_events_is_interpolated_and_outside_is_none() {
+        let mut st = StreamTruth {
+            prev: None,
+            cur: None,
+        };
+        let ts = |t_s: f64, x_m: f64| TruthSample {
+            t_s,
+            x_m,
+            ..TruthSample::default()
+        };
+        assert!(st.at(0.0).is_none());
+        st.push(ts(0.0, 0.0));
+        assert_eq!(st.at(0.0).map(|t| t.x_m), Some(0.0));
+        st.push(ts(1.0, 10.0));
+        assert_eq!(st.at(0.25).map(|t| t.x_m), Some(2.5));
+        assert_eq!(st.at(1.0 + 1e-12).map(|t| t.x_m), Some(10.0));
+        assert!(st.at(1.5).is_none() && st.at(-0.5).is_none());
+    }
+}
