@@ -252,11 +252,11 @@ const IMU_LOG: &str = "t_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps\n\
 fn mutated_logs_load_or_refuse_without_panic() {
     let scratch = tempdir();
     let base = scratch.path().to_path_buf();
-    let mut case = 0u32;
+    let case = std::sync::atomic::AtomicU32::new(0);
     runner(120)
         .run(&(any::<bool>(), 0usize..50, value()), |(gnss, k, v)| {
-            case += 1;
-            let dir = base.join(format!("log{case}"));
+            let n = case.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let dir = base.join(format!("log{n}"));
             std::fs::create_dir_all(&dir).unwrap();
             let (g, i) = if gnss {
                 (replace_number(GNSS_LOG, k, &v), IMU_LOG.to_string())

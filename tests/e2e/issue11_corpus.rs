@@ -39,7 +39,7 @@ fn extreme_scenarios_are_refused_with_their_range() {
         ),
         (
             &["imu.bias.gyro_dps=1e6"],
-            "imu.bias.gyro_dps = 1000000: must be in [-1145.916, 1145.916] (°/s)",
+            "imu.bias.gyro_dps = 1e6: must be in [-1145.916, 1145.916] (°/s)",
         ),
         (
             &["imu.accel_sigma_mps2=1e300"],
@@ -73,7 +73,7 @@ fn an_outage_over_the_whole_run_is_refused() {
     let err = assert_fails(&r, 2);
     assert!(
         err.contains(
-            "gnss.outages[0].t_end_s = 60: must be outages that leave at least 2 GNSS fixes"
+            "gnss.outages[0].t_end_s = 60.0: must be outages that leave at least 2 GNSS fixes"
         ) && err.contains("these leave 1"),
         "{err}"
     );
@@ -104,7 +104,14 @@ fn write_every_thins_the_files_not_the_metrics() {
     let dir = tempdir();
     let (all, thin) = (dir.path().join("all"), dir.path().join("thin"));
     let s = scenario("straight.toml");
-    let base = ["run", s.to_str().unwrap(), "--set", "sim.duration_s=20"];
+    let base = [
+        "run",
+        s.to_str().unwrap(),
+        "--set",
+        "sim.duration_s=20",
+        "--set",
+        "metrics.steady_state_window_s=[10, 20]",
+    ];
     let mut a: Vec<&str> = base.to_vec();
     a.extend(["--out", all.to_str().unwrap()]);
     assert_ok(&vdbench(&a));
@@ -138,7 +145,7 @@ fn tiny_sweep(dir: &Path) -> PathBuf {
     let text = format!(
         "name = \"tiny\"\nbase = {:?}\nestimators = [\"cascade\", \"ins-ekf\"]\n\
          metrics = [\"pos_rmse_m\"]\nruns = 2\nseed = 7\n\
-         set = {{ \"sim.duration_s\" = 5.0 }}\n\n[[axis]]\npath = \"gnss.rate_hz\"\nvalues = [1, 2]\n",
+         set = {{ \"sim.duration_s\" = 5.0, \"metrics.steady_state_window_s\" = [2.0, 5.0] }}\n\n[[axis]]\npath = \"gnss.rate_hz\"\nvalues = [1, 2]\n",
         scenario("straight.toml").display().to_string()
     );
     let f = dir.join("tiny.toml");
@@ -223,6 +230,8 @@ fn stale_temp_files_of_dead_processes_are_removed_on_the_next_write() {
         s.to_str().unwrap(),
         "--set",
         "sim.duration_s=5",
+        "--set",
+        "metrics.steady_state_window_s=[2, 5]",
         "--estimators",
         "cascade",
         "--out",

@@ -19,7 +19,7 @@ fn garbage_files_are_refused_cleanly() {
         (
             "binary",
             vec![0xff, 0xfe, 0x00, 0x9f, 0x92, 0x96],
-            "cannot read the file",
+            "input.toml:1:1: TOML syntax error: the file is not valid UTF-8 (byte offset 0, byte 0xff)",
         ),
         (
             "nul bytes",
@@ -119,7 +119,7 @@ fn bad_overrides() {
     let r = vdbench(["run", "scenarios/straight.toml", "--set", "gnss.rate=2"]);
     let err = assert_fails(&r, 2);
     assert!(
-        err.contains("unknown config path `gnss.rate`; valid paths: "),
+        err.contains("unknown config path `gnss.rate`; did you mean `gnss.rate_hz`? valid paths under `gnss`: "),
         "{err}"
     );
     assert!(err.contains("gnss.rate_hz"), "{err}");

@@ -763,17 +763,17 @@ fn unknown_keys_list_the_allowed_ones() {
     serde_case(
         "[vehicle]\nmass = 3\n",
         "mass =",
-        "unknown key `vehicle.mass`; allowed keys here: mass_kg, inertia_kgm2, damping_surge_nspm, damping_sway_nspm, damping_yaw_nmsprad, coriolis",
+        "unknown key `vehicle.mass`; did you mean `mass_kg`? allowed keys here: mass_kg, inertia_kgm2, damping_surge_nspm, damping_sway_nspm, damping_yaw_nmsprad, coriolis",
     );
     serde_case(
         "[[forcing]]\nt_start_s = 0\nt_end_s = 1\nfz_n = 2\n",
         "fz_n",
-        "unknown key `forcing[0].fz_n`; allowed keys here: t_start_s, t_end_s, fx_n, fy_n, mz_nm",
+        "unknown key `forcing[0].fz_n`; did you mean `fy_n`? allowed keys here: t_start_s, t_end_s, fx_n, fy_n, mz_nm",
     );
     serde_case(
         "[gps]\nrate_hz = 1\n",
         "gps",
-        "unknown key `gps`; allowed keys here: name, description, vehicle, forcing, initial, sim, gnss, imu, metrics, estimators",
+        "unknown key `gps`; did you mean `gnss`? allowed keys here: name, description, vehicle, forcing, initial, sim, gnss, imu, metrics, estimators",
     );
     serde_case(
         "[gnss.outliers]\nprobability = 0.1\nmagnitude_m = 1\nradius_m = 3\n",
@@ -788,7 +788,7 @@ fn unknown_keys_list_the_allowed_ones() {
     serde_case(
         "[estimators.cascade]\nbta = 1.35\n",
         "bta",
-        "unknown key `estimators.cascade.bta`; allowed keys here: gnss_gain, imu_gain, psi_ref, n, beta, trapezoid_frame, combination, body_model, body_frame, velocity_gain, hybrid_twist_variance, hybrid_model, rate, body_q, hybrid_q, p0, update_path",
+        "unknown key `estimators.cascade.bta`; did you mean `beta`? allowed keys here: gnss_gain, imu_gain, psi_ref, n, beta, trapezoid_frame, combination, body_model, body_frame, velocity_gain, hybrid_twist_variance, hybrid_model, rate, body_q, hybrid_q, p0, update_path",
     );
 }
 

@@ -341,7 +341,14 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
     }
     // Tables and plots first: a summary line that cannot be written (a full
     // or closed stderr) must not cost the results (issue 11).
-    let (markdown, files) = write_outputs(plan, &result, opts)?;
+    let (markdown, mut files) = write_outputs(plan, &result, opts)?;
+    let diverged = vdbench_sweep::diverged::diverged_csv(&result);
+    if let Some((csv, _)) = &diverged {
+        let path = opts.out_dir.join("diverged.csv");
+        write_atomic(&path, csv.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        files.push(path);
+    }
     writeln!(
         std::io::stderr(),
         "sweep {}: {} cells × {} runs: {} computed, {} cells loaded from {}; {:.1} s ({:.0} runs/s, {} jobs)",
@@ -356,6 +363,17 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         opts.jobs
     )
     .context("writing the sweep summary to stderr (the tables were written)")?;
+    // Exit 0 means every number is finite (issue 11): the tables are written,
+    // but a sweep with diverged runs is not a success.
+    if let Some((_, n)) = diverged {
+        anyhow::bail!(
+            "{n} of {} runs had an estimator whose state went non-finite; its metrics \
+             for those runs are NaN (left out of the means, counted in n_nan); per cell \
+             and estimator in {}",
+            result.cells.len() * plan.runs,
+            opts.out_dir.join("diverged.csv").display()
+        );
+    }
     Ok(SweepOutcome {
         markdown,
         files,

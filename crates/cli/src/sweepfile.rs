@@ -710,9 +710,9 @@ fn positioned(src: &SourceDoc, key: &str, e: ConfigError) -> SweepError {
     let (line, column, _) = position(src, key);
     let value = literal(src, key).unwrap_or_default();
     let allowed = match &e {
-        ConfigError::UnknownPath { valid, .. } => format!(
-            "a scenario config path (array indices as `[1]`); valid paths: {}",
-            valid.join(", ")
+        ConfigError::UnknownPath { path, valid } => format!(
+            "a scenario config path (array indices as `[1]`); {}",
+            crate::config::error::path_hint(path, valid)
         ),
         ConfigError::BadOverride { message, .. } => {
             format!("a path that can be set ({message})")

@@ -1,11 +1,14 @@
 //! Times `simulate()` on the 60 s straight scenario at dt = 1 ms (60 000 Euler
-//! steps, 61 GNSS fixes, 1201 IMU samples), seeded.
+//! steps, 61 GNSS fixes, 1201 IMU samples), seeded; and a 1000 s straight
+//! run driven by one forcing segment against the same forcing cut into
+//! 100,000 segments of 10 ms (issue 11: boundaries on the step grid, so the
+//! step count is the same and only the forcing lookup differs).
 
 // `criterion_group!` generates an undocumented public fn.
 #![allow(missing_docs)]
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
-use vdbench_sim::{simulate, SimScenario};
+use vdbench_sim::{simulate, ForcingSegment, SimScenario};
 
 fn bench_simulate(c: &mut Criterion) {
     let scenario = SimScenario::default();
@@ -18,5 +21,29 @@ fn bench_simulate(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_simulate);
+fn bench_forcing_segments(c: &mut Criterion) {
+    let mut group = c.benchmark_group("forcing");
+    group.sample_size(10);
+    for n in [1usize, 100_000] {
+        let mut scenario = SimScenario::default();
+        scenario.sim.duration_s = 1000.0;
+        let len_s = 1000.0 / n as f64;
+        scenario.forcing = (0..n)
+            .map(|k| ForcingSegment {
+                t_start_s: k as f64 * len_s,
+                t_end_s: (k + 1) as f64 * len_s,
+                fx_n: 20.0,
+                ..ForcingSegment::default()
+            })
+            .collect();
+        group.bench_with_input(
+            BenchmarkId::new("straight_1000s_segments", n),
+            &scenario,
+            |b, sc| b.iter(|| simulate(black_box(sc), black_box(1)).unwrap()),
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_simulate, bench_forcing_segments);
 criterion_main!(benches);

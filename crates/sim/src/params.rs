@@ -469,7 +469,7 @@ impl ImuParams {
                 "imu.bias.gyro_bias_rw_radps_per_sqrt_s",
                 b.gyro_bias_rw_radps_per_sqrt_s,
                 0.0,
-                1.0,
+                10.0,
             )?;
         }
         Ok(())
@@ -508,7 +508,7 @@ impl SimScenario {
     /// | `imu.bias.accel_bias_mps2` | \|·\| <= 1e3 m/s² |
     /// | `imu.bias.gyro_bias_radps` | \|·\| <= 20 rad/s |
     /// | `imu.bias.accel_bias_rw_mps2_per_sqrt_s` | <= 10 m/s²/√s |
-    /// | `imu.bias.gyro_bias_rw_radps_per_sqrt_s` | <= 1 rad/s/√s |
+    /// | `imu.bias.gyro_bias_rw_radps_per_sqrt_s` | <= 10 rad/s/√s |
     /// | `sim.dt_s` | <= every damping time constant m/bx, m/by, I/bψ (explicit Euler is unstable past 2×) |
     pub fn validate(&self) -> Result<(), SimError> {
         self.vehicle.validate()?;

@@ -17,6 +17,7 @@
 #![deny(missing_docs)]
 
 pub mod atomic;
+pub mod diverged;
 pub mod engine;
 pub mod metrics;
 pub mod pipeline;

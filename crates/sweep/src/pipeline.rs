@@ -378,17 +378,12 @@ fn score_configs(
 }
 
 /// One Monte Carlo run: simulate `spec.scenario` with `seed`, run and score
-/// every estimator. Keeps metrics only.
+/// every estimator. Keeps metrics only, in constant memory
+/// ([`crate::stream::run_streamed`]; bit-identical to scoring the whole
+/// streams): an estimator whose state goes non-finite is stopped and gets
+/// all-NaN metrics ([`crate::diverged`] counts them).
 pub fn run_once(spec: &RunSpec, seed: u64) -> Result<RunResult, PipelineError> {
-    let sim = simulate(&spec.scenario, seed)?;
-    score_streams(
-        &sim.truth,
-        &sim.gnss,
-        &sim.imu,
-        &spec.estimators,
-        &spec.noise,
-        &spec.metrics,
-    )
+    crate::stream::run_streamed(spec, seed, &mut crate::stream::NoSink).map(|r| r.result)
 }
 
 /// [`run_once`] that also returns the simulator output and every estimate.

@@ -275,7 +275,7 @@ fn summary_fields(s: &Summary) -> [String; 7] {
 
 const SUMMARY_HEADER: [&str; 7] = ["mean", "std", "median", "ci_low", "ci_high", "n", "n_nan"];
 
-fn csv_line(fields: impl IntoIterator<Item = String>) -> String {
+pub(crate) fn csv_line(fields: impl IntoIterator<Item = String>) -> String {
     let mut line = fields
         .into_iter()
         .map(|f| csv_field(&f))

@@ -117,15 +117,23 @@ pub enum ConfigError {
     },
 }
 
-/// The candidate closest to `word` if it is close enough to be a typo
-/// (normalised Damerau–Levenshtein similarity ≥ 0.7, strsim as clap uses).
+/// The candidate closest to `word` if it is close enough to be a typo:
+/// Jaro similarity > 0.7, clap's own rule for misspelt subcommands.
 pub fn did_you_mean<'c>(word: &str, candidates: &'c [String]) -> Option<&'c str> {
     candidates
         .iter()
-        .map(|c| (strsim::normalized_damerau_levenshtein(word, c), c))
-        .filter(|(score, _)| *score >= 0.7)
+        .map(|c| (strsim::jaro(word, c), c))
+        .filter(|(score, _)| *score > 0.7)
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, c)| c.as_str())
+}
+
+/// What to tell about an unknown `path`: a suggestion if one is close, and
+/// the valid paths next to it (not all of them).
+pub fn path_hint(path: &str, valid: &[String]) -> String {
+    format!("{} {}", suggestion(path, valid), nearby_paths(path, valid))
+        .trim_start()
+        .to_string()
 }
 
 /// ` did you mean `x`?` or nothing.

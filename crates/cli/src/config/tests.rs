@@ -99,7 +99,7 @@ fn serde_errors_are_positioned_too() {
     );
     let e = err("name = \"x\"\n[gnss]\nrate = 2\n");
     assert!(
-        e.starts_with("f.toml:3:1: unknown key `gnss.rate`; allowed keys here: rate_hz, sigma_m, gauss_markov, outages, outliers"),
+        e.starts_with("f.toml:3:1: unknown key `gnss.rate`; did you mean `rate_hz`? allowed keys here: rate_hz, sigma_m, gauss_markov, outages, outliers"),
         "{e}"
     );
     assert_eq!(
