@@ -121,20 +121,20 @@ const TIME_TOLERANCE_S: f64 = 1e-9;
 
 /// Walks a time-sorted truth track alongside time-ordered queries: O(1) per
 /// query in order, a binary search when a query goes back in time.
-struct TruthCursor<'a> {
+pub(crate) struct TruthCursor<'a> {
     truth: &'a [TruthSample],
     i: usize,
 }
 
 impl<'a> TruthCursor<'a> {
-    fn new(truth: &'a [TruthSample]) -> Self {
+    pub(crate) fn new(truth: &'a [TruthSample]) -> Self {
         Self { truth, i: 0 }
     }
 
     /// The truth at `t_s`: the sample itself at a sample time, else the
     /// linear interpolation of its neighbours (ψ along the shorter arc);
     /// `None` outside the track.
-    fn at(&mut self, t_s: f64) -> Option<TruthSample> {
+    pub(crate) fn at(&mut self, t_s: f64) -> Option<TruthSample> {
         let tr = self.truth;
         let (first, last) = (tr.first()?, tr.last()?);
         if !(t_s >= first.t_s - TIME_TOLERANCE_S && t_s <= last.t_s + TIME_TOLERANCE_S) {

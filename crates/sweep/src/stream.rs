@@ -1,10 +1,10 @@
 //! One simulated run in constant memory (issue 11): the simulator's events
 //! go straight to every estimator (the driver's merge rule, all estimators
 //! in lockstep), to the metrics and to a [`RunSink`] that may write them,
-//! so nothing per sample is kept — except what an offline estimator (the
-//! RTS smoother) keeps itself. Its estimates arrive at the end of the
-//! streams; they are scored against a second, identical simulation (same
-//! seed, same bits) instead of a stored truth track.
+//! so nothing per sample is kept — except for an offline estimator (the
+//! RTS smoother), which keeps its whole history anyway: its estimates
+//! arrive at the end of the streams and are scored against the truth track,
+//! kept for it (72 B per sample, a tenth of what the smoother keeps).
 //!
 //! A run whose truth goes non-finite stops with
 //! [`PipelineError::TruthNotFinite`]; an estimator whose state goes
@@ -177,11 +177,19 @@ pub fn run_streamed(
         cur: None,
     };
     let mut counts = [0usize; 3];
+    let mut kept: Option<Vec<TruthSample>> = spec
+        .estimators
+        .iter()
+        .any(|c| matches!(c, vdbench_estimator::EstimatorConfig::InsRts(_)))
+        .then(Vec::new);
     for event in Simulation::new(&spec.scenario, seed)? {
         if !truth_is_finite(&event.truth) {
             return Err(PipelineError::TruthNotFinite { truth: event.truth });
         }
         truth.push(event.truth);
+        if let Some(k) = &mut kept {
+            k.push(event.truth);
+        }
         sink.on_event(&event);
         counts[0] += 1;
         // Driver merge rule: a fix enters the iteration of the IMU sample at
@@ -210,7 +218,7 @@ pub fn run_streamed(
             }
         }
     }
-    finish_offline(spec, seed, &mut lanes, sink)?;
+    finish_offline(kept.as_deref(), &mut lanes, sink);
     let gnss_rmse_m = gnss_acc.finish().gnss_rmse_m;
     let mut diverged = Vec::new();
     let per_estimator = lanes
@@ -234,14 +242,9 @@ pub fn run_streamed(
 }
 
 /// Collects what offline estimators emit at the end of the streams and
-/// scores it against a replayed simulation (their estimates are in time
+/// scores it against the kept truth track (their estimates are in time
 /// order, at sample times of the same run).
-fn finish_offline(
-    spec: &RunSpec,
-    seed: u64,
-    lanes: &mut [Lane],
-    sink: &mut dyn RunSink,
-) -> Result<(), PipelineError> {
+fn finish_offline(kept: Option<&[TruthSample]>, lanes: &mut [Lane], sink: &mut dyn RunSink) {
     for (i, lane) in lanes.iter_mut().enumerate() {
         if lane.diverged.is_some() {
             continue;
@@ -250,26 +253,20 @@ fn finish_offline(
         if late.is_empty() {
             continue;
         }
-        let mut replay = Simulation::new(&spec.scenario, seed)?;
-        let mut truth = StreamTruth {
-            prev: None,
-            cur: None,
-        };
+        // Only ins-rts emits late among the configured estimators, and its
+        // truth is kept; anything else would stay unscored (NaN metrics,
+        // which `vdbench run` refuses to call a success).
+        let track = kept.unwrap_or(&[]);
+        let mut cursor = crate::pipeline::TruthCursor::new(track);
         for e in &late {
-            while truth.cur.is_none_or(|c| c.t_s < e.t_s - 1e-9) {
-                match replay.next() {
-                    Some(SimEvent { truth: t, .. }) => truth.push(t),
-                    None => break,
-                }
-            }
-            if lane.take(e, truth.at(e.t_s)) {
+            let t = cursor.at(e.t_s);
+            if lane.take(e, t) {
                 sink.on_estimate(i, e);
             } else {
                 break;
             }
         }
     }
-    Ok(())
 }
 
 #[cfg(test)]
