@@ -156,6 +156,8 @@ pub fn run_streamed(
     seed: u64,
     sink: &mut dyn RunSink,
 ) -> Result<StreamedRun, PipelineError> {
+    // The scenario first, then the metrics: the batch pipeline's order.
+    let simulation = Simulation::new(&spec.scenario, seed)?;
     spec.metrics.validate()?;
     let names = output_names(spec);
     // The simulation starts at t = 0 with a truth sample: the metrics' origin.
@@ -182,7 +184,7 @@ pub fn run_streamed(
         .iter()
         .any(|c| matches!(c, vdbench_estimator::EstimatorConfig::InsRts(_)))
         .then(Vec::new);
-    for event in Simulation::new(&spec.scenario, seed)? {
+    for event in simulation {
         if !truth_is_finite(&event.truth) {
             return Err(PipelineError::TruthNotFinite { truth: event.truth });
         }
