@@ -4,7 +4,9 @@
 //! directory, `.<name>.<pid>.<n>.tmp`, and is renamed over the target once
 //! complete. A process killed in between leaves its temp file behind; the
 //! next write into that directory removes the temp files of processes that
-//! no longer run (issue 11), once per directory and process.
+//! no longer run (issue 11), once per directory and process — the plot
+//! crate's `.<name>.<pid>.<n>.tmp.png|svg` too, so a sweep's output
+//! directory is cleaned of figures a killed sweep left half-written.
 
 use std::collections::HashSet;
 use std::io::{BufWriter, Write};
@@ -41,7 +43,12 @@ pub(crate) fn temp_path_for(path: &Path) -> std::io::Result<PathBuf> {
 
 /// The writer's process id if `file_name` is one of our temp names.
 fn temp_owner(file_name: &str) -> Option<u32> {
-    let inner = file_name.strip_prefix('.')?.strip_suffix(".tmp")?;
+    // `.tmp.png` / `.tmp.svg`: the plot crate's temp names (the PNG encoder
+    // picks its format from the extension).
+    let inner = file_name.strip_prefix('.')?;
+    let inner = [".tmp", ".tmp.png", ".tmp.svg"]
+        .iter()
+        .find_map(|s| inner.strip_suffix(s))?;
     let mut parts = inner.rsplitn(3, '.');
     let counter = parts.next()?;
     let pid = parts.next()?;
@@ -180,6 +187,7 @@ mod tests {
     fn temp_names_parse_back_to_their_pid() {
         assert_eq!(temp_owner(".table.csv.895.0.tmp"), Some(895));
         assert_eq!(temp_owner(".a.12.345.tmp"), Some(12));
+        assert_eq!(temp_owner(".pos_rmse_m.png.77.0.tmp.png"), Some(77));
         assert_eq!(temp_owner("table.csv"), None);
         assert_eq!(temp_owner(".table.csv.tmp"), None);
         assert_eq!(temp_owner("..1.2.tmp"), None);
