@@ -178,7 +178,8 @@ fn sweep_file_errors_are_positioned() {
             );
         }
     }
-    // The unknown path names the valid ones.
+    // The unknown path suggests the nearest valid one and names its
+    // neighbours, not every path of the schema (issue 11).
     let f = dir.path().join("bad.toml");
     std::fs::write(
         &f,
@@ -187,7 +188,8 @@ fn sweep_file_errors_are_positioned() {
     .unwrap();
     let err = vdbench(["check".as_ref(), f.as_os_str()]).stderr;
     assert!(
-        err.contains("gnss.rate_hz") && err.contains("vehicle.mass_kg"),
+        err.contains("did you mean `gnss.rate_hz`? valid paths under `gnss`: ")
+            && !err.contains("vehicle.mass_kg"),
         "{err}"
     );
     // The scenario's own message follows the cell's position.

@@ -161,6 +161,46 @@ pub(crate) fn write_figure<F: Figure>(
 mod tests {
     use super::*;
 
+    /// An encoder error wrapping an io::Error, as plotters' bitmap backend does.
+    #[derive(Debug)]
+    struct Wrapped(std::io::Error);
+    impl std::fmt::Display for Wrapped {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "ImageError(IoError({:?}))", self.0)
+        }
+    }
+    impl std::error::Error for Wrapped {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.0)
+        }
+    }
+    /// The same without a source: only the Debug text carries the words.
+    #[derive(Debug)]
+    struct Opaque {
+        #[allow(dead_code)] // read through Debug
+        inner: std::io::Error,
+    }
+    impl std::fmt::Display for Opaque {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "Drawing backend error: {self:?}")
+        }
+    }
+    impl std::error::Error for Opaque {}
+
+    #[test]
+    fn encoder_io_errors_name_the_file_in_plain_words() {
+        let full = || std::io::Error::from_raw_os_error(28); // ENOSPC
+        let target = Path::new("out/fig.png");
+        let e = present_err(target, &Wrapped(full()));
+        let text = e.to_string();
+        assert!(text.starts_with("cannot write out/fig.png: "), "{text}");
+        assert!(!text.contains("ImageError"), "{text}");
+        let e = present_err(target, &Opaque { inner: full() });
+        let text = e.to_string();
+        assert!(text.starts_with("cannot write out/fig.png: "), "{text}");
+        assert!(!text.contains("Drawing backend"), "{text}");
+    }
+
     #[test]
     fn extension_is_appended_not_replaced() {
         assert_eq!(
