@@ -31,7 +31,7 @@ impl Stream {
 
     /// Whether this row is written under `--write-every n` (rows 0, n, 2n, …).
     fn due(&mut self, every: u64) -> bool {
-        let due = self.rows % every == 0;
+        let due = self.rows.is_multiple_of(every);
         self.rows += 1;
         due
     }
