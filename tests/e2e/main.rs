@@ -8,18 +8,23 @@
 //!   whole message (file, line, column, key, value, allowed range);
 //! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
+//! * [`shards`] — `sweep --shard K/N` + `sweep merge` equal one run;
 //! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
+//! * [`architecture`] — the paths and functions ARCHITECTURE.md names exist.
 //! * [`issue11_corpus`] — each finding of issue 11 as a regression test;
 //! * [`fuzz`] — bounded mutation fuzzing of scenario, sweep and log files.
 
 mod common;
 
+mod architecture;
 mod check_files;
 mod figures;
 mod fuzz;
 mod issue11_corpus;
 mod replay;
+mod replay_logs;
 mod robustness;
 mod run_outputs;
+mod shards;
 mod sweep;
 mod validation;

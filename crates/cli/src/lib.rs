@@ -13,8 +13,12 @@ pub mod cmd_claims;
 pub mod cmd_replay;
 pub mod cmd_reproduce;
 pub mod cmd_sweep;
+pub mod cmd_sweep_shard;
 pub mod config;
 pub mod output;
+pub mod progress;
+pub mod provenance;
+pub mod replay_frontend;
 pub mod run_files;
 pub mod sweepfile;
 

@@ -140,6 +140,7 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
     let noise = vdbench_sweep::pipeline::noise_of(&sim);
     let (estimator_params, estimators) = estimators::resolve(src, &file.estimators, &noise)?;
     validate::check_smoother_length(src, &sim, &estimators)?;
+    crate::replay_frontend::check_table(src, &file.replay)?;
     Ok(Scenario {
         name: file.name.clone(),
         description: file.description.clone(),

@@ -11,19 +11,19 @@ use vdbench_replay::geodesy::{
 };
 use vdbench_replay::{load_drive, FrontEndOptions, HeadingSource, ImuRate, MountYaw, ReplayData};
 
-const T_GNSS0: f64 = 100.0;
-const T_IMU0: f64 = 100.5;
-const T_END: f64 = 160.0;
-const ROLL: f64 = 0.035; // 2.0°
-const PITCH: f64 = -0.087; // −5.0°
-const SCALE: f64 = 1.01;
-const BIAS: [f64; 3] = [0.001, -0.002, 0.003];
+pub(crate) const T_GNSS0: f64 = 100.0;
+pub(crate) const T_IMU0: f64 = 100.5;
+pub(crate) const T_END: f64 = 160.0;
+pub(crate) const ROLL: f64 = 0.035; // 2.0°
+pub(crate) const PITCH: f64 = -0.087; // −5.0°
+pub(crate) const SCALE: f64 = 1.01;
+pub(crate) const BIAS: [f64; 3] = [0.001, -0.002, 0.003];
 const R_CIRCLE: f64 = 0.1;
 
 /// Speed, acceleration, heading and yaw rate of the scripted motion at absolute t:
 /// at rest until 110 s facing east, 1 m/s² straight east until 115 s (5 m/s),
 /// then a left circle at 0.1 rad/s.
-fn motion(t: f64) -> (f64, f64, f64, f64) {
+pub(crate) fn motion(t: f64) -> (f64, f64, f64, f64) {
     if t < 110.0 {
         (0.0, 0.0, 0.0, 0.0)
     } else if t < 115.0 {
@@ -34,7 +34,7 @@ fn motion(t: f64) -> (f64, f64, f64, f64) {
 }
 
 /// sensor = M · level with M = (R_y(pitch) R_x(roll))ᵀ.
-fn tilt(v: [f64; 3]) -> [f64; 3] {
+pub(crate) fn tilt(v: [f64; 3]) -> [f64; 3] {
     let (sr, cr) = ROLL.sin_cos();
     let (sp, cp) = PITCH.sin_cos();
     // C = R_y(p) R_x(r); rows of C are columns of M.
@@ -46,14 +46,14 @@ fn tilt(v: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|j| c[0][j] * v[0] + c[1][j] * v[1] + c[2][j] * v[2])
 }
 
-struct Drive {
-    dir: tempfile::TempDir,
+pub(crate) struct Drive {
+    pub(crate) dir: tempfile::TempDir,
     truth_xy: Vec<(f64, f64, f64)>,
 }
 
 /// Writes the drive with the IMU yawed by `mount_yaw_rad` on the vehicle
 /// (sensor horizontal = R(−α) · body) before the tilt.
-fn write_drive(mount_yaw_rad: f64) -> Drive {
+pub(crate) fn write_drive(mount_yaw_rad: f64) -> Drive {
     let origin = Geodetic::from_degrees(40.0, -105.0, 1600.0);
     let plane = LocalTangentPlane::new(origin);
     let g = normal_gravity_mps2(origin.lat_rad, origin.height_m);
@@ -314,4 +314,50 @@ fn mount_yaw_is_fitted_from_the_reference() {
             }
         }
     }
+}
+
+#[test]
+fn imu3d_gnss_velocity_and_the_initialisation() {
+    // The IMU's vehicle axes, not levelled: with a fixed mount yaw of 0 the
+    // 3D reading is the logged one (tilt, scale and gyro bias all still in),
+    // block-averaged like the planar stream; levelling it by the reported
+    // C, scaling and de-biasing gives the planar stream back.
+    let d = write_drive(0.0);
+    let data = load(d.dir.path(), HeadingSource::None);
+    let g = normal_gravity_mps2(40f64.to_radians(), 1600.0);
+    let lev = data.report.levelling.expect("levelled");
+    for s in &data.imu {
+        let t = s.t_s + T_IMU0;
+        let m = s.imu3d.expect("all six axes logged");
+        let (v, a, _, r) = motion(t);
+        let inside = |a: f64, b: f64| t > a + 0.03 && t < b - 0.03;
+        if inside(T_IMU0, 110.0) || inside(115.0, T_END) {
+            let f = tilt([a, v * r, g]).map(|c| c * SCALE);
+            let w = tilt([0.0, 0.0, r]);
+            for i in 0..3 {
+                assert_abs_diff_eq!(m.f_mps2[i], f[i], epsilon = 1e-6);
+                assert_abs_diff_eq!(m.w_radps[i], w[i] + BIAS[i], epsilon = 1e-12);
+            }
+        }
+        let l = lev.apply(m.f_mps2);
+        assert_abs_diff_eq!(l[0] * data.report.accel_scale, s.ax_mps2, epsilon = 1e-9);
+        assert_abs_diff_eq!(l[1] * data.report.accel_scale, s.ay_mps2, epsilon = 1e-9);
+    }
+    // gnss.csv has σ but no velocity.
+    assert!(data.rtk_fixes.iter().all(|f| f.sigma_m == Some(0.01)));
+    assert!(data.rtk_fixes.iter().all(|f| f.vel_enu_mps.is_none()));
+    // The initialisation: static, the window's tilt, the bias in imu3d axes.
+    let init = data.init;
+    assert_eq!(init.used, vdbench_replay::InitUsed::Static);
+    assert_abs_diff_eq!(init.roll_rad, ROLL, epsilon = 1e-9);
+    assert_abs_diff_eq!(init.pitch_rad, PITCH, epsilon = 1e-9);
+    for (got, want) in init.gyro_bias_radps.iter().zip(BIAS) {
+        assert_abs_diff_eq!(*got, want, epsilon = 1e-12);
+    }
+    assert!(init.psi_rad.is_nan(), "standing: no course");
+    assert_abs_diff_eq!(
+        init.vel_enu_mps[0].hypot(init.vel_enu_mps[1]),
+        0.0,
+        epsilon = 1e-6
+    );
 }
