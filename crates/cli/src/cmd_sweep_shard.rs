@@ -162,13 +162,18 @@ pub fn run_shard(
         anyhow::bail!("{label} interrupted: no shard file written; rerun the same index");
     };
     let path = write_shard(&dir, &shard)?;
-    eprintln!(
-        "{label}: tasks {}..{} of {total} ({} runs) → {}",
-        tasks.start,
-        tasks.end,
-        tasks.len(),
-        path.display()
-    );
+    // The shard is written: a failed stderr is an error, not a panic (issue 11).
+    std::io::Write::write_fmt(
+        &mut std::io::stderr(),
+        format_args!(
+            "{label}: tasks {}..{} of {total} ({} runs) → {}\n",
+            tasks.start,
+            tasks.end,
+            tasks.len(),
+            path.display()
+        ),
+    )
+    .context("writing the shard summary to stderr (the shard was written)")?;
     Ok(path)
 }
 
@@ -234,14 +239,18 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
         resume_hint: String::new(),
     };
     let (markdown, files) = write_outputs(&plan, &result, &opts)?;
-    eprintln!(
-        "sweep {}: merged {} shards ({} cells × {} runs, code {})",
-        plan.name,
-        shards.len(),
-        result.cells_total,
-        result.runs,
-        first.identity.code_revision
-    );
+    std::io::Write::write_fmt(
+        &mut std::io::stderr(),
+        format_args!(
+            "sweep {}: merged {} shards ({} cells × {} runs, code {})\n",
+            plan.name,
+            shards.len(),
+            result.cells_total,
+            result.runs,
+            first.identity.code_revision
+        ),
+    )
+    .context("writing the merge summary to stderr (the tables were written)")?;
     use std::io::Write as _;
     let mut out = std::io::stdout().lock();
     out.write_all(markdown.as_bytes())?;

@@ -19,6 +19,7 @@ pub mod output;
 pub mod progress;
 pub mod provenance;
 pub mod replay_frontend;
+pub mod run_files;
 pub mod sweepfile;
 
 pub use vdbench_study::UsageError;

@@ -2,6 +2,7 @@
 //! `calibrate-bias`, `reproduce`'s sweep step): one bar per grid and a
 //! process-wide Ctrl-C flag the engine polls through its cancel flag.
 
+use std::io::Write as _;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::OnceLock;
 
@@ -20,7 +21,9 @@ pub fn install_ctrl_c() {
             if CTRL_C.swap(true, Ordering::SeqCst) {
                 std::process::exit(130);
             }
-            eprintln!(
+            // A failed stderr must not panic inside the handler.
+            let _ = writeln!(
+                std::io::stderr(),
                 "\nstopping after the runs in flight (finished cells are kept); Ctrl-C again quits now"
             );
         })

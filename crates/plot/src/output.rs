@@ -39,6 +39,29 @@ pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> PlotError {
     }
 }
 
+/// The PNG encoder's error in plain words with the file it was writing
+/// (issue 11: a full disk surfaced as `Drawing backend error:
+/// ImageError(IoError(…))`). An I/O cause becomes [`PlotError::Io`] on the
+/// target path; anything else stays a drawing error.
+fn present_err<E: std::error::Error + 'static>(target: &Path, e: &E) -> PlotError {
+    let mut cause: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(c) = cause {
+        if let Some(io) = c.downcast_ref::<std::io::Error>() {
+            return io_err(target)(std::io::Error::new(io.kind(), io.to_string()));
+        }
+        cause = c.source();
+    }
+    // plotters wraps the encoder's io::Error without exposing it as a
+    // source; its Debug text still carries the operating system's words.
+    let text = format!("{e:?}");
+    if let Some(rest) = text.split("message: \"").nth(1) {
+        if let Some(msg) = rest.split('"').next() {
+            return io_err(target)(std::io::Error::other(msg.to_string()));
+        }
+    }
+    draw_err(e)
+}
+
 /// Reject sizes outside the supported range before allocating a buffer.
 pub(crate) fn validate_size(size_px: (u32, u32)) -> Result<(), PlotError> {
     let (w, h) = size_px;
@@ -110,7 +133,7 @@ pub(crate) fn write_figure<F: Figure>(
     let drawn = (|| {
         let root = BitMapBackend::new(&tmp, size_px).into_drawing_area();
         fig.draw(&root, Target::Raster)?;
-        root.present().map_err(draw_err)
+        root.present().map_err(|e| present_err(&png, &e))
         // `root` drops here, before the clean-up below.
     })();
     if let Err(e) = drawn {
@@ -137,6 +160,46 @@ pub(crate) fn write_figure<F: Figure>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An encoder error wrapping an io::Error, as plotters' bitmap backend does.
+    #[derive(Debug)]
+    struct Wrapped(std::io::Error);
+    impl std::fmt::Display for Wrapped {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "ImageError(IoError({:?}))", self.0)
+        }
+    }
+    impl std::error::Error for Wrapped {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.0)
+        }
+    }
+    /// The same without a source: only the Debug text carries the words.
+    #[derive(Debug)]
+    struct Opaque {
+        #[allow(dead_code)] // read through Debug
+        inner: std::io::Error,
+    }
+    impl std::fmt::Display for Opaque {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "Drawing backend error: {self:?}")
+        }
+    }
+    impl std::error::Error for Opaque {}
+
+    #[test]
+    fn encoder_io_errors_name_the_file_in_plain_words() {
+        let full = || std::io::Error::from_raw_os_error(28); // ENOSPC
+        let target = Path::new("out/fig.png");
+        let e = present_err(target, &Wrapped(full()));
+        let text = e.to_string();
+        assert!(text.starts_with("cannot write out/fig.png: "), "{text}");
+        assert!(!text.contains("ImageError"), "{text}");
+        let e = present_err(target, &Opaque { inner: full() });
+        let text = e.to_string();
+        assert!(text.starts_with("cannot write out/fig.png: "), "{text}");
+        assert!(!text.contains("Drawing backend"), "{text}");
+    }
 
     #[test]
     fn extension_is_appended_not_replaced() {

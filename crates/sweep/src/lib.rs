@@ -18,13 +18,17 @@
 //! the tables, no terminal output; progress goes through a callback.
 #![deny(missing_docs)]
 
+pub mod atomic;
+pub mod diverged;
 pub mod engine;
 pub mod metrics;
 pub mod pipeline;
 pub mod shard;
 pub mod stats;
+pub mod stream;
 pub mod table;
 
+pub use atomic::{clean_stale_temps, AtomicWriter};
 pub use engine::{
     run_grid, run_grid_with, Cell, CellResult, EngineError, Grid, GridResult, Progress,
 };
@@ -40,4 +44,5 @@ pub use shard::{
     ShardIdentity, ShardSpec,
 };
 pub use stats::{paired_difference, Summary};
+pub use stream::{output_names, run_streamed, Divergence, NoSink, RunSink, StreamedRun};
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};

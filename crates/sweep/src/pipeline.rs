@@ -77,6 +77,16 @@ pub enum PipelineError {
         /// The driver's error.
         source: StreamError,
     },
+    /// The simulated truth went non-finite (the scenario's dynamics overflowed).
+    #[error(
+        "the simulated truth went non-finite at t = {} s: x = {} m, y = {} m, ψ = {} rad, \
+         u = {} m/s, v = {} m/s, r = {} rad/s",
+        truth.t_s, truth.x_m, truth.y_m, truth.psi_rad, truth.u_mps, truth.v_mps, truth.r_radps
+    )]
+    TruthNotFinite {
+        /// The first non-finite truth sample.
+        truth: TruthSample,
+    },
     /// An estimator's parameters (or the sensor description) are invalid.
     #[error("estimator {estimator}: {source}")]
     Params {
@@ -119,20 +129,20 @@ const TIME_TOLERANCE_S: f64 = 1e-9;
 
 /// Walks a time-sorted truth track alongside time-ordered queries: O(1) per
 /// query in order, a binary search when a query goes back in time.
-struct TruthCursor<'a> {
+pub(crate) struct TruthCursor<'a> {
     truth: &'a [TruthSample],
     i: usize,
 }
 
 impl<'a> TruthCursor<'a> {
-    fn new(truth: &'a [TruthSample]) -> Self {
+    pub(crate) fn new(truth: &'a [TruthSample]) -> Self {
         Self { truth, i: 0 }
     }
 
     /// The truth at `t_s`: the sample itself at a sample time, else the
     /// linear interpolation of its neighbours (ψ along the shorter arc);
     /// `None` outside the track.
-    fn at(&mut self, t_s: f64) -> Option<TruthSample> {
+    pub(crate) fn at(&mut self, t_s: f64) -> Option<TruthSample> {
         let tr = self.truth;
         let (first, last) = (tr.first()?, tr.last()?);
         if !(t_s >= first.t_s - TIME_TOLERANCE_S && t_s <= last.t_s + TIME_TOLERANCE_S) {
@@ -156,7 +166,7 @@ impl<'a> TruthCursor<'a> {
 }
 
 /// Linear interpolation between two truth samples at `t_s`, wrapping ψ.
-fn interpolate(a: &TruthSample, b: &TruthSample, t_s: f64) -> TruthSample {
+pub(crate) fn interpolate(a: &TruthSample, b: &TruthSample, t_s: f64) -> TruthSample {
     let s = (t_s - a.t_s) / (b.t_s - a.t_s);
     let lerp = |x: f64, y: f64| x + s * (y - x);
     TruthSample {
@@ -196,7 +206,7 @@ fn check_truth(truth: &[TruthSample]) -> Result<(), PipelineError> {
 }
 
 /// Unique output names: the second `cascade` of a spec is `cascade#2`.
-fn unique_names<'n>(names: impl IntoIterator<Item = &'n str>) -> Vec<String> {
+pub(crate) fn unique_names<'n>(names: impl IntoIterator<Item = &'n str>) -> Vec<String> {
     let names: Vec<&str> = names.into_iter().collect();
     names
         .iter()
@@ -388,17 +398,12 @@ fn score_configs(
 }
 
 /// One Monte Carlo run: simulate `spec.scenario` with `seed`, run and score
-/// every estimator. Keeps metrics only.
+/// every estimator. Keeps metrics only, in constant memory
+/// ([`crate::stream::run_streamed`]; bit-identical to scoring the whole
+/// streams): an estimator whose state goes non-finite is stopped and gets
+/// all-NaN metrics ([`crate::diverged`] counts them).
 pub fn run_once(spec: &RunSpec, seed: u64) -> Result<RunResult, PipelineError> {
-    let sim = simulate(&spec.scenario, seed)?;
-    score_streams(
-        &sim.truth,
-        &sim.gnss,
-        &sim.imu,
-        &spec.estimators,
-        &spec.noise,
-        &spec.metrics,
-    )
+    crate::stream::run_streamed(spec, seed, &mut crate::stream::NoSink).map(|r| r.result)
 }
 
 /// [`run_once`] that also returns the simulator output and every estimate.

@@ -85,9 +85,28 @@ pub fn from_sim_error(src: &SourceDoc, e: &vdbench_sim::SimError) -> ConfigError
             allowed,
         } => {
             let (key, factor) = file_key_of_sim_field(field);
-            src.invalid_value(&key, value * factor, with_unit(&key, allowed))
+            let allowed = scale_range(allowed, factor);
+            src.invalid_value(&key, value * factor, with_unit(&key, &allowed))
         }
         other => src.invalid_value("(scenario)", "", other.to_string()),
+    }
+}
+
+/// A simulator range `in [lo, hi]` in the file's unit (`factor` from
+/// [`file_key_of_sim_field`]); any other wording is kept as it is.
+fn scale_range(allowed: &str, factor: f64) -> String {
+    let bounds = allowed
+        .strip_prefix("in [")
+        .and_then(|r| r.strip_suffix(']'))
+        .and_then(|r| r.split_once(", "))
+        .and_then(|(lo, hi)| Some((lo.parse::<f64>().ok()?, hi.parse::<f64>().ok()?)));
+    match bounds {
+        // Three decimals are plenty for a range shown to a person.
+        Some((lo, hi)) if factor != 1.0 => {
+            let r = |v: f64| (v * factor * 1e3).round() / 1e3;
+            format!("in [{}, {}]", r(lo), r(hi))
+        }
+        _ => allowed.to_string(),
     }
 }
 
@@ -174,6 +193,38 @@ pub fn check_metrics_window(src: &SourceDoc, file: &ScenarioFile) -> Result<(), 
     Ok(())
 }
 
+/// Most IMU samples a run with `ins-rts` may have. The smoother keeps every
+/// filter step (state, covariances and transition, about 1 KB) and all its
+/// estimates until the end of the run, so its memory grows with the run;
+/// this keeps a run within 1 GiB (BENCHMARKS.md, "Memory"). The online
+/// estimators have no such limit.
+pub const MAX_SMOOTHER_IMU_SAMPLES: f64 = 5e5;
+
+/// `ins-rts` only on runs whose smoother history fits in memory.
+pub fn check_smoother_length(
+    src: &SourceDoc,
+    sim: &vdbench_sim::SimScenario,
+    estimators: &[vdbench_estimator::EstimatorConfig],
+) -> Result<(), ConfigError> {
+    let smoothed = estimators
+        .iter()
+        .any(|e| matches!(e, vdbench_estimator::EstimatorConfig::InsRts(_)));
+    let samples = sim.sim.duration_s * sim.imu.rate_hz;
+    if smoothed && samples > MAX_SMOOTHER_IMU_SAMPLES {
+        let limit = MAX_SMOOTHER_IMU_SAMPLES / sim.imu.rate_hz;
+        return Err(src.invalid_value(
+            "sim.duration_s",
+            sim.sim.duration_s,
+            format!(
+                "<= {limit} s with ins-rts in estimators.run (at most {MAX_SMOOTHER_IMU_SAMPLES:e} \
+                 IMU samples: the smoother keeps every step in memory; leave ins-rts out of \
+                 estimators.run for longer runs)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -216,6 +267,14 @@ mod tests {
         );
         assert_eq!(with_unit("vehicle.mass_kg", "> 0"), "> 0 (kg)");
         assert_eq!(with_unit("gnss.outliers.probability", "[0, 1]"), "[0, 1]");
+    }
+
+    #[test]
+    fn ranges_in_radians_are_shown_in_degrees() {
+        let deg = 180.0 / std::f64::consts::PI;
+        assert_eq!(scale_range("in [-20, 20]", deg), "in [-1145.916, 1145.916]");
+        assert_eq!(scale_range("in [0, 1000]", 1.0), "in [0, 1000]");
+        assert_eq!(scale_range("> 0 and finite", deg), "> 0 and finite");
     }
 
     #[test]
