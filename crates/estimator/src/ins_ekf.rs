@@ -45,6 +45,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector};
 use vdbench_types::{body_from_map, wrap_angle};
 
+use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::kalman;
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 
@@ -100,6 +101,10 @@ pub struct InsEkfParams {
     pub accel_bias_rw_mps2_per_sqrt_s: f64,
     /// Gyro-bias random walk [rad/s per √s]. Default 1e-4.
     pub gyro_bias_rw_radps_per_sqrt_s: f64,
+    /// χ² gate on the GNSS position with reset after sustained rejection
+    /// ([`crate::gate`]; R = σ_g² per axis). Default `None` (ungated, the
+    /// published baseline); `Some(GateParams::default())` is the PX4-like setup.
+    pub gate: Option<GateParams>,
 }
 
 impl Default for InsEkfParams {
@@ -112,6 +117,7 @@ impl Default for InsEkfParams {
             gyro_bias_init_sigma_radps: 1f64.to_radians(),
             accel_bias_rw_mps2_per_sqrt_s: 1e-3,
             gyro_bias_rw_radps_per_sqrt_s: 1e-4,
+            gate: None,
         }
     }
 }
@@ -172,6 +178,25 @@ impl InsEkfParams {
                     field,
                     value,
                     allowed: "finite and >= 0",
+                });
+            }
+        }
+        if let Some(g) = &self.gate {
+            // The same ranges as GateParams::validate, with static field names.
+            if g.validate("gate").is_err() {
+                let chi2_ok = g.chi2.is_finite() && g.chi2 > 0.0;
+                return Err(InsEkfParamsError::InvalidParameter {
+                    field: if chi2_ok {
+                        "gate.reset_after_s"
+                    } else {
+                        "gate.chi2"
+                    },
+                    value: if chi2_ok { g.reset_after_s } else { g.chi2 },
+                    allowed: if chi2_ok {
+                        ">= 0 (inf: never reset)"
+                    } else {
+                        "finite and > 0"
+                    },
                 });
             }
         }
@@ -331,6 +356,23 @@ fn update_gnss<const N: usize>(
     kalman::update_sequential(x, p, &z, &h, &r, &[false; 2])
 }
 
+/// [`update_gnss`] behind the optional χ² gate ([`gate::screen`]): a rejected
+/// fix is skipped, a reset (already applied by the gate) replaces the update.
+fn update_gnss_gated<const N: usize>(
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    fix: &GnssFix,
+    gnss_var: f64,
+    (params, state): (Option<&GateParams>, &mut GateState),
+) -> usize {
+    let z = nalgebra::Vector2::new(fix.x_m, fix.y_m);
+    let r = nalgebra::Vector2::new(gnss_var, gnss_var);
+    match gate::screen(params, state, x, p, &z, &[X, Y], &r, fix.t_s) {
+        GateDecision::Accept => update_gnss(x, p, fix, gnss_var),
+        GateDecision::Reject | GateDecision::Reset => 0,
+    }
+}
+
 /// AHRS heading update (wrapped innovation; a NaN heading is skipped by the core).
 fn update_heading<const N: usize>(
     x: &mut SVector<f64, N>,
@@ -477,6 +519,8 @@ struct Filter<const N: usize> {
     nv: NoiseVars,
     running: Option<Running<N>>,
     pending: Vec<GnssFix>,
+    /// The GNSS gate's memory (unused without [`InsEkfParams::gate`]).
+    gate: GateState,
     /// `Some` when recording nodes for the RTS smoother.
     history: Option<Vec<Node<N>>>,
 }
@@ -489,6 +533,7 @@ impl<const N: usize> Filter<N> {
             nv,
             running: None,
             pending: Vec::with_capacity(PENDING_CAPACITY),
+            gate: GateState::default(),
             history: record.then(Vec::new),
         }
     }
@@ -613,7 +658,8 @@ impl<const N: usize> Filter<N> {
                 // A stale fix (t ≤ t_prev) is applied at t_prev (dt = 0).
                 let f = Self::predict_to(&mut run, fix.t_s, &self.nv);
                 let (x_prior, p_prior) = (run.x, run.p);
-                update_gnss(&mut run.x, &mut run.p, &fix, self.nv.gnss_var);
+                let g = (self.params.gate.as_ref(), &mut self.gate);
+                update_gnss_gated(&mut run.x, &mut run.p, &fix, self.nv.gnss_var, g);
                 if let Some(h) = self.history.as_mut() {
                     h.push(Node {
                         t_s: run.t_s,
@@ -634,7 +680,8 @@ impl<const N: usize> Filter<N> {
         let f = Self::predict_to(&mut run, t, &self.nv);
         let (x_prior, p_prior) = (run.x, run.p);
         for fix in coincident.iter().take(n_coincident).flatten() {
-            update_gnss(&mut run.x, &mut run.p, fix, self.nv.gnss_var);
+            let g = (self.params.gate.as_ref(), &mut self.gate);
+            update_gnss_gated(&mut run.x, &mut run.p, fix, self.nv.gnss_var, g);
         }
         update_heading(&mut run.x, &mut run.p, imu.psi_rad, self.nv.heading_var);
         if imu.ax_mps2.is_finite() && imu.ay_mps2.is_finite() {

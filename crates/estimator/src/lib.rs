@@ -1,6 +1,7 @@
 //! Estimators for velocity-denied planar robots (SPEC §3–§4).
 //!
 //! * [`kalman`] — the shared Kalman core (predict, row-selective Joseph update).
+//! * [`gate`] — the shared χ² innovation gate with reset after sustained rejection.
 //! * [`cascade`] — the thesis's cascading, dual-frame, motion-tracking estimator.
 //! * [`naive_ca`], [`ins_ekf`] (with its RTS smoother) and [`bound`] — the
 //!   baselines a user would pick instead.
@@ -14,6 +15,7 @@ pub mod bound;
 pub mod cascade;
 pub mod driver;
 pub mod gain;
+pub mod gate;
 pub mod ins_ekf;
 pub mod kalman;
 pub mod naive_ca;

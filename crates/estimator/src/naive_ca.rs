@@ -44,6 +44,7 @@ use vdbench_types::{body_from_map, map_from_body, wrap_angle};
 use crate::cascade::body::{body_process_noise, body_transition};
 use crate::cascade::{BodyModel, BodyProcessNoise, ParamError};
 use crate::gain::GainProfile;
+use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::ins_ekf::{body_velocity_and_cov, velocity_heading_cov};
 use crate::kalman;
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
@@ -99,6 +100,11 @@ pub struct NaiveCaParams {
     pub init_yaw_accel_sigma_radps2: f64,
     /// Initial heading σ when the first AHRS heading is NaN \[rad\]. Default π.
     pub unknown_heading_sigma_rad: f64,
+    /// χ² gate on each fresh GNSS fix, against the predicted position with
+    /// R = σ_g² (no covariance gain), with reset after sustained rejection
+    /// ([`crate::gate`]). A rejected fix is never held: the previous one stays.
+    /// Default `None` (thesis: ungated).
+    pub gate: Option<GateParams>,
 }
 
 impl Default for NaiveCaParams {
@@ -111,6 +117,7 @@ impl Default for NaiveCaParams {
             init_vel_sigma_mps: 1.0,
             init_yaw_accel_sigma_radps2: 1.0,
             unknown_heading_sigma_rad: std::f64::consts::PI,
+            gate: None,
         }
     }
 }
@@ -144,6 +151,9 @@ impl NaiveCaParams {
         }
         self.gnss_gain.validate("gnss_gain")?;
         self.imu_gain.validate("imu_gain")?;
+        if let Some(g) = &self.gate {
+            g.validate("gate")?;
+        }
         for (field, v) in [
             ("init_vel_sigma_mps", self.init_vel_sigma_mps),
             (
@@ -249,6 +259,9 @@ pub struct NaiveCa {
     noise: SensorNoise,
     h: SMatrix<f64, 6, 9>,
     held: Option<HeldFix>,
+    /// The last accepted fix, restored when the gate rejects a new one.
+    accepted: Option<HeldFix>,
+    gate: GateState,
     running: Option<Running>,
 }
 
@@ -260,6 +273,8 @@ impl NaiveCa {
             noise,
             h: measurement_matrix(),
             held: None,
+            accepted: None,
+            gate: GateState::default(),
             running: None,
         }
     }
@@ -298,6 +313,35 @@ impl NaiveCa {
         Running { x, p, t_s: imu.t_s }
     }
 
+    /// The gate on a fresh fix ([`NaiveCaParams::gate`]): a rejected fix is
+    /// replaced by the last accepted one (held, not fresh); after a reset the
+    /// fix is held but not fresh, so it does not update the state it set.
+    fn screen_fresh_fix(&mut self, run: &mut Running) {
+        let Some(h) = self.held.filter(|h| h.fresh) else {
+            return;
+        };
+        let z = nalgebra::Vector2::new(h.fix.x_m, h.fix.y_m);
+        let var = self.noise.gnss_sigma_m.powi(2);
+        let r = nalgebra::Vector2::new(var, var);
+        let g = self.params.gate.as_ref();
+        match gate::screen(
+            g,
+            &mut self.gate,
+            &mut run.x,
+            &mut run.p,
+            &z,
+            &[X, Y],
+            &r,
+            h.fix.t_s,
+        ) {
+            GateDecision::Accept => {}
+            GateDecision::Reject => self.held = self.accepted,
+            GateDecision::Reset => {
+                self.held = Some(HeldFix { fresh: false, ..h });
+            }
+        }
+    }
+
     fn estimate(&self, run: &Running, fresh_gnss: bool) -> Estimate {
         let (x, p) = (&run.x, &run.p);
         let cov3 = velocity_heading_cov(p, [VX, VY, PSI]);
@@ -331,6 +375,9 @@ impl Estimator for NaiveCa {
 
     fn on_gnss(&mut self, fix: &GnssFix) {
         if fix.t_s.is_finite() && fix.x_m.is_finite() && fix.y_m.is_finite() {
+            if self.held.is_some_and(|h| !h.fresh) {
+                self.accepted = self.held; // used by an iteration: it passed the gate
+            }
             self.held = Some(HeldFix {
                 fix: *fix,
                 fresh: true,
@@ -358,6 +405,7 @@ impl Estimator for NaiveCa {
             run.x[PSI] = wrap_angle(run.x[PSI]);
             run.t_s = imu.t_s;
         }
+        self.screen_fresh_fix(&mut run);
         let rows = measurement_rows(
             imu.t_s,
             self.held.as_ref(),

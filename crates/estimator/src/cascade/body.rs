@@ -316,6 +316,31 @@ impl BodyFilter {
         self.x[PSI][0] = wrap_angle(self.x[PSI][0]);
     }
 
+    /// A gate reset ([`crate::gate::reset_unit_rows`]): each state
+    /// `state_index[i]` set to `z[i]`, its covariance row and column zeroed
+    /// and its variance set to `r_var[i]`.
+    pub fn reset_rows<const M: usize>(
+        &mut self,
+        z: &SVector<f64, M>,
+        state_index: &[usize; M],
+        r_var: &SVector<f64, M>,
+    ) {
+        let (mut x, mut p) = (self.state(), self.cov());
+        crate::gate::reset_unit_rows(&mut x, &mut p, z, state_index, r_var);
+        self.set_dense(&x, &p);
+    }
+
+    /// The gate's NIS of a measurement of states `state_index`
+    /// ([`crate::gate::nis_unit_rows`]).
+    pub fn nis<const M: usize>(
+        &self,
+        z: &SVector<f64, M>,
+        state_index: &[usize; M],
+        r_var: &SVector<f64, M>,
+    ) -> f64 {
+        crate::gate::nis_unit_rows(&self.state(), &self.cov(), z, state_index, r_var)
+    }
+
     /// Measurement update in Joseph form with z = [b_x, b_y, ψ_imu, z_vx, z_vy,
     /// r_imu, a_x, a_y] and variances `r_var` (R diagonal, SPEC §3.6). NaN
     /// values or non-finite variances skip their row; the heading innovation

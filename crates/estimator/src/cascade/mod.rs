@@ -44,9 +44,11 @@ pub use params::{
     IterationRate, ParamError, PsiRef, TrapezoidFrame, UpdatePath, VelocityGain, MAX_WINDOW_N,
 };
 
+use crate::gate::{self, GateDecision, GateState};
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 use body::{BodyFilter, BodyMeas, BodyState};
 use hybrid::{HybridCov, HybridFilter, HybridState};
+use nalgebra::Vector2;
 use pseudo::FixRing;
 use vdbench_types::{wrap_angle, CascadeDiagnostics};
 
@@ -77,6 +79,10 @@ struct Running {
     v_fd_mps: [f64; 2],
     /// Its span t_i − t_{i−n} \[s\].
     fd_span_s: f64,
+    /// Memory of the fix gate ([`CascadeParams::gate`]).
+    gate_fix: GateState,
+    /// Memory of the velocity pseudo-measurement gate.
+    gate_pseudo: GateState,
 }
 
 /// The cascading dual-frame estimator (SPEC §3). Build it with
@@ -178,6 +184,8 @@ impl Cascade {
             psi_at_fix_est_rad: psi0,
             v_fd_mps: [f64::NAN; 2],
             fd_span_s: f64::NAN,
+            gate_fix: GateState::default(),
+            gate_pseudo: GateState::default(),
         }
     }
 }
@@ -210,6 +218,85 @@ struct Periods {
     imu_s: f64,
 }
 
+/// The fix gate ([`CascadeParams::gate`]) on a fresh fix, against the
+/// predicted hybrid position with R = σ_g²: `(fix to use, reset)`. A
+/// rejected fix is dropped (the iteration runs as if none arrived); a reset
+/// has already set the hybrid position to the fix.
+fn screen_fix(
+    p: &CascadeParams,
+    nz: &SensorNoise,
+    run: &mut Running,
+    fresh: Option<GnssFix>,
+) -> (Option<GnssFix>, bool) {
+    let Some(fix) = fresh else {
+        return (None, false);
+    };
+    let var = nz.gnss_sigma_m * nz.gnss_sigma_m;
+    let (z, r) = (Vector2::new(fix.x_m, fix.y_m), Vector2::new(var, var));
+    let (h, rows) = (&mut run.hybrid, &[hybrid::XM, hybrid::YM]);
+    match gate::screen(
+        p.gate.as_ref(),
+        &mut run.gate_fix,
+        &mut h.x,
+        &mut h.p,
+        &z,
+        rows,
+        &r,
+        fix.t_s,
+    ) {
+        GateDecision::Accept => (Some(fix), false),
+        GateDecision::Reject => (None, false),
+        GateDecision::Reset => (Some(fix), true),
+    }
+}
+
+/// After a fix-gate reset: the body position is set to b_i (σ_g²) and the
+/// forward difference restarts from this fix, so that no v_fd spans the jump.
+fn reset_body_frame(nz: &SensorNoise, run: &mut Running, fix_t_s: f64) {
+    let var = nz.gnss_sigma_m * nz.gnss_sigma_m;
+    run.body.reset_rows(
+        &Vector2::from(run.b_m),
+        &[body::X_R, body::Y_R],
+        &Vector2::new(var, var),
+    );
+    run.ring = FixRing::default();
+    run.ring.push(fix_t_s, run.b_m);
+    run.v_fd_mps = [f64::NAN; 2];
+    run.fd_span_s = f64::NAN;
+}
+
+/// The pseudo-measurement gate ([`CascadeParams::gate`]) on (z_v, var_v)
+/// against the predicted body u, v: a rejected pair is dropped (NaN), a
+/// reset sets u, v to it (and drops it from the update).
+fn screen_pseudo(
+    p: &CascadeParams,
+    run: &mut Running,
+    z_v: &mut [f64; 2],
+    var_v: [f64; 2],
+    t_s: f64,
+) {
+    let Some(g) = p.gate.as_ref() else {
+        return;
+    };
+    let (z, r, rows) = (
+        Vector2::from(*z_v),
+        Vector2::from(var_v),
+        &[body::U, body::V],
+    );
+    let nu = run.body.nis(&z, rows, &r);
+    if nu.is_nan() {
+        return;
+    }
+    match run.gate_pseudo.check(g, nu, t_s) {
+        GateDecision::Accept => {}
+        GateDecision::Reject => *z_v = [f64::NAN; 2],
+        GateDecision::Reset => {
+            run.body.reset_rows(&z, rows, &r);
+            *z_v = [f64::NAN; 2];
+        }
+    }
+}
+
 /// One cascade iteration at IMU sample `imu` (steps 1–6 of the module docs).
 fn iterate(
     p: &CascadeParams,
@@ -233,6 +320,7 @@ fn iterate(
         .predict_in_frame(dt, p.body_model, p.body_frame, &p.body_q, p.update_path);
     run.hybrid
         .predict(dt, p.hybrid_model, &p.hybrid_q, p.update_path);
+    let (fresh, reset) = screen_fix(p, nz, run, fresh);
 
     // 2. A fresh fix into the discrete-time body frame (§3.2) and the forward difference (§3.3).
     if let Some(fix) = fresh {
@@ -247,6 +335,9 @@ fn iterate(
         run.fix_map_m = [fix.x_m, fix.y_m];
         run.fix_t_s = fix.t_s;
         run.psi_at_fix_imu_rad = imu.psi_rad;
+        if reset {
+            reset_body_frame(nz, run, fix.t_s);
+        }
     }
 
     // 3. Covariance gains (§3.1).
@@ -283,9 +374,15 @@ fn iterate(
         };
         (z_v[ax], var_v[ax]) = pseudo::velocity_pseudo(p.velocity_gain, p.combination, &inputs);
     }
+    screen_pseudo(p, run, &mut z_v, var_v, imu.t_s);
 
     // 5. Body filter update (§3.6).
-    let var_g = nz.gnss_sigma_m * nz.gnss_sigma_m * g_g;
+    // After a reset the fix has already set the positions: not used twice.
+    let var_g = if reset {
+        f64::INFINITY
+    } else {
+        nz.gnss_sigma_m * nz.gnss_sigma_m * g_g
+    };
     let var_psi = nz.heading_sigma_rad * nz.heading_sigma_rad * g_i;
     let var_r = nz.gyro_sigma_radps * nz.gyro_sigma_radps * g_i;
     let var_a = nz.accel_sigma_mps2 * nz.accel_sigma_mps2 * g_i;

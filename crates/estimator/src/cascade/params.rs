@@ -400,6 +400,14 @@ pub struct CascadeParams {
     pub p0: InitialCovariance,
     /// Kalman-core path (identical output; default the fastest).
     pub update_path: UpdatePath,
+    /// χ² gate ([`crate::gate`]) on each fresh fix (against the hybrid
+    /// filter's predicted map position, R = σ_g²) and on the two velocity
+    /// pseudo-measurements (against the body filter's u, v, R = var_v). A
+    /// rejected fix is not used at all (neither position nor forward
+    /// difference); a reset sets the hybrid position to the fix, the body
+    /// position to its b_i and restarts the forward difference. Default `None`
+    /// (thesis: ungated).
+    pub gate: Option<crate::gate::GateParams>,
 }
 
 impl Default for CascadeParams {
@@ -422,6 +430,7 @@ impl Default for CascadeParams {
             hybrid_q: HybridProcessNoise::default(),
             p0: InitialCovariance::default(),
             update_path: UpdatePath::default(),
+            gate: None,
         }
     }
 }
@@ -519,6 +528,9 @@ impl CascadeParams {
         }
         check_positive("p0.velocity_sigma_mps", p0.velocity_sigma_mps)?;
         check_positive("p0.yaw_accel_sigma_radps2", p0.yaw_accel_sigma_radps2)?;
+        if let Some(g) = &self.gate {
+            g.validate("gate")?;
+        }
         Ok(())
     }
 }

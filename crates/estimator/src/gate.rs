@@ -1,0 +1,336 @@
+//! Innovation gating: a χ² test on the normalised innovation squared (NIS)
+//! with a reset after sustained rejection, shared by every online estimator.
+//!
+//! A measurement z with prediction ẑ = H x̂ and innovation covariance
+//! S = H P Hᵀ + R has, when the filter is consistent, a NIS
+//! ν = (z − ẑ)ᵀ S⁻¹ (z − ẑ) distributed χ² with m = dim z degrees of freedom.
+//! The gate rejects the measurement when ν exceeds a threshold
+//! ([`GateParams::chi2`]); the default, [`CHI2_2DOF_P999`] = 13.82, is the
+//! 0.999 quantile for m = 2 (a consistent filter rejects one good 2D fix in a
+//! thousand), while a 50 m outlier on a 2.5 m σ fix has ν ≈ 200.
+//!
+//! A gate alone can lock a filter out: after an outage, or once the filter is
+//! wrong and overconfident, every *good* measurement fails the test too. So,
+//! as PX4 EKF2 does for GNSS (its position is reset to the measurement once
+//! fixes have been rejected for a timeout), a measurement rejected
+//! continuously for [`GateParams::reset_after_s`] seconds is accepted as a
+//! **reset** ([`GateDecision::Reset`]): the measured states are set to the
+//! measurement and their covariance to R, uncorrelated with the rest
+//! ([`reset_unit_rows`]).
+//!
+//! The pieces are pure functions and a two-field state machine, so any
+//! filter can adopt them:
+//!
+//! ```
+//! use nalgebra::{Matrix2, Vector2};
+//! use vdbench_estimator::gate::{nis, GateDecision, GateParams, GateState};
+//!
+//! let gate = GateParams::default();
+//! let mut state = GateState::default();
+//! // Innovation 50 m on x with S = diag(12.5, 12.5): ν = 200 > 13.8.
+//! let s = Matrix2::new(12.5, 0.0, 0.0, 12.5);
+//! let nu = nis(&Vector2::new(50.0, 0.0), &s);
+//! assert_eq!(state.check(&gate, nu, 10.0), GateDecision::Reject);
+//! // Still rejected 5 s later: accepted as a reset.
+//! assert_eq!(state.check(&gate, nu, 15.0), GateDecision::Reset);
+//! ```
+//!
+//! Which estimators gate by default: none (crate README, "Gating"). The
+//! thesis cascade and naive-ca stay thesis-faithful, and ins-ekf keeps the
+//! published baseline numbers; each turns the gate on with
+//! `gate = { chi2 = …, reset_after_s = … }` under `[estimators.X]`.
+use nalgebra::{SMatrix, SVector};
+
+use crate::cascade::ParamError;
+
+/// The 0.999 quantile of χ² with 2 degrees of freedom, −2 ln(0.001).
+pub const CHI2_2DOF_P999: f64 = 13.815_510_557_964_274;
+
+/// Parameters of a χ² innovation gate with reset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GateParams {
+    /// NIS threshold: a measurement with ν > `chi2` is rejected. Default
+    /// [`CHI2_2DOF_P999`] (every gated measurement in vdbench is 2D: a GNSS
+    /// position or the cascade's two velocity pseudo-measurements).
+    pub chi2: f64,
+    /// After this long of consecutive rejections \[s\] the next rejected
+    /// measurement resets the measured states to it. Default 5 s (PX4 EKF2
+    /// resets GNSS position after a comparable timeout). `inf`: never reset.
+    pub reset_after_s: f64,
+}
+
+impl Default for GateParams {
+    fn default() -> Self {
+        Self {
+            chi2: CHI2_2DOF_P999,
+            reset_after_s: 5.0,
+        }
+    }
+}
+
+impl GateParams {
+    /// Checks the fields: `chi2` finite and > 0, `reset_after_s` ≥ 0 (`inf`
+    /// allowed). `field` prefixes the names in the error (`"gate"` gives
+    /// `"gate.chi2"`).
+    pub fn validate(&self, field: &str) -> Result<(), ParamError> {
+        if !(self.chi2.is_finite() && self.chi2 > 0.0) {
+            return Err(ParamError::OutOfRange {
+                field: format!("{field}.chi2"),
+                value: self.chi2,
+                allowed: "finite and > 0 (e.g. 13.82, the 0.999 quantile of chi-square with 2 dof)",
+            });
+        }
+        if self.reset_after_s.is_nan() || self.reset_after_s < 0.0 {
+            return Err(ParamError::OutOfRange {
+                field: format!("{field}.reset_after_s"),
+                value: self.reset_after_s,
+                allowed: ">= 0 (inf: never reset)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What to do with one measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GateDecision {
+    /// Within the gate: update as usual.
+    Accept,
+    /// Outside the gate: skip it.
+    Reject,
+    /// Outside the gate for [`GateParams::reset_after_s`]: reset the measured
+    /// states to it ([`reset_unit_rows`]).
+    Reset,
+}
+
+/// The gate's memory: when the current run of rejections began.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GateState {
+    rejecting_since_s: Option<f64>,
+    rejected: u64,
+    resets: u64,
+}
+
+impl GateState {
+    /// Decides on a measurement at time `t_s` with NIS `nis` (a NaN NIS is
+    /// rejected like a large one; [`screen`] does not gate unusable rows).
+    pub fn check(&mut self, gate: &GateParams, nis: f64, t_s: f64) -> GateDecision {
+        if nis <= gate.chi2 {
+            self.rejecting_since_s = None;
+            return GateDecision::Accept;
+        }
+        let since = *self.rejecting_since_s.get_or_insert(t_s);
+        if t_s - since >= gate.reset_after_s {
+            self.rejecting_since_s = None;
+            self.resets += 1;
+            GateDecision::Reset
+        } else {
+            self.rejected += 1;
+            GateDecision::Reject
+        }
+    }
+
+    /// Measurements rejected so far (resets not counted).
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+
+    /// Resets so far.
+    pub fn resets(&self) -> u64 {
+        self.resets
+    }
+}
+
+/// The gate in one call, for measurements that each observe one state
+/// (as [`nis_unit_rows`]): `None` gate, or a measurement with an unusable
+/// row, is [`GateDecision::Accept`]ed untouched; a [`GateDecision::Reset`]
+/// has already been applied to x and P ([`reset_unit_rows`]) when this
+/// returns, so the caller skips its update for both Reject and Reset.
+/// `r_diag` should be the measurement's nominal variance (no covariance gain).
+#[allow(clippy::too_many_arguments)]
+pub fn screen<const N: usize, const M: usize>(
+    gate: Option<&GateParams>,
+    state: &mut GateState,
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    z: &SVector<f64, M>,
+    state_index: &[usize; M],
+    r_diag: &SVector<f64, M>,
+    t_s: f64,
+) -> GateDecision {
+    let Some(gate) = gate else {
+        return GateDecision::Accept;
+    };
+    let nu = nis_unit_rows(x, p, z, state_index, r_diag);
+    if nu.is_nan() {
+        return GateDecision::Accept;
+    }
+    let decision = state.check(gate, nu, t_s);
+    if decision == GateDecision::Reset {
+        reset_unit_rows(x, p, z, state_index, r_diag);
+    }
+    decision
+}
+
+/// The NIS ν = yᵀ S⁻¹ y of innovation `y` with covariance `s`; +∞ when S
+/// is singular or ν is not finite (so the gate rejects it).
+pub fn nis<const M: usize>(y: &SVector<f64, M>, s: &SMatrix<f64, M, M>) -> f64 {
+    match s.try_inverse() {
+        Some(s_inv) => {
+            let v = (y.transpose() * s_inv * y)[(0, 0)];
+            if v.is_finite() {
+                v
+            } else {
+                f64::INFINITY
+            }
+        }
+        None => f64::INFINITY,
+    }
+}
+
+/// The NIS of measurements that each observe one state directly (row i
+/// measures state `state_index[i]` with variance `r_diag[i]`, as in every
+/// vdbench filter): y_i = z_i − x_{j_i}, S = P_sel + diag(r). NaN when a row
+/// is unusable (NaN z or non-finite r): such a measurement is not gated.
+pub fn nis_unit_rows<const N: usize, const M: usize>(
+    x: &SVector<f64, N>,
+    p: &SMatrix<f64, N, N>,
+    z: &SVector<f64, M>,
+    state_index: &[usize; M],
+    r_diag: &SVector<f64, M>,
+) -> f64 {
+    let mut y = SVector::<f64, M>::zeros();
+    let mut s = SMatrix::<f64, M, M>::zeros();
+    for a in 0..M {
+        let ja = state_index[a];
+        if ja >= N || !crate::kalman::row_is_used(z[a], r_diag[a]) {
+            return f64::NAN;
+        }
+        y[a] = z[a] - x[ja];
+        for b in 0..M {
+            s[(a, b)] = p[(ja, state_index[b])];
+        }
+        s[(a, a)] += r_diag[a];
+    }
+    nis(&y, &s)
+}
+
+/// A reset to the measurement (PX4 EKF2 style): for each row i, state
+/// `state_index[i]` is set to `z[i]`, its covariance row and column are
+/// zeroed and its variance set to `r_diag[i]` (the measurement's own
+/// uncertainty, uncorrelated with the other states). Rows that are unusable
+/// or out of range are left alone.
+pub fn reset_unit_rows<const N: usize, const M: usize>(
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    z: &SVector<f64, M>,
+    state_index: &[usize; M],
+    r_diag: &SVector<f64, M>,
+) {
+    for i in 0..M {
+        let j = state_index[i];
+        if j >= N || !crate::kalman::row_is_used(z[i], r_diag[i]) {
+            continue;
+        }
+        x[j] = z[i];
+        p.row_mut(j).fill(0.0);
+        p.column_mut(j).fill(0.0);
+        p[(j, j)] = r_diag[i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+
+    #[test]
+    fn nis_by_hand() {
+        // S = [[4, 0], [0, 1]], y = (2, 1): ν = 4/4 + 1/1 = 2.
+        let s = Matrix2::new(4.0, 0.0, 0.0, 1.0);
+        assert_relative_eq!(nis(&Vector2::new(2.0, 1.0), &s), 2.0);
+        // Correlated S = [[2, 1], [1, 2]], S⁻¹ = [[2, −1], [−1, 2]]/3, y = (1, 1): ν = 2/3.
+        let s = Matrix2::new(2.0, 1.0, 1.0, 2.0);
+        assert_relative_eq!(nis(&Vector2::new(1.0, 1.0), &s), 2.0 / 3.0, epsilon = 1e-15);
+        assert_eq!(
+            nis(&Vector2::new(1.0, 1.0), &Matrix2::zeros()),
+            f64::INFINITY
+        );
+    }
+
+    #[test]
+    fn nis_unit_rows_selects_the_block() {
+        // States 0, 2 measured; P block [[3, 0.5], [0.5, 1]] + R = diag(1, 1)
+        // → S = [[4, 0.5], [0.5, 2]], det 7.75; y = (2, −1):
+        // ν = (2·4 − 2·0.5·2·(−1) + 4·1)/7.75 = (8 + 2 + 4)/7.75.
+        let x = Vector3::new(1.0, 9.0, 0.0);
+        let p = Matrix3::new(3.0, 0.2, 0.5, 0.2, 5.0, 0.1, 0.5, 0.1, 1.0);
+        let z = Vector2::new(3.0, -1.0);
+        let r = Vector2::new(1.0, 1.0);
+        let v = nis_unit_rows(&x, &p, &z, &[0, 2], &r);
+        assert_relative_eq!(v, 14.0 / 7.75, epsilon = 1e-14);
+        // A NaN row: not gated.
+        assert!(nis_unit_rows(&x, &p, &Vector2::new(f64::NAN, 0.0), &[0, 2], &r).is_nan());
+    }
+
+    #[test]
+    fn gate_rejects_then_resets_after_the_timeout() {
+        let gate = GateParams {
+            chi2: 10.0,
+            reset_after_s: 3.0,
+        };
+        let mut st = GateState::default();
+        assert_eq!(st.check(&gate, 9.9, 0.0), GateDecision::Accept);
+        assert_eq!(st.check(&gate, 50.0, 1.0), GateDecision::Reject);
+        assert_eq!(st.check(&gate, 50.0, 2.0), GateDecision::Reject);
+        // An accepted one in between restarts the clock.
+        assert_eq!(st.check(&gate, 1.0, 3.0), GateDecision::Accept);
+        assert_eq!(st.check(&gate, 50.0, 4.0), GateDecision::Reject);
+        assert_eq!(st.check(&gate, f64::NAN, 6.0), GateDecision::Reject);
+        assert_eq!(st.check(&gate, 50.0, 7.0), GateDecision::Reset);
+        assert_eq!(
+            st.check(&gate, 50.0, 8.0),
+            GateDecision::Reject,
+            "clock restarted"
+        );
+        assert_eq!((st.rejected(), st.resets()), (5, 1));
+        let never = GateParams {
+            reset_after_s: f64::INFINITY,
+            ..gate
+        };
+        assert_eq!(st.check(&never, 50.0, 1e9), GateDecision::Reject);
+    }
+
+    #[test]
+    fn reset_sets_state_and_decorrelates() {
+        let mut x = Vector3::new(1.0, 2.0, 3.0);
+        let mut p = Matrix3::new(3.0, 0.2, 0.5, 0.2, 5.0, 0.1, 0.5, 0.1, 1.0);
+        reset_unit_rows(
+            &mut x,
+            &mut p,
+            &Vector2::new(7.0, 8.0),
+            &[0, 2],
+            &Vector2::new(4.0, 6.0),
+        );
+        assert_eq!(x, Vector3::new(7.0, 2.0, 8.0));
+        assert_eq!(p, Matrix3::new(4.0, 0.0, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 6.0));
+    }
+
+    #[test]
+    fn validate_names_the_field() {
+        assert!(GateParams::default().validate("gate").is_ok());
+        let bad = GateParams {
+            chi2: 0.0,
+            ..GateParams::default()
+        };
+        assert!(matches!(bad.validate("gate"),
+            Err(ParamError::OutOfRange { field, .. }) if field == "gate.chi2"));
+        let bad = GateParams {
+            reset_after_s: -1.0,
+            ..GateParams::default()
+        };
+        assert!(matches!(bad.validate("gate"),
+            Err(ParamError::OutOfRange { field, .. }) if field == "gate.reset_after_s"));
+    }
+}
