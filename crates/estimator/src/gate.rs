@@ -16,7 +16,15 @@
 //! continuously for [`GateParams::reset_after_s`] seconds is accepted as a
 //! **reset** ([`GateDecision::Reset`]): the measured states are set to the
 //! measurement and their covariance to R, uncorrelated with the rest
-//! ([`reset_unit_rows`]).
+//! ([`reset_unit_rows`]). Before any measurement has passed the gate (the
+//! state rests on the single fix it was initialised on, which may itself be
+//! the outlier) or after a reset, a rejection resets at once.
+//!
+//! A filter is initialised on a single fix, which may itself be the outlier;
+//! then every good fix after it fails the test. So a gated filter
+//! initialises only on a fix that agrees with the one before it
+//! ([`fixes_agree`]: the same χ² test on their difference); the first
+//! filter state then rests on two mutually consistent fixes.
 //!
 //! The pieces are pure functions and a two-field state machine, so any
 //! filter can adopt them:
@@ -27,6 +35,8 @@
 //!
 //! let gate = GateParams::default();
 //! let mut state = GateState::default();
+//! // A fix within the gate: ν = 2.
+//! assert_eq!(state.check(&gate, 2.0, 9.0), GateDecision::Accept);
 //! // Innovation 50 m on x with S = diag(12.5, 12.5): ν = 200 > 13.8.
 //! let s = Matrix2::new(12.5, 0.0, 0.0, 12.5);
 //! let nu = nis(&Vector2::new(50.0, 0.0), &s);
@@ -107,21 +117,40 @@ pub enum GateDecision {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct GateState {
     rejecting_since_s: Option<f64>,
+    /// Whether a measurement has passed since the start or the last reset.
+    verified: bool,
     rejected: u64,
     resets: u64,
 }
 
 impl GateState {
+    /// A gate whose state is already verified: for a filter initialised on
+    /// two fixes that agree ([`fixes_agree`]), so that a first rejection
+    /// waits for the timeout instead of resetting at once.
+    pub fn verified() -> Self {
+        Self {
+            verified: true,
+            ..Self::default()
+        }
+    }
+
     /// Decides on a measurement at time `t_s` with NIS `nis` (a NaN NIS is
     /// rejected like a large one; [`screen`] does not gate unusable rows).
+    ///
+    /// Until one measurement has passed since the start (the filter was
+    /// initialised on a single, unchecked fix) or since the last reset, a
+    /// failed test cannot be blamed on the new measurement rather than on the
+    /// state: it resets at once instead of waiting for the timeout.
     pub fn check(&mut self, gate: &GateParams, nis: f64, t_s: f64) -> GateDecision {
         if nis <= gate.chi2 {
             self.rejecting_since_s = None;
+            self.verified = true;
             return GateDecision::Accept;
         }
         let since = *self.rejecting_since_s.get_or_insert(t_s);
-        if t_s - since >= gate.reset_after_s {
+        if !self.verified || t_s - since >= gate.reset_after_s {
             self.rejecting_since_s = None;
+            self.verified = false;
             self.resets += 1;
             GateDecision::Reset
         } else {
@@ -170,6 +199,26 @@ pub fn screen<const N: usize, const M: usize>(
         reset_unit_rows(x, p, z, state_index, r_diag);
     }
     decision
+}
+
+/// Whether two fixes are consistent for initialisation: the NIS of their
+/// difference d = p₂ − p₁ with S = (2σ_g² + σ_v²Δt²)·I (both fixes' noise
+/// plus the displacement an initial velocity σ `vel_sigma_mps` allows over
+/// Δt = t₂ − t₁) is within the gate. An out-of-order pair disagrees.
+pub fn fixes_agree(
+    gate: &GateParams,
+    first: &crate::GnssFix,
+    second: &crate::GnssFix,
+    gnss_sigma_m: f64,
+    vel_sigma_mps: f64,
+) -> bool {
+    let dt = second.t_s - first.t_s;
+    if dt.is_nan() || dt < 0.0 {
+        return false;
+    }
+    let var = 2.0 * gnss_sigma_m * gnss_sigma_m + (vel_sigma_mps * dt).powi(2);
+    let d = nalgebra::Vector2::new(second.x_m - first.x_m, second.y_m - first.y_m);
+    nis(&d, &(nalgebra::Matrix2::identity() * var)) <= gate.chi2
 }
 
 /// The NIS ν = yᵀ S⁻¹ y of innovation `y` with covariance `s`; +∞ when S
@@ -281,6 +330,8 @@ mod tests {
             reset_after_s: 3.0,
         };
         let mut st = GateState::default();
+        // Unverified (nothing passed yet): the first rejection resets.
+        assert_eq!(st.check(&gate, 50.0, -1.0), GateDecision::Reset);
         assert_eq!(st.check(&gate, 9.9, 0.0), GateDecision::Accept);
         assert_eq!(st.check(&gate, 50.0, 1.0), GateDecision::Reject);
         assert_eq!(st.check(&gate, 50.0, 2.0), GateDecision::Reject);
@@ -289,17 +340,33 @@ mod tests {
         assert_eq!(st.check(&gate, 50.0, 4.0), GateDecision::Reject);
         assert_eq!(st.check(&gate, f64::NAN, 6.0), GateDecision::Reject);
         assert_eq!(st.check(&gate, 50.0, 7.0), GateDecision::Reset);
-        assert_eq!(
-            st.check(&gate, 50.0, 8.0),
-            GateDecision::Reject,
-            "clock restarted"
-        );
-        assert_eq!((st.rejected(), st.resets()), (5, 1));
+        // After a reset the state is unverified again.
+        assert_eq!(st.check(&gate, 50.0, 8.0), GateDecision::Reset);
+        assert_eq!(st.check(&gate, 1.0, 9.0), GateDecision::Accept);
+        assert_eq!(st.check(&gate, 50.0, 10.0), GateDecision::Reject);
+        assert_eq!((st.rejected(), st.resets()), (5, 3));
         let never = GateParams {
             reset_after_s: f64::INFINITY,
             ..gate
         };
         assert_eq!(st.check(&never, 50.0, 1e9), GateDecision::Reject);
+    }
+
+    #[test]
+    fn fixes_agree_by_hand() {
+        // σ_g = 2.5, σ_v = 1, Δt = 1: S = 2·6.25 + 1 = 13.5 per axis.
+        // d = (10, 0): ν = 100/13.5 = 7.4 ≤ 13.8; d = (15, 0): 16.7 > 13.8.
+        let fix = |t_s, x_m| crate::GnssFix {
+            t_s,
+            x_m,
+            y_m: 0.0,
+            vel_enu_mps: None,
+            sigma_m: None,
+        };
+        let g = GateParams::default();
+        assert!(fixes_agree(&g, &fix(0.0, 0.0), &fix(1.0, 10.0), 2.5, 1.0));
+        assert!(!fixes_agree(&g, &fix(0.0, 0.0), &fix(1.0, 15.0), 2.5, 1.0));
+        assert!(!fixes_agree(&g, &fix(1.0, 0.0), &fix(0.0, 0.0), 2.5, 1.0));
     }
 
     #[test]

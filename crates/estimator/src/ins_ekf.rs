@@ -521,6 +521,8 @@ struct Filter<const N: usize> {
     pending: Vec<GnssFix>,
     /// The GNSS gate's memory (unused without [`InsEkfParams::gate`]).
     gate: GateState,
+    /// With a gate: the previous fix, which the initialising fix must agree with.
+    init_candidate: Option<GnssFix>,
     /// `Some` when recording nodes for the RTS smoother.
     history: Option<Vec<Node<N>>>,
 }
@@ -534,6 +536,7 @@ impl<const N: usize> Filter<N> {
             running: None,
             pending: Vec::with_capacity(PENDING_CAPACITY),
             gate: GateState::default(),
+            init_candidate: None,
             history: record.then(Vec::new),
         }
     }
@@ -582,6 +585,20 @@ impl<const N: usize> Filter<N> {
         }
     }
 
+    /// Without a gate every fix may initialise; with one, only a fix that
+    /// agrees with the previous one ([`gate::fixes_agree`]).
+    fn init_fix_agrees(&mut self, fix: GnssFix) -> bool {
+        let Some(g) = self.params.gate.as_ref() else {
+            return true;
+        };
+        let sigma = self.nv.gnss_var.sqrt();
+        let v0 = self.params.init_vel_sigma_mps;
+        match self.init_candidate.replace(fix) {
+            Some(prev) => gate::fixes_agree(g, &prev, &fix, sigma, v0),
+            None => false,
+        }
+    }
+
     /// Predicts the running state to `t_s` (no-op for t ≤ its time) and
     /// returns the prior and F for the history.
     fn predict_to(run: &mut Running<N>, t_s: f64, nv: &NoiseVars) -> SMatrix<f64, N, N> {
@@ -616,6 +633,10 @@ impl<const N: usize> Filter<N> {
                 .find(|f| f.t_s <= t + 1e-9)
                 .copied()?;
             self.pending.retain(|f| f.t_s > t + 1e-9);
+            if !self.init_fix_agrees(fix) {
+                return None;
+            }
+            self.gate = GateState::verified(); // initialised on two agreeing fixes
             let run = self.initialise(imu, fix);
             let out = OutputInputs {
                 fresh_gnss: true,

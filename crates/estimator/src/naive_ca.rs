@@ -123,6 +123,22 @@ impl Default for NaiveCaParams {
 }
 
 impl NaiveCaParams {
+    /// The outage-honest variant (crate README, "Outages"): the GNSS rows
+    /// with update limiting (binary profile, G_max = ∞: each fix at full
+    /// weight on its own iteration, dropped afterwards). The default sliding
+    /// profile re-applies the held fix on every iteration at G_max = 10, so
+    /// during an outage the stale fix enters 20 times a second as if new:
+    /// P stays at a few m² while the error grows to hundreds of metres.
+    pub fn outage_honest() -> Self {
+        Self {
+            gnss_gain: GainProfile {
+                g_max: f64::INFINITY,
+                ..GainProfile::binary_default()
+            },
+            ..Self::default()
+        }
+    }
+
     /// Checks every field (densities ≥ 0, gain profiles, initial σ > 0);
     /// the error names the field.
     pub fn validate(&self) -> Result<(), ParamError> {
@@ -391,8 +407,17 @@ impl Estimator for NaiveCa {
         }
         let Some(mut run) = self.running else {
             let held = self.held.as_mut()?;
-            held.fresh = false; // consumed by the initialisation
+            let fresh = std::mem::replace(&mut held.fresh, false); // consumed
             let fix = held.fix;
+            if let Some(g) = self.params.gate.as_ref() {
+                // Gated: initialise only on a fix that agrees with the one before.
+                let prev = self.accepted.replace(HeldFix { fix, fresh: false });
+                let (s, v0) = (self.noise.gnss_sigma_m, self.params.init_vel_sigma_mps);
+                if !(fresh && prev.is_some_and(|p| gate::fixes_agree(g, &p.fix, &fix, s, v0))) {
+                    return None;
+                }
+                self.gate = GateState::verified();
+            }
             let run = self.initialise(imu, &fix);
             self.running = Some(run);
             return Some(self.estimate(&run, true));

@@ -12,6 +12,7 @@
 
 use super::defaults as d;
 use super::error::ConfigError;
+use super::gate::{resolve_gate, GateTable};
 use super::source::SourceDoc;
 use super::validate::{unit_of_key, with_unit};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -115,6 +116,9 @@ pub struct CascadeTable {
     /// Kalman-core path (identical output, different cost).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub update_path: Option<UpdatePathName>,
+    /// χ² innovation gate on fixes and pseudo-measurements (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
 }
 
 /// A covariance-gain profile (SPEC §3.1): left-out constants take the
@@ -213,6 +217,9 @@ pub struct NaiveCaTable {
     /// Initial heading σ when the first AHRS heading is missing \[°\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unknown_heading_sigma_deg: Option<f64>,
+    /// χ² innovation gate on GNSS fixes (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
 }
 
 /// `[estimators.ins-ekf]` (SPEC §4), also used by `ins-rts`. Every key optional.
@@ -240,6 +247,9 @@ pub struct InsEkfTable {
     /// Gyro-bias random walk \[°/s/√s\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_bias_rw_dps_per_sqrt_s: Option<f64>,
+    /// χ² innovation gate on GNSS fixes (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
 }
 
 macro_rules! names {
@@ -340,6 +350,8 @@ names!(
         BodyPosterior = HybridTwistVariance::BodyPosterior,
         /// That posterior times max(T_gnss/dt, 1).
         BodyPosteriorPerFix = HybridTwistVariance::BodyPosteriorPerFix,
+        /// That posterior times max(max(T_gnss, time since the fix)/dt, 1).
+        BodyPosteriorSinceFix = HybridTwistVariance::BodyPosteriorSinceFix,
     }
 );
 names!(
@@ -481,6 +493,12 @@ impl EstimatorsTable {
             c_scale: Some(0.1),
             c_half: Some(0.1),
         };
+        let gate = || {
+            Some(GateTable {
+                chi2: Some(13.8),
+                reset_after_s: Some(5.0),
+            })
+        };
         let q = || ProcessNoiseTable {
             jerk_psd: Some(vec![1.0; 3]),
             density: Some(vec![1.0; 9]),
@@ -514,6 +532,7 @@ impl EstimatorsTable {
                     yaw_accel_sigma_dps2: Some(1.0),
                 }),
                 update_path: Some(UpdatePathName::Structured),
+                gate: gate(),
             },
             naive_ca: NaiveCaTable {
                 model: Some(ModelName::Thesis),
@@ -523,6 +542,7 @@ impl EstimatorsTable {
                 init_vel_sigma_mps: Some(1.0),
                 init_yaw_accel_sigma_dps2: Some(1.0),
                 unknown_heading_sigma_deg: Some(180.0),
+                gate: gate(),
             },
             ins_ekf: InsEkfTable {
                 bias_states: Some(BiasStatesName::None),
@@ -532,6 +552,7 @@ impl EstimatorsTable {
                 gyro_bias_init_sigma_dps: Some(1.0),
                 accel_bias_rw_mps2_per_sqrt_s: Some(1e-3),
                 gyro_bias_rw_dps_per_sqrt_s: Some(1e-4),
+                gate: gate(),
             },
         }
     }
@@ -677,6 +698,7 @@ fn resolve_cascade(src: &SourceDoc, t: &CascadeTable) -> Result<CascadeParams, C
         hybrid_q,
         p0,
         update_path: t.update_path.map_or(dflt.update_path, Into::into),
+        gate: resolve_gate(&t.gate),
     })
 }
 
@@ -700,6 +722,7 @@ fn resolve_naive_ca(src: &SourceDoc, t: &NaiveCaTable) -> Result<NaiveCaParams, 
         unknown_heading_sigma_rad: t
             .unknown_heading_sigma_deg
             .map_or(dflt.unknown_heading_sigma_rad, |v| v * rad),
+        gate: resolve_gate(&t.gate),
     })
 }
 
@@ -724,6 +747,7 @@ fn resolve_ins_ekf(t: &InsEkfTable) -> InsEkfParams {
         gyro_bias_rw_radps_per_sqrt_s: t
             .gyro_bias_rw_dps_per_sqrt_s
             .map_or(dflt.gyro_bias_rw_radps_per_sqrt_s, |v| v * rad),
+        gate: resolve_gate(&t.gate),
     }
 }
 

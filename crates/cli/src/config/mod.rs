@@ -20,6 +20,7 @@
 pub mod defaults;
 pub mod error;
 pub mod estimators;
+pub mod gate;
 pub mod overrides;
 pub mod schema;
 pub mod source;

@@ -57,7 +57,9 @@ pub fn hybrid_process_noise(q: &HybridProcessNoise, dt_s: f64) -> HybridCov {
 /// Variances of the hybrid filter's û, v̂ rows (SPEC §3.7, eq 51; the
 /// [`HybridTwistVariance`] variants): the pseudo-measurement's `var_v`, the
 /// body filter's posterior `body_var` = [P_uu, P_vv], or that posterior times
-/// max(T/dt, 1) with T = `gnss_period_s` and dt = `dt_s`.
+/// max(T/dt, 1) with T = `gnss_period_s` and dt = `dt_s`. For
+/// [`HybridTwistVariance::BodyPosteriorSinceFix`] the caller passes the
+/// window max(T, t − t_fix) as `gnss_period_s`.
 pub fn twist_variance(
     kind: HybridTwistVariance,
     var_v: [f64; 2],
@@ -68,7 +70,7 @@ pub fn twist_variance(
     match kind {
         HybridTwistVariance::PseudoMeasurement => var_v,
         HybridTwistVariance::BodyPosterior => body_var,
-        HybridTwistVariance::BodyPosteriorPerFix => {
+        HybridTwistVariance::BodyPosteriorPerFix | HybridTwistVariance::BodyPosteriorSinceFix => {
             let k = (gnss_period_s / dt_s).max(1.0);
             [k * body_var[0], k * body_var[1]]
         }

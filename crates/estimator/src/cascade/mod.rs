@@ -98,6 +98,8 @@ pub struct Cascade {
     pending: Option<GnssFix>,
     /// Time of the latest accepted fix (NaN before any).
     last_fix_t_s: f64,
+    /// With a gate: the previous fix, which the initialising fix must agree with.
+    init_candidate: Option<GnssFix>,
     run: Option<Running>,
 }
 
@@ -121,6 +123,7 @@ impl Cascade {
             error,
             pending: None,
             last_fix_t_s: f64::NAN,
+            init_candidate: None,
             run: None,
         }
     }
@@ -184,7 +187,8 @@ impl Cascade {
             psi_at_fix_est_rad: psi0,
             v_fd_mps: [f64::NAN; 2],
             fd_span_s: f64::NAN,
-            gate_fix: GateState::default(),
+            // With a gate, initialisation needed two agreeing fixes.
+            gate_fix: GateState::verified(),
             gate_pseudo: GateState::default(),
         }
     }
@@ -216,6 +220,17 @@ fn reference_heading(psi_ref: PsiRef, run: &Running, psi_now_imu: f64) -> f64 {
 struct Periods {
     gnss_s: f64,
     imu_s: f64,
+}
+
+/// The correlation window of the hybrid twist rows: the GNSS period, or for
+/// [`HybridTwistVariance::BodyPosteriorSinceFix`] the time since the latest
+/// fix when that is longer.
+fn twist_window_s(kind: HybridTwistVariance, gnss_period_s: f64, since_fix_s: f64) -> f64 {
+    if kind == HybridTwistVariance::BodyPosteriorSinceFix && since_fix_s > gnss_period_s {
+        since_fix_s
+    } else {
+        gnss_period_s
+    }
 }
 
 /// The fix gate ([`CascadeParams::gate`]) on a fresh fix, against the
@@ -418,7 +433,11 @@ fn iterate(
             bf.cov_entry(body::U, body::U),
             bf.cov_entry(body::V, body::V),
         ],
-        periods.gnss_s,
+        twist_window_s(
+            p.hybrid_twist_variance,
+            periods.gnss_s,
+            imu.t_s - run.fix_t_s,
+        ),
         dt,
     );
     let rh =
@@ -513,6 +532,14 @@ impl Estimator for Cascade {
             None => {
                 let fix = self.pending.filter(|f| f.t_s <= imu.t_s)?;
                 self.pending = None;
+                if let Some(g) = self.params.gate.as_ref() {
+                    // Gated: initialise only on a fix that agrees with the one before.
+                    let prev = self.init_candidate.replace(fix);
+                    let (s, v0) = (self.noise.gnss_sigma_m, self.params.p0.velocity_sigma_mps);
+                    if !prev.is_some_and(|p| gate::fixes_agree(g, &p, &fix, s, v0)) {
+                        return None;
+                    }
+                }
                 let run = self.initialise(imu, &fix);
                 let g_g = self.params.gnss_gain.gain(0.0, self.gnss_period_s, true);
                 let g_i = self.params.imu_gain.gain(0.0, self.imu_period_s, true);

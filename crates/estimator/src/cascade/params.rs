@@ -157,6 +157,16 @@ pub enum HybridTwistVariance {
     /// every iteration, which [`VelocityGain::FreshOnly`] and
     /// [`VelocityGain::Never`] need (var_v exists at most once per fix).
     BodyPosteriorPerFix,
+    /// The per-fix rule with the window grown to the time since the latest
+    /// fix: R = P_uu·max(max(T, t − t_fix)/dt, 1). Identical to
+    /// [`HybridTwistVariance::BodyPosteriorPerFix`] while fixes arrive every
+    /// T; during an outage the body filter's velocity error stays correlated
+    /// over the whole gap, so the N = (t − t_fix)/dt rows since the fix carry
+    /// no more information than one, and the hybrid's integrated position
+    /// variance grows like that of a velocity error held over the gap
+    /// (≈ P_uu·(t − t_fix)²/2) instead of shrinking with every row. Part of
+    /// [`CascadeParams::outage_honest`].
+    BodyPosteriorSinceFix,
 }
 
 /// The hybrid filter's covariance propagation (SPEC §3.7, eq 49).
@@ -462,6 +472,23 @@ impl CascadeParams {
             velocity_gain: VelocityGain::FreshOnly,
             hybrid_twist_variance: HybridTwistVariance::BodyPosteriorPerFix,
             ..Self::default()
+        }
+    }
+
+    /// The outage-honest variant (crate README, "Outages"): the position
+    /// covariance grows with the real error while no fix arrives. The
+    /// thesis default re-applies the held fix (and the held forward
+    /// difference) on every iteration with G_max = 10: during an outage the
+    /// stale fix enters 20 times a second as if new, P stays at a few m² and
+    /// the estimate is pinned to where the outage began (position NEES in the
+    /// thousands). This preset is [`CascadeParams::improved`] (every sample
+    /// used once: update limiting and [`VelocityGain::FreshOnly`]) with the
+    /// hybrid twist rows weighted for the correlation over the whole gap
+    /// ([`HybridTwistVariance::BodyPosteriorSinceFix`]).
+    pub fn outage_honest() -> Self {
+        Self {
+            hybrid_twist_variance: HybridTwistVariance::BodyPosteriorSinceFix,
+            ..Self::improved()
         }
     }
 }
