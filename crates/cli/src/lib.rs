@@ -12,6 +12,7 @@ pub mod cmd_calibrate;
 pub mod cmd_claims;
 pub mod cmd_replay;
 pub mod cmd_reproduce;
+pub mod cmd_robustness;
 pub mod cmd_sweep;
 pub mod config;
 pub mod output;

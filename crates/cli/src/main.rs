@@ -50,6 +50,8 @@ enum Command {
     Claims(vdbench_cli::cmd_claims::ClaimsArgs),
     /// Replay a recorded GNSS + IMU log: run the estimators on it, scored against its RTK reference.
     Replay(Box<vdbench_cli::cmd_replay::ReplayArgs>),
+    /// Write results/ROBUSTNESS.md: every estimator under GNSS outages, outliers, GNSS drift and an IMU bias step.
+    Robustness(vdbench_cli::cmd_robustness::RobustnessArgs),
 }
 
 fn main() -> ExitCode {
@@ -69,6 +71,7 @@ fn main() -> ExitCode {
         Command::CalibrateBias(args) => vdbench_cli::cmd_calibrate::run(args),
         Command::Claims(args) => vdbench_cli::cmd_claims::run(args),
         Command::Replay(args) => vdbench_cli::cmd_replay::run(args),
+        Command::Robustness(args) => vdbench_cli::cmd_robustness::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,6 +9,7 @@
 use stats_alloc::{Region, StatsAlloc, INSTRUMENTED_SYSTEM};
 use std::alloc::System;
 use vdbench_estimator::cascade::CascadeParams;
+use vdbench_estimator::gate::GateParams;
 use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
 use vdbench_estimator::naive_ca::NaiveCaParams;
 use vdbench_estimator::{Estimator, EstimatorConfig, SensorNoise};
@@ -61,6 +62,19 @@ fn main() {
         EstimatorConfig::InsEkf(InsEkfParams::default()),
         EstimatorConfig::InsEkf(InsEkfParams {
             bias_states: BiasStates::AccelAndGyro,
+            ..InsEkfParams::default()
+        }),
+        // The χ² gate and the outage-honest presets (issue 11).
+        EstimatorConfig::Cascade(CascadeParams {
+            gate: Some(GateParams::default()),
+            ..CascadeParams::outage_honest()
+        }),
+        EstimatorConfig::NaiveCa(NaiveCaParams {
+            gate: Some(GateParams::default()),
+            ..NaiveCaParams::outage_honest()
+        }),
+        EstimatorConfig::InsEkf(InsEkfParams {
+            gate: Some(GateParams::default()),
             ..InsEkfParams::default()
         }),
     ];

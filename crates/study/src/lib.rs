@@ -9,7 +9,9 @@
 //!   bootstrap statistics;
 //! * [`figures`] and [`reproduce`]: the thesis figures of SPEC §8 and the
 //!   table that says how each is made;
-//! * [`estimators`]: estimator names and the parameters they resolve to.
+//! * [`estimators`]: estimator names and the parameters they resolve to;
+//! * [`robustness`]: every estimator and its gated / outage-honest variants
+//!   under GNSS and IMU faults (`results/ROBUSTNESS.md`).
 //!
 //! Architecture invariant: no command-line flags, no TOML, no progress
 //! bars. The `vdbench` binary (crates/cli) parses and validates those and
@@ -23,6 +25,7 @@ pub mod estimators;
 pub mod figures;
 pub mod replay;
 pub mod reproduce;
+pub mod robustness;
 
 /// An error in what the user asked for (command-line arguments, input
 /// files) rather than in the machine: `vdbench` exits with status 2.
