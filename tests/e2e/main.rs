@@ -8,11 +8,13 @@
 //!   whole message (file, line, column, key, value, allowed range);
 //! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
-//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics.
+//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
+//! * [`faults_report`] — `vdbench robustness` (the fault study, one seed).
 
 mod common;
 
 mod check_files;
+mod faults_report;
 mod figures;
 mod replay;
 mod robustness;

@@ -232,6 +232,10 @@ pub fn standard_estimators() -> Vec<(&'static str, EstimatorConfig)> {
             }),
         ),
         (
+            "cascade-improved",
+            EstimatorConfig::Cascade(CascadeParams::improved()),
+        ),
+        (
             "cascade-honest",
             EstimatorConfig::Cascade(CascadeParams::outage_honest()),
         ),
@@ -531,9 +535,10 @@ pub fn write_report(
 }
 
 /// What each estimator name of the report means.
-const ESTIMATOR_NOTES: [(&str, &str); 11] = [
+const ESTIMATOR_NOTES: [(&str, &str); 12] = [
     ("cascade", "the thesis cascade, defaults (SPEC §3)"),
     ("cascade-gated", "the thesis cascade with the χ² gate on fixes and pseudo-measurements"),
+    ("cascade-improved", "`CascadeParams::improved()` (crate README, \"Variants\"): update limiting, `fresh_only`, twist rows `body_posterior_per_fix`"),
     ("cascade-honest", "`CascadeParams::outage_honest()`: improved preset with twist rows `body_posterior_since_fix`"),
     ("cascade-honest-gated", "cascade-honest with the gate"),
     ("naive-ca", "map-frame CA filter, defaults (SPEC §4)"),
@@ -616,6 +621,7 @@ pub fn to_markdown(cfg: &RobustnessConfig, cells: &[Cell], command: &str) -> Str
         }
         let line: Vec<String> = [
             "cascade",
+            "cascade-improved",
             "cascade-honest",
             "naive-ca",
             "naive-ca-honest",
