@@ -10,14 +10,16 @@
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
 //! * [`shards`] — `sweep --shard K/N` + `sweep merge` equal one run;
 //! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
-//! * [`architecture`] — the paths and functions ARCHITECTURE.md names exist.
+//! * [`architecture`] — the paths and functions ARCHITECTURE.md names exist;
 //! * [`issue11_corpus`] — each finding of issue 11 as a regression test;
-//! * [`fuzz`] — bounded mutation fuzzing of scenario, sweep and log files.
+//! * [`fuzz`] — bounded mutation fuzzing of scenario, sweep and log files;
+//! * [`faults_report`] — `vdbench robustness` (the fault study, one seed).
 
 mod common;
 
 mod architecture;
 mod check_files;
+mod faults_report;
 mod figures;
 mod fuzz;
 mod issue11_corpus;

@@ -45,6 +45,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector};
 use vdbench_types::{body_from_map, wrap_angle};
 
+use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::kalman;
 use crate::{Estimate, Estimator, GnssFix, ImuSample, ParamError, SensorNoise};
 
@@ -100,6 +101,10 @@ pub struct InsEkfParams {
     pub accel_bias_rw_mps2_per_sqrt_s: f64,
     /// Gyro-bias random walk [rad/s per √s]. Default 1e-4.
     pub gyro_bias_rw_radps_per_sqrt_s: f64,
+    /// χ² gate on the GNSS position with reset after sustained rejection
+    /// ([`crate::gate`]; R = σ_g² per axis). Default `None` (ungated, the
+    /// published baseline); `Some(GateParams::default())` is the PX4-like setup.
+    pub gate: Option<GateParams>,
 }
 
 impl Default for InsEkfParams {
@@ -112,6 +117,7 @@ impl Default for InsEkfParams {
             gyro_bias_init_sigma_radps: 1f64.to_radians(),
             accel_bias_rw_mps2_per_sqrt_s: 1e-3,
             gyro_bias_rw_radps_per_sqrt_s: 1e-4,
+            gate: None,
         }
     }
 }
@@ -156,6 +162,25 @@ impl InsEkfParams {
                     field: field.into(),
                     value,
                     allowed: "finite and >= 0",
+                });
+            }
+        }
+        if let Some(g) = &self.gate {
+            // The same ranges as GateParams::validate, with static field names.
+            if g.validate("gate").is_err() {
+                let chi2_ok = g.chi2.is_finite() && g.chi2 > 0.0;
+                return Err(InsEkfParamsError::InvalidParameter {
+                    field: if chi2_ok {
+                        "gate.reset_after_s"
+                    } else {
+                        "gate.chi2"
+                    },
+                    value: if chi2_ok { g.reset_after_s } else { g.chi2 },
+                    allowed: if chi2_ok {
+                        ">= 0 (inf: never reset)"
+                    } else {
+                        "finite and > 0"
+                    },
                 });
             }
         }
@@ -315,6 +340,23 @@ fn update_gnss<const N: usize>(
     kalman::update_sequential(x, p, &z, &h, &r, &[false; 2])
 }
 
+/// [`update_gnss`] behind the optional χ² gate ([`gate::screen`]): a rejected
+/// fix is skipped, a reset (already applied by the gate) replaces the update.
+fn update_gnss_gated<const N: usize>(
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    fix: &GnssFix,
+    gnss_var: f64,
+    (params, state): (Option<&GateParams>, &mut GateState),
+) -> usize {
+    let z = nalgebra::Vector2::new(fix.x_m, fix.y_m);
+    let r = nalgebra::Vector2::new(gnss_var, gnss_var);
+    match gate::screen(params, state, x, p, &z, &[X, Y], &r, fix.t_s) {
+        GateDecision::Accept => update_gnss(x, p, fix, gnss_var),
+        GateDecision::Reject | GateDecision::Reset => 0,
+    }
+}
+
 /// AHRS heading update (wrapped innovation; a NaN heading is skipped by the core).
 fn update_heading<const N: usize>(
     x: &mut SVector<f64, N>,
@@ -461,6 +503,10 @@ struct Filter<const N: usize> {
     nv: NoiseVars,
     running: Option<Running<N>>,
     pending: Vec<GnssFix>,
+    /// The GNSS gate's memory (unused without [`InsEkfParams::gate`]).
+    gate: GateState,
+    /// With a gate: the previous fix, which the initialising fix must agree with.
+    init_candidate: Option<GnssFix>,
     /// `Some` when recording nodes for the RTS smoother.
     history: Option<Vec<Node<N>>>,
 }
@@ -473,6 +519,8 @@ impl<const N: usize> Filter<N> {
             nv,
             running: None,
             pending: Vec::with_capacity(PENDING_CAPACITY),
+            gate: GateState::default(),
+            init_candidate: None,
             history: record.then(Vec::new),
         }
     }
@@ -521,6 +569,20 @@ impl<const N: usize> Filter<N> {
         }
     }
 
+    /// Without a gate every fix may initialise; with one, only a fix that
+    /// agrees with the previous one ([`gate::fixes_agree`]).
+    fn init_fix_agrees(&mut self, fix: GnssFix) -> bool {
+        let Some(g) = self.params.gate.as_ref() else {
+            return true;
+        };
+        let sigma = self.nv.gnss_var.sqrt();
+        let v0 = self.params.init_vel_sigma_mps;
+        match self.init_candidate.replace(fix) {
+            Some(prev) => gate::fixes_agree(g, &prev, &fix, sigma, v0),
+            None => false,
+        }
+    }
+
     /// Predicts the running state to `t_s` (no-op for t ≤ its time) and
     /// returns the prior and F for the history.
     fn predict_to(run: &mut Running<N>, t_s: f64, nv: &NoiseVars) -> SMatrix<f64, N, N> {
@@ -555,6 +617,10 @@ impl<const N: usize> Filter<N> {
                 .find(|f| f.t_s <= t + 1e-9)
                 .copied()?;
             self.pending.retain(|f| f.t_s > t + 1e-9);
+            if !self.init_fix_agrees(fix) {
+                return None;
+            }
+            self.gate = GateState::verified(); // initialised on two agreeing fixes
             let run = self.initialise(imu, fix);
             let out = OutputInputs {
                 fresh_gnss: true,
@@ -597,7 +663,8 @@ impl<const N: usize> Filter<N> {
                 // A stale fix (t ≤ t_prev) is applied at t_prev (dt = 0).
                 let f = Self::predict_to(&mut run, fix.t_s, &self.nv);
                 let (x_prior, p_prior) = (run.x, run.p);
-                update_gnss(&mut run.x, &mut run.p, &fix, self.nv.gnss_var);
+                let g = (self.params.gate.as_ref(), &mut self.gate);
+                update_gnss_gated(&mut run.x, &mut run.p, &fix, self.nv.gnss_var, g);
                 if let Some(h) = self.history.as_mut() {
                     h.push(Node {
                         t_s: run.t_s,
@@ -618,7 +685,8 @@ impl<const N: usize> Filter<N> {
         let f = Self::predict_to(&mut run, t, &self.nv);
         let (x_prior, p_prior) = (run.x, run.p);
         for fix in coincident.iter().take(n_coincident).flatten() {
-            update_gnss(&mut run.x, &mut run.p, fix, self.nv.gnss_var);
+            let g = (self.params.gate.as_ref(), &mut self.gate);
+            update_gnss_gated(&mut run.x, &mut run.p, fix, self.nv.gnss_var, g);
         }
         update_heading(&mut run.x, &mut run.p, imu.psi_rad, self.nv.heading_var);
         if imu.ax_mps2.is_finite() && imu.ay_mps2.is_finite() {
