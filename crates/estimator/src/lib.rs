@@ -70,6 +70,73 @@ pub trait Estimator: Send {
     fn finish(&mut self) -> Vec<Estimate> {
         Vec::new()
     }
+    /// After [`Estimator::finish`]: why this run's estimates cannot be
+    /// trusted, if they cannot. Built-in filters never fail (`None`); an
+    /// estimator in another process reports a crash, a hang or a malformed
+    /// reply here, and the pipeline turns it into an error for the run.
+    fn take_failure(&mut self) -> Option<String> {
+        None
+    }
+}
+
+/// What a run tells the estimators built for it. In-process filters ignore
+/// it; an external estimator passes it to its process in the protocol header
+/// (docs/PROTOCOL.md) and names the seed in its errors.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct RunInfo {
+    /// Scenario (or replayed log) name; empty when unknown.
+    pub scenario: String,
+    /// The run's seed; `None` when the streams did not come from a seed.
+    pub seed: Option<u64>,
+}
+
+/// Builds estimators that are not compiled into this crate: a Rust type of
+/// the user's own crate, or a process speaking the line protocol
+/// (`vdbench-external`). Held by [`EstimatorConfig::Custom`], so sweeps,
+/// replay and `run` treat it like a built-in estimator.
+pub trait EstimatorFactory: Send + Sync + std::fmt::Debug {
+    /// A fresh estimator for one run.
+    fn build(&self, noise: &SensorNoise, run: &RunInfo) -> Box<dyn Estimator>;
+    /// Everything that determines the estimator's output, as text: two
+    /// factories with the same text are equal, and a sweep's resume hash
+    /// covers it.
+    fn describe(&self) -> String;
+}
+
+/// A named [`EstimatorFactory`] (see [`EstimatorConfig::Custom`]).
+#[derive(Clone)]
+pub struct CustomEstimator {
+    /// Output name (files, tables).
+    pub name: String,
+    /// What builds it.
+    pub factory: std::sync::Arc<dyn EstimatorFactory>,
+}
+
+impl CustomEstimator {
+    /// A custom estimator called `name`.
+    pub fn new(name: impl Into<String>, factory: impl EstimatorFactory + 'static) -> Self {
+        Self {
+            name: name.into(),
+            factory: std::sync::Arc::new(factory),
+        }
+    }
+}
+
+impl std::fmt::Debug for CustomEstimator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Custom {{ name: {:?}, {} }}",
+            self.name,
+            self.factory.describe()
+        )
+    }
+}
+
+impl PartialEq for CustomEstimator {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name && self.factory.describe() == other.factory.describe()
+    }
 }
 
 /// Which estimator to build, with its parameters: the one enum that sweeps,
@@ -85,26 +152,36 @@ pub enum EstimatorConfig {
     InsEkf(ins_ekf::InsEkfParams),
     /// `ins-ekf` followed by a Rauch–Tung–Striebel smoother (offline).
     InsRts(ins_ekf::InsEkfParams),
+    /// An estimator from outside this crate (a user's Rust type, an external process).
+    Custom(CustomEstimator),
 }
 
 impl EstimatorConfig {
     /// The estimator's name as used on the command line and in files.
-    pub fn name(&self) -> &'static str {
+    pub fn name(&self) -> &str {
         match self {
             Self::Cascade(_) => "cascade",
             Self::NaiveCa(_) => "naive-ca",
             Self::InsEkf(_) => "ins-ekf",
             Self::InsRts(_) => "ins-rts",
+            Self::Custom(c) => &c.name,
         }
     }
 
     /// Builds the estimator for sensors described by `noise`.
     pub fn build(&self, noise: &SensorNoise) -> Box<dyn Estimator> {
+        self.build_for_run(noise, &RunInfo::default())
+    }
+
+    /// [`EstimatorConfig::build`] for one identified run (external estimators
+    /// put `run` into their protocol header and errors).
+    pub fn build_for_run(&self, noise: &SensorNoise, run: &RunInfo) -> Box<dyn Estimator> {
         match self {
             Self::Cascade(p) => Box::new(cascade::Cascade::new(p.clone(), *noise)),
             Self::NaiveCa(p) => Box::new(naive_ca::NaiveCa::new(p.clone(), *noise)),
             Self::InsEkf(p) => Box::new(ins_ekf::InsEkf::new(p.clone(), *noise)),
             Self::InsRts(p) => Box::new(ins_ekf::InsRts::new(p.clone(), *noise)),
+            Self::Custom(c) => c.factory.build(noise, run),
         }
     }
 }

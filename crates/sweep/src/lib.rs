@@ -30,7 +30,8 @@ pub use metrics::{
 };
 pub use pipeline::{
     noise_of, run_once, run_once_with_traces, score_estimators, score_estimators_with_traces,
-    score_streams, score_streams_with_traces, EstimateTraces, PipelineError, RunSpec, RunTraces,
+    score_streams, score_streams_for_run, score_streams_with_traces, EstimateTraces, PipelineError,
+    RunSpec, RunTraces, TruthCursor,
 };
 pub use stats::{paired_difference, Summary};
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};

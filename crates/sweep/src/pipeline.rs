@@ -7,7 +7,7 @@
 //! simulator's output).
 
 use vdbench_estimator::driver::{run_streams, StreamError};
-use vdbench_estimator::{Estimator, EstimatorConfig, SensorNoise};
+use vdbench_estimator::{Estimator, EstimatorConfig, RunInfo, SensorNoise};
 use vdbench_sim::{simulate, SimError, SimOutput, SimScenario};
 use vdbench_types::{wrap_angle, Estimate, GnssFix, ImuSample, TruthSample};
 
@@ -77,6 +77,15 @@ pub enum PipelineError {
         /// The driver's error.
         source: StreamError,
     },
+    /// An estimator reported that its run failed ([`Estimator::take_failure`]:
+    /// an external process crashed, hung or answered malformed lines).
+    #[error("estimator {estimator}: {message}")]
+    EstimatorFailed {
+        /// Estimator name.
+        estimator: String,
+        /// What went wrong, with the estimator's own details.
+        message: String,
+    },
     /// There is no truth to score against.
     #[error("the truth track is empty")]
     EmptyTruth,
@@ -110,21 +119,25 @@ pub struct RunTraces {
 const TIME_TOLERANCE_S: f64 = 1e-9;
 
 /// Walks a time-sorted truth track alongside time-ordered queries: O(1) per
-/// query in order, a binary search when a query goes back in time.
-struct TruthCursor<'a> {
+/// query in order, a binary search when a query goes back in time. This is
+/// how every estimate is paired with the truth at its time (`vdbench score`
+/// uses it for its interpolating association).
+#[derive(Debug, Clone)]
+pub struct TruthCursor<'a> {
     truth: &'a [TruthSample],
     i: usize,
 }
 
 impl<'a> TruthCursor<'a> {
-    fn new(truth: &'a [TruthSample]) -> Self {
+    /// A cursor at the start of `truth` (time-sorted).
+    pub fn new(truth: &'a [TruthSample]) -> Self {
         Self { truth, i: 0 }
     }
 
     /// The truth at `t_s`: the sample itself at a sample time, else the
     /// linear interpolation of its neighbours (ψ along the shorter arc);
     /// `None` outside the track.
-    fn at(&mut self, t_s: f64) -> Option<TruthSample> {
+    pub fn at(&mut self, t_s: f64) -> Option<TruthSample> {
         let tr = self.truth;
         let (first, last) = (tr.first()?, tr.last()?);
         if !(t_s >= first.t_s - TIME_TOLERANCE_S && t_s <= last.t_s + TIME_TOLERANCE_S) {
@@ -166,7 +179,8 @@ fn interpolate(a: &TruthSample, b: &TruthSample, t_s: f64) -> TruthSample {
     }
 }
 
-fn check_truth(truth: &[TruthSample]) -> Result<(), PipelineError> {
+/// Checks that `truth` is non-empty with finite, strictly increasing times.
+pub fn check_truth(truth: &[TruthSample]) -> Result<(), PipelineError> {
     let first = truth.first().ok_or(PipelineError::EmptyTruth)?;
     if !first.t_s.is_finite() {
         return Err(PipelineError::TruthNotSorted {
@@ -202,6 +216,7 @@ fn unique_names<'n>(names: impl IntoIterator<Item = &'n str>) -> Vec<String> {
         .collect()
 }
 
+#[allow(clippy::too_many_arguments)] // the internal core of the public entry points
 fn score_impl(
     truth: &[TruthSample],
     gnss: &[GnssFix],
@@ -257,6 +272,12 @@ fn score_impl(
             estimator: name.clone(),
             source,
         })?;
+        if let Some(message) = est.take_failure() {
+            return Err(PipelineError::EstimatorFailed {
+                estimator: name,
+                message,
+            });
+        }
         per_estimator.push((name.clone(), acc.finish()));
         if keep_traces {
             traces.push((name, trace));
@@ -272,13 +293,20 @@ fn score_impl(
 }
 
 /// The names the configs give (the names used on the command line and in files).
-fn config_names(estimators: &[EstimatorConfig]) -> Vec<&'static str> {
+fn config_names(estimators: &[EstimatorConfig]) -> Vec<&str> {
     estimators.iter().map(EstimatorConfig::name).collect()
 }
 
-/// Builds every configured estimator for `noise`.
-fn build_all(estimators: &[EstimatorConfig], noise: &SensorNoise) -> Vec<Box<dyn Estimator>> {
-    estimators.iter().map(|c| c.build(noise)).collect()
+/// Builds every configured estimator for `noise` and the run `run`.
+fn build_all(
+    estimators: &[EstimatorConfig],
+    noise: &SensorNoise,
+    run: &RunInfo,
+) -> Vec<Box<dyn Estimator>> {
+    estimators
+        .iter()
+        .map(|c| c.build_for_run(noise, run))
+        .collect()
 }
 
 /// Scores already-built estimators (any [`Estimator`], e.g. one under
@@ -325,7 +353,18 @@ pub fn score_streams(
     noise: &SensorNoise,
     metrics_cfg: &MetricsConfig,
 ) -> Result<RunResult, PipelineError> {
-    score_configs(truth, gnss, imu, estimators, noise, metrics_cfg, false).map(|(r, _)| r)
+    let run = RunInfo::default();
+    score_configs(
+        truth,
+        gnss,
+        imu,
+        estimators,
+        noise,
+        metrics_cfg,
+        &run,
+        false,
+    )
+    .map(|(r, _)| r)
 }
 
 /// [`score_streams`] that also returns every estimate of every estimator.
@@ -337,11 +376,40 @@ pub fn score_streams_with_traces(
     noise: &SensorNoise,
     metrics_cfg: &MetricsConfig,
 ) -> Result<(RunResult, EstimateTraces), PipelineError> {
-    score_configs(truth, gnss, imu, estimators, noise, metrics_cfg, true)
+    let run = RunInfo::default();
+    score_configs(truth, gnss, imu, estimators, noise, metrics_cfg, &run, true)
+}
+
+/// [`score_streams`] (`keep_traces` false) or [`score_streams_with_traces`]
+/// for one identified run: `run` reaches every estimator's
+/// [`EstimatorConfig::build_for_run`] (an external process gets the seed in
+/// its header). Without traces the second value is empty.
+#[allow(clippy::too_many_arguments)] // the inputs of score_streams plus two
+pub fn score_streams_for_run(
+    truth: &[TruthSample],
+    gnss: &[GnssFix],
+    imu: &[ImuSample],
+    estimators: &[EstimatorConfig],
+    noise: &SensorNoise,
+    metrics_cfg: &MetricsConfig,
+    run: &RunInfo,
+    keep_traces: bool,
+) -> Result<(RunResult, EstimateTraces), PipelineError> {
+    score_configs(
+        truth,
+        gnss,
+        imu,
+        estimators,
+        noise,
+        metrics_cfg,
+        run,
+        keep_traces,
+    )
 }
 
 /// Builds the configured estimators and scores them; `keep_traces` decides
-/// whether every estimate is kept (the two public entry points above).
+/// whether every estimate is kept (the public entry points above).
+#[allow(clippy::too_many_arguments)]
 fn score_configs(
     truth: &[TruthSample],
     gnss: &[GnssFix],
@@ -349,9 +417,10 @@ fn score_configs(
     estimators: &[EstimatorConfig],
     noise: &SensorNoise,
     metrics_cfg: &MetricsConfig,
+    run: &RunInfo,
     keep_traces: bool,
 ) -> Result<(RunResult, EstimateTraces), PipelineError> {
-    let mut built = build_all(estimators, noise);
+    let mut built = build_all(estimators, noise, run);
     let mut refs: Vec<&mut dyn Estimator> = built
         .iter_mut()
         .map(|b| &mut **b as &mut dyn Estimator)
@@ -371,26 +440,40 @@ fn score_configs(
 /// every estimator. Keeps metrics only.
 pub fn run_once(spec: &RunSpec, seed: u64) -> Result<RunResult, PipelineError> {
     let sim = simulate(&spec.scenario, seed)?;
-    score_streams(
+    score_streams_for_run(
         &sim.truth,
         &sim.gnss,
         &sim.imu,
         &spec.estimators,
         &spec.noise,
         &spec.metrics,
+        &seeded(seed),
+        false,
     )
+    .map(|(r, _)| r)
+}
+
+/// The run info of simulated run `seed` (the scenario name is the
+/// estimator factory's to know).
+fn seeded(seed: u64) -> RunInfo {
+    RunInfo {
+        scenario: String::new(),
+        seed: Some(seed),
+    }
 }
 
 /// [`run_once`] that also returns the simulator output and every estimate.
 pub fn run_once_with_traces(spec: &RunSpec, seed: u64) -> Result<RunTraces, PipelineError> {
     let sim = simulate(&spec.scenario, seed)?;
-    let (result, estimates) = score_streams_with_traces(
+    let (result, estimates) = score_streams_for_run(
         &sim.truth,
         &sim.gnss,
         &sim.imu,
         &spec.estimators,
         &spec.noise,
         &spec.metrics,
+        &seeded(seed),
+        true,
     )?;
     Ok(RunTraces {
         result,
