@@ -8,14 +8,18 @@
 //!   whole message (file, line, column, key, value, allowed range);
 //! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
-//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics.
+//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
+//! * [`score`] — `vdbench score` reproduces a run's metrics.json from its files;
+//! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`.
 
 mod common;
 
 mod check_files;
+mod external;
 mod figures;
 mod replay;
 mod robustness;
 mod run_outputs;
+mod score;
 mod sweep;
 mod validation;

@@ -8,6 +8,7 @@ const TRUTH: &str = "t_s,x_m,y_m,psi_rad,u_mps,v_mps,r_radps,ax_mps2,ay_mps2";
 const GNSS: &str = "t_s,x_m,y_m";
 const IMU: &str = "t_s,psi_rad,r_radps,ax_mps2,ay_mps2";
 const ESTIMATE: &str = "t_s,x_m,y_m,psi_rad,u_mps,v_mps,r_radps,ax_mps2,ay_mps2,var_x_m2,var_y_m2,var_psi_rad2,var_u_m2ps2,var_v_m2ps2,var_r_rad2ps2,fresh_gnss";
+const COV_EXTRA: &str = "cov_xy_m2,cov_uv_m2ps2";
 const CASCADE_EXTRA: &str = "v_fd_u_mps,v_fd_v_mps,v_tr_u_mps,v_tr_v_mps,z_v_u_mps,z_v_v_mps,var_zv_m2ps2,gain_gnss,gain_imu";
 const ESTIMATORS: [&str; 4] = ["cascade", "naive-ca", "ins-ekf", "ins-rts"];
 
@@ -102,7 +103,7 @@ fn straight_writes_every_file_with_its_header() {
                 "{header}"
             );
         } else {
-            assert_eq!(header, ESTIMATE, "{e}");
+            assert_eq!(header, format!("{ESTIMATE},{COV_EXTRA}"), "{e}");
         }
         let n_cols = header.split(',').count();
         let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| numbers(l, ',')).collect();

@@ -227,6 +227,7 @@ pub fn default_estimator_params() -> ResolvedEstimators {
         cascade: CascadeParams::default(),
         naive_ca: NaiveCaParams::default(),
         ins_ekf: InsEkfParams::default(),
+        external: Vec::new(),
     }
 }
 
@@ -753,28 +754,23 @@ impl SeedJob<'_> {
             degrade(&data.rtk_fixes, &degrade_params(self.args), seed).map_err(input_error)?;
         let configs: Vec<EstimatorConfig> =
             self.estimators.iter().map(|e| e.config.clone()).collect();
+        // External estimators get the seed in their protocol header.
+        let run = vdbench_estimator::RunInfo {
+            scenario: "replay".to_string(),
+            seed: Some(seed),
+        };
         let score = |keep: bool| {
-            if keep {
-                vdbench_sweep::pipeline::score_streams_with_traces(
-                    &data.reference,
-                    &gnss,
-                    &data.imu,
-                    &configs,
-                    self.noise,
-                    self.metrics,
-                )
-                .map(|(r, t)| (r, Some(t)))
-            } else {
-                vdbench_sweep::pipeline::score_streams(
-                    &data.reference,
-                    &gnss,
-                    &data.imu,
-                    &configs,
-                    self.noise,
-                    self.metrics,
-                )
-                .map(|r| (r, None))
-            }
+            vdbench_sweep::pipeline::score_streams_for_run(
+                &data.reference,
+                &gnss,
+                &data.imu,
+                &configs,
+                self.noise,
+                self.metrics,
+                &run,
+                keep,
+            )
+            .map(|(r, t)| (r, keep.then_some(t)))
         };
         let (mut result, mut traces) =
             score(keep).with_context(|| format!("replaying seed {seed}"))?;

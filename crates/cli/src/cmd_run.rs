@@ -169,11 +169,15 @@ fn load(args: &RunArgs) -> Result<Scenario> {
     let src = SourceDoc::read(&args.scenario)?;
     let mut assignments = args.set.clone();
     if let Some(names) = &args.estimators {
+        let external = config::external::declared_names(&src);
         for n in names {
-            if !ESTIMATOR_NAMES.contains(&n.as_str()) {
+            if !ESTIMATOR_NAMES.contains(&n.as_str()) && !external.contains(n) {
+                let mut allowed: Vec<&str> = ESTIMATOR_NAMES.to_vec();
+                allowed.extend(external.iter().map(String::as_str));
                 return Err(UsageError(format!(
-                    "--estimators: unknown estimator `{n}`; allowed: {}",
-                    ESTIMATOR_NAMES.join(", ")
+                    "--estimators: unknown estimator `{n}`; allowed: {} (and names declared in \
+                     [estimators.external.<name>])",
+                    allowed.join(", ")
                 ))
                 .into());
             }

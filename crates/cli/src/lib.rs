@@ -9,6 +9,7 @@ pub mod claims;
 pub mod cmd_calibrate;
 pub mod cmd_replay;
 pub mod cmd_reproduce;
+pub mod cmd_score;
 pub mod cmd_sweep;
 pub mod config;
 pub mod figures;

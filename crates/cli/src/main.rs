@@ -19,6 +19,8 @@ Examples:
   vdbench run scenarios/straight.toml
   vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf --out /tmp/circle
   vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --set estimators.cascade.beta=1.35
+  vdbench score my_filter.tum --truth results/runs/straight
+  vdbench run examples/external/cv_kf.toml      (an estimator in Python, docs/PROTOCOL.md)
 
 Exit status: 0 success, 2 invalid input (arguments, scenario files), 1 other failures.";
 
@@ -50,6 +52,8 @@ enum Command {
     Claims(vdbench_cli::claims::ClaimsArgs),
     /// Replay a recorded GNSS + IMU log: run the estimators on it, scored against its RTK reference.
     Replay(Box<vdbench_cli::cmd_replay::ReplayArgs>),
+    /// Score any trajectory (TUM or CSV) against a run's truth or a replay's reference.
+    Score(vdbench_cli::cmd_score::ScoreArgs),
 }
 
 fn main() -> ExitCode {
@@ -69,6 +73,7 @@ fn main() -> ExitCode {
         Command::CalibrateBias(args) => vdbench_cli::cmd_calibrate::run(args),
         Command::Claims(args) => vdbench_cli::claims::run(args),
         Command::Replay(args) => vdbench_cli::cmd_replay::run(args),
+        Command::Score(args) => vdbench_cli::cmd_score::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

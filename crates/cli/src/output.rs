@@ -23,6 +23,9 @@ var_x_m2,var_y_m2,var_psi_rad2,var_u_m2ps2,var_v_m2ps2,var_r_rad2ps2,fresh_gnss"
 /// body-frame GNSS position b and the body filter's position (x_r, y_r).
 pub const CASCADE_HEADER: &str = "v_fd_u_mps,v_fd_v_mps,v_tr_u_mps,v_tr_v_mps,z_v_u_mps,z_v_v_mps,\
 var_zv_m2ps2,gain_gnss,gain_imu,b_x_m,b_y_m,body_x_m,body_y_m";
+/// Last columns of every `estimates/<name>.csv`: the covariance cross terms
+/// P_xy and P_uv, so that `vdbench score` recomputes NEES exactly.
+pub const COVARIANCE_CROSS_HEADER: &str = "cov_xy_m2,cov_uv_m2ps2";
 /// The comment line that opens a TUM file (`evo` skips lines starting with `#`).
 pub const TUM_HEADER: &str = "# t x y z qx qy qz qw";
 
@@ -66,7 +69,8 @@ pub fn imu_csv(imu: &[ImuSample]) -> String {
 
 /// `estimates/<name>.csv`. With `cascade_columns` the [`CASCADE_HEADER`]
 /// columns follow (NaN where an estimate carries no diagnostics).
-/// `fresh_gnss` is written 1 or 0 so that the file is all numbers.
+/// `fresh_gnss` is written 1 or 0 so that the file is all numbers. The
+/// [`COVARIANCE_CROSS_HEADER`] columns close every row.
 pub fn estimates_csv(estimates: &[Estimate], cascade_columns: bool) -> String {
     let mut s = String::with_capacity(256 * (estimates.len() + 1));
     s.push_str(ESTIMATE_HEADER);
@@ -74,8 +78,10 @@ pub fn estimates_csv(estimates: &[Estimate], cascade_columns: bool) -> String {
         s.push(',');
         s.push_str(CASCADE_HEADER);
     }
+    s.push(',');
+    s.push_str(COVARIANCE_CROSS_HEADER);
     s.push('\n');
-    let mut values = Vec::with_capacity(29);
+    let mut values = Vec::with_capacity(31);
     for e in estimates {
         values.clear();
         values.extend_from_slice(&[
@@ -116,6 +122,7 @@ pub fn estimates_csv(estimates: &[Estimate], cascade_columns: bool) -> String {
                 None => values.extend_from_slice(&[f64::NAN; 13]),
             }
         }
+        values.extend_from_slice(&[e.pos_cov[0][1], e.vel_cov[0][1]]);
         row(&mut s, &values);
     }
     s
@@ -255,8 +262,9 @@ mod tests {
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
         let row: Vec<&str> = lines.next().unwrap().split(',').collect();
-        assert_eq!(header.len(), 29);
-        assert_eq!(row.len(), 29);
+        assert_eq!(header.len(), 31);
+        assert_eq!(row.len(), 31);
+        assert_eq!(header[29], "cov_xy_m2");
         assert_eq!(header[15], "fresh_gnss");
         assert_eq!(row[15], "1");
         assert_eq!(header[16], "v_fd_u_mps");
@@ -268,7 +276,7 @@ mod tests {
                 .unwrap()
                 .split(',')
                 .count(),
-            16
+            18
         );
     }
 

@@ -378,7 +378,13 @@ pub fn load_sweep_source(
                 .invalid_value("estimators", "[]", "a non-empty list of estimator names")
                 .into());
         }
-        check_names(src, "estimators", list, &ESTIMATOR_NAMES)?;
+        // External estimators declared in the base scenario are names too.
+        let external = SourceDoc::read(&normalise(&dir.join(&file.base)))
+            .map(|s| config::external::declared_names(&s))
+            .unwrap_or_default();
+        let mut allowed: Vec<&str> = ESTIMATOR_NAMES.to_vec();
+        allowed.extend(external.iter().map(String::as_str));
+        check_names(src, "estimators", list, &allowed)?;
     }
     let metrics: Vec<String> = match &file.metrics {
         Some(list) => {

@@ -6,6 +6,9 @@
 //! * [`pipeline`] — one run: simulate, drive every estimator, score against
 //!   truth ([`run_once`]); [`score_streams`] scores any truth/GNSS/IMU triple
 //!   (real-log replay uses it with its RTK reference).
+//! * [`score`] — a finished trajectory (a file) against truth: evo-style time
+//!   association, optional SE(2) alignment, the same metrics
+//!   ([`score_trajectory`]).
 //! * [`stats`] — mean, standard deviation, median and Student-t 95 % CI
 //!   ([`Summary`]), paired differences under common random numbers.
 //! * [`engine`] — a grid of cells × seeds on a local rayon pool, resumable
@@ -19,6 +22,7 @@
 pub mod engine;
 pub mod metrics;
 pub mod pipeline;
+pub mod score;
 pub mod stats;
 pub mod table;
 
@@ -33,5 +37,6 @@ pub use pipeline::{
     score_streams, score_streams_for_run, score_streams_with_traces, EstimateTraces, PipelineError,
     RunSpec, RunTraces, TruthCursor,
 };
+pub use score::{score_trajectory, Association, ScoreError, ScoreOptions, ScoreReport};
 pub use stats::{paired_difference, Summary};
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};

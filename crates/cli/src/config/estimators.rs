@@ -42,6 +42,9 @@ pub struct EstimatorsTable {
     /// `[estimators.ins-ekf]` (also used by `ins-rts`).
     #[serde(rename = "ins-ekf")]
     pub ins_ekf: InsEkfTable,
+    /// `[estimators.external.<name>]`: estimators in other processes.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub external: std::collections::BTreeMap<String, super::external::ExternalTable>,
 }
 
 impl Default for EstimatorsTable {
@@ -51,6 +54,7 @@ impl Default for EstimatorsTable {
             cascade: CascadeTable::default(),
             naive_ca: NaiveCaTable::default(),
             ins_ekf: InsEkfTable::default(),
+            external: Default::default(),
         }
     }
 }
@@ -533,6 +537,7 @@ impl EstimatorsTable {
                 accel_bias_rw_mps2_per_sqrt_s: Some(1e-3),
                 gyro_bias_rw_dps_per_sqrt_s: Some(1e-4),
             },
+            external: Default::default(),
         }
     }
 }
@@ -546,6 +551,8 @@ pub struct ResolvedEstimators {
     pub naive_ca: NaiveCaParams,
     /// `[estimators.ins-ekf]` (also `ins-rts`).
     pub ins_ekf: InsEkfParams,
+    /// `[estimators.external.<name>]`, in name order.
+    pub external: Vec<vdbench_estimator::CustomEstimator>,
 }
 
 impl ResolvedEstimators {
@@ -556,7 +563,9 @@ impl ResolvedEstimators {
             "naive-ca" => EstimatorConfig::NaiveCa(self.naive_ca.clone()),
             "ins-ekf" => EstimatorConfig::InsEkf(self.ins_ekf.clone()),
             "ins-rts" => EstimatorConfig::InsRts(self.ins_ekf.clone()),
-            _ => return None,
+            other => {
+                EstimatorConfig::Custom(self.external.iter().find(|e| e.name == other)?.clone())
+            }
         })
     }
 }
@@ -811,6 +820,7 @@ pub fn resolve(
     src: &SourceDoc,
     t: &EstimatorsTable,
     noise: &SensorNoise,
+    scenario_name: &str,
 ) -> Result<(ResolvedEstimators, Vec<EstimatorConfig>), ConfigError> {
     let cascade = resolve_cascade(src, &t.cascade)?;
     cascade
@@ -822,10 +832,12 @@ pub fn resolve(
         .map_err(|e| from_param_error(src, "estimators.naive-ca", &e))?;
     let ins_ekf = resolve_ins_ekf(&t.ins_ekf);
     ins_ekf.validate().map_err(|e| from_ins_error(src, &e))?;
+    let external = super::external::resolve(src, &t.external, scenario_name)?;
     let resolved = ResolvedEstimators {
         cascade,
         naive_ca,
         ins_ekf,
+        external,
     };
 
     if t.run.is_empty() {
@@ -849,10 +861,15 @@ pub fn resolve(
             ));
         }
         out.push(resolved.config(name).ok_or_else(|| {
+            let mut allowed: Vec<&str> = ESTIMATOR_NAMES.to_vec();
+            allowed.extend(resolved.external.iter().map(|e| e.name.as_str()));
             src.invalid_value(
                 &key,
                 format!("{name:?}"),
-                format!("one of {}", ESTIMATOR_NAMES.join(", ")),
+                format!(
+                    "one of {} (or a name declared in [estimators.external.<name>])",
+                    allowed.join(", ")
+                ),
             )
         })?);
     }

@@ -20,6 +20,7 @@
 pub mod defaults;
 pub mod error;
 pub mod estimators;
+pub mod external;
 pub mod overrides;
 pub mod schema;
 pub mod source;
@@ -138,7 +139,8 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
         .validate()
         .map_err(|e| validate::from_metrics_error(src, &e))?;
     let noise = vdbench_sweep::pipeline::noise_of(&sim);
-    let (estimator_params, estimators) = estimators::resolve(src, &file.estimators, &noise)?;
+    let (estimator_params, estimators) =
+        estimators::resolve(src, &file.estimators, &noise, &file.name)?;
     Ok(Scenario {
         name: file.name.clone(),
         description: file.description.clone(),

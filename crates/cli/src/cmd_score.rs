@@ -1,0 +1,420 @@
+//! `vdbench score TRAJECTORY --truth DIR`: score any trajectory file against
+//! a run's truth or a replay's reference with the metrics of `metrics.json`
+//! (the same accumulator, `vdbench_sweep::score`).
+//!
+//! Inputs: TUM (`t x y z qx qy qz qw`, `#` comments, as evo reads it; the
+//! heading is the quaternion's yaw), vdbench's `estimates/<name>.csv`, or any
+//! CSV whose header names estimate columns (at least `t_s,x_m,y_m`; see
+//! `vdbench_external::columns`). Left-out columns make their metrics null.
+
+use anyhow::{Context, Result};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use vdbench_external::EstimateColumns;
+use vdbench_sweep::score::{score_trajectory, Association, ScoreOptions, ScoreReport};
+use vdbench_sweep::{write_atomic, Metrics, MetricsConfig};
+use vdbench_types::{Estimate, GnssFix, TruthSample};
+
+use crate::UsageError;
+
+const AFTER_HELP: &str = "\
+TRAJECTORY formats (by content; a .tum extension forces TUM):
+  TUM      `t x y z qx qy qz qw` per line, `#` comments (what evo reads); ψ = yaw of q
+  CSV      a header of estimate columns: vdbench's estimates/<name>.csv, or a minimal
+           `t_s,x_m,y_m` plus any of psi_rad,u_mps,v_mps,r_radps,var_x_m2,var_y_m2,
+           cov_xy_m2,var_u_m2ps2,var_v_m2ps2,cov_uv_m2ps2,fresh_gnss (docs/PROTOCOL.md)
+Without fresh_gnss the dead-reckoning iterations are derived from the GNSS fixes
+(a fix since the previous estimate makes an iteration fresh, as the driver does).
+
+--truth is a run or replay output directory (truth.csv, and gnss.csv when present)
+or a truth CSV (header t_s,x_m,y_m[,psi_rad,u_mps,v_mps,r_radps,…]) or TUM file.
+
+Examples:
+  vdbench run scenarios/straight.toml --out /tmp/s
+  vdbench score /tmp/s/estimates/ins-ekf.csv --truth /tmp/s --scenario scenarios/straight.toml
+  vdbench score my_filter.tum --truth /tmp/s --associate interpolate --align
+  vdbench score out.csv --truth /tmp/replay --t-max-diff 0.02 --json /tmp/out.score.json
+
+Exit status: 0 success, 2 invalid input (arguments, malformed files), 1 other failures.";
+
+/// How estimates are paired with the truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AssociateArg {
+    /// evo's rule: nearest timestamps within --t-max-diff.
+    Nearest,
+    /// The truth linearly interpolated at every estimate time (as `run` scores).
+    Interpolate,
+}
+
+/// Arguments of `vdbench score`.
+#[derive(Debug, Clone, clap::Args)]
+#[command(after_help = AFTER_HELP)]
+pub struct ScoreArgs {
+    /// The trajectory to score (TUM or CSV).
+    #[arg(value_name = "TRAJECTORY")]
+    pub trajectory: PathBuf,
+    /// Run/replay output directory, or a truth CSV or TUM file.
+    #[arg(long, value_name = "DIR|FILE")]
+    pub truth: PathBuf,
+    /// GNSS fixes (t_s,x_m,y_m) for gnss_rmse_m and derived fresh_gnss
+    /// (default: gnss.csv beside the truth, if there is one).
+    #[arg(long, value_name = "FILE")]
+    pub gnss: Option<PathBuf>,
+    /// Time association.
+    #[arg(long, value_enum, default_value_t = AssociateArg::Nearest)]
+    pub associate: AssociateArg,
+    /// Largest time difference of a nearest match [s] (evo's --t_max_diff).
+    #[arg(long, default_value_t = 0.01, value_name = "S")]
+    pub t_max_diff: f64,
+    /// Align the positions onto the truth first (SE(2) Umeyama, no scale).
+    #[arg(long)]
+    pub align: bool,
+    /// Take warm-up and steady-state window from this scenario's [metrics].
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Warm-up [s] (overrides --scenario's).
+    #[arg(long, value_name = "S")]
+    pub warmup_s: Option<f64>,
+    /// Steady-state window `START,END` [s] for vel_ss_ratio (overrides --scenario's).
+    #[arg(long, value_name = "A,B", value_parser = crate::cmd_replay::parse_pair)]
+    pub steady_state_window: Option<(f64, f64)>,
+    /// Name of the estimator in the table and JSON (default: the file stem).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Where to write the JSON (default: TRAJECTORY with `.score.json` appended).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+/// A file's content with its name, for positioned errors.
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
+}
+
+fn bad(path: &Path, line: usize, msg: impl std::fmt::Display) -> anyhow::Error {
+    UsageError(format!("{}:{line}: {msg}", path.display())).into()
+}
+
+/// Whether `text` is a TUM file: its first data line has 8 numbers separated by blanks.
+fn looks_like_tum(text: &str) -> bool {
+    text.lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .is_some_and(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            f.len() == 8 && f.iter().all(|v| v.parse::<f64>().is_ok())
+        })
+}
+
+/// `(t, x, y, yaw)` of every TUM pose.
+fn parse_tum(path: &Path, text: &str) -> Result<Vec<(f64, f64, f64, f64)>> {
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if l.is_empty() || l.starts_with('#') {
+            continue;
+        }
+        let f: Vec<&str> = l.split_whitespace().collect();
+        if f.len() != 8 {
+            return Err(bad(
+                path,
+                i + 1,
+                format!(
+                    "a TUM line has 8 fields `t x y z qx qy qz qw`, found {}",
+                    f.len()
+                ),
+            ));
+        }
+        let mut v = [0.0; 8];
+        for (k, s) in f.iter().enumerate() {
+            v[k] = s.parse().map_err(|_| {
+                bad(
+                    path,
+                    i + 1,
+                    format!("column {}: `{s}` is not a number", k + 1),
+                )
+            })?;
+        }
+        let [t, x, y, _z, qx, qy, qz, qw] = v;
+        // Yaw of the unit quaternion (ZYX convention, as evo's planar view).
+        let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
+        out.push((t, x, y, yaw));
+    }
+    Ok(out)
+}
+
+/// The estimates of a trajectory file, and whether it said which iterations were fresh.
+fn load_estimates(path: &Path) -> Result<(Vec<Estimate>, bool)> {
+    let text = read(path)?;
+    let tum = path.extension().is_some_and(|e| e == "tum") || looks_like_tum(&text);
+    if tum {
+        let poses = parse_tum(path, &text)?;
+        let est = poses
+            .into_iter()
+            .map(|(t, x, y, psi)| {
+                let mut e = Estimate::nan(t);
+                (e.x_m, e.y_m, e.psi_rad) = (x, y, psi);
+                e
+            })
+            .collect();
+        return Ok((est, false));
+    }
+    let mut lines = text.lines().enumerate();
+    let (_, header) = lines
+        .next()
+        .ok_or_else(|| bad(path, 1, "the file is empty"))?;
+    let cols = EstimateColumns::parse(header).map_err(|e| bad(path, 1, e))?;
+    let mut out = Vec::new();
+    for (i, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        // NaN passes through (a diverged estimator must not look good).
+        if let Some(e) = cols
+            .parse_row(line, false)
+            .map_err(|e| bad(path, i + 1, e))?
+        {
+            out.push(e);
+        }
+    }
+    Ok((out, cols.has_fresh_gnss()))
+}
+
+/// Rows of a CSV with a header, as the values of the `wanted` columns
+/// (NaN for a wanted column the file lacks; `required` ones must exist).
+fn read_columns(path: &Path, wanted: &[&str], required: usize) -> Result<Vec<Vec<f64>>> {
+    let text = read(path)?;
+    let mut lines = text.lines().enumerate();
+    let (_, header) = lines
+        .next()
+        .ok_or_else(|| bad(path, 1, "the file is empty"))?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let idx: Vec<Option<usize>> = wanted
+        .iter()
+        .map(|w| names.iter().position(|n| n == w))
+        .collect();
+    for (w, i) in wanted.iter().zip(&idx).take(required) {
+        if i.is_none() {
+            return Err(bad(path, 1, format!("the header lacks the column `{w}`")));
+        }
+    }
+    let mut rows = Vec::new();
+    for (n, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        if f.len() != names.len() {
+            return Err(bad(
+                path,
+                n + 1,
+                format!("{} fields, the header has {}", f.len(), names.len()),
+            ));
+        }
+        let mut row = Vec::with_capacity(wanted.len());
+        for (w, i) in wanted.iter().zip(&idx) {
+            row.push(match i {
+                None => f64::NAN,
+                Some(i) => f[*i].parse().map_err(|_| {
+                    bad(
+                        path,
+                        n + 1,
+                        format!("column {} `{w}`: `{}` is not a number", i + 1, f[*i]),
+                    )
+                })?,
+            });
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// The truth track and the default GNSS file beside it.
+fn load_truth(path: &Path) -> Result<(Vec<TruthSample>, Option<PathBuf>)> {
+    let (file, gnss) = if path.is_dir() {
+        let g = path.join("gnss.csv");
+        (path.join("truth.csv"), g.exists().then_some(g))
+    } else {
+        (path.to_path_buf(), None)
+    };
+    let text = read(&file)?;
+    if file.extension().is_some_and(|e| e == "tum") || looks_like_tum(&text) {
+        let truth = parse_tum(&file, &text)?
+            .into_iter()
+            .map(|(t_s, x_m, y_m, psi_rad)| {
+                let n = f64::NAN;
+                TruthSample {
+                    t_s,
+                    x_m,
+                    y_m,
+                    psi_rad,
+                    u_mps: n,
+                    v_mps: n,
+                    r_radps: n,
+                    ax_mps2: n,
+                    ay_mps2: n,
+                }
+            })
+            .collect();
+        return Ok((truth, gnss));
+    }
+    let cols = [
+        "t_s", "x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps", "ax_mps2", "ay_mps2",
+    ];
+    let rows = read_columns(&file, &cols, 3)?;
+    let truth = rows
+        .into_iter()
+        .map(|r| TruthSample {
+            t_s: r[0],
+            x_m: r[1],
+            y_m: r[2],
+            psi_rad: r[3],
+            u_mps: r[4],
+            v_mps: r[5],
+            r_radps: r[6],
+            ax_mps2: r[7],
+            ay_mps2: r[8],
+        })
+        .collect();
+    Ok((truth, gnss))
+}
+
+fn metrics_config(args: &ScoreArgs) -> Result<MetricsConfig> {
+    let mut cfg = match &args.scenario {
+        Some(path) => crate::config::load_scenario(path)?.metrics,
+        None => MetricsConfig::default(),
+    };
+    if let Some(w) = args.warmup_s {
+        cfg.warmup_s = w;
+    }
+    if let Some(w) = args.steady_state_window {
+        cfg.steady_state_window_s = Some(w);
+    }
+    cfg.validate()
+        .map_err(|e| UsageError(format!("--warmup-s / --steady-state-window: {e}")))?;
+    Ok(cfg)
+}
+
+/// The JSON file: metrics.json's shape plus how the trajectory was scored.
+fn report_json(args: &ScoreArgs, name: &str, gnss: Option<&Path>, r: &ScoreReport) -> String {
+    let num = |v: f64| v.is_finite().then_some(v);
+    let association = match args.associate {
+        AssociateArg::Nearest => {
+            serde_json::json!({"kind": "nearest", "t_max_diff_s": args.t_max_diff})
+        }
+        AssociateArg::Interpolate => serde_json::json!({"kind": "interpolate"}),
+    };
+    let alignment = r.alignment.map(
+        |a| serde_json::json!({"kind": "se2_umeyama", "theta_rad": a.theta_rad, "t_m": a.t_m}),
+    );
+    let mut estimators = serde_json::Map::new();
+    estimators.insert(
+        name.to_string(),
+        serde_json::to_value(r.metrics).unwrap_or_default(),
+    );
+    let v = serde_json::json!({
+        "trajectory": args.trajectory.display().to_string(),
+        "truth": args.truth.display().to_string(),
+        "gnss": gnss.map(|g| g.display().to_string()),
+        "association": association,
+        "alignment": alignment,
+        "n_estimates": r.n_estimates,
+        "n_matched": r.n_matched,
+        "gnss_rmse_m": num(r.gnss_rmse_m),
+        "estimators": estimators,
+    });
+    let mut text = serde_json::to_string_pretty(&v).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
+fn write_table(out: &mut impl Write, name: &str, r: &ScoreReport, m: &Metrics) -> Result<()> {
+    writeln!(
+        out,
+        "{name}: {} of {} estimates matched{}",
+        r.n_matched,
+        r.n_estimates,
+        r.alignment.map_or(String::new(), |a| format!(
+            "; aligned by θ = {:.4}°, t = ({:.3}, {:.3}) m",
+            a.theta_rad.to_degrees(),
+            a.t_m[0],
+            a.t_m[1]
+        ))
+    )?;
+    for (metric, v) in m.iter() {
+        let shown = if v.is_finite() {
+            format!("{v:.6}")
+        } else {
+            "-".into()
+        };
+        writeln!(out, "  {metric:<20} {shown:>14}")?;
+    }
+    Ok(())
+}
+
+/// Runs the command.
+pub fn run(args: &ScoreArgs) -> Result<()> {
+    let metrics = metrics_config(args)?;
+    let (truth, gnss_beside) = load_truth(&args.truth)?;
+    let gnss_path = args.gnss.clone().or(gnss_beside);
+    let gnss: Vec<GnssFix> = match &gnss_path {
+        Some(p) => read_columns(p, &["t_s", "x_m", "y_m"], 3)?
+            .into_iter()
+            .map(|r| GnssFix::position(r[0], r[1], r[2]))
+            .collect(),
+        None => Vec::new(),
+    };
+    let (estimates, has_fresh) = load_estimates(&args.trajectory)?;
+    let association = match args.associate {
+        AssociateArg::Nearest => Association::Nearest {
+            max_diff_s: args.t_max_diff,
+        },
+        AssociateArg::Interpolate => Association::Interpolate,
+    };
+    let opts = ScoreOptions {
+        association,
+        align_se2: args.align,
+        metrics,
+        derive_fresh_gnss: !has_fresh,
+    };
+    let report = score_trajectory(&truth, &gnss, &estimates, &opts)
+        .map_err(|e| UsageError(format!("scoring {}: {e}", args.trajectory.display())))?;
+    let name = args.name.clone().unwrap_or_else(|| {
+        args.trajectory
+            .file_stem()
+            .map_or_else(|| "trajectory".into(), |s| s.to_string_lossy().into_owned())
+    });
+    let json_path = args.json.clone().unwrap_or_else(|| {
+        let mut p = args.trajectory.clone().into_os_string();
+        p.push(".score.json");
+        p.into()
+    });
+    let text = report_json(args, &name, gnss_path.as_deref(), &report);
+    write_atomic(&json_path, text.as_bytes())
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    let mut out = std::io::stdout().lock();
+    write_table(&mut out, &name, &report, &report.metrics)?;
+    writeln!(out, "wrote {}", json_path.display())?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tum_detection_and_yaw() {
+        assert!(looks_like_tum("# t x y z qx qy qz qw\n0 1 2 0 0 0 0 1\n"));
+        assert!(!looks_like_tum("t_s,x_m,y_m\n0,1,2\n"));
+        let half = std::f64::consts::FRAC_PI_4; // ψ = 90°: qz = qw = sin 45°
+        let text = format!("0.5 1 2 0 0 0 {} {}\n", half.sin(), half.cos());
+        let p = parse_tum(Path::new("a.tum"), &text).unwrap();
+        assert_eq!(p.len(), 1);
+        assert!((p[0].3 - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        let e = parse_tum(Path::new("a.tum"), "0 1 2 3\n").unwrap_err();
+        assert!(
+            e.to_string().contains("a.tum:1: a TUM line has 8 fields"),
+            "{e}"
+        );
+    }
+}
