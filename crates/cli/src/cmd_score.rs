@@ -125,7 +125,7 @@ fn parse_tum(path: &Path, text: &str) -> Result<Vec<(f64, f64, f64, f64)>> {
                 ),
             ));
         }
-        let mut v = [0.0; 8];
+        let mut v = [0.0f64; 8];
         for (k, s) in f.iter().enumerate() {
             v[k] = s.parse().map_err(|_| {
                 bad(
