@@ -3,6 +3,7 @@
 //! limits an external estimator. Throughput = sensor lines (GNSS + IMU).
 //!
 //! `cargo bench -p vdbench-external --bench pipe -- --warm-up-time 1 --measurement-time 5`
+#![allow(missing_docs)] // criterion's macros generate undocumented functions
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use vdbench_estimator::driver::run_streams;

@@ -232,7 +232,7 @@ pub fn score_trajectory(
         }
     }
     for (index, w) in estimates.windows(2).enumerate() {
-        if !(w[1].t_s >= w[0].t_s) {
+        if w[1].t_s < w[0].t_s || w[1].t_s.is_nan() || w[0].t_s.is_nan() {
             return Err(ScoreError::EstimatesNotSorted {
                 index: index + 1,
                 t_s: w[1].t_s,
