@@ -8,11 +8,10 @@
 //! is end of the run. Process → vdbench (stdout): one header line of
 //! estimate columns ([`crate::columns`]), then one row per `i` line, in order.
 //!
-//! Numbers are written with Rust's shortest round-trip `Debug` format
-//! (`0.1`, `2.0`, `1e-300`, `NaN`), so a reader that parses them as IEEE
-//! doubles gets the very bits vdbench has.
+//! Numbers are written in shortest round-trip form (`0.1`, `2.0`, `1e-300`,
+//! `NaN`; the `ryu` algorithm), so a reader that parses them as IEEE doubles
+//! gets the very bits vdbench has.
 
-use std::io::Write;
 use vdbench_estimator::{RunInfo, SensorNoise};
 use vdbench_types::{GnssFix, ImuSample};
 
@@ -54,18 +53,33 @@ pub fn header(noise: &SensorNoise, run: &RunInfo) -> String {
     )
 }
 
+/// Appends `x` in shortest round-trip form (`0.1`, `2.0`, `1e-300`, `NaN`, `inf`).
+fn push_f64(buf: &mut Vec<u8>, fmt: &mut ryu::Buffer, x: f64) {
+    buf.extend_from_slice(fmt.format(x).as_bytes());
+}
+
+/// Appends the line `tag,v0,v1,…\n` to `buf`.
+fn push_line(buf: &mut Vec<u8>, tag: u8, values: &[f64]) {
+    let mut fmt = ryu::Buffer::new();
+    buf.push(tag);
+    for &v in values {
+        buf.push(b',');
+        push_f64(buf, &mut fmt, v);
+    }
+    buf.push(b'\n');
+}
+
 /// Appends the `g` line of `fix` to `buf`.
 pub fn write_gnss(buf: &mut Vec<u8>, fix: &GnssFix) {
-    // Writing into a Vec cannot fail.
-    let _ = writeln!(buf, "g,{:?},{:?},{:?}", fix.t_s, fix.x_m, fix.y_m);
+    push_line(buf, b'g', &[fix.t_s, fix.x_m, fix.y_m]);
 }
 
 /// Appends the `i` line of `imu` to `buf` (`NaN` for an absent heading).
 pub fn write_imu(buf: &mut Vec<u8>, imu: &ImuSample) {
-    let _ = writeln!(
+    push_line(
         buf,
-        "i,{:?},{:?},{:?},{:?},{:?}",
-        imu.t_s, imu.psi_rad, imu.r_radps, imu.ax_mps2, imu.ay_mps2
+        b'i',
+        &[imu.t_s, imu.psi_rad, imu.r_radps, imu.ax_mps2, imu.ay_mps2],
     );
 }
 
