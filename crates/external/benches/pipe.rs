@@ -57,6 +57,22 @@ fn pipe(c: &mut Criterion) {
             assert!(failure.contains("too few estimate rows"), "{failure}");
         });
     });
+    // The same lines formatted into memory only: the formatting's share.
+    g.bench_function("format_only", |b| {
+        let mut buf = Vec::with_capacity(16 << 20);
+        b.iter(|| {
+            buf.clear();
+            let mut k = 0;
+            for s in &imu {
+                while k < gnss.len() && gnss[k].t_s <= s.t_s {
+                    vdbench_external::protocol::write_gnss(&mut buf, &gnss[k]);
+                    k += 1;
+                }
+                vdbench_external::protocol::write_imu(&mut buf, s);
+            }
+            buf.len()
+        });
+    });
     g.finish();
 }
 
