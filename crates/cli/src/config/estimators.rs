@@ -837,10 +837,7 @@ pub fn resolve(
             src.invalid_value(
                 &key,
                 format!("{name:?}"),
-                format!(
-                    "one of {} (or a name declared in [estimators.external.<name>])",
-                    allowed.join(", ")
-                ),
+                format!("one of {}", allowed.join(", ")),
             )
         })?);
     }
