@@ -14,11 +14,14 @@
 //! * [`issue11_corpus`] — each finding of issue 11 as a regression test;
 //! * [`fuzz`] — bounded mutation fuzzing of scenario, sweep and log files;
 //! * [`faults_report`] — `vdbench robustness` (the fault study, one seed).
+//! * [`score`] — `vdbench score` reproduces a run's metrics.json from its files;
+//! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`.
 
 mod common;
 
 mod architecture;
 mod check_files;
+mod external;
 mod faults_report;
 mod figures;
 mod fuzz;
@@ -27,6 +30,7 @@ mod replay;
 mod replay_logs;
 mod robustness;
 mod run_outputs;
+mod score;
 mod shards;
 mod sweep;
 mod validation;

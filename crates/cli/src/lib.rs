@@ -13,6 +13,7 @@ pub mod cmd_claims;
 pub mod cmd_replay;
 pub mod cmd_reproduce;
 pub mod cmd_robustness;
+pub mod cmd_score;
 pub mod cmd_sweep;
 pub mod cmd_sweep_shard;
 pub mod config;

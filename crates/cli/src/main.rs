@@ -20,6 +20,8 @@ Examples:
   vdbench run scenarios/straight.toml
   vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf --out /tmp/circle
   vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --set estimators.cascade.beta=1.35
+  vdbench score my_filter.tum --truth results/runs/straight
+  vdbench run examples/external/cv_kf.toml      (an estimator in Python, docs/PROTOCOL.md)
 
 Exit status: 0 success, 2 invalid input (arguments, scenario files), 1 other failures.";
 
@@ -53,6 +55,8 @@ enum Command {
     Replay(Box<vdbench_cli::cmd_replay::ReplayArgs>),
     /// Write results/ROBUSTNESS.md: every estimator under GNSS outages, outliers, GNSS drift and an IMU bias step.
     Robustness(vdbench_cli::cmd_robustness::RobustnessArgs),
+    /// Score any trajectory (TUM or CSV) against a run's truth or a replay's reference.
+    Score(vdbench_cli::cmd_score::ScoreArgs),
 }
 
 fn main() -> ExitCode {
@@ -74,6 +78,7 @@ fn main() -> ExitCode {
         Command::Claims(args) => vdbench_cli::cmd_claims::run(args),
         Command::Replay(args) => vdbench_cli::cmd_replay::run(args),
         Command::Robustness(args) => vdbench_cli::cmd_robustness::run(args),
+        Command::Score(args) => vdbench_cli::cmd_score::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

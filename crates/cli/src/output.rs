@@ -23,6 +23,9 @@ var_x_m2,var_y_m2,var_psi_rad2,var_u_m2ps2,var_v_m2ps2,var_r_rad2ps2,fresh_gnss"
 /// body-frame GNSS position b and the body filter's position (x_r, y_r).
 pub const CASCADE_HEADER: &str = "v_fd_u_mps,v_fd_v_mps,v_tr_u_mps,v_tr_v_mps,z_v_u_mps,z_v_v_mps,\
 var_zv_m2ps2,gain_gnss,gain_imu,b_x_m,b_y_m,body_x_m,body_y_m";
+/// Last columns of every `estimates/<name>.csv`: the covariance cross terms
+/// P_xy and P_uv, so that `vdbench score` recomputes NEES exactly.
+pub const COVARIANCE_CROSS_HEADER: &str = "cov_xy_m2,cov_uv_m2ps2";
 /// The comment line that opens a TUM file (`evo` skips lines starting with `#`).
 pub const TUM_HEADER: &str = "# t x y z qx qy qz qw";
 
@@ -80,13 +83,16 @@ pub fn estimates_header(cascade_columns: bool) -> String {
         s.push(',');
         s.push_str(CASCADE_HEADER);
     }
+    s.push(',');
+    s.push_str(COVARIANCE_CROSS_HEADER);
     s.push('\n');
     s
 }
 
 /// `estimates/<name>.csv`. With `cascade_columns` the [`CASCADE_HEADER`]
 /// columns follow (NaN where an estimate carries no diagnostics).
-/// `fresh_gnss` is written 1 or 0 so that the file is all numbers.
+/// `fresh_gnss` is written 1 or 0 so that the file is all numbers. The
+/// [`COVARIANCE_CROSS_HEADER`] columns close every row.
 pub fn estimates_csv(estimates: &[Estimate], cascade_columns: bool) -> String {
     let mut s = String::with_capacity(256 * (estimates.len() + 1));
     s.push_str(&estimates_header(cascade_columns));
@@ -98,7 +104,7 @@ pub fn estimates_csv(estimates: &[Estimate], cascade_columns: bool) -> String {
 
 /// One `estimates/<name>.csv` row.
 pub fn estimate_row(s: &mut String, e: &Estimate, cascade_columns: bool) {
-    let mut values = [f64::NAN; 29];
+    let mut values = [f64::NAN; 31];
     values[..16].copy_from_slice(&[
         e.t_s,
         e.x_m,
@@ -117,10 +123,13 @@ pub fn estimate_row(s: &mut String, e: &Estimate, cascade_columns: bool) {
         e.r_var,
         if e.fresh_gnss { 1.0 } else { 0.0 },
     ]);
+    let cross = [e.pos_cov[0][1], e.vel_cov[0][1]];
     if !cascade_columns {
-        row(s, &values[..16]);
+        values[16..18].copy_from_slice(&cross);
+        row(s, &values[..18]);
         return;
     }
+    values[29..].copy_from_slice(&cross);
     if let Some(c) = &e.cascade {
         values[16..].copy_from_slice(&[
             c.v_fd_mps[0],
@@ -280,8 +289,9 @@ mod tests {
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
         let row: Vec<&str> = lines.next().unwrap().split(',').collect();
-        assert_eq!(header.len(), 29);
-        assert_eq!(row.len(), 29);
+        assert_eq!(header.len(), 31);
+        assert_eq!(row.len(), 31);
+        assert_eq!(header[29], "cov_xy_m2");
         assert_eq!(header[15], "fresh_gnss");
         assert_eq!(row[15], "1");
         assert_eq!(header[16], "v_fd_u_mps");
@@ -293,7 +303,7 @@ mod tests {
                 .unwrap()
                 .split(',')
                 .count(),
-            16
+            18
         );
     }
 

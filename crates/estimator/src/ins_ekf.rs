@@ -166,23 +166,7 @@ impl InsEkfParams {
             }
         }
         if let Some(g) = &self.gate {
-            // The same ranges as GateParams::validate, with static field names.
-            if g.validate("gate").is_err() {
-                let chi2_ok = g.chi2.is_finite() && g.chi2 > 0.0;
-                return Err(InsEkfParamsError::InvalidParameter {
-                    field: if chi2_ok {
-                        "gate.reset_after_s"
-                    } else {
-                        "gate.chi2"
-                    },
-                    value: if chi2_ok { g.reset_after_s } else { g.chi2 },
-                    allowed: if chi2_ok {
-                        ">= 0 (inf: never reset)"
-                    } else {
-                        "finite and > 0"
-                    },
-                });
-            }
+            g.validate("gate")?;
         }
         Ok(())
     }

@@ -22,7 +22,9 @@ fn fix(t_s: f64, x_m: f64) -> GnssFix {
 /// 20 Hz IMU at rest for `duration_s`, 1 Hz fixes at x = `x_of(t)`; the
 /// last estimate.
 fn run(cfg: &EstimatorConfig, duration_s: f64, x_of: &dyn Fn(f64) -> f64) -> Estimate {
-    let mut est = cfg.build(&SensorNoise::default());
+    let mut est = cfg
+        .try_build(&SensorNoise::default())
+        .expect("valid parameters");
     let mut last = None;
     let n = (duration_s * 20.0).round() as usize;
     for k in 0..=n {
@@ -111,7 +113,9 @@ fn gated_filters_do_not_initialise_on_a_fix_that_disagrees_with_the_next() {
     // fixes at t = 1 and 2 s, so their first estimate is at t = 2 s near 0.
     let x_of = |t: f64| if t < 0.5 { 50.0 } else { 0.0 };
     for cfg in configs(Some(GateParams::default())) {
-        let mut est = cfg.build(&SensorNoise::default());
+        let mut est = cfg
+            .try_build(&SensorNoise::default())
+            .expect("valid parameters");
         let mut first = None;
         for k in 0..=60 {
             let t = k as f64 / 20.0;

@@ -6,6 +6,9 @@
 //! * [`pipeline`] — one run: simulate, drive every estimator, score against
 //!   truth ([`run_once`]); [`score_streams`] scores any truth/GNSS/IMU triple
 //!   (real-log replay uses it with its RTK reference).
+//! * [`score`] — a finished trajectory (a file) against truth: evo-style time
+//!   association, optional SE(2) alignment, the same metrics
+//!   ([`score_trajectory`]).
 //! * [`stats`] — mean, standard deviation, median and Student-t 95 % CI
 //!   ([`Summary`]), paired differences under common random numbers.
 //! * [`engine`] — a grid of cells × seeds on a local rayon pool, resumable
@@ -23,6 +26,7 @@ pub mod diverged;
 pub mod engine;
 pub mod metrics;
 pub mod pipeline;
+pub mod score;
 pub mod shard;
 pub mod stats;
 pub mod stream;
@@ -37,8 +41,10 @@ pub use metrics::{
 };
 pub use pipeline::{
     noise_of, run_once, run_once_with_traces, score_estimators, score_estimators_with_traces,
-    score_streams, score_streams_with_traces, EstimateTraces, PipelineError, RunSpec, RunTraces,
+    score_streams, score_streams_for_run, score_streams_with_traces, EstimateTraces, PipelineError,
+    RunSpec, RunTraces, TruthCursor,
 };
+pub use score::{score_trajectory, Association, ScoreError, ScoreOptions, ScoreReport};
 pub use shard::{
     merge_shards, read_shard, read_shard_dir, run_shard_with, write_shard, Shard, ShardError,
     ShardIdentity, ShardSpec,

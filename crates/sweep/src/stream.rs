@@ -162,17 +162,26 @@ pub fn run_streamed(
     let names = output_names(spec);
     // The simulation starts at t = 0 with a truth sample: the metrics' origin.
     let t0_s = 0.0;
+    let run = crate::pipeline::seeded(seed);
     let mut lanes: Vec<Lane> = spec
         .estimators
         .iter()
         .zip(names)
-        .map(|(c, name)| Lane {
-            est: c.build(&spec.noise),
-            name,
-            acc: MetricsAccumulator::new(spec.metrics, t0_s),
-            diverged: None,
+        .map(|(c, name)| {
+            let est =
+                c.try_build_for_run(&spec.noise, &run)
+                    .map_err(|source| PipelineError::Params {
+                        estimator: c.name().to_string(),
+                        source,
+                    })?;
+            Ok(Lane {
+                est,
+                name,
+                acc: MetricsAccumulator::new(spec.metrics, t0_s),
+                diverged: None,
+            })
         })
-        .collect();
+        .collect::<Result<_, PipelineError>>()?;
     let mut gnss_acc = MetricsAccumulator::new(spec.metrics, t0_s);
     let mut truth = StreamTruth {
         prev: None,
@@ -221,6 +230,16 @@ pub fn run_streamed(
         }
     }
     finish_offline(kept.as_deref(), &mut lanes, sink);
+    // An estimator that failed its run (an external process that crashed,
+    // hung or answered garbage) fails the run: its numbers mean nothing.
+    for lane in &mut lanes {
+        if let Some(message) = lane.est.take_failure() {
+            return Err(PipelineError::EstimatorFailed {
+                estimator: lane.name.clone(),
+                message,
+            });
+        }
+    }
     let gnss_rmse_m = gnss_acc.finish().gnss_rmse_m;
     let mut diverged = Vec::new();
     let per_estimator = lanes

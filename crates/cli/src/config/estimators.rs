@@ -42,6 +42,9 @@ pub struct EstimatorsTable {
     /// `[estimators.ins-ekf]` (also used by `ins-rts`).
     #[serde(rename = "ins-ekf")]
     pub ins_ekf: InsEkfTable,
+    /// `[estimators.external.<name>]`: estimators in other processes.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub external: std::collections::BTreeMap<String, super::external::ExternalTable>,
 }
 
 impl Default for EstimatorsTable {
@@ -51,6 +54,7 @@ impl Default for EstimatorsTable {
             cascade: CascadeTable::default(),
             naive_ca: NaiveCaTable::default(),
             ins_ekf: InsEkfTable::default(),
+            external: Default::default(),
         }
     }
 }
@@ -553,6 +557,7 @@ impl EstimatorsTable {
                 gyro_bias_rw_dps_per_sqrt_s: Some(1e-4),
                 gate: gate(),
             },
+            external: Default::default(),
         }
     }
 }
@@ -796,6 +801,7 @@ pub fn resolve(
     src: &SourceDoc,
     t: &EstimatorsTable,
     noise: &SensorNoise,
+    scenario_name: &str,
 ) -> Result<(ResolvedEstimators, Vec<EstimatorConfig>), ConfigError> {
     let cascade = resolve_cascade(src, &t.cascade)?;
     cascade
@@ -809,10 +815,12 @@ pub fn resolve(
     ins_ekf
         .validate()
         .map_err(|e| from_param_error(src, "estimators.ins-ekf", &e))?;
+    let external = super::external::resolve(src, &t.external, scenario_name)?;
     let resolved = ResolvedEstimators {
         cascade,
         naive_ca,
         ins_ekf,
+        external,
     };
 
     if t.run.is_empty() {
@@ -836,10 +844,12 @@ pub fn resolve(
             ));
         }
         out.push(resolved.config(name).ok_or_else(|| {
+            let mut allowed: Vec<&str> = ESTIMATOR_NAMES.to_vec();
+            allowed.extend(resolved.external.iter().map(|e| e.name.as_str()));
             src.invalid_value(
                 &key,
                 format!("{name:?}"),
-                format!("one of {}", ESTIMATOR_NAMES.join(", ")),
+                format!("one of {}", allowed.join(", ")),
             )
         })?);
     }

@@ -20,6 +20,7 @@
 pub mod defaults;
 pub mod error;
 pub mod estimators;
+pub mod external;
 pub mod gate;
 pub mod overrides;
 pub mod schema;
@@ -139,7 +140,8 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
         .validate()
         .map_err(|e| validate::from_metrics_error(src, &e))?;
     let noise = vdbench_sweep::pipeline::noise_of(&sim);
-    let (estimator_params, estimators) = estimators::resolve(src, &file.estimators, &noise)?;
+    let (estimator_params, estimators) =
+        estimators::resolve(src, &file.estimators, &noise, &file.name)?;
     validate::check_smoother_length(src, &sim, &estimators)?;
     crate::replay_frontend::check_table(src, &file.replay)?;
     Ok(Scenario {

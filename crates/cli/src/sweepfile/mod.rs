@@ -380,7 +380,7 @@ pub fn load_sweep_source(
             .into());
     }
 
-    let metrics = checked_metrics(src, &file)?;
+    let metrics = checked_metrics(src, &file, dir)?;
     let (base, base_doc, fixed) = base_with_fixed(src, dir, &file)?;
     let axes = resolve_axes(src, &file, &base_doc, &fixed)?;
     let n_cells = axes
@@ -476,7 +476,11 @@ pub fn load_sweep_source(
 }
 
 /// The estimator names and metrics of the file, checked and positioned.
-fn checked_metrics(src: &SourceDoc, file: &SweepToml) -> Result<Vec<String>, SweepError> {
+fn checked_metrics(
+    src: &SourceDoc,
+    file: &SweepToml,
+    dir: &Path,
+) -> Result<Vec<String>, SweepError> {
     // Estimators and metrics: names checked here, positioned in this file.
     if let Some(list) = &file.estimators {
         if list.is_empty() {
@@ -484,7 +488,13 @@ fn checked_metrics(src: &SourceDoc, file: &SweepToml) -> Result<Vec<String>, Swe
                 .invalid_value("estimators", "[]", "a non-empty list of estimator names")
                 .into());
         }
-        check_names(src, "estimators", list, &ESTIMATOR_NAMES)?;
+        // External estimators declared in the base scenario are names too.
+        let external = SourceDoc::read(&normalise(&dir.join(&file.base)))
+            .map(|s| config::external::declared_names(&s))
+            .unwrap_or_default();
+        let mut allowed: Vec<&str> = ESTIMATOR_NAMES.to_vec();
+        allowed.extend(external.iter().map(String::as_str));
+        check_names(src, "estimators", list, &allowed)?;
     }
     Ok(match &file.metrics {
         Some(list) => {
