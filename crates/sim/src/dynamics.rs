@@ -10,6 +10,17 @@ pub(crate) struct Force {
     pub mz: f64,
 }
 
+impl Force {
+    /// The sum of two forcings.
+    pub fn plus(self, o: Force) -> Force {
+        Force {
+            fx: self.fx + o.fx,
+            fy: self.fy + o.fy,
+            mz: self.mz + o.mz,
+        }
+    }
+}
+
 /// The integrated state. ψ is kept unwrapped here (no jumps inside the
 /// integrator) and wrapped only on output.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -58,6 +58,9 @@
 //!   a jump of `magnitude_m` in a uniformly random direction.
 //! * IMU biases ([`ImuBiasParams`]): constant b(0) plus random walk
 //!   b(k+1) = b(k) + q √T w over the IMU period T.
+//! * Process noise ([`ForceNoiseParams`], `vehicle.force_noise`): a
+//!   random-walk disturbance force F_d(k+1) = F_d(k) + σ √dt w, stepped at
+//!   every grid point and added to the forcing (the accelerometer senses it).
 //!
 //! # Vehicle and run defaults (SPEC §2)
 //!
@@ -98,6 +101,7 @@
 //! | `imu.accel` | x, y per IMU sample |
 //! | `imu.gyro_bias_rw` | one per IMU sample |
 //! | `imu.accel_bias_rw` | x, y per IMU sample |
+//! | `vehicle.force_noise` | Fx, Fy, Mz per grid point (only when set) |
 //!
 //! So changing the GNSS rate leaves every IMU draw unchanged and vice versa
 //! (common random numbers for sweeps). Where both rates' sample times lie on
@@ -120,8 +124,9 @@ mod simulate;
 
 pub use error::SimError;
 pub use params::{
-    ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams, InitialState, Outage,
-    OutlierParams, SimScenario, SimSettings, VehicleParams, MAX_SAMPLES_PER_SENSOR, MAX_STEPS,
+    ForceNoiseParams, ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams,
+    InitialState, Outage, OutlierParams, SimScenario, SimSettings, VehicleParams,
+    MAX_SAMPLES_PER_SENSOR, MAX_STEPS,
 };
 pub use simulate::{simulate, SimOutput, TRUTH_AT_TOLERANCE_S};
 pub use vdbench_types::{GnssFix, ImuSample, TruthSample};

@@ -34,6 +34,28 @@ pub struct VehicleParams {
     /// Include the rotating-frame terms −r v and +r u (SPEC §2 Decision).
     /// Default true; false gives a per-axis point mass, as the thesis words it.
     pub coriolis: bool,
+    /// Process noise: a random-walk disturbance force added to the forcing
+    /// (wind, waves, terrain). Default `None` (the thesis has none).
+    pub force_noise: Option<ForceNoiseParams>,
+}
+
+/// A random-walk body-frame disturbance (Fx, Fy, Mz), the simulator's
+/// process noise. It starts at zero and, at every grid point t = k·dt, each
+/// axis steps by σ √dt N(0, 1) (stream `vehicle.force_noise`: Fx, Fy, Mz
+/// per grid point); it is held over each grid cell. On an undamped vehicle
+/// the acceleration F/m then is a random walk, i.e. white jerk of spectral
+/// density (σ/m)² \[m²/s⁵\] — exactly the process model of a
+/// constant-acceleration filter, whose optimal jerk density is known.
+///
+/// Default: all zero (no disturbance).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ForceNoiseParams {
+    /// Surge force random-walk intensity σ (N/√s).
+    pub fx_rw_n_per_sqrt_s: f64,
+    /// Sway force random-walk intensity σ (N/√s).
+    pub fy_rw_n_per_sqrt_s: f64,
+    /// Yaw moment random-walk intensity σ (N·m/√s).
+    pub mz_rw_nm_per_sqrt_s: f64,
 }
 
 impl Default for VehicleParams {
@@ -45,6 +67,7 @@ impl Default for VehicleParams {
             damping_sway_nspm: 40.0,
             damping_yaw_nmsprad: 5.0,
             coriolis: true,
+            force_noise: None,
         }
     }
 }
@@ -321,7 +344,22 @@ impl VehicleParams {
         positive("vehicle.inertia_kgm2", self.inertia_kgm2)?;
         non_negative("vehicle.damping_surge_nspm", self.damping_surge_nspm)?;
         non_negative("vehicle.damping_sway_nspm", self.damping_sway_nspm)?;
-        non_negative("vehicle.damping_yaw_nmsprad", self.damping_yaw_nmsprad)
+        non_negative("vehicle.damping_yaw_nmsprad", self.damping_yaw_nmsprad)?;
+        if let Some(n) = &self.force_noise {
+            non_negative(
+                "vehicle.force_noise.fx_rw_n_per_sqrt_s",
+                n.fx_rw_n_per_sqrt_s,
+            )?;
+            non_negative(
+                "vehicle.force_noise.fy_rw_n_per_sqrt_s",
+                n.fy_rw_n_per_sqrt_s,
+            )?;
+            non_negative(
+                "vehicle.force_noise.mz_rw_nm_per_sqrt_s",
+                n.mz_rw_nm_per_sqrt_s,
+            )?;
+        }
+        Ok(())
     }
 }
 

@@ -32,6 +32,9 @@ pub const STREAM_IMU_GYRO_BIAS_RW: &str = "imu.gyro_bias_rw";
 /// Stream name of the accelerometer bias random walk (x then y per IMU sample).
 pub const STREAM_IMU_ACCEL_BIAS_RW: &str = "imu.accel_bias_rw";
 
+/// Stream name of the process-noise disturbance force (Fx, Fy, Mz per grid point).
+pub const STREAM_FORCE_NOISE: &str = "vehicle.force_noise";
+
 /// FNV-1a, 64-bit (offset basis 0xcbf29ce484222325, prime 0x100000001b3).
 pub fn fnv1a_64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;

@@ -3,9 +3,15 @@
 
 use vdbench_types::{wrap_angle, GnssFix, ImuSample, TruthSample};
 
-use crate::dynamics::{euler_step, forcing_at, forcing_boundaries, specific_force, State};
+use rand::Rng;
+use rand_chacha::ChaCha20Rng;
+use rand_distr::StandardNormal;
+
+use crate::dynamics::{euler_step, forcing_at, forcing_boundaries, specific_force, Force, State};
 use crate::error::SimError;
+use crate::params::ForceNoiseParams;
 use crate::params::SimScenario;
+use crate::rng::{stream, STREAM_FORCE_NOISE};
 use crate::sensors::{GnssModel, ImuModel};
 
 /// [`SimOutput::truth_at`] matches sample times closer than this (s).
@@ -92,6 +98,8 @@ pub fn simulate(scenario: &SimScenario, seed: u64) -> Result<SimOutput, SimError
         imu: Vec::with_capacity(n_i),
     };
 
+    let mut disturbance = Disturbance::new(p.force_noise.as_ref(), dt, seed);
+
     let mut s = State::from(&scenario.initial);
     let mut k_grid: u64 = 0; // index of the last grid point at or before t_cur
     let mut t_cur = 0.0;
@@ -104,7 +112,7 @@ pub fn simulate(scenario: &SimScenario, seed: u64) -> Result<SimOutput, SimError
         let gnss_now = t_g <= t_cur + tol;
         let imu_now = t_i <= t_cur + tol;
         if gnss_now || imu_now {
-            let [ax, ay] = specific_force(p, force, &s);
+            let [ax, ay] = specific_force(p, force.plus(disturbance.force), &s);
             let truth = TruthSample {
                 t_s: if gnss_now { t_g } else { t_i },
                 x_m: s.x,
@@ -140,9 +148,10 @@ pub fn simulate(scenario: &SimScenario, seed: u64) -> Result<SimOutput, SimError
         let to_grid = t_grid <= t_event + tol;
         let t_to = if to_grid { t_grid } else { t_event };
         let h = if at_grid && to_grid { dt } else { t_to - t_cur };
-        euler_step(p, force, &mut s, h);
+        euler_step(p, force.plus(disturbance.force), &mut s, h);
         if to_grid {
             k_grid += 1;
+            disturbance.step();
         }
         t_cur = t_to;
         at_grid = to_grid;
@@ -159,9 +168,83 @@ pub fn simulate(scenario: &SimScenario, seed: u64) -> Result<SimOutput, SimError
     Ok(out)
 }
 
+/// The process-noise disturbance force ([`ForceNoiseParams`]): a random
+/// walk stepped at grid points only, so that sensor timing (which splits
+/// cells) never changes the number of draws.
+struct Disturbance {
+    /// σ √dt per axis (Fx, Fy, Mz); `None` without process noise.
+    step_sigma: Option<[f64; 3]>,
+    rng: ChaCha20Rng,
+    force: Force,
+}
+
+impl Disturbance {
+    fn new(params: Option<&ForceNoiseParams>, dt_s: f64, seed: u64) -> Self {
+        let sq = dt_s.sqrt();
+        Self {
+            step_sigma: params.map(|n| {
+                [
+                    n.fx_rw_n_per_sqrt_s * sq,
+                    n.fy_rw_n_per_sqrt_s * sq,
+                    n.mz_rw_nm_per_sqrt_s * sq,
+                ]
+            }),
+            rng: stream(seed, STREAM_FORCE_NOISE),
+            force: Force::default(),
+        }
+    }
+
+    fn step(&mut self) {
+        if let Some([sx, sy, sm]) = self.step_sigma {
+            let mut w = || -> f64 { self.rng.sample(StandardNormal) };
+            let (wx, wy, wm) = (w(), w(), w());
+            self.force.fx += sx * wx;
+            self.force.fy += sy * wy;
+            self.force.mz += sm * wm;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn force_noise_is_a_random_walk_of_the_stated_intensity() {
+        // Undamped, no forcing: u(t) = ∫ F_d/m, and F_d(T) ~ N(0, σ²T). Over
+        // 400 seeds the sample variance of F_d(T)/m = a_x(T) must match
+        // σ²T/m² = 4·10/400 = 0.1 (m/s²)² within sampling error
+        // (σ of a variance estimate ≈ √(2/400) ≈ 7 %).
+        let mut sc = crate::SimScenario::default();
+        sc.forcing.clear();
+        sc.vehicle.damping_surge_nspm = 0.0;
+        sc.vehicle.damping_sway_nspm = 0.0;
+        sc.vehicle.damping_yaw_nmsprad = 0.0;
+        sc.vehicle.force_noise = Some(ForceNoiseParams {
+            fx_rw_n_per_sqrt_s: 2.0,
+            fy_rw_n_per_sqrt_s: 0.0,
+            mz_rw_nm_per_sqrt_s: 0.0,
+        });
+        sc.sim.duration_s = 10.0;
+        sc.sim.dt_s = 0.01;
+        let finals: Vec<f64> = (0..400)
+            .map(|seed| simulate(&sc, seed).unwrap().truth.last().unwrap().ax_mps2)
+            .collect();
+        let var = finals.iter().map(|a| a * a).sum::<f64>() / finals.len() as f64;
+        assert!((var - 0.1).abs() < 0.025, "variance {var}");
+        // Only the noisy axis moves; without the table nothing does.
+        let one = simulate(&sc, 3).unwrap();
+        assert!(one
+            .truth
+            .iter()
+            .all(|t| t.ay_mps2 == 0.0 && t.r_radps == 0.0));
+        sc.vehicle.force_noise = None;
+        let quiet = simulate(&sc, 3).unwrap();
+        assert!(quiet
+            .truth
+            .iter()
+            .all(|t| t.ax_mps2 == 0.0 && t.u_mps == 0.0));
+    }
 
     #[test]
     fn sample_counts_by_hand() {

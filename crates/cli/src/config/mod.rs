@@ -35,8 +35,8 @@ use std::path::Path;
 use toml_edit::DocumentMut;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 use vdbench_sim::{
-    ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams, InitialState, Outage,
-    OutlierParams, SimScenario, SimSettings, VehicleParams,
+    ForceNoiseParams, ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams,
+    InitialState, Outage, OutlierParams, SimScenario, SimSettings, VehicleParams,
 };
 use vdbench_sweep::metrics::MetricsConfig;
 use vdbench_sweep::pipeline::RunSpec;
@@ -163,6 +163,11 @@ fn to_sim(f: &ScenarioFile) -> SimScenario {
             damping_sway_nspm: f.vehicle.damping_sway_nspm,
             damping_yaw_nmsprad: f.vehicle.damping_yaw_nmsprad,
             coriolis: f.vehicle.coriolis,
+            force_noise: f.vehicle.force_noise.as_ref().map(|n| ForceNoiseParams {
+                fx_rw_n_per_sqrt_s: n.fx_rw_n_per_sqrt_s,
+                fy_rw_n_per_sqrt_s: n.fy_rw_n_per_sqrt_s,
+                mz_rw_nm_per_sqrt_s: n.mz_rw_nm_per_sqrt_s,
+            }),
         },
         forcing: f
             .forcing

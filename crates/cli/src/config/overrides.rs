@@ -7,7 +7,8 @@
 
 use super::error::ConfigError;
 use super::schema::{
-    ForcingTable, GaussMarkovTable, ImuBiasTable, OutageTable, OutliersTable, ScenarioFile,
+    ForceNoiseTable, ForcingTable, GaussMarkovTable, ImuBiasTable, OutageTable, OutliersTable,
+    ScenarioFile,
 };
 use super::spans::{parse_path, template_of, Segment};
 use std::str::FromStr;
@@ -47,6 +48,7 @@ fn full_example() -> ScenarioFile {
         magnitude_m: 0.0,
     });
     f.imu.bias = Some(ImuBiasTable::default());
+    f.vehicle.force_noise = Some(ForceNoiseTable::default());
     f.metrics.steady_state_window_s = Some(vec![0.0, 1.0]);
     f
 }

@@ -63,6 +63,23 @@ pub struct VehicleTable {
     pub damping_yaw_nmsprad: f64,
     /// Include the rotating-frame terms (−r v, +r u).
     pub coriolis: bool,
+    /// `[vehicle.force_noise]`: optional process noise, a random-walk
+    /// disturbance force (`vdbench_sim::ForceNoiseParams`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_noise: Option<ForceNoiseTable>,
+}
+
+/// `[vehicle.force_noise]`: random-walk intensities of the disturbance
+/// force; left-out keys are 0.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ForceNoiseTable {
+    /// Surge force random walk \[N/√s\].
+    pub fx_rw_n_per_sqrt_s: f64,
+    /// Sway force random walk \[N/√s\].
+    pub fy_rw_n_per_sqrt_s: f64,
+    /// Yaw moment random walk \[N·m/√s\].
+    pub mz_rw_nm_per_sqrt_s: f64,
 }
 
 impl Default for VehicleTable {
@@ -74,6 +91,7 @@ impl Default for VehicleTable {
             damping_sway_nspm: d::DAMPING_SWAY_NSPM,
             damping_yaw_nmsprad: d::DAMPING_YAW_NMSPRAD,
             coriolis: d::CORIOLIS,
+            force_noise: None,
         }
     }
 }
