@@ -11,6 +11,8 @@
 //! * [`engine`] — a grid of cells × seeds on a local rayon pool, resumable
 //!   and cancellable, bit-identical for any number of jobs ([`run_grid`]).
 //! * [`table`] — `table.csv`, `table.md`, `paired.csv` and [`write_atomic`].
+//! * [`tune`] — noise-parameter tuning: coordinate search on grids with
+//!   k-fold cross-validation over groups (scenarios, drives) and seeds.
 //!
 //! Architecture invariant: no TOML, no files other than the resume store and
 //! the tables, no terminal output; progress goes through a callback.
@@ -21,6 +23,7 @@ pub mod metrics;
 pub mod pipeline;
 pub mod stats;
 pub mod table;
+pub mod tune;
 
 pub use engine::{
     run_grid, run_grid_with, Cell, CellResult, EngineError, Grid, GridResult, Progress,
