@@ -5,3 +5,4 @@ mod coverage;
 mod engine;
 mod metrics_by_hand;
 mod pipeline;
+mod tune_known_optimum;
