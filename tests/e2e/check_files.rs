@@ -2,11 +2,14 @@
 
 use crate::common::*;
 
-const BUNDLED: [&str; 6] = [
+const BUNDLED: [&str; 9] = [
     "straight.toml",
     "forward_backward_forward.toml",
     "circle.toml",
     "slalom.toml",
+    "figure_eight.toml",
+    "stop_and_go.toml",
+    "random_forcing.toml",
     "gnss_degraded.toml",
     "imu_bias.toml",
 ];

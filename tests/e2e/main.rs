@@ -8,7 +8,8 @@
 //!   whole message (file, line, column, key, value, allowed range);
 //! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
-//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics.
+//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
+//! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors.
 
 mod common;
 
@@ -18,4 +19,5 @@ mod replay;
 mod robustness;
 mod run_outputs;
 mod sweep;
+mod tune;
 mod validation;

@@ -144,7 +144,7 @@ static CTRL_C: AtomicBool = AtomicBool::new(false);
 
 /// Installs the Ctrl-C handler once per process: the first Ctrl-C asks the
 /// sweeps to stop after the runs in flight, the second quits at once.
-fn install_ctrl_c() {
+pub(crate) fn install_ctrl_c() {
     static INSTALLED: OnceLock<bool> = OnceLock::new();
     INSTALLED.get_or_init(|| {
         ctrlc::set_handler(|| {
@@ -157,6 +157,11 @@ fn install_ctrl_c() {
         })
         .is_ok()
     });
+}
+
+/// Whether Ctrl-C was pressed (after [`install_ctrl_c`]).
+pub(crate) fn ctrl_c_pressed() -> bool {
+    CTRL_C.load(Ordering::SeqCst)
 }
 
 /// The progress bar of a Monte Carlo grid on stderr (hidden when stderr is

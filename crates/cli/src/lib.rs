@@ -10,10 +10,12 @@ pub mod cmd_calibrate;
 pub mod cmd_replay;
 pub mod cmd_reproduce;
 pub mod cmd_sweep;
+pub mod cmd_tune;
 pub mod config;
 pub mod figures;
 pub mod output;
 pub mod sweepfile;
+pub mod tune_replay;
 
 /// An error in what the user asked for (command-line arguments, input
 /// files) rather than in the machine: `vdbench` exits with status 2.

@@ -19,6 +19,8 @@ Examples:
   vdbench run scenarios/straight.toml
   vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf --out /tmp/circle
   vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --set estimators.cascade.beta=1.35
+  vdbench tune scenarios/slalom.toml scenarios/circle.toml --estimator cascade \
+      --set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] --param 'body_q.jerk_psd[2]=log:1e-8..1e2:11'
 
 Exit status: 0 success, 2 invalid input (arguments, scenario files), 1 other failures.";
 
@@ -50,6 +52,8 @@ enum Command {
     Claims(vdbench_cli::claims::ClaimsArgs),
     /// Replay a recorded GNSS + IMU log: run the estimators on it, scored against its RTK reference.
     Replay(Box<vdbench_cli::cmd_replay::ReplayArgs>),
+    /// Tune an estimator's noise parameters by coordinate search with cross-validation.
+    Tune(Box<vdbench_cli::cmd_tune::TuneArgs>),
 }
 
 fn main() -> ExitCode {
@@ -69,6 +73,7 @@ fn main() -> ExitCode {
         Command::CalibrateBias(args) => vdbench_cli::cmd_calibrate::run(args),
         Command::Claims(args) => vdbench_cli::claims::run(args),
         Command::Replay(args) => vdbench_cli::cmd_replay::run(args),
+        Command::Tune(args) => vdbench_cli::cmd_tune::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

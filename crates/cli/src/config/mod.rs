@@ -27,7 +27,7 @@ pub mod spans;
 pub mod validate;
 
 pub use error::ConfigError;
-pub use overrides::{apply_override, parse_override, scenario_paths};
+pub use overrides::{apply_override, get_value, parse_override, scenario_paths};
 pub use source::SourceDoc;
 
 use schema::ScenarioFile;

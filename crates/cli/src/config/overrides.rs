@@ -179,6 +179,32 @@ pub fn apply_override(
     })
 }
 
+/// The value at `dotted_path` in `doc` (the path syntax of
+/// [`apply_override`]), `None` where the document does not spell it out.
+/// `vdbench tune` reads its starting values with it. Entries of arrays of
+/// tables (`forcing[1].fx_n`) are not looked into.
+pub fn get_value<'d>(doc: &'d DocumentMut, dotted_path: &str) -> Option<&'d Value> {
+    let segs = parse_path(dotted_path)?;
+    let mut item: &Item = doc.as_item();
+    let mut value: Option<&Value> = None;
+    for seg in &segs {
+        match (value, seg) {
+            (None, Segment::Key(k)) => match item.as_table_like()?.get(k)? {
+                Item::Value(v) => value = Some(v),
+                other => item = other,
+            },
+            (None, Segment::Index(i)) => match item {
+                Item::Value(Value::Array(a)) => value = Some(a.get(*i)?),
+                // Arrays of tables ([[forcing]]) hold no tunable number.
+                _ => return None,
+            },
+            (Some(v), Segment::Key(k)) => value = Some(v.as_inline_table()?.get(k)?),
+            (Some(v), Segment::Index(i)) => value = Some(v.as_array()?.get(*i)?),
+        }
+    }
+    value
+}
+
 /// A place in a document being edited: `toml_edit` has different types for
 /// items, array-of-tables entries and values inside arrays or inline tables.
 enum Target<'a> {
@@ -334,6 +360,27 @@ mod tests {
         );
         // The rest of the text is untouched (line numbers stay meaningful).
         assert!(d.to_string().starts_with("name = \"t\"\n[gnss]\n"));
+    }
+
+    #[test]
+    fn values_are_read_back_at_their_paths() {
+        let mut d = doc();
+        apply_override(
+            &mut d,
+            "estimators.cascade.body_q.jerk_psd",
+            Value::from_str("[0.003, 0.003, 1e-6]").unwrap(),
+        )
+        .unwrap();
+        let at = |p: &str| get_value(&d, p).and_then(Value::as_float);
+        assert_eq!(at("estimators.cascade.body_q.jerk_psd[2]"), Some(1e-6));
+        assert_eq!(at("metrics.steady_state_window_s[1]"), Some(60.0));
+        assert_eq!(
+            get_value(&d, "gnss.rate_hz").and_then(Value::as_integer),
+            Some(1)
+        );
+        assert!(get_value(&d, "gnss.sigma_m").is_none());
+        assert!(get_value(&d, "estimators.cascade.body_q.jerk_psd[3]").is_none());
+        assert!(get_value(&d, "forcing[0].fx_n").is_none());
     }
 
     #[test]

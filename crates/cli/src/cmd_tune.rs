@@ -1,0 +1,793 @@
+//! `vdbench tune`: choose an estimator's noise parameters by coordinate
+//! search with cross-validation over scenarios and seeds (issue 17; method
+//! in [`vdbench_sweep::tune`]). This file parses flags and wires: the
+//! parameters are dotted paths under `[estimators.NAME]`, set with the
+//! `--set` machinery ([`crate::config::apply_override`]); the data are
+//! scenario files (simulated once per seed) or replay logs with a
+//! reference ([`crate::tune_replay`]).
+//!
+//! Output: a Markdown report on stdout (per fold: tuned values, training
+//! and held-out objective with 95 % CIs, the paired held-out change from the
+//! defaults; then the pooled held-out result and the values tuned on all
+//! data) and a TOML fragment to paste (`--write-to FILE` writes it).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use toml_edit::{DocumentMut, Value};
+use vdbench_estimator::{EstimatorConfig, SensorNoise};
+use vdbench_sim::SimOutput;
+use vdbench_sweep::metrics::MetricsConfig;
+use vdbench_sweep::stats::Summary;
+use vdbench_sweep::tune::{
+    tune, FoldPlan, Item, Objective, TuneError, TuneOptions, TuneParam, TuneProgress, TuneReport,
+    TuneTarget,
+};
+use vdbench_sweep::write_atomic;
+use vdbench_types::{GnssFix, ImuSample, TruthSample};
+
+use crate::cmd_sweep::{ctrl_c_pressed, default_jobs, install_ctrl_c};
+use crate::config::{self, apply_override, get_value, load_scenario_doc, SourceDoc};
+use crate::UsageError;
+
+const AFTER_HELP: &str = "\
+PARAM is PATHS=SCALE:MIN..MAX:STEPS[@START]: PATHS are dotted paths under
+[estimators.NAME] (comma-separated paths share one value, e.g. the x and y
+axes of one Q), SCALE is log (log-spaced grid) or lin. START is where the
+search begins (default: the value the scenario file, after --set, gives the
+first path). An index into an array the file lacks needs the array first:
+--set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] (the crate
+defaults are in crates/estimator/README.md, \"Choosing Q\").
+
+OBJECTIVE (per run, lower is better; a candidate's score is the mean):
+  vel_rmse_mps | vel_rmse_mps + 0.1*pos_rmse_m | |nees_vel - 2|   (metric names: SPEC §5)
+
+FOLDS: scenarios (leave one scenario out), seeds:K (K folds over seeds),
+scenarios+seeds:K (both held out at once). With --replay, groups are the
+logs, or the time blocks of one log (--blocks K).
+
+Examples:
+  vdbench tune scenarios/straight.toml scenarios/circle.toml scenarios/slalom.toml \\
+      --estimator cascade --set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] \\
+      --param 'body_q.jerk_psd[2]=log:1e-8..1e2:11' --runs 20 --seed 1000
+  vdbench tune scenarios/*.toml --estimator naive-ca --folds scenarios+seeds:2 \\
+      --set estimators.naive-ca.process_noise.jerk_psd=[0.003,0.003,1e-6] \\
+      --param 'process_noise.jerk_psd[0],process_noise.jerk_psd[1]=log:1e-4..10:11' \\
+      --param 'process_noise.jerk_psd[2]=log:1e-8..1e2:11' --write-to /tmp/q.toml
+  vdbench tune --replay ../shared/data/rtklibexplorer_drive_0708 --blocks 4 --runs 5 \\
+      --estimator cascade --set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] \\
+      --param 'body_q.jerk_psd[2]=log:1e-8..1e2:6'
+
+Exit status: 0 success, 2 invalid input, 1 other failures (or interrupted: resume with --resume).";
+
+/// Arguments of `vdbench tune`.
+#[derive(Debug, Clone, clap::Args)]
+#[command(after_help = AFTER_HELP)]
+pub struct TuneArgs {
+    /// Scenario files (TOML): the groups of the cross-validation.
+    #[arg(value_name = "SCENARIO", required_unless_present = "replay")]
+    pub scenarios: Vec<PathBuf>,
+    /// Replay logs with a reference (as `vdbench replay` takes them) instead of scenarios.
+    #[arg(long, value_name = "LOG", conflicts_with = "scenarios")]
+    pub replay: Vec<PathBuf>,
+    /// With one --replay log: split it into K time blocks, the groups.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub blocks: usize,
+    /// The estimator to tune: cascade, naive-ca or ins-ekf.
+    #[arg(long, value_name = "NAME")]
+    pub estimator: String,
+    /// A parameter and its grid (see below); repeat for several.
+    #[arg(long = "param", value_name = "PARAM", required = true)]
+    pub params: Vec<String>,
+    /// What to minimise per run (see below).
+    #[arg(long, value_name = "OBJECTIVE", default_value = "vel_rmse_mps")]
+    pub objective: String,
+    /// Runs (seeds) per group; with --replay, GNSS degradation seeds.
+    #[arg(long, value_name = "N", default_value_t = 20)]
+    pub runs: usize,
+    /// Seed of run 0 (run i uses seed + i, in every group).
+    #[arg(long, value_name = "SEED", default_value_t = 1000)]
+    pub seed: u64,
+    /// Cross-validation folds (see below).
+    #[arg(long, value_name = "FOLDS", default_value = "scenarios")]
+    pub folds: String,
+    /// Most coordinate-search passes.
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub passes: usize,
+    /// KEY=VALUE edits of every scenario (or of the replay estimator config) before tuning.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// With --replay: scenario file whose [estimators] table is the base (as replay --config).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Worker threads [default: the number of CPUs]; the report does not depend on it.
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Resume store [default: results/runs/tune/<estimator>/].
+    #[arg(long, value_name = "DIR")]
+    pub store: Option<PathBuf>,
+    /// Keep the values a previous (interrupted) call computed.
+    #[arg(long)]
+    pub resume: bool,
+    /// Write the TOML fragment to FILE (atomically) instead of only printing it.
+    #[arg(long, value_name = "FILE")]
+    pub write_to: Option<PathBuf>,
+    /// Testing aid: stop (as Ctrl-C does) after this many evaluations.
+    #[arg(long, value_name = "K", hide = true)]
+    pub stop_after_evals: Option<usize>,
+}
+
+/// One `--param`: its paths, grid and start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamSpec {
+    /// Full dotted paths (`estimators.NAME.` prefixed), sharing one value.
+    pub paths: Vec<String>,
+    /// The grid.
+    pub grid: Vec<f64>,
+    /// `@START`, if given.
+    pub start: Option<f64>,
+}
+
+/// Parses `PATHS=SCALE:MIN..MAX:STEPS[@START]` for estimator `name`.
+pub fn parse_param(text: &str, name: &str) -> Result<ParamSpec, UsageError> {
+    let bad = |why: &str| {
+        UsageError(format!(
+            "--param `{text}`: {why} (form: PATHS=SCALE:MIN..MAX:STEPS[@START], e.g. body_q.jerk_psd[2]=log:1e-8..1e2:11)"
+        ))
+    };
+    let (paths, spec) = text.split_once('=').ok_or_else(|| bad("no `=`"))?;
+    let prefix = format!("estimators.{name}.");
+    let paths: Vec<String> = paths
+        .split(',')
+        .map(str::trim)
+        .map(|p| {
+            if p.starts_with("estimators.") {
+                p.to_string()
+            } else {
+                format!("{prefix}{p}")
+            }
+        })
+        .collect();
+    if let Some(p) = paths
+        .iter()
+        .find(|p| !p.starts_with(&prefix) || p.len() == prefix.len())
+    {
+        return Err(bad(&format!(
+            "`{p}` is not a path under [estimators.{name}]"
+        )));
+    }
+    let (spec, start) = match spec.split_once('@') {
+        Some((s, st)) => {
+            let v: f64 = st
+                .trim()
+                .parse()
+                .map_err(|_| bad("START is not a number"))?;
+            (s, Some(v))
+        }
+        None => (spec, None),
+    };
+    let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
+    let [scale, range, steps] = parts[..] else {
+        return Err(bad("expected SCALE:MIN..MAX:STEPS"));
+    };
+    let log = match scale {
+        "log" => true,
+        "lin" => false,
+        _ => return Err(bad("SCALE must be log or lin")),
+    };
+    let (lo, hi) = range
+        .split_once("..")
+        .ok_or_else(|| bad("expected MIN..MAX"))?;
+    let lo: f64 = lo.trim().parse().map_err(|_| bad("MIN is not a number"))?;
+    let hi: f64 = hi.trim().parse().map_err(|_| bad("MAX is not a number"))?;
+    let steps: usize = steps
+        .parse()
+        .map_err(|_| bad("STEPS is not a whole number"))?;
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(bad("need finite MIN < MAX"));
+    }
+    if log && lo <= 0.0 {
+        return Err(bad("a log grid needs MIN > 0"));
+    }
+    if !(2..=1000).contains(&steps) {
+        return Err(bad("STEPS must be in [2, 1000]"));
+    }
+    if start.is_some_and(|s| !s.is_finite()) {
+        return Err(bad("START must be finite"));
+    }
+    Ok(ParamSpec {
+        paths,
+        grid: TuneParam::grid(lo, hi, steps, log),
+        start,
+    })
+}
+
+/// Parses `--folds`.
+pub fn parse_folds(text: &str) -> Result<FoldPlan, UsageError> {
+    let bad = || {
+        UsageError(format!(
+            "--folds `{text}`: expected scenarios, seeds:K or scenarios+seeds:K (K >= 2)"
+        ))
+    };
+    let k = |s: &str| s.parse::<usize>().ok().filter(|&k| k >= 2).ok_or_else(bad);
+    match text.trim() {
+        "scenarios" | "groups" => Ok(FoldPlan {
+            by_group: true,
+            seed_folds: 1,
+        }),
+        t => {
+            if let Some(rest) = t.strip_prefix("seeds:") {
+                Ok(FoldPlan {
+                    by_group: false,
+                    seed_folds: k(rest)?,
+                })
+            } else if let Some(rest) = t
+                .strip_prefix("scenarios+seeds:")
+                .or_else(|| t.strip_prefix("groups+seeds:"))
+            {
+                Ok(FoldPlan {
+                    by_group: true,
+                    seed_folds: k(rest)?,
+                })
+            } else {
+                Err(bad())
+            }
+        }
+    }
+}
+
+/// The data of one group: its runs' streams, and how they are scored.
+pub struct Group {
+    /// Name in reports.
+    pub name: String,
+    /// The edited document every candidate starts from (scenarios), or the
+    /// estimator base config (replay).
+    pub doc: DocumentMut,
+    /// Label of `doc` in error messages.
+    pub label: String,
+    /// What the estimator is told about its sensors.
+    pub noise: SensorNoise,
+    /// What is scored.
+    pub metrics: MetricsConfig,
+    /// `(truth, gnss, imu)` per run.
+    pub runs: Vec<Streams>,
+}
+
+/// One run's streams.
+pub struct Streams {
+    /// Truth or reference.
+    pub truth: Vec<TruthSample>,
+    /// GNSS fixes.
+    pub gnss: Vec<GnssFix>,
+    /// IMU samples.
+    pub imu: Vec<ImuSample>,
+}
+
+impl From<SimOutput> for Streams {
+    fn from(s: SimOutput) -> Self {
+        Self {
+            truth: s.truth,
+            gnss: s.gnss,
+            imu: s.imu,
+        }
+    }
+}
+
+/// The problem as [`vdbench_sweep::tune`] sees it.
+struct Target<'a> {
+    groups: &'a [Group],
+    specs: &'a [ParamSpec],
+    estimator: &'a str,
+    objective: &'a Objective,
+}
+
+/// A candidate's estimator configuration for a group's document.
+pub fn configure(
+    doc: &DocumentMut,
+    label: &str,
+    specs: &[ParamSpec],
+    values: &[f64],
+    estimator: &str,
+) -> Result<EstimatorConfig> {
+    let mut doc = doc.clone();
+    let mut shown = Vec::new();
+    for (s, v) in specs.iter().zip(values) {
+        for p in &s.paths {
+            apply_override(&mut doc, p, Value::from(*v))?;
+            shown.push(format!("{p} = {v:e}"));
+        }
+    }
+    let sc = load_scenario_doc(&doc, &format!("{label} (with {})", shown.join(", ")))?;
+    sc.estimator_params
+        .config(estimator)
+        .ok_or_else(|| UsageError(format!("unknown estimator `{estimator}`")).into())
+}
+
+impl TuneTarget for Target<'_> {
+    type Prepared = Vec<EstimatorConfig>;
+
+    fn prepare(
+        &self,
+        values: &[f64],
+    ) -> Result<Self::Prepared, Box<dyn std::error::Error + Send + Sync>> {
+        self.groups
+            .iter()
+            .map(|g| {
+                configure(&g.doc, &g.label, self.specs, values, self.estimator)
+                    .map_err(|e| format!("{e:#}").into())
+            })
+            .collect()
+    }
+
+    fn evaluate(
+        &self,
+        configs: &Self::Prepared,
+        item: Item,
+    ) -> Result<f64, Box<dyn std::error::Error + Send + Sync>> {
+        let g = &self.groups[item.group];
+        let s = &g.runs[item.run];
+        let r = vdbench_sweep::pipeline::score_streams(
+            &s.truth,
+            &s.gnss,
+            &s.imu,
+            std::slice::from_ref(&configs[item.group]),
+            &g.noise,
+            &g.metrics,
+        )?;
+        Ok(self.objective.value(&r.per_estimator[0].1))
+    }
+}
+
+/// The start value of `spec` in `doc`: `@START`, else the document's value
+/// at its first path (all paths must agree).
+fn start_value(spec: &ParamSpec, doc: &DocumentMut, label: &str) -> Result<f64, UsageError> {
+    if let Some(s) = spec.start {
+        return Ok(s);
+    }
+    let mut found = None;
+    for p in &spec.paths {
+        let v = get_value(doc, p)
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
+        let Some(v) = v else {
+            let parent = p.rsplit_once('[').map_or(p.as_str(), |(a, _)| a);
+            return Err(UsageError(format!(
+                "{label}: `{p}` has no value to start from; give @START in --param, or set it (an indexed \
+                 path needs its whole array: --set {parent}=[…]; the crate defaults are in \
+                 crates/estimator/README.md)"
+            )));
+        };
+        if found.is_some_and(|f: f64| f != v) {
+            return Err(UsageError(format!(
+                "{label}: the paths of one --param start from different values ({p} = {v}); give @START"
+            )));
+        }
+        found = Some(v);
+    }
+    found.ok_or_else(|| UsageError("a --param without paths".into()))
+}
+
+/// Reads the scenario files, applies `--set`, simulates every (scenario, seed).
+fn scenario_groups(args: &TuneArgs, jobs: usize) -> Result<Vec<Group>> {
+    let mut groups = Vec::new();
+    for path in &args.scenarios {
+        let src = SourceDoc::read(path)?;
+        let mut doc = src.to_mut();
+        for a in &args.set {
+            let (k, v) = config::parse_override(a)?;
+            apply_override(&mut doc, &k, v)?;
+        }
+        let label = if args.set.is_empty() {
+            src.file().to_string()
+        } else {
+            format!("{} (with {})", src.file(), args.set.join(", "))
+        };
+        let sc = load_scenario_doc(&doc, &label)?;
+        let seeds: Vec<u64> = (0..args.runs as u64).map(|i| args.seed + i).collect();
+        let sim = &sc.sim;
+        let runs: Vec<Streams> = in_pool(jobs, || {
+            seeds
+                .par_iter()
+                .map(|&s| vdbench_sim::simulate(sim, s).map(Streams::from))
+                .collect::<std::result::Result<Vec<_>, _>>()
+        })?
+        .with_context(|| format!("simulating {}", path.display()))?;
+        groups.push(Group {
+            name: sc.name.clone(),
+            doc,
+            label,
+            noise: sc.noise,
+            metrics: sc.metrics,
+            runs,
+        });
+    }
+    Ok(groups)
+}
+
+/// Runs `f` on a local pool of `jobs` threads.
+fn in_pool<T: Send>(jobs: usize, f: impl FnOnce() -> T + Send) -> Result<T> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| anyhow::anyhow!("cannot start {jobs} worker threads: {e}"))?;
+    Ok(pool.install(f))
+}
+
+/// FNV-1a over the problem's text: the store's fingerprint.
+fn fingerprint(args: &TuneArgs, groups: &[Group], params: &[TuneParam]) -> String {
+    let mut text = format!(
+        "vdbench tune v1 {}\nestimator={}\nobjective={}\nruns={} seed={} folds={} passes={}\nparams={:?}\n",
+        env!("CARGO_PKG_VERSION"),
+        args.estimator,
+        args.objective,
+        args.runs,
+        args.seed,
+        args.folds,
+        args.passes,
+        params
+    );
+    for g in groups {
+        let _ = write!(
+            text,
+            "group {} {:?} {:?}\n{}\n",
+            g.name, g.noise, g.metrics, g.doc
+        );
+        let _ = writeln!(
+            text,
+            "streams {}",
+            g.runs
+                .iter()
+                .map(|r| r.imu.len() + r.gnss.len())
+                .sum::<usize>()
+        );
+    }
+    format!("{:016x}", vdbench_sim::rng::fnv1a_64(text.as_bytes()))
+}
+
+/// Mean [95 % CI] with three significant digits.
+fn ci(s: &Summary) -> String {
+    format!("{:.4} [{:.4}, {:.4}]", s.mean, s.ci_low, s.ci_high)
+}
+
+fn values_text(names: &[String], values: &[f64]) -> String {
+    names
+        .iter()
+        .zip(values)
+        .map(|(n, v)| format!("`{n}` = {v:.3e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The Markdown report.
+pub fn report_markdown(args: &TuneArgs, groups: &[Group], r: &TuneReport) -> String {
+    let mut s = String::new();
+    let names: Vec<&str> = groups.iter().map(|g| g.name.as_str()).collect();
+    let _ = writeln!(s, "## vdbench tune: `{}`\n", args.estimator);
+    let _ = writeln!(
+        s,
+        "Objective per run: `{}` (lower is better); groups: {}; runs {} per group (seeds {}..{}); folds: `{}`; \
+         coordinate search, at most {} passes.\n",
+        args.objective,
+        names.join(", "),
+        args.runs,
+        args.seed,
+        args.seed + args.runs as u64 - 1,
+        args.folds,
+        args.passes
+    );
+    let _ = writeln!(s, "Defaults: {}\n", values_text(&r.names, &r.defaults));
+    let _ = writeln!(
+        s,
+        "| held out | tuned values | training (tuned) | held-out (tuned) | held-out (defaults) | held-out change |\n|---|---|---|---|---|---|"
+    );
+    for f in &r.folds {
+        let held = match (f.fold.group, f.fold.seed_fold) {
+            (Some(g), Some(k)) => format!("{}, seed fold {k}", names[g]),
+            (Some(g), None) => names[g].to_string(),
+            (None, Some(k)) => format!("seed fold {k}"),
+            (None, None) => "—".into(),
+        };
+        let _ = writeln!(
+            s,
+            "| {held} | {} | {} | {} | {} | {} |",
+            values_text(&r.names, &f.tuned),
+            ci(&f.train),
+            ci(&f.held_out_tuned),
+            ci(&f.held_out_default),
+            ci(&f.held_out_change)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n**Held out, pooled over folds** (every run once, n = {}): tuned {}, defaults {}, \
+         change {} ({:+.1} %).\n",
+        r.held_out_tuned.n,
+        ci(&r.held_out_tuned),
+        ci(&r.held_out_default),
+        ci(&r.held_out_change),
+        100.0 * r.held_out_change.mean / r.held_out_default.mean
+    );
+    let _ = writeln!(
+        s,
+        "**Tuned on all data** ({} passes): {}; training objective {} (defaults {}).\n",
+        r.final_passes,
+        values_text(&r.names, &r.final_values),
+        ci(&r.final_train),
+        ci(&r.default_all)
+    );
+    let _ = writeln!(
+        s,
+        "Evaluations: {} computed, {} loaded from the store.",
+        r.evals_computed, r.evals_loaded
+    );
+    s
+}
+
+/// The TOML fragment of the values tuned on all data: every tuned path's
+/// table key under `[estimators.NAME]`, whole arrays where a path indexes one.
+pub fn toml_fragment(
+    args: &TuneArgs,
+    group: &Group,
+    specs: &[ParamSpec],
+    r: &TuneReport,
+) -> Result<String> {
+    let mut doc = group.doc.clone();
+    for (s, v) in specs.iter().zip(&r.final_values) {
+        for p in &s.paths {
+            apply_override(&mut doc, p, Value::from(*v))?;
+        }
+    }
+    let prefix = format!("estimators.{}.", args.estimator);
+    let mut keys: Vec<String> = Vec::new();
+    for s in specs {
+        for p in &s.paths {
+            let key = p
+                .rsplit_once('[')
+                .map_or(p.as_str(), |(a, _)| a)
+                .to_string();
+            if !keys.contains(&key) {
+                keys.push(key);
+            }
+        }
+    }
+    let mut out = format!(
+        "# vdbench tune --estimator {} --objective '{}' --folds {} ({} groups x {} runs, seeds from {}):\n\
+         # held-out change {} of defaults {}\n[estimators.{}]\n",
+        args.estimator,
+        args.objective,
+        args.folds,
+        r.folds.iter().filter_map(|f| f.fold.group).max().map_or(1, |g| g + 1),
+        args.runs,
+        args.seed,
+        ci(&r.held_out_change),
+        ci(&r.held_out_default),
+        args.estimator
+    );
+    for k in keys {
+        let v = get_value(&doc, &k)
+            .ok_or_else(|| anyhow::anyhow!("internal: `{k}` vanished from the document"))?;
+        let mut v = v.clone();
+        v.decor_mut().clear();
+        let _ = writeln!(out, "{} = {}", k.trim_start_matches(&prefix), v);
+    }
+    Ok(out)
+}
+
+/// A progress bar over evaluations; also turns Ctrl-C into the cancel flag.
+struct Bar {
+    bar: ProgressBar,
+    highest: AtomicU64,
+    stop_after: Option<usize>,
+}
+
+impl Bar {
+    fn update(&self, p: &TuneProgress, cancel: &AtomicBool) {
+        self.bar.set_length(p.evals_planned as u64);
+        let pos = self
+            .highest
+            .fetch_max(p.evals_done as u64, Ordering::SeqCst)
+            .max(p.evals_done as u64);
+        self.bar.set_position(pos);
+        self.bar.set_message(p.stage.clone());
+        if ctrl_c_pressed() || self.stop_after.is_some_and(|k| p.evals_done >= k) {
+            cancel.store(true, Ordering::SeqCst);
+        }
+    }
+}
+
+/// Runs the command.
+pub fn run(args: &TuneArgs) -> Result<()> {
+    let objective = Objective::from_str(&args.objective).map_err(|e| UsageError(e.to_string()))?;
+    let plan = parse_folds(&args.folds)?;
+    if !["cascade", "naive-ca", "ins-ekf"].contains(&args.estimator.as_str()) {
+        return Err(UsageError(format!(
+            "--estimator `{}`: expected cascade, naive-ca or ins-ekf (ins-rts shares ins-ekf's parameters)",
+            args.estimator
+        ))
+        .into());
+    }
+    if args.runs == 0 {
+        return Err(UsageError("--runs 0: at least one run per group is needed".into()).into());
+    }
+    let specs: Vec<ParamSpec> = args
+        .params
+        .iter()
+        .map(|p| parse_param(p, &args.estimator))
+        .collect::<std::result::Result<_, _>>()?;
+    let jobs = args.jobs.unwrap_or_else(default_jobs);
+    if jobs == 0 {
+        return Err(UsageError("--jobs 0: at least one worker thread is needed".into()).into());
+    }
+    let groups = if args.replay.is_empty() {
+        scenario_groups(args, jobs)?
+    } else {
+        crate::tune_replay::replay_groups(args, jobs)?
+    };
+    let params: Vec<TuneParam> = specs
+        .iter()
+        .map(|s| {
+            Ok(TuneParam {
+                name: s
+                    .paths
+                    .iter()
+                    .map(|p| p.trim_start_matches(&format!("estimators.{}.", args.estimator)))
+                    .collect::<Vec<_>>()
+                    .join(","),
+                grid: s.grid.clone(),
+                default: start_value(s, &groups[0].doc, &groups[0].label)?,
+            })
+        })
+        .collect::<std::result::Result<_, UsageError>>()?;
+    // Every grid value must give a valid configuration in every group:
+    // checked now, so a bad range fails before any run.
+    for (i, p) in params.iter().enumerate() {
+        for &v in p.grid.iter().chain([&p.default]) {
+            let mut values: Vec<f64> = params.iter().map(|q| q.default).collect();
+            values[i] = v;
+            for g in &groups {
+                configure(&g.doc, &g.label, &specs, &values, &args.estimator).map_err(|e| {
+                    UsageError(format!("--param {}: value {v:e}: {e:#}", args.params[i]))
+                })?;
+            }
+        }
+    }
+    let store = args.store.clone().unwrap_or_else(|| {
+        Path::new("results")
+            .join("runs")
+            .join("tune")
+            .join(&args.estimator)
+    });
+    let options = TuneOptions {
+        max_passes: args.passes,
+        jobs,
+        folds: plan,
+        store: Some(store.clone()),
+        resume: args.resume,
+        fingerprint: fingerprint(args, &groups, &params),
+    };
+    install_ctrl_c();
+    let bar = Bar {
+        bar: ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr()),
+        highest: AtomicU64::new(0),
+        stop_after: args.stop_after_evals,
+    };
+    let style = ProgressStyle::with_template(
+        "tune [{bar:30}] {pos}/{len} runs, {msg}, {per_sec}, ETA {eta}",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.bar.set_style(style);
+    let cancel = AtomicBool::new(false);
+    let target = Target {
+        groups: &groups,
+        specs: &specs,
+        estimator: &args.estimator,
+        objective: &objective,
+    };
+    let names: Vec<String> = groups.iter().map(|g| g.name.clone()).collect();
+    let result = tune(
+        &target,
+        &params,
+        &names,
+        args.runs,
+        &options,
+        &cancel,
+        &|p| bar.update(&p, &cancel),
+    );
+    bar.bar.finish_and_clear();
+    let report = match result {
+        Ok(r) => r,
+        Err(TuneError::Interrupted { done }) => {
+            anyhow::bail!(
+                "tune interrupted after {done} evaluations (kept in {}); resume with the same command and --resume",
+                store.display()
+            )
+        }
+        Err(e @ (TuneError::Invalid(_) | TuneError::Folds(_))) => {
+            return Err(UsageError(e.to_string()).into())
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let md = report_markdown(args, &groups, &report);
+    let fragment = toml_fragment(args, &groups[0], &specs, &report)?;
+    print!("{md}\n```toml\n{fragment}```\n");
+    if let Some(path) = &args.write_to {
+        write_atomic(path, fragment.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_parse_with_prefix_ties_and_start() {
+        let p = parse_param(
+            "body_q.jerk_psd[0],body_q.jerk_psd[1]=log:1e-4..1:5@0.003",
+            "cascade",
+        )
+        .unwrap();
+        assert_eq!(
+            p.paths,
+            vec![
+                "estimators.cascade.body_q.jerk_psd[0]",
+                "estimators.cascade.body_q.jerk_psd[1]"
+            ]
+        );
+        assert_eq!(p.grid.len(), 5);
+        assert_eq!((p.grid[0], p.grid[4]), (1e-4, 1.0));
+        assert!((p.grid[2] / 1e-2 - 1.0).abs() < 1e-12);
+        assert_eq!(p.start, Some(0.003));
+        let p = parse_param("estimators.cascade.beta=lin:1..2:3", "cascade").unwrap();
+        assert_eq!(p.grid, vec![1.0, 1.5, 2.0]);
+        for (bad, why) in [
+            ("beta", "no `=`"),
+            (
+                "estimators.ins-ekf.x=lin:1..2:3",
+                "not a path under [estimators.cascade]",
+            ),
+            ("beta=cube:1..2:3", "SCALE must be log or lin"),
+            ("beta=log:0..2:3", "MIN > 0"),
+            ("beta=lin:2..1:3", "MIN < MAX"),
+            ("beta=lin:1..2:1", "STEPS must be in [2, 1000]"),
+            ("beta=lin:1..2:3@x", "START is not a number"),
+        ] {
+            let e = parse_param(bad, "cascade").unwrap_err();
+            assert!(e.0.contains(why), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn folds_parse() {
+        assert_eq!(
+            parse_folds("scenarios").unwrap(),
+            FoldPlan {
+                by_group: true,
+                seed_folds: 1
+            }
+        );
+        assert_eq!(
+            parse_folds("seeds:4").unwrap(),
+            FoldPlan {
+                by_group: false,
+                seed_folds: 4
+            }
+        );
+        assert_eq!(
+            parse_folds("scenarios+seeds:2").unwrap(),
+            FoldPlan {
+                by_group: true,
+                seed_folds: 2
+            }
+        );
+        assert!(parse_folds("seeds:1").is_err());
+        assert!(parse_folds("drives").is_err());
+    }
+}
