@@ -121,3 +121,52 @@ fn tune_input_errors_exit_2_and_say_why() {
     let a = small(&store, &["--folds", "seeds:1"]);
     assert!(assert_fails(&vdbench(&a), 2).contains("--folds `seeds:1`"));
 }
+
+#[test]
+fn tune_folds_over_time_blocks_of_a_real_log() {
+    let dir = tempdir();
+    let r = vdbench([
+        "tune",
+        "--replay",
+        "../shared/data/rtklibexplorer_drive_0708",
+        "--blocks",
+        "2",
+        "--runs",
+        "1",
+        "--estimator",
+        "cascade",
+        "--set",
+        "estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6]",
+        "--param",
+        "body_q.jerk_psd[2]=log:1e-6..1e-2:3",
+        "--objective",
+        "heading_rmse_deg",
+        "--store",
+        dir.path().to_str().unwrap(),
+    ]);
+    let out = assert_ok(&r);
+    assert!(
+        out.contains("| rtklibexplorer_drive_0708 block 1/2 | "),
+        "{out}"
+    );
+    assert!(
+        out.contains("| rtklibexplorer_drive_0708 block 2/2 | "),
+        "{out}"
+    );
+    assert!(out.contains("(every run once, n = 2)"), "{out}");
+    // Scenarios and logs do not mix; blocks need exactly one log.
+    let r = vdbench([
+        "tune",
+        "--replay",
+        "a",
+        "--replay",
+        "b",
+        "--blocks",
+        "2",
+        "--estimator",
+        "cascade",
+        "--param",
+        "beta=lin:1..2:3",
+    ]);
+    assert!(assert_fails(&r, 2).contains("--blocks K (K >= 2) splits exactly one --replay log"));
+}

@@ -7,24 +7,16 @@
 //! group is GNSS degradation seed `seed + i`.
 
 use anyhow::Result;
-use clap::Parser;
 use toml_edit::DocumentMut;
 use vdbench_replay::{
     degrade, detect_format, process_drive, read_drive, DegradeParams, FrontEndOptions,
 };
 use vdbench_sweep::metrics::MetricsConfig;
 
-use crate::cmd_replay::{assumed_noise, ImuFacts, ReplayArgs};
 use crate::cmd_tune::{Group, Streams, TuneArgs};
 use crate::config::{self, apply_override, load_scenario_doc, SourceDoc};
 use crate::UsageError;
-
-/// `vdbench replay`'s defaults, parsed by its own argument definitions.
-#[derive(Debug, Parser)]
-struct ReplayDefaults {
-    #[command(flatten)]
-    args: ReplayArgs,
-}
+use vdbench_study::replay::{assumed_noise, ImuFacts, ReplayParams};
 
 /// The base estimator document: `--config FILE` or an empty scenario, with `--set`.
 fn base_doc(args: &TuneArgs) -> Result<(DocumentMut, String)> {
@@ -51,9 +43,10 @@ pub fn replay_groups(args: &TuneArgs, jobs: usize) -> Result<Vec<Group>> {
     let (doc, label) = base_doc(args)?;
     let mut groups = Vec::new();
     for log in &args.replay {
-        let rargs = ReplayDefaults::try_parse_from(["replay".as_ref(), log.as_os_str()])
-            .map_err(|e| UsageError(e.to_string()))?
-            .args;
+        let rargs = ReplayParams {
+            log: log.clone(),
+            ..ReplayParams::default()
+        };
         let bad = |e: vdbench_replay::ReplayError| UsageError(format!("{}: {e}", log.display()));
         let format = detect_format(log).map_err(bad)?;
         let raw = read_drive(&format, FrontEndOptions::default().imu_time_base).map_err(bad)?;
@@ -68,8 +61,8 @@ pub fn replay_groups(args: &TuneArgs, jobs: usize) -> Result<Vec<Group>> {
         let facts = ImuFacts::measure(&data, &data.reference_at_imu_times());
         let noise = assumed_noise(&rargs, &facts, data.report.imu_rate_hz)?.noise;
         let degrade_params = DegradeParams {
-            rate_hz: rargs.gnss_rate,
-            white_sigma_m: rargs.gnss_sigma,
+            rate_hz: rargs.gnss_rate_hz,
+            white_sigma_m: rargs.gnss_sigma_m,
             gauss_markov: None,
             outages: Vec::new(),
         };
@@ -133,7 +126,7 @@ pub fn replay_groups(args: &TuneArgs, jobs: usize) -> Result<Vec<Group>> {
                 label: label.clone(),
                 noise,
                 metrics: MetricsConfig {
-                    warmup_s: rargs.warmup,
+                    warmup_s: rargs.warmup_s,
                     steady_state_window_s: None,
                 },
                 runs,
