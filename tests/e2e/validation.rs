@@ -763,7 +763,7 @@ fn unknown_keys_list_the_allowed_ones() {
     serde_case(
         "[vehicle]\nmass = 3\n",
         "mass =",
-        "unknown key `vehicle.mass`; allowed keys here: mass_kg, inertia_kgm2, damping_surge_nspm, damping_sway_nspm, damping_yaw_nmsprad, coriolis",
+        "unknown key `vehicle.mass`; allowed keys here: mass_kg, inertia_kgm2, damping_surge_nspm, damping_sway_nspm, damping_yaw_nmsprad, coriolis, force_noise",
     );
     serde_case(
         "[[forcing]]\nt_start_s = 0\nt_end_s = 1\nfz_n = 2\n",
