@@ -13,9 +13,10 @@
 //! * [`architecture`] — the paths and functions ARCHITECTURE.md names exist;
 //! * [`issue11_corpus`] — each finding of issue 11 as a regression test;
 //! * [`fuzz`] — bounded mutation fuzzing of scenario, sweep and log files;
-//! * [`faults_report`] — `vdbench robustness` (the fault study, one seed).
+//! * [`faults_report`] — `vdbench robustness` (the fault study, one seed);
 //! * [`score`] — `vdbench score` reproduces a run's metrics.json from its files;
-//! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`.
+//! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`;
+//! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors.
 
 mod common;
 
@@ -33,4 +34,5 @@ mod run_outputs;
 mod score;
 mod shards;
 mod sweep;
+mod tune;
 mod validation;

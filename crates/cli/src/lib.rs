@@ -16,6 +16,7 @@ pub mod cmd_robustness;
 pub mod cmd_score;
 pub mod cmd_sweep;
 pub mod cmd_sweep_shard;
+pub mod cmd_tune;
 pub mod config;
 pub mod output;
 pub mod progress;
@@ -23,5 +24,6 @@ pub mod provenance;
 pub mod replay_frontend;
 pub mod run_files;
 pub mod sweepfile;
+pub mod tune_replay;
 
 pub use vdbench_study::UsageError;

@@ -22,6 +22,8 @@ Examples:
   vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --set estimators.cascade.beta=1.35
   vdbench score my_filter.tum --truth results/runs/straight
   vdbench run examples/external/cv_kf.toml      (an estimator in Python, docs/PROTOCOL.md)
+  vdbench tune scenarios/slalom.toml scenarios/circle.toml --estimator cascade \
+      --set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] --param 'body_q.jerk_psd[2]=log:1e-8..1e2:11'
 
 Exit status: 0 success, 2 invalid input (arguments, scenario files), 1 other failures.";
 
@@ -57,6 +59,8 @@ enum Command {
     Robustness(vdbench_cli::cmd_robustness::RobustnessArgs),
     /// Score any trajectory (TUM or CSV) against a run's truth or a replay's reference.
     Score(vdbench_cli::cmd_score::ScoreArgs),
+    /// Tune an estimator's noise parameters by coordinate search with cross-validation.
+    Tune(Box<vdbench_cli::cmd_tune::TuneArgs>),
 }
 
 fn main() -> ExitCode {
@@ -79,6 +83,7 @@ fn main() -> ExitCode {
         Command::Replay(args) => vdbench_cli::cmd_replay::run(args),
         Command::Robustness(args) => vdbench_cli::cmd_robustness::run(args),
         Command::Score(args) => vdbench_cli::cmd_score::run(args),
+        Command::Tune(args) => vdbench_cli::cmd_tune::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,11 +3,17 @@
 
 use vdbench_types::{wrap_angle, GnssFix, ImuSample, TruthSample};
 
+use rand::Rng;
+use rand_chacha::ChaCha20Rng;
+use rand_distr::StandardNormal;
+
 use crate::dynamics::{
     euler_step, forcing_boundaries, specific_force, Force, ForcingCursor, State,
 };
 use crate::error::SimError;
+use crate::params::ForceNoiseParams;
 use crate::params::SimScenario;
+use crate::rng::{stream, STREAM_FORCE_NOISE};
 use crate::sensors::{GnssModel, ImuModel};
 
 /// [`SimOutput::truth_at`] matches sample times closer than this (s).
@@ -95,6 +101,8 @@ pub struct Simulation<'a> {
     bi: usize,
     cursor: ForcingCursor,
     force: Force,
+    /// The process-noise force added to `force` (`vehicle.force_noise`).
+    disturbance: Disturbance,
     gnss: GnssModel<'a>,
     imu: ImuModel,
     s: State,
@@ -136,6 +144,7 @@ impl<'a> Simulation<'a> {
             bi,
             cursor,
             force,
+            disturbance: Disturbance::new(scenario.vehicle.force_noise.as_ref(), dt, seed),
             gnss: GnssModel::new(&scenario.gnss, seed),
             imu: ImuModel::new(&scenario.imu, seed),
             s: State::from(&scenario.initial),
@@ -163,7 +172,8 @@ impl<'a> Simulation<'a> {
             return None;
         }
         let s = &self.s;
-        let [ax, ay] = specific_force(&self.scenario.vehicle, self.force, s);
+        let f = self.force.plus(self.disturbance.force);
+        let [ax, ay] = specific_force(&self.scenario.vehicle, f, s);
         let truth = TruthSample {
             t_s: if gnss_now { self.t_g } else { self.t_i },
             x_m: s.x,
@@ -209,9 +219,11 @@ impl<'a> Simulation<'a> {
         } else {
             t_to - self.t_cur
         };
-        euler_step(&self.scenario.vehicle, self.force, &mut self.s, h);
+        let f = self.force.plus(self.disturbance.force);
+        euler_step(&self.scenario.vehicle, f, &mut self.s, h);
         if to_grid {
             self.k_grid += 1;
+            self.disturbance.step();
         }
         self.t_cur = t_to;
         self.at_grid = to_grid;
@@ -276,9 +288,83 @@ pub fn simulate(scenario: &SimScenario, seed: u64) -> Result<SimOutput, SimError
     Ok(out)
 }
 
+/// The process-noise disturbance force ([`ForceNoiseParams`]): a random
+/// walk stepped at grid points only, so that sensor timing (which splits
+/// cells) never changes the number of draws.
+struct Disturbance {
+    /// σ √dt per axis (Fx, Fy, Mz); `None` without process noise.
+    step_sigma: Option<[f64; 3]>,
+    rng: ChaCha20Rng,
+    force: Force,
+}
+
+impl Disturbance {
+    fn new(params: Option<&ForceNoiseParams>, dt_s: f64, seed: u64) -> Self {
+        let sq = dt_s.sqrt();
+        Self {
+            step_sigma: params.map(|n| {
+                [
+                    n.fx_rw_n_per_sqrt_s * sq,
+                    n.fy_rw_n_per_sqrt_s * sq,
+                    n.mz_rw_nm_per_sqrt_s * sq,
+                ]
+            }),
+            rng: stream(seed, STREAM_FORCE_NOISE),
+            force: Force::default(),
+        }
+    }
+
+    fn step(&mut self) {
+        if let Some([sx, sy, sm]) = self.step_sigma {
+            let mut w = || -> f64 { self.rng.sample(StandardNormal) };
+            let (wx, wy, wm) = (w(), w(), w());
+            self.force.fx += sx * wx;
+            self.force.fy += sy * wy;
+            self.force.mz += sm * wm;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn force_noise_is_a_random_walk_of_the_stated_intensity() {
+        // Undamped, no forcing: u(t) = ∫ F_d/m, and F_d(T) ~ N(0, σ²T). Over
+        // 400 seeds the sample variance of F_d(T)/m = a_x(T) must match
+        // σ²T/m² = 4·10/400 = 0.1 (m/s²)² within sampling error
+        // (σ of a variance estimate ≈ √(2/400) ≈ 7 %).
+        let mut sc = crate::SimScenario::default();
+        sc.forcing.clear();
+        sc.vehicle.damping_surge_nspm = 0.0;
+        sc.vehicle.damping_sway_nspm = 0.0;
+        sc.vehicle.damping_yaw_nmsprad = 0.0;
+        sc.vehicle.force_noise = Some(ForceNoiseParams {
+            fx_rw_n_per_sqrt_s: 2.0,
+            fy_rw_n_per_sqrt_s: 0.0,
+            mz_rw_nm_per_sqrt_s: 0.0,
+        });
+        sc.sim.duration_s = 10.0;
+        sc.sim.dt_s = 0.01;
+        let finals: Vec<f64> = (0..400)
+            .map(|seed| simulate(&sc, seed).unwrap().truth.last().unwrap().ax_mps2)
+            .collect();
+        let var = finals.iter().map(|a| a * a).sum::<f64>() / finals.len() as f64;
+        assert!((var - 0.1).abs() < 0.025, "variance {var}");
+        // Only the noisy axis moves; without the table nothing does.
+        let one = simulate(&sc, 3).unwrap();
+        assert!(one
+            .truth
+            .iter()
+            .all(|t| t.ay_mps2 == 0.0 && t.r_radps == 0.0));
+        sc.vehicle.force_noise = None;
+        let quiet = simulate(&sc, 3).unwrap();
+        assert!(quiet
+            .truth
+            .iter()
+            .all(|t| t.ax_mps2 == 0.0 && t.u_mps == 0.0));
+    }
 
     #[test]
     fn sample_counts_by_hand() {

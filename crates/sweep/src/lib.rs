@@ -16,6 +16,8 @@
 //! * [`shard`] — one part of a sweep's grid for a cluster array task, and
 //!   the bit-exact merge of all parts ([`merge_shards`]).
 //! * [`table`] — `table.csv`, `table.md`, `paired.csv` and [`write_atomic`].
+//! * [`tune`] — noise-parameter tuning: coordinate search on grids with
+//!   k-fold cross-validation over groups (scenarios, drives) and seeds.
 //!
 //! Architecture invariant: no TOML, no files other than the resume store and
 //! the tables, no terminal output; progress goes through a callback.
@@ -31,6 +33,7 @@ pub mod shard;
 pub mod stats;
 pub mod stream;
 pub mod table;
+pub mod tune;
 
 pub use atomic::{clean_stale_temps, AtomicWriter};
 pub use engine::{

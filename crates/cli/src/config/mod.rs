@@ -29,7 +29,7 @@ pub mod spans;
 pub mod validate;
 
 pub use error::ConfigError;
-pub use overrides::{apply_override, parse_override, scenario_paths};
+pub use overrides::{apply_override, get_value, parse_override, scenario_paths};
 pub use source::SourceDoc;
 
 use schema::ScenarioFile;
@@ -37,8 +37,8 @@ use std::path::Path;
 use toml_edit::DocumentMut;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 use vdbench_sim::{
-    ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams, InitialState, Outage,
-    OutlierParams, SimScenario, SimSettings, VehicleParams,
+    ForceNoiseParams, ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams,
+    InitialState, Outage, OutlierParams, SimScenario, SimSettings, VehicleParams,
 };
 use vdbench_sweep::metrics::MetricsConfig;
 use vdbench_sweep::pipeline::RunSpec;
@@ -168,6 +168,11 @@ fn to_sim(f: &ScenarioFile) -> SimScenario {
             damping_sway_nspm: f.vehicle.damping_sway_nspm,
             damping_yaw_nmsprad: f.vehicle.damping_yaw_nmsprad,
             coriolis: f.vehicle.coriolis,
+            force_noise: f.vehicle.force_noise.as_ref().map(|n| ForceNoiseParams {
+                fx_rw_n_per_sqrt_s: n.fx_rw_n_per_sqrt_s,
+                fy_rw_n_per_sqrt_s: n.fy_rw_n_per_sqrt_s,
+                mz_rw_nm_per_sqrt_s: n.mz_rw_nm_per_sqrt_s,
+            }),
         },
         forcing: f
             .forcing

@@ -6,3 +6,4 @@ mod engine;
 mod metrics_by_hand;
 mod pipeline;
 mod stream;
+mod tune_known_optimum;
