@@ -131,7 +131,7 @@ pub fn estimate_row(s: &mut String, e: &Estimate, cascade_columns: bool) {
     }
     values[29..].copy_from_slice(&cross);
     if let Some(c) = &e.cascade {
-        values[16..].copy_from_slice(&[
+        values[16..29].copy_from_slice(&[
             c.v_fd_mps[0],
             c.v_fd_mps[1],
             c.v_tr_mps[0],
