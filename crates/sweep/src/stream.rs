@@ -162,17 +162,21 @@ pub fn run_streamed(
     let names = output_names(spec);
     // The simulation starts at t = 0 with a truth sample: the metrics' origin.
     let t0_s = 0.0;
-    let mut lanes: Vec<Lane> = spec
-        .estimators
-        .iter()
-        .zip(names)
-        .map(|(c, name)| Lane {
-            est: c.build(&spec.noise),
+    let mut lanes = Vec::with_capacity(names.len());
+    for (c, name) in spec.estimators.iter().zip(names) {
+        let est = c
+            .try_build(&spec.noise)
+            .map_err(|source| PipelineError::Params {
+                estimator: name.clone(),
+                source,
+            })?;
+        lanes.push(Lane {
+            est,
             name,
             acc: MetricsAccumulator::new(spec.metrics, t0_s),
             diverged: None,
-        })
-        .collect();
+        });
+    }
     let mut gnss_acc = MetricsAccumulator::new(spec.metrics, t0_s);
     let mut truth = StreamTruth {
         prev: None,
