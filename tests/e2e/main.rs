@@ -8,16 +8,21 @@
 //!   whole message (file, line, column, key, value, allowed range);
 //! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
+//! * [`shards`] — `sweep --shard K/N` + `sweep merge` equal one run;
 //! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
-//! * [`faults_report`] — `vdbench robustness` (the fault study, one seed).
+//! * [`faults_report`] — `vdbench robustness` (the fault study, one seed);
+//! * [`architecture`] — the paths and functions ARCHITECTURE.md names exist.
 
 mod common;
 
+mod architecture;
 mod check_files;
 mod faults_report;
 mod figures;
 mod replay;
+mod replay_logs;
 mod robustness;
 mod run_outputs;
+mod shards;
 mod sweep;
 mod validation;

@@ -14,8 +14,12 @@ pub mod cmd_replay;
 pub mod cmd_reproduce;
 pub mod cmd_robustness;
 pub mod cmd_sweep;
+pub mod cmd_sweep_shard;
 pub mod config;
 pub mod output;
+pub mod progress;
+pub mod provenance;
+pub mod replay_frontend;
 pub mod sweepfile;
 
 pub use vdbench_study::UsageError;

@@ -51,7 +51,7 @@
 //! `gate = { chi2 = …, reset_after_s = … }` under `[estimators.X]`.
 use nalgebra::{SMatrix, SVector};
 
-use crate::cascade::ParamError;
+use crate::ParamError;
 
 /// The 0.999 quantile of χ² with 2 degrees of freedom, −2 ln(0.001).
 pub const CHI2_2DOF_P999: f64 = 13.815_510_557_964_274;

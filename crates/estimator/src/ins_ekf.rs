@@ -47,7 +47,7 @@ use vdbench_types::{body_from_map, wrap_angle};
 
 use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::kalman;
-use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
+use crate::{Estimate, Estimator, GnssFix, ImuSample, ParamError, SensorNoise};
 
 /// Map x \[m\].
 pub const X: usize = 0;
@@ -122,25 +122,9 @@ impl Default for InsEkfParams {
     }
 }
 
-/// An invalid `ins-ekf` parameter.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum InsEkfParamsError {
-    /// A field is out of its allowed range.
-    #[error("ins-ekf parameter `{field}` = {value} is invalid; allowed: {allowed}")]
-    InvalidParameter {
-        /// The field name, e.g. `init_vel_sigma_mps`.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-        /// The allowed range, in words.
-        allowed: &'static str,
-    },
-}
-
 impl InsEkfParams {
     /// Checks every field: initial σ finite and > 0, random walks finite and ≥ 0.
-    pub fn validate(&self) -> Result<(), InsEkfParamsError> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let positive = [
             ("init_vel_sigma_mps", self.init_vel_sigma_mps),
             ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
@@ -155,8 +139,8 @@ impl InsEkfParams {
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(InsEkfParamsError::InvalidParameter {
-                    field,
+                return Err(ParamError::OutOfRange {
+                    field: field.into(),
                     value,
                     allowed: "finite and > 0",
                 });
@@ -174,31 +158,15 @@ impl InsEkfParams {
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(InsEkfParamsError::InvalidParameter {
-                    field,
+                return Err(ParamError::OutOfRange {
+                    field: field.into(),
                     value,
                     allowed: "finite and >= 0",
                 });
             }
         }
         if let Some(g) = &self.gate {
-            // The same ranges as GateParams::validate, with static field names.
-            if g.validate("gate").is_err() {
-                let chi2_ok = g.chi2.is_finite() && g.chi2 > 0.0;
-                return Err(InsEkfParamsError::InvalidParameter {
-                    field: if chi2_ok {
-                        "gate.reset_after_s"
-                    } else {
-                        "gate.chi2"
-                    },
-                    value: if chi2_ok { g.reset_after_s } else { g.chi2 },
-                    allowed: if chi2_ok {
-                        ">= 0 (inf: never reset)"
-                    } else {
-                        "finite and > 0"
-                    },
-                });
-            }
+            g.validate("gate")?;
         }
         Ok(())
     }
@@ -797,11 +765,14 @@ pub struct InsEkf {
 }
 
 impl InsEkf {
-    /// Builds the filter for sensors described by `noise` (R and Q use its σ).
-    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Self {
-        Self {
+    /// Builds the filter for sensors described by `noise` (R and Q use its
+    /// σ), or returns the first invalid parameter.
+    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Result<Self, ParamError> {
+        params.validate()?;
+        noise.validate()?;
+        Ok(Self {
             core: Core::new(params, &noise, false),
-        }
+        })
     }
 }
 
@@ -828,11 +799,14 @@ pub struct InsRts {
 }
 
 impl InsRts {
-    /// Builds the smoother for sensors described by `noise`.
-    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Self {
-        Self {
+    /// Builds the smoother for sensors described by `noise`, or returns the
+    /// first invalid parameter.
+    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Result<Self, ParamError> {
+        params.validate()?;
+        noise.validate()?;
+        Ok(Self {
             core: Core::new(params, &noise, true),
-        }
+        })
     }
 }
 
@@ -1021,7 +995,8 @@ mod tests {
     #[test]
     fn two_iterations_through_the_trait_by_hand() {
         // SPEC defaults: σ_g = 2.5 m, σ_a = 0.6 m/s², dt = 0.05 s.
-        let mut ekf = InsEkf::new(InsEkfParams::default(), SensorNoise::default());
+        let mut ekf =
+            InsEkf::new(InsEkfParams::default(), SensorNoise::default()).expect("valid parameters");
         assert!(ekf.on_imu(&imu(-0.05, 0.0, 1.0)).is_none(), "no fix yet");
         ekf.on_gnss(&GnssFix {
             t_s: 0.0,
@@ -1053,7 +1028,7 @@ mod tests {
     #[test]
     fn nan_heading_initialises_with_large_variance_and_stays_finite() {
         let noise = SensorNoise::default();
-        let mut ekf = InsEkf::new(InsEkfParams::default(), noise);
+        let mut ekf = InsEkf::new(InsEkfParams::default(), noise).expect("valid parameters");
         let mut t = 0.0;
         let mut last = None;
         for k in 0..200 {
@@ -1093,7 +1068,8 @@ mod tests {
     #[test]
     fn fix_between_imu_samples_is_applied_at_its_own_time() {
         // A fix at t = 0.075 between IMU samples 0.05 and 0.1 gives a sub-step node.
-        let mut rts = InsRts::new(InsEkfParams::default(), SensorNoise::default());
+        let mut rts =
+            InsRts::new(InsEkfParams::default(), SensorNoise::default()).expect("valid parameters");
         rts.on_gnss(&GnssFix {
             t_s: 0.0,
             x_m: 0.0,
@@ -1168,8 +1144,8 @@ mod tests {
         };
         assert_eq!(
             p.validate(),
-            Err(InsEkfParamsError::InvalidParameter {
-                field: "init_vel_sigma_mps",
+            Err(ParamError::OutOfRange {
+                field: "init_vel_sigma_mps".into(),
                 value: -1.0,
                 allowed: "finite and > 0"
             })
@@ -1191,8 +1167,8 @@ mod tests {
                 ..Default::default()
             };
             let noise = SensorNoise::default();
-            let mut ekf = InsEkf::new(params.clone(), noise);
-            let mut rts = InsRts::new(params, noise);
+            let mut ekf = InsEkf::new(params.clone(), noise).expect("valid parameters");
+            let mut rts = InsRts::new(params, noise).expect("valid parameters");
             let mut filtered = Vec::new();
             for (k, (ax, ay, r, psi)) in inputs.iter().enumerate() {
                 let t = 0.05 * k as f64;
