@@ -46,7 +46,8 @@ fn one_seed_writes_every_cell_of_the_report() {
             );
         }
     }
-    // 12 cells × 12 estimators, every number finite (non-finite prints "–").
-    assert_eq!(md.matches("| ins-ekf-gated |").count(), 12);
+    // The legend and 12 cells × 12 estimators; every number finite
+    // (non-finite prints "–").
+    assert_eq!(md.matches("| ins-ekf-gated |").count(), 1 + 12);
     assert!(!md.contains("| – "), "{md}");
 }

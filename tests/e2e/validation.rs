@@ -788,7 +788,7 @@ fn unknown_keys_list_the_allowed_ones() {
     serde_case(
         "[estimators.cascade]\nbta = 1.35\n",
         "bta",
-        "unknown key `estimators.cascade.bta`; allowed keys here: gnss_gain, imu_gain, psi_ref, n, beta, trapezoid_frame, combination, body_model, body_frame, velocity_gain, hybrid_twist_variance, hybrid_model, rate, body_q, hybrid_q, p0, update_path",
+        "unknown key `estimators.cascade.bta`; allowed keys here: gnss_gain, imu_gain, psi_ref, n, beta, trapezoid_frame, combination, body_model, body_frame, velocity_gain, hybrid_twist_variance, hybrid_model, rate, body_q, hybrid_q, p0, update_path, gate",
     );
 }
 
