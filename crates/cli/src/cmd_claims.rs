@@ -1,6 +1,7 @@
 //! `vdbench claims`: writes results/CLAIMS.md, the SPEC §8 claims judged
 //! against the sweep tables by the rules of [`vdbench_study::claims`].
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Result;
@@ -26,6 +27,6 @@ pub struct ClaimsArgs {
 /// Runs the command.
 pub fn run(args: &ClaimsArgs) -> Result<()> {
     write_claims(&args.tables, &args.out)?;
-    println!("wrote {}", args.out.display());
+    writeln!(std::io::stdout(), "wrote {}", args.out.display())?;
     Ok(())
 }

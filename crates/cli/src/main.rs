@@ -11,6 +11,7 @@ mod cmd_check;
 mod cmd_run;
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::process::ExitCode;
 
 const EXAMPLES: &str = "\
@@ -19,6 +20,10 @@ Examples:
   vdbench run scenarios/straight.toml
   vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf --out /tmp/circle
   vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --set estimators.cascade.beta=1.35
+  vdbench score my_filter.tum --truth results/runs/straight
+  vdbench run examples/external/cv_kf.toml      (an estimator in Python, docs/PROTOCOL.md)
+  vdbench tune scenarios/slalom.toml scenarios/circle.toml --estimator cascade \
+      --set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] --param 'body_q.jerk_psd[2]=log:1e-8..1e2:11'
 
 Exit status: 0 success, 2 invalid input (arguments, scenario files), 1 other failures.";
 
@@ -50,6 +55,12 @@ enum Command {
     Claims(vdbench_cli::cmd_claims::ClaimsArgs),
     /// Replay a recorded GNSS + IMU log: run the estimators on it, scored against its RTK reference.
     Replay(Box<vdbench_cli::cmd_replay::ReplayArgs>),
+    /// Write results/ROBUSTNESS.md: every estimator under GNSS outages, outliers, GNSS drift and an IMU bias step.
+    Robustness(vdbench_cli::cmd_robustness::RobustnessArgs),
+    /// Score any trajectory (TUM or CSV) against a run's truth or a replay's reference.
+    Score(vdbench_cli::cmd_score::ScoreArgs),
+    /// Tune an estimator's noise parameters by coordinate search with cross-validation.
+    Tune(Box<vdbench_cli::cmd_tune::TuneArgs>),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +68,7 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             // --help and --version are "errors" that exit 0; usage errors exit 2.
+            // `print` reports a failed write as an error, never a panic.
             let _ = e.print();
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
@@ -69,12 +81,17 @@ fn main() -> ExitCode {
         Command::CalibrateBias(args) => vdbench_cli::cmd_calibrate::run(args),
         Command::Claims(args) => vdbench_cli::cmd_claims::run(args),
         Command::Replay(args) => vdbench_cli::cmd_replay::run(args),
+        Command::Robustness(args) => vdbench_cli::cmd_robustness::run(args),
+        Command::Score(args) => vdbench_cli::cmd_score::run(args),
+        Command::Tune(args) => vdbench_cli::cmd_tune::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS, // `vdbench … | head`
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Never panic on a failed stderr (`2>/dev/full`): the exit status
+            // still says what happened.
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
             ExitCode::from(exit_code(&e))
         }
     }

@@ -59,6 +59,18 @@ pub fn block(inputs: &[&Path], extra: &[(String, String)]) -> std::io::Result<Va
     ))
 }
 
+/// The code's identity as sweep shards compare it (revision, plus a hash
+/// of the uncommitted changes when the tree was dirty).
+pub fn code_revision() -> String {
+    vdbench_sweep::provenance::code_identity()
+}
+
+/// FNV-1a 64 of several byte strings, as 16 hex digits: stable across
+/// platforms and Rust versions (the input hash of sweep shards).
+pub fn fnv1a64_hex(parts: &[&[u8]]) -> String {
+    vdbench_sweep::provenance::inputs_hash(parts.iter().map(|p| ("", *p)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -45,8 +45,9 @@
 use nalgebra::{Matrix3, SMatrix, SVector};
 use vdbench_types::{body_from_map, wrap_angle};
 
+use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::kalman;
-use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
+use crate::{Estimate, Estimator, GnssFix, ImuSample, ParamError, SensorNoise};
 
 /// Map x \[m\].
 pub const X: usize = 0;
@@ -100,6 +101,10 @@ pub struct InsEkfParams {
     pub accel_bias_rw_mps2_per_sqrt_s: f64,
     /// Gyro-bias random walk [rad/s per √s]. Default 1e-4.
     pub gyro_bias_rw_radps_per_sqrt_s: f64,
+    /// χ² gate on the GNSS position with reset after sustained rejection
+    /// ([`crate::gate`]; R = σ_g² per axis). Default `None` (ungated, the
+    /// published baseline); `Some(GateParams::default())` is the PX4-like setup.
+    pub gate: Option<GateParams>,
 }
 
 impl Default for InsEkfParams {
@@ -112,29 +117,14 @@ impl Default for InsEkfParams {
             gyro_bias_init_sigma_radps: 1f64.to_radians(),
             accel_bias_rw_mps2_per_sqrt_s: 1e-3,
             gyro_bias_rw_radps_per_sqrt_s: 1e-4,
+            gate: None,
         }
     }
 }
 
-/// An invalid `ins-ekf` parameter.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum InsEkfParamsError {
-    /// A field is out of its allowed range.
-    #[error("ins-ekf parameter `{field}` = {value} is invalid; allowed: {allowed}")]
-    InvalidParameter {
-        /// The field name, e.g. `init_vel_sigma_mps`.
-        field: &'static str,
-        /// The offending value.
-        value: f64,
-        /// The allowed range, in words.
-        allowed: &'static str,
-    },
-}
-
 impl InsEkfParams {
     /// Checks every field: initial σ finite and > 0, random walks finite and ≥ 0.
-    pub fn validate(&self) -> Result<(), InsEkfParamsError> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let positive = [
             ("init_vel_sigma_mps", self.init_vel_sigma_mps),
             ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
@@ -149,8 +139,8 @@ impl InsEkfParams {
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(InsEkfParamsError::InvalidParameter {
-                    field,
+                return Err(ParamError::OutOfRange {
+                    field: field.into(),
                     value,
                     allowed: "finite and > 0",
                 });
@@ -168,12 +158,15 @@ impl InsEkfParams {
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(InsEkfParamsError::InvalidParameter {
-                    field,
+                return Err(ParamError::OutOfRange {
+                    field: field.into(),
                     value,
                     allowed: "finite and >= 0",
                 });
             }
+        }
+        if let Some(g) = &self.gate {
+            g.validate("gate")?;
         }
         Ok(())
     }
@@ -331,6 +324,23 @@ fn update_gnss<const N: usize>(
     kalman::update_sequential(x, p, &z, &h, &r, &[false; 2])
 }
 
+/// [`update_gnss`] behind the optional χ² gate ([`gate::screen`]): a rejected
+/// fix is skipped, a reset (already applied by the gate) replaces the update.
+fn update_gnss_gated<const N: usize>(
+    x: &mut SVector<f64, N>,
+    p: &mut SMatrix<f64, N, N>,
+    fix: &GnssFix,
+    gnss_var: f64,
+    (params, state): (Option<&GateParams>, &mut GateState),
+) -> usize {
+    let z = nalgebra::Vector2::new(fix.x_m, fix.y_m);
+    let r = nalgebra::Vector2::new(gnss_var, gnss_var);
+    match gate::screen(params, state, x, p, &z, &[X, Y], &r, fix.t_s) {
+        GateDecision::Accept => update_gnss(x, p, fix, gnss_var),
+        GateDecision::Reject | GateDecision::Reset => 0,
+    }
+}
+
 /// AHRS heading update (wrapped innovation; a NaN heading is skipped by the core).
 fn update_heading<const N: usize>(
     x: &mut SVector<f64, N>,
@@ -477,6 +487,10 @@ struct Filter<const N: usize> {
     nv: NoiseVars,
     running: Option<Running<N>>,
     pending: Vec<GnssFix>,
+    /// The GNSS gate's memory (unused without [`InsEkfParams::gate`]).
+    gate: GateState,
+    /// With a gate: the previous fix, which the initialising fix must agree with.
+    init_candidate: Option<GnssFix>,
     /// `Some` when recording nodes for the RTS smoother.
     history: Option<Vec<Node<N>>>,
 }
@@ -489,6 +503,8 @@ impl<const N: usize> Filter<N> {
             nv,
             running: None,
             pending: Vec::with_capacity(PENDING_CAPACITY),
+            gate: GateState::default(),
+            init_candidate: None,
             history: record.then(Vec::new),
         }
     }
@@ -537,6 +553,20 @@ impl<const N: usize> Filter<N> {
         }
     }
 
+    /// Without a gate every fix may initialise; with one, only a fix that
+    /// agrees with the previous one ([`gate::fixes_agree`]).
+    fn init_fix_agrees(&mut self, fix: GnssFix) -> bool {
+        let Some(g) = self.params.gate.as_ref() else {
+            return true;
+        };
+        let sigma = self.nv.gnss_var.sqrt();
+        let v0 = self.params.init_vel_sigma_mps;
+        match self.init_candidate.replace(fix) {
+            Some(prev) => gate::fixes_agree(g, &prev, &fix, sigma, v0),
+            None => false,
+        }
+    }
+
     /// Predicts the running state to `t_s` (no-op for t ≤ its time) and
     /// returns the prior and F for the history.
     fn predict_to(run: &mut Running<N>, t_s: f64, nv: &NoiseVars) -> SMatrix<f64, N, N> {
@@ -571,6 +601,10 @@ impl<const N: usize> Filter<N> {
                 .find(|f| f.t_s <= t + 1e-9)
                 .copied()?;
             self.pending.retain(|f| f.t_s > t + 1e-9);
+            if !self.init_fix_agrees(fix) {
+                return None;
+            }
+            self.gate = GateState::verified(); // initialised on two agreeing fixes
             let run = self.initialise(imu, fix);
             let out = OutputInputs {
                 fresh_gnss: true,
@@ -613,7 +647,8 @@ impl<const N: usize> Filter<N> {
                 // A stale fix (t ≤ t_prev) is applied at t_prev (dt = 0).
                 let f = Self::predict_to(&mut run, fix.t_s, &self.nv);
                 let (x_prior, p_prior) = (run.x, run.p);
-                update_gnss(&mut run.x, &mut run.p, &fix, self.nv.gnss_var);
+                let g = (self.params.gate.as_ref(), &mut self.gate);
+                update_gnss_gated(&mut run.x, &mut run.p, &fix, self.nv.gnss_var, g);
                 if let Some(h) = self.history.as_mut() {
                     h.push(Node {
                         t_s: run.t_s,
@@ -634,7 +669,8 @@ impl<const N: usize> Filter<N> {
         let f = Self::predict_to(&mut run, t, &self.nv);
         let (x_prior, p_prior) = (run.x, run.p);
         for fix in coincident.iter().take(n_coincident).flatten() {
-            update_gnss(&mut run.x, &mut run.p, fix, self.nv.gnss_var);
+            let g = (self.params.gate.as_ref(), &mut self.gate);
+            update_gnss_gated(&mut run.x, &mut run.p, fix, self.nv.gnss_var, g);
         }
         update_heading(&mut run.x, &mut run.p, imu.psi_rad, self.nv.heading_var);
         if imu.ax_mps2.is_finite() && imu.ay_mps2.is_finite() {
@@ -729,11 +765,14 @@ pub struct InsEkf {
 }
 
 impl InsEkf {
-    /// Builds the filter for sensors described by `noise` (R and Q use its σ).
-    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Self {
-        Self {
+    /// Builds the filter for sensors described by `noise` (R and Q use its
+    /// σ), or returns the first invalid parameter.
+    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Result<Self, ParamError> {
+        params.validate()?;
+        noise.validate()?;
+        Ok(Self {
             core: Core::new(params, &noise, false),
-        }
+        })
     }
 }
 
@@ -760,11 +799,14 @@ pub struct InsRts {
 }
 
 impl InsRts {
-    /// Builds the smoother for sensors described by `noise`.
-    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Self {
-        Self {
+    /// Builds the smoother for sensors described by `noise`, or returns the
+    /// first invalid parameter.
+    pub fn new(params: InsEkfParams, noise: SensorNoise) -> Result<Self, ParamError> {
+        params.validate()?;
+        noise.validate()?;
+        Ok(Self {
             core: Core::new(params, &noise, true),
-        }
+        })
     }
 }
 
@@ -953,7 +995,8 @@ mod tests {
     #[test]
     fn two_iterations_through_the_trait_by_hand() {
         // SPEC defaults: σ_g = 2.5 m, σ_a = 0.6 m/s², dt = 0.05 s.
-        let mut ekf = InsEkf::new(InsEkfParams::default(), SensorNoise::default());
+        let mut ekf =
+            InsEkf::new(InsEkfParams::default(), SensorNoise::default()).expect("valid parameters");
         assert!(ekf.on_imu(&imu(-0.05, 0.0, 1.0)).is_none(), "no fix yet");
         ekf.on_gnss(&GnssFix {
             t_s: 0.0,
@@ -985,7 +1028,7 @@ mod tests {
     #[test]
     fn nan_heading_initialises_with_large_variance_and_stays_finite() {
         let noise = SensorNoise::default();
-        let mut ekf = InsEkf::new(InsEkfParams::default(), noise);
+        let mut ekf = InsEkf::new(InsEkfParams::default(), noise).expect("valid parameters");
         let mut t = 0.0;
         let mut last = None;
         for k in 0..200 {
@@ -1025,7 +1068,8 @@ mod tests {
     #[test]
     fn fix_between_imu_samples_is_applied_at_its_own_time() {
         // A fix at t = 0.075 between IMU samples 0.05 and 0.1 gives a sub-step node.
-        let mut rts = InsRts::new(InsEkfParams::default(), SensorNoise::default());
+        let mut rts =
+            InsRts::new(InsEkfParams::default(), SensorNoise::default()).expect("valid parameters");
         rts.on_gnss(&GnssFix {
             t_s: 0.0,
             x_m: 0.0,
@@ -1100,8 +1144,8 @@ mod tests {
         };
         assert_eq!(
             p.validate(),
-            Err(InsEkfParamsError::InvalidParameter {
-                field: "init_vel_sigma_mps",
+            Err(ParamError::OutOfRange {
+                field: "init_vel_sigma_mps".into(),
                 value: -1.0,
                 allowed: "finite and > 0"
             })
@@ -1123,8 +1167,8 @@ mod tests {
                 ..Default::default()
             };
             let noise = SensorNoise::default();
-            let mut ekf = InsEkf::new(params.clone(), noise);
-            let mut rts = InsRts::new(params, noise);
+            let mut ekf = InsEkf::new(params.clone(), noise).expect("valid parameters");
+            let mut rts = InsRts::new(params, noise).expect("valid parameters");
             let mut filtered = Vec::new();
             for (k, (ax, ay, r, psi)) in inputs.iter().enumerate() {
                 let t = 0.05 * k as f64;

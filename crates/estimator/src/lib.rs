@@ -1,6 +1,7 @@
 //! Estimators for velocity-denied planar robots (SPEC §3–§4).
 //!
 //! * [`kalman`] — the shared Kalman core (predict, row-selective Joseph update).
+//! * [`gate`] — the shared χ² innovation gate with reset after sustained rejection.
 //! * [`cascade`] — the thesis's cascading, dual-frame, motion-tracking estimator.
 //! * [`naive_ca`], [`ins_ekf`] (with its RTS smoother) — the baselines a
 //!   user would pick instead — and [`bound`], the `ins-ekf` model steady
@@ -13,12 +14,17 @@
 #![warn(missing_docs)]
 
 pub mod bound;
+pub mod ca_model;
 pub mod cascade;
 pub mod driver;
 pub mod gain;
+pub mod gate;
 pub mod ins_ekf;
 pub mod kalman;
 pub mod naive_ca;
+mod param_error;
+
+pub use param_error::ParamError;
 
 pub use vdbench_types::{Estimate, GnssFix, ImuSample};
 
@@ -44,13 +50,29 @@ impl Default for SensorNoise {
     /// SPEC §2 Table 3: 2.5 m at 1 Hz, 5°, 5 °/s, 0.6 m/s² at 20 Hz.
     fn default() -> Self {
         Self {
-            gnss_sigma_m: 2.5,
-            gnss_rate_hz: 1.0,
+            gnss_sigma_m: vdbench_types::spec_gnss::SIGMA_M,
+            gnss_rate_hz: vdbench_types::spec_gnss::RATE_HZ,
             heading_sigma_rad: 5f64.to_radians(),
             gyro_sigma_radps: 5f64.to_radians(),
             accel_sigma_mps2: 0.6,
             imu_rate_hz: 20.0,
         }
+    }
+}
+
+impl SensorNoise {
+    /// Checks the sensor description an estimator is built for: every σ and
+    /// rate finite and > 0 (the filters weight by 1/σ² and divide by the
+    /// rates; field names prefixed `noise.`).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use param_error::check_positive;
+        check_positive("noise.gnss_sigma_m", self.gnss_sigma_m)?;
+        check_positive("noise.gnss_rate_hz", self.gnss_rate_hz)?;
+        check_positive("noise.heading_sigma_rad", self.heading_sigma_rad)?;
+        check_positive("noise.gyro_sigma_radps", self.gyro_sigma_radps)?;
+        check_positive("noise.accel_sigma_mps2", self.accel_sigma_mps2)?;
+        check_positive("noise.imu_rate_hz", self.imu_rate_hz)?;
+        Ok(())
     }
 }
 
@@ -72,6 +94,73 @@ pub trait Estimator: Send {
     fn finish(&mut self) -> Vec<Estimate> {
         Vec::new()
     }
+    /// After [`Estimator::finish`]: why this run's estimates cannot be
+    /// trusted, if they cannot. Built-in filters never fail (`None`); an
+    /// estimator in another process reports a crash, a hang or a malformed
+    /// reply here, and the pipeline turns it into an error for the run.
+    fn take_failure(&mut self) -> Option<String> {
+        None
+    }
+}
+
+/// What a run tells the estimators built for it. In-process filters ignore
+/// it; an external estimator passes it to its process in the protocol header
+/// (docs/PROTOCOL.md) and names the seed in its errors.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct RunInfo {
+    /// Scenario (or replayed log) name; empty when unknown.
+    pub scenario: String,
+    /// The run's seed; `None` when the streams did not come from a seed.
+    pub seed: Option<u64>,
+}
+
+/// Builds estimators that are not compiled into this crate: a Rust type of
+/// the user's own crate, or a process speaking the line protocol
+/// (`vdbench-external`). Held by [`EstimatorConfig::Custom`], so sweeps,
+/// replay and `run` treat it like a built-in estimator.
+pub trait EstimatorFactory: Send + Sync + std::fmt::Debug {
+    /// A fresh estimator for one run.
+    fn build(&self, noise: &SensorNoise, run: &RunInfo) -> Box<dyn Estimator>;
+    /// Everything that determines the estimator's output, as text: two
+    /// factories with the same text are equal, and a sweep's resume hash
+    /// covers it.
+    fn describe(&self) -> String;
+}
+
+/// A named [`EstimatorFactory`] (see [`EstimatorConfig::Custom`]).
+#[derive(Clone)]
+pub struct CustomEstimator {
+    /// Output name (files, tables).
+    pub name: String,
+    /// What builds it.
+    pub factory: std::sync::Arc<dyn EstimatorFactory>,
+}
+
+impl CustomEstimator {
+    /// A custom estimator called `name`.
+    pub fn new(name: impl Into<String>, factory: impl EstimatorFactory + 'static) -> Self {
+        Self {
+            name: name.into(),
+            factory: std::sync::Arc::new(factory),
+        }
+    }
+}
+
+impl std::fmt::Debug for CustomEstimator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Custom {{ name: {:?}, {} }}",
+            self.name,
+            self.factory.describe()
+        )
+    }
+}
+
+impl PartialEq for CustomEstimator {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name && self.factory.describe() == other.factory.describe()
+    }
 }
 
 /// Which estimator to build, with its parameters: the one enum that sweeps,
@@ -87,26 +176,99 @@ pub enum EstimatorConfig {
     InsEkf(ins_ekf::InsEkfParams),
     /// `ins-ekf` followed by a Rauch–Tung–Striebel smoother (offline).
     InsRts(ins_ekf::InsEkfParams),
+    /// An estimator from outside this crate (a user's Rust type, an external process).
+    Custom(CustomEstimator),
 }
 
 impl EstimatorConfig {
     /// The estimator's name as used on the command line and in files.
-    pub fn name(&self) -> &'static str {
+    pub fn name(&self) -> &str {
         match self {
             Self::Cascade(_) => "cascade",
             Self::NaiveCa(_) => "naive-ca",
             Self::InsEkf(_) => "ins-ekf",
             Self::InsRts(_) => "ins-rts",
+            Self::Custom(c) => &c.name,
         }
     }
 
-    /// Builds the estimator for sensors described by `noise`.
-    pub fn build(&self, noise: &SensorNoise) -> Box<dyn Estimator> {
+    /// Checks the parameters and the sensor description once, into a
+    /// configuration that always builds a working estimator.
+    pub fn check(&self, noise: &SensorNoise) -> Result<CheckedEstimatorConfig, ParamError> {
+        noise.validate()?;
         match self {
-            Self::Cascade(p) => Box::new(cascade::Cascade::new(p.clone(), *noise)),
-            Self::NaiveCa(p) => Box::new(naive_ca::NaiveCa::new(p.clone(), *noise)),
-            Self::InsEkf(p) => Box::new(ins_ekf::InsEkf::new(p.clone(), *noise)),
-            Self::InsRts(p) => Box::new(ins_ekf::InsRts::new(p.clone(), *noise)),
+            Self::Cascade(p) => p.validate()?,
+            Self::NaiveCa(p) => p.validate()?,
+            Self::InsEkf(p) | Self::InsRts(p) => p.validate()?,
+            // A custom estimator's factory checks its own parameters.
+            Self::Custom(_) => {}
+        }
+        Ok(CheckedEstimatorConfig {
+            config: self.clone(),
+            noise: *noise,
+        })
+    }
+
+    /// Builds the estimator for sensors described by `noise`, or returns
+    /// the first invalid parameter ([`EstimatorConfig::check`]).
+    pub fn try_build(&self, noise: &SensorNoise) -> Result<Box<dyn Estimator>, ParamError> {
+        self.try_build_for_run(noise, &RunInfo::default())
+    }
+
+    /// [`EstimatorConfig::try_build`] for one identified run (external
+    /// estimators put `run` into their protocol header and errors).
+    pub fn try_build_for_run(
+        &self,
+        noise: &SensorNoise,
+        run: &RunInfo,
+    ) -> Result<Box<dyn Estimator>, ParamError> {
+        Ok(self.check(noise)?.build_for_run(run))
+    }
+}
+
+/// An [`EstimatorConfig`] with its [`SensorNoise`], both validated
+/// ([`EstimatorConfig::check`]): building it cannot fail.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedEstimatorConfig {
+    config: EstimatorConfig,
+    noise: SensorNoise,
+}
+
+impl CheckedEstimatorConfig {
+    /// The configuration.
+    pub fn config(&self) -> &EstimatorConfig {
+        &self.config
+    }
+
+    /// The sensor description.
+    pub fn noise(&self) -> &SensorNoise {
+        &self.noise
+    }
+
+    /// Builds the estimator.
+    pub fn build(&self) -> Box<dyn Estimator> {
+        self.build_for_run(&RunInfo::default())
+    }
+
+    /// Builds the estimator for one identified run.
+    pub fn build_for_run(&self, run: &RunInfo) -> Box<dyn Estimator> {
+        // Checked in `EstimatorConfig::check`: every constructor succeeds.
+        let invalid = "parameters checked by EstimatorConfig::check";
+        let noise = self.noise;
+        match &self.config {
+            EstimatorConfig::Cascade(p) => {
+                Box::new(cascade::Cascade::new(p.clone(), noise).expect(invalid))
+            }
+            EstimatorConfig::NaiveCa(p) => {
+                Box::new(naive_ca::NaiveCa::new(p.clone(), noise).expect(invalid))
+            }
+            EstimatorConfig::InsEkf(p) => {
+                Box::new(ins_ekf::InsEkf::new(p.clone(), noise).expect(invalid))
+            }
+            EstimatorConfig::InsRts(p) => {
+                Box::new(ins_ekf::InsRts::new(p.clone(), noise).expect(invalid))
+            }
+            EstimatorConfig::Custom(c) => c.factory.build(&noise, run),
         }
     }
 }

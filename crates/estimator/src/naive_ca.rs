@@ -5,8 +5,8 @@
 //! State `[x, y, ψ, v_x, v_y, r, a_x, a_y, α]` (map-frame position, velocity
 //! and acceleration per axis x, y, ψ), with the same transition and process
 //! noise types as the cascade's body filter (eq 12,
-//! [`crate::cascade::body::body_transition`] and
-//! [`crate::cascade::body::body_process_noise`]), so the two differ only in
+//! [`crate::ca_model::body_transition`] and
+//! [`crate::ca_model::body_process_noise`]), so the two differ only in
 //! frame and measurements. Every IMU sample is one iteration, using the latest
 //! sample of every sensor (SPEC §3):
 //!
@@ -41,11 +41,13 @@
 use nalgebra::{SMatrix, SVector};
 use vdbench_types::{body_from_map, map_from_body, wrap_angle};
 
-use crate::cascade::body::{body_process_noise, body_transition};
-use crate::cascade::{BodyModel, BodyProcessNoise, ParamError};
+use crate::ca_model::{body_process_noise, body_transition};
+use crate::cascade::{BodyModel, BodyProcessNoise};
 use crate::gain::GainProfile;
+use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::ins_ekf::{body_velocity_and_cov, velocity_heading_cov};
 use crate::kalman;
+use crate::ParamError;
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 
 /// State vector `[x, y, ψ, v_x, v_y, r, a_x, a_y, α]` (map frame).
@@ -99,6 +101,11 @@ pub struct NaiveCaParams {
     pub init_yaw_accel_sigma_radps2: f64,
     /// Initial heading σ when the first AHRS heading is NaN \[rad\]. Default π.
     pub unknown_heading_sigma_rad: f64,
+    /// χ² gate on each fresh GNSS fix, against the predicted position with
+    /// R = σ_g² (no covariance gain), with reset after sustained rejection
+    /// ([`crate::gate`]). A rejected fix is never held: the previous one stays.
+    /// Default `None` (thesis: ungated).
+    pub gate: Option<GateParams>,
 }
 
 impl Default for NaiveCaParams {
@@ -111,11 +118,28 @@ impl Default for NaiveCaParams {
             init_vel_sigma_mps: 1.0,
             init_yaw_accel_sigma_radps2: 1.0,
             unknown_heading_sigma_rad: std::f64::consts::PI,
+            gate: None,
         }
     }
 }
 
 impl NaiveCaParams {
+    /// The outage-honest variant (crate README, "Outages"): the GNSS rows
+    /// with update limiting (binary profile, G_max = ∞: each fix at full
+    /// weight on its own iteration, dropped afterwards). The default sliding
+    /// profile re-applies the held fix on every iteration at G_max = 10, so
+    /// during an outage the stale fix enters 20 times a second as if new:
+    /// P stays at a few m² while the error grows to hundreds of metres.
+    pub fn outage_honest() -> Self {
+        Self {
+            gnss_gain: GainProfile {
+                g_max: f64::INFINITY,
+                ..GainProfile::binary_default()
+            },
+            ..Self::default()
+        }
+    }
+
     /// Checks every field (densities ≥ 0, gain profiles, initial σ > 0);
     /// the error names the field.
     pub fn validate(&self) -> Result<(), ParamError> {
@@ -144,6 +168,9 @@ impl NaiveCaParams {
         }
         self.gnss_gain.validate("gnss_gain")?;
         self.imu_gain.validate("imu_gain")?;
+        if let Some(g) = &self.gate {
+            g.validate("gate")?;
+        }
         for (field, v) in [
             ("init_vel_sigma_mps", self.init_vel_sigma_mps),
             (
@@ -249,19 +276,28 @@ pub struct NaiveCa {
     noise: SensorNoise,
     h: SMatrix<f64, 6, 9>,
     held: Option<HeldFix>,
+    /// The last accepted fix, restored when the gate rejects a new one.
+    accepted: Option<HeldFix>,
+    gate: GateState,
     running: Option<Running>,
 }
 
 impl NaiveCa {
-    /// Builds the filter for sensors described by `noise`.
-    pub fn new(params: NaiveCaParams, noise: SensorNoise) -> Self {
-        Self {
+    /// Builds the filter for sensors described by `noise`, or returns the
+    /// first invalid parameter ([`NaiveCaParams::validate`],
+    /// [`SensorNoise::validate`]).
+    pub fn new(params: NaiveCaParams, noise: SensorNoise) -> Result<Self, ParamError> {
+        params.validate()?;
+        noise.validate()?;
+        Ok(Self {
             params,
             noise,
             h: measurement_matrix(),
             held: None,
+            accepted: None,
+            gate: GateState::default(),
             running: None,
-        }
+        })
     }
 
     fn initialise(&self, imu: &ImuSample, fix: &GnssFix) -> Running {
@@ -298,6 +334,35 @@ impl NaiveCa {
         Running { x, p, t_s: imu.t_s }
     }
 
+    /// The gate on a fresh fix ([`NaiveCaParams::gate`]): a rejected fix is
+    /// replaced by the last accepted one (held, not fresh); after a reset the
+    /// fix is held but not fresh, so it does not update the state it set.
+    fn screen_fresh_fix(&mut self, run: &mut Running) {
+        let Some(h) = self.held.filter(|h| h.fresh) else {
+            return;
+        };
+        let z = nalgebra::Vector2::new(h.fix.x_m, h.fix.y_m);
+        let var = self.noise.gnss_sigma_m.powi(2);
+        let r = nalgebra::Vector2::new(var, var);
+        let g = self.params.gate.as_ref();
+        match gate::screen(
+            g,
+            &mut self.gate,
+            &mut run.x,
+            &mut run.p,
+            &z,
+            &[X, Y],
+            &r,
+            h.fix.t_s,
+        ) {
+            GateDecision::Accept => {}
+            GateDecision::Reject => self.held = self.accepted,
+            GateDecision::Reset => {
+                self.held = Some(HeldFix { fresh: false, ..h });
+            }
+        }
+    }
+
     fn estimate(&self, run: &Running, fresh_gnss: bool) -> Estimate {
         let (x, p) = (&run.x, &run.p);
         let cov3 = velocity_heading_cov(p, [VX, VY, PSI]);
@@ -331,6 +396,9 @@ impl Estimator for NaiveCa {
 
     fn on_gnss(&mut self, fix: &GnssFix) {
         if fix.t_s.is_finite() && fix.x_m.is_finite() && fix.y_m.is_finite() {
+            if self.held.is_some_and(|h| !h.fresh) {
+                self.accepted = self.held; // used by an iteration: it passed the gate
+            }
             self.held = Some(HeldFix {
                 fix: *fix,
                 fresh: true,
@@ -344,8 +412,17 @@ impl Estimator for NaiveCa {
         }
         let Some(mut run) = self.running else {
             let held = self.held.as_mut()?;
-            held.fresh = false; // consumed by the initialisation
+            let fresh = std::mem::replace(&mut held.fresh, false); // consumed
             let fix = held.fix;
+            if let Some(g) = self.params.gate.as_ref() {
+                // Gated: initialise only on a fix that agrees with the one before.
+                let prev = self.accepted.replace(HeldFix { fix, fresh: false });
+                let (s, v0) = (self.noise.gnss_sigma_m, self.params.init_vel_sigma_mps);
+                if !(fresh && prev.is_some_and(|p| gate::fixes_agree(g, &p.fix, &fix, s, v0))) {
+                    return None;
+                }
+                self.gate = GateState::verified();
+            }
             let run = self.initialise(imu, &fix);
             self.running = Some(run);
             return Some(self.estimate(&run, true));
@@ -358,6 +435,7 @@ impl Estimator for NaiveCa {
             run.x[PSI] = wrap_angle(run.x[PSI]);
             run.t_s = imu.t_s;
         }
+        self.screen_fresh_fix(&mut run);
         let rows = measurement_rows(
             imu.t_s,
             self.held.as_ref(),
@@ -534,7 +612,8 @@ mod tests {
 
     #[test]
     fn initialisation_uses_the_measurements_and_outputs_body_frame() {
-        let mut ca = NaiveCa::new(NaiveCaParams::default(), SensorNoise::default());
+        let mut ca = NaiveCa::new(NaiveCaParams::default(), SensorNoise::default())
+            .expect("valid parameters");
         assert!(
             ca.on_imu(&imu(0.0, FRAC_PI_2, 0.1, 1.0)).is_none(),
             "no fix yet"
@@ -565,7 +644,8 @@ mod tests {
 
     #[test]
     fn nan_heading_is_handled() {
-        let mut ca = NaiveCa::new(NaiveCaParams::default(), SensorNoise::default());
+        let mut ca = NaiveCa::new(NaiveCaParams::default(), SensorNoise::default())
+            .expect("valid parameters");
         let mut last = None;
         for k in 0..400 {
             let t = 0.05 * k as f64;

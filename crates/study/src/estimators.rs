@@ -20,6 +20,8 @@ pub struct ResolvedEstimators {
     pub naive_ca: NaiveCaParams,
     /// `[estimators.ins-ekf]` (also `ins-rts`).
     pub ins_ekf: InsEkfParams,
+    /// `[estimators.external.<name>]` (processes speaking docs/PROTOCOL.md), in name order.
+    pub external: Vec<vdbench_estimator::CustomEstimator>,
 }
 
 impl ResolvedEstimators {
@@ -30,7 +32,9 @@ impl ResolvedEstimators {
             "naive-ca" => EstimatorConfig::NaiveCa(self.naive_ca.clone()),
             "ins-ekf" => EstimatorConfig::InsEkf(self.ins_ekf.clone()),
             "ins-rts" => EstimatorConfig::InsRts(self.ins_ekf.clone()),
-            _ => return None,
+            other => {
+                EstimatorConfig::Custom(self.external.iter().find(|e| e.name == other)?.clone())
+            }
         })
     }
 }
@@ -51,6 +55,7 @@ pub fn default_estimator_params() -> ResolvedEstimators {
         cascade: CascadeParams::default(),
         naive_ca: NaiveCaParams::default(),
         ins_ekf: InsEkfParams::default(),
+        external: Vec::new(),
     }
 }
 

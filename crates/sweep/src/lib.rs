@@ -6,6 +6,9 @@
 //! * [`pipeline`] — one run: simulate, drive every estimator, score against
 //!   truth ([`run_once`]); [`score_streams`] scores any truth/GNSS/IMU triple
 //!   (real-log replay uses it with its RTK reference).
+//! * [`score`] — a finished trajectory (a file) against truth: evo-style time
+//!   association, optional SE(2) alignment, the same metrics
+//!   ([`score_trajectory`]).
 //! * [`stats`] — mean, standard deviation, median and Student-t 95 % CI
 //!   ([`Summary`]), paired differences under common random numbers.
 //! * [`engine`] — a grid of cells × seeds on a local rayon pool, resumable
@@ -14,20 +17,31 @@
 //!   Cramér–Rao bound of the simulated run ([`vdbench_sim::floor`]).
 //! * [`provenance`] — the code revision, rustc version and input hashes for
 //!   meta.json files and the resume store's key.
+//! * [`shard`] — one part of a sweep's grid for a cluster array task, and
+//!   the bit-exact merge of all parts ([`merge_shards`]).
 //! * [`table`] — `table.csv`, `table.md`, `paired.csv` and [`write_atomic`].
+//! * [`tune`] — noise-parameter tuning: coordinate search on grids with
+//!   k-fold cross-validation over groups (scenarios, drives) and seeds.
 //!
 //! Architecture invariant: no TOML, no files other than the resume store and
 //! the tables, no terminal output; progress goes through a callback.
 #![deny(missing_docs)]
 
+pub mod atomic;
+pub mod diverged;
 pub mod engine;
 pub mod floor;
 pub mod metrics;
 pub mod pipeline;
 pub mod provenance;
+pub mod score;
+pub mod shard;
 pub mod stats;
+pub mod stream;
 pub mod table;
+pub mod tune;
 
+pub use atomic::{clean_stale_temps, AtomicWriter};
 pub use engine::{
     run_grid, run_grid_with, Cell, CellResult, EngineError, Grid, GridResult, Progress,
 };
@@ -36,7 +50,14 @@ pub use metrics::{
 };
 pub use pipeline::{
     noise_of, run_once, run_once_with_traces, score_estimators, score_estimators_with_traces,
-    score_streams, score_streams_with_traces, EstimateTraces, PipelineError, RunSpec, RunTraces,
+    score_streams, score_streams_for_run, score_streams_with_traces, EstimateTraces, PipelineError,
+    RunSpec, RunTraces, TruthCursor,
+};
+pub use score::{score_trajectory, Association, ScoreError, ScoreOptions, ScoreReport};
+pub use shard::{
+    merge_shards, read_shard, read_shard_dir, run_shard_with, write_shard, Shard, ShardError,
+    ShardIdentity, ShardSpec,
 };
 pub use stats::{paired_difference, Summary};
+pub use stream::{output_names, run_streamed, Divergence, NoSink, RunSink, StreamedRun};
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};

@@ -12,6 +12,7 @@
 
 use super::defaults as d;
 use super::error::ConfigError;
+use super::gate::{resolve_gate, GateTable};
 use super::source::SourceDoc;
 use super::validate::{unit_of_key, with_unit};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -21,7 +22,7 @@ use vdbench_estimator::cascade::{
     TrapezoidFrame, UpdatePath, VelocityGain,
 };
 use vdbench_estimator::gain::{GainProfile, ProfileKind};
-use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams, InsEkfParamsError};
+use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
 use vdbench_estimator::naive_ca::NaiveCaParams;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 
@@ -41,6 +42,9 @@ pub struct EstimatorsTable {
     /// `[estimators.ins-ekf]` (also used by `ins-rts`).
     #[serde(rename = "ins-ekf")]
     pub ins_ekf: InsEkfTable,
+    /// `[estimators.external.<name>]`: estimators in other processes.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub external: std::collections::BTreeMap<String, super::external::ExternalTable>,
 }
 
 impl Default for EstimatorsTable {
@@ -50,6 +54,7 @@ impl Default for EstimatorsTable {
             cascade: CascadeTable::default(),
             naive_ca: NaiveCaTable::default(),
             ins_ekf: InsEkfTable::default(),
+            external: Default::default(),
         }
     }
 }
@@ -114,6 +119,9 @@ pub struct CascadeTable {
     /// Kalman-core path (identical output, different cost).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub update_path: Option<UpdatePathName>,
+    /// χ² innovation gate on fixes and pseudo-measurements (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
 }
 
 /// A covariance-gain profile (SPEC §3.1): left-out constants take the
@@ -212,6 +220,9 @@ pub struct NaiveCaTable {
     /// Initial heading σ when the first AHRS heading is missing \[°\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unknown_heading_sigma_deg: Option<f64>,
+    /// χ² innovation gate on GNSS fixes (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
 }
 
 /// `[estimators.ins-ekf]` (SPEC §4), also used by `ins-rts`. Every key optional.
@@ -239,6 +250,9 @@ pub struct InsEkfTable {
     /// Gyro-bias random walk \[°/s/√s\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_bias_rw_dps_per_sqrt_s: Option<f64>,
+    /// χ² innovation gate on GNSS fixes (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
 }
 
 macro_rules! names {
@@ -339,6 +353,8 @@ names!(
         BodyPosterior = HybridTwistVariance::BodyPosterior,
         /// That posterior times max(T_gnss/dt, 1).
         BodyPosteriorPerFix = HybridTwistVariance::BodyPosteriorPerFix,
+        /// That posterior times max(max(T_gnss, time since the fix)/dt, 1).
+        BodyPosteriorSinceFix = HybridTwistVariance::BodyPosteriorSinceFix,
     }
 );
 names!(
@@ -480,6 +496,12 @@ impl EstimatorsTable {
             c_scale: Some(0.1),
             c_half: Some(0.1),
         };
+        let gate = || {
+            Some(GateTable {
+                chi2: Some(13.8),
+                reset_after_s: Some(5.0),
+            })
+        };
         let q = || ProcessNoiseTable {
             jerk_psd: Some(vec![1.0; 3]),
             density: Some(vec![1.0; 9]),
@@ -513,6 +535,7 @@ impl EstimatorsTable {
                     yaw_accel_sigma_dps2: Some(1.0),
                 }),
                 update_path: Some(UpdatePathName::Structured),
+                gate: gate(),
             },
             naive_ca: NaiveCaTable {
                 model: Some(ModelName::Thesis),
@@ -522,6 +545,7 @@ impl EstimatorsTable {
                 init_vel_sigma_mps: Some(1.0),
                 init_yaw_accel_sigma_dps2: Some(1.0),
                 unknown_heading_sigma_deg: Some(180.0),
+                gate: gate(),
             },
             ins_ekf: InsEkfTable {
                 bias_states: Some(BiasStatesName::None),
@@ -531,7 +555,9 @@ impl EstimatorsTable {
                 gyro_bias_init_sigma_dps: Some(1.0),
                 accel_bias_rw_mps2_per_sqrt_s: Some(1e-3),
                 gyro_bias_rw_dps_per_sqrt_s: Some(1e-4),
+                gate: gate(),
             },
+            external: Default::default(),
         }
     }
 }
@@ -652,6 +678,7 @@ fn resolve_cascade(src: &SourceDoc, t: &CascadeTable) -> Result<CascadeParams, C
         hybrid_q,
         p0,
         update_path: t.update_path.map_or(dflt.update_path, Into::into),
+        gate: resolve_gate(&t.gate),
     })
 }
 
@@ -675,6 +702,7 @@ fn resolve_naive_ca(src: &SourceDoc, t: &NaiveCaTable) -> Result<NaiveCaParams, 
         unknown_heading_sigma_rad: t
             .unknown_heading_sigma_deg
             .map_or(dflt.unknown_heading_sigma_rad, |v| v * rad),
+        gate: resolve_gate(&t.gate),
     })
 }
 
@@ -699,6 +727,7 @@ fn resolve_ins_ekf(t: &InsEkfTable) -> InsEkfParams {
         gyro_bias_rw_radps_per_sqrt_s: t
             .gyro_bias_rw_dps_per_sqrt_s
             .map_or(dflt.gyro_bias_rw_radps_per_sqrt_s, |v| v * rad),
+        gate: resolve_gate(&t.gate),
     }
 }
 
@@ -734,25 +763,11 @@ fn from_param_error(src: &SourceDoc, prefix: &str, e: &ParamError) -> ConfigErro
     }
 }
 
-fn from_ins_error(src: &SourceDoc, e: &InsEkfParamsError) -> ConfigError {
-    match e {
-        InsEkfParamsError::InvalidParameter {
-            field,
-            value,
-            allowed,
-        } => {
-            let (key, factor) = file_key_of_estimator_field("estimators.ins-ekf", field);
-            src.invalid_value(&key, value * factor, with_unit(&key, allowed))
-        }
-        other => src.invalid_value("estimators.ins-ekf", "", other.to_string()),
-    }
-}
-
 /// The sensor σ the estimators weight by must be > 0 (they divide by σ²);
 /// the simulator accepts σ = 0 (noise-free sensors), so the rule lives here,
 /// and is reported on the scenario key that sets the σ.
 fn check_noise(src: &SourceDoc, noise: &SensorNoise) -> Result<(), ConfigError> {
-    match cascade::validate_noise(noise) {
+    match noise.validate() {
         Ok(()) => Ok(()),
         Err(ParamError::OutOfRange { field, value, .. }) => {
             let deg = 180.0 / std::f64::consts::PI;
@@ -786,6 +801,7 @@ pub fn resolve(
     src: &SourceDoc,
     t: &EstimatorsTable,
     noise: &SensorNoise,
+    scenario_name: &str,
 ) -> Result<(ResolvedEstimators, Vec<EstimatorConfig>), ConfigError> {
     let cascade = resolve_cascade(src, &t.cascade)?;
     cascade
@@ -796,11 +812,15 @@ pub fn resolve(
         .validate()
         .map_err(|e| from_param_error(src, "estimators.naive-ca", &e))?;
     let ins_ekf = resolve_ins_ekf(&t.ins_ekf);
-    ins_ekf.validate().map_err(|e| from_ins_error(src, &e))?;
+    ins_ekf
+        .validate()
+        .map_err(|e| from_param_error(src, "estimators.ins-ekf", &e))?;
+    let external = super::external::resolve(src, &t.external, scenario_name)?;
     let resolved = ResolvedEstimators {
         cascade,
         naive_ca,
         ins_ekf,
+        external,
     };
 
     if t.run.is_empty() {
@@ -824,10 +844,12 @@ pub fn resolve(
             ));
         }
         out.push(resolved.config(name).ok_or_else(|| {
+            let mut allowed: Vec<&str> = ESTIMATOR_NAMES.to_vec();
+            allowed.extend(resolved.external.iter().map(|e| e.name.as_str()));
             src.invalid_value(
                 &key,
                 format!("{name:?}"),
-                format!("one of {}", ESTIMATOR_NAMES.join(", ")),
+                format!("one of {}", allowed.join(", ")),
             )
         })?);
     }

@@ -20,6 +20,8 @@
 pub mod defaults;
 pub mod error;
 pub mod estimators;
+pub mod external;
+pub mod gate;
 pub mod overrides;
 pub mod schema;
 pub mod source;
@@ -27,7 +29,7 @@ pub mod spans;
 pub mod validate;
 
 pub use error::ConfigError;
-pub use overrides::{apply_override, parse_override, scenario_paths};
+pub use overrides::{apply_override, get_value, parse_override, scenario_paths};
 pub use source::SourceDoc;
 
 use schema::ScenarioFile;
@@ -35,8 +37,8 @@ use std::path::Path;
 use toml_edit::DocumentMut;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 use vdbench_sim::{
-    ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams, InitialState, Outage,
-    OutlierParams, SimScenario, SimSettings, VehicleParams,
+    ForceNoiseParams, ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams,
+    InitialState, Outage, OutlierParams, SimScenario, SimSettings, VehicleParams,
 };
 use vdbench_sweep::metrics::MetricsConfig;
 use vdbench_sweep::pipeline::RunSpec;
@@ -123,7 +125,7 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
     // relate other keys to a (by then valid) duration.
     validate::check_name(src, &file)?;
     let sim = to_sim(&file);
-    sim.validate()
+    sim.validate_for_scoring()
         .map_err(|e| validate::from_sim_error(src, &e))?;
     validate::check_metrics_window(src, &file)?;
     let metrics = MetricsConfig {
@@ -138,7 +140,10 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
         .validate()
         .map_err(|e| validate::from_metrics_error(src, &e))?;
     let noise = vdbench_sweep::pipeline::noise_of(&sim);
-    let (estimator_params, estimators) = estimators::resolve(src, &file.estimators, &noise)?;
+    let (estimator_params, estimators) =
+        estimators::resolve(src, &file.estimators, &noise, &file.name)?;
+    validate::check_smoother_length(src, &sim, &estimators)?;
+    crate::replay_frontend::check_table(src, &file.replay)?;
     Ok(Scenario {
         name: file.name.clone(),
         description: file.description.clone(),
@@ -163,6 +168,11 @@ fn to_sim(f: &ScenarioFile) -> SimScenario {
             damping_sway_nspm: f.vehicle.damping_sway_nspm,
             damping_yaw_nmsprad: f.vehicle.damping_yaw_nmsprad,
             coriolis: f.vehicle.coriolis,
+            force_noise: f.vehicle.force_noise.as_ref().map(|n| ForceNoiseParams {
+                fx_rw_n_per_sqrt_s: n.fx_rw_n_per_sqrt_s,
+                fy_rw_n_per_sqrt_s: n.fy_rw_n_per_sqrt_s,
+                mz_rw_nm_per_sqrt_s: n.mz_rw_nm_per_sqrt_s,
+            }),
         },
         forcing: f
             .forcing

@@ -8,22 +8,7 @@ use crate::SensorNoise;
 /// a fixed ring buffer of this capacity + 1, so an iteration never allocates.
 pub const MAX_WINDOW_N: usize = 64;
 
-/// A parameter outside its allowed range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum ParamError {
-    /// `field` (a dotted path, e.g. `"gnss_gain.g_max"`, `"body_q.density[3]"`)
-    /// has `value`, which is outside `allowed`.
-    #[error("{field} = {value} is out of range (allowed: {allowed})")]
-    OutOfRange {
-        /// Dotted path of the offending field.
-        field: String,
-        /// The rejected value.
-        value: f64,
-        /// The allowed range, in words.
-        allowed: &'static str,
-    },
-}
+pub use crate::ParamError;
 
 /// Which heading rotates a GNSS increment into the discrete-time body frame
 /// (SPEC §3.2, ψ_ref of eqs 15–19).
@@ -157,6 +142,16 @@ pub enum HybridTwistVariance {
     /// every iteration, which [`VelocityGain::FreshOnly`] and
     /// [`VelocityGain::Never`] need (var_v exists at most once per fix).
     BodyPosteriorPerFix,
+    /// The per-fix rule with the window grown to the time since the latest
+    /// fix: R = P_uu·max(max(T, t − t_fix)/dt, 1). Identical to
+    /// [`HybridTwistVariance::BodyPosteriorPerFix`] while fixes arrive every
+    /// T; during an outage the body filter's velocity error stays correlated
+    /// over the whole gap, so the N = (t − t_fix)/dt rows since the fix carry
+    /// no more information than one, and the hybrid's integrated position
+    /// variance grows like that of a velocity error held over the gap
+    /// (≈ P_uu·(t − t_fix)²/2) instead of shrinking with every row. Part of
+    /// [`CascadeParams::outage_honest`].
+    BodyPosteriorSinceFix,
 }
 
 /// The hybrid filter's covariance propagation (SPEC §3.7, eq 49).
@@ -400,6 +395,14 @@ pub struct CascadeParams {
     pub p0: InitialCovariance,
     /// Kalman-core path (identical output; default the fastest).
     pub update_path: UpdatePath,
+    /// χ² gate ([`crate::gate`]) on each fresh fix (against the hybrid
+    /// filter's predicted map position, R = σ_g²) and on the two velocity
+    /// pseudo-measurements (against the body filter's u, v, R = var_v). A
+    /// rejected fix is not used at all (neither position nor forward
+    /// difference); a reset sets the hybrid position to the fix, the body
+    /// position to its b_i and restarts the forward difference. Default `None`
+    /// (thesis: ungated).
+    pub gate: Option<crate::gate::GateParams>,
 }
 
 impl Default for CascadeParams {
@@ -422,6 +425,7 @@ impl Default for CascadeParams {
             hybrid_q: HybridProcessNoise::default(),
             p0: InitialCovariance::default(),
             update_path: UpdatePath::default(),
+            gate: None,
         }
     }
 }
@@ -455,31 +459,26 @@ impl CascadeParams {
             ..Self::default()
         }
     }
-}
 
-fn out_of_range(field: impl Into<String>, value: f64, allowed: &'static str) -> ParamError {
-    ParamError::OutOfRange {
-        field: field.into(),
-        value,
-        allowed,
+    /// The outage-honest variant (crate README, "Outages"): the position
+    /// covariance grows with the real error while no fix arrives. The
+    /// thesis default re-applies the held fix (and the held forward
+    /// difference) on every iteration with G_max = 10: during an outage the
+    /// stale fix enters 20 times a second as if new, P stays at a few m² and
+    /// the estimate is pinned to where the outage began (position NEES in the
+    /// thousands). This preset is [`CascadeParams::improved`] (every sample
+    /// used once: update limiting and [`VelocityGain::FreshOnly`]) with the
+    /// hybrid twist rows weighted for the correlation over the whole gap
+    /// ([`HybridTwistVariance::BodyPosteriorSinceFix`]).
+    pub fn outage_honest() -> Self {
+        Self {
+            hybrid_twist_variance: HybridTwistVariance::BodyPosteriorSinceFix,
+            ..Self::improved()
+        }
     }
 }
 
-fn check_nonneg(field: impl Into<String>, v: f64) -> Result<(), ParamError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(out_of_range(field, v, "finite and >= 0"))
-    }
-}
-
-fn check_positive(field: impl Into<String>, v: f64) -> Result<(), ParamError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(out_of_range(field, v, "finite and > 0"))
-    }
-}
+use crate::param_error::{check_nonneg, check_positive, out_of_range};
 
 impl CascadeParams {
     /// Checks every field; the error names the first offending field and its
@@ -519,20 +518,17 @@ impl CascadeParams {
         }
         check_positive("p0.velocity_sigma_mps", p0.velocity_sigma_mps)?;
         check_positive("p0.yaw_accel_sigma_radps2", p0.yaw_accel_sigma_radps2)?;
+        if let Some(g) = &self.gate {
+            g.validate("gate")?;
+        }
         Ok(())
     }
 }
 
-/// Checks the sensor description the cascade is built for: every σ and rate
-/// finite and > 0 (field names prefixed `noise.`).
+/// Checks the sensor description the cascade is built for (see
+/// [`SensorNoise::validate`]; every estimator checks the same).
 pub fn validate_noise(noise: &SensorNoise) -> Result<(), ParamError> {
-    check_positive("noise.gnss_sigma_m", noise.gnss_sigma_m)?;
-    check_positive("noise.gnss_rate_hz", noise.gnss_rate_hz)?;
-    check_positive("noise.heading_sigma_rad", noise.heading_sigma_rad)?;
-    check_positive("noise.gyro_sigma_radps", noise.gyro_sigma_radps)?;
-    check_positive("noise.accel_sigma_mps2", noise.accel_sigma_mps2)?;
-    check_positive("noise.imu_rate_hz", noise.imu_rate_hz)?;
-    Ok(())
+    noise.validate()
 }
 
 #[cfg(test)]

@@ -58,9 +58,9 @@ pub use report::{
 pub use tables::{fmt_ci, metrics_table, summary_table, MonteCarlo};
 
 /// The replay's default degraded GNSS: white noise per axis [m] (SPEC Table 3).
-pub const DEFAULT_GNSS_SIGMA_M: f64 = 2.5;
+pub const DEFAULT_GNSS_SIGMA_M: f64 = vdbench_types::spec_gnss::SIGMA_M;
 /// The replay's default degraded-GNSS rate [Hz] (SPEC Table 3).
-pub const DEFAULT_GNSS_RATE_HZ: f64 = 1.0;
+pub const DEFAULT_GNSS_RATE_HZ: f64 = vdbench_types::spec_gnss::RATE_HZ;
 /// The heading σ the estimators assume by default [°] (SPEC Table 3).
 pub const DEFAULT_HEADING_SIGMA_DEG: f64 = 5.0;
 
@@ -98,6 +98,9 @@ pub struct ReplayParams {
     pub warmup_s: f64,
     /// Worker threads for the seeds (None: rayon's global pool).
     pub jobs: Option<u64>,
+    /// The front end's other options (`--imu-rate`, `--init`, `--static-…`);
+    /// heading, grade and duration are set from the fields above.
+    pub frontend: FrontEndOptions,
 }
 
 impl Default for ReplayParams {
@@ -118,6 +121,7 @@ impl Default for ReplayParams {
             grade: GradeChoice::None,
             warmup_s: 0.0,
             jobs: None,
+            frontend: FrontEndOptions::default(),
         }
     }
 }
@@ -236,7 +240,7 @@ fn frontend_options(params: &ReplayParams, seed: u64) -> FrontEndOptions {
             GradeChoice::Reference => GradeCompensation::FromReference,
         },
         max_duration_s: params.max_duration_s,
-        ..FrontEndOptions::default()
+        ..params.frontend.clone()
     }
 }
 
@@ -294,28 +298,23 @@ impl SeedJob<'_> {
             degrade(&data.rtk_fixes, &degrade_params(self.params), seed).map_err(input_error)?;
         let configs: Vec<EstimatorConfig> =
             self.estimators.iter().map(|e| e.config.clone()).collect();
+        // External estimators get the seed in their protocol header.
+        let run = vdbench_estimator::RunInfo {
+            scenario: "replay".to_string(),
+            seed: Some(seed),
+        };
         let score = |keep: bool| {
-            if keep {
-                vdbench_sweep::pipeline::score_streams_with_traces(
-                    &data.reference,
-                    &gnss,
-                    &data.imu,
-                    &configs,
-                    self.noise,
-                    self.metrics,
-                )
-                .map(|(r, t)| (r, Some(t)))
-            } else {
-                vdbench_sweep::pipeline::score_streams(
-                    &data.reference,
-                    &gnss,
-                    &data.imu,
-                    &configs,
-                    self.noise,
-                    self.metrics,
-                )
-                .map(|r| (r, None))
-            }
+            vdbench_sweep::pipeline::score_streams_for_run(
+                &data.reference,
+                &gnss,
+                &data.imu,
+                &configs,
+                self.noise,
+                self.metrics,
+                &run,
+                keep,
+            )
+            .map(|(r, t)| (r, keep.then_some(t)))
         };
         let (mut result, mut traces) =
             score(keep).with_context(|| format!("replaying seed {seed}"))?;
@@ -371,7 +370,9 @@ pub fn experiment(
     let reference_at_imu = first.reference_at_imu_times();
     let facts = ImuFacts::measure(&first, &reference_at_imu);
     let assumed = assumed_noise(params, &facts, first.report.imu_rate_hz)?;
-    vdbench_estimator::cascade::validate_noise(&assumed.noise)
+    assumed
+        .noise
+        .validate()
         .map_err(|e| UsageError(format!("assumed sensor noise: {e}")))?;
     let metrics = MetricsConfig {
         warmup_s: params.warmup_s,

@@ -5,3 +5,5 @@ mod coverage;
 mod engine;
 mod metrics_by_hand;
 mod pipeline;
+mod stream;
+mod tune_known_optimum;

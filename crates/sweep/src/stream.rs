@@ -1,0 +1,365 @@
+//! One simulated run in constant memory (issue 11): the simulator's events
+//! go straight to every estimator (the driver's merge rule, all estimators
+//! in lockstep), to the metrics and to a [`RunSink`] that may write them,
+//! so nothing per sample is kept — except for an offline estimator (the
+//! RTS smoother), which keeps its whole history anyway: its estimates
+//! arrive at the end of the streams and are scored against the truth track,
+//! kept for it (72 B per sample, a tenth of what the smoother keeps).
+//!
+//! A run whose truth goes non-finite stops with
+//! [`PipelineError::TruthNotFinite`]; an estimator whose state goes
+//! non-finite is stopped there, its metrics are all NaN and the run reports a
+//! [`Divergence`] (time and state), so that a caller can refuse to call the
+//! run a success.
+
+use vdbench_estimator::Estimator;
+use vdbench_sim::{SimEvent, Simulation};
+use vdbench_types::{Estimate, TruthSample};
+
+use crate::metrics::{Metrics, MetricsAccumulator, RunResult};
+use crate::pipeline::{PipelineError, RunSpec};
+
+/// Receives a streamed run's samples in time order (all of one event's
+/// estimates after the event itself).
+pub trait RunSink {
+    /// A sample time of the simulation: truth, and the fix / IMU sample taken.
+    fn on_event(&mut self, event: &SimEvent);
+    /// Estimate `e` of estimator number `estimator` (spec order).
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate);
+}
+
+/// A sink that drops everything (metrics only).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NoSink;
+
+impl RunSink for NoSink {
+    fn on_event(&mut self, _: &SimEvent) {}
+    fn on_estimate(&mut self, _: usize, _: &Estimate) {}
+}
+
+/// An estimator whose state went non-finite.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    /// Output name of the estimator.
+    pub estimator: String,
+    /// Time of the first non-finite estimate \[s\].
+    pub t_s: f64,
+    /// Its state there: x, y (m), ψ (rad), u, v (m/s), r (rad/s).
+    pub state: [f64; 6],
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [x, y, psi, u, v, r] = self.state;
+        write!(
+            f,
+            "estimator {} diverged at t = {} s: x = {x} m, y = {y} m, ψ = {psi} rad, \
+             u = {u} m/s, v = {v} m/s, r = {r} rad/s (its metrics are NaN)",
+            self.estimator, self.t_s
+        )
+    }
+}
+
+/// What a streamed run produced besides what went to the sink.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StreamedRun {
+    /// The metrics (all NaN for a diverged estimator).
+    pub result: RunResult,
+    /// Estimators whose state went non-finite, in spec order.
+    pub diverged: Vec<Divergence>,
+    /// Truth samples, GNSS fixes and IMU samples the simulation produced.
+    pub counts: [usize; 3],
+}
+
+/// The output names of a spec's estimators, in order (`cascade`, then
+/// `cascade#2` for a repeat), as [`StreamedRun::result`] names them.
+pub fn output_names(spec: &RunSpec) -> Vec<String> {
+    crate::pipeline::unique_names(spec.estimators.iter().map(|c| c.name()))
+}
+
+/// The estimate's state if every component is finite, else the divergence.
+fn state_of(e: &Estimate) -> Result<(), [f64; 6]> {
+    let s = [e.x_m, e.y_m, e.psi_rad, e.u_mps, e.v_mps, e.r_radps];
+    if s.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(s)
+    }
+}
+
+fn truth_is_finite(t: &TruthSample) -> bool {
+    [
+        t.x_m, t.y_m, t.psi_rad, t.u_mps, t.v_mps, t.r_radps, t.ax_mps2, t.ay_mps2,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
+}
+
+/// Truth at an estimate's time from the current simulation event: exact at
+/// the event's time (within 1 ns, as the batch pipeline pairs them), else
+/// linearly interpolated from the previous event.
+struct StreamTruth {
+    prev: Option<TruthSample>,
+    cur: Option<TruthSample>,
+}
+
+impl StreamTruth {
+    fn push(&mut self, t: TruthSample) {
+        self.prev = self.cur.replace(t);
+    }
+
+    fn at(&self, t_s: f64) -> Option<TruthSample> {
+        let cur = self.cur?;
+        if (cur.t_s - t_s).abs() <= 1e-9 {
+            return Some(cur);
+        }
+        let prev = self.prev?;
+        (prev.t_s < t_s && t_s < cur.t_s).then(|| crate::pipeline::interpolate(&prev, &cur, t_s))
+    }
+}
+
+/// One estimator's running state in a streamed run.
+struct Lane {
+    est: Box<dyn Estimator>,
+    name: String,
+    acc: MetricsAccumulator,
+    diverged: Option<Divergence>,
+}
+
+impl Lane {
+    /// Scores (and forwards) one estimate; stops the lane at a non-finite state.
+    fn take(&mut self, e: &Estimate, truth: Option<TruthSample>) -> bool {
+        if self.diverged.is_some() {
+            return false;
+        }
+        if let Err(state) = state_of(e) {
+            self.diverged = Some(Divergence {
+                estimator: self.name.clone(),
+                t_s: e.t_s,
+                state,
+            });
+            return false;
+        }
+        if let Some(t) = truth {
+            self.acc.push(e, &t);
+        }
+        true
+    }
+}
+
+/// Simulates `spec.scenario` with `seed` and runs every estimator on the
+/// events as they are produced, in constant memory (see the module docs).
+/// Metrics are bit-identical to [`crate::pipeline::run_once`] for estimators
+/// that do not diverge.
+pub fn run_streamed(
+    spec: &RunSpec,
+    seed: u64,
+    sink: &mut dyn RunSink,
+) -> Result<StreamedRun, PipelineError> {
+    // The scenario first, then the metrics: the batch pipeline's order.
+    let simulation = Simulation::new(&spec.scenario, seed)?;
+    spec.metrics.validate()?;
+    let names = output_names(spec);
+    // The simulation starts at t = 0 with a truth sample: the metrics' origin.
+    let t0_s = 0.0;
+    let run = crate::pipeline::seeded(seed);
+    let mut lanes: Vec<Lane> = spec
+        .estimators
+        .iter()
+        .zip(names)
+        .map(|(c, name)| {
+            let est =
+                c.try_build_for_run(&spec.noise, &run)
+                    .map_err(|source| PipelineError::Params {
+                        estimator: c.name().to_string(),
+                        source,
+                    })?;
+            Ok(Lane {
+                est,
+                name,
+                acc: MetricsAccumulator::new(spec.metrics, t0_s),
+                diverged: None,
+            })
+        })
+        .collect::<Result<_, PipelineError>>()?;
+    let mut gnss_acc = MetricsAccumulator::new(spec.metrics, t0_s);
+    let mut truth = StreamTruth {
+        prev: None,
+        cur: None,
+    };
+    let mut counts = [0usize; 3];
+    let mut kept: Option<Vec<TruthSample>> = spec
+        .estimators
+        .iter()
+        .any(|c| matches!(c, vdbench_estimator::EstimatorConfig::InsRts(_)))
+        .then(Vec::new);
+    for event in simulation {
+        if !truth_is_finite(&event.truth) {
+            return Err(PipelineError::TruthNotFinite { truth: event.truth });
+        }
+        truth.push(event.truth);
+        if let Some(k) = &mut kept {
+            k.push(event.truth);
+        }
+        sink.on_event(&event);
+        counts[0] += 1;
+        // Driver merge rule: a fix enters the iteration of the IMU sample at
+        // its time (the simulator emits both in one event).
+        if let Some(fix) = &event.gnss {
+            counts[1] += 1;
+            gnss_acc.push_gnss(fix, &event.truth);
+            for lane in &mut lanes {
+                lane.acc.push_gnss(fix, &event.truth);
+                if lane.diverged.is_none() {
+                    lane.est.on_gnss(fix);
+                }
+            }
+        }
+        if let Some(imu) = &event.imu {
+            counts[2] += 1;
+            for (i, lane) in lanes.iter_mut().enumerate() {
+                if lane.diverged.is_some() {
+                    continue;
+                }
+                if let Some(e) = lane.est.on_imu(imu) {
+                    if lane.take(&e, truth.at(e.t_s)) {
+                        sink.on_estimate(i, &e);
+                    }
+                }
+            }
+        }
+    }
+    finish_offline(kept.as_deref(), &mut lanes, sink);
+    // An estimator that failed its run (an external process that crashed,
+    // hung or answered garbage) fails the run: its numbers mean nothing.
+    for lane in &mut lanes {
+        if let Some(message) = lane.est.take_failure() {
+            return Err(PipelineError::EstimatorFailed {
+                estimator: lane.name.clone(),
+                message,
+            });
+        }
+    }
+    let gnss_rmse_m = gnss_acc.finish().gnss_rmse_m;
+    let mut diverged = Vec::new();
+    let per_estimator = lanes
+        .into_iter()
+        .map(|lane| match lane.diverged {
+            Some(d) => {
+                diverged.push(d);
+                (lane.name, Metrics::nan())
+            }
+            None => (lane.name, lane.acc.finish()),
+        })
+        .collect();
+    Ok(StreamedRun {
+        result: RunResult {
+            gnss_rmse_m,
+            per_estimator,
+        },
+        diverged,
+        counts,
+    })
+}
+
+/// Collects what offline estimators emit at the end of the streams and
+/// scores it against the kept truth track (their estimates are in time
+/// order, at sample times of the same run).
+fn finish_offline(kept: Option<&[TruthSample]>, lanes: &mut [Lane], sink: &mut dyn RunSink) {
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if lane.diverged.is_some() {
+            continue;
+        }
+        let late = lane.est.finish();
+        if late.is_empty() {
+            continue;
+        }
+        // Only ins-rts emits late among the configured estimators, and its
+        // truth is kept; anything else would stay unscored (NaN metrics,
+        // which `vdbench run` refuses to call a success).
+        let track = kept.unwrap_or(&[]);
+        let mut cursor = crate::pipeline::TruthCursor::new(track);
+        for e in &late {
+            let t = cursor.at(e.t_s);
+            if lane.take(e, t) {
+                sink.on_estimate(i, e);
+            } else {
+                break;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vdbench_types::{GnssFix, ImuSample};
+
+    /// Emits x = t until t = 1 s, then NaN.
+    struct Blows;
+
+    impl Estimator for Blows {
+        fn name(&self) -> &str {
+            "blows"
+        }
+        fn on_gnss(&mut self, _: &GnssFix) {}
+        fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
+            let mut e = Estimate::nan(imu.t_s);
+            let x = if imu.t_s < 1.0 { imu.t_s } else { f64::NAN };
+            (e.x_m, e.y_m, e.psi_rad, e.u_mps, e.v_mps, e.r_radps) = (x, 0.0, 0.0, 0.0, 0.0, 0.0);
+            Some(e)
+        }
+    }
+
+    #[test]
+    fn a_non_finite_state_stops_the_lane_with_time_and_state() {
+        let mut lane = Lane {
+            est: Box::new(Blows),
+            name: "blows".into(),
+            acc: MetricsAccumulator::new(crate::MetricsConfig::default(), 0.0),
+            diverged: None,
+        };
+        let truth = TruthSample::default();
+        let mut taken = 0;
+        for k in 0..40 {
+            let imu = ImuSample {
+                t_s: f64::from(k) * 0.05,
+                psi_rad: 0.0,
+                r_radps: 0.0,
+                ax_mps2: 0.0,
+                ay_mps2: 0.0,
+                imu3d: None,
+            };
+            if let Some(e) = lane.est.on_imu(&imu) {
+                taken += usize::from(lane.take(&e, Some(truth)));
+            }
+        }
+        assert_eq!(taken, 20, "t = 0 … 0.95 s are scored, nothing after");
+        let d = lane.diverged.expect("diverged");
+        assert_eq!(d.t_s, 1.0);
+        assert!(d.state[0].is_nan() && d.state[1] == 0.0);
+        assert!(d
+            .to_string()
+            .starts_with("estimator blows diverged at t = 1 s: x = NaN m"));
+    }
+
+    #[test]
+    fn truth_between_events_is_interpolated_and_outside_is_none() {
+        let mut st = StreamTruth {
+            prev: None,
+            cur: None,
+        };
+        let ts = |t_s: f64, x_m: f64| TruthSample {
+            t_s,
+            x_m,
+            ..TruthSample::default()
+        };
+        assert!(st.at(0.0).is_none());
+        st.push(ts(0.0, 0.0));
+        assert_eq!(st.at(0.0).map(|t| t.x_m), Some(0.0));
+        st.push(ts(1.0, 10.0));
+        assert_eq!(st.at(0.25).map(|t| t.x_m), Some(2.5));
+        assert_eq!(st.at(1.0 + 1e-12).map(|t| t.x_m), Some(10.0));
+        assert!(st.at(1.5).is_none() && st.at(-0.5).is_none());
+    }
+}
