@@ -191,7 +191,16 @@ pub fn run_streamed(
     let mut kept: Option<Vec<TruthSample>> = spec
         .estimators
         .iter()
-        .any(|c| matches!(c, vdbench_estimator::EstimatorConfig::InsRts(_)))
+        .any(|c| {
+            // Estimators that may emit late (at `finish`): the smoother, and
+            // estimators from outside the crate (an external process answers
+            // asynchronously), so their estimates are scored too.
+            matches!(
+                c,
+                vdbench_estimator::EstimatorConfig::InsRts(_)
+                    | vdbench_estimator::EstimatorConfig::Custom(_)
+            )
+        })
         .then(Vec::new);
     for event in simulation {
         if !truth_is_finite(&event.truth) {
@@ -274,9 +283,9 @@ fn finish_offline(kept: Option<&[TruthSample]>, lanes: &mut [Lane], sink: &mut d
         if late.is_empty() {
             continue;
         }
-        // Only ins-rts emits late among the configured estimators, and its
-        // truth is kept; anything else would stay unscored (NaN metrics,
-        // which `vdbench run` refuses to call a success).
+        // Only ins-rts and custom estimators emit late, and their truth is
+        // kept; anything else would stay unscored (NaN metrics, which
+        // `vdbench run` refuses to call a success).
         let track = kept.unwrap_or(&[]);
         let mut cursor = crate::pipeline::TruthCursor::new(track);
         for e in &late {
