@@ -4,6 +4,8 @@
 //! * [`cascade`] — the thesis's cascading, dual-frame, motion-tracking estimator.
 //! * [`naive_ca`], [`ins_ekf`] (with its RTS smoother) and [`bound`] — the
 //!   baselines a user would pick instead.
+//! * [`es_ins`] — an error-state INS/GNSS filter for real robots (3D
+//!   attitude, biases, gated GNSS, NHC and ZUPT).
 //! * [`driver`] — feeds time-ordered GNSS/IMU streams to any [`Estimator`].
 //!
 //! Architecture invariant: estimators consume sensor streams only. They never
@@ -13,6 +15,7 @@
 pub mod bound;
 pub mod cascade;
 pub mod driver;
+pub mod es_ins;
 pub mod gain;
 pub mod ins_ekf;
 pub mod kalman;
@@ -85,6 +88,8 @@ pub enum EstimatorConfig {
     InsEkf(ins_ekf::InsEkfParams),
     /// `ins-ekf` followed by a Rauch–Tung–Striebel smoother (offline).
     InsRts(ins_ekf::InsEkfParams),
+    /// Error-state INS/GNSS with 3D attitude, biases, gating, NHC and ZUPT.
+    EsIns(es_ins::EsInsParams),
 }
 
 impl EstimatorConfig {
@@ -95,6 +100,7 @@ impl EstimatorConfig {
             Self::NaiveCa(_) => "naive-ca",
             Self::InsEkf(_) => "ins-ekf",
             Self::InsRts(_) => "ins-rts",
+            Self::EsIns(_) => "es-ins",
         }
     }
 
@@ -105,6 +111,7 @@ impl EstimatorConfig {
             Self::NaiveCa(p) => Box::new(naive_ca::NaiveCa::new(p.clone(), *noise)),
             Self::InsEkf(p) => Box::new(ins_ekf::InsEkf::new(p.clone(), *noise)),
             Self::InsRts(p) => Box::new(ins_ekf::InsRts::new(p.clone(), *noise)),
+            Self::EsIns(p) => Box::new(es_ins::EsIns::new(p.clone(), *noise)),
         }
     }
 }

@@ -1,0 +1,635 @@
+//! `es-ins`: a loosely coupled error-state INS/GNSS filter for real robots —
+//! what KF-GINS, PX4 EKF2 and MATLAB's `insfilterNonholonomic` do, scored on
+//! the plane like every other vdbench estimator.
+//!
+//! # Model
+//!
+//! Nominal state: map-frame (ENU) position (east, north), velocity (east,
+//! north, up), body → map attitude as a unit quaternion, accelerometer and
+//! gyro biases in body axes. Error state (14): δp (2), δv (3), δθ (3, the
+//! attitude error in the map frame: R = (I + [δθ]×) R̂), δb_a (3), δb_g (3).
+//! Height is not a state: the GNSS fixes are planar here, and no output needs it.
+//!
+//! The IMU is the control input, held over each interval (zero-order hold,
+//! like `ins-ekf`); [`nav::propagate`] gives the strapdown step and the
+//! error-state F and Q. Gravity is removed in the map frame (R a − g), so a
+//! grade or a tilted mount leaks nothing into the horizontal channels once
+//! the attitude is right.
+//!
+//! * **3D attitude** when the stream carries the unlevelled 3D reading
+//!   ([`vdbench_types::Imu3d`], real logs). On planar streams (the simulator:
+//!   no a_z, g_x, g_y) the filter runs **level**: f = (a_x, a_y, g),
+//!   ω = (0, 0, r), and the states a planar stream cannot see (v_up, roll,
+//!   pitch, b_az, b_gx, b_gy) are clamped (their covariance rows zeroed, so
+//!   they take neither noise nor corrections). It is then the 5-state
+//!   `ins-ekf` plus three bias states, and sweeps like it.
+//! * **GNSS position** (σ per fix when the fix has one, else
+//!   `SensorNoise::gnss_sigma_m`) with a χ² innovation gate; after
+//!   `gnss_reset_timeout_s` without an accepted fix and
+//!   `gnss_reset_min_rejections` rejections in a row, the position is reset
+//!   to the fix (PX4 EKF2). **GNSS velocity** when the fix has one.
+//! * **NHC** (wheeled): body lateral and vertical velocity 0 ± σ, every
+//!   `constraint_interval_s`. Without NHC a weak v_up ≈ 0 row at each fix
+//!   bounds the vertical channel (nothing else observes it).
+//! * **ZUPT** (wheeled): when the specific force is steady and the rates
+//!   small (moving statistics over `zupt_window_s`) *and* the speed is
+//!   low — the receiver's velocity when the fix has one, else the filter's
+//!   own GNSS-corrected speed — v = 0 ± σ and ω_m = b_g (a zero-rate
+//!   update, σ = the gyro's per-sample σ).
+//! * **Heading**: the first finite ψ of the stream initialises it; later ψ
+//!   are fused per [`HeadingUpdates`].
+//!
+//! # Initialisation
+//!
+//! At the first IMU sample at or after the first fix: position = that fix;
+//! velocity = its receiver velocity, else 0 with `init_vel_sigma_mps`;
+//! heading = the sample's ψ (the front end's AHRS, or its gyro heading
+//! seeded from the GNSS course — for an in-motion start that is the GNSS
+//! course), else the course of the receiver velocity above 1 m/s, else
+//! unknown (`unknown_heading_sigma_rad`, NHC held off until σ_ψ < 15°).
+//! Roll and pitch (3D): the rotation that takes the sample's 3D specific
+//! force onto the front end's levelled (a_x, a_y) — its levelling, static
+//! or in motion — with `init_tilt_sigma_rad`; the gyro bias about the
+//! levelled up axis is the front end's (the 3D rate minus its de-biased r),
+//! the rest 0 with `gyro_bias_init_sigma_radps`.
+//!
+//! Allocation free per iteration: static 14-state matrices, scalar Joseph
+//! updates in O(N²) ([`nav::scalar_update`]), a fixed-capacity fix buffer.
+
+pub mod nav;
+mod params;
+
+pub use params::{Attitude, EsInsParams, EsInsParamsError, HeadingUpdates};
+
+use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector2, Vector3};
+use vdbench_types::wrap_angle;
+
+use crate::ins_ekf::body_velocity_and_cov;
+use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
+use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, N, P, TH, V};
+
+/// Fixes buffered between IMU samples (the oldest are dropped beyond it).
+const PENDING_CAPACITY: usize = 16;
+/// NHC is held off while the heading σ exceeds this [rad] (its rows are
+/// linearised in the heading).
+const NHC_MAX_HEADING_SIGMA_RAD: f64 = 0.26;
+
+/// The moving statistics of the stillness detector (exponential, so any
+/// IMU rate and no buffer).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Stillness {
+    f_mean: Vector3<f64>,
+    f_var: f64,
+    w_mean: f64,
+    /// Time the statistics have run \[s\].
+    age_s: f64,
+}
+
+impl Stillness {
+    fn new(f: Vector3<f64>) -> Self {
+        Self {
+            f_mean: f,
+            f_var: 0.0,
+            w_mean: 0.0,
+            age_s: 0.0,
+        }
+    }
+
+    /// Adds one sample (specific force, bias-corrected rate magnitude) of `dt_s`.
+    fn push(&mut self, f: &Vector3<f64>, w_norm: f64, dt_s: f64, tau_s: f64) {
+        let a = 1.0 - (-dt_s / tau_s).exp();
+        let d = f - self.f_mean;
+        self.f_mean += d * a;
+        self.f_var = (1.0 - a) * (self.f_var + a * d.norm_squared());
+        self.w_mean += a * (w_norm - self.w_mean);
+        self.age_s += dt_s;
+    }
+}
+
+/// The running filter.
+#[derive(Debug, Clone, PartialEq)]
+struct Running {
+    x: Nominal,
+    p: Cov,
+    t_s: f64,
+    u: Control,
+    /// Whether this stream is mechanised in 3D (else level).
+    three_d: bool,
+    active: [bool; N],
+    last_constraint_t_s: f64,
+    still: Stillness,
+    /// Latest receiver speed and its time (for the stillness test).
+    gnss_speed: (f64, f64),
+    last_accept_t_s: f64,
+    rejections: u32,
+    /// The noise of this stream's mechanisation (level: no a_z, g_x, g_y noise).
+    nv: NoiseVars,
+}
+
+/// `es-ins` (module docs give the model).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EsIns {
+    params: EsInsParams,
+    noise: SensorNoise,
+    nv: NoiseVars,
+    running: Option<Box<Running>>,
+    pending: Vec<GnssFix>,
+    /// GNSS updates rejected by the gate so far.
+    rejected: usize,
+    /// Position resets after sustained rejection so far.
+    resets: usize,
+}
+
+impl EsIns {
+    /// Builds the filter for sensors described by `noise`.
+    pub fn new(params: EsInsParams, noise: SensorNoise) -> Self {
+        let a = noise.accel_sigma_mps2.powi(2);
+        let g = noise.gyro_sigma_radps.powi(2);
+        let nv = NoiseVars {
+            accel_var: Vector3::new(a, a, a),
+            gyro_var: Vector3::new(g, g, g),
+            accel_bias_rw_var_per_s: params.accel_bias_rw_mps2_per_sqrt_s.powi(2),
+            gyro_bias_rw_var_per_s: params.gyro_bias_rw_radps_per_sqrt_s.powi(2),
+        };
+        Self {
+            params,
+            noise,
+            nv,
+            running: None,
+            pending: Vec::with_capacity(PENDING_CAPACITY),
+            rejected: 0,
+            resets: 0,
+        }
+    }
+
+    /// GNSS fixes the gate rejected so far.
+    pub fn rejected_fixes(&self) -> usize {
+        self.rejected
+    }
+
+    /// Position resets after sustained rejection so far.
+    pub fn position_resets(&self) -> usize {
+        self.resets
+    }
+
+    /// The current nominal roll and pitch [rad] (None before initialisation).
+    pub fn roll_pitch_rad(&self) -> Option<(f64, f64)> {
+        self.running.as_ref().map(|r| {
+            let (roll, pitch, _) = r.x.q.euler_angles();
+            (roll, pitch)
+        })
+    }
+
+    /// The current nominal biases (accelerometer [m/s²], gyro [rad/s]).
+    pub fn biases(&self) -> Option<([f64; 3], [f64; 3])> {
+        self.running
+            .as_ref()
+            .map(|r| (r.x.ba_mps2.into(), r.x.bg_radps.into()))
+    }
+
+    fn three_d_for(&self, imu: &ImuSample) -> bool {
+        self.params.attitude == Attitude::ThreeD && imu.imu3d.is_some()
+    }
+
+    /// The control input of a sample in this stream's mechanisation.
+    fn control_of(&self, imu: &ImuSample, three_d: bool) -> Option<Control> {
+        if three_d {
+            let m = imu.imu3d?;
+            let u = Control {
+                f_mps2: Vector3::from(m.f_mps2),
+                w_radps: Vector3::from(m.w_radps),
+            };
+            (u.f_mps2
+                .iter()
+                .chain(u.w_radps.iter())
+                .all(|v| v.is_finite()))
+            .then_some(u)
+        } else {
+            let ok = imu.ax_mps2.is_finite() && imu.ay_mps2.is_finite() && imu.r_radps.is_finite();
+            ok.then(|| Control {
+                f_mps2: Vector3::new(imu.ax_mps2, imu.ay_mps2, self.params.gravity_mps2),
+                w_radps: Vector3::new(0.0, 0.0, imu.r_radps),
+            })
+        }
+    }
+
+    fn initialise(&self, imu: &ImuSample, fix: &GnssFix) -> Option<Box<Running>> {
+        let pr = &self.params;
+        let three_d = self.three_d_for(imu);
+        let u = self.control_of(imu, three_d)?;
+        let mut active = [true; N];
+        if !three_d {
+            for i in [V + 2, TH, TH + 1, BA + 2, BG, BG + 1] {
+                active[i] = false;
+            }
+        }
+        if !pr.bias_states {
+            for a in active.iter_mut().skip(BA) {
+                *a = false;
+            }
+        }
+        let gnss_sigma = fix.sigma_m.filter(|s| s.is_finite() && *s > 0.0);
+        let gnss_var = gnss_sigma.unwrap_or(self.noise.gnss_sigma_m).powi(2);
+        let mut p = Cov::zeros();
+        p[(P, P)] = gnss_var;
+        p[(P + 1, P + 1)] = gnss_var;
+        let mut v = Vector3::zeros();
+        let fix_vel = fix.vel_enu_mps.filter(|v| v.iter().all(|c| c.is_finite()));
+        let vv = match fix_vel {
+            Some(fv) => {
+                v = Vector3::new(fv[0], fv[1], 0.0);
+                pr.gnss_vel_sigma_mps.powi(2)
+            }
+            None => pr.init_vel_sigma_mps.powi(2),
+        };
+        for i in 0..3 {
+            p[(V + i, V + i)] = vv;
+        }
+        let (psi, psi_var) = if imu.psi_rad.is_finite() {
+            (
+                wrap_angle(imu.psi_rad),
+                self.noise.heading_sigma_rad.powi(2),
+            )
+        } else if let Some(fv) = fix_vel.filter(|v| v[0].hypot(v[1]) > 1.0) {
+            (
+                fv[1].atan2(fv[0]),
+                (0.1 / fv[0].hypot(fv[1])).powi(2) + 0.01,
+            )
+        } else {
+            (0.0, pr.unknown_heading_sigma_rad.powi(2))
+        };
+        p[(TH + 2, TH + 2)] = psi_var;
+        let (tilt, bg) = if three_d {
+            p[(TH, TH)] = pr.init_tilt_sigma_rad.powi(2);
+            p[(TH + 1, TH + 1)] = pr.init_tilt_sigma_rad.powi(2);
+            initial_tilt_and_gyro_bias(imu, &u)
+        } else {
+            (UnitQuaternion::identity(), Vector3::zeros())
+        };
+        for i in 0..3 {
+            p[(BA + i, BA + i)] = pr.accel_bias_init_sigma_mps2.powi(2);
+            p[(BG + i, BG + i)] = pr.gyro_bias_init_sigma_radps.powi(2);
+        }
+        nav::apply_mask(&mut p, &active);
+        let x = Nominal {
+            p_m: Vector2::new(fix.x_m, fix.y_m),
+            v_mps: v,
+            q: UnitQuaternion::from_euler_angles(0.0, 0.0, psi) * tilt,
+            ba_mps2: Vector3::zeros(),
+            bg_radps: if pr.bias_states { bg } else { Vector3::zeros() },
+        };
+        Some(Box::new(Running {
+            x,
+            p,
+            t_s: imu.t_s,
+            u,
+            three_d,
+            active,
+            last_constraint_t_s: imu.t_s,
+            still: Stillness::new(u.f_mps2),
+            gnss_speed: fix_vel.map_or((f64::NAN, f64::NAN), |fv| (fv[0].hypot(fv[1]), fix.t_s)),
+            last_accept_t_s: fix.t_s,
+            rejections: 0,
+            nv: if three_d {
+                self.nv
+            } else {
+                NoiseVars {
+                    accel_var: Vector3::new(self.nv.accel_var[0], self.nv.accel_var[1], 0.0),
+                    gyro_var: Vector3::new(0.0, 0.0, self.nv.gyro_var[2]),
+                    ..self.nv
+                }
+            },
+        }))
+    }
+
+    /// Predicts to `t_s` with the held control (no-op for t ≤ the state's time).
+    fn predict_to(&self, run: &mut Running, t_s: f64) {
+        let dt = t_s - run.t_s;
+        if dt.is_nan() || dt <= 0.0 {
+            return;
+        }
+        let (xp, f, q) = nav::propagate(&run.x, &run.u, dt, self.params.gravity_mps2, &run.nv);
+        run.x = xp;
+        run.p = f * run.p * f.transpose() + q;
+        nav::apply_mask(&mut run.p, &run.active);
+        nav::symmetrise(&mut run.p);
+        run.t_s = t_s;
+        if !run.three_d {
+            // Level: nothing the planar stream cannot see may drift.
+            run.x.v_mps[2] = 0.0;
+        }
+    }
+
+    /// The GNSS update of one fix (gate, reset, position, velocity, v_up).
+    fn update_gnss(&mut self, run: &mut Running, fix: &GnssFix) {
+        let pr = &self.params;
+        let sigma = fix
+            .sigma_m
+            .filter(|s| s.is_finite() && *s > 0.0)
+            .unwrap_or(self.noise.gnss_sigma_m);
+        let r = sigma * sigma;
+        let y = Vector2::new(fix.x_m - run.x.p_m[0], fix.y_m - run.x.p_m[1]);
+        let s = nalgebra::Matrix2::new(
+            run.p[(P, P)] + r,
+            run.p[(P, P + 1)],
+            run.p[(P + 1, P)],
+            run.p[(P + 1, P + 1)] + r,
+        );
+        let nis = s
+            .try_inverse()
+            .map_or(f64::INFINITY, |si| (y.transpose() * si * y)[0]);
+        if nis > pr.gnss_gate_chi2 {
+            self.rejected += 1;
+            run.rejections += 1;
+            if run.rejections >= pr.gnss_reset_min_rejections
+                && fix.t_s - run.last_accept_t_s >= pr.gnss_reset_timeout_s
+            {
+                // Reset: position to the fix, its covariance to R, no correlations.
+                run.x.p_m = Vector2::new(fix.x_m, fix.y_m);
+                for i in 0..2 {
+                    for j in 0..N {
+                        run.p[(P + i, j)] = 0.0;
+                        run.p[(j, P + i)] = 0.0;
+                    }
+                    run.p[(P + i, P + i)] = r;
+                }
+                run.last_accept_t_s = fix.t_s;
+                run.rejections = 0;
+                self.resets += 1;
+            }
+            return;
+        }
+        run.rejections = 0;
+        run.last_accept_t_s = fix.t_s;
+        let mut dx = ErrVec::zeros();
+        for i in 0..2 {
+            let h = unit(P + i);
+            nav::scalar_update(&mut run.p, &mut dx, &h, y[i], r);
+        }
+        if let Some(fv) = fix.vel_enu_mps.filter(|v| v.iter().all(|c| c.is_finite())) {
+            let rv = pr.gnss_vel_sigma_mps.powi(2);
+            let yv = Vector2::new(fv[0] - run.x.v_mps[0], fv[1] - run.x.v_mps[1]);
+            let sv = nalgebra::Matrix2::new(
+                run.p[(V, V)] + rv,
+                run.p[(V, V + 1)],
+                run.p[(V + 1, V)],
+                run.p[(V + 1, V + 1)] + rv,
+            );
+            let nis_v = sv
+                .try_inverse()
+                .map_or(f64::INFINITY, |si| (yv.transpose() * si * yv)[0]);
+            if nis_v <= pr.gnss_gate_chi2 {
+                for i in 0..2 {
+                    nav::scalar_update(&mut run.p, &mut dx, &unit(V + i), yv[i], rv);
+                }
+            }
+            run.gnss_speed = (fv[0].hypot(fv[1]), fix.t_s);
+        }
+        if !pr.nhc && run.active[V + 2] {
+            let y = -run.x.v_mps[2];
+            nav::scalar_update(
+                &mut run.p,
+                &mut dx,
+                &unit(V + 2),
+                y,
+                pr.vertical_vel_sigma_mps.powi(2),
+            );
+        }
+        self.finish_update(run, &mut dx);
+    }
+
+    fn finish_update(&self, run: &mut Running, dx: &mut ErrVec) {
+        nav::inject(&mut run.x, dx);
+        nav::symmetrise(&mut run.p);
+    }
+
+    /// NHC and ZUPT at the constraint interval; the heading row per sample.
+    fn update_constraints(&self, run: &mut Running, imu: &ImuSample) {
+        let pr = &self.params;
+        let mut dx = ErrVec::zeros();
+        let mut any = false;
+        let fuse_heading = match pr.heading_updates {
+            HeadingUpdates::Auto => !run.three_d,
+            HeadingUpdates::Always => true,
+            HeadingUpdates::Never => false,
+        };
+        if fuse_heading && imu.psi_rad.is_finite() {
+            let hj = nav::yaw_jacobian(&run.x.q);
+            let mut h = ErrVec::zeros();
+            for i in 0..3 {
+                h[TH + i] = hj[i];
+            }
+            let y = wrap_angle(imu.psi_rad - nav::yaw_of(&run.x.q));
+            any |= nav::scalar_update(
+                &mut run.p,
+                &mut dx,
+                &h,
+                y,
+                self.noise.heading_sigma_rad.powi(2),
+            );
+        }
+        let due = run.t_s - run.last_constraint_t_s >= pr.constraint_interval_s - 1e-9;
+        if due && (pr.nhc || pr.zupt) {
+            run.last_constraint_t_s = run.t_s;
+            let r = run.x.q.to_rotation_matrix().into_inner();
+            if pr.zupt && self.is_still(run) {
+                any |= zero_velocity(run, &mut dx, pr.zupt_sigma_mps.powi(2), run.nv.gyro_var[2]);
+            } else if pr.nhc && run.p[(TH + 2, TH + 2)] < NHC_MAX_HEADING_SIGMA_RAD.powi(2) {
+                any |= nhc(run, &r, &mut dx, pr.nhc_sigma_mps.powi(2));
+            }
+        }
+        if any {
+            self.finish_update(run, &mut dx);
+        }
+    }
+
+    fn is_still(&self, run: &Running) -> bool {
+        let pr = &self.params;
+        let st = &run.still;
+        if st.age_s < pr.zupt_window_s {
+            return false;
+        }
+        let speed = if run.t_s - run.gnss_speed.1 <= 1.5 {
+            run.gnss_speed.0
+        } else {
+            run.x.v_mps.xy().norm()
+        };
+        st.f_var.sqrt() <= pr.zupt_max_accel_std_mps2
+            && st.w_mean <= pr.zupt_max_gyro_radps
+            && speed <= pr.zupt_max_speed_mps
+    }
+
+    fn estimate(&self, run: &Running, fresh_gnss: bool) -> Estimate {
+        let x = &run.x;
+        let p = &run.p;
+        let psi = nav::yaw_of(&x.q);
+        let hj = nav::yaw_jacobian(&x.q);
+        let mut j = SMatrix::<f64, 3, N>::zeros();
+        j[(0, V)] = 1.0;
+        j[(1, V + 1)] = 1.0;
+        for i in 0..3 {
+            j[(2, TH + i)] = hj[i];
+        }
+        let cov3: Matrix3<f64> = j * p * j.transpose();
+        let (nu, vel_cov) = body_velocity_and_cov([x.v_mps[0], x.v_mps[1]], psi, &cov3);
+        let r = x.q.to_rotation_matrix().into_inner();
+        let w_map = r * (run.u.w_radps - x.bg_radps);
+        let a_map =
+            r * (run.u.f_mps2 - x.ba_mps2) - Vector3::new(0.0, 0.0, self.params.gravity_mps2);
+        let a_body = vdbench_types::body_from_map(psi, [a_map[0], a_map[1]]);
+        let rz = r.row(2).transpose();
+        let pbg = p.fixed_view::<3, 3>(BG, BG);
+        let pos_sym = 0.5 * (p[(P, P + 1)] + p[(P + 1, P)]);
+        Estimate {
+            t_s: run.t_s,
+            x_m: x.p_m[0],
+            y_m: x.p_m[1],
+            psi_rad: psi,
+            u_mps: nu[0],
+            v_mps: nu[1],
+            r_radps: w_map[2],
+            ax_mps2: a_body[0],
+            ay_mps2: a_body[1],
+            pos_cov: [[p[(P, P)], pos_sym], [pos_sym, p[(P + 1, P + 1)]]],
+            vel_cov,
+            psi_var: cov3[(2, 2)],
+            r_var: run.nv.gyro_var[2] + (rz.transpose() * pbg * rz)[0],
+            fresh_gnss,
+            cascade: None,
+        }
+    }
+}
+
+/// The unit row e_i.
+fn unit(i: usize) -> ErrVec {
+    let mut h = ErrVec::zeros();
+    h[i] = 1.0;
+    h
+}
+
+/// ZUPT rows (v = 0 in the map frame) and the zero-rate rows (ω_m = b_g).
+fn zero_velocity(run: &mut Running, dx: &mut ErrVec, r_v: f64, r_w: f64) -> bool {
+    let mut any = false;
+    for i in 0..3 {
+        let y = -run.x.v_mps[i];
+        any |= nav::scalar_update(&mut run.p, dx, &unit(V + i), y, r_v);
+    }
+    for i in 0..3 {
+        let y = run.u.w_radps[i] - run.x.bg_radps[i];
+        any |= nav::scalar_update(&mut run.p, dx, &unit(BG + i), y, r_w);
+    }
+    any
+}
+
+/// NHC rows: body lateral and vertical velocity 0. With v_b = R̂ᵀ v and the
+/// map-frame attitude error, row j of H is c_jᵀ on δv and (c_j × v̂)ᵀ on
+/// δθ, c_j = column j of R̂.
+fn nhc(run: &mut Running, r: &Matrix3<f64>, dx: &mut ErrVec, r_var: f64) -> bool {
+    let mut any = false;
+    for j in 1..3 {
+        let c = r.column(j).into_owned();
+        let h_th = c.cross(&run.x.v_mps);
+        let mut h = ErrVec::zeros();
+        for i in 0..3 {
+            h[V + i] = c[i];
+            h[TH + i] = h_th[i];
+        }
+        let y = -c.dot(&run.x.v_mps);
+        any |= nav::scalar_update(&mut run.p, dx, &h, y, r_var);
+    }
+    any
+}
+
+/// The initial tilt (body → level) and gyro bias of a 3D sample: the
+/// rotation taking the 3D specific force onto the front end's levelled
+/// (a_x, a_y, ·) (gravity's direction when those are absent), and the gyro
+/// bias about the levelled up axis that the front end removed from r.
+fn initial_tilt_and_gyro_bias(imu: &ImuSample, u: &Control) -> (UnitQuaternion<f64>, Vector3<f64>) {
+    let f = u.f_mps2;
+    let fn2 = f.norm_squared();
+    let lev = if imu.ax_mps2.is_finite() && imu.ay_mps2.is_finite() {
+        let h2 = imu.ax_mps2.powi(2) + imu.ay_mps2.powi(2);
+        Vector3::new(imu.ax_mps2, imu.ay_mps2, (fn2 - h2).max(0.0).sqrt())
+    } else {
+        Vector3::new(0.0, 0.0, 1.0)
+    };
+    let tilt = if fn2 > 1.0 && lev[2] > 0.0 {
+        // Roll and pitch only (the front end's C = R_y(θ) R_x(φ) has no yaw).
+        let m = UnitQuaternion::rotation_between(&f, &lev).unwrap_or_else(UnitQuaternion::identity);
+        let (roll, pitch, _) = m.euler_angles();
+        UnitQuaternion::from_euler_angles(roll, pitch, 0.0)
+    } else {
+        UnitQuaternion::identity()
+    };
+    let mut bg = Vector3::zeros();
+    if imu.r_radps.is_finite() {
+        let b_up = (tilt * u.w_radps)[2] - imu.r_radps;
+        if b_up.abs() < 0.05 {
+            bg = tilt.inverse() * Vector3::new(0.0, 0.0, b_up);
+        }
+    }
+    (tilt, bg)
+}
+
+impl Estimator for EsIns {
+    fn name(&self) -> &str {
+        "es-ins"
+    }
+
+    fn on_gnss(&mut self, fix: &GnssFix) {
+        if !(fix.t_s.is_finite() && fix.x_m.is_finite() && fix.y_m.is_finite()) {
+            return;
+        }
+        if self.pending.len() == PENDING_CAPACITY {
+            self.pending.remove(0);
+        }
+        self.pending.push(*fix);
+    }
+
+    fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
+        if !imu.t_s.is_finite() {
+            return None;
+        }
+        let t = imu.t_s;
+        let Some(mut run) = self.running.take() else {
+            let fix = self
+                .pending
+                .iter()
+                .rev()
+                .find(|f| f.t_s <= t + 1e-9)
+                .copied()?;
+            self.pending.retain(|f| f.t_s > t + 1e-9);
+            let run = self.initialise(imu, &fix)?;
+            let est = self.estimate(&run, true);
+            self.running = Some(run);
+            return Some(est);
+        };
+        let t_prev = run.t_s;
+        self.pending
+            .sort_unstable_by(|a, b| a.t_s.total_cmp(&b.t_s));
+        let mut fresh = false;
+        while let Some(fix) = self.pending.first().copied() {
+            if fix.t_s > t + 1e-9 {
+                break;
+            }
+            self.pending.remove(0);
+            fresh = true;
+            self.predict_to(&mut run, fix.t_s.min(t));
+            self.update_gnss(&mut run, &fix);
+        }
+        self.predict_to(&mut run, t);
+        if let Some(u) = self.control_of(imu, run.three_d) {
+            run.u = u;
+            let w = (u.w_radps - run.x.bg_radps).norm();
+            run.still
+                .push(&u.f_mps2, w, t - t_prev, self.params.zupt_window_s);
+        }
+        self.update_constraints(&mut run, imu);
+        let est = self.estimate(&run, fresh);
+        self.running = Some(run);
+        Some(est)
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,291 @@
+//! Parameters of `es-ins` (every field: unit and default) and their checks.
+
+/// How the attitude is mechanised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Attitude {
+    /// Full 3D attitude from the unlevelled 3D IMU reading
+    /// ([`vdbench_types::Imu3d`]) when the stream carries one; level (roll =
+    /// pitch = 0, from the planar channels) when it does not (the simulator).
+    #[default]
+    ThreeD,
+    /// Always level, from the front end's levelled planar channels (a_x, a_y,
+    /// r) — the planar model of the other estimators (the ablation of 3D attitude).
+    Level,
+}
+
+/// When the AHRS heading `ImuSample::psi_rad` is fused as a measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HeadingUpdates {
+    /// On planar streams (no 3D reading: the simulator's independent AHRS);
+    /// off when the stream has a 3D reading, whose ψ the replay front end
+    /// integrates from the very gyro this filter integrates itself (fusing
+    /// it would count that gyro twice and treat its drift as white noise).
+    /// The first finite ψ always initialises the heading.
+    #[default]
+    Auto,
+    /// Every finite ψ is fused (σ = `SensorNoise::heading_sigma_rad`).
+    Always,
+    /// ψ only initialises the heading.
+    Never,
+}
+
+/// Parameters of `es-ins`. The white sensor noise (accelerometer and gyro σ
+/// per sample, GNSS σ, heading σ) comes from [`crate::SensorNoise`], like
+/// every estimator; what is specific to an error-state INS is here.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EsInsParams {
+    /// Attitude mechanisation. Default [`Attitude::ThreeD`].
+    pub attitude: Attitude,
+    /// Estimate accelerometer and gyro biases (6 states). Default true.
+    pub bias_states: bool,
+    /// Initial accelerometer-bias σ per axis [m/s²]. Default 0.05 (≈ 5 mg:
+    /// a consumer MEMS part after its factory trim; at a static start the
+    /// horizontal part is indistinguishable from tilt and enters the levelling).
+    pub accel_bias_init_sigma_mps2: f64,
+    /// Initial gyro-bias σ per axis [rad/s]. Default 0.2 °/s (the residual
+    /// of a static-start calibration, or a trimmed MEMS gyro's turn-on bias).
+    pub gyro_bias_init_sigma_radps: f64,
+    /// Accelerometer-bias random walk [m/s² per √s]. Default 1e-4.
+    pub accel_bias_rw_mps2_per_sqrt_s: f64,
+    /// Gyro-bias random walk [rad/s per √s]. Default 1e-5 (≈ 0.02 °/s of
+    /// drift over 15 min).
+    pub gyro_bias_rw_radps_per_sqrt_s: f64,
+    /// Initial velocity σ per axis [m/s] when the first fix has no receiver
+    /// velocity (velocity 0 is assumed). Default 1 (SPEC §3.8).
+    pub init_vel_sigma_mps: f64,
+    /// Initial roll/pitch σ [rad] of the 3D attitude, taken from the front
+    /// end's levelling of the first sample. Default 2°.
+    pub init_tilt_sigma_rad: f64,
+    /// Initial heading σ [rad] when no heading is known at the first fix.
+    /// Default π.
+    pub unknown_heading_sigma_rad: f64,
+    /// Receiver-velocity σ per axis [m/s] for fixes that carry one. Default 0.2.
+    pub gnss_vel_sigma_mps: f64,
+    /// Gate of the GNSS position (and velocity) update: the innovation's
+    /// normalised squared length yᵀS⁻¹y (χ², 2 degrees of freedom) above
+    /// this rejects the fix; `f64::INFINITY` switches gating off.
+    /// Default 13.8 (the 99.9 % point: 1 false rejection in 1000 fixes).
+    pub gnss_gate_chi2: f64,
+    /// After this long without an accepted fix [s], and `gnss_reset_min_rejections`
+    /// rejections in a row, the position is reset to the latest fix (PX4
+    /// EKF2's reset after sustained rejection). Default 5.
+    pub gnss_reset_timeout_s: f64,
+    /// Rejections in a row needed for a reset (so that one outlier after an
+    /// outage cannot capture the filter). Default 3.
+    pub gnss_reset_min_rejections: u32,
+    /// Non-holonomic constraint (wheeled vehicles): body lateral and vertical
+    /// velocity ≈ 0. Default off.
+    pub nhc: bool,
+    /// σ of the lateral and vertical body velocity under the NHC [m/s]
+    /// (sideslip, suspension and the IMU's lever arm in turns). Default 0.3.
+    pub nhc_sigma_mps: f64,
+    /// Interval between NHC (and ZUPT) updates [s]: constraints of a fixed
+    /// strength per second, whatever the IMU rate. Default 0.1.
+    pub constraint_interval_s: f64,
+    /// Zero-velocity updates when the IMU is quiet and the speed (receiver
+    /// velocity, else the filter's own) is low. Default off.
+    pub zupt: bool,
+    /// σ of the zero velocity per axis at a stop [m/s]. Default 0.05.
+    pub zupt_sigma_mps: f64,
+    /// Time constant of the stillness detector's moving statistics [s]. Default 0.5.
+    pub zupt_window_s: f64,
+    /// Largest standard deviation of the specific-force magnitude while
+    /// still [m/s²]. Default 0.3 (engine idle; driving vibrates more).
+    pub zupt_max_accel_std_mps2: f64,
+    /// Largest mean bias-corrected angular-rate magnitude while still
+    /// [rad/s]. Default 0.05.
+    pub zupt_max_gyro_radps: f64,
+    /// Largest speed while still [m/s]. Default 0.5.
+    pub zupt_max_speed_mps: f64,
+    /// σ of the vertical velocity pseudo-measurement v_up ≈ 0 [m/s] applied
+    /// at each fix when the NHC is off (GNSS here is horizontal only, and
+    /// nothing else bounds the vertical channel of a free vehicle). Default 1.
+    pub vertical_vel_sigma_mps: f64,
+    /// When ψ is fused. Default [`HeadingUpdates::Auto`].
+    pub heading_updates: HeadingUpdates,
+    /// Gravity magnitude [m/s²]. Default 9.80665 (standard gravity; a
+    /// different local value is absorbed by the vertical accelerometer bias).
+    pub gravity_mps2: f64,
+}
+
+impl Default for EsInsParams {
+    fn default() -> Self {
+        Self {
+            attitude: Attitude::ThreeD,
+            bias_states: true,
+            accel_bias_init_sigma_mps2: 0.05,
+            gyro_bias_init_sigma_radps: 0.2f64.to_radians(),
+            accel_bias_rw_mps2_per_sqrt_s: 1e-4,
+            gyro_bias_rw_radps_per_sqrt_s: 1e-5,
+            init_vel_sigma_mps: 1.0,
+            init_tilt_sigma_rad: 2f64.to_radians(),
+            unknown_heading_sigma_rad: std::f64::consts::PI,
+            gnss_vel_sigma_mps: 0.2,
+            gnss_gate_chi2: 13.8,
+            gnss_reset_timeout_s: 5.0,
+            gnss_reset_min_rejections: 3,
+            nhc: false,
+            nhc_sigma_mps: 0.3,
+            constraint_interval_s: 0.1,
+            zupt: false,
+            zupt_sigma_mps: 0.05,
+            zupt_window_s: 0.5,
+            zupt_max_accel_std_mps2: 0.3,
+            zupt_max_gyro_radps: 0.05,
+            zupt_max_speed_mps: 0.5,
+            vertical_vel_sigma_mps: 1.0,
+            heading_updates: HeadingUpdates::Auto,
+            gravity_mps2: 9.806_65,
+        }
+    }
+}
+
+/// An invalid `es-ins` parameter.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum EsInsParamsError {
+    /// A field is out of its allowed range.
+    #[error("es-ins parameter `{field}` = {value} is invalid; allowed: {allowed}")]
+    InvalidParameter {
+        /// The field name, e.g. `nhc_sigma_mps`.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: &'static str,
+    },
+}
+
+impl EsInsParams {
+    /// The parameters of a wheeled vehicle: these, with NHC and ZUPT on.
+    pub fn wheeled(self) -> Self {
+        Self {
+            nhc: true,
+            zupt: true,
+            ..self
+        }
+    }
+
+    /// Checks every field (σ's and times finite and > 0, random walks ≥ 0,
+    /// the gate > 0 or infinite).
+    pub fn validate(&self) -> Result<(), EsInsParamsError> {
+        let positive = [
+            (
+                "accel_bias_init_sigma_mps2",
+                self.accel_bias_init_sigma_mps2,
+            ),
+            (
+                "gyro_bias_init_sigma_radps",
+                self.gyro_bias_init_sigma_radps,
+            ),
+            ("init_vel_sigma_mps", self.init_vel_sigma_mps),
+            ("init_tilt_sigma_rad", self.init_tilt_sigma_rad),
+            ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
+            ("gnss_vel_sigma_mps", self.gnss_vel_sigma_mps),
+            ("gnss_reset_timeout_s", self.gnss_reset_timeout_s),
+            ("nhc_sigma_mps", self.nhc_sigma_mps),
+            ("constraint_interval_s", self.constraint_interval_s),
+            ("zupt_sigma_mps", self.zupt_sigma_mps),
+            ("zupt_window_s", self.zupt_window_s),
+            ("zupt_max_accel_std_mps2", self.zupt_max_accel_std_mps2),
+            ("zupt_max_gyro_radps", self.zupt_max_gyro_radps),
+            ("zupt_max_speed_mps", self.zupt_max_speed_mps),
+            ("vertical_vel_sigma_mps", self.vertical_vel_sigma_mps),
+            ("gravity_mps2", self.gravity_mps2),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(EsInsParamsError::InvalidParameter {
+                    field,
+                    value,
+                    allowed: "finite and > 0",
+                });
+            }
+        }
+        for (field, value) in [
+            (
+                "accel_bias_rw_mps2_per_sqrt_s",
+                self.accel_bias_rw_mps2_per_sqrt_s,
+            ),
+            (
+                "gyro_bias_rw_radps_per_sqrt_s",
+                self.gyro_bias_rw_radps_per_sqrt_s,
+            ),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(EsInsParamsError::InvalidParameter {
+                    field,
+                    value,
+                    allowed: "finite and >= 0",
+                });
+            }
+        }
+        if self.gnss_gate_chi2.is_nan() || self.gnss_gate_chi2 <= 0.0 {
+            return Err(EsInsParamsError::InvalidParameter {
+                field: "gnss_gate_chi2",
+                value: self.gnss_gate_chi2,
+                allowed: "> 0 (infinity: no gate)",
+            });
+        }
+        if self.gnss_reset_min_rejections == 0 {
+            return Err(EsInsParamsError::InvalidParameter {
+                field: "gnss_reset_min_rejections",
+                value: 0.0,
+                allowed: "an integer >= 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_wheeled_switches_both_constraints() {
+        let p = EsInsParams::default();
+        assert_eq!(p.validate(), Ok(()));
+        assert!(!p.nhc && !p.zupt);
+        let w = p.clone().wheeled();
+        assert!(w.nhc && w.zupt);
+        assert_eq!(
+            EsInsParams {
+                nhc: false,
+                zupt: false,
+                ..w
+            },
+            p
+        );
+    }
+
+    #[test]
+    fn validate_names_the_field() {
+        let bad = EsInsParams {
+            nhc_sigma_mps: 0.0,
+            ..EsInsParams::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(EsInsParamsError::InvalidParameter {
+                field: "nhc_sigma_mps",
+                ..
+            })
+        ));
+        let bad = EsInsParams {
+            gnss_gate_chi2: f64::NAN,
+            ..EsInsParams::default()
+        };
+        assert!(bad.validate().is_err());
+        let off = EsInsParams {
+            gnss_gate_chi2: f64::INFINITY,
+            ..EsInsParams::default()
+        };
+        assert_eq!(off.validate(), Ok(()));
+        let bad = EsInsParams {
+            gyro_bias_rw_radps_per_sqrt_s: -1.0,
+            ..EsInsParams::default()
+        };
+        assert!(bad.validate().is_err());
+    }
+}
