@@ -108,7 +108,7 @@ fn bad_paths_and_arguments() {
         "cascade,kalman",
     ]);
     assert!(
-        assert_fails(&r, 2).contains("--estimators: unknown estimator `kalman`; allowed: cascade, naive-ca, ins-ekf, ins-rts"),
+        assert_fails(&r, 2).contains("--estimators: unknown estimator `kalman`; allowed: cascade, naive-ca, ins-ekf, ins-rts, es-ins"),
         "{}",
         r.stderr
     );

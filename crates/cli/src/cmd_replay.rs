@@ -53,6 +53,9 @@ const AFTER_HELP: &str = "\
 Estimator names: cascade, naive-ca, ins-ekf, ins-rts; cascade-b<β> is the cascade
 with open-loop velocity bias β (SPEC §3.3), e.g. cascade-b1.35; ins-ekf-bias and
 ins-rts-bias add accelerometer and gyro bias states (their σ's from --config).
+es-ins is the error-state INS for real robots (3D attitude, biases, gated GNSS,
+NHC and ZUPT with --vehicle wheeled); es-ins-no3d, -nobias, -nonhc, -nozupt and
+-nogate switch one part off each (its ablation).
 
 Writes into the output directory (created if needed; files replaced atomically):
   truth.csv, truth.tum      the RTK reference interpolated to the IMU times
@@ -64,6 +67,7 @@ Writes into the output directory (created if needed; files replaced atomically):
 Examples:
   vdbench replay ../shared/data/rtklibexplorer_drive_0708
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --max-duration 60 --estimators ins-ekf,cascade
+  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --estimators es-ins --vehicle wheeled --seeds 100
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --seeds 50 --gauss-markov 1.5,30 --outage 200,215
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --seeds 50 \\
       --estimators cascade,cascade-b1.35,naive-ca,ins-ekf,ins-rts \\
@@ -157,6 +161,47 @@ pub struct ReplayArgs {
     /// Also draw the path (map) and the body velocities of the first seed.
     #[arg(long)]
     pub plot: bool,
+    /// The vehicle, for `es-ins`: `wheeled` switches its non-holonomic
+    /// constraint and zero-velocity updates on, `free` off (the default
+    /// of `[estimators.es-ins]`); left out, `--config`'s values hold.
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub vehicle: Option<VehicleChoice>,
+}
+
+/// The vehicle of `--vehicle`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum VehicleChoice {
+    /// A car or wheeled robot: no sideslip, no vertical body velocity; stops are stops.
+    Wheeled,
+    /// Anything else (a boat, a walking or flying robot, the simulator's swaying robot).
+    Free,
+}
+
+/// `es-ins` ablation names: each switches one part off
+/// (`--estimators es-ins,es-ins-no3d,…`).
+pub const ES_INS_ABLATIONS: [(&str, &str); 5] = [
+    (
+        "-no3d",
+        "level attitude from the planar channels (no 3D attitude)",
+    ),
+    ("-nobias", "no bias states"),
+    ("-nonhc", "no non-holonomic constraint"),
+    ("-nozupt", "no zero-velocity updates"),
+    ("-nogate", "no GNSS innovation gate (and so no reset)"),
+];
+
+/// Applies `--vehicle` to every `es-ins` configuration (before the
+/// ablation suffixes, which [`resolve_estimators`] already applied, so an
+/// `es-ins-nonhc` stays without NHC).
+pub fn apply_vehicle(estimators: &mut [NamedEstimator], vehicle: Option<VehicleChoice>) {
+    let Some(vehicle) = vehicle else { return };
+    for e in estimators {
+        if let EstimatorConfig::EsIns(p) = &mut e.config {
+            let on = vehicle == VehicleChoice::Wheeled;
+            p.nhc = on && !e.name.contains("-nonhc");
+            p.zupt = on && !e.name.contains("-nozupt");
+        }
+    }
 }
 
 /// The heading source of `--heading`.
@@ -227,6 +272,7 @@ pub fn default_estimator_params() -> ResolvedEstimators {
         cascade: CascadeParams::default(),
         naive_ca: NaiveCaParams::default(),
         ins_ekf: InsEkfParams::default(),
+        es_ins: vdbench_estimator::es_ins::EsInsParams::default(),
     }
 }
 
@@ -244,8 +290,9 @@ pub fn resolve_estimators(
     }
     let unknown = |name: &str| {
         UsageError(format!(
-            "--estimators: unknown estimator `{name}`; allowed: {}, cascade-b<β>, ins-ekf-bias, ins-rts-bias",
-            ESTIMATOR_NAMES.join(", ")
+            "--estimators: unknown estimator `{name}`; allowed: {}, cascade-b<β>, ins-ekf-bias, ins-rts-bias, es-ins{{{}}}",
+            ESTIMATOR_NAMES.join(", "),
+            ES_INS_ABLATIONS.map(|(s, _)| s).join(",")
         ))
     };
     let mut out: Vec<NamedEstimator> = Vec::with_capacity(names.len());
@@ -269,6 +316,17 @@ pub fn resolve_estimators(
                 beta,
                 ..base.cascade.clone()
             })
+        } else if let Some(suffix) = name.strip_prefix("es-ins").filter(|s| !s.is_empty()) {
+            let mut p = base.es_ins.clone();
+            match ES_INS_ABLATIONS.iter().position(|(s, _)| *s == suffix) {
+                Some(0) => p.attitude = vdbench_estimator::es_ins::Attitude::Level,
+                Some(1) => p.bias_states = false,
+                Some(2) => p.nhc = false,
+                Some(3) => p.zupt = false,
+                Some(4) => p.gnss_gate_chi2 = f64::INFINITY,
+                _ => return Err(unknown(name)),
+            }
+            EstimatorConfig::EsIns(p)
         } else if let Some(plain) = name.strip_suffix("-bias") {
             let ins = InsEkfParams {
                 bias_states: BiasStates::AccelAndGyro,
@@ -1131,7 +1189,8 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         .clone()
         .or(file_run)
         .unwrap_or_else(|| ESTIMATOR_NAMES.iter().map(|s| s.to_string()).collect());
-    let estimators = resolve_estimators(&names, &base)?;
+    let mut estimators = resolve_estimators(&names, &base)?;
+    apply_vehicle(&mut estimators, args.vehicle);
     let seeds: Vec<u64> = match (args.seeds, args.seed) {
         (Some(n), _) => (1..=n).collect(),
         (None, s) => vec![s.unwrap_or(1)],

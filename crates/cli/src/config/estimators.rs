@@ -20,13 +20,14 @@ use vdbench_estimator::cascade::{
     HybridProcessNoise, HybridTwistVariance, InitialSigma, IterationRate, ParamError, PsiRef,
     TrapezoidFrame, UpdatePath, VelocityGain,
 };
+use vdbench_estimator::es_ins::{Attitude, EsInsParams, EsInsParamsError, HeadingUpdates};
 use vdbench_estimator::gain::{GainProfile, ProfileKind};
 use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams, InsEkfParamsError};
 use vdbench_estimator::naive_ca::NaiveCaParams;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 
 /// The estimator names `estimators.run` and `--estimators` accept.
-pub const ESTIMATOR_NAMES: [&str; 4] = ["cascade", "naive-ca", "ins-ekf", "ins-rts"];
+pub const ESTIMATOR_NAMES: [&str; 5] = ["cascade", "naive-ca", "ins-ekf", "ins-rts", "es-ins"];
 
 /// `[estimators]`.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -42,6 +43,9 @@ pub struct EstimatorsTable {
     /// `[estimators.ins-ekf]` (also used by `ins-rts`).
     #[serde(rename = "ins-ekf")]
     pub ins_ekf: InsEkfTable,
+    /// `[estimators.es-ins]`.
+    #[serde(rename = "es-ins")]
+    pub es_ins: EsInsTable,
 }
 
 impl Default for EstimatorsTable {
@@ -51,6 +55,7 @@ impl Default for EstimatorsTable {
             cascade: CascadeTable::default(),
             naive_ca: NaiveCaTable::default(),
             ins_ekf: InsEkfTable::default(),
+            es_ins: EsInsTable::default(),
         }
     }
 }
@@ -242,6 +247,88 @@ pub struct InsEkfTable {
     pub gyro_bias_rw_dps_per_sqrt_s: Option<f64>,
 }
 
+/// `[estimators.es-ins]`: the error-state INS (vdbench-estimator `es_ins`
+/// module docs). Every key optional; angles in degrees.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EsInsTable {
+    /// `"3d"` (default) or `"level"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attitude: Option<AttitudeName>,
+    /// Estimate accelerometer and gyro biases (default true).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bias_states: Option<bool>,
+    /// Initial accelerometer-bias σ per axis \[m/s²\] (default 0.05).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_bias_init_sigma_mps2: Option<f64>,
+    /// Initial gyro-bias σ per axis \[°/s\] (default 0.2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias_init_sigma_dps: Option<f64>,
+    /// Accelerometer-bias random walk \[m/s²/√s\] (default 1e-4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_bias_rw_mps2_per_sqrt_s: Option<f64>,
+    /// Gyro-bias random walk \[°/s/√s\] (default 1e-5 rad/s/√s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias_rw_dps_per_sqrt_s: Option<f64>,
+    /// Initial velocity σ per axis without a receiver velocity \[m/s\] (default 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_vel_sigma_mps: Option<f64>,
+    /// Initial roll/pitch σ \[°\] (default 2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_tilt_sigma_deg: Option<f64>,
+    /// Initial heading σ when no heading is known \[°\] (default 180).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unknown_heading_sigma_deg: Option<f64>,
+    /// Receiver-velocity σ per axis \[m/s\] (default 0.2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_vel_sigma_mps: Option<f64>,
+    /// χ² gate of the GNSS update, 2 degrees of freedom (default 13.8; inf = off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_gate_chi2: Option<f64>,
+    /// Reset after this long without an accepted fix \[s\] (default 5).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_reset_timeout_s: Option<f64>,
+    /// … and this many rejections in a row (default 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_reset_min_rejections: Option<u32>,
+    /// Non-holonomic constraint (default false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nhc: Option<bool>,
+    /// NHC σ of the lateral and vertical body velocity \[m/s\] (default 0.3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nhc_sigma_mps: Option<f64>,
+    /// Interval of the NHC and ZUPT updates \[s\] (default 0.1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub constraint_interval_s: Option<f64>,
+    /// Zero-velocity updates (default false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt: Option<bool>,
+    /// ZUPT σ per axis \[m/s\] (default 0.05).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_sigma_mps: Option<f64>,
+    /// Stillness detector time constant \[s\] (default 0.5).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_window_s: Option<f64>,
+    /// Largest specific-force std while still \[m/s²\] (default 0.3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_max_accel_std_mps2: Option<f64>,
+    /// Largest mean angular rate while still \[°/s\] (default 2.86 = 0.05 rad/s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_max_gyro_dps: Option<f64>,
+    /// Largest speed while still \[m/s\] (default 0.5).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_max_speed_mps: Option<f64>,
+    /// σ of v_up ≈ 0 at each fix when the NHC is off \[m/s\] (default 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vertical_vel_sigma_mps: Option<f64>,
+    /// `"auto"` (default), `"always"` or `"never"`: when ψ is fused.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heading_updates: Option<HeadingUpdatesName>,
+    /// Gravity magnitude \[m/s²\] (default 9.80665).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gravity_mps2: Option<f64>,
+}
+
 macro_rules! names {
     ($(#[$doc:meta])* $name:ident => $target:ty { $($(#[$vdoc:meta])* $variant:ident = $value:expr),+ $(,)? }) => {
         $(#[$doc])*
@@ -369,6 +456,27 @@ names!(
         Dense = UpdatePath::Dense,
         /// Full matrices, sequential scalar updates.
         Sequential = UpdatePath::Sequential,
+    }
+);
+names!(
+    /// `attitude` values of `[estimators.es-ins]`.
+    AttitudeName => Attitude {
+        /// 3D attitude from the 3D IMU reading when the stream has one (default).
+        #[serde(rename = "3d")]
+        ThreeD = Attitude::ThreeD,
+        /// Always level (the planar channels).
+        Level = Attitude::Level,
+    }
+);
+names!(
+    /// `heading_updates` values of `[estimators.es-ins]`.
+    HeadingUpdatesName => HeadingUpdates {
+        /// Fused on planar streams only (default).
+        Auto = HeadingUpdates::Auto,
+        /// Always fused.
+        Always = HeadingUpdates::Always,
+        /// Only the initial heading.
+        Never = HeadingUpdates::Never,
     }
 );
 names!(
@@ -533,6 +641,33 @@ impl EstimatorsTable {
                 accel_bias_rw_mps2_per_sqrt_s: Some(1e-3),
                 gyro_bias_rw_dps_per_sqrt_s: Some(1e-4),
             },
+            es_ins: EsInsTable {
+                attitude: Some(AttitudeName::ThreeD),
+                bias_states: Some(true),
+                accel_bias_init_sigma_mps2: Some(0.05),
+                gyro_bias_init_sigma_dps: Some(0.2),
+                accel_bias_rw_mps2_per_sqrt_s: Some(1e-4),
+                gyro_bias_rw_dps_per_sqrt_s: Some(1e-4),
+                init_vel_sigma_mps: Some(1.0),
+                init_tilt_sigma_deg: Some(2.0),
+                unknown_heading_sigma_deg: Some(180.0),
+                gnss_vel_sigma_mps: Some(0.2),
+                gnss_gate_chi2: Some(13.8),
+                gnss_reset_timeout_s: Some(5.0),
+                gnss_reset_min_rejections: Some(3),
+                nhc: Some(false),
+                nhc_sigma_mps: Some(0.3),
+                constraint_interval_s: Some(0.1),
+                zupt: Some(false),
+                zupt_sigma_mps: Some(0.05),
+                zupt_window_s: Some(0.5),
+                zupt_max_accel_std_mps2: Some(0.3),
+                zupt_max_gyro_dps: Some(2.0),
+                zupt_max_speed_mps: Some(0.5),
+                vertical_vel_sigma_mps: Some(1.0),
+                heading_updates: Some(HeadingUpdatesName::Auto),
+                gravity_mps2: Some(9.80665),
+            },
         }
     }
 }
@@ -546,6 +681,8 @@ pub struct ResolvedEstimators {
     pub naive_ca: NaiveCaParams,
     /// `[estimators.ins-ekf]` (also `ins-rts`).
     pub ins_ekf: InsEkfParams,
+    /// `[estimators.es-ins]`.
+    pub es_ins: EsInsParams,
 }
 
 impl ResolvedEstimators {
@@ -556,6 +693,7 @@ impl ResolvedEstimators {
             "naive-ca" => EstimatorConfig::NaiveCa(self.naive_ca.clone()),
             "ins-ekf" => EstimatorConfig::InsEkf(self.ins_ekf.clone()),
             "ins-rts" => EstimatorConfig::InsRts(self.ins_ekf.clone()),
+            "es-ins" => EstimatorConfig::EsIns(self.es_ins.clone()),
             _ => return None,
         })
     }
@@ -727,6 +865,64 @@ fn resolve_ins_ekf(t: &InsEkfTable) -> InsEkfParams {
     }
 }
 
+fn resolve_es_ins(t: &EsInsTable) -> EsInsParams {
+    let d = EsInsParams::default();
+    let rad = std::f64::consts::PI / 180.0;
+    let deg = |v: Option<f64>, dflt: f64| v.map_or(dflt, |v| v * rad);
+    EsInsParams {
+        attitude: t.attitude.map_or(d.attitude, Into::into),
+        bias_states: t.bias_states.unwrap_or(d.bias_states),
+        accel_bias_init_sigma_mps2: t
+            .accel_bias_init_sigma_mps2
+            .unwrap_or(d.accel_bias_init_sigma_mps2),
+        gyro_bias_init_sigma_radps: deg(t.gyro_bias_init_sigma_dps, d.gyro_bias_init_sigma_radps),
+        accel_bias_rw_mps2_per_sqrt_s: t
+            .accel_bias_rw_mps2_per_sqrt_s
+            .unwrap_or(d.accel_bias_rw_mps2_per_sqrt_s),
+        gyro_bias_rw_radps_per_sqrt_s: deg(
+            t.gyro_bias_rw_dps_per_sqrt_s,
+            d.gyro_bias_rw_radps_per_sqrt_s,
+        ),
+        init_vel_sigma_mps: t.init_vel_sigma_mps.unwrap_or(d.init_vel_sigma_mps),
+        init_tilt_sigma_rad: deg(t.init_tilt_sigma_deg, d.init_tilt_sigma_rad),
+        unknown_heading_sigma_rad: deg(t.unknown_heading_sigma_deg, d.unknown_heading_sigma_rad),
+        gnss_vel_sigma_mps: t.gnss_vel_sigma_mps.unwrap_or(d.gnss_vel_sigma_mps),
+        gnss_gate_chi2: t.gnss_gate_chi2.unwrap_or(d.gnss_gate_chi2),
+        gnss_reset_timeout_s: t.gnss_reset_timeout_s.unwrap_or(d.gnss_reset_timeout_s),
+        gnss_reset_min_rejections: t
+            .gnss_reset_min_rejections
+            .unwrap_or(d.gnss_reset_min_rejections),
+        nhc: t.nhc.unwrap_or(d.nhc),
+        nhc_sigma_mps: t.nhc_sigma_mps.unwrap_or(d.nhc_sigma_mps),
+        constraint_interval_s: t.constraint_interval_s.unwrap_or(d.constraint_interval_s),
+        zupt: t.zupt.unwrap_or(d.zupt),
+        zupt_sigma_mps: t.zupt_sigma_mps.unwrap_or(d.zupt_sigma_mps),
+        zupt_window_s: t.zupt_window_s.unwrap_or(d.zupt_window_s),
+        zupt_max_accel_std_mps2: t
+            .zupt_max_accel_std_mps2
+            .unwrap_or(d.zupt_max_accel_std_mps2),
+        zupt_max_gyro_radps: deg(t.zupt_max_gyro_dps, d.zupt_max_gyro_radps),
+        zupt_max_speed_mps: t.zupt_max_speed_mps.unwrap_or(d.zupt_max_speed_mps),
+        vertical_vel_sigma_mps: t.vertical_vel_sigma_mps.unwrap_or(d.vertical_vel_sigma_mps),
+        heading_updates: t.heading_updates.map_or(d.heading_updates, Into::into),
+        gravity_mps2: t.gravity_mps2.unwrap_or(d.gravity_mps2),
+    }
+}
+
+fn from_es_ins_error(src: &SourceDoc, e: &EsInsParamsError) -> ConfigError {
+    match e {
+        EsInsParamsError::InvalidParameter {
+            field,
+            value,
+            allowed,
+        } => {
+            let (key, factor) = file_key_of_estimator_field("estimators.es-ins", field);
+            src.invalid_value(&key, value * factor, with_unit(&key, allowed))
+        }
+        other => src.invalid_value("estimators.es-ins", "", other.to_string()),
+    }
+}
+
 /// The file key of an estimator's own field name (`p0.heading_sigma_rad` →
 /// `p0.heading_sigma_deg`) and the factor from its unit to the file's.
 /// Densities keep their names (they stay in radians in the file).
@@ -822,10 +1018,13 @@ pub fn resolve(
         .map_err(|e| from_param_error(src, "estimators.naive-ca", &e))?;
     let ins_ekf = resolve_ins_ekf(&t.ins_ekf);
     ins_ekf.validate().map_err(|e| from_ins_error(src, &e))?;
+    let es_ins = resolve_es_ins(&t.es_ins);
+    es_ins.validate().map_err(|e| from_es_ins_error(src, &e))?;
     let resolved = ResolvedEstimators {
         cascade,
         naive_ca,
         ins_ekf,
+        es_ins,
     };
 
     if t.run.is_empty() {

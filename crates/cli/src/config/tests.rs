@@ -136,7 +136,7 @@ fn own_rules() {
     );
     assert_eq!(
         err("name = \"x\"\n[estimators]\nrun = [\"cascade\", \"kalman\"]\n"),
-        "f.toml:3:19: estimators.run[1] = \"kalman\": must be one of cascade, naive-ca, ins-ekf, ins-rts"
+        "f.toml:3:19: estimators.run[1] = \"kalman\": must be one of cascade, naive-ca, ins-ekf, ins-rts, es-ins"
     );
 }
 
@@ -208,10 +208,75 @@ fn straight_toml_commented_estimator_block_states_the_defaults() {
     assert_eq!(p.cascade.p0.heading_sigma_rad, InitialSigma::FromSensor);
     assert_eq!(p.naive_ca, NaiveCaParams::default());
     assert_eq!(p.ins_ekf, InsEkfParams::default());
+    // es-ins: its degree-valued keys round-trip to within a few ulp.
+    let d = vdbench_estimator::es_ins::EsInsParams::default();
+    assert!(
+        s.file.estimators.es_ins.nhc.is_some(),
+        "es-ins block parsed"
+    );
+    for (got, want) in [
+        (
+            &mut p.es_ins.gyro_bias_init_sigma_radps,
+            d.gyro_bias_init_sigma_radps,
+        ),
+        (
+            &mut p.es_ins.gyro_bias_rw_radps_per_sqrt_s,
+            d.gyro_bias_rw_radps_per_sqrt_s,
+        ),
+        (&mut p.es_ins.init_tilt_sigma_rad, d.init_tilt_sigma_rad),
+        (
+            &mut p.es_ins.unknown_heading_sigma_rad,
+            d.unknown_heading_sigma_rad,
+        ),
+        (&mut p.es_ins.zupt_max_gyro_radps, d.zupt_max_gyro_radps),
+    ] {
+        close(*got, want);
+        *got = want;
+    }
+    assert_eq!(p.es_ins, d);
     // And without the block: the same defaults, exactly.
     let plain = load_scenario_str(STRAIGHT, "straight.toml").unwrap();
     assert_eq!(plain.estimator_params.cascade, CascadeParams::default());
     assert_eq!(plain.estimator_params.ins_ekf, InsEkfParams::default());
+    assert_eq!(
+        plain.estimator_params.es_ins,
+        vdbench_estimator::es_ins::EsInsParams::default()
+    );
+}
+
+#[test]
+fn es_ins_keys_map_and_bad_values_name_the_key() {
+    use vdbench_estimator::es_ins::{Attitude, HeadingUpdates};
+    let s = load_scenario_str(
+        "name = \"x\"\n[estimators]\nrun = [\"es-ins\"]\n[estimators.es-ins]\nattitude = \"level\"\nnhc = true\nnhc_sigma_mps = 0.5\ngnss_gate_chi2 = inf\nheading_updates = \"never\"\nzupt_max_gyro_dps = 180\n",
+        "f.toml",
+    )
+    .unwrap();
+    let p = &s.estimator_params.es_ins;
+    assert_eq!(p.attitude, Attitude::Level);
+    assert!(p.nhc && !p.zupt);
+    assert_eq!(p.nhc_sigma_mps, 0.5);
+    assert_eq!(p.gnss_gate_chi2, f64::INFINITY);
+    assert_eq!(p.heading_updates, HeadingUpdates::Never);
+    assert!((p.zupt_max_gyro_radps - PI).abs() < 1e-12);
+    let e = load_scenario_str(
+        "name = \"x\"\n[estimators.es-ins]\nzupt_max_gyro_dps = -1\n",
+        "f.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("f.toml:3:21: estimators.es-ins.zupt_max_gyro_dps = -1"),
+        "{e}"
+    );
+    assert!(e.contains("finite and > 0"), "{e}");
+    let e = load_scenario_str(
+        "name = \"x\"\n[estimators.es-ins]\nattitude = \"4d\"\n",
+        "f.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("f.toml:3:"), "{e}");
 }
 
 #[test]
