@@ -118,6 +118,10 @@ pub struct ReplayArgs {
     /// Drop the degraded fixes in [T0, T1) seconds after the log's start (repeatable).
     #[arg(long, value_name = "T0,T1", value_parser = parse_pair)]
     pub outage: Vec<(f64, f64)>,
+    /// Replace this fraction of the degraded fixes by outliers this far from
+    /// the truth in a random direction, e.g. `0.05,30` (5 % at 30 m).
+    #[arg(long, value_name = "FRACTION,M", value_parser = parse_pair)]
+    pub outliers: Option<(f64, f64)>,
     /// Heading the estimators see: the gyro integrated and seeded from the
     /// GNSS course, or the reference heading plus N(0, --heading-sigma-deg).
     #[arg(long, value_enum, default_value_t = HeadingChoice::Gyro)]
@@ -710,6 +714,14 @@ pub fn validate_args(args: &ReplayArgs) -> std::result::Result<(), UsageError> {
             )));
         }
     }
+    if let Some((fraction, dist)) = args.outliers {
+        if !(0.0..=1.0).contains(&fraction) {
+            return bad("--outliers FRACTION", fraction, "a fraction in [0, 1]");
+        }
+        if dist < 0.0 {
+            return bad("--outliers M", dist, "a distance ≥ 0 m");
+        }
+    }
     if !(args.heading_sigma_deg.is_finite() && args.heading_sigma_deg > 0.0) {
         return bad(
             "--heading-sigma-deg",
@@ -767,6 +779,7 @@ fn degrade_params(args: &ReplayArgs) -> DegradeParams {
         white_sigma_m: args.gnss_sigma,
         gauss_markov: args.gauss_markov,
         outages: args.outage.clone(),
+        outliers: args.outliers,
     }
 }
 
@@ -1432,6 +1445,13 @@ fn gnss_description(args: &ReplayArgs) -> String {
     }
     for (a, b) in &args.outage {
         let _ = write!(s, ", outage [{a}, {b}) s");
+    }
+    if let Some((fraction, dist)) = args.outliers {
+        let _ = write!(
+            s,
+            ", {} % of fixes replaced by {dist} m outliers",
+            100.0 * fraction
+        );
     }
     s
 }

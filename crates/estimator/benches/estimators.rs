@@ -28,6 +28,7 @@ use criterion::{
 };
 use vdbench_estimator::cascade::{Cascade, CascadeParams, UpdatePath};
 use vdbench_estimator::driver::run_streams;
+use vdbench_estimator::es_ins::{EsIns, EsInsParams};
 use vdbench_estimator::ins_ekf::{InsEkf, InsEkfParams, InsRts};
 use vdbench_estimator::naive_ca::{NaiveCa, NaiveCaParams};
 use vdbench_estimator::{Estimate, Estimator, SensorNoise};
@@ -97,7 +98,24 @@ fn estimators() -> Vec<(&'static str, Make)> {
                 Box::new(InsRts::new(InsEkfParams::default(), n)) as Box<dyn Estimator>
             }),
         ),
+        (
+            "es-ins",
+            Box::new(move || Box::new(EsIns::new(EsInsParams::default(), n)) as Box<dyn Estimator>),
+        ),
     ]
+}
+
+/// The same streams with a 3D reading in every sample (f = (a_x, a_y, g),
+/// ω = (0, 0, r)), so `es-ins` runs its 3D mechanisation.
+fn with_3d(sim: &SimOutput) -> SimOutput {
+    let mut out = sim.clone();
+    for s in &mut out.imu {
+        s.imu3d = Some(vdbench_types::Imu3d {
+            f_mps2: [s.ax_mps2, s.ay_mps2, 9.806_65],
+            w_radps: [0.0, 0.0, s.r_radps],
+        });
+    }
+    out
 }
 
 /// Replays a whole stream; returns a checksum so nothing is optimised away.
@@ -178,6 +196,13 @@ fn bench_step(c: &mut Criterion) {
     );
     step!("naive-ca", NaiveCa::new(NaiveCaParams::default(), n));
     step!("ins-ekf", InsEkf::new(InsEkfParams::default(), n));
+    step!("es-ins", EsIns::new(EsInsParams::default(), n));
+    // 3D mechanisation with NHC and ZUPT (a wheeled real log's iteration).
+    let sim = with_3d(&sim);
+    step!(
+        "es-ins-3d-wheeled",
+        EsIns::new(EsInsParams::default().wheeled(), n)
+    );
     group.finish();
 }
 

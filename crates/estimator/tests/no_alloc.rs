@@ -9,6 +9,7 @@
 use stats_alloc::{Region, StatsAlloc, INSTRUMENTED_SYSTEM};
 use std::alloc::System;
 use vdbench_estimator::cascade::CascadeParams;
+use vdbench_estimator::es_ins::EsInsParams;
 use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
 use vdbench_estimator::naive_ca::NaiveCaParams;
 use vdbench_estimator::{Estimator, EstimatorConfig, SensorNoise};
@@ -63,8 +64,25 @@ fn main() {
             bias_states: BiasStates::AccelAndGyro,
             ..InsEkfParams::default()
         }),
+        EstimatorConfig::EsIns(EsInsParams::default()),
+        EstimatorConfig::EsIns(EsInsParams::default().wheeled()),
     ];
-    for cfg in &configs {
+    // es-ins also on a 3D stream (f = (a_x, a_y, g), ω = (0, 0, r)): its 3D
+    // mechanisation, NHC and stillness detector.
+    let mut out3 = out.clone();
+    for s in &mut out3.imu {
+        s.imu3d = Some(vdbench_types::Imu3d {
+            f_mps2: [s.ax_mps2, s.ay_mps2, 9.806_65],
+            w_radps: [0.0, 0.0, s.r_radps],
+        });
+    }
+    let es = configs.len() - 2;
+    let runs: Vec<(&vdbench_sim::SimOutput, &EstimatorConfig)> = configs
+        .iter()
+        .map(|c| (&out, c))
+        .chain(configs[es..].iter().map(|c| (&out3, c)))
+        .collect();
+    for &(out, cfg) in &runs {
         let mut est = cfg.build(&noise);
         let warm = feed(est.as_mut(), &out.gnss[..split_gnss], &out.imu[..split_imu]);
         assert!(
@@ -90,8 +108,8 @@ fn main() {
         );
     }
     println!(
-        "no_alloc: {} online estimators, 0 allocations over {} iterations each",
-        configs.len(),
+        "no_alloc: {} online estimator runs, 0 allocations over {} iterations each",
+        runs.len(),
         out.imu.len() - split_imu
     );
 }

@@ -51,6 +51,11 @@ pub struct DegradeParams {
     pub gauss_markov: Option<(f64, f64)>,
     /// Outages [t_start, t_end) \[s\], in the track's time: fixes inside are dropped.
     pub outages: Vec<(f64, f64)>,
+    /// Outliers: (fraction of fixes in \[0, 1\], distance \[m\]): each
+    /// decimated fix is, with that probability, replaced by the true position
+    /// moved that distance in a uniformly random direction (a multipath or
+    /// wrong-ambiguity fix). Default none.
+    pub outliers: Option<(f64, f64)>,
 }
 
 impl Default for DegradeParams {
@@ -60,6 +65,7 @@ impl Default for DegradeParams {
             white_sigma_m: 2.5,
             gauss_markov: None,
             outages: Vec::new(),
+            outliers: None,
         }
     }
 }
@@ -88,6 +94,14 @@ impl DegradeParams {
             }
             if !(tau.is_finite() && tau > 0.0) {
                 return Err(bad("gauss_markov.tau_s", tau, "a finite time > 0 s"));
+            }
+        }
+        if let Some((fraction, dist)) = self.outliers {
+            if !(fraction.is_finite() && (0.0..=1.0).contains(&fraction)) {
+                return Err(bad("outliers.fraction", fraction, "a fraction in [0, 1]"));
+            }
+            if !(dist.is_finite() && dist >= 0.0) {
+                return Err(bad("outliers.distance_m", dist, "a finite distance ≥ 0 m"));
             }
         }
         for (i, &(a, b)) in self.outages.iter().enumerate() {
@@ -158,6 +172,7 @@ pub fn degrade<P: PlanarPosition>(
     }
     let mut white = noise_rng(seed, "gnss.white");
     let mut gm = noise_rng(seed, "gnss.gauss_markov");
+    let mut outlier_rng = noise_rng(seed, "gnss.outliers");
     let mut e_gm = [0.0; 2];
     let mut out = Vec::with_capacity(picked.len());
     for (i, &(t, xy)) in picked.iter().enumerate() {
@@ -174,6 +189,14 @@ pub fn degrade<P: PlanarPosition>(
             }
             err[0] += e_gm[0];
             err[1] += e_gm[1];
+        }
+        // Drawn for every fix (its own stream), so outliers change no other draw.
+        let (u, angle): (f64, f64) = (outlier_rng.gen(), outlier_rng.gen());
+        if let Some((fraction, dist)) = params.outliers {
+            if u < fraction {
+                let (s, c) = (std::f64::consts::TAU * angle).sin_cos();
+                err = [dist * c, dist * s];
+            }
         }
         if params.outages.iter().any(|&(a, b)| t >= a && t < b) {
             continue;
@@ -312,5 +335,33 @@ mod tests {
                 other => panic!("{other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn outliers_replace_a_fraction_of_fixes_and_nothing_else() {
+        let tr = track(4000, 4.0);
+        let clean = DegradeParams::default();
+        let dirty = DegradeParams {
+            outliers: Some((0.05, 30.0)),
+            ..DegradeParams::default()
+        };
+        let a = degrade(&tr, &clean, 3).unwrap();
+        let b = degrade(&tr, &dirty, 3).unwrap();
+        assert_eq!(a.len(), b.len());
+        let mut n = 0;
+        for ((fa, fb), truth) in a.iter().zip(&b).zip(tr.iter().step_by(4)) {
+            if fa != fb {
+                n += 1;
+                let d = (fb.x_m - truth.x_m).hypot(fb.y_m - truth.y_m);
+                assert!((d - 30.0).abs() < 1e-9, "an outlier is 30 m off: {d}");
+            }
+        }
+        // 1000 fixes at 5 %: 50 ± 3σ (σ = √(1000·0.05·0.95) ≈ 6.9).
+        assert!((30..=70).contains(&n), "{n} outliers");
+        let bad = DegradeParams {
+            outliers: Some((1.5, 30.0)),
+            ..DegradeParams::default()
+        };
+        assert!(degrade(&tr, &bad, 1).is_err());
     }
 }

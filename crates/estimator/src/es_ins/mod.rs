@@ -344,7 +344,13 @@ impl EsIns {
             if run.rejections >= pr.gnss_reset_min_rejections
                 && fix.t_s - run.last_accept_t_s >= pr.gnss_reset_timeout_s
             {
-                // Reset: position to the fix, its covariance to R, no correlations.
+                // Reset (PX4 EKF2): position to the fix with covariance R and
+                // no correlations; the horizontal velocity's variance is raised
+                // to what the innovation implies (the error accumulated since
+                // the last accepted fix: |y| / Δt), so the next fixes can
+                // correct the velocity that carried the filter away.
+                let dt = (fix.t_s - run.last_accept_t_s).max(1e-3);
+                let v_var = (y.norm() / dt).powi(2).max(pr.init_vel_sigma_mps.powi(2));
                 run.x.p_m = Vector2::new(fix.x_m, fix.y_m);
                 for i in 0..2 {
                     for j in 0..N {
@@ -352,7 +358,15 @@ impl EsIns {
                         run.p[(j, P + i)] = 0.0;
                     }
                     run.p[(P + i, P + i)] = r;
+                    if run.p[(V + i, V + i)] < v_var {
+                        for j in 0..N {
+                            run.p[(V + i, j)] = 0.0;
+                            run.p[(j, V + i)] = 0.0;
+                        }
+                        run.p[(V + i, V + i)] = v_var;
+                    }
                 }
+                nav::apply_mask(&mut run.p, &run.active);
                 run.last_accept_t_s = fix.t_s;
                 run.rejections = 0;
                 self.resets += 1;
