@@ -20,7 +20,9 @@ use vdbench_estimator::cascade::{
     HybridProcessNoise, HybridTwistVariance, InitialSigma, IterationRate, ParamError, PsiRef,
     TrapezoidFrame, UpdatePath, VelocityGain,
 };
-use vdbench_estimator::es_ins::{Attitude, EsInsParams, EsInsParamsError, HeadingUpdates};
+use vdbench_estimator::es_ins::{
+    Attitude, EsInsParams, EsInsParamsError, HeadingUpdates, ImuNoise,
+};
 use vdbench_estimator::gain::{GainProfile, ProfileKind};
 use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams, InsEkfParamsError};
 use vdbench_estimator::naive_ca::NaiveCaParams;
@@ -255,6 +257,16 @@ pub struct EsInsTable {
     /// `"3d"` (default) or `"level"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub attitude: Option<AttitudeName>,
+    /// `"auto"` (default: the densities below on 3D streams, the sensor σ on
+    /// planar ones), `"sensor"` or `"density"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imu_noise: Option<ImuNoiseName>,
+    /// Accelerometer white-noise density \[m/s²/√Hz\] (default 0.05).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_noise_density_mps2_per_sqrt_hz: Option<f64>,
+    /// Gyro white-noise density \[°/s/√Hz\] (default 0.1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_noise_density_dps_per_sqrt_hz: Option<f64>,
     /// Estimate accelerometer and gyro biases (default true).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bias_states: Option<bool>,
@@ -469,6 +481,17 @@ names!(
     }
 );
 names!(
+    /// `imu_noise` values of `[estimators.es-ins]`.
+    ImuNoiseName => ImuNoise {
+        /// Densities on 3D streams, sensor σ on planar ones (default).
+        Auto = ImuNoise::Auto,
+        /// Always the sensor σ.
+        Sensor = ImuNoise::Sensor,
+        /// Always the densities.
+        Density = ImuNoise::Density,
+    }
+);
+names!(
     /// `heading_updates` values of `[estimators.es-ins]`.
     HeadingUpdatesName => HeadingUpdates {
         /// Fused on planar streams only (default).
@@ -643,6 +666,9 @@ impl EstimatorsTable {
             },
             es_ins: EsInsTable {
                 attitude: Some(AttitudeName::ThreeD),
+                imu_noise: Some(ImuNoiseName::Auto),
+                accel_noise_density_mps2_per_sqrt_hz: Some(0.05),
+                gyro_noise_density_dps_per_sqrt_hz: Some(0.1),
                 bias_states: Some(true),
                 accel_bias_init_sigma_mps2: Some(0.05),
                 gyro_bias_init_sigma_dps: Some(0.2),
@@ -871,6 +897,14 @@ fn resolve_es_ins(t: &EsInsTable) -> EsInsParams {
     let deg = |v: Option<f64>, dflt: f64| v.map_or(dflt, |v| v * rad);
     EsInsParams {
         attitude: t.attitude.map_or(d.attitude, Into::into),
+        imu_noise: t.imu_noise.map_or(d.imu_noise, Into::into),
+        accel_noise_density_mps2_per_sqrt_hz: t
+            .accel_noise_density_mps2_per_sqrt_hz
+            .unwrap_or(d.accel_noise_density_mps2_per_sqrt_hz),
+        gyro_noise_density_radps_per_sqrt_hz: deg(
+            t.gyro_noise_density_dps_per_sqrt_hz,
+            d.gyro_noise_density_radps_per_sqrt_hz,
+        ),
         bias_states: t.bias_states.unwrap_or(d.bias_states),
         accel_bias_init_sigma_mps2: t
             .accel_bias_init_sigma_mps2
@@ -930,6 +964,7 @@ pub fn file_key_of_estimator_field(prefix: &str, field: &str) -> (String, f64) {
     let deg = 180.0 / std::f64::consts::PI;
     for (from, to) in [
         ("_radps_per_sqrt_s", "_dps_per_sqrt_s"),
+        ("_radps_per_sqrt_hz", "_dps_per_sqrt_hz"),
         ("_radps2", "_dps2"),
         ("_radps", "_dps"),
         ("_rad", "_deg"),

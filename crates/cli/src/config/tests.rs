@@ -229,6 +229,10 @@ fn straight_toml_commented_estimator_block_states_the_defaults() {
             d.unknown_heading_sigma_rad,
         ),
         (&mut p.es_ins.zupt_max_gyro_radps, d.zupt_max_gyro_radps),
+        (
+            &mut p.es_ins.gyro_noise_density_radps_per_sqrt_hz,
+            d.gyro_noise_density_radps_per_sqrt_hz,
+        ),
     ] {
         close(*got, want);
         *got = want;

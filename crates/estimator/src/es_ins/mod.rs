@@ -59,7 +59,7 @@
 pub mod nav;
 mod params;
 
-pub use params::{Attitude, EsInsParams, EsInsParamsError, HeadingUpdates};
+pub use params::{Attitude, EsInsParams, EsInsParamsError, HeadingUpdates, ImuNoise};
 
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector2, Vector3};
 use vdbench_types::wrap_angle;
@@ -73,25 +73,33 @@ const PENDING_CAPACITY: usize = 16;
 /// NHC is held off while the heading σ exceeds this [rad] (its rows are
 /// linearised in the heading).
 const NHC_MAX_HEADING_SIGMA_RAD: f64 = 0.26;
+/// A fix whose innovation exceeds this χ² (2 dof, 99 %) ends a stop.
+const STOP_BREAK_CHI2: f64 = 9.21;
 
 /// The moving statistics of the stillness detector (exponential, so any
 /// IMU rate and no buffer).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Stillness {
     f_mean: Vector3<f64>,
+    /// Short-term mean (a fifth of the window), for the change test.
+    f_fast: Vector3<f64>,
     f_var: f64,
     w_mean: f64,
     /// Time the statistics have run \[s\].
     age_s: f64,
+    /// The short-term mean when the current stop began.
+    f_ref: Option<Vector3<f64>>,
 }
 
 impl Stillness {
     fn new(f: Vector3<f64>) -> Self {
         Self {
             f_mean: f,
+            f_fast: f,
             f_var: 0.0,
             w_mean: 0.0,
             age_s: 0.0,
+            f_ref: None,
         }
     }
 
@@ -101,6 +109,8 @@ impl Stillness {
         let d = f - self.f_mean;
         self.f_mean += d * a;
         self.f_var = (1.0 - a) * (self.f_var + a * d.norm_squared());
+        let a_fast = 1.0 - (-5.0 * dt_s / tau_s).exp();
+        self.f_fast += (f - self.f_fast) * a_fast;
         self.w_mean += a * (w_norm - self.w_mean);
         self.age_s += dt_s;
     }
@@ -185,6 +195,31 @@ impl EsIns {
         self.running
             .as_ref()
             .map(|r| (r.x.ba_mps2.into(), r.x.bg_radps.into()))
+    }
+
+    /// The white noise of a stream's mechanisation ([`ImuNoise`]); a level
+    /// one has no a_z, g_x, g_y (their variance is 0).
+    fn stream_noise(&self, three_d: bool) -> NoiseVars {
+        let pr = &self.params;
+        let density = match pr.imu_noise {
+            ImuNoise::Auto => three_d,
+            ImuNoise::Sensor => false,
+            ImuNoise::Density => true,
+        };
+        let mut nv = self.nv;
+        if density {
+            let rate = self.noise.imu_rate_hz;
+            let a = pr.accel_noise_density_mps2_per_sqrt_hz.powi(2) * rate;
+            let g = pr.gyro_noise_density_radps_per_sqrt_hz.powi(2) * rate;
+            nv.accel_var = Vector3::new(a, a, a);
+            nv.gyro_var = Vector3::new(g, g, g);
+        }
+        if !three_d {
+            nv.accel_var[2] = 0.0;
+            nv.gyro_var[0] = 0.0;
+            nv.gyro_var[1] = 0.0;
+        }
+        nv
     }
 
     fn three_d_for(&self, imu: &ImuSample) -> bool {
@@ -276,7 +311,7 @@ impl EsIns {
             v_mps: v,
             q: UnitQuaternion::from_euler_angles(0.0, 0.0, psi) * tilt,
             ba_mps2: Vector3::zeros(),
-            bg_radps: if pr.bias_states { bg } else { Vector3::zeros() },
+            bg_radps: bg,
         };
         Some(Box::new(Running {
             x,
@@ -290,15 +325,7 @@ impl EsIns {
             gnss_speed: fix_vel.map_or((f64::NAN, f64::NAN), |fv| (fv[0].hypot(fv[1]), fix.t_s)),
             last_accept_t_s: fix.t_s,
             rejections: 0,
-            nv: if three_d {
-                self.nv
-            } else {
-                NoiseVars {
-                    accel_var: Vector3::new(self.nv.accel_var[0], self.nv.accel_var[1], 0.0),
-                    gyro_var: Vector3::new(0.0, 0.0, self.nv.gyro_var[2]),
-                    ..self.nv
-                }
-            },
+            nv: self.stream_noise(three_d),
         }))
     }
 
@@ -338,6 +365,10 @@ impl EsIns {
         let nis = s
             .try_inverse()
             .map_or(f64::INFINITY, |si| (y.transpose() * si * y)[0]);
+        if nis > STOP_BREAK_CHI2 {
+            // The fixes disagree with a stop: the stillness test starts over.
+            run.still.age_s = 0.0;
+        }
         if nis > pr.gnss_gate_chi2 {
             self.rejected += 1;
             run.rejections += 1;
@@ -447,9 +478,23 @@ impl EsIns {
             run.last_constraint_t_s = run.t_s;
             let r = run.x.q.to_rotation_matrix().into_inner();
             if pr.zupt && self.is_still(run) {
+                if run.still.f_ref.is_none() {
+                    run.still.f_ref = Some(run.still.f_fast);
+                }
                 any |= zero_velocity(run, &mut dx, pr.zupt_sigma_mps.powi(2), run.nv.gyro_var[2]);
-            } else if pr.nhc && run.p[(TH + 2, TH + 2)] < NHC_MAX_HEADING_SIGMA_RAD.powi(2) {
-                any |= nhc(run, &r, &mut dx, pr.nhc_sigma_mps.powi(2));
+            } else {
+                if run.still.f_ref.take().is_some() {
+                    // A stop ended: the ZUPTs left the velocity σ near 0;
+                    // give it back the stop's own speed bound, so that the
+                    // next fixes and the IMU (not a re-triggered stop) carry it.
+                    run.still.age_s = 0.0;
+                    for i in 0..2 {
+                        run.p[(V + i, V + i)] += pr.zupt_max_speed_mps.powi(2);
+                    }
+                }
+                if pr.nhc && run.p[(TH + 2, TH + 2)] < NHC_MAX_HEADING_SIGMA_RAD.powi(2) {
+                    any |= nhc(run, &r, &mut dx, pr.nhc_sigma_mps.powi(2));
+                }
             }
         }
         if any {
@@ -466,9 +511,14 @@ impl EsIns {
         let speed = if run.t_s - run.gnss_speed.1 <= 1.5 {
             run.gnss_speed.0
         } else {
-            run.x.v_mps.xy().norm()
+            let sd = run.p[(V, V)].max(run.p[(V + 1, V + 1)]).sqrt();
+            run.x.v_mps.xy().norm() + sd
         };
+        let unchanged = st
+            .f_ref
+            .is_none_or(|f0| (st.f_fast - f0).norm() <= pr.zupt_max_accel_std_mps2);
         st.f_var.sqrt() <= pr.zupt_max_accel_std_mps2
+            && unchanged
             && st.w_mean <= pr.zupt_max_gyro_radps
             && speed <= pr.zupt_max_speed_mps
     }

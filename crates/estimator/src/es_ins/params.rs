@@ -29,6 +29,21 @@ pub enum HeadingUpdates {
     Never,
 }
 
+/// Where the white IMU noise of the mechanisation comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ImuNoise {
+    /// The densities below on 3D streams (real logs: the σ of
+    /// [`crate::SensorNoise`] describe the planar channels, by default SPEC
+    /// Table 3's simulated robot); `SensorNoise` on planar streams (the
+    /// simulator, whose σ are the truth).
+    #[default]
+    Auto,
+    /// Always `SensorNoise`'s accelerometer and gyro σ (per sample).
+    Sensor,
+    /// Always the densities below.
+    Density,
+}
+
 /// Parameters of `es-ins`. The white sensor noise (accelerometer and gyro σ
 /// per sample, GNSS σ, heading σ) comes from [`crate::SensorNoise`], like
 /// every estimator; what is specific to an error-state INS is here.
@@ -36,6 +51,16 @@ pub enum HeadingUpdates {
 pub struct EsInsParams {
     /// Attitude mechanisation. Default [`Attitude::ThreeD`].
     pub attitude: Attitude,
+    /// Source of the IMU white noise. Default [`ImuNoise::Auto`].
+    pub imu_noise: ImuNoise,
+    /// Accelerometer white-noise density [m/s²/√Hz] (per-sample σ =
+    /// density · √rate). Default 0.05 (0.22 m/s² at 20 Hz): the order of a
+    /// consumer MEMS IMU on a vehicle body in motion, where vibration
+    /// exceeds the datasheet noise (~7e-4) by two orders of magnitude.
+    pub accel_noise_density_mps2_per_sqrt_hz: f64,
+    /// Gyro white-noise density [rad/s/√Hz]. Default 0.1 °/s/√Hz (0.45 °/s
+    /// at 20 Hz), likewise vibration-dominated (datasheet ~0.004 °/s/√Hz).
+    pub gyro_noise_density_radps_per_sqrt_hz: f64,
     /// Estimate accelerometer and gyro biases (6 states). Default true.
     pub bias_states: bool,
     /// Initial accelerometer-bias σ per axis [m/s²]. Default 0.05 (≈ 5 mg:
@@ -89,13 +114,16 @@ pub struct EsInsParams {
     pub zupt_sigma_mps: f64,
     /// Time constant of the stillness detector's moving statistics [s]. Default 0.5.
     pub zupt_window_s: f64,
-    /// Largest standard deviation of the specific-force magnitude while
-    /// still [m/s²]. Default 0.3 (engine idle; driving vibrates more).
+    /// Largest standard deviation of the specific force while still, and
+    /// largest change of its short-term mean since the stop began [m/s²]
+    /// (a car pulling away changes it by its acceleration). Default 0.3.
     pub zupt_max_accel_std_mps2: f64,
     /// Largest mean bias-corrected angular-rate magnitude while still
     /// [rad/s]. Default 0.05.
     pub zupt_max_gyro_radps: f64,
-    /// Largest speed while still [m/s]. Default 0.5.
+    /// Largest speed while still [m/s]: the receiver's when the fix has a
+    /// velocity, else the filter's speed plus its 1σ (so an uncertain
+    /// filter never declares a stop). Default 0.5.
     pub zupt_max_speed_mps: f64,
     /// σ of the vertical velocity pseudo-measurement v_up ≈ 0 [m/s] applied
     /// at each fix when the NHC is off (GNSS here is horizontal only, and
@@ -112,6 +140,9 @@ impl Default for EsInsParams {
     fn default() -> Self {
         Self {
             attitude: Attitude::ThreeD,
+            imu_noise: ImuNoise::Auto,
+            accel_noise_density_mps2_per_sqrt_hz: 0.05,
+            gyro_noise_density_radps_per_sqrt_hz: 0.1f64.to_radians(),
             bias_states: true,
             accel_bias_init_sigma_mps2: 0.05,
             gyro_bias_init_sigma_radps: 0.2f64.to_radians(),
@@ -170,6 +201,14 @@ impl EsInsParams {
     /// the gate > 0 or infinite).
     pub fn validate(&self) -> Result<(), EsInsParamsError> {
         let positive = [
+            (
+                "accel_noise_density_mps2_per_sqrt_hz",
+                self.accel_noise_density_mps2_per_sqrt_hz,
+            ),
+            (
+                "gyro_noise_density_radps_per_sqrt_hz",
+                self.gyro_noise_density_radps_per_sqrt_hz,
+            ),
             (
                 "accel_bias_init_sigma_mps2",
                 self.accel_bias_init_sigma_mps2,
