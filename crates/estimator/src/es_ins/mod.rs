@@ -89,6 +89,8 @@ struct Stillness {
     age_s: f64,
     /// The short-term mean when the current stop began.
     f_ref: Option<Vector3<f64>>,
+    /// When the current stop began \[s\].
+    stop_start_t_s: f64,
 }
 
 impl Stillness {
@@ -100,6 +102,7 @@ impl Stillness {
             w_mean: 0.0,
             age_s: 0.0,
             f_ref: None,
+            stop_start_t_s: f64::NAN,
         }
     }
 
@@ -366,8 +369,17 @@ impl EsIns {
             .try_inverse()
             .map_or(f64::INFINITY, |si| (y.transpose() * si * y)[0]);
         if nis > STOP_BREAK_CHI2 {
-            // The fixes disagree with a stop: the stillness test starts over.
+            // The fixes disagree with a stop: the stillness test starts over,
+            // and a stop in progress ends with the velocity σ the innovation
+            // implies (the distance moved since the stop began, per second).
             run.still.age_s = 0.0;
+            if run.still.f_ref.take().is_some() {
+                let dt = (fix.t_s - run.still.stop_start_t_s).max(1.0);
+                let v_var = (y.norm() / dt).powi(2).max(pr.zupt_max_speed_mps.powi(2));
+                for i in 0..2 {
+                    run.p[(V + i, V + i)] += v_var;
+                }
+            }
         }
         if nis > pr.gnss_gate_chi2 {
             self.rejected += 1;
@@ -480,6 +492,7 @@ impl EsIns {
             if pr.zupt && self.is_still(run) {
                 if run.still.f_ref.is_none() {
                     run.still.f_ref = Some(run.still.f_fast);
+                    run.still.stop_start_t_s = run.t_s;
                 }
                 any |= zero_velocity(run, &mut dx, pr.zupt_sigma_mps.powi(2), run.nv.gyro_var[2]);
             } else {
@@ -508,10 +521,13 @@ impl EsIns {
         if st.age_s < pr.zupt_window_s {
             return false;
         }
+        // The speed: the receiver's when recent; else the filter's plus its
+        // 1σ, so that an uncertain filter (at the start, after an ended stop
+        // or a reset) never declares a stop on the IMU alone.
+        let sd = run.p[(V, V)].max(run.p[(V + 1, V + 1)]).sqrt();
         let speed = if run.t_s - run.gnss_speed.1 <= 1.5 {
             run.gnss_speed.0
         } else {
-            let sd = run.p[(V, V)].max(run.p[(V + 1, V + 1)]).sqrt();
             run.x.v_mps.xy().norm() + sd
         };
         let unchanged = st

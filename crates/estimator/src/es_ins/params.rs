@@ -122,8 +122,9 @@ pub struct EsInsParams {
     /// [rad/s]. Default 0.05.
     pub zupt_max_gyro_radps: f64,
     /// Largest speed while still [m/s]: the receiver's when the fix has a
-    /// velocity, else the filter's speed plus its 1σ (so an uncertain
-    /// filter never declares a stop). Default 0.5.
+    /// velocity, else the filter's speed plus its 1σ (an uncertain filter
+    /// never declares a stop on the IMU alone). A stop ends when a fix disagrees (χ² > 9.21) or the specific
+    /// force changes. Default 0.5.
     pub zupt_max_speed_mps: f64,
     /// σ of the vertical velocity pseudo-measurement v_up ≈ 0 [m/s] applied
     /// at each fix when the NHC is off (GNSS here is horizontal only, and
