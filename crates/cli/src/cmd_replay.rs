@@ -52,6 +52,8 @@ Examples:
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --seeds 50 \\
       --estimators cascade,cascade-b1.35,naive-ca,ins-ekf,ins-rts \\
       --compare-sim scenarios/slalom.toml --report results/REAL_DATA.md
+  vdbench replay my_log/ --init moving --imu-rate native
+  vdbench replay my_log/ --init static --static-max-speed 0.2 --static-window 3
 
 Exit status: 0 success, 2 invalid input (arguments, malformed log files), 1 other failures.";
 
@@ -150,6 +152,9 @@ pub struct ReplayArgs {
     /// `[estimators.es-ins]`); left out, `--config`'s values hold.
     #[arg(long, value_enum, value_name = "KIND")]
     pub vehicle: Option<VehicleChoice>,
+    /// The front end's IMU rate, initialisation and static-window thresholds.
+    #[command(flatten)]
+    pub frontend: crate::replay_frontend::FrontEndFlags,
 }
 
 impl ReplayArgs {
@@ -171,6 +176,11 @@ impl ReplayArgs {
             grade: self.grade,
             warmup_s: self.warmup,
             jobs: self.jobs,
+            frontend: {
+                let mut o = FrontEndOptions::default();
+                self.frontend.apply(&mut o);
+                o
+            },
         }
     }
 }
@@ -192,12 +202,14 @@ pub fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {
 
 /// Checks the numeric arguments clap cannot; errors name the flag.
 pub fn validate_args(args: &ReplayArgs) -> std::result::Result<(), UsageError> {
+    args.frontend.validate().map_err(UsageError)?;
     validate(&args.params())
 }
 
 /// Runs the command.
 pub fn run(args: &ReplayArgs) -> Result<()> {
     validate_args(args)?;
+    let args = &crate::replay_frontend::with_config(args)?;
     let params = args.params();
     let log_name = log_name(&args.log);
     let out_dir = args.out.clone().unwrap_or_else(|| {

@@ -100,6 +100,9 @@ pub struct ReplayParams {
     pub warmup_s: f64,
     /// Worker threads for the seeds (None: rayon's global pool).
     pub jobs: Option<u64>,
+    /// The front end's other options (`--imu-rate`, `--init`, `--static-…`);
+    /// heading, grade and duration are set from the fields above.
+    pub frontend: FrontEndOptions,
 }
 
 impl Default for ReplayParams {
@@ -121,6 +124,7 @@ impl Default for ReplayParams {
             grade: GradeChoice::None,
             warmup_s: 0.0,
             jobs: None,
+            frontend: FrontEndOptions::default(),
         }
     }
 }
@@ -247,7 +251,7 @@ fn frontend_options(params: &ReplayParams, seed: u64) -> FrontEndOptions {
             GradeChoice::Reference => GradeCompensation::FromReference,
         },
         max_duration_s: params.max_duration_s,
-        ..FrontEndOptions::default()
+        ..params.frontend.clone()
     }
 }
 

@@ -314,6 +314,7 @@ fn report_is_built_from_the_numbers_and_survives_nan() {
         notes: vec!["a front-end note".into()],
         t0_s: 0.0,
         report,
+        init: Default::default(),
     };
     let runs: Vec<RunResult> = [(1.0, 0.5), (2.0, 0.7)]
         .iter()
