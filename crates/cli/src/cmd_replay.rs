@@ -17,8 +17,8 @@ use vdbench_study::estimators::{
 };
 use vdbench_study::replay::{
     self, ablations, experiment, facts_line, gnss_description, input_error, markdown_report,
-    metrics_table, plot_first_seed, simulate_comparison, summary_table, validate, Experiment,
-    ReplayParams, ReportContext, SimComparison,
+    metrics_table, outage, plot_first_seed, simulate_comparison, summary_table, validate,
+    Experiment, ReplayParams, ReportContext, SimComparison,
 };
 pub use vdbench_study::replay::{GradeChoice, HeadingChoice, ImuNoiseChoice};
 use vdbench_sweep::write_atomic;
@@ -147,6 +147,15 @@ pub struct ReplayArgs {
     /// Also draw the path (map) and the body velocities of the first seed.
     #[arg(long)]
     pub plot: bool,
+    /// Experiment (a) of issue 10: drop the log's first S seconds (after
+    /// the common start) before the front end, so the log starts where the
+    /// drive is (e.g. in motion).
+    #[arg(long = "cut-start", value_name = "S")]
+    pub cut_start: Option<f64>,
+    /// Keep only every N-th row of the raw IMU log before the front end
+    /// (a lower-rate IMU made from this one: 100 Hz with N = 10 → 10 Hz).
+    #[arg(long = "imu-every", value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub imu_every: Option<u64>,
     /// The vehicle, for `es-ins`: `wheeled` switches its non-holonomic
     /// constraint and zero-velocity updates on, `free` off (the default of
     /// `[estimators.es-ins]`); left out, `--config`'s values hold.
@@ -202,6 +211,11 @@ pub fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {
 
 /// Checks the numeric arguments clap cannot; errors name the flag.
 pub fn validate_args(args: &ReplayArgs) -> std::result::Result<(), UsageError> {
+    if let Some(c) = args.cut_start.filter(|c| !(c.is_finite() && *c >= 0.0)) {
+        return Err(UsageError(format!(
+            "--cut-start {c}: allowed a finite time ≥ 0 s"
+        )));
+    }
     args.frontend.validate().map_err(UsageError)?;
     validate(&args.params())
 }
@@ -225,7 +239,9 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
 
     // The log, read once; the front end per configuration.
     let format = detect_format(&args.log).map_err(input_error)?;
-    let raw = read_drive(&format, FrontEndOptions::default().imu_time_base).map_err(input_error)?;
+    let mut raw =
+        read_drive(&format, FrontEndOptions::default().imu_time_base).map_err(input_error)?;
+    cut_raw(&mut raw, args.cut_start, args.imu_every);
     let ex = experiment(&params, &raw, &estimators, &seeds)?;
     let files = write_first_seed(&ex, &out_dir, &log_name, &seeds)?;
     let bound = vdbench_estimator::bound::steady_state_bound(&ex.assumed.noise);
@@ -233,6 +249,18 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
 
     let first_run = &ex.runs[0];
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
+    if !params.outages_s.is_empty() {
+        for r in outage::containment(traces, &ex.first.reference, &params.outages_s) {
+            println!(
+                "outage (seed {}): {} inside its 3σ on {:.1} % of {} estimates, max error {:.2} m",
+                seeds[0],
+                r.estimator,
+                100.0 * r.inside,
+                r.n,
+                r.max_error_m
+            );
+        }
+    }
     if args.plot {
         let written = plot_first_seed(&out_dir, &log_name, &ex.first, &first_run.gnss, traces)?;
         println!(
@@ -263,7 +291,15 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             grade: args.grade,
             warmup_s: args.warmup,
         };
-        let text = markdown_report(&ctx);
+        let mut text = markdown_report(&ctx);
+        if !params.outages_s.is_empty() {
+            let rows = outage::containment(traces, &ex.first.reference, &params.outages_s);
+            text.push_str(&outage::containment_markdown(
+                &rows,
+                &params.outages_s,
+                seeds[0],
+            ));
+        }
         if let Some(parent) = report_path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent)
                 .with_context(|| format!("creating {}", parent.display()))?;
@@ -273,6 +309,30 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         println!("wrote report {}", report_path.display());
     }
     Ok(())
+}
+
+/// `--cut-start` and `--imu-every` on the raw log: rows before the common
+/// start + S dropped (IMU, GNSS, reference), then every N-th IMU row kept.
+fn cut_raw(raw: &mut vdbench_replay::RawDrive, cut_start_s: Option<f64>, imu_every: Option<u64>) {
+    if let Some(s) = cut_start_s {
+        let t0 = match (raw.imu.first(), raw.gnss.first()) {
+            (Some(i), Some(g)) => i.t_s.max(g.t_s),
+            _ => return,
+        };
+        let t_cut = t0 + s;
+        raw.imu.retain(|r| r.t_s >= t_cut);
+        raw.gnss.retain(|r| r.t_s >= t_cut);
+        if let Some(r) = raw.reference.as_mut() {
+            r.retain(|p| p.t_s >= t_cut);
+        }
+    }
+    if let Some(n) = imu_every.filter(|&n| n > 1) {
+        let n = usize::try_from(n).unwrap_or(1);
+        raw.imu = std::mem::take(&mut raw.imu)
+            .into_iter()
+            .step_by(n)
+            .collect();
+    }
 }
 
 /// The estimators to run: `--estimators`, else `--config`'s

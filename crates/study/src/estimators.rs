@@ -73,7 +73,10 @@ pub enum VehicleChoice {
 /// `es-ins` ablation names: each switches one part off
 /// (`--estimators es-ins,es-ins-no3d,…`).
 pub const ES_INS_ABLATIONS: [(&str, &str); 5] = [
-    ("-no3d", "level attitude from the planar channels (no 3D attitude)"),
+    (
+        "-no3d",
+        "level attitude from the planar channels (no 3D attitude)",
+    ),
     ("-nobias", "no bias states"),
     ("-nonhc", "no non-holonomic constraint"),
     ("-nozupt", "no zero-velocity updates"),

@@ -43,6 +43,7 @@ use crate::UsageError;
 
 mod commentary;
 pub mod noise;
+pub mod outage;
 pub mod plot;
 pub mod report;
 pub mod tables;
