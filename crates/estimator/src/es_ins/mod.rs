@@ -137,6 +137,10 @@ struct Running {
     rejections: u32,
     /// The noise of this stream's mechanisation (level: no a_z, g_x, g_y noise).
     nv: NoiseVars,
+    /// Whether the white noise is measured from the samples (density mode).
+    measure_noise: bool,
+    /// The density-based per-sample variances: the floor of the measured ones.
+    nv_floor: NoiseVars,
 }
 
 /// `es-ins` (module docs give the model).
@@ -204,11 +208,7 @@ impl EsIns {
     /// one has no a_z, g_x, g_y (their variance is 0).
     fn stream_noise(&self, three_d: bool) -> NoiseVars {
         let pr = &self.params;
-        let density = match pr.imu_noise {
-            ImuNoise::Auto => three_d,
-            ImuNoise::Sensor => false,
-            ImuNoise::Density => true,
-        };
+        let density = self.density_mode(three_d);
         let mut nv = self.nv;
         if density {
             let rate = self.noise.imu_rate_hz;
@@ -223,6 +223,14 @@ impl EsIns {
             nv.gyro_var[1] = 0.0;
         }
         nv
+    }
+
+    fn density_mode(&self, three_d: bool) -> bool {
+        match self.params.imu_noise {
+            ImuNoise::Auto => three_d,
+            ImuNoise::Sensor => false,
+            ImuNoise::Density => true,
+        }
     }
 
     fn three_d_for(&self, imu: &ImuSample) -> bool {
@@ -329,6 +337,8 @@ impl EsIns {
             last_accept_t_s: fix.t_s,
             rejections: 0,
             nv: self.stream_noise(three_d),
+            measure_noise: self.density_mode(three_d),
+            nv_floor: self.stream_noise(three_d),
         }))
     }
 
@@ -580,6 +590,35 @@ impl EsIns {
     }
 }
 
+/// Time constant of the measured IMU noise \[s\].
+const NOISE_TAU_S: f64 = 10.0;
+
+/// Measures the per-sample white noise from the samples themselves: half
+/// the mean squared difference of successive samples (per axis, moving
+/// average over [`NOISE_TAU_S`]) estimates the white variance when the
+/// signal changes slowly between samples — a point-sampled vibrating IMU is
+/// far noisier than its density suggests, a block-averaged one is not. The
+/// variance used is the larger of this and the density's.
+fn measure_noise(run: &mut Running, u: &Control, dt_s: f64) {
+    if !(dt_s.is_finite() && dt_s > 0.0) {
+        return;
+    }
+    let a = 1.0 - (-dt_s / NOISE_TAU_S).exp();
+    let df = u.f_mps2 - run.u.f_mps2;
+    let dw = u.w_radps - run.u.w_radps;
+    for i in 0..3 {
+        let (fa, fg) = (run.nv_floor.accel_var[i], run.nv_floor.gyro_var[i]);
+        if fa > 0.0 {
+            let m = run.nv.accel_var[i] + a * (0.5 * df[i] * df[i] - run.nv.accel_var[i]);
+            run.nv.accel_var[i] = m.max(fa);
+        }
+        if fg > 0.0 {
+            let m = run.nv.gyro_var[i] + a * (0.5 * dw[i] * dw[i] - run.nv.gyro_var[i]);
+            run.nv.gyro_var[i] = m.max(fg);
+        }
+    }
+}
+
 /// The unit row e_i.
 fn unit(i: usize) -> ErrVec {
     let mut h = ErrVec::zeros();
@@ -699,6 +738,9 @@ impl Estimator for EsIns {
         }
         self.predict_to(&mut run, t);
         if let Some(u) = self.control_of(imu, run.three_d) {
+            if run.measure_noise {
+                measure_noise(&mut run, &u, t - t_prev);
+            }
             run.u = u;
             let w = (u.w_radps - run.x.bg_radps).norm();
             run.still
