@@ -8,11 +8,13 @@
 //!   whole message (file, line, column, key, value, allowed range);
 //! * [`sweep`] — `vdbench sweep` (1 vs 2 jobs, resume, positioned sweep-file
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
-//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics.
+//! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
+//! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags.
 
 mod common;
 
 mod check_files;
+mod es_ins;
 mod figures;
 mod replay;
 mod replay_logs;
