@@ -173,7 +173,10 @@ fn bench_step(c: &mut Criterion) {
     group.throughput(Throughput::Elements(1));
     macro_rules! step {
         ($name:expr, $est:expr) => {{
-            let (warm, imu) = warmed($est, &sim, 30.0);
+            step!($name, $est, &sim)
+        }};
+        ($name:expr, $est:expr, $sim:expr) => {{
+            let (warm, imu) = warmed($est, $sim, 30.0);
             group.bench_function(BenchmarkId::new($name, "steady"), |b| {
                 b.iter_batched_ref(
                     || warm.clone(),
@@ -198,10 +201,11 @@ fn bench_step(c: &mut Criterion) {
     step!("ins-ekf", InsEkf::new(InsEkfParams::default(), n));
     step!("es-ins", EsIns::new(EsInsParams::default(), n));
     // 3D mechanisation with NHC and ZUPT (a wheeled real log's iteration).
-    let sim = with_3d(&sim);
+    let sim3 = with_3d(&sim);
     step!(
         "es-ins-3d-wheeled",
-        EsIns::new(EsInsParams::default().wheeled(), n)
+        EsIns::new(EsInsParams::default().wheeled(), n),
+        &sim3
     );
     group.finish();
 }

@@ -29,7 +29,8 @@ fn runner(cell: &usize, seed: u64) -> Result<RunResult, std::io::Error> {
         .map(|(e, name)| {
             let mut vals = [0.0; METRIC_COUNT];
             for (i, v) in vals.iter_mut().enumerate() {
-                *v = ((seed as f64 + 0.37 * *cell as f64) * (1.0 + i as f64 + e as f64)).sin() + 2.0;
+                *v =
+                    ((seed as f64 + 0.37 * *cell as f64) * (1.0 + i as f64 + e as f64)).sin() + 2.0;
             }
             (name.to_string(), Metrics::from_values(vals))
         })
@@ -58,7 +59,10 @@ fn bench_merge(c: &mut Criterion) {
             code_revision: "bench".into(),
             extra: serde_json::json!({ "sweep_file": "bench.toml" }),
         };
-        let spec = ShardSpec { index, count: SHARDS };
+        let spec = ShardSpec {
+            index,
+            count: SHARDS,
+        };
         let shard = run_shard_with(&grid, RUNS, 1, spec, identity, 1, &cancel, &|_| {}, &runner)
             .expect("shard runs")
             .expect("not cancelled");
