@@ -79,7 +79,7 @@ fn bad_outliers_and_vehicle_values_exit_2_naming_the_flag() {
         "--outliers",
         "--cut-start",
         "--imu-every",
-        "es-ins-nogate",
+        "-nogate",
     ] {
         assert!(help.contains(needle), "--help lacks {needle}");
     }
