@@ -522,7 +522,7 @@ fn metrics_rules() {
 
 #[test]
 fn estimators_run_rules() {
-    let names = "cascade, naive-ca, ins-ekf, ins-rts";
+    let names = "cascade, naive-ca, ins-ekf, ins-rts, es-ins";
     value_case(
         "[estimators]\nrun = []\n",
         "[]",
@@ -783,7 +783,7 @@ fn unknown_keys_list_the_allowed_ones() {
     serde_case(
         "[estimators.ekf]\nq = 1\n",
         "ekf",
-        "unknown key `estimators.ekf`; allowed keys here: run, cascade, naive-ca, ins-ekf",
+        "unknown key `estimators.ekf`; allowed keys here: run, cascade, naive-ca, ins-ekf, es-ins",
     );
     serde_case(
         "[estimators.cascade]\nbta = 1.35\n",
