@@ -16,12 +16,14 @@
 //! * [`faults_report`] — `vdbench robustness` (the fault study, one seed);
 //! * [`score`] — `vdbench score` reproduces a run's metrics.json from its files;
 //! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`;
-//! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors.
+//! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors;
+//! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags.
 
 mod common;
 
 mod architecture;
 mod check_files;
+mod es_ins;
 mod external;
 mod faults_report;
 mod figures;

@@ -12,12 +12,13 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use vdbench_replay::{detect_format, read_drive, FrontEndOptions};
 use vdbench_study::estimators::{
-    default_estimator_params, resolve_estimators, NamedEstimator, ESTIMATOR_NAMES,
+    apply_vehicle, default_estimator_params, resolve_estimators, NamedEstimator, VehicleChoice,
+    ESTIMATOR_NAMES,
 };
 use vdbench_study::replay::{
     self, ablations, experiment, facts_line, gnss_description, input_error, markdown_report,
-    metrics_table, plot_first_seed, simulate_comparison, summary_table, validate, Experiment,
-    ReplayParams, ReportContext, SimComparison,
+    metrics_table, outage, plot_first_seed, simulate_comparison, summary_table, validate,
+    Experiment, ReplayParams, ReportContext, SimComparison,
 };
 pub use vdbench_study::replay::{GradeChoice, HeadingChoice, ImuNoiseChoice};
 use vdbench_sweep::write_atomic;
@@ -30,6 +31,9 @@ const AFTER_HELP: &str = "\
 Estimator names: cascade, naive-ca, ins-ekf, ins-rts; cascade-b<β> is the cascade
 with open-loop velocity bias β (SPEC §3.3), e.g. cascade-b1.35; ins-ekf-bias and
 ins-rts-bias add accelerometer and gyro bias states (their σ's from --config).
+es-ins is the error-state INS for real robots (3D attitude, biases, gated GNSS,
+NHC and ZUPT with --vehicle wheeled); es-ins-no3d, -nobias, -nonhc, -nozupt and
+-nogate switch one part off each (its ablation).
 
 Writes into the output directory (created if needed; files replaced atomically):
   truth.csv, truth.tum      the RTK reference interpolated to the IMU times
@@ -41,6 +45,9 @@ Writes into the output directory (created if needed; files replaced atomically):
 Examples:
   vdbench replay ../shared/data/rtklibexplorer_drive_0708
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --max-duration 60 --estimators ins-ekf,cascade
+  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --estimators es-ins --vehicle wheeled --seeds 100
+  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --estimators es-ins --vehicle wheeled \
+      --outage 200,230 --outliers 0.05,30
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --seeds 50 --gauss-markov 1.5,30 --outage 200,215
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --seeds 50 \\
       --estimators cascade,cascade-b1.35,naive-ca,ins-ekf,ins-rts \\
@@ -93,6 +100,10 @@ pub struct ReplayArgs {
     /// Drop the degraded fixes in [T0, T1) seconds after the log's start (repeatable).
     #[arg(long, value_name = "T0,T1", value_parser = parse_pair)]
     pub outage: Vec<(f64, f64)>,
+    /// Replace this fraction of the degraded fixes by outliers this far from
+    /// the truth in a random direction, e.g. `0.05,30` (5 % at 30 m).
+    #[arg(long, value_name = "FRACTION,M", value_parser = parse_pair)]
+    pub outliers: Option<(f64, f64)>,
     /// Heading the estimators see: the gyro integrated and seeded from the
     /// GNSS course, or the reference heading plus N(0, --heading-sigma-deg).
     #[arg(long, value_enum, default_value_t = HeadingChoice::Gyro)]
@@ -136,6 +147,20 @@ pub struct ReplayArgs {
     /// Also draw the path (map) and the body velocities of the first seed.
     #[arg(long)]
     pub plot: bool,
+    /// Experiment (a) of issue 10: drop the log's first S seconds (after
+    /// the common start) before the front end, so the log starts where the
+    /// drive is (e.g. in motion).
+    #[arg(long = "cut-start", value_name = "S")]
+    pub cut_start: Option<f64>,
+    /// Keep only every N-th row of the raw IMU log before the front end
+    /// (a lower-rate IMU made from this one: 100 Hz with N = 10 → 10 Hz).
+    #[arg(long = "imu-every", value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub imu_every: Option<u64>,
+    /// The vehicle, for `es-ins`: `wheeled` switches its non-holonomic
+    /// constraint and zero-velocity updates on, `free` off (the default of
+    /// `[estimators.es-ins]`); left out, `--config`'s values hold.
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub vehicle: Option<VehicleChoice>,
     /// The front end's IMU rate, initialisation and static-window thresholds.
     #[command(flatten)]
     pub frontend: crate::replay_frontend::FrontEndFlags,
@@ -151,6 +176,7 @@ impl ReplayArgs {
             gnss_rate_hz: self.gnss_rate,
             gauss_markov: self.gauss_markov,
             outages_s: self.outage.clone(),
+            outliers: self.outliers,
             heading: self.heading,
             heading_sigma_deg: self.heading_sigma_deg,
             imu_noise: self.imu_noise,
@@ -185,6 +211,11 @@ pub fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {
 
 /// Checks the numeric arguments clap cannot; errors name the flag.
 pub fn validate_args(args: &ReplayArgs) -> std::result::Result<(), UsageError> {
+    if let Some(c) = args.cut_start.filter(|c| !(c.is_finite() && *c >= 0.0)) {
+        return Err(UsageError(format!(
+            "--cut-start {c}: allowed a finite time ≥ 0 s"
+        )));
+    }
     args.frontend.validate().map_err(UsageError)?;
     validate(&args.params())
 }
@@ -208,7 +239,9 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
 
     // The log, read once; the front end per configuration.
     let format = detect_format(&args.log).map_err(input_error)?;
-    let raw = read_drive(&format, FrontEndOptions::default().imu_time_base).map_err(input_error)?;
+    let mut raw =
+        read_drive(&format, FrontEndOptions::default().imu_time_base).map_err(input_error)?;
+    cut_raw(&mut raw, args.cut_start, args.imu_every);
     let ex = experiment(&params, &raw, &estimators, &seeds)?;
     // Provenance (issue 12): code revision, rustc, command line, inputs.
     let mut inputs: Vec<&Path> = vec![args.log.as_path()];
@@ -223,6 +256,18 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
 
     let first_run = &ex.runs[0];
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
+    if !params.outages_s.is_empty() {
+        for r in outage::containment(traces, &ex.first.reference, &params.outages_s) {
+            println!(
+                "outage (seed {}): {} inside its 3σ on {:.1} % of {} estimates, max error {:.2} m",
+                seeds[0],
+                r.estimator,
+                100.0 * r.inside,
+                r.n,
+                r.max_error_m
+            );
+        }
+    }
     if args.plot {
         let written = plot_first_seed(&out_dir, &log_name, &ex.first, &first_run.gnss, traces)?;
         println!(
@@ -253,7 +298,15 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             grade: args.grade,
             warmup_s: args.warmup,
         };
-        let text = markdown_report(&ctx);
+        let mut text = markdown_report(&ctx);
+        if !params.outages_s.is_empty() {
+            let rows = outage::containment(traces, &ex.first.reference, &params.outages_s);
+            text.push_str(&outage::containment_markdown(
+                &rows,
+                &params.outages_s,
+                seeds[0],
+            ));
+        }
         if let Some(parent) = report_path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent)
                 .with_context(|| format!("creating {}", parent.display()))?;
@@ -263,6 +316,30 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         println!("wrote report {}", report_path.display());
     }
     Ok(())
+}
+
+/// `--cut-start` and `--imu-every` on the raw log: rows before the common
+/// start + S dropped (IMU, GNSS, reference), then every N-th IMU row kept.
+fn cut_raw(raw: &mut vdbench_replay::RawDrive, cut_start_s: Option<f64>, imu_every: Option<u64>) {
+    if let Some(s) = cut_start_s {
+        let t0 = match (raw.imu.first(), raw.gnss.first()) {
+            (Some(i), Some(g)) => i.t_s.max(g.t_s),
+            _ => return,
+        };
+        let t_cut = t0 + s;
+        raw.imu.retain(|r| r.t_s >= t_cut);
+        raw.gnss.retain(|r| r.t_s >= t_cut);
+        if let Some(r) = raw.reference.as_mut() {
+            r.retain(|p| p.t_s >= t_cut);
+        }
+    }
+    if let Some(n) = imu_every.filter(|&n| n > 1) {
+        let n = usize::try_from(n).unwrap_or(1);
+        raw.imu = std::mem::take(&mut raw.imu)
+            .into_iter()
+            .step_by(n)
+            .collect();
+    }
 }
 
 /// The estimators to run: `--estimators`, else `--config`'s
@@ -282,7 +359,9 @@ fn estimators_of(args: &ReplayArgs) -> Result<Vec<NamedEstimator>> {
         .clone()
         .or(file_run)
         .unwrap_or_else(|| ESTIMATOR_NAMES.iter().map(|s| s.to_string()).collect());
-    Ok(resolve_estimators(&names, &base)?)
+    let mut estimators = resolve_estimators(&names, &base)?;
+    apply_vehicle(&mut estimators, args.vehicle);
+    Ok(estimators)
 }
 
 /// Writes the files of the first seed (and summary.json over the seeds);

@@ -65,6 +65,7 @@ pub fn replay_groups(args: &TuneArgs, jobs: usize) -> Result<Vec<Group>> {
             white_sigma_m: rargs.gnss_sigma_m,
             gauss_markov: None,
             outages: Vec::new(),
+            outliers: None,
         };
         let seeds: Vec<u64> = (0..args.runs as u64).map(|i| args.seed + i).collect();
         let fixes: Vec<Vec<vdbench_types::GnssFix>> = {

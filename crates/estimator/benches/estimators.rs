@@ -28,6 +28,7 @@ use criterion::{
 };
 use vdbench_estimator::cascade::{Cascade, CascadeParams, UpdatePath};
 use vdbench_estimator::driver::run_streams;
+use vdbench_estimator::es_ins::{EsIns, EsInsParams};
 use vdbench_estimator::ins_ekf::{InsEkf, InsEkfParams, InsRts};
 use vdbench_estimator::naive_ca::{NaiveCa, NaiveCaParams};
 use vdbench_estimator::{Estimate, Estimator, SensorNoise};
@@ -104,7 +105,27 @@ fn estimators() -> Vec<(&'static str, Make)> {
                     as Box<dyn Estimator>
             }),
         ),
+        (
+            "es-ins",
+            Box::new(move || {
+                Box::new(EsIns::new(EsInsParams::default(), n).expect("valid parameters"))
+                    as Box<dyn Estimator>
+            }),
+        ),
     ]
+}
+
+/// The same streams with a 3D reading in every sample (f = (a_x, a_y, g),
+/// ω = (0, 0, r)), so `es-ins` runs its 3D mechanisation.
+fn with_3d(sim: &SimOutput) -> SimOutput {
+    let mut out = sim.clone();
+    for s in &mut out.imu {
+        s.imu3d = Some(vdbench_types::Imu3d {
+            f_mps2: [s.ax_mps2, s.ay_mps2, 9.806_65],
+            w_radps: [0.0, 0.0, s.r_radps],
+        });
+    }
+    out
 }
 
 /// Replays a whole stream; returns a checksum so nothing is optimised away.
@@ -162,7 +183,10 @@ fn bench_step(c: &mut Criterion) {
     group.throughput(Throughput::Elements(1));
     macro_rules! step {
         ($name:expr, $est:expr) => {{
-            let (warm, imu) = warmed($est, &sim, 30.0);
+            step!($name, $est, &sim)
+        }};
+        ($name:expr, $est:expr, $sim:expr) => {{
+            let (warm, imu) = warmed($est, $sim, 30.0);
             group.bench_function(BenchmarkId::new($name, "steady"), |b| {
                 b.iter_batched_ref(
                     || warm.clone(),
@@ -194,6 +218,17 @@ fn bench_step(c: &mut Criterion) {
     step!(
         "ins-ekf",
         InsEkf::new(InsEkfParams::default(), n).expect("valid parameters")
+    );
+    step!(
+        "es-ins",
+        EsIns::new(EsInsParams::default(), n).expect("valid parameters")
+    );
+    // 3D mechanisation with NHC and ZUPT (a wheeled real log's iteration).
+    let sim3 = with_3d(&sim);
+    step!(
+        "es-ins-3d-wheeled",
+        EsIns::new(EsInsParams::default().wheeled(), n).expect("valid parameters"),
+        &sim3
     );
     group.finish();
 }

@@ -7,6 +7,8 @@
 //!   user would pick instead — and [`bound`], the `ins-ekf` model steady
 //!   state (the best any estimator could do *if* the motion were the
 //!   white-acceleration process `ins-ekf` assumes; a reference, not a limit).
+//! * [`es_ins`] — an error-state INS/GNSS filter for real robots (3D
+//!   attitude, biases, gated GNSS, NHC and ZUPT).
 //! * [`driver`] — feeds time-ordered GNSS/IMU streams to any [`Estimator`].
 //!
 //! Architecture invariant: estimators consume sensor streams only. They never
@@ -17,6 +19,7 @@ pub mod bound;
 pub mod ca_model;
 pub mod cascade;
 pub mod driver;
+pub mod es_ins;
 pub mod gain;
 pub mod gate;
 pub mod ins_ekf;
@@ -176,6 +179,8 @@ pub enum EstimatorConfig {
     InsEkf(ins_ekf::InsEkfParams),
     /// `ins-ekf` followed by a Rauch–Tung–Striebel smoother (offline).
     InsRts(ins_ekf::InsEkfParams),
+    /// Error-state INS/GNSS with 3D attitude, biases, gating, NHC and ZUPT.
+    EsIns(es_ins::EsInsParams),
     /// An estimator from outside this crate (a user's Rust type, an external process).
     Custom(CustomEstimator),
 }
@@ -188,6 +193,7 @@ impl EstimatorConfig {
             Self::NaiveCa(_) => "naive-ca",
             Self::InsEkf(_) => "ins-ekf",
             Self::InsRts(_) => "ins-rts",
+            Self::EsIns(_) => "es-ins",
             Self::Custom(c) => &c.name,
         }
     }
@@ -200,6 +206,7 @@ impl EstimatorConfig {
             Self::Cascade(p) => p.validate()?,
             Self::NaiveCa(p) => p.validate()?,
             Self::InsEkf(p) | Self::InsRts(p) => p.validate()?,
+            Self::EsIns(p) => p.validate()?,
             // A custom estimator's factory checks its own parameters.
             Self::Custom(_) => {}
         }
@@ -267,6 +274,9 @@ impl CheckedEstimatorConfig {
             }
             EstimatorConfig::InsRts(p) => {
                 Box::new(ins_ekf::InsRts::new(p.clone(), noise).expect(invalid))
+            }
+            EstimatorConfig::EsIns(p) => {
+                Box::new(es_ins::EsIns::new(p.clone(), noise).expect(invalid))
             }
             EstimatorConfig::Custom(c) => c.factory.build(&noise, run),
         }

@@ -1,7 +1,9 @@
 //! Estimator names and what they resolve to: the four of SPEC §4 plus the
-//! replay's variants (`cascade-b<β>`, `ins-ekf-bias`, `ins-rts-bias`).
+//! replay's variants (`cascade-b<β>`, `ins-ekf-bias`, `ins-rts-bias`), `es-ins`
+//! and its ablation names (`es-ins-no3d`, …).
 
 use vdbench_estimator::cascade::CascadeParams;
+use vdbench_estimator::es_ins::{Attitude, EsInsParams};
 use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
 use vdbench_estimator::naive_ca::NaiveCaParams;
 use vdbench_estimator::EstimatorConfig;
@@ -9,7 +11,7 @@ use vdbench_estimator::EstimatorConfig;
 use crate::UsageError;
 
 /// The estimator names `estimators.run` and `--estimators` accept.
-pub const ESTIMATOR_NAMES: [&str; 4] = ["cascade", "naive-ca", "ins-ekf", "ins-rts"];
+pub const ESTIMATOR_NAMES: [&str; 5] = ["cascade", "naive-ca", "ins-ekf", "ins-rts", "es-ins"];
 
 /// The estimator parameters of a scenario, resolved and validated.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,6 +24,8 @@ pub struct ResolvedEstimators {
     pub ins_ekf: InsEkfParams,
     /// `[estimators.external.<name>]` (processes speaking docs/PROTOCOL.md), in name order.
     pub external: Vec<vdbench_estimator::CustomEstimator>,
+    /// `[estimators.es-ins]`.
+    pub es_ins: EsInsParams,
 }
 
 impl ResolvedEstimators {
@@ -32,6 +36,7 @@ impl ResolvedEstimators {
             "naive-ca" => EstimatorConfig::NaiveCa(self.naive_ca.clone()),
             "ins-ekf" => EstimatorConfig::InsEkf(self.ins_ekf.clone()),
             "ins-rts" => EstimatorConfig::InsRts(self.ins_ekf.clone()),
+            "es-ins" => EstimatorConfig::EsIns(self.es_ins.clone()),
             other => {
                 EstimatorConfig::Custom(self.external.iter().find(|e| e.name == other)?.clone())
             }
@@ -56,6 +61,44 @@ pub fn default_estimator_params() -> ResolvedEstimators {
         naive_ca: NaiveCaParams::default(),
         ins_ekf: InsEkfParams::default(),
         external: Vec::new(),
+        es_ins: EsInsParams::default(),
+    }
+}
+
+/// The vehicle of `--vehicle`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum VehicleChoice {
+    /// A car or wheeled robot: no sideslip, no vertical body velocity; stops are stops.
+    Wheeled,
+    /// Anything else (a boat, a walking or flying robot, the simulator's swaying robot).
+    Free,
+}
+
+/// `es-ins` ablation names: each switches one part off
+/// (`--estimators es-ins,es-ins-no3d,…`).
+pub const ES_INS_ABLATIONS: [(&str, &str); 5] = [
+    (
+        "-no3d",
+        "level attitude from the planar channels (no 3D attitude)",
+    ),
+    ("-nobias", "no bias states"),
+    ("-nonhc", "no non-holonomic constraint"),
+    ("-nozupt", "no zero-velocity updates"),
+    ("-nogate", "no GNSS innovation gate (and so no reset)"),
+];
+
+/// Applies `--vehicle` to every `es-ins` configuration: `wheeled` switches
+/// NHC and ZUPT on (except where an ablation name switched one off), `free`
+/// off; `None` keeps the configured values.
+pub fn apply_vehicle(estimators: &mut [NamedEstimator], vehicle: Option<VehicleChoice>) {
+    let Some(vehicle) = vehicle else { return };
+    for e in estimators {
+        if let EstimatorConfig::EsIns(p) = &mut e.config {
+            let on = vehicle == VehicleChoice::Wheeled;
+            p.nhc = on && !e.name.ends_with("-nonhc");
+            p.zupt = on && !e.name.ends_with("-nozupt");
+        }
     }
 }
 
@@ -73,8 +116,9 @@ pub fn resolve_estimators(
     }
     let unknown = |name: &str| {
         UsageError(format!(
-            "--estimators: unknown estimator `{name}`; allowed: {}, cascade-b<β>, ins-ekf-bias, ins-rts-bias",
-            ESTIMATOR_NAMES.join(", ")
+            "--estimators: unknown estimator `{name}`; allowed: {}, cascade-b<β>, ins-ekf-bias, ins-rts-bias, es-ins{{{}}}",
+            ESTIMATOR_NAMES.join(", "),
+            ES_INS_ABLATIONS.map(|(s, _)| s).join(",")
         ))
     };
     let mut out: Vec<NamedEstimator> = Vec::with_capacity(names.len());
@@ -98,6 +142,17 @@ pub fn resolve_estimators(
                 beta,
                 ..base.cascade.clone()
             })
+        } else if let Some(suffix) = name.strip_prefix("es-ins").filter(|s| !s.is_empty()) {
+            let mut p = base.es_ins.clone();
+            match ES_INS_ABLATIONS.iter().position(|(s, _)| *s == suffix) {
+                Some(0) => p.attitude = Attitude::Level,
+                Some(1) => p.bias_states = false,
+                Some(2) => p.nhc = false,
+                Some(3) => p.zupt = false,
+                Some(4) => p.gnss_gate_chi2 = f64::INFINITY,
+                _ => return Err(unknown(name)),
+            }
+            EstimatorConfig::EsIns(p)
         } else if let Some(plain) = name.strip_suffix("-bias") {
             let ins = InsEkfParams {
                 bias_states: BiasStates::AccelAndGyro,

@@ -43,6 +43,7 @@ use crate::UsageError;
 
 mod commentary;
 pub mod noise;
+pub mod outage;
 pub mod plot;
 pub mod report;
 pub mod tables;
@@ -82,6 +83,8 @@ pub struct ReplayParams {
     pub gauss_markov: Option<(f64, f64)>,
     /// Dropped fixes in \[T0, T1) seconds after the log's start (`--outage`).
     pub outages_s: Vec<(f64, f64)>,
+    /// Outliers: (fraction of fixes, distance \[m\]) (`--outliers`).
+    pub outliers: Option<(f64, f64)>,
     /// The heading source (`--heading`).
     pub heading: HeadingChoice,
     /// Heading σ the estimators assume (`--heading-sigma-deg`) \[°\].
@@ -113,6 +116,7 @@ impl Default for ReplayParams {
             gnss_rate_hz: DEFAULT_GNSS_RATE_HZ,
             gauss_markov: None,
             outages_s: Vec::new(),
+            outliers: None,
             heading: HeadingChoice::Gyro,
             heading_sigma_deg: DEFAULT_HEADING_SIGMA_DEG,
             imu_noise: ImuNoiseChoice::Spec,
@@ -194,6 +198,14 @@ pub fn validate(params: &ReplayParams) -> std::result::Result<(), UsageError> {
             )));
         }
     }
+    if let Some((fraction, dist)) = params.outliers {
+        if !(0.0..=1.0).contains(&fraction) {
+            return bad("--outliers FRACTION", fraction, "a fraction in [0, 1]");
+        }
+        if dist < 0.0 {
+            return bad("--outliers M", dist, "a distance ≥ 0 m");
+        }
+    }
     if !(params.heading_sigma_deg.is_finite() && params.heading_sigma_deg > 0.0) {
         return bad(
             "--heading-sigma-deg",
@@ -251,6 +263,7 @@ fn degrade_params(params: &ReplayParams) -> DegradeParams {
         white_sigma_m: params.gnss_sigma_m,
         gauss_markov: params.gauss_markov,
         outages: params.outages_s.clone(),
+        outliers: params.outliers,
     }
 }
 
@@ -521,6 +534,13 @@ pub fn gnss_description(params: &ReplayParams) -> String {
     }
     for (a, b) in &params.outages_s {
         let _ = write!(s, ", outage [{a}, {b}) s");
+    }
+    if let Some((fraction, dist)) = params.outliers {
+        let _ = write!(
+            s,
+            ", {} % of fixes replaced by {dist} m outliers",
+            100.0 * fraction
+        );
     }
     s
 }
