@@ -783,7 +783,7 @@ fn unknown_keys_list_the_allowed_ones() {
     serde_case(
         "[estimators.ekf]\nq = 1\n",
         "ekf",
-        "unknown key `estimators.ekf`; allowed keys here: run, cascade, naive-ca, ins-ekf, es-ins, external",
+        "unknown key `estimators.ekf`; allowed keys here: run, cascade, naive-ca, ins-ekf, external, es-ins",
     );
     serde_case(
         "[estimators.cascade]\nbta = 1.35\n",
