@@ -60,6 +60,17 @@ pub struct RunArgs {
     pub write_every: u64,
 }
 
+/// Runs longer than this many IMU samples (50,000 s at 20 Hz) skip the
+/// floor, whose computation keeps every sample.
+const FLOOR_MAX_IMU_SAMPLES: f64 = 1e6;
+
+fn floor_skipped() -> String {
+    format!(
+        "not computed for runs over {FLOOR_MAX_IMU_SAMPLES:.0} IMU samples (it keeps every \
+         sample's sensitivities; the run itself streams in constant memory)"
+    )
+}
+
 /// Runs the command.
 pub fn run(args: &RunArgs) -> Result<()> {
     let scenario = load(args)?;
@@ -80,9 +91,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mut sink = RunFiles::create(&out_dir, &names, args.write_every, args.plot)?;
     let run = vdbench_sweep::run_streamed(&spec, args.seed, &mut sink)
         .with_context(|| format!("running scenario {}", scenario.name))?;
-    // The true floor (causal CRB of the run's deterministic unknowns).
-    let floor = vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s)
-        .with_context(|| format!("computing the floor of scenario {}", scenario.name))?;
+    // The true floor (causal CRB of the run's deterministic unknowns). It
+    // keeps every sample's sensitivities, so long runs skip it: the run
+    // itself stays in constant memory (issue 11).
+    let imu_samples = scenario.sim.sim.duration_s * scenario.sim.imu.rate_hz;
+    let floor = if imu_samples <= FLOOR_MAX_IMU_SAMPLES {
+        Some(
+            vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s)
+                .with_context(|| format!("computing the floor of scenario {}", scenario.name))?,
+        )
+    } else {
+        None
+    };
     let (mut files, collected) = sink.commit()?;
     // Provenance (issue 12): code revision, rustc, command line, inputs.
     let overrides: Vec<(String, String)> = args
@@ -114,7 +134,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
             &run.result.per_estimator,
         ),
         "crb",
-        &vdbench_cli::floor_report::crb_json(&floor, &run.result.per_estimator),
+        &match &floor {
+            Some(f) => vdbench_cli::floor_report::crb_json(f, &run.result.per_estimator),
+            None => serde_json::json!({ "skipped": floor_skipped() }),
+        },
     );
     write_atomic(&metrics_path, metrics.as_bytes())
         .with_context(|| format!("writing {}", metrics_path.display()))?;
@@ -150,7 +173,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
         Err(e) => writeln!(out, "ins-ekf model steady state: not available ({e})")?,
     }
-    vdbench_cli::floor_report::write_floor_rows(&mut out, &floor, &run.result.per_estimator)?;
+    match &floor {
+        Some(f) => {
+            vdbench_cli::floor_report::write_floor_rows(&mut out, f, &run.result.per_estimator)?
+        }
+        None => writeln!(out, "floor (CRB): {}", floor_skipped())?,
+    }
     writeln!(out, "wrote {} files to {}", files.len(), out_dir.display())?;
     if removed > 0 {
         writeln!(
