@@ -234,14 +234,15 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         resume_hint: hint,
     };
     let outcome = execute(&plan, &opts)?;
+    print_tables(&outcome.markdown, outcome.files.len(), &opts.out_dir)
+}
+
+/// Prints a sweep's Markdown tables and where its files went (stdout), as
+/// `vdbench sweep` and `vdbench sweep merge` both end.
+pub(crate) fn print_tables(markdown: &str, files: usize, out_dir: &Path) -> Result<()> {
     let mut out = std::io::stdout().lock();
-    out.write_all(outcome.markdown.as_bytes())?;
-    writeln!(
-        out,
-        "\nwrote {} files to {}",
-        outcome.files.len(),
-        opts.out_dir.display()
-    )?;
+    out.write_all(markdown.as_bytes())?;
+    writeln!(out, "\nwrote {files} files to {}", out_dir.display())?;
     Ok(())
 }
 

@@ -20,7 +20,7 @@ use vdbench_sweep::{
     ShardSpec,
 };
 
-use crate::cmd_sweep::{default_jobs, write_outputs, ExecOptions};
+use crate::cmd_sweep::{default_jobs, print_tables, write_outputs, ExecOptions};
 use crate::progress::RunProgress;
 use crate::provenance::{code_revision, fnv1a64_hex};
 use crate::sweepfile::{self, LoadOptions, SweepPlan};
@@ -251,16 +251,7 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
         ),
     )
     .context("writing the merge summary to stderr (the tables were written)")?;
-    use std::io::Write as _;
-    let mut out = std::io::stdout().lock();
-    out.write_all(markdown.as_bytes())?;
-    writeln!(
-        out,
-        "\nwrote {} files to {}",
-        files.len(),
-        opts.out_dir.display()
-    )?;
-    Ok(())
+    print_tables(&markdown, files.len(), &opts.out_dir)
 }
 
 #[cfg(test)]

@@ -380,7 +380,7 @@ pub fn score_streams(
     metrics_cfg: &MetricsConfig,
 ) -> Result<RunResult, PipelineError> {
     let run = RunInfo::default();
-    score_configs(
+    score_streams_for_run(
         truth,
         gnss,
         imu,
@@ -403,7 +403,7 @@ pub fn score_streams_with_traces(
     metrics_cfg: &MetricsConfig,
 ) -> Result<(RunResult, EstimateTraces), PipelineError> {
     let run = RunInfo::default();
-    score_configs(truth, gnss, imu, estimators, noise, metrics_cfg, &run, true)
+    score_streams_for_run(truth, gnss, imu, estimators, noise, metrics_cfg, &run, true)
 }
 
 /// [`score_streams`] (`keep_traces` false) or [`score_streams_with_traces`]
@@ -412,31 +412,6 @@ pub fn score_streams_with_traces(
 /// its header). Without traces the second value is empty.
 #[allow(clippy::too_many_arguments)] // the inputs of score_streams plus two
 pub fn score_streams_for_run(
-    truth: &[TruthSample],
-    gnss: &[GnssFix],
-    imu: &[ImuSample],
-    estimators: &[EstimatorConfig],
-    noise: &SensorNoise,
-    metrics_cfg: &MetricsConfig,
-    run: &RunInfo,
-    keep_traces: bool,
-) -> Result<(RunResult, EstimateTraces), PipelineError> {
-    score_configs(
-        truth,
-        gnss,
-        imu,
-        estimators,
-        noise,
-        metrics_cfg,
-        run,
-        keep_traces,
-    )
-}
-
-/// Builds the configured estimators and scores them; `keep_traces` decides
-/// whether every estimate is kept (the public entry points above).
-#[allow(clippy::too_many_arguments)]
-fn score_configs(
     truth: &[TruthSample],
     gnss: &[GnssFix],
     imu: &[ImuSample],
