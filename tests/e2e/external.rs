@@ -12,9 +12,9 @@ use vdbench_sweep::pipeline::RunSpec;
 /// The example scenario with cv-kf replaced by the in-process Rust twin.
 fn in_process_spec(set: &[(&str, f64)]) -> RunSpec {
     let path = root().join("examples/external/cv_kf.toml");
-    let src = vdbench_cli::config::SourceDoc::read(&path).expect("reads");
+    let src = vdbench_config::SourceDoc::read(&path).expect("reads");
     let sets: Vec<String> = set.iter().map(|(k, v)| format!("{k}={v}")).collect();
-    let sc = vdbench_cli::config::load_scenario_with_overrides(&src, &sets).expect("loads");
+    let sc = vdbench_config::load_scenario_with_overrides(&src, &sets).expect("loads");
     let mut spec = sc.run_spec();
     for e in &mut spec.estimators {
         if e.name() == "cv-kf" {

@@ -16,8 +16,8 @@ use std::time::Duration;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use vdbench_cli::config::{self, SourceDoc};
 use vdbench_cli::run_files::CORE_METRICS;
+use vdbench_config::SourceDoc;
 use vdbench_sweep::{run_streamed, NoSink};
 
 use crate::common::{root, scenario, tempdir};
@@ -113,7 +113,7 @@ fn numeric_keys(file: &Path) -> Vec<String> {
 /// property "accepted ⇒ finite" fails.
 fn scenario_case(file: PathBuf, overrides: Vec<String>) -> Result<(), String> {
     let src = SourceDoc::read(&file).map_err(|e| e.to_string())?;
-    let Ok(s) = config::load_scenario_with_overrides(&src, &overrides) else {
+    let Ok(s) = vdbench_config::load_scenario_with_overrides(&src, &overrides) else {
         return Ok(()); // refused with a message: fine
     };
     let sim = &s.sim.sim;
@@ -229,7 +229,7 @@ fn mutated_sweep_files_load_or_refuse_without_panic() {
             let dir = dir.clone();
             guarded(what, move || {
                 if let Ok(src) = SourceDoc::parse(&mutated, &path.display().to_string()) {
-                    let _ = vdbench_cli::sweepfile::load_sweep_source(
+                    let _ = vdbench_config::sweepfile::load_sweep_source(
                         &src,
                         &dir,
                         "fuzz",

@@ -16,8 +16,8 @@ use vdbench_study::calibrate::{
 };
 use vdbench_sweep::table::format_f64;
 
-use crate::config::{self, SourceDoc};
 use crate::progress::{default_jobs, RunProgress};
+use vdbench_config::{self as config, SourceDoc};
 
 /// Arguments of `vdbench calibrate-bias`.
 #[derive(Debug, Clone, clap::Args)]

@@ -8,9 +8,9 @@
 use anyhow::Result;
 use std::io::Write;
 use std::path::PathBuf;
-use vdbench_cli::config::{self, SourceDoc};
-use vdbench_cli::sweepfile;
 use vdbench_cli::UsageError;
+use vdbench_config::sweepfile;
+use vdbench_config::{self as config, SourceDoc};
 
 /// Arguments of `vdbench check`.
 #[derive(Debug, clap::Args)]

@@ -23,8 +23,8 @@ use vdbench_study::replay::{
 pub use vdbench_study::replay::{GradeChoice, HeadingChoice, ImuNoiseChoice};
 use vdbench_sweep::write_atomic;
 
-use crate::output;
 use crate::UsageError;
+use vdbench_sweep::files as output;
 
 /// `--help` text after the options.
 const AFTER_HELP: &str = "\
@@ -163,7 +163,7 @@ pub struct ReplayArgs {
     pub vehicle: Option<VehicleChoice>,
     /// The front end's IMU rate, initialisation and static-window thresholds.
     #[command(flatten)]
-    pub frontend: crate::replay_frontend::FrontEndFlags,
+    pub frontend: vdbench_config::replay_table::FrontEndFlags,
 }
 
 impl ReplayArgs {
@@ -223,7 +223,7 @@ pub fn validate_args(args: &ReplayArgs) -> std::result::Result<(), UsageError> {
 /// Runs the command.
 pub fn run(args: &ReplayArgs) -> Result<()> {
     validate_args(args)?;
-    let args = &crate::replay_frontend::with_config(args)?;
+    let args = &with_config(args)?;
     let params = args.params();
     let log_name = log_name(&args.log);
     let out_dir = args.out.clone().unwrap_or_else(|| {
@@ -348,7 +348,7 @@ fn cut_raw(raw: &mut vdbench_replay::RawDrive, cut_start_s: Option<f64>, imu_eve
 fn estimators_of(args: &ReplayArgs) -> Result<Vec<NamedEstimator>> {
     let (base, file_run) = match &args.config {
         Some(path) => {
-            let sc = crate::config::load_scenario(path)?;
+            let sc = vdbench_config::load_scenario(path)?;
             let run = sc.file.estimators.run.clone();
             (sc.estimator_params, Some(run))
         }
@@ -545,10 +545,21 @@ fn sim_comparisons(
     paths
         .iter()
         .map(|path| {
-            let sc = crate::config::load_scenario(path)?;
+            let sc = vdbench_config::load_scenario(path)?;
             simulate_comparison(&sc.name, path, sc.run_spec(), estimators, seeds, jobs)
         })
         .collect()
+}
+
+/// `args` with the front-end flags it leaves out taken from the `[replay]`
+/// table of its `--config` file (when there is one).
+pub fn with_config(args: &ReplayArgs) -> Result<ReplayArgs, vdbench_config::ConfigError> {
+    let mut a = args.clone();
+    if let Some(path) = &args.config {
+        let sc = vdbench_config::load_scenario(path)?;
+        a.frontend.fill_from(&sc.file.replay);
+    }
+    Ok(a)
 }
 
 #[cfg(test)]

@@ -24,8 +24,8 @@ use vdbench_study::reproduce::{
 };
 use vdbench_sweep::pipeline::{run_once_with_traces, PipelineError, RunTraces};
 
-use crate::config::{self, ConfigError, Scenario, SourceDoc};
 use crate::UsageError;
+use vdbench_config::{self as config, ConfigError, Scenario, SourceDoc};
 
 /// Where `reproduce` reads from and what it draws.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -4,10 +4,10 @@
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use vdbench_cli::config::{self, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
-use vdbench_cli::output;
 use vdbench_cli::run_files::RunFiles;
 use vdbench_cli::UsageError;
+use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
+use vdbench_sweep::files as output;
 use vdbench_sweep::write_atomic;
 
 /// Arguments of `vdbench run`.
@@ -126,7 +126,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .with_context(|| format!("writing {}", meta_path.display()))?;
     files.push(meta_path);
     let metrics_path = out_dir.join("metrics.json");
-    let metrics = vdbench_cli::floor_report::with_block(
+    let metrics = vdbench_sweep::floor_report::with_block(
         &output::metrics_json(
             &scenario.name,
             args.seed,
@@ -135,7 +135,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         ),
         "crb",
         &match &floor {
-            Some(f) => vdbench_cli::floor_report::crb_json(f, &run.result.per_estimator),
+            Some(f) => vdbench_sweep::floor_report::crb_json(f, &run.result.per_estimator),
             None => serde_json::json!({ "skipped": floor_skipped() }),
         },
     );
@@ -175,7 +175,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     }
     match &floor {
         Some(f) => {
-            vdbench_cli::floor_report::write_floor_rows(&mut out, f, &run.result.per_estimator)?
+            vdbench_sweep::floor_report::write_floor_rows(&mut out, f, &run.result.per_estimator)?
         }
         None => writeln!(out, "floor (CRB): {}", floor_skipped())?,
     }

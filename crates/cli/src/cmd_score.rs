@@ -281,7 +281,7 @@ fn load_truth(path: &Path) -> Result<(Vec<TruthSample>, Option<PathBuf>)> {
 
 fn metrics_config(args: &ScoreArgs) -> Result<MetricsConfig> {
     let mut cfg = match &args.scenario {
-        Some(path) => crate::config::load_scenario(path)?.metrics,
+        Some(path) => vdbench_config::load_scenario(path)?.metrics,
         None => MetricsConfig::default(),
     };
     if let Some(w) = args.warmup_s {

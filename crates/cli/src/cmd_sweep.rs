@@ -55,8 +55,8 @@ use vdbench_sweep::{
 use crate::cmd_sweep_shard::{run_merge, run_shard, MergeArgs, ShardFlags};
 pub use crate::progress::default_jobs;
 use crate::progress::{ctrl_c_pressed, install_ctrl_c, RunProgress};
-use crate::sweepfile::{self, AxisScale, LoadOptions, SweepPlan};
 use crate::UsageError;
+use vdbench_config::sweepfile::{self, AxisScale, LoadOptions, SweepPlan};
 
 /// Arguments of `vdbench sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -648,16 +648,16 @@ pub(crate) fn write_outputs(
     let (bounds, bound_csv) = bounds_of(plan, &main, &mut md);
     write("bound.csv", &bound_csv)?;
     // The true floor of each cell and every estimator's efficiency (issue 12).
-    let floor_cells: Vec<crate::floor_report::FloorCell<'_>> = plan
+    let floor_cells: Vec<vdbench_sweep::floor_report::FloorCell<'_>> = plan
         .cells
         .iter()
-        .map(|c| crate::floor_report::FloorCell {
+        .map(|c| vdbench_sweep::floor_report::FloorCell {
             params: &c.params,
             scenario: &c.scenario.sim,
             warmup_s: c.scenario.metrics.warmup_s,
         })
         .collect();
-    let (crb_csv, crb_md) = crate::floor_report::sweep_tables(&floor_cells, result)
+    let (crb_csv, crb_md) = vdbench_sweep::floor_report::sweep_tables(&floor_cells, result)
         .context("computing the floor (CRB) of the sweep's cells")?;
     write("crb.csv", &crb_csv)?;
     md.push_str(&crb_md);

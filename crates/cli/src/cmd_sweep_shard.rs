@@ -23,8 +23,8 @@ use vdbench_sweep::{
 use crate::cmd_sweep::{default_jobs, print_tables, write_outputs, ExecOptions};
 use crate::progress::RunProgress;
 use crate::provenance::{code_revision, fnv1a64_hex};
-use crate::sweepfile::{self, LoadOptions, SweepPlan};
 use crate::UsageError;
+use vdbench_config::sweepfile::{self, LoadOptions, SweepPlan};
 
 /// Where the shard index comes from (`--shard-from`).
 #[derive(Debug, Clone, PartialEq, Eq)]

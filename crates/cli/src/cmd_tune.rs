@@ -2,7 +2,7 @@
 //! search with cross-validation over scenarios and seeds (issue 17; method
 //! in [`vdbench_sweep::tune`]). This file parses flags and wires: the
 //! parameters are dotted paths under `[estimators.NAME]`, set with the
-//! `--set` machinery ([`crate::config::apply_override`]); the data are
+//! `--set` machinery ([`vdbench_config::apply_override`]); the data are
 //! scenario files (simulated once per seed) or replay logs with a
 //! reference ([`crate::tune_replay`]).
 //!
@@ -31,9 +31,9 @@ use vdbench_sweep::tune::{
 use vdbench_sweep::write_atomic;
 use vdbench_types::{GnssFix, ImuSample, TruthSample};
 
-use crate::config::{self, apply_override, get_value, load_scenario_doc, SourceDoc};
 use crate::progress::{ctrl_c_pressed, default_jobs, install_ctrl_c};
 use crate::UsageError;
+use vdbench_config::{self as config, apply_override, get_value, load_scenario_doc, SourceDoc};
 
 const AFTER_HELP: &str = "\
 PARAM is PATHS=SCALE:MIN..MAX:STEPS[@START]: PATHS are dotted paths under

@@ -1,6 +1,7 @@
-//! The library half of the `vdbench` binary: scenario configuration and
-//! output files, shared by every subcommand (`run`, `check`, `sweep`, …),
-//! and the subcommands that wire the experiments of `vdbench-study`.
+//! The library half of the `vdbench` binary: the subcommands (`run`,
+//! `check`, `sweep`, …) and what they share (output files, progress,
+//! provenance). Scenario and sweep files are read by `vdbench-config`; the
+//! experiments and reports are `vdbench-study`'s.
 //!
 //! Architecture invariant: this crate is the edge. It parses flags, reads
 //! TOML and shows progress; the simulator, estimators and metrics never do
@@ -17,14 +18,9 @@ pub mod cmd_score;
 pub mod cmd_sweep;
 pub mod cmd_sweep_shard;
 pub mod cmd_tune;
-pub mod config;
-pub mod floor_report;
-pub mod output;
 pub mod progress;
 pub mod provenance;
-pub mod replay_frontend;
 pub mod run_files;
-pub mod sweepfile;
 pub mod tune_replay;
 
 pub use vdbench_study::UsageError;

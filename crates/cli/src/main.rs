@@ -101,8 +101,7 @@ fn main() -> ExitCode {
 /// chain), 1 otherwise (IO, simulation failures).
 fn exit_code(e: &anyhow::Error) -> u8 {
     let input = e.chain().any(|c| {
-        c.downcast_ref::<vdbench_cli::config::ConfigError>()
-            .is_some()
+        c.downcast_ref::<vdbench_config::ConfigError>().is_some()
             || c.downcast_ref::<vdbench_cli::UsageError>().is_some()
     });
     if input {

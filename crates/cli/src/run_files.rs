@@ -12,7 +12,7 @@ use vdbench_sim::SimEvent;
 use vdbench_sweep::{AtomicWriter, RunSink};
 use vdbench_types::{Estimate, GnssFix, ImuSample, TruthSample};
 
-use crate::output;
+use vdbench_sweep::files as output;
 
 /// One file being written, with its row counter for thinning.
 struct Stream {

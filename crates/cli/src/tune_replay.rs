@@ -14,8 +14,8 @@ use vdbench_replay::{
 use vdbench_sweep::metrics::MetricsConfig;
 
 use crate::cmd_tune::{Group, Streams, TuneArgs};
-use crate::config::{self, apply_override, load_scenario_doc, SourceDoc};
 use crate::UsageError;
+use vdbench_config::{self as config, apply_override, load_scenario_doc, SourceDoc};
 use vdbench_study::replay::{assumed_noise, ImuFacts, ReplayParams};
 
 /// The base estimator document: `--config FILE` or an empty scenario, with `--set`.

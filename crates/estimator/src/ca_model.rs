@@ -3,8 +3,73 @@
 //! per-axis chains (position, rate, acceleration) of x, y, ψ, their
 //! transition F(dt) and process noise Q(dt). State index `3·order + axis`.
 
-use crate::cascade::{BodyModel, BodyProcessNoise};
 use nalgebra::{Matrix3, SMatrix, Vector3};
+
+/// The body filter's state-transition model (SPEC §3.6, eq 12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BodyModel {
+    /// Eq 12 as printed: F = [[I, dt·I, 0], [0, I, dt·I], [0, 0, I]] (no ½dt² terms).
+    #[default]
+    Thesis,
+    /// The exact constant-acceleration model: the ½dt²·I block added.
+    SecondOrder,
+}
+
+/// Process noise of the 9-state body filter (SPEC §3.6: not given in the
+/// thesis; configurable, defaults tuned by `examples/tune_q.rs`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BodyProcessNoise {
+    /// Q = diag(density)·dt, one spectral density per state in the state order
+    /// [x_r, y_r, ψ, u, v, r, a_x, a_y, α] (units: state unit² per second).
+    Diagonal {
+        /// Per-state densities.
+        density: [f64; 9],
+    },
+    /// Continuous white jerk per axis (x, y, ψ) with spectral density q, the
+    /// standard constant-acceleration discretisation per axis:
+    /// q·[[dt⁵/20, dt⁴/8, dt³/6], [dt⁴/8, dt³/3, dt²/2], [dt³/6, dt²/2, dt]]
+    /// (units m²/s⁵, m²/s⁵, rad²/s⁵).
+    WhiteJerk {
+        /// Jerk densities of the x, y and ψ axes.
+        jerk_psd: [f64; 3],
+    },
+}
+
+impl BodyProcessNoise {
+    /// The tuned default (crate README, "Choosing Q"; `examples/tune_q.rs`):
+    /// white jerk with q = 0.003 m²/s⁵ on the x and y axes and 1e-6 rad²/s⁵
+    /// on the heading axis.
+    ///
+    /// Chosen over held-back seeds 1000–1019 of the three thesis scenarios
+    /// (60 runs): the linear value minimises the mean body-frame velocity RMSE
+    /// (0.958 m/s) over a grid of 17 white-jerk values (1e-7…100) and 75
+    /// per-state diagonal triples (best diagonal 0.968 m/s). The heading axis
+    /// does not affect velocity and its RMSE falls monotonically towards zero
+    /// noise on these scenarios, so it is the grid value whose mean heading
+    /// NEES is closest to 1 (0.97).
+    pub const TUNED: Self = Self::WhiteJerk {
+        jerk_psd: [0.003, 0.003, 1e-6],
+    };
+
+    /// Every density multiplied by `scale` (the tuning grid's axis).
+    pub fn scaled(self, scale: f64) -> Self {
+        match self {
+            Self::Diagonal { density } => Self::Diagonal {
+                density: density.map(|q| q * scale),
+            },
+            Self::WhiteJerk { jerk_psd } => Self::WhiteJerk {
+                jerk_psd: jerk_psd.map(|q| q * scale),
+            },
+        }
+    }
+}
+
+impl Default for BodyProcessNoise {
+    /// [`BodyProcessNoise::TUNED`].
+    fn default() -> Self {
+        Self::TUNED
+    }
+}
 
 /// A 9×9 matrix over [x, y, ψ, ẋ, ẏ, ψ̇, ẍ, ÿ, ψ̈] (the body filter's
 /// `BodyCov`).

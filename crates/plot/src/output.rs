@@ -5,7 +5,6 @@
 use std::ffi::OsString;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use plotters::coord::Shift;
 use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
@@ -88,18 +87,6 @@ fn with_ext(base: &Path, ext: &str) -> Result<PathBuf, PlotError> {
     Ok(PathBuf::from(s))
 }
 
-/// A fresh temporary name beside `target`, ending in `.<ext>` because the
-/// PNG encoder picks the format from the extension.
-fn temp_beside(target: &Path, ext: &str) -> PathBuf {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let name = target
-        .file_name()
-        .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    target.with_file_name(format!(".{name}.{}.{n}.tmp.{ext}", std::process::id()))
-}
-
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> PlotError + '_ {
     move |source| PlotError::Io {
         path: path.to_path_buf(),
@@ -109,10 +96,13 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> PlotError + '_ {
 
 /// Rename `tmp` over `target`, removing `tmp` if that fails.
 fn commit(tmp: &Path, target: &Path) -> Result<(), PlotError> {
-    fs::rename(tmp, target).map_err(|e| {
-        let _ = fs::remove_file(tmp);
-        io_err(target)(e)
-    })
+    vdbench_atomicfile::rename_into_place(tmp, target).map_err(io_err(target))
+}
+
+/// A fresh temp name beside `target` ending in `.tmp.<ext>` (the PNG
+/// encoder picks its format from the extension).
+fn temp_beside(target: &Path, ext: &str) -> Result<PathBuf, PlotError> {
+    vdbench_atomicfile::temp_path_with_extension(target, ext).map_err(io_err(target))
 }
 
 /// Draw `fig` at `size_px` into `<base>.png` and `<base>.svg`.
@@ -129,7 +119,7 @@ pub(crate) fn write_figure<F: Figure>(
         fs::create_dir_all(dir).map_err(io_err(dir))?;
     }
 
-    let tmp = temp_beside(&png, "png");
+    let tmp = temp_beside(&png, "png")?;
     let drawn = (|| {
         let root = BitMapBackend::new(&tmp, size_px).into_drawing_area();
         fig.draw(&root, Target::Raster)?;
@@ -148,7 +138,7 @@ pub(crate) fn write_figure<F: Figure>(
         fig.draw(&root, Target::Vector)?;
         root.present().map_err(draw_err)?;
     }
-    let tmp = temp_beside(&svg, "svg");
+    let tmp = temp_beside(&svg, "svg")?;
     fs::write(&tmp, text.as_bytes()).map_err(|e| {
         let _ = fs::remove_file(&tmp);
         io_err(&svg)(e)
@@ -220,7 +210,10 @@ mod tests {
     #[test]
     fn temp_names_are_unique_hidden_and_keep_the_extension() {
         let t = Path::new("/tmp/x/fig.png");
-        let (a, b) = (temp_beside(t, "png"), temp_beside(t, "png"));
+        let (a, b) = (
+            temp_beside(t, "png").unwrap(),
+            temp_beside(t, "png").unwrap(),
+        );
         assert_ne!(a, b);
         assert_eq!(a.parent(), t.parent());
         let name = a.file_name().unwrap().to_string_lossy().into_owned();

@@ -33,7 +33,7 @@ use serde_json::{json, Value};
 
 use crate::metrics::{Metrics, RunResult, METRIC_COUNT, METRIC_NAMES};
 use crate::pipeline::{run_once, RunSpec};
-use crate::table::write_atomic;
+use vdbench_atomicfile::write_atomic;
 
 /// One cell of a sweep: its axis values and the spec they produce.
 #[derive(Debug, Clone, PartialEq)]
@@ -166,16 +166,7 @@ pub fn run_grid(
     run_grid_with(grid, runs, seed0, jobs, store, cancel, progress, &run_once)
 }
 
-/// FNV-1a, 64 bit: a hash that is stable across platforms and Rust versions
-/// (std's `DefaultHasher` promises neither), so store files stay valid.
-pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
+pub(crate) use vdbench_sim::rng::fnv1a_64 as fnv1a64;
 
 /// The resume key of a cell: parameters, spec, runs, seed0, metric names and
 /// the code's identity (revision and dirty-changes hash).

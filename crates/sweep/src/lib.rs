@@ -27,10 +27,11 @@
 //! the tables, no terminal output; progress goes through a callback.
 #![deny(missing_docs)]
 
-pub mod atomic;
 pub mod diverged;
 pub mod engine;
+pub mod files;
 pub mod floor;
+pub mod floor_report;
 pub mod metrics;
 pub mod pipeline;
 pub mod provenance;
@@ -41,7 +42,6 @@ pub mod stream;
 pub mod table;
 pub mod tune;
 
-pub use atomic::{clean_stale_temps, AtomicWriter};
 pub use engine::{
     run_grid, run_grid_with, Cell, CellResult, EngineError, Grid, GridResult, Progress,
 };
@@ -61,3 +61,4 @@ pub use shard::{
 pub use stats::{paired_difference, Summary};
 pub use stream::{output_names, run_streamed, Divergence, NoSink, RunSink, StreamedRun};
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};
+pub use vdbench_atomicfile::{clean_stale_temps, AtomicWriter};

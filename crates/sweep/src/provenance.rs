@@ -26,7 +26,7 @@ pub fn code_identity() -> String {
 
 /// FNV-1a, 64 bit, as hex: stable across platforms and Rust versions.
 pub fn fnv1a64_hex(bytes: &[u8]) -> String {
-    format!("{:016x}", crate::engine::fnv1a64(bytes))
+    format!("{:016x}", vdbench_sim::rng::fnv1a_64(bytes))
 }
 
 /// Hash of named inputs (e.g. file path and content): each as

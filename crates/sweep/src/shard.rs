@@ -37,7 +37,7 @@ use crate::engine::{
     EngineError, Grid, GridResult, Progress,
 };
 use crate::metrics::{RunResult, METRIC_NAMES};
-use crate::table::write_atomic;
+use vdbench_atomicfile::write_atomic;
 
 /// The format tag written into every shard file.
 pub const SHARD_FORMAT: &str = "vdbench-sweep-shard/1";

@@ -6,7 +6,6 @@
 //! `-inf`), so the text is a deterministic function of the bits: equal
 //! tables mean equal results.
 
-use std::io::Write;
 use std::path::Path;
 
 use crate::engine::GridResult;
@@ -423,25 +422,7 @@ impl Table {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same
-/// directory, flushed to disk, then renamed over `path`, so a reader (or a
-/// resumed sweep after a crash) sees the old file or the new one, never half.
-/// The first write into a directory removes the temp files that killed
-/// vdbench processes left there ([`crate::atomic::clean_stale_temps`]).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    // Also removes the temp files that killed processes left in that directory.
-    let tmp = crate::atomic::temp_path_for(path)?;
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
+pub use vdbench_atomicfile::write_atomic;
 
 #[cfg(test)]
 mod tests {
@@ -558,18 +539,5 @@ mod tests {
             build_table(&grid(), &opts),
             Err(TableError::UnknownReference { cell: 0, .. })
         ));
-    }
-
-    #[test]
-    fn atomic_write_replaces_and_leaves_no_temp() {
-        let dir = tempfile::tempdir().expect("temp dir");
-        let path = dir.path().join("x.txt");
-        write_atomic(&path, b"one").expect("write");
-        write_atomic(&path, b"two").expect("overwrite");
-        assert_eq!(std::fs::read_to_string(&path).ok().as_deref(), Some("two"));
-        let entries = std::fs::read_dir(dir.path())
-            .map(|d| d.count())
-            .unwrap_or(0);
-        assert_eq!(entries, 1);
     }
 }

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{json, Value};
 
 use super::Item;
-use crate::table::write_atomic;
+use vdbench_atomicfile::write_atomic;
 
 /// A computed value's key: the candidate's bit patterns and the item.
 pub type EvalKey = (Vec<u64>, Item);

@@ -1,4 +1,8 @@
-//! Streamed atomic writes and the clean-up of our own stale temp files.
+//! Atomic file writes for every crate of vdbench that writes files (tables,
+//! run files, figures): whole files ([`write_atomic`]), streamed files
+//! ([`AtomicWriter`]) and temp names for writers that must pick their own
+//! extension ([`temp_path_with_extension`], [`rename_into_place`]), and the
+//! clean-up of our own stale temp files.
 //!
 //! Every file vdbench writes goes to a hidden temp file in the target's
 //! directory, `.<name>.<pid>.<n>.tmp`, and is renamed over the target once
@@ -7,6 +11,9 @@
 //! no longer run (issue 11), once per directory and process — the plot
 //! crate's `.<name>.<pid>.<n>.tmp.png|svg` too, so a sweep's output
 //! directory is cleaned of figures a killed sweep left half-written.
+//!
+//! **Invariant:** a file vdbench writes is either the old one or the complete
+//! new one; a failed write removes its temp file.
 
 use std::collections::HashSet;
 use std::io::{BufWriter, Write};
@@ -29,16 +36,60 @@ fn split(path: &Path) -> std::io::Result<(PathBuf, String)> {
     Ok((dir, name.to_string_lossy().into_owned()))
 }
 
-/// A fresh temp path for `path`: `.<name>.<pid>.<n>.tmp` beside it.
-pub(crate) fn temp_path_for(path: &Path) -> std::io::Result<PathBuf> {
+/// A fresh temp path for `path`: `.<name>.<pid>.<n>.tmp` beside it. The
+/// first call for a directory removes the temp files that killed vdbench
+/// processes left there ([`clean_stale_temps`]).
+pub fn temp_path_for(path: &Path) -> std::io::Result<PathBuf> {
+    temp_path(path, "")
+}
+
+/// Like [`temp_path_for`], ending in `.tmp.<ext>` (`ext` is `png` or `svg`)
+/// for writers that pick their format from the extension (the PNG encoder).
+pub fn temp_path_with_extension(path: &Path, ext: &str) -> std::io::Result<PathBuf> {
+    temp_path(path, ext)
+}
+
+fn temp_path(path: &Path, ext: &str) -> std::io::Result<PathBuf> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let (dir, name) = split(path)?;
     clean_stale_temps(&dir);
+    let dot_ext = if ext.is_empty() {
+        String::new()
+    } else {
+        format!(".{ext}")
+    };
     Ok(dir.join(format!(
-        ".{name}.{}.{}.tmp",
+        ".{name}.{}.{}.tmp{dot_ext}",
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     )))
+}
+
+/// Renames the complete temp file `tmp` over `target`, removing `tmp` if
+/// that fails.
+pub fn rename_into_place(tmp: &Path, target: &Path) -> std::io::Result<()> {
+    std::fs::rename(tmp, target).inspect_err(|_| {
+        let _ = std::fs::remove_file(tmp);
+    })
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same
+/// directory, flushed to disk, then renamed over `path`, so a reader (or a
+/// resumed sweep after a crash) sees the old file or the new one, never half.
+/// The first write into a directory removes the temp files that killed
+/// vdbench processes left there ([`clean_stale_temps`]).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = temp_path_for(path)?;
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 /// The writer's process id if `file_name` is one of our temp names.
@@ -182,6 +233,19 @@ impl Drop for AtomicWriter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temp() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("x.txt");
+        write_atomic(&path, b"one").expect("write");
+        write_atomic(&path, b"two").expect("overwrite");
+        assert_eq!(std::fs::read_to_string(&path).ok().as_deref(), Some("two"));
+        let entries = std::fs::read_dir(dir.path())
+            .map(|d| d.count())
+            .unwrap_or(0);
+        assert_eq!(entries, 1);
+    }
 
     #[test]
     fn temp_names_parse_back_to_their_pid() {

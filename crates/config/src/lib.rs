@@ -1,5 +1,10 @@
-//! Scenario configuration (SPEC §7): TOML in, checked library parameters out.
+//! Scenario and sweep files (SPEC §7): TOML in, checked library parameters
+//! out, and every error positioned (file, line, column, key, value, allowed).
+//! Used by the `vdbench` binary, and by Rust users who load the same files.
 //!
+//! * [`sweepfile`] — sweep files (`[sweep]`, axes, `--set`-style edits);
+//! * [`replay_table`] — the `[replay]` table and `vdbench replay`'s
+//!   front-end settings;
 //! * [`schema`] — the file as written (serde structs, degrees, `deny_unknown_fields`);
 //! * [`defaults`] — the one place every default is written down;
 //! * [`estimators`] — the `[estimators]` table;
@@ -23,9 +28,11 @@ pub mod estimators;
 pub mod external;
 pub mod gate;
 pub mod overrides;
+pub mod replay_table;
 pub mod schema;
 pub mod source;
 pub mod spans;
+pub mod sweepfile;
 pub mod validate;
 
 pub use error::ConfigError;
@@ -143,7 +150,7 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
     let (estimator_params, estimators) =
         estimators::resolve(src, &file.estimators, &noise, &file.name)?;
     validate::check_smoother_length(src, &sim, &estimators)?;
-    crate::replay_frontend::check_table(src, &file.replay)?;
+    crate::replay_table::check_table(src, &file.replay)?;
     Ok(Scenario {
         name: file.name.clone(),
         description: file.description.clone(),

@@ -42,10 +42,9 @@
 //! `start`. Three integers give integer values (for integer keys such as
 //! `estimators.cascade.n`).
 
-use crate::config::spans::{line_col, template_of};
-use crate::config::{
-    self, apply_override, estimators::ESTIMATOR_NAMES, scenario_paths, ConfigError, Scenario,
-    SourceDoc,
+use crate::spans::{line_col, template_of};
+use crate::{
+    apply_override, estimators::ESTIMATOR_NAMES, scenario_paths, ConfigError, Scenario, SourceDoc,
 };
 use serde::de::IgnoredAny;
 use serde::Deserialize;
@@ -490,7 +489,7 @@ fn checked_metrics(
         }
         // External estimators declared in the base scenario are names too.
         let external = SourceDoc::read(&normalise(&dir.join(&file.base)))
-            .map(|s| config::external::declared_names(&s))
+            .map(|s| crate::external::declared_names(&s))
             .unwrap_or_default();
         let mut allowed: Vec<&str> = ESTIMATOR_NAMES.to_vec();
         allowed.extend(external.iter().map(String::as_str));
@@ -523,7 +522,7 @@ fn base_with_fixed(
     // The base scenario, before any edit, must itself be valid.
     let base = normalise(&dir.join(&file.base));
     let base_src = SourceDoc::read(&base)
-        .and_then(|s| config::load_scenario_source(&s).map(|_| s))
+        .and_then(|s| crate::load_scenario_source(&s).map(|_| s))
         .map_err(|source| {
             let (line, column, _) = src.position("base");
             SweepError::Base(Box::new(BaseError {
@@ -668,7 +667,7 @@ fn build_cells(
                 shown.join(", ")
             }
         );
-        let scenario = config::load_scenario_doc(&doc, &label).map_err(|source| {
+        let scenario = crate::load_scenario_doc(&doc, &label).map_err(|source| {
             // Point at the sweep key that set the offending scenario key.
             let bad = source.key().map(template_of);
             let from_axis = axes.iter().zip(&coords).find_map(|(a, &c)| {
@@ -774,7 +773,7 @@ fn positioned(src: &SourceDoc, key: &str, e: ConfigError) -> SweepError {
     let allowed = match &e {
         ConfigError::UnknownPath { path, valid } => format!(
             "a scenario config path (array indices as `[1]`); {}",
-            crate::config::error::path_hint(path, valid)
+            crate::error::path_hint(path, valid)
         ),
         ConfigError::BadOverride { message, .. } => {
             format!("a path that can be set ({message})")

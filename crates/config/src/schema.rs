@@ -48,7 +48,7 @@ pub struct ScenarioFile {
     /// `[replay]`: the replay front end's settings (read by `vdbench replay
     /// --config` only).
     #[serde(default)]
-    pub replay: crate::replay_frontend::ReplayTable,
+    pub replay: crate::replay_table::ReplayTable,
 }
 
 /// `[vehicle]`: the planar rigid body of SPEC §2.

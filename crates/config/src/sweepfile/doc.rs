@@ -31,9 +31,9 @@ impl<'a> Node<'a> {
 
 /// The node at a dotted sweep-file path (`axis[1].cells[0].set`).
 pub(super) fn node_at<'a>(src: &'a SourceDoc, path: &str) -> Option<Node<'a>> {
-    use config::spans::Segment;
+    use crate::spans::Segment;
     let mut node = Node::Item(src.document().as_item());
-    for seg in config::spans::parse_path(path)? {
+    for seg in crate::spans::parse_path(path)? {
         node = match seg {
             Segment::Key(k) => match node {
                 Node::Value(v) => Node::Value(v.as_inline_table()?.get(&k)?),
@@ -76,12 +76,12 @@ pub(super) fn span_of_key(src: &SourceDoc, key: &str) -> (Range<usize>, bool) {
         return match found {
             Some(s) => (s, true),
             None => (
-                config::spans::span_of_path(src.document(), table).span,
+                crate::spans::span_of_path(src.document(), table).span,
                 false,
             ),
         };
     }
-    let loc = config::spans::span_of_path(src.document(), key);
+    let loc = crate::spans::span_of_path(src.document(), key);
     (loc.span, loc.exact)
 }
 

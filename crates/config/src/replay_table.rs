@@ -1,12 +1,11 @@
-//! The replay front end's flags (`vdbench replay --imu-rate …, --init …,
-//! --static-…`) and their mapping onto [`FrontEndOptions`]. Kept apart from
-//! the rest of `vdbench replay` so the experiment code can move without
-//! them.
+//! The replay front end's settings: the `[replay]` table of a scenario file
+//! and the flags of `vdbench replay` (`--imu-rate …, --init …, --static-…`,
+//! derived with clap when the `clap` feature is on), their range rules, and
+//! their mapping onto [`FrontEndOptions`].
 
 use vdbench_replay::{FrontEndOptions, ImuRate, InitMode, StaticDetect};
 
-use crate::cmd_replay::ReplayArgs;
-use crate::config::{ConfigError, SourceDoc};
+use crate::{ConfigError, SourceDoc};
 
 /// `--imu-rate`: `native`, `auto` or a rate in Hz.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,9 +33,8 @@ pub fn parse_imu_rate(s: &str) -> Result<ImuRateChoice, String> {
 }
 
 /// `--init`, and `init` of the `[replay]` table.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Deserialize, serde::Serialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum InitChoice {
     /// From a static window: it must be still by the IMU and by the GNSS
@@ -102,39 +100,40 @@ impl ReplayTable {
 
 /// The front-end flags of `vdbench replay`. Each one left out takes the
 /// `[replay]` table's key of the `--config` file, else the default shown.
-#[derive(Debug, Clone, Default, PartialEq, clap::Args)]
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct FrontEndFlags {
     /// Estimator iteration rate: `native` (every IMU sample), a rate in Hz
     /// to block-average down to, or `auto` (native below 40 Hz, else
     /// block-averaged to 20 Hz) [default: auto; key replay.imu_rate]
-    #[arg(long, value_name = "native|HZ", value_parser = parse_imu_rate)]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "native|HZ", value_parser = parse_imu_rate))]
     pub imu_rate: Option<ImuRateChoice>,
     /// Initialisation of levelling, gyro bias and accelerometer scale
     /// [default: auto; key replay.init]
-    #[arg(long, value_enum)]
+    #[cfg_attr(feature = "clap", arg(long, value_enum))]
     pub init: Option<InitChoice>,
     /// Largest GNSS speed in a static window [m/s] [default: 0.5; key
     /// replay.static_max_speed_mps]
-    #[arg(long, value_name = "MPS")]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "MPS"))]
     pub static_max_speed: Option<f64>,
     /// Static-window length [s] [default: 5; key replay.static_window_s]
-    #[arg(long, value_name = "S")]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "S"))]
     pub static_window: Option<f64>,
     /// Search the first S seconds of the log for the static window [s]
     /// [default: 60; key replay.static_search_s]
-    #[arg(long, value_name = "S")]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "S"))]
     pub static_search: Option<f64>,
     /// Largest per-axis accelerometer std in a static window [m/s²]
     /// [default: 0.3; key replay.static_max_accel_std_mps2]
-    #[arg(long, value_name = "MPS2")]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "MPS2"))]
     pub static_max_accel_std: Option<f64>,
     /// Largest per-axis gyro std in a static window [rad/s] [default: 0.1;
     /// key replay.static_max_gyro_std_radps]
-    #[arg(long, value_name = "RADPS")]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "RADPS"))]
     pub static_max_gyro_std: Option<f64>,
     /// Averaging window of the in-motion initialisation at the log's start
     /// [s] [default: 2; key replay.moving_init_window_s]
-    #[arg(long, value_name = "S")]
+    #[cfg_attr(feature = "clap", arg(long, value_name = "S"))]
     pub moving_init_window: Option<f64>,
 }
 
@@ -288,18 +287,7 @@ pub fn check_table(src: &SourceDoc, t: &ReplayTable) -> Result<(), ConfigError> 
     Ok(())
 }
 
-/// `args` with the front-end flags it leaves out taken from the `[replay]`
-/// table of its `--config` file (when there is one).
-pub fn with_config(args: &ReplayArgs) -> Result<ReplayArgs, ConfigError> {
-    let mut a = args.clone();
-    if let Some(path) = &args.config {
-        let sc = crate::config::load_scenario(path)?;
-        a.frontend.fill_from(&sc.file.replay);
-    }
-    Ok(a)
-}
-
-#[cfg(test)]
+#[cfg(all(test, feature = "clap"))]
 mod tests {
     use super::*;
     use clap::Parser;

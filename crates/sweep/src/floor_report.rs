@@ -1,11 +1,11 @@
-//! The true floor (causal CRB, [`vdbench_sweep::floor`]) in `run` output:
+//! The true floor (causal CRB, [`crate::floor`]) in `run` output:
 //! the floor row and each estimator's efficiency floor² / MSE under the
 //! metrics table, and the `crb` block of metrics.json.
 
+use crate::floor::{efficiencies, is_smoother, Floor, BELOW_FLOOR_NOTE, FLOOR_METRICS};
+use crate::Metrics;
 use serde_json::{json, Value};
 use std::io::Write;
-use vdbench_sweep::floor::{efficiencies, is_smoother, Floor, BELOW_FLOOR_NOTE, FLOOR_METRICS};
-use vdbench_sweep::Metrics;
 
 /// Column titles of [`FLOOR_METRICS`] (those of the `run` metrics table).
 const TITLES: [&str; 5] = ["pos m", "DR m", "vel m/s", "ψ °", "r °/s"];
@@ -164,7 +164,7 @@ fn csv_field(s: &str) -> String {
 /// metrics below the floor. `cells[i]` describes `result` cell `index == i`.
 pub fn sweep_tables(
     cells: &[FloorCell<'_>],
-    result: &vdbench_sweep::GridResult,
+    result: &crate::GridResult,
 ) -> Result<(String, String), vdbench_sim::SimError> {
     let param_names: Vec<&str> = cells
         .first()
@@ -209,7 +209,7 @@ pub fn sweep_tables(
         let Some(c) = cells.get(cell.index) else {
             continue;
         };
-        let floor = vdbench_sweep::floor::floor_of(c.scenario, c.warmup_s)?;
+        let floor = crate::floor::floor_of(c.scenario, c.warmup_s)?;
         let names: Vec<String> = cell
             .runs
             .first()

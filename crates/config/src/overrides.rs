@@ -34,7 +34,7 @@ fn full_example() -> ScenarioFile {
         imu: Default::default(),
         metrics: Default::default(),
         estimators: super::estimators::EstimatorsTable::full_example(),
-        replay: crate::replay_frontend::ReplayTable::full_example(),
+        replay: crate::replay_table::ReplayTable::full_example(),
     };
     f.gnss.gauss_markov = Some(GaussMarkovTable {
         sigma_m: 1.0,

@@ -2,7 +2,7 @@
 //! and radians, TUM trajectories for `evo`, and `metrics.json`.
 //!
 //! Every function here builds the file's text in memory; the caller writes
-//! it with `vdbench_sweep::write_atomic`, so a file on disk is always
+//! it with [`crate::write_atomic`], so a file on disk is always
 //! complete. Numbers use Rust's shortest round-trip `Display` of `f64`:
 //! deterministic, platform-independent and bit-exact when read back.
 
@@ -200,10 +200,10 @@ pub fn metrics_json(
     scenario: &str,
     seed: u64,
     gnss_rmse_m: f64,
-    per_estimator: &[(String, vdbench_sweep::Metrics)],
+    per_estimator: &[(String, crate::Metrics)],
 ) -> String {
     use serde::ser::{SerializeMap, Serializer};
-    struct Estimators<'a>(&'a [(String, vdbench_sweep::Metrics)]);
+    struct Estimators<'a>(&'a [(String, crate::Metrics)]);
     impl serde::Serialize for Estimators<'_> {
         fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
             let mut m = ser.serialize_map(Some(self.0.len()))?;
@@ -309,7 +309,7 @@ mod tests {
 
     #[test]
     fn metrics_json_has_the_spec_shape() {
-        let mut m = vdbench_sweep::Metrics::nan();
+        let mut m = crate::Metrics::nan();
         m.pos_rmse_m = 1.5;
         let text = metrics_json(
             "straight",

@@ -4,7 +4,7 @@
 use super::*;
 use std::f64::consts::PI;
 
-const STRAIGHT: &str = include_str!("../../../../scenarios/straight.toml");
+const STRAIGHT: &str = include_str!("../../../scenarios/straight.toml");
 
 fn err(text: &str) -> String {
     match load_scenario_str(text, "f.toml") {
@@ -356,9 +356,9 @@ fn the_thesis_scenario_files_equal_the_simulator_presets() {
         ("straight", STRAIGHT),
         (
             "forward_backward_forward",
-            include_str!("../../../../scenarios/forward_backward_forward.toml"),
+            include_str!("../../../scenarios/forward_backward_forward.toml"),
         ),
-        ("circle", include_str!("../../../../scenarios/circle.toml")),
+        ("circle", include_str!("../../../scenarios/circle.toml")),
     ];
     for ((name, text), (preset_name, preset)) in files
         .into_iter()

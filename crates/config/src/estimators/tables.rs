@@ -1,0 +1,590 @@
+//! The `[estimators]` table as written: serde structs with the documented
+//! defaults (`deny_unknown_fields`, so a typo is an error).
+
+use super::*;
+
+/// `[estimators]`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EstimatorsTable {
+    /// Names of the estimators to run, in output order. Default: all four.
+    pub run: Vec<String>,
+    /// `[estimators.cascade]`.
+    pub cascade: CascadeTable,
+    /// `[estimators.naive-ca]`.
+    #[serde(rename = "naive-ca")]
+    pub naive_ca: NaiveCaTable,
+    /// `[estimators.ins-ekf]` (also used by `ins-rts`).
+    #[serde(rename = "ins-ekf")]
+    pub ins_ekf: InsEkfTable,
+    /// `[estimators.external.<name>]`: estimators in other processes.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub external: std::collections::BTreeMap<String, crate::external::ExternalTable>,
+    /// `[estimators.es-ins]`.
+    #[serde(rename = "es-ins")]
+    pub es_ins: EsInsTable,
+}
+
+impl Default for EstimatorsTable {
+    fn default() -> Self {
+        Self {
+            run: default_run(),
+            cascade: CascadeTable::default(),
+            naive_ca: NaiveCaTable::default(),
+            ins_ekf: InsEkfTable::default(),
+            external: Default::default(),
+            es_ins: EsInsTable::default(),
+        }
+    }
+}
+
+pub(super) fn default_run() -> Vec<String> {
+    d::ESTIMATORS_RUN.iter().map(|s| s.to_string()).collect()
+}
+
+/// `[estimators.cascade]` (SPEC §3). Every key optional.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CascadeTable {
+    /// Covariance-gain profile of the GNSS rows (default: thesis sliding).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_gain: Option<GainTable>,
+    /// Covariance-gain profile of the IMU rows (default: thesis binary).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imu_gain: Option<GainTable>,
+    /// Reference heading of the GNSS body-frame transform (SPEC §3.2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub psi_ref: Option<PsiRefName>,
+    /// Moving-mean length n of the forward difference (SPEC §3.3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub n: Option<u32>,
+    /// Open-loop velocity bias factor β (SPEC §3.3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beta: Option<f64>,
+    /// Frame of the trapezoidal integration (SPEC §3.4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trapezoid_frame: Option<TrapezoidFrameName>,
+    /// Combination of the two velocity pseudo-measurements (SPEC §3.5).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub combination: Option<CombinationName>,
+    /// Body filter transition model (SPEC §3.6).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body_model: Option<ModelName>,
+    /// Rotating-frame terms in the body filter (improvement variant; crate
+    /// README of vdbench-estimator, "Variants").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body_frame: Option<BodyFrameName>,
+    /// Weighting of the held v_fd between fixes (improvement variant).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_gain: Option<VelocityGainName>,
+    /// Variance of the hybrid filter's twist rows (improvement variant).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hybrid_twist_variance: Option<HybridTwistVarianceName>,
+    /// Hybrid filter covariance propagation (SPEC §3.7).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hybrid_model: Option<HybridModelName>,
+    /// Iterate per IMU sample or per GNSS fix (SPEC §3.1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate: Option<RateName>,
+    /// Body filter process noise (SPEC §3.6).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body_q: Option<ProcessNoiseTable>,
+    /// Hybrid filter process noise (SPEC §3.7).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hybrid_q: Option<HybridQTable>,
+    /// Initial covariance (SPEC §3.8).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p0: Option<P0Table>,
+    /// Kalman-core path (identical output, different cost).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub update_path: Option<UpdatePathName>,
+    /// χ² innovation gate on fixes and pseudo-measurements (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
+}
+
+/// A covariance-gain profile (SPEC §3.1): left-out constants take the
+/// defaults of the chosen `kind` (sliding: G_max 10, c_smooth 0.15,
+/// c_scale 0.1, c_half 0.1; binary: G_max 10, windows 0; none: G = 1).
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GainTable {
+    /// `"sliding"`, `"binary"` or `"none"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kind: Option<ProfileKindName>,
+    /// G_max ≥ 1, or `"inf"` (rows in the rejected region are dropped).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub g_max: Option<GMax>,
+    /// Smoothing region length / sensor period.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c_smooth: Option<f64>,
+    /// Scaling region length / sensor period.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c_scale: Option<f64>,
+    /// Ramp half life / region length.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c_half: Option<f64>,
+}
+
+/// Process noise of a 9-state constant-acceleration filter: exactly one of
+/// `jerk_psd` (white jerk per axis x, y, ψ) or `density` (per-state
+/// diagonal, state order x, y, ψ, u, v, r, a_x, a_y, α), in state units²/s.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ProcessNoiseTable {
+    /// Jerk spectral densities of the x, y, ψ axes \[m²/s⁵, m²/s⁵, rad²/s⁵\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jerk_psd: Option<Vec<f64>>,
+    /// Per-state spectral densities (nine values).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density: Option<Vec<f64>>,
+}
+
+/// Process noise of the 6-state hybrid filter.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HybridQTable {
+    /// Per-state spectral densities, state order x_m, y_m, ψ, u, v, r (six values).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density: Option<Vec<f64>>,
+}
+
+/// Initial standard deviations of the cascade's filters (SPEC §3.8).
+/// `"sensor"` means the matching sensor's σ.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct P0Table {
+    /// Position σ \[m\] or `"sensor"` (σ_g).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub position_sigma_m: Option<SigmaOrSensor>,
+    /// Heading σ \[°\] or `"sensor"` (σ_ψ).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heading_sigma_deg: Option<SigmaOrSensor>,
+    /// Velocity σ \[m/s\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub velocity_sigma_mps: Option<f64>,
+    /// Yaw-rate σ \[°/s\] or `"sensor"` (σ_r).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub yaw_rate_sigma_dps: Option<SigmaOrSensor>,
+    /// Acceleration σ \[m/s²\] or `"sensor"` (σ_a).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_sigma_mps2: Option<SigmaOrSensor>,
+    /// Yaw-acceleration σ \[°/s²\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub yaw_accel_sigma_dps2: Option<f64>,
+}
+
+/// `[estimators.naive-ca]` (SPEC §4). Every key optional.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NaiveCaTable {
+    /// Transition model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelName>,
+    /// Process noise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub process_noise: Option<ProcessNoiseTable>,
+    /// Gain profile of the GNSS rows.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_gain: Option<GainTable>,
+    /// Gain profile of the IMU rows.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imu_gain: Option<GainTable>,
+    /// Initial velocity σ per axis \[m/s\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_vel_sigma_mps: Option<f64>,
+    /// Initial yaw-acceleration σ \[°/s²\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_yaw_accel_sigma_dps2: Option<f64>,
+    /// Initial heading σ when the first AHRS heading is missing \[°\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unknown_heading_sigma_deg: Option<f64>,
+    /// χ² innovation gate on GNSS fixes (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
+}
+
+/// `[estimators.ins-ekf]` (SPEC §4), also used by `ins-rts`. Every key optional.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InsEkfTable {
+    /// `"none"` or `"accel_and_gyro"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bias_states: Option<BiasStatesName>,
+    /// Initial velocity σ per axis \[m/s\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_vel_sigma_mps: Option<f64>,
+    /// Initial heading σ when the first AHRS heading is missing \[°\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unknown_heading_sigma_deg: Option<f64>,
+    /// Initial accelerometer-bias σ per axis \[m/s²\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_bias_init_sigma_mps2: Option<f64>,
+    /// Initial gyro-bias σ \[°/s\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias_init_sigma_dps: Option<f64>,
+    /// Accelerometer-bias random walk \[m/s²/√s\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_bias_rw_mps2_per_sqrt_s: Option<f64>,
+    /// Gyro-bias random walk \[°/s/√s\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias_rw_dps_per_sqrt_s: Option<f64>,
+    /// χ² innovation gate on GNSS fixes (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
+}
+
+/// `[estimators.es-ins]`: the error-state INS (vdbench-estimator `es_ins`
+/// module docs). Every key optional; angles in degrees.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EsInsTable {
+    /// `"3d"` (default) or `"level"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attitude: Option<AttitudeName>,
+    /// `"auto"` (default: the densities below on 3D streams, the sensor σ on
+    /// planar ones), `"sensor"` or `"density"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imu_noise: Option<ImuNoiseName>,
+    /// Accelerometer white-noise density \[m/s²/√Hz\] (default 0.05).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_noise_density_mps2_per_sqrt_hz: Option<f64>,
+    /// Gyro white-noise density \[°/s/√Hz\] (default 0.1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_noise_density_dps_per_sqrt_hz: Option<f64>,
+    /// Estimate accelerometer and gyro biases (default true).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bias_states: Option<bool>,
+    /// Initial accelerometer-bias σ per axis \[m/s²\] (default 0.05).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_bias_init_sigma_mps2: Option<f64>,
+    /// Initial gyro-bias σ per axis \[°/s\] (default 0.2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias_init_sigma_dps: Option<f64>,
+    /// Accelerometer-bias random walk \[m/s²/√s\] (default 1e-4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_bias_rw_mps2_per_sqrt_s: Option<f64>,
+    /// Gyro-bias random walk \[°/s/√s\] (default 1e-5 rad/s/√s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gyro_bias_rw_dps_per_sqrt_s: Option<f64>,
+    /// Initial velocity σ per axis without a receiver velocity \[m/s\] (default 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_vel_sigma_mps: Option<f64>,
+    /// Initial roll/pitch σ \[°\] (default 2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init_tilt_sigma_deg: Option<f64>,
+    /// Initial heading σ when no heading is known \[°\] (default 180).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unknown_heading_sigma_deg: Option<f64>,
+    /// Receiver-velocity σ per axis \[m/s\] (default 0.2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_vel_sigma_mps: Option<f64>,
+    /// χ² gate of the GNSS update, 2 degrees of freedom (default 13.8; inf = off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_gate_chi2: Option<f64>,
+    /// Reset after this long without an accepted fix \[s\] (default 5).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_reset_timeout_s: Option<f64>,
+    /// … and this many rejections in a row (default 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gnss_reset_min_rejections: Option<u32>,
+    /// Non-holonomic constraint (default false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nhc: Option<bool>,
+    /// NHC σ of the lateral and vertical body velocity \[m/s\] (default 0.3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nhc_sigma_mps: Option<f64>,
+    /// Interval of the NHC and ZUPT updates \[s\] (default 0.1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub constraint_interval_s: Option<f64>,
+    /// Zero-velocity updates (default false).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt: Option<bool>,
+    /// ZUPT σ per axis \[m/s\] (default 0.05).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_sigma_mps: Option<f64>,
+    /// Stillness detector time constant \[s\] (default 0.5).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_window_s: Option<f64>,
+    /// Largest specific-force std while still \[m/s²\] (default 0.3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_max_accel_std_mps2: Option<f64>,
+    /// Largest mean angular rate while still \[°/s\] (default 2.86 = 0.05 rad/s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_max_gyro_dps: Option<f64>,
+    /// Largest speed while still \[m/s\] (default 0.5).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub zupt_max_speed_mps: Option<f64>,
+    /// σ of v_up ≈ 0 at each fix when the NHC is off \[m/s\] (default 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vertical_vel_sigma_mps: Option<f64>,
+    /// `"auto"` (default), `"always"` or `"never"`: when ψ is fused.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heading_updates: Option<HeadingUpdatesName>,
+    /// Gravity magnitude \[m/s²\] (default 9.80665).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gravity_mps2: Option<f64>,
+}
+
+macro_rules! names {
+    ($(#[$doc:meta])* $name:ident => $target:ty { $($(#[$vdoc:meta])* $variant:ident = $value:expr),+ $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum $name {
+            $($(#[$vdoc])* $variant),+
+        }
+        impl From<$name> for $target {
+            fn from(n: $name) -> Self {
+                match n {
+                    $($name::$variant => $value),+
+                }
+            }
+        }
+    };
+}
+
+names!(
+    /// `kind` of a gain profile.
+    ProfileKindName => ProfileKind {
+        /// Eq 25: smoothing, scaling, rejected regions.
+        Sliding = ProfileKind::Sliding,
+        /// G = 1 on a fresh sample, G_max otherwise.
+        Binary = ProfileKind::Binary,
+        /// G = 1 always.
+        None = ProfileKind::None,
+    }
+);
+names!(
+    /// `psi_ref` values.
+    PsiRefName => PsiRef {
+        /// The IMU heading at the previous fix (SPEC decision, default).
+        ImuAtPreviousFix = PsiRef::ImuAtPreviousFix,
+        /// The body filter's heading estimate at the previous fix.
+        BodyFilterEstimate = PsiRef::BodyFilterEstimate,
+        /// The midpoint heading of the interval.
+        Midpoint = PsiRef::Midpoint,
+    }
+);
+names!(
+    /// `trapezoid_frame` values.
+    TrapezoidFrameName => TrapezoidFrame {
+        /// Thesis eq 39 (default).
+        Body = TrapezoidFrame::Body,
+        /// With the rotating-frame terms.
+        Rotating = TrapezoidFrame::Rotating,
+    }
+);
+names!(
+    /// `combination` values.
+    CombinationName => Combination {
+        /// Thesis eqs 43–44 (default).
+        Mean = Combination::Mean,
+        /// Eqs 41–42.
+        InverseVariance = Combination::InverseVariance,
+    }
+);
+names!(
+    /// `body_model` / `model` values.
+    ModelName => BodyModel {
+        /// Eq 12 as printed (default).
+        Thesis = BodyModel::Thesis,
+        /// With the ½dt² terms.
+        SecondOrder = BodyModel::SecondOrder,
+    }
+);
+names!(
+    /// `body_frame` values.
+    BodyFrameName => BodyFrame {
+        /// Eq 12: u̇ = a_x, v̇ = a_y (default).
+        Thesis = BodyFrame::Thesis,
+        /// u̇ = a_x + r v, v̇ = a_y − r u (EKF Jacobian).
+        Rotating = BodyFrame::Rotating,
+    }
+);
+names!(
+    /// `velocity_gain` values.
+    VelocityGainName => VelocityGain {
+        /// var_fd follows the GNSS rows' gain (thesis, default).
+        SameAsGnss = VelocityGain::SameAsGnss,
+        /// v_fd once per fix at G = 1, no velocity rows in between.
+        FreshOnly = VelocityGain::FreshOnly,
+        /// v_fd once per fix, v_tr alone in between.
+        FreshThenTrapezoid = VelocityGain::FreshThenTrapezoid,
+        /// No velocity pseudo-measurement.
+        Never = VelocityGain::Never,
+    }
+);
+names!(
+    /// `hybrid_twist_variance` values.
+    HybridTwistVarianceName => HybridTwistVariance {
+        /// var_v of the pseudo-measurement (eq 51, default).
+        PseudoMeasurement = HybridTwistVariance::PseudoMeasurement,
+        /// The body filter's posterior P_uu, P_vv.
+        BodyPosterior = HybridTwistVariance::BodyPosterior,
+        /// That posterior times max(T_gnss/dt, 1).
+        BodyPosteriorPerFix = HybridTwistVariance::BodyPosteriorPerFix,
+        /// That posterior times max(max(T_gnss, time since the fix)/dt, 1).
+        BodyPosteriorSinceFix = HybridTwistVariance::BodyPosteriorSinceFix,
+    }
+);
+names!(
+    /// `hybrid_model` values.
+    HybridModelName => HybridModel {
+        /// F at the current ψ̂ (default).
+        Thesis = HybridModel::Thesis,
+        /// With the EKF Jacobian terms.
+        EkfJacobian = HybridModel::EkfJacobian,
+    }
+);
+names!(
+    /// `rate` values.
+    RateName => IterationRate {
+        /// Once per IMU sample (default).
+        Imu = IterationRate::Imu,
+        /// Only when a GNSS fix arrives (thesis Fig. 8).
+        Gnss = IterationRate::Gnss,
+    }
+);
+names!(
+    /// `update_path` values.
+    UpdatePathName => UpdatePath {
+        /// Structure-exploiting (default, fastest).
+        Structured = UpdatePath::Structured,
+        /// Full matrices, batch update.
+        Dense = UpdatePath::Dense,
+        /// Full matrices, sequential scalar updates.
+        Sequential = UpdatePath::Sequential,
+    }
+);
+names!(
+    /// `attitude` values of `[estimators.es-ins]`.
+    AttitudeName => Attitude {
+        /// 3D attitude from the 3D IMU reading when the stream has one (default).
+        #[serde(rename = "3d")]
+        ThreeD = Attitude::ThreeD,
+        /// Always level (the planar channels).
+        Level = Attitude::Level,
+    }
+);
+names!(
+    /// `imu_noise` values of `[estimators.es-ins]`.
+    ImuNoiseName => ImuNoise {
+        /// Densities on 3D streams, sensor σ on planar ones (default).
+        Auto = ImuNoise::Auto,
+        /// Always the sensor σ.
+        Sensor = ImuNoise::Sensor,
+        /// Always the densities.
+        Density = ImuNoise::Density,
+    }
+);
+names!(
+    /// `heading_updates` values of `[estimators.es-ins]`.
+    HeadingUpdatesName => HeadingUpdates {
+        /// Fused on planar streams only (default).
+        Auto = HeadingUpdates::Auto,
+        /// Always fused.
+        Always = HeadingUpdates::Always,
+        /// Only the initial heading.
+        Never = HeadingUpdates::Never,
+    }
+);
+names!(
+    /// `bias_states` values.
+    BiasStatesName => BiasStates {
+        /// No bias states (default).
+        None = BiasStates::None,
+        /// Accelerometer and gyro biases.
+        AccelAndGyro = BiasStates::AccelAndGyro,
+    }
+);
+
+/// G_max: a number, or the string `"inf"` (TOML's `inf` float works too).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GMax(pub f64);
+
+impl<'de> Deserialize<'de> for GMax {
+    fn deserialize<D: Deserializer<'de>>(de: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = GMax;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number >= 1 or \"inf\"")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<GMax, E> {
+                Ok(GMax(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<GMax, E> {
+                Ok(GMax(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<GMax, E> {
+                Ok(GMax(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<GMax, E> {
+                if v == "inf" {
+                    Ok(GMax(f64::INFINITY))
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        de.deserialize_any(V)
+    }
+}
+
+impl Serialize for GMax {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        if self.0 == f64::INFINITY {
+            s.serialize_str("inf")
+        } else {
+            s.serialize_f64(self.0)
+        }
+    }
+}
+
+/// An initial σ: a number, or the string `"sensor"` (the sensor's σ).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SigmaOrSensor {
+    /// The matching sensor's σ.
+    Sensor,
+    /// An explicit σ in the key's unit.
+    Value(f64),
+}
+
+impl<'de> Deserialize<'de> for SigmaOrSensor {
+    fn deserialize<D: Deserializer<'de>>(de: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = SigmaOrSensor;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number > 0 or \"sensor\"")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<SigmaOrSensor, E> {
+                Ok(SigmaOrSensor::Value(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<SigmaOrSensor, E> {
+                Ok(SigmaOrSensor::Value(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<SigmaOrSensor, E> {
+                Ok(SigmaOrSensor::Value(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<SigmaOrSensor, E> {
+                if v == "sensor" {
+                    Ok(SigmaOrSensor::Sensor)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        de.deserialize_any(V)
+    }
+}
+
+impl Serialize for SigmaOrSensor {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Sensor => s.serialize_str("sensor"),
+            Self::Value(v) => s.serialize_f64(*v),
+        }
+    }
+}
