@@ -422,12 +422,20 @@ fn paired_along(
                         .collect()
                 };
                 if let Ok(summary) = paired_difference(&series(c), &series(b)) {
+                    // Seeds at which the estimator failed in either cell (--keep-going).
+                    let n_failed = c
+                        .runs
+                        .iter()
+                        .zip(&b.runs)
+                        .filter(|(x, y)| x.failed(est) || y.failed(est))
+                        .count();
                     rows.push(Row {
                         cell: ci,
                         params: values.clone(),
                         estimator: est.clone(),
                         metric,
                         summary,
+                        n_failed,
                     });
                 }
             }

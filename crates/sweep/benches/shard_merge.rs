@@ -38,6 +38,7 @@ fn runner(cell: &usize, seed: u64) -> Result<RunResult, std::io::Error> {
     Ok(RunResult {
         gnss_rmse_m: 2.5 + (seed as f64).cos(),
         per_estimator,
+        failures: Vec::new(),
     })
 }
 

@@ -28,7 +28,10 @@ pub fn diverged_csv(result: &GridResult) -> Option<(String, usize)> {
             let n = cell
                 .runs
                 .iter()
-                .filter(|r| r.per_estimator.get(e).is_some_and(|(_, m)| is_diverged(m)))
+                .filter(|r| {
+                    // A failed run (--keep-going) is counted in n_failed, not here.
+                    !r.failed(name) && r.per_estimator.get(e).is_some_and(|(_, m)| is_diverged(m))
+                })
                 .count();
             if n == 0 {
                 continue;
@@ -67,6 +70,7 @@ mod tests {
         let run = |a: Metrics, b: Metrics| RunResult {
             gnss_rmse_m: 2.0,
             per_estimator: vec![("cascade".into(), a), ("ins-ekf".into(), b)],
+            failures: Vec::new(),
         };
         let result = GridResult {
             runs: 3,

@@ -31,7 +31,7 @@ use std::time::Instant;
 
 use serde_json::{json, Value};
 
-use crate::metrics::{Metrics, RunResult, METRIC_COUNT, METRIC_NAMES};
+use crate::metrics::{Metrics, RunFailure, RunResult, METRIC_COUNT, METRIC_NAMES};
 use crate::pipeline::{run_once, RunSpec};
 use crate::table::write_atomic;
 
@@ -235,7 +235,18 @@ pub(crate) fn encode_run(r: &RunResult) -> Value {
             json!({ "name": name, "metrics": metrics })
         })
         .collect();
-    json!({ "gnss_rmse_m": encode_f64(r.gnss_rmse_m), "estimators": ests })
+    let mut v = json!({ "gnss_rmse_m": encode_f64(r.gnss_rmse_m), "estimators": ests });
+    // Only a --keep-going run has failures; without them the bytes are those
+    // of the format before failures were recorded.
+    if !r.failures.is_empty() {
+        let failures: Vec<Value> = r
+            .failures
+            .iter()
+            .map(|f| json!({ "estimator": f.estimator, "message": f.message }))
+            .collect();
+        v["failures"] = Value::Array(failures);
+    }
+    v
 }
 
 fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value {
@@ -277,9 +288,34 @@ pub(crate) fn decode_run(r: &Value, i: usize) -> Result<RunResult, String> {
         }
         per_estimator.push((name.to_string(), Metrics::from_values(vals)));
     }
+    let mut failures = Vec::new();
+    if let Some(list) = r.get("failures") {
+        for f in list
+            .as_array()
+            .ok_or_else(|| format!("run {i}: failures is not an array"))?
+        {
+            let text = |key: &str| {
+                f.get(key)
+                    .and_then(Value::as_str)
+                    .map(String::from)
+                    .ok_or_else(|| format!("run {i}: a failure without {key}"))
+            };
+            let estimator = text("estimator")?;
+            if !per_estimator.iter().any(|(n, _)| *n == estimator) {
+                return Err(format!(
+                    "run {i}: failure of unknown estimator {estimator:?}"
+                ));
+            }
+            failures.push(RunFailure {
+                estimator,
+                message: text("message")?,
+            });
+        }
+    }
     Ok(RunResult {
         gnss_rmse_m,
         per_estimator,
+        failures,
     })
 }
 
@@ -586,6 +622,34 @@ mod tests {
             cell_hash(&cell, 3, 1),
             cell_hash_for_code(&cell, 3, 1, &crate::provenance::code_identity())
         );
+    }
+
+    /// Issue 13: a --keep-going failure survives the store and shard files;
+    /// a run without failures keeps the bytes of the format before them.
+    #[test]
+    fn run_failures_round_trip_and_are_absent_when_none() {
+        let mut m = Metrics::nan();
+        m.pos_rmse_m = 1.5;
+        let mut r = RunResult {
+            gnss_rmse_m: 2.0,
+            per_estimator: vec![("a".into(), m), ("ext".into(), Metrics::nan())],
+            failures: Vec::new(),
+        };
+        let plain = encode_run(&r).to_string();
+        assert!(!plain.contains("failures"), "{plain}");
+        r.failures.push(RunFailure {
+            estimator: "ext".into(),
+            message: "seed 3: exit status 3\nstderr: odd".into(),
+        });
+        let text = encode_run(&r).to_string();
+        let back: Value = serde_json::from_str(&text).unwrap_or(Value::Null);
+        let decoded = decode_run(&back, 0);
+        assert_eq!(decoded.as_ref().map(|d| &d.failures), Ok(&r.failures));
+        assert_eq!(decoded.map(|d| d.per_estimator[0].1.pos_rmse_m), Ok(1.5));
+        // A failure of an estimator the run does not have is a corrupt file.
+        let bad = text.replace("\"estimator\":\"ext\"", "\"estimator\":\"zz\"");
+        let bad: Value = serde_json::from_str(&bad).unwrap_or(Value::Null);
+        assert!(decode_run(&bad, 4).is_err_and(|e| e.contains("zz")));
     }
 
     #[test]

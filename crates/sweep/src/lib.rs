@@ -30,6 +30,7 @@
 pub mod atomic;
 pub mod diverged;
 pub mod engine;
+pub mod failed;
 pub mod floor;
 pub mod metrics;
 pub mod pipeline;
@@ -46,12 +47,12 @@ pub use engine::{
     run_grid, run_grid_with, Cell, CellResult, EngineError, Grid, GridResult, Progress,
 };
 pub use metrics::{
-    Metrics, MetricsAccumulator, MetricsConfig, MetricsError, RunResult, METRIC_NAMES,
+    Metrics, MetricsAccumulator, MetricsConfig, MetricsError, RunFailure, RunResult, METRIC_NAMES,
 };
 pub use pipeline::{
-    noise_of, run_once, run_once_with_traces, score_estimators, score_estimators_with_traces,
-    score_streams, score_streams_for_run, score_streams_with_traces, EstimateTraces, PipelineError,
-    RunSpec, RunTraces, TruthCursor,
+    noise_of, run_once, run_once_keep_going, run_once_with_traces, score_estimators,
+    score_estimators_with_traces, score_streams, score_streams_for_run, score_streams_with_traces,
+    EstimateTraces, PipelineError, RunSpec, RunTraces, TruthCursor,
 };
 pub use score::{score_trajectory, Association, ScoreError, ScoreOptions, ScoreReport};
 pub use shard::{
@@ -59,5 +60,7 @@ pub use shard::{
     ShardIdentity, ShardSpec,
 };
 pub use stats::{paired_difference, Summary};
-pub use stream::{output_names, run_streamed, Divergence, NoSink, RunSink, StreamedRun};
+pub use stream::{
+    output_names, run_streamed, run_streamed_keep_going, Divergence, NoSink, RunSink, StreamedRun,
+};
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};

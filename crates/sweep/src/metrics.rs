@@ -210,6 +210,28 @@ pub struct RunResult {
     pub gnss_rmse_m: f64,
     /// `(estimator name, metrics)` in the order the estimators were given.
     pub per_estimator: Vec<(String, Metrics)>,
+    /// Estimators whose run failed ([`vdbench_estimator::Estimator::take_failure`]),
+    /// in spec order; only a `--keep-going` sweep records them
+    /// ([`crate::pipeline::run_once_keep_going`]): their metrics are all NaN
+    /// and the tables count them in `n_failed` (issue 13).
+    pub failures: Vec<RunFailure>,
+}
+
+/// One estimator's failed run, kept by a `--keep-going` sweep.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunFailure {
+    /// Output name of the estimator (as in [`RunResult::per_estimator`]).
+    pub estimator: String,
+    /// The estimator's own message (for an external process: its seed,
+    /// the stdout line and the tail of its stderr).
+    pub message: String,
+}
+
+impl RunResult {
+    /// Whether the estimator called `name` failed in this run.
+    pub fn failed(&self, name: &str) -> bool {
+        self.failures.iter().any(|f| f.estimator == name)
+    }
 }
 
 /// A running mean of squares (or of plain values): a sum and a count.

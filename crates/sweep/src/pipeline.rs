@@ -305,6 +305,7 @@ fn score_impl(
         RunResult {
             gnss_rmse_m,
             per_estimator,
+            failures: Vec::new(),
         },
         traces,
     ))
@@ -444,6 +445,13 @@ pub fn score_streams_for_run(
 /// all-NaN metrics ([`crate::diverged`] counts them).
 pub fn run_once(spec: &RunSpec, seed: u64) -> Result<RunResult, PipelineError> {
     crate::stream::run_streamed(spec, seed, &mut crate::stream::NoSink).map(|r| r.result)
+}
+
+/// [`run_once`] for a `--keep-going` sweep: an estimator that fails its run
+/// is recorded in [`RunResult::failures`] (all-NaN metrics) instead of
+/// failing the run ([`crate::stream::run_streamed_keep_going`]).
+pub fn run_once_keep_going(spec: &RunSpec, seed: u64) -> Result<RunResult, PipelineError> {
+    crate::stream::run_streamed_keep_going(spec, seed, &mut crate::stream::NoSink).map(|r| r.result)
 }
 
 /// The run info of simulated run `seed` (the scenario name is the

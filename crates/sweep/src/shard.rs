@@ -673,6 +673,7 @@ mod tests {
         Ok(RunResult {
             gnss_rmse_m: 0.1 + seed as f64 * 1e-17,
             per_estimator: vec![("a".into(), Metrics::from_values(vals))],
+            failures: Vec::new(),
         })
     }
 

@@ -156,6 +156,28 @@ pub fn run_streamed(
     seed: u64,
     sink: &mut dyn RunSink,
 ) -> Result<StreamedRun, PipelineError> {
+    run_streamed_impl(spec, seed, sink, false)
+}
+
+/// [`run_streamed`] for a `--keep-going` sweep: an estimator that fails its
+/// run ([`vdbench_estimator::Estimator::take_failure`]) does not fail the
+/// run; it gets all-NaN metrics and a [`crate::metrics::RunFailure`] in
+/// [`RunResult::failures`], and the other estimators' metrics are the very
+/// bits [`run_streamed`] gives them (each lane is independent).
+pub fn run_streamed_keep_going(
+    spec: &RunSpec,
+    seed: u64,
+    sink: &mut dyn RunSink,
+) -> Result<StreamedRun, PipelineError> {
+    run_streamed_impl(spec, seed, sink, true)
+}
+
+fn run_streamed_impl(
+    spec: &RunSpec,
+    seed: u64,
+    sink: &mut dyn RunSink,
+    keep_going: bool,
+) -> Result<StreamedRun, PipelineError> {
     // The scenario first, then the metrics: the batch pipeline's order.
     let simulation = Simulation::new(&spec.scenario, seed)?;
     spec.metrics.validate()?;
@@ -241,9 +263,19 @@ pub fn run_streamed(
     finish_offline(kept.as_deref(), &mut lanes, sink);
     // An estimator that failed its run (an external process that crashed,
     // hung or answered garbage) fails the run: its numbers mean nothing.
-    for lane in &mut lanes {
+    // With keep_going only its own lane is marked (NaN metrics, a failure).
+    let mut failures = Vec::new();
+    let mut failed = vec![false; lanes.len()];
+    for (i, lane) in lanes.iter_mut().enumerate() {
         if let Some(message) = lane.est.take_failure() {
-            return Err(PipelineError::EstimatorFailed {
+            if !keep_going {
+                return Err(PipelineError::EstimatorFailed {
+                    estimator: lane.name.clone(),
+                    message,
+                });
+            }
+            failed[i] = true;
+            failures.push(crate::metrics::RunFailure {
                 estimator: lane.name.clone(),
                 message,
             });
@@ -253,7 +285,9 @@ pub fn run_streamed(
     let mut diverged = Vec::new();
     let per_estimator = lanes
         .into_iter()
-        .map(|lane| match lane.diverged {
+        .zip(failed)
+        .map(|(lane, failed)| match lane.diverged {
+            _ if failed => (lane.name, Metrics::nan()),
             Some(d) => {
                 diverged.push(d);
                 (lane.name, Metrics::nan())
@@ -265,6 +299,7 @@ pub fn run_streamed(
         result: RunResult {
             gnss_rmse_m,
             per_estimator,
+            failures,
         },
         diverged,
         counts,

@@ -37,6 +37,9 @@ pub struct Row {
     pub metric: &'static str,
     /// Aggregate over the cell's runs.
     pub summary: Summary,
+    /// Runs in which the estimator failed (`--keep-going`; issue 13): left
+    /// out of `summary` (their values are NaN, so they are in `n_nan`).
+    pub n_failed: usize,
 }
 
 /// One paired-difference row: `estimator − reference` per seed, aggregated.
@@ -54,6 +57,8 @@ pub struct PairedRow {
     pub metric: &'static str,
     /// Aggregate of the per-seed differences.
     pub summary: Summary,
+    /// Seeds at which either estimator failed (`--keep-going`): no pair.
+    pub n_failed: usize,
 }
 
 /// The aggregated results of a grid.
@@ -174,6 +179,7 @@ pub fn build_table(result: &GridResult, opts: &TableOptions) -> Result<Table, Ta
                 .collect()
         };
         for (e, est) in estimators.iter().enumerate() {
+            let n_failed = crate::failed::n_failed(cell, est);
             for &metric in &metrics {
                 rows.push(Row {
                     cell: cell.index,
@@ -181,6 +187,7 @@ pub fn build_table(result: &GridResult, opts: &TableOptions) -> Result<Table, Ta
                     estimator: est.clone(),
                     metric,
                     summary: Summary::from_slice(&series(e, metric)),
+                    n_failed,
                 });
             }
         }
@@ -194,6 +201,11 @@ pub fn build_table(result: &GridResult, opts: &TableOptions) -> Result<Table, Ta
                     available: estimators.clone(),
                 })?;
             for (e, est) in estimators.iter().enumerate().filter(|&(e, _)| e != r) {
+                let n_failed = cell
+                    .runs
+                    .iter()
+                    .filter(|run| run.failed(est) || run.failed(reference))
+                    .count();
                 for &metric in &metrics {
                     // Same runs on both sides, so the lengths always agree.
                     let a = series(e, metric);
@@ -206,6 +218,7 @@ pub fn build_table(result: &GridResult, opts: &TableOptions) -> Result<Table, Ta
                             reference: reference.clone(),
                             metric,
                             summary,
+                            n_failed,
                         });
                     }
                 }
@@ -261,7 +274,7 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-fn summary_fields(s: &Summary) -> [String; 7] {
+fn summary_fields(s: &Summary, n_failed: usize) -> [String; 8] {
     [
         format_f64(s.mean),
         format_f64(s.std),
@@ -270,10 +283,16 @@ fn summary_fields(s: &Summary) -> [String; 7] {
         format_f64(s.ci_high),
         s.n.to_string(),
         s.n_nan.to_string(),
+        n_failed.to_string(),
     ]
 }
 
-const SUMMARY_HEADER: [&str; 7] = ["mean", "std", "median", "ci_low", "ci_high", "n", "n_nan"];
+/// The statistics columns of every long table. `n_failed` is always there
+/// (0 without `--keep-going`), so tools read one layout; `n + n_nan` is the
+/// run count and `n_failed ≤ n_nan` of those runs had a failed estimator.
+const SUMMARY_HEADER: [&str; 8] = [
+    "mean", "std", "median", "ci_low", "ci_high", "n", "n_nan", "n_failed",
+];
 
 pub(crate) fn csv_line(fields: impl IntoIterator<Item = String>) -> String {
     let mut line = fields
@@ -306,7 +325,7 @@ fn md_escape(s: &str) -> String {
 
 impl Table {
     /// Long format: `params…, estimator, metric, mean, std, median, ci_low,
-    /// ci_high, n, n_nan`, with a header row.
+    /// ci_high, n, n_nan, n_failed`, with a header row.
     pub fn to_csv(&self) -> String {
         let mut out = csv_line(
             self.param_names
@@ -321,14 +340,15 @@ impl Table {
                     .iter()
                     .cloned()
                     .chain([r.estimator.clone(), r.metric.to_string()])
-                    .chain(summary_fields(&r.summary)),
+                    .chain(summary_fields(&r.summary, r.n_failed)),
             ));
         }
         out
     }
 
     /// Paired differences: `params…, estimator, reference, metric, mean, std,
-    /// median, ci_low, ci_high, n, n_nan` (statistics of estimator − reference).
+    /// median, ci_low, ci_high, n, n_nan, n_failed` (statistics of estimator −
+    /// reference; `n_failed`: seeds where either failed).
     pub fn paired_to_csv(&self) -> String {
         let mut out = csv_line(
             self.param_names
@@ -347,7 +367,7 @@ impl Table {
                         r.reference.clone(),
                         r.metric.to_string(),
                     ])
-                    .chain(summary_fields(&r.summary)),
+                    .chain(summary_fields(&r.summary, r.n_failed)),
             ));
         }
         out
@@ -382,16 +402,27 @@ impl Table {
         };
         // Rows come grouped by (cell, estimator) with the metrics in order.
         let group = self.metrics.len().max(1);
+        // An n_failed column only when some run failed (--keep-going): the
+        // CSV always has it, the page for people only when it says something.
+        let failed = self.rows.iter().any(|r| r.n_failed > 0);
+        let lead: &[&str] = if failed {
+            &["estimator", "n_failed"]
+        } else {
+            &["estimator"]
+        };
         let main: Vec<(Vec<String>, Vec<String>)> = self
             .rows
             .chunks(group)
             .map(|chunk| {
                 let mut keys = chunk[0].params.clone();
                 keys.push(chunk[0].estimator.clone());
+                if failed {
+                    keys.push(chunk[0].n_failed.to_string());
+                }
                 (keys, chunk.iter().map(|r| md_cell(&r.summary)).collect())
             })
             .collect();
-        pivot(&mut out, &["estimator"], main);
+        pivot(&mut out, lead, main);
         if let Some(reference) = &self.reference {
             out.push_str(&format!(
                 "\n## Paired differences (estimator − {reference}, same seeds)\n\n"
@@ -402,10 +433,13 @@ impl Table {
                 .map(|chunk| {
                     let mut keys = chunk[0].params.clone();
                     keys.push(chunk[0].estimator.clone());
+                    if failed {
+                        keys.push(chunk[0].n_failed.to_string());
+                    }
                     (keys, chunk.iter().map(|r| md_cell(&r.summary)).collect())
                 })
                 .collect();
-            pivot(&mut out, &["estimator"], paired);
+            pivot(&mut out, lead, paired);
         }
         out
     }
@@ -459,6 +493,7 @@ mod tests {
         RunResult {
             gnss_rmse_m: 3.0,
             per_estimator: vec![("cascade".into(), ma), ("ins-ekf".into(), mb)],
+            failures: Vec::new(),
         }
     }
 
@@ -505,7 +540,7 @@ mod tests {
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(
             lines[0],
-            "gnss.rate_hz,estimator,metric,mean,std,median,ci_low,ci_high,n,n_nan"
+            "gnss.rate_hz,estimator,metric,mean,std,median,ci_low,ci_high,n,n_nan,n_failed"
         );
         // cascade pos: [1, 2, 3, 4] → mean 2.5, CI 2.5 ± 2.0543 (see stats tests).
         assert!(
@@ -513,9 +548,9 @@ mod tests {
             "{}",
             lines[1]
         );
-        assert!(lines[1].ends_with(",4,0"));
+        assert!(lines[1].ends_with(",4,0,0"));
         // gnss constant 3 → std 0, CI [3, 3].
-        assert_eq!(lines[2], "\"1, 2\",cascade,gnss_rmse_m,3,0,3,3,3,4,0");
+        assert_eq!(lines[2], "\"1, 2\",cascade,gnss_rmse_m,3,0,3,3,3,4,0,0");
         assert_eq!(lines.len(), 5);
         // Paired: cascade − ins-ekf = [0.5, 1, 2, 2.5] → mean 1.5.
         let paired = t.paired_to_csv();
@@ -536,6 +571,47 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("## Paired differences (estimator − ins-ekf"));
+    }
+
+    /// Issue 13: a failed run (--keep-going) has NaN metrics, so it is left
+    /// out of the mean, CI and pairs, and it is counted in n_failed.
+    #[test]
+    fn failed_runs_are_left_out_and_counted() {
+        let mut g = grid();
+        let r = &mut g.cells[0].runs[3];
+        r.per_estimator[0].1 = Metrics::nan();
+        r.failures.push(crate::metrics::RunFailure {
+            estimator: "cascade".into(),
+            message: "exit 3".into(),
+        });
+        let opts = TableOptions {
+            metrics: vec!["pos_rmse_m".into()],
+            reference: Some("ins-ekf".into()),
+        };
+        let t = build_table(&g, &opts).expect("valid options");
+        let csv = t.to_csv();
+        let lines: Vec<&str> = csv.lines().collect();
+        // cascade pos over the runs that did not fail: [1, 2, 3] → mean 2.
+        assert!(
+            lines[1].starts_with("\"1, 2\",cascade,pos_rmse_m,2,1,2,"),
+            "{}",
+            lines[1]
+        );
+        assert!(lines[1].ends_with(",3,1,1"), "{}", lines[1]);
+        assert!(lines[2].ends_with(",4,0,0"), "{}", lines[2]);
+        // Pairs: [0.5, 1, 2] → mean 7/6; the failed seed is no pair.
+        let paired = t.paired_to_csv();
+        let p: Vec<&str> = paired.lines().collect();
+        let mean: f64 = p[1].split(',').nth(5).unwrap_or("").parse().unwrap_or(0.0);
+        assert!((mean - 3.5 / 3.0).abs() < 1e-15, "{}", p[1]);
+        assert!(p[1].ends_with(",3,1,1"), "{}", p[1]);
+        let md = t.to_markdown();
+        assert!(
+            md.contains("| gnss.rate_hz | estimator | n_failed | pos_rmse_m |"),
+            "{md}"
+        );
+        assert!(md.contains("| 1, 2 | cascade | 1 | 2.000 ["), "{md}");
+        assert!(md.contains("| 1, 2 | ins-ekf | 0 | "), "{md}");
     }
 
     #[test]

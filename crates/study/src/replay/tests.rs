@@ -244,6 +244,7 @@ fn monte_carlo_summaries_and_paired_differences() {
         .map(|&(a, b, g)| RunResult {
             gnss_rmse_m: g,
             per_estimator: vec![("a".into(), metrics(a, 0.1)), ("b".into(), metrics(b, 0.2))],
+            failures: Vec::new(),
         })
         .collect();
     let mc = MonteCarlo::from_runs(vec![1, 2, 3], &runs);
@@ -310,6 +311,7 @@ fn report_is_built_from_the_numbers_and_survives_nan() {
                 ("ins-ekf".into(), metrics(p, v)),
                 ("cascade".into(), metrics(p + 3.0, v + 1.0)),
             ],
+            failures: Vec::new(),
         })
         .collect();
     let mc = MonteCarlo::from_runs(vec![1, 2], &runs);

@@ -39,6 +39,7 @@ pub fn fake_run(spec: &FakeSpec, seed: u64) -> Result<RunResult, std::io::Error>
     Ok(RunResult {
         gnss_rmse_m: spec.offset + 3.0,
         per_estimator: vec![a, b],
+        failures: Vec::new(),
     })
 }
 
