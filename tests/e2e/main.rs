@@ -16,6 +16,8 @@
 //! * [`faults_report`] — `vdbench robustness` (the fault study, one seed);
 //! * [`score`] — `vdbench score` reproduces a run's metrics.json from its files;
 //! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`;
+//! * [`keep_going`] — `sweep --keep-going`: failed runs in n_failed, through
+//!   resume, shards and merge; without it the first failure stops the sweep;
 //! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors;
 //! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags.
 
@@ -29,6 +31,7 @@ mod faults_report;
 mod figures;
 mod fuzz;
 mod issue11_corpus;
+mod keep_going;
 mod replay;
 mod replay_logs;
 mod robustness;

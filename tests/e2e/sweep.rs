@@ -55,7 +55,9 @@ fn one_and_two_jobs_give_byte_identical_tables() {
     let csv = read(&a.join("table.csv"));
     assert_eq!(csv.lines().count(), 1 + 3 * 2 * 3, "{csv}");
     assert!(
-        csv.starts_with("gnss.rate_hz,estimator,metric,mean,std,median,ci_low,ci_high,n,n_nan\n"),
+        csv.starts_with(
+            "gnss.rate_hz,estimator,metric,mean,std,median,ci_low,ci_high,n,n_nan,n_failed\n"
+        ),
         "{csv}"
     );
     assert!(csv.contains("\n2,cascade,vel_rmse_mps,"), "{csv}");

@@ -5,7 +5,7 @@
 //! committed tables that `results/CLAIMS.md` is generated from):
 //!
 //! * `table.csv` — long format, one row per cell × estimator × metric
-//!   (mean, std, median, 95 % Student-t CI, n, n_nan);
+//!   (mean, std, median, 95 % Student-t CI, n, n_nan, n_failed);
 //! * `paired.csv` — per-seed differences `estimator − reference` for each
 //!   `reference` of the sweep file;
 //! * `axis_paired.csv` — per-seed differences `cell − baseline cell` along
@@ -34,6 +34,14 @@
 //! (computed by older code: the store's hash does not cover the code) is
 //! never used unless asked for.
 //!
+//! **Decision (`--keep-going`, issue 13):** without it the first failed run
+//! (an external estimator that crashed, hung or answered garbage) stops the
+//! sweep, exit 1. With it the failed (run, estimator) pairs are left out of
+//! the statistics and counted in `n_failed` — a column every long table
+//! always has (0 without failures), so tools read one layout — named in
+//! `failed.csv`, and a warning with the first failure goes to stderr; the
+//! exit status is 0 (docs/PROTOCOL.md, "Failures").
+//!
 //! Ctrl-C stops new runs; finished cells stay in the store, the command
 //! prints how to resume and exits with status 1. A second Ctrl-C quits at
 //! once.
@@ -48,8 +56,8 @@ use serde_json::json;
 use vdbench_plot::{sweep_figure, SweepAxis, SweepLine, SWEEP_SIZE_PX};
 use vdbench_sweep::table::{format_f64, Row};
 use vdbench_sweep::{
-    build_table, paired_difference, run_grid, write_atomic, GridResult, Progress, Table,
-    TableOptions,
+    build_table, paired_difference, run_grid_with, run_once, run_once_keep_going, write_atomic,
+    GridResult, Progress, Table, TableOptions,
 };
 
 use crate::cmd_sweep_shard::{run_merge, run_shard, MergeArgs, ShardFlags};
@@ -65,7 +73,8 @@ use crate::UsageError;
 Writes into the output directory (default results/tables/<name>/):
   table.csv, paired.csv, axis_paired.csv, steps_paired.csv, bound.csv (ins-ekf model steady state),
   crb.csv (the true floor and each estimator's efficiency), table.md (also printed), meta.json,
-  <metric>.png and <metric>.svg for every metric of the sweep
+  <metric>.png and <metric>.svg for every metric of the sweep; failed.csv with --keep-going
+  when an estimator failed some runs (each long table has an n_failed column)
 
 With --shard K/N (or --shard-from slurm|env:VAR) it runs only that part of the
 (cell, run) grid and writes one shard file; `vdbench sweep merge` turns all shards
@@ -76,6 +85,7 @@ Examples:
   vdbench sweep scenarios/sweeps/gnss_rate.toml --jobs 2
   vdbench sweep scenarios/sweeps/beta_fbf.toml --runs 20 --out /tmp/beta
   vdbench sweep scenarios/sweeps/beta_fbf.toml --resume     # after Ctrl-C
+  vdbench sweep examples/external/cv_kf_sweep.toml --keep-going --jobs 2   # failed runs → n_failed
   vdbench sweep scenarios/sweeps/gnss_rate.toml --shard 0/4 --shard-dir /scratch/s   # … 3/4
   vdbench sweep merge /scratch/s --out results/tables/gnss_rate",
     args_conflicts_with_subcommands = true,
@@ -106,6 +116,13 @@ pub struct SweepArgs {
     /// Write the tables only, no plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Go on past an estimator that fails a run (an external process that crashes, hangs or
+    /// answers garbage): that (run, estimator) is left out of the means, CIs and paired
+    /// differences and counted in the tables' n_failed column; failed.csv names each failure
+    /// and a warning names the first (exit status 0). Without it the first failure stops the
+    /// sweep with the estimator, seed and message (exit status 1).
+    #[arg(long)]
+    pub keep_going: bool,
     /// Testing aid: stop (as Ctrl-C does) once this many cells are complete.
     #[arg(long, value_name = "K", hide = true)]
     pub stop_after_cells: Option<usize>,
@@ -134,6 +151,8 @@ pub struct ExecOptions {
     pub resume: bool,
     /// Draw the plots.
     pub plots: bool,
+    /// Record failed (run, estimator) pairs instead of stopping (`--keep-going`).
+    pub keep_going: bool,
     /// Cancel once this many cells are complete (tests).
     pub stop_after_cells: Option<usize>,
     /// The command that resumes this sweep, printed after an interruption.
@@ -189,7 +208,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         if jobs == 0 {
             return Err(UsageError("--jobs 0: at least one worker thread is needed".into()).into());
         }
-        return run_shard(file, &plan, &args.shard, jobs).map(|_| ());
+        return run_shard(file, &plan, &args.shard, jobs, args.keep_going).map(|_| ());
     }
     let out_dir = args
         .out
@@ -224,12 +243,16 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     if args.no_plots {
         hint.push_str(" --no-plots");
     }
+    if args.keep_going {
+        hint.push_str(" --keep-going");
+    }
     let opts = ExecOptions {
         out_dir,
         store_dir,
         jobs,
         resume: args.resume,
         plots: !args.no_plots,
+        keep_going: args.keep_going,
         stop_after_cells: args.stop_after_cells,
         resume_hint: hint,
     };
@@ -268,7 +291,12 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
     );
     let progress = |p: Progress| display.update(p, &cancel);
     let start = Instant::now();
-    let result = run_grid(
+    let runner = if opts.keep_going {
+        run_once_keep_going
+    } else {
+        run_once
+    };
+    let result = run_grid_with(
         &grid,
         plan.runs,
         plan.seed,
@@ -276,9 +304,24 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         Some(&opts.store_dir),
         &cancel,
         &progress,
+        &runner,
     );
     display.finish();
     let result = result.with_context(|| format!("sweep {}", plan.name))?;
+    if !opts.keep_going {
+        // Cells a --keep-going call stored may hold failures: without the
+        // flag they fail the sweep as a fresh failure would.
+        if let Some(f) = vdbench_sweep::failed::failures(&result).first() {
+            anyhow::bail!(
+                "sweep {}: a stored cell has a failed run: estimator {}, seed {}: {} \
+                 (rerun with --keep-going to tabulate failed runs)",
+                plan.name,
+                f.estimator,
+                f.seed,
+                f.message
+            );
+        }
+    }
     let wall_s = start.elapsed().as_secs_f64();
     let runs_computed = (result.cells.len() - result.cells_loaded) * plan.runs;
     if result.interrupted {
@@ -294,6 +337,7 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
     // Tables and plots first: a summary line that cannot be written (a full
     // or closed stderr) must not cost the results (issue 11).
     let (markdown, mut files) = write_outputs(plan, &result, opts)?;
+    let failed = write_failed(&result, &opts.out_dir, &mut files)?;
     let diverged = vdbench_sweep::diverged::diverged_csv(&result);
     if let Some((csv, _)) = &diverged {
         let path = opts.out_dir.join("diverged.csv");
@@ -315,6 +359,9 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         opts.jobs
     )
     .context("writing the sweep summary to stderr (the tables were written)")?;
+    if let Some(warning) = failed {
+        warn_failed(&warning, &opts.out_dir)?;
+    }
     // Exit 0 means every number is finite (issue 11): the tables are written,
     // but a sweep with diverged runs is not a success.
     if let Some((_, n)) = diverged {
@@ -333,6 +380,45 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         cells_loaded: result.cells_loaded,
         runs_computed,
     })
+}
+
+/// Writes `failed.csv` when some (run, estimator) failed (`--keep-going`) and
+/// returns the warning to print; removes a stale `failed.csv` otherwise, so
+/// the directory never names failures its tables do not have.
+pub(crate) fn write_failed(
+    result: &GridResult,
+    out_dir: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<Option<String>> {
+    let path = out_dir.join("failed.csv");
+    match vdbench_sweep::failed::failed_csv(result) {
+        Some((csv, _)) => {
+            write_atomic(&path, csv.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+            files.push(path);
+            Ok(vdbench_sweep::failed::summary(result))
+        }
+        None => {
+            match std::fs::remove_file(&path) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(e).with_context(|| format!("removing a stale {}", path.display()))
+                }
+                _ => {}
+            }
+            Ok(None)
+        }
+    }
+}
+
+/// The `--keep-going` warning on stderr (the sweep still exits 0: the user
+/// asked to go on, and the tables say n_failed).
+pub(crate) fn warn_failed(warning: &str, out_dir: &Path) -> Result<()> {
+    writeln!(
+        std::io::stderr(),
+        "warning: {warning}\nevery failure: {}",
+        out_dir.join("failed.csv").display()
+    )
+    .context("writing the failure warning to stderr (the tables were written)")
 }
 
 /// Deletes the engine's cell files (`cells/<index>-<16 hex>.json`) in
@@ -884,6 +970,7 @@ pub fn reproduce_sweeps(
             jobs,
             resume: false,
             plots: true,
+            keep_going: false,
             stop_after_cells: None,
             resume_hint: format!(
                 "vdbench sweep {} --resume --out {} --store {}",

@@ -16,11 +16,13 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result};
 use serde_json::json;
 use vdbench_sweep::{
-    merge_shards, read_shard_dir, run_once, run_shard_with, write_shard, Progress, ShardIdentity,
-    ShardSpec,
+    merge_shards, read_shard_dir, run_once, run_once_keep_going, run_shard_with, write_shard,
+    Progress, ShardIdentity, ShardSpec,
 };
 
-use crate::cmd_sweep::{default_jobs, print_tables, write_outputs, ExecOptions};
+use crate::cmd_sweep::{
+    default_jobs, print_tables, warn_failed, write_failed, write_outputs, ExecOptions,
+};
 use crate::progress::RunProgress;
 use crate::provenance::{code_revision, fnv1a64_hex};
 use crate::sweepfile::{self, LoadOptions, SweepPlan};
@@ -126,12 +128,15 @@ fn input_hash(sweep_file: &Path, plan: &SweepPlan) -> Result<String> {
     Ok(fnv1a64_hex(&[&sweep, &base]))
 }
 
-/// Runs one shard of `plan` and writes its file; returns the path.
+/// Runs one shard of `plan` and writes its file; returns the path. With
+/// `keep_going` a failed (run, estimator) is recorded in the shard (the
+/// merge tabulates it in n_failed) instead of failing the shard.
 pub fn run_shard(
     sweep_file: &Path,
     plan: &SweepPlan,
     flags: &ShardFlags,
     jobs: usize,
+    keep_going: bool,
 ) -> Result<PathBuf> {
     let spec = flags.spec(&|k| std::env::var(k).ok())?;
     let dir = flags.shard_dir.clone().unwrap_or_else(|| {
@@ -153,8 +158,13 @@ pub fn run_shard(
     let label = format!("{} shard {}/{}", plan.name, spec.index, spec.count);
     let display = RunProgress::new(&label, tasks.len() as u64, None);
     let progress = |p: Progress| display.update(p, &cancel);
+    let runner = if keep_going {
+        run_once_keep_going
+    } else {
+        run_once
+    };
     let shard = run_shard_with(
-        &grid, plan.runs, plan.seed, spec, identity, jobs, &cancel, &progress, &run_once,
+        &grid, plan.runs, plan.seed, spec, identity, jobs, &cancel, &progress, &runner,
     );
     display.finish();
     let shard = shard.with_context(|| format!("sweep {}, shard {}", plan.name, label))?;
@@ -235,10 +245,14 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
         jobs: default_jobs(),
         resume: false,
         plots: !args.no_plots,
+        keep_going: false, // a merge runs nothing; the shards' failures are tabulated
         stop_after_cells: None,
         resume_hint: String::new(),
     };
-    let (markdown, files) = write_outputs(&plan, &result, &opts)?;
+    let (markdown, mut files) = write_outputs(&plan, &result, &opts)?;
+    // Shards made with --keep-going carry their failures: the same
+    // failed.csv and warning as the unsharded sweep.
+    let failed = write_failed(&result, &opts.out_dir, &mut files)?;
     std::io::Write::write_fmt(
         &mut std::io::stderr(),
         format_args!(
@@ -251,6 +265,9 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
         ),
     )
     .context("writing the merge summary to stderr (the tables were written)")?;
+    if let Some(warning) = failed {
+        warn_failed(&warning, &opts.out_dir)?;
+    }
     print_tables(&markdown, files.len(), &opts.out_dir)
 }
 

@@ -45,6 +45,7 @@ use vdbench_sweep::write_atomic;
 mod rules;
 #[cfg(test)]
 mod tests;
+mod tuned;
 
 use rules::{calibrate_command, claims, CALIBRATIONS};
 
@@ -472,15 +473,22 @@ pub fn write_claims(tables_dir: &Path, out_path: &Path) -> Result<()> {
 /// The report as text (see the module docs).
 pub fn claims_markdown(tables_dir: &Path) -> Result<String> {
     let claims = claims();
+    // Each part's sweep at the tuned Q (issue 17): `cond_q_<sweep>`.
+    let tuned_names: Vec<String> = claims
+        .iter()
+        .flat_map(|c| c.parts.iter().map(|p| tuned::tuned_sweep(p.sweep)))
+        .collect();
     let mut cache: BTreeMap<&str, Result<SweepTables, String>> = BTreeMap::new();
+    let load = |s: &str| load_sweep_tables(&tables_dir.join(s)).map_err(|e| format!("{e:#}"));
     for c in &claims {
         for p in &c.parts {
             for s in std::iter::once(p.sweep).chain(p.cond_sweep) {
-                cache.entry(s).or_insert_with(|| {
-                    load_sweep_tables(&tables_dir.join(s)).map_err(|e| format!("{e:#}"))
-                });
+                cache.entry(s).or_insert_with(|| load(s));
             }
         }
+    }
+    for s in &tuned_names {
+        cache.entry(s.as_str()).or_insert_with(|| load(s));
     }
     let mut md = String::new();
     md.push_str("# Thesis claims (SPEC §8), tested\n\n");
@@ -498,11 +506,29 @@ pub fn claims_markdown(tables_dir: &Path) -> Result<String> {
          condition makes all hold); **does not hold**; **not evaluated** (a table is missing). \
          Thresholds were fixed before the sweeps ran.\n\n",
     );
-    md.push_str("| claim | verdict |\n|---|---|\n");
+    md.push_str(
+        "Two process-noise choices (issue 17): the **default Q** (the cascade's and naive-ca's Q \
+         of `examples/tune_q.rs`, chosen on the three thesis scenarios) gives the verdicts above; \
+         the **tuned Q** (chosen by `vdbench tune` on the scenario family with \
+         leave-one-scenario-out cross-validation, `results/tune/`) is judged on the tuned cells \
+         of each part's `cond_q_*` sweep (same axes, runs and seeds), by the same rules, on the \
+         parts alone (there is no condition sweep at the tuned Q). A part the `cond_q_*` tables \
+         do not cover is named, never filled in.\n\n",
+    );
+    md.push_str("| claim | verdict at the default Q | verdict at the tuned Q |\n|---|---|---|\n");
     let mut sections = String::new();
     for c in &claims {
-        let (verdict, section) = evaluate(c, &cache, tables_dir);
-        let _ = writeln!(md, "| {} | {} |", c.number, verdict);
+        let (verdict, mut section) = evaluate(c, &cache, tables_dir);
+        let (at_tuned, line, body) = tuned::evaluate_tuned(c, &cache);
+        let _ = writeln!(md, "| {} | {} | {} |", c.number, verdict, at_tuned);
+        // The second verdict line right under the first, the parts at the end.
+        if let Some(i) = section
+            .find("**Verdict: ")
+            .and_then(|i| section[i..].find("\n\n").map(|j| i + j + 2))
+        {
+            section.insert_str(i, &line);
+        }
+        section.push_str(&body);
         sections.push_str(&section);
     }
     md.push('\n');

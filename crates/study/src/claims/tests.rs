@@ -297,6 +297,10 @@ fn a_missing_table_is_not_evaluated() {
     let d = tempfile::tempdir().unwrap();
     let md = claims_markdown(d.path()).unwrap();
     assert!(md.contains("| 1 | not evaluated ("), "{md}");
+    assert!(
+        md.contains("| not evaluated (part a not covered: table `cond_q_gnss_rate` not available"),
+        "{md}"
+    );
     assert!(md.contains("| 6 | not evaluated ("), "{md}");
 }
 
@@ -316,4 +320,127 @@ fn significant_digits() {
         }),
         "1.000 [0.5000, 1.500]"
     );
+}
+
+/// Issue 17: claim 1 at the tuned Q, judged on the tuned cells of
+/// `cond_q_gnss_rate` (hand-made), next to its verdict at the default Q;
+/// a `cond_q_*` table that cannot cover a part is named, not filled in.
+#[test]
+fn claim_one_at_the_tuned_q_is_judged_on_the_cond_q_tables() {
+    let d = tempfile::tempdir().unwrap();
+    let rows = |prefix: &str, ratios: [f64; 4], pseudo: [f64; 4]| -> String {
+        let mut s = String::new();
+        for (i, r) in ["1", "2", "4", "8"].iter().enumerate() {
+            for (m, x) in [
+                ("vel_ss_ratio", ratios[i]),
+                ("pseudo_vel_rmse_mps", pseudo[i]),
+            ] {
+                s.push_str(&format!(
+                    "{prefix}{r},cascade,{m},{x},0,0,{},{},200,0,0\n",
+                    x - 0.01,
+                    x + 0.01
+                ));
+            }
+        }
+        s
+    };
+    let head = "estimator,metric,mean,std,median,ci_low,ci_high,n,n_nan,n_failed\n";
+    const TUNED: &str = "Q tuned (vdbench tune, issue 17)";
+    // Default Q: (c) fails (noise falls at 8 Hz); tuned Q: every part holds.
+    let default_rows = rows("defaults,", [0.8, 0.9, 0.95, 0.97], [1.0, 2.0, 3.0, 2.5]);
+    let tuned_rows = rows(
+        &format!("\"{TUNED}\","),
+        [0.8, 0.9, 0.95, 0.97],
+        [1.0, 2.0, 3.0, 4.0],
+    );
+    let cq = d.path().join("cond_q_gnss_rate");
+    write(
+        &cq,
+        "table.csv",
+        &format!("condition,gnss.rate_hz,{head}{default_rows}{tuned_rows}"),
+    );
+    write(
+        &cq,
+        "steps_paired.csv",
+        &format!(
+            "condition,gnss.rate_hz,{HEAD}{}{}",
+            step_rows("defaults,", [0.1, 0.05, 0.02], [1.0, 1.0, -0.5]),
+            step_rows(&format!("\"{TUNED}\","), [0.1, 0.05, 0.02], [1.0, 1.0, 1.0])
+        ),
+    );
+    let c = &claims()[0];
+    let mut cache = BTreeMap::new();
+    cache.insert(
+        "cond_q_gnss_rate",
+        load_sweep_tables(&cq).map_err(|e| e.to_string()),
+    );
+    let (v, line, body) = tuned::evaluate_tuned(c, &cache);
+    assert_eq!(v, Verdict::Holds);
+    assert!(
+        line.starts_with(&format!("**At the tuned Q (`{TUNED}`): holds**")),
+        "{line}"
+    );
+    assert!(
+        body.contains("* (c) on `cond_q_gnss_rate`: **holds** — "),
+        "{body}"
+    );
+    // The tuned cells decide: with (c) failing there too, in part.
+    write(
+        &cq,
+        "steps_paired.csv",
+        &format!(
+            "condition,gnss.rate_hz,{HEAD}{}",
+            step_rows(
+                &format!("\"{TUNED}\","),
+                [0.1, 0.05, 0.02],
+                [1.0, 1.0, -0.5]
+            )
+        ),
+    );
+    cache.insert(
+        "cond_q_gnss_rate",
+        load_sweep_tables(&cq).map_err(|e| e.to_string()),
+    );
+    let (v, _, _) = tuned::evaluate_tuned(c, &cache);
+    assert_eq!(v, Verdict::HoldsInPart(vec!["a".into(), "b".into()]));
+    // No steps_paired.csv: the trend parts are not covered, and say why.
+    std::fs::remove_file(cq.join("steps_paired.csv")).unwrap();
+    cache.insert(
+        "cond_q_gnss_rate",
+        load_sweep_tables(&cq).map_err(|e| e.to_string()),
+    );
+    let (v, _, body) = tuned::evaluate_tuned(c, &cache);
+    let Verdict::NotEvaluated(why) = &v else {
+        panic!("{v:?}")
+    };
+    assert!(
+        why.starts_with("part b not covered: no StepsPaired row"),
+        "{why}"
+    );
+    assert!(
+        why.contains("`cond_q_gnss_rate` has no steps_paired.csv"),
+        "{why}"
+    );
+    assert!(
+        body.contains("* (a) on `cond_q_gnss_rate`: **holds**"),
+        "{body}"
+    );
+    // No tuned cell, or no table at all: not covered.
+    write(
+        &cq,
+        "table.csv",
+        &format!("condition,gnss.rate_hz,{head}{default_rows}"),
+    );
+    cache.insert(
+        "cond_q_gnss_rate",
+        load_sweep_tables(&cq).map_err(|e| e.to_string()),
+    );
+    let (v, _, _) = tuned::evaluate_tuned(c, &cache);
+    assert!(
+        v.to_string().contains("besides `defaults`, it has 0"),
+        "{v}"
+    );
+    cache.clear();
+    let (v, _, _) = tuned::evaluate_tuned(c, &cache);
+    assert!(v.to_string().contains("no table `cond_q_gnss_rate`"), "{v}");
 }
