@@ -181,6 +181,11 @@ const PROFILE: &str = "profile";
 /// The cells claims 4–6 compare, by name: G_max = 10, the thesis value.
 const SLIDING: &str = "sliding 10";
 const BINARY: &str = "binary 10";
+/// Their names on `cond_gain_profile_circle`, whose conditions include
+/// G_max itself, so its cells are named by the profile alone (G_max = 10
+/// unless the condition changes it).
+const SLIDING_ANY_G_MAX: &str = "sliding";
+const BINARY_ANY_G_MAX: &str = "binary";
 
 /// Every claim of SPEC §8, in order.
 pub(super) fn claims() -> Vec<Claim> {
@@ -317,17 +322,24 @@ fn one(_: &View) -> String {
     "1".into()
 }
 
+/// The cell called `name` or, where the sweep names its cells by profile
+/// alone (a condition sweep), `fallback`; the error names what there is.
+fn profile_cell(v: &View, name: &str, fallback: &str) -> Result<String, String> {
+    v.value_named(PROFILE, name)
+        .or_else(|e| v.value_named(PROFILE, fallback).map_err(|_| e))
+}
+
 /// The sliding-profile cell at G_max = 10, found by name.
 fn sliding_profile(v: &View) -> String {
-    v.value_named(PROFILE, SLIDING).unwrap_or_else(|e| e)
+    profile_cell(v, SLIDING, SLIDING_ANY_G_MAX).unwrap_or_else(|e| e)
 }
 
 /// (sliding value, binary value, per-seed binary − sliding) of `metric`,
 /// with both cells found by name. `along` is cell − the first value of the
 /// axis, so the first value must be the sliding one.
 fn binary_minus_sliding(v: &View, metric: &str) -> Result<(String, String, Stat), String> {
-    let sliding = v.value_named(PROFILE, SLIDING)?;
-    let binary = v.value_named(PROFILE, BINARY)?;
+    let sliding = profile_cell(v, SLIDING, SLIDING_ANY_G_MAX)?;
+    let binary = profile_cell(v, BINARY, BINARY_ANY_G_MAX)?;
     if v.values(PROFILE).first() != Some(&sliding) {
         return Err(format!(
             "the paired baseline of `{PROFILE}` is not the sliding cell `{sliding}`"

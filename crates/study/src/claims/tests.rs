@@ -157,6 +157,23 @@ fn profile_cells_are_found_by_name() {
     let v = View { t: &t, fixed: &[] };
     let e = (c.parts[1].rule)(&v).unwrap_err();
     assert!(e.contains("is not the sliding cell"), "{e}");
+    // A condition sweep names its cells by profile alone (its conditions
+    // change G_max): found under those names; a wrong name lists the first.
+    write(d.path(), "table.csv", &body("sliding", "binary"));
+    write(
+        d.path(),
+        "axis_paired.csv",
+        &format!("profile,{HEAD}binary,cascade,pos_rmse_m,0.01,0.1,0.01,-0.004,0.024,200,0\n"),
+    );
+    let t = load_sweep_tables(d.path()).unwrap();
+    let v = View { t: &t, fixed: &[] };
+    let e = (c.parts[1].rule)(&v).unwrap();
+    assert!(e.holds, "{:?}", e.evidence);
+    write(d.path(), "table.csv", &body("sliding 100", "binary 100"));
+    let t = load_sweep_tables(d.path()).unwrap();
+    let v = View { t: &t, fixed: &[] };
+    let e = (c.parts[1].rule)(&v).unwrap_err();
+    assert!(e.contains("no `profile` value `sliding 10`"), "{e}");
 }
 
 #[test]
