@@ -63,6 +63,7 @@ use vdbench_sweep::{
 use crate::cmd_sweep_shard::{run_merge, run_shard, MergeArgs, ShardFlags};
 pub use crate::progress::default_jobs;
 use crate::progress::{ctrl_c_pressed, install_ctrl_c, RunProgress};
+use crate::sweep_failed::{refuse_stored_failures, warn_failed, write_failed};
 use crate::sweepfile::{self, AxisScale, LoadOptions, SweepPlan};
 use crate::UsageError;
 
@@ -309,18 +310,7 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
     display.finish();
     let result = result.with_context(|| format!("sweep {}", plan.name))?;
     if !opts.keep_going {
-        // Cells a --keep-going call stored may hold failures: without the
-        // flag they fail the sweep as a fresh failure would.
-        if let Some(f) = vdbench_sweep::failed::failures(&result).first() {
-            anyhow::bail!(
-                "sweep {}: a stored cell has a failed run: estimator {}, seed {}: {} \
-                 (rerun with --keep-going to tabulate failed runs)",
-                plan.name,
-                f.estimator,
-                f.seed,
-                f.message
-            );
-        }
+        refuse_stored_failures(&plan.name, &result)?;
     }
     let wall_s = start.elapsed().as_secs_f64();
     let runs_computed = (result.cells.len() - result.cells_loaded) * plan.runs;
@@ -380,45 +370,6 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         cells_loaded: result.cells_loaded,
         runs_computed,
     })
-}
-
-/// Writes `failed.csv` when some (run, estimator) failed (`--keep-going`) and
-/// returns the warning to print; removes a stale `failed.csv` otherwise, so
-/// the directory never names failures its tables do not have.
-pub(crate) fn write_failed(
-    result: &GridResult,
-    out_dir: &Path,
-    files: &mut Vec<PathBuf>,
-) -> Result<Option<String>> {
-    let path = out_dir.join("failed.csv");
-    match vdbench_sweep::failed::failed_csv(result) {
-        Some((csv, _)) => {
-            write_atomic(&path, csv.as_bytes())
-                .with_context(|| format!("writing {}", path.display()))?;
-            files.push(path);
-            Ok(vdbench_sweep::failed::summary(result))
-        }
-        None => {
-            match std::fs::remove_file(&path) {
-                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                    return Err(e).with_context(|| format!("removing a stale {}", path.display()))
-                }
-                _ => {}
-            }
-            Ok(None)
-        }
-    }
-}
-
-/// The `--keep-going` warning on stderr (the sweep still exits 0: the user
-/// asked to go on, and the tables say n_failed).
-pub(crate) fn warn_failed(warning: &str, out_dir: &Path) -> Result<()> {
-    writeln!(
-        std::io::stderr(),
-        "warning: {warning}\nevery failure: {}",
-        out_dir.join("failed.csv").display()
-    )
-    .context("writing the failure warning to stderr (the tables were written)")
 }
 
 /// Deletes the engine's cell files (`cells/<index>-<16 hex>.json`) in

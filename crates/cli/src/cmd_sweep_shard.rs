@@ -20,11 +20,10 @@ use vdbench_sweep::{
     Progress, ShardIdentity, ShardSpec,
 };
 
-use crate::cmd_sweep::{
-    default_jobs, print_tables, warn_failed, write_failed, write_outputs, ExecOptions,
-};
+use crate::cmd_sweep::{default_jobs, print_tables, write_outputs, ExecOptions};
 use crate::progress::RunProgress;
 use crate::provenance::{code_revision, fnv1a64_hex};
+use crate::sweep_failed::{warn_failed, write_failed};
 use crate::sweepfile::{self, LoadOptions, SweepPlan};
 use crate::UsageError;
 

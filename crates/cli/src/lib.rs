@@ -24,6 +24,7 @@ pub mod progress;
 pub mod provenance;
 pub mod replay_frontend;
 pub mod run_files;
+pub mod sweep_failed;
 pub mod sweepfile;
 pub mod tune_replay;
 
