@@ -21,6 +21,7 @@ pub mod cmd_tune;
 pub mod progress;
 pub mod provenance;
 pub mod run_files;
+pub mod sweep_failed;
 pub mod tune_replay;
 
 pub use vdbench_study::UsageError;
