@@ -23,10 +23,9 @@ use toml_edit::{DocumentMut, Value};
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 use vdbench_sim::SimOutput;
 use vdbench_sweep::metrics::MetricsConfig;
-use vdbench_sweep::stats::Summary;
 use vdbench_sweep::tune::{
-    tune, FoldPlan, Item, Objective, TuneError, TuneOptions, TuneParam, TuneProgress, TuneReport,
-    TuneTarget,
+    ci, report_markdown, tune, FoldPlan, Item, Objective, ReportHeader, TuneError, TuneOptions,
+    TuneParam, TuneProgress, TuneReport, TuneTarget,
 };
 use vdbench_sweep::write_atomic;
 use vdbench_types::{GnssFix, ImuSample, TruthSample};
@@ -448,85 +447,6 @@ fn fingerprint(args: &TuneArgs, groups: &[Group], params: &[TuneParam]) -> Strin
     format!("{:016x}", vdbench_sim::rng::fnv1a_64(text.as_bytes()))
 }
 
-/// Mean [95 % CI] with three significant digits.
-fn ci(s: &Summary) -> String {
-    format!("{:.4} [{:.4}, {:.4}]", s.mean, s.ci_low, s.ci_high)
-}
-
-fn values_text(names: &[String], values: &[f64]) -> String {
-    names
-        .iter()
-        .zip(values)
-        .map(|(n, v)| format!("`{n}` = {v:.3e}"))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// The Markdown report.
-pub fn report_markdown(args: &TuneArgs, groups: &[Group], r: &TuneReport) -> String {
-    let mut s = String::new();
-    let names: Vec<&str> = groups.iter().map(|g| g.name.as_str()).collect();
-    let _ = writeln!(s, "## vdbench tune: `{}`\n", args.estimator);
-    let _ = writeln!(
-        s,
-        "Objective per run: `{}` (lower is better); groups: {}; runs {} per group (seeds {}..{}); folds: `{}`; \
-         coordinate search, at most {} passes.\n",
-        args.objective,
-        names.join(", "),
-        args.runs,
-        args.seed,
-        args.seed + args.runs as u64 - 1,
-        args.folds,
-        args.passes
-    );
-    let _ = writeln!(s, "Defaults: {}\n", values_text(&r.names, &r.defaults));
-    let _ = writeln!(
-        s,
-        "| held out | tuned values | training (tuned) | held-out (tuned) | held-out (defaults) | held-out change |\n|---|---|---|---|---|---|"
-    );
-    for f in &r.folds {
-        let held = match (f.fold.group, f.fold.seed_fold) {
-            (Some(g), Some(k)) => format!("{}, seed fold {k}", names[g]),
-            (Some(g), None) => names[g].to_string(),
-            (None, Some(k)) => format!("seed fold {k}"),
-            (None, None) => "—".into(),
-        };
-        let _ = writeln!(
-            s,
-            "| {held} | {} | {} | {} | {} | {} |",
-            values_text(&r.names, &f.tuned),
-            ci(&f.train),
-            ci(&f.held_out_tuned),
-            ci(&f.held_out_default),
-            ci(&f.held_out_change)
-        );
-    }
-    let _ = writeln!(
-        s,
-        "\n**Held out, pooled over folds** (every run once, n = {}): tuned {}, defaults {}, \
-         change {} ({:+.1} %).\n",
-        r.held_out_tuned.n,
-        ci(&r.held_out_tuned),
-        ci(&r.held_out_default),
-        ci(&r.held_out_change),
-        100.0 * r.held_out_change.mean / r.held_out_default.mean
-    );
-    let _ = writeln!(
-        s,
-        "**Tuned on all data** ({} passes): {}; training objective {} (defaults {}).\n",
-        r.final_passes,
-        values_text(&r.names, &r.final_values),
-        ci(&r.final_train),
-        ci(&r.default_all)
-    );
-    let _ = writeln!(
-        s,
-        "Evaluations: {} computed, {} loaded from the store.",
-        r.evals_computed, r.evals_loaded
-    );
-    s
-}
-
 /// The TOML fragment of the values tuned on all data: every tuned path's
 /// table key under `[estimators.NAME]`, whole arrays where a path indexes one.
 pub fn toml_fragment(
@@ -712,7 +632,16 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         }
         Err(e) => return Err(e.into()),
     };
-    let md = report_markdown(args, &groups, &report);
+    let header = ReportHeader {
+        estimator: &args.estimator,
+        objective: &args.objective,
+        group_names: groups.iter().map(|g| g.name.as_str()).collect(),
+        runs: args.runs,
+        seed: args.seed,
+        folds: &args.folds,
+        passes: args.passes,
+    };
+    let md = report_markdown(&header, &report);
     let fragment = toml_fragment(args, &groups[0], &specs, &report)?;
     print!("{md}\n```toml\n{fragment}```\n");
     if let Some(path) = &args.write_to {

@@ -36,10 +36,12 @@
 //! estimators; the caller maps candidates to runs.
 
 mod objective;
+mod report;
 mod search;
 pub mod store;
 
 pub use objective::{Objective, ObjectiveError};
+pub use report::{ci, report_markdown, ReportHeader};
 pub use search::{coordinate_search, tune, Evaluator, SearchResult};
 
 use std::error::Error as StdError;
