@@ -11,6 +11,8 @@
 
 use std::f64::consts::PI;
 
+pub mod portable;
+
 /// One GNSS position fix in the map frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GnssFix {
@@ -201,13 +203,13 @@ pub fn wrap_angle(a: f64) -> f64 {
 
 /// Rotates a body-frame vector into the map frame: R(ψ)·(bx, by) (SPEC §1).
 pub fn map_from_body(psi_rad: f64, body: [f64; 2]) -> [f64; 2] {
-    let (s, c) = psi_rad.sin_cos();
+    let (s, c) = portable::sin_cos(psi_rad);
     [c * body[0] - s * body[1], s * body[0] + c * body[1]]
 }
 
 /// Rotates a map-frame vector into the body frame: R(ψ)ᵀ·(mx, my).
 pub fn body_from_map(psi_rad: f64, map: [f64; 2]) -> [f64; 2] {
-    let (s, c) = psi_rad.sin_cos();
+    let (s, c) = portable::sin_cos(psi_rad);
     [c * map[0] + s * map[1], -s * map[0] + c * map[1]]
 }
 
