@@ -18,6 +18,9 @@
 //! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`;
 //! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors;
 //! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags.
+// std math is fine in tests: only production code must give the same bits
+// on every machine (issue 14, clippy.toml).
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use vdbench_external::EstimateColumns;
 use vdbench_sweep::score::{score_trajectory, Association, ScoreOptions, ScoreReport};
 use vdbench_sweep::{write_atomic, Metrics, MetricsConfig};
+use vdbench_types::portable;
 use vdbench_types::{Estimate, GnssFix, TruthSample};
 
 use crate::UsageError;
@@ -137,7 +138,7 @@ fn parse_tum(path: &Path, text: &str) -> Result<Vec<(f64, f64, f64, f64)>> {
         }
         let [t, x, y, _z, qx, qy, qz, qw] = v;
         // Yaw of the unit quaternion (ZYX convention, as evo's planar view).
-        let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
+        let yaw = portable::atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
         out.push((t, x, y, yaw));
     }
     Ok(out)
@@ -407,7 +408,11 @@ mod tests {
         assert!(looks_like_tum("# t x y z qx qy qz qw\n0 1 2 0 0 0 0 1\n"));
         assert!(!looks_like_tum("t_s,x_m,y_m\n0,1,2\n"));
         let half = std::f64::consts::FRAC_PI_4; // ψ = 90°: qz = qw = sin 45°
-        let text = format!("0.5 1 2 0 0 0 {} {}\n", half.sin(), half.cos());
+        let text = format!(
+            "0.5 1 2 0 0 0 {} {}\n",
+            portable::sin(half),
+            portable::cos(half)
+        );
         let p = parse_tum(Path::new("a.tum"), &text).unwrap();
         assert_eq!(p.len(), 1);
         assert!((p[0].3 - std::f64::consts::FRAC_PI_2).abs() < 1e-12);

@@ -7,6 +7,7 @@
 //! deterministic, platform-independent and bit-exact when read back.
 
 use std::fmt::Write as _;
+use vdbench_types::portable;
 use vdbench_types::{Estimate, GnssFix, ImuSample, TruthSample};
 
 /// Header of `truth.csv`.
@@ -168,7 +169,7 @@ pub fn tum_row(s: &mut String, t: f64, x: f64, y: f64, psi: f64) {
     if !(t.is_finite() && x.is_finite() && y.is_finite() && psi.is_finite()) {
         return;
     }
-    let (qz, qw) = (psi / 2.0).sin_cos();
+    let (qz, qw) = portable::sin_cos(psi / 2.0);
     // `{}` of 0.0 is "0": still a valid number for every TUM reader.
     let _ = writeln!(s, "{t} {x} {y} 0 0 0 {qz} {qw}");
 }

@@ -21,6 +21,9 @@
 //!    largest density within 0.1 % of the best RMSE.
 //!
 //! It ends by timing one cascade iteration on each update path.
+// std math is fine in examples: only production code must give the same bits
+// on every machine (issue 14, clippy.toml).
+#![allow(clippy::disallowed_methods)]
 
 use std::time::Instant;
 use vdbench_estimator::cascade::{

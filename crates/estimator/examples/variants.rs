@@ -15,6 +15,9 @@
 //! velocity (ideal 2), `vel_ss_ratio` = mean(û)/mean(u) over the window, and
 //! the mean sway error mean(v̂ − v) over 20–60 s. The table prints the mean
 //! over seeds (± the standard deviation of that mean).
+// std math is fine in examples: only production code must give the same bits
+// on every machine (issue 14, clippy.toml).
+#![allow(clippy::disallowed_methods)]
 
 use vdbench_estimator::cascade::{
     BodyFrame, Cascade, CascadeParams, Combination, HybridTwistVariance, PsiRef, TrapezoidFrame,

@@ -46,6 +46,7 @@
 //! The heading error and its coupling into velocity during acceleration are
 //! not part of this model, so a real `ins-ekf` may sit a little above it.
 use nalgebra::{Matrix2, SMatrix};
+use vdbench_types::portable;
 
 use crate::SensorNoise;
 
@@ -322,21 +323,21 @@ pub fn steady_state_bound_for(model: &BoundModel) -> Result<Bound, BoundError> {
         .iter()
         .filter(|e| matches!(e, Event::Score { .. }))
         .count();
-    let var_a = model.accel_sigma_mps2.powi(2);
+    let var_a = portable::sq(model.accel_sigma_mps2);
     // Per axis, ZOH white acceleration per IMU sample (the ins-ekf's Q).
     let fq = |dt: f64| {
         let f = Matrix2::new(1.0, dt, 0.0, 1.0);
         let q = Matrix2::new(
-            0.25 * dt.powi(4),
-            0.5 * dt.powi(3),
-            0.5 * dt.powi(3),
+            0.25 * portable::powi(dt, 4),
+            0.5 * portable::powi(dt, 3),
+            0.5 * portable::powi(dt, 3),
             dt * dt,
         ) * var_a;
         (f, q)
     };
     let h = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
-    let r = model.gnss_sigma_m.powi(2);
-    let p0 = Matrix2::new(r, 0.0, 0.0, model.init_vel_sigma_mps.powi(2));
+    let r = portable::sq(model.gnss_sigma_m);
+    let p0 = Matrix2::new(r, 0.0, 0.0, portable::sq(model.init_vel_sigma_mps));
     let history = periodic_riccati(p0, &events, &fq, &h, r)?;
     let ss = history[history.len() - 1];
     let mean = |sum: Matrix2<f64>, n: usize| sum / n as f64;

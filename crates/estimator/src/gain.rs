@@ -32,6 +32,7 @@
 //! fully only from the next iteration on).
 
 use crate::ParamError;
+use vdbench_types::portable;
 
 /// Which covariance-gain curve a sensor's rows follow (SPEC §3.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -158,7 +159,7 @@ impl GainProfile {
     /// (G_max at d = 0, 1 after).
     fn ramp(&self, d: f64, half_life: f64) -> f64 {
         let exponent = if d == 0.0 { 0.0 } else { d / half_life };
-        (self.g_max * (-exponent).exp2()).max(1.0)
+        (self.g_max * portable::exp2(-exponent)).max(1.0)
     }
 
     fn binary(&self, fresh: bool) -> f64 {

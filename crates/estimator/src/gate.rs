@@ -50,6 +50,7 @@
 //! published baseline numbers; each turns the gate on with
 //! `gate = { chi2 = …, reset_after_s = … }` under `[estimators.X]`.
 use nalgebra::{SMatrix, SVector};
+use vdbench_types::portable;
 
 use crate::ParamError;
 
@@ -216,7 +217,7 @@ pub fn fixes_agree(
     if dt.is_nan() || dt < 0.0 {
         return false;
     }
-    let var = 2.0 * gnss_sigma_m * gnss_sigma_m + (vel_sigma_mps * dt).powi(2);
+    let var = 2.0 * gnss_sigma_m * gnss_sigma_m + portable::sq(vel_sigma_mps * dt);
     let d = nalgebra::Vector2::new(second.x_m - first.x_m, second.y_m - first.y_m);
     nis(&d, &(nalgebra::Matrix2::identity() * var)) <= gate.chi2
 }

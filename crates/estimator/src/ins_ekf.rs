@@ -43,6 +43,7 @@
 //! ψ = the AHRS heading (σ_ψ²) or 0 with a large σ when it is NaN. The fix and
 //! heading used for initialisation are not used again as updates.
 use nalgebra::{Matrix3, SMatrix, SVector};
+use vdbench_types::portable;
 use vdbench_types::{body_from_map, wrap_angle};
 
 use crate::gate::{self, GateDecision, GateParams, GateState};
@@ -194,7 +195,7 @@ pub(crate) fn body_velocity_and_cov(
     cov_v_psi: &Matrix3<f64>,
 ) -> ([f64; 2], [[f64; 2]; 2]) {
     let nu = body_from_map(psi_rad, v_map);
-    let (s, c) = psi_rad.sin_cos();
+    let (s, c) = portable::sin_cos(psi_rad);
     let j = SMatrix::<f64, 2, 3>::new(c, s, nu[1], -s, c, -nu[0]);
     let cov = j * cov_v_psi * j.transpose();
     let sym = 0.5 * (cov[(0, 1)] + cov[(1, 0)]);
@@ -224,12 +225,12 @@ struct NoiseVars {
 impl NoiseVars {
     fn new(noise: &SensorNoise, p: &InsEkfParams) -> Self {
         Self {
-            accel_var: noise.accel_sigma_mps2.powi(2),
-            gyro_var: noise.gyro_sigma_radps.powi(2),
-            gnss_var: noise.gnss_sigma_m.powi(2),
-            heading_var: noise.heading_sigma_rad.powi(2),
-            accel_bias_rw_var_per_s: p.accel_bias_rw_mps2_per_sqrt_s.powi(2),
-            gyro_bias_rw_var_per_s: p.gyro_bias_rw_radps_per_sqrt_s.powi(2),
+            accel_var: portable::sq(noise.accel_sigma_mps2),
+            gyro_var: portable::sq(noise.gyro_sigma_radps),
+            gnss_var: portable::sq(noise.gnss_sigma_m),
+            heading_var: portable::sq(noise.heading_sigma_rad),
+            accel_bias_rw_var_per_s: portable::sq(p.accel_bias_rw_mps2_per_sqrt_s),
+            gyro_bias_rw_var_per_s: portable::sq(p.gyro_bias_rw_radps_per_sqrt_s),
         }
     }
 }
@@ -251,7 +252,7 @@ fn propagate<const N: usize>(
     let omega = u.omega_radps - bg;
     let a = [u.f_mps2[0] - bax, u.f_mps2[1] - bay];
     let psi_mid = x[PSI] + 0.5 * omega * dt_s;
-    let (s, c) = psi_mid.sin_cos();
+    let (s, c) = portable::sin_cos(psi_mid);
     let a_map = [c * a[0] - s * a[1], s * a[0] + c * a[1]];
     // ∂(R(ψ) a)/∂ψ
     let da = [-s * a[0] - c * a[1], c * a[0] - s * a[1]];
@@ -528,19 +529,19 @@ impl<const N: usize> Filter<N> {
         x[Y] = fix.y_m;
         p0[(X, X)] = nv.gnss_var;
         p0[(Y, Y)] = nv.gnss_var;
-        let v0 = p.init_vel_sigma_mps.powi(2);
+        let v0 = portable::sq(p.init_vel_sigma_mps);
         p0[(VX, VX)] = v0;
         p0[(VY, VY)] = v0;
         if imu.psi_rad.is_finite() {
             x[PSI] = wrap_angle(imu.psi_rad);
             p0[(PSI, PSI)] = nv.heading_var;
         } else {
-            p0[(PSI, PSI)] = p.unknown_heading_sigma_rad.powi(2);
+            p0[(PSI, PSI)] = portable::sq(p.unknown_heading_sigma_rad);
         }
         if N >= N_BIASED {
-            p0[(BAX, BAX)] = p.accel_bias_init_sigma_mps2.powi(2);
-            p0[(BAY, BAY)] = p.accel_bias_init_sigma_mps2.powi(2);
-            p0[(BG, BG)] = p.gyro_bias_init_sigma_radps.powi(2);
+            p0[(BAX, BAX)] = portable::sq(p.accel_bias_init_sigma_mps2);
+            p0[(BAY, BAY)] = portable::sq(p.accel_bias_init_sigma_mps2);
+            p0[(BG, BG)] = portable::sq(p.gyro_bias_init_sigma_radps);
         }
         Running {
             x,
@@ -1017,12 +1018,15 @@ mod tests {
         // P_xx = 6.25 + dt²·1 + ¼dt⁴σ_a²; P_uu = 1 + dt²σ_a².
         assert_relative_eq!(
             e1.pos_cov[0][0],
-            6.25 + 0.0025 + 0.25 * 0.05f64.powi(4) * 0.36,
+            6.25 + 0.0025 + 0.25 * portable::powi(0.05f64, 4) * 0.36,
             epsilon = 1e-12
         );
         assert_relative_eq!(e1.vel_cov[0][0], 1.0 + 0.0025 * 0.36, epsilon = 1e-12);
         assert!(!e1.fresh_gnss);
-        assert_eq!(e1.r_var, SensorNoise::default().gyro_sigma_radps.powi(2));
+        assert_eq!(
+            e1.r_var,
+            portable::sq(SensorNoise::default().gyro_sigma_radps)
+        );
     }
 
     #[test]
@@ -1062,7 +1066,7 @@ mod tests {
         }
         // Without an AHRS the heading is only weakly observable: its variance
         // stays far above the AHRS's σ_ψ².
-        assert!(last.unwrap().psi_var > noise.heading_sigma_rad.powi(2));
+        assert!(last.unwrap().psi_var > portable::sq(noise.heading_sigma_rad));
     }
 
     #[test]

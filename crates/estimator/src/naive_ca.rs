@@ -39,6 +39,7 @@
 //! Output: body velocity ν = R(ψ̂)ᵀ v_map with its covariance rotated (plus
 //! the heading term, see [`crate::ins_ekf`]), body accelerations R(ψ̂)ᵀ a_map.
 use nalgebra::{SMatrix, SVector};
+use vdbench_types::portable;
 use vdbench_types::{body_from_map, map_from_body, wrap_angle};
 
 use crate::ca_model::{body_process_noise, body_transition};
@@ -236,15 +237,15 @@ fn measurement_rows(
         psi_pred_rad
     };
     let a_map = map_from_body(psi_rot, [imu.ax_mps2, imu.ay_mps2]);
-    let var_g = noise.gnss_sigma_m.powi(2) * gain_gnss;
-    let var_a = noise.accel_sigma_mps2.powi(2) * g_i;
+    let var_g = portable::sq(noise.gnss_sigma_m) * gain_gnss;
+    let var_a = portable::sq(noise.accel_sigma_mps2) * g_i;
     Rows {
         z: SVector::<f64, 6>::from([gx, gy, imu.psi_rad, imu.r_radps, a_map[0], a_map[1]]),
         r_var: SVector::<f64, 6>::from([
             var_g,
             var_g,
-            noise.heading_sigma_rad.powi(2) * g_i,
-            noise.gyro_sigma_radps.powi(2) * g_i,
+            portable::sq(noise.heading_sigma_rad) * g_i,
+            portable::sq(noise.gyro_sigma_radps) * g_i,
             var_a,
             var_a,
         ]),
@@ -306,15 +307,15 @@ impl NaiveCa {
         let mut p = NaiveCov::zeros();
         x[X] = fix.x_m;
         x[Y] = fix.y_m;
-        p[(X, X)] = n.gnss_sigma_m.powi(2);
-        p[(Y, Y)] = n.gnss_sigma_m.powi(2);
+        p[(X, X)] = portable::sq(n.gnss_sigma_m);
+        p[(Y, Y)] = portable::sq(n.gnss_sigma_m);
         if imu.psi_rad.is_finite() {
             x[PSI] = wrap_angle(imu.psi_rad);
-            p[(PSI, PSI)] = n.heading_sigma_rad.powi(2);
+            p[(PSI, PSI)] = portable::sq(n.heading_sigma_rad);
         } else {
-            p[(PSI, PSI)] = self.params.unknown_heading_sigma_rad.powi(2);
+            p[(PSI, PSI)] = portable::sq(self.params.unknown_heading_sigma_rad);
         }
-        let v0 = self.params.init_vel_sigma_mps.powi(2);
+        let v0 = portable::sq(self.params.init_vel_sigma_mps);
         p[(VX, VX)] = v0;
         p[(VY, VY)] = v0;
         x[R] = if imu.r_radps.is_finite() {
@@ -322,15 +323,15 @@ impl NaiveCa {
         } else {
             0.0
         };
-        p[(R, R)] = n.gyro_sigma_radps.powi(2);
+        p[(R, R)] = portable::sq(n.gyro_sigma_radps);
         let a_map = map_from_body(x[PSI], [imu.ax_mps2, imu.ay_mps2]);
         if a_map.iter().all(|a| a.is_finite()) {
             x[AX] = a_map[0];
             x[AY] = a_map[1];
         }
-        p[(AX, AX)] = n.accel_sigma_mps2.powi(2);
-        p[(AY, AY)] = n.accel_sigma_mps2.powi(2);
-        p[(ALPHA, ALPHA)] = self.params.init_yaw_accel_sigma_radps2.powi(2);
+        p[(AX, AX)] = portable::sq(n.accel_sigma_mps2);
+        p[(AY, AY)] = portable::sq(n.accel_sigma_mps2);
+        p[(ALPHA, ALPHA)] = portable::sq(self.params.init_yaw_accel_sigma_radps2);
         Running { x, p, t_s: imu.t_s }
     }
 
@@ -342,7 +343,7 @@ impl NaiveCa {
             return;
         };
         let z = nalgebra::Vector2::new(h.fix.x_m, h.fix.y_m);
-        let var = self.noise.gnss_sigma_m.powi(2);
+        let var = portable::sq(self.noise.gnss_sigma_m);
         let r = nalgebra::Vector2::new(var, var);
         let g = self.params.gate.as_ref();
         match gate::screen(
@@ -661,7 +662,7 @@ mod tests {
             let e = ca.on_imu(&imu(t, f64::NAN, 0.0, 0.1)).unwrap();
             if k == 0 {
                 assert_eq!(e.psi_rad, 0.0);
-                assert_relative_eq!(e.psi_var, std::f64::consts::PI.powi(2));
+                assert_relative_eq!(e.psi_var, portable::sq(std::f64::consts::PI));
             }
             for v in [
                 e.x_m,

@@ -5,6 +5,9 @@
 //! 1000 cases × 1000 scalar updates through `update_unit_rows` (the cascade's
 //! default path) plus 200 cases × 1000 through the generic
 //! `update_sequential` with dense random H rows: 1.2e6 scalar updates in all.
+// std math is fine in tests: only production code must give the same bits
+// on every machine (issue 14, clippy.toml).
+#![allow(clippy::disallowed_methods)]
 
 use nalgebra::{SMatrix, SVector};
 use proptest::prelude::*;

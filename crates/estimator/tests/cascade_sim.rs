@@ -3,6 +3,9 @@
 //! against raw GNSS, and the stream-handling corner cases.
 //!
 //! Seeds 1–10 are used here; 1000–1019 are held back for `examples/tune_q.rs`.
+// std math is fine in tests: only production code must give the same bits
+// on every machine (issue 14, clippy.toml).
+#![allow(clippy::disallowed_methods)]
 
 use vdbench_estimator::cascade::{
     BodyModel, Cascade, CascadeParams, Combination, HybridModel, IterationRate, ParamError, PsiRef,

@@ -3,6 +3,9 @@
 //! limits an external estimator. Throughput = sensor lines (GNSS + IMU).
 //!
 //! `cargo bench -p vdbench-external --bench pipe -- --warm-up-time 1 --measurement-time 5`
+// std math is fine in benches: only production code must give the same bits
+// on every machine (issue 14, clippy.toml).
+#![allow(clippy::disallowed_methods)]
 #![allow(missing_docs)] // criterion's macros generate undocumented functions
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};

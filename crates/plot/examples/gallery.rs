@@ -1,6 +1,9 @@
 //! Render one sample of every figure kind from synthetic data, for looking
 //! at: `cargo run -p vdbench-plot --example gallery [OUT_DIR]` (default
 //! /tmp/plotcheck). Nothing here is a result; the curves are made up.
+// std math is fine in examples: only production code must give the same bits
+// on every machine (issue 14, clippy.toml).
+#![allow(clippy::disallowed_methods)]
 
 use std::error::Error;
 use std::f64::consts::PI;

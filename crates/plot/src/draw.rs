@@ -2,6 +2,7 @@
 //! (the same code for the PNG and the SVG backend).
 
 use std::ops::Range;
+use vdbench_types::portable;
 
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::Shift;
@@ -834,7 +835,7 @@ impl SweepFigure {
                 if !(x.is_finite() && mean.is_finite()) {
                     continue;
                 }
-                let xp = if log { x.log10() } else { x };
+                let xp = if log { portable::log10(x) } else { x };
                 let ci = (lo.is_finite() && hi.is_finite()).then_some((lo, hi));
                 points.push((xp, mean, ci));
             }
@@ -1076,14 +1077,16 @@ mod tests {
             series: vec![
                 Series::new(
                     "truth",
-                    t.iter().map(|&t| (t, -1234.5 * (t / 9.0).sin())).collect(),
+                    t.iter()
+                        .map(|&t| (t, -1234.5 * portable::sin(t / 9.0)))
+                        .collect(),
                     SeriesStyle::Truth,
                 ),
                 Series::new(
                     "GNSS",
                     t.iter()
                         .step_by(5)
-                        .map(|&t| (t, -1234.5 * (t / 9.0).sin() + 40.0))
+                        .map(|&t| (t, -1234.5 * portable::sin(t / 9.0) + 40.0))
                         .collect(),
                     SeriesStyle::Measurement,
                 ),

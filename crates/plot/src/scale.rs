@@ -2,6 +2,8 @@
 //! that the label areas can be sized from the exact tick strings (labels are
 //! never clipped) and so that the map's equal scale is exact.
 
+use vdbench_types::portable;
+
 /// Fraction of the data span added on each side of an axis, so that lines
 /// touching the extremes stay visible inside the frame.
 pub(crate) const PAD_FRACTION: f64 = 0.05;
@@ -109,14 +111,14 @@ pub(crate) fn nice_ticks(lo: f64, hi: f64, max_ticks: usize) -> Ticks {
     // Smallest nice step that gives at most `max_ticks` ticks; the interval
     // holds at most floor(span/step)+1 multiples of the step.
     let raw = span / (max_ticks - 1) as f64;
-    let exp = raw.log10().floor() as i32;
-    let mag = 10f64.powi(exp);
+    let exp = portable::log10(raw).floor() as i32;
+    let mag = portable::powi(10f64, exp);
     let (mantissa, exp) = [1.0, 2.0, 2.5, 5.0, 10.0]
         .into_iter()
         .find(|&m| m * mag >= raw)
         .map(|m| if m == 10.0 { (1.0, exp + 1) } else { (m, exp) })
         .unwrap_or((1.0, exp + 1));
-    let step = mantissa * 10f64.powi(exp);
+    let step = mantissa * portable::powi(10f64, exp);
     let first = (lo / step - 1e-9).ceil();
     let last = (hi / step + 1e-9).floor();
     let count = ((last - first) as i64 + 1).clamp(0, MAX_TICKS as i64 + 1) as usize;
@@ -136,7 +138,7 @@ pub(crate) fn nice_ticks(lo: f64, hi: f64, max_ticks: usize) -> Ticks {
     let extra = i32::from(mantissa == 2.5);
     let max_abs = lo.abs().max(hi.abs());
     let format = if max_abs >= 1e6 || (exp < -4 && max_abs < 1e-3) {
-        let lead = max_abs.log10().floor() as i32;
+        let lead = portable::log10(max_abs).floor() as i32;
         TickFormat::Scientific((lead - exp + extra).max(0) as usize)
     } else {
         TickFormat::Fixed((extra - exp).max(0) as usize)
@@ -181,7 +183,11 @@ pub(crate) fn log_ticks(lo: f64, hi: f64, data_log10: &[f64], max_ticks: usize) 
     let (d0, d1) = (lo.floor() as i32, hi.ceil() as i32);
     let in_range = |mults: &[f64]| -> Vec<f64> {
         (d0..=d1)
-            .flat_map(|d| mults.iter().map(move |m| m.log10() + f64::from(d)))
+            .flat_map(|d| {
+                mults
+                    .iter()
+                    .map(move |m| portable::log10(*m) + f64::from(d))
+            })
             .filter(|t| *t >= lo - 1e-9 && *t <= hi + 1e-9)
             .collect()
     };
@@ -208,7 +214,7 @@ pub(crate) fn format_tick(v: f64, format: TickFormat) -> String {
     match format {
         TickFormat::Fixed(d) => clean_negative_zero(format!("{v:.d$}")),
         TickFormat::Scientific(d) => format!("{v:.d$e}"),
-        TickFormat::Log10 => format_significant(10f64.powf(v), 3),
+        TickFormat::Log10 => format_significant(portable::powf(10f64, v), 3),
     }
 }
 
@@ -218,7 +224,7 @@ pub(crate) fn format_significant(v: f64, sig: usize) -> String {
     if v == 0.0 || !v.is_finite() {
         return format!("{v}");
     }
-    let lead = v.abs().log10().floor() as i32;
+    let lead = portable::log10(v.abs()).floor() as i32;
     if !(-4..6).contains(&lead) {
         let d = sig.saturating_sub(1);
         let s = format!("{v:.d$e}");
@@ -368,7 +374,10 @@ mod tests {
 
     #[test]
     fn log_ticks_use_swept_values_when_few() {
-        let data: Vec<f64> = [1.0f64, 2.0, 4.0, 8.0].iter().map(|v| v.log10()).collect();
+        let data: Vec<f64> = [1.0f64, 2.0, 4.0, 8.0]
+            .iter()
+            .map(|v| portable::log10(*v))
+            .collect();
         let t = log_ticks(-0.1, 1.0, &data, 8);
         assert_eq!(t.labels(), vec!["1", "2", "4", "8"]);
     }

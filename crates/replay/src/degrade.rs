@@ -8,7 +8,8 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
-use rand_distr::StandardNormal;
+use vdbench_types::portable;
+use vdbench_types::PortableNormal;
 use vdbench_types::{GnssFix, TruthSample};
 
 use crate::ReplayError;
@@ -176,14 +177,14 @@ pub fn degrade<P: PlanarPosition>(
     let mut e_gm = [0.0; 2];
     let mut out = Vec::with_capacity(picked.len());
     for (i, &(t, xy)) in picked.iter().enumerate() {
-        let w: [f64; 2] = [white.sample(StandardNormal), white.sample(StandardNormal)];
+        let w: [f64; 2] = [white.sample(PortableNormal), white.sample(PortableNormal)];
         let mut err = [params.white_sigma_m * w[0], params.white_sigma_m * w[1]];
         if let Some((sigma, tau)) = params.gauss_markov {
-            let g: [f64; 2] = [gm.sample(StandardNormal), gm.sample(StandardNormal)];
+            let g: [f64; 2] = [gm.sample(PortableNormal), gm.sample(PortableNormal)];
             if i == 0 {
                 e_gm = [sigma * g[0], sigma * g[1]];
             } else {
-                let phi = (-(t - picked[i - 1].0) / tau).exp();
+                let phi = portable::exp(-(t - picked[i - 1].0) / tau);
                 let q = sigma * (1.0 - phi * phi).sqrt();
                 e_gm = [phi * e_gm[0] + q * g[0], phi * e_gm[1] + q * g[1]];
             }
@@ -194,7 +195,7 @@ pub fn degrade<P: PlanarPosition>(
         let (u, angle): (f64, f64) = (outlier_rng.gen(), outlier_rng.gen());
         if let Some((fraction, dist)) = params.outliers {
             if u < fraction {
-                let (s, c) = (std::f64::consts::TAU * angle).sin_cos();
+                let (s, c) = portable::sin_cos(std::f64::consts::TAU * angle);
                 err = [dist * c, dist * s];
             }
         }
@@ -273,7 +274,7 @@ mod tests {
         let n = out.len() as f64;
         let ex: Vec<f64> = out.iter().map(|f| f.x_m - (f.t_s - 0.145) * 4.0).collect();
         let mean = ex.iter().sum::<f64>() / n;
-        let std = (ex.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let std = (ex.iter().map(|e| portable::sq(e - mean)).sum::<f64>() / n).sqrt();
         assert!((std - 2.5).abs() < 0.075, "{std}");
         assert!(mean.abs() < 0.1, "{mean}");
         // Gauss–Markov only: lag-1 correlation exp(−1/τ) for Δt = 1 s, τ = 10 s.
@@ -286,7 +287,7 @@ mod tests {
         let e: Vec<f64> = out.iter().map(|f| f.x_m - (f.t_s - 0.145) * 4.0).collect();
         let var = e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64;
         let lag1 = e.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (e.len() - 1) as f64 / var;
-        assert!((lag1 - (-0.1f64).exp()).abs() < 0.02, "{lag1}");
+        assert!((lag1 - portable::exp(-0.1f64)).abs() < 0.02, "{lag1}");
         assert!((var.sqrt() - 1.0).abs() < 0.15, "{}", var.sqrt());
     }
 
@@ -352,7 +353,7 @@ mod tests {
         for ((fa, fb), truth) in a.iter().zip(&b).zip(tr.iter().step_by(4)) {
             if fa != fb {
                 n += 1;
-                let d = (fb.x_m - truth.x_m).hypot(fb.y_m - truth.y_m);
+                let d = portable::hypot(fb.x_m - truth.x_m, fb.y_m - truth.y_m);
                 assert!((d - 30.0).abs() < 1e-9, "an outlier is 30 m off: {d}");
             }
         }

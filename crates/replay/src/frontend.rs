@@ -3,6 +3,7 @@
 //! integration, and the RTK-track → [`TruthSample`] conversion.
 
 use std::f64::consts::FRAC_PI_2;
+use vdbench_types::portable;
 
 use nalgebra::{Matrix3, Vector3};
 use vdbench_types::{body_from_map, wrap_angle, TruthSample};
@@ -354,8 +355,8 @@ impl Levelling {
         if !norm.is_finite() || norm < 1.0 {
             return Err(ReplayError::NoGravity { norm_mps2: norm });
         }
-        let roll = fy.atan2(fz);
-        let pitch = (-fx).atan2(fy.hypot(fz));
+        let roll = portable::atan2(fy, fz);
+        let pitch = portable::atan2(-fx, portable::hypot(fy, fz));
         let mut l = Self::from_roll_pitch(roll, pitch);
         l.gravity_norm_mps2 = norm;
         Ok(l)
@@ -365,8 +366,8 @@ impl Levelling {
     /// right-handed about body x forward and y left). `gravity_norm_mps2`
     /// is NaN (no reading).
     pub fn from_roll_pitch(roll: f64, pitch: f64) -> Self {
-        let (sr, cr) = roll.sin_cos();
-        let (sp, cp) = pitch.sin_cos();
+        let (sr, cr) = portable::sin_cos(roll);
+        let (sp, cp) = portable::sin_cos(pitch);
         let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr);
         let ry = Matrix3::new(cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp);
         let c = ry * rx;
@@ -481,7 +482,7 @@ pub fn fit_mount_yaw(imu_xy: &[[f64; 2]], reference_xy: &[[f64; 2]]) -> Option<f
         cross += f[0] * a[1] - f[1] * a[0];
         dot += f[0] * a[0] + f[1] * a[1];
     }
-    (cross != 0.0 || dot != 0.0).then(|| cross.atan2(dot))
+    (cross != 0.0 || dot != 0.0).then(|| portable::atan2(cross, dot))
 }
 
 // ------------------------------------------------------------ heading ----
@@ -582,11 +583,11 @@ pub fn truth_from_track(track: &[TrackPoint], min_speed_mps: f64) -> Vec<TruthSa
     let mut held = f64::NAN;
     for i in 0..track.len() {
         let own = track[i].psi_rad;
-        let speed = vel[i][0].hypot(vel[i][1]);
+        let speed = portable::hypot(vel[i][0], vel[i][1]);
         if own.is_finite() {
             held = own;
         } else if speed >= min_speed_mps {
-            held = vel[i][1].atan2(vel[i][0]);
+            held = portable::atan2(vel[i][1], vel[i][0]);
         }
         psi[i] = held;
     }
@@ -699,8 +700,8 @@ mod tests {
         // reading alone recovers the level readings.
         let g = 9.81;
         let (roll, pitch) = (0.03_f64, -0.116_f64);
-        let (sr, cr) = roll.sin_cos();
-        let (sp, cp) = pitch.sin_cos();
+        let (sr, cr) = portable::sin_cos(roll);
+        let (sp, cp) = portable::sin_cos(pitch);
         let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cr, -sr, 0.0, sr, cr);
         let ry = Matrix3::new(cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp);
         let mount = (ry * rx).transpose(); // sensor_from_level
@@ -710,8 +711,12 @@ mod tests {
         };
         let rest = tilt([0.0, 0.0, g]);
         // Hand check of the forward model: f = g (−sin θ, sin φ cos θ, cos φ cos θ).
-        assert_abs_diff_eq!(rest[0], -g * pitch.sin(), epsilon = 1e-12);
-        assert_abs_diff_eq!(rest[1], g * roll.sin() * pitch.cos(), epsilon = 1e-12);
+        assert_abs_diff_eq!(rest[0], -g * portable::sin(pitch), epsilon = 1e-12);
+        assert_abs_diff_eq!(
+            rest[1],
+            g * portable::sin(roll) * portable::cos(pitch),
+            epsilon = 1e-12
+        );
         let lev = Levelling::from_gravity(rest).unwrap();
         assert_abs_diff_eq!(lev.roll_rad, roll, epsilon = 1e-12);
         assert_abs_diff_eq!(lev.pitch_rad, pitch, epsilon = 1e-12);
@@ -796,12 +801,12 @@ mod tests {
         let t: Vec<f64> = (0..2000).map(|k| k as f64 / 100.0).collect();
         let v: Vec<[f64; 1]> = t
             .iter()
-            .map(|t| [(2.0 * PI * 10.0 * t + 0.3).sin()])
+            .map(|t| [portable::sin(2.0 * PI * 10.0 * t + 0.3)])
             .collect();
         let out = block_average(&t, &v, 100.0, 20.0);
         // Output k averages sin(2π·10·(kT + j/100) + 0.3), j = −2..=2, which is
         // gain · sin(πk + 0.3) = ±gain · sin 0.3 for every interior bin.
-        let gain = 1.0 / (5.0 * (PI / 10.0).sin());
+        let gain = 1.0 / (5.0 * portable::sin(PI / 10.0));
         assert_abs_diff_eq!(gain, 0.647_213_6, epsilon = 1e-6);
         for (k, v) in out
             .values
@@ -811,12 +816,12 @@ mod tests {
             .take(out.values.len() - 2)
         {
             let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-            assert_abs_diff_eq!(v[0], sign * gain * 0.3f64.sin(), epsilon = 1e-9);
+            assert_abs_diff_eq!(v[0], sign * gain * portable::sin(0.3f64), epsilon = 1e-9);
         }
         // A 1 Hz sine passes nearly unchanged: gain sin(π/20)/(5 sin(π/100)) = 0.9935.
-        let v1: Vec<[f64; 1]> = t.iter().map(|t| [(2.0 * PI * t).cos()]).collect();
+        let v1: Vec<[f64; 1]> = t.iter().map(|t| [portable::cos(2.0 * PI * t)]).collect();
         let o1 = block_average(&t, &v1, 100.0, 20.0);
-        let g1 = (PI / 20.0).sin() / (5.0 * (PI / 100.0).sin());
+        let g1 = portable::sin(PI / 20.0) / (5.0 * portable::sin(PI / 100.0));
         // t = 1 s is a bin centre where cos peaks.
         assert_abs_diff_eq!(o1.values[20][0], g1, epsilon = 1e-9);
     }
@@ -827,7 +832,12 @@ mod tests {
         // so R(α) f_k = a_k and the fit must return α.
         for alpha in [0.0, 0.5, PI, -2.0] {
             let a: Vec<[f64; 2]> = (0..50)
-                .map(|k| [(k as f64 * 0.7).sin(), (k as f64 * 0.3).cos() * 0.5])
+                .map(|k| {
+                    [
+                        portable::sin(k as f64 * 0.7),
+                        portable::cos(k as f64 * 0.3) * 0.5,
+                    ]
+                })
                 .collect();
             let f: Vec<[f64; 2]> = a
                 .iter()
@@ -903,10 +913,10 @@ mod tests {
             let a = w * t;
             track.push(tp(
                 t,
-                rad * a.cos(),
-                rad * a.sin(),
-                -rad * w * a.sin(),
-                rad * w * a.cos(),
+                rad * portable::cos(a),
+                rad * portable::sin(a),
+                -rad * w * portable::sin(a),
+                rad * w * portable::cos(a),
             ));
         }
         let truth = truth_from_track(&track, 1.0);
@@ -920,7 +930,7 @@ mod tests {
             assert_abs_diff_eq!(s.r_radps, w, epsilon = 1e-9);
             // Centripetal acceleration u·r = 0.4 m/s² to the left; central
             // differences of a rotating vector shrink it by sin(wh)/(wh), h = 0.25.
-            let shrink = (w * 0.25).sin() / (w * 0.25);
+            let shrink = portable::sin(w * 0.25) / (w * 0.25);
             assert_abs_diff_eq!(s.ay_mps2, 0.4 * shrink, epsilon = 1e-9);
             assert_abs_diff_eq!(s.ax_mps2, 0.0, epsilon = 1e-9);
         }

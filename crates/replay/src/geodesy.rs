@@ -4,6 +4,8 @@
 //! tangent plane at the first GNSS fix. All in f64: at 1.75e9-scale ECEF
 //! coordinates (6.4e6 m) f64 keeps ~1e-9 m, far below the mm the tests ask.
 
+use vdbench_types::portable;
+
 /// WGS-84 semi-major axis a \[m\].
 pub const WGS84_A_M: f64 = 6_378_137.0;
 /// WGS-84 flattening f.
@@ -37,7 +39,7 @@ impl Geodetic {
 
 /// Prime-vertical radius of curvature N(φ) = a / sqrt(1 − e² sin²φ) \[m\].
 pub fn prime_vertical_radius_m(lat_rad: f64) -> f64 {
-    let s = lat_rad.sin();
+    let s = portable::sin(lat_rad);
     WGS84_A_M / (1.0 - WGS84_E2 * s * s).sqrt()
 }
 
@@ -45,8 +47,8 @@ pub fn prime_vertical_radius_m(lat_rad: f64) -> f64 {
 /// z = (N (1 − e²) + h) sin φ \[m\].
 pub fn ecef_from_geodetic(g: &Geodetic) -> [f64; 3] {
     let n = prime_vertical_radius_m(g.lat_rad);
-    let (sp, cp) = g.lat_rad.sin_cos();
-    let (sl, cl) = g.lon_rad.sin_cos();
+    let (sp, cp) = portable::sin_cos(g.lat_rad);
+    let (sl, cl) = portable::sin_cos(g.lon_rad);
     [
         (n + g.height_m) * cp * cl,
         (n + g.height_m) * cp * sl,
@@ -61,12 +63,12 @@ pub fn ecef_from_geodetic(g: &Geodetic) -> [f64; 3] {
 /// the poles (unlike p / cos φ − N).
 pub fn geodetic_from_ecef(ecef: [f64; 3]) -> Geodetic {
     let [x, y, z] = ecef;
-    let p = x.hypot(y);
-    let lon_rad = y.atan2(x);
-    let mut lat = z.atan2(p * (1.0 - WGS84_E2));
+    let p = portable::hypot(x, y);
+    let lon_rad = portable::atan2(y, x);
+    let mut lat = portable::atan2(z, p * (1.0 - WGS84_E2));
     for _ in 0..20 {
         let n = prime_vertical_radius_m(lat);
-        let next = (z + WGS84_E2 * n * lat.sin()).atan2(p);
+        let next = portable::atan2(z + WGS84_E2 * n * portable::sin(lat), p);
         let done = (next - lat).abs() < 1e-15;
         lat = next;
         if done {
@@ -74,7 +76,7 @@ pub fn geodetic_from_ecef(ecef: [f64; 3]) -> Geodetic {
         }
     }
     let n = prime_vertical_radius_m(lat);
-    let (s, c) = lat.sin_cos();
+    let (s, c) = portable::sin_cos(lat);
     let height_m = p * c + z * s - WGS84_A_M * WGS84_A_M / n;
     Geodetic {
         lat_rad: lat,
@@ -90,7 +92,7 @@ pub fn normal_gravity_mps2(lat_rad: f64, height_m: f64) -> f64 {
     // NIMA TR8350.2 (WGS-84) constants.
     const GAMMA_E: f64 = 9.780_325_335_9;
     const K: f64 = 0.001_931_852_652_41;
-    let s2 = lat_rad.sin().powi(2);
+    let s2 = portable::sq(portable::sin(lat_rad));
     GAMMA_E * (1.0 + K * s2) / (1.0 - WGS84_E2 * s2).sqrt() - 3.086e-6 * height_m
 }
 
@@ -106,8 +108,8 @@ pub struct LocalTangentPlane {
 impl LocalTangentPlane {
     /// The plane tangent to the ellipsoid normal at `origin`.
     pub fn new(origin: Geodetic) -> Self {
-        let (sp, cp) = origin.lat_rad.sin_cos();
-        let (sl, cl) = origin.lon_rad.sin_cos();
+        let (sp, cp) = portable::sin_cos(origin.lat_rad);
+        let (sl, cl) = portable::sin_cos(origin.lon_rad);
         Self {
             origin,
             origin_ecef: ecef_from_geodetic(&origin),
@@ -197,10 +199,10 @@ mod tests {
         let n = WGS84_F / (2.0 - WGS84_F);
         let (n2, n3, n4) = (n * n, n * n * n, n * n * n * n);
         WGS84_A_M / (1.0 + n)
-            * ((1.0 + n2 / 4.0 + n4 / 64.0) * lat - 1.5 * (n - n3 / 8.0) * (2.0 * lat).sin()
-                + 15.0 / 16.0 * (n2 - n4 / 4.0) * (4.0 * lat).sin()
-                - 35.0 / 48.0 * n3 * (6.0 * lat).sin()
-                + 315.0 / 512.0 * n4 * (8.0 * lat).sin())
+            * ((1.0 + n2 / 4.0 + n4 / 64.0) * lat - 1.5 * (n - n3 / 8.0) * portable::sin(2.0 * lat)
+                + 15.0 / 16.0 * (n2 - n4 / 4.0) * portable::sin(4.0 * lat)
+                - 35.0 / 48.0 * n3 * portable::sin(6.0 * lat)
+                + 315.0 / 512.0 * n4 * portable::sin(8.0 * lat))
     }
 
     #[test]
@@ -211,12 +213,12 @@ mod tests {
         let m0 = meridian_arc_m(lat0);
         let mut lat1 = lat0 + 1000.0 / 6_370_000.0;
         for _ in 0..10 {
-            let s = lat1.sin();
-            let rho = WGS84_A_M * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * s * s).powf(1.5);
+            let s = portable::sin(lat1);
+            let rho = WGS84_A_M * (1.0 - WGS84_E2) / portable::powf(1.0 - WGS84_E2 * s * s, 1.5);
             lat1 -= (meridian_arc_m(lat1) - m0 - 1000.0) / rho;
         }
-        let s0 = lat0.sin();
-        let rho = WGS84_A_M * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * s0 * s0).powf(1.5);
+        let s0 = portable::sin(lat0);
+        let rho = WGS84_A_M * (1.0 - WGS84_E2) / portable::powf(1.0 - WGS84_E2 * s0 * s0, 1.5);
         let plane = LocalTangentPlane::new(Geodetic {
             lat_rad: lat0,
             lon_rad: lon0,
@@ -230,8 +232,12 @@ mod tests {
         // An arc s = 1000 m on a curve of radius ρ seen from its tangent:
         // north = ρ sin(s/ρ) (1000 − 4e-6 m), up = −ρ (1 − cos(s/ρ)) (≈ −7.9 cm).
         assert_abs_diff_eq!(enu[0], 0.0, epsilon = 1e-6);
-        assert_abs_diff_eq!(enu[1], rho * (1000.0 / rho).sin(), epsilon = 1e-3);
-        assert_abs_diff_eq!(enu[2], -rho * (1.0 - (1000.0 / rho).cos()), epsilon = 1e-3);
+        assert_abs_diff_eq!(enu[1], rho * portable::sin(1000.0 / rho), epsilon = 1e-3);
+        assert_abs_diff_eq!(
+            enu[2],
+            -rho * (1.0 - portable::cos(1000.0 / rho)),
+            epsilon = 1e-3
+        );
         assert_abs_diff_eq!(enu[1], 1000.0, epsilon = 1e-3);
     }
 
@@ -241,7 +247,7 @@ mod tests {
         // east sits at east = p sin Δλ, and the chord's drop p (1 − cos Δλ)
         // points at the axis: up = −drop cos φ, north = +drop sin φ.
         let lat0 = 40.096_626_8_f64.to_radians();
-        let p = prime_vertical_radius_m(lat0) * lat0.cos();
+        let p = prime_vertical_radius_m(lat0) * portable::cos(lat0);
         let dl = 1000.0 / p;
         let plane = LocalTangentPlane::new(Geodetic {
             lat_rad: lat0,
@@ -253,10 +259,10 @@ mod tests {
             lon_rad: 0.3 + dl,
             height_m: 0.0,
         });
-        let drop = p * (1.0 - dl.cos());
-        assert_abs_diff_eq!(enu[0], p * dl.sin(), epsilon = 1e-6);
-        assert_abs_diff_eq!(enu[1], drop * lat0.sin(), epsilon = 1e-6);
-        assert_abs_diff_eq!(enu[2], -drop * lat0.cos(), epsilon = 1e-6);
+        let drop = p * (1.0 - portable::cos(dl));
+        assert_abs_diff_eq!(enu[0], p * portable::sin(dl), epsilon = 1e-6);
+        assert_abs_diff_eq!(enu[1], drop * portable::sin(lat0), epsilon = 1e-6);
+        assert_abs_diff_eq!(enu[2], -drop * portable::cos(lat0), epsilon = 1e-6);
     }
 
     #[test]

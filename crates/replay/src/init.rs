@@ -12,6 +12,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use vdbench_types::body_from_map;
+use vdbench_types::portable;
 
 use crate::frontend::{interpolate, Levelling};
 use crate::records::TrackPoint;
@@ -97,7 +98,7 @@ pub fn window_speed_mps(track: &[TrackPoint], t_start: f64, t_end: f64) -> f64 {
     if has_vel {
         return w
             .iter()
-            .map(|p| p.vel_enu_mps[0].hypot(p.vel_enu_mps[1]))
+            .map(|p| portable::hypot(p.vel_enu_mps[0], p.vel_enu_mps[1]))
             .fold(0.0, f64::max);
     }
     if w.len() < 2 {
@@ -105,7 +106,7 @@ pub fn window_speed_mps(track: &[TrackPoint], t_start: f64, t_end: f64) -> f64 {
     }
     let n = w.len() as f64;
     let tm = w.iter().map(|p| p.t_s).sum::<f64>() / n;
-    let stt: f64 = w.iter().map(|p| (p.t_s - tm).powi(2)).sum();
+    let stt: f64 = w.iter().map(|p| portable::sq(p.t_s - tm)).sum();
     if stt <= 0.0 {
         return f64::NAN;
     }
@@ -113,7 +114,7 @@ pub fn window_speed_mps(track: &[TrackPoint], t_start: f64, t_end: f64) -> f64 {
         let m = w.iter().map(f).sum::<f64>() / n;
         w.iter().map(|p| (p.t_s - tm) * (f(p) - m)).sum::<f64>() / stt
     };
-    slope(|p| p.x_m).hypot(slope(|p| p.y_m))
+    portable::hypot(slope(|p| p.x_m), slope(|p| p.y_m))
 }
 
 /// The GNSS kinematics over an in-motion initialisation window.
@@ -214,7 +215,7 @@ pub fn gnss_kinematics(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<GnssK
         a_enu[c] = if a.is_finite() { a } else { 0.0 };
         v_mid[c] = vm.unwrap_or(f64::NAN);
     }
-    let course_psi_rad = v_mid[1].atan2(v_mid[0]);
+    let course_psi_rad = portable::atan2(v_mid[1], v_mid[0]);
     let [fwd, left] = body_from_map(course_psi_rad, [a_enu[0], a_enu[1]]);
     Some(GnssKinematics {
         accel_body_level_mps2: [fwd, left, a_enu[2]],
@@ -224,7 +225,7 @@ pub fn gnss_kinematics(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<GnssK
 }
 
 fn rz(alpha: f64) -> Matrix3<f64> {
-    let (s, c) = alpha.sin_cos();
+    let (s, c) = portable::sin_cos(alpha);
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
@@ -374,9 +375,9 @@ mod tests {
         let true_c = Levelling::from_gravity({
             // f at rest for (roll, pitch): g (−sin θ, sin φ cos θ, cos φ cos θ).
             [
-                -g * pitch.sin(),
-                g * roll.sin() * pitch.cos(),
-                g * roll.cos() * pitch.cos(),
+                -g * portable::sin(pitch),
+                g * portable::sin(roll) * portable::cos(pitch),
+                g * portable::cos(roll) * portable::cos(pitch),
             ]
         })
         .unwrap();

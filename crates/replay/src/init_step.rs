@@ -10,6 +10,7 @@ use crate::options::{AccelScale, FrontEndOptions, GyroBias, InitMode, LevelMode}
 use crate::process::GnssStream;
 use crate::records::RawImuSample;
 use crate::ReplayError;
+use vdbench_types::portable;
 
 /// The front end's initialisation, internal form.
 #[derive(Debug, Clone, Copy)]
@@ -94,7 +95,7 @@ pub(crate) fn initialise(
     let k = gnss_kinematics(&gnss.track, init.window_s[0], init.window_s[1]);
     if let Some(k) = k {
         init.vel_enu_mps = k.vel_mid_enu_mps;
-        let moving = k.vel_mid_enu_mps[0].hypot(k.vel_mid_enu_mps[1]) >= 1.0;
+        let moving = portable::hypot(k.vel_mid_enu_mps[0], k.vel_mid_enu_mps[1]) >= 1.0;
         init.psi_rad = if moving { k.course_psi_rad } else { f64::NAN };
     }
     init.accel_scale = accel_scale(&init, opts, gravity, notes);

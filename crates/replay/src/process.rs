@@ -3,9 +3,10 @@
 //! [`crate::init`]; this file wires them and writes the notes.
 
 use std::path::PathBuf;
+use vdbench_types::portable;
 
 use rand::Rng;
-use rand_distr::StandardNormal;
+use vdbench_types::PortableNormal;
 use vdbench_types::{map_from_body, wrap_angle, GnssFix, Imu3d, ImuSample, TruthSample};
 
 use crate::degrade::noise_rng;
@@ -577,7 +578,7 @@ fn mount_yaw(
         .zip(&s.v)
         .filter_map(|(&t, v)| {
             interpolate_truth(reference, t)
-                .filter(|r| r.u_mps.hypot(r.v_mps) >= min_speed_mps)
+                .filter(|r| portable::hypot(r.u_mps, r.v_mps) >= min_speed_mps)
                 .map(|r| ([v[0], v[1]], [r.ax_mps2, r.ay_mps2]))
         })
         .unzip();
@@ -624,7 +625,7 @@ fn grade(
     let vu: Vec<f64> = tr.iter().map(|p| p.vel_enu_mps[2]).collect();
     let vh: Vec<f64> = tr
         .iter()
-        .map(|p| p.vel_enu_mps[0].hypot(p.vel_enu_mps[1]))
+        .map(|p| portable::hypot(p.vel_enu_mps[0], p.vel_enu_mps[1]))
         .collect();
     if vu.iter().all(|v| !v.is_finite()) {
         return Err(ReplayError::Unavailable {
@@ -636,7 +637,7 @@ fn grade(
     for (v, &t) in s.v.iter_mut().zip(&s.t_s) {
         if let (Some(u), Some(h)) = (interpolate(&tt, &vu, t), interpolate(&tt, &vh, t)) {
             if h >= 1.0 && u.is_finite() {
-                v[0] -= gravity * u.atan2(h).sin();
+                v[0] -= gravity * portable::sin(portable::atan2(u, h));
                 compensated += 1;
             }
         }
@@ -680,20 +681,20 @@ fn heading(
                 .track
                 .iter()
                 .zip(&gnss.vel)
-                .find(|(_, v)| v[0].hypot(v[1]) >= min_speed_mps);
+                .find(|(_, v)| portable::hypot(v[0], v[1]) >= min_speed_mps);
             let Some((p, v)) = seed else {
                 notes.push(format!(
                     "heading: GNSS speed never reaches {min_speed_mps} m/s: no seed, ψ = NaN"
                 ));
                 return Ok((vec![f64::NAN; n], HeadingSource::None, f64::NAN));
             };
-            let course_psi = v[1].atan2(v[0]);
+            let course_psi = portable::atan2(v[1], v[0]);
             let at = interpolate(&s.native_t_s, &s.native_psi_gyro, p.t_s).unwrap_or(0.0);
             let offset = course_psi - at;
             notes.push(format!(
                 "heading: gyro z integrated, seeded from the GNSS course at {:.2} s ({:.2} m/s, ψ = {:.2}°)",
                 p.t_s,
-                v[0].hypot(v[1]),
+                portable::hypot(v[0], v[1]),
                 course_psi.to_degrees()
             ));
             Ok((
@@ -720,7 +721,7 @@ fn heading(
                 .t_s
                 .iter()
                 .map(|&t| {
-                    let w: f64 = rng.sample(StandardNormal);
+                    let w: f64 = rng.sample(PortableNormal);
                     interpolate_truth(reference, t)
                         .map_or(f64::NAN, |r| wrap_angle(r.psi_rad + noise_sigma_rad * w))
                 })

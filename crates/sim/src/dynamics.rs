@@ -1,6 +1,7 @@
 //! Planar rigid-body dynamics and the forcing schedule (SPEC §2).
 
 use crate::params::{ForcingSegment, InitialState, VehicleParams};
+use vdbench_types::portable;
 
 /// Body-frame forcing (Fx (N), Fy (N), Mz (N·m)) held over one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -68,7 +69,7 @@ pub(crate) fn euler_step(p: &VehicleParams, f: Force, s: &mut State, h: f64) {
     } else {
         (ax, ay)
     };
-    let (sin, cos) = s.psi.sin_cos();
+    let (sin, cos) = portable::sin_cos(s.psi);
     let x_dot = cos * s.u - sin * s.v;
     let y_dot = sin * s.u + cos * s.v;
     s.x += h * x_dot;

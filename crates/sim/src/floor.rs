@@ -35,6 +35,7 @@
 //! happens to favour the truth can beat the floor; an unbiased one cannot.
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use vdbench_types::portable;
 
 use crate::dynamics::{euler_step, forcing_at, forcing_boundaries, Force, State};
 use crate::error::SimError;
@@ -234,7 +235,7 @@ impl Variational {
     /// state): S ← A S + B E_piece, with A = ∂step/∂state and B = ∂step/∂F.
     fn step(&mut self, sc: &SimScenario, s: &State, piece: usize, h: f64) {
         let p = &sc.vehicle;
-        let (sin, cos) = s.psi.sin_cos();
+        let (sin, cos) = portable::sin_cos(s.psi);
         let old = self.sens.clone_owned();
         let row = |i: usize| old.row(i);
         let (cx, cy) = (h / p.mass_kg, h / p.mass_kg);

@@ -2,6 +2,7 @@ use super::*;
 use crate::params::{ForcingSegment, GnssParams, InitialState, Outage, SimSettings, VehicleParams};
 use crate::{presets, simulate};
 use nalgebra::{Matrix3, Vector3};
+use vdbench_types::portable;
 use vdbench_types::wrap_angle;
 
 fn gnss_only(sc: &SimScenario) -> FloorInputs {
@@ -174,7 +175,7 @@ fn more_sensors_never_raise_the_floor_and_outages_do() {
             );
         }
         // The AHRS reading at t alone gives heading σ²; the rest only adds.
-        let ahrs = sc.imu.heading_sigma_rad.powi(2);
+        let ahrs = portable::sq(sc.imu.heading_sigma_rad);
         assert!(a.heading_var_rad2 <= ahrs * (1.0 + 1e-9), "t = {}", a.t_s);
     }
     assert!(!outage

@@ -88,8 +88,9 @@
 //!
 //! * key = the seed as 8 little-endian bytes followed by 24 zero bytes;
 //! * stream id (64-bit nonce, `set_stream`) = FNV-1a-64 of the source name;
-//! * standard-normal draws via `rand_distr::StandardNormal`, uniforms via
-//!   `rand`'s `Standard` f64.
+//! * standard-normal draws via [`vdbench_types::PortableNormal`] (a ziggurat on
+//!   the pure-Rust libm, so the same seed gives the same bits on every
+//!   machine), uniforms via `rand`'s `Standard` f64 ((u64 >> 11)·2⁻⁵³, exact).
 //!
 //! | source name | draws |
 //! |---|---|

@@ -7,14 +7,15 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha20Rng;
-use rand_distr::StandardNormal;
+use vdbench_types::portable;
+use vdbench_types::PortableNormal;
 use vdbench_types::{wrap_angle, GnssFix, ImuSample, TruthSample};
 
 use crate::params::{GnssParams, ImuParams, Outage};
 use crate::rng::{self, stream};
 
 fn normal(rng: &mut ChaCha20Rng) -> f64 {
-    rng.sample(StandardNormal)
+    rng.sample(PortableNormal)
 }
 
 /// Exact discretisation of a first-order Gauss–Markov process over a sample
@@ -29,7 +30,7 @@ pub(crate) struct GaussMarkov {
 
 impl GaussMarkov {
     pub(crate) fn new(sigma: f64, tau_s: f64, period_s: f64) -> Self {
-        let phi = (-period_s / tau_s).exp();
+        let phi = portable::exp(-period_s / tau_s);
         Self {
             phi,
             sigma,
@@ -102,7 +103,7 @@ impl<'a> GnssModel<'a> {
             let occur: f64 = rng.gen();
             let angle = std::f64::consts::TAU * rng.gen::<f64>();
             if occur < *p {
-                let (s, c) = angle.sin_cos();
+                let (s, c) = portable::sin_cos(angle);
                 ex += *magnitude * c;
                 ey += *magnitude * s;
             }
@@ -206,13 +207,13 @@ mod tests {
     fn gauss_markov_exact_discretisation_by_hand() {
         // T = τ: φ = e⁻¹ = 0.36788, innovation σ = 2 √(1 − e⁻²) = 1.859747.
         let gm = GaussMarkov::new(2.0, 5.0, 5.0);
-        assert!((gm.phi - (-1f64).exp()).abs() < 1e-15);
+        assert!((gm.phi - portable::exp(-1f64)).abs() < 1e-15);
         assert!((gm.innovation_sigma - 1.859_746_990_064_387_5).abs() < 1e-12);
         assert_eq!(gm.start(0.5), 1.0);
         // e' = φ·1 + 1.859747·(−1) = −1.491868
         assert!((gm.next(1.0, -1.0) - (-1.491_867_548_892_945_2)).abs() < 1e-12);
         // Stationarity: φ²σ² + innovation² = σ².
-        let stationary = gm.phi.powi(2) * 4.0 + gm.innovation_sigma.powi(2);
+        let stationary = portable::sq(gm.phi) * 4.0 + portable::sq(gm.innovation_sigma);
         assert!((stationary - 4.0).abs() < 1e-14);
     }
 

@@ -5,7 +5,7 @@ use vdbench_types::{wrap_angle, GnssFix, ImuSample, TruthSample};
 
 use rand::Rng;
 use rand_chacha::ChaCha20Rng;
-use rand_distr::StandardNormal;
+use vdbench_types::PortableNormal;
 
 use crate::dynamics::{
     euler_step, forcing_boundaries, specific_force, Force, ForcingCursor, State,
@@ -316,7 +316,7 @@ impl Disturbance {
 
     fn step(&mut self) {
         if let Some([sx, sy, sm]) = self.step_sigma {
-            let mut w = || -> f64 { self.rng.sample(StandardNormal) };
+            let mut w = || -> f64 { self.rng.sample(PortableNormal) };
             let (wx, wy, wm) = (w(), w(), w());
             self.force.fx += sx * wx;
             self.force.fy += sy * wy;

@@ -21,6 +21,7 @@ use vdbench_estimator::EstimatorConfig;
 use vdbench_sim::{simulate, GaussMarkovParams, Outage, OutlierParams, SimScenario};
 use vdbench_sweep::metrics::MetricsConfig;
 use vdbench_sweep::pipeline::{noise_of, score_streams_with_traces, PipelineError};
+use vdbench_types::portable;
 use vdbench_types::{Estimate, ImuSample, TruthSample};
 
 /// One fault injected into a scenario.
@@ -359,7 +360,7 @@ fn trace_stats(
             continue;
         };
         let err = [e.x_m - t.x_m, e.y_m - t.y_m];
-        max_err = max_err.max(err[0].hypot(err[1]));
+        max_err = max_err.max(portable::hypot(err[0], err[1]));
         if e.t_s >= window.0 && e.t_s < window.1 {
             let k = ((e.t_s - window.0) * imu_rate_hz).round() as usize;
             if k < n_ticks {

@@ -4,7 +4,9 @@
 //! Target: ≤ 2 s (BENCHMARKS.md).
 //!
 //! `cargo bench -p vdbench-sweep --bench shard_merge -- --warm-up-time 1 --measurement-time 5`
-
+// std math is fine in benches: only production code must give the same bits
+// on every machine (issue 14, clippy.toml).
+#![allow(clippy::disallowed_methods)]
 // `criterion_group!` generates an undocumented public fn.
 #![allow(missing_docs)]
 

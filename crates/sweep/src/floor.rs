@@ -16,6 +16,7 @@
 
 use vdbench_sim::floor::{crb_floor, crb_floor_smoothed, FloorInputs, FloorSummary};
 use vdbench_sim::SimError;
+use vdbench_types::portable;
 
 use crate::metrics::Metrics;
 
@@ -126,7 +127,7 @@ pub fn efficiencies<'m>(
     for metric in FLOOR_METRICS {
         let sq: Vec<f64> = runs
             .iter()
-            .map(|m| m.get(metric).unwrap_or(f64::NAN).powi(2))
+            .map(|m| portable::sq(m.get(metric).unwrap_or(f64::NAN)))
             .collect();
         let mse = if sq.is_empty() {
             f64::NAN

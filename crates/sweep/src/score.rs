@@ -11,6 +11,7 @@
 //! (without scale) of the estimated positions onto the true ones (evo's
 //! `--align` restricted to the plane).
 
+use vdbench_types::portable;
 use vdbench_types::{wrap_angle, Estimate, GnssFix, TruthSample};
 
 use crate::metrics::{Metrics, MetricsAccumulator, MetricsConfig};
@@ -183,8 +184,8 @@ pub fn umeyama_se2(pairs: &[([f64; 2], [f64; 2])]) -> Option<Se2> {
     if dot == 0.0 && cross == 0.0 {
         return None;
     }
-    let theta_rad = cross.atan2(dot);
-    let (s, c) = theta_rad.sin_cos();
+    let theta_rad = portable::atan2(cross, dot);
+    let (s, c) = portable::sin_cos(theta_rad);
     let t_m = [
         mq[0] - (c * mp[0] - s * mp[1]),
         mq[1] - (s * mp[0] + c * mp[1]),
@@ -195,7 +196,7 @@ pub fn umeyama_se2(pairs: &[([f64; 2], [f64; 2])]) -> Option<Se2> {
 /// `e` moved by `a`: position, heading and position covariance (body-frame
 /// velocity and yaw rate do not change under a rigid map transform).
 fn apply(a: &Se2, e: &Estimate) -> Estimate {
-    let (s, c) = a.theta_rad.sin_cos();
+    let (s, c) = portable::sin_cos(a.theta_rad);
     let mut out = *e;
     out.x_m = c * e.x_m - s * e.y_m + a.t_m[0];
     out.y_m = s * e.x_m + c * e.y_m + a.t_m[1];
@@ -357,7 +358,7 @@ mod tests {
         // Interpolation scores both: 0.995 → x 9.95 (1.05 m), 1.5 → 15 (84 m).
         let r = score_trajectory(&tr, &[], &es, &opts(Association::Interpolate)).unwrap();
         assert_eq!(r.n_matched, 2);
-        let expected = ((1.05f64.powi(2) + 84.0f64.powi(2)) / 2.0).sqrt();
+        let expected = ((portable::sq(1.05f64) + portable::sq(84.0f64)) / 2.0).sqrt();
         assert_relative_eq!(r.metrics.pos_rmse_m, expected, epsilon = 1e-9);
     }
 
@@ -383,7 +384,7 @@ mod tests {
     fn umeyama_recovers_a_rigid_motion() {
         // q = R(30°)·p + (5, −2), exactly.
         let th = 30f64.to_radians();
-        let (s, c) = th.sin_cos();
+        let (s, c) = portable::sin_cos(th);
         let ps = [[0.0, 0.0], [1.0, 0.0], [3.0, 2.0], [-1.0, 4.0]];
         let pairs: Vec<([f64; 2], [f64; 2])> = ps
             .iter()

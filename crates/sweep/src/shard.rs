@@ -586,6 +586,7 @@ mod tests {
     use super::*;
     use crate::engine::{run_grid_with, Cell};
     use crate::metrics::{Metrics, METRIC_COUNT};
+    use vdbench_types::portable;
 
     fn env_of(pairs: &[(&str, &str)]) -> impl Fn(&str) -> Option<String> {
         let map: BTreeMap<String, String> = pairs
@@ -667,7 +668,7 @@ mod tests {
                 0 => f64::NAN,
                 1 => f64::INFINITY,
                 2 => 5e-324,
-                _ => (seed as f64).sin() / (1.0 + *cell as f64 + i as f64),
+                _ => portable::sin(seed as f64) / (1.0 + *cell as f64 + i as f64),
             };
         }
         Ok(RunResult {

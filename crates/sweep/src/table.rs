@@ -8,6 +8,7 @@
 
 use std::io::Write;
 use std::path::Path;
+use vdbench_types::portable;
 
 use crate::engine::GridResult;
 use crate::metrics::{metric_index, METRIC_NAMES};
@@ -244,7 +245,7 @@ fn format_sig4(x: f64) -> String {
     if x == 0.0 {
         return "0".into();
     }
-    let exp = x.abs().log10().floor() as i32;
+    let exp = portable::log10(x.abs()).floor() as i32;
     if (-3..6).contains(&exp) {
         format!("{:.*}", (3 - exp).max(0) as usize, x)
     } else {

@@ -11,7 +11,10 @@
 
 use std::f64::consts::PI;
 
+mod normal;
 pub mod portable;
+
+pub use normal::{PortableNormal, ZigguratTable, ZIGGURAT_R, ZIGGURAT_V};
 
 /// One GNSS position fix in the map frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

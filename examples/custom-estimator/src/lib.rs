@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 use vdbench_estimator::{Estimator, EstimatorFactory, RunInfo, SensorNoise};
+use vdbench_types::portable;
 use vdbench_types::{Estimate, GnssFix, ImuSample};
 
 /// Initial velocity σ per axis \[m/s\] (as `INIT_VEL_SIGMA_MPS` in cv_kf.py).
@@ -69,8 +70,8 @@ impl CvKf {
         Self {
             q: q_accel_m2ps3,
             r: noise.gnss_sigma_m * noise.gnss_sigma_m,
-            heading_var: noise.heading_sigma_rad.powi(2),
-            gyro_var: noise.gyro_sigma_radps.powi(2),
+            heading_var: portable::sq(noise.heading_sigma_rad),
+            gyro_var: portable::sq(noise.gyro_sigma_radps),
             state: None,
             t_s: 0.0,
             fresh: false,
@@ -158,11 +159,11 @@ impl Estimator for CvKf {
         self.predict(imu.t_s);
         let (s, p) = self.state.as_ref()?;
         let psi = if imu.psi_rad.is_nan() {
-            s[3].atan2(s[2])
+            portable::atan2(s[3], s[2])
         } else {
             imu.psi_rad
         };
-        let (sn, cs) = (psi.sin(), psi.cos());
+        let (sn, cs) = (portable::sin(psi), portable::cos(psi));
         let rot = [[cs, sn], [-sn, cs]]; // R(ψ)ᵀ
         let pv = [[p[2][2], p[2][3]], [p[3][2], p[3][3]]];
         let pb = matmul(&matmul(&rot, &pv), &transpose(&rot));
@@ -225,7 +226,7 @@ mod tests {
         assert!(kf.on_imu(&imu(0.0)).is_none());
         kf.on_gnss(&GnssFix::position(0.0, 1.0, 2.0));
         let e = kf.on_imu(&imu(0.05)).expect("initialised");
-        let by_hand = 6.25 + 0.05 * 0.05 * 4.0 + 0.5 * 0.05f64.powi(3) / 3.0;
+        let by_hand = 6.25 + 0.05 * 0.05 * 4.0 + 0.5 * portable::powi(0.05f64, 3) / 3.0;
         assert!((e.pos_cov[0][0] - by_hand).abs() < 1e-12);
         assert_eq!(e.pos_cov[0][0], 6.260020833333333);
         kf.on_imu(&imu(0.1));

@@ -3,6 +3,7 @@
 
 use super::doc::*;
 use super::*;
+use vdbench_types::portable;
 
 /// An axis's parts before its values are checked.
 struct Resolved {
@@ -152,7 +153,7 @@ pub(super) fn range_values(src: &SourceDoc, key: &str) -> Result<Vec<Value>, Swe
             "numbers with at most {MAX_DECIMALS} decimals (the values are computed from integers)"
         )));
     }
-    let scale = 10f64.powi(d as i32);
+    let scale = portable::powi(10f64, d as i32);
     let to_int = |x: f64| -> Option<i64> {
         let y = (x * scale).round();
         // Exactly representable integers only (|y| < 2^53).

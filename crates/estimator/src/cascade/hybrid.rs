@@ -6,6 +6,7 @@
 use super::params::{HybridModel, HybridProcessNoise, HybridTwistVariance, UpdatePath};
 use crate::kalman;
 use nalgebra::{SMatrix, SVector};
+use vdbench_types::portable;
 use vdbench_types::wrap_angle;
 
 /// Hybrid state [x_m, y_m, ψ, u, v, r].
@@ -30,7 +31,7 @@ pub const HR: usize = 5;
 /// y_m += (u sin ψ + v cos ψ)·dt; ψ, u, v, r held. F·x is the exact nonlinear
 /// prediction because F is evaluated at the current ψ̂.
 pub fn hybrid_transition(psi_rad: f64, dt_s: f64) -> HybridCov {
-    let (s, c) = psi_rad.sin_cos();
+    let (s, c) = portable::sin_cos(psi_rad);
     let mut f = HybridCov::identity();
     f[(XM, HU)] = c * dt_s;
     f[(XM, HV)] = -s * dt_s;
@@ -43,7 +44,7 @@ pub fn hybrid_transition(psi_rad: f64, dt_s: f64) -> HybridCov {
 /// ∂x_m/∂ψ = −(u sin ψ + v cos ψ)·dt, ∂y_m/∂ψ = (u cos ψ − v sin ψ)·dt.
 pub fn hybrid_jacobian(x: &HybridState, dt_s: f64) -> HybridCov {
     let mut j = hybrid_transition(x[HPSI], dt_s);
-    let (s, c) = x[HPSI].sin_cos();
+    let (s, c) = portable::sin_cos(x[HPSI]);
     j[(XM, HPSI)] = -(x[HU] * s + x[HV] * c) * dt_s;
     j[(YM, HPSI)] = (x[HU] * c - x[HV] * s) * dt_s;
     j
@@ -107,7 +108,7 @@ impl HybridFilter {
             HybridModel::EkfJacobian => hybrid_jacobian(&self.x, dt_s),
         };
         // F·x is the exact prediction for both models (F at the current ψ̂).
-        let (s, c) = self.x[HPSI].sin_cos();
+        let (s, c) = portable::sin_cos(self.x[HPSI]);
         let (u, v) = (self.x[HU], self.x[HV]);
         self.x[XM] += (u * c - v * s) * dt_s;
         self.x[YM] += (u * s + v * c) * dt_s;

@@ -209,6 +209,7 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
     use std::f64::consts::FRAC_PI_2;
+    use vdbench_types::portable;
 
     /// Quarter turn: heading north (ψ = 90°), the robot moves 3 m north and
     /// 1 m east. In its body frame that is 3 m forward and 1 m to the right
@@ -219,9 +220,9 @@ mod tests {
         assert_relative_eq!(db[0], 3.0, epsilon = 1e-12);
         assert_relative_eq!(db[1], -1.0, epsilon = 1e-12);
         // Same via the thesis's l, α form (eqs 15–19).
-        let (l, alpha) = (10f64.sqrt(), 3f64.atan2(1.0));
-        assert_relative_eq!(db[0], l * (alpha - FRAC_PI_2).cos(), epsilon = 1e-12);
-        assert_relative_eq!(db[1], l * (alpha - FRAC_PI_2).sin(), epsilon = 1e-12);
+        let (l, alpha) = (10f64.sqrt(), portable::atan2(3f64, 1.0));
+        assert_relative_eq!(db[0], l * portable::cos(alpha - FRAC_PI_2), epsilon = 1e-12);
+        assert_relative_eq!(db[1], l * portable::sin(alpha - FRAC_PI_2), epsilon = 1e-12);
     }
 
     /// n = 2, fixes at t = 0, 1, 2 s with b = (0, 0), (1.9, 0.2), (4.1, −0.2):

@@ -62,6 +62,7 @@ mod params;
 pub use params::{Attitude, EsInsParams, HeadingUpdates, ImuNoise};
 
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector2, Vector3};
+use vdbench_types::portable;
 use vdbench_types::wrap_angle;
 
 use crate::ins_ekf::body_velocity_and_cov;
@@ -108,11 +109,11 @@ impl Stillness {
 
     /// Adds one sample (specific force, bias-corrected rate magnitude) of `dt_s`.
     fn push(&mut self, f: &Vector3<f64>, w_norm: f64, dt_s: f64, tau_s: f64) {
-        let a = 1.0 - (-dt_s / tau_s).exp();
+        let a = 1.0 - portable::exp(-dt_s / tau_s);
         let d = f - self.f_mean;
         self.f_mean += d * a;
         self.f_var = (1.0 - a) * (self.f_var + a * d.norm_squared());
-        let a_fast = 1.0 - (-5.0 * dt_s / tau_s).exp();
+        let a_fast = 1.0 - portable::exp(-5.0 * dt_s / tau_s);
         self.f_fast += (f - self.f_fast) * a_fast;
         self.w_mean += a * (w_norm - self.w_mean);
         self.age_s += dt_s;
@@ -163,13 +164,13 @@ impl EsIns {
     pub fn new(params: EsInsParams, noise: SensorNoise) -> Result<Self, crate::ParamError> {
         params.validate()?;
         noise.validate()?;
-        let a = noise.accel_sigma_mps2.powi(2);
-        let g = noise.gyro_sigma_radps.powi(2);
+        let a = portable::sq(noise.accel_sigma_mps2);
+        let g = portable::sq(noise.gyro_sigma_radps);
         let nv = NoiseVars {
             accel_var: Vector3::new(a, a, a),
             gyro_var: Vector3::new(g, g, g),
-            accel_bias_rw_var_per_s: params.accel_bias_rw_mps2_per_sqrt_s.powi(2),
-            gyro_bias_rw_var_per_s: params.gyro_bias_rw_radps_per_sqrt_s.powi(2),
+            accel_bias_rw_var_per_s: portable::sq(params.accel_bias_rw_mps2_per_sqrt_s),
+            gyro_bias_rw_var_per_s: portable::sq(params.gyro_bias_rw_radps_per_sqrt_s),
         };
         Ok(Self {
             params,
@@ -215,8 +216,8 @@ impl EsIns {
         let mut nv = self.nv;
         if density {
             let rate = self.noise.imu_rate_hz;
-            let a = pr.accel_noise_density_mps2_per_sqrt_hz.powi(2) * rate;
-            let g = pr.gyro_noise_density_radps_per_sqrt_hz.powi(2) * rate;
+            let a = portable::sq(pr.accel_noise_density_mps2_per_sqrt_hz) * rate;
+            let g = portable::sq(pr.gyro_noise_density_radps_per_sqrt_hz) * rate;
             nv.accel_var = Vector3::new(a, a, a);
             nv.gyro_var = Vector3::new(g, g, g);
         }
@@ -278,7 +279,7 @@ impl EsIns {
             }
         }
         let gnss_sigma = fix.sigma_m.filter(|s| s.is_finite() && *s > 0.0);
-        let gnss_var = gnss_sigma.unwrap_or(self.noise.gnss_sigma_m).powi(2);
+        let gnss_var = portable::sq(gnss_sigma.unwrap_or(self.noise.gnss_sigma_m));
         let mut p = Cov::zeros();
         p[(P, P)] = gnss_var;
         p[(P + 1, P + 1)] = gnss_var;
@@ -287,9 +288,9 @@ impl EsIns {
         let vv = match fix_vel {
             Some(fv) => {
                 v = Vector3::new(fv[0], fv[1], 0.0);
-                pr.gnss_vel_sigma_mps.powi(2)
+                portable::sq(pr.gnss_vel_sigma_mps)
             }
-            None => pr.init_vel_sigma_mps.powi(2),
+            None => portable::sq(pr.init_vel_sigma_mps),
         };
         for i in 0..3 {
             p[(V + i, V + i)] = vv;
@@ -297,27 +298,27 @@ impl EsIns {
         let (psi, psi_var) = if imu.psi_rad.is_finite() {
             (
                 wrap_angle(imu.psi_rad),
-                self.noise.heading_sigma_rad.powi(2),
+                portable::sq(self.noise.heading_sigma_rad),
             )
-        } else if let Some(fv) = fix_vel.filter(|v| v[0].hypot(v[1]) > 1.0) {
+        } else if let Some(fv) = fix_vel.filter(|v| portable::hypot(v[0], v[1]) > 1.0) {
             (
-                fv[1].atan2(fv[0]),
-                (0.1 / fv[0].hypot(fv[1])).powi(2) + 0.01,
+                portable::atan2(fv[1], fv[0]),
+                portable::sq(0.1 / portable::hypot(fv[0], fv[1])) + 0.01,
             )
         } else {
-            (0.0, pr.unknown_heading_sigma_rad.powi(2))
+            (0.0, portable::sq(pr.unknown_heading_sigma_rad))
         };
         p[(TH + 2, TH + 2)] = psi_var;
         let (tilt, bg) = if three_d {
-            p[(TH, TH)] = pr.init_tilt_sigma_rad.powi(2);
-            p[(TH + 1, TH + 1)] = pr.init_tilt_sigma_rad.powi(2);
+            p[(TH, TH)] = portable::sq(pr.init_tilt_sigma_rad);
+            p[(TH + 1, TH + 1)] = portable::sq(pr.init_tilt_sigma_rad);
             initial_tilt_and_gyro_bias(imu, &u)
         } else {
             (UnitQuaternion::identity(), Vector3::zeros())
         };
         for i in 0..3 {
-            p[(BA + i, BA + i)] = pr.accel_bias_init_sigma_mps2.powi(2);
-            p[(BG + i, BG + i)] = pr.gyro_bias_init_sigma_radps.powi(2);
+            p[(BA + i, BA + i)] = portable::sq(pr.accel_bias_init_sigma_mps2);
+            p[(BG + i, BG + i)] = portable::sq(pr.gyro_bias_init_sigma_radps);
         }
         nav::apply_mask(&mut p, &active);
         let x = Nominal {
@@ -336,7 +337,9 @@ impl EsIns {
             active,
             last_constraint_t_s: imu.t_s,
             still: Stillness::new(u.f_mps2),
-            gnss_speed: fix_vel.map_or((f64::NAN, f64::NAN), |fv| (fv[0].hypot(fv[1]), fix.t_s)),
+            gnss_speed: fix_vel.map_or((f64::NAN, f64::NAN), |fv| {
+                (portable::hypot(fv[0], fv[1]), fix.t_s)
+            }),
             last_accept_t_s: fix.t_s,
             rejections: 0,
             nv: self.stream_noise(three_d),
@@ -388,7 +391,7 @@ impl EsIns {
             run.still.age_s = 0.0;
             if run.still.f_ref.take().is_some() {
                 let dt = (fix.t_s - run.still.stop_start_t_s).max(1.0);
-                let v_var = (y.norm() / dt).powi(2).max(pr.zupt_max_speed_mps.powi(2));
+                let v_var = portable::sq(y.norm() / dt).max(portable::sq(pr.zupt_max_speed_mps));
                 for i in 0..2 {
                     run.p[(V + i, V + i)] += v_var;
                 }
@@ -406,7 +409,7 @@ impl EsIns {
                 // the last accepted fix: |y| / Δt), so the next fixes can
                 // correct the velocity that carried the filter away.
                 let dt = (fix.t_s - run.last_accept_t_s).max(1e-3);
-                let v_var = (y.norm() / dt).powi(2).max(pr.init_vel_sigma_mps.powi(2));
+                let v_var = portable::sq(y.norm() / dt).max(portable::sq(pr.init_vel_sigma_mps));
                 run.x.p_m = Vector2::new(fix.x_m, fix.y_m);
                 for i in 0..2 {
                     for j in 0..N {
@@ -437,7 +440,7 @@ impl EsIns {
             nav::scalar_update(&mut run.p, &mut dx, &h, y[i], r);
         }
         if let Some(fv) = fix.vel_enu_mps.filter(|v| v.iter().all(|c| c.is_finite())) {
-            let rv = pr.gnss_vel_sigma_mps.powi(2);
+            let rv = portable::sq(pr.gnss_vel_sigma_mps);
             let yv = Vector2::new(fv[0] - run.x.v_mps[0], fv[1] - run.x.v_mps[1]);
             let sv = nalgebra::Matrix2::new(
                 run.p[(V, V)] + rv,
@@ -453,7 +456,7 @@ impl EsIns {
                     nav::scalar_update(&mut run.p, &mut dx, &unit(V + i), yv[i], rv);
                 }
             }
-            run.gnss_speed = (fv[0].hypot(fv[1]), fix.t_s);
+            run.gnss_speed = (portable::hypot(fv[0], fv[1]), fix.t_s);
         }
         if !pr.nhc && run.active[V + 2] {
             let y = -run.x.v_mps[2];
@@ -462,7 +465,7 @@ impl EsIns {
                 &mut dx,
                 &unit(V + 2),
                 y,
-                pr.vertical_vel_sigma_mps.powi(2),
+                portable::sq(pr.vertical_vel_sigma_mps),
             );
         }
         self.finish_update(run, &mut dx);
@@ -495,7 +498,7 @@ impl EsIns {
                 &mut dx,
                 &h,
                 y,
-                self.noise.heading_sigma_rad.powi(2),
+                portable::sq(self.noise.heading_sigma_rad),
             );
         }
         let due = run.t_s - run.last_constraint_t_s >= pr.constraint_interval_s - 1e-9;
@@ -507,7 +510,12 @@ impl EsIns {
                     run.still.f_ref = Some(run.still.f_fast);
                     run.still.stop_start_t_s = run.t_s;
                 }
-                any |= zero_velocity(run, &mut dx, pr.zupt_sigma_mps.powi(2), run.nv.gyro_var[2]);
+                any |= zero_velocity(
+                    run,
+                    &mut dx,
+                    portable::sq(pr.zupt_sigma_mps),
+                    run.nv.gyro_var[2],
+                );
             } else {
                 if run.still.f_ref.take().is_some() {
                     // A stop ended: the ZUPTs left the velocity σ near 0;
@@ -515,11 +523,11 @@ impl EsIns {
                     // next fixes and the IMU (not a re-triggered stop) carry it.
                     run.still.age_s = 0.0;
                     for i in 0..2 {
-                        run.p[(V + i, V + i)] += pr.zupt_max_speed_mps.powi(2);
+                        run.p[(V + i, V + i)] += portable::sq(pr.zupt_max_speed_mps);
                     }
                 }
-                if pr.nhc && run.p[(TH + 2, TH + 2)] < NHC_MAX_HEADING_SIGMA_RAD.powi(2) {
-                    any |= nhc(run, &r, &mut dx, pr.nhc_sigma_mps.powi(2));
+                if pr.nhc && run.p[(TH + 2, TH + 2)] < portable::sq(NHC_MAX_HEADING_SIGMA_RAD) {
+                    any |= nhc(run, &r, &mut dx, portable::sq(pr.nhc_sigma_mps));
                 }
             }
         }
@@ -606,7 +614,7 @@ fn measure_noise(run: &mut Running, u: &Control, dt_s: f64) {
     if !(dt_s.is_finite() && dt_s > 0.0) {
         return;
     }
-    let a = 1.0 - (-dt_s / NOISE_TAU_S).exp();
+    let a = 1.0 - portable::exp(-dt_s / NOISE_TAU_S);
     let df = u.f_mps2 - run.u.f_mps2;
     let dw = u.w_radps - run.u.w_radps;
     for i in 0..3 {
@@ -670,7 +678,7 @@ fn initial_tilt_and_gyro_bias(imu: &ImuSample, u: &Control) -> (UnitQuaternion<f
     let f = u.f_mps2;
     let fn2 = f.norm_squared();
     let lev = if imu.ax_mps2.is_finite() && imu.ay_mps2.is_finite() {
-        let h2 = imu.ax_mps2.powi(2) + imu.ay_mps2.powi(2);
+        let h2 = portable::sq(imu.ax_mps2) + portable::sq(imu.ay_mps2);
         Vector3::new(imu.ax_mps2, imu.ay_mps2, (fn2 - h2).max(0.0).sqrt())
     } else {
         Vector3::new(0.0, 0.0, 1.0)

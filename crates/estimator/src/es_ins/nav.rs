@@ -4,6 +4,7 @@
 //! the equations.
 
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
+use vdbench_types::portable;
 
 /// Error-state size: δp (x, y), δv (x, y, z), δθ (x, y, z), δb_a (3), δb_g (3).
 pub const N: usize = 14;
@@ -71,7 +72,7 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 pub fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
     let r = q.to_rotation_matrix();
     let m = r.matrix();
-    m[(1, 0)].atan2(m[(0, 0)])
+    portable::atan2(m[(1, 0)], m[(0, 0)])
 }
 
 /// ∂ψ/∂δθ for the map-frame attitude error (R ← (I + [δθ]×) R): with
@@ -79,7 +80,7 @@ pub fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
 pub fn yaw_jacobian(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     let r = q.to_rotation_matrix();
     let m = r.matrix();
-    let n = (m[(0, 0)].powi(2) + m[(1, 0)].powi(2)).max(1e-12);
+    let n = (portable::sq(m[(0, 0)]) + portable::sq(m[(1, 0)])).max(1e-12);
     Vector3::new(-m[(0, 0)] * m[(2, 0)] / n, -m[(1, 0)] * m[(2, 0)] / n, 1.0)
 }
 
@@ -269,7 +270,7 @@ mod tests {
             w_radps: Vector3::new(0.0, 0.0, 1.0),
         };
         let (xp, f, _) = propagate(&level(0.0), &u, 0.1, g, &no_noise());
-        let (s, c) = 0.05f64.sin_cos();
+        let (s, c) = portable::sin_cos(0.05f64);
         assert_relative_eq!(
             xp.v_mps,
             Vector3::new(0.1 * c, 0.1 * s, 0.0),
@@ -297,7 +298,11 @@ mod tests {
             w_radps: Vector3::zeros(),
         };
         let (_, _, q) = propagate(&level(0.0), &u, 0.5, 9.8, &nv);
-        assert_relative_eq!(q[(P, P)], 0.25 * 0.5f64.powi(4) * 4.0, epsilon = 1e-12);
+        assert_relative_eq!(
+            q[(P, P)],
+            0.25 * portable::powi(0.5f64, 4) * 4.0,
+            epsilon = 1e-12
+        );
         assert_relative_eq!(q[(V, V)], 0.25 * 4.0, epsilon = 1e-12);
         assert_relative_eq!(q[(P, V)], 0.5 * 0.125 * 4.0, epsilon = 1e-12);
         assert_relative_eq!(q[(TH + 2, TH + 2)], 0.25 * 9.0, epsilon = 1e-12);
@@ -309,7 +314,7 @@ mod tests {
         let (_, _, q) = propagate(&level(0.0), &u, 0.5, 9.8, &nv);
         assert_relative_eq!(
             q[(P + 1, P + 1)],
-            (0.25 * 0.125 * 9.8f64).powi(2) * 9.0,
+            portable::sq(0.25 * 0.125 * 9.8f64) * 9.0,
             epsilon = 1e-12
         );
         assert_relative_eq!(q[(P, P)], 0.0, epsilon = 1e-15);

@@ -1,10 +1,10 @@
 //! Same seed → same bits; one independent stream per noise source (SPEC §2).
 
 use rand::Rng;
-use rand_distr::StandardNormal;
 use vdbench_sim::{
     rng::stream, simulate, GaussMarkovParams, ImuBiasParams, OutlierParams, SimScenario,
 };
+use vdbench_types::PortableNormal;
 
 use crate::common::{circle, gnss_bits, imu_bits, truth_bits};
 
@@ -128,13 +128,13 @@ fn streams_follow_the_documented_derivation() {
     let out = simulate(&sc, 77).unwrap();
     let mut g = stream(77, "gnss.noise");
     for f in &out.gnss {
-        let (zx, zy): (f64, f64) = (g.sample(StandardNormal), g.sample(StandardNormal));
+        let (zx, zy): (f64, f64) = (g.sample(PortableNormal), g.sample(PortableNormal));
         assert_eq!(f.x_m.to_bits(), (0.0 + 2.5 * zx).to_bits());
         assert_eq!(f.y_m.to_bits(), (0.0 + 2.5 * zy).to_bits());
     }
     let mut r = stream(77, "imu.gyro");
     for s in &out.imu {
-        let z: f64 = r.sample(StandardNormal);
+        let z: f64 = r.sample(PortableNormal);
         assert_eq!(
             s.r_radps.to_bits(),
             (0.0 + 5f64.to_radians() * z + 0.0).to_bits()

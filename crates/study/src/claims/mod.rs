@@ -38,6 +38,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
+use vdbench_types::portable;
 
 use anyhow::{Context, Result};
 use vdbench_sweep::write_atomic;
@@ -85,7 +86,7 @@ fn sig(x: f64) -> String {
     if x == 0.0 {
         return "0".into();
     }
-    let e = x.abs().log10().floor() as i32;
+    let e = portable::log10(x.abs()).floor() as i32;
     if (-3..6).contains(&e) {
         format!("{:.*}", (3 - e).max(0) as usize, x)
     } else {

@@ -4,6 +4,7 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
+use vdbench_types::portable;
 
 use super::{fs, sig, Claim, Eval, Part, Rule, Stat, View, ABOUT_FACTOR, SLIGHT_FRACTION};
 
@@ -68,7 +69,7 @@ pub(super) fn runs_needed(d: &Stat, want: f64, alpha: f64) -> Option<u64> {
     }
     let z = Normal::new(0.0, 1.0).ok()?;
     let k = z.inverse_cdf(1.0 - alpha) + z.inverse_cdf(POWER);
-    Some(((k * d.sd / d.mean.abs()).powi(2)).ceil() as u64)
+    Some((portable::sq(k * d.sd / d.mean.abs())).ceil() as u64)
 }
 
 /// Every test must hold (Holm over the tests at a family-wise [`ALPHA`]):
@@ -348,7 +349,7 @@ pub(super) fn within(d: Stat, lo: f64, hi: f64, evidence: Vec<String>) -> Eval {
         let room = (d.mean - lo).min(hi - d.mean);
         let half = 0.5 * (d.ci_high - d.ci_low);
         (room > 0.0 && half.is_finite() && d.n > 0)
-            .then(|| ((half / room).powi(2) * d.n as f64).ceil() as u64)
+            .then(|| (portable::sq(half / room) * d.n as f64).ceil() as u64)
     });
     Eval {
         holds,

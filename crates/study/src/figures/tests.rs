@@ -2,6 +2,7 @@
 
 use super::*;
 use approx::assert_relative_eq;
+use vdbench_types::portable;
 
 fn truth_at(t_s: f64, x_m: f64, y_m: f64, psi_rad: f64) -> TruthSample {
     TruthSample {
@@ -178,7 +179,12 @@ fn elongated_paths_get_a_wide_map() {
     let circle: Vec<TruthSample> = (0..64)
         .map(|i| {
             let a = f64::from(i) * PI / 32.0;
-            truth_at(f64::from(i), 10.0 * a.cos(), 10.0 * a.sin(), a)
+            truth_at(
+                f64::from(i),
+                10.0 * portable::cos(a),
+                10.0 * portable::sin(a),
+                a,
+            )
         })
         .collect();
     assert_eq!(map_size_for(&circle), MAP_VIEW_SIZE_PX);

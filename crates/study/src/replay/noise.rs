@@ -5,6 +5,7 @@
 use vdbench_estimator::SensorNoise;
 use vdbench_replay::ReplayData;
 use vdbench_sweep::stats::{rms, sample_std};
+use vdbench_types::portable;
 use vdbench_types::{wrap_angle, ImuSample, TruthSample};
 
 use super::{HeadingChoice, ImuNoiseChoice, ReplayParams};
@@ -56,7 +57,7 @@ pub fn residual_imu_noise(
     min_speed_mps: f64,
 ) -> ImuNoiseEstimate {
     let pairs: Vec<(&ImuSample, &TruthSample)> = paired(imu, reference)
-        .filter(|(_, r)| r.u_mps.hypot(r.v_mps) >= min_speed_mps)
+        .filter(|(_, r)| portable::hypot(r.u_mps, r.v_mps) >= min_speed_mps)
         .collect();
     let ax = rms(pairs.iter().map(|(s, r)| s.ax_mps2 - r.ax_mps2));
     let ay = rms(pairs.iter().map(|(s, r)| s.ay_mps2 - r.ay_mps2));
@@ -101,7 +102,8 @@ pub fn straight_bias(
 ) -> ([f64; 2], usize) {
     let (sx, sy, n) = paired(imu, reference)
         .filter(|(s, r)| {
-            r.u_mps.hypot(r.v_mps) >= min_speed_mps && s.r_radps.abs() < max_yaw_rate_radps
+            portable::hypot(r.u_mps, r.v_mps) >= min_speed_mps
+                && s.r_radps.abs() < max_yaw_rate_radps
         })
         .fold((0.0, 0.0, 0usize), |(x, y, n), (s, r)| {
             (x + s.ax_mps2 - r.ax_mps2, y + s.ay_mps2 - r.ay_mps2, n + 1)
@@ -128,7 +130,7 @@ pub fn stop_mean(
     let mut moved = false;
     let (sx, sy, n) = paired(imu, reference)
         .filter(|(_, r)| {
-            let speed = r.u_mps.hypot(r.v_mps);
+            let speed = portable::hypot(r.u_mps, r.v_mps);
             moved |= speed >= 1.0;
             moved && speed < max_speed_mps
         })
@@ -150,7 +152,7 @@ pub fn heading_error_rms_rad(
     min_speed_mps: f64,
 ) -> f64 {
     rms(paired(imu, reference)
-        .filter(|(_, r)| r.u_mps.hypot(r.v_mps) >= min_speed_mps)
+        .filter(|(_, r)| portable::hypot(r.u_mps, r.v_mps) >= min_speed_mps)
         .map(|(s, r)| wrap_angle(s.psi_rad - r.psi_rad)))
 }
 
@@ -228,7 +230,7 @@ pub fn assumed_noise(
     let spec = SensorNoise::default();
     let mut provenance = Vec::new();
     let gm = params.gauss_markov.map_or(0.0, |g| g.0);
-    let gnss_sigma_m = params.gnss_sigma_m.hypot(gm);
+    let gnss_sigma_m = portable::hypot(params.gnss_sigma_m, gm);
     provenance.push(if params.gauss_markov.is_some() {
         format!(
             "GNSS σ {gnss_sigma_m:.3} m = √({}² + {gm}²): the injected white and Gauss–Markov σ (the estimators model it as white)",

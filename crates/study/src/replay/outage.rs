@@ -3,6 +3,7 @@
 //! position error lies inside its own 3σ ellipse (eᵀ P⁻¹ e ≤ 9).
 
 use std::fmt::Write as _;
+use vdbench_types::portable;
 use vdbench_types::{Estimate, TruthSample};
 
 use vdbench_replay::interpolate_truth as interpolate_reference;
@@ -42,7 +43,7 @@ pub fn containment(
                 let [[a, b], [_, c]] = e.pos_cov;
                 let det = a * c - b * b;
                 n += 1;
-                max_e = max_e.max(d[0].hypot(d[1]));
+                max_e = max_e.max(portable::hypot(d[0], d[1]));
                 if det > 0.0 {
                     let q = (c * d[0] * d[0] - 2.0 * b * d[0] * d[1] + a * d[1] * d[1]) / det;
                     if q <= 9.0 {

@@ -44,6 +44,7 @@ pub use search::{coordinate_search, tune, Evaluator, SearchResult};
 
 use std::error::Error as StdError;
 use std::path::PathBuf;
+use vdbench_types::portable;
 
 use crate::stats::Summary;
 
@@ -72,7 +73,10 @@ impl TuneParam {
                 }
                 let s = i as f64 / (steps - 1) as f64;
                 if log {
-                    10f64.powf(min.log10() + s * (max.log10() - min.log10()))
+                    portable::powf(
+                        10f64,
+                        portable::log10(min) + s * (portable::log10(max) - portable::log10(min)),
+                    )
                 } else {
                     min + s * (max - min)
                 }

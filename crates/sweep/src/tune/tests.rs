@@ -1,5 +1,6 @@
 use super::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use vdbench_types::portable;
 
 /// A quadratic bowl in log₁₀ space per parameter, with a per-group optimum
 /// and a small per-run offset: value = Σ (log₁₀ xₚ − log₁₀ optₚ(group))² + run/100.
@@ -28,7 +29,7 @@ impl TuneTarget for Bowl {
         let o = &self.optima[it.group];
         Ok(p.iter()
             .zip(o)
-            .map(|(x, opt)| (x.log10() - opt.log10()).powi(2))
+            .map(|(x, opt)| portable::sq(portable::log10(*x) - portable::log10(*opt)))
             .sum::<f64>()
             + it.run as f64 / 100.0)
     }
@@ -145,7 +146,7 @@ fn separable_bowl_is_found_in_one_pass_and_folds_report_the_held_out_move() {
     let f2 = &r.folds[2];
     assert_eq!(f2.tuned, vec![10.0, 0.1]);
     assert!((f2.held_out_tuned.mean - 1.005).abs() < 1e-12);
-    let d = 4.0 + (5f64.log10() + 1.0).powi(2) + 0.005;
+    let d = 4.0 + portable::sq(portable::log10(5f64) + 1.0) + 0.005;
     assert!((f2.held_out_default.mean - d).abs() < 1e-12);
     assert!((f2.held_out_change.mean - (1.005 - d)).abs() < 1e-12);
     // Fold holding out g0: trained on g1 and g2, a = 10 and 100 tie in
