@@ -17,7 +17,8 @@
 //! * [`score`] — `vdbench score` reproduces a run's metrics.json from its files;
 //! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`;
 //! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors;
-//! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags.
+//! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags;
+//! * [`golden`] — committed hashes of one run's CSVs (portable bits, issue 14).
 // std math is fine in tests: only production code must give the same bits
 // on every machine (issue 14, clippy.toml).
 #![allow(clippy::disallowed_methods)]
@@ -31,6 +32,7 @@ mod external;
 mod faults_report;
 mod figures;
 mod fuzz;
+mod golden;
 mod issue11_corpus;
 mod replay;
 mod replay_logs;

@@ -2,8 +2,6 @@
 //! 95 % Student-t confidence interval of the mean; paired differences for
 //! common-random-number comparisons (run i of every cell uses the same seed).
 
-use statrs::distribution::{ContinuousCDF, StudentsT};
-
 /// Confidence level of [`Summary::ci_low`]/[`Summary::ci_high`].
 pub const CI_LEVEL: f64 = 0.95;
 
@@ -81,12 +79,10 @@ impl Summary {
 }
 
 /// The `p` quantile of Student's t with `dof` degrees of freedom (NaN for
-/// dof ≤ 0).
+/// dof ≤ 0), portable bit for bit ([`vdbench_types::portable::student_t_quantile`];
+/// statrs's takes ln/exp from the platform libm).
 pub fn t_quantile(p: f64, dof: f64) -> f64 {
-    match StudentsT::new(0.0, 1.0, dof) {
-        Ok(t) if (0.0..=1.0).contains(&p) => t.inverse_cdf(p),
-        _ => f64::NAN,
-    }
+    vdbench_types::portable::student_t_quantile(p, dof)
 }
 
 /// Two paired samples of different lengths.
@@ -199,6 +195,19 @@ mod tests {
         assert_relative_eq!(t_quantile(0.975, 9.0), 2.262157, epsilon = 1e-5);
         assert_relative_eq!(t_quantile(0.975, 1.0), 12.706205, epsilon = 1e-4);
         assert!(t_quantile(0.975, 0.0).is_nan());
+    }
+
+    #[test]
+    #[allow(clippy::disallowed_types)] // statrs is the reference here
+    fn t_quantiles_agree_with_statrs() {
+        use statrs::distribution::{ContinuousCDF, StudentsT};
+        for dof in [1.0, 2.0, 4.0, 19.0, 99.0, 199.0, 999.0, 9999.0] {
+            let reference = StudentsT::new(0.0, 1.0, dof).expect("dof > 0");
+            for p in [0.5, 0.6, 0.9, 0.95, 0.975, 0.995, 0.025] {
+                let (ours, theirs) = (t_quantile(p, dof), reference.inverse_cdf(p));
+                assert_relative_eq!(ours, theirs, max_relative = 1e-9, epsilon = 1e-12);
+            }
+        }
     }
 
     #[test]

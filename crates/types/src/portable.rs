@@ -176,6 +176,136 @@ pub fn powi(x: f64, n: i32) -> f64 {
     }
 }
 
+/// Φ(z), the standard normal CDF, through libm's `erfc` (accurate in both
+/// tails).
+pub fn normal_cdf(z: f64) -> f64 {
+    0.5 * libm::erfc(-z * std::f64::consts::FRAC_1_SQRT_2)
+}
+
+/// Φ⁻¹(p), the standard normal quantile: −∞ at 0, +∞ at 1, NaN outside
+/// \[0, 1\]. Bisection of the upper tail ½ erfc(z/√2) down to adjacent
+/// floats, so the result is a function of the bits of `p` only.
+pub fn normal_quantile(p: f64) -> f64 {
+    quantile_by_bisection(p, |z| 0.5 * libm::erfc(z * std::f64::consts::FRAC_1_SQRT_2))
+}
+
+/// The upper tail P(T > t) of Student's t for t ≥ 0: ½ I_x(ν/2, ½) with
+/// x = ν/(ν + t²) (Abramowitz & Stegun 26.7.1).
+fn student_t_upper_tail(t: f64, dof: f64) -> f64 {
+    0.5 * beta_regularized(0.5 * dof, 0.5, dof / (dof + t * t))
+}
+
+/// P(T ≤ t) for Student's t with `dof` > 0 degrees of freedom (NaN
+/// otherwise). Relative accuracy about 1e-13 for ν up to 10⁴ (the
+/// log-gamma difference in the incomplete beta loses digits beyond).
+pub fn student_t_cdf(t: f64, dof: f64) -> f64 {
+    if dof.is_nan() || dof <= 0.0 || t.is_nan() {
+        return f64::NAN;
+    }
+    if t.is_infinite() {
+        return if t > 0.0 { 1.0 } else { 0.0 };
+    }
+    let tail = student_t_upper_tail(t.abs(), dof);
+    if t > 0.0 {
+        1.0 - tail
+    } else {
+        tail
+    }
+}
+
+/// The `p` quantile of Student's t with `dof` > 0 degrees of freedom: −∞ at
+/// 0, +∞ at 1, NaN for p outside \[0, 1\] or dof ≤ 0. Bisection of the
+/// upper tail down to adjacent floats.
+pub fn student_t_quantile(p: f64, dof: f64) -> f64 {
+    if dof.is_nan() || dof <= 0.0 {
+        return f64::NAN;
+    }
+    quantile_by_bisection(p, |t| student_t_upper_tail(t, dof))
+}
+
+/// The `p` quantile of a distribution symmetric about 0 given its upper
+/// tail `sf` on \[0, ∞): solves sf(x) = min(p, 1 − p) (1 − p is exact for
+/// p ≥ ½) by bracketing \[0, 2ᵏ\] and halving until the bracket holds two
+/// adjacent floats; negative below ½, so q(1 − p) = −q(p) exactly.
+fn quantile_by_bisection(p: f64, sf: impl Fn(f64) -> f64) -> f64 {
+    if !(0.0..=1.0).contains(&p) {
+        return f64::NAN;
+    }
+    if p == 0.5 {
+        return 0.0;
+    }
+    let (tail, sign) = if p > 0.5 { (1.0 - p, 1.0) } else { (p, -1.0) };
+    if tail == 0.0 {
+        return sign * f64::INFINITY;
+    }
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    while sf(hi) > tail {
+        lo = hi;
+        hi *= 2.0;
+        if hi.is_infinite() {
+            return sign * f64::INFINITY;
+        }
+    }
+    loop {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if sf(mid) > tail {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    sign * hi
+}
+
+/// I_x(a, b), the regularised incomplete beta function, by the continued
+/// fraction of Numerical Recipes §6.4 (modified Lentz), on whichever of
+/// x, 1 − x converges fast.
+fn beta_regularized(a: f64, b: f64, x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    let ln_front =
+        libm::lgamma(a + b) - libm::lgamma(a) - libm::lgamma(b) + a * ln(x) + b * ln_1p(-x);
+    let front = exp(ln_front);
+    if x < (a + 1.0) / (a + b + 2.0) {
+        front * beta_continued_fraction(a, b, x) / a
+    } else {
+        1.0 - front * beta_continued_fraction(b, a, 1.0 - x) / b
+    }
+}
+
+fn beta_continued_fraction(a: f64, b: f64, x: f64) -> f64 {
+    const TINY: f64 = 1e-300;
+    let guard = |v: f64| if v.abs() < TINY { TINY } else { v };
+    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
+    let mut c = 1.0;
+    let mut d = 1.0 / guard(1.0 - qab * x / qap);
+    let mut h = d;
+    for m in 1..=500 {
+        let m = f64::from(m);
+        let m2 = 2.0 * m;
+        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
+        d = 1.0 / guard(1.0 + aa * d);
+        c = guard(1.0 + aa / c);
+        h *= d * c;
+        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
+        d = 1.0 / guard(1.0 + aa * d);
+        c = guard(1.0 + aa / c);
+        let del = d * c;
+        h *= del;
+        if (del - 1.0).abs() < 1e-16 {
+            break;
+        }
+    }
+    h
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -237,5 +367,52 @@ mod tests {
         assert_eq!(powi(x, 5), x * ((x * x) * (x * x)));
         assert_eq!(powi(-2.0, 3), -8.0);
         assert_eq!(powi(2.0, i32::MIN), 0.0);
+    }
+
+    #[test]
+    fn normal_quantiles_and_cdf_match_tables() {
+        // mpmath at 30 digits: √2 erfinv(2p − 1) and ncdf(1).
+        let close =
+            |a: f64, b: f64, rel: f64| assert!((a - b).abs() <= rel * b.abs(), "{a} vs {b}");
+        close(normal_quantile(0.975), 1.959963984540054, 1e-14);
+        close(normal_quantile(0.8), 0.8416212335729143, 1e-14);
+        close(normal_quantile(1e-10), -6.361340902404056, 1e-13);
+        assert_eq!(normal_quantile(0.5), 0.0);
+        assert_eq!(normal_quantile(1.0 - 0.975), -normal_quantile(0.975));
+        assert_eq!(normal_quantile(1.0), f64::INFINITY);
+        assert_eq!(normal_quantile(0.0), f64::NEG_INFINITY);
+        assert!(normal_quantile(1.5).is_nan() && normal_quantile(f64::NAN).is_nan());
+        close(normal_cdf(1.0), 0.8413447460685429, 1e-15);
+        assert_eq!(normal_cdf(0.0), 0.5);
+    }
+
+    #[test]
+    fn student_t_matches_closed_forms_and_tables() {
+        let close =
+            |a: f64, b: f64, rel: f64| assert!((a - b).abs() <= rel * b.abs(), "{a} vs {b}");
+        // ν = 1 is Cauchy: F(t) = ½ + atan(t)/π, q(p) = tan(π(p − ½)).
+        close(student_t_cdf(1.0, 1.0), 0.75, 1e-15);
+        close(student_t_quantile(0.975, 1.0), tan(PI * 0.475), 1e-13);
+        // ν = 2: q(p) = (2p − 1) √(2 / (4p(1 − p))).
+        let p: f64 = 0.975;
+        close(
+            student_t_quantile(p, 2.0),
+            (2.0 * p - 1.0) * (2.0 / (4.0 * p * (1.0 - p))).sqrt(),
+            1e-13,
+        );
+        // mpmath at 40 digits (findroot of betainc): q(0.975) for ν = 3, 9, 199.
+        close(student_t_quantile(0.975, 3.0), 3.1824463052837086, 1e-13);
+        close(student_t_quantile(0.975, 9.0), 2.262157162798205, 1e-13);
+        close(student_t_quantile(0.975, 199.0), 1.9719565442517535, 1e-13);
+        assert_eq!(
+            student_t_quantile(1.0 - 0.975, 9.0),
+            -student_t_quantile(0.975, 9.0)
+        );
+        close(student_t_quantile(0.975, 1e4), 1.960201239890626, 1e-12);
+        // The far lower tail keeps its digits (p itself, not 1 − p, is solved).
+        close(student_t_quantile(1e-12, 9.0), -51.41491602328223, 1e-12);
+        assert!(student_t_quantile(0.975, 0.0).is_nan());
+        assert!(student_t_cdf(1.0, -1.0).is_nan());
+        assert_eq!(student_t_cdf(f64::INFINITY, 3.0), 1.0);
     }
 }

@@ -28,7 +28,6 @@ pub(super) struct Test {
 
 /// One-sided p-value of H0 "mean·want ≤ 0" (Student t, n − 1 dof).
 pub(super) fn p_one_sided(d: &Stat, want: f64) -> f64 {
-    use statrs::distribution::{ContinuousCDF, StudentsT};
     let n = d.n as f64;
     if d.n < 2 || !(d.sd.is_finite() && d.mean.is_finite()) {
         return f64::NAN;
@@ -37,10 +36,8 @@ pub(super) fn p_one_sided(d: &Stat, want: f64) -> f64 {
         return if d.mean * want > 0.0 { 0.0 } else { 1.0 };
     }
     let t = want * d.mean / (d.sd / n.sqrt());
-    match StudentsT::new(0.0, 1.0, n - 1.0) {
-        Ok(dist) => 1.0 - dist.cdf(t),
-        Err(_) => f64::NAN,
-    }
+    // NaN for n − 1 ≤ 0 degrees of freedom (portable, issue 14).
+    1.0 - portable::student_t_cdf(t, n - 1.0)
 }
 
 /// Holm-adjusted p-values (same order as `p`): the step-down
@@ -63,12 +60,10 @@ pub(super) fn holm(p: &[f64]) -> Vec<f64> {
 /// observed mean with power [`POWER`]: ((z_{1−α} + z_power) sd / |mean|)².
 /// `None` when the observed mean has the wrong sign (no run count helps).
 pub(super) fn runs_needed(d: &Stat, want: f64, alpha: f64) -> Option<u64> {
-    use statrs::distribution::{ContinuousCDF, Normal};
     if d.mean * want <= 0.0 || !d.mean.is_finite() || !d.sd.is_finite() {
         return None;
     }
-    let z = Normal::new(0.0, 1.0).ok()?;
-    let k = z.inverse_cdf(1.0 - alpha) + z.inverse_cdf(POWER);
+    let k = portable::normal_quantile(1.0 - alpha) + portable::normal_quantile(POWER);
     Some((portable::sq(k * d.sd / d.mean.abs())).ceil() as u64)
 }
 
