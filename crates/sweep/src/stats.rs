@@ -201,11 +201,19 @@ mod tests {
     #[allow(clippy::disallowed_types)] // statrs is the reference here
     fn t_quantiles_agree_with_statrs() {
         use statrs::distribution::{ContinuousCDF, StudentsT};
+        assert_relative_eq!(
+            t_quantile(0.9, 9999.0),
+            1.281636238198314,
+            max_relative = 1e-11
+        );
         for dof in [1.0, 2.0, 4.0, 19.0, 99.0, 199.0, 999.0, 9999.0] {
             let reference = StudentsT::new(0.0, 1.0, dof).expect("dof > 0");
             for p in [0.5, 0.6, 0.9, 0.95, 0.975, 0.995, 0.025] {
                 let (ours, theirs) = (t_quantile(p, dof), reference.inverse_cdf(p));
-                assert_relative_eq!(ours, theirs, max_relative = 1e-9, epsilon = 1e-12);
+                // statrs's own inverse is good to about 1e-8: at ν = 9999,
+                // p = 0.9 it gives 1.281636224675853 against mpmath's
+                // 1.281636238198314 (ours: 1.281636238194655).
+                assert_relative_eq!(ours, theirs, max_relative = 2e-8, epsilon = 1e-12);
             }
         }
     }
