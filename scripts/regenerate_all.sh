@@ -38,10 +38,10 @@ JOBS=${JOBS:-$(nproc)}
 LOG=../shared/data/rtklibexplorer_drive_0708
 
 if [ "$QUICK" = 1 ]; then
-  cargo build -q -p vdbench-cli
+  cargo build -q -p vdbench
   V=${VDBENCH:-target/debug/vdbench}
 else
-  cargo build -q --release -p vdbench-cli
+  cargo build -q --release -p vdbench
   V=${VDBENCH:-target/release/vdbench}
 fi
 

@@ -8,7 +8,7 @@
 //!
 //! Updating on purpose: when a change is meant to alter the numbers (a new
 //! default, a fixed bug), run
-//! `VDBENCH_GOLDEN_PRINT=1 cargo test -p vdbench-cli --test e2e golden -- --nocapture`,
+//! `VDBENCH_GOLDEN_PRINT=1 cargo test -p vdbench --test e2e golden -- --nocapture`,
 //! paste the printed table over [`EXPECTED`], and say in the commit message
 //! why the numbers changed. Never update it to silence a difference between
 //! two machines running the same code.
@@ -82,7 +82,16 @@ run = ["cascade", "naive-ca", "ins-ekf", "ins-rts", "es-ins"]
 const SEED: &str = "20260714";
 
 /// FNV-1a-64 of each CSV of the golden run, in path order.
-const EXPECTED: &[(&str, &str)] = &[];
+const EXPECTED: &[(&str, &str)] = &[
+    ("estimates/cascade.csv", "5efac1b543a0576a"),
+    ("estimates/es-ins.csv", "ef1745d25ce37c78"),
+    ("estimates/ins-ekf.csv", "1fe5183edc468f15"),
+    ("estimates/ins-rts.csv", "07e2e6ea27717ff2"),
+    ("estimates/naive-ca.csv", "59cd15709bf4ad45"),
+    ("gnss.csv", "49bbe83ae6c81e21"),
+    ("imu.csv", "36dd176c73d7b0fa"),
+    ("truth.csv", "123c2a346708aaff"),
+];
 
 /// FNV-1a, 64-bit, written out here (not imported) so the oracle does not
 /// share code with the program under test.
