@@ -2,7 +2,8 @@
 # Regenerates every committed generated file, in dependency order (issue 14:
 # portable math changed every number once). Run from the repository root:
 #
-#   scripts/regenerate_all.sh           # everything (about 1 h on 2 cores)
+#   scripts/regenerate_all.sh           # everything (not timed as a whole; reproduce
+#                                       # alone took about 4 min on 2 cores)
 #   scripts/regenerate_all.sh --quick   # only check that every command parses
 #                                       # and its inputs exist (seconds)
 #   JOBS=4 scripts/regenerate_all.sh    # worker threads of the sweeps
@@ -28,7 +29,7 @@ QUICK=0
 for a in "$@"; do
   case "$a" in
     --quick) QUICK=1 ;;
-    -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
     *) echo "regenerate_all.sh: unknown argument '$a' (allowed: --quick, --help)" >&2; exit 2 ;;
   esac
 done

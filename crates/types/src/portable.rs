@@ -18,6 +18,10 @@
 //! The workspace `clippy.toml` forbids the std methods in production code and
 //! points here; nalgebra is built with its `libm-force` feature, so its
 //! rotations, quaternion exponentials and norms run on the same libm.
+//!
+//! Check: `nm -u target/release/vdbench` lists the C-library math the binary
+//! still imports. On 2026-12-16 that was `pow` (indicatif's progress-bar ETA)
+//! and `hypotf` (plotters' dashed lines, pixels only): no result number.
 
 /// sin x (x in radians).
 #[inline]
