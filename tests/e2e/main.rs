@@ -19,7 +19,11 @@
 //! * [`keep_going`] — `sweep --keep-going`: failed runs in n_failed, through
 //!   resume, shards and merge; without it the first failure stops the sweep;
 //! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors;
-//! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags.
+//! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags;
+//! * [`golden`] — committed hashes of one run's CSVs (portable bits, issue 14).
+// std math is fine in tests: only production code must give the same bits
+// on every machine (issue 14, clippy.toml).
+#![allow(clippy::disallowed_methods)]
 
 mod common;
 
@@ -30,6 +34,7 @@ mod external;
 mod faults_report;
 mod figures;
 mod fuzz;
+mod golden;
 mod issue11_corpus;
 mod keep_going;
 mod replay;

@@ -2,6 +2,7 @@
 //! (the same code for the PNG and the SVG backend).
 
 use std::ops::Range;
+use vdbench_types::portable;
 
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::Shift;

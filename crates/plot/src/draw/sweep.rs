@@ -66,7 +66,7 @@ impl SweepFigure {
                 if !(x.is_finite() && mean.is_finite()) {
                     continue;
                 }
-                let xp = if log { x.log10() } else { x };
+                let xp = if log { portable::log10(x) } else { x };
                 let ci = (lo.is_finite() && hi.is_finite()).then_some((lo, hi));
                 points.push((xp, mean, ci));
             }

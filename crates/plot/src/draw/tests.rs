@@ -92,14 +92,14 @@ fn sample_panel(title: &str) -> Panel {
         series: vec![
             Series::new(
                 "truth",
-                t.iter().map(|&t| (t, -1234.5 * (t / 9.0).sin())).collect(),
+                t.iter().map(|&t| (t, -1234.5 * portable::sin(t / 9.0))).collect(),
                 SeriesStyle::Truth,
             ),
             Series::new(
                 "GNSS",
                 t.iter()
                     .step_by(5)
-                    .map(|&t| (t, -1234.5 * (t / 9.0).sin() + 40.0))
+                    .map(|&t| (t, -1234.5 * portable::sin(t / 9.0) + 40.0))
                     .collect(),
                 SeriesStyle::Measurement,
             ),
