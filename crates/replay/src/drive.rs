@@ -38,6 +38,20 @@ pub enum DriveFormat {
         /// The capture's RTKLIB time tag (`<imu>.tag`).
         tag: PathBuf,
     },
+    /// A ROS 2 bag (MCAP + CDR), imported by the `vdbench-rosbag` crate
+    /// (`vdbench_rosbag::read_drive`); [`detect_format`] never returns it.
+    /// Treated like the documented CSV: repeats kept, no reference unless
+    /// a reference topic is read.
+    Rosbag {
+        /// The bag.
+        bag: PathBuf,
+        /// The `sensor_msgs/msg/Imu` topic read.
+        imu_topic: String,
+        /// The `sensor_msgs/msg/NavSatFix` topic read as GNSS.
+        gnss_topic: String,
+        /// The reference topic read, if any.
+        reference_topic: Option<String>,
+    },
 }
 
 /// Finds the log in `path` (a directory, or a file inside one: a `.pos`
@@ -195,6 +209,10 @@ pub fn read_drive(format: &DriveFormat, time_base: ImuTimeBase) -> Result<RawDri
                 notes,
             })
         }
+        DriveFormat::Rosbag { bag, .. } => Err(ReplayError::UnknownFormat {
+            dir: bag.clone(),
+            detail: "a ROS 2 bag is imported by vdbench_rosbag::read_drive, not read_drive".into(),
+        }),
         DriveFormat::RtklibTrio { pos, imu, tag } => {
             let g = read_pos(pos)?;
             let t = read_time_tag(tag)?;

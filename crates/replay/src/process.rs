@@ -256,7 +256,7 @@ fn project_tracks(raw: &RawDrive, notes: &mut Vec<String>) -> Result<Tracks, Rep
     let reference = match (&raw.format, raw.reference.as_deref()) {
         (_, Some(r)) => Some(dedup_time(project(r, plane.as_ref())).0),
         (DriveFormat::RtklibTrio { .. }, None) => Some(gnss.clone()),
-        (DriveFormat::DocumentedCsv { .. }, None) => None,
+        (DriveFormat::DocumentedCsv { .. } | DriveFormat::Rosbag { .. }, None) => None,
     };
     Ok(Tracks {
         origin,
@@ -273,6 +273,7 @@ fn reference_file(format: &DriveFormat) -> PathBuf {
             .clone()
             .unwrap_or_else(|| gnss.with_file_name("reference.csv")),
         DriveFormat::RtklibTrio { pos, .. } => pos.clone(),
+        DriveFormat::Rosbag { bag, .. } => bag.clone(),
     }
 }
 
