@@ -4,7 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use mcap::read::RawMessageStream;
+use mcap::read::ChannelAccumulator;
+use mcap::records::Record;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
 use crate::RosbagError;
 
@@ -15,6 +17,10 @@ pub struct Bag {
     path: PathBuf,
     bytes: Vec<u8>,
 }
+
+/// The largest record (an uncompressed chunk) read \[bytes\]: rosbag2
+/// writes chunks of about 1 MiB; a corrupt length asks for at most this.
+const RECORD_LENGTH_LIMIT_BYTES: usize = 512 << 20;
 
 /// One topic of a bag, as [`Bag::topics`] lists it.
 #[derive(Debug, Clone, PartialEq)]
@@ -97,30 +103,58 @@ impl Bag {
         mut on_channel: impl FnMut(u16, &mcap::Channel) -> Result<(), RosbagError>,
         mut on_message: impl FnMut(BagMessage) -> Result<(), RosbagError>,
     ) -> Result<(), RosbagError> {
-        let mut stream = RawMessageStream::new(&self.bytes).map_err(|e| self.mcap_error(e))?;
+        // The sans-IO reader with a record length limit and chunk CRCs
+        // checked: the crate's `RawMessageStream` sets neither, and a
+        // corrupt length inside a chunk then asks for an allocation of
+        // petabytes (an abort, found by the mutation test).
+        let mut reader = LinearReader::new_with_options(
+            LinearReaderOptions::default()
+                .with_record_length_limit(RECORD_LENGTH_LIMIT_BYTES)
+                .with_validate_chunk_crcs(true),
+        );
+        let mut channels = ChannelAccumulator::default();
         let mut seen: Vec<bool> = Vec::new();
-        while let Some(m) = stream.next() {
-            let m = m.map_err(|e| self.mcap_error(e))?;
-            let id = m.header.channel_id;
-            let idx = usize::from(id);
-            if seen.get(idx) != Some(&true) {
-                let channel: Arc<mcap::Channel> =
-                    stream.get_channel(id).ok_or_else(|| RosbagError::Channel {
-                        file: self.path.clone(),
-                        topic: format!("(channel id {id})"),
-                        detail: "a message before its channel record".into(),
-                    })?;
-                on_channel(id, &channel)?;
-                if seen.len() <= idx {
-                    seen.resize(idx + 1, false);
+        let mut rest: &[u8] = &self.bytes;
+        while let Some(event) = reader.next_event() {
+            let (opcode, data) = match event.map_err(|e| self.mcap_error(e))? {
+                LinearReadEvent::ReadRequest(need) => {
+                    let n = need.min(rest.len());
+                    reader.insert(n).copy_from_slice(&rest[..n]);
+                    reader.notify_read(n);
+                    rest = &rest[n..];
+                    continue;
                 }
-                seen[idx] = true;
+                LinearReadEvent::Record { data, opcode } => (opcode, data),
+            };
+            match mcap::parse_record(opcode, data).map_err(|e| self.mcap_error(e))? {
+                Record::Schema { header, data } => channels
+                    .add_schema_from_slice(header, &data)
+                    .map_err(|e| self.mcap_error(e))?,
+                Record::Channel(ch) => channels.add_channel(ch).map_err(|e| self.mcap_error(e))?,
+                Record::Message { header, data } => {
+                    let id = header.channel_id;
+                    let idx = usize::from(id);
+                    if seen.get(idx) != Some(&true) {
+                        let channel: Arc<mcap::Channel> =
+                            channels.get(id).ok_or_else(|| RosbagError::Channel {
+                                file: self.path.clone(),
+                                topic: format!("(channel id {id})"),
+                                detail: "a message before its channel record".into(),
+                            })?;
+                        on_channel(id, &channel)?;
+                        if seen.len() <= idx {
+                            seen.resize(idx + 1, false);
+                        }
+                        seen[idx] = true;
+                    }
+                    on_message(BagMessage {
+                        channel_id: id,
+                        log_time_ns: header.log_time,
+                        data: &data,
+                    })?;
+                }
+                _ => {}
             }
-            on_message(BagMessage {
-                channel_id: id,
-                log_time_ns: m.header.log_time,
-                data: &m.data,
-            })?;
         }
         Ok(())
     }

@@ -80,6 +80,11 @@ fn mul(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
 }
 
+/// R_body_imu · v, or v itself (bit for bit, −0.0 kept) without a mount rotation.
+fn to_body(mount: Option<&[[f64; 3]; 3]>, v: [f64; 3]) -> [f64; 3] {
+    mount.map_or(v, |m| mul(m, v))
+}
+
 fn mat_mul_bt(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     // a · bᵀ
     [0, 1, 2].map(|i| [0, 1, 2].map(|j| (0..3).map(|k| a[i][k] * b[j][k]).sum()))
@@ -479,7 +484,8 @@ pub fn drive_from_topics(
                 Role::Imu => {
                     let msg = Imu::decode(m.data).map_err(|e| at.decode(e))?;
                     let t_s = stamps[k].check(&at, msg.header.sec, msg.header.nanosec)?;
-                    imu.push(imu_sample(&at, &msg, t_s, &r_body_imu, &mut counts)?);
+                    let rotate = (!mount.is_identity()).then_some(&r_body_imu);
+                    imu.push(imu_sample(&at, &msg, t_s, &r_body_imu, &mut counts, rotate)?);
                 }
                 Role::Gnss => {
                     let msg = NavSatFix::decode(m.data).map_err(|e| at.decode(e))?;
@@ -597,6 +603,7 @@ fn imu_sample(
     t_s: f64,
     r_body_imu: &[[f64; 3]; 3],
     counts: &mut Counts,
+    mount: Option<&[[f64; 3]; 3]>,
 ) -> Result<RawImuSample, RosbagError> {
     let acc = at.vec3(
         &["linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z"],
@@ -633,8 +640,8 @@ fn imu_sample(
     }
     Ok(RawImuSample {
         t_s,
-        accel_mps2: mul(r_body_imu, acc),
-        gyro_radps: mul(r_body_imu, gyr),
+        accel_mps2: to_body(mount, acc),
+        gyro_radps: to_body(mount, gyr),
         ahrs_psi_rad: psi,
         ahrs_roll_pitch_rad: roll_pitch,
     })

@@ -30,6 +30,7 @@ mod convert;
 mod error;
 pub mod export;
 pub mod msgs;
+pub mod write;
 
 pub use bag::{listing, Bag, TopicInfo};
 pub use convert::{
