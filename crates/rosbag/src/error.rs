@@ -22,6 +22,14 @@ pub enum RosbagError {
         /// The MCAP library's reason.
         detail: String,
     },
+    /// An export that could not be written.
+    #[error("{}: writing the MCAP export: {detail}", file.display())]
+    Write {
+        /// The file.
+        file: PathBuf,
+        /// The MCAP library's reason.
+        detail: String,
+    },
     /// A message on a topic with no channel record before it, or a channel
     /// that is not CDR-encoded ROS 2.
     #[error("{}: topic {topic}: {detail}", file.display())]
