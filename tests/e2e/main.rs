@@ -17,7 +17,9 @@
 //! * [`score`] — `vdbench score` reproduces a run's metrics.json from its files;
 //! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`;
 //! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors;
-//! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags.
+//! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags;
+//! * [`rosbag`] — `replay BAG.mcap` matches the CSV replay, `--list`, bad
+//!   bags, and the `--mcap` export of `run` and `replay` read back.
 
 mod common;
 
@@ -32,6 +34,7 @@ mod issue11_corpus;
 mod replay;
 mod replay_logs;
 mod robustness;
+mod rosbag;
 mod run_outputs;
 mod score;
 mod shards;

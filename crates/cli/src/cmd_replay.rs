@@ -10,15 +10,15 @@
 use anyhow::{Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use vdbench_replay::{detect_format, read_drive, FrontEndOptions};
+use vdbench_replay::FrontEndOptions;
 use vdbench_study::estimators::{
     apply_vehicle, default_estimator_params, resolve_estimators, NamedEstimator, VehicleChoice,
     ESTIMATOR_NAMES,
 };
 use vdbench_study::replay::{
-    self, ablations, experiment, facts_line, gnss_description, input_error, markdown_report,
-    metrics_table, outage, plot_first_seed, simulate_comparison, summary_table, validate,
-    Experiment, ReplayParams, ReportContext, SimComparison,
+    self, ablations, experiment, facts_line, gnss_description, markdown_report, metrics_table,
+    outage, plot_first_seed, simulate_comparison, summary_table, validate, Experiment,
+    ReplayParams, ReportContext, SimComparison,
 };
 pub use vdbench_study::replay::{GradeChoice, HeadingChoice, ImuNoiseChoice};
 use vdbench_sweep::write_atomic;
@@ -54,6 +54,9 @@ Examples:
       --compare-sim scenarios/slalom.toml --report results/REAL_DATA.md
   vdbench replay my_log/ --init moving --imu-rate native
   vdbench replay my_log/ --init static --static-max-speed 0.2 --static-window 3
+  vdbench replay robot.mcap --list
+  vdbench replay robot.mcap --imu-topic /imu/data --gnss-topic /gnss/fix --reference-topic /rtk/fix
+  vdbench replay robot.mcap --imu-mount-rpy-deg 0,0,180 --mcap run.mcap   (open run.mcap in Foxglove)
 
 Exit status: 0 success, 2 invalid input (arguments, malformed log files), 1 other failures.";
 
@@ -62,7 +65,8 @@ Exit status: 0 success, 2 invalid input (arguments, malformed log files), 1 othe
 #[command(after_help = AFTER_HELP)]
 pub struct ReplayArgs {
     /// The log: a directory (or a file in it) holding gnss.csv + imu.csv
-    /// [+ reference.csv], or an RTKLIB .pos with a raw IMU capture and its .tag.
+    /// [+ reference.csv], an RTKLIB .pos with a raw IMU capture and its .tag,
+    /// or a ROS 2 bag (BAG.mcap; see --list and the topic flags).
     #[arg(value_name = "LOG_DIR|FILE")]
     pub log: PathBuf,
     /// Output directory (default: results/runs/replay-NAME/, NAME = the log directory's name).
@@ -164,6 +168,9 @@ pub struct ReplayArgs {
     /// The front end's IMU rate, initialisation and static-window thresholds.
     #[command(flatten)]
     pub frontend: crate::replay_frontend::FrontEndFlags,
+    /// ROS 2 bags (topics, --list, the IMU mount) and the --mcap export.
+    #[command(flatten)]
+    pub bag: crate::bag_input::BagFlags,
 }
 
 impl ReplayArgs {
@@ -237,10 +244,11 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         (None, s) => vec![s.unwrap_or(1)],
     };
 
-    // The log, read once; the front end per configuration.
-    let format = detect_format(&args.log).map_err(input_error)?;
-    let mut raw =
-        read_drive(&format, FrontEndOptions::default().imu_time_base).map_err(input_error)?;
+    // The log (a directory or a ROS 2 bag), read once; the front end per configuration.
+    if crate::bag_input::list(&args.log, &args.bag)? {
+        return Ok(());
+    }
+    let mut raw = crate::bag_input::read_raw(&args.log, &args.bag)?;
     cut_raw(&mut raw, args.cut_start, args.imu_every);
     let ex = experiment(&params, &raw, &estimators, &seeds)?;
     // Provenance (issue 12): code revision, rustc, command line, inputs.
@@ -253,6 +261,10 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let files = write_first_seed(&ex, &out_dir, &log_name, &seeds, provenance)?;
     let bound = vdbench_estimator::bound::steady_state_bound(&ex.assumed.noise);
     print_summary(args, &ex, &log_name, &seeds, &bound, files, &out_dir)?;
+    if let Some(path) = &args.bag.mcap {
+        let p = crate::mcap_export::write_replay(path, &ex)?;
+        println!("wrote {} (Foxglove: docs/FOXGLOVE.md)", p.display());
+    }
 
     let first_run = &ex.runs[0];
     let traces = first_run.traces.as_deref().unwrap_or(&[]);

@@ -5,6 +5,7 @@ use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use vdbench_cli::config::{self, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
+use vdbench_cli::mcap_export::{McapSink, Tee};
 use vdbench_cli::output;
 use vdbench_cli::run_files::RunFiles;
 use vdbench_cli::UsageError;
@@ -28,6 +29,7 @@ Examples:
   vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf
   vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --out /tmp/straight-4hz
   vdbench run scenarios/circle.toml --set sim.duration_s=86400 --estimators cascade,ins-ekf --write-every 20
+  vdbench run scenarios/slalom.toml --mcap slalom.mcap      (open slalom.mcap in Foxglove)
 
 Memory does not grow with the run length: samples are written and scored as they are
 simulated (ins-rts, an offline smoother, keeps its history and has its own duration limit).
@@ -58,6 +60,11 @@ pub struct RunArgs {
     /// long runs; the metrics still use every sample.
     #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub write_every: u64,
+    /// Also write the run (truth, GNSS, IMU, every estimator's pose, twist,
+    /// covariance and error, the cascade's diagnostics) as an MCAP file for
+    /// Foxglove (docs/FOXGLOVE.md), streamed like the CSV files.
+    #[arg(long, value_name = "OUT.mcap")]
+    pub mcap: Option<PathBuf>,
 }
 
 /// Runs longer than this many IMU samples (50,000 s at 20 Hz) skip the
@@ -89,8 +96,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let names = vdbench_sweep::output_names(&spec);
     let est_dir = out_dir.join("estimates");
     let mut sink = RunFiles::create(&out_dir, &names, args.write_every, args.plot)?;
-    let run = vdbench_sweep::run_streamed(&spec, args.seed, &mut sink)
-        .with_context(|| format!("running scenario {}", scenario.name))?;
+    let mut mcap = args
+        .mcap
+        .as_deref()
+        .map(|p| McapSink::create(p, &names))
+        .transpose()?;
+    let run =
+        vdbench_sweep::run_streamed(&spec, args.seed, &mut Tee::new(&mut sink, mcap.as_mut()))
+            .with_context(|| format!("running scenario {}", scenario.name))?;
     // The true floor (causal CRB of the run's deterministic unknowns). It
     // keeps every sample's sensitivities, so long runs skip it: the run
     // itself stays in constant memory (issue 11).
@@ -104,6 +117,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         None
     };
     let (mut files, collected) = sink.commit()?;
+    files.extend(mcap.map(McapSink::commit).transpose()?);
     // Provenance (issue 12): code revision, rustc, command line, inputs.
     let overrides: Vec<(String, String)> = args
         .set

@@ -8,6 +8,7 @@
 //! parameter structs.
 #![warn(missing_docs)]
 
+pub mod bag_input;
 pub mod cmd_calibrate;
 pub mod cmd_claims;
 pub mod cmd_replay;
@@ -19,6 +20,7 @@ pub mod cmd_sweep_shard;
 pub mod cmd_tune;
 pub mod config;
 pub mod floor_report;
+pub mod mcap_export;
 pub mod output;
 pub mod progress;
 pub mod provenance;

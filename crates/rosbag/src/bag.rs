@@ -172,7 +172,10 @@ impl Bag {
                 let at = found.unwrap_or_else(|| {
                     topics.push(TopicInfo {
                         topic: ch.topic.clone(),
-                        type_name: ch.schema.as_ref().map_or_else(String::new, |s| s.name.clone()),
+                        type_name: ch
+                            .schema
+                            .as_ref()
+                            .map_or_else(String::new, |s| s.name.clone()),
                         encoding: ch.message_encoding.clone(),
                         count: 0,
                         log_span_s: [f64::INFINITY, f64::NEG_INFINITY],
@@ -207,7 +210,12 @@ impl Bag {
 /// The listing as `--list` prints it (and topic-choice errors append).
 pub fn listing(path: &Path, topics: &[TopicInfo]) -> String {
     let mut s = format!("topics in {} ({}):\n", path.display(), topics.len());
-    let w = topics.iter().map(|t| t.topic.len()).max().unwrap_or(5).max(5);
+    let w = topics
+        .iter()
+        .map(|t| t.topic.len())
+        .max()
+        .unwrap_or(5)
+        .max(5);
     let tw = topics
         .iter()
         .map(|t| t.type_name.len())

@@ -315,7 +315,12 @@ mod tests {
     #[test]
     fn the_writer_round_trips() {
         let mut w = CdrWriter::new();
-        w.i32(-3).u32(9).string("imu_link").i8(-1).u16(2).f64s(&[0.5, 2.0]);
+        w.i32(-3)
+            .u32(9)
+            .string("imu_link")
+            .i8(-1)
+            .u16(2)
+            .f64s(&[0.5, 2.0]);
         let b = w.into_bytes();
         let mut r = CdrReader::new(&b).unwrap();
         assert_eq!(r.i32().unwrap(), -3);

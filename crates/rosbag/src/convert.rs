@@ -151,7 +151,13 @@ impl At<'_> {
         }
     }
 
-    fn finite_within(&self, field: &str, v: f64, max_abs: f64, allowed: &str) -> Result<f64, RosbagError> {
+    fn finite_within(
+        &self,
+        field: &str,
+        v: f64,
+        max_abs: f64,
+        allowed: &str,
+    ) -> Result<f64, RosbagError> {
         if v.is_finite() && v.abs() <= max_abs {
             Ok(v)
         } else {
@@ -159,7 +165,13 @@ impl At<'_> {
         }
     }
 
-    fn vec3(&self, field: &'static [&'static str; 3], v: [f64; 3], max_abs: f64, allowed: &str) -> Result<[f64; 3], RosbagError> {
+    fn vec3(
+        &self,
+        field: &'static [&'static str; 3],
+        v: [f64; 3],
+        max_abs: f64,
+        allowed: &str,
+    ) -> Result<[f64; 3], RosbagError> {
         Ok([
             self.finite_within(field[0], v[0], max_abs, allowed)?,
             self.finite_within(field[1], v[1], max_abs, allowed)?,
@@ -168,7 +180,12 @@ impl At<'_> {
     }
 
     /// A unit quaternion (|q| within 1e-3 of 1), finite.
-    fn unit_quaternion(&self, field: &str, q: [f64; 4], why: &str) -> Result<[f64; 4], RosbagError> {
+    fn unit_quaternion(
+        &self,
+        field: &str,
+        q: [f64; 4],
+        why: &str,
+    ) -> Result<[f64; 4], RosbagError> {
         let n = q.iter().map(|c| c * c).sum::<f64>().sqrt();
         if n.is_finite() && (n - 1.0).abs() <= 1e-3 {
             Ok(q.map(|c| c / n))
@@ -271,7 +288,10 @@ pub fn choose_topics(
         let Some(t) = topics.iter().find(|t| t.topic == name) else {
             return Err(RosbagError::TopicChoice {
                 file: file.to_path_buf(),
-                detail: format!("{} {name}: no such topic with messages in the bag", role.flag()),
+                detail: format!(
+                    "{} {name}: no such topic with messages in the bag",
+                    role.flag()
+                ),
                 listing: list(),
             });
         };
@@ -305,26 +325,36 @@ pub fn choose_topics(
                         Role::Gnss => "GNSS",
                         Role::Reference => "reference",
                     },
-                    many.iter().map(|t| t.topic.as_str()).collect::<Vec<_>>().join(", "),
+                    many.iter()
+                        .map(|t| t.topic.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
                     role.flag()
                 ),
                 listing: list(),
             }),
         }
     };
-    let of_type = |ty: &str| topics.iter().filter(|t| t.type_name == ty).collect::<Vec<_>>();
+    let of_type = |ty: &str| {
+        topics
+            .iter()
+            .filter(|t| t.type_name == ty)
+            .collect::<Vec<_>>()
+    };
     let required = |role: Role, given: &Option<String>| -> Result<String, RosbagError> {
         match given {
             Some(n) => named(role, n),
-            None => unique(role, of_type(role.types()[0]))?.ok_or_else(|| RosbagError::TopicChoice {
-                file: file.to_path_buf(),
-                detail: format!(
-                    "the bag has no {} topic ({} is needed)",
-                    role.types()[0],
-                    role.flag()
-                ),
-                listing: list(),
-            }),
+            None => {
+                unique(role, of_type(role.types()[0]))?.ok_or_else(|| RosbagError::TopicChoice {
+                    file: file.to_path_buf(),
+                    detail: format!(
+                        "the bag has no {} topic ({} is needed)",
+                        role.types()[0],
+                        role.flag()
+                    ),
+                    listing: list(),
+                })
+            }
         }
     };
     let imu = required(Role::Imu, &sel.imu_topic)?;
@@ -338,7 +368,9 @@ pub fn choose_topics(
                 .collect();
             unique(Role::Gnss, c)?.ok_or_else(|| RosbagError::TopicChoice {
                 file: file.to_path_buf(),
-                detail: "the bag has no sensor_msgs/msg/NavSatFix topic for the GNSS (--gnss-topic)".into(),
+                detail:
+                    "the bag has no sensor_msgs/msg/NavSatFix topic for the GNSS (--gnss-topic)"
+                        .into(),
                 listing: list(),
             })?
         }
@@ -485,7 +517,14 @@ pub fn drive_from_topics(
                     let msg = Imu::decode(m.data).map_err(|e| at.decode(e))?;
                     let t_s = stamps[k].check(&at, msg.header.sec, msg.header.nanosec)?;
                     let rotate = (!mount.is_identity()).then_some(&r_body_imu);
-                    imu.push(imu_sample(&at, &msg, t_s, &r_body_imu, &mut counts, rotate)?);
+                    imu.push(imu_sample(
+                        &at,
+                        &msg,
+                        t_s,
+                        &r_body_imu,
+                        &mut counts,
+                        rotate,
+                    )?);
                 }
                 Role::Gnss => {
                     let msg = NavSatFix::decode(m.data).map_err(|e| at.decode(e))?;
@@ -499,7 +538,9 @@ pub fn drive_from_topics(
                     }
                 }
                 Role::Reference => {
-                    if let Some(rec) = reference_record(&at, ref_type, m.data, &mut stamps[k], &mut counts)? {
+                    if let Some(rec) =
+                        reference_record(&at, ref_type, m.data, &mut stamps[k], &mut counts)?
+                    {
                         reference.push(rec);
                     }
                 }
@@ -509,7 +550,11 @@ pub fn drive_from_topics(
     )?;
     for (n, what, topic) in [
         (imu.len(), "IMU messages", chosen.imu.as_str()),
-        (gnss.len(), "GNSS fixes (status not NO_FIX)", chosen.gnss.as_str()),
+        (
+            gnss.len(),
+            "GNSS fixes (status not NO_FIX)",
+            chosen.gnss.as_str(),
+        ),
     ] {
         if n < 2 {
             return Err(RosbagError::Empty {
@@ -519,7 +564,15 @@ pub fn drive_from_topics(
             });
         }
     }
-    let notes = notes(bag, chosen, mount, &counts, imu.len(), gnss.len(), reference.len());
+    let notes = notes(
+        bag,
+        chosen,
+        mount,
+        &counts,
+        imu.len(),
+        gnss.len(),
+        reference.len(),
+    );
     let imu_lines_read = imu.len();
     Ok(RawDrive {
         format: DriveFormat::Rosbag {
@@ -579,7 +632,10 @@ fn notes(
         ));
     }
     if counts.gnss_no_fix > 0 {
-        notes.push(format!("GNSS: {} NO_FIX messages dropped", counts.gnss_no_fix));
+        notes.push(format!(
+            "GNSS: {} NO_FIX messages dropped",
+            counts.gnss_no_fix
+        ));
     }
     if counts.gnss_sigma_unknown > 0 {
         notes.push(format!(
@@ -606,13 +662,21 @@ fn imu_sample(
     mount: Option<&[[f64; 3]; 3]>,
 ) -> Result<RawImuSample, RosbagError> {
     let acc = at.vec3(
-        &["linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z"],
+        &[
+            "linear_acceleration.x",
+            "linear_acceleration.y",
+            "linear_acceleration.z",
+        ],
         msg.linear_acceleration,
         range::ACCEL_MPS2,
         "a finite specific force within ±1000 m/s²",
     )?;
     let gyr = at.vec3(
-        &["angular_velocity.x", "angular_velocity.y", "angular_velocity.z"],
+        &[
+            "angular_velocity.x",
+            "angular_velocity.y",
+            "angular_velocity.z",
+        ],
         msg.angular_velocity,
         range::GYRO_RADPS,
         "a finite angular rate within ±100 rad/s",
@@ -624,7 +688,11 @@ fn imu_sample(
     // REP 145: orientation_covariance[0] = −1 says "no orientation".
     let c0 = msg.orientation_covariance[0];
     if c0.is_nan() {
-        return Err(at.value("orientation_covariance[0]", c0, "a number (−1: no orientation)"));
+        return Err(at.value(
+            "orientation_covariance[0]",
+            c0,
+            "a number (−1: no orientation)",
+        ));
     }
     if c0 != -1.0 {
         let q = at.unit_quaternion(
@@ -635,7 +703,10 @@ fn imu_sample(
         // R_world_body = R_world_imu · R_body_imuᵀ; ψ, θ, φ its ZYX angles.
         let wb = mat_mul_bt(&quat_matrix(q), r_body_imu);
         psi = wb[1][0].atan2(wb[0][0]);
-        roll_pitch = [wb[2][1].atan2(wb[2][2]), (-wb[2][0]).clamp(-1.0, 1.0).asin()];
+        roll_pitch = [
+            wb[2][1].atan2(wb[2][2]),
+            (-wb[2][0]).clamp(-1.0, 1.0).asin(),
+        ];
         counts.imu_orientation_used += 1;
     }
     Ok(RawImuSample {
@@ -650,8 +721,18 @@ fn imu_sample(
 /// A NavSatFix with a fix → a geodetic record; σ from the covariance's
 /// east and north variances when its type is not UNKNOWN.
 fn fix_record(at: &At, msg: &NavSatFix, t_s: f64) -> Result<PositionRecord, RosbagError> {
-    let lat = at.finite_within("latitude", msg.latitude_deg, 90.0, "a latitude in [−90, 90]°")?;
-    let lon = at.finite_within("longitude", msg.longitude_deg, 360.0, "a longitude in [−360, 360]°")?;
+    let lat = at.finite_within(
+        "latitude",
+        msg.latitude_deg,
+        90.0,
+        "a latitude in [−90, 90]°",
+    )?;
+    let lon = at.finite_within(
+        "longitude",
+        msg.longitude_deg,
+        360.0,
+        "a longitude in [−360, 360]°",
+    )?;
     let h = msg.altitude_m;
     if !(h.is_finite() && (range::HEIGHT_M.0..=range::HEIGHT_M.1).contains(&h)) {
         return Err(at.value("altitude", h, "a finite height in [−10 km, 100 km]"));
@@ -661,9 +742,16 @@ fn fix_record(at: &At, msg: &NavSatFix, t_s: f64) -> Result<PositionRecord, Rosb
     } else {
         let c = &msg.position_covariance;
         let (ve, vn) = (c[0], c[4]);
-        for (field, v) in [("position_covariance[0]", ve), ("position_covariance[4]", vn)] {
+        for (field, v) in [
+            ("position_covariance[0]", ve),
+            ("position_covariance[4]", vn),
+        ] {
             if !(v.is_finite() && v >= 0.0 && v <= range::SIGMA_M * range::SIGMA_M) {
-                return Err(at.value(field, v, "a finite variance in [0, 1e8] m² (or position_covariance_type 0, unknown)"));
+                return Err(at.value(
+                    field,
+                    v,
+                    "a finite variance in [0, 1e8] m² (or position_covariance_type 0, unknown)",
+                ));
             }
         }
         (0.5 * (ve + vn)).sqrt()
@@ -711,7 +799,11 @@ fn reference_record(
             let t_s = stamps.check(at, msg.header.sec, msg.header.nanosec)?;
             let q = at.unit_quaternion("pose.pose.orientation", msg.pose.orientation_xyzw, "")?;
             let lin = at.vec3(
-                &["twist.twist.linear.x", "twist.twist.linear.y", "twist.twist.linear.z"],
+                &[
+                    "twist.twist.linear.x",
+                    "twist.twist.linear.y",
+                    "twist.twist.linear.z",
+                ],
                 msg.twist_linear,
                 range::VEL_MPS,
                 "a finite velocity within ±1000 m/s",
@@ -754,5 +846,6 @@ pub fn read_drive_file(path: &Path, sel: &BagSelection) -> Result<RawDrive, Rosb
 
 /// Whether `path` names an MCAP file (by its extension).
 pub fn is_mcap(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
 }

@@ -59,7 +59,10 @@ fn flat_schema(title: &str, numbers: &[&str], arrays: &[&str], booleans: &[&str]
         props.insert((*n).into(), json!({"type": ["number", "null"]}));
     }
     for a in arrays {
-        props.insert((*a).into(), json!({"type": "array", "items": {"type": ["number", "null", "array"]}}));
+        props.insert(
+            (*a).into(),
+            json!({"type": "array", "items": {"type": ["number", "null", "array"]}}),
+        );
     }
     for b in booleans {
         props.insert((*b).into(), json!({"type": "boolean"}));
@@ -68,7 +71,15 @@ fn flat_schema(title: &str, numbers: &[&str], arrays: &[&str], booleans: &[&str]
 }
 
 const STATE_FIELDS: [&str; 9] = [
-    "x_m", "y_m", "psi_rad", "psi_deg", "u_mps", "v_mps", "r_radps", "r_dps", "speed_mps",
+    "x_m",
+    "y_m",
+    "psi_rad",
+    "psi_deg",
+    "u_mps",
+    "v_mps",
+    "r_radps",
+    "r_dps",
+    "speed_mps",
 ];
 
 /// Channel ids of one estimator.
@@ -116,7 +127,11 @@ impl<W: Write + Seek> Export<W> {
             .compression(Some(mcap::Compression::Zstd))
             .create(out)?;
         let meta = BTreeMap::new();
-        let pose_schema = w.add_schema(schema_name::POSE_IN_FRAME, "jsonschema", POSE_IN_FRAME_SCHEMA.as_bytes())?;
+        let pose_schema = w.add_schema(
+            schema_name::POSE_IN_FRAME,
+            "jsonschema",
+            POSE_IN_FRAME_SCHEMA.as_bytes(),
+        )?;
         let state_schema = w.add_schema(
             schema_name::STATE,
             "jsonschema",
@@ -130,14 +145,27 @@ impl<W: Write + Seek> Export<W> {
         let imu_schema = w.add_schema(
             schema_name::IMU,
             "jsonschema",
-            flat_schema(schema_name::IMU, &["ax_mps2", "ay_mps2", "r_radps", "r_dps", "psi_rad"], &[], &[]).as_bytes(),
+            flat_schema(
+                schema_name::IMU,
+                &["ax_mps2", "ay_mps2", "r_radps", "r_dps", "psi_rad"],
+                &[],
+                &[],
+            )
+            .as_bytes(),
         )?;
         let cov_schema = w.add_schema(
             schema_name::COVARIANCE,
             "jsonschema",
             flat_schema(
                 schema_name::COVARIANCE,
-                &["sigma_x_m", "sigma_y_m", "sigma_u_mps", "sigma_v_mps", "sigma_psi_deg", "sigma_r_dps"],
+                &[
+                    "sigma_x_m",
+                    "sigma_y_m",
+                    "sigma_u_mps",
+                    "sigma_v_mps",
+                    "sigma_psi_deg",
+                    "sigma_r_dps",
+                ],
                 &["pos_cov_m2", "vel_cov_m2ps2"],
                 &[],
             )
@@ -148,7 +176,9 @@ impl<W: Write + Seek> Export<W> {
             "jsonschema",
             flat_schema(
                 schema_name::ERROR,
-                &["pos_m", "x_m", "y_m", "u_mps", "v_mps", "psi_deg", "r_dps", "nees_pos"],
+                &[
+                    "pos_m", "x_m", "y_m", "u_mps", "v_mps", "psi_deg", "r_dps", "nees_pos",
+                ],
                 &[],
                 &[],
             )
@@ -160,7 +190,14 @@ impl<W: Write + Seek> Export<W> {
             flat_schema(
                 schema_name::CASCADE_DIAGNOSTICS,
                 &["var_v", "gain_gnss", "gain_imu"],
-                &["v_fd_mps", "v_tr_mps", "z_v_mps", "body_pos_m", "body_state", "body_var"],
+                &[
+                    "v_fd_mps",
+                    "v_tr_mps",
+                    "z_v_mps",
+                    "body_pos_m",
+                    "body_state",
+                    "body_var",
+                ],
                 &[],
             )
             .as_bytes(),
@@ -236,8 +273,26 @@ impl<W: Write + Seek> Export<W> {
         })
     }
 
-    fn state(t_s: f64, x: f64, y: f64, psi: f64, u: f64, v: f64, r: f64) -> serde_json::Map<String, Value> {
-        let vals = [x, y, psi, wrap_deg(psi), u, v, r, r.to_degrees(), u.hypot(v)];
+    fn state(
+        t_s: f64,
+        x: f64,
+        y: f64,
+        psi: f64,
+        u: f64,
+        v: f64,
+        r: f64,
+    ) -> serde_json::Map<String, Value> {
+        let vals = [
+            x,
+            y,
+            psi,
+            wrap_deg(psi),
+            u,
+            v,
+            r,
+            r.to_degrees(),
+            u.hypot(v),
+        ];
         let mut m = serde_json::Map::new();
         m.insert("t_s".into(), num(t_s));
         for (k, val) in STATE_FIELDS.iter().zip(vals) {
@@ -250,7 +305,9 @@ impl<W: Write + Seek> Export<W> {
     pub fn truth(&mut self, s: &TruthSample) -> Result<(), mcap::McapError> {
         let p = self.pose(s.t_s, s.x_m, s.y_m, s.psi_rad);
         self.put(self.truth_pose, s.t_s, &p)?;
-        let st = Value::Object(Self::state(s.t_s, s.x_m, s.y_m, s.psi_rad, s.u_mps, s.v_mps, s.r_radps));
+        let st = Value::Object(Self::state(
+            s.t_s, s.x_m, s.y_m, s.psi_rad, s.u_mps, s.v_mps, s.r_radps,
+        ));
         self.put(self.truth_state, s.t_s, &st)?;
         self.last_truth = Some(*s);
         Ok(())
@@ -355,9 +412,13 @@ impl ExportFile {
         let mut tmp_name = path.file_name().unwrap_or_default().to_os_string();
         tmp_name.push(format!(".{}.tmp", std::process::id()));
         let tmp = path.with_file_name(tmp_name);
-        let io = |source| RosbagError::Io { file: path.to_path_buf(), source };
+        let io = |source| RosbagError::Io {
+            file: path.to_path_buf(),
+            source,
+        };
         let file = File::create(&tmp).map_err(io)?;
-        let export = Export::new(BufWriter::new(file), names, t0_s).map_err(|e| mcap_write(path, &e))?;
+        let export =
+            Export::new(BufWriter::new(file), names, t0_s).map_err(|e| mcap_write(path, &e))?;
         Ok(Self {
             export: Some(export),
             tmp,
@@ -369,7 +430,10 @@ impl ExportFile {
 
     /// Runs `f` on the export unless an earlier write failed (the first
     /// error is kept for [`ExportFile::commit`]).
-    pub fn with(&mut self, f: impl FnOnce(&mut Export<BufWriter<File>>) -> Result<(), mcap::McapError>) {
+    pub fn with(
+        &mut self,
+        f: impl FnOnce(&mut Export<BufWriter<File>>) -> Result<(), mcap::McapError>,
+    ) {
         if self.error.is_some() {
             return;
         }
@@ -386,7 +450,10 @@ impl ExportFile {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        let io = |source| RosbagError::Io { file: self.path.clone(), source };
+        let io = |source| RosbagError::Io {
+            file: self.path.clone(),
+            source,
+        };
         if let Some(export) = self.export.take() {
             let w = export.finish().map_err(|e| mcap_write(&self.path, &e))?;
             let file = w.into_inner().map_err(|e| io(e.into_error()))?;

@@ -260,7 +260,8 @@ impl PoseStamped {
     pub fn encode(&self) -> Vec<u8> {
         let mut w = CdrWriter::new();
         self.header.write(&mut w);
-        w.f64s(&self.pose.position).f64s(&self.pose.orientation_xyzw);
+        w.f64s(&self.pose.position)
+            .f64s(&self.pose.orientation_xyzw);
         w.into_bytes()
     }
 }

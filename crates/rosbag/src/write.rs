@@ -74,7 +74,9 @@ impl<W: Write + Seek> BagWriter<W> {
         let (id, seq) = match self.channels.get(topic) {
             Some(&c) => c,
             None => {
-                let schema = self.w.add_schema(ty, "ros2msg", definition(ty).as_bytes())?;
+                let schema = self
+                    .w
+                    .add_schema(ty, "ros2msg", definition(ty).as_bytes())?;
                 let id = self.w.add_channel(schema, topic, "cdr", &BTreeMap::new())?;
                 (id, 0)
             }

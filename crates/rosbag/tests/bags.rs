@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
 use vdbench_replay::logcsv;
-use vdbench_rosbag::msgs::{type_name, Header, Imu, NavSatFix, Odometry, PoseStamped, Pose};
+use vdbench_rosbag::msgs::{type_name, Header, Imu, NavSatFix, Odometry, Pose, PoseStamped};
 use vdbench_rosbag::write::BagWriter;
 use vdbench_rosbag::{read_drive, Bag, BagSelection, ImuMount, RosbagError};
 
@@ -39,7 +39,11 @@ fn the_fixture_bag_holds_the_csv_numbers_bit_for_bit() {
             ("/imu/data", type_name::IMU, 4999),
         ]
     );
-    assert!((topics[2].rate_hz() - 100.0).abs() < 1.0, "{}", topics[2].rate_hz());
+    assert!(
+        (topics[2].rate_hz() - 100.0).abs() < 1.0,
+        "{}",
+        topics[2].rate_hz()
+    );
     let raw = read_drive(&bag, &fixture_selection()).unwrap();
     let dir = fixtures().join("drive_0708_slice_csv");
     let imu = logcsv::read_imu(&dir.join("imu.csv")).unwrap();
@@ -54,10 +58,16 @@ fn the_fixture_bag_holds_the_csv_numbers_bit_for_bit() {
         assert_eq!(bits(&a.gyro_radps), bits(&b.gyro_radps));
         assert!(a.ahrs_psi_rad.is_nan() && b.ahrs_psi_rad.is_nan());
     }
-    for (bag_track, csv_track) in [(&raw.gnss, &gnss), (raw.reference.as_ref().unwrap(), &reference)] {
+    for (bag_track, csv_track) in [
+        (&raw.gnss, &gnss),
+        (raw.reference.as_ref().unwrap(), &reference),
+    ] {
         assert_eq!(bag_track.len(), csv_track.len());
         for (a, b) in bag_track.iter().zip(csv_track) {
-            assert_eq!((a.t_s, a.position, a.sigma_m), (b.t_s, b.position, b.sigma_m));
+            assert_eq!(
+                (a.t_s, a.position, a.sigma_m),
+                (b.t_s, b.position, b.sigma_m)
+            );
         }
     }
     assert!(raw.notes[0].contains("/imu/data"), "{:?}", raw.notes);
@@ -66,22 +76,37 @@ fn the_fixture_bag_holds_the_csv_numbers_bit_for_bit() {
 #[test]
 fn topic_choices_that_are_ambiguous_missing_or_wrong_print_the_listing() {
     let bag = Bag::open(&fixtures().join("drive_0708_slice.mcap")).unwrap();
-    let e = read_drive(&bag, &BagSelection::default()).unwrap_err().to_string();
-    assert!(e.contains("several topics could be the GNSS input (/gnss/fix, /rtk/fix)"), "{e}");
-    assert!(e.contains("--gnss-topic") && e.contains("sensor_msgs/msg/Imu"), "listing: {e}");
+    let e = read_drive(&bag, &BagSelection::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("several topics could be the GNSS input (/gnss/fix, /rtk/fix)"),
+        "{e}"
+    );
+    assert!(
+        e.contains("--gnss-topic") && e.contains("sensor_msgs/msg/Imu"),
+        "listing: {e}"
+    );
     let sel = BagSelection {
         imu_topic: Some("/imu".into()),
         ..fixture_selection()
     };
     let e = read_drive(&bag, &sel).unwrap_err().to_string();
-    assert!(e.contains("--imu-topic /imu: no such topic") && e.contains("/imu/data"), "{e}");
+    assert!(
+        e.contains("--imu-topic /imu: no such topic") && e.contains("/imu/data"),
+        "{e}"
+    );
     let sel = BagSelection {
         imu_topic: Some("/gnss/fix".into()),
         ..fixture_selection()
     };
     let e = read_drive(&bag, &sel).unwrap_err();
     assert!(matches!(e, RosbagError::WrongType { .. }), "{e}");
-    assert!(e.to_string().contains("--imu-topic needs sensor_msgs/msg/Imu"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("--imu-topic needs sensor_msgs/msg/Imu"),
+        "{e}"
+    );
     let sel = BagSelection {
         reference_topic: Some("/gnss/fix".into()),
         ..fixture_selection()
@@ -144,14 +169,18 @@ fn made_bag(edit: &dyn Fn(&str, u32, &mut Vec<u8>)) -> Bag {
             let f = fix_msg(k / 20);
             let mut b = f.encode();
             edit("/fix", k / 20, &mut b);
-            w.write("/fix", type_name::NAV_SAT_FIX, ms(&f.header), &b).unwrap();
+            w.write("/fix", type_name::NAV_SAT_FIX, ms(&f.header), &b)
+                .unwrap();
             let psi: f64 = 0.3;
             let pose = Pose {
                 position: [f64::from(k) * 0.01, 2.0, 0.0],
                 orientation_xyzw: [0.0, 0.0, (psi / 2.0).sin(), (psi / 2.0).cos()],
             };
             let o = Odometry {
-                header: Header { frame_id: "map".into(), ..f.header.clone() },
+                header: Header {
+                    frame_id: "map".into(),
+                    ..f.header.clone()
+                },
                 child_frame_id: "base_link".into(),
                 pose,
                 pose_covariance: [0.0; 36],
@@ -161,9 +190,14 @@ fn made_bag(edit: &dyn Fn(&str, u32, &mut Vec<u8>)) -> Bag {
             };
             let mut b = o.encode();
             edit("/odom", k / 20, &mut b);
-            w.write("/odom", type_name::ODOMETRY, ms(&f.header), &b).unwrap();
-            let p = PoseStamped { header: f.header.clone(), pose };
-            w.write("/pose", type_name::POSE_STAMPED, ms(&f.header), &p.encode()).unwrap();
+            w.write("/odom", type_name::ODOMETRY, ms(&f.header), &b)
+                .unwrap();
+            let p = PoseStamped {
+                header: f.header.clone(),
+                pose,
+            };
+            w.write("/pose", type_name::POSE_STAMPED, ms(&f.header), &p.encode())
+                .unwrap();
         }
     }
     Bag::from_bytes(Path::new("made.mcap"), w.finish().unwrap().into_inner())
@@ -186,14 +220,19 @@ fn odometry_and_pose_references_convert_with_enu_velocity_and_yaw() {
     assert!((r[0].vel_enu_mps[0] - 0.3f64.cos()).abs() < 1e-12);
     assert!((r[0].vel_enu_mps[1] - 0.3f64.sin()).abs() < 1e-12);
     assert!((r[3].psi_rad - 0.3).abs() < 1e-12);
-    assert_eq!(r[2].position, vdbench_replay::Position::Local { x_m: 0.4, y_m: 2.0 });
+    assert_eq!(
+        r[2].position,
+        vdbench_replay::Position::Local { x_m: 0.4, y_m: 2.0 }
+    );
     assert!(r[0].sigma_m.is_nan(), "zero covariance is unknown");
     // NavSatFix σ = sqrt((4 + 4)/2) = 2 m.
     assert_eq!(raw.gnss[0].sigma_m, 2.0);
     let raw = read_drive(&bag, &sel("/pose")).unwrap();
     assert!(raw.reference.unwrap()[0].vel_enu_mps[0].is_nan());
     // With two reference candidates and none named: the listing.
-    let e = read_drive(&bag, &BagSelection::default()).unwrap_err().to_string();
+    let e = read_drive(&bag, &BagSelection::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("reference input (/odom, /pose)"), "{e}");
 }
 
@@ -201,20 +240,44 @@ fn odometry_and_pose_references_convert_with_enu_velocity_and_yaw() {
 fn the_mount_rotation_turns_the_imu_into_body_axes() {
     let bag = made_bag(&|_, _, _| {});
     let s = BagSelection {
-        mount: ImuMount { roll_deg: 0.0, pitch_deg: 0.0, yaw_deg: 180.0 },
+        mount: ImuMount {
+            roll_deg: 0.0,
+            pitch_deg: 0.0,
+            yaw_deg: 180.0,
+        },
         ..sel("/odom")
     };
     let raw = read_drive(&bag, &s).unwrap();
     let a = raw.imu[0].accel_mps2;
     // x backwards: a_x = −0.1, z unchanged; gyro z unchanged by a yaw.
-    assert!((a[0] + 0.1).abs() < 1e-15 && a[1].abs() < 1e-15 && a[2] == 9.81, "{a:?}");
-    assert!(raw.notes.iter().any(|n| n.contains("mount rotation rpy (0, 0, 180)")));
+    assert!(
+        (a[0] + 0.1).abs() < 1e-15 && a[1].abs() < 1e-15 && a[2] == 9.81,
+        "{a:?}"
+    );
+    assert!(raw
+        .notes
+        .iter()
+        .any(|n| n.contains("mount rotation rpy (0, 0, 180)")));
     // Rolled 90° (y up): gravity on the IMU's y reads on the body's z.
-    let m = ImuMount { roll_deg: 90.0, ..ImuMount::default() }.matrix();
+    let m = ImuMount {
+        roll_deg: 90.0,
+        ..ImuMount::default()
+    }
+    .matrix();
     let z = m[2][1];
     assert!((z - 1.0).abs() < 1e-15, "{m:?}");
-    let bad = ImuMount { yaw_deg: f64::NAN, ..ImuMount::default() };
-    let e = read_drive(&bag, &BagSelection { mount: bad, ..sel("/odom") }).unwrap_err();
+    let bad = ImuMount {
+        yaw_deg: f64::NAN,
+        ..ImuMount::default()
+    };
+    let e = read_drive(
+        &bag,
+        &BagSelection {
+            mount: bad,
+            ..sel("/odom")
+        },
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("--imu-mount-rpy-deg"), "{e}");
 }
 
@@ -300,24 +363,47 @@ fn bad_messages_name_the_topic_the_index_and_the_field() {
     for (edit, want) in cases {
         let bag = made_bag(&*edit);
         let e = read_drive(&bag, &sel("/odom")).unwrap_err().to_string();
-        assert!(e.starts_with("made.mcap: ") && e.contains(want), "want `{want}`\n got `{e}`");
+        assert!(
+            e.starts_with("made.mcap: ") && e.contains(want),
+            "want `{want}`\n got `{e}`"
+        );
     }
 }
 
 #[test]
 fn a_wrong_type_on_a_named_topic_and_a_no_fix_gnss() {
     let bag = made_bag(&|_, _, _| {});
-    let e = read_drive(&bag, &BagSelection { gnss_topic: Some("/odom".into()), ..sel("/pose") })
-        .unwrap_err()
-        .to_string();
+    let e = read_drive(
+        &bag,
+        &BagSelection {
+            gnss_topic: Some("/odom".into()),
+            ..sel("/pose")
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("topic /odom has type nav_msgs/msg/Odometry; --gnss-topic needs sensor_msgs/msg/NavSatFix"), "{e}");
-    let bag = made_bag(&edit_msg("/fix", 0, NavSatFix::decode, |m| {
-        m.status = -1;
-        m.latitude_deg = f64::NAN;
-    }, NavSatFix::encode));
+    let bag = made_bag(&edit_msg(
+        "/fix",
+        0,
+        NavSatFix::decode,
+        |m| {
+            m.status = -1;
+            m.latitude_deg = f64::NAN;
+        },
+        NavSatFix::encode,
+    ));
     let raw = read_drive(&bag, &sel("/odom")).unwrap();
-    assert_eq!(raw.gnss.len(), 9, "the NO_FIX message is dropped, its NaN unread");
-    assert!(raw.notes.iter().any(|n| n.contains("1 NO_FIX")), "{:?}", raw.notes);
+    assert_eq!(
+        raw.gnss.len(),
+        9,
+        "the NO_FIX message is dropped, its NaN unread"
+    );
+    assert!(
+        raw.notes.iter().any(|n| n.contains("1 NO_FIX")),
+        "{:?}",
+        raw.notes
+    );
 }
 
 #[test]
@@ -327,11 +413,19 @@ fn truncated_and_corrupt_files_are_mcap_errors() {
         let bag = Bag::from_bytes(Path::new("cut.mcap"), bytes[..cut].to_vec());
         let e = read_drive(&bag, &fixture_selection()).unwrap_err();
         assert!(matches!(e, RosbagError::Mcap { .. }), "cut at {cut}: {e}");
-        assert!(e.to_string().starts_with("cut.mcap: not a readable MCAP file"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("cut.mcap: not a readable MCAP file"),
+            "{e}"
+        );
     }
     let mut b = bytes.clone();
     b[bytes.len() / 3] ^= 0x5A;
-    let e = read_drive(&Bag::from_bytes(Path::new("x.mcap"), b), &fixture_selection()).unwrap_err();
+    let e = read_drive(
+        &Bag::from_bytes(Path::new("x.mcap"), b),
+        &fixture_selection(),
+    )
+    .unwrap_err();
     assert!(matches!(e, RosbagError::Mcap { .. }), "{e}");
 }
 

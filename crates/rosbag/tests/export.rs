@@ -93,20 +93,39 @@ fn the_export_reads_back_with_counts_schemas_and_values() {
         last.insert(topic, v);
     }
     let c = |t: &str| counts.get(t).copied().unwrap_or(0);
-    for t in ["/truth/pose", "/truth/state", "/imu", "/estimators/cascade/pose", "/estimators/ins-ekf/state"] {
+    for t in [
+        "/truth/pose",
+        "/truth/state",
+        "/imu",
+        "/estimators/cascade/pose",
+        "/estimators/ins-ekf/state",
+    ] {
         assert_eq!(c(t), 50, "{t}");
     }
     assert_eq!((c("/gnss/fix"), c("/gnss/pose")), (5, 5));
     assert_eq!(c("/estimators/cascade/diagnostics"), 50);
-    assert_eq!(c("/estimators/ins-ekf/diagnostics"), 0, "no cascade diagnostics");
+    assert_eq!(
+        c("/estimators/ins-ekf/diagnostics"),
+        0,
+        "no cascade diagnostics"
+    );
     assert_eq!(c("/estimators/ins-ekf/error"), 50);
     assert_eq!(schemas["/truth/pose"], schema_name::POSE_IN_FRAME);
-    assert_eq!(schemas["/estimators/cascade/covariance"], schema_name::COVARIANCE);
+    assert_eq!(
+        schemas["/estimators/cascade/covariance"],
+        schema_name::COVARIANCE
+    );
     // Values of the last sample (t = 4.9 s).
     let e = &last["/estimators/cascade/error"];
-    assert!((e["pos_m"].as_f64().unwrap() - 0.5).abs() < 1e-12, "hypot(0.3, 0.4) {e}");
+    assert!(
+        (e["pos_m"].as_f64().unwrap() - 0.5).abs() < 1e-12,
+        "hypot(0.3, 0.4) {e}"
+    );
     // NEES = 0.3²/0.25 + 0.4²/1 = 0.36 + 0.16.
-    assert!((e["nees_pos"].as_f64().unwrap() - 0.52).abs() < 1e-12, "{e}");
+    assert!(
+        (e["nees_pos"].as_f64().unwrap() - 0.52).abs() < 1e-12,
+        "{e}"
+    );
     let cov = &last["/estimators/cascade/covariance"];
     assert_eq!(cov["sigma_x_m"], 0.5);
     assert_eq!(cov["sigma_u_mps"], 0.1);
@@ -130,14 +149,24 @@ fn an_export_file_is_renamed_into_place_only_when_committed() {
         // dropped without commit
     }
     assert!(!path.exists());
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "temp file removed");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "temp file removed"
+    );
     let mut f = ExportFile::create(&path, &names, 0.0).unwrap();
     f.with(|e| e.truth(&truth(0.0)));
     f.with(|e| e.estimate(0, &estimate(0.0, true)));
     assert_eq!(f.commit().unwrap(), path);
     let bytes = std::fs::read(&path).unwrap();
     let n = mcap::MessageStream::new(&bytes).unwrap().count();
-    assert_eq!(n, 2 + 5, "truth pose + state; estimate pose, state, covariance, error, diagnostics");
-    let e = ExportFile::create(&dir.path().join("no/such/dir.mcap"), &names, 0.0).err().unwrap();
+    assert_eq!(
+        n,
+        2 + 5,
+        "truth pose + state; estimate pose, state, covariance, error, diagnostics"
+    );
+    let e = ExportFile::create(&dir.path().join("no/such/dir.mcap"), &names, 0.0)
+        .err()
+        .unwrap();
     assert!(e.to_string().contains("no/such/dir.mcap"), "{e}");
 }
