@@ -159,6 +159,41 @@ impl Bag {
         Ok(())
     }
 
+    /// The topics as the file's summary section lists them (channels and
+    /// the statistics' per-channel counts; the log span is the whole
+    /// bag's), in channel-id order — `None` when the file has no usable
+    /// summary (a bag cut short by a crash has none). Reads only the end
+    /// of the file, so [`crate::read_drive`] can choose its topics without
+    /// a first pass over the messages.
+    pub fn summary_topics(&self) -> Option<Vec<TopicInfo>> {
+        let summary = mcap::Summary::read(&self.bytes).ok()??;
+        let stats = summary.stats.as_ref()?;
+        let span = [
+            stats.message_start_time as f64 * 1e-9,
+            stats.message_end_time as f64 * 1e-9,
+        ];
+        let mut ids: Vec<&u16> = summary.channels.keys().collect();
+        ids.sort();
+        let topics: Vec<TopicInfo> = ids
+            .into_iter()
+            .filter_map(|id| {
+                let ch = &summary.channels[id];
+                let count = *stats.channel_message_counts.get(id)?;
+                (count > 0).then(|| TopicInfo {
+                    topic: ch.topic.clone(),
+                    type_name: ch
+                        .schema
+                        .as_ref()
+                        .map_or_else(String::new, |s| s.name.clone()),
+                    encoding: ch.message_encoding.clone(),
+                    count: usize::try_from(count).unwrap_or(usize::MAX),
+                    log_span_s: span,
+                })
+            })
+            .collect();
+        (!topics.is_empty()).then_some(topics)
+    }
+
     /// Every topic with messages, in the order of their first message.
     pub fn topics(&self) -> Result<Vec<TopicInfo>, RosbagError> {
         let mut topics: Vec<TopicInfo> = Vec::new();

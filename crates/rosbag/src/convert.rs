@@ -210,7 +210,7 @@ impl StampCheck {
         if nanosec >= 1_000_000_000 {
             return Err(at.value("header.stamp.nanosec", nanosec, "0..=999999999"));
         }
-        if sec <= 0 && nanosec == 0 || sec < 0 {
+        if sec < 0 || (sec == 0 && nanosec == 0) {
             return Err(at.value(
                 "header.stamp",
                 shown,
@@ -421,6 +421,13 @@ struct Counts {
 /// the header stamps; IMU in body axes after the mount rotation).
 pub fn read_drive(bag: &Bag, sel: &BagSelection) -> Result<RawDrive, RosbagError> {
     sel.mount.validate()?;
+    // One pass over the messages when the summary names the topics; the
+    // full listing pass otherwise, and for any error (its listing is exact).
+    if let Some(topics) = bag.summary_topics() {
+        if let Ok(chosen) = choose_topics(bag.path(), &topics, sel) {
+            return drive_from_topics(bag, &topics, &chosen, &sel.mount);
+        }
+    }
     let topics = bag.topics()?;
     let chosen = choose_topics(bag.path(), &topics, sel)?;
     drive_from_topics(bag, &topics, &chosen, &sel.mount)

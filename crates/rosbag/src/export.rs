@@ -106,6 +106,7 @@ pub struct Export<W: Write + Seek> {
     sequence: u32,
     last_truth: Option<TruthSample>,
     counts: BTreeMap<u16, u64>,
+    topics: BTreeMap<String, u16>,
 }
 
 fn num(v: f64) -> Value {
@@ -202,7 +203,12 @@ impl<W: Write + Seek> Export<W> {
             )
             .as_bytes(),
         )?;
-        let mut ch = |schema: u16, topic: &str| w.add_channel(schema, topic, "json", &meta);
+        let mut topics = BTreeMap::new();
+        let mut ch = |schema: u16, topic: &str| {
+            let id = w.add_channel(schema, topic, "json", &meta)?;
+            topics.insert(topic.to_owned(), id);
+            Ok::<u16, mcap::McapError>(id)
+        };
         let truth_pose = ch(pose_schema, "/truth/pose")?;
         let truth_state = ch(state_schema, "/truth/state")?;
         let gnss_pose = ch(pose_schema, "/gnss/pose")?;
@@ -231,6 +237,7 @@ impl<W: Write + Seek> Export<W> {
             sequence: 0,
             last_truth: None,
             counts: BTreeMap::new(),
+            topics,
         })
     }
 
@@ -378,15 +385,13 @@ impl<W: Write + Seek> Export<W> {
         Ok(())
     }
 
-    /// Messages written so far per topic.
+    /// Messages written so far on `topic` (0 for a topic not in the export).
     pub fn count(&self, topic: &str) -> u64 {
-        let id = match topic {
-            "/truth/pose" => self.truth_pose,
-            "/gnss/fix" => self.gnss_fix,
-            "/imu" => self.imu,
-            _ => return 0,
-        };
-        self.counts.get(&id).copied().unwrap_or(0)
+        self.topics
+            .get(topic)
+            .and_then(|id| self.counts.get(id))
+            .copied()
+            .unwrap_or(0)
     }
 
     /// Writes the summary and returns the output.

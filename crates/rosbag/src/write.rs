@@ -50,11 +50,22 @@ pub struct BagWriter<W: Write + Seek> {
 }
 
 impl<W: Write + Seek> BagWriter<W> {
-    /// Starts a bag (zstd-compressed chunks, the rosbag2 default).
+    /// Starts a bag with zstd-compressed chunks (rosbag2's `zstd_fast`
+    /// storage preset).
     pub fn new(out: W) -> Result<Self, mcap::McapError> {
+        Self::with_compression(out, Some(mcap::Compression::Zstd))
+    }
+
+    /// Starts a bag with this chunk compression (`None`: uncompressed
+    /// chunks, rosbag2's default storage preset).
+    pub fn with_compression(
+        out: W,
+        compression: Option<mcap::Compression>,
+    ) -> Result<Self, mcap::McapError> {
         let w = mcap::WriteOptions::new()
             .profile("ros2")
             .library("vdbench-rosbag")
+            .compression(compression)
             .create(out)?;
         Ok(Self {
             w,

@@ -44,6 +44,25 @@ fn the_fixture_bag_holds_the_csv_numbers_bit_for_bit() {
         "{}",
         topics[2].rate_hz()
     );
+    // The summary section lists the same topics and counts (channel order).
+    let mut from_summary: Vec<(String, String, usize)> = bag
+        .summary_topics()
+        .unwrap()
+        .into_iter()
+        .map(|t| (t.topic, t.type_name, t.count))
+        .collect();
+    from_summary.sort();
+    let mut walked: Vec<(String, String, usize)> = names
+        .iter()
+        .map(|(a, b, c)| (a.to_string(), b.to_string(), *c))
+        .collect();
+    walked.sort();
+    assert_eq!(from_summary, walked);
+    let cut = Bag::from_bytes(
+        Path::new("c.mcap"),
+        std::fs::read(bag.path()).unwrap()[..1000].to_vec(),
+    );
+    assert!(cut.summary_topics().is_none(), "a cut bag has no summary");
     let raw = read_drive(&bag, &fixture_selection()).unwrap();
     let dir = fixtures().join("drive_0708_slice_csv");
     let imu = logcsv::read_imu(&dir.join("imu.csv")).unwrap();

@@ -73,6 +73,9 @@ fn the_export_reads_back_with_counts_schemas_and_values() {
     let mut ex = Export::new(Cursor::new(Vec::new()), &names, 100.0).unwrap();
     write(&mut ex);
     assert_eq!(ex.count("/imu"), 50);
+    assert_eq!(ex.count("/estimators/ins-ekf/diagnostics"), 0);
+    assert_eq!(ex.count("/estimators/cascade/diagnostics"), 50);
+    assert_eq!(ex.count("/no/such/topic"), 0);
     let bytes = ex.finish().unwrap().into_inner();
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     let mut schemas: BTreeMap<String, String> = BTreeMap::new();
