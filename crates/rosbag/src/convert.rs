@@ -753,7 +753,7 @@ fn fix_record(at: &At, msg: &NavSatFix, t_s: f64) -> Result<PositionRecord, Rosb
             ("position_covariance[0]", ve),
             ("position_covariance[4]", vn),
         ] {
-            if !(v.is_finite() && v >= 0.0 && v <= range::SIGMA_M * range::SIGMA_M) {
+            if !(v.is_finite() && (0.0..=range::SIGMA_M * range::SIGMA_M).contains(&v)) {
                 return Err(at.value(
                     field,
                     v,

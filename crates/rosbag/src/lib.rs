@@ -23,6 +23,9 @@
 //! [`RosbagError`] naming the file, topic, message index and field; never a
 //! panic.
 #![warn(missing_docs)]
+// Errors carry the file, topic, field and the bag's listing for the user;
+// they are built once, on the cold path, so their size does not matter.
+#![allow(clippy::result_large_err)]
 
 mod bag;
 pub mod cdr;

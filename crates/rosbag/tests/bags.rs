@@ -316,6 +316,9 @@ fn valid_imu_orientation_becomes_the_ahrs_heading() {
     assert!(raw.imu[5].ahrs_roll_pitch_rad[0].abs() < 1e-12);
 }
 
+/// Changes the bytes of message `k` on `topic` before it is written.
+type Edit = dyn Fn(&str, u32, &mut Vec<u8>);
+
 fn edit_msg<T>(
     topic_want: &'static str,
     k_want: u32,
@@ -334,7 +337,7 @@ fn edit_msg<T>(
 
 #[test]
 fn bad_messages_name_the_topic_the_index_and_the_field() {
-    let cases: Vec<(Box<dyn Fn(&str, u32, &mut Vec<u8>)>, &str)> = vec![
+    let cases: Vec<(Box<Edit>, &str)> = vec![
         (
             Box::new(edit_msg("/imu", 7, Imu::decode, |m| m.linear_acceleration[1] = f64::NAN, Imu::encode)),
             "topic /imu, message 7 (0-based): field linear_acceleration.y = NaN",
