@@ -21,6 +21,8 @@
 //! * [`tune`] — `vdbench tune`: report, TOML fragment, resume, input errors;
 //! * [`es_ins`] — `es-ins` on the real drive (wheeled) and its replay flags;
 //! * [`golden`] — committed hashes of one run's CSVs (portable bits, issue 14).
+//! * [`rosbag`] — `replay BAG.mcap` matches the CSV replay, `--list`, bad
+//!   bags, and the `--mcap` export of `run` and `replay` read back.
 // std math is fine in tests: only production code must give the same bits
 // on every machine (issue 14, clippy.toml).
 #![allow(clippy::disallowed_methods)]
@@ -40,6 +42,7 @@ mod keep_going;
 mod replay;
 mod replay_logs;
 mod robustness;
+mod rosbag;
 mod run_outputs;
 mod score;
 mod shards;

@@ -9,6 +9,7 @@
 //! parameter structs.
 #![warn(missing_docs)]
 
+pub mod bag_input;
 pub mod cmd_calibrate;
 pub mod cmd_claims;
 pub mod cmd_replay;
@@ -18,6 +19,7 @@ pub mod cmd_score;
 pub mod cmd_sweep;
 pub mod cmd_sweep_shard;
 pub mod cmd_tune;
+pub mod mcap_export;
 pub mod progress;
 pub mod provenance;
 pub mod run_files;

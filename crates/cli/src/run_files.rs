@@ -2,7 +2,7 @@
 //! streams (issue 11: memory does not grow with the run length). Each file
 //! is a temp file renamed into place at the end ([`AtomicWriter`]), so a
 //! file on disk is always complete; rows use the same formatting as the
-//! whole-file functions of [`crate::output`], so the bytes are the same.
+//! whole-file functions of [`vdbench_sweep::files`], so the bytes are the same.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -92,7 +92,9 @@ fn sample_panel(title: &str) -> Panel {
         series: vec![
             Series::new(
                 "truth",
-                t.iter().map(|&t| (t, -1234.5 * portable::sin(t / 9.0))).collect(),
+                t.iter()
+                    .map(|&t| (t, -1234.5 * portable::sin(t / 9.0)))
+                    .collect(),
                 SeriesStyle::Truth,
             ),
             Series::new(
