@@ -455,9 +455,7 @@ fn check_doc(entries: &[Entry], doc: &str) -> Result<Vec<String>, Vec<String>> {
             Err(e) => errors.push(format!("{doc}: source {src}: {e}")),
         }
     }
-    for input in declared(&text, "inputs") {
-        known.extend(keys_of(&input));
-    }
+    known.extend(keys_of(&declared(&text, "inputs").join(" ")));
     if !errors.is_empty() {
         return Err(errors);
     }
