@@ -4,7 +4,8 @@
 //! Python peer (`benches/peer/cascade_filterpy.py`) consumes the very same
 //! numbers, writes the cascade's estimates for the equality check, and times
 //! the cascade on the same stream (median over `--reps` replays, per
-//! iteration). `params.txt` lists the cascade's defaults (the peer reads
+//! iteration), once on its default `Structured` path and once on the `Dense`
+//! path (the same algorithm on full matrices, as FilterPy computes it). `params.txt` lists the cascade's defaults (the peer reads
 //! them instead of repeating them, so it follows a change of the defaults).
 //!
 //! ```text
@@ -23,7 +24,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use vdbench_estimator::cascade::{BodyProcessNoise, Cascade, CascadeParams, InitialSigma};
+use vdbench_estimator::cascade::{
+    BodyProcessNoise, Cascade, CascadeParams, InitialSigma, UpdatePath,
+};
 use vdbench_estimator::driver::run_streams;
 use vdbench_estimator::gain::GainProfile;
 use vdbench_estimator::{Estimate, SensorNoise};
@@ -230,12 +233,41 @@ fn main() {
             std::process::exit(1);
         }
     }
-    // Timing: the whole stream through the driver, fresh cascade each replay.
+    // Timing: the whole stream through the driver, fresh cascade each replay;
+    // the default (`Structured`) path, then the same algorithm on the dense
+    // matrices FilterPy uses (`Dense`), so both ratios can be formed.
+    for (label, update_path) in [
+        ("rust cascade", UpdatePath::Structured),
+        ("rust cascade-dense", UpdatePath::Dense),
+    ] {
+        let params = CascadeParams {
+            update_path,
+            ..CascadeParams::default()
+        };
+        let (median, min) = time_ns_per_iteration(&sim, &params, noise, args.reps);
+        println!(
+            "{label}: scenario={} seed={} iterations={} reps={} median_ns_per_iteration={median:.1} min={min:.1}",
+            args.scenario,
+            args.seed,
+            sim.imu.len(),
+            args.reps,
+        );
+    }
+}
+
+/// Median and minimum ns per iteration over `reps` replays of the whole
+/// stream through the driver, a fresh cascade each replay.
+fn time_ns_per_iteration(
+    sim: &SimOutput,
+    params: &CascadeParams,
+    noise: SensorNoise,
+    reps: usize,
+) -> (f64, f64) {
     let iterations = sim.imu.len() as f64;
-    let mut per_iter_ns: Vec<f64> = (0..args.reps)
+    let mut per_iter_ns: Vec<f64> = (0..reps)
         .map(|_| {
             let start = Instant::now();
-            let mut est = Cascade::new(CascadeParams::default(), noise).expect("valid parameters");
+            let mut est = Cascade::new(params.clone(), noise).expect("valid parameters");
             let mut acc = 0.0;
             run_streams(&mut est, &sim.gnss, &sim.imu, &mut |e| acc += e.x_m).expect("ordered");
             std::hint::black_box(acc);
@@ -243,13 +275,5 @@ fn main() {
         })
         .collect();
     per_iter_ns.sort_by(f64::total_cmp);
-    let median = per_iter_ns[per_iter_ns.len() / 2];
-    println!(
-        "rust cascade: scenario={} seed={} iterations={} reps={} median_ns_per_iteration={median:.1} min={:.1}",
-        args.scenario,
-        args.seed,
-        sim.imu.len(),
-        args.reps,
-        per_iter_ns[0]
-    );
+    (per_iter_ns[per_iter_ns.len() / 2], per_iter_ns[0])
 }
