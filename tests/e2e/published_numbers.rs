@@ -25,11 +25,11 @@ use std::path::{Path, PathBuf};
 /// count grows (new unchecked numbers) and asks for the constant to be
 /// lowered when it falls, so the list only shrinks.
 const NOT_YET_CONVERTED: &[(&str, usize)] = &[
-    ("BENCHMARKS.md", 130),
-    ("crates/estimator/README.md", 222),
+    ("BENCHMARKS.md", 112),
+    ("crates/estimator/README.md", 181),
     ("crates/replay/README.md", 2),
     ("crates/sweep/README.md", 12),
-    ("results/README.md", 51),
+    ("results/README.md", 33),
     ("results/real_data/README.md", 29),
 ];
 
@@ -360,11 +360,10 @@ fn scan_number(chars: &[char], start: usize, thousands: bool) -> (Option<Num>, u
         }
         if k < chars.len() && chars[k].is_ascii_digit() {
             let e = digits(k);
-            let mantissa: f64 = key.parse().unwrap_or(f64::NAN);
             let exp: String = chars[k..e].iter().collect();
             let neg = matches!(chars[j + 1], '-' | '−');
-            let value =
-                mantissa * 10f64.powi(exp.parse::<i32>().unwrap_or(0) * if neg { -1 } else { 1 });
+            let written = format!("{key}e{}{exp}", if neg { "-" } else { "" });
+            let value: f64 = written.parse().unwrap_or(f64::NAN);
             key = format!("{value:e}");
             exponent = true;
             j = e;
