@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 /// lowered when it falls, so the list only shrinks.
 const NOT_YET_CONVERTED: &[(&str, usize)] = &[
     ("BENCHMARKS.md", 112),
-    ("crates/estimator/README.md", 154),
+    ("crates/estimator/README.md", 20),
     ("crates/replay/README.md", 2),
     ("crates/sweep/README.md", 12),
     ("results/README.md", 33),
