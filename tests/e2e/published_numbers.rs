@@ -30,7 +30,7 @@ const NOT_YET_CONVERTED: &[(&str, usize)] = &[
     ("crates/replay/README.md", 2),
     ("crates/sweep/README.md", 12),
     ("results/README.md", 33),
-    ("results/real_data/README.md", 29),
+    ("results/real_data/README.md", 3),
 ];
 
 fn repo_root() -> PathBuf {
