@@ -13,7 +13,8 @@ Usage (from anywhere; paths are relative to the repository root):
 scripts/docs/commands.tsv lists PATH<TAB>COMMAND[<TAB>COST]. A COMMAND that
 names PATH writes it itself; otherwise its stdout becomes PATH (written
 atomically, only when the command succeeds). A COMMAND that is only a shell
-comment means another entry writes PATH. COST is cheap (default), heavy or
+comment is not run (another entry writes PATH, or the comment says how a
+transcribed file was made). COST is cheap (default), heavy or
 bench (never rerun unless named). A doc block
 
   <!-- BEGIN generated: PATH -->
