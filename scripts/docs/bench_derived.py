@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Prints the ratios BENCHMARKS.md derives from raw criterion output in
-benches/raw/ (so no ratio is computed by hand): the forcing-segment cost and
-the es-ins step against the 2 µs target.
+"""Prints the ratios BENCHMARKS.md and crates/sweep/README.md derive from raw
+bench output in benches/raw/ (so none is computed by hand): the
+forcing-segment cost, the es-ins step against the 2 µs target, and the
+sweep engine's memory per run.
 
 Usage: python3 scripts/docs/bench_derived.py (scripts/docs/commands.tsv;
 docs/GENERATED.md). Python standard library only.
@@ -40,6 +41,15 @@ def main():
     es3 = need(s, "step/es-ins-3d-wheeled/steady", rel2)
     print(f"* forcing: 100,000 segments / one segment = {many / one:.2f}× (target ≤ 2×; `{rel}`)")
     print(f"* es-ins step: {es / 1e3:.4f} µs planar, {es3 / 1e3:.4f} µs 3D wheeled (target < 2 µs; `{rel2}`)")
+    rel3 = "benches/raw/mem_probe.txt"
+    probes = re.findall(r"^runs=(\d+) jobs=(\d+) wall=\S+ VmHWM before=\d+ KiB after=(\d+) KiB", open(os.path.join(ROOT, rel3), encoding="utf-8").read(), re.M)
+    hwm = {}
+    for r, j, k in probes:  # the first probes run ins-ekf and naive-ca only
+        hwm.setdefault((int(r), int(j)), int(k))
+    if (1000, 1) not in hwm or (10000, 1) not in hwm:
+        sys.exit(f"{rel3}: needs the 1000- and 10000-run probes with 1 job")
+    per_run = (hwm[(10000, 1)] - hwm[(1000, 1)]) / 9000
+    print(f"* sweep memory: VmHWM grows by {per_run:.2f} KiB per run from 1,000 to 10,000 runs (ins-ekf, naive-ca; `{rel3}`)")
 
 
 if __name__ == "__main__":

@@ -25,10 +25,9 @@ use std::path::{Path, PathBuf};
 /// count grows (new unchecked numbers) and asks for the constant to be
 /// lowered when it falls, so the list only shrinks.
 const NOT_YET_CONVERTED: &[(&str, usize)] = &[
-    ("BENCHMARKS.md", 112),
+    ("BENCHMARKS.md", 111),
     ("crates/estimator/README.md", 20),
     ("crates/replay/README.md", 2),
-    ("crates/sweep/README.md", 12),
     ("results/README.md", 33),
     ("results/real_data/README.md", 3),
 ];
