@@ -455,8 +455,9 @@ fn check_doc(entries: &[Entry], doc: &str) -> Result<Vec<String>, Vec<String>> {
         match std::fs::read_to_string(repo_root().join(&b.path)) {
             Ok(file) if file == b.content => known.extend(keys_of(&file)),
             Ok(_) => errors.push(format!(
-                "{doc}:{}: block differs from {} (run scripts/docs/regen.py --run {0} or splice it)",
-                b.line, b.path
+                "{doc}:{}: block differs from {path} (scripts/docs/regen.py --run {path}, or --splice)",
+                b.line,
+                path = b.path
             )),
             Err(e) => errors.push(format!("{doc}:{}: block file {}: {e}", b.line, b.path)),
         }
