@@ -1,0 +1,56 @@
+#!/usr/bin/env python3
+"""Prints the ratios BENCHMARKS.md and crates/sweep/README.md derive from raw
+bench output in benches/raw/ (so none is computed by hand): the
+forcing-segment cost, the es-ins step against the 2 µs target, and the
+sweep engine's memory per run.
+
+Usage: python3 scripts/docs/bench_derived.py (scripts/docs/commands.tsv;
+docs/GENERATED.md). Python standard library only.
+"""
+import os
+import re
+import sys
+
+ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+UNIT = {"ps": 1e-3, "ns": 1.0, "µs": 1e3, "us": 1e3, "ms": 1e6, "s": 1e9}
+
+
+def medians(rel):
+    """{bench id: median ns} of a criterion log."""
+    text = open(os.path.join(ROOT, rel), encoding="utf-8").read()
+    out = {}
+    for m in re.finditer(r"^(\S+)\s*\n?\s*time:\s+\[\S+ \S+ (\S+) (\S+) \S+ \S+\]", text, re.M):
+        out[m.group(1)] = float(m.group(2)) * UNIT[m.group(3)]
+    return out
+
+
+def need(table, key, rel):
+    if key not in table:
+        sys.exit(f"{rel}: no criterion result for {key}")
+    return table[key]
+
+
+def main():
+    rel = "benches/raw/2026-12-16_simulate_forcing.txt"
+    f = medians(rel)
+    one = need(f, "forcing/straight_1000s_segments/1", rel)
+    many = need(f, "forcing/straight_1000s_segments/100000", rel)
+    rel2 = "benches/raw/2026-12-16_estimators_step.txt"
+    s = medians(rel2)
+    es = need(s, "step/es-ins/steady", rel2)
+    es3 = need(s, "step/es-ins-3d-wheeled/steady", rel2)
+    print(f"* forcing: 100,000 segments / one segment = {many / one:.2f}× (target ≤ 2×; `{rel}`)")
+    print(f"* es-ins step: {es / 1e3:.4f} µs planar, {es3 / 1e3:.4f} µs 3D wheeled (target < 2 µs; `{rel2}`)")
+    rel3 = "benches/raw/mem_probe.txt"
+    probes = re.findall(r"^runs=(\d+) jobs=(\d+) wall=\S+ VmHWM before=\d+ KiB after=(\d+) KiB", open(os.path.join(ROOT, rel3), encoding="utf-8").read(), re.M)
+    hwm = {}
+    for r, j, k in probes:  # the first probes run ins-ekf and naive-ca only
+        hwm.setdefault((int(r), int(j)), int(k))
+    if (1000, 1) not in hwm or (10000, 1) not in hwm:
+        sys.exit(f"{rel3}: needs the 1000- and 10000-run probes with 1 job")
+    per_run = (hwm[(10000, 1)] - hwm[(1000, 1)]) / 9000
+    print(f"* sweep memory: VmHWM grows by {per_run:.2f} KiB per run from 1,000 to 10,000 runs (ins-ekf, naive-ca; `{rel3}`)")
+
+
+if __name__ == "__main__":
+    main()
