@@ -262,7 +262,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let bound = vdbench_estimator::bound::steady_state_bound(&ex.assumed.noise);
     print_summary(args, &ex, &log_name, &seeds, &bound, files, &out_dir)?;
     if let Some(path) = &args.bag.mcap {
-        let p = crate::mcap_export::write_replay(path, &ex)?;
+        let p = vdbench_study::replay::mcap::write_mcap(path, &ex)?;
         println!("wrote {} (Foxglove: docs/FOXGLOVE.md)", p.display());
     }
 

@@ -4,11 +4,12 @@
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use vdbench_cli::mcap_export::{McapSink, Tee};
 use vdbench_cli::run_files::RunFiles;
 use vdbench_cli::UsageError;
 use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
+use vdbench_rosbag::export::McapSink;
 use vdbench_sweep::files as output;
+use vdbench_sweep::stream::Tee;
 use vdbench_sweep::write_atomic;
 
 /// Arguments of `vdbench run`.
@@ -99,11 +100,17 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mut mcap = args
         .mcap
         .as_deref()
-        .map(|p| McapSink::create(p, &names))
+        .map(|p| McapSink::create(p, &names).map_err(anyhow::Error::from))
         .transpose()?;
-    let run =
-        vdbench_sweep::run_streamed(&spec, args.seed, &mut Tee::new(&mut sink, mcap.as_mut()))
-            .with_context(|| format!("running scenario {}", scenario.name))?;
+    let run = vdbench_sweep::run_streamed(
+        &spec,
+        args.seed,
+        &mut Tee::new(
+            &mut sink,
+            mcap.as_mut().map(|m| m as &mut dyn vdbench_sweep::RunSink),
+        ),
+    )
+    .with_context(|| format!("running scenario {}", scenario.name))?;
     // The true floor (causal CRB of the run's deterministic unknowns). It
     // keeps every sample's sensitivities, so long runs skip it: the run
     // itself stays in constant memory (issue 11).

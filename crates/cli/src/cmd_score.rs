@@ -10,11 +10,10 @@
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use vdbench_external::EstimateColumns;
+use vdbench_external::trajectory::{read_columns, read_estimates, read_truth, TrajectoryError};
 use vdbench_sweep::score::{score_trajectory, Association, ScoreOptions, ScoreReport};
 use vdbench_sweep::{write_atomic, Metrics, MetricsConfig};
-use vdbench_types::portable;
-use vdbench_types::{Estimate, GnssFix, TruthSample};
+use vdbench_types::GnssFix;
 
 use crate::UsageError;
 
@@ -85,199 +84,6 @@ pub struct ScoreArgs {
     /// Where to write the JSON (default: TRAJECTORY with `.score.json` appended).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-}
-
-/// A file's content with its name, for positioned errors.
-fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
-}
-
-fn bad(path: &Path, line: usize, msg: impl std::fmt::Display) -> anyhow::Error {
-    UsageError(format!("{}:{line}: {msg}", path.display())).into()
-}
-
-/// Whether `text` is a TUM file: its first data line has 8 numbers separated by blanks.
-fn looks_like_tum(text: &str) -> bool {
-    text.lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with('#'))
-        .is_some_and(|l| {
-            let f: Vec<&str> = l.split_whitespace().collect();
-            f.len() == 8 && f.iter().all(|v| v.parse::<f64>().is_ok())
-        })
-}
-
-/// `(t, x, y, yaw)` of every TUM pose.
-fn parse_tum(path: &Path, text: &str) -> Result<Vec<(f64, f64, f64, f64)>> {
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let l = line.trim();
-        if l.is_empty() || l.starts_with('#') {
-            continue;
-        }
-        let f: Vec<&str> = l.split_whitespace().collect();
-        if f.len() != 8 {
-            return Err(bad(
-                path,
-                i + 1,
-                format!(
-                    "a TUM line has 8 fields `t x y z qx qy qz qw`, found {}",
-                    f.len()
-                ),
-            ));
-        }
-        let mut v = [0.0f64; 8];
-        for (k, s) in f.iter().enumerate() {
-            v[k] = s.parse().map_err(|_| {
-                bad(
-                    path,
-                    i + 1,
-                    format!("column {}: `{s}` is not a number", k + 1),
-                )
-            })?;
-        }
-        let [t, x, y, _z, qx, qy, qz, qw] = v;
-        // Yaw of the unit quaternion (ZYX convention, as evo's planar view).
-        let yaw = portable::atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
-        out.push((t, x, y, yaw));
-    }
-    Ok(out)
-}
-
-/// The estimates of a trajectory file, and whether it said which iterations were fresh.
-fn load_estimates(path: &Path) -> Result<(Vec<Estimate>, bool)> {
-    let text = read(path)?;
-    let tum = path.extension().is_some_and(|e| e == "tum") || looks_like_tum(&text);
-    if tum {
-        let poses = parse_tum(path, &text)?;
-        let est = poses
-            .into_iter()
-            .map(|(t, x, y, psi)| {
-                let mut e = Estimate::nan(t);
-                (e.x_m, e.y_m, e.psi_rad) = (x, y, psi);
-                e
-            })
-            .collect();
-        return Ok((est, false));
-    }
-    let mut lines = text.lines().enumerate();
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| bad(path, 1, "the file is empty"))?;
-    let cols = EstimateColumns::parse(header).map_err(|e| bad(path, 1, e))?;
-    let mut out = Vec::new();
-    for (i, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        // NaN passes through (a diverged estimator must not look good).
-        if let Some(e) = cols
-            .parse_row(line, false)
-            .map_err(|e| bad(path, i + 1, e))?
-        {
-            out.push(e);
-        }
-    }
-    Ok((out, cols.has_fresh_gnss()))
-}
-
-/// Rows of a CSV with a header, as the values of the `wanted` columns
-/// (NaN for a wanted column the file lacks; `required` ones must exist).
-fn read_columns(path: &Path, wanted: &[&str], required: usize) -> Result<Vec<Vec<f64>>> {
-    let text = read(path)?;
-    let mut lines = text.lines().enumerate();
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| bad(path, 1, "the file is empty"))?;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let idx: Vec<Option<usize>> = wanted
-        .iter()
-        .map(|w| names.iter().position(|n| n == w))
-        .collect();
-    for (w, i) in wanted.iter().zip(&idx).take(required) {
-        if i.is_none() {
-            return Err(bad(path, 1, format!("the header lacks the column `{w}`")));
-        }
-    }
-    let mut rows = Vec::new();
-    for (n, line) in lines {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != names.len() {
-            return Err(bad(
-                path,
-                n + 1,
-                format!("{} fields, the header has {}", f.len(), names.len()),
-            ));
-        }
-        let mut row = Vec::with_capacity(wanted.len());
-        for (w, i) in wanted.iter().zip(&idx) {
-            row.push(match i {
-                None => f64::NAN,
-                Some(i) => f[*i].parse().map_err(|_| {
-                    bad(
-                        path,
-                        n + 1,
-                        format!("column {} `{w}`: `{}` is not a number", i + 1, f[*i]),
-                    )
-                })?,
-            });
-        }
-        rows.push(row);
-    }
-    Ok(rows)
-}
-
-/// The truth track and the default GNSS file beside it.
-fn load_truth(path: &Path) -> Result<(Vec<TruthSample>, Option<PathBuf>)> {
-    let (file, gnss) = if path.is_dir() {
-        let g = path.join("gnss.csv");
-        (path.join("truth.csv"), g.exists().then_some(g))
-    } else {
-        (path.to_path_buf(), None)
-    };
-    let text = read(&file)?;
-    if file.extension().is_some_and(|e| e == "tum") || looks_like_tum(&text) {
-        let truth = parse_tum(&file, &text)?
-            .into_iter()
-            .map(|(t_s, x_m, y_m, psi_rad)| {
-                let n = f64::NAN;
-                TruthSample {
-                    t_s,
-                    x_m,
-                    y_m,
-                    psi_rad,
-                    u_mps: n,
-                    v_mps: n,
-                    r_radps: n,
-                    ax_mps2: n,
-                    ay_mps2: n,
-                }
-            })
-            .collect();
-        return Ok((truth, gnss));
-    }
-    let cols = [
-        "t_s", "x_m", "y_m", "psi_rad", "u_mps", "v_mps", "r_radps", "ax_mps2", "ay_mps2",
-    ];
-    let rows = read_columns(&file, &cols, 3)?;
-    let truth = rows
-        .into_iter()
-        .map(|r| TruthSample {
-            t_s: r[0],
-            x_m: r[1],
-            y_m: r[2],
-            psi_rad: r[3],
-            u_mps: r[4],
-            v_mps: r[5],
-            r_radps: r[6],
-            ax_mps2: r[7],
-            ay_mps2: r[8],
-        })
-        .collect();
-    Ok((truth, gnss))
 }
 
 fn metrics_config(args: &ScoreArgs) -> Result<MetricsConfig> {
@@ -353,19 +159,28 @@ fn write_table(out: &mut impl Write, name: &str, r: &ScoreReport, m: &Metrics) -
     Ok(())
 }
 
+/// A malformed file is the user's input (exit status 2); an unreadable one is not.
+fn usage(e: TrajectoryError) -> anyhow::Error {
+    match e {
+        TrajectoryError::Malformed { .. } => UsageError(e.to_string()).into(),
+        TrajectoryError::Io { .. } => e.into(),
+    }
+}
+
 /// Runs the command.
 pub fn run(args: &ScoreArgs) -> Result<()> {
     let metrics = metrics_config(args)?;
-    let (truth, gnss_beside) = load_truth(&args.truth)?;
+    let (truth, gnss_beside) = read_truth(&args.truth).map_err(usage)?;
     let gnss_path = args.gnss.clone().or(gnss_beside);
     let gnss: Vec<GnssFix> = match &gnss_path {
-        Some(p) => read_columns(p, &["t_s", "x_m", "y_m"], 3)?
+        Some(p) => read_columns(p, &["t_s", "x_m", "y_m"], 3)
+            .map_err(usage)?
             .into_iter()
             .map(|r| GnssFix::position(r[0], r[1], r[2]))
             .collect(),
         None => Vec::new(),
     };
-    let (estimates, has_fresh) = load_estimates(&args.trajectory)?;
+    let (estimates, has_fresh) = read_estimates(&args.trajectory).map_err(usage)?;
     let association = match args.associate {
         AssociateArg::Nearest => Association::Nearest {
             max_diff_s: args.t_max_diff,
@@ -397,29 +212,4 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
     write_table(&mut out, &name, &report, &report.metrics)?;
     writeln!(out, "wrote {}", json_path.display())?;
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn tum_detection_and_yaw() {
-        assert!(looks_like_tum("# t x y z qx qy qz qw\n0 1 2 0 0 0 0 1\n"));
-        assert!(!looks_like_tum("t_s,x_m,y_m\n0,1,2\n"));
-        let half = std::f64::consts::FRAC_PI_4; // ψ = 90°: qz = qw = sin 45°
-        let text = format!(
-            "0.5 1 2 0 0 0 {} {}\n",
-            portable::sin(half),
-            portable::cos(half)
-        );
-        let p = parse_tum(Path::new("a.tum"), &text).unwrap();
-        assert_eq!(p.len(), 1);
-        assert!((p[0].3 - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
-        let e = parse_tum(Path::new("a.tum"), "0 1 2 3\n").unwrap_err();
-        assert!(
-            e.to_string().contains("a.tum:1: a TUM line has 8 fields"),
-            "{e}"
-        );
-    }
 }

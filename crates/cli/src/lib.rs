@@ -19,7 +19,6 @@ pub mod cmd_score;
 pub mod cmd_sweep;
 pub mod cmd_sweep_shard;
 pub mod cmd_tune;
-pub mod mcap_export;
 pub mod progress;
 pub mod provenance;
 pub mod run_files;

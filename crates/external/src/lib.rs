@@ -19,6 +19,7 @@
 pub mod columns;
 pub mod process;
 pub mod protocol;
+pub mod trajectory;
 
 pub use columns::{ColumnsError, EstimateColumns, RowError};
 pub use process::{ExternalEstimator, ExternalSpec, DEFAULT_TIMEOUT_S};

@@ -485,3 +485,41 @@ fn mcap_write(path: &Path, e: &mcap::McapError) -> RosbagError {
         detail: e.to_string(),
     }
 }
+
+/// The export of a simulated run, as a [`vdbench_sweep::RunSink`] (constant memory: the
+/// MCAP writer compresses and flushes chunk by chunk).
+pub struct McapSink {
+    file: ExportFile,
+}
+
+impl McapSink {
+    /// Starts `path` for the estimators `names` (times from 0).
+    pub fn create(path: &Path, names: &[String]) -> Result<Self, RosbagError> {
+        let file = ExportFile::create(path, names, 0.0)?;
+        Ok(Self { file })
+    }
+
+    /// Finishes the file and renames it into place.
+    pub fn commit(self) -> Result<PathBuf, RosbagError> {
+        self.file.commit()
+    }
+}
+
+impl vdbench_sweep::RunSink for McapSink {
+    fn on_event(&mut self, event: &vdbench_sim::SimEvent) {
+        self.file.with(|x| {
+            x.truth(&event.truth)?;
+            if let Some(g) = &event.gnss {
+                x.gnss(g)?;
+            }
+            if let Some(m) = &event.imu {
+                x.imu(m)?;
+            }
+            Ok(())
+        });
+    }
+
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate) {
+        self.file.with(|x| x.estimate(estimator, e));
+    }
+}

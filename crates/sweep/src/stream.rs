@@ -37,6 +37,36 @@ impl RunSink for NoSink {
     fn on_estimate(&mut self, _: usize, _: &Estimate) {}
 }
 
+/// Two sinks fed the same samples (`vdbench run`'s CSV files and its
+/// `--mcap` export); the second is optional.
+pub struct Tee<'a> {
+    first: &'a mut dyn RunSink,
+    second: Option<&'a mut dyn RunSink>,
+}
+
+impl<'a> Tee<'a> {
+    /// `first`, and `second` when there is one.
+    pub fn new(first: &'a mut dyn RunSink, second: Option<&'a mut dyn RunSink>) -> Self {
+        Self { first, second }
+    }
+}
+
+impl RunSink for Tee<'_> {
+    fn on_event(&mut self, event: &SimEvent) {
+        self.first.on_event(event);
+        if let Some(s) = self.second.as_mut() {
+            s.on_event(event);
+        }
+    }
+
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate) {
+        self.first.on_estimate(estimator, e);
+        if let Some(s) = self.second.as_mut() {
+            s.on_estimate(estimator, e);
+        }
+    }
+}
+
 /// An estimator whose state went non-finite.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Divergence {

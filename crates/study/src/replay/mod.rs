@@ -42,6 +42,7 @@ use crate::estimators::NamedEstimator;
 use crate::UsageError;
 
 mod commentary;
+pub mod mcap;
 pub mod noise;
 pub mod outage;
 pub mod plot;
