@@ -26,10 +26,7 @@ use std::path::{Path, PathBuf};
 /// lowered when it falls, so the list only shrinks.
 const NOT_YET_CONVERTED: &[(&str, usize)] = &[
     ("BENCHMARKS.md", 106),
-    ("crates/estimator/README.md", 20),
-    ("crates/replay/README.md", 2),
     ("results/README.md", 33),
-    ("results/real_data/README.md", 3),
 ];
 
 fn repo_root() -> PathBuf {
