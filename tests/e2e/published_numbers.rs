@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 /// count grows (new unchecked numbers) and asks for the constant to be
 /// lowered when it falls, so the list only shrinks.
 const NOT_YET_CONVERTED: &[(&str, usize)] = &[
-    ("BENCHMARKS.md", 106),
+    ("BENCHMARKS.md", 94),
     ("results/README.md", 33),
 ];
 
