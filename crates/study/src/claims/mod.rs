@@ -380,6 +380,20 @@ struct Eval {
     unresolved: Option<Option<u64>>,
 }
 
+impl Eval {
+    /// The part's verdict in words, as CLAIMS.md prints it.
+    fn outcome(&self) -> String {
+        match (self.holds, self.unresolved) {
+            (true, _) => "holds".to_string(),
+            (false, None) => "does not hold".to_string(),
+            (false, Some(Some(n))) => format!("not resolved (≈ {n} runs per cell needed)"),
+            (false, Some(None)) => {
+                "not resolved (the observed effect goes against the claim)".to_string()
+            }
+        }
+    }
+}
+
 type Rule = Box<dyn Fn(&View) -> Result<Eval, String>>;
 
 struct Part {
@@ -573,14 +587,7 @@ fn parts_text(
         );
         match r {
             Ok(e) => {
-                let outcome = match (e.holds, e.unresolved) {
-                    (true, _) => "holds".to_string(),
-                    (false, None) => "does not hold".to_string(),
-                    (false, Some(Some(n))) => format!("not resolved (≈ {n} runs per cell needed)"),
-                    (false, Some(None)) => {
-                        "not resolved (the observed effect goes against the claim)".to_string()
-                    }
-                };
+                let outcome = e.outcome();
                 let _ = writeln!(body, "At the defaults: **{outcome}**.\n");
                 for line in &e.evidence {
                     let _ = writeln!(body, "* {line}");

@@ -157,14 +157,7 @@ pub(super) fn evaluate_tuned(
     for (p, r) in c.parts.iter().zip(&parts) {
         match &r.result {
             Ok(e) => {
-                let outcome = match (e.holds, e.unresolved) {
-                    (true, _) => "holds".to_string(),
-                    (false, None) => "does not hold".to_string(),
-                    (false, Some(Some(n))) => format!("not resolved (≈ {n} runs per cell needed)"),
-                    (false, Some(None)) => {
-                        "not resolved (the observed effect goes against the claim)".to_string()
-                    }
-                };
+                let outcome = e.outcome();
                 let _ = writeln!(
                     body,
                     "* ({}) on `{}`: **{outcome}** — {}",
