@@ -438,6 +438,56 @@ pub fn read_drive(bag: &Bag, sel: &BagSelection) -> Result<RawDrive, RosbagError
     drive_from_topics(bag, &topics, &chosen, &sel.mount)
 }
 
+/// The role of channel `ch` in the drive (`None`: a topic not chosen),
+/// checked: ROS 2 messages are CDR, and each role has its message type.
+fn channel_role(
+    file: &Path,
+    topics: &[TopicInfo],
+    chosen: &ChosenTopics,
+    ch: &mcap::Channel,
+) -> Result<Option<Role>, RosbagError> {
+    let ref_name = chosen.reference.as_ref().map(|(n, _)| n.as_str());
+    let ref_type = chosen.reference.as_ref().map_or("", |(_, t)| t.as_str());
+    let role = if ch.topic == chosen.imu {
+        Some(Role::Imu)
+    } else if ch.topic == chosen.gnss {
+        Some(Role::Gnss)
+    } else if Some(ch.topic.as_str()) == ref_name {
+        Some(Role::Reference)
+    } else {
+        None
+    };
+    if let Some(role) = role {
+        if ch.message_encoding != "cdr" {
+            return Err(RosbagError::Channel {
+                file: file.to_path_buf(),
+                topic: ch.topic.clone(),
+                detail: format!(
+                    "message encoding `{}`: ROS 2 bags are `cdr`",
+                    ch.message_encoding
+                ),
+            });
+        }
+        let ty = ch.schema.as_ref().map_or("", |s| s.name.as_str());
+        let want = match role {
+            Role::Imu => type_name::IMU,
+            Role::Gnss => type_name::NAV_SAT_FIX,
+            Role::Reference => ref_type,
+        };
+        if ty != want {
+            return Err(RosbagError::WrongType {
+                file: file.to_path_buf(),
+                topic: ch.topic.clone(),
+                role: role.flag(),
+                found: ty.to_owned(),
+                expected: want.to_owned(),
+                listing: listing(file, topics),
+            });
+        }
+    }
+    Ok(role)
+}
+
 /// [`read_drive`] with the topics already chosen.
 pub fn drive_from_topics(
     bag: &Bag,
@@ -463,43 +513,7 @@ pub fn drive_from_topics(
     let cells = std::cell::RefCell::new(&mut role_of);
     bag.walk(
         |id, ch| {
-            let role = if ch.topic == chosen.imu {
-                Some(Role::Imu)
-            } else if ch.topic == chosen.gnss {
-                Some(Role::Gnss)
-            } else if Some(ch.topic.as_str()) == ref_name {
-                Some(Role::Reference)
-            } else {
-                None
-            };
-            if let Some(role) = role {
-                if ch.message_encoding != "cdr" {
-                    return Err(RosbagError::Channel {
-                        file: file.clone(),
-                        topic: ch.topic.clone(),
-                        detail: format!(
-                            "message encoding `{}`: ROS 2 bags are `cdr`",
-                            ch.message_encoding
-                        ),
-                    });
-                }
-                let ty = ch.schema.as_ref().map_or("", |s| s.name.as_str());
-                let want = match role {
-                    Role::Imu => type_name::IMU,
-                    Role::Gnss => type_name::NAV_SAT_FIX,
-                    Role::Reference => ref_type,
-                };
-                if ty != want {
-                    return Err(RosbagError::WrongType {
-                        file: file.clone(),
-                        topic: ch.topic.clone(),
-                        role: role.flag(),
-                        found: ty.to_owned(),
-                        expected: want.to_owned(),
-                        listing: listing(&file, topics),
-                    });
-                }
-            }
+            let role = channel_role(&file, topics, chosen, ch)?;
             let mut r = cells.borrow_mut();
             let idx = usize::from(id);
             if r.len() <= idx {
