@@ -26,6 +26,7 @@ pub mod ins_ekf;
 pub mod kalman;
 pub mod naive_ca;
 mod param_error;
+mod pending;
 
 pub use param_error::ParamError;
 

@@ -66,11 +66,10 @@ use vdbench_types::portable;
 use vdbench_types::wrap_angle;
 
 use crate::ins_ekf::body_velocity_and_cov;
+use crate::pending::{buffer_fix, PENDING_CAPACITY};
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, N, P, TH, V};
 
-/// Fixes buffered between IMU samples (the oldest are dropped beyond it).
-const PENDING_CAPACITY: usize = 16;
 /// NHC is held off while the heading σ exceeds this [rad] (its rows are
 /// linearised in the heading).
 const NHC_MAX_HEADING_SIGMA_RAD: f64 = 0.26;
@@ -707,13 +706,7 @@ impl Estimator for EsIns {
     }
 
     fn on_gnss(&mut self, fix: &GnssFix) {
-        if !(fix.t_s.is_finite() && fix.x_m.is_finite() && fix.y_m.is_finite()) {
-            return;
-        }
-        if self.pending.len() == PENDING_CAPACITY {
-            self.pending.remove(0);
-        }
-        self.pending.push(*fix);
+        buffer_fix(&mut self.pending, fix);
     }
 
     fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {

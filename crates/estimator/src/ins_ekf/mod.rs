@@ -48,6 +48,7 @@ use vdbench_types::{body_from_map, wrap_angle};
 
 use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::kalman;
+use crate::pending::{buffer_fix, PENDING_CAPACITY};
 use crate::{Estimate, Estimator, GnssFix, ImuSample, ParamError, SensorNoise};
 
 /// Map x \[m\].
@@ -475,12 +476,6 @@ struct Running<const N: usize> {
     control: Control,
 }
 
-/// Fixes buffered between IMU samples. A fixed capacity keeps the loop
-/// allocation-free; if a caller delivers more fixes between two IMU samples
-/// than this, the oldest are dropped (only the newest matter to a filter that
-/// then updates with each in time order).
-const PENDING_CAPACITY: usize = 16;
-
 /// The filter of either static size, optionally recording for the smoother.
 #[derive(Debug, Clone, PartialEq)]
 struct Filter<const N: usize> {
@@ -511,13 +506,7 @@ impl<const N: usize> Filter<N> {
     }
 
     fn on_gnss(&mut self, fix: &GnssFix) {
-        if !(fix.t_s.is_finite() && fix.x_m.is_finite() && fix.y_m.is_finite()) {
-            return;
-        }
-        if self.pending.len() == PENDING_CAPACITY {
-            self.pending.remove(0);
-        }
-        self.pending.push(*fix);
+        buffer_fix(&mut self.pending, fix);
     }
 
     fn initialise(&mut self, imu: &ImuSample, fix: GnssFix) -> Running<N> {
