@@ -88,7 +88,10 @@ def run(selected):
         if command.lstrip().startswith("#"):
             continue
         print(f"regen: {path} ({cost}): {command}", file=sys.stderr)
-        if path.rstrip("/") in command:
+        # The command writes PATH itself when PATH is a directory (the
+        # commands.tsv header: "a PATH ending in / is a directory the command
+        # writes whole") or appears in the command; otherwise its stdout is PATH.
+        if path.endswith("/") or path.rstrip("/") in command:
             done = subprocess.run(["sh", "-c", command], cwd=ROOT)
             if done.returncode != 0:
                 sys.exit(f"regen: {path}: command failed with exit {done.returncode}")
