@@ -79,17 +79,10 @@ pub fn rename_into_place(tmp: &Path, target: &Path) -> std::io::Result<()> {
 /// The first write into a directory removes the temp files that killed
 /// vdbench processes left there ([`clean_stale_temps`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_path_for(path)?;
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    // A failed write drops the writer, which removes the temp file.
+    let mut w = AtomicWriter::create(path)?;
+    w.write_all(bytes)?;
+    w.commit()
 }
 
 /// The writer's process id if `file_name` is one of our temp names.
