@@ -35,11 +35,12 @@ def main():
     f = medians(rel)
     one = need(f, "forcing/straight_1000s_segments/1", rel)
     many = need(f, "forcing/straight_1000s_segments/100000", rel)
-    rel2 = "benches/raw/2026-12-16_estimators_step.txt"
+    rel2 = "benches/raw/estimators.txt"
     s = medians(rel2)
     es = need(s, "step/es-ins/steady", rel2)
     es3 = need(s, "step/es-ins-3d-wheeled/steady", rel2)
-    print(f"* forcing: 100,000 segments / one segment = {many / one:.2f}× (target ≤ 2×; `{rel}`)")
+    print(f"* forcing: 100,000 segments / one segment = {many / one:.2f}× (target ≤ 2×; `{rel}`), "
+          f"{(many - one) / 99_999 / 1e3:.2f} µs per extra segment boundary")
     print(f"* es-ins step: {es / 1e3:.4f} µs planar, {es3 / 1e3:.4f} µs 3D wheeled (target < 2 µs; `{rel2}`)")
     rel3 = "benches/raw/mem_probe.txt"
     probes = re.findall(r"^runs=(\d+) jobs=(\d+) wall=\S+ VmHWM before=\d+ KiB after=(\d+) KiB", open(os.path.join(ROOT, rel3), encoding="utf-8").read(), re.M)
