@@ -236,26 +236,33 @@ impl Variational {
     fn step(&mut self, sc: &SimScenario, s: &State, piece: usize, h: f64) {
         let p = &sc.vehicle;
         let (sin, cos) = portable::sin_cos(s.psi);
-        let old = self.sens.clone_owned();
-        let row = |i: usize| old.row(i);
         let (cx, cy) = (h / p.mass_kg, h / p.mass_kg);
         let cor = if p.coriolis { 1.0 } else { 0.0 };
-        // x' = x + h (cos ψ u − sin ψ v)
-        let dx = row(X) + (row(PSI) * (-sin * s.u - cos * s.v) + row(U) * cos - row(V) * sin) * h;
-        // y' = y + h (sin ψ u + cos ψ v)
-        let dy = row(Y) + (row(PSI) * (cos * s.u - sin * s.v) + row(U) * sin + row(V) * cos) * h;
-        // ψ' = ψ + h r
-        let dpsi = row(PSI) + row(R) * h;
-        // u' = u + h ((Fx − bx u)/m + r v)
-        let du = row(U) * (1.0 - h * p.damping_surge_nspm / p.mass_kg)
-            + (row(R) * s.v + row(V) * s.r) * (cor * h);
-        // v' = v + h ((Fy − by v)/m − r u)
-        let dv = row(V) * (1.0 - h * p.damping_sway_nspm / p.mass_kg)
-            - (row(R) * s.u + row(U) * s.r) * (cor * h);
-        // r' = r + h (Mz − bψ r)/I
-        let dr = row(R) * (1.0 - h * p.damping_yaw_nmsprad / p.inertia_kgm2);
-        for (i, new) in [dx, dy, dpsi, du, dv, dr].into_iter().enumerate() {
-            self.sens.set_row(i, &new);
+        // Coefficients of the old state's rows, as in the Euler step:
+        let psi_to_x = -sin * s.u - cos * s.v;
+        let psi_to_y = cos * s.u - sin * s.v;
+        let keep_u = 1.0 - h * p.damping_surge_nspm / p.mass_kg;
+        let keep_v = 1.0 - h * p.damping_sway_nspm / p.mass_kg;
+        let keep_r = 1.0 - h * p.damping_yaw_nmsprad / p.inertia_kgm2;
+        let cor_h = cor * h;
+        // Column by column (one unknown at a time), in place and without
+        // temporaries: the same operations in the same order as the row
+        // expressions in the comments, so the same bits.
+        for j in 0..self.sens.ncols() {
+            let mut c = self.sens.column_mut(j);
+            let (x, y, psi, u, v, r) = (c[X], c[Y], c[PSI], c[U], c[V], c[R]);
+            // x' = x + h (cos ψ u − sin ψ v)
+            c[X] = x + (psi * psi_to_x + u * cos - v * sin) * h;
+            // y' = y + h (sin ψ u + cos ψ v)
+            c[Y] = y + (psi * psi_to_y + u * sin + v * cos) * h;
+            // ψ' = ψ + h r
+            c[PSI] = psi + r * h;
+            // u' = u + h ((Fx − bx u)/m + r v)
+            c[U] = u * keep_u + (r * s.v + v * s.r) * cor_h;
+            // v' = v + h ((Fy − by v)/m − r u)
+            c[V] = v * keep_v - (r * s.u + u * s.r) * cor_h;
+            // r' = r + h (Mz − bψ r)/I
+            c[R] = r * keep_r;
         }
         let col = N_STATE + 3 * piece;
         self.sens[(U, col)] += cx;
@@ -324,19 +331,50 @@ fn sample_time(k: usize, n: usize, rate_hz: f64) -> f64 {
 /// Steps exactly as [`crate::simulate`] does (same grid, same splits onto
 /// sample times and forcing boundaries), carrying the sensitivities along.
 pub fn crb_floor(scenario: &SimScenario, inputs: &FloorInputs) -> Result<FloorTrack, SimError> {
-    walk(scenario, inputs, None)
+    walk(scenario, inputs, Bounds::Running)
 }
 
 /// The floor of an offline smoother: the CRB of the state at each sample
 /// time from *all* the run's data (the causal floor does not bind an
 /// estimator that looks ahead). Two passes: the first collects the whole
-/// run's information, the second evaluates it along the sensitivities.
+/// run's information (no bounds: the cheap part), the second evaluates it
+/// along the sensitivities.
 pub fn crb_floor_smoothed(
     scenario: &SimScenario,
     inputs: &FloorInputs,
 ) -> Result<FloorTrack, SimError> {
-    let causal = walk(scenario, inputs, None)?;
-    walk(scenario, inputs, Some(&causal.info_final))
+    let all_data = walk(scenario, inputs, Bounds::None)?.info_final;
+    walk(scenario, inputs, Bounds::AllData(&all_data))
+}
+
+/// Both floors, [`crb_floor`] and [`crb_floor_smoothed`], bit for bit as
+/// those give them, in about the time of one: the information-only pass
+/// runs first, then the two bound-evaluating walks (one eigendecomposition
+/// per sample each: the cost) on two threads.
+pub fn crb_floors(
+    scenario: &SimScenario,
+    inputs: &FloorInputs,
+) -> Result<(FloorTrack, FloorTrack), SimError> {
+    let all_data = walk(scenario, inputs, Bounds::None)?.info_final;
+    std::thread::scope(|scope| {
+        let smoothed = scope.spawn(|| walk(scenario, inputs, Bounds::AllData(&all_data)));
+        let causal = walk(scenario, inputs, Bounds::Running);
+        let smoothed = smoothed
+            .join()
+            .unwrap_or_else(|e| std::panic::resume_unwind(e));
+        Ok((causal?, smoothed?))
+    })
+}
+
+/// Which information [`walk`] evaluates the bounds with at each sample.
+#[derive(Clone, Copy)]
+enum Bounds<'a> {
+    /// None: the walk only accumulates the information (`info_final`).
+    None,
+    /// The information of the data up to the sample (the causal floor).
+    Running,
+    /// The information of the whole run (the smoother's floor).
+    AllData(&'a DMatrix<f64>),
 }
 
 /// The event loop shared by both floors; `all_data` replaces the running
@@ -344,7 +382,7 @@ pub fn crb_floor_smoothed(
 fn walk(
     scenario: &SimScenario,
     inputs: &FloorInputs,
-    all_data: Option<&DMatrix<f64>>,
+    mode: Bounds,
 ) -> Result<FloorTrack, SimError> {
     scenario.validate()?;
     for (field, v) in [
@@ -381,10 +419,15 @@ fn walk(
     for i in 0..N_STATE {
         var.sens[(i, i)] = 1.0;
     }
+    let n_samples = if matches!(mode, Bounds::None) {
+        0
+    } else {
+        n_g + n_i
+    };
     let mut track = FloorTrack {
-        samples: Vec::with_capacity(n_g + n_i),
+        samples: Vec::with_capacity(n_samples),
         n_unknowns: n_theta,
-        nominal: Vec::with_capacity(n_g + n_i),
+        nominal: Vec::with_capacity(n_samples),
         info_final: DMatrix::zeros(0, 0),
     };
 
@@ -407,11 +450,17 @@ fn walk(
                     .iter()
                     .any(|o| o.t_start_s <= t_g && t_g < o.t_end_s);
             measure(&mut var, scenario, inputs, piece, fresh_gnss, imu_now);
-            let info = all_data.unwrap_or(&var.info);
-            track
-                .samples
-                .push(sample_bounds(&var.sens, info, t_s, fresh_gnss));
-            track.nominal.push([s.x, s.y, s.psi, s.u, s.v, s.r]);
+            let info = match mode {
+                Bounds::None => None,
+                Bounds::Running => Some(&var.info),
+                Bounds::AllData(all) => Some(all),
+            };
+            if let Some(info) = info {
+                track
+                    .samples
+                    .push(sample_bounds(&var.sens, info, t_s, fresh_gnss));
+                track.nominal.push([s.x, s.y, s.psi, s.u, s.v, s.r]);
+            }
             if gnss_now {
                 gi += 1;
                 t_g = sample_time(gi, n_g, rate_g);

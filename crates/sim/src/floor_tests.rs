@@ -253,3 +253,17 @@ fn the_smoothed_floor_uses_all_data_and_ends_at_the_causal_one() {
         .all(|v| v.is_finite()));
     assert!(smooth.summary(0.0).vel_rmse_mps < causal.summary(0.0).vel_rmse_mps);
 }
+
+#[test]
+fn both_floors_at_once_are_the_two_floors_bit_for_bit() {
+    // crb_floors runs an information-only pass, then both bound walks on two
+    // threads; it must give exactly what the two functions give alone
+    // (the committed crb.csv tables depend on these bits).
+    let sc = presets::circle();
+    let inputs = FloorInputs::of(&sc);
+    let (causal, smoothed) = crb_floors(&sc, &inputs).unwrap();
+    assert_eq!(causal, crb_floor(&sc, &inputs).unwrap());
+    assert_eq!(smoothed, crb_floor_smoothed(&sc, &inputs).unwrap());
+    assert_eq!(causal.info_final, smoothed.info_final);
+    assert!(!causal.samples.is_empty());
+}

@@ -14,7 +14,7 @@
 //! bias that happens to point at the truth; in a single run, noise alone can
 //! also do it.
 
-use vdbench_sim::floor::{crb_floor, crb_floor_smoothed, FloorInputs, FloorSummary};
+use vdbench_sim::floor::{crb_floors, FloorInputs, FloorSummary};
 use vdbench_sim::SimError;
 use vdbench_types::portable;
 
@@ -77,8 +77,7 @@ impl Floor {
 /// The floor of a simulated scenario scored after `warmup_s` (SPEC §5 warm-up).
 pub fn floor_of(scenario: &vdbench_sim::SimScenario, warmup_s: f64) -> Result<Floor, SimError> {
     let inputs = FloorInputs::of(scenario);
-    let track = crb_floor(scenario, &inputs)?;
-    let smoothed = crb_floor_smoothed(scenario, &inputs)?;
+    let (track, smoothed) = crb_floors(scenario, &inputs)?;
     Ok(Floor {
         summary: track.summary(warmup_s),
         smoothed: smoothed.summary(warmup_s),
