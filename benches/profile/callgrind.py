@@ -42,7 +42,6 @@ INSIDE = [
     ("vdbench_estimator::kalman::symmetrise", "kalman::symmetrise"),
     ("fmod", "fmod (heading wraps, `rem_euclid`)"),
     ("libm::math::sincos::sincos", "libm sincos (hybrid predict)"),
-    ("__memcpy_avx_unaligned_erms", "memcpy"),
 ]
 
 

@@ -16,7 +16,7 @@ use std::hint::black_box;
 use vdbench_estimator::cascade::{Cascade, CascadeParams};
 use vdbench_estimator::driver::run_streams;
 use vdbench_estimator::SensorNoise;
-use vdbench_sim::{simulate, ForcingSegment, SimScenario};
+use vdbench_sim::{simulate, SimScenario};
 
 fn reps_from_args() -> Result<usize, String> {
     let mut args = std::env::args().skip(1);
@@ -47,16 +47,8 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let scenario = SimScenario {
-        forcing: vec![ForcingSegment {
-            t_start_s: 0.0,
-            t_end_s: 60.0,
-            fx_n: 20.0,
-            fy_n: 0.0,
-            mz_nm: 0.0,
-        }],
-        ..SimScenario::default()
-    };
+    // The straight scenario (Fx = 20 N for 60 s), as the benches use it.
+    let scenario = SimScenario::default();
     let sim = match simulate(&scenario, 1) {
         Ok(s) => s,
         Err(e) => {
