@@ -109,8 +109,10 @@ pub(crate) struct ForcingCursor {
     by_end: Vec<usize>,
     next_start: usize,
     next_end: usize,
-    /// Started and not yet ended, in index order (the summation order).
-    active: std::collections::BTreeSet<usize>,
+    /// Started and not yet ended, sorted by index (the summation order). A
+    /// sorted `Vec`: few segments overlap at once, so a binary search and a
+    /// short shift beat a tree's node allocation at every boundary.
+    active: Vec<usize>,
     tol: f64,
 }
 
@@ -125,7 +127,7 @@ impl ForcingCursor {
             by_end,
             next_start: 0,
             next_end: 0,
-            active: std::collections::BTreeSet::new(),
+            active: Vec::new(),
             tol,
         }
     }
@@ -137,14 +139,18 @@ impl ForcingCursor {
             if t < segments[i].t_start_s - tol {
                 break;
             }
-            self.active.insert(i);
+            if let Err(pos) = self.active.binary_search(&i) {
+                self.active.insert(pos, i);
+            }
             self.next_start += 1;
         }
         while let Some(&i) = self.by_end.get(self.next_end) {
             if t < segments[i].t_end_s - tol {
                 break;
             }
-            self.active.remove(&i);
+            if let Ok(pos) = self.active.binary_search(&i) {
+                self.active.remove(pos);
+            }
             self.next_end += 1;
         }
         let mut f = Force::default();

@@ -4,6 +4,8 @@
 //! refuses anything the simulator cannot run faithfully, naming the dotted
 //! field, the value and the allowed range (STYLE "Parameters").
 
+use std::borrow::Cow;
+
 use crate::error::SimError;
 
 /// Most fixes or samples one sensor may produce in one run. Guards against
@@ -404,7 +406,18 @@ impl VehicleParams {
 
 impl ForcingSegment {
     fn validate(&self, i: usize) -> Result<(), SimError> {
-        let f = |name: &str| format!("forcing[{i}].{name}");
+        // Checked first under the bare field names, which allocates nothing:
+        // formatting `forcing[i].…` for every check of every segment cost
+        // four times the simulation of a run cut into 100,000 segments
+        // (BENCHMARKS.md, "Forcing segments"). Only a failing segment is
+        // checked again, to name its fields in full.
+        if self.check(Cow::Borrowed).is_ok() {
+            return Ok(());
+        }
+        self.check(|name| Cow::Owned(format!("forcing[{i}].{name}")))
+    }
+
+    fn check(&self, f: impl Fn(&'static str) -> Cow<'static, str>) -> Result<(), SimError> {
         non_negative(&f("t_start_s"), self.t_start_s)?;
         after(&f("t_end_s"), self.t_end_s, &f("t_start_s"), self.t_start_s)?;
         finite(&f("fx_n"), self.fx_n)?;
