@@ -31,7 +31,7 @@ def need(table, key, rel):
 
 
 def main():
-    rel = "benches/raw/2026-12-16_simulate_forcing.txt"
+    rel = "benches/raw/simulate_forcing.txt"
     f = medians(rel)
     one = need(f, "forcing/straight_1000s_segments/1", rel)
     many = need(f, "forcing/straight_1000s_segments/100000", rel)

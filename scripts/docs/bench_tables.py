@@ -255,7 +255,7 @@ def part_targets():
                 f"online estimators, 500,000 s: {longest[0] / 1024:.1f} MiB; with ins-rts, 25,000 s (its limit): {rts[0] / 1024:.1f} MiB",
                 max(longest[0], rts[0]) / 1024 <= 1024,
             ))
-    forcing = criterion("2026-12-16_simulate_forcing.txt")
+    forcing = criterion("simulate_forcing.txt")
     one = forcing.get("forcing/straight_1000s_segments/1")
     many = forcing.get("forcing/straight_1000s_segments/100000")
     if one and many:
