@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use vdbench_plot::FigureFiles;
+use vdbench_study::figures::readings;
 use vdbench_study::figures::FigureError;
 use vdbench_study::reproduce::{
     draw, FigureKind, FigureSource, FigureSpec, UnknownFigure, RUN_ESTIMATORS,
@@ -95,8 +96,9 @@ pub enum ReproduceError {
         #[source]
         source: FigureError,
     },
-    /// The output directory could not be created.
-    #[error("creating {path:?}")]
+    /// The output directory could not be created, or `readings.md` not
+    /// written.
+    #[error("writing {path:?}")]
     Io {
         /// The directory.
         path: PathBuf,
@@ -141,9 +143,12 @@ fn load(spec: &'static FigureSpec, opts: &ReproduceOptions) -> Result<Scenario, 
 
 /// Regenerates the thesis figures of SPEC §8 ([`FIGURES`](vdbench_study::reproduce::FIGURES), or those in
 /// `opts.only`) into `<out>/figures/` as PNG + SVG, calling `progress` with
-/// one line per figure. Returns the files written, in table order.
+/// one line per figure, then writes the numbers read off them
+/// ([`readings`]) to `<out>/figures/readings.md` (atomically). Returns the
+/// figure files written, in table order.
 ///
-/// Deterministic: the same seed and scenario files give the same figures.
+/// Deterministic: the same seed and scenario files give the same figures
+/// and the same readings.md bytes.
 #[allow(clippy::result_large_err)] // see ReproduceError
 pub fn reproduce(
     out: &Path,
@@ -157,6 +162,7 @@ pub fn reproduce(
         source,
     })?;
     let mut written = Vec::with_capacity(specs.len());
+    let mut table = Vec::new();
     let mut current: Option<Loaded> = None;
     for (i, spec) in specs.iter().enumerate() {
         let started = Instant::now();
@@ -204,6 +210,7 @@ pub fn reproduce(
                 source,
             }
         })?;
+        table.extend(vdbench_study::reproduce::readings(spec, &src));
         progress(&format!(
             "[{:>2}/{}] fig {:>2}: {} (.png, .svg) — {}, seed {} ({:.1} s)",
             i + 1,
@@ -216,6 +223,13 @@ pub fn reproduce(
         ));
         written.push(files);
     }
+    let command = readings::command(opts.seed, opts.only.as_deref());
+    let path = dir.join("readings.md");
+    vdbench_sweep::write_atomic(
+        &path,
+        readings::markdown(&table, &command, opts.seed).as_bytes(),
+    )
+    .map_err(|source| ReproduceError::Io { path, source })?;
     Ok(written)
 }
 
@@ -251,7 +265,9 @@ impl Part {
 #[command(after_help = "\
 Writes <out>/figures/figNN_<name>.png and .svg for thesis figures 7, 8, 9 and
 11–30 (SPEC §8), each captioned with its scenario, estimator settings and seed
-(results/README.md says what each figure shows), then runs every sweep file in
+(results/README.md says what each figure shows), and <out>/figures/readings.md:
+the numbers results/README.md quotes, computed from the plotted series (ranges,
+means and deviations over stated windows, fitted circles). Then it runs every sweep file in
 <scenarios>/sweeps/ into <out>/tables/ and writes <out>/CLAIMS.md.
 
 Examples:

@@ -340,13 +340,7 @@ pub fn draw(
             noise.imu_rate_hz,
         );
     };
-    let view = RunView {
-        truth: &traces.sim.truth,
-        gnss: &traces.sim.gnss,
-        imu: &traces.sim.imu,
-        estimates: &traces.estimates,
-        caption: &caption,
-    };
+    let view = run_view(traces, &caption);
     match spec.kind {
         FigureKind::Map => figures::map_view(base, &view),
         FigureKind::Body => figures::body_states(base, &view),
@@ -361,6 +355,26 @@ pub fn draw(
             1.0 / noise.gnss_rate_hz,
             noise.imu_rate_hz,
         ),
+    }
+}
+
+/// The view of a run every figure (and its readings) is drawn from.
+fn run_view<'a>(traces: &'a RunTraces, caption: &'a str) -> RunView<'a> {
+    RunView {
+        truth: &traces.sim.truth,
+        gnss: &traces.sim.gnss,
+        imu: &traces.sim.imu,
+        estimates: &traces.estimates,
+        caption,
+    }
+}
+
+/// The numbers read off figure `spec` ([`figures::readings::plan`]),
+/// computed from the same run [`draw`] plots; none for the gain figure.
+pub fn readings(spec: &FigureSpec, src: &FigureSource<'_>) -> Vec<figures::readings::Reading> {
+    match src.traces {
+        Some(traces) => figures::readings::figure_readings(spec, &run_view(traces, "")),
+        None => Vec::new(),
     }
 }
 

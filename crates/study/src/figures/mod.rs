@@ -15,7 +15,9 @@
 //!   interval (Fig 9);
 //! * [`staircase`] — position and velocity over a few seconds, to show the
 //!   staircase of an unmitigated held 1 Hz fix (Fig 7) or its absence under
-//!   update synchronisation (Fig 8).
+//!   update synchronisation (Fig 8);
+//! * [`readings`] — the numbers results/README.md quotes from the figures,
+//!   computed from the plotted series (`<out>/figures/readings.md`).
 //!
 //! What "truth" means where the estimate lives in a frame the simulator
 //! does not have:
@@ -39,6 +41,8 @@
 
 use std::f64::consts::PI;
 use std::path::Path;
+
+pub mod readings;
 
 use vdbench_estimator::cascade::{body, CascadeParams, IterationRate};
 use vdbench_estimator::gain::{GainProfile, ProfileKind};
