@@ -729,6 +729,9 @@ const SECOND_LAP: Window = Window::Between(30.0, 60.0);
 const STRAIGHT_U_95_MPS: f64 = 1.9;
 /// 95 % of the circle's 0.2 rad/s steady yaw rate (Mz / bψ) \[rad/s\].
 const CIRCLE_R_95_RADPS: f64 = 0.19;
+/// About 95 % of the circle's 1.92 m/s steady surge (less than the
+/// straight line's 2 m/s: the turn's −r·v term) \[m/s\].
+const CIRCLE_U_95_MPS: f64 = 1.8;
 
 const SECONDARY: &str = super::SECONDARY_ESTIMATOR;
 
@@ -797,6 +800,16 @@ fn body_circle() -> Vec<Stat> {
         Series::BodyState(body::R),
     );
     vec![
+        Stat::FirstTimeAtLeast {
+            series: u_hat,
+            level: CIRCLE_U_95_MPS,
+            after_s: 0.0,
+        },
+        Stat::FirstTimeAtLeast {
+            series: Series::Truth(Field::U),
+            level: CIRCLE_U_95_MPS,
+            after_s: 0.0,
+        },
         Stat::Range(u_hat, STEADY),
         Stat::Mean(u_hat, STEADY),
         Stat::Mean(Series::Truth(Field::U), STEADY),

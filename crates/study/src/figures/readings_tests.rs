@@ -3,7 +3,7 @@
 
 use super::*;
 use approx::assert_relative_eq;
-use vdbench_types::{CascadeDiagnostics, GnssFix, ImuSample};
+use vdbench_types::{portable, CascadeDiagnostics, GnssFix, ImuSample};
 
 /// v = 2 t at t = 0, 1, …, 10, with a NaN at t = 3.
 fn ramp() -> Vec<(f64, f64)> {
@@ -75,7 +75,7 @@ fn a_circle_through_exact_points_is_recovered() {
     let pts: Vec<(f64, f64)> = (0..12)
         .map(|k| {
             let a = k as f64 * std::f64::consts::PI / 6.0;
-            (-0.5 + 9.6 * a.cos(), 9.3 + 9.6 * a.sin())
+            (-0.5 + 9.6 * portable::cos(a), 9.3 + 9.6 * portable::sin(a))
         })
         .collect();
     let (x, y, r) = fit_circle(&pts).expect("fits");
@@ -175,7 +175,9 @@ fn estimate(t_s: f64, x_m: f64, u_body: f64, fresh: bool) -> Estimate {
 
 /// A straight run of 0–3 s: truth x = t, u = 1; the cascade's x̂ = t + 0.5
 /// and û = 1 + 0.1 t; GNSS at 0 and 2 s on the truth; no ins-ekf.
-fn tiny_run() -> (Vec<TruthSample>, Vec<GnssFix>, Vec<(String, Vec<Estimate>)>) {
+type Traces = (Vec<TruthSample>, Vec<GnssFix>, Vec<(String, Vec<Estimate>)>);
+
+fn tiny_run() -> Traces {
     let times = [0.0, 1.0, 2.0, 3.0];
     let truth: Vec<TruthSample> = times.iter().map(|&t| truth(t, t, 1.0)).collect();
     let gnss = vec![
