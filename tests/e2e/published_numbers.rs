@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 /// that neither an input nor a source accounts for. The test fails if a
 /// count grows (new unchecked numbers) and asks for the constant to be
 /// lowered when it falls, so the list only shrinks.
-const NOT_YET_CONVERTED: &[(&str, usize)] = &[("BENCHMARKS.md", 90), ("results/README.md", 33)];
+const NOT_YET_CONVERTED: &[(&str, usize)] = &[("BENCHMARKS.md", 90)];
 
 fn repo_root() -> PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).to_path_buf()
