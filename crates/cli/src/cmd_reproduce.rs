@@ -229,7 +229,15 @@ pub fn reproduce(
         &path,
         readings::markdown(&table, &command, opts.seed).as_bytes(),
     )
-    .map_err(|source| ReproduceError::Io { path, source })?;
+    .map_err(|source| ReproduceError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    progress(&format!(
+        "readings: {} ({} readings of the figures)",
+        path.display(),
+        table.len()
+    ));
     Ok(written)
 }
 
