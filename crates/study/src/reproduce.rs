@@ -63,8 +63,10 @@ pub struct FigureSpec {
     pub shows: &'static str,
 }
 
-const STRAIGHT: &str = "straight.toml";
-const FBF: &str = "forward_backward_forward.toml";
+/// The straight-line scenario file.
+pub(crate) const STRAIGHT: &str = "straight.toml";
+/// The forward-backward-forward scenario file.
+pub(crate) const FBF: &str = "forward_backward_forward.toml";
 const CIRCLE: &str = "circle.toml";
 const BETA: &str = "estimators.cascade.beta=1.35";
 /// The staircase window: steady surge (2 m/s after ~10 s), ten fixes.

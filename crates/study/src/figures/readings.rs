@@ -836,8 +836,8 @@ fn body_circle() -> Vec<Stat> {
 /// The statistics figure `spec` gets (none for the gain figure, which has
 /// no run). The same list for every figure of one kind and scenario.
 pub fn plan(spec: &FigureSpec) -> Vec<Stat> {
-    let straight = spec.scenario_file == "straight.toml";
-    let fbf = spec.scenario_file == "forward_backward_forward.toml";
+    let straight = spec.scenario_file == crate::reproduce::STRAIGHT;
+    let fbf = spec.scenario_file == crate::reproduce::FBF;
     let u_out = |name| Series::Output(name, Field::U);
     match spec.kind {
         FigureKind::Gain => Vec::new(),
