@@ -275,8 +275,8 @@ Writes <out>/figures/figNN_<name>.png and .svg for thesis figures 7, 8, 9 and
 11–30 (SPEC §8), each captioned with its scenario, estimator settings and seed
 (results/README.md says what each figure shows), and <out>/figures/readings.md:
 the numbers results/README.md quotes, computed from the plotted series (ranges,
-means and deviations over stated windows, fitted circles). Then it runs every sweep file in
-<scenarios>/sweeps/ into <out>/tables/ and writes <out>/CLAIMS.md.
+means and deviations over stated windows, fitted circles). Then it runs every
+sweep file in <scenarios>/sweeps/ into <out>/tables/ and writes <out>/CLAIMS.md.
 
 Examples:
   vdbench reproduce
