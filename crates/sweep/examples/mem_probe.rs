@@ -12,13 +12,28 @@
 //! Linux only). Since the engine keeps only metrics per run, peak RSS should
 //! grow by a few hundred bytes per run, not by the per-run sample streams.
 
-use std::sync::atomic::AtomicBool;
+use std::alloc::System;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
+
+use stats_alloc::{StatsAlloc, INSTRUMENTED_SYSTEM};
 
 use vdbench_estimator::EstimatorConfig;
 use vdbench_sim::{ForcingSegment, SimScenario, SimSettings};
 use vdbench_sweep::engine::{run_grid, Cell, Grid, Progress};
 use vdbench_sweep::{build_table, MetricsConfig, RunSpec, TableOptions};
+
+#[global_allocator]
+static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
+
+/// Live heap bytes and blocks now (all threads).
+fn live() -> (usize, usize) {
+    let s = GLOBAL.stats();
+    // A realloc's growth is in `bytes_allocated` (its shrinkage in
+    // `bytes_deallocated`) already; `bytes_reallocated` is their net sum.
+    let bytes = s.bytes_allocated.saturating_sub(s.bytes_deallocated);
+    (bytes, s.allocations.saturating_sub(s.deallocations))
+}
 
 fn vm_hwm_kib() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -68,9 +83,14 @@ fn main() {
         }],
     };
     let before = vm_hwm_kib();
+    let (live0_b, blocks0) = live();
+    // The most live bytes seen after any run (progress comes after each).
+    let max_live_b = AtomicUsize::new(live0_b);
     let start = Instant::now();
     let cancel = AtomicBool::new(false);
-    let quiet = |_: Progress| {};
+    let quiet = |_: Progress| {
+        max_live_b.fetch_max(live().0, Ordering::Relaxed);
+    };
     let result = match run_grid(&grid, runs, 1, jobs, None, &cancel, &quiet) {
         Ok(r) => r,
         Err(e) => {
@@ -78,6 +98,7 @@ fn main() {
             std::process::exit(1);
         }
     };
+    let (grid_b, grid_blocks) = live();
     let table = match build_table(&result, &TableOptions::default()) {
         Ok(t) => t,
         Err(e) => {
@@ -92,6 +113,14 @@ fn main() {
         fmt(before),
         fmt(vm_hwm_kib()),
         table.to_csv().len()
+    );
+    let per_run = |b: usize, b0: usize| (b as f64 - b0 as f64) / runs as f64;
+    println!(
+        "  heap above the start: kept by the result {:.1} B/run in {:.2} blocks/run; \
+         most live between runs {:.1} B/run",
+        per_run(grid_b, live0_b),
+        per_run(grid_blocks, blocks0),
+        per_run(max_live_b.load(Ordering::Relaxed), live0_b),
     );
     // A sanity line: the numbers are real, not NaN.
     for row in table

@@ -313,18 +313,22 @@ fn run_streamed_impl(
     }
     let gnss_rmse_m = gnss_acc.finish().gnss_rmse_m;
     let mut diverged = Vec::new();
-    let per_estimator = lanes
-        .into_iter()
-        .zip(failed)
-        .map(|(lane, failed)| match lane.diverged {
+    // A fresh vector of exactly the lanes' length, not `lanes.into_iter()
+    // .map(..).collect()`: that collect reuses the lanes' buffer in place
+    // (a `Lane` is several times an output pair) and the sweep keeps this
+    // vector for every run — 1.1 KiB more per run with two estimators
+    // (T19; `retained_bytes_per_run_are_the_metric_payload`).
+    let mut per_estimator = Vec::with_capacity(lanes.len());
+    for (lane, failed) in lanes.into_iter().zip(failed) {
+        per_estimator.push(match lane.diverged {
             _ if failed => (lane.name, Metrics::nan()),
             Some(d) => {
                 diverged.push(d);
                 (lane.name, Metrics::nan())
             }
             None => (lane.name, lane.acc.finish()),
-        })
-        .collect();
+        });
+    }
     Ok(StreamedRun {
         result: RunResult {
             gnss_rmse_m,
