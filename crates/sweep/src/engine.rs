@@ -6,7 +6,15 @@
 //! * Determinism: each (cell, run) result goes into its own fixed slot and
 //!   cells are aggregated in order, so the result is bit-identical for any
 //!   number of jobs.
-//! * Memory: only the metrics of each run are kept, never a sample.
+//! * Memory: only the metrics of each run are kept, never a sample: per
+//!   run a [`RunResult`] and its per-estimator vector of exactly the
+//!   estimators' length, nothing of the worker's lanes (T19; ≈ 350 B with
+//!   two estimators, of which 2 × 12 × 8 B are the metric values). Nothing
+//!   else grows with the run count by more than that: tasks are numbered,
+//!   not listed; a finished cell is streamed to the store run by run, never
+//!   cloned or built as one JSON tree; the slots are split into cells from
+//!   the last one, so the gather holds the slots plus one cell, not two
+//!   copies of every run.
 //! * Resume: a finished cell is written atomically to
 //!   `store/cells/<index>-<hash>.json`, the hash covering the cell's
 //!   parameters, its spec's `Debug` text, `runs`, `seed0` and the metric
@@ -33,7 +41,6 @@ use serde_json::{json, Value};
 
 use crate::metrics::{Metrics, RunFailure, RunResult, METRIC_COUNT, METRIC_NAMES};
 use crate::pipeline::{run_once, RunSpec};
-use vdbench_atomicfile::write_atomic;
 
 /// One cell of a sweep: its axis values and the spec they produce.
 #[derive(Debug, Clone, PartialEq)]
@@ -240,6 +247,8 @@ pub(crate) fn encode_run(r: &RunResult) -> Value {
     v
 }
 
+/// The stored cell as one JSON tree (the format [`write_cell`] streams).
+#[cfg(test)]
 fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value {
     let results: Vec<Value> = cell.runs.iter().map(encode_run).collect();
     json!({
@@ -251,6 +260,36 @@ fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value 
         "params": cell.params,
         "results": results,
     })
+}
+
+/// Writes a finished cell to the store atomically, run by run: the bytes of
+/// `encode_cell(..).to_string()` (serde_json's maps are sorted: format,
+/// hash, index, params, results, runs, seed0), without a copy of the cell
+/// or a JSON tree of all its runs (that transient was several KiB per run).
+fn write_cell<'r>(
+    path: &Path,
+    index: usize,
+    params: &[(String, String)],
+    hash: &str,
+    runs: usize,
+    seed0: u64,
+    results: impl Iterator<Item = &'r RunResult>,
+) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut w = vdbench_atomicfile::AtomicWriter::create(path)?;
+    write!(w, "{{\"format\":1,\"hash\":")?;
+    serde_json::to_writer(&mut w, hash)?;
+    write!(w, ",\"index\":{index},\"params\":")?;
+    serde_json::to_writer(&mut w, params)?;
+    w.write_all(b",\"results\":[")?;
+    for (i, r) in results.enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        serde_json::to_writer(&mut w, &encode_run(r))?;
+    }
+    write!(w, "],\"runs\":{runs},\"seed0\":{seed0}}}")?;
+    w.commit()
 }
 
 /// The inverse of [`encode_run`]; `i` names the run in errors.
@@ -446,11 +485,10 @@ where
     progress(snapshot());
 
     // One slot per pending (cell, run); tasks are handed out in cell-major
-    // order so that cells complete roughly in grid order.
-    let tasks: Vec<(usize, usize)> = pending
-        .iter()
-        .flat_map(|&index| (0..runs).map(move |run| (index, run)))
-        .collect();
+    // order so that cells complete roughly in grid order. Task k is run
+    // k % runs of pending cell k / runs (numbered, not listed: no 16 B per run).
+    let n_tasks = pending.len() * runs;
+    let task_of = |k: usize| (pending[k / runs], k % runs);
     let remaining: Vec<AtomicUsize> = pending.iter().map(|_| AtomicUsize::new(runs)).collect();
     let on_done = |k: usize, slots: &[OnceLock<RunResult>]| -> Result<(), EngineError> {
         runs_done.fetch_add(1, Ordering::SeqCst);
@@ -459,31 +497,34 @@ where
             // Last run of the cell: all its slots are set.
             let index = pending[p];
             if let Some(store) = store {
-                let cell = CellResult {
-                    index,
-                    params: grid.cells[index].params.clone(),
-                    runs: slots[p * runs..(p + 1) * runs]
-                        .iter()
-                        .filter_map(|s| s.get().cloned())
-                        .collect(),
-                };
                 let path = cell_path(store, index, &hashes[index]);
-                let text = encode_cell(&cell, &hashes[index], runs, seed0).to_string();
-                write_atomic(&path, text.as_bytes())
-                    .map_err(|source| EngineError::StoreIo { path, source })?;
+                let cell_runs = slots[p * runs..(p + 1) * runs]
+                    .iter()
+                    .filter_map(OnceLock::get);
+                write_cell(
+                    &path,
+                    index,
+                    &grid.cells[index].params,
+                    &hashes[index],
+                    runs,
+                    seed0,
+                    cell_runs,
+                )
+                .map_err(|source| EngineError::StoreIo { path, source })?;
             }
             cells_done.fetch_add(1, Ordering::SeqCst);
         }
         progress(snapshot());
         Ok(())
     };
-    let slots = run_tasks(grid, &tasks, seed0, jobs, cancel, runner, &on_done)?;
+    let slots = run_tasks(
+        grid, n_tasks, &task_of, seed0, jobs, cancel, runner, &on_done,
+    )?;
 
-    // Gather complete cells in grid order.
-    let mut slots = slots.into_iter();
-    for (p, &index) in pending.iter().enumerate() {
-        let cell_runs: Vec<RunResult> = slots.by_ref().take(runs).flatten().collect();
-        if remaining[p].load(Ordering::SeqCst) == 0 && cell_runs.len() == runs {
+    // Gather complete cells (every run present) in grid order.
+    for (p, cell_runs) in split_into_cells(slots, runs).into_iter().enumerate() {
+        let index = pending[p];
+        if let Some(cell_runs) = cell_runs {
             done[index] = Some(CellResult {
                 index,
                 params: grid.cells[index].params.clone(),
@@ -502,19 +543,46 @@ where
     })
 }
 
+/// Splits task results (cell-major, `runs` per cell) into cells: `None` for
+/// a cell with a missing run. Cells are cut off from the end and the rest is
+/// shrunk each time, so the peak is the slots plus one cell (not the slots
+/// plus a copy of every run), and each cell's vector has exactly `runs`
+/// places (a collect through `flatten` grows by doubling).
+fn split_into_cells(mut slots: Vec<Option<RunResult>>, runs: usize) -> Vec<Option<Vec<RunResult>>> {
+    let n_cells = slots.len() / runs;
+    let mut cells = Vec::with_capacity(n_cells);
+    slots.shrink_to_fit();
+    for p in (0..n_cells).rev() {
+        let tail = if p == 0 {
+            std::mem::take(&mut slots)
+        } else {
+            let tail = slots.split_off(p * runs);
+            slots.shrink_to_fit();
+            tail
+        };
+        // In place (an `Option<RunResult>` is a `RunResult` in size), so the
+        // tail's buffer becomes the cell's.
+        cells.push(tail.into_iter().collect::<Option<Vec<RunResult>>>());
+    }
+    cells.reverse();
+    cells
+}
+
 /// Called on a worker after task `k`'s result is stored in `slots[k]`.
 pub(crate) type TaskDone<'a> =
     dyn Fn(usize, &[OnceLock<RunResult>]) -> Result<(), EngineError> + Sync + 'a;
 
-/// Runs each `(cell index, run index)` task once on a pool of `jobs`
-/// threads (run i uses seed `seed0 + i`), in task order as far as the pool
-/// allows; `on_done(k, slots)` runs on the worker after task k's result is in
+/// Runs each of the `n_tasks` tasks once on a pool of `jobs` threads — task
+/// k is `(cell index, run index) = task_of(k)`, and run i uses seed
+/// `seed0 + i` — in task order as far as the pool allows; `on_done(k, slots)` runs on the worker after task k's result is in
 /// `slots[k]`. Returns every task's result in task order (`None` where
 /// cancellation or a failure stopped it first). The first error (a failing
 /// run or a failing `on_done`) stops new tasks and is returned.
+#[allow(clippy::too_many_arguments)] // the engine's knobs, each documented
 pub(crate) fn run_tasks<S, F, E>(
     grid: &Grid<S>,
-    tasks: &[(usize, usize)],
+    n_tasks: usize,
+    task_of: &(dyn Fn(usize) -> (usize, usize) + Sync),
     seed0: u64,
     jobs: usize,
     cancel: &AtomicBool,
@@ -526,7 +594,6 @@ where
     F: Fn(&S, u64) -> Result<RunResult, E> + Sync,
     E: Into<Box<dyn StdError + Send + Sync>>,
 {
-    let n_tasks = tasks.len();
     let slots: Vec<OnceLock<RunResult>> = (0..n_tasks).map(|_| OnceLock::new()).collect();
     let next_task = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
@@ -552,7 +619,7 @@ where
             if k >= n_tasks {
                 break;
             }
-            let (cell, run) = tasks[k];
+            let (cell, run) = task_of(k);
             let seed = seed0 + run as u64;
             match runner(&grid.cells[cell].spec, seed) {
                 Ok(result) => {
@@ -641,6 +708,81 @@ mod tests {
         let bad = text.replace("\"estimator\":\"ext\"", "\"estimator\":\"zz\"");
         let bad: Value = serde_json::from_str(&bad).unwrap_or(Value::Null);
         assert!(decode_run(&bad, 4).is_err_and(|e| e.contains("zz")));
+    }
+
+    fn run_with(x: f64, failed: bool) -> RunResult {
+        let mut m = Metrics::nan();
+        m.pos_rmse_m = x;
+        m.nees_pos = f64::INFINITY;
+        RunResult {
+            gnss_rmse_m: 0.1 + x,
+            per_estimator: vec![("cascade".into(), m), ("ins-ekf".into(), Metrics::nan())],
+            failures: if failed {
+                vec![RunFailure {
+                    estimator: "ins-ekf".into(),
+                    message: "a \"quoted\"\nline".into(),
+                }]
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// T19: the streamed store file has the very bytes of the JSON tree it
+    /// replaces (and loads back to the same runs).
+    #[test]
+    fn a_streamed_cell_file_is_the_json_tree_byte_for_byte() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let cell = CellResult {
+            index: 3,
+            params: vec![
+                ("gnss.rate_hz".into(), "2".into()),
+                ("a\"b".into(), "-0.5".into()),
+            ],
+            runs: vec![
+                run_with(1.25, false),
+                run_with(-0.0, true),
+                run_with(1e-300, false),
+            ],
+        };
+        let path = dir.path().join("cell.json");
+        let written = write_cell(&path, 3, &cell.params, "00ff", 3, 41, cell.runs.iter());
+        assert!(written.is_ok(), "{written:?}");
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        assert_eq!(text, encode_cell(&cell, "00ff", 3, 41).to_string());
+        let loaded = load_cell(&path, 3, &cell.params, "00ff", 3);
+        let bits = |c: &CellResult| -> Vec<u64> {
+            c.runs
+                .iter()
+                .flat_map(|r| r.per_estimator.iter().flat_map(|(_, m)| m.values()))
+                .map(f64::to_bits)
+                .collect()
+        };
+        let loaded = loaded.ok().flatten().expect("the cell loads");
+        assert_eq!(bits(&loaded), bits(&cell));
+        assert_eq!(loaded.runs[1].failures, cell.runs[1].failures);
+    }
+
+    /// T19: cells come out in order, each with exactly `runs` places, and a
+    /// cell with a missing run is `None`.
+    #[test]
+    fn slots_split_into_exact_cells_and_incomplete_ones_are_none() {
+        let slots: Vec<Option<RunResult>> = (0..9)
+            .map(|k| (k != 4).then(|| run_with(f64::from(k), false)))
+            .collect();
+        let cells = split_into_cells(slots, 3);
+        assert_eq!(cells.len(), 3);
+        assert!(cells[1].is_none(), "run 1 of cell 1 is missing");
+        for (p, cell) in [(0, &cells[0]), (2, &cells[2])] {
+            let cell = cell.as_ref().expect("complete");
+            assert_eq!((cell.len(), cell.capacity()), (3, 3));
+            let x: Vec<f64> = cell
+                .iter()
+                .map(|r| r.per_estimator[0].1.pos_rmse_m)
+                .collect();
+            let k0 = f64::from(3 * p);
+            assert_eq!(x, [k0, k0 + 1.0, k0 + 2.0]);
+        }
     }
 
     #[test]

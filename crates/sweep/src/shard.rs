@@ -282,13 +282,14 @@ where
     check_grid_args(jobs, runs, seed0)?;
     let total = grid.cells.len() * runs;
     let range = spec.task_range(total);
-    let tasks: Vec<(usize, usize)> = range.clone().map(|k| (k / runs, k % runs)).collect();
+    // Task k of the shard is task range.start + k of the grid (numbered, not listed).
+    let task_of = |k: usize| ((range.start + k) / runs, (range.start + k) % runs);
     let done = AtomicUsize::new(0);
     let snapshot = |runs_done| Progress {
         cells_done: 0,
         cells_total: grid.cells.len(),
         runs_done,
-        runs_total: tasks.len(),
+        runs_total: range.len(),
         elapsed_s: start.elapsed().as_secs_f64(),
     };
     progress(snapshot(0));
@@ -297,10 +298,21 @@ where
         progress(snapshot(n));
         Ok(())
     };
-    let slots = run_tasks(grid, &tasks, seed0, jobs, cancel, runner, &on_done)?;
-    if slots.iter().any(Option::is_none) {
-        return Ok(None); // cancelled: no partial shard
-    }
+    let slots = run_tasks(
+        grid,
+        range.len(),
+        &task_of,
+        seed0,
+        jobs,
+        cancel,
+        runner,
+        &on_done,
+    )?;
+    // In place (no second copy of the results, and no doubling growth as a
+    // collect through `flatten` has); `None` when cancelled: no partial shard.
+    let Some(results) = slots.into_iter().collect::<Option<Vec<RunResult>>>() else {
+        return Ok(None);
+    };
     Ok(Some(Shard {
         spec,
         identity,
@@ -309,7 +321,7 @@ where
         seed0,
         cells: grid.cells.iter().map(|c| c.params.clone()).collect(),
         tasks: range,
-        results: slots.into_iter().flatten().collect(),
+        results,
     }))
 }
 
