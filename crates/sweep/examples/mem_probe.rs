@@ -2,15 +2,19 @@
 //!
 //! ```text
 //! cargo run --release -p vdbench-sweep --example mem_probe -- 1000
-//! cargo run --release -p vdbench-sweep --example mem_probe -- 10000 [jobs] [cascade]
+//! cargo run --release -p vdbench-sweep --example mem_probe -- 10000 [jobs] [cascade] [store]
 //! ```
 //!
 //! The spec: a 10 s straight scenario (Fx = 20 N), the cheap online
-//! estimators (`ins-ekf`, `naive-ca`; a third argument `cascade` adds the
-//! cascade), one cell × N runs. Prints the wall
+//! estimators (`ins-ekf`, `naive-ca`; an argument `cascade` adds the
+//! cascade), one cell × N runs; `store` gives the engine a resume store (in
+//! a temporary directory), as `vdbench sweep` always does. Prints the wall
 //! time and the process's peak resident set (VmHWM from /proc/self/status;
-//! Linux only). Since the engine keeps only metrics per run, peak RSS should
-//! grow by a few hundred bytes per run, not by the per-run sample streams.
+//! Linux only), and from a counting allocator (`stats_alloc`) the live heap
+//! bytes per run that the result keeps and the most live between two runs.
+//! The engine keeps only the metrics of each run (T19: ≈ 310 B with two
+//! estimators, 192 B of them metric values), so peak RSS grows by a few
+//! hundred bytes per run, not by the per-run sample streams.
 
 use std::alloc::System;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -45,7 +49,14 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let runs: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1000);
     let jobs: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
-    let with_cascade = args.next().is_some_and(|a| a == "cascade");
+    let words: Vec<String> = args.collect();
+    let with_cascade = words.iter().any(|a| a == "cascade");
+    let store = words.iter().any(|a| a == "store").then(|| {
+        tempfile::tempdir().unwrap_or_else(|e| {
+            eprintln!("error: a temporary store directory: {e}");
+            std::process::exit(1)
+        })
+    });
     let duration_s = 10.0;
     let scenario = SimScenario {
         forcing: vec![ForcingSegment {
@@ -91,7 +102,15 @@ fn main() {
     let quiet = |_: Progress| {
         max_live_b.fetch_max(live().0, Ordering::Relaxed);
     };
-    let result = match run_grid(&grid, runs, 1, jobs, None, &cancel, &quiet) {
+    let result = match run_grid(
+        &grid,
+        runs,
+        1,
+        jobs,
+        store.as_ref().map(tempfile::TempDir::path),
+        &cancel,
+        &quiet,
+    ) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -109,7 +128,8 @@ fn main() {
     let elapsed_s = start.elapsed().as_secs_f64();
     let fmt = |k: Option<u64>| k.map_or("n/a".to_string(), |k| format!("{k} KiB"));
     println!(
-        "runs={runs} jobs={jobs} wall={elapsed_s:.1}s VmHWM before={} after={} table_csv_bytes={}",
+        "runs={runs} jobs={jobs} store={} wall={elapsed_s:.1}s VmHWM before={} after={} table_csv_bytes={}",
+        store.is_some(),
         fmt(before),
         fmt(vm_hwm_kib()),
         table.to_csv().len()

@@ -247,7 +247,8 @@ pub(crate) fn encode_run(r: &RunResult) -> Value {
     v
 }
 
-/// The stored cell as one JSON tree (the format [`write_cell`] streams).
+/// The stored cell as one JSON tree (the format
+/// [`crate::cell_file::write_cell`] streams).
 #[cfg(test)]
 fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value {
     let results: Vec<Value> = cell.runs.iter().map(encode_run).collect();
@@ -260,36 +261,6 @@ fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value 
         "params": cell.params,
         "results": results,
     })
-}
-
-/// Writes a finished cell to the store atomically, run by run: the bytes of
-/// `encode_cell(..).to_string()` (serde_json's maps are sorted: format,
-/// hash, index, params, results, runs, seed0), without a copy of the cell
-/// or a JSON tree of all its runs (that transient was several KiB per run).
-fn write_cell<'r>(
-    path: &Path,
-    index: usize,
-    params: &[(String, String)],
-    hash: &str,
-    runs: usize,
-    seed0: u64,
-    results: impl Iterator<Item = &'r RunResult>,
-) -> std::io::Result<()> {
-    use std::io::Write;
-    let mut w = vdbench_atomicfile::AtomicWriter::create(path)?;
-    write!(w, "{{\"format\":1,\"hash\":")?;
-    serde_json::to_writer(&mut w, hash)?;
-    write!(w, ",\"index\":{index},\"params\":")?;
-    serde_json::to_writer(&mut w, params)?;
-    w.write_all(b",\"results\":[")?;
-    for (i, r) in results.enumerate() {
-        if i > 0 {
-            w.write_all(b",")?;
-        }
-        serde_json::to_writer(&mut w, &encode_run(r))?;
-    }
-    write!(w, "],\"runs\":{runs},\"seed0\":{seed0}}}")?;
-    w.commit()
 }
 
 /// The inverse of [`encode_run`]; `i` names the run in errors.
@@ -349,38 +320,6 @@ pub(crate) fn decode_run(r: &Value, i: usize) -> Result<RunResult, String> {
     })
 }
 
-fn decode_cell(
-    v: &Value,
-    index: usize,
-    params: &[(String, String)],
-    hash: &str,
-    runs: usize,
-) -> Result<CellResult, String> {
-    if v.get("hash").and_then(Value::as_str) != Some(hash) {
-        return Err(format!("hash field is not {hash}"));
-    }
-    if v.get("runs").and_then(Value::as_u64) != Some(runs as u64) {
-        return Err(format!("runs field is not {runs}"));
-    }
-    let results = v
-        .get("results")
-        .and_then(Value::as_array)
-        .ok_or("no results array")?;
-    if results.len() != runs {
-        return Err(format!("{} results, expected {runs}", results.len()));
-    }
-    let out = results
-        .iter()
-        .enumerate()
-        .map(|(i, r)| decode_run(r, i))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(CellResult {
-        index,
-        params: params.to_vec(),
-        runs: out,
-    })
-}
-
 fn load_cell(
     path: &Path,
     index: usize,
@@ -388,8 +327,8 @@ fn load_cell(
     hash: &str,
     runs: usize,
 ) -> Result<Option<CellResult>, EngineError> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
+    let file = match std::fs::File::open(path) {
+        Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(source) => {
             return Err(EngineError::StoreIo {
@@ -402,10 +341,13 @@ fn load_cell(
         path: path.to_path_buf(),
         reason,
     };
-    let v: Value = serde_json::from_str(&text).map_err(|e| corrupt(e.to_string()))?;
-    decode_cell(&v, index, params, hash, runs)
-        .map(Some)
-        .map_err(corrupt)
+    let cell_runs =
+        crate::cell_file::read_cell(std::io::BufReader::new(file), hash, runs).map_err(corrupt)?;
+    Ok(Some(CellResult {
+        index,
+        params: params.to_vec(),
+        runs: cell_runs,
+    }))
 }
 
 /// The engine's argument checks, shared with sweep shards.
@@ -501,7 +443,7 @@ where
                 let cell_runs = slots[p * runs..(p + 1) * runs]
                     .iter()
                     .filter_map(OnceLock::get);
-                write_cell(
+                crate::cell_file::write_cell(
                     &path,
                     index,
                     &grid.cells[index].params,
@@ -746,7 +688,8 @@ mod tests {
             ],
         };
         let path = dir.path().join("cell.json");
-        let written = write_cell(&path, 3, &cell.params, "00ff", 3, 41, cell.runs.iter());
+        let written =
+            crate::cell_file::write_cell(&path, 3, &cell.params, "00ff", 3, 41, cell.runs.iter());
         assert!(written.is_ok(), "{written:?}");
         let text = std::fs::read_to_string(&path).unwrap_or_default();
         assert_eq!(text, encode_cell(&cell, "00ff", 3, 41).to_string());

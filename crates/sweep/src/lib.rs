@@ -27,6 +27,7 @@
 //! the tables, no terminal output; progress goes through a callback.
 #![deny(missing_docs)]
 
+mod cell_file;
 pub mod diverged;
 pub mod engine;
 pub mod failed;

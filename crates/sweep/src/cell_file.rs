@@ -1,0 +1,209 @@
+//! A cell of the resume store as a file, written and read run by run (T19):
+//! neither side holds a JSON tree of the whole cell (several KiB per run)
+//! or a second copy of its runs, only one run's JSON at a time.
+//!
+//! The format is that of the tree `{"format":1,"hash":…,"index":…,
+//! "params":[…],"results":[run, …],"runs":…,"seed0":…}` (serde_json's maps
+//! are sorted; each run is [`encode_run`]), byte for byte.
+
+use std::fmt;
+use std::io::{Read, Write};
+use std::path::Path;
+
+use serde::de::{DeserializeSeed, Error as _, IgnoredAny, MapAccess, SeqAccess, Visitor};
+use serde_json::Value;
+use vdbench_atomicfile::AtomicWriter;
+
+use crate::engine::{decode_run, encode_run};
+use crate::metrics::RunResult;
+
+/// Writes a finished cell to the store atomically, run by run: the bytes of
+/// `encode_cell(..).to_string()` (serde_json's maps are sorted: format,
+/// hash, index, params, results, runs, seed0), without a copy of the cell
+/// or a JSON tree of all its runs (that transient was several KiB per run).
+pub(crate) fn write_cell<'r>(
+    path: &Path,
+    index: usize,
+    params: &[(String, String)],
+    hash: &str,
+    runs: usize,
+    seed0: u64,
+    results: impl Iterator<Item = &'r RunResult>,
+) -> std::io::Result<()> {
+    let mut w = AtomicWriter::create(path)?;
+    write!(w, "{{\"format\":1,\"hash\":")?;
+    serde_json::to_writer(&mut w, hash)?;
+    write!(w, ",\"index\":{index},\"params\":")?;
+    serde_json::to_writer(&mut w, params)?;
+    w.write_all(b",\"results\":[")?;
+    for (i, r) in results.enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        serde_json::to_writer(&mut w, &encode_run(r))?;
+    }
+    write!(w, "],\"runs\":{runs},\"seed0\":{seed0}}}")?;
+    w.commit()
+}
+
+/// Reads the runs of a stored cell from `reader`, one run's JSON at a time,
+/// into a vector of exactly `runs` places; the file must have the key `hash`
+/// and `runs` runs.
+pub(crate) fn read_cell(
+    reader: impl Read,
+    hash: &str,
+    runs: usize,
+) -> Result<Vec<RunResult>, String> {
+    let mut de = serde_json::Deserializer::from_reader(reader);
+    let cell = StoredCell { hash, runs }
+        .deserialize(&mut de)
+        .map_err(|e| e.to_string())?;
+    de.end().map_err(|e| e.to_string())?;
+    Ok(cell)
+}
+
+/// The top-level object: checks `hash` and `runs`, decodes `results`.
+struct StoredCell<'a> {
+    hash: &'a str,
+    runs: usize,
+}
+
+impl<'de> DeserializeSeed<'de> for StoredCell<'_> {
+    type Value = Vec<RunResult>;
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_map(self)
+    }
+}
+
+impl<'de> Visitor<'de> for StoredCell<'_> {
+    type Value = Vec<RunResult>;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a stored cell (a JSON object)")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let (mut hash_seen, mut runs_seen, mut results) = (false, false, None);
+        while let Some(key) = map.next_key::<String>()? {
+            match key.as_str() {
+                "hash" => {
+                    if map.next_value::<Value>()?.as_str() != Some(self.hash) {
+                        return Err(A::Error::custom(format!("hash field is not {}", self.hash)));
+                    }
+                    hash_seen = true;
+                }
+                "runs" => {
+                    if map.next_value::<Value>()?.as_u64() != Some(self.runs as u64) {
+                        return Err(A::Error::custom(format!("runs field is not {}", self.runs)));
+                    }
+                    runs_seen = true;
+                }
+                "results" => results = Some(map.next_value_seed(StoredRuns { runs: self.runs })?),
+                _ => {
+                    map.next_value::<IgnoredAny>()?;
+                }
+            }
+        }
+        if !hash_seen {
+            return Err(A::Error::custom(format!("hash field is not {}", self.hash)));
+        }
+        if !runs_seen {
+            return Err(A::Error::custom(format!("runs field is not {}", self.runs)));
+        }
+        results.ok_or_else(|| A::Error::custom("no results array"))
+    }
+}
+
+/// The `results` array: exactly `runs` runs, each decoded as it is read.
+struct StoredRuns {
+    runs: usize,
+}
+
+impl<'de> DeserializeSeed<'de> for StoredRuns {
+    type Value = Vec<RunResult>;
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+
+impl<'de> Visitor<'de> for StoredRuns {
+    type Value = Vec<RunResult>;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "a results array of {} runs", self.runs)
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut out = Vec::with_capacity(self.runs);
+        while let Some(run) = seq.next_element::<Value>()? {
+            if out.len() == self.runs {
+                return Err(A::Error::custom(format!(
+                    "more than {} results, expected {}",
+                    self.runs, self.runs
+                )));
+            }
+            out.push(decode_run(&run, out.len()).map_err(A::Error::custom)?);
+        }
+        if out.len() != self.runs {
+            return Err(A::Error::custom(format!(
+                "{} results, expected {}",
+                out.len(),
+                self.runs
+            )));
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::Metrics;
+
+    fn run(x: f64) -> RunResult {
+        let mut m = Metrics::nan();
+        m.vel_rmse_mps = x;
+        RunResult {
+            gnss_rmse_m: x,
+            per_estimator: vec![("ins-ekf".into(), m)],
+            failures: Vec::new(),
+        }
+    }
+
+    /// A cell of `n` runs as its file's text.
+    fn text(hash: &str, runs_field: usize, n: usize) -> String {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("c.json");
+        let runs: Vec<RunResult> = (0..n).map(|i| run(i as f64 * 0.1)).collect();
+        let written = write_cell(&path, 0, &[], hash, runs_field, 1, runs.iter());
+        assert!(written.is_ok(), "{written:?}");
+        std::fs::read_to_string(&path).unwrap_or_default()
+    }
+
+    #[test]
+    fn a_cell_reads_back_into_exactly_its_runs() {
+        let cell = read_cell(text("ab", 3, 3).as_bytes(), "ab", 3).expect("reads");
+        assert_eq!((cell.len(), cell.capacity()), (3, 3));
+        assert_eq!(cell[2].gnss_rmse_m.to_bits(), (2.0f64 * 0.1).to_bits());
+        assert_eq!(cell[2].per_estimator[0].1.vel_rmse_mps, 2.0 * 0.1);
+    }
+
+    #[test]
+    fn a_wrong_key_count_or_trailing_text_is_an_error() {
+        let err = |t: &str, runs| {
+            read_cell(t.as_bytes(), "ab", runs)
+                .err()
+                .unwrap_or_default()
+        };
+        assert!(err(&text("ba", 3, 3), 3).starts_with("hash field is not ab"));
+        assert!(err(&text("ab", 4, 3), 3).starts_with("runs field is not 3"));
+        assert!(err(&text("ab", 3, 2), 3).starts_with("2 results, expected 3"));
+        // More runs than expected stop at the first extra one.
+        assert!(err(&text("ab", 3, 5), 3).starts_with("more than 3 results"));
+        assert!(!err(&(text("ab", 3, 3) + "x"), 3).is_empty());
+        assert!(!err("{\"hash\": 1", 3).is_empty());
+        assert!(err("{\"hash\":\"ab\",\"runs\":3}", 3).starts_with("no results array"));
+    }
+}
