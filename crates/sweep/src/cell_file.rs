@@ -99,7 +99,22 @@ impl<'de> Visitor<'de> for StoredCell<'_> {
                     }
                     runs_seen = true;
                 }
-                "results" => results = Some(map.next_value_seed(StoredRuns { runs: self.runs })?),
+                "results" => {
+                    let seed = RunsSeed {
+                        expected: self.runs,
+                        first: 0,
+                    };
+                    results = Some(match map.next_value_seed(seed)? {
+                        Ok(r) => r,
+                        Err(RunsError::Count(n)) => {
+                            return Err(A::Error::custom(format!(
+                                "{n} results, expected {}",
+                                self.runs
+                            )))
+                        }
+                        Err(RunsError::Run(e)) => return Err(A::Error::custom(e)),
+                    });
+                }
                 _ => {
                     map.next_value::<IgnoredAny>()?;
                 }
@@ -115,45 +130,64 @@ impl<'de> Visitor<'de> for StoredCell<'_> {
     }
 }
 
-/// The `results` array: exactly `runs` runs, each decoded as it is read.
-struct StoredRuns {
-    runs: usize,
+/// Why a results array was refused.
+#[derive(Debug)]
+pub(crate) enum RunsError {
+    /// It has this many runs, not the expected number.
+    Count(usize),
+    /// A run's JSON does not decode ([`decode_run`]'s message).
+    Run(String),
 }
 
-impl<'de> DeserializeSeed<'de> for StoredRuns {
-    type Value = Vec<RunResult>;
+/// A results array of `expected` runs, each decoded as it is read into a
+/// vector of exactly `expected` places; run i is named `first + i` in
+/// errors. A refused array is read to its end (skipping), so that the
+/// caller can report the refusal rather than a syntax error.
+pub(crate) struct RunsSeed {
+    /// The number of runs the array must have.
+    pub expected: usize,
+    /// The number of the array's first run.
+    pub first: usize,
+}
+
+impl<'de> DeserializeSeed<'de> for RunsSeed {
+    type Value = Result<Vec<RunResult>, RunsError>;
 
     fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
         d.deserialize_seq(self)
     }
 }
 
-impl<'de> Visitor<'de> for StoredRuns {
-    type Value = Vec<RunResult>;
+impl<'de> Visitor<'de> for RunsSeed {
+    type Value = Result<Vec<RunResult>, RunsError>;
 
     fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "a results array of {} runs", self.runs)
+        write!(f, "a results array of {} runs", self.expected)
     }
 
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
-        let mut out = Vec::with_capacity(self.runs);
-        while let Some(run) = seq.next_element::<Value>()? {
-            if out.len() == self.runs {
-                return Err(A::Error::custom(format!(
-                    "more than {} results, expected {}",
-                    self.runs, self.runs
-                )));
+        let mut out = Vec::with_capacity(self.expected);
+        while out.len() < self.expected {
+            let Some(run) = seq.next_element::<Value>()? else {
+                return Ok(Err(RunsError::Count(out.len())));
+            };
+            match decode_run(&run, self.first + out.len()) {
+                Ok(r) => out.push(r),
+                Err(e) => {
+                    while seq.next_element::<IgnoredAny>()?.is_some() {}
+                    return Ok(Err(RunsError::Run(e)));
+                }
             }
-            out.push(decode_run(&run, out.len()).map_err(A::Error::custom)?);
         }
-        if out.len() != self.runs {
-            return Err(A::Error::custom(format!(
-                "{} results, expected {}",
-                out.len(),
-                self.runs
-            )));
+        let mut extra = 0;
+        while seq.next_element::<IgnoredAny>()?.is_some() {
+            extra += 1;
         }
-        Ok(out)
+        Ok(if extra == 0 {
+            Ok(out)
+        } else {
+            Err(RunsError::Count(self.expected + extra))
+        })
     }
 }
 
@@ -200,8 +234,7 @@ mod tests {
         assert!(err(&text("ba", 3, 3), 3).starts_with("hash field is not ab"));
         assert!(err(&text("ab", 4, 3), 3).starts_with("runs field is not 3"));
         assert!(err(&text("ab", 3, 2), 3).starts_with("2 results, expected 3"));
-        // More runs than expected stop at the first extra one.
-        assert!(err(&text("ab", 3, 5), 3).starts_with("more than 3 results"));
+        assert!(err(&text("ab", 3, 5), 3).starts_with("5 results, expected 3"));
         assert!(!err(&(text("ab", 3, 3) + "x"), 3).is_empty());
         assert!(!err("{\"hash\": 1", 3).is_empty());
         assert!(err("{\"hash\":\"ab\",\"runs\":3}", 3).starts_with("no results array"));

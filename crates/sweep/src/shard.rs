@@ -30,14 +30,17 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::OnceLock;
 use std::time::Instant;
 
+use serde::de::{DeserializeSeed, IgnoredAny, MapAccess, Visitor};
 use serde_json::{json, Value};
 
+use crate::cell_file::{RunsError, RunsSeed};
+
 use crate::engine::{
-    cell_hash, check_grid_args, decode_run, encode_run, fnv1a64, run_tasks, CellResult,
-    EngineError, Grid, GridResult, Progress,
+    cell_hash, check_grid_args, encode_run, fnv1a64, run_tasks, CellResult, EngineError, Grid,
+    GridResult, Progress,
 };
 use crate::metrics::{RunResult, METRIC_NAMES};
-use vdbench_atomicfile::write_atomic;
+use vdbench_atomicfile::AtomicWriter;
 
 /// The format tag written into every shard file.
 pub const SHARD_FORMAT: &str = "vdbench-sweep-shard/1";
@@ -327,6 +330,15 @@ where
 
 /// The shard as JSON text (one line per result, so files diff well).
 pub fn encode_shard(shard: &Shard) -> String {
+    let mut bytes = Vec::new();
+    // Writing into a vector cannot fail, and JSON is UTF-8.
+    let _ = write_shard_to(&mut bytes, shard);
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+/// Writes [`encode_shard`]'s text to `w` result by result (T19: no text of
+/// the whole shard in memory).
+fn write_shard_to(w: &mut impl std::io::Write, shard: &Shard) -> std::io::Result<()> {
     let head = json!({
         "format": SHARD_FORMAT,
         "sweep": shard.identity.sweep_name,
@@ -343,15 +355,14 @@ pub fn encode_shard(shard: &Shard) -> String {
         "first_task": shard.tasks.start,
         "task_count": shard.tasks.len(),
     });
-    let mut text = String::from("{\"head\":");
-    text.push_str(&head.to_string());
-    text.push_str(",\n\"results\":[");
+    w.write_all(b"{\"head\":")?;
+    serde_json::to_writer(&mut *w, &head)?;
+    w.write_all(b",\n\"results\":[")?;
     for (i, r) in shard.results.iter().enumerate() {
-        text.push_str(if i == 0 { "\n" } else { ",\n" });
-        text.push_str(&encode_run(r).to_string());
+        w.write_all(if i == 0 { b"\n" } else { b",\n" })?;
+        serde_json::to_writer(&mut *w, &encode_run(r))?;
     }
-    text.push_str("\n]}\n");
-    text
+    w.write_all(b"\n]}\n")
 }
 
 /// Writes `shard` atomically into `dir` as [`ShardSpec::file_name`];
@@ -362,10 +373,13 @@ pub fn write_shard(dir: &Path, shard: &Shard) -> Result<PathBuf, ShardError> {
         source,
     })?;
     let path = dir.join(shard.spec.file_name());
-    write_atomic(&path, encode_shard(shard).as_bytes()).map_err(|source| ShardError::Io {
+    let io = |source| ShardError::Io {
         path: path.clone(),
         source,
-    })?;
+    };
+    let mut w = AtomicWriter::create(&path).map_err(io)?;
+    write_shard_to(&mut w, shard).map_err(io)?;
+    w.commit().map_err(io)?;
     Ok(path)
 }
 
@@ -387,8 +401,8 @@ fn as_text(v: &Value, key: &str) -> Result<String, String> {
         .ok_or_else(|| format!("{key:?} is not a string"))
 }
 
-fn decode_shard(v: &Value) -> Result<Shard, String> {
-    let head = field(v, "head")?;
+/// The shard a file's head describes, without its results yet.
+fn decode_head(head: &Value) -> Result<Shard, String> {
     let format = as_text(head, "format")?;
     if format != SHARD_FORMAT {
         return Err(format!("format {format:?}, expected {SHARD_FORMAT:?}"));
@@ -418,20 +432,6 @@ fn decode_shard(v: &Value) -> Result<Shard, String> {
             cells.len() * runs
         ));
     }
-    let results = field(v, "results")?
-        .as_array()
-        .ok_or("\"results\" is not an array")?;
-    if results.len() != count {
-        return Err(format!(
-            "partial shard: {} results for {count} tasks",
-            results.len()
-        ));
-    }
-    let results = results
-        .iter()
-        .enumerate()
-        .map(|(i, r)| decode_run(r, first + i))
-        .collect::<Result<Vec<_>, _>>()?;
     Ok(Shard {
         spec,
         identity: ShardIdentity {
@@ -447,8 +447,63 @@ fn decode_shard(v: &Value) -> Result<Shard, String> {
             .ok_or("\"seed0\" is not a u64")?,
         cells,
         tasks: expected,
-        results,
+        results: Vec::new(),
     })
+}
+
+/// A shard file's top level: its head, then its results read run by run
+/// (T19: no JSON tree of the whole shard). A refusal is the inner `Err`.
+struct ShardFile;
+
+impl<'de> DeserializeSeed<'de> for ShardFile {
+    type Value = Result<Shard, String>;
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_map(self)
+    }
+}
+
+impl<'de> Visitor<'de> for ShardFile {
+    type Value = Result<Shard, String>;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a shard (a JSON object with a head and results)")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let (mut shard, mut results_seen) = (None, false);
+        while let Some(key) = map.next_key::<String>()? {
+            match (key.as_str(), &mut shard) {
+                ("head", _) => shard = Some(decode_head(&map.next_value::<Value>()?)),
+                ("results", Some(Ok(s))) => {
+                    results_seen = true;
+                    let (expected, first) = (s.tasks.len(), s.tasks.start);
+                    match map.next_value_seed(RunsSeed { expected, first })? {
+                        Ok(results) => s.results = results,
+                        Err(RunsError::Count(n)) => {
+                            shard = Some(Err(format!(
+                                "partial shard: {n} results for {expected} tasks"
+                            )))
+                        }
+                        Err(RunsError::Run(e)) => shard = Some(Err(e)),
+                    }
+                }
+                ("results", None) => {
+                    map.next_value::<IgnoredAny>()?;
+                    shard = Some(Err("\"results\" before \"head\"".into()));
+                }
+                _ => {
+                    results_seen |= key == "results";
+                    map.next_value::<IgnoredAny>()?;
+                }
+            }
+        }
+        Ok(match shard {
+            None => Err("no \"head\" field".into()),
+            Some(Ok(_)) if !results_seen => Err("no \"results\" field".into()),
+            Some(s) => s,
+        })
+    }
 }
 
 /// Reads one shard file.
@@ -457,16 +512,20 @@ pub fn read_shard(path: &Path) -> Result<Shard, ShardError> {
         path: path.to_path_buf(),
         reason,
     };
-    let bytes = std::fs::read(path).map_err(|source| ShardError::Io {
+    let file = std::fs::File::open(path).map_err(|source| ShardError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    let v: Value = serde_json::from_slice(&bytes).map_err(|e| {
-        corrupt(format!(
-            "not shard JSON ({e}); a truncated or foreign file?"
-        ))
-    })?;
-    decode_shard(&v).map_err(corrupt)
+    let mut de = serde_json::Deserializer::from_reader(std::io::BufReader::new(file));
+    let shard = ShardFile
+        .deserialize(&mut de)
+        .and_then(|shard| de.end().map(|()| shard))
+        .map_err(|e| {
+            corrupt(format!(
+                "not shard JSON ({e}); a truncated or foreign file?"
+            ))
+        })?;
+    shard.map_err(corrupt)
 }
 
 /// Reads every `shard-*.json` in `dir` (sorted by name).
