@@ -128,11 +128,13 @@ fn main() {
     let elapsed_s = start.elapsed().as_secs_f64();
     let fmt = |k: Option<u64>| k.map_or("n/a".to_string(), |k| format!("{k} KiB"));
     println!(
-        "runs={runs} jobs={jobs} store={} wall={elapsed_s:.1}s VmHWM before={} after={} table_csv_bytes={}",
-        store.is_some(),
+        "runs={runs} jobs={jobs} wall={elapsed_s:.1}s VmHWM before={} after={} table_csv_bytes={}{}",
         fmt(before),
         fmt(vm_hwm_kib()),
-        table.to_csv().len()
+        table.to_csv().len(),
+        // At the end, so that the line's start keeps the format
+        // scripts/docs/bench_derived.py reads.
+        if store.is_some() { " store" } else { "" }
     );
     let per_run = |b: usize, b0: usize| (b as f64 - b0 as f64) / runs as f64;
     println!(
