@@ -50,7 +50,9 @@ def main():
     if (1000, 1) not in hwm or (10000, 1) not in hwm:
         sys.exit(f"{rel3}: needs the 1000- and 10000-run probes with 1 job")
     per_run = (hwm[(10000, 1)] - hwm[(1000, 1)]) / 9000
-    print(f"* sweep memory: VmHWM grows by {per_run:.2f} KiB per run from 1,000 to 10,000 runs (ins-ekf, naive-ca; `{rel3}`)")
+    kept = re.search(r"^\$ mem_probe 10000 1\n.*\n\s+heap above the start: kept by the result ([\d.]+) B/run", open(os.path.join(ROOT, rel3), encoding="utf-8").read(), re.M)
+    kept_text = f"; the result keeps {kept.group(1)} B of heap per run" if kept else ""
+    print(f"* sweep memory: VmHWM grows by {per_run:.2f} KiB per run from 1,000 to 10,000 runs{kept_text} (ins-ekf, naive-ca; `{rel3}`)")
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ Usage: python3 scripts/docs/bench_tables.py PART, PART one of
   scenario   one 60 s scenario end to end, and the cascade's share of it
   profile    callgrind's instruction profile of one cascade iteration
   targets    every speed and memory target, its measured figure and the verdict
+  shards     the CPU overhead of sharding, every repetition
   limit      the arithmetic limit of one cascade iteration at this machine's clock
 
 Each verdict is computed here from the numbers, against the target stated in
@@ -222,7 +223,7 @@ def part_targets():
     runs = sorted(hwm)
     per_run = (hwm[runs[-1]] - hwm[runs[0]]) * 1024 / (runs[-1] - runs[0])
     rows.append((
-        "peak memory flat in the run count (≤ 512 B per run: the ~2 × 24 metrics a run keeps)",
+        "peak memory flat in the run count: it grows by at most 512 B per run (a run of 2 estimators keeps 311 B of metrics, names and record; `crates/sweep/tests/retained_memory.rs`)",
         ", ".join(f"VmHWM {hwm[r]:,} KiB ({r:,} runs)" for r in runs) + f": {per_run:,.0f} B per run",
         per_run <= 512,
     ))
@@ -294,6 +295,22 @@ def part_targets():
         print(f"| {target} | {measured} | **{'met' if ok else 'missed'}** |")
 
 
+def part_shards():
+    text = read("2026-12-16_shard_overhead.txt")
+    when = re.search(r"^measured (.+)$", text, re.M)
+    rows = re.findall(
+        r"^sweep \S+, (\d+) runs per cell.*\nunsharded CPU: ([\d.]+) s\nsharded CPU:\s+([\d.]+) s in 4 shards \+ ([\d.]+) s merge = ([\d.]+) s\noverhead: ([+-][\d.]+ %)$",
+        text, re.M)
+    if not rows:
+        sys.exit(f"{RAW}/2026-12-16_shard_overhead.txt: no repetitions")
+    print(f"Measured {when.group(1) if when else '(no date line)'}:")
+    print()
+    print("| runs per cell | unsharded CPU | 4 shards + merge | overhead |")
+    print("|---|---|---|---|")
+    for runs, unsharded, shards, merge, total, overhead in rows:
+        print(f"| {runs} | {unsharded} s | {shards} s + {merge} s = {total} s | {overhead} |")
+
+
 # The hand count of BENCHMARKS.md's "Arithmetic limit" table: flops per
 # cascade iteration (≈ 465 multiply-adds), the sustained rate that 3-, 4- and
 # 6-long vectors behind 13-cycle divisions allow, and the dependency chain
@@ -324,7 +341,7 @@ def part_limit():
               f"{n / FLOPS_PER_ITERATION:.1f} instructions per flop")
 
 
-PARTS = {"limit": part_limit, "iteration": part_iteration, "scenario": part_scenario, "profile": part_profile, "targets": part_targets}
+PARTS = {"shards": part_shards, "limit": part_limit, "iteration": part_iteration, "scenario": part_scenario, "profile": part_profile, "targets": part_targets}
 
 if __name__ == "__main__":
     if len(sys.argv) != 2 or sys.argv[1] not in PARTS:
