@@ -186,6 +186,14 @@ pub fn run_shard(
     Ok(path)
 }
 
+/// The part of the first shard's head `run_merge` checks the sweep file
+/// against, kept while the merge takes the shards' results.
+struct FirstShard {
+    identity: vdbench_sweep::shard::ShardIdentity,
+    grid_hash: String,
+    runs: usize,
+}
+
 /// `vdbench sweep merge`.
 pub fn run_merge(args: &MergeArgs) -> Result<()> {
     // A bad shard set is bad input (exit 2); an unreadable disk is not.
@@ -196,8 +204,17 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
         }
     };
     let shards = read_shard_dir(&args.shard_dir).map_err(input)?;
-    let result = merge_shards(&args.shard_dir, &shards).map_err(input)?;
-    let (_, first) = &shards[0];
+    let n_shards = shards.len();
+    // The merge takes the shards' results (one copy of the runs, not two);
+    // keep what the checks below need of the first shard's head.
+    let head = shards.first().map(|(_, s)| FirstShard {
+        identity: s.identity.clone(),
+        grid_hash: s.grid_hash.clone(),
+        runs: s.runs,
+    });
+    let result = merge_shards(&args.shard_dir, shards).map_err(input)?;
+    // merge_shards refuses an empty directory, so there is a first shard.
+    let first = head.as_ref().context("no shard files to merge")?;
     let recorded = first
         .identity
         .extra
@@ -256,11 +273,7 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
         &mut std::io::stderr(),
         format_args!(
             "sweep {}: merged {} shards ({} cells × {} runs, code {})\n",
-            plan.name,
-            shards.len(),
-            result.cells_total,
-            result.runs,
-            first.identity.code_revision
+            plan.name, n_shards, result.cells_total, result.runs, first.identity.code_revision
         ),
     )
     .context("writing the merge summary to stderr (the tables were written)")?;

@@ -77,7 +77,7 @@ fn bench_merge(c: &mut Criterion) {
     group.bench_function("read_and_merge_100_shards_10000_runs", |b| {
         b.iter(|| {
             let shards = read_shard_dir(dir.path()).expect("shards read");
-            merge_shards(dir.path(), &shards).expect("shards merge")
+            merge_shards(dir.path(), shards).expect("shards merge")
         })
     });
     group.finish();

@@ -560,7 +560,7 @@ fn list(items: &[usize]) -> String {
 
 /// Checks that `shards` (read from `dir`, named by path in errors) form one
 /// complete sweep and rebuilds the [`GridResult`] an unsharded run gives.
-pub fn merge_shards(dir: &Path, shards: &[(PathBuf, Shard)]) -> Result<GridResult, ShardError> {
+pub fn merge_shards(dir: &Path, shards: Vec<(PathBuf, Shard)>) -> Result<GridResult, ShardError> {
     let mismatch = |reason: String| ShardError::Mismatch {
         dir: dir.to_path_buf(),
         reason,
@@ -603,7 +603,7 @@ pub fn merge_shards(dir: &Path, shards: &[(PathBuf, Shard)]) -> Result<GridResul
     }
     let count = first.spec.count;
     let mut by_index: BTreeMap<usize, Vec<&Path>> = BTreeMap::new();
-    for (path, s) in shards {
+    for (path, s) in &shards {
         by_index.entry(s.spec.index).or_default().push(path);
     }
     let missing: Vec<usize> = (0..count).filter(|i| !by_index.contains_key(i)).collect();
@@ -625,27 +625,34 @@ pub fn merge_shards(dir: &Path, shards: &[(PathBuf, Shard)]) -> Result<GridResul
         }
         return Err(mismatch(why.join("; ")));
     }
-    let mut ordered: Vec<&Shard> = shards.iter().map(|(_, s)| s).collect();
-    ordered.sort_by_key(|s| s.spec.index);
+    // The results move from the shards into the cells: a merge holds one
+    // copy of the runs, not two.
     let runs = first.runs;
-    let all: Vec<&RunResult> = ordered.iter().flat_map(|s| s.results.iter()).collect();
-    let cells = first
-        .cells
-        .iter()
-        .enumerate()
-        .map(|(index, params)| CellResult {
+    let seed0 = first.seed0;
+    let cell_params = first.cells.clone();
+    let mut ordered: Vec<Shard> = shards.into_iter().map(|(_, s)| s).collect();
+    ordered.sort_by_key(|s| s.spec.index);
+    let mut all = ordered.into_iter().flat_map(|s| s.results);
+    let mut cells = Vec::with_capacity(cell_params.len());
+    for (index, params) in cell_params.into_iter().enumerate() {
+        let mut cell_runs = Vec::with_capacity(runs);
+        cell_runs.extend(all.by_ref().take(runs));
+        if cell_runs.len() != runs {
+            return Err(mismatch(format!(
+                "the shards hold {} of cell {index}'s {runs} runs",
+                cell_runs.len()
+            )));
+        }
+        cells.push(CellResult {
             index,
-            params: params.clone(),
-            runs: all[index * runs..(index + 1) * runs]
-                .iter()
-                .map(|r| (*r).clone())
-                .collect(),
-        })
-        .collect();
+            params,
+            runs: cell_runs,
+        });
+    }
     Ok(GridResult {
         runs,
-        seed0: first.seed0,
-        cells_total: first.cells.len(),
+        seed0,
+        cells_total: cells.len(),
         cells,
         cells_loaded: 0,
         interrupted: false,
@@ -817,7 +824,7 @@ mod tests {
             let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
             shards_in(dir.path(), count);
             let shards = read_shard_dir(dir.path()).unwrap_or_else(|e| panic!("{e}"));
-            let merged = merge_shards(dir.path(), &shards).unwrap_or_else(|e| panic!("{e}"));
+            let merged = merge_shards(dir.path(), shards).unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(bits(&merged), reference, "{count} shards");
             assert_eq!(merged.runs, 4);
             assert_eq!(merged.seed0, 10);
@@ -841,7 +848,7 @@ mod tests {
         let paths = shards_in(dir.path(), 4);
         let err = |d: &Path| {
             read_shard_dir(d)
-                .and_then(|s| merge_shards(d, &s))
+                .and_then(|s| merge_shards(d, s))
                 .err()
                 .map(|e| e.to_string())
                 .unwrap_or_default()
