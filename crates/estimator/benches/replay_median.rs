@@ -18,6 +18,7 @@ use std::time::Instant;
 
 use vdbench_estimator::cascade::{Cascade, CascadeParams, UpdatePath};
 use vdbench_estimator::driver::run_streams;
+use vdbench_estimator::es_ins::{EsIns, EsInsParams};
 use vdbench_estimator::ins_ekf::{InsEkf, InsEkfParams, InsRts};
 use vdbench_estimator::naive_ca::{NaiveCa, NaiveCaParams};
 use vdbench_estimator::{Estimate, Estimator, SensorNoise};
@@ -104,6 +105,12 @@ fn main() {
             "ins-rts",
             Box::new(move || {
                 Box::new(InsRts::new(InsEkfParams::default(), n).expect("valid parameters"))
+            }),
+        ),
+        (
+            "es-ins",
+            Box::new(move || {
+                Box::new(EsIns::new(EsInsParams::default(), n).expect("valid parameters"))
             }),
         ),
     ];
