@@ -377,8 +377,8 @@ enum Bounds<'a> {
     AllData(&'a DMatrix<f64>),
 }
 
-/// The event loop shared by both floors; `all_data` replaces the running
-/// information in the bounds.
+/// The event loop shared by both floors; `mode` says which information the
+/// bounds at each sample use (none: only `info_final` is wanted).
 fn walk(
     scenario: &SimScenario,
     inputs: &FloorInputs,

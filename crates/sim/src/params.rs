@@ -404,20 +404,32 @@ impl VehicleParams {
     }
 }
 
+/// Names a field of a list element (`forcing[3].t_end_s`) for the checks.
+type FieldName<'a> = &'a dyn Fn(&'static str) -> Cow<'static, str>;
+
+/// Validates element `i` of list `list` with `check`, which names each field
+/// through the function it is given. It runs first under the bare field
+/// names, which allocates nothing: formatting `forcing[i].…` for every check
+/// of every segment cost four times the simulation of a run cut into 100,000
+/// segments (BENCHMARKS.md, "Forcing segments"). Only a failing element is
+/// checked again, to name its fields in full.
+fn check_element(
+    list: &str,
+    i: usize,
+    check: impl Fn(FieldName) -> Result<(), SimError>,
+) -> Result<(), SimError> {
+    if check(&Cow::Borrowed).is_ok() {
+        return Ok(());
+    }
+    check(&|name| Cow::Owned(format!("{list}[{i}].{name}")))
+}
+
 impl ForcingSegment {
     fn validate(&self, i: usize) -> Result<(), SimError> {
-        // Checked first under the bare field names, which allocates nothing:
-        // formatting `forcing[i].…` for every check of every segment cost
-        // four times the simulation of a run cut into 100,000 segments
-        // (BENCHMARKS.md, "Forcing segments"). Only a failing segment is
-        // checked again, to name its fields in full.
-        if self.check(Cow::Borrowed).is_ok() {
-            return Ok(());
-        }
-        self.check(|name| Cow::Owned(format!("forcing[{i}].{name}")))
+        check_element("forcing", i, |f| self.check(f))
     }
 
-    fn check(&self, f: impl Fn(&'static str) -> Cow<'static, str>) -> Result<(), SimError> {
+    fn check(&self, f: FieldName) -> Result<(), SimError> {
         non_negative(&f("t_start_s"), self.t_start_s)?;
         after(&f("t_end_s"), self.t_end_s, &f("t_start_s"), self.t_start_s)?;
         finite(&f("fx_n"), self.fx_n)?;
@@ -460,16 +472,12 @@ impl GnssParams {
             within("gnss.gauss_markov.tau_s", gm.tau_s, 0.0, 1e9)?;
         }
         for (i, o) in self.outages.iter().enumerate() {
-            let start = format!("gnss.outages[{i}].t_start_s");
-            finite(&start, o.t_start_s)?;
-            after(
-                &format!("gnss.outages[{i}].t_end_s"),
-                o.t_end_s,
-                &start,
-                o.t_start_s,
-            )?;
-            magnitude(&start, o.t_start_s, 1e9)?;
-            magnitude(&format!("gnss.outages[{i}].t_end_s"), o.t_end_s, 1e9)?;
+            check_element("gnss.outages", i, |f| {
+                finite(&f("t_start_s"), o.t_start_s)?;
+                after(&f("t_end_s"), o.t_end_s, &f("t_start_s"), o.t_start_s)?;
+                magnitude(&f("t_start_s"), o.t_start_s, 1e9)?;
+                magnitude(&f("t_end_s"), o.t_end_s, 1e9)
+            })?;
         }
         if let Some(o) = &self.outliers {
             probability("gnss.outliers.probability", o.probability)?;
