@@ -12,7 +12,7 @@
 //! time and the process's peak resident set (VmHWM from /proc/self/status;
 //! Linux only), and from a counting allocator (`stats_alloc`) the live heap
 //! bytes per run that the result keeps and the most live between two runs.
-//! The engine keeps only the metrics of each run (T19: ≈ 310 B with two
+//! The engine keeps only the metrics of each run (issue 12: ≈ 310 B with two
 //! estimators, 192 B of them metric values), so peak RSS grows by a few
 //! hundred bytes per run, not by the per-run sample streams.
 

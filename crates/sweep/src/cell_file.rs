@@ -1,4 +1,4 @@
-//! A cell of the resume store as a file, written and read run by run (T19):
+//! A cell of the resume store as a file, written and read run by run (issue 12):
 //! neither side holds a JSON tree of the whole cell (several KiB per run)
 //! or a second copy of its runs, only one run's JSON at a time.
 //!

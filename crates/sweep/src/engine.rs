@@ -8,8 +8,9 @@
 //!   number of jobs.
 //! * Memory: only the metrics of each run are kept, never a sample: per
 //!   run a [`RunResult`] and its per-estimator vector of exactly the
-//!   estimators' length, nothing of the worker's lanes (T19; ≈ 350 B with
-//!   two estimators, of which 2 × 12 × 8 B are the metric values). Nothing
+//!   estimators' length, nothing of the worker's lanes (issue 12; 311 B with
+//!   two estimators, of which 2 × 12 × 8 B are the metric values, checked by
+//!   `tests/retained_memory.rs`). Nothing
 //!   else grows with the run count by more than that: tasks are numbered,
 //!   not listed; a finished cell is streamed to the store run by run, never
 //!   cloned or built as one JSON tree; the slots are split into cells from
@@ -670,7 +671,7 @@ mod tests {
         }
     }
 
-    /// T19: the streamed store file has the very bytes of the JSON tree it
+    /// the streamed store file has the very bytes of the JSON tree it
     /// replaces (and loads back to the same runs).
     #[test]
     fn a_streamed_cell_file_is_the_json_tree_byte_for_byte() {
@@ -706,7 +707,7 @@ mod tests {
         assert_eq!(loaded.runs[1].failures, cell.runs[1].failures);
     }
 
-    /// T19: cells come out in order, each with exactly `runs` places, and a
+    /// cells come out in order, each with exactly `runs` places, and a
     /// cell with a missing run is `None`.
     #[test]
     fn slots_split_into_exact_cells_and_incomplete_ones_are_none() {

@@ -336,7 +336,7 @@ pub fn encode_shard(shard: &Shard) -> String {
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
-/// Writes [`encode_shard`]'s text to `w` result by result (T19: no text of
+/// Writes [`encode_shard`]'s text to `w` result by result (issue 12: no text of
 /// the whole shard in memory).
 fn write_shard_to(w: &mut impl std::io::Write, shard: &Shard) -> std::io::Result<()> {
     let head = json!({
@@ -452,7 +452,7 @@ fn decode_head(head: &Value) -> Result<Shard, String> {
 }
 
 /// A shard file's top level: its head, then its results read run by run
-/// (T19: no JSON tree of the whole shard). A refusal is the inner `Err`.
+/// (issue 12: no JSON tree of the whole shard). A refusal is the inner `Err`.
 struct ShardFile;
 
 impl<'de> DeserializeSeed<'de> for ShardFile {

@@ -317,7 +317,7 @@ fn run_streamed_impl(
     // .map(..).collect()`: that collect reuses the lanes' buffer in place
     // (a `Lane` is several times an output pair) and the sweep keeps this
     // vector for every run — 1.1 KiB more per run with two estimators
-    // (T19; `retained_bytes_per_run_are_the_metric_payload`).
+    // (issue 12; `retained_bytes_per_run_are_the_metric_payload`).
     let mut per_estimator = Vec::with_capacity(lanes.len());
     for (lane, failed) in lanes.into_iter().zip(failed) {
         per_estimator.push(match lane.diverged {

@@ -1,4 +1,4 @@
-//! T19: what a sweep keeps per run is its metrics — a [`RunResult`] and its
+//! what a sweep keeps per run is its metrics — a [`RunResult`] and its
 //! `(name, Metrics)` pairs, nothing of the worker's state — so peak memory
 //! is flat in the run count up to that payload.
 //!
