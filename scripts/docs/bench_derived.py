@@ -15,13 +15,35 @@ ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)),
 UNIT = {"ps": 1e-3, "ns": 1.0, "µs": 1e3, "us": 1e3, "ms": 1e6, "s": 1e9}
 
 
-def medians(rel):
-    """{bench id: median ns} of a criterion log."""
+def criterion(rel):
+    """{bench id: (median ns, low ns, high ns, elements per iteration or None,
+    (median throughput, its unit) or None)} of a criterion log.
+
+    The elements come from an element throughput (throughput × median
+    time); a byte throughput (e.g. MiB/s) is returned as printed.
+    """
     text = open(os.path.join(ROOT, rel), encoding="utf-8").read()
     out = {}
-    for m in re.finditer(r"^(\S+)\s*\n?\s*time:\s+\[\S+ \S+ (\S+) (\S+) \S+ \S+\]", text, re.M):
-        out[m.group(1)] = float(m.group(2)) * UNIT[m.group(3)]
+    pat = re.compile(
+        r"^(\S+)\s*\n?\s*time:\s+\[(\S+) (\S+) (\S+) (\S+) (\S+) (\S+)\]"
+        r"(?:\s*\n\s*thrpt:\s+\[\S+\s+\S+\s+(\S+)\s+(\S+)/s)?",
+        re.M,
+    )
+    elem_scale = {"elem": 1.0, "Kelem": 1e3, "Melem": 1e6, "Gelem": 1e9}
+    for m in pat.finditer(text):
+        lo, med, hi = (float(m.group(i)) * UNIT[m.group(i + 1)] for i in (2, 4, 6))
+        elems, thrpt = None, None
+        if m.group(8):
+            thrpt = (float(m.group(8)), m.group(9))
+            if m.group(9) in elem_scale:
+                elems = round(thrpt[0] * elem_scale[m.group(9)] * med * 1e-9)
+        out[m.group(1)] = (med, lo, hi, elems, thrpt)
     return out
+
+
+def medians(rel):
+    """{bench id: median ns} of a criterion log."""
+    return {k: v[0] for k, v in criterion(rel).items()}
 
 
 def need(table, key, rel):

@@ -18,7 +18,8 @@ import os
 import re
 import sys
 
-from bench_derived import ROOT, UNIT, medians, need
+from bench_derived import ROOT, need
+from bench_derived import criterion as parse_criterion
 
 RAW = "benches/raw"
 
@@ -43,22 +44,8 @@ def stamp(name):
 
 
 def criterion(name):
-    """{id: (median ns, low ns, high ns, elements per iteration or None)} of a criterion log."""
-    text = read(name)
-    out = {}
-    pat = re.compile(
-        r"^(\S+)\s*\n?\s*time:\s+\[(\S+) (\S+) (\S+) (\S+) (\S+) (\S+)\]"
-        r"(?:\s*\n\s*thrpt:\s+\[\S+\s+\S+\s+(\S+)\s+(\S+)/s)?",
-        re.M,
-    )
-    for m in pat.finditer(text):
-        lo, med, hi = (float(m.group(i)) * UNIT[m.group(i + 1)] for i in (2, 4, 6))
-        elems = None
-        if m.group(8):
-            scale = {"elem": 1.0, "Kelem": 1e3, "Melem": 1e6, "Gelem": 1e9}[m.group(9)]
-            elems = round(float(m.group(8)) * scale * med * 1e-9)
-        out[m.group(1)] = (med, lo, hi, elems)
-    return out
+    """[`bench_derived.criterion`] of `benches/raw/NAME`."""
+    return parse_criterion(f"{RAW}/{name}")
 
 
 def replay_medians():
@@ -133,7 +120,7 @@ def part_iteration():
     print()
     print("| estimator | median [95 % CI] |")
     print("|---|---|")
-    for bench_id, (med, lo, hi, _) in cr.items():
+    for bench_id, (med, lo, hi, _, _) in cr.items():
         if bench_id.startswith("step/"):
             print(f"| {bench_id.split('/')[1]} | {fmt_ns(med)} [{fmt_ns(lo)}, {fmt_ns(hi)}] |")
 
@@ -267,7 +254,7 @@ def part_targets():
         ))
     merge = criterion("2026-12-16_shard_merge.txt")
     if merge:
-        (bench_id, (med, _, _, _)), = list(merge.items())[:1]
+        (bench_id, (med, _, _, _, _)), = list(merge.items())[:1]
         rows.append(("issue 14: merging 100 shards of a 10,000-run sweep ≤ 2 s", f"{med / 1e6:.3f} ms (`{bench_id}`)", med <= 2e9))
     overheads = [float(x) for x in re.findall(r"^overhead: ([+-][\d.]+) %$", read("2026-12-16_shard_overhead.txt"), re.M)]
     if overheads:
@@ -278,13 +265,13 @@ def part_targets():
             f"{len(overheads)} repetitions: {overheads[0]:+.1f} % to {overheads[-1]:+.1f} %, median {mid:+.2f} %",
             mid <= 3,
         ))
-    bag = read("read_bag.txt")
-    m_bag = re.search(r"^read_bag/open_and_read_drive/uncompressed\s*\n\s*time:.*\n\s*thrpt:\s+\[\S+ \S+ (\S+) (\S+)/s", bag, re.M)
-    if m_bag:
+    bag = criterion("read_bag.txt").get("read_bag/open_and_read_drive/uncompressed")
+    if bag and bag[4]:
+        rate, unit = bag[4]
         rows.append((
             "issue 16: reading a ~100 MB ROS 2 bag ≥ 100 MB/s",
-            f"uncompressed, file read included: {m_bag.group(1)} {m_bag.group(2)}/s (criterion median)",
-            float(m_bag.group(1)) * {"MiB": 1.048576, "GiB": 1073.741824, "KiB": 0.001024}[m_bag.group(2)] >= 100,
+            f"uncompressed, file read included: {rate} {unit}/s (criterion median)",
+            rate * {"MiB": 1.048576, "GiB": 1073.741824, "KiB": 0.001024}[unit] >= 100,
         ))
     tune = re.search(r"^wall ([\d.]+) s", read("2026-12-16_tune_bench.txt"), re.M)
     if tune:
