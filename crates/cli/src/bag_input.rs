@@ -33,8 +33,8 @@ pub struct BagFlags {
     /// With a bag: print its topics, types, message counts and rates, and exit.
     #[arg(long)]
     pub list: bool,
-    /// With a bag: the IMU frame's orientation on the robot as a URDF
-    /// joint's roll,pitch,yaw in degrees (v_body = Rz·Ry·Rx·v_imu; REP 103
+    /// The IMU's orientation on the robot (every log format; a bag's reader
+    /// turns its samples) as a URDF joint's roll,pitch,yaw in degrees (v_body = Rz·Ry·Rx·v_imu; REP 103
     /// body axes x forward, y left, z up); e.g. 0,0,180 for an IMU mounted
     /// backwards [default: 0,0,0]
     #[arg(long, value_name = "R,P,Y", value_parser = parse_rpy, allow_hyphen_values = true)]
@@ -79,7 +79,6 @@ impl BagFlags {
             (self.gnss_topic.is_some(), "--gnss-topic"),
             (self.reference_topic.is_some(), "--reference-topic"),
             (self.list, "--list"),
-            (self.imu_mount_rpy_deg.is_some(), "--imu-mount-rpy-deg"),
         ]
         .into_iter()
         .find_map(|(given, flag)| given.then_some(flag))

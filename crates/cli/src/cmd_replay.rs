@@ -10,7 +10,7 @@
 use anyhow::{Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use vdbench_replay::FrontEndOptions;
+use vdbench_replay::{FrontEndOptions, MountYaw};
 use vdbench_study::estimators::{
     apply_vehicle, default_estimator_params, resolve_estimators, NamedEstimator, VehicleChoice,
     ESTIMATOR_NAMES,
@@ -20,7 +20,7 @@ use vdbench_study::replay::{
     outage, plot_first_seed, simulate_comparison, summary_table, validate, Experiment,
     ReplayParams, ReportContext, SimComparison,
 };
-pub use vdbench_study::replay::{GradeChoice, HeadingChoice, ImuNoiseChoice};
+pub use vdbench_study::replay::{GnssChoice, GradeChoice, HeadingChoice, ImuNoiseChoice};
 use vdbench_sweep::write_atomic;
 
 use crate::UsageError;
@@ -165,6 +165,38 @@ pub struct ReplayArgs {
     /// `[estimators.es-ins]`); left out, `--config`'s values hold.
     #[arg(long, value_enum, value_name = "KIND")]
     pub vehicle: Option<VehicleChoice>,
+    /// Which GNSS the estimators fuse: `auto` degrades the log's GNSS only
+    /// when its one position source is an RTK-grade track (an RTKLIB .pos, or
+    /// ≥ 90 % RTK fixes with no separate reference), else uses it as
+    /// recorded; `as-recorded` never adds anything; `degrade` makes a
+    /// low-cost receiver from an RTK-grade track (--gnss-rate, --gnss-sigma,
+    /// --gauss-markov, --outage, --outliers).
+    #[arg(long, value_enum, default_value_t = GnssChoice::Auto)]
+    pub gnss: GnssChoice,
+    /// Allow the oracle options, which read the reference the scorer uses
+    /// (--heading reference, --grade reference, --imu-noise residual,
+    /// --mount-yaw oracle); every file and line they touch says ORACLE.
+    #[arg(long)]
+    pub oracle: bool,
+    /// How the IMU's yaw on the vehicle is found: `auto`, the in-motion
+    /// alignment from the fused GNSS (any yaw; the estimators start once it
+    /// is certain); `fixed`, as --imu-mount-rpy-deg states it (else the
+    /// identity); `oracle`, fitted to the reference (needs --oracle)
+    /// [default: auto, or fixed with --imu-mount-rpy-deg]
+    #[arg(long, value_enum)]
+    pub mount_yaw: Option<MountYawChoice>,
+    /// The in-motion alignment is complete (and the estimators start) once
+    /// the mount yaw's standard error is at most DEG; it is refined after
+    /// [default: 15]
+    #[arg(long, value_name = "DEG")]
+    pub align_sigma_deg: Option<f64>,
+    /// Also write the robot's view of the first seed as a documented-CSV log
+    /// in DIR: gnss.csv (the fixes the estimators fused, as recorded or
+    /// degraded), imu.csv (the raw IMU, repeats dropped as the front end
+    /// drops them), reference.csv. `vdbench replay DIR --gnss as-recorded`
+    /// gives the same estimates, bit for bit.
+    #[arg(long, value_name = "DIR")]
+    pub export_log: Option<PathBuf>,
     /// The front end's IMU rate, initialisation and static-window thresholds.
     #[command(flatten)]
     pub frontend: vdbench_config::replay_table::FrontEndFlags,
@@ -195,10 +227,39 @@ impl ReplayArgs {
             frontend: {
                 let mut o = FrontEndOptions::default();
                 self.frontend.apply(&mut o);
+                let mut align = vdbench_replay::AlignParams::default();
+                if let Some(d) = self.align_sigma_deg {
+                    align.max_yaw_sigma_rad = d.to_radians();
+                }
+                let stated = self.bag.imu_mount_rpy_deg;
+                // A bag's reader turns the samples itself; other logs here.
+                if !vdbench_rosbag::is_mcap(&self.log) {
+                    o.mount_rpy_rad = stated.map(|d| d.map(f64::to_radians));
+                }
+                o.mount_yaw = match (self.mount_yaw, stated) {
+                    (Some(MountYawChoice::Auto), _) | (None, None) => MountYaw::Auto(align),
+                    (Some(MountYawChoice::Fixed), _) | (None, Some(_)) => MountYaw::Fixed(align),
+                    (Some(MountYawChoice::Oracle), _) => {
+                        MountYaw::OracleFitToReference { min_speed_mps: 2.0 }
+                    }
+                };
                 o
             },
+            gnss: self.gnss,
+            oracle: self.oracle,
         }
     }
+}
+
+/// `--mount-yaw`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MountYawChoice {
+    /// The in-motion alignment from the fused GNSS.
+    Auto,
+    /// As --imu-mount-rpy-deg states it (else the identity).
+    Fixed,
+    /// ORACLE: fitted to the reference over the whole log (needs --oracle).
+    Oracle,
 }
 
 /// Parses `A,B` into two finite numbers (for `--gauss-markov`, `--outage`).
@@ -250,6 +311,12 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
     let mut raw = crate::bag_input::read_raw(&args.log, &args.bag)?;
     cut_raw(&mut raw, args.cut_start, args.imu_every);
+    if let Some(dir) = &args.export_log {
+        crate::replay_outputs::export_log(dir, &params, &raw, seeds[0])?;
+    }
+    if raw.reference_track().is_none() {
+        return crate::replay_outputs::unscored(&params, &raw, &estimators, seeds[0], &out_dir);
+    }
     let ex = experiment(&params, &raw, &estimators, &seeds)?;
     // Provenance (issue 12): code revision, rustc, command line, inputs.
     let mut inputs: Vec<&Path> = vec![args.log.as_path()];
@@ -269,7 +336,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let first_run = &ex.runs[0];
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
     if !params.outages_s.is_empty() {
-        for r in outage::containment(traces, &ex.first.reference, &params.outages_s) {
+        for r in outage::containment(traces, &ex.reference, &params.outages_s) {
             println!(
                 "outage (seed {}): {} inside its 3σ on {:.1} % of {} estimates, max error {:.2} m",
                 seeds[0],
@@ -281,7 +348,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         }
     }
     if args.plot {
-        let written = plot_first_seed(&out_dir, &log_name, &ex.first, &first_run.gnss, traces)?;
+        let written = plot_first_seed(&out_dir, &log_name, &ex.reference, &first_run.gnss, traces)?;
         println!(
             "drew {written} figures in {}",
             out_dir.join("figures").display()
@@ -312,7 +379,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         };
         let mut text = markdown_report(&ctx);
         if !params.outages_s.is_empty() {
-            let rows = outage::containment(traces, &ex.first.reference, &params.outages_s);
+            let rows = outage::containment(traces, &ex.reference, &params.outages_s);
             text.push_str(&outage::containment_markdown(
                 &rows,
                 &params.outages_s,

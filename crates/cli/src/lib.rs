@@ -20,6 +20,7 @@ pub mod cmd_sweep;
 pub mod cmd_sweep_shard;
 pub mod cmd_tune;
 pub mod progress;
+pub mod replay_outputs;
 pub mod provenance;
 pub mod run_files;
 pub mod sweep_failed;

@@ -1,6 +1,8 @@
 //! `vdbench tune --replay LOG…`: the groups of a tuning run from real logs
 //! with a reference, through the replay pipeline of `vdbench replay` with its
-//! defaults (front end with gyro heading, degraded GNSS 1 Hz / 2.5 m white,
+//! defaults (front end with gyro heading and the in-motion alignment, the
+//! GNSS as `vdbench replay` takes it — degraded 1 Hz / 2.5 m white when the
+//! log's only source is an RTK track,
 //! SPEC Table 3 IMU σ's, no warm-up): one group per log, or with
 //! `--blocks K` one group per time block of a single log (K equal spans of
 //! the IMU time line, each replayed from its own start). Run i of every
@@ -9,14 +11,14 @@
 use anyhow::Result;
 use toml_edit::DocumentMut;
 use vdbench_replay::{
-    degrade, detect_format, process_drive, read_drive, DegradeParams, FrontEndOptions,
+    detect_format, read_drive, reference_at_imu_times, reference_truth, FrontEndOptions,
 };
 use vdbench_sweep::metrics::MetricsConfig;
 
 use crate::cmd_tune::{Group, Streams, TuneArgs};
 use crate::UsageError;
 use vdbench_config::{self as config, apply_override, load_scenario_doc, SourceDoc};
-use vdbench_study::replay::{assumed_noise, ImuFacts, ReplayParams};
+use vdbench_study::replay::{self, assumed_noise, ImuFacts, ReplayParams};
 
 /// The base estimator document: `--config FILE` or an empty scenario, with `--set`.
 fn base_doc(args: &TuneArgs) -> Result<(DocumentMut, String)> {
@@ -50,34 +52,37 @@ pub fn replay_groups(args: &TuneArgs, jobs: usize) -> Result<Vec<Group>> {
         let bad = |e: vdbench_replay::ReplayError| UsageError(format!("{}: {e}", log.display()));
         let format = detect_format(log).map_err(bad)?;
         let raw = read_drive(&format, FrontEndOptions::default().imu_time_base).map_err(bad)?;
-        let data = process_drive(raw, &FrontEndOptions::default()).map_err(bad)?;
-        if data.reference.is_empty() {
-            return Err(UsageError(format!(
+        let reference = raw.reference_track().ok_or_else(|| {
+            UsageError(format!(
                 "{}: the log has no reference track to tune against",
                 log.display()
             ))
-            .into());
-        }
-        let facts = ImuFacts::measure(&data, &data.reference_at_imu_times());
-        let noise = assumed_noise(&rargs, &facts, data.report.imu_rate_hz)?.noise;
-        let degrade_params = DegradeParams {
-            rate_hz: rargs.gnss_rate_hz,
-            white_sigma_m: rargs.gnss_sigma_m,
-            gauss_markov: None,
-            outages: Vec::new(),
-            outliers: None,
-        };
+        })?;
         let seeds: Vec<u64> = (0..args.runs as u64).map(|i| args.seed + i).collect();
-        let fixes: Vec<Vec<vdbench_types::GnssFix>> = {
+        // The replay's own path per seed: the robot's data (its GNSS degraded
+        // per seed when its only source is an RTK track), the front end,
+        // the reference as truth.
+        let per_seed = |s: u64| -> std::result::Result<_, vdbench_replay::ReplayError> {
+            let robot = replay::robot_for_seed(&rargs, &raw, s)?;
+            let data = replay::front_end(&rargs, &robot, None, s)?;
+            let truth = reference_truth(&reference, &data, &FrontEndOptions::default())?;
+            Ok((data, truth))
+        };
+        let streams: Vec<(vdbench_replay::ReplayData, Vec<vdbench_types::TruthSample>)> = {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
             pool.install(|| {
                 seeds
                     .par_iter()
-                    .map(|&s| degrade(&data.rtk_fixes, &degrade_params, s))
+                    .map(|&s| per_seed(s))
                     .collect::<std::result::Result<_, _>>()
             })
             .map_err(bad)?
         };
+        let Some((data, truth)) = streams.first() else {
+            return Err(UsageError("--runs must be at least 1".into()).into());
+        };
+        let facts = ImuFacts::measure(data, &reference_at_imu_times(truth, &data.imu));
+        let noise = assumed_noise(&rargs, &facts, data.report.imu_rate_hz)?.noise;
         let (t_a, t_b) = match (data.imu.first(), data.imu.last()) {
             (Some(a), Some(b)) => (a.t_s, b.t_s),
             _ => return Err(UsageError(format!("{}: no IMU samples", log.display())).into()),
@@ -95,17 +100,12 @@ pub fn replay_groups(args: &TuneArgs, jobs: usize) -> Result<Vec<Group>> {
                 t_a + (t_b - t_a) * (b + 1) as f64 / k as f64
             };
             let inside = |t: f64| t >= lo && t < hi;
-            let runs: Vec<Streams> = fixes
+            let runs: Vec<Streams> = streams
                 .iter()
-                .map(|g| Streams {
-                    truth: data
-                        .reference
-                        .iter()
-                        .copied()
-                        .filter(|s| inside(s.t_s))
-                        .collect(),
-                    gnss: g.iter().copied().filter(|f| inside(f.t_s)).collect(),
-                    imu: data.imu.iter().copied().filter(|s| inside(s.t_s)).collect(),
+                .map(|(d, truth)| Streams {
+                    truth: truth.iter().copied().filter(|s| inside(s.t_s)).collect(),
+                    gnss: d.gnss.iter().copied().filter(|f| inside(f.t_s)).collect(),
+                    imu: d.imu.iter().copied().filter(|s| inside(s.t_s)).collect(),
                 })
                 .collect();
             if runs

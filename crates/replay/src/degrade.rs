@@ -12,6 +12,8 @@ use vdbench_types::portable;
 use vdbench_types::PortableNormal;
 use vdbench_types::{GnssFix, TruthSample};
 
+use crate::geodesy::{geodetic_from_ecef, Geodetic, LocalTangentPlane};
+use crate::records::{project, FixQuality, Position, PositionRecord, TrackPoint};
 use crate::ReplayError;
 
 /// A time-stamped planar position a degraded track can be made from.
@@ -147,6 +149,27 @@ pub fn degrade<P: PlanarPosition>(
     params: &DegradeParams,
     seed: u64,
 ) -> Result<Vec<GnssFix>, ReplayError> {
+    Ok(degraded_errors(track, params, seed)?
+        .into_iter()
+        .map(|(i, err)| {
+            let (t, xy) = (track[i].t_s(), track[i].xy_m());
+            GnssFix {
+                t_s: t,
+                x_m: xy[0] + err[0],
+                y_m: xy[1] + err[1],
+                vel_enu_mps: None,
+                sigma_m: None,
+            }
+        })
+        .collect())
+}
+
+/// The kept fixes of [`degrade`] as (index into `track`, error east/north \[m\]).
+fn degraded_errors<P: PlanarPosition>(
+    track: &[P],
+    params: &DegradeParams,
+    seed: u64,
+) -> Result<Vec<(usize, [f64; 2])>, ReplayError> {
     params.validate()?;
     if track.len() >= 2 {
         let span = track[track.len() - 1].t_s() - track[0].t_s();
@@ -159,16 +182,16 @@ pub fn degrade<P: PlanarPosition>(
             });
         }
     }
-    let mut picked: Vec<(f64, [f64; 2])> = Vec::new();
+    let mut picked: Vec<(usize, f64)> = Vec::new();
     let mut last_bin: Option<i64> = None;
-    for p in track {
+    for (i, p) in track.iter().enumerate() {
         let t = p.t_s();
         // A small epsilon keeps fixes stamped a hair before a bin edge
         // (t = 0.999999…) out of the previous bin.
         let bin = (t * params.rate_hz + 1e-6).floor() as i64;
         if last_bin != Some(bin) {
             last_bin = Some(bin);
-            picked.push((t, p.xy_m()));
+            picked.push((i, t));
         }
     }
     let mut white = noise_rng(seed, "gnss.white");
@@ -176,15 +199,15 @@ pub fn degrade<P: PlanarPosition>(
     let mut outlier_rng = noise_rng(seed, "gnss.outliers");
     let mut e_gm = [0.0; 2];
     let mut out = Vec::with_capacity(picked.len());
-    for (i, &(t, xy)) in picked.iter().enumerate() {
+    for (k, &(i, t)) in picked.iter().enumerate() {
         let w: [f64; 2] = [white.sample(PortableNormal), white.sample(PortableNormal)];
         let mut err = [params.white_sigma_m * w[0], params.white_sigma_m * w[1]];
         if let Some((sigma, tau)) = params.gauss_markov {
             let g: [f64; 2] = [gm.sample(PortableNormal), gm.sample(PortableNormal)];
-            if i == 0 {
+            if k == 0 {
                 e_gm = [sigma * g[0], sigma * g[1]];
             } else {
-                let phi = portable::exp(-(t - picked[i - 1].0) / tau);
+                let phi = portable::exp(-(t - picked[k - 1].1) / tau);
                 let q = sigma * (1.0 - phi * phi).sqrt();
                 e_gm = [phi * e_gm[0] + q * g[0], phi * e_gm[1] + q * g[1]];
             }
@@ -202,15 +225,92 @@ pub fn degrade<P: PlanarPosition>(
         if params.outages.iter().any(|&(a, b)| t >= a && t < b) {
             continue;
         }
-        out.push(GnssFix {
-            t_s: t,
-            x_m: xy[0] + err[0],
-            y_m: xy[1] + err[1],
-            vel_enu_mps: None,
-            sigma_m: None,
-        });
+        out.push((i, err));
     }
     Ok(out)
+}
+
+/// A time-shifted view of a projected track (outages are given relative to
+/// the log's start).
+struct Shifted<'a> {
+    p: &'a TrackPoint,
+    t0_s: f64,
+}
+
+impl PlanarPosition for Shifted<'_> {
+    fn t_s(&self) -> f64 {
+        self.p.t_s - self.t0_s
+    }
+    fn xy_m(&self) -> [f64; 2] {
+        [self.p.x_m, self.p.y_m]
+    }
+}
+
+/// [`degrade`] on a log's own records: the RTK-grade `track` (absolute
+/// times) made into a low-cost receiver's fixes, as that receiver would
+/// have logged them — the records the robot's GNSS is replaced by, before
+/// the front end sees anything (issue 22). Decimation bins and outages are
+/// in seconds after `log_start_s`; each fix states its σ
+/// (√(σ_white² + σ_gm²)), has no velocity and quality "single".
+///
+/// Geodetic records are noised in the local ENU plane at the first record
+/// and turned back into latitude and longitude through *degrees*, exactly
+/// as `gnss.csv` stores them, so the fixes written with
+/// [`crate::logcsv::write_positions`] read back to the same bits.
+pub fn degrade_records(
+    track: &[PositionRecord],
+    params: &DegradeParams,
+    seed: u64,
+    log_start_s: f64,
+) -> Result<Vec<PositionRecord>, ReplayError> {
+    let plane = track.iter().find_map(|r| match r.position {
+        Position::Geodetic(g) => Some(LocalTangentPlane::new(g)),
+        Position::Local { .. } => None,
+    });
+    let projected = project(track, plane.as_ref());
+    let view: Vec<Shifted<'_>> = projected
+        .iter()
+        .map(|p| Shifted { p, t0_s: log_start_s })
+        .collect();
+    // Bins on relative times, as the estimators see them; the record keeps
+    // its absolute time.
+    let sigma = portable::hypot(
+        params.white_sigma_m,
+        params.gauss_markov.map_or(0.0, |(s, _)| s),
+    );
+    Ok(degraded_errors(&view, params, seed)?
+        .into_iter()
+        .map(|(i, err)| {
+            let r = &track[i];
+            let p = &projected[i];
+            let position = match (r.position, &plane) {
+                (Position::Geodetic(_), Some(plane)) => {
+                    let g = geodetic_from_ecef(plane.ecef_from_enu([
+                        p.x_m + err[0],
+                        p.y_m + err[1],
+                        p.z_m,
+                    ]));
+                    Position::Geodetic(Geodetic::from_degrees(
+                        g.lat_rad.to_degrees(),
+                        g.lon_rad.to_degrees(),
+                        g.height_m,
+                    ))
+                }
+                (_, _) => Position::Local {
+                    x_m: p.x_m + err[0],
+                    y_m: p.y_m + err[1],
+                },
+            };
+            PositionRecord {
+                t_s: r.t_s,
+                position,
+                sigma_m: sigma,
+                quality: Some(FixQuality::Single),
+                vel_enu_mps: [f64::NAN; 3],
+                psi_rad: f64::NAN,
+            }
+        })
+        .collect())
 }
 
 #[cfg(test)]

@@ -9,7 +9,8 @@ use crate::frontend::{interpolate_truth, Levelling};
 use crate::init::Initialisation;
 use crate::options::{FrontEndOptions, HeadingSource};
 use crate::process::process_drive;
-use crate::records::{PositionRecord, RawImuSample};
+use crate::geodesy::Geodetic;
+use crate::records::{FixQuality, PositionRecord, RawImuSample};
 use crate::rtklib::{
     imu_times_s, read_pos, read_raw_imu, read_time_tag, ImuTimeBase, STANDARD_GRAVITY_MPS2,
 };
@@ -92,12 +93,15 @@ pub fn detect_format(path: &Path) -> Result<DriveFormat, ReplayError> {
         .iter()
         .filter(|p| p.extension().is_some_and(|e| e == "pos"))
         .collect();
+    // A log folder as upstream publishes it also holds the receiver's raw
+    // binary stream with its own time tag (X.ubx + X.ubx.tag): an IMU
+    // capture is text, so binary captures are not candidates.
     let tagged: Vec<(PathBuf, PathBuf)> = files
         .iter()
         .filter(|p| p.extension().is_some_and(|e| e == "tag"))
         .filter_map(|tag| {
             let raw = tag.with_extension("");
-            raw.is_file().then(|| (raw, tag.clone()))
+            (raw.is_file() && looks_like_text(&raw)).then(|| (raw, tag.clone()))
         })
         .collect();
     let names = |v: &[&PathBuf]| {
@@ -146,6 +150,20 @@ pub fn detect_format(path: &Path) -> Result<DriveFormat, ReplayError> {
             ),
         }),
     }
+}
+
+/// Whether the first 4 KiB of `path` are printable text (an IMU capture),
+/// not a binary stream (UBX, RTCM).
+fn looks_like_text(path: &Path) -> bool {
+    use std::io::Read;
+    let mut buf = [0u8; 4096];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| f.read(&mut buf))
+        .unwrap_or(0);
+    n > 0
+        && buf[..n]
+            .iter()
+            .all(|&b| b == b'\n' || b == b'\r' || b == b'\t' || (0x20..0x7f).contains(&b))
 }
 
 // -------------------------------------------------------------- import ----
@@ -259,6 +277,131 @@ pub fn read_drive(format: &DriveFormat, time_base: ImuTimeBase) -> Result<RawDri
     }
 }
 
+// --------------------------------------------- robot data / reference ----
+
+/// Where the GNSS the estimators fuse comes from (the first line of the
+/// front end's notes says which).
+#[derive(Debug, Clone, PartialEq)]
+pub enum GnssSource {
+    /// The receiver's fixes as the log recorded them: their times, rate, σ
+    /// and velocity where present; nothing added.
+    AsRecorded,
+    /// An experiment made from an RTK-grade track: decimated and noised
+    /// (`--degrade`); the recipe in words and the noise seed.
+    Degraded {
+        /// The recipe, in words.
+        recipe: String,
+        /// The noise seed.
+        seed: u64,
+    },
+}
+
+/// What the robot itself recorded: its IMU, the GNSS its estimators fuse
+/// (as recorded, or degraded from an RTK track), and what the import noted.
+/// It holds no reference: the front end ([`crate::process_drive`]) and every
+/// estimator are built from this type, so a reference cannot leak into
+/// them (issue 22). The reference is a [`ReferenceTrack`], read only by the
+/// scorer ([`crate::reference_truth`]) and by options named *oracle*.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotLog {
+    /// Where it came from.
+    pub format: DriveFormat,
+    /// The GNSS fixes the estimators fuse, absolute time.
+    pub gnss: Vec<PositionRecord>,
+    /// Where those fixes come from.
+    pub gnss_source: GnssSource,
+    /// IMU samples in sensor axes, SI units (repeats still in).
+    pub imu: Vec<RawImuSample>,
+    /// Lines read from the IMU file.
+    pub imu_lines_read: usize,
+    /// Boundary lines of a raw capture that were not parsed.
+    pub imu_boundary_lines_dropped: usize,
+    /// What the import did.
+    pub notes: Vec<String>,
+}
+
+/// A reference track: for scoring only (and for explicit oracle options).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceTrack {
+    /// The file (or bag) it was read from, for messages.
+    pub file: PathBuf,
+    /// The track, absolute time.
+    pub track: Vec<PositionRecord>,
+}
+
+impl RawDrive {
+    /// The robot's own data with its GNSS as recorded.
+    pub fn robot_as_recorded(&self) -> RobotLog {
+        RobotLog {
+            format: self.format.clone(),
+            gnss: self.gnss.clone(),
+            gnss_source: GnssSource::AsRecorded,
+            imu: self.imu.clone(),
+            imu_lines_read: self.imu_lines_read,
+            imu_boundary_lines_dropped: self.imu_boundary_lines_dropped,
+            notes: self.notes.clone(),
+        }
+    }
+
+    /// The robot's data with its GNSS replaced by `gnss` (a degraded track).
+    pub fn robot_with_gnss(&self, gnss: Vec<PositionRecord>, source: GnssSource) -> RobotLog {
+        RobotLog {
+            gnss,
+            gnss_source: source,
+            ..self.robot_as_recorded()
+        }
+    }
+
+    /// The reference to score against: the log's separate reference, else —
+    /// when its only position source is an RTK-grade track — that track.
+    pub fn reference_track(&self) -> Option<ReferenceTrack> {
+        match (&self.reference, &self.format) {
+            (Some(r), _) => Some(ReferenceTrack {
+                file: reference_file(&self.format),
+                track: r.clone(),
+            }),
+            (None, _) if self.gnss_is_rtk_grade() => Some(ReferenceTrack {
+                file: reference_file(&self.format),
+                track: self.gnss.clone(),
+            }),
+            (None, _) => None,
+        }
+    }
+
+    /// Whether the log's only position source is an RTK-grade track (no
+    /// separate reference, and the GNSS is an RTKLIB solution or at least
+    /// 90 % of its fixes say RTK fixed or float): then the default replay
+    /// degrades it into a low-cost receiver and scores against it.
+    pub fn only_source_is_rtk(&self) -> bool {
+        self.reference.is_none() && self.gnss_is_rtk_grade()
+    }
+
+    fn gnss_is_rtk_grade(&self) -> bool {
+        if matches!(self.format, DriveFormat::RtklibTrio { .. }) {
+            return true;
+        }
+        let rtk = self
+            .gnss
+            .iter()
+            .filter(|r| matches!(r.quality, Some(FixQuality::Fix | FixQuality::Float)))
+            .count();
+        !self.gnss.is_empty() && rtk as f64 >= 0.9 * self.gnss.len() as f64
+    }
+}
+
+/// The file a log's reference comes from, for messages.
+pub fn reference_file(format: &DriveFormat) -> PathBuf {
+    match format {
+        DriveFormat::DocumentedCsv {
+            reference, gnss, ..
+        } => reference
+            .clone()
+            .unwrap_or_else(|| gnss.with_file_name("reference.csv")),
+        DriveFormat::RtklibTrio { pos, .. } => pos.clone(),
+        DriveFormat::Rosbag { bag, .. } => bag.clone(),
+    }
+}
+
 // ------------------------------------------------------------- output ----
 
 /// The numbers behind the notes, for tests and reports.
@@ -294,6 +437,8 @@ pub struct FrontEndReport {
     pub heading_seed_t_s: f64,
     /// Mount yaw α applied to (a_x, a_y) \[rad\] (0 when fixed or not fitted).
     pub mount_yaw_rad: f64,
+    /// The in-motion coarse alignment, when the front end ran one.
+    pub alignment: Option<crate::align::Alignment>,
     /// GNSS fixes kept.
     pub gnss_fixes: usize,
     /// Of these, fixes with a known quality that is not RTK fixed.
@@ -302,18 +447,31 @@ pub struct FrontEndReport {
     pub span_s: f64,
 }
 
-/// The streams of one replayed drive, times relative to `t0_s`.
+/// The streams of one replayed drive, times relative to `t0_s`: what the
+/// estimators receive. Built from a [`RobotLog`] only (no reference).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReplayData {
-    /// Levelled, decimated IMU in body axes; ψ per [`HeadingSource`] (NaN if
-    /// none); `imu3d` the same samples as measured in the IMU's vehicle axes
-    /// (when the log has all six axes).
+    /// Levelled, decimated IMU in body axes from [`Self::estimates_start_s`]
+    /// on; ψ per [`HeadingSource`] (NaN if none); `imu3d` the same samples
+    /// as measured in the IMU's vehicle axes (when the log has all six axes).
     pub imu: Vec<ImuSample>,
-    /// Reference ("truth") at the reference track's own times.
-    pub reference: Vec<TruthSample>,
-    /// Every GNSS fix (full rate) in the map frame.
-    pub rtk_fixes: Vec<GnssFix>,
-    /// What the front end did, one line each.
+    /// The GNSS fixes the estimators fuse (from `estimates_start_s` on), in
+    /// the map frame.
+    pub gnss: Vec<GnssFix>,
+    /// The front end's stream before `estimates_start_s` (its alignment
+    /// windows): no estimator sees it; the replay measures the IMU's noise
+    /// at rest on it.
+    pub imu_before_start: Vec<ImuSample>,
+    /// Where they come from.
+    pub gnss_source: GnssSource,
+    /// The map frame's origin (ENU there); None for local-x/y logs.
+    pub origin: Option<Geodetic>,
+    /// When the estimators start: the end of the alignment the front end
+    /// needed (static levelling, in-motion coarse alignment), relative to
+    /// `t0_s` \[s\]. No estimate exists before it (causal, issue 22).
+    pub estimates_start_s: f64,
+    /// What the front end did, one line each; the first says where the GNSS
+    /// comes from.
     pub notes: Vec<String>,
     /// The common start, absolute (GPST seconds, unix-epoch style, for RTKLIB logs) \[s\].
     pub t0_s: f64,
@@ -324,27 +482,30 @@ pub struct ReplayData {
     pub init: Initialisation,
 }
 
-impl ReplayData {
-    /// The reference interpolated at `t_s` (None outside it).
-    pub fn reference_at(&self, t_s: f64) -> Option<TruthSample> {
-        interpolate_truth(&self.reference, t_s)
-    }
+/// The reference interpolated at `t_s` (None outside it).
+pub fn reference_at(reference: &[TruthSample], t_s: f64) -> Option<TruthSample> {
+    interpolate_truth(reference, t_s)
+}
 
-    /// The reference interpolated at every IMU sample time (samples outside
-    /// the reference are skipped) — what a per-iteration scorer needs.
-    pub fn reference_at_imu_times(&self) -> Vec<TruthSample> {
-        self.imu
-            .iter()
-            .filter_map(|s| self.reference_at(s.t_s))
-            .collect()
-    }
+/// The reference interpolated at every IMU sample time (samples outside the
+/// reference are skipped) — what a per-iteration scorer needs.
+pub fn reference_at_imu_times(reference: &[TruthSample], imu: &[ImuSample]) -> Vec<TruthSample> {
+    imu.iter()
+        .filter_map(|s| interpolate_truth(reference, s.t_s))
+        .collect()
 }
 
 /// Loads a drive from `path` (a directory, or a file in it): detects the
-/// format, imports it and runs the front end. See the crate docs.
-pub fn load_drive(path: &Path, opts: &FrontEndOptions) -> Result<ReplayData, ReplayError> {
+/// format, imports it and runs the front end on the robot's data with its
+/// GNSS as recorded; the reference (if any) comes back beside it, for the
+/// scorer. See the crate docs.
+pub fn load_drive(
+    path: &Path,
+    opts: &FrontEndOptions,
+) -> Result<(ReplayData, Option<ReferenceTrack>), ReplayError> {
     opts.validate()?;
     let format = detect_format(path)?;
     let raw = read_drive(&format, opts.imu_time_base)?;
-    process_drive(raw, opts)
+    let data = process_drive(&raw.robot_as_recorded(), opts)?;
+    Ok((data, raw.reference_track()))
 }

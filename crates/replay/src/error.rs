@@ -9,6 +9,18 @@ use std::path::PathBuf;
 #[non_exhaustive]
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
+    /// The in-motion coarse alignment never became certain enough.
+    #[error("the IMU's mount yaw could not be found from the GNSS: {epochs} GNSS epochs at ≥ {min_speed_mps} m/s entered, best standard error {best_sigma_deg:.1}° (needs ≤ {max_sigma_deg:.1}°); the log needs more motion (turns, speed changes), or state the mount with --imu-mount-rpy-deg R,P,Y")]
+    AlignmentFailed {
+        /// Moving epochs that entered.
+        epochs: usize,
+        /// The smallest standard error reached [°].
+        best_sigma_deg: f64,
+        /// The threshold [°].
+        max_sigma_deg: f64,
+        /// The speed floor of the epochs [m/s].
+        min_speed_mps: f64,
+    },
     /// The file could not be opened or read.
     #[error("{file}: cannot read: {source}")]
     Io {

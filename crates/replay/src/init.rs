@@ -117,6 +117,36 @@ pub fn window_speed_mps(track: &[TrackPoint], t_start: f64, t_end: f64) -> f64 {
     portable::hypot(slope(|p| p.x_m), slope(|p| p.y_m))
 }
 
+/// Three standard errors of [`window_speed_mps`]'s least-squares slope
+/// over [t_start, t_end] from the fixes' own σ (0 where the fixes carry a
+/// receiver velocity or no σ): a noisy receiver's speed over a short window
+/// is mostly its noise, so the static test asks for the speed beyond this.
+pub fn window_speed_noise_mps(track: &[TrackPoint], t_start: f64, t_end: f64) -> f64 {
+    let lo = track.partition_point(|p| p.t_s < t_start);
+    let hi = track.partition_point(|p| p.t_s <= t_end);
+    let w = &track[lo..hi];
+    if w.len() < 2
+        || w
+            .iter()
+            .all(|p| p.vel_enu_mps[0].is_finite() && p.vel_enu_mps[1].is_finite())
+    {
+        return 0.0;
+    }
+    let n = w.len() as f64;
+    let tm = w.iter().map(|p| p.t_s).sum::<f64>() / n;
+    let stt: f64 = w.iter().map(|p| portable::sq(p.t_s - tm)).sum();
+    let sigma = w
+        .iter()
+        .map(|p| p.sigma_m)
+        .filter(|s| s.is_finite())
+        .fold(0.0, f64::max);
+    if stt <= 0.0 {
+        return 0.0;
+    }
+    // Two axes: the speed's noise is about √2 times one slope's.
+    3.0 * std::f64::consts::SQRT_2 * sigma / stt.sqrt()
+}
+
 /// The GNSS kinematics over an in-motion initialisation window.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GnssKinematics {

@@ -3,7 +3,7 @@
 
 use crate::frontend::{find_static_window_checked, Levelling, StaticWindow};
 use crate::init::{
-    apply3, gnss_kinematics, imu3d_from_body, moving_levelling, window_speed_mps, InitUsed,
+    apply3, gnss_kinematics, imu3d_from_body, moving_levelling, window_speed_mps, window_speed_noise_mps, InitUsed,
     Initialisation,
 };
 use crate::options::{AccelScale, FrontEndOptions, GyroBias, InitMode, LevelMode};
@@ -62,7 +62,11 @@ pub(crate) fn initialise(
     let needs = opts.level == LevelMode::FromStaticStart
         || opts.gyro_bias == GyroBias::StaticMean
         || opts.accel_scale == AccelScale::ToNormalGravity;
-    let speed = |a: f64, b: f64| window_speed_mps(&gnss.track, a, b);
+    // The IMU decides what is still; the GNSS is a second opinion that
+    // vetoes a window only when its speed is beyond its own noise.
+    let speed = |a: f64, b: f64| {
+        (window_speed_mps(&gnss.track, a, b) - window_speed_noise_mps(&gnss.track, a, b)).max(0.0)
+    };
     let found = match opts.init {
         _ if !needs => None,
         InitMode::Moving => None,

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
+pub mod align;
 pub mod degrade;
 mod drive;
 mod error;
@@ -16,9 +17,11 @@ pub mod rtklib;
 mod table;
 pub mod time;
 
-pub use degrade::{degrade, DegradeParams, PlanarPosition};
+pub use align::{AlignParams, Alignment};
+pub use degrade::{degrade, degrade_records, DegradeParams, PlanarPosition};
 pub use drive::{
-    detect_format, load_drive, read_drive, DriveFormat, FrontEndReport, RawDrive, ReplayData,
+    detect_format, load_drive, read_drive, reference_at, reference_at_imu_times, reference_file,
+    DriveFormat, FrontEndReport, GnssSource, RawDrive, ReferenceTrack, ReplayData, RobotLog,
 };
 pub use error::ReplayError;
 pub use frontend::{interpolate_truth, AxisMap, Levelling, SensorAxis, StaticDetect};
@@ -27,6 +30,6 @@ pub use options::{
     AccelScale, FrontEndOptions, GradeCompensation, GyroBias, HeadingSource, ImuRate, InitMode,
     LevelMode, MountYaw, MovingInit, RepeatedRows,
 };
-pub use process::process_drive;
+pub use process::{process_drive, process_drive_oracle, reference_truth};
 pub use records::{FixQuality, Position, PositionRecord, RawImuSample, TrackPoint};
 pub use rtklib::ImuTimeBase;

@@ -215,3 +215,139 @@ fn imu_from_table(t: &Table) -> Result<Vec<RawImuSample>, ReplayError> {
     }
     Ok(out)
 }
+
+/// Writes position records as `gnss.csv`/`reference.csv` text in the
+/// documented format: every number in Rust's shortest round-trip form, so
+/// [`parse_positions`] gives back the same bits (latitude and longitude in
+/// degrees, as the reader takes them). Absent optional values are left
+/// empty. Errors if the records mix geodetic and local positions.
+pub fn positions_csv(records: &[PositionRecord]) -> Result<String, ReplayError> {
+    use std::fmt::Write as _;
+    let geodetic = matches!(
+        records.first().map(|r| r.position),
+        Some(Position::Geodetic(_))
+    );
+    let mut s = String::from(if geodetic {
+        "t_s,lat_deg,lon_deg,height_m,sigma_m,fix_quality,ve_mps,vn_mps,vu_mps,psi_rad\n"
+    } else {
+        "t_s,x_m,y_m,sigma_m,fix_quality,ve_mps,vn_mps,vu_mps,psi_rad\n"
+    });
+    let opt = |v: f64| if v.is_finite() { format!("{v}") } else { String::new() };
+    for r in records {
+        match (r.position, geodetic) {
+            (Position::Geodetic(g), true) => {
+                let _ = write!(
+                    s,
+                    "{},{},{},{}",
+                    r.t_s,
+                    g.lat_rad.to_degrees(),
+                    g.lon_rad.to_degrees(),
+                    g.height_m
+                );
+            }
+            (Position::Local { x_m, y_m }, false) => {
+                let _ = write!(s, "{},{x_m},{y_m}", r.t_s);
+            }
+            _ => {
+                return Err(ReplayError::Unavailable {
+                    option: "export",
+                    detail: "the records mix geodetic and local positions".into(),
+                })
+            }
+        }
+        let q = r.quality.map_or_else(String::new, |q| q.code().to_string());
+        let _ = writeln!(
+            s,
+            ",{},{q},{},{},{},{}",
+            opt(r.sigma_m),
+            opt(r.vel_enu_mps[0]),
+            opt(r.vel_enu_mps[1]),
+            opt(r.vel_enu_mps[2]),
+            opt(r.psi_rad)
+        );
+    }
+    Ok(s)
+}
+
+/// Writes raw IMU samples as `imu.csv` text in the documented format
+/// (shortest round-trip numbers; absent axes and AHRS columns empty), so
+/// [`parse_imu`] reads back the same bits.
+pub fn imu_csv(samples: &[RawImuSample]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from(
+        "t_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps,psi_rad,roll_rad,pitch_rad\n",
+    );
+    let opt = |v: f64| if v.is_finite() { format!("{v}") } else { String::new() };
+    for r in samples {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{}",
+            r.t_s,
+            opt(r.accel_mps2[0]),
+            opt(r.accel_mps2[1]),
+            opt(r.accel_mps2[2]),
+            opt(r.gyro_radps[0]),
+            opt(r.gyro_radps[1]),
+            opt(r.gyro_radps[2]),
+            opt(r.ahrs_psi_rad),
+            opt(r.ahrs_roll_pitch_rad[0]),
+            opt(r.ahrs_roll_pitch_rad[1])
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod write_tests {
+    use super::*;
+
+    #[test]
+    fn positions_round_trip_to_the_same_bits() {
+        let recs = vec![
+            PositionRecord {
+                t_s: 1_752_003_261.854_123_4,
+                position: Position::Geodetic(Geodetic::from_degrees(
+                    40.096_626_812_345_67,
+                    -105.147_448_3,
+                    1601.474,
+                )),
+                sigma_m: 2.5,
+                quality: Some(FixQuality::Single),
+                vel_enu_mps: [f64::NAN; 3],
+                psi_rad: f64::NAN,
+            },
+            PositionRecord {
+                t_s: 1_752_003_262.854_123_4,
+                position: Position::Geodetic(Geodetic::from_degrees(40.1, -105.2, 1600.0)),
+                sigma_m: f64::NAN,
+                quality: None,
+                vel_enu_mps: [0.1, -0.2, f64::NAN],
+                psi_rad: 0.3,
+            },
+        ];
+        let text = positions_csv(&recs).unwrap();
+        let back = parse_positions(Path::new("gnss.csv"), text.as_bytes()).unwrap();
+        assert_eq!(back.len(), 2);
+        for (a, b) in recs.iter().zip(&back) {
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        }
+    }
+
+    #[test]
+    fn imu_round_trips_to_the_same_bits() {
+        let s = RawImuSample {
+            t_s: 0.123_456_789_012_345_6,
+            accel_mps2: [0.1, -9.806_65, 1e-7],
+            gyro_radps: [f64::NAN, f64::NAN, 0.017_453_292_519_943_295],
+            ahrs_psi_rad: f64::NAN,
+            ahrs_roll_pitch_rad: [f64::NAN; 2],
+        };
+        let full = RawImuSample {
+            gyro_radps: [0.01, 0.02, 0.03],
+            ..s
+        };
+        let text = imu_csv(&[full]);
+        let back = parse_imu(Path::new("imu.csv"), text.as_bytes()).unwrap();
+        assert_eq!(format!("{:?}", back[0]), format!("{full:?}"));
+    }
+}

@@ -4,6 +4,7 @@
 //! --imu-rate …`, `--init …`, `--static-…`) or the replay config, so error
 //! messages name the option key, never a Rust type.
 
+use crate::align::AlignParams;
 use crate::frontend::{AxisMap, StaticDetect};
 use crate::rtklib::ImuTimeBase;
 use crate::ReplayError;
@@ -80,8 +81,9 @@ pub enum HeadingSource {
         /// Speed at which the course is trusted [m/s]. Default 3.0.
         min_speed_mps: f64,
     },
-    /// Semi-synthetic: the reference heading plus white Gaussian noise.
-    Reference {
+    /// ORACLE (reads the reference): the reference heading plus white
+    /// Gaussian noise. Never the default, never in a target figure.
+    OracleReference {
         /// Noise standard deviation \[rad\] (0 = the reference itself).
         noise_sigma_rad: f64,
         /// Seed of the noise (ChaCha20, stream "heading.reference").
@@ -131,25 +133,41 @@ pub enum GradeCompensation {
     /// None: on a grade θ the levelled a_x carries g·sin θ (the planar model's
     /// limit; the drive has up to 12 % grades, ≈1.2 m/s²).
     None,
-    /// Semi-synthetic: subtract g·sin θ with θ = atan2(v_up, v_horizontal)
-    /// from the reference (only above 1 m/s, where θ is defined).
-    FromReference,
+    /// ORACLE (reads the reference): subtract g·sin θ with θ =
+    /// atan2(v_up, v_horizontal) from the reference (only above 1 m/s).
+    OracleFromReference,
 }
 
 /// How the IMU's yaw on the vehicle is found (gravity fixes roll and pitch only).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum MountYaw {
-    /// Trust [`FrontEndOptions::axes`]: no yaw rotation beyond it.
-    Fixed,
-    /// Fit α about the level z (see [`crate::frontend::fit_mount_yaw`]) on the
-    /// samples where the reference speed is at least `min_speed_mps`, and
-    /// rotate (a_x, a_y) by it. The drive's IMU fits α ≈ 180°: its x axis
-    /// points backwards and y to the right. Needs a reference; without one
-    /// α = 0 (noted).
-    FitToReference {
-        /// Fit only while at least this fast [m/s]. Default 2.0.
+    /// The default: the in-motion coarse alignment from the fused GNSS
+    /// ([`crate::align`]): speed changes and turns against the levelled
+    /// specific force find α of any size; the estimators start once it is
+    /// certain. Refused with an error naming `--imu-mount-rpy-deg` when the
+    /// log never moves enough.
+    Auto(AlignParams),
+    /// Trust [`FrontEndOptions::axes`] and [`FrontEndOptions::mount_rpy_rad`]:
+    /// no yaw rotation beyond them (the heading still comes from the
+    /// alignment's epochs).
+    Fixed(AlignParams),
+    /// ORACLE (reads the reference): fit α on the samples where the
+    /// reference speed is at least `min_speed_mps`, over the whole log.
+    /// Never the default, never in a target figure.
+    OracleFitToReference {
+        /// Fit only while at least this fast [m/s].
         min_speed_mps: f64,
     },
+}
+
+impl MountYaw {
+    /// The alignment parameters, when the mount is not an oracle's.
+    pub fn align_params(&self) -> Option<&AlignParams> {
+        match self {
+            Self::Auto(p) | Self::Fixed(p) => Some(p),
+            Self::OracleFitToReference { .. } => None,
+        }
+    }
 }
 
 /// Repeated-row handling.
@@ -175,7 +193,7 @@ pub struct FrontEndOptions {
     pub init: InitMode,
     /// In-motion initialisation parameters.
     pub moving_init: MovingInit,
-    /// Heading source. Default gyro seeded from the GNSS course above 3 m/s.
+    /// Heading source. Default the gyro, seeded by the alignment.
     pub heading: HeadingSource,
     /// Levelling. Default from the initialisation.
     pub level: LevelMode,
@@ -189,8 +207,15 @@ pub struct FrontEndOptions {
     pub static_detect: StaticDetect,
     /// Sensor → body axes (x forward, y left, z up). Default identity.
     pub axes: AxisMap,
-    /// Mount yaw after levelling. Default fit to the reference above 2 m/s.
+    /// Mount yaw after levelling. Default the in-motion coarse alignment.
     pub mount_yaw: MountYaw,
+    /// The IMU's orientation on the vehicle as the user states it
+    /// (`--imu-mount-rpy-deg`, or `mount_rpy_deg` of a `vdbench-imu.toml`
+    /// beside the log): roll, pitch, yaw \[rad\] of the IMU axes in the
+    /// vehicle's (x forward, y left, z up), v_vehicle = R_z(y) R_y(p) R_x(r)
+    /// v_imu, applied after [`Self::axes`]. With it, the mount yaw is
+    /// [`MountYaw::Fixed`] unless set otherwise. Default none.
+    pub mount_rpy_rad: Option<[f64; 3]>,
     /// Tick → time rule for RTKLIB raw IMU captures. Default tick from tag start.
     pub imu_time_base: ImuTimeBase,
     /// Repeated rows. Default drop in raw captures only.
@@ -215,7 +240,8 @@ impl Default for FrontEndOptions {
             grade: GradeCompensation::None,
             static_detect: StaticDetect::default(),
             axes: AxisMap::IDENTITY,
-            mount_yaw: MountYaw::FitToReference { min_speed_mps: 2.0 },
+            mount_yaw: MountYaw::Auto(AlignParams::default()),
+            mount_rpy_rad: None,
             imu_time_base: ImuTimeBase::default(),
             repeated_rows: RepeatedRows::DropInRawCaptures,
             reference_min_speed_mps: 1.0,
@@ -270,7 +296,7 @@ impl FrontEndOptions {
                     "a finite speed > 0 m/s",
                 ));
             }
-            HeadingSource::Reference {
+            HeadingSource::OracleReference {
                 noise_sigma_rad, ..
             } if !non_negative(noise_sigma_rad) => {
                 return Err(bad(
@@ -281,13 +307,27 @@ impl FrontEndOptions {
             }
             _ => {}
         }
-        if let MountYaw::FitToReference { min_speed_mps } = self.mount_yaw {
+        if let MountYaw::OracleFitToReference { min_speed_mps } = self.mount_yaw {
             if !non_negative(min_speed_mps) {
                 return Err(bad(
                     "mount_yaw.min_speed_mps",
                     min_speed_mps,
                     "a finite speed ≥ 0 m/s",
                 ));
+            }
+        }
+        if let Some(p) = self.mount_yaw.align_params() {
+            p.validate()?;
+        }
+        if let Some(rpy) = self.mount_rpy_rad {
+            for (v, name) in rpy.iter().zip(["roll", "pitch", "yaw"]) {
+                if !(v.is_finite() && v.abs() <= std::f64::consts::TAU) {
+                    return Err(bad(
+                        &format!("imu_mount_rpy_deg ({name})"),
+                        v.to_degrees(),
+                        "a finite angle within ±360°",
+                    ));
+                }
             }
         }
         self.static_detect.validate()?;

@@ -2,7 +2,6 @@
 //! "The front end"). Each step's maths is tested in [`crate::frontend`] and
 //! [`crate::init`]; this file wires them and writes the notes.
 
-use std::path::PathBuf;
 use vdbench_types::portable;
 
 use rand::Rng;
@@ -10,13 +9,14 @@ use vdbench_types::PortableNormal;
 use vdbench_types::{map_from_body, wrap_angle, GnssFix, Imu3d, ImuSample, TruthSample};
 
 use crate::degrade::noise_rng;
-use crate::drive::{DriveFormat, FrontEndReport, RawDrive, ReplayData};
+use crate::align::{align_in_motion, AlignParams, Alignment, LevelledImu};
+use crate::drive::{DriveFormat, FrontEndReport, GnssSource, ReferenceTrack, ReplayData, RobotLog};
 use crate::frontend::{
     block_average, drop_repeats, fit_mount_yaw, integrate_yaw_rate, interpolate, interpolate_truth,
     median_rate_hz, truth_from_track, unwrap_angles, Levelling, RepeatsDropped,
 };
 use crate::geodesy::{normal_gravity_mps2, Geodetic, LocalTangentPlane};
-use crate::init::{apply3, imu3d_from_body, track_velocities, InitUsed};
+use crate::init::{apply3, imu3d_from_body, InitUsed};
 use crate::init_step::{initialise, Init};
 use crate::options::{
     FrontEndOptions, GradeCompensation, HeadingSource, ImuRate, MountYaw, RepeatedRows,
@@ -27,6 +27,10 @@ use crate::ReplayError;
 
 /// Most levelling ↔ mount-yaw rounds of the in-motion initialisation.
 const MAX_MOVING_PASSES: usize = 20;
+
+/// IMU intervals the native rate is measured on (the first ones only, so
+/// that the rate, and so the decimation, does not depend on what follows).
+const RATE_PREFIX: usize = 2000;
 
 /// The reference must cover at least this fraction of the replayed span.
 const MIN_REFERENCE_COVERAGE: f64 = 0.9;
@@ -49,79 +53,123 @@ impl Span {
     }
 }
 
-/// Runs the front end on an imported drive (the second half of
-/// [`crate::load_drive`]).
-pub fn process_drive(raw: RawDrive, opts: &FrontEndOptions) -> Result<ReplayData, ReplayError> {
+/// Runs the front end on the robot's data (the second half of
+/// [`crate::load_drive`]). It reads nothing but `robot`: no reference, no
+/// sample after the time an output depends on (issue 22). The options
+/// named *oracle* are refused here; [`process_drive_oracle`] takes them.
+pub fn process_drive(robot: &RobotLog, opts: &FrontEndOptions) -> Result<ReplayData, ReplayError> {
+    process(robot, None, opts)
+}
+
+/// [`process_drive`] with the options named *oracle* allowed: they read
+/// `oracle`, the reference (the mount yaw fitted to it over the whole log,
+/// grade from it, its heading). Every note they write says ORACLE; an
+/// estimate made this way is not evidence of what a robot can do online.
+pub fn process_drive_oracle(
+    robot: &RobotLog,
+    oracle: &ReferenceTrack,
+    opts: &FrontEndOptions,
+) -> Result<ReplayData, ReplayError> {
+    process(robot, Some(oracle), opts)
+}
+
+/// The first note: where the fused GNSS comes from.
+fn gnss_source_note(source: &GnssSource) -> String {
+    match source {
+        GnssSource::AsRecorded => {
+            "GNSS: as recorded (the receiver's fixes, rate, σ and velocity; nothing added)".into()
+        }
+        GnssSource::Degraded { recipe, seed } => format!(
+            "GNSS: degraded from the log's RTK-grade track ({recipe}, seed {seed}); the estimators and the front end see only these fixes"
+        ),
+    }
+}
+
+fn oracle_needed(option: &'static str) -> ReplayError {
+    ReplayError::Unavailable {
+        option,
+        detail: "this is an oracle option (it reads the reference): pass --oracle to allow it, and the log must have a reference".into(),
+    }
+}
+
+fn process(
+    robot: &RobotLog,
+    oracle: Option<&ReferenceTrack>,
+    opts: &FrontEndOptions,
+) -> Result<ReplayData, ReplayError> {
     opts.validate()?;
-    let mut notes = raw.notes.clone();
+    let mut notes = vec![gnss_source_note(&robot.gnss_source)];
+    notes.extend(robot.notes.iter().cloned());
     let drop_identical = match opts.repeated_rows {
         RepeatedRows::Drop => true,
         RepeatedRows::Keep => false,
-        RepeatedRows::DropInRawCaptures => matches!(raw.format, DriveFormat::RtklibTrio { .. }),
+        RepeatedRows::DropInRawCaptures => matches!(robot.format, DriveFormat::RtklibTrio { .. }),
     };
-    let (imu_all, repeats) = drop_repeats(&raw.imu, drop_identical);
-    let span = common_span(&imu_all, &raw.gnss, opts, &mut notes)?;
-    let tracks = project_tracks(&raw, &mut notes)?;
-    let reference = reference_stream(
-        &raw.format,
-        tracks.reference.as_deref(),
-        span,
-        opts,
-        &mut notes,
-    )?;
+    let (imu_all, repeats) = drop_repeats(&robot.imu, drop_identical);
+    let span = common_span(&imu_all, &robot.gnss, opts, &mut notes)?;
+    let tracks = project_gnss(robot, &mut notes);
+    let plane = tracks.origin.map(LocalTangentPlane::new);
+    let oracle_truth = oracle
+        .map(|r| reference_truth_in_span(r, plane.as_ref(), span, opts, &mut Vec::new()))
+        .transpose()?;
     let gnss = gnss_stream(&tracks.gnss, span, &mut notes);
     let imu_rel = imu_window(&imu_all, span, opts);
-    imu_note(&raw, &imu_rel, &repeats, &mut notes);
+    imu_note(robot, &imu_rel, &repeats, &mut notes);
     if imu_rel.len() < 2 {
-        return Err(no_overlap(&imu_all, &raw.gnss));
+        return Err(no_overlap(&imu_all, &robot.gnss));
     }
     let gravity = tracks.origin.map_or(STANDARD_GRAVITY_MPS2, |o| {
         normal_gravity_mps2(o.lat_rad, o.height_m)
     });
-
-    // In motion the levelling needs the mount yaw, which is fitted on the
-    // levelled stream: a first pass with α = 0 finds it (static levelling
-    // does not depend on α).
-    let native_rate = median_rate_hz(&imu_rel.iter().map(|s| s.t_s).collect::<Vec<_>>());
-    let core = &reference[reference_core(&reference, &tracks, span)];
-    let mut alpha = 0.0;
-    let mut scratch = Vec::new();
-    let first = initialise(&imu_rel, &gnss, opts, gravity, alpha, &mut scratch)?;
-    if first.used != InitUsed::Static && matches!(opts.mount_yaw, MountYaw::FitToReference { .. }) {
-        // Levelling and yaw are coupled in motion (a tilt error leaks g·sin
-        // into the horizontal force the yaw is fitted on): iterate to a
-        // fixed point.
-        let mut init = first;
-        for _ in 0..MAX_MOVING_PASSES {
-            let s = level_and_decimate(&imu_rel, &init, opts, native_rate, &mut scratch)?;
-            let a = mount_yaw(&s, core, opts, &mut scratch);
-            let converged = wrap_angle(a - alpha).abs() < 1e-6;
-            alpha = a;
-            if converged {
-                break;
-            }
-            init = initialise(&imu_rel, &gnss, opts, gravity, alpha, &mut scratch)?;
-        }
+    let native_rate = causal_rate_hz(&imu_rel);
+    let ctx = Ctx {
+        imu: &imu_rel,
+        gnss: &gnss,
+        opts,
+        gravity,
+        native_rate,
+    };
+    let (init, mut stream, mount) = match (opts.mount_yaw, &oracle_truth) {
+        (MountYaw::OracleFitToReference { .. }, Some(truth)) => oracle_mount(&ctx, truth, &mut notes)?,
+        (MountYaw::OracleFitToReference { .. }, None) => return Err(oracle_needed("mount_yaw")),
+        (MountYaw::Auto(p), _) => aligned_mount(&ctx, &p, false, &mut notes)?,
+        (MountYaw::Fixed(p), _) => aligned_mount(&ctx, &p, true, &mut notes)?,
+    };
+    rotate_planar(&mut stream, &|t| mount.yaw_at(t));
+    if opts.grade == GradeCompensation::OracleFromReference {
+        let r = oracle.ok_or_else(|| oracle_needed("grade"))?;
+        let track = project(&r.track, plane.as_ref());
+        grade(&mut stream, &track, span.t0, gravity, &mut notes)?;
     }
-    let init = initialise(&imu_rel, &gnss, opts, gravity, alpha, &mut notes)?;
-    let mut stream = level_and_decimate(&imu_rel, &init, opts, native_rate, &mut notes)?;
-    let mount_yaw_rad = mount_yaw(&stream, core, opts, &mut notes);
-    rotate_planar(&mut stream, mount_yaw_rad);
-    if opts.grade == GradeCompensation::FromReference {
-        grade(
-            &mut stream,
-            tracks.reference.as_deref(),
-            span.t0,
-            gravity,
-            &mut notes,
-        )?;
-    }
-    let (psi_out, heading_used, heading_seed_t_s) =
-        heading(&stream, &imu_rel, &gnss, &reference, opts, &mut notes)?;
-    let imu = assemble(&stream, &psi_out, &init, mount_yaw_rad);
+    let (psi_out, heading_used, heading_seed_t_s) = heading(
+        &stream,
+        &imu_rel,
+        &gnss,
+        oracle_truth.as_deref(),
+        mount.alignment.as_ref(),
+        opts,
+        &mut notes,
+    )?;
+    let start_s = [mount.start_s, init.window_s[1], 0.0]
+        .into_iter()
+        .filter(|t| t.is_finite())
+        .fold(0.0, f64::max);
+    notes.push(format!(
+        "estimators start at {start_s:.2} s (the end of the alignment they need; no estimate before)"
+    ));
+    let (imu, imu_before_start): (Vec<ImuSample>, Vec<ImuSample>) =
+        assemble(&stream, &psi_out, &init, &|t| mount.yaw_at(t))
+            .into_iter()
+            .partition(|s| s.t_s >= start_s);
+    let fixes: Vec<GnssFix> = gnss
+        .fixes
+        .iter()
+        .filter(|f| f.t_s >= start_s)
+        .copied()
+        .collect();
     let report = FrontEndReport {
-        imu_lines_read: raw.imu_lines_read,
-        imu_boundary_lines_dropped: raw.imu_boundary_lines_dropped,
+        imu_lines_read: robot.imu_lines_read,
+        imu_boundary_lines_dropped: robot.imu_boundary_lines_dropped,
         imu_repeats_dropped: repeats.identical_values,
         imu_same_time_dropped: repeats.same_time,
         imu_native_rate_hz: native_rate,
@@ -134,21 +182,204 @@ pub fn process_drive(raw: RawDrive, opts: &FrontEndOptions) -> Result<ReplayData
         gravity_mps2: gravity,
         heading_used,
         heading_seed_t_s,
-        mount_yaw_rad,
-        gnss_fixes: gnss.fixes.len(),
+        mount_yaw_rad: mount.yaw_rad,
+        alignment: mount.alignment,
+        gnss_fixes: fixes.len(),
         gnss_not_fixed: gnss.not_fixed,
         span_s: span.t_end - span.t0,
     };
-    let initialisation = init.public(mount_yaw_rad);
+    let initialisation = init.public(mount.yaw_rad);
     Ok(ReplayData {
         imu,
-        reference,
-        rtk_fixes: gnss.fixes,
+        gnss: fixes,
+        imu_before_start,
+        gnss_source: robot.gnss_source.clone(),
+        origin: tracks.origin,
+        estimates_start_s: start_s,
         notes,
         t0_s: span.t0,
         report,
         init: initialisation,
     })
+}
+
+/// What the initialisation and alignment steps share.
+struct Ctx<'a> {
+    imu: &'a [RawImuSample],
+    gnss: &'a GnssStream,
+    opts: &'a FrontEndOptions,
+    gravity: f64,
+    native_rate: f64,
+}
+
+impl Ctx<'_> {
+    fn init(&self, alpha: f64, notes: &mut Vec<String>) -> Result<Init, ReplayError> {
+        initialise(self.imu, self.gnss, self.opts, self.gravity, alpha, notes)
+    }
+
+    fn level(&self, init: &Init, notes: &mut Vec<String>) -> Result<Stream, ReplayError> {
+        level_and_decimate(self.imu, init, self.opts, self.native_rate, notes)
+    }
+}
+
+/// The mount as the front end found it.
+struct Mount {
+    /// α at the start (0 when the user fixed it).
+    yaw_rad: f64,
+    /// Whether α is the user's (no refinement).
+    fixed: bool,
+    alignment: Option<Alignment>,
+    /// The latest time any alignment pass read \[s\].
+    start_s: f64,
+}
+
+impl Mount {
+    /// α in force at `t_s`: the alignment's, refined causally, unless fixed.
+    fn yaw_at(&self, t_s: f64) -> f64 {
+        match (&self.alignment, self.fixed) {
+            (Some(a), false) => a.yaw_at(t_s),
+            _ => self.yaw_rad,
+        }
+    }
+}
+
+/// The native IMU rate from the first [`RATE_PREFIX`] intervals only, so a
+/// log cut later gives the same rate (and the same decimation bins).
+fn causal_rate_hz(imu: &[RawImuSample]) -> f64 {
+    let n = imu.len().min(RATE_PREFIX + 1);
+    median_rate_hz(&imu[..n].iter().map(|s| s.t_s).collect::<Vec<_>>())
+}
+
+/// The in-motion coarse alignment on a levelled stream from `t_from_s` on.
+fn align_stream(
+    s: &Stream,
+    t_from_s: f64,
+    gnss: &GnssStream,
+    fixed: bool,
+    p: &AlignParams,
+) -> Result<Alignment, ReplayError> {
+    let f: Vec<[f64; 2]> = s.v.iter().map(|v| [v[0], v[1]]).collect();
+    let r: Vec<f64> = s.v.iter().map(|v| v[2]).collect();
+    let psi: Vec<f64> = s.v.iter().map(|v| v[3]).collect();
+    let imu = LevelledImu {
+        t_s: &s.t_s,
+        f_xy_mps2: &f,
+        r_radps: &r,
+        psi_gyro_rad: &psi,
+    };
+    let from = if t_from_s.is_finite() { t_from_s } else { 0.0 };
+    align_in_motion(&imu, &gnss.track, from, fixed.then_some(0.0), p)
+}
+
+/// Initialisation and mount from the robot's data alone: level (static or
+/// in motion), then the in-motion coarse alignment for the mount yaw and
+/// the heading. In motion the levelling needs α and α the levelling:
+/// passes until α settles, the start being the latest time any pass read.
+fn aligned_mount(
+    ctx: &Ctx<'_>,
+    p: &AlignParams,
+    fixed: bool,
+    notes: &mut Vec<String>,
+) -> Result<(Init, Stream, Mount), ReplayError> {
+    let mut scratch = Vec::new();
+    let mut alpha = 0.0;
+    let mut latest = f64::NEG_INFINITY;
+    let mut init = ctx.init(alpha, &mut scratch)?;
+    if init.used != InitUsed::Static && !fixed {
+        for _ in 0..MAX_MOVING_PASSES {
+            let s = ctx.level(&init, &mut scratch)?;
+            let a = align_stream(&s, init.window_s[1], ctx.gnss, fixed, p)?;
+            latest = latest.max(a.t_done_s);
+            let converged = wrap_angle(a.mount_yaw_rad - alpha).abs() < 1e-3;
+            alpha = a.mount_yaw_rad;
+            init = ctx.init(alpha, &mut scratch)?;
+            if converged {
+                break;
+            }
+        }
+    }
+    let init = ctx.init(alpha, notes)?;
+    let stream = ctx.level(&init, notes)?;
+    let a = match align_stream(&stream, init.window_s[1], ctx.gnss, fixed, p) {
+        Ok(a) => a,
+        // A stated mount needs no alignment: without enough motion for the
+        // heading the estimators start unaligned (ψ unknown) after the
+        // initialisation.
+        Err(e @ ReplayError::AlignmentFailed { .. }) if fixed => {
+            notes.push(format!(
+                "mount yaw fixed by the user's axes/mount; no in-motion heading alignment ({e}): ψ unknown at the start"
+            ));
+            let mount = Mount {
+                yaw_rad: 0.0,
+                fixed: true,
+                alignment: None,
+                start_s: init.window_s[1],
+            };
+            return Ok((init, stream, mount));
+        }
+        Err(e) => return Err(e),
+    };
+    let yaw = if fixed { 0.0 } else { a.mount_yaw_rad };
+    notes.push(if fixed {
+        format!(
+            "mount yaw fixed by the user's axes/mount (no yaw fitted); heading aligned in motion from {} GNSS epochs by {:.2} s: ψ = {:.2}°",
+            a.epochs,
+            a.t_done_s,
+            a.heading_rad.to_degrees()
+        )
+    } else {
+        format!(
+            "mount yaw aligned in motion from the GNSS (speed changes and turns against the levelled force, {} epochs ≥ {} m/s, no reference): α = {:.2}° ± {:.2}° by {:.2} s; heading then ψ = {:.2}°",
+            a.epochs,
+            p.min_speed_mps,
+            a.mount_yaw_rad.to_degrees(),
+            a.mount_yaw_sigma_rad.to_degrees(),
+            a.t_done_s,
+            a.heading_rad.to_degrees()
+        )
+    });
+    let mount = Mount {
+        yaw_rad: yaw,
+        fixed,
+        alignment: Some(a),
+        start_s: latest.max(a.t_done_s),
+    };
+    Ok((init, stream, mount))
+}
+
+/// ORACLE: the mount yaw fitted to the reference over the whole log (the
+/// behaviour before issue 22), iterated with the in-motion levelling.
+fn oracle_mount(
+    ctx: &Ctx<'_>,
+    truth: &[TruthSample],
+    notes: &mut Vec<String>,
+) -> Result<(Init, Stream, Mount), ReplayError> {
+    let mut alpha = 0.0;
+    let mut scratch = Vec::new();
+    let first = ctx.init(alpha, &mut scratch)?;
+    if first.used != InitUsed::Static {
+        let mut init = first;
+        for _ in 0..MAX_MOVING_PASSES {
+            let s = ctx.level(&init, &mut scratch)?;
+            let a = oracle_mount_yaw(&s, truth, ctx.opts, &mut scratch);
+            let converged = wrap_angle(a - alpha).abs() < 1e-6;
+            alpha = a;
+            if converged {
+                break;
+            }
+            init = ctx.init(alpha, &mut scratch)?;
+        }
+    }
+    let init = ctx.init(alpha, notes)?;
+    let stream = ctx.level(&init, notes)?;
+    let yaw = oracle_mount_yaw(&stream, truth, ctx.opts, notes);
+    let mount = Mount {
+        yaw_rad: yaw,
+        fixed: true,
+        alignment: None,
+        start_s: init.window_s[1],
+    };
+    Ok((init, stream, mount))
 }
 
 fn no_overlap(imu: &[RawImuSample], gnss: &[PositionRecord]) -> ReplayError {
@@ -195,11 +426,10 @@ fn common_span(
     Ok(Span { t0, t_end })
 }
 
-/// The GNSS and reference tracks in the map frame (absolute times).
+/// The GNSS track in the map frame (absolute times).
 struct Tracks {
     origin: Option<Geodetic>,
     gnss: Vec<TrackPoint>,
-    reference: Option<Vec<TrackPoint>>,
 }
 
 fn first_geodetic(records: &[PositionRecord]) -> Option<Geodetic> {
@@ -222,26 +452,10 @@ fn dedup_time(track: Vec<TrackPoint>) -> (Vec<TrackPoint>, usize) {
     (out, d)
 }
 
-/// Map frame: ENU at the first geodetic fix (GNSS first, else reference).
-fn project_tracks(raw: &RawDrive, notes: &mut Vec<String>) -> Result<Tracks, ReplayError> {
-    let origin =
-        first_geodetic(&raw.gnss).or_else(|| raw.reference.as_deref().and_then(first_geodetic));
+/// Map frame: ENU at the first geodetic GNSS fix (local-x/y GNSS: its own frame).
+fn project_gnss(robot: &RobotLog, notes: &mut Vec<String>) -> Tracks {
+    let origin = first_geodetic(&robot.gnss);
     let plane = origin.map(LocalTangentPlane::new);
-    if let (Some(g), Some(r)) = (
-        raw.gnss.first(),
-        raw.reference.as_deref().and_then(|r| r.first()),
-    ) {
-        if matches!(g.position, Position::Geodetic(_))
-            != matches!(r.position, Position::Geodetic(_))
-        {
-            return Err(ReplayError::Unavailable {
-                option: "reference",
-                detail:
-                    "gnss.csv and reference.csv must both be geodetic (lat/lon) or both local (x/y)"
-                        .into(),
-            });
-        }
-    }
     if let Some(o) = origin {
         notes.push(format!(
             "map frame: ENU at lat {:.7}°, lon {:.7}°, h {:.3} m",
@@ -250,32 +464,51 @@ fn project_tracks(raw: &RawDrive, notes: &mut Vec<String>) -> Result<Tracks, Rep
             o.height_m
         ));
     }
-    let (gnss, gnss_dups) = dedup_time(project(&raw.gnss, plane.as_ref()));
+    let (gnss, gnss_dups) = dedup_time(project(&robot.gnss, plane.as_ref()));
     if gnss_dups > 0 {
         notes.push(format!("GNSS: {gnss_dups} rows at a repeated time dropped"));
     }
-    let reference = match (&raw.format, raw.reference.as_deref()) {
-        (_, Some(r)) => Some(dedup_time(project(r, plane.as_ref())).0),
-        (DriveFormat::RtklibTrio { .. }, None) => Some(gnss.clone()),
-        (DriveFormat::DocumentedCsv { .. } | DriveFormat::Rosbag { .. }, None) => None,
-    };
-    Ok(Tracks {
-        origin,
-        gnss,
-        reference,
-    })
+    Tracks { origin, gnss }
 }
 
-fn reference_file(format: &DriveFormat) -> PathBuf {
-    match format {
-        DriveFormat::DocumentedCsv {
-            reference, gnss, ..
-        } => reference
-            .clone()
-            .unwrap_or_else(|| gnss.with_file_name("reference.csv")),
-        DriveFormat::RtklibTrio { pos, .. } => pos.clone(),
-        DriveFormat::Rosbag { bag, .. } => bag.clone(),
+/// The reference as truth for the scorer: projected into the front end's
+/// map frame (`data.origin`), cut to its span, times relative to its t0.
+/// The front end itself never reads a reference outside an oracle option.
+pub fn reference_truth(
+    reference: &ReferenceTrack,
+    data: &ReplayData,
+    opts: &FrontEndOptions,
+) -> Result<Vec<TruthSample>, ReplayError> {
+    let geodetic_ref = first_geodetic(&reference.track).is_some();
+    if geodetic_ref != data.origin.is_some() {
+        let kind = |g: bool| if g { "geodetic (lat/lon)" } else { "local x/y" };
+        return Err(ReplayError::Unavailable {
+            option: "reference",
+            detail: format!(
+                "{}: the reference is {} but the GNSS is {}: both must be geodetic, or both in the same local frame",
+                reference.file.display(),
+                kind(geodetic_ref),
+                kind(data.origin.is_some()),
+            ),
+        });
     }
+    let plane = data.origin.map(LocalTangentPlane::new);
+    let span = Span {
+        t0: data.t0_s,
+        t_end: data.t0_s + data.report.span_s,
+    };
+    reference_truth_in_span(reference, plane.as_ref(), span, opts, &mut Vec::new())
+}
+
+fn reference_truth_in_span(
+    reference: &ReferenceTrack,
+    plane: Option<&LocalTangentPlane>,
+    span: Span,
+    opts: &FrontEndOptions,
+    notes: &mut Vec<String>,
+) -> Result<Vec<TruthSample>, ReplayError> {
+    let track = dedup_time(project(&reference.track, plane)).0;
+    reference_stream(&reference.file, &track, span, opts, notes)
 }
 
 /// Reference → truth (computed on the whole track so the differences at
@@ -284,15 +517,12 @@ fn reference_file(format: &DriveFormat) -> PathBuf {
 /// estimate inside the reference is scored, the last ones included), then
 /// shifted to t0. Refused when it covers < 90 % of the span.
 fn reference_stream(
-    format: &DriveFormat,
-    track: Option<&[TrackPoint]>,
+    file: &std::path::Path,
+    track: &[TrackPoint],
     span: Span,
     opts: &FrontEndOptions,
     notes: &mut Vec<String>,
 ) -> Result<Vec<TruthSample>, ReplayError> {
-    let Some(track) = track else {
-        return Ok(Vec::new());
-    };
     let full = truth_from_track(track, opts.reference_min_speed_mps);
     let mut cut: Vec<TruthSample> = Vec::with_capacity(full.len() + 2);
     let edge = |t: f64| interpolate_truth(&full, t);
@@ -322,7 +552,7 @@ fn reference_stream(
     };
     if covered.is_nan() || covered < MIN_REFERENCE_COVERAGE {
         return Err(ReplayError::ReferenceCoverage {
-            file: reference_file(format),
+            file: file.to_path_buf(),
             reference_start_s: a,
             reference_end_s: b,
             span_start_s: 0.0,
@@ -339,32 +569,10 @@ fn reference_stream(
     Ok(cut)
 }
 
-/// The reference samples that lie in the span by their own times (without
-/// the interpolated edge samples): the mount-yaw fit uses these, so adding
-/// the edges for scoring leaves the IMU stream as it was.
-fn reference_core(
-    reference: &[TruthSample],
-    tracks: &Tracks,
-    span: Span,
-) -> std::ops::Range<usize> {
-    let own = |t: f64| {
-        tracks
-            .reference
-            .as_deref()
-            .is_some_and(|tr| tr.iter().any(|p| (p.t_s - span.t0 - t).abs() <= 1e-9))
-    };
-    let lo = usize::from(reference.first().is_some_and(|s| !own(s.t_s)));
-    let hi = reference.len()
-        - usize::from(reference.len() > lo && !own(reference[reference.len() - 1].t_s));
-    lo..hi.max(lo)
-}
-
 /// The GNSS stream in the span, times relative to t0.
 pub(crate) struct GnssStream {
     /// The track in the span, relative times.
     pub(crate) track: Vec<TrackPoint>,
-    /// Velocity (east, north, up) per point (receiver's, else differences).
-    pub(crate) vel: Vec<[f64; 3]>,
     pub(crate) fixes: Vec<GnssFix>,
     pub(crate) not_fixed: usize,
 }
@@ -410,21 +618,33 @@ fn gnss_stream(track: &[TrackPoint], span: Span, notes: &mut Vec<String>) -> Gns
             .map_or_else(String::new, |m| format!(", median σ {m:.4} m"))
     ));
     GnssStream {
-        vel: track_velocities(&kept),
         track: kept,
         fixes,
         not_fixed,
     }
 }
 
-/// The IMU in the span, relative times, in body axes.
+/// The IMU in the span, relative times, in body axes: the axis map, then
+/// the user's stated mount ([`FrontEndOptions::mount_rpy_rad`]).
 fn imu_window(imu: &[RawImuSample], span: Span, opts: &FrontEndOptions) -> Vec<RawImuSample> {
+    let mount = opts.mount_rpy_rad.map(|[r, p, y]| {
+        nalgebra::Rotation3::from_euler_angles(r, p, y).into_inner()
+    });
+    let rot = |v: [f64; 3]| match &mount {
+        // Absent axes (NaN) of a planar log are left out of the rotation.
+        Some(m) => {
+            let f = v.map(|c| if c.is_finite() { c } else { 0.0 });
+            let o = m * nalgebra::Vector3::new(f[0], f[1], f[2]);
+            [o[0], o[1], o[2]]
+        }
+        None => v,
+    };
     imu.iter()
         .filter(|s| span.contains(s.t_s))
         .map(|s| RawImuSample {
             t_s: s.t_s - span.t0,
-            accel_mps2: opts.axes.apply(s.accel_mps2),
-            gyro_radps: opts.axes.apply(s.gyro_radps),
+            accel_mps2: rot(opts.axes.apply(s.accel_mps2)),
+            gyro_radps: rot(opts.axes.apply(s.gyro_radps)),
             ..*s
         })
         .collect()
@@ -437,7 +657,7 @@ fn mean_rate(imu: &[RawImuSample]) -> f64 {
     }
 }
 
-fn imu_note(raw: &RawDrive, imu: &[RawImuSample], r: &RepeatsDropped, notes: &mut Vec<String>) {
+fn imu_note(raw: &RobotLog, imu: &[RawImuSample], r: &RepeatsDropped, notes: &mut Vec<String>) {
     let t: Vec<f64> = imu.iter().map(|s| s.t_s).collect();
     notes.push(format!(
         "IMU: {} lines, {} boundary lines unparsed, {} repeated rows dropped ({:.2} %), {} same-time rows dropped; {} samples kept, median rate {:.2} Hz, mean {:.2} Hz",
@@ -508,7 +728,8 @@ fn level_and_decimate(
         c[4] = a;
     }
     let native_psi_gyro: Vec<f64> = ch.iter().map(|c| c[3]).collect();
-    let has_3d = imu.iter().all(|s| {
+    // From the first sample only (causal): later absent axes enter as 0.
+    let has_3d = imu.first().is_some_and(|s| {
         s.accel_mps2
             .iter()
             .chain(&s.gyro_radps)
@@ -563,14 +784,14 @@ fn level_and_decimate(
     })
 }
 
-/// The mount yaw α per [`MountYaw`] (0 when fixed or not fittable).
-fn mount_yaw(
+/// ORACLE: the mount yaw α fitted to the reference (0 when not fittable).
+fn oracle_mount_yaw(
     s: &Stream,
     reference: &[TruthSample],
     opts: &FrontEndOptions,
     notes: &mut Vec<String>,
 ) -> f64 {
-    let MountYaw::FitToReference { min_speed_mps } = opts.mount_yaw else {
+    let MountYaw::OracleFitToReference { min_speed_mps } = opts.mount_yaw else {
         return 0.0;
     };
     let (f, a): (Vec<[f64; 2]>, Vec<[f64; 2]>) = s
@@ -586,24 +807,26 @@ fn mount_yaw(
     match fit_mount_yaw(&f, &a) {
         Some(alpha) => {
             notes.push(format!(
-                "mount yaw fitted to the reference on {} samples ≥ {min_speed_mps} m/s: α = {:.2}° (a_x, a_y rotated by it)",
+                "ORACLE: mount yaw fitted to the reference over the whole log on {} samples ≥ {min_speed_mps} m/s: α = {:.2}° (a_x, a_y rotated by it)",
                 f.len(),
                 alpha.to_degrees()
             ));
             alpha
         }
         None => {
-            notes.push("mount yaw not fitted (no moving reference samples): α = 0".into());
+            notes.push("ORACLE: mount yaw not fitted (no moving reference samples): α = 0".into());
             0.0
         }
     }
 }
 
-fn rotate_planar(s: &mut Stream, alpha: f64) {
-    if alpha == 0.0 {
-        return;
-    }
-    for v in &mut s.v {
+/// Turns (a_x, a_y) of each sample by the mount yaw in force at its time.
+fn rotate_planar(s: &mut Stream, alpha_at: &dyn Fn(f64) -> f64) {
+    for (v, &t) in s.v.iter_mut().zip(&s.t_s) {
+        let alpha = alpha_at(t);
+        if alpha == 0.0 {
+            continue;
+        }
         let [x, y] = map_from_body(alpha, [v[0], v[1]]);
         v[0] = x;
         v[1] = y;
@@ -613,15 +836,11 @@ fn rotate_planar(s: &mut Stream, alpha: f64) {
 /// Grade: in the body frame, so after the mount yaw.
 fn grade(
     s: &mut Stream,
-    track: Option<&[TrackPoint]>,
+    tr: &[TrackPoint],
     t0: f64,
     gravity: f64,
     notes: &mut Vec<String>,
 ) -> Result<(), ReplayError> {
-    let tr = track.ok_or(ReplayError::Unavailable {
-        option: "grade",
-        detail: "grade compensation needs a reference track".into(),
-    })?;
     let tt: Vec<f64> = tr.iter().map(|p| p.t_s - t0).collect();
     let vu: Vec<f64> = tr.iter().map(|p| p.vel_enu_mps[2]).collect();
     let vh: Vec<f64> = tr
@@ -644,19 +863,20 @@ fn grade(
         }
     }
     notes.push(format!(
-        "grade compensated from the reference (semi-synthetic) on {compensated} of {} samples",
+        "ORACLE: grade compensated from the reference on {compensated} of {} samples",
         s.t_s.len()
     ));
     Ok(())
 }
 
 /// ψ per [`HeadingSource`]: (ψ per output sample, the source used, the
-/// gyro seed time or NaN).
+/// gyro seed time or NaN). Causal: no ψ before the time it is known.
 fn heading(
     s: &Stream,
     imu: &[RawImuSample],
     gnss: &GnssStream,
-    reference: &[TruthSample],
+    oracle_truth: Option<&[TruthSample]>,
+    alignment: Option<&Alignment>,
     opts: &FrontEndOptions,
     notes: &mut Vec<String>,
 ) -> Result<(Vec<f64>, HeadingSource, f64), ReplayError> {
@@ -678,45 +898,65 @@ fn heading(
             ))
         }
         HeadingSource::GyroSeededFromGnssCourse { min_speed_mps } => {
-            let seed = gnss
-                .track
-                .iter()
-                .zip(&gnss.vel)
-                .find(|(_, v)| portable::hypot(v[0], v[1]) >= min_speed_mps);
-            let Some((p, v)) = seed else {
+            let (seed_t, offset) = if let Some(a) = alignment {
+                let at = interpolate(&s.t_s, &s.v.iter().map(|v| v[3]).collect::<Vec<_>>(), a.t_done_s)
+                    .unwrap_or(0.0);
                 notes.push(format!(
-                    "heading: GNSS speed never reaches {min_speed_mps} m/s: no seed, ψ = NaN"
+                    "heading: gyro z integrated, seeded by the in-motion alignment at {:.2} s (ψ = {:.2}°; the courses of its epochs, weighted by v²)",
+                    a.t_done_s,
+                    a.heading_rad.to_degrees()
                 ));
-                return Ok((vec![f64::NAN; n], HeadingSource::None, f64::NAN));
+                (a.t_done_s, a.heading_rad - at)
+            } else {
+                // Velocity from a least-squares line over ±3 s of fixes (a
+                // difference of two noisy fixes would read metres per second
+                // at rest); the seed time is the end of that window.
+                let h = AlignParams::default().half_window_s;
+                let seed = gnss.track.iter().find_map(|p| {
+                    crate::align::window_velocity(&gnss.track, p.t_s, h)
+                        .filter(|v| portable::hypot(v[0], v[1]) >= min_speed_mps)
+                        .map(|v| (TrackPoint { t_s: p.t_s + h, ..*p }, v))
+                });
+                let Some((p, v)) = seed else {
+                    notes.push(format!(
+                        "heading: GNSS speed never reaches {min_speed_mps} m/s: no seed, ψ = NaN"
+                    ));
+                    return Ok((vec![f64::NAN; n], HeadingSource::None, f64::NAN));
+                };
+                let course_psi = portable::atan2(v[1], v[0]);
+                let at = interpolate(&s.native_t_s, &s.native_psi_gyro, p.t_s - h).unwrap_or(0.0);
+                notes.push(format!(
+                    "heading: gyro z integrated, seeded from the GNSS course (a line over ±{h} s of fixes) at {:.2} s ({:.2} m/s, ψ = {:.2}°); NaN before",
+                    p.t_s,
+                    portable::hypot(v[0], v[1]),
+                    course_psi.to_degrees()
+                ));
+                (p.t_s, course_psi - at)
             };
-            let course_psi = portable::atan2(v[1], v[0]);
-            let at = interpolate(&s.native_t_s, &s.native_psi_gyro, p.t_s).unwrap_or(0.0);
-            let offset = course_psi - at;
-            notes.push(format!(
-                "heading: gyro z integrated, seeded from the GNSS course at {:.2} s ({:.2} m/s, ψ = {:.2}°)",
-                p.t_s,
-                portable::hypot(v[0], v[1]),
-                course_psi.to_degrees()
-            ));
             Ok((
-                s.v.iter().map(|v| wrap_angle(v[3] + offset)).collect(),
+                s.t_s
+                    .iter()
+                    .zip(&s.v)
+                    .map(|(&t, v)| {
+                        if t >= seed_t {
+                            wrap_angle(v[3] + offset)
+                        } else {
+                            f64::NAN
+                        }
+                    })
+                    .collect(),
                 opts.heading,
-                p.t_s,
+                seed_t,
             ))
         }
-        HeadingSource::Reference {
+        HeadingSource::OracleReference {
             noise_sigma_rad,
             seed,
         } => {
-            if reference.is_empty() {
-                return Err(ReplayError::Unavailable {
-                    option: "heading",
-                    detail: "the reference heading needs a reference".into(),
-                });
-            }
+            let reference = oracle_truth.ok_or_else(|| oracle_needed("heading"))?;
             let mut rng = noise_rng(seed, "heading.reference");
             notes.push(format!(
-                "heading: reference ψ + N(0, {noise_sigma_rad} rad) (semi-synthetic, seed {seed})"
+                "heading: ORACLE: reference ψ + N(0, {noise_sigma_rad} rad) (seed {seed})"
             ));
             let psi = s
                 .t_s
@@ -734,22 +974,35 @@ fn heading(
 
 /// The output samples: planar channels as levelled, `imu3d` as measured in
 /// the IMU's vehicle axes (rotation M of [`imu3d_from_body`]).
-fn assemble(s: &Stream, psi: &[f64], init: &Init, mount_yaw_rad: f64) -> Vec<ImuSample> {
-    let m = imu3d_from_body(&init.levelling.unwrap_or(Levelling::NONE), mount_yaw_rad);
+fn assemble(
+    s: &Stream,
+    psi: &[f64],
+    init: &Init,
+    alpha_at: &dyn Fn(f64) -> f64,
+) -> Vec<ImuSample> {
+    let lev = init.levelling.unwrap_or(Levelling::NONE);
+    // M changes only where α is refined: rebuilt then, not per sample.
+    let mut m = (f64::NAN, imu3d_from_body(&lev, 0.0));
     s.t_s
         .iter()
         .zip(&s.v)
         .zip(psi)
-        .map(|((&t_s, v), &psi_rad)| ImuSample {
-            t_s,
-            psi_rad,
-            r_radps: v[2],
-            ax_mps2: v[0],
-            ay_mps2: v[1],
-            imu3d: s.has_3d.then(|| Imu3d {
-                f_mps2: apply3(&m, [v[5], v[6], v[7]]),
-                w_radps: apply3(&m, [v[8], v[9], v[10]]),
-            }),
+        .map(|((&t_s, v), &psi_rad)| {
+            let alpha = alpha_at(t_s);
+            if alpha.to_bits() != m.0.to_bits() {
+                m = (alpha, imu3d_from_body(&lev, alpha));
+            }
+            ImuSample {
+                t_s,
+                psi_rad,
+                r_radps: v[2],
+                ax_mps2: v[0],
+                ay_mps2: v[1],
+                imu3d: s.has_3d.then(|| Imu3d {
+                    f_mps2: apply3(&m.1, [v[5], v[6], v[7]]),
+                    w_radps: apply3(&m.1, [v[8], v[9], v[10]]),
+                }),
+            }
         })
         .collect()
 }

@@ -36,6 +36,19 @@ pub enum FixQuality {
 }
 
 impl FixQuality {
+    /// RTKLIB's numeric Q (the inverse of [`FixQuality::from_code`]).
+    pub fn code(self) -> u8 {
+        match self {
+            Self::Fix => 1,
+            Self::Float => 2,
+            Self::Sbas => 3,
+            Self::Dgps => 4,
+            Self::Single => 5,
+            Self::Ppp => 6,
+            Self::Other(q) => q,
+        }
+    }
+
     /// From RTKLIB's numeric Q.
     pub fn from_code(q: u8) -> Self {
         match q {

@@ -438,6 +438,38 @@ pub fn score_streams_for_run(
     )
 }
 
+/// Every estimator on (GNSS, IMU) without scoring: a replay of a log that
+/// has no reference ("not scored"; `vdbench score` scores the estimates
+/// later). Output names made unique as [`score_streams`] does.
+pub fn estimate_streams_for_run(
+    gnss: &[GnssFix],
+    imu: &[ImuSample],
+    estimators: &[EstimatorConfig],
+    noise: &SensorNoise,
+    run: &RunInfo,
+) -> Result<EstimateTraces, PipelineError> {
+    let mut built = build_all(estimators, noise, run)?;
+    let names = unique_names(config_names(estimators).iter().copied());
+    let mut traces = Vec::with_capacity(built.len());
+    for (est, name) in built.iter_mut().zip(names) {
+        let mut trace = Vec::new();
+        run_streams(&mut **est, gnss, imu, &mut |e: &Estimate| trace.push(*e)).map_err(
+            |source| PipelineError::Stream {
+                estimator: name.clone(),
+                source,
+            },
+        )?;
+        if let Some(message) = est.take_failure() {
+            return Err(PipelineError::EstimatorFailed {
+                estimator: name,
+                message,
+            });
+        }
+        traces.push((name, trace));
+    }
+    Ok(traces)
+}
+
 /// One Monte Carlo run: simulate `spec.scenario` with `seed`, run and score
 /// every estimator. Keeps metrics only, in constant memory
 /// ([`crate::stream::run_streamed`]; bit-identical to scoring the whole

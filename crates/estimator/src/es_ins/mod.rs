@@ -73,6 +73,9 @@ use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, N, P, TH, V};
 /// NHC is held off while the heading σ exceeds this [rad] (its rows are
 /// linearised in the heading).
 const NHC_MAX_HEADING_SIGMA_RAD: f64 = 0.26;
+/// Shortest time between the two fixes a 3D stream's starting velocity is
+/// taken from \[s\].
+const MIN_START_BASELINE_S: f64 = 0.5;
 /// A fix whose innovation exceeds this χ² (2 dof, 99 %) ends a stop.
 const STOP_BREAK_CHI2: f64 = 9.21;
 
@@ -151,6 +154,11 @@ pub struct EsIns {
     nv: NoiseVars,
     running: Option<Box<Running>>,
     pending: Vec<GnssFix>,
+    /// The first fix of a 3D stream without receiver velocity, held until
+    /// a second gives the starting velocity.
+    first_fix: Option<GnssFix>,
+    /// That starting velocity's variance per axis [m²/s²] (NaN: none).
+    first_fix_vel_var: f64,
     /// GNSS updates rejected by the gate so far.
     rejected: usize,
     /// Position resets after sustained rejection so far.
@@ -177,6 +185,8 @@ impl EsIns {
             nv,
             running: None,
             pending: Vec::with_capacity(PENDING_CAPACITY),
+            first_fix: None,
+            first_fix_vel_var: f64::NAN,
             rejected: 0,
             resets: 0,
         })
@@ -262,6 +272,39 @@ impl EsIns {
         }
     }
 
+    /// The fix to start from: `fix` itself when it has a velocity or the
+    /// stream is planar; else, on a 3D stream, None until a second fix at
+    /// least [`MIN_START_BASELINE_S`] after the first, which then carries
+    /// the velocity of the two (its σ² per axis, (σ₁² + σ₂²)/Δt², goes with
+    /// it in `first_fix_vel_var`).
+    fn velocity_from_fixes(&mut self, imu: &ImuSample, fix: GnssFix) -> Option<GnssFix> {
+        let has_vel = fix
+            .vel_enu_mps
+            .is_some_and(|v| v.iter().all(|c| c.is_finite()));
+        if has_vel || !self.three_d_for(imu) {
+            return Some(fix);
+        }
+        let Some(first) = self.first_fix.filter(|f| fix.t_s - f.t_s >= MIN_START_BASELINE_S) else {
+            if self.first_fix.is_none() {
+                self.first_fix = Some(fix);
+            }
+            return None;
+        };
+        let dt = fix.t_s - first.t_s;
+        let var = |f: &GnssFix| {
+            portable::sq(
+                f.sigma_m
+                    .filter(|s| s.is_finite() && *s > 0.0)
+                    .unwrap_or(self.noise.gnss_sigma_m),
+            )
+        };
+        self.first_fix_vel_var = (var(&first) + var(&fix)) / (dt * dt);
+        Some(GnssFix {
+            vel_enu_mps: Some([(fix.x_m - first.x_m) / dt, (fix.y_m - first.y_m) / dt]),
+            ..fix
+        })
+    }
+
     fn initialise(&self, imu: &ImuSample, fix: &GnssFix) -> Option<Box<Running>> {
         let pr = &self.params;
         let three_d = self.three_d_for(imu);
@@ -287,7 +330,11 @@ impl EsIns {
         let vv = match fix_vel {
             Some(fv) => {
                 v = Vector3::new(fv[0], fv[1], 0.0);
-                portable::sq(pr.gnss_vel_sigma_mps)
+                if self.first_fix_vel_var.is_finite() {
+                    self.first_fix_vel_var
+                } else {
+                    portable::sq(pr.gnss_vel_sigma_mps)
+                }
             }
             None => portable::sq(pr.init_vel_sigma_mps),
         };
@@ -299,7 +346,9 @@ impl EsIns {
                 wrap_angle(imu.psi_rad),
                 portable::sq(self.noise.heading_sigma_rad),
             )
-        } else if let Some(fv) = fix_vel.filter(|v| portable::hypot(v[0], v[1]) > 1.0) {
+        } else if let Some(fv) = fix_vel.filter(|v| {
+            portable::hypot(v[0], v[1]) > 1.0 && !self.first_fix_vel_var.is_finite()
+        }) {
             (
                 portable::atan2(fv[1], fv[0]),
                 portable::sq(0.1 / portable::hypot(fv[0], fv[1])) + 0.01,
@@ -722,6 +771,14 @@ impl Estimator for EsIns {
                 .find(|f| f.t_s <= t + 1e-9)
                 .copied()?;
             self.pending.retain(|f| f.t_s > t + 1e-9);
+            // A 3D stream (a real log) may start in motion: without a
+            // receiver velocity, wait for a second fix and start from the
+            // velocity of the two (a planar stream keeps the prior, so the
+            // simulator's results are as before).
+            let fix = match self.velocity_from_fixes(imu, fix) {
+                Some(f) => f,
+                None => return None,
+            };
             let run = self.initialise(imu, &fix)?;
             let est = self.estimate(&run, true);
             self.running = Some(run);

@@ -110,7 +110,7 @@ fn in_motion_initialisation_recovers_roll_and_pitch() {
         let yaw = if fixed {
             MountYaw::Fixed
         } else {
-            MountYaw::FitToReference { min_speed_mps: 2.0 }
+            MountYaw::OracleFitToReference { min_speed_mps: 2.0 }
         };
         let data = load(d.dir.path(), &opts(InitMode::Moving, yaw)).unwrap();
         let i = data.init;

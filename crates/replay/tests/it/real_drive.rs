@@ -423,7 +423,7 @@ fn grade_compensation_reduces_the_forward_residual() {
     let g = load_drive(
         &data_dir(),
         &FrontEndOptions {
-            grade: GradeCompensation::FromReference,
+            grade: GradeCompensation::OracleFromReference,
             ..FrontEndOptions::default()
         },
     )

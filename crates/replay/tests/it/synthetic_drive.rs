@@ -240,7 +240,7 @@ fn heading_sources_and_duration_cut() {
     assert_eq!(ahrs.report.heading_used, HeadingSource::Ahrs);
     let refh = load(
         d.dir.path(),
-        HeadingSource::Reference {
+        HeadingSource::OracleReference {
             noise_sigma_rad: 0.0,
             seed: 1,
         },
@@ -264,7 +264,7 @@ fn heading_sources_and_duration_cut() {
     let noisy = |seed| {
         load(
             d.dir.path(),
-            HeadingSource::Reference {
+            HeadingSource::OracleReference {
                 noise_sigma_rad: 0.1,
                 seed,
             },

@@ -31,8 +31,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 use vdbench_replay::{
-    degrade, process_drive, DegradeParams, FrontEndOptions, GradeCompensation, HeadingSource,
-    RawDrive, ReplayData, ReplayError,
+    degrade_records, process_drive, process_drive_oracle, reference_at_imu_times,
+    reference_truth, DegradeParams, FrontEndOptions, GnssSource, GradeCompensation,
+    HeadingSource, MountYaw, RawDrive, ReferenceTrack, ReplayData, ReplayError, RobotLog,
 };
 use vdbench_sweep::metrics::{MetricsConfig, RunResult};
 use vdbench_sweep::pipeline::EstimateTraces;
@@ -105,6 +106,27 @@ pub struct ReplayParams {
     /// The front end's other options (`--imu-rate`, `--init`, `--static-…`);
     /// heading, grade and duration are set from the fields above.
     pub frontend: FrontEndOptions,
+    /// Which GNSS the estimators fuse (`--gnss`).
+    pub gnss: GnssChoice,
+    /// Allow the options that read the reference (`--oracle`): their
+    /// results are oracles, labelled so everywhere.
+    pub oracle: bool,
+}
+
+/// Which GNSS the estimators fuse (`--gnss`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum GnssChoice {
+    /// Degrade when the log's only position source is an RTK-grade track
+    /// (an RTKLIB .pos, or fixes ≥ 90 % RTK with no separate reference);
+    /// else the GNSS as recorded.
+    Auto,
+    /// The receiver's fixes as recorded: nothing added.
+    AsRecorded,
+    /// An experiment: the log's GNSS, an RTK-grade track, decimated and
+    /// noised by --gnss-rate, --gnss-sigma, --gauss-markov, --outage,
+    /// --outliers.
+    Degrade,
 }
 
 impl Default for ReplayParams {
@@ -127,6 +149,8 @@ impl Default for ReplayParams {
             warmup_s: 0.0,
             jobs: None,
             frontend: FrontEndOptions::default(),
+            gnss: GnssChoice::Auto,
+            oracle: false,
         }
     }
 }
@@ -137,7 +161,7 @@ impl Default for ReplayParams {
 pub enum HeadingChoice {
     /// Gyro z integrated, seeded from the GNSS course once above 3 m/s.
     Gyro,
-    /// The reference (RTK course) heading plus white noise (semi-synthetic).
+    /// ORACLE: the reference (RTK course) heading plus white noise (needs --oracle).
     Reference,
 }
 
@@ -147,7 +171,7 @@ pub enum HeadingChoice {
 pub enum GradeChoice {
     /// Leave a_x as levelled: on a grade θ it carries g·sin θ.
     None,
-    /// Subtract g·sin θ, θ from the reference's vertical velocity (semi-synthetic).
+    /// ORACLE: subtract g·sin θ, θ from the reference's vertical velocity (needs --oracle).
     Reference,
 }
 
@@ -157,8 +181,8 @@ pub enum GradeChoice {
 pub enum ImuNoiseChoice {
     /// Standard deviation over the front end's static window (sensor noise at rest).
     Static,
-    /// RMS of IMU − reference while moving (≥ 2 m/s): sensor noise plus what
-    /// the planar model leaves out (grade, vibration, lever arm).
+    /// ORACLE (needs --oracle): RMS of IMU − reference while moving (≥ 2
+    /// m/s): sensor noise plus what the planar model leaves out.
     Residual,
     /// SPEC Table 3: 0.6 m/s², 5 °/s.
     Spec,
@@ -227,7 +251,102 @@ pub fn validate(params: &ReplayParams) -> std::result::Result<(), UsageError> {
     if !(params.warmup_s.is_finite() && params.warmup_s >= 0.0) {
         return bad("--warmup", params.warmup_s, "a finite time ≥ 0 s");
     }
+    if !params.oracle {
+        let oracle_uses = [
+            (params.heading == HeadingChoice::Reference, "--heading reference"),
+            (params.grade == GradeChoice::Reference, "--grade reference"),
+            (params.imu_noise == ImuNoiseChoice::Residual, "--imu-noise residual"),
+            (
+                matches!(params.frontend.mount_yaw, MountYaw::OracleFitToReference { .. }),
+                "--mount-yaw oracle",
+            ),
+        ];
+        if let Some((_, flag)) = oracle_uses.iter().find(|(on, _)| *on) {
+            return Err(UsageError(format!(
+                "{flag} reads the reference, which only the scorer may read: it is an oracle experiment; add --oracle to run it (its results are labelled ORACLE)"
+            )));
+        }
+    }
     Ok(())
+}
+
+/// The names of the oracle options in use (empty when none: an honest run).
+pub fn oracle_options(params: &ReplayParams) -> Vec<&'static str> {
+    let mut v = Vec::new();
+    if params.heading == HeadingChoice::Reference {
+        v.push("--heading reference");
+    }
+    if params.grade == GradeChoice::Reference {
+        v.push("--grade reference");
+    }
+    if params.imu_noise == ImuNoiseChoice::Residual {
+        v.push("--imu-noise residual");
+    }
+    if matches!(params.frontend.mount_yaw, MountYaw::OracleFitToReference { .. }) {
+        v.push("--mount-yaw oracle");
+    }
+    v
+}
+
+/// Whether this replay degrades the log's GNSS (per [`GnssChoice`]).
+pub fn degrades(params: &ReplayParams, raw: &RawDrive) -> bool {
+    match params.gnss {
+        GnssChoice::Degrade => true,
+        GnssChoice::AsRecorded => false,
+        GnssChoice::Auto => raw.only_source_is_rtk(),
+    }
+}
+
+/// The robot's data for `seed`: its GNSS as recorded, or degraded from its
+/// RTK-grade track (the only GNSS the front end and the estimators see).
+pub fn robot_for_seed(
+    params: &ReplayParams,
+    raw: &RawDrive,
+    seed: u64,
+) -> std::result::Result<RobotLog, ReplayError> {
+    if !degrades(params, raw) {
+        return Ok(raw.robot_as_recorded());
+    }
+    let log_start_s = match (raw.imu.first(), raw.gnss.first()) {
+        (Some(i), Some(g)) => i.t_s.max(g.t_s),
+        _ => raw.gnss.first().map_or(0.0, |g| g.t_s),
+    };
+    let fixes = degrade_records(&raw.gnss, &degrade_params(params), seed, log_start_s)?;
+    Ok(raw.robot_with_gnss(
+        fixes,
+        GnssSource::Degraded {
+            recipe: gnss_description(params),
+            seed,
+        },
+    ))
+}
+
+/// The front end on `robot` (the oracle variant when `--oracle` is on and
+/// an oracle option is in use).
+pub fn front_end(
+    params: &ReplayParams,
+    robot: &RobotLog,
+    reference: Option<&ReferenceTrack>,
+    seed: u64,
+) -> std::result::Result<ReplayData, ReplayError> {
+    let opts = frontend_options(params, seed);
+    match reference {
+        Some(r) if params.oracle && !oracle_options(params).is_empty() => {
+            process_drive_oracle(robot, r, &opts)
+        }
+        _ => process_drive(robot, &opts),
+    }
+}
+
+/// The share of the reference's span that has estimates (issue 22): from
+/// the estimators' start to the reference's end, over its span.
+pub fn coverage(reference: &[TruthSample], estimates_start_s: f64) -> f64 {
+    match (reference.first(), reference.last()) {
+        (Some(a), Some(b)) if b.t_s > a.t_s => {
+            ((b.t_s - estimates_start_s.max(a.t_s)) / (b.t_s - a.t_s)).clamp(0.0, 1.0)
+        }
+        _ => f64::NAN,
+    }
 }
 
 /// A replay error is the user's input (a malformed log, an impossible
@@ -241,7 +360,7 @@ pub fn input_error(e: ReplayError) -> anyhow::Error {
 fn frontend_options(params: &ReplayParams, seed: u64) -> FrontEndOptions {
     let heading = match params.heading {
         HeadingChoice::Gyro => FrontEndOptions::default().heading,
-        HeadingChoice::Reference => HeadingSource::Reference {
+        HeadingChoice::Reference => HeadingSource::OracleReference {
             noise_sigma_rad: params.heading_sigma_deg.to_radians(),
             seed,
         },
@@ -250,7 +369,7 @@ fn frontend_options(params: &ReplayParams, seed: u64) -> FrontEndOptions {
         heading,
         grade: match params.grade {
             GradeChoice::None => GradeCompensation::None,
-            GradeChoice::Reference => GradeCompensation::FromReference,
+            GradeChoice::Reference => GradeCompensation::OracleFromReference,
         },
         max_duration_s: params.max_duration_s,
         ..params.frontend.clone()
@@ -268,26 +387,23 @@ fn degrade_params(params: &ReplayParams) -> DegradeParams {
     }
 }
 
-/// The streams of one seed: with a noisy reference heading the front end
-/// runs per seed (its heading noise is seeded), else once.
-enum Streams {
-    Shared(Box<ReplayData>),
-    PerSeed(Box<RawDrive>),
-}
-
 /// What one seed produced.
 pub struct SeedRun {
     /// Its metrics.
     pub result: RunResult,
     /// Every estimate (kept for the first seed only).
     pub traces: Option<EstimateTraces>,
-    /// The degraded GNSS the estimators saw.
+    /// The GNSS the estimators fused.
     pub gnss: Vec<GnssFix>,
 }
 
 /// What every seed shares.
 struct SeedJob<'a> {
-    streams: &'a Streams,
+    raw: &'a RawDrive,
+    reference: &'a ReferenceTrack,
+    /// The front end's output when it is the same for every seed (GNSS as
+    /// recorded, no seeded oracle heading).
+    shared: Option<&'a ReplayData>,
     params: &'a ReplayParams,
     estimators: &'a [NamedEstimator],
     noise: &'a SensorNoise,
@@ -295,21 +411,22 @@ struct SeedJob<'a> {
 }
 
 impl SeedJob<'_> {
-    /// Runs one seed: degrade, replay every estimator, score; `keep` keeps
-    /// every estimate. Output names are the replay's (the pipeline would
-    /// call a second cascade `cascade#2`).
+    /// Runs one seed: the robot's data for it, the front end, every
+    /// estimator, the score; `keep` keeps every estimate. Output names are
+    /// the replay's (the pipeline would call a second cascade `cascade#2`).
     fn run(&self, seed: u64, keep: bool) -> Result<SeedRun> {
         let own;
-        let data: &ReplayData = match self.streams {
-            Streams::Shared(d) => d,
-            Streams::PerSeed(raw) => {
-                own = process_drive((**raw).clone(), &frontend_options(self.params, seed))
+        let data: &ReplayData = match self.shared {
+            Some(d) => d,
+            None => {
+                let robot = robot_for_seed(self.params, self.raw, seed).map_err(input_error)?;
+                own = front_end(self.params, &robot, Some(self.reference), seed)
                     .map_err(input_error)?;
                 &own
             }
         };
-        let gnss =
-            degrade(&data.rtk_fixes, &degrade_params(self.params), seed).map_err(input_error)?;
+        let truth = reference_truth(self.reference, data, &frontend_options(self.params, seed))
+            .map_err(input_error)?;
         let configs: Vec<EstimatorConfig> =
             self.estimators.iter().map(|e| e.config.clone()).collect();
         // External estimators get the seed in their protocol header.
@@ -317,21 +434,18 @@ impl SeedJob<'_> {
             scenario: "replay".to_string(),
             seed: Some(seed),
         };
-        let score = |keep: bool| {
-            vdbench_sweep::pipeline::score_streams_for_run(
-                &data.reference,
-                &gnss,
-                &data.imu,
-                &configs,
-                self.noise,
-                self.metrics,
-                &run,
-                keep,
-            )
-            .map(|(r, t)| (r, keep.then_some(t)))
-        };
-        let (mut result, mut traces) =
-            score(keep).with_context(|| format!("replaying seed {seed}"))?;
+        let (mut result, traces) = vdbench_sweep::pipeline::score_streams_for_run(
+            &truth,
+            &data.gnss,
+            &data.imu,
+            &configs,
+            self.noise,
+            self.metrics,
+            &run,
+            keep,
+        )
+        .with_context(|| format!("replaying seed {seed}"))?;
+        let mut traces = keep.then_some(traces);
         for ((name, _), e) in result.per_estimator.iter_mut().zip(self.estimators) {
             name.clone_from(&e.name);
         }
@@ -343,7 +457,7 @@ impl SeedJob<'_> {
         Ok(SeedRun {
             result,
             traces,
-            gnss,
+            gnss: data.gnss.clone(),
         })
     }
 }
@@ -352,8 +466,12 @@ impl SeedJob<'_> {
 pub struct Experiment {
     /// The first seed's front-end output.
     pub first: ReplayData,
+    /// The reference as truth over the span (the first seed's frame).
+    pub reference: Vec<TruthSample>,
     /// The reference at the IMU times.
     pub reference_at_imu: Vec<TruthSample>,
+    /// The share of the reference's span with estimates.
+    pub coverage: f64,
     /// Measured IMU facts.
     pub facts: ImuFacts,
     /// What the estimators assumed.
@@ -364,6 +482,15 @@ pub struct Experiment {
     pub mc: MonteCarlo,
 }
 
+/// The error of a log without a reference, where one is needed.
+pub fn no_reference(params: &ReplayParams) -> anyhow::Error {
+    UsageError(format!(
+        "{}: the log has no reference track to score against (documented CSV logs need reference.csv)",
+        params.log.display()
+    ))
+    .into()
+}
+
 /// Runs the front end and every seed for `params` (on `raw`, read once).
 pub fn experiment(
     params: &ReplayParams,
@@ -372,16 +499,12 @@ pub fn experiment(
     seeds: &[u64],
 ) -> Result<Experiment> {
     let first_seed = seeds[0];
-    let first =
-        process_drive(raw.clone(), &frontend_options(params, first_seed)).map_err(input_error)?;
-    if first.reference.is_empty() {
-        return Err(UsageError(format!(
-            "{}: the log has no reference track to score against (documented CSV logs need reference.csv)",
-            params.log.display()
-        ))
-        .into());
-    }
-    let reference_at_imu = first.reference_at_imu_times();
+    let reference = raw.reference_track().ok_or_else(|| no_reference(params))?;
+    let robot = robot_for_seed(params, raw, first_seed).map_err(input_error)?;
+    let first = front_end(params, &robot, Some(&reference), first_seed).map_err(input_error)?;
+    let truth = reference_truth(&reference, &first, &frontend_options(params, first_seed))
+        .map_err(input_error)?;
+    let reference_at_imu = reference_at_imu_times(&truth, &first.imu);
     let facts = ImuFacts::measure(&first, &reference_at_imu);
     let assumed = assumed_noise(params, &facts, first.report.imu_rate_hz)?;
     assumed
@@ -392,14 +515,13 @@ pub fn experiment(
         warmup_s: params.warmup_s,
         steady_state_window_s: None,
     };
-    let streams = match params.heading {
-        HeadingChoice::Reference => Streams::PerSeed(Box::new(raw.clone())),
-        HeadingChoice::Gyro => Streams::Shared(Box::new(first.clone())),
-    };
+    let per_seed = degrades(params, raw) || params.heading == HeadingChoice::Reference;
     // Seeds in parallel, collected in seed order: the same bits for any
     // number of threads.
     let job = SeedJob {
-        streams: &streams,
+        raw,
+        reference: &reference,
+        shared: (!per_seed).then_some(&first),
         params,
         estimators,
         noise: &assumed.noise,
@@ -414,12 +536,59 @@ pub fn experiment(
     let results: Vec<RunResult> = runs.iter().map(|r| r.result.clone()).collect();
     let mc = MonteCarlo::from_runs(seeds.to_vec(), &results);
     Ok(Experiment {
+        coverage: coverage(&truth, first.estimates_start_s),
         first,
+        reference: truth,
         reference_at_imu,
         facts,
         assumed,
         runs,
         mc,
+    })
+}
+
+/// A replay of a log without a reference: the front end and every
+/// estimate, not scored (`vdbench score` scores them later).
+pub struct UnscoredRun {
+    /// The front end's output.
+    pub data: ReplayData,
+    /// Every estimator's estimates, in order.
+    pub traces: EstimateTraces,
+    /// What the estimators assumed.
+    pub assumed: AssumedNoise,
+}
+
+/// Runs every estimator on a log without a reference (GNSS as recorded).
+pub fn unscored(
+    params: &ReplayParams,
+    raw: &RawDrive,
+    estimators: &[NamedEstimator],
+    seed: u64,
+) -> Result<UnscoredRun> {
+    let robot = robot_for_seed(params, raw, seed).map_err(input_error)?;
+    let data = front_end(params, &robot, None, seed).map_err(input_error)?;
+    let facts = ImuFacts::measure(&data, &[]);
+    let assumed = assumed_noise(params, &facts, data.report.imu_rate_hz)?;
+    let configs: Vec<EstimatorConfig> = estimators.iter().map(|e| e.config.clone()).collect();
+    let run = vdbench_estimator::RunInfo {
+        scenario: "replay".to_string(),
+        seed: Some(seed),
+    };
+    let mut traces = vdbench_sweep::pipeline::estimate_streams_for_run(
+        &data.gnss,
+        &data.imu,
+        &configs,
+        &assumed.noise,
+        &run,
+    )
+    .context("replaying the log")?;
+    for ((name, _), e) in traces.iter_mut().zip(estimators) {
+        name.clone_from(&e.name);
+    }
+    Ok(UnscoredRun {
+        data,
+        traces,
+        assumed,
     })
 }
 
@@ -525,6 +694,10 @@ pub fn in_pool<T: Send>(jobs: Option<u64>, work: impl FnOnce() -> Result<T> + Se
 
 /// The degraded-GNSS recipe, in words.
 pub fn gnss_description(params: &ReplayParams) -> String {
+    degrade_recipe(params)
+}
+
+fn degrade_recipe(params: &ReplayParams) -> String {
     let mut s = format!(
         "RTK track decimated to {} Hz + white N(0, {} m²) per axis",
         params.gnss_rate_hz,

@@ -204,7 +204,8 @@ impl ImuFacts {
         );
         let stops = stop_mean(&data.imu, reference_at_imu, STOP_MAX_SPEED_MPS);
         Self {
-            static_noise: static_window_s.map(|w| static_imu_noise(&data.imu, w)),
+            // The static window lies before the estimators' start.
+            static_noise: static_window_s.map(|w| static_imu_noise(&data.imu_before_start, w)),
             static_window_s,
             residual: residual_imu_noise(&data.imu, reference_at_imu, RESIDUAL_MIN_SPEED_MPS),
             heading_error_rms_rad: heading_error_rms_rad(

@@ -4,7 +4,6 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use vdbench_replay::ReplayData;
 use vdbench_types::{GnssFix, TruthSample};
 
 /// Draws `figures/map` (reference, degraded GNSS, every estimate) and
@@ -12,7 +11,7 @@ use vdbench_types::{GnssFix, TruthSample};
 pub fn plot_first_seed(
     out_dir: &Path,
     log_name: &str,
-    data: &ReplayData,
+    reference: &[TruthSample],
     gnss: &[GnssFix],
     traces: &[(String, Vec<vdbench_types::Estimate>)],
 ) -> Result<usize> {
@@ -40,7 +39,7 @@ pub fn plot_first_seed(
         series: vec![
             Series::new(
                 "RTK reference",
-                data.reference.iter().map(|r| (r.x_m, r.y_m)).collect(),
+                reference.iter().map(|r| (r.x_m, r.y_m)).collect(),
                 SeriesStyle::Truth,
             ),
             Series::new(
@@ -69,7 +68,7 @@ pub fn plot_first_seed(
             y_label: y_label.into(),
             series: vec![Series::new(
                 "RTK reference",
-                data.reference.iter().map(|r| (r.t_s, truth(r))).collect(),
+                reference.iter().map(|r| (r.t_s, truth(r))).collect(),
                 SeriesStyle::Truth,
             )],
         };

@@ -154,7 +154,7 @@ fn front_end(ctx: &ReportContext<'_>, s: &mut String) {
             "gyro z integrated, seeded from the GNSS course at {:.2} s (first speed ≥ {min_speed_mps} m/s)",
             rep.heading_seed_t_s
         ),
-        HeadingSource::Reference { noise_sigma_rad, .. } => format!(
+        HeadingSource::OracleReference { noise_sigma_rad, .. } => format!(
             "reference heading (RTK course) + N(0, ({:.2}°)²), seeded per noise seed (semi-synthetic)",
             noise_sigma_rad.to_degrees()
         ),
