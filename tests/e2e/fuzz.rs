@@ -270,17 +270,17 @@ fn mutated_logs_load_or_refuse_without_panic() {
                 match vdbench_replay::load_drive(&dir, &vdbench_replay::FrontEndOptions::default())
                 {
                     Err(_) => true,
-                    Ok(d) => {
+                    Ok((d, _)) => {
                         let imu_ok = d.imu.iter().all(|s| {
                             [s.t_s, s.psi_rad, s.r_radps, s.ax_mps2, s.ay_mps2]
                                 .iter()
                                 .all(|v| v.is_finite() || v.is_nan())
                         });
-                        let ref_ok = d
-                            .reference
+                        let gnss_ok = d
+                            .gnss
                             .iter()
-                            .all(|t| [t.t_s, t.x_m, t.y_m].iter().all(|v| v.is_finite()));
-                        imu_ok && ref_ok
+                            .all(|f| [f.t_s, f.x_m, f.y_m].iter().all(|v| v.is_finite()));
+                        imu_ok && gnss_ok
                     }
                 }
             });
