@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
+pub mod allan;
 pub mod degrade;
 mod drive;
 mod error;
