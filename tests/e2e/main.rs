@@ -25,12 +25,15 @@
 //! * [`golden`] — committed hashes of one run's CSVs (portable bits, issue 14).
 //! * [`rosbag`] — `replay BAG.mcap` matches the CSV replay, `--list`, bad
 //!   bags, and the `--mcap` export of `run` and `replay` read back.
+//! * [`allan`] — `vdbench allan`: IMU noise from the real drive's standstill,
+//!   its csv/png/yaml, bad windows and gaps.
 // std math is fine in tests: only production code must give the same bits
 // on every machine (issue 14, clippy.toml).
 #![allow(clippy::disallowed_methods)]
 
 mod common;
 
+mod allan;
 mod architecture;
 mod check_files;
 mod es_ins;

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod bag_input;
+pub mod cmd_allan;
 pub mod cmd_calibrate;
 pub mod cmd_claims;
 pub mod cmd_replay;

@@ -22,6 +22,7 @@ Examples:
   vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --set estimators.cascade.beta=1.35
   vdbench score my_filter.tum --truth results/runs/straight
   vdbench run examples/external/cv_kf.toml      (an estimator in Python, docs/PROTOCOL.md)
+  vdbench allan ../shared/data/rtklibexplorer_drive_0708 --static   (IMU noise, Kalibr imu.yaml)
   vdbench tune scenarios/slalom.toml scenarios/circle.toml --estimator cascade \
       --set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] --param 'body_q.jerk_psd[2]=log:1e-8..1e2:11'
 
@@ -61,6 +62,8 @@ enum Command {
     Score(vdbench_cli::cmd_score::ScoreArgs),
     /// Tune an estimator's noise parameters by coordinate search with cross-validation.
     Tune(Box<vdbench_cli::cmd_tune::TuneArgs>),
+    /// IMU noise from data: Allan deviation per axis, white noise, bias instability, random walk, a Kalibr imu.yaml.
+    Allan(vdbench_cli::cmd_allan::AllanArgs),
 }
 
 fn main() -> ExitCode {
@@ -84,6 +87,7 @@ fn main() -> ExitCode {
         Command::Robustness(args) => vdbench_cli::cmd_robustness::run(args),
         Command::Score(args) => vdbench_cli::cmd_score::run(args),
         Command::Tune(args) => vdbench_cli::cmd_tune::run(args),
+        Command::Allan(args) => vdbench_cli::cmd_allan::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
