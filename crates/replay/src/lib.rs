@@ -2,6 +2,7 @@
 #![deny(missing_docs)]
 
 pub mod align;
+pub mod allan;
 pub mod degrade;
 mod drive;
 mod error;
