@@ -9,12 +9,14 @@ pub mod geodesy;
 pub mod init;
 mod init_step;
 pub mod logcsv;
+pub mod nmea;
 pub mod options;
 mod process;
 pub mod records;
 pub mod rtklib;
 mod table;
 pub mod time;
+pub mod ubx;
 
 pub use degrade::{degrade, DegradeParams, PlanarPosition};
 pub use drive::{

@@ -3,6 +3,7 @@
 // on every machine (issue 14, clippy.toml).
 #![allow(clippy::disallowed_methods)]
 
+mod gnss_readers;
 mod in_motion;
 mod inputs;
 mod malformed;
