@@ -11,12 +11,14 @@ pub mod geodesy;
 pub mod init;
 mod init_step;
 pub mod logcsv;
+pub mod nmea;
 pub mod options;
 mod process;
 pub mod records;
 pub mod rtklib;
 mod table;
 pub mod time;
+pub mod ubx;
 
 pub use align::{AlignParams, Alignment};
 pub use degrade::{degrade, degrade_records, DegradeParams, PlanarPosition};
