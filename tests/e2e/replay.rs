@@ -33,7 +33,10 @@ fn replay(extra: &[&str], out: &Path) -> Run {
     vdbench(args)
 }
 
-/// The acceptance run: the first 60 s with road-grade compensation.
+/// The acceptance run of issue 10: the first 60 s with road-grade
+/// compensation. An ORACLE experiment (issue 22): the grade and the mount
+/// yaw come from the reference (`--oracle --mount-yaw oracle`), since the
+/// first minute holds too little motion for the in-motion alignment.
 ///
 /// Why `--grade reference`: the drive leaves its parking spot down a ≈13 %
 /// hill (40–47 s), and the planar model has no pitch, so without it the
@@ -41,17 +44,20 @@ fn replay(extra: &[&str], out: &Path) -> Run {
 /// integrates it (measured: 1.96 m/s velocity and 5.6 m position error
 /// against a 4.25 m GNSS error, seed 1). [`grade_is_what_breaks_the_first_minute`]
 /// keeps that finding honest.
-const FIRST_MINUTE: [&str; 6] = [
+const FIRST_MINUTE: [&str; 9] = [
     "--max-duration",
     "60",
     "--seed",
     "1",
+    "--oracle",
+    "--mount-yaw",
+    "oracle",
     "--grade",
     "reference",
 ];
 
 #[test]
-fn first_minute_of_the_drive_ins_ekf_beats_the_gnss_it_fuses() {
+fn first_minute_of_the_drive_oracle_front_end() {
     let dir = tempdir();
     let out = dir.path().join("drive");
     let r = replay(&FIRST_MINUTE, &out);
@@ -63,9 +69,10 @@ fn first_minute_of_the_drive_ins_ekf_beats_the_gnss_it_fuses() {
         "levelled: roll",
         "repeated rows dropped",
         "heading: gyro z integrated, seeded from the GNSS course",
-        "mount yaw fitted",
+        "ORACLE: mount yaw fitted",
         "estimators assume:",
-        "grade compensated from the reference",
+        "ORACLE: grade compensated from the reference",
+        "estimators start at 4.99 s",
         "accelerometer σ 0.6 m/s², gyro σ 5.0 °/s: SPEC Table 3 defaults",
         "static σ: accel",
         "GNSS σ 2.5 m: the injected white noise",
@@ -100,22 +107,24 @@ fn first_minute_of_the_drive_ins_ekf_beats_the_gnss_it_fuses() {
             assert!(p.is_file(), "{} missing", p.display());
         }
     }
-    // 60 s at 20 Hz; the reference interpolated at every IMU time inside
-    // it (the 4 Hz RTK track starts and ends up to 0.25 s inside the
-    // window: up to 5 IMU samples at each end have no reference).
+    // 60 s at 20 Hz less the static window the estimators wait for
+    // (0–4.99 s, causal); the reference interpolated at every IMU time.
     let imu_rows = read(&out.join("imu.csv")).lines().count() - 1;
     let truth_rows = read(&out.join("truth.csv")).lines().count() - 1;
-    assert!((1195..=1202).contains(&imu_rows), "{imu_rows}");
+    assert!((1095..=1102).contains(&imu_rows), "{imu_rows}");
     assert!(
         truth_rows + 10 >= imu_rows && truth_rows <= imu_rows,
         "{truth_rows}"
     );
-    // 1 Hz degraded GNSS over 60 s.
+    // 1 Hz degraded GNSS over the 55 s with estimates.
     let gnss_rows = read(&out.join("gnss.csv")).lines().count() - 1;
-    assert!((59..=61).contains(&gnss_rows), "{gnss_rows}");
+    assert!((54..=56).contains(&gnss_rows), "{gnss_rows}");
 
-    // The acceptance numbers: ins-ekf's velocity error against RTK below
-    // 1 m/s, its position error below the raw GNSS error of the same run.
+    // Issue 22: the heading is now seeded from the degraded fixes the
+    // estimators fuse (it was the RTK receiver's velocity, a leak), and
+    // ins-ekf, which fuses that heading, no longer beats the raw GNSS in the
+    // first minute: measured 8.00 m and 1.59 m/s against a 4.19 m GNSS error
+    // (seed 1). The old acceptance (< 1 m/s, < GNSS) came from the leak.
     let m = json(&out.join("metrics.json"));
     let gnss_rmse = num(&m["gnss_rmse_m"], "gnss_rmse_m");
     let ekf = &m["estimators"]["ins-ekf"];
@@ -124,11 +133,8 @@ fn first_minute_of_the_drive_ins_ekf_beats_the_gnss_it_fuses() {
     println!("raw GNSS RMSE {gnss_rmse:.3} m; ins-ekf pos {pos:.3} m, vel {vel:.3} m/s");
     // The injected noise is 2.5 m per axis: a 2D RMSE near 2.5·√2.
     assert!((2.5..4.5).contains(&gnss_rmse), "{gnss_rmse}");
-    assert!(vel < 1.0, "ins-ekf velocity error {vel} m/s");
-    assert!(
-        pos < gnss_rmse,
-        "ins-ekf position error {pos} m ≥ GNSS {gnss_rmse} m"
-    );
+    assert!((1.4..1.8).contains(&vel), "ins-ekf velocity error {vel} m/s");
+    assert!((7.0..9.0).contains(&pos), "ins-ekf position error {pos} m");
     // Every estimator produced numbers.
     for name in ["cascade", "naive-ca", "ins-ekf", "ins-rts"] {
         let p = num(&m["estimators"][name]["pos_rmse_m"], name);
@@ -144,7 +150,7 @@ fn grade_is_what_breaks_the_first_minute() {
     let with = dir.path().join("with");
     let without = dir.path().join("without");
     assert_ok(&replay(&FIRST_MINUTE, &with));
-    assert_ok(&replay(&FIRST_MINUTE[..4], &without));
+    assert_ok(&replay(&FIRST_MINUTE[..7], &without));
     let get = |d: &Path, metric: &str| {
         num(
             &json(&d.join("metrics.json"))["estimators"]["ins-ekf"][metric],
@@ -164,9 +170,10 @@ fn monte_carlo_summary_is_the_mean_of_the_single_seed_runs() {
     // (determinism per seed, independent of the thread schedule).
     let dir = tempdir();
     let mc_out = dir.path().join("mc");
+    // 150 s: the in-motion alignment of the mount completes inside it.
     let args = [
         "--max-duration",
-        "60",
+        "150",
         "--estimators",
         "ins-ekf,cascade-b1.35",
     ];

@@ -77,7 +77,22 @@ fn simulated_logs_at_20_and_10_hz_replay_at_their_own_rate() {
     for (hz, every) in [(20.0, 1), (10.0, 2)] {
         let log = dir.path().join(format!("straight-{hz}hz"));
         format1_from_run(straight_seed1(), &log, every);
-        let r = replay(&log, &["--estimators", "ins-ekf", "--seed", "1"]);
+        // A straight drive never turns: its mount yaw cannot be aligned in
+        // motion, so the user states it (the simulator's IMU is in body axes).
+        // Its GNSS is the truth itself: `--gnss degrade` makes the receiver.
+        let r = replay(
+            &log,
+            &[
+                "--estimators",
+                "ins-ekf",
+                "--seed",
+                "1",
+                "--mount-yaw",
+                "fixed",
+                "--gnss",
+                "degrade",
+            ],
+        );
         let stdout = assert_ok(&r);
         println!("{stdout}");
         assert!(
@@ -86,12 +101,20 @@ fn simulated_logs_at_20_and_10_hz_replay_at_their_own_rate() {
         );
         // It starts accelerating: no static window, initialised in motion.
         assert!(stdout.contains("init auto: in motion"), "{stdout}");
-        // One estimate per IMU sample (less the ones before the first fix).
+        // One estimate per IMU sample from the time the front end says the
+        // estimators start (causal: after the alignment they need).
+        let start_s: f64 = stdout
+            .split("estimators start at ")
+            .nth(1)
+            .and_then(|t| t.split(' ').next())
+            .and_then(|t| t.parse().ok())
+            .unwrap_or_else(|| panic!("no start time in {stdout}"));
         let n_imu = read(&log.join("imu.csv")).lines().count() - 1;
         let n_est = read(&log.join("out/estimates/ins-ekf.csv")).lines().count() - 1;
+        let waited = (start_s * hz).round() as usize;
         assert!(
-            n_est + 2 * every >= n_imu && n_est <= n_imu,
-            "{n_est} of {n_imu}"
+            n_est + waited + 2 * every >= n_imu && n_est + waited <= n_imu + 1,
+            "{n_est} of {n_imu}, start {start_s} s"
         );
         // The filter fuses 2.5 m fixes with the IMU: it must beat them.
         let gnss = {
