@@ -42,6 +42,7 @@ mod faults_report;
 mod figures;
 mod fuzz;
 mod golden;
+mod honest_replay;
 mod issue11_corpus;
 mod keep_going;
 mod published_numbers;

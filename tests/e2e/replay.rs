@@ -133,7 +133,10 @@ fn first_minute_of_the_drive_oracle_front_end() {
     println!("raw GNSS RMSE {gnss_rmse:.3} m; ins-ekf pos {pos:.3} m, vel {vel:.3} m/s");
     // The injected noise is 2.5 m per axis: a 2D RMSE near 2.5·√2.
     assert!((2.5..4.5).contains(&gnss_rmse), "{gnss_rmse}");
-    assert!((1.4..1.8).contains(&vel), "ins-ekf velocity error {vel} m/s");
+    assert!(
+        (1.4..1.8).contains(&vel),
+        "ins-ekf velocity error {vel} m/s"
+    );
     assert!((7.0..9.0).contains(&pos), "ins-ekf position error {pos} m");
     // Every estimator produced numbers.
     for name in ["cascade", "naive-ca", "ins-ekf", "ins-rts"] {

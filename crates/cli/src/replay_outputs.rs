@@ -91,7 +91,10 @@ pub fn unscored(
         write_atomic(path, text.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    println!("replay {}: not scored (the log has no reference)", params.log.display());
+    println!(
+        "replay {}: not scored (the log has no reference)",
+        params.log.display()
+    );
     println!("front end:");
     for n in &run.data.notes {
         println!("  {n}");

@@ -150,8 +150,7 @@ pub(crate) fn window_velocity(track: &[TrackPoint], t: f64, h: f64) -> Option<[f
     if w.len() < 3 {
         return None;
     }
-    if w
-        .iter()
+    if w.iter()
         .all(|p| p.vel_enu_mps[0].is_finite() && p.vel_enu_mps[1].is_finite())
     {
         let n = w.len() as f64;
@@ -200,12 +199,7 @@ struct Epoch {
     psi_gyro_rad: f64,
 }
 
-fn epoch_at(
-    imu: &LevelledImu<'_>,
-    gnss: &[TrackPoint],
-    t: f64,
-    p: &AlignParams,
-) -> Option<Epoch> {
+fn epoch_at(imu: &LevelledImu<'_>, gnss: &[TrackPoint], t: f64, p: &AlignParams) -> Option<Epoch> {
     let h = p.half_window_s;
     let v = window_velocity(gnss, t, h)?;
     let speed = portable::hypot(v[0], v[1]);
@@ -440,7 +434,11 @@ mod tests {
             let err = wrap_angle(a.mount_yaw_rad - deg.to_radians()).to_degrees();
             // Exact data: the windowed means differ from the instantaneous
             // kinematics only by the smoothing, well under a degree.
-            assert!(err.abs() < 1.0, "{deg}°: α = {:.2}°", a.mount_yaw_rad.to_degrees());
+            assert!(
+                err.abs() < 1.0,
+                "{deg}°: α = {:.2}°",
+                a.mount_yaw_rad.to_degrees()
+            );
             assert!(a.t_done_s < 40.0, "done at {}", a.t_done_s);
         }
     }

@@ -270,7 +270,10 @@ pub fn degrade_records(
     let projected = project(track, plane.as_ref());
     let view: Vec<Shifted<'_>> = projected
         .iter()
-        .map(|p| Shifted { p, t0_s: log_start_s })
+        .map(|p| Shifted {
+            p,
+            t0_s: log_start_s,
+        })
         .collect();
     // Bins on relative times, as the estimators see them; the record keeps
     // its absolute time.

@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use vdbench_types::{GnssFix, ImuSample, TruthSample};
 
 use crate::frontend::{interpolate_truth, Levelling};
+use crate::geodesy::Geodetic;
 use crate::init::Initialisation;
 use crate::options::{FrontEndOptions, HeadingSource};
 use crate::process::process_drive;
-use crate::geodesy::Geodetic;
 use crate::records::{FixQuality, PositionRecord, RawImuSample};
 use crate::rtklib::{
     imu_times_s, read_pos, read_raw_imu, read_time_tag, ImuTimeBase, STANDARD_GRAVITY_MPS2,

@@ -126,8 +126,7 @@ pub fn window_speed_noise_mps(track: &[TrackPoint], t_start: f64, t_end: f64) ->
     let hi = track.partition_point(|p| p.t_s <= t_end);
     let w = &track[lo..hi];
     if w.len() < 2
-        || w
-            .iter()
+        || w.iter()
             .all(|p| p.vel_enu_mps[0].is_finite() && p.vel_enu_mps[1].is_finite())
     {
         return 0.0;

@@ -3,8 +3,8 @@
 
 use crate::frontend::{find_static_window_checked, Levelling, StaticWindow};
 use crate::init::{
-    apply3, gnss_kinematics, imu3d_from_body, moving_levelling, window_speed_mps, window_speed_noise_mps, InitUsed,
-    Initialisation,
+    apply3, gnss_kinematics, imu3d_from_body, moving_levelling, window_speed_mps,
+    window_speed_noise_mps, InitUsed, Initialisation,
 };
 use crate::options::{AccelScale, FrontEndOptions, GyroBias, InitMode, LevelMode};
 use crate::process::GnssStream;

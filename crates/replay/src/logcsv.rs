@@ -216,6 +216,24 @@ fn imu_from_table(t: &Table) -> Result<Vec<RawImuSample>, ReplayError> {
     Ok(out)
 }
 
+/// The degree value whose `to_radians()` is exactly `rad` when one within a
+/// few ulps of `rad.to_degrees()` exists (the round trip through degrees is
+/// not exact by itself), else `rad.to_degrees()`.
+fn degrees_round_trip(rad: f64) -> f64 {
+    let d = rad.to_degrees();
+    if !d.is_finite() || d.to_radians() == rad {
+        return d;
+    }
+    for k in 1..=4_u64 {
+        for c in [f64::from_bits(d.to_bits() + k), f64::from_bits(d.to_bits() - k)] {
+            if c.to_radians() == rad {
+                return c;
+            }
+        }
+    }
+    d
+}
+
 /// Writes position records as `gnss.csv`/`reference.csv` text in the
 /// documented format: every number in Rust's shortest round-trip form, so
 /// [`parse_positions`] gives back the same bits (latitude and longitude in
@@ -232,7 +250,13 @@ pub fn positions_csv(records: &[PositionRecord]) -> Result<String, ReplayError> 
     } else {
         "t_s,x_m,y_m,sigma_m,fix_quality,ve_mps,vn_mps,vu_mps,psi_rad\n"
     });
-    let opt = |v: f64| if v.is_finite() { format!("{v}") } else { String::new() };
+    let opt = |v: f64| {
+        if v.is_finite() {
+            format!("{v}")
+        } else {
+            String::new()
+        }
+    };
     for r in records {
         match (r.position, geodetic) {
             (Position::Geodetic(g), true) => {
@@ -240,8 +264,8 @@ pub fn positions_csv(records: &[PositionRecord]) -> Result<String, ReplayError> 
                     s,
                     "{},{},{},{}",
                     r.t_s,
-                    g.lat_rad.to_degrees(),
-                    g.lon_rad.to_degrees(),
+                    degrees_round_trip(g.lat_rad),
+                    degrees_round_trip(g.lon_rad),
                     g.height_m
                 );
             }
@@ -277,7 +301,13 @@ pub fn imu_csv(samples: &[RawImuSample]) -> String {
     let mut s = String::from(
         "t_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps,psi_rad,roll_rad,pitch_rad\n",
     );
-    let opt = |v: f64| if v.is_finite() { format!("{v}") } else { String::new() };
+    let opt = |v: f64| {
+        if v.is_finite() {
+            format!("{v}")
+        } else {
+            String::new()
+        }
+    };
     for r in samples {
         let _ = writeln!(
             s,

@@ -8,8 +8,8 @@ use rand::Rng;
 use vdbench_types::PortableNormal;
 use vdbench_types::{map_from_body, wrap_angle, GnssFix, Imu3d, ImuSample, TruthSample};
 
-use crate::degrade::noise_rng;
 use crate::align::{align_in_motion, AlignParams, Alignment, LevelledImu};
+use crate::degrade::noise_rng;
 use crate::drive::{DriveFormat, FrontEndReport, GnssSource, ReferenceTrack, ReplayData, RobotLog};
 use crate::frontend::{
     block_average, drop_repeats, fit_mount_yaw, integrate_yaw_rate, interpolate, interpolate_truth,
@@ -130,7 +130,9 @@ fn process(
         native_rate,
     };
     let (init, mut stream, mount) = match (opts.mount_yaw, &oracle_truth) {
-        (MountYaw::OracleFitToReference { .. }, Some(truth)) => oracle_mount(&ctx, truth, &mut notes)?,
+        (MountYaw::OracleFitToReference { .. }, Some(truth)) => {
+            oracle_mount(&ctx, truth, &mut notes)?
+        }
         (MountYaw::OracleFitToReference { .. }, None) => return Err(oracle_needed("mount_yaw")),
         (MountYaw::Auto(p), _) => aligned_mount(&ctx, &p, false, &mut notes)?,
         (MountYaw::Fixed(p), _) => aligned_mount(&ctx, &p, true, &mut notes)?,
@@ -627,9 +629,9 @@ fn gnss_stream(track: &[TrackPoint], span: Span, notes: &mut Vec<String>) -> Gns
 /// The IMU in the span, relative times, in body axes: the axis map, then
 /// the user's stated mount ([`FrontEndOptions::mount_rpy_rad`]).
 fn imu_window(imu: &[RawImuSample], span: Span, opts: &FrontEndOptions) -> Vec<RawImuSample> {
-    let mount = opts.mount_rpy_rad.map(|[r, p, y]| {
-        nalgebra::Rotation3::from_euler_angles(r, p, y).into_inner()
-    });
+    let mount = opts
+        .mount_rpy_rad
+        .map(|[r, p, y]| nalgebra::Rotation3::from_euler_angles(r, p, y).into_inner());
     let rot = |v: [f64; 3]| match &mount {
         // Absent axes (NaN) of a planar log are left out of the rotation.
         Some(m) => {
@@ -899,8 +901,12 @@ fn heading(
         }
         HeadingSource::GyroSeededFromGnssCourse { min_speed_mps } => {
             let (seed_t, offset) = if let Some(a) = alignment {
-                let at = interpolate(&s.t_s, &s.v.iter().map(|v| v[3]).collect::<Vec<_>>(), a.t_done_s)
-                    .unwrap_or(0.0);
+                let at = interpolate(
+                    &s.t_s,
+                    &s.v.iter().map(|v| v[3]).collect::<Vec<_>>(),
+                    a.t_done_s,
+                )
+                .unwrap_or(0.0);
                 notes.push(format!(
                     "heading: gyro z integrated, seeded by the in-motion alignment at {:.2} s (ψ = {:.2}°; the courses of its epochs, weighted by v²)",
                     a.t_done_s,
@@ -915,7 +921,15 @@ fn heading(
                 let seed = gnss.track.iter().find_map(|p| {
                     crate::align::window_velocity(&gnss.track, p.t_s, h)
                         .filter(|v| portable::hypot(v[0], v[1]) >= min_speed_mps)
-                        .map(|v| (TrackPoint { t_s: p.t_s + h, ..*p }, v))
+                        .map(|v| {
+                            (
+                                TrackPoint {
+                                    t_s: p.t_s + h,
+                                    ..*p
+                                },
+                                v,
+                            )
+                        })
                 });
                 let Some((p, v)) = seed else {
                     notes.push(format!(
@@ -974,12 +988,7 @@ fn heading(
 
 /// The output samples: planar channels as levelled, `imu3d` as measured in
 /// the IMU's vehicle axes (rotation M of [`imu3d_from_body`]).
-fn assemble(
-    s: &Stream,
-    psi: &[f64],
-    init: &Init,
-    alpha_at: &dyn Fn(f64) -> f64,
-) -> Vec<ImuSample> {
+fn assemble(s: &Stream, psi: &[f64], init: &Init, alpha_at: &dyn Fn(f64) -> f64) -> Vec<ImuSample> {
     let lev = init.levelling.unwrap_or(Levelling::NONE);
     // M changes only where α is refined: rebuilt then, not per sample.
     let mut m = (f64::NAN, imu3d_from_body(&lev, 0.0));

@@ -284,7 +284,10 @@ impl EsIns {
         if has_vel || !self.three_d_for(imu) {
             return Some(fix);
         }
-        let Some(first) = self.first_fix.filter(|f| fix.t_s - f.t_s >= MIN_START_BASELINE_S) else {
+        let Some(first) = self
+            .first_fix
+            .filter(|f| fix.t_s - f.t_s >= MIN_START_BASELINE_S)
+        else {
             if self.first_fix.is_none() {
                 self.first_fix = Some(fix);
             }
@@ -346,9 +349,9 @@ impl EsIns {
                 wrap_angle(imu.psi_rad),
                 portable::sq(self.noise.heading_sigma_rad),
             )
-        } else if let Some(fv) = fix_vel.filter(|v| {
-            portable::hypot(v[0], v[1]) > 1.0 && !self.first_fix_vel_var.is_finite()
-        }) {
+        } else if let Some(fv) = fix_vel
+            .filter(|v| portable::hypot(v[0], v[1]) > 1.0 && !self.first_fix_vel_var.is_finite())
+        {
             (
                 portable::atan2(fv[1], fv[0]),
                 portable::sq(0.1 / portable::hypot(fv[0], fv[1])) + 0.01,

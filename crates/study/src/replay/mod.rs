@@ -31,9 +31,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 use vdbench_replay::{
-    degrade_records, process_drive, process_drive_oracle, reference_at_imu_times,
-    reference_truth, DegradeParams, FrontEndOptions, GnssSource, GradeCompensation,
-    HeadingSource, MountYaw, RawDrive, ReferenceTrack, ReplayData, ReplayError, RobotLog,
+    degrade_records, process_drive, process_drive_oracle, reference_at_imu_times, reference_truth,
+    DegradeParams, FrontEndOptions, GnssSource, GradeCompensation, HeadingSource, MountYaw,
+    RawDrive, ReferenceTrack, ReplayData, ReplayError, RobotLog,
 };
 use vdbench_sweep::metrics::{MetricsConfig, RunResult};
 use vdbench_sweep::pipeline::EstimateTraces;
@@ -253,11 +253,20 @@ pub fn validate(params: &ReplayParams) -> std::result::Result<(), UsageError> {
     }
     if !params.oracle {
         let oracle_uses = [
-            (params.heading == HeadingChoice::Reference, "--heading reference"),
-            (params.grade == GradeChoice::Reference, "--grade reference"),
-            (params.imu_noise == ImuNoiseChoice::Residual, "--imu-noise residual"),
             (
-                matches!(params.frontend.mount_yaw, MountYaw::OracleFitToReference { .. }),
+                params.heading == HeadingChoice::Reference,
+                "--heading reference",
+            ),
+            (params.grade == GradeChoice::Reference, "--grade reference"),
+            (
+                params.imu_noise == ImuNoiseChoice::Residual,
+                "--imu-noise residual",
+            ),
+            (
+                matches!(
+                    params.frontend.mount_yaw,
+                    MountYaw::OracleFitToReference { .. }
+                ),
                 "--mount-yaw oracle",
             ),
         ];
@@ -282,7 +291,10 @@ pub fn oracle_options(params: &ReplayParams) -> Vec<&'static str> {
     if params.imu_noise == ImuNoiseChoice::Residual {
         v.push("--imu-noise residual");
     }
-    if matches!(params.frontend.mount_yaw, MountYaw::OracleFitToReference { .. }) {
+    if matches!(
+        params.frontend.mount_yaw,
+        MountYaw::OracleFitToReference { .. }
+    ) {
         v.push("--mount-yaw oracle");
     }
     v
