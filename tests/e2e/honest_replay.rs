@@ -210,7 +210,9 @@ fn the_shared_drive_replays_as_its_degraded_fixes_written_out() {
         "{stdout}"
     );
     let out2 = tmp.path().join("as_csv");
-    let stdout2 = replay(&exported, &out2, &["--gnss", "as-recorded"]);
+    // Default flags: a log with a separate reference replays its GNSS as
+    // recorded (these are not RTK fixes: nothing may be added to them).
+    let stdout2 = replay(&exported, &out2, &[]);
     assert!(stdout2.contains("GNSS: as recorded"), "{stdout2}");
     assert_same_estimates(&out, &out2, "degraded fixes written out");
     // The same metrics too: the reference is the RTK track either way.

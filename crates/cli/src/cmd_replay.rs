@@ -182,7 +182,7 @@ pub struct ReplayArgs {
     /// alignment from the fused GNSS (any yaw; the estimators start once it
     /// is certain); `fixed`, as --imu-mount-rpy-deg states it (else the
     /// identity); `oracle`, fitted to the reference (needs --oracle)
-    /// [default: auto, or fixed with --imu-mount-rpy-deg]
+    /// [default: auto; fixed with --imu-mount-rpy-deg or --vehicle free]
     #[arg(long, value_enum)]
     pub mount_yaw: Option<MountYawChoice>,
     /// The in-motion alignment is complete (and the estimators start) once
@@ -236,7 +236,12 @@ impl ReplayArgs {
                 if !vdbench_rosbag::is_mcap(&self.log) {
                     o.mount_rpy_rad = stated.map(|d| d.map(f64::to_radians));
                 }
+                // A free vehicle (no non-holonomic constraint) has no forward
+                // axis its IMU must be aligned to: unless told otherwise its
+                // mount is the IMU's own axes (es-ins then finds the heading).
+                let free = self.vehicle == Some(VehicleChoice::Free);
                 o.mount_yaw = match (self.mount_yaw, stated) {
+                    (None, None) if free => MountYaw::Fixed(align),
                     (Some(MountYawChoice::Auto), _) | (None, None) => MountYaw::Auto(align),
                     (Some(MountYawChoice::Fixed), _) | (None, Some(_)) => MountYaw::Fixed(align),
                     (Some(MountYawChoice::Oracle), _) => {

@@ -225,7 +225,10 @@ fn degrees_round_trip(rad: f64) -> f64 {
         return d;
     }
     for k in 1..=4_u64 {
-        for c in [f64::from_bits(d.to_bits() + k), f64::from_bits(d.to_bits() - k)] {
+        for c in [
+            f64::from_bits(d.to_bits() + k),
+            f64::from_bits(d.to_bits() - k),
+        ] {
             if c.to_radians() == rad {
                 return c;
             }
