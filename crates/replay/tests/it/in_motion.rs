@@ -7,10 +7,16 @@ use std::path::Path;
 
 use approx::assert_abs_diff_eq;
 use vdbench_replay::{
-    load_drive, FrontEndOptions, HeadingSource, ImuRate, InitMode, InitUsed, MountYaw, ReplayError,
+    load_drive, AlignParams, FrontEndOptions, HeadingSource, ImuRate, InitMode, InitUsed, MountYaw,
+    ReplayData, ReplayError,
 };
 
-use crate::synthetic_drive::{write_drive, Drive, PITCH, ROLL, T_IMU0};
+use crate::synthetic_drive::{load_oracle, write_drive, Drive, PITCH, ROLL, T_IMU0};
+
+/// The mount as stated (the IMU's axes are the vehicle's): no yaw fitted.
+fn fixed() -> MountYaw {
+    MountYaw::Fixed(AlignParams::default())
+}
 
 /// Keeps, in every CSV of the drive, the data rows with `t_s ≥ t_from` and
 /// (IMU only) every `imu_every`-th of them.
@@ -48,8 +54,9 @@ fn opts(init: InitMode, mount_yaw: MountYaw) -> FrontEndOptions {
     }
 }
 
-fn load(path: &Path, o: &FrontEndOptions) -> Result<vdbench_replay::ReplayData, ReplayError> {
-    load_drive(path, o)
+/// The front end only (these tests score nothing).
+fn load(path: &Path, o: &FrontEndOptions) -> Result<ReplayData, ReplayError> {
+    load_drive(path, o).map(|(data, _)| data)
 }
 
 #[test]
@@ -59,7 +66,7 @@ fn a_quiet_but_moving_window_is_refused_as_static() {
     // GNSS can tell the window is not static.
     let d = write_drive(0.0);
     cut(&d, 116.0, 1);
-    let err = load(d.dir.path(), &opts(InitMode::Static, MountYaw::Fixed)).unwrap_err();
+    let err = load(d.dir.path(), &opts(InitMode::Static, fixed())).unwrap_err();
     let msg = err.to_string();
     println!("{msg}");
     match err {
@@ -82,16 +89,24 @@ fn a_quiet_but_moving_window_is_refused_as_static() {
         "{msg}"
     );
     // Raising the threshold is the override the message names.
-    let mut o = opts(InitMode::Static, MountYaw::Fixed);
+    let mut o = opts(InitMode::Static, fixed());
     o.static_detect.max_gnss_speed_mps = 6.0;
     assert_eq!(load(d.dir.path(), &o).unwrap().init.used, InitUsed::Static);
     // Auto falls back to the in-motion initialisation, and says why.
-    let auto = load(d.dir.path(), &opts(InitMode::Auto, MountYaw::Fixed)).unwrap();
+    let auto = load(d.dir.path(), &opts(InitMode::Auto, fixed())).unwrap();
     assert_eq!(auto.init.used, InitUsed::MovingGnss);
     assert!(auto
         .notes
         .iter()
         .any(|n| n.contains("init auto: in motion")));
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Yaw {
+    /// Stated (0), [`MountYaw::Fixed`].
+    Fixed,
+    /// ORACLE: fitted to the reference over the whole log.
+    Oracle,
 }
 
 #[test]
@@ -103,35 +118,107 @@ fn in_motion_initialisation_recovers_roll_and_pitch() {
     // 112 s cut: straight, then the circle). From 116 s the log is one
     // steady circle, whose constant body force a tilt error and a yaw can
     // trade off exactly: no front end can separate them, so that case is
-    // only run with the yaw known.
-    for (t_from, fixed) in [(112.0, true), (116.0, true), (112.0, false)] {
-        let d = write_drive(if fixed { 0.0 } else { 2.5 });
+    // only run with the yaw known. The fitted yaw here is the ORACLE's
+    // (fitted to the reference over the whole log, the behaviour before
+    // issue 22); the default alignment is tested below.
+    for (t_from, yaw) in [
+        (112.0, Yaw::Fixed),
+        (116.0, Yaw::Fixed),
+        (112.0, Yaw::Oracle),
+    ] {
+        let alpha = if yaw == Yaw::Fixed { 0.0 } else { 2.5 };
+        let d = write_drive(alpha);
         cut(&d, t_from, 1);
-        let yaw = if fixed {
-            MountYaw::Fixed
-        } else {
-            MountYaw::OracleFitToReference { min_speed_mps: 2.0 }
+        let data = match yaw {
+            Yaw::Fixed => load(d.dir.path(), &opts(InitMode::Moving, fixed())).unwrap(),
+            Yaw::Oracle => load_oracle(
+                d.dir.path(),
+                &opts(
+                    InitMode::Moving,
+                    MountYaw::OracleFitToReference { min_speed_mps: 2.0 },
+                ),
+            ),
         };
-        let data = load(d.dir.path(), &opts(InitMode::Moving, yaw)).unwrap();
         let i = data.init;
         println!(
-            "cut at {t_from} s, mount yaw {}: roll {:.4}°, pitch {:.4}° (true {:.4}°, {:.4}°), α {:.3}°",
-            if fixed { "fixed" } else { "fitted" },
+            "cut at {t_from} s, mount yaw {yaw:?}: roll {:.4}°, pitch {:.4}° (true {:.4}°, {:.4}°), α {:.3}° (true {:.3}°), start {:.2} s",
             i.roll_rad.to_degrees(),
             i.pitch_rad.to_degrees(),
             ROLL.to_degrees(),
             PITCH.to_degrees(),
-            data.report.mount_yaw_rad.to_degrees()
+            data.report.mount_yaw_rad.to_degrees(),
+            alpha.to_degrees(),
+            data.estimates_start_s,
         );
         assert_eq!(i.used, InitUsed::MovingGnss);
         assert!((i.roll_rad - ROLL).abs().to_degrees() < 0.5);
         assert!((i.pitch_rad - PITCH).abs().to_degrees() < 0.5);
+        if yaw == Yaw::Oracle {
+            let e = vdbench_types::wrap_angle(data.report.mount_yaw_rad - alpha).to_degrees();
+            // Measured 142.10° against 143.24° (levelled in motion,
+            // fitted over the straight and the circle).
+            assert!(e.abs() < 1.5, "α off by {e}°");
+        }
         // In motion: no gyro bias removed, the course as heading.
         assert_eq!(data.report.gyro_bias_radps, [0.0; 3]);
         assert!(i.psi_rad.is_finite());
         assert!(data.report.static_window_s.is_none());
         assert_abs_diff_eq!(data.t0_s, t_from, epsilon = 1e-9);
     }
+}
+
+#[test]
+fn in_motion_initialisation_with_the_mount_aligned_from_the_gnss() {
+    // The default mount (no reference): levelling in motion and the
+    // alignment iterated together. The alignment reads epochs from 6 s
+    // after the initialisation window on, so it needs the acceleration to
+    // change direction there. Cut at 112 s it sees only the steady circle
+    // (its windows reach back to 114 s) and refuses, as it must (a tilt and
+    // a yaw trade off on a circle; measured best σ 20.9° from 137 epochs).
+    let alpha = 2.5;
+    let d = write_drive(alpha);
+    cut(&d, 112.0, 1);
+    let aligned = opts(InitMode::Moving, MountYaw::Auto(AlignParams::default()));
+    match load(d.dir.path(), &aligned) {
+        Err(ReplayError::AlignmentFailed {
+            epochs,
+            best_sigma_deg,
+            ..
+        }) => {
+            assert_eq!(epochs, 137);
+            assert!((best_sigma_deg - 20.9).abs() < 0.1, "{best_sigma_deg}");
+        }
+        other => panic!("{:?}", other.map(|d| d.report.alignment)),
+    }
+    // Cut at 108 s, 2 s before the start (too short for a static window):
+    // its epochs see the end of the straight acceleration, then the circle.
+    let d = write_drive(alpha);
+    cut(&d, 108.0, 1);
+    let data = load(d.dir.path(), &aligned).unwrap();
+    let (i, a) = (data.init, data.report.alignment.expect("aligned"));
+    let e = vdbench_types::wrap_angle(a.mount_yaw_rad - alpha).to_degrees();
+    println!(
+        "cut at 108 s: roll {:.4}°, pitch {:.4}° (true {:.4}°, {:.4}°), α {:.3}° ± {:.3}° (true {:.3}°) by {:.2} s",
+        i.roll_rad.to_degrees(),
+        i.pitch_rad.to_degrees(),
+        ROLL.to_degrees(),
+        PITCH.to_degrees(),
+        a.mount_yaw_rad.to_degrees(),
+        a.mount_yaw_sigma_rad.to_degrees(),
+        alpha.to_degrees(),
+        a.t_done_s
+    );
+    assert_eq!(i.used, InitUsed::MovingGnss);
+    // Measured: roll +0.093°, pitch −0.120° off; α 0.88° off (σ 8.59°,
+    // 10 epochs, complete at 16.25 s).
+    assert!((i.roll_rad - ROLL).abs().to_degrees() < 0.15);
+    assert!((i.pitch_rad - PITCH).abs().to_degrees() < 0.15);
+    assert!(e.abs() < 1.0, "α off by {e}°");
+    assert_abs_diff_eq!(a.t_done_s, 16.25, epsilon = 1e-9);
+    assert_eq!(data.estimates_start_s, a.t_done_s);
+    assert_eq!(data.report.gyro_bias_radps, [0.0; 3]);
+    // Standing in the initialisation window: no course yet.
+    assert!(i.psi_rad.is_nan());
 }
 
 #[test]
@@ -150,7 +237,7 @@ fn an_ahrs_attitude_levels_a_moving_log() {
         }
     }
     fs::write(&p, out).unwrap();
-    let data = load(d.dir.path(), &opts(InitMode::Moving, MountYaw::Fixed)).unwrap();
+    let data = load(d.dir.path(), &opts(InitMode::Moving, fixed())).unwrap();
     assert_eq!(data.init.used, InitUsed::MovingAhrs);
     assert_abs_diff_eq!(data.init.roll_rad, 0.01, epsilon = 1e-12);
     assert_abs_diff_eq!(data.init.pitch_rad, -0.02, epsilon = 1e-12);
@@ -163,9 +250,14 @@ fn a_10_hz_log_runs_at_its_own_rate() {
     let data = load(d.dir.path(), &FrontEndOptions::default()).unwrap();
     assert_abs_diff_eq!(data.report.imu_native_rate_hz, 10.0, epsilon = 1e-6);
     assert_eq!(data.report.imu_rate_hz, data.report.imu_native_rate_hz);
-    for (k, s) in data.imu.iter().enumerate() {
+    // The whole front-end stream is on the 10 Hz grid from t0; the
+    // estimators get it from the end of the alignment on.
+    let all: Vec<_> = data.imu_before_start.iter().chain(&data.imu).collect();
+    for (k, s) in all.iter().enumerate() {
         assert_abs_diff_eq!(s.t_s, k as f64 / 10.0, epsilon = 1e-9);
     }
+    assert!(data.report.alignment.is_some());
+    assert!(data.imu[0].t_s >= data.estimates_start_s);
     // The standing start is found at 10 Hz too.
     assert_eq!(data.init.used, InitUsed::Static);
     assert_abs_diff_eq!(data.init.roll_rad, ROLL, epsilon = 1e-9);
@@ -185,5 +277,10 @@ fn a_10_hz_log_runs_at_its_own_rate() {
         imu_rate: ImuRate::BlockAverage { rate_hz: 10.0 },
         ..FrontEndOptions::default()
     };
-    assert_eq!(load(d.dir.path(), &o).unwrap().imu.len(), data.imu.len());
+    let by_number = load(d.dir.path(), &o).unwrap();
+    assert_eq!(by_number.imu.len(), data.imu.len());
+    assert_eq!(
+        by_number.imu_before_start.len(),
+        data.imu_before_start.len()
+    );
 }

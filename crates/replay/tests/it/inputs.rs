@@ -1,13 +1,18 @@
 //! What the documented CSV format accepts and refuses: BOM and quoted
 //! fields read; non-finite and impossible values (psi_rad included) refused
-//! with file:line:column; a reference that cannot score the replay refused;
+//! with file:line:column; a reference that cannot score the replay refused
+//! by the scorer ([`reference_truth`]) — the front end never reads it;
 //! every estimate inside the reference scored.
 
 use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
-use vdbench_replay::{load_drive, FrontEndOptions, ReplayError};
+use vdbench_replay::{
+    load_drive, reference_at_imu_times, reference_truth, AlignParams, FrontEndOptions, MountYaw,
+    ReplayData, ReplayError,
+};
+use vdbench_types::TruthSample;
 
 /// A 20 s planar log in local x/y: IMU at 50 Hz (ax, ay, r, psi), GNSS at
 /// 5 Hz, standing 8 s then driving east at 2 m/s; the reference at 4 Hz
@@ -37,9 +42,20 @@ fn write(dir: &Path, ref_from: f64, ref_to: f64) {
 
 fn opts() -> FrontEndOptions {
     FrontEndOptions {
-        mount_yaw: vdbench_replay::MountYaw::Fixed,
+        // The log's IMU reads zero force throughout (it does not see the
+        // start at 8 s): no mount yaw can be aligned from it.
+        mount_yaw: MountYaw::Fixed(AlignParams::default()),
         ..FrontEndOptions::default()
     }
+}
+
+/// The front end's output and the reference as the scorer sees it.
+fn load_scored(dir: &Path) -> Result<(ReplayData, Vec<TruthSample>), ReplayError> {
+    let o = opts();
+    let (data, reference) = load_drive(dir, &o)?;
+    let reference = reference.expect("the log has a reference.csv");
+    let truth = reference_truth(&reference, &data, &o)?;
+    Ok((data, truth))
 }
 
 /// Replaces the cell of `column` on data row `row` (0-based) of `file`.
@@ -59,10 +75,11 @@ fn every_estimate_inside_the_reference_is_scored() {
     let dir = tempfile::tempdir().unwrap();
     // The reference starts before and ends after the replay, off its grid.
     write(dir.path(), -0.18, 20.07);
-    let d = load_drive(dir.path(), &opts()).unwrap();
-    assert_eq!(d.reference_at_imu_times().len(), d.imu.len());
-    assert_eq!(d.reference.first().unwrap().t_s, 0.0);
-    assert!((d.reference.last().unwrap().t_s - 20.0).abs() < 1e-9);
+    let (d, truth) = load_scored(dir.path()).unwrap();
+    assert!(!d.imu.is_empty());
+    assert_eq!(reference_at_imu_times(&truth, &d.imu).len(), d.imu.len());
+    assert_eq!(truth.first().unwrap().t_s, 0.0);
+    assert!((truth.last().unwrap().t_s - 20.0).abs() < 1e-9);
 }
 
 #[test]
@@ -70,7 +87,11 @@ fn a_reference_that_cannot_score_the_replay_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     // One row.
     write(dir.path(), 5.0, 5.0);
-    let err = load_drive(dir.path(), &opts()).unwrap_err();
+    // The front end runs without reading the reference (issue 22) …
+    let (data, _) = load_drive(dir.path(), &opts()).unwrap();
+    assert!(!data.imu.is_empty());
+    // … the scorer refuses it.
+    let err = load_scored(dir.path()).unwrap_err();
     let msg = err.to_string();
     println!("{msg}");
     assert!(
@@ -83,14 +104,14 @@ fn a_reference_that_cannot_score_the_replay_is_refused() {
     );
     // Half the span: both spans named.
     write(dir.path(), 0.0, 10.0);
-    let msg = load_drive(dir.path(), &opts()).unwrap_err().to_string();
+    let msg = load_scored(dir.path()).unwrap_err().to_string();
     assert!(
         msg.contains("0.000–10.000 s") && msg.contains("50.0 %"),
         "{msg}"
     );
     // 95 % is enough.
     write(dir.path(), 0.0, 19.0);
-    load_drive(dir.path(), &opts()).unwrap();
+    load_scored(dir.path()).unwrap();
 }
 
 #[test]
@@ -146,7 +167,7 @@ fn non_finite_and_impossible_values_are_refused_with_file_line_column() {
 fn a_bom_and_quoted_fields_are_read() {
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), 0.0, 20.0);
-    let plain = load_drive(dir.path(), &opts()).unwrap();
+    let plain = load_scored(dir.path()).unwrap();
     for name in ["imu.csv", "gnss.csv", "reference.csv"] {
         let p = dir.path().join(name);
         let text = fs::read_to_string(&p).unwrap();
@@ -160,10 +181,14 @@ fn a_bom_and_quoted_fields_are_read() {
             .collect();
         fs::write(&p, format!("\u{feff}{quoted}")).unwrap();
     }
-    let quoted = load_drive(dir.path(), &opts()).unwrap();
+    let quoted = load_scored(dir.path()).unwrap();
     // Debug text: NaN headings compare unequal with ==.
-    let text =
-        |d: &vdbench_replay::ReplayData| format!("{:?} {:?} {:?}", d.imu, d.rtk_fixes, d.reference);
+    let text = |(d, truth): &(ReplayData, Vec<TruthSample>)| {
+        format!(
+            "{:?} {:?} {:?} {:?}",
+            d.imu, d.imu_before_start, d.gnss, truth
+        )
+    };
     assert!(
         text(&plain) == text(&quoted),
         "the quoted log reads differently"

@@ -9,10 +9,14 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use vdbench_replay::frontend::interpolate;
+use vdbench_replay::geodesy::LocalTangentPlane;
+use vdbench_replay::records::project;
 use vdbench_replay::rtklib::{imu_times_s, read_pos, read_raw_imu, read_time_tag};
 use vdbench_replay::{
-    degrade, detect_format, load_drive, read_drive, DegradeParams, DriveFormat, FrontEndOptions,
-    GradeCompensation, ImuRate, ImuTimeBase, MountYaw, ReplayData,
+    degrade_records, detect_format, load_drive, process_drive, process_drive_oracle, read_drive,
+    reference_at, reference_truth, AlignParams, DegradeParams, DriveFormat, FrontEndOptions,
+    GnssSource, GradeCompensation, ImuRate, ImuTimeBase, InitUsed, MountYaw, Position, RawDrive,
+    ReferenceTrack, ReplayData, ReplayError,
 };
 use vdbench_types::{map_from_body, wrap_angle, ImuSample, TruthSample};
 
@@ -28,10 +32,63 @@ fn data_dir() -> PathBuf {
     p
 }
 
-fn drive() -> &'static ReplayData {
-    static D: OnceLock<ReplayData> = OnceLock::new();
+/// A replay: what the estimators get, and the reference it is scored against.
+struct Scored {
+    data: ReplayData,
+    truth: Vec<TruthSample>,
+}
+
+impl Scored {
+    fn new(data: ReplayData, opts: &FrontEndOptions) -> Self {
+        let truth = reference_truth(&reference(), &data, opts).expect("the .pos scores the drive");
+        Self { data, truth }
+    }
+}
+
+/// The log as read (absolute times, before the front end).
+fn raw() -> &'static RawDrive {
+    static R: OnceLock<RawDrive> = OnceLock::new();
+    R.get_or_init(|| {
+        read_drive(&detect_format(&data_dir()).unwrap(), ImuTimeBase::default())
+            .expect("the real drive reads")
+    })
+}
+
+/// The reference: an RTKLIB trio has no other, so it is the `.pos` itself.
+fn reference() -> ReferenceTrack {
+    raw()
+        .reference_track()
+        .expect("an RTK-only log scores against its track")
+}
+
+/// The default replay: GNSS as recorded, the mount yaw aligned in motion
+/// from the GNSS (no reference read).
+fn drive() -> &'static Scored {
+    static D: OnceLock<Scored> = OnceLock::new();
     D.get_or_init(|| {
-        load_drive(&data_dir(), &FrontEndOptions::default()).expect("the real drive loads")
+        let opts = FrontEndOptions::default();
+        let (data, reference) = load_drive(&data_dir(), &opts).expect("the real drive loads");
+        assert_eq!(reference.map(|r| r.file), Some(self::reference().file));
+        Scored::new(data, &opts)
+    })
+}
+
+fn oracle_opts() -> FrontEndOptions {
+    FrontEndOptions {
+        mount_yaw: MountYaw::OracleFitToReference { min_speed_mps: 2.0 },
+        ..FrontEndOptions::default()
+    }
+}
+
+/// ORACLE: the replay before issue 22, its mount yaw fitted to the
+/// reference over the whole log.
+fn oracle_drive() -> &'static Scored {
+    static D: OnceLock<Scored> = OnceLock::new();
+    D.get_or_init(|| {
+        let opts = oracle_opts();
+        let data = process_drive_oracle(&raw().robot_as_recorded(), &reference(), &opts)
+            .expect("the real drive loads with the oracle mount");
+        Scored::new(data, &opts)
     })
 }
 
@@ -44,13 +101,20 @@ fn corr_slope(x: &[f64], y: &[f64]) -> (f64, f64) {
     (sxy / (sxx * syy).sqrt(), sxy / sxx)
 }
 
-/// (IMU sample, reference at its time) where the reference speed ≥ `min_speed`.
-fn moving_pairs(d: &ReplayData, min_speed: f64) -> Vec<(ImuSample, TruthSample)> {
-    d.imu
+/// (estimators' IMU sample, reference at its time) where the reference
+/// speed ≥ `min_speed`.
+fn moving_pairs(d: &Scored, min_speed: f64) -> Vec<(ImuSample, TruthSample)> {
+    d.data
+        .imu
         .iter()
-        .filter_map(|s| d.reference_at(s.t_s).map(|r| (*s, r)))
+        .filter_map(|s| reference_at(&d.truth, s.t_s).map(|r| (*s, r)))
         .filter(|(_, r)| r.u_mps.hypot(r.v_mps) >= min_speed)
         .collect()
+}
+
+/// The whole front-end stream: before the estimators' start, then theirs.
+fn whole_stream(d: &ReplayData) -> Vec<ImuSample> {
+    d.imu_before_start.iter().chain(&d.imu).copied().collect()
 }
 
 #[test]
@@ -69,20 +133,36 @@ fn detects_the_rtklib_trio() {
         detect_format(&dir.join("gnss_1934_sf.pos")).unwrap(),
         DriveFormat::RtklibTrio { .. }
     ));
+    // Its only position source is the RTK track: that is the reference the
+    // scorer reads, and the robot's GNSS as recorded.
+    let raw = raw();
+    assert!(raw.reference.is_none() && raw.only_source_is_rtk());
+    let r = reference();
+    assert_eq!(r.file, dir.join("gnss_1934_sf.pos"));
+    // Debug text: the records' absent fields are NaN, unequal with ==.
+    assert!(format!("{:?}", r.track) == format!("{:?}", raw.gnss));
+    let robot = raw.robot_as_recorded();
+    assert_eq!(robot.gnss_source, GnssSource::AsRecorded);
+    assert!(format!("{:?}", robot.gnss) == format!("{:?}", raw.gnss));
 }
 
 #[test]
 fn sanity_duration_path_speed_rates() {
-    let d = drive();
+    let Scored { data: d, truth } = drive();
     for n in &d.notes {
         println!("{n}");
     }
+    assert!(
+        d.notes[0].starts_with("GNSS: as recorded"),
+        "{}",
+        d.notes[0]
+    );
     let pos = read_pos(&data_dir().join("gnss_1934_sf.pos")).unwrap();
     assert_eq!(pos.len(), 2197);
     let rtk_span = pos[pos.len() - 1].t_s - pos[0].t_s;
     println!(
-        "RTK span {rtk_span:.3} s, common span {:.3} s",
-        d.report.span_s
+        "RTK span {rtk_span:.3} s, common span {:.3} s, estimators from {:.2} s",
+        d.report.span_s, d.estimates_start_s
     );
     assert!((rtk_span - 549.0).abs() < 0.5, "{rtk_span}");
     // The IMU starts 3.4 s after the RTK track and ends 3.0 s after it.
@@ -91,22 +171,38 @@ fn sanity_duration_path_speed_rates() {
         "{}",
         d.report.span_s
     );
-    let path_m: f64 = d
-        .rtk_fixes
+    // Path and speed over the whole common span, from the reference (the
+    // same .pos; the fused GNSS starts only with the estimators).
+    let path_m: f64 = truth
         .windows(2)
         .map(|w| (w[1].x_m - w[0].x_m).hypot(w[1].y_m - w[0].y_m))
         .sum();
-    let max_speed = d
-        .reference
+    let max_speed = truth
         .iter()
         .map(|r| r.u_mps.hypot(r.v_mps))
         .fold(0.0, f64::max);
     println!("path {path_m:.1} m, max speed {max_speed:.2} m/s");
     assert!((3900.0..4200.0).contains(&path_m), "{path_m}");
     assert!((15.5..17.0).contains(&max_speed), "{max_speed}");
-    // Fix quality: all 8 float epochs lie in the common span.
-    assert_eq!(d.report.gnss_fixes, 2183);
+    // Fix quality: 2 183 epochs in the common span, all 8 float epochs
+    // among them.
+    let in_span = pos
+        .iter()
+        .filter(|p| p.t_s >= d.t0_s - 1e-9 && p.t_s <= d.t0_s + d.report.span_s + 1e-9)
+        .count();
+    assert_eq!(in_span, 2183);
     assert_eq!(d.report.gnss_not_fixed, 2197 - 2189);
+    // The estimators fuse those from their start on (issue 22; before, all
+    // 2 183 were reported): the 4 Hz epochs after `estimates_start_s`.
+    let after = pos
+        .iter()
+        .filter(|p| {
+            p.t_s >= d.t0_s + d.estimates_start_s - 1e-9 && p.t_s <= d.t0_s + d.report.span_s + 1e-9
+        })
+        .count();
+    println!("fused fixes {} of {in_span}", d.report.gnss_fixes);
+    assert_eq!(d.report.gnss_fixes, d.gnss.len());
+    assert_eq!(d.gnss.len(), after);
     // IMU: ~100 Hz, 1 138 repeats (2.07 %), two boundary lines.
     let r = &d.report;
     println!(
@@ -121,24 +217,27 @@ fn sanity_duration_path_speed_rates() {
     assert_eq!(r.imu_repeats_dropped, 1138);
     assert_eq!(r.imu_boundary_lines_dropped, 2);
     assert_eq!(r.imu_rate_hz, 20.0);
+    let all = whole_stream(d);
     let expected = (d.report.span_s * 20.0).floor() as usize + 1;
     assert!(
-        d.imu.len().abs_diff(expected) <= 2,
+        all.len().abs_diff(expected) <= 2,
         "{} vs {expected}",
-        d.imu.len()
+        all.len()
     );
-    assert!(d
-        .imu
+    assert!(all
         .windows(2)
         .all(|w| (w[1].t_s - w[0].t_s - 0.05).abs() < 1e-9));
-    // Streams start together at t0.
-    assert_eq!(d.imu[0].t_s, 0.0);
-    assert!(d.rtk_fixes[0].t_s >= 0.0 && d.rtk_fixes[0].t_s < 0.25);
+    // The front end starts at t0; the estimators' streams start together
+    // at `estimates_start_s`.
+    assert_eq!(all[0].t_s, 0.0);
+    let start = d.estimates_start_s;
+    assert!(d.imu[0].t_s >= start && d.imu[0].t_s < start + 0.05);
+    assert!(d.gnss[0].t_s >= start && d.gnss[0].t_s < start + 0.25);
 }
 
 #[test]
 fn levelled_accelerometer_at_rest() {
-    let d = drive();
+    let Scored { data: d, truth } = drive();
     let lev = d.report.levelling.expect("the drive is levelled");
     println!(
         "static window {:?}, roll {:.3}°, pitch {:.3}°, |f| {:.4}, scale {:.5}, gyro bias {:?}",
@@ -156,17 +255,12 @@ fn levelled_accelerometer_at_rest() {
     // The static start lasts until the car moves at ≈34.6 s after t0; the
     // rotation fitted on the first 5 s must level 10–30 s as well.
     let (win_a, win_b) = (10.0, 30.0);
-    let still = d
-        .reference
-        .iter()
-        .filter(|r| r.t_s >= win_a && r.t_s <= win_b);
+    let still = truth.iter().filter(|r| r.t_s >= win_a && r.t_s <= win_b);
     assert!(
         still.clone().all(|r| r.u_mps.abs() < 0.05),
         "the car is at rest in the test window"
     );
-    let fmt = detect_format(&data_dir()).unwrap();
-    let raw = read_drive(&fmt, ImuTimeBase::default()).unwrap();
-    let rest: Vec<[f64; 3]> = raw
+    let rest: Vec<[f64; 3]> = raw()
         .imu
         .iter()
         .filter(|s| (win_a..=win_b).contains(&(s.t_s - d.t0_s)))
@@ -184,12 +278,16 @@ fn levelled_accelerometer_at_rest() {
     );
     assert!(mean[0].abs() < 0.05 && mean[1].abs() < 0.05, "{mean:?}");
     assert!((mean[2] - d.report.gravity_mps2).abs() < 0.05, "{mean:?}");
-    // The estimator stream agrees.
+    // The front end's stream agrees. The estimators start only once the
+    // car moves and the alignment is done (issue 22), so 10–30 s is in the
+    // stream before their start.
+    assert!(d.estimates_start_s > 34.6, "{}", d.estimates_start_s);
     let s: Vec<&ImuSample> = d
-        .imu
+        .imu_before_start
         .iter()
         .filter(|s| (win_a..=win_b).contains(&s.t_s))
         .collect();
+    assert_eq!(s.len(), 401);
     let ax = s.iter().map(|s| s.ax_mps2).sum::<f64>() / s.len() as f64;
     let ay = s.iter().map(|s| s.ay_mps2).sum::<f64>() / s.len() as f64;
     assert!(ax.abs() < 0.05 && ay.abs() < 0.05, "({ax}, {ay})");
@@ -206,33 +304,34 @@ fn levelled_accelerometer_at_rest() {
     );
 }
 
+/// Correlation and slope of the IMU's (a_x, a_y, r) against the
+/// reference's while moving ≥ 2 m/s.
+fn axes_check(d: &Scored) -> [(f64, f64); 3] {
+    let p = moving_pairs(d, 2.0);
+    let col = |f: fn(&(ImuSample, TruthSample)) -> (f64, f64)| -> (Vec<f64>, Vec<f64>) {
+        p.iter().map(f).unzip()
+    };
+    let (rx, ix) = col(|(s, r)| (r.ax_mps2, s.ax_mps2));
+    let (ry, iy) = col(|(s, r)| (r.ay_mps2, s.ay_mps2));
+    let (rr, ir) = col(|(s, r)| (r.r_radps, s.r_radps));
+    [
+        corr_slope(&rx, &ix),
+        corr_slope(&ry, &iy),
+        corr_slope(&rr, &ir),
+    ]
+}
+
 #[test]
 fn imu_axes_against_the_rtk_track() {
-    // As mounted (identity map, no yaw fit): x reads *minus* the forward
+    // As mounted (identity map, no yaw fitted): x reads *minus* the forward
     // acceleration, y minus the centripetal one; gyro z is CCW about up.
-    let raw_axes = load_drive(
-        &data_dir(),
-        &FrontEndOptions {
-            mount_yaw: MountYaw::Fixed,
-            ..FrontEndOptions::default()
-        },
-    )
-    .unwrap();
-    let check = |d: &ReplayData| {
-        let p = moving_pairs(d, 2.0);
-        let col = |f: fn(&(ImuSample, TruthSample)) -> (f64, f64)| -> (Vec<f64>, Vec<f64>) {
-            p.iter().map(f).unzip()
-        };
-        let (rx, ix) = col(|(s, r)| (r.ax_mps2, s.ax_mps2));
-        let (ry, iy) = col(|(s, r)| (r.ay_mps2, s.ay_mps2));
-        let (rr, ir) = col(|(s, r)| (r.r_radps, s.r_radps));
-        [
-            corr_slope(&rx, &ix),
-            corr_slope(&ry, &iy),
-            corr_slope(&rr, &ir),
-        ]
+    let opts = FrontEndOptions {
+        mount_yaw: MountYaw::Fixed(AlignParams::default()),
+        ..FrontEndOptions::default()
     };
-    let [x0, y0, r0] = check(&raw_axes);
+    let (fixed, _) = load_drive(&data_dir(), &opts).unwrap();
+    assert_eq!(fixed.report.mount_yaw_rad, 0.0);
+    let [x0, y0, r0] = axes_check(&Scored::new(fixed, &opts));
     println!("as mounted: ax {x0:?}, ay {y0:?}, r {r0:?}");
     assert!(
         x0.0 < -0.8 && y0.0 < -0.8,
@@ -242,17 +341,72 @@ fn imu_axes_against_the_rtk_track() {
         r0.0 > 0.98 && (r0.1 - 1.0).abs() < 0.03,
         "gyro z is CCW about up: {r0:?}"
     );
-    // The default fits the mount yaw: ≈180° (here 174°), then all three agree.
+    // The default aligns the mount yaw in motion from the GNSS alone:
+    // ≈180° (the oracle fit says 174.38°, below), then all three agree.
     let d = drive();
-    let alpha = d.report.mount_yaw_rad;
-    println!("mount yaw {:.2}°", alpha.to_degrees());
-    assert!(wrap_angle(alpha - std::f64::consts::PI).abs() < 15f64.to_radians());
-    let [x, y, r] = check(d);
-    println!("fitted: ax {x:?}, ay {y:?}, r {r:?}");
+    let a = d.data.report.alignment.expect("the drive aligns");
+    println!(
+        "aligned mount yaw {:.2}° ± {:.2}° by {:.2} s ({} epochs), refined {:?}",
+        a.mount_yaw_rad.to_degrees(),
+        a.mount_yaw_sigma_rad.to_degrees(),
+        a.t_done_s,
+        a.epochs,
+        a.refined[..a.refined_len]
+            .iter()
+            .map(|r| (r.0, r.1.to_degrees(), r.2.to_degrees()))
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(d.data.report.mount_yaw_rad, a.mount_yaw_rad);
+    let oracle = 174.38_f64.to_radians();
+    let e0 = wrap_angle(a.mount_yaw_rad - oracle).to_degrees();
+    let e_last = wrap_angle(a.yaw_at(f64::INFINITY) - oracle).to_degrees();
+    println!("vs the oracle's 174.38°: {e0:.2}° at completion, {e_last:.2}° last refined");
+    // Measured: 162.78° ± 14.91° at 59.60 s (66 epochs), −11.60° off the
+    // oracle's 174.38° (a coarse alignment: its σ is 15° by design); refined
+    // causally to 165.54° ± 7.46° at 174.4 s (−8.84°) and 171.59° ± 3.73°
+    // at 354.6 s (−2.79°).
+    assert!(e0.abs() < 13.0, "{e0}");
+    assert!((a.t_done_s - 59.6).abs() < 0.5, "{}", a.t_done_s);
+    assert_eq!(a.refined_len, 2);
+    let e1 = wrap_angle(a.refined[0].1 - oracle).to_degrees();
+    assert!(e1.abs() < 9.5, "{e1}");
+    assert!(e_last.abs() < 3.5, "{e_last}");
+    let [x, y, r] = axes_check(d);
+    println!("aligned: ax {x:?}, ay {y:?}, r {r:?}");
     for (c, k) in [x, y] {
         assert!(c > 0.8 && (0.9..1.2).contains(&k), "({c}, {k})");
     }
     assert!(r.0 > 0.98 && (r.1 - 1.0).abs() < 0.03);
+}
+
+#[test]
+fn oracle_mount_yaw_fitted_to_the_reference() {
+    // ORACLE (the default before issue 22): α fitted to the reference over
+    // the whole log: 174.38°, and all three axes agree with the reference.
+    let d = oracle_drive();
+    let alpha = d.data.report.mount_yaw_rad.to_degrees();
+    println!("oracle mount yaw {alpha:.3}°");
+    assert!((alpha - 174.38).abs() < 0.05, "{alpha}");
+    assert!(d.data.report.alignment.is_none());
+    assert!(d
+        .data
+        .notes
+        .iter()
+        .any(|n| n.starts_with("ORACLE: mount yaw")));
+    let [x, y, r] = axes_check(d);
+    println!("oracle-fitted: ax {x:?}, ay {y:?}, r {r:?}");
+    for (c, k) in [x, y] {
+        assert!(c > 0.8 && (0.9..1.2).contains(&k), "({c}, {k})");
+    }
+    assert!(r.0 > 0.98 && (r.1 - 1.0).abs() < 0.03);
+    // Without the reference the option is refused.
+    assert!(matches!(
+        process_drive(&raw().robot_as_recorded(), &oracle_opts()),
+        Err(ReplayError::Unavailable {
+            option: "mount_yaw",
+            ..
+        })
+    ));
 }
 
 #[test]
@@ -325,11 +479,13 @@ fn time_base_reproduces_the_derived_csv() {
 /// The IMU-stamp lag [ms] that best aligns the gyro yaw rate with the
 /// reference yaw rate over reference times in [a, b) at ≥ 3 m/s:
 /// argmin over L (5 ms grid) of Σ (r_imu(t + L) − r_ref(t))².
-fn best_lag_ms(d: &ReplayData, a: f64, b: f64) -> i32 {
-    let t: Vec<f64> = d.imu.iter().map(|s| s.t_s).collect();
-    let r: Vec<f64> = d.imu.iter().map(|s| s.r_radps).collect();
+fn best_lag_ms(d: &Scored, a: f64, b: f64) -> i32 {
+    // The whole front-end stream: a timing property, not an estimate.
+    let all = whole_stream(&d.data);
+    let t: Vec<f64> = all.iter().map(|s| s.t_s).collect();
+    let r: Vec<f64> = all.iter().map(|s| s.r_radps).collect();
     let refs: Vec<&TruthSample> = d
-        .reference
+        .truth
         .iter()
         .filter(|s| s.t_s >= a && s.t_s < b && s.u_mps >= 3.0)
         .collect();
@@ -359,8 +515,8 @@ fn tick_clock_keeps_a_constant_lag_to_the_gnss() {
             imu_rate: ImuRate::Native,
             ..FrontEndOptions::default()
         };
-        let d = load_drive(&data_dir(), &o).unwrap();
-        windows.map(|(a, b)| best_lag_ms(&d, a, b))
+        let (d, _) = load_drive(&data_dir(), &o).unwrap();
+        windows.map(|(a, b)| best_lag_ms(&Scored::new(d.clone(), &o), a, b))
     };
     let clock = lags(ImuTimeBase::TickFromTagStart);
     let scaled = lags(ImuTimeBase::TickScaledToTagDuration);
@@ -390,11 +546,25 @@ fn tick_clock_keeps_a_constant_lag_to_the_gnss() {
 #[test]
 fn gyro_heading_tracks_the_course() {
     let d = drive();
+    let r = &d.data.report;
     println!(
-        "heading {:?} seeded at {:.2} s",
-        d.report.heading_used, d.report.heading_seed_t_s
+        "heading {:?} seeded at {:.2} s, estimators from {:.2} s",
+        r.heading_used, r.heading_seed_t_s, d.data.estimates_start_s
     );
-    assert!(d.report.heading_seed_t_s > 34.0 && d.report.heading_seed_t_s < 45.0);
+    // Seeded by the in-motion alignment once it is complete (before issue
+    // 22: the first course at ≥ 3 m/s, 34–45 s); NaN before, and the
+    // estimators start there.
+    let a = r.alignment.expect("aligned");
+    assert_eq!(r.heading_seed_t_s, a.t_done_s);
+    // Measured 59.60 s (the alignment's completion, below).
+    assert!(
+        (r.heading_seed_t_s - 59.6).abs() < 0.5,
+        "{}",
+        r.heading_seed_t_s
+    );
+    assert_eq!(d.data.estimates_start_s, r.heading_seed_t_s);
+    assert!(d.data.imu_before_start.iter().all(|s| s.psi_rad.is_nan()));
+    assert!(d.data.imu.iter().all(|s| s.psi_rad.is_finite()));
     let e: Vec<f64> = moving_pairs(d, 3.0)
         .iter()
         .map(|(s, r)| wrap_angle(s.psi_rad - r.psi_rad).to_degrees())
@@ -405,14 +575,22 @@ fn gyro_heading_tracks_the_course() {
         "gyro heading vs RTK course over {} samples ≥ 3 m/s: RMS {rms:.2}°, max {max:.2}°",
         e.len()
     );
-    // Residual bias after the static mean (~0.005 °/s) plus scale error over
-    // a few thousand degrees of turning: a few degrees, not tens.
-    assert!(rms < 3.0 && max < 6.0, "rms {rms}, max {max}");
+    // The seed: the alignment's course average is 2.2° off the RTK course
+    // at 59.6 s (before issue 22 the seed was the course at the first fix
+    // ≥ 3 m/s, and the bounds below were RMS < 3°, max < 6°). Then the
+    // residual bias after the static mean (~0.005 °/s) plus scale error
+    // over a few thousand degrees of turning: the error drifts from −2.2°
+    // to ≈ −6° by the end. Measured RMS 3.75°, max 6.88°.
+    println!("error at the seed {:.2}°", e[0]);
+    assert!((e[0] + 2.2).abs() < 0.3, "{}", e[0]);
+    assert!(rms < 4.0 && max < 7.5, "rms {rms}, max {max}");
 }
 
 #[test]
-fn grade_compensation_reduces_the_forward_residual() {
-    let res = |d: &ReplayData| {
+fn oracle_grade_compensation_reduces_the_forward_residual() {
+    // ORACLE: the grade from the reference's vertical velocity, on the
+    // default front end otherwise (mount aligned in motion).
+    let res = |d: &Scored| {
         let p = moving_pairs(d, 2.0);
         (p.iter()
             .map(|(s, r)| (s.ax_mps2 - r.ax_mps2).powi(2))
@@ -420,35 +598,65 @@ fn grade_compensation_reduces_the_forward_residual() {
             / p.len() as f64)
             .sqrt()
     };
-    let g = load_drive(
-        &data_dir(),
-        &FrontEndOptions {
-            grade: GradeCompensation::OracleFromReference,
-            ..FrontEndOptions::default()
-        },
-    )
-    .unwrap();
-    let (plain, comp) = (res(drive()), res(&g));
+    let opts = FrontEndOptions {
+        grade: GradeCompensation::OracleFromReference,
+        ..FrontEndOptions::default()
+    };
+    let g = process_drive_oracle(&raw().robot_as_recorded(), &reference(), &opts).unwrap();
+    assert!(g.notes.iter().any(|n| n.starts_with("ORACLE: grade")));
+    assert_eq!(g.estimates_start_s, drive().data.estimates_start_s);
+    let (plain, comp) = (res(drive()), res(&Scored::new(g, &opts)));
+    // Measured 0.398 → 0.265 m/s² (the aligned mount; before issue 22 the
+    // same bound held with the oracle-fitted mount).
     println!("a_x − reference RMS: {plain:.3} m/s² plain, {comp:.3} grade-compensated");
     assert!(comp < 0.75 * plain, "{comp} vs {plain}");
+    // Without the reference the option is refused.
+    assert!(matches!(
+        process_drive(&raw().robot_as_recorded(), &opts),
+        Err(ReplayError::Unavailable {
+            option: "grade",
+            ..
+        })
+    ));
 }
 
 #[test]
 fn degrade_the_real_track() {
-    let d = drive();
+    // The RTK track made into a low-cost receiver *before* the front end
+    // (issue 22): the robot's GNSS is replaced, the reference stays the RTK
+    // track.
+    let raw = raw();
     let p = DegradeParams::default();
-    let a = degrade(&d.rtk_fixes, &p, 11).unwrap();
-    assert_eq!(a, degrade(&d.rtk_fixes, &p, 11).unwrap());
-    // One fix per second over the common span.
+    let log_start = raw.imu[0].t_s.max(raw.gnss[0].t_s);
+    let a = degrade_records(&raw.gnss, &p, 11, log_start).unwrap();
+    // Debug text: a degraded record has no velocity (NaN, unequal with ==).
+    let text = |seed| {
+        format!(
+            "{:?}",
+            degrade_records(&raw.gnss, &p, seed, log_start).unwrap()
+        )
+    };
+    assert!(format!("{a:?}") == text(11), "same seed, same bits");
+    assert!(format!("{a:?}") != text(12));
+    // One fix per second over the whole RTK track (550, 549 s; before, the
+    // front end's fixes of the common span were degraded).
+    let rtk_span = raw.gnss[raw.gnss.len() - 1].t_s - raw.gnss[0].t_s;
+    println!("{} degraded records over {rtk_span:.1} s", a.len());
     assert!(
-        a.len().abs_diff(d.report.span_s.floor() as usize) <= 1,
+        a.len().abs_diff(rtk_span.floor() as usize) <= 1,
         "{}",
         a.len()
     );
+    // Error against the RTK record at the same time, in ENU at its start.
+    let Position::Geodetic(origin) = raw.gnss[0].position else {
+        panic!("the .pos is geodetic")
+    };
+    let plane = LocalTangentPlane::new(origin);
+    let rtk = project(&raw.gnss, Some(&plane));
+    let deg = project(&a, Some(&plane));
     let mut e = Vec::new();
-    for f in &a {
-        let r = d
-            .rtk_fixes
+    for f in &deg {
+        let r = rtk
             .iter()
             .find(|r| r.t_s == f.t_s)
             .expect("degraded fixes keep RTK times");
@@ -457,7 +665,69 @@ fn degrade_the_real_track() {
     }
     let std = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
     println!("{} degraded fixes, error std {std:.3} m", a.len());
-    assert!((std - 2.5).abs() < 0.2, "{std}");
+    // Measured 2.437 m on 1 100 draws (σ of the estimate ≈ 0.05 m).
+    assert!((std - 2.5).abs() < 0.15, "{std}");
+    assert!(a
+        .iter()
+        .all(|r| r.sigma_m == 2.5 && r.vel_enu_mps[0].is_nan()));
+    // The front end on the degraded robot: it says where its GNSS comes
+    // from, and the estimators fuse only those fixes.
+    let robot = raw.robot_with_gnss(
+        a,
+        GnssSource::Degraded {
+            recipe: "1 Hz, 2.5 m white".into(),
+            seed: 11,
+        },
+    );
+    let opts = FrontEndOptions::default();
+    let outcome = process_drive(&robot, &opts);
+    match &outcome {
+        Ok(d) => println!(
+            "degraded replay: alignment {:?}, start {:.2} s, {} fixes",
+            d.report.alignment,
+            d.estimates_start_s,
+            d.gnss.len()
+        ),
+        Err(e) => println!("degraded replay: {e}"),
+    }
+    let d = outcome.unwrap();
+    // 1 Hz, 2.5 m fixes still align the mount: measured −178.31° ± 14.73°
+    // at 82.1 s, refined to 168.06° ± 7.35° and 171.73° ± 3.66°.
+    let al = d.report.alignment.expect("the degraded GNSS aligns");
+    let oracle = 174.38_f64.to_radians();
+    let e0 = wrap_angle(al.mount_yaw_rad - oracle).to_degrees();
+    let e_last = wrap_angle(al.yaw_at(f64::INFINITY) - oracle).to_degrees();
+    println!("degraded: α off the oracle by {e0:.2}° at completion, {e_last:.2}° last refined");
+    assert!(e0.abs() < 8.0, "{e0}");
+    assert!(e_last.abs() < 3.5, "{e_last}");
+    assert!(
+        (d.estimates_start_s - 82.1).abs() < 1.0,
+        "{}",
+        d.estimates_start_s
+    );
+    assert!(d.notes[0].starts_with("GNSS: degraded"), "{}", d.notes[0]);
+    assert!(matches!(
+        d.gnss_source,
+        GnssSource::Degraded { seed: 11, .. }
+    ));
+    assert!(d
+        .gnss
+        .iter()
+        .all(|f| f.sigma_m == Some(2.5) && f.vel_enu_mps.is_none()));
+    let s = Scored::new(d, &opts);
+    let e: Vec<f64> = s
+        .data
+        .gnss
+        .iter()
+        .filter_map(|f| reference_at(&s.truth, f.t_s).map(|r| (f.x_m - r.x_m).hypot(f.y_m - r.y_m)))
+        .collect();
+    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+    println!(
+        "fused fixes vs the reference: {} fixes, RMS {rms:.3} m",
+        e.len()
+    );
+    // 2-D RMS of 2.5 m per axis: 2.5·√2 = 3.54 m; measured 3.47 m on 464.
+    assert!((rms - 2.5 * 2f64.sqrt()).abs() < 0.2, "{rms}");
 }
 
 #[test]
@@ -466,37 +736,53 @@ fn max_duration_cuts_every_stream() {
         max_duration_s: Some(60.0),
         ..FrontEndOptions::default()
     };
-    let d = load_drive(&data_dir(), &o).unwrap();
+    let outcome = load_drive(&data_dir(), &o);
+    match &outcome {
+        Ok((d, _)) => println!("60 s: alignment {:?}", d.report.alignment),
+        Err(e) => println!("60 s: {e}"),
+    }
+    let (d, r) = outcome.unwrap();
+    // The alignment completes at 59.6 s, inside the cut, with the same α
+    // as on the whole drive: nothing after 59.6 s was read (causal).
+    let a = d.report.alignment.expect("aligned within 60 s");
+    let full = drive().data.report.alignment.unwrap();
+    assert_eq!(a.t_done_s, full.t_done_s);
+    assert!((a.mount_yaw_rad - full.mount_yaw_rad).abs() < 1e-9);
+    assert_eq!(d.estimates_start_s, drive().data.estimates_start_s);
+    let truth = reference_truth(&r.unwrap(), &d, &o).unwrap();
     assert!((d.report.span_s - 60.0).abs() < 1e-9);
     assert!(d.imu.last().unwrap().t_s <= 60.0 + 1e-9);
-    assert!(d.rtk_fixes.last().unwrap().t_s <= 60.0 + 1e-9);
-    assert!(d.reference.last().unwrap().t_s <= 60.0 + 1e-9);
+    assert!(d.gnss.last().unwrap().t_s <= 60.0 + 1e-9);
+    assert!(truth.last().unwrap().t_s <= 60.0 + 1e-9);
 }
 
 #[test]
 fn receiver_velocity_sigma_and_the_3d_stream() {
-    let d = drive();
+    let Scored { data: d, truth } = drive();
     // The .pos carries vn, ve and sdn, sde on every epoch.
     assert!(d
-        .rtk_fixes
+        .gnss
         .iter()
         .all(|f| f.vel_enu_mps.is_some() && f.sigma_m.is_some()));
     // RTK velocity against the reference's (the same .pos): equal.
-    let f = d.rtk_fixes[d.rtk_fixes.len() / 2];
-    let r = d.reference_at(f.t_s).unwrap();
+    let f = d.gnss[d.gnss.len() / 2];
+    let r = reference_at(truth, f.t_s).unwrap();
     let v = f.vel_enu_mps.unwrap();
     assert!((v[0].hypot(v[1]) - r.u_mps.hypot(r.v_mps)).abs() < 1e-9);
     // imu3d: all six axes, not levelled, bias in: at rest its mean is the
     // raw specific force (|f| 9.933 m/s² before the scale) and levelling
-    // it by the reported C gives the vertical.
+    // it by the reported C gives the vertical. The rest 10–30 s is before
+    // the estimators' start.
     let init = d.init;
-    assert_eq!(init.used, vdbench_replay::InitUsed::Static);
+    assert_eq!(init.used, InitUsed::Static);
     let rest: Vec<[f64; 3]> = d
-        .imu
+        .imu_before_start
         .iter()
         .filter(|s| (10.0..=30.0).contains(&s.t_s))
         .map(|s| s.imu3d.expect("six axes").f_mps2)
         .collect();
+    assert!(!rest.is_empty());
+    assert!(d.imu.iter().all(|s| s.imu3d.is_some()));
     let n = rest.len() as f64;
     let mean = [0, 1, 2].map(|i| rest.iter().map(|v| v[i]).sum::<f64>() / n);
     let norm = (mean[0].powi(2) + mean[1].powi(2) + mean[2].powi(2)).sqrt();
@@ -509,43 +795,77 @@ fn receiver_velocity_sigma_and_the_3d_stream() {
     assert!((init.pitch_rad - lev.pitch_rad).abs() < 1e-12);
 }
 
-#[test]
-fn the_drive_cut_in_motion_at_10_hz() {
-    // Experiment (a) of issue 10: the drive from 120 s on, its IMU decimated
-    // to 10 Hz, with the default options (no flag).
-    let fmt = detect_format(&data_dir()).unwrap();
-    let mut raw = read_drive(&fmt, ImuTimeBase::default()).unwrap();
-    let t_cut = drive().t0_s + 120.0;
+/// The drive from 120 s on, its IMU decimated to 10 Hz (experiment (a) of
+/// issue 10): a log that starts in motion.
+fn cut_in_motion() -> RawDrive {
+    let mut raw = raw().clone();
+    let t_cut = drive().data.t0_s + 120.0;
     raw.imu.retain(|s| s.t_s >= t_cut);
     raw.imu = raw.imu.into_iter().step_by(10).collect();
     raw.gnss.retain(|p| p.t_s >= t_cut);
-    let d = vdbench_replay::process_drive(raw, &FrontEndOptions::default()).unwrap();
+    raw
+}
+
+fn check_cut(d: &ReplayData) {
     for n in &d.notes {
         println!("{n}");
     }
     println!("init {:?}", d.init);
-    assert_eq!(d.init.used, vdbench_replay::InitUsed::MovingGnss);
+    assert_eq!(d.init.used, InitUsed::MovingGnss);
     assert!(
         (d.report.imu_rate_hz - 10.0).abs() < 0.5,
         "{}",
         d.report.imu_rate_hz
     );
     assert_eq!(d.report.imu_rate_hz, d.report.imu_native_rate_hz);
-    // The mount yaw is the whole drive's (≈174°) within a few degrees: the
-    // in-motion window lies on a ≈7 % climb (v_up 0.38 m/s at 5.6 m/s) in a right turn, so its
-    // levelling (pitch −3.3° against −6.7° parked) carries the road's
-    // attitude into the one constant rotation of the planar stream, and
-    // that leaks into the yaw fit (measured 171.3° against 174.4°).
-    let full = drive().report.mount_yaw_rad;
-    println!(
-        "mount yaw: cut {:.2}°, full drive {:.2}°",
-        d.report.mount_yaw_rad.to_degrees(),
-        full.to_degrees()
-    );
-    assert!(wrap_angle(d.report.mount_yaw_rad - full).abs().to_degrees() < 5.0);
     assert!(d.imu.iter().all(|s| s.imu3d.is_some()));
     assert!(
         d.init.psi_rad.is_finite(),
         "moving: the course is the heading"
     );
+}
+
+#[test]
+fn oracle_the_drive_cut_in_motion_at_10_hz() {
+    // ORACLE mount yaw, with the default options otherwise.
+    let cut = cut_in_motion();
+    let d = process_drive_oracle(&cut.robot_as_recorded(), &reference(), &oracle_opts()).unwrap();
+    check_cut(&d);
+    // The mount yaw is the whole drive's (≈174°) within a few degrees: the
+    // in-motion window lies on a ≈7 % climb (v_up 0.38 m/s at 5.6 m/s) in a right turn, so its
+    // levelling (pitch −3.3° against −6.7° parked) carries the road's
+    // attitude into the one constant rotation of the planar stream, and
+    // that leaks into the yaw fit (measured 171.3° against 174.4°).
+    let full = oracle_drive().data.report.mount_yaw_rad;
+    println!(
+        "oracle mount yaw: cut {:.2}°, full drive {:.2}°",
+        d.report.mount_yaw_rad.to_degrees(),
+        full.to_degrees()
+    );
+    assert!(wrap_angle(d.report.mount_yaw_rad - full).abs().to_degrees() < 5.0);
+}
+
+#[test]
+fn the_drive_cut_in_motion_at_10_hz() {
+    // The default options (no flag): levelling in motion and the mount yaw
+    // aligned from the GNSS alone, iterated together.
+    let cut = cut_in_motion();
+    let d = process_drive(&cut.robot_as_recorded(), &FrontEndOptions::default()).unwrap();
+    check_cut(&d);
+    let a = d.report.alignment.expect("aligned in motion");
+    let full = oracle_drive().data.report.mount_yaw_rad;
+    let e = wrap_angle(a.mount_yaw_rad - full).to_degrees();
+    println!(
+        "aligned mount yaw of the cut {:.2}° ± {:.2}° by {:.2} s, vs the oracle's full-drive {:.2}°: {e:.2}°; start {:.2} s",
+        a.mount_yaw_rad.to_degrees(),
+        a.mount_yaw_sigma_rad.to_degrees(),
+        a.t_done_s,
+        full.to_degrees(),
+        d.estimates_start_s
+    );
+    // Measured −178.53° ± 14.90° by 22.66 s, 7.09° off the oracle's
+    // full-drive 174.38° (the oracle fit on the cut: 171.31°, above).
+    assert!(e.abs() < 8.0, "{e}");
+    assert!((a.t_done_s - 22.66).abs() < 0.5, "{}", a.t_done_s);
+    assert_eq!(d.estimates_start_s, a.t_done_s);
 }

@@ -9,7 +9,12 @@ use approx::assert_abs_diff_eq;
 use vdbench_replay::geodesy::{
     geodetic_from_ecef, normal_gravity_mps2, Geodetic, LocalTangentPlane,
 };
-use vdbench_replay::{load_drive, FrontEndOptions, HeadingSource, ImuRate, MountYaw, ReplayData};
+use vdbench_replay::{
+    detect_format, load_drive, process_drive_oracle, read_drive, reference_at_imu_times,
+    reference_truth, AlignParams, FrontEndOptions, HeadingSource, ImuRate, MountYaw, ReplayData,
+    ReplayError,
+};
+use vdbench_types::TruthSample;
 
 pub(crate) const T_GNSS0: f64 = 100.0;
 pub(crate) const T_IMU0: f64 = 100.5;
@@ -130,28 +135,61 @@ pub(crate) fn write_drive(mount_yaw_rad: f64) -> Drive {
     Drive { dir, truth_xy }
 }
 
-fn load(path: &Path, heading: HeadingSource) -> ReplayData {
-    let opts = FrontEndOptions {
+/// The front end on the drive (no reference read) and the reference as the
+/// scorer sees it.
+pub(crate) fn load_scored(path: &Path, opts: &FrontEndOptions) -> (ReplayData, Vec<TruthSample>) {
+    let (data, reference) = load_drive(path, opts).unwrap();
+    let truth = reference_truth(&reference.expect("reference.csv"), &data, opts).unwrap();
+    (data, truth)
+}
+
+/// [`process_drive_oracle`] on the drive: options named *oracle* allowed.
+pub(crate) fn load_oracle(path: &Path, opts: &FrontEndOptions) -> ReplayData {
+    let raw = read_drive(&detect_format(path).unwrap(), opts.imu_time_base).unwrap();
+    let reference = raw.reference_track().expect("reference.csv");
+    process_drive_oracle(&raw.robot_as_recorded(), &reference, opts).unwrap()
+}
+
+fn fixed_opts(heading: HeadingSource) -> FrontEndOptions {
+    FrontEndOptions {
         heading,
-        // Exact checks: the fitted yaw would carry the reference's
-        // central-difference error (tested separately below).
-        mount_yaw: MountYaw::Fixed,
+        // Exact checks: the mount yaw is known (0) and stated; the alignment
+        // only seeds the heading (aligned α tested separately below).
+        mount_yaw: MountYaw::Fixed(AlignParams::default()),
         ..FrontEndOptions::default()
-    };
-    load_drive(path, &opts).unwrap()
+    }
+}
+
+fn load(path: &Path, heading: HeadingSource) -> (ReplayData, Vec<TruthSample>) {
+    load_scored(path, &fixed_opts(heading))
+}
+
+/// Every sample of the front end's stream: before the estimators' start,
+/// then theirs.
+fn whole_stream(d: &ReplayData) -> Vec<vdbench_types::ImuSample> {
+    d.imu_before_start.iter().chain(&d.imu).copied().collect()
 }
 
 #[test]
 fn synthetic_drive_end_to_end() {
     let d = write_drive(0.0);
     // 2.9 m/s: the course-difference speed at 113.0 s is 3.0 up to rounding.
-    let data = load(
+    let (data, reference) = load(
         d.dir.path(),
         HeadingSource::GyroSeededFromGnssCourse { min_speed_mps: 2.9 },
     );
     for n in &data.notes {
         println!("{n}");
     }
+    println!(
+        "estimators start at {:.3} s, alignment {:?}",
+        data.estimates_start_s, data.report.alignment
+    );
+    assert!(
+        data.notes[0].starts_with("GNSS: as recorded"),
+        "{}",
+        data.notes[0]
+    );
     // Common start: the IMU starts later than the GNSS.
     assert_abs_diff_eq!(data.t0_s, T_IMU0, epsilon = 1e-12);
     assert_abs_diff_eq!(data.report.span_s, T_END - T_IMU0, epsilon = 1e-9);
@@ -163,15 +201,23 @@ fn synthetic_drive_end_to_end() {
     for (got, want) in data.report.gyro_bias_radps.iter().zip(BIAS) {
         assert_abs_diff_eq!(*got, want, epsilon = 1e-12);
     }
-    // 100 Hz → 20 Hz on the k/20 grid from t0.
+    // 100 Hz → 20 Hz on the k/20 grid from t0 (the whole front-end stream;
+    // the estimators get it from their start on).
     assert_abs_diff_eq!(data.report.imu_native_rate_hz, 100.0, epsilon = 1e-6);
     assert_eq!(data.report.imu_rate_hz, 20.0);
-    for (k, s) in data.imu.iter().enumerate() {
+    let all = whole_stream(&data);
+    for (k, s) in all.iter().enumerate() {
         assert_abs_diff_eq!(s.t_s, k as f64 / 20.0, epsilon = 1e-9);
     }
-    assert_eq!(data.imu.len(), ((T_END - T_IMU0) * 20.0) as usize + 1);
+    assert_eq!(all.len(), ((T_END - T_IMU0) * 20.0) as usize + 1);
+    assert!(data
+        .imu_before_start
+        .iter()
+        .all(|s| s.t_s < data.estimates_start_s));
+    assert!(data.imu[0].t_s >= data.estimates_start_s);
+    assert!(data.imu[0].t_s < data.estimates_start_s + 0.05);
     // Levelled body readings in each phase (bins fully inside a phase).
-    for s in &data.imu {
+    for s in &all {
         let t = s.t_s + T_IMU0;
         let (_, a, _, r) = motion(t);
         let inside = |a: f64, b: f64| t > a + 0.03 && t < b - 0.03;
@@ -186,25 +232,53 @@ fn synthetic_drive_end_to_end() {
             assert_abs_diff_eq!(s.r_radps, R_CIRCLE, epsilon = 1e-12);
         }
     }
-    // Heading: seeded from the GNSS position-difference course (gnss.csv has
-    // no velocity) at the first fix with speed ≥ 3 m/s, then the gyro.
+    // Heading: the gyro, seeded by the in-motion alignment (the mount is
+    // stated, so the alignment only finds the heading from the GNSS course
+    // of its epochs) when it completes: NaN before, the estimators start
+    // there. (Before issue 22 the seed was the first fix ≥ 2.9 m/s, 113.0 s.)
     assert_eq!(
         data.report.heading_used,
         HeadingSource::GyroSeededFromGnssCourse { min_speed_mps: 2.9 }
     );
-    assert_abs_diff_eq!(data.report.heading_seed_t_s + T_IMU0, 113.0, epsilon = 1e-9);
-    for s in &data.imu {
-        let (_, _, psi, _) = motion(s.t_s + T_IMU0);
-        assert_abs_diff_eq!(
-            vdbench_types::wrap_angle(s.psi_rad - psi),
-            0.0,
-            epsilon = 1e-3
-        );
+    let a = data
+        .report
+        .alignment
+        .expect("the drive moves enough to align");
+    assert_eq!(data.report.mount_yaw_rad, 0.0, "fixed: no yaw fitted");
+    assert_eq!(data.report.heading_seed_t_s, a.t_done_s);
+    assert_eq!(data.estimates_start_s, a.t_done_s);
+    // Measured: complete at 120.25 s, 10 epochs (the minimum) from 112 s.
+    assert_abs_diff_eq!(
+        data.report.heading_seed_t_s + T_IMU0,
+        120.25,
+        epsilon = 1e-9
+    );
+    assert_eq!(a.epochs, 10);
+    assert!(data.imu_before_start.iter().all(|s| s.psi_rad.is_nan()));
+    // The seed is the alignment's course average, v²-weighted over its
+    // epochs, each course a line fit over ±3 s of fixes (likely biased
+    // where a window spans the turn into the circle at 115 s). Measured:
+    // 0.93° off on this noise-free drive (before issue 22 the seed, the
+    // course at 113.0 s, was exact to 1e-3 rad); the gyro then carries
+    // that offset unchanged.
+    let e: Vec<f64> = data
+        .imu
+        .iter()
+        .map(|s| vdbench_types::wrap_angle(s.psi_rad - motion(s.t_s + T_IMU0).2))
+        .collect();
+    println!("heading error at the seed {:.4}°", e[0].to_degrees());
+    assert_abs_diff_eq!(e[0].to_degrees(), 0.93, epsilon = 0.02);
+    let (last, rest) = e.split_last().unwrap();
+    for x in rest {
+        assert_abs_diff_eq!(*x, e[0], epsilon = 1e-9);
     }
+    // The last bin, cut by the span's end, averages one native sample
+    // less: 0.01 s · 0.1 rad/s = 1 mrad.
+    assert_abs_diff_eq!(*last, e[0] - 1e-3, epsilon = 1e-6);
     // Reference: positions from lat/lon back to ENU at the first fix (mm),
     // u = speed, v = 0, r from heading differences.
-    assert_eq!(data.reference.len(), 239);
-    for s in &data.reference {
+    assert_eq!(reference.len(), 239);
+    for s in &reference {
         let t = s.t_s + T_IMU0;
         let (_, x, y) = d.truth_xy[((t - T_GNSS0) / 0.01).round() as usize];
         assert_abs_diff_eq!(s.x_m, x, epsilon = 1e-3);
@@ -221,9 +295,24 @@ fn synthetic_drive_end_to_end() {
             assert_abs_diff_eq!(s.psi_rad, 0.0, epsilon = 1e-12);
         }
     }
-    assert_eq!(data.rtk_fixes.len(), 239);
-    assert_abs_diff_eq!(data.rtk_fixes[0].t_s, 0.0, epsilon = 1e-9);
-    assert_eq!(data.reference_at_imu_times().len(), data.imu.len());
+    // The fused GNSS: the 4 Hz fixes from the estimators' start on, at the
+    // same (relative) times as the reference samples.
+    let after: Vec<&TruthSample> = reference
+        .iter()
+        .filter(|r| r.t_s >= data.estimates_start_s)
+        .collect();
+    assert_eq!(data.gnss.len(), after.len());
+    assert_eq!(data.report.gnss_fixes, data.gnss.len());
+    for (f, r) in data.gnss.iter().zip(&after) {
+        assert_abs_diff_eq!(f.t_s, r.t_s, epsilon = 1e-9);
+        assert_abs_diff_eq!(f.x_m, r.x_m, epsilon = 1e-6);
+    }
+    assert!(data.gnss[0].t_s >= data.estimates_start_s);
+    assert!(data.gnss[0].t_s < data.estimates_start_s + 0.25);
+    assert_eq!(
+        reference_at_imu_times(&reference, &data.imu).len(),
+        data.imu.len()
+    );
     assert!(
         data.notes
             .iter()
@@ -236,17 +325,39 @@ fn synthetic_drive_end_to_end() {
 #[test]
 fn heading_sources_and_duration_cut() {
     let d = write_drive(0.0);
-    let ahrs = load(d.dir.path(), HeadingSource::Ahrs);
+    let (ahrs, _) = load(d.dir.path(), HeadingSource::Ahrs);
     assert_eq!(ahrs.report.heading_used, HeadingSource::Ahrs);
-    let refh = load(
-        d.dir.path(),
-        HeadingSource::OracleReference {
+    let oracle = |heading| load_oracle(d.dir.path(), &fixed_opts(heading));
+    let refh = oracle(HeadingSource::OracleReference {
+        noise_sigma_rad: 0.0,
+        seed: 1,
+    });
+    // Without the reference, the oracle heading is refused, naming the option.
+    let raw = read_drive(&detect_format(d.dir.path()).unwrap(), Default::default()).unwrap();
+    let err = vdbench_replay::process_drive(
+        &raw.robot_as_recorded(),
+        &fixed_opts(HeadingSource::OracleReference {
             noise_sigma_rad: 0.0,
             seed: 1,
-        },
+        }),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ReplayError::Unavailable {
+                option: "heading",
+                ..
+            }
+        ),
+        "{err}"
     );
-    let none = load(d.dir.path(), HeadingSource::None);
+    assert!(refh.notes.iter().any(|n| n.contains("ORACLE")));
+    let (none, _) = load(d.dir.path(), HeadingSource::None);
     assert!(none.imu.iter().all(|s| s.psi_rad.is_nan()));
+    // The heading source does not move the estimators' start.
+    assert_eq!(ahrs.imu.len(), refh.imu.len());
+    assert_eq!(ahrs.estimates_start_s, refh.estimates_start_s);
     for (a, r) in ahrs.imu.iter().zip(&refh.imu) {
         let (_, _, psi, _) = motion(a.t_s + T_IMU0);
         assert_abs_diff_eq!(
@@ -262,13 +373,10 @@ fn heading_sources_and_duration_cut() {
     }
     // Noisy reference heading: deterministic per seed, std ≈ σ.
     let noisy = |seed| {
-        load(
-            d.dir.path(),
-            HeadingSource::OracleReference {
-                noise_sigma_rad: 0.1,
-                seed,
-            },
-        )
+        oracle(HeadingSource::OracleReference {
+            noise_sigma_rad: 0.1,
+            seed,
+        })
     };
     let (n1, n2, n3) = (noisy(5), noisy(5), noisy(6));
     assert_eq!(n1.imu, n2.imu);
@@ -281,31 +389,53 @@ fn heading_sources_and_duration_cut() {
         .collect();
     let std = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
     assert!((std - 0.1).abs() < 0.01, "{std}");
-    // Native rate and a duration cut.
+    // Native rate and a duration cut. The first 20 s (to 120.5 s) hold
+    // only the straight acceleration after the initialisation: too little
+    // motion for the default alignment, which refuses (measured best σ
+    // 32.9° from 11 epochs); with the mount stated it runs.
     let opts = FrontEndOptions {
         imu_rate: ImuRate::Native,
         max_duration_s: Some(20.0),
         ..FrontEndOptions::default()
     };
-    let cut = load_drive(d.dir.path(), &opts).unwrap();
+    match load_drive(d.dir.path(), &opts) {
+        Err(ReplayError::AlignmentFailed { epochs, .. }) => assert_eq!(epochs, 11),
+        other => panic!("{:?}", other.map(|(d, _)| d.report.alignment)),
+    }
+    let opts = FrontEndOptions {
+        mount_yaw: MountYaw::Fixed(AlignParams::default()),
+        ..opts
+    };
+    let (cut, reference) = load_scored(d.dir.path(), &opts);
     assert_abs_diff_eq!(cut.report.span_s, 20.0, epsilon = 1e-9);
-    assert_eq!(cut.imu.len(), 2001);
-    assert!(cut.rtk_fixes.last().unwrap().t_s <= 20.0 + 1e-9);
-    assert!(cut.reference.last().unwrap().t_s <= 20.0 + 1e-9);
+    assert_eq!(whole_stream(&cut).len(), 2001);
+    assert!(cut.imu.last().unwrap().t_s <= 20.0 + 1e-9);
+    assert!(cut.gnss.last().unwrap().t_s <= 20.0 + 1e-9);
+    assert!(reference.last().unwrap().t_s <= 20.0 + 1e-9);
 }
 
 #[test]
-fn mount_yaw_is_fitted_from_the_reference() {
-    // Mounted 150° round (like the real drive's ≈174°): the fit recovers it to
-    // within the error of the reference's 4 Hz central-difference accelerations.
+fn oracle_mount_yaw_is_fitted_from_the_reference() {
+    // ORACLE (the default before issue 22): mounted 150° round (like the real
+    // drive's ≈174°), the fit to the reference over the whole log recovers it
+    // to within the error of the reference's 4 Hz central-difference
+    // accelerations.
     for yaw_deg in [0.0_f64, 150.0] {
         let d = write_drive(yaw_deg.to_radians());
-        let data = load_drive(d.dir.path(), &FrontEndOptions::default()).unwrap();
+        let o = FrontEndOptions {
+            mount_yaw: MountYaw::OracleFitToReference { min_speed_mps: 2.0 },
+            ..FrontEndOptions::default()
+        };
+        let data = load_oracle(d.dir.path(), &o);
         let got = data.report.mount_yaw_rad.to_degrees();
-        println!("mount yaw {yaw_deg}° → fitted {got:.4}°");
+        println!("mount yaw {yaw_deg}° → fitted to the reference {got:.4}°");
         assert!(
             vdbench_types::wrap_angle((got - yaw_deg).to_radians()).abs() < 0.05_f64.to_radians()
         );
+        assert!(data
+            .notes
+            .iter()
+            .any(|n| n.starts_with("ORACLE: mount yaw")));
         for s in &data.imu {
             let t = s.t_s + T_IMU0;
             if t > 115.1 && t < T_END - 0.1 {
@@ -313,6 +443,68 @@ fn mount_yaw_is_fitted_from_the_reference() {
                 assert_abs_diff_eq!(s.ax_mps2, 0.0, epsilon = 1e-3);
             }
         }
+        // The oracle option is refused without the reference.
+        let raw = read_drive(&detect_format(d.dir.path()).unwrap(), o.imu_time_base).unwrap();
+        assert!(matches!(
+            vdbench_replay::process_drive(&raw.robot_as_recorded(), &o),
+            Err(ReplayError::Unavailable {
+                option: "mount_yaw",
+                ..
+            })
+        ));
+    }
+}
+
+#[test]
+fn mount_yaw_is_aligned_in_motion_without_the_reference() {
+    // The default: the in-motion coarse alignment from the GNSS alone finds
+    // the same mounts, causally (the estimators start when it is complete).
+    for yaw_deg in [0.0_f64, 150.0] {
+        let d = write_drive(yaw_deg.to_radians());
+        let (data, _) = load_scored(d.dir.path(), &FrontEndOptions::default());
+        let a = data.report.alignment.expect("aligned");
+        let got = a.mount_yaw_rad.to_degrees();
+        let err = vdbench_types::wrap_angle((got - yaw_deg).to_radians()).to_degrees();
+        println!(
+            "mount yaw {yaw_deg}° → aligned {got:.4}° ± {:.4}° by {:.2} s ({} epochs), refined {:?}; start {:.2} s",
+            a.mount_yaw_sigma_rad.to_degrees(),
+            a.t_done_s,
+            a.epochs,
+            &a.refined[..a.refined_len],
+            data.estimates_start_s
+        );
+        assert_eq!(data.report.mount_yaw_rad, a.mount_yaw_rad);
+        assert_eq!(data.estimates_start_s, a.t_done_s);
+        // Measured: 6.07° off at completion (σ 14.57°, 24.50 s, 29 epochs:
+        // a coarse alignment, to decide the quadrant), refined causally to
+        // 0.93° at 31.0 s and 0.028° at 56.5 s.
+        assert!(
+            err.abs() < 6.5 && err.abs() < a.mount_yaw_sigma_rad.to_degrees(),
+            "{err}"
+        );
+        assert_abs_diff_eq!(a.t_done_s, 24.5, epsilon = 1e-9);
+        assert_eq!(a.refined_len, 2);
+        let last = a.refined[a.refined_len - 1];
+        let err_last = vdbench_types::wrap_angle(last.1 - yaw_deg.to_radians()).to_degrees();
+        assert!(err_last.abs() < 0.05, "{err_last}");
+        // The stream is turned by the α known at each time: off by
+        // |a|·sin δα before the last refinement (0.5 m/s² · sin 6.07° =
+        // 0.053 m/s² on the circle), as exact as the oracle's after it.
+        let mut max = [[0.0_f64; 2]; 2];
+        for s in &data.imu {
+            let t = s.t_s + T_IMU0;
+            if t > 115.1 && t < T_END - 0.1 {
+                let k = usize::from(s.t_s >= last.0);
+                max[k][0] = max[k][0].max(s.ax_mps2.abs());
+                max[k][1] = max[k][1].max((s.ay_mps2 - 5.0 * R_CIRCLE).abs());
+            }
+        }
+        println!(
+            "max |a_x|, |a_y − 0.5| [m/s²]: before the last refinement {:?}, after {:?}",
+            max[0], max[1]
+        );
+        assert!(max[0][0] < 0.055 && max[0][1] < 0.01, "{max:?}");
+        assert!(max[1][0] < 1e-3 && max[1][1] < 1e-3, "{max:?}");
     }
 }
 
@@ -323,10 +515,10 @@ fn imu3d_gnss_velocity_and_the_initialisation() {
     // block-averaged like the planar stream; levelling it by the reported
     // C, scaling and de-biasing gives the planar stream back.
     let d = write_drive(0.0);
-    let data = load(d.dir.path(), HeadingSource::None);
+    let (data, _) = load(d.dir.path(), HeadingSource::None);
     let g = normal_gravity_mps2(40f64.to_radians(), 1600.0);
     let lev = data.report.levelling.expect("levelled");
-    for s in &data.imu {
+    for s in &whole_stream(&data) {
         let t = s.t_s + T_IMU0;
         let m = s.imu3d.expect("all six axes logged");
         let (v, a, _, r) = motion(t);
@@ -344,8 +536,9 @@ fn imu3d_gnss_velocity_and_the_initialisation() {
         assert_abs_diff_eq!(l[1] * data.report.accel_scale, s.ay_mps2, epsilon = 1e-9);
     }
     // gnss.csv has σ but no velocity.
-    assert!(data.rtk_fixes.iter().all(|f| f.sigma_m == Some(0.01)));
-    assert!(data.rtk_fixes.iter().all(|f| f.vel_enu_mps.is_none()));
+    assert!(!data.gnss.is_empty());
+    assert!(data.gnss.iter().all(|f| f.sigma_m == Some(0.01)));
+    assert!(data.gnss.iter().all(|f| f.vel_enu_mps.is_none()));
     // The initialisation: static, the window's tilt, the bias in imu3d axes.
     let init = data.init;
     assert_eq!(init.used, vdbench_replay::InitUsed::Static);
