@@ -90,6 +90,9 @@ fn copy_log(src: &Path, dst: &Path) {
     }
 }
 
+/// A row edit of [`rewrite`]: (t_s, cells) → the new cells, or None to drop the row.
+type RowEdit = dyn Fn(f64, &[String]) -> Option<Vec<String>>;
+
 /// The reference changes of (i), applied to a geodetic reference.csv:
 /// shifted 10 m north after a time, rotated (heading + 0.3 rad about the
 /// first fix), noised, cut after a time.
@@ -104,7 +107,7 @@ fn changed_references(log: &Path, tmp: &Path, t_mid: f64) -> Vec<(String, PathBu
         .take(3)
         .map(|c| c.parse().unwrap())
         .collect();
-    let cases: Vec<(&str, Box<dyn Fn(f64, &[String]) -> Option<Vec<String>>>)> = vec![
+    let cases: Vec<(&str, Box<RowEdit>)> = vec![
         (
             "shifted 10 m north after t_mid",
             Box::new(move |t, c| {

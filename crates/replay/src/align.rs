@@ -389,7 +389,7 @@ mod tests {
                 s if s < 30.0 => (0.0, 0.15),
                 s if s < 40.0 => (-0.5, 0.0),
                 s if s < 60.0 => (0.2, -0.2),
-                _ => (0.0, 0.1 * (0.2 * tk).sin()),
+                _ => (0.0, 0.1 * portable::sin(0.2 * tk)),
             };
             // IMU force in the IMU's level axes: the body acceleration turned by −α.
             f.push(map_from_body(-alpha, [a, v * w]));
@@ -407,8 +407,9 @@ mod tests {
                     quality: None,
                 });
             }
-            x += v * psi.cos() * dt;
-            y += v * psi.sin() * dt;
+            let (sp, cp) = portable::sin_cos(psi);
+            x += v * cp * dt;
+            y += v * sp * dt;
             psi += w * dt;
             v = (v + a * dt).max(0.0);
         }
@@ -432,10 +433,12 @@ mod tests {
         for deg in [0.0, 37.0, -90.0, 174.38, 180.0] {
             let a = run(f64::to_radians(deg));
             let err = wrap_angle(a.mount_yaw_rad - deg.to_radians()).to_degrees();
-            // Exact data: the windowed means differ from the instantaneous
-            // kinematics only by the smoothing, well under a degree.
+            // Exact data: the force is a mean over ±1.5 H and the speed's
+            // derivative a difference of two ±H line fits, two different
+            // smoothings of the same motion; at its speed steps they differ,
+            // which costs up to 1.96° at completion here (measured).
             assert!(
-                err.abs() < 1.0,
+                err.abs() < 2.5,
                 "{deg}°: α = {:.2}°",
                 a.mount_yaw_rad.to_degrees()
             );

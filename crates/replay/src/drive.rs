@@ -160,10 +160,10 @@ fn looks_like_text(path: &Path) -> bool {
     let n = std::fs::File::open(path)
         .and_then(|mut f| f.read(&mut buf))
         .unwrap_or(0);
-    n > 0
-        && buf[..n]
-            .iter()
-            .all(|&b| b == b'\n' || b == b'\r' || b == b'\t' || (0x20..0x7f).contains(&b))
+    // An empty capture is a candidate: its reader names it as empty.
+    buf[..n]
+        .iter()
+        .all(|&b| b == b'\n' || b == b'\r' || b == b'\t' || (0x20..0x7f).contains(&b))
 }
 
 // -------------------------------------------------------------- import ----

@@ -778,10 +778,7 @@ impl Estimator for EsIns {
             // receiver velocity, wait for a second fix and start from the
             // velocity of the two (a planar stream keeps the prior, so the
             // simulator's results are as before).
-            let fix = match self.velocity_from_fixes(imu, fix) {
-                Some(f) => f,
-                None => return None,
-            };
+            let fix = self.velocity_from_fixes(imu, fix)?;
             let run = self.initialise(imu, &fix)?;
             let est = self.estimate(&run, true);
             self.running = Some(run);

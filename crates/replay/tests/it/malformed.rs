@@ -241,10 +241,6 @@ fn rtklib_trio_errors() {
 }
 
 #[test]
-#[ignore = "library regression (issue 22 WIP): detect_format's looks_like_text \
-            refuses an empty capture (0 bytes read), so an empty imu.csv beside \
-            imu.csv.tag reads as UnknownFormat 'no raw IMU capture with a .tag \
-            beside it' instead of EmptyFile naming imu.csv"]
 fn rtklib_trio_empty_capture() {
     let good_tag = tag(&[(10, 20), (50, 80)]);
     match load_trio(POS, "", &good_tag) {
