@@ -36,8 +36,8 @@ NHC and ZUPT with --vehicle wheeled); es-ins-no3d, -nobias, -nonhc, -nozupt and
 -nogate switch one part off each (its ablation).
 
 Writes into the output directory (created if needed; files replaced atomically):
-  truth.csv, truth.tum      the RTK reference interpolated to the IMU times
-  gnss.csv, imu.csv         the degraded GNSS and the front end's IMU stream
+  truth.csv, truth.tum      the reference interpolated to the IMU times
+  gnss.csv, imu.csv         the GNSS the estimators fused and the front end's IMU stream
   estimates/<name>.csv, estimates/<name>.tum, metrics.json   (first seed)
   summary.json              with --seeds N: mean, std, median, 95 % CI per metric
   frontend.txt              the front end's notes
@@ -381,6 +381,15 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             heading: args.heading,
             grade: args.grade,
             warmup_s: args.warmup,
+            coverage: ex.coverage,
+            oracle: replay::oracle_options(&params),
+            with_zupt: estimators
+                .iter()
+                .filter(
+                    |e| matches!(&e.config, vdbench_estimator::EstimatorConfig::EsIns(p) if p.zupt),
+                )
+                .map(|e| e.name.clone())
+                .collect(),
         };
         let mut text = markdown_report(&ctx);
         if !params.outages_s.is_empty() {
@@ -493,11 +502,15 @@ fn write_first_seed(
     }
     files.push((
         out_dir.join("metrics.json"),
-        output::metrics_json(
-            log_name,
-            seeds[0],
-            first_run.result.gnss_rmse_m,
-            &first_run.result.per_estimator,
+        with_coverage(
+            &output::metrics_json(
+                log_name,
+                seeds[0],
+                first_run.result.gnss_rmse_m,
+                &first_run.result.per_estimator,
+            ),
+            &ex.reference,
+            traces,
         ),
     ));
     if seeds.len() > 1 {
@@ -514,6 +527,29 @@ fn write_first_seed(
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(files.len())
+}
+
+/// metrics.json with the coverage beside every estimator's metrics (issue
+/// 22): the share of the reference's span from that estimator's first
+/// estimate on.
+fn with_coverage(
+    metrics_json: &str,
+    reference: &[vdbench_types::TruthSample],
+    traces: &[(String, Vec<vdbench_types::Estimate>)],
+) -> String {
+    let Ok(mut v) = serde_json::from_str::<serde_json::Value>(metrics_json) else {
+        return metrics_json.to_string();
+    };
+    for (name, estimates) in traces {
+        let start = estimates.first().map_or(f64::INFINITY, |e| e.t_s);
+        let c = replay::coverage(reference, start);
+        if let Some(m) = v["estimators"].get_mut(name.as_str()) {
+            m["coverage"] = serde_json::json!(c.is_finite().then_some(c));
+        }
+    }
+    let mut text = format!("{v:#}");
+    text.push('\n');
+    text
 }
 
 /// The terminal output: front end, assumed noise, the first seed's table,
@@ -537,21 +573,38 @@ fn print_summary(
         writeln!(out, "  {n}")?;
     }
     writeln!(out, "  {}", facts_line(&ex.facts))?;
-    writeln!(
-        out,
-        "degraded GNSS: {}; {} fixes (seed {first_seed})",
-        gnss_description(&args.params()),
-        first_run.gnss.len()
-    )?;
+    match &first.gnss_source {
+        vdbench_replay::GnssSource::AsRecorded => writeln!(
+            out,
+            "GNSS as recorded: {} fixes fused",
+            first_run.gnss.len()
+        )?,
+        vdbench_replay::GnssSource::Degraded { .. } => writeln!(
+            out,
+            "degraded GNSS: {}; {} fixes (seed {first_seed})",
+            gnss_description(&args.params()),
+            first_run.gnss.len()
+        )?,
+    }
+    let oracle = replay::oracle_options(&args.params());
+    if !oracle.is_empty() {
+        writeln!(
+            out,
+            "ORACLE: {} read the reference; these results are not an online estimator's",
+            oracle.join(", ")
+        )?;
+    }
     writeln!(out, "estimators assume:")?;
     for p in &ex.assumed.provenance {
         writeln!(out, "  {p}")?;
     }
     writeln!(
         out,
-        "scored against the RTK reference interpolated to each estimate's time; {} IMU samples, {:.1} s{}",
+        "scored against the reference interpolated to each estimate's time; {} IMU samples from {:.2} s of {:.1} s (coverage {:.1} % of the reference span){}",
         first.imu.len(),
+        first.estimates_start_s,
         first.report.span_s,
+        100.0 * ex.coverage,
         if args.warmup > 0.0 {
             format!(", first {} s excluded", args.warmup)
         } else {

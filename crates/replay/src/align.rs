@@ -51,6 +51,13 @@ pub struct AlignParams {
     pub max_yaw_sigma_rad: f64,
     /// And at least this many epochs entered. Default 10.
     pub min_epochs: usize,
+    /// The gyro heading is seeded once the heading's standard error is at
+    /// most this \[rad\] (NaN before). Default 180°: at completion. A later,
+    /// better seed helps the planar estimators, which fuse ψ, but es-ins
+    /// (which only starts from ψ and corrects it) then runs without a
+    /// heading until it comes; on the development drive a 5° threshold cost
+    /// es-ins 0.65 → 0.82 m/s of velocity error (ESTIMATORS.md).
+    pub max_heading_sigma_rad: f64,
 }
 
 impl Default for AlignParams {
@@ -60,6 +67,7 @@ impl Default for AlignParams {
             min_speed_mps: 2.0,
             max_yaw_sigma_rad: 15f64.to_radians(),
             min_epochs: 10,
+            max_heading_sigma_rad: std::f64::consts::PI,
         }
     }
 }
@@ -113,8 +121,14 @@ pub struct Alignment {
     pub mount_yaw_rad: f64,
     /// Its standard error at completion \[rad\].
     pub mount_yaw_sigma_rad: f64,
-    /// The vehicle's heading ψ at `t_done_s` (CCW from east) \[rad\].
+    /// The vehicle's heading ψ at `heading_t_s` (CCW from east) \[rad\]: the
+    /// gyro heading's seed.
     pub heading_rad: f64,
+    /// When the heading is known to [`AlignParams::max_heading_sigma_rad`]
+    /// (at or after `t_done_s`; `t_done_s` itself when it never is) \[s\].
+    pub heading_t_s: f64,
+    /// The heading's standard error then \[rad\].
+    pub heading_sigma_rad: f64,
     /// When the alignment is complete: the end of the last window read \[s\].
     pub t_done_s: f64,
     /// GNSS epochs that entered.
@@ -144,10 +158,20 @@ impl Alignment {
 /// Velocity (east, north) at `t` from the fixes in [t − h, t + h]: the
 /// receiver's where every fix there has one, else least-squares slopes.
 pub(crate) fn window_velocity(track: &[TrackPoint], t: f64, h: f64) -> Option<[f64; 2]> {
+    window_velocity_min(track, t, h, 3)
+}
+
+/// [`window_velocity`] with at least `min_fixes` fixes in the window.
+pub(crate) fn window_velocity_min(
+    track: &[TrackPoint],
+    t: f64,
+    h: f64,
+    min_fixes: usize,
+) -> Option<[f64; 2]> {
     let lo = track.partition_point(|p| p.t_s < t - h - 1e-9);
     let hi = track.partition_point(|p| p.t_s <= t + h + 1e-9);
     let w = &track[lo..hi];
-    if w.len() < 3 {
+    if w.len() < min_fixes.max(2) {
         return None;
     }
     if w.iter()
@@ -222,6 +246,9 @@ fn epoch_at(imu: &LevelledImu<'_>, gnss: &[TrackPoint], t: f64, p: &AlignParams)
     })
 }
 
+/// The heading offset's memory, in GNSS epochs (an exponential forgetting).
+const HEADING_MEMORY_EPOCHS: f64 = 10.0;
+
 /// Running Procrustes sums and the heading's circular mean.
 #[derive(Default)]
 struct Sums {
@@ -233,6 +260,8 @@ struct Sums {
     a_sum: [f64; 2],
     heading_c: f64,
     heading_s: f64,
+    heading_w: f64,
+    heading_w2: f64,
     n: usize,
 }
 
@@ -248,12 +277,26 @@ impl Sums {
             self.a_sum[i] += a[i];
         }
         // The heading offset ψ − ψ_gyro, weighted by v² (the course's error
-        // falls as 1/v).
+        // falls as 1/v) and forgetting older epochs (the gyro's bias, left
+        // in when the log starts in motion, drifts ψ_gyro between them).
         let w = e.speed_mps * e.speed_mps;
         let (s, c) = portable::sin_cos(e.course_rad - e.psi_gyro_rad);
-        self.heading_c += w * c;
-        self.heading_s += w * s;
+        let keep = portable::exp(-1.0 / HEADING_MEMORY_EPOCHS);
+        self.heading_c = keep * self.heading_c + w * c;
+        self.heading_s = keep * self.heading_s + w * s;
+        self.heading_w = keep * self.heading_w + w;
+        self.heading_w2 = keep * self.heading_w2 + w * w;
         self.n += 1;
+    }
+
+    /// The heading offset ψ − ψ_gyro and its standard error: the circular
+    /// standard deviation √(−2 ln R̄) of the weighted courses over the
+    /// effective count (Σw)²/Σw², inflated by √k for the k-fold overlap.
+    fn heading_offset(&self, overlap: f64) -> (f64, f64) {
+        let r = portable::hypot(self.heading_c, self.heading_s) / self.heading_w.max(1e-300);
+        let spread = (-2.0 * r.clamp(1e-12, 1.0).ln()).sqrt();
+        let se = spread * self.heading_w2.sqrt() / self.heading_w.max(1e-300) * overlap.sqrt();
+        (portable::atan2(self.heading_s, self.heading_c), se)
     }
 
     /// α and its standard error, about the means: a constant force offset
@@ -299,6 +342,7 @@ pub fn align_in_motion(
     let t_last = imu.t_s.last().copied().unwrap_or(f64::NAN);
     let mut best_sigma = f64::INFINITY;
     let mut done: Option<Alignment> = None;
+    let mut heading_seeded = false;
     let reach = 2.0 * p.half_window_s;
     for fix in gnss.iter().filter(|f| f.t_s - reach >= t_from_s) {
         if fix.t_s + reach > t_last {
@@ -320,35 +364,42 @@ pub fn align_in_motion(
         };
         best_sigma = best_sigma.min(sigma);
         let t_read = fix.t_s + reach;
+        let end = imu.t_s.partition_point(|&t| t <= t_read).saturating_sub(1);
+        let (offset, heading_se) = sums.heading_offset(overlap);
+        let heading_now = wrap_angle(offset + imu.psi_gyro_rad[end]);
         match done.as_mut() {
             None if sigma <= p.max_yaw_sigma_rad => {
-                let end = imu.t_s.partition_point(|&t| t <= t_read).saturating_sub(1);
-                let offset = portable::atan2(sums.heading_s, sums.heading_c);
                 done = Some(Alignment {
                     mount_yaw_rad: wrap_angle(alpha),
                     mount_yaw_sigma_rad: sigma,
-                    heading_rad: wrap_angle(offset + imu.psi_gyro_rad[end]),
+                    heading_rad: heading_now,
+                    heading_t_s: imu.t_s[end],
+                    heading_sigma_rad: heading_se,
                     t_done_s: imu.t_s[end],
                     epochs: sums.n,
                     refined: [(f64::NAN, f64::NAN, f64::NAN); MAX_REFINEMENTS],
                     refined_len: 0,
                 });
-                if fixed_yaw_rad.is_some() {
-                    break;
-                }
+                heading_seeded = heading_se <= p.max_heading_sigma_rad;
             }
-            Some(a) if a.refined_len < MAX_REFINEMENTS => {
-                let last = if a.refined_len == 0 {
-                    a.mount_yaw_sigma_rad
-                } else {
-                    a.refined[a.refined_len - 1].2
+            Some(a) => {
+                if !heading_seeded {
+                    a.heading_rad = heading_now;
+                    a.heading_t_s = imu.t_s[end];
+                    a.heading_sigma_rad = heading_se;
+                    heading_seeded = heading_se <= p.max_heading_sigma_rad;
+                }
+                let last = match a.refined_len {
+                    0 => a.mount_yaw_sigma_rad,
+                    k => a.refined[k - 1].2,
                 };
-                if sigma <= 0.5 * last {
+                if fixed_yaw_rad.is_none() && a.refined_len < MAX_REFINEMENTS && sigma <= 0.5 * last
+                {
                     a.refined[a.refined_len] = (t_read, wrap_angle(alpha), sigma);
                     a.refined_len += 1;
                 }
             }
-            _ => {}
+            None => {}
         }
     }
     if let Some(a) = done {

@@ -253,6 +253,32 @@ pub fn gnss_kinematics(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<GnssK
     })
 }
 
+/// [`gnss_kinematics`] for fixes without receiver velocity (a low-cost
+/// receiver's, metres of noise): velocities are least-squares lines over
+/// the window's first and last thirds (a difference of two noisy fixes would
+/// read metres per second of noise), and the mean acceleration is taken in
+/// the vehicle frame directly — forward the rate of change of the speed,
+/// left the speed times the rate of change of the course — so a turn inside
+/// the window does not smear it. None when a third holds fewer than two
+/// fixes.
+pub fn gnss_kinematics_lsq(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<GnssKinematics> {
+    let third = (t_b - t_a) / 3.0;
+    let half = 0.5 * third;
+    let va = crate::align::window_velocity_min(track, t_a + half, half, 2)?;
+    let vb = crate::align::window_velocity_min(track, t_b - half, half, 2)?;
+    let vm = crate::align::window_velocity_min(track, 0.5 * (t_a + t_b), 1.5 * third, 2)?;
+    let dt = 2.0 * third;
+    let (sa, sb) = (portable::hypot(va[0], va[1]), portable::hypot(vb[0], vb[1]));
+    let speed = portable::hypot(vm[0], vm[1]);
+    let turn =
+        vdbench_types::wrap_angle(portable::atan2(vb[1], vb[0]) - portable::atan2(va[1], va[0]));
+    Some(GnssKinematics {
+        accel_body_level_mps2: [(sb - sa) / dt, speed * turn / dt, 0.0],
+        vel_mid_enu_mps: [vm[0], vm[1], f64::NAN],
+        course_psi_rad: portable::atan2(vm[1], vm[0]),
+    })
+}
+
 fn rz(alpha: f64) -> Matrix3<f64> {
     let (s, c) = portable::sin_cos(alpha);
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)

@@ -3,8 +3,8 @@
 
 use crate::frontend::{find_static_window_checked, Levelling, StaticWindow};
 use crate::init::{
-    apply3, gnss_kinematics, imu3d_from_body, moving_levelling, window_speed_mps,
-    window_speed_noise_mps, InitUsed, Initialisation,
+    apply3, gnss_kinematics, gnss_kinematics_lsq, imu3d_from_body, moving_levelling,
+    window_speed_mps, window_speed_noise_mps, InitUsed, Initialisation,
 };
 use crate::options::{AccelScale, FrontEndOptions, GyroBias, InitMode, LevelMode};
 use crate::process::GnssStream;
@@ -183,7 +183,18 @@ fn moving_init(
         option: "init",
         detail,
     };
-    let k = gnss_kinematics(&gnss.track, t_a, t_b).ok_or_else(|| {
+    // A receiver without velocity: line fits, not differences of fixes.
+    let has_vel = gnss
+        .track
+        .iter()
+        .filter(|p| p.t_s >= t_a && p.t_s <= t_b)
+        .all(|p| p.vel_enu_mps[0].is_finite() && p.vel_enu_mps[1].is_finite());
+    let k = if has_vel {
+        gnss_kinematics(&gnss.track, t_a, t_b)
+    } else {
+        gnss_kinematics_lsq(&gnss.track, t_a, t_b)
+    };
+    let k = k.ok_or_else(|| {
         unavailable(format!(
             "in-motion initialisation over {t_a:.2}–{t_b:.2} s needs GNSS fixes spanning it (--moving-init-window)"
         ))

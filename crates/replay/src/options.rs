@@ -57,15 +57,18 @@ pub enum InitMode {
 /// Parameters of the in-motion initialisation ([`InitMode::Moving`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MovingInit {
-    /// Averaging window at the start of the log \[s\]. Default 2.0: long
-    /// enough to average engine vibration, short enough that the attitude
-    /// changes little.
+    /// Averaging window at the start of the log \[s\]. Default 10.0: the
+    /// vehicle's mean acceleration over it comes from the fused GNSS, and a
+    /// low-cost receiver's (1 Hz, metres of noise) needs line fits over a few
+    /// seconds at each end to give it to a tenth of a m/s² (a 2 s window
+    /// read several m/s² of noise as acceleration, issue 22); the attitude
+    /// of the mount does not change with the window.
     pub window_s: f64,
 }
 
 impl Default for MovingInit {
     fn default() -> Self {
-        Self { window_s: 2.0 }
+        Self { window_s: 10.0 }
     }
 }
 

@@ -904,15 +904,16 @@ fn heading(
                 let at = interpolate(
                     &s.t_s,
                     &s.v.iter().map(|v| v[3]).collect::<Vec<_>>(),
-                    a.t_done_s,
+                    a.heading_t_s,
                 )
                 .unwrap_or(0.0);
                 notes.push(format!(
-                    "heading: gyro z integrated, seeded by the in-motion alignment at {:.2} s (ψ = {:.2}°; the courses of its epochs, weighted by v²)",
-                    a.t_done_s,
-                    a.heading_rad.to_degrees()
+                    "heading: gyro z integrated, seeded by the in-motion alignment at {:.2} s (ψ = {:.2}° ± {:.2}°, the courses of its epochs weighted by v²); NaN before",
+                    a.heading_t_s,
+                    a.heading_rad.to_degrees(),
+                    a.heading_sigma_rad.to_degrees()
                 ));
-                (a.t_done_s, a.heading_rad - at)
+                (a.heading_t_s, a.heading_rad - at)
             } else {
                 // Velocity from a least-squares line over ±3 s of fixes (a
                 // difference of two noisy fixes would read metres per second

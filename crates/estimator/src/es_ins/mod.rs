@@ -73,6 +73,9 @@ use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, N, P, TH, V};
 /// NHC is held off while the heading σ exceeds this [rad] (its rows are
 /// linearised in the heading).
 const NHC_MAX_HEADING_SIGMA_RAD: f64 = 0.26;
+/// A heading σ above this means "unknown": a later first finite ψ of a 3D
+/// stream initialises the yaw \[rad\].
+const UNKNOWN_HEADING_SIGMA_RAD: f64 = 0.5;
 /// Shortest time between the two fixes a 3D stream's starting velocity is
 /// taken from \[s\].
 const MIN_START_BASELINE_S: f64 = 0.5;
@@ -527,6 +530,19 @@ impl EsIns {
         nav::symmetrise(&mut run.p);
     }
 
+    /// A 3D stream whose ψ arrives after the start (the front end seeds it
+    /// once the heading is known): the first finite ψ sets the yaw while the
+    /// filter's own heading is still unknown, as it would have at the start.
+    fn reinitialise_heading(&self, run: &mut Running, psi_rad: f64) {
+        let d = wrap_angle(psi_rad - nav::yaw_of(&run.x.q));
+        run.x.q = UnitQuaternion::from_euler_angles(0.0, 0.0, d) * run.x.q;
+        for j in 0..N {
+            run.p[(TH + 2, j)] = 0.0;
+            run.p[(j, TH + 2)] = 0.0;
+        }
+        run.p[(TH + 2, TH + 2)] = portable::sq(self.noise.heading_sigma_rad);
+    }
+
     /// NHC and ZUPT at the constraint interval; the heading row per sample.
     fn update_constraints(&self, run: &mut Running, imu: &ImuSample) {
         let pr = &self.params;
@@ -806,6 +822,12 @@ impl Estimator for EsIns {
             let w = (u.w_radps - run.x.bg_radps).norm();
             run.still
                 .push(&u.f_mps2, w, t - t_prev, self.params.zupt_window_s);
+        }
+        if run.three_d
+            && imu.psi_rad.is_finite()
+            && run.p[(TH + 2, TH + 2)] > portable::sq(UNKNOWN_HEADING_SIGMA_RAD)
+        {
+            self.reinitialise_heading(&mut run, imu.psi_rad);
         }
         self.update_constraints(&mut run, imu);
         let est = self.estimate(&run, fresh);

@@ -147,13 +147,19 @@ fn inputs(ctx: &ReportContext<'_>, s: &mut String) {
         "* **Road grade.** {}",
         match ctx.grade {
             GradeChoice::None => "Not compensated: the planar model has no pitch, so on a grade θ the levelled forward \
-                specific force carries g·sin θ, which every estimator integrates as acceleration (the ablation table \
-                shows what compensating it changes).",
-            GradeChoice::Reference => "Compensated with g·sin θ from the reference's vertical velocity (semi-synthetic): \
-                the planar model has no pitch, and without this a grade θ puts g·sin θ into a_x (the ablation table \
-                shows what it costs).",
+                specific force carries g·sin θ, which the planar estimators integrate as acceleration (`es-ins` \
+                mechanises in 3D and removes gravity with its own attitude).",
+            GradeChoice::Reference => "ORACLE: compensated with g·sin θ from the reference's vertical velocity; \
+                without it a grade θ puts g·sin θ into the planar estimators' a_x.",
         }
     );
+    if !ctx.ablation.is_empty() {
+        let _ = writeln!(
+            s,
+            "* **Ablation.** The table above reruns the same seeds with one choice flipped each ({} variants).",
+            ctx.ablation.len()
+        );
+    }
     let _ = writeln!(
         s,
         "* **An accelerometer bias the static start does not show.** While driving straight the levelled IMU reads \
@@ -166,9 +172,21 @@ fn inputs(ctx: &ReportContext<'_>, s: &mut String) {
         s,
         "* **Stops on slopes.** At the stops after the start ({:.1} s in all) the levelled IMU reads a_x {:+.3}, \
          a_y {:+.3} m/s² on average: a car standing on a slope reads g·sin θ, and no grade compensation applies at \
-         rest (the grade is taken from the velocity). None of the estimators has a zero-velocity update, so each stop \
-         becomes a velocity drift (visible in the velocity figure of `--plot`).",
-        ctx.facts.stop_duration_s, ctx.facts.stop_mean_mps2[0], ctx.facts.stop_mean_mps2[1]
+         rest (the grade is taken from the velocity). {}",
+        ctx.facts.stop_duration_s,
+        ctx.facts.stop_mean_mps2[0],
+        ctx.facts.stop_mean_mps2[1],
+        if ctx.with_zupt.is_empty() {
+            "None of the estimators run has a zero-velocity update, so each stop becomes a velocity drift \
+             (visible in the velocity figure of `--plot`)."
+                .to_string()
+        } else {
+            format!(
+                "{} detect stops from the IMU and apply a zero-velocity update; the others integrate each stop \
+                 as a velocity drift.",
+                ctx.with_zupt.join(", ")
+            )
+        }
     );
 }
 
@@ -191,22 +209,33 @@ fn caveats(ctx: &ReportContext<'_>, s: &mut String) {
         s,
         "* **IMU noise.** At rest the 20 Hz stream's accelerometer σ is {} m/s² and the gyro σ {} °/s; while driving, the \
          accelerometer differs from the reference acceleration by {:.3} m/s² RMS (grade, vibration, lever arm, the \
-         mount-yaw fit, the reference's own differentiation noise) and the gyro by {:.3} °/s. The planar model has no \
-         term for most of that, so a filter tuned to the at-rest σ over-trusts its IMU while moving (the \
-         `--imu-noise static` row of the ablation table).",
+         mount yaw's residual error, the reference's own differentiation noise) and the gyro by {:.3} °/s. The planar \
+         model has no term for most of that, so a filter tuned to the at-rest σ over-trusts its IMU while moving.",
         st.map_or("-".into(), |x| format!("{:.4}", x.accel_sigma_mps2)),
         st.map_or("-".into(), |x| format!("{:.4}", x.gyro_sigma_radps.to_degrees())),
         ctx.facts.residual.accel_sigma_mps2,
         ctx.facts.residual.gyro_sigma_radps.to_degrees()
     );
+    let gnss = match &ctx.data.gnss_source {
+        vdbench_replay::GnssSource::AsRecorded => {
+            "The GNSS is the receiver's own, as recorded.".to_string()
+        }
+        vdbench_replay::GnssSource::Degraded { .. } => format!(
+            "The GNSS errors are simulated (white{} on a cm-level track), so the GNSS is better behaved than a real \
+             single-frequency receiver (no multipath, no correlated error unless asked for).",
+            if ctx.gnss_desc.contains("Gauss") { " plus Gauss–Markov" } else { "" }
+        ),
+    };
+    let oracle = if ctx.oracle.is_empty() {
+        "The mount, the levelling, the stops and the heading come from the robot's own data; the reference is read \
+         by the scorer only."
+            .to_string()
+    } else {
+        format!("ORACLE inputs: {}.", ctx.oracle.join(", "))
+    };
     let _ = writeln!(
         s,
-        "* **Semi-synthetic parts.** The GNSS errors are simulated (white{} on a cm-level track), so the GNSS is \
-         better behaved than a real single-frequency receiver (no multipath, no correlated error unless asked for); \
-         the mount yaw is fitted against the reference (one constant){}. The IMU, the vehicle motion and the timing \
-         are real.",
-        if ctx.gnss_desc.contains("Gauss") { " plus Gauss–Markov" } else { "" },
-        if ctx.grade == GradeChoice::Reference { ", and so is the grade" } else { "" }
+        "* **What is real.** {gnss} {oracle} The IMU, the vehicle motion and the timing are real."
     );
     let _ = writeln!(
         s,

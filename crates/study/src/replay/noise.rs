@@ -152,7 +152,9 @@ pub fn heading_error_rms_rad(
     min_speed_mps: f64,
 ) -> f64 {
     rms(paired(imu, reference)
-        .filter(|(_, r)| portable::hypot(r.u_mps, r.v_mps) >= min_speed_mps)
+        .filter(|(s, r)| {
+            s.psi_rad.is_finite() && portable::hypot(r.u_mps, r.v_mps) >= min_speed_mps
+        })
         .map(|(s, r)| wrap_angle(s.psi_rad - r.psi_rad)))
 }
 

@@ -338,6 +338,9 @@ fn report_is_built_from_the_numbers_and_survives_nan() {
         heading: HeadingChoice::Gyro,
         grade: GradeChoice::None,
         warmup_s: 0.0,
+        coverage: 0.9,
+        oracle: vec![],
+        with_zupt: vec![],
     };
     let md = markdown_report(&ctx);
     for needle in [
