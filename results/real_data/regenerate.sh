@@ -1,17 +1,26 @@
 #!/usr/bin/env bash
-# Regenerates results/REAL_DATA.md and results/real_data/*.md (issue 10,
-# parts 2 and 3: es-ins and its ablation on the shared drive and on the two
-# experiments made from it). Run from the repository root after
-# `cargo build --release -p vdbench`; every number in those files comes
-# from these commands.
+# Regenerates results/REAL_DATA.md and results/real_data/*.md under the
+# rules of issue 22: nothing an estimator or the front end uses comes from
+# the reference or from the log's future (the mount is aligned in motion
+# from the fused GNSS, the levelling and the stops from the IMU), the GNSS
+# is the one the estimators fuse (the drive's and the walk's only position
+# source is an RTK track, so it is degraded into a 1 Hz, 2.5 m receiver
+# before the front end), and every metric is over the estimates' span
+# (coverage). Run from the
+# repository root after `cargo build --release -p vdbench`; every number in
+# those files comes from these commands.
 set -euo pipefail
 V=${VDBENCH:-target/release/vdbench}
 LOG=../shared/data/rtklibexplorer_drive_0708
+WALK=../shared/data/rtklibexplorer_walk_0827
 ABL=es-ins,es-ins-no3d,es-ins-nobias,es-ins-nonhc,es-ins-nozupt,es-ins-nogate
-# The shared drive with the default flags (gyro heading, no --grade reference).
+# The shared drive with the default flags.
 $V replay $LOG --seeds 100 --vehicle wheeled \
   --estimators cascade,naive-ca,ins-ekf,ins-ekf-bias,ins-rts,$ABL \
   --out results/runs/real_data/drive --report results/REAL_DATA.md
+# The target command of issue 22, exactly: es-ins and nothing else.
+$V replay $LOG --estimators es-ins --vehicle wheeled --seeds 100 \
+  --out results/runs/real_data/target --report results/real_data/target.md
 # Experiment (a): the drive cut to start in motion at 120 s, IMU 100 → 10 Hz.
 $V replay $LOG --seeds 100 --vehicle wheeled --cut-start 120 --imu-every 10 \
   --estimators ins-ekf,$ABL \
@@ -23,3 +32,7 @@ $V replay $LOG --seeds 100 --vehicle wheeled --outage 300,330 --outliers 0.05,30
 $V replay $LOG --seeds 100 --vehicle wheeled --outage 300,330 \
   --estimators ins-ekf,$ABL \
   --out results/runs/real_data/experiment_b_clean --report results/real_data/experiment_b_clean.md
+# The walk, from its folder as published (a person, handheld: --vehicle free).
+$V replay $WALK --seeds 100 --vehicle free \
+  --estimators es-ins,ins-ekf,naive-ca,cascade,ins-rts \
+  --out results/runs/real_data/walk --report results/real_data/walk.md

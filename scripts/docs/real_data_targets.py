@@ -1,24 +1,31 @@
 #!/usr/bin/env python3
-"""Prints the issue-10 targets table of results/real_data/README.md from the
-generated replay reports (results/REAL_DATA.md, results/real_data/
-experiment_*.md) and the es-ins simulation sweeps (results/tables/
-es_ins_{straight,fbf,circle}/table.csv), so every ratio and verdict is
-computed, not copied.
+"""Prints the targets tables of results/real_data/README.md from the
+generated replay reports (results/REAL_DATA.md, results/real_data/*.md),
+so every ratio, coverage and verdict is computed, not copied:
 
-Usage: python3 scripts/docs/real_data_targets.py (scripts/docs/commands.tsv;
-docs/GENERATED.md). Python standard library only.
+  --targets       the issue-22 targets (honest rules: no reference in the
+                  estimators' inputs, the GNSS they fuse, causal, coverage)
+  --before-after  the same runs before issue 22 (the reports as committed at
+                  BEFORE_REV, whose front end fitted the mount to the
+                  reference and seeded the heading from the RTK velocity)
+                  beside today's
+
+Usage: python3 scripts/docs/real_data_targets.py --targets|--before-after
+(scripts/docs/commands.tsv; docs/GENERATED.md). Python standard library and
+git only.
 """
-import csv
 import os
 import re
+import subprocess
 import sys
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+# The last revision whose real-data reports were made with the leaky front end.
+BEFORE_REV = "971a39b"
 
 
-def report(rel):
-    """(results {estimator: {column: (mean, lo, hi)}}, raw GNSS RMSE, 3σ rows)."""
-    text = open(os.path.join(ROOT, rel), encoding="utf-8").read()
+def parse(text, rel):
+    """(results {estimator: {column: (mean, lo, hi)}}, raw GNSS RMSE, coverage %, 3σ rows)."""
     sec = text.split("## Results", 1)[1].split("\n## ", 1)[0]
     lines = [l for l in sec.splitlines() if l.startswith("|")]
     header = [c.strip().strip("`") for c in lines[0].strip("|").split("|")]
@@ -33,7 +40,8 @@ def report(rel):
             if m:
                 row[name] = tuple(m.groups())
         results[cells[0]] = row
-    raw = re.search(r"Raw GNSS RMSE \(the degraded fixes against the reference\): ([\d.]+)", text)
+    raw = re.search(r"Raw GNSS RMSE \(the (?:degraded|fused) fixes against the reference[^)]*\): ([\d.]+)", text)
+    cov = re.search(r"Coverage: estimates from ([\d.]+) s, ([\d.]+) % of the reference span", text)
     sigma = {}
     if "## GNSS outage: error inside the filter's own 3σ" in text:
         part = text.split("## GNSS outage: error inside the filter's own 3σ", 1)[1]
@@ -41,13 +49,19 @@ def report(rel):
             sigma[m.group(1)] = (int(m.group(2)), m.group(3), m.group(4))
     if "es-ins" not in results or not raw:
         sys.exit(f"{rel}: no es-ins results row or raw GNSS line")
-    return results, raw.group(1), sigma
+    return results, raw.group(1), (cov.groups() if cov else ("0.00", "100.0")), sigma
 
 
-def sweep(name):
-    path = os.path.join(ROOT, "results", "tables", name, "table.csv")
-    with open(path, newline="", encoding="utf-8") as f:
-        return {(r["estimator"], r["metric"]): float(r["mean"]) for r in csv.DictReader(f)}
+def report(rel):
+    return parse(open(os.path.join(ROOT, rel), encoding="utf-8").read(), rel)
+
+
+def report_before(rel):
+    text = subprocess.run(
+        ["git", "-C", ROOT, "show", f"{BEFORE_REV}:{rel}"],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    return parse(text, f"{BEFORE_REV}:{rel}")
 
 
 def ci(t):
@@ -58,50 +72,75 @@ def verdict(ok):
     return "met" if ok else "**missed**"
 
 
-def main():
-    drive, drive_raw, _ = report("results/REAL_DATA.md")
-    a, a_raw, _ = report("results/real_data/experiment_a.md")
-    b, _, b_sigma = report("results/real_data/experiment_b.md")
-    clean, _, _ = report("results/real_data/experiment_b_clean.md")
-    es = drive["es-ins"]
-    dr = float(es["dr_rmse_m"][0]) / float(drive_raw)
+def targets():
+    t, t_raw, t_cov, _ = report("results/real_data/target.md")
+    a, a_raw, a_cov, _ = report("results/real_data/experiment_a.md")
+    b, _, _, b_sigma = report("results/real_data/experiment_b.md")
+    clean, _, _, _ = report("results/real_data/experiment_b_clean.md")
+    w, w_raw, w_cov, _ = report("results/real_data/walk.md")
+    es = t["es-ins"]
+    dr = float(es["dr_rmse_m"][0]) / float(t_raw)
     vel = float(es["vel_rmse_mps"][0])
     nees = float(es["nees_pos"][0])
+    cov = float(t_cov[1])
     a_dr = float(a["es-ins"]["dr_rmse_m"][0]) / float(a_raw)
-    a_pos = float(a["es-ins"]["pos_rmse_m"][0]) / float(a_raw)
+    w_dr = float(w["es-ins"]["dr_rmse_m"][0]) / float(w_raw)
     n, inside, worst = b_sigma["es-ins"]
     rise = 100 * (float(b["es-ins"]["pos_rmse_m"][0]) / float(clean["es-ins"]["pos_rmse_m"][0]) - 1)
-    sims, within, sim_nees = [], True, []
-    for name, label in (("straight", "straight"), ("fbf", "fbf"), ("circle", "circle")):
-        t = sweep(f"es_ins_{name}")
-        dp = 100 * (t[("es-ins", "pos_rmse_m")] / t[("ins-ekf", "pos_rmse_m")] - 1)
-        dv = 100 * (t[("es-ins", "vel_rmse_mps")] / t[("ins-ekf", "vel_rmse_mps")] - 1)
-        within &= dp <= 10 and dv <= 10
-        sims.append(f"{label} {dp:+.1f} % / {dv:+.1f} %")
-        sim_nees.append(t[("es-ins", "nees_pos")])
     rows = [
-        ("shared drive, `--estimators es-ins --vehicle wheeled`: DR RMSE ≤ 0.60 × raw GNSS",
-         f"{ci(es['dr_rmse_m'])} m vs {drive_raw} m raw = **{dr:.3f} ×**", verdict(dr <= 0.60)),
-        ("shared drive: velocity RMSE ≤ 0.40 m/s", f"**{ci(es['vel_rmse_mps'])}** m/s", verdict(vel <= 0.40)),
-        ("shared drive: position NEES in [1, 4]", f"**{ci(es['nees_pos'])}**", verdict(1 <= nees <= 4)),
-        ("(a) cut in motion at 120 s, IMU 10 Hz: ≤ 0.70 × raw GNSS",
-         f"DR {ci(a['es-ins']['dr_rmse_m'])} m vs {a_raw} m = **{a_dr:.3f} ×** (position"
-         f" {a['es-ins']['pos_rmse_m'][0]} m = {a_pos:.3f} ×)", verdict(a_dr <= 0.70)),
+        ("drive, `--estimators es-ins --vehicle wheeled --seeds 100`: DR RMSE ≤ 0.60 × raw GNSS",
+         f"{ci(es['dr_rmse_m'])} m vs {t_raw} m raw = **{dr:.3f} ×**", verdict(dr <= 0.60)),
+        ("drive: velocity RMSE ≤ 0.40 m/s", f"**{ci(es['vel_rmse_mps'])}** m/s", verdict(vel <= 0.40)),
+        ("drive: position NEES in [1, 4]", f"**{ci(es['nees_pos'])}**", verdict(1 <= nees <= 4)),
+        ("drive: coverage ≥ 95 %", f"estimates from {t_cov[0]} s: **{t_cov[1]} %**", verdict(cov >= 95)),
+        ("(a) cut in motion at 120 s, IMU 10 Hz: DR ≤ 0.70 × raw GNSS",
+         f"{ci(a['es-ins']['dr_rmse_m'])} m vs {a_raw} m = **{a_dr:.3f} ×** (coverage {a_cov[1]} %)",
+         verdict(a_dr <= 0.70)),
         ("(b) 30 s outage [300, 330) s: error inside own 3σ on ≥ 95 %",
          f"**{inside} %** of the {n} outage estimates (seed 1), max error {worst} m",
          verdict(float(inside) >= 95) + " (one seed)"),
         ("(b) outliers (5 % at 30 m) raise position RMSE ≤ 15 %",
          f"{ci(b['es-ins']['pos_rmse_m'])} m vs {ci(clean['es-ins']['pos_rmse_m'])} m clean = **{rise:+.1f} %**",
          verdict(rise <= 15)),
-        ("simulation: within 10 % of ins-ekf, position / velocity", ", ".join(sims), verdict(within)),
-        ("simulation: NEES in [1.5, 2.5]", ", ".join(f"{x:.3f}" for x in sim_nees),
-         verdict(all(1.5 <= x <= 2.5 for x in sim_nees))),
+        ("walk, `--vehicle free`: es-ins beats the raw GNSS",
+         f"{ci(w['es-ins']['dr_rmse_m'])} m vs {w_raw} m = **{w_dr:.3f} ×** (coverage {w_cov[1]} %)",
+         verdict(w_dr < 1.0)),
     ]
-    print('| target (issue 10, "Must show") | measured | verdict |')
+    print('| target (issue 22, "Must show") | measured | verdict |')
     print("|---|---|---|")
     for r in rows:
         print("| " + " | ".join(r) + " |")
 
 
+def before_after():
+    runs = [
+        ("drive", "results/REAL_DATA.md"),
+        ("(a) cut in motion, 10 Hz", "results/real_data/experiment_a.md"),
+        ("(b) outage + outliers", "results/real_data/experiment_b.md"),
+        ("(b) outage", "results/real_data/experiment_b_clean.md"),
+    ]
+    print(f"| run | estimator | DR RMSE before (m) | after (m) | × raw GNSS before | after "
+          f"| velocity before (m/s) | after | coverage after |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for label, rel in runs:
+        old, old_raw, _, _ = report_before(rel)
+        new, new_raw, new_cov, _ = report(rel)
+        for est in ("es-ins", "ins-ekf"):
+            if est not in old or est not in new:
+                continue
+            o, n = old[est], new[est]
+            print(
+                f"| {label} | {est} | {o['dr_rmse_m'][0]} | {n['dr_rmse_m'][0]} "
+                f"| {float(o['dr_rmse_m'][0]) / float(old_raw):.3f} "
+                f"| {float(n['dr_rmse_m'][0]) / float(new_raw):.3f} "
+                f"| {o['vel_rmse_mps'][0]} | {n['vel_rmse_mps'][0]} | {new_cov[1]} % |"
+            )
+
+
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["--targets"]:
+        targets()
+    elif sys.argv[1:] == ["--before-after"]:
+        before_after()
+    else:
+        sys.exit("usage: real_data_targets.py --targets|--before-after")

@@ -219,10 +219,11 @@ fn the_shared_drive_replays_as_its_degraded_fixes_written_out() {
     assert!(stdout2.contains("GNSS: as recorded"), "{stdout2}");
     assert_same_estimates(&out, &out2, "degraded fixes written out");
     // The same metrics too: the reference is the RTK track either way.
-    assert_eq!(
-        read(&out.join("metrics.json")),
-        read(&out2.join("metrics.json"))
-    );
+    let metrics = |d: &Path| -> serde_json::Value {
+        let v: serde_json::Value = serde_json::from_str(&read(&d.join("metrics.json"))).unwrap();
+        serde_json::json!([v["gnss_rmse_m"], v["estimators"]])
+    };
+    assert_eq!(metrics(&out), metrics(&out2));
     // And that log's reference changed in any way changes no estimate.
     check_reference_changes(&exported, &out2, tmp.path(), 300.0);
 }

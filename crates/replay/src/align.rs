@@ -181,17 +181,56 @@ pub(crate) fn window_velocity_min(
         let m = |c: usize| w.iter().map(|p| p.vel_enu_mps[c]).sum::<f64>() / n;
         return Some([m(0), m(1)]);
     }
-    let n = w.len() as f64;
-    let tm = w.iter().map(|p| p.t_s).sum::<f64>() / n;
-    let stt: f64 = w.iter().map(|p| portable::sq(p.t_s - tm)).sum();
-    if stt <= 0.0 {
-        return None;
+    line_slopes(w, min_fixes.max(2))
+}
+
+/// Most fixes a window's line fit drops as outliers.
+const MAX_OUTLIERS_DROPPED: usize = 2;
+
+/// Least-squares slopes (east, north) through the fixes of `w`, dropping
+/// up to [`MAX_OUTLIERS_DROPPED`] fixes whose residual exceeds 4σ of their
+/// own stated σ (a multipath or wrong-ambiguity fix would otherwise turn a
+/// window's velocity by metres per second); never below `min_fixes`.
+fn line_slopes(w: &[TrackPoint], min_fixes: usize) -> Option<[f64; 2]> {
+    let mut keep = vec![true; w.len()];
+    for round in 0..=MAX_OUTLIERS_DROPPED {
+        let used: Vec<&TrackPoint> = w
+            .iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(p, _)| p)
+            .collect();
+        let n = used.len() as f64;
+        let tm = used.iter().map(|p| p.t_s).sum::<f64>() / n;
+        let stt: f64 = used.iter().map(|p| portable::sq(p.t_s - tm)).sum();
+        if stt <= 0.0 {
+            return None;
+        }
+        let fit = |f: fn(&TrackPoint) -> f64| {
+            let m = used.iter().map(|p| f(p)).sum::<f64>() / n;
+            let b = used.iter().map(|p| (p.t_s - tm) * (f(p) - m)).sum::<f64>() / stt;
+            (m, b)
+        };
+        let (fx, fy) = (fit(|p| p.x_m), fit(|p| p.y_m));
+        // The worst residual against its own σ (fixes without one: none dropped).
+        let worst = w
+            .iter()
+            .enumerate()
+            .filter(|(i, p)| keep[*i] && p.sigma_m.is_finite() && p.sigma_m > 0.0)
+            .map(|(i, p)| {
+                let dx = p.x_m - (fx.0 + fx.1 * (p.t_s - tm));
+                let dy = p.y_m - (fy.0 + fy.1 * (p.t_s - tm));
+                (i, portable::hypot(dx, dy) / p.sigma_m)
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match worst {
+            Some((i, z)) if z > 4.0 && used.len() > min_fixes && round < MAX_OUTLIERS_DROPPED => {
+                keep[i] = false;
+            }
+            _ => return Some([fx.1, fy.1]),
+        }
     }
-    let slope = |f: fn(&TrackPoint) -> f64| {
-        let m = w.iter().map(f).sum::<f64>() / n;
-        w.iter().map(|p| (p.t_s - tm) * (f(p) - m)).sum::<f64>() / stt
-    };
-    Some([slope(|p| p.x_m), slope(|p| p.y_m)])
+    None
 }
 
 /// Means of the stream over [a, b]: (f_x, f_y, r, ψ_gyro at the middle).

@@ -42,7 +42,10 @@
 //! # Initialisation
 //!
 //! At the first IMU sample at or after the first fix: position = that fix;
-//! velocity = its receiver velocity, else 0 with `init_vel_sigma_mps`;
+//! velocity = its receiver velocity; else on planar streams 0 with
+//! `init_vel_sigma_mps`, on 3D streams (real logs, which may start in
+//! motion) the velocity of a line through the first three fixes (an outlier
+//! among them is dropped and the start waits for another);
 //! heading = the sample's ψ (the front end's AHRS, or its gyro heading
 //! seeded from the GNSS course — for an in-motion start that is the GNSS
 //! course), else the course of the receiver velocity above 1 m/s, else
@@ -76,7 +79,10 @@ const NHC_MAX_HEADING_SIGMA_RAD: f64 = 0.26;
 /// A heading σ above this means "unknown": a later first finite ψ of a 3D
 /// stream initialises the yaw \[rad\].
 const UNKNOWN_HEADING_SIGMA_RAD: f64 = 0.5;
-/// Shortest time between the two fixes a 3D stream's starting velocity is
+/// Fixes a 3D stream without receiver velocity starts from: the velocity
+/// of a line through them (three, so that one outlier shows).
+const START_FIXES: usize = 3;
+/// Shortest time spanned by the fixes a 3D stream's starting velocity is
 /// taken from \[s\].
 const MIN_START_BASELINE_S: f64 = 0.5;
 /// A fix whose innovation exceeds this χ² (2 dof, 99 %) ends a stop.
@@ -157,9 +163,11 @@ pub struct EsIns {
     nv: NoiseVars,
     running: Option<Box<Running>>,
     pending: Vec<GnssFix>,
-    /// The first fix of a 3D stream without receiver velocity, held until
-    /// a second gives the starting velocity.
-    first_fix: Option<GnssFix>,
+    /// The first fixes of a 3D stream without receiver velocity, held until
+    /// [`START_FIXES`] of them give the starting velocity.
+    early: [GnssFix; START_FIXES],
+    /// Fixes held in `early`.
+    early_len: usize,
     /// That starting velocity's variance per axis [m²/s²] (NaN: none).
     first_fix_vel_var: f64,
     /// GNSS updates rejected by the gate so far.
@@ -188,7 +196,14 @@ impl EsIns {
             nv,
             running: None,
             pending: Vec::with_capacity(PENDING_CAPACITY),
-            first_fix: None,
+            early: [GnssFix {
+                t_s: f64::NAN,
+                x_m: 0.0,
+                y_m: 0.0,
+                vel_enu_mps: None,
+                sigma_m: None,
+            }; START_FIXES],
+            early_len: 0,
             first_fix_vel_var: f64::NAN,
             rejected: 0,
             resets: 0,
@@ -276,10 +291,11 @@ impl EsIns {
     }
 
     /// The fix to start from: `fix` itself when it has a velocity or the
-    /// stream is planar; else, on a 3D stream, None until a second fix at
-    /// least [`MIN_START_BASELINE_S`] after the first, which then carries
-    /// the velocity of the two (its σ² per axis, (σ₁² + σ₂²)/Δt², goes with
-    /// it in `first_fix_vel_var`).
+    /// stream is planar; else, on a 3D stream (a real log, which may start
+    /// in motion), None until [`START_FIXES`] fixes spanning at least
+    /// [`MIN_START_BASELINE_S`] lie on a line within 4σ; the last then
+    /// carries the line's velocity (its σ² per axis, σ²/Σ(t − t̄)², goes
+    /// with it in `first_fix_vel_var`).
     fn velocity_from_fixes(&mut self, imu: &ImuSample, fix: GnssFix) -> Option<GnssFix> {
         let has_vel = fix
             .vel_enu_mps
@@ -287,26 +303,52 @@ impl EsIns {
         if has_vel || !self.three_d_for(imu) {
             return Some(fix);
         }
-        let Some(first) = self
-            .first_fix
-            .filter(|f| fix.t_s - f.t_s >= MIN_START_BASELINE_S)
-        else {
-            if self.first_fix.is_none() {
-                self.first_fix = Some(fix);
-            }
-            return None;
+        let sigma = |f: &GnssFix| {
+            f.sigma_m
+                .filter(|s| s.is_finite() && *s > 0.0)
+                .unwrap_or(self.noise.gnss_sigma_m)
         };
-        let dt = fix.t_s - first.t_s;
-        let var = |f: &GnssFix| {
-            portable::sq(
-                f.sigma_m
-                    .filter(|s| s.is_finite() && *s > 0.0)
-                    .unwrap_or(self.noise.gnss_sigma_m),
+        if self.early_len == START_FIXES {
+            self.early.copy_within(1.., 0);
+            self.early_len -= 1;
+        }
+        self.early[self.early_len] = fix;
+        self.early_len += 1;
+        let w = &self.early[..self.early_len];
+        if self.early_len < START_FIXES || w[w.len() - 1].t_s - w[0].t_s < MIN_START_BASELINE_S {
+            return None;
+        }
+        // A line through the first fixes; one that disagrees with it by more
+        // than 4σ (an outlier) is dropped and the start waits for another.
+        let n = w.len() as f64;
+        let tm = w.iter().map(|f| f.t_s).sum::<f64>() / n;
+        let stt: f64 = w.iter().map(|f| portable::sq(f.t_s - tm)).sum();
+        let line = |g: fn(&GnssFix) -> f64| {
+            let m = w.iter().map(g).sum::<f64>() / n;
+            (
+                m,
+                w.iter().map(|f| (f.t_s - tm) * (g(f) - m)).sum::<f64>() / stt,
             )
         };
-        self.first_fix_vel_var = (var(&first) + var(&fix)) / (dt * dt);
+        let (lx, ly) = (line(|f| f.x_m), line(|f| f.y_m));
+        let worst = w
+            .iter()
+            .enumerate()
+            .map(|(k, f)| {
+                let dx = f.x_m - lx.0 - lx.1 * (f.t_s - tm);
+                let dy = f.y_m - ly.0 - ly.1 * (f.t_s - tm);
+                (k, portable::hypot(dx, dy) / sigma(f))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((k, _)) = worst.filter(|&(_, z)| z > 4.0) {
+            self.early.copy_within(k + 1.., k);
+            self.early_len -= 1;
+            return None;
+        }
+        let var = w.iter().map(|f| portable::sq(sigma(f))).fold(0.0, f64::max);
+        self.first_fix_vel_var = var / stt;
         Some(GnssFix {
-            vel_enu_mps: Some([(fix.x_m - first.x_m) / dt, (fix.y_m - first.y_m) / dt]),
+            vel_enu_mps: Some([lx.1, ly.1]),
             ..fix
         })
     }
