@@ -333,7 +333,7 @@ impl Sums {
     /// effective count (Σw)²/Σw², inflated by √k for the k-fold overlap.
     fn heading_offset(&self, overlap: f64) -> (f64, f64) {
         let r = portable::hypot(self.heading_c, self.heading_s) / self.heading_w.max(1e-300);
-        let spread = (-2.0 * r.clamp(1e-12, 1.0).ln()).sqrt();
+        let spread = (-2.0 * portable::ln(r.clamp(1e-12, 1.0))).sqrt();
         let se = spread * self.heading_w2.sqrt() / self.heading_w.max(1e-300) * overlap.sqrt();
         (portable::atan2(self.heading_s, self.heading_c), se)
     }
