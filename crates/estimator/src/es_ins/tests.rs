@@ -60,7 +60,11 @@ fn tilted_mount_at_rest_initialises_level_and_stays_put() {
     let gnss = fixes(21, |_| (10.0, -5.0));
     let mut est = EsIns::new(EsInsParams::default(), noise()).expect("valid parameters");
     let out = run(&mut est, &gnss, &imu);
-    assert_eq!(out.len(), imu.len());
+    // No receiver velocity on a 3D stream: the start waits for a line
+    // through three fixes (1 Hz: the third at 2 s, IMU sample 40).
+    assert_eq!(out.len(), imu.len() - 40);
+    assert_eq!(out[0].t_s, 2.0);
+    assert_eq!((out[0].u_mps, out[0].v_mps), (0.0, 0.0));
     let (roll, pitch) = est.roll_pitch_rad().unwrap();
     // Body → map is R_z(ψ) · tilt: the filter's roll and pitch are the mount's.
     assert!((roll - 3f64.to_radians()).abs() < 1e-3, "roll {roll}");
