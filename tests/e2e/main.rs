@@ -46,6 +46,7 @@ mod honest_replay;
 mod issue11_corpus;
 mod keep_going;
 mod published_numbers;
+mod receiver_input;
 mod replay;
 mod replay_logs;
 mod robustness;

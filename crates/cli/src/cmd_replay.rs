@@ -197,6 +197,16 @@ pub struct ReplayArgs {
     /// gives the same estimates, bit for bit.
     #[arg(long, value_name = "DIR")]
     pub export_log: Option<PathBuf>,
+    /// The robot's own receiver log to fuse instead of the log's GNSS, as
+    /// recorded: u-blox UBX (NAV-PVT), NMEA (GGA, RMC, VTG, GST) or a
+    /// gnss.csv; the log's own track becomes the reference.
+    #[arg(long, value_name = "FILE")]
+    pub gnss_file: Option<PathBuf>,
+    /// es-ins's IMU noise densities and bias random walks from a Kalibr
+    /// imu.yaml (what `vdbench allan` writes) [default: imu.yaml beside the
+    /// log, if there is one]
+    #[arg(long, value_name = "FILE")]
+    pub imu_yaml: Option<PathBuf>,
     /// The front end's IMU rate, initialisation and static-window thresholds.
     #[command(flatten)]
     pub frontend: vdbench_config::replay_table::FrontEndFlags,
@@ -315,6 +325,9 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         return Ok(());
     }
     let mut raw = crate::bag_input::read_raw(&args.log, &args.bag)?;
+    if let Some(f) = &args.gnss_file {
+        crate::receiver_input::replace_gnss(&mut raw, f)?;
+    }
     cut_raw(&mut raw, args.cut_start, args.imu_every);
     if let Some(dir) = &args.export_log {
         crate::replay_outputs::export_log(dir, &params, &raw, seeds[0])?;
@@ -454,6 +467,12 @@ fn estimators_of(args: &ReplayArgs) -> Result<Vec<NamedEstimator>> {
         .unwrap_or_else(|| ESTIMATOR_NAMES.iter().map(|s| s.to_string()).collect());
     let mut estimators = resolve_estimators(&names, &base)?;
     apply_vehicle(&mut estimators, args.vehicle);
+    if let Some(yaml) = crate::receiver_input::imu_yaml(&args.log, args.imu_yaml.as_deref()) {
+        println!(
+            "{}",
+            crate::receiver_input::apply_imu_yaml(&mut estimators, &yaml)?
+        );
+    }
     Ok(estimators)
 }
 

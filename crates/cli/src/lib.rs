@@ -22,6 +22,7 @@ pub mod cmd_sweep_shard;
 pub mod cmd_tune;
 pub mod progress;
 pub mod provenance;
+pub mod receiver_input;
 pub mod replay_outputs;
 pub mod run_files;
 pub mod sweep_failed;

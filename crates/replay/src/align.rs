@@ -39,8 +39,12 @@ pub struct AlignParams {
     /// seven fixes of a 1 Hz receiver (the speed's σ is then about σ_fix/5
     /// per axis).
     pub half_window_s: f64,
-    /// Only epochs at least this fast enter [m/s]. Default 2.0 (below, the
-    /// speed of noisy fixes is biased by their noise and the course is noise).
+    /// Only epochs at least this fast enter [m/s], when the fixes state no
+    /// σ. Default 2.0 (below, the speed of noisy fixes is biased by their
+    /// noise and the course is noise). Fixes with a σ use three standard
+    /// errors of the window's speed instead, but never less than
+    /// [`MIN_SPEED_FLOOR_MPS`]: a 1 Hz, 2.5 m receiver needs about this
+    /// 2 m/s, an RTK one walking pace.
     pub min_speed_mps: f64,
     /// Complete once α's standard error is at most this \[rad\]. Default
     /// 15°: the coarse alignment has to decide the quadrant (an IMU turned
@@ -233,6 +237,25 @@ fn line_slopes(w: &[TrackPoint], min_fixes: usize) -> Option<[f64; 2]> {
     None
 }
 
+/// The slowest speed an epoch at `t` may have (see [`AlignParams::min_speed_mps`]).
+fn min_speed_mps(gnss: &[TrackPoint], t: f64, h: f64, p: &AlignParams) -> f64 {
+    let lo = gnss.partition_point(|q| q.t_s < t - h - 1e-9);
+    let hi = gnss.partition_point(|q| q.t_s <= t + h + 1e-9);
+    let w = &gnss[lo..hi];
+    let sigma = w.iter().map(|q| q.sigma_m).fold(f64::NAN, f64::max);
+    if !(sigma.is_finite() && sigma > 0.0) || w.len() < 2 {
+        return p.min_speed_mps;
+    }
+    let n = w.len() as f64;
+    let tm = w.iter().map(|q| q.t_s).sum::<f64>() / n;
+    let stt: f64 = w.iter().map(|q| portable::sq(q.t_s - tm)).sum();
+    (3.0 * std::f64::consts::SQRT_2 * sigma / stt.sqrt()).max(MIN_SPEED_FLOOR_MPS)
+}
+
+/// The lowest speed floor of the alignment's epochs [m/s]: below it a
+/// walker's course wanders with every step.
+pub const MIN_SPEED_FLOOR_MPS: f64 = 0.5;
+
 /// Means of the stream over [a, b]: (f_x, f_y, r, ψ_gyro at the middle).
 fn imu_means(imu: &LevelledImu<'_>, a: f64, b: f64) -> Option<([f64; 2], f64, f64)> {
     let lo = imu.t_s.partition_point(|&t| t < a);
@@ -266,7 +289,7 @@ fn epoch_at(imu: &LevelledImu<'_>, gnss: &[TrackPoint], t: f64, p: &AlignParams)
     let h = p.half_window_s;
     let v = window_velocity(gnss, t, h)?;
     let speed = portable::hypot(v[0], v[1]);
-    if speed < p.min_speed_mps {
+    if speed < min_speed_mps(gnss, t, h, p) {
         return None;
     }
     // dv/dt from the speeds a window either side (each a slope over ±h):
@@ -284,6 +307,11 @@ fn epoch_at(imu: &LevelledImu<'_>, gnss: &[TrackPoint], t: f64, p: &AlignParams)
         psi_gyro_rad: psi_gyro,
     })
 }
+
+/// Smallest RMS acceleration about the mean the yaw fit needs [m/s²].
+const MIN_EXCITATION_MPS2: f64 = 0.1;
+/// Smallest residual per degree of freedom the yaw's σ assumes [m/s²].
+const RESIDUAL_FLOOR_MPS2: f64 = 0.02;
 
 /// The heading offset's memory, in GNSS epochs (an exponential forgetting).
 const HEADING_MEMORY_EPOCHS: f64 = 10.0;
@@ -351,13 +379,18 @@ impl Sums {
         let dot = self.dot - n * (fm[0] * am[0] + fm[1] * am[1]);
         let ff = self.ff - n * (fm[0] * fm[0] + fm[1] * fm[1]);
         let aa = self.aa - n * (am[0] * am[0] + am[1] * am[1]);
-        if (cross == 0.0 && dot == 0.0) || aa <= 0.0 {
+        // A constant acceleration (a steady circle) has no excitation about
+        // its mean: below 0.1 m/s² RMS the fit is not attempted.
+        if (cross == 0.0 && dot == 0.0) || aa <= n * portable::sq(MIN_EXCITATION_MPS2) {
             return None;
         }
         // atan2(Σ f̃ × ã, Σ f̃ · ã): crate::frontend::fit_mount_yaw on the sums.
         let alpha = portable::atan2(cross, dot);
-        let resid = (ff + aa - 2.0 * portable::hypot(cross, dot)).max(0.0);
         let dof = (2 * self.n).saturating_sub(3).max(1) as f64;
+        // Exact data would claim a zero error: the residual never counts as
+        // less than a MEMS accelerometer's noise over a window.
+        let resid = (ff + aa - 2.0 * portable::hypot(cross, dot))
+            .max(dof * portable::sq(RESIDUAL_FLOOR_MPS2));
         let sigma = (resid / dof / aa * overlap).sqrt();
         Some((alpha, sigma))
     }

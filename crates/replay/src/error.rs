@@ -10,7 +10,7 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
     /// The in-motion coarse alignment never became certain enough.
-    #[error("the IMU's mount yaw could not be found from the GNSS: {epochs} GNSS epochs at ≥ {min_speed_mps} m/s entered, best standard error {best_sigma_deg:.1}° (needs ≤ {max_sigma_deg:.1}°); the log needs more motion (turns, speed changes), or state the mount with --imu-mount-rpy-deg R,P,Y")]
+    #[error("the IMU's mount yaw could not be found from the GNSS: {epochs} GNSS epochs fast enough (≥ {min_speed_mps} m/s, or 3σ of their speed) entered, best standard error {best_sigma_deg:.1}° (needs ≤ {max_sigma_deg:.1}°); the log needs more motion (turns, speed changes), or state the mount with --imu-mount-rpy-deg R,P,Y")]
     AlignmentFailed {
         /// Moving epochs that entered.
         epochs: usize,

@@ -493,7 +493,12 @@ impl EsIns {
                 }
             }
         }
-        if nis > pr.gnss_gate_chi2 {
+        // The gate trusts the linearised innovation covariance, which a
+        // filter whose heading is still unknown does not have (its errors
+        // grow with the heading error, not as P says): open until σ_ψ is
+        // below the NHC's limit.
+        let heading_known = run.p[(TH + 2, TH + 2)] < portable::sq(NHC_MAX_HEADING_SIGMA_RAD);
+        if nis > pr.gnss_gate_chi2 && heading_known {
             self.rejected += 1;
             run.rejections += 1;
             if run.rejections >= pr.gnss_reset_min_rejections

@@ -345,8 +345,10 @@ fn report_is_built_from_the_numbers_and_survives_nan() {
     let md = markdown_report(&ctx);
     for needle in [
         "```\nvdbench replay LOG --seeds 2\n```",
-        "gyro z integrated, seeded from the GNSS course at 12.50 s",
-        "α = 180.00°",
+        "gyro z integrated, seeded from the fused GNSS course at 12.50 s",
+        // No alignment in the report's data and no oracle: the user's mount.
+        "| axis finding | the user's stated mount (no yaw fitted) |",
+        "Coverage: estimates from 0.00 s, 90.0 % of the reference span",
         "* a front-end note",
         "| ins-ekf | 1.500 [",
         // ins-ekf 1.5 m < 3 m GNSS; cascade 4.5 m is not.

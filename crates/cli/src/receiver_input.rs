@@ -1,0 +1,116 @@
+//! `vdbench replay --gnss-file FILE` and `--imu-yaml FILE`: the robot's own
+//! receiver log in place of the log's GNSS, and the IMU's measured noise
+//! (a Kalibr `imu.yaml`, as `vdbench allan` writes it) for es-ins.
+
+use anyhow::Result;
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use vdbench_replay::allan::{read_kalibr_yaml, KalibrNoise};
+use vdbench_replay::{logcsv, nmea, ubx, RawDrive};
+use vdbench_study::estimators::NamedEstimator;
+
+use crate::UsageError;
+
+/// What a receiver file holds, by its content.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ReceiverFormat {
+    Ubx,
+    Nmea,
+    Csv,
+}
+
+fn receiver_format(path: &Path) -> Result<ReceiverFormat> {
+    let mut head = [0u8; 4096];
+    let n = std::fs::File::open(path)
+        .and_then(|mut f| f.read(&mut head))
+        .map_err(|e| UsageError(format!("--gnss-file {}: cannot read: {e}", path.display())))?;
+    let head = &head[..n];
+    // A u-blox stream also carries NMEA text: UBX first.
+    Ok(if ubx::looks_like_ubx(head) {
+        ReceiverFormat::Ubx
+    } else if nmea::looks_like_nmea(head) {
+        ReceiverFormat::Nmea
+    } else {
+        ReceiverFormat::Csv
+    })
+}
+
+/// Replaces the log's GNSS by the receiver's fixes in `file` (u-blox UBX
+/// NAV-PVT, NMEA GGA/RMC/VTG/GST, or the documented `gnss.csv` columns),
+/// read as recorded. The log's own track becomes the reference when it had
+/// no separate one (an RTKLIB `.pos` beside a receiver's raw stream).
+pub fn replace_gnss(raw: &mut RawDrive, file: &Path) -> Result<()> {
+    let bad = |e: String| UsageError(format!("--gnss-file {}: {e}", file.display()));
+    let (records, notes) = match receiver_format(file)? {
+        ReceiverFormat::Ubx => {
+            let log =
+                ubx::read_ubx(file, &ubx::UbxOptions::default()).map_err(|e| bad(e.to_string()))?;
+            let notes = log.report.notes(file);
+            (log.records, notes)
+        }
+        ReceiverFormat::Nmea => {
+            let log = nmea::read_nmea(file, &nmea::NmeaOptions::default())
+                .map_err(|e| bad(e.to_string()))?;
+            let notes = log.report.notes(file);
+            (log.records, notes)
+        }
+        ReceiverFormat::Csv => {
+            let r = logcsv::read_positions(file).map_err(|e| bad(e.to_string()))?;
+            let note = format!("{}: {} fixes (gnss.csv columns)", file.display(), r.len());
+            (r, vec![note])
+        }
+    };
+    if records.is_empty() {
+        return Err(bad("no usable fix".into()).into());
+    }
+    let n = records.len();
+    if raw.reference.is_none() {
+        raw.reference = Some(std::mem::take(&mut raw.gnss));
+        raw.notes.push(
+            "the log's own position track is the reference (for the scorer only)".to_string(),
+        );
+    }
+    raw.gnss = records;
+    raw.notes.extend(notes);
+    raw.notes.push(format!(
+        "GNSS replaced by the receiver's own fixes in {} ({n} fixes, as recorded)",
+        file.display()
+    ));
+    Ok(())
+}
+
+/// The IMU noise file to use: `--imu-yaml`, else an `imu.yaml` beside the log.
+pub fn imu_yaml(log: &Path, flag: Option<&Path>) -> Option<PathBuf> {
+    if let Some(f) = flag {
+        return Some(f.to_path_buf());
+    }
+    let dir = if log.is_dir() {
+        Some(log)
+    } else {
+        log.parent()
+    };
+    dir.map(|d| d.join("imu.yaml")).filter(|p| p.is_file())
+}
+
+/// Sets every es-ins's white-noise densities and bias random walks from
+/// the Kalibr file; returns the provenance line.
+pub fn apply_imu_yaml(estimators: &mut [NamedEstimator], path: &Path) -> Result<String> {
+    let k: KalibrNoise =
+        read_kalibr_yaml(path).map_err(|e| UsageError(format!("--imu-yaml: {e}")))?;
+    for e in estimators.iter_mut() {
+        if let vdbench_estimator::EstimatorConfig::EsIns(p) = &mut e.config {
+            p.accel_noise_density_mps2_per_sqrt_hz = k.accelerometer_noise_density_mps2_rthz;
+            p.gyro_noise_density_radps_per_sqrt_hz = k.gyroscope_noise_density_radps_rthz;
+            p.accel_bias_rw_mps2_per_sqrt_s = k.accelerometer_random_walk_mps3_rthz;
+            p.gyro_bias_rw_radps_per_sqrt_s = k.gyroscope_random_walk_radps2_rthz;
+        }
+    }
+    Ok(format!(
+        "es-ins IMU noise from {}: accel {:.3e} m/s²/√Hz (bias walk {:.3e}), gyro {:.3e} rad/s/√Hz (bias walk {:.3e})",
+        path.display(),
+        k.accelerometer_noise_density_mps2_rthz,
+        k.accelerometer_random_walk_mps3_rthz,
+        k.gyroscope_noise_density_radps_rthz,
+        k.gyroscope_random_walk_radps2_rthz
+    ))
+}
