@@ -188,12 +188,19 @@ pub(crate) fn window_velocity_min(
     line_slopes(w, min_fixes.max(2))
 }
 
+/// A fix is an outlier only this far off the window's line, whatever its σ
+/// \[m\]: a line over a few seconds cannot follow an accelerating or
+/// turning vehicle to an RTK fix's centimetres (it is off by a·h²/6, metres
+/// for a car), and an outlier worth dropping is a multipath or
+/// wrong-ambiguity jump of many metres.
+const OUTLIER_MIN_M: f64 = 5.0;
+
 /// Most fixes a window's line fit drops as outliers.
 const MAX_OUTLIERS_DROPPED: usize = 2;
 
 /// Least-squares slopes (east, north) through the fixes of `w`, dropping
 /// up to [`MAX_OUTLIERS_DROPPED`] fixes whose residual exceeds 4σ of their
-/// own stated σ (a multipath or wrong-ambiguity fix would otherwise turn a
+/// own stated σ and [`OUTLIER_MIN_M`] (a multipath or wrong-ambiguity fix would otherwise turn a
 /// window's velocity by metres per second); never below `min_fixes`.
 fn line_slopes(w: &[TrackPoint], min_fixes: usize) -> Option<[f64; 2]> {
     let mut keep = vec![true; w.len()];
@@ -228,7 +235,12 @@ fn line_slopes(w: &[TrackPoint], min_fixes: usize) -> Option<[f64; 2]> {
             })
             .max_by(|a, b| a.1.total_cmp(&b.1));
         match worst {
-            Some((i, z)) if z > 4.0 && used.len() > min_fixes && round < MAX_OUTLIERS_DROPPED => {
+            Some((i, z))
+                if z > 4.0
+                    && z * w[i].sigma_m > OUTLIER_MIN_M
+                    && used.len() > min_fixes
+                    && round < MAX_OUTLIERS_DROPPED =>
+            {
                 keep[i] = false;
             }
             _ => return Some([fx.1, fy.1]),

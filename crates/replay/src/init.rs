@@ -157,6 +157,10 @@ pub struct GnssKinematics {
     pub vel_mid_enu_mps: [f64; 3],
     /// ψ of the course at the window's middle \[rad\].
     pub course_psi_rad: f64,
+    /// The span the acceleration is the mean over \[s\] (the window, or
+    /// for line fits the span between the outer thirds' mean fix times):
+    /// the specific force must be averaged over the same span.
+    pub span_s: [f64; 2],
 }
 
 /// Velocity (east, north, up) of each fix: the receiver's where present,
@@ -250,6 +254,7 @@ pub fn gnss_kinematics(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<GnssK
         accel_body_level_mps2: [fwd, left, a_enu[2]],
         vel_mid_enu_mps: v_mid,
         course_psi_rad,
+        span_s: [t_a, t_b],
     })
 }
 
@@ -264,10 +269,23 @@ pub fn gnss_kinematics(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<GnssK
 pub fn gnss_kinematics_lsq(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<GnssKinematics> {
     let third = (t_b - t_a) / 3.0;
     let half = 0.5 * third;
+    // Each line's velocity belongs to the mean time of its fixes.
+    let mean_t = |a: f64, b: f64| {
+        let ts: Vec<f64> = track
+            .iter()
+            .map(|p| p.t_s)
+            .filter(|&t| t >= a - 1e-9 && t <= b + 1e-9)
+            .collect();
+        (ts.len() >= 2).then(|| ts.iter().sum::<f64>() / ts.len() as f64)
+    };
+    let (ca, cb) = (mean_t(t_a, t_a + third)?, mean_t(t_b - third, t_b)?);
     let va = crate::align::window_velocity_min(track, t_a + half, half, 2)?;
     let vb = crate::align::window_velocity_min(track, t_b - half, half, 2)?;
     let vm = crate::align::window_velocity_min(track, 0.5 * (t_a + t_b), 1.5 * third, 2)?;
-    let dt = 2.0 * third;
+    let dt = cb - ca;
+    if dt <= 0.0 {
+        return None;
+    }
     let (sa, sb) = (portable::hypot(va[0], va[1]), portable::hypot(vb[0], vb[1]));
     let speed = portable::hypot(vm[0], vm[1]);
     let turn =
@@ -276,6 +294,7 @@ pub fn gnss_kinematics_lsq(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<G
         accel_body_level_mps2: [(sb - sa) / dt, speed * turn / dt, 0.0],
         vel_mid_enu_mps: [vm[0], vm[1], f64::NAN],
         course_psi_rad: portable::atan2(vm[1], vm[0]),
+        span_s: [ca, cb],
     })
 }
 

@@ -204,7 +204,13 @@ fn moving_init(
             "in-motion initialisation: fewer than 2 IMU samples in {t_a:.2}–{t_b:.2} s"
         )));
     }
-    let f = mean3(&w, |s| s.accel_mps2);
+    // The force over the span the GNSS acceleration is the mean over.
+    let span: Vec<RawImuSample> = w
+        .iter()
+        .filter(|s| s.t_s >= k.span_s[0] && s.t_s <= k.span_s[1])
+        .copied()
+        .collect();
+    let f = mean3(if span.len() >= 2 { &span } else { &w }, |s| s.accel_mps2);
     let rp =
         [0, 1].map(|i| w.iter().map(|s| s.ahrs_roll_pitch_rad[i]).sum::<f64>() / w.len() as f64);
     let a = k.accel_body_level_mps2;

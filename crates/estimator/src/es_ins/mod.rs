@@ -71,11 +71,15 @@ use vdbench_types::wrap_angle;
 use crate::ins_ekf::body_velocity_and_cov;
 use crate::pending::{buffer_fix, PENDING_CAPACITY};
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
-use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, N, P, TH, V};
+use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, MOUNT, N, P, TH, V};
 
 /// NHC is held off while the heading σ exceeds this [rad] (its rows are
 /// linearised in the heading).
 const NHC_MAX_HEADING_SIGMA_RAD: f64 = 0.26;
+/// Initial σ of the residual mount yaw and pitch \[rad\]: what the front
+/// end's in-motion alignment and static levelling leave (a few degrees; the
+/// levelling on a sloped parking spot puts the slope into the pitch).
+const MOUNT_INIT_SIGMA_RAD: f64 = 0.05;
 /// A heading σ above this means "unknown": a later first finite ψ of a 3D
 /// stream initialises the yaw \[rad\].
 const UNKNOWN_HEADING_SIGMA_RAD: f64 = 0.5;
@@ -364,9 +368,14 @@ impl EsIns {
             }
         }
         if !pr.bias_states {
-            for a in active.iter_mut().skip(BA) {
+            for a in active.iter_mut().skip(BA).take(6) {
                 *a = false;
             }
+        }
+        // The residual mount is seen only through the NHC of a 3D stream.
+        if !(three_d && pr.nhc) {
+            active[MOUNT] = false;
+            active[MOUNT + 1] = false;
         }
         let gnss_sigma = fix.sigma_m.filter(|s| s.is_finite() && *s > 0.0);
         let gnss_var = portable::sq(gnss_sigma.unwrap_or(self.noise.gnss_sigma_m));
@@ -416,6 +425,9 @@ impl EsIns {
             p[(BA + i, BA + i)] = portable::sq(pr.accel_bias_init_sigma_mps2);
             p[(BG + i, BG + i)] = portable::sq(pr.gyro_bias_init_sigma_radps);
         }
+        for i in 0..2 {
+            p[(MOUNT + i, MOUNT + i)] = portable::sq(MOUNT_INIT_SIGMA_RAD);
+        }
         nav::apply_mask(&mut p, &active);
         let x = Nominal {
             p_m: Vector2::new(fix.x_m, fix.y_m),
@@ -423,6 +435,7 @@ impl EsIns {
             q: UnitQuaternion::from_euler_angles(0.0, 0.0, psi) * tilt,
             ba_mps2: Vector3::zeros(),
             bg_radps: bg,
+            mount_rad: Vector2::zeros(),
         };
         Some(Box::new(Running {
             x,
@@ -677,7 +690,9 @@ impl EsIns {
     fn estimate(&self, run: &Running, fresh_gnss: bool) -> Estimate {
         let x = &run.x;
         let p = &run.p;
-        let psi = nav::yaw_of(&x.q);
+        // The vehicle's heading: the body's plus the residual mount yaw (0,
+        // and not a state, unless the NHC of a 3D stream estimates it).
+        let psi = wrap_angle(nav::yaw_of(&x.q) + x.mount_rad[0]);
         let hj = nav::yaw_jacobian(&x.q);
         let mut j = SMatrix::<f64, 3, N>::zeros();
         j[(0, V)] = 1.0;
@@ -685,6 +700,7 @@ impl EsIns {
         for i in 0..3 {
             j[(2, TH + i)] = hj[i];
         }
+        j[(2, MOUNT)] = 1.0;
         let cov3: Matrix3<f64> = j * p * j.transpose();
         let (nu, vel_cov) = body_velocity_and_cov([x.v_mps[0], x.v_mps[1]], psi, &cov3);
         let r = x.q.to_rotation_matrix().into_inner();
@@ -769,16 +785,28 @@ fn zero_velocity(run: &mut Running, dx: &mut ErrVec, r_v: f64, r_w: f64) -> bool
 /// map-frame attitude error, row j of H is c_jᵀ on δv and (c_j × v̂)ᵀ on
 /// δθ, c_j = column j of R̂.
 fn nhc(run: &mut Running, r: &Matrix3<f64>, dx: &mut ErrVec, r_var: f64) -> bool {
+    // The vehicle's lateral and vertical axes in the map: the body's turned
+    // by the residual mount (yaw m_y about z, pitch m_p about y, small):
+    // y_v ≈ y_b − m_y x_b, z_v ≈ z_b + m_p x_b. The constraint v · axis = 0.
+    let (cx, v) = (r.column(0).into_owned(), run.x.v_mps);
+    let along = cx.dot(&v);
+    let m = run.x.mount_rad;
     let mut any = false;
     for j in 1..3 {
         let c = r.column(j).into_owned();
-        let h_th = c.cross(&run.x.v_mps);
+        let (axis, k, sign) = if j == 1 {
+            (c - cx * m[0], MOUNT, -1.0)
+        } else {
+            (c + cx * m[1], MOUNT + 1, 1.0)
+        };
+        let h_th = axis.cross(&v);
         let mut h = ErrVec::zeros();
         for i in 0..3 {
-            h[V + i] = c[i];
+            h[V + i] = axis[i];
             h[TH + i] = h_th[i];
         }
-        let y = -c.dot(&run.x.v_mps);
+        h[k] = sign * along;
+        let y = -axis.dot(&v);
         any |= nav::scalar_update(&mut run.p, dx, &h, y, r_var);
     }
     any

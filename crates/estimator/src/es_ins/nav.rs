@@ -6,8 +6,10 @@
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
 use vdbench_types::portable;
 
-/// Error-state size: δp (x, y), δv (x, y, z), δθ (x, y, z), δb_a (3), δb_g (3).
-pub const N: usize = 14;
+/// Error-state size: δp (x, y), δv (x, y, z), δθ (x, y, z), δb_a (3),
+/// δb_g (3), and the residual mount yaw and pitch of the IMU on the vehicle
+/// (2, the non-holonomic constraint's axes; KF-GINS and OB_GINS carry them).
+pub const N: usize = 16;
 /// δp east, north \[m\] (indices 0, 1).
 pub const P: usize = 0;
 /// δv east, north, up [m/s] (indices 2..5).
@@ -18,6 +20,10 @@ pub const TH: usize = 5;
 pub const BA: usize = 8;
 /// δb_g, gyro bias in body axes [rad/s] (indices 11..14).
 pub const BG: usize = 11;
+/// δm, the residual mount yaw and pitch \[rad\] (indices 14, 15): the
+/// vehicle's axes in the body are R_z(m_yaw) R_y(m_pitch) of the body's.
+/// Constant states, seen only through the non-holonomic constraint.
+pub const MOUNT: usize = 14;
 
 /// Error-state covariance.
 pub type Cov = SMatrix<f64, N, N>;
@@ -38,6 +44,8 @@ pub struct Nominal {
     pub ba_mps2: Vector3<f64>,
     /// Gyro bias [rad/s].
     pub bg_radps: Vector3<f64>,
+    /// Residual mount yaw and pitch of the vehicle axes in the body \[rad\].
+    pub mount_rad: Vector2<f64>,
 }
 
 /// The IMU sample held over the next interval (zero-order hold, as `ins-ekf`).
@@ -215,6 +223,7 @@ pub fn inject(x: &mut Nominal, dx: &mut ErrVec) {
     x.q = UnitQuaternion::from_scaled_axis(dth) * x.q;
     x.ba_mps2 += Vector3::new(dx[BA], dx[BA + 1], dx[BA + 2]);
     x.bg_radps += Vector3::new(dx[BG], dx[BG + 1], dx[BG + 2]);
+    x.mount_rad += Vector2::new(dx[MOUNT], dx[MOUNT + 1]);
     *dx = ErrVec::zeros();
 }
 
@@ -230,6 +239,7 @@ mod tests {
             q: UnitQuaternion::from_euler_angles(0.0, 0.0, psi),
             ba_mps2: Vector3::zeros(),
             bg_radps: Vector3::zeros(),
+            mount_rad: Vector2::zeros(),
         }
     }
 

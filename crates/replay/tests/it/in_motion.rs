@@ -121,6 +121,14 @@ fn in_motion_initialisation_recovers_roll_and_pitch() {
     // only run with the yaw known. The fitted yaw here is the ORACLE's
     // (fitted to the reference over the whole log, the behaviour before
     // issue 22); the default alignment is tested below.
+    //
+    // Measured with the 10 s window of line-fit GNSS velocities
+    // (`gnss_kinematics_lsq`, its acceleration the mean between the outer
+    // thirds' mean fix times and the force averaged over that same span):
+    // roll/pitch 0.18°/0.02° off at 112 s, 0.10°/0.00° at 116 s, and with
+    // the oracle's yaw 0.15°/0.11° off, α 0.30° off. Every case is printed
+    // before any is asserted.
+    let mut cases = Vec::new();
     for (t_from, yaw) in [
         (112.0, Yaw::Fixed),
         (116.0, Yaw::Fixed),
@@ -150,9 +158,19 @@ fn in_motion_initialisation_recovers_roll_and_pitch() {
             alpha.to_degrees(),
             data.estimates_start_s,
         );
+        cases.push((t_from, yaw, alpha, data));
+    }
+    for (t_from, yaw, alpha, data) in cases {
+        let i = data.init;
         assert_eq!(i.used, InitUsed::MovingGnss);
-        assert!((i.roll_rad - ROLL).abs().to_degrees() < 0.5);
-        assert!((i.pitch_rad - PITCH).abs().to_degrees() < 0.5);
+        assert!(
+            (i.roll_rad - ROLL).abs().to_degrees() < 0.5,
+            "cut at {t_from} s, {yaw:?}: roll"
+        );
+        assert!(
+            (i.pitch_rad - PITCH).abs().to_degrees() < 0.5,
+            "cut at {t_from} s, {yaw:?}: pitch"
+        );
         if yaw == Yaw::Oracle {
             let e = vdbench_types::wrap_angle(data.report.mount_yaw_rad - alpha).to_degrees();
             // Measured 142.10° against 143.24° (levelled in motion,
@@ -171,10 +189,13 @@ fn in_motion_initialisation_recovers_roll_and_pitch() {
 fn in_motion_initialisation_with_the_mount_aligned_from_the_gnss() {
     // The default mount (no reference): levelling in motion and the
     // alignment iterated together. The alignment reads epochs from 6 s
-    // after the initialisation window on, so it needs the acceleration to
-    // change direction there. Cut at 112 s it sees only the steady circle
-    // (its windows reach back to 114 s) and refuses, as it must (a tilt and
-    // a yaw trade off on a circle; measured best σ 20.9° from 137 epochs).
+    // after the initialisation window (10 s by default) on, so it needs the
+    // acceleration to change direction there; and a steady circle has no
+    // excitation about its mean (under 0.1 m/s² RMS the yaw is not even
+    // fitted, so the best σ is infinite). Cut at 112 s its first epoch is
+    // at 128 s (windows back to 122 s): only the steady circle, and it
+    // refuses, as it must (a tilt and a yaw trade off on a circle). Measured
+    // 105 epochs (137 with the 2 s window before, best σ then 20.9°).
     let alpha = 2.5;
     let d = write_drive(alpha);
     cut(&d, 112.0, 1);
@@ -185,40 +206,34 @@ fn in_motion_initialisation_with_the_mount_aligned_from_the_gnss() {
             best_sigma_deg,
             ..
         }) => {
-            assert_eq!(epochs, 137);
-            assert!((best_sigma_deg - 20.9).abs() < 0.1, "{best_sigma_deg}");
+            println!("cut at 112 s: refused, {epochs} epochs, best σ {best_sigma_deg}°");
+            assert_eq!(epochs, 105);
+            assert!(best_sigma_deg.is_infinite(), "{best_sigma_deg}");
         }
         other => panic!("{:?}", other.map(|d| d.report.alignment)),
     }
-    // Cut at 108 s, 2 s before the start (too short for a static window):
-    // its epochs see the end of the straight acceleration, then the circle.
+    // Cut at 108 s, 2 s before the start: with the 2 s window it used to
+    // align (its epochs saw the end of the straight acceleration; α 0.88°
+    // off, σ 8.59°, by 16.25 s). With the 10 s window the first epoch is
+    // at 124 s (windows back to 118 s), on the steady circle again, so it
+    // refuses the same way (measured 121 epochs). No cut of this drive
+    // leaves a speed change after a 10 s window: the in-motion levelling
+    // with the aligned mount is tested on the real drive
+    // (real_drive::the_drive_cut_in_motion_at_10_hz).
     let d = write_drive(alpha);
     cut(&d, 108.0, 1);
-    let data = load(d.dir.path(), &aligned).unwrap();
-    let (i, a) = (data.init, data.report.alignment.expect("aligned"));
-    let e = vdbench_types::wrap_angle(a.mount_yaw_rad - alpha).to_degrees();
-    println!(
-        "cut at 108 s: roll {:.4}°, pitch {:.4}° (true {:.4}°, {:.4}°), α {:.3}° ± {:.3}° (true {:.3}°) by {:.2} s",
-        i.roll_rad.to_degrees(),
-        i.pitch_rad.to_degrees(),
-        ROLL.to_degrees(),
-        PITCH.to_degrees(),
-        a.mount_yaw_rad.to_degrees(),
-        a.mount_yaw_sigma_rad.to_degrees(),
-        alpha.to_degrees(),
-        a.t_done_s
-    );
-    assert_eq!(i.used, InitUsed::MovingGnss);
-    // Measured: roll +0.093°, pitch −0.120° off; α 0.88° off (σ 8.59°,
-    // 10 epochs, complete at 16.25 s).
-    assert!((i.roll_rad - ROLL).abs().to_degrees() < 0.15);
-    assert!((i.pitch_rad - PITCH).abs().to_degrees() < 0.15);
-    assert!(e.abs() < 1.0, "α off by {e}°");
-    assert_abs_diff_eq!(a.t_done_s, 16.25, epsilon = 1e-9);
-    assert_eq!(data.estimates_start_s, a.t_done_s);
-    assert_eq!(data.report.gyro_bias_radps, [0.0; 3]);
-    // Standing in the initialisation window: no course yet.
-    assert!(i.psi_rad.is_nan());
+    match load(d.dir.path(), &aligned) {
+        Err(ReplayError::AlignmentFailed {
+            epochs,
+            best_sigma_deg,
+            ..
+        }) => {
+            println!("cut at 108 s: refused, {epochs} epochs, best σ {best_sigma_deg}°");
+            assert_eq!(epochs, 121);
+            assert!(best_sigma_deg.is_infinite(), "{best_sigma_deg}");
+        }
+        other => panic!("{:?}", other.map(|d| d.report.alignment)),
+    }
 }
 
 #[test]

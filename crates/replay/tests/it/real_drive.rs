@@ -361,12 +361,15 @@ fn imu_axes_against_the_rtk_track() {
     let e0 = wrap_angle(a.mount_yaw_rad - oracle).to_degrees();
     let e_last = wrap_angle(a.yaw_at(f64::INFINITY) - oracle).to_degrees();
     println!("vs the oracle's 174.38°: {e0:.2}° at completion, {e_last:.2}° last refined");
-    // Measured: 162.78° ± 14.91° at 59.60 s (66 epochs), −11.60° off the
+    // Measured: 177.23° ± 14.98° at 88.85 s (195 epochs), +2.85° off the
     // oracle's 174.38° (a coarse alignment: its σ is 15° by design); refined
-    // causally to 165.54° ± 7.46° at 174.4 s (−8.84°) and 171.59° ± 3.73°
-    // at 354.6 s (−2.79°).
-    assert!(e0.abs() < 13.0, "{e0}");
-    assert!((a.t_done_s - 59.6).abs() < 0.5, "{}", a.t_done_s);
+    // causally to 165.68° ± 7.49° at 170.4 s (−8.70°) and 171.82° ± 3.74°
+    // at 357.9 s (−2.56°). The RTK fixes state a σ of centimetres, so the
+    // speed gate is the 0.5 m/s floor, not 2 m/s: the slow epochs enter
+    // too, which takes longer to complete but lands nearer (with the 2 m/s
+    // gate: 162.78° at 59.60 s from 66 epochs, −11.60°).
+    assert!(e0.abs() < 3.5, "{e0}");
+    assert!((a.t_done_s - 88.85).abs() < 0.5, "{}", a.t_done_s);
     assert_eq!(a.refined_len, 2);
     let e1 = wrap_angle(a.refined[0].1 - oracle).to_degrees();
     assert!(e1.abs() < 9.5, "{e1}");
@@ -556,9 +559,10 @@ fn gyro_heading_tracks_the_course() {
     // estimators start there.
     let a = r.alignment.expect("aligned");
     assert_eq!(r.heading_seed_t_s, a.t_done_s);
-    // Measured 59.60 s (the alignment's completion, below).
+    // Measured 88.85 s (the alignment's completion, below; 59.60 s with
+    // the 2 m/s speed gate before the one from the fixes' σ).
     assert!(
-        (r.heading_seed_t_s - 59.6).abs() < 0.5,
+        (r.heading_seed_t_s - 88.85).abs() < 0.5,
         "{}",
         r.heading_seed_t_s
     );
@@ -575,15 +579,17 @@ fn gyro_heading_tracks_the_course() {
         "gyro heading vs RTK course over {} samples ≥ 3 m/s: RMS {rms:.2}°, max {max:.2}°",
         e.len()
     );
-    // The seed: the alignment's course average is 2.2° off the RTK course
-    // at 59.6 s (before issue 22 the seed was the course at the first fix
-    // ≥ 3 m/s, and the bounds below were RMS < 3°, max < 6°). Then the
-    // residual bias after the static mean (~0.005 °/s) plus scale error
-    // over a few thousand degrees of turning: the error drifts from −2.2°
-    // to ≈ −6° by the end. Measured RMS 3.75°, max 6.88°.
+    // The seed: the alignment's course average, its older epochs
+    // forgotten, is 0.12° off the RTK course at 88.85 s (stated σ 1.10°;
+    // 2.2° off at 59.6 s before the forgetting and the later completion;
+    // before issue 22 the seed was the course at the first fix ≥ 3 m/s,
+    // and the bounds below were RMS < 3°, max < 6°). Then the residual
+    // bias after the static mean (~0.005 °/s) plus scale error over a few
+    // thousand degrees of turning drift it. Measured RMS 2.03°, max 4.90°
+    // (3.75°, 6.88° from the 2.2° seed).
     println!("error at the seed {:.2}°", e[0]);
-    assert!((e[0] + 2.2).abs() < 0.3, "{}", e[0]);
-    assert!(rms < 4.0 && max < 7.5, "rms {rms}, max {max}");
+    assert!((e[0] + 0.12).abs() < 0.3, "{}", e[0]);
+    assert!(rms < 2.3 && max < 5.5, "rms {rms}, max {max}");
 }
 
 #[test]
@@ -732,28 +738,46 @@ fn degrade_the_real_track() {
 
 #[test]
 fn max_duration_cuts_every_stream() {
-    let o = FrontEndOptions {
-        max_duration_s: Some(60.0),
+    // The whole drive's alignment completes at 88.85 s (below). Cut at 88 s,
+    // before that, the log cannot be aligned (measured best σ 15.10° from
+    // 191 epochs, needs ≤ 15°)…
+    let cut_at = |s: f64| FrontEndOptions {
+        max_duration_s: Some(s),
         ..FrontEndOptions::default()
     };
+    match load_drive(&data_dir(), &cut_at(88.0)) {
+        Err(ReplayError::AlignmentFailed {
+            epochs,
+            best_sigma_deg,
+            ..
+        }) => {
+            println!("88 s: refused, {epochs} epochs, best σ {best_sigma_deg:.2}°");
+            assert_eq!(epochs, 191);
+            assert!((best_sigma_deg - 15.10).abs() < 0.05, "{best_sigma_deg}");
+        }
+        other => panic!("{:?}", other.map(|(d, _)| d.report.alignment)),
+    }
+    // …and cut at 90 s it completes at 88.85 s, inside the cut, with the
+    // same α as on the whole drive: nothing after 88.85 s was read
+    // (causal). (With the 2 m/s speed gate it completed at 59.6 s, and the
+    // cut was at 60 s.)
+    let o = cut_at(90.0);
     let outcome = load_drive(&data_dir(), &o);
     match &outcome {
-        Ok((d, _)) => println!("60 s: alignment {:?}", d.report.alignment),
-        Err(e) => println!("60 s: {e}"),
+        Ok((d, _)) => println!("90 s: alignment {:?}", d.report.alignment),
+        Err(e) => println!("90 s: {e}"),
     }
     let (d, r) = outcome.unwrap();
-    // The alignment completes at 59.6 s, inside the cut, with the same α
-    // as on the whole drive: nothing after 59.6 s was read (causal).
-    let a = d.report.alignment.expect("aligned within 60 s");
+    let a = d.report.alignment.expect("aligned within 90 s");
     let full = drive().data.report.alignment.unwrap();
     assert_eq!(a.t_done_s, full.t_done_s);
     assert!((a.mount_yaw_rad - full.mount_yaw_rad).abs() < 1e-9);
     assert_eq!(d.estimates_start_s, drive().data.estimates_start_s);
     let truth = reference_truth(&r.unwrap(), &d, &o).unwrap();
-    assert!((d.report.span_s - 60.0).abs() < 1e-9);
-    assert!(d.imu.last().unwrap().t_s <= 60.0 + 1e-9);
-    assert!(d.gnss.last().unwrap().t_s <= 60.0 + 1e-9);
-    assert!(truth.last().unwrap().t_s <= 60.0 + 1e-9);
+    assert!((d.report.span_s - 90.0).abs() < 1e-9);
+    assert!(d.imu.last().unwrap().t_s <= 90.0 + 1e-9);
+    assert!(d.gnss.last().unwrap().t_s <= 90.0 + 1e-9);
+    assert!(truth.last().unwrap().t_s <= 90.0 + 1e-9);
 }
 
 #[test]
@@ -863,9 +887,12 @@ fn the_drive_cut_in_motion_at_10_hz() {
         full.to_degrees(),
         d.estimates_start_s
     );
-    // Measured −178.53° ± 14.90° by 22.66 s, 7.09° off the oracle's
-    // full-drive 174.38° (the oracle fit on the cut: 171.31°, above).
-    assert!(e.abs() < 8.0, "{e}");
-    assert!((a.t_done_s - 22.66).abs() < 0.5, "{}", a.t_done_s);
+    // Measured 175.54° ± 14.71° by 56.96 s (140 epochs), 1.16° off the
+    // oracle's full-drive 174.38° (the oracle fit on the cut: 171.31°,
+    // above). With the 2 s initialisation window before: −178.53° ± 14.90°
+    // by 22.66 s, 7.09° off; the 10 s window levels differently (roll
+    // 0.95°, pitch −7.05°) and the alignment reads only after it.
+    assert!(e.abs() < 1.5, "{e}");
+    assert!((a.t_done_s - 56.96).abs() < 0.5, "{}", a.t_done_s);
     assert_eq!(d.estimates_start_s, a.t_done_s);
 }

@@ -247,27 +247,31 @@ fn synthetic_drive_end_to_end() {
     assert_eq!(data.report.mount_yaw_rad, 0.0, "fixed: no yaw fitted");
     assert_eq!(data.report.heading_seed_t_s, a.t_done_s);
     assert_eq!(data.estimates_start_s, a.t_done_s);
-    // Measured: complete at 120.25 s, 10 epochs (the minimum) from 112 s.
+    // Measured: complete at 119.75 s, 10 epochs (the minimum) from 111.5 s,
+    // the first fix the alignment may read: the speed gate is now 3σ of
+    // the window's speed (floor 0.5 m/s) for fixes with a σ, so the 1.5 m/s
+    // epoch there enters (with the 2 m/s gate before: 120.25 s from 112 s).
     assert_abs_diff_eq!(
         data.report.heading_seed_t_s + T_IMU0,
-        120.25,
+        119.75,
         epsilon = 1e-9
     );
     assert_eq!(a.epochs, 10);
     assert!(data.imu_before_start.iter().all(|s| s.psi_rad.is_nan()));
     // The seed is the alignment's course average, v²-weighted over its
     // epochs, each course a line fit over ±3 s of fixes (likely biased
-    // where a window spans the turn into the circle at 115 s). Measured:
-    // 0.93° off on this noise-free drive (before issue 22 the seed, the
-    // course at 113.0 s, was exact to 1e-3 rad); the gyro then carries
-    // that offset unchanged.
+    // where a window spans the turn into the circle at 115 s), its older
+    // epochs forgotten. Measured: 0.66° off on this noise-free drive (0.93°
+    // with the epochs from 112 s, before the speed gate from the fixes' σ;
+    // before issue 22 the seed, the course at 113.0 s, was exact to 1e-3
+    // rad); the gyro then carries that offset unchanged.
     let e: Vec<f64> = data
         .imu
         .iter()
         .map(|s| vdbench_types::wrap_angle(s.psi_rad - motion(s.t_s + T_IMU0).2))
         .collect();
     println!("heading error at the seed {:.4}°", e[0].to_degrees());
-    assert_abs_diff_eq!(e[0].to_degrees(), 0.93, epsilon = 0.02);
+    assert_abs_diff_eq!(e[0].to_degrees(), 0.59, epsilon = 0.02);
     let (last, rest) = e.split_last().unwrap();
     for x in rest {
         assert_abs_diff_eq!(*x, e[0], epsilon = 1e-9);
@@ -390,16 +394,25 @@ fn heading_sources_and_duration_cut() {
     let std = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
     assert!((std - 0.1).abs() < 0.01, "{std}");
     // Native rate and a duration cut. The first 20 s (to 120.5 s) hold
-    // only the straight acceleration after the initialisation: too little
-    // motion for the default alignment, which refuses (measured best σ
-    // 32.9° from 11 epochs); with the mount stated it runs.
+    // only the straight acceleration after the initialisation: a constant
+    // acceleration has no excitation about its mean, so the default
+    // alignment does not even fit the yaw (best σ infinite) and refuses
+    // (measured 13 epochs, from 111.5 s with the speed gate from the fixes'
+    // σ; before it, 11 epochs, best σ 32.9°); with the mount stated it runs.
     let opts = FrontEndOptions {
         imu_rate: ImuRate::Native,
         max_duration_s: Some(20.0),
         ..FrontEndOptions::default()
     };
     match load_drive(d.dir.path(), &opts) {
-        Err(ReplayError::AlignmentFailed { epochs, .. }) => assert_eq!(epochs, 11),
+        Err(ReplayError::AlignmentFailed {
+            epochs,
+            best_sigma_deg,
+            ..
+        }) => {
+            assert_eq!(epochs, 13);
+            assert!(best_sigma_deg.is_infinite(), "{best_sigma_deg}");
+        }
         other => panic!("{:?}", other.map(|(d, _)| d.report.alignment)),
     }
     let opts = FrontEndOptions {
@@ -475,36 +488,45 @@ fn mount_yaw_is_aligned_in_motion_without_the_reference() {
         );
         assert_eq!(data.report.mount_yaw_rad, a.mount_yaw_rad);
         assert_eq!(data.estimates_start_s, a.t_done_s);
-        // Measured: 6.07° off at completion (σ 14.57°, 24.50 s, 29 epochs:
-        // a coarse alignment, to decide the quadrant), refined causally to
-        // 0.93° at 31.0 s and 0.028° at 56.5 s.
+        // Measured: 7.63° off at completion (σ 14.67°, 24.25 s, 30 epochs:
+        // a coarse alignment, to decide the quadrant), refined causally
+        // twice while the drive still speeds up and turns, to 1.59° (σ
+        // 7.28°) at 30.5 s and 0.55° (σ 3.64°) at 55.0 s; the steady circle
+        // after 115 s adds no excitation about the mean, so no third.
         assert!(
-            err.abs() < 6.5 && err.abs() < a.mount_yaw_sigma_rad.to_degrees(),
+            err.abs() < 8.0 && err.abs() < a.mount_yaw_sigma_rad.to_degrees(),
             "{err}"
         );
-        assert_abs_diff_eq!(a.t_done_s, 24.5, epsilon = 1e-9);
+        assert_abs_diff_eq!(a.t_done_s, 24.25, epsilon = 1e-9);
         assert_eq!(a.refined_len, 2);
         let last = a.refined[a.refined_len - 1];
         let err_last = vdbench_types::wrap_angle(last.1 - yaw_deg.to_radians()).to_degrees();
-        assert!(err_last.abs() < 0.05, "{err_last}");
-        // The stream is turned by the α known at each time: off by
-        // |a|·sin δα before the last refinement (0.5 m/s² · sin 6.07° =
-        // 0.053 m/s² on the circle), as exact as the oracle's after it.
-        let mut max = [[0.0_f64; 2]; 2];
+        assert!(
+            (err_last.abs() - 0.55).abs() < 0.05 && err_last.abs() < last.2.to_degrees(),
+            "{err_last}"
+        );
+        // On the circle the stream is turned by the α in force at each time
+        // (completion, then each refinement): a_x is off by |a|·sin δα of
+        // that α (0.5 m/s² · sin 7.63° = 0.066, · sin 1.59° = 0.014, · sin
+        // 0.55° = 0.0048 m/s²).
+        let mut max: Vec<(f64, f64)> = Vec::new();
         for s in &data.imu {
             let t = s.t_s + T_IMU0;
             if t > 115.1 && t < T_END - 0.1 {
-                let k = usize::from(s.t_s >= last.0);
-                max[k][0] = max[k][0].max(s.ax_mps2.abs());
-                max[k][1] = max[k][1].max((s.ay_mps2 - 5.0 * R_CIRCLE).abs());
+                let alpha = a.yaw_at(s.t_s);
+                let e = vdbench_types::wrap_angle(alpha - yaw_deg.to_radians());
+                match max.iter_mut().find(|m| m.0 == e) {
+                    Some(m) => m.1 = m.1.max(s.ax_mps2.abs()),
+                    None => max.push((e, s.ax_mps2.abs())),
+                }
             }
         }
-        println!(
-            "max |a_x|, |a_y − 0.5| [m/s²]: before the last refinement {:?}, after {:?}",
-            max[0], max[1]
-        );
-        assert!(max[0][0] < 0.055 && max[0][1] < 0.01, "{max:?}");
-        assert!(max[1][0] < 1e-3 && max[1][1] < 1e-3, "{max:?}");
+        println!("per α in force: (error [rad], max |a_x| [m/s²]) {max:?}");
+        assert_eq!(max.len(), 3, "{max:?}");
+        for (e, m) in &max {
+            let want = 0.5 * e.sin().abs();
+            assert!((m - want).abs() < 0.15 * want, "{max:?}");
+        }
     }
 }
 
