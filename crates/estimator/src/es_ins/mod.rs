@@ -692,7 +692,10 @@ impl EsIns {
         let p = &run.p;
         // The vehicle's heading: the body's plus the residual mount yaw (0,
         // and not a state, unless the NHC of a 3D stream estimates it).
-        let psi = wrap_angle(nav::yaw_of(&x.q) + x.mount_rad[0]);
+        let psi = match x.mount_rad[0] {
+            0.0 => nav::yaw_of(&x.q),
+            m => wrap_angle(nav::yaw_of(&x.q) + m),
+        };
         let hj = nav::yaw_jacobian(&x.q);
         let mut j = SMatrix::<f64, 3, N>::zeros();
         j[(0, V)] = 1.0;
