@@ -10,7 +10,7 @@
 use anyhow::{Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use vdbench_replay::FrontEndOptions;
+use vdbench_replay::{FrontEndOptions, MountYaw};
 use vdbench_study::estimators::{
     apply_vehicle, default_estimator_params, resolve_estimators, NamedEstimator, VehicleChoice,
     ESTIMATOR_NAMES,
@@ -20,7 +20,7 @@ use vdbench_study::replay::{
     outage, plot_first_seed, simulate_comparison, summary_table, validate, Experiment,
     ReplayParams, ReportContext, SimComparison,
 };
-pub use vdbench_study::replay::{GradeChoice, HeadingChoice, ImuNoiseChoice};
+pub use vdbench_study::replay::{GnssChoice, GradeChoice, HeadingChoice, ImuNoiseChoice};
 use vdbench_sweep::write_atomic;
 
 use crate::UsageError;
@@ -36,8 +36,8 @@ NHC and ZUPT with --vehicle wheeled); es-ins-no3d, -nobias, -nonhc, -nozupt and
 -nogate switch one part off each (its ablation).
 
 Writes into the output directory (created if needed; files replaced atomically):
-  truth.csv, truth.tum      the RTK reference interpolated to the IMU times
-  gnss.csv, imu.csv         the degraded GNSS and the front end's IMU stream
+  truth.csv, truth.tum      the reference interpolated to the IMU times
+  gnss.csv, imu.csv         the GNSS the estimators fused and the front end's IMU stream
   estimates/<name>.csv, estimates/<name>.tum, metrics.json   (first seed)
   summary.json              with --seeds N: mean, std, median, 95 % CI per metric
   frontend.txt              the front end's notes
@@ -165,6 +165,48 @@ pub struct ReplayArgs {
     /// `[estimators.es-ins]`); left out, `--config`'s values hold.
     #[arg(long, value_enum, value_name = "KIND")]
     pub vehicle: Option<VehicleChoice>,
+    /// Which GNSS the estimators fuse: `auto` degrades the log's GNSS only
+    /// when its one position source is an RTK-grade track (an RTKLIB .pos, or
+    /// ≥ 90 % RTK fixes with no separate reference), else uses it as
+    /// recorded; `as-recorded` never adds anything; `degrade` makes a
+    /// low-cost receiver from an RTK-grade track (--gnss-rate, --gnss-sigma,
+    /// --gauss-markov, --outage, --outliers).
+    #[arg(long, value_enum, default_value_t = GnssChoice::Auto)]
+    pub gnss: GnssChoice,
+    /// Allow the oracle options, which read the reference the scorer uses
+    /// (--heading reference, --grade reference, --imu-noise residual,
+    /// --mount-yaw oracle); every file and line they touch says ORACLE.
+    #[arg(long)]
+    pub oracle: bool,
+    /// How the IMU's yaw on the vehicle is found: `auto`, the in-motion
+    /// alignment from the fused GNSS (any yaw; the estimators start once it
+    /// is certain); `fixed`, as --imu-mount-rpy-deg states it (else the
+    /// identity); `oracle`, fitted to the reference (needs --oracle)
+    /// [default: auto; fixed with --imu-mount-rpy-deg or --vehicle free]
+    #[arg(long, value_enum)]
+    pub mount_yaw: Option<MountYawChoice>,
+    /// The in-motion alignment is complete (and the estimators start) once
+    /// the mount yaw's standard error is at most DEG; it is refined after
+    /// [default: 15]
+    #[arg(long, value_name = "DEG")]
+    pub align_sigma_deg: Option<f64>,
+    /// Also write the robot's view of the first seed as a documented-CSV log
+    /// in DIR: gnss.csv (the fixes the estimators fused, as recorded or
+    /// degraded), imu.csv (the raw IMU, repeats dropped as the front end
+    /// drops them), reference.csv. `vdbench replay DIR --gnss as-recorded`
+    /// gives the same estimates, bit for bit.
+    #[arg(long, value_name = "DIR")]
+    pub export_log: Option<PathBuf>,
+    /// The robot's own receiver log to fuse instead of the log's GNSS, as
+    /// recorded: u-blox UBX (NAV-PVT), NMEA (GGA, RMC, VTG, GST) or a
+    /// gnss.csv; the log's own track becomes the reference.
+    #[arg(long, value_name = "FILE")]
+    pub gnss_file: Option<PathBuf>,
+    /// es-ins's IMU noise densities and bias random walks from a Kalibr
+    /// imu.yaml (what `vdbench allan` writes) [default: imu.yaml beside the
+    /// log, if there is one]
+    #[arg(long, value_name = "FILE")]
+    pub imu_yaml: Option<PathBuf>,
     /// The front end's IMU rate, initialisation and static-window thresholds.
     #[command(flatten)]
     pub frontend: vdbench_config::replay_table::FrontEndFlags,
@@ -195,10 +237,44 @@ impl ReplayArgs {
             frontend: {
                 let mut o = FrontEndOptions::default();
                 self.frontend.apply(&mut o);
+                let mut align = vdbench_replay::AlignParams::default();
+                if let Some(d) = self.align_sigma_deg {
+                    align.max_yaw_sigma_rad = d.to_radians();
+                }
+                let stated = self.bag.imu_mount_rpy_deg;
+                // A bag's reader turns the samples itself; other logs here.
+                if !vdbench_rosbag::is_mcap(&self.log) {
+                    o.mount_rpy_rad = stated.map(|d| d.map(f64::to_radians));
+                }
+                // A free vehicle (no non-holonomic constraint) has no forward
+                // axis its IMU must be aligned to: unless told otherwise its
+                // mount is the IMU's own axes (es-ins then finds the heading).
+                let free = self.vehicle == Some(VehicleChoice::Free);
+                o.mount_yaw = match (self.mount_yaw, stated) {
+                    (None, None) if free => MountYaw::Fixed(align),
+                    (Some(MountYawChoice::Auto), _) | (None, None) => MountYaw::Auto(align),
+                    (Some(MountYawChoice::Fixed), _) | (None, Some(_)) => MountYaw::Fixed(align),
+                    (Some(MountYawChoice::Oracle), _) => {
+                        MountYaw::OracleFitToReference { min_speed_mps: 2.0 }
+                    }
+                };
                 o
             },
+            gnss: self.gnss,
+            oracle: self.oracle,
         }
     }
+}
+
+/// `--mount-yaw`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MountYawChoice {
+    /// The in-motion alignment from the fused GNSS.
+    Auto,
+    /// As --imu-mount-rpy-deg states it (else the identity).
+    Fixed,
+    /// ORACLE: fitted to the reference over the whole log (needs --oracle).
+    Oracle,
 }
 
 /// Parses `A,B` into two finite numbers (for `--gauss-markov`, `--outage`).
@@ -249,7 +325,16 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         return Ok(());
     }
     let mut raw = crate::bag_input::read_raw(&args.log, &args.bag)?;
+    if let Some(f) = &args.gnss_file {
+        crate::receiver_input::replace_gnss(&mut raw, f)?;
+    }
     cut_raw(&mut raw, args.cut_start, args.imu_every);
+    if let Some(dir) = &args.export_log {
+        crate::replay_outputs::export_log(dir, &params, &raw, seeds[0])?;
+    }
+    if raw.reference_track().is_none() {
+        return crate::replay_outputs::unscored(&params, &raw, &estimators, seeds[0], &out_dir);
+    }
     let ex = experiment(&params, &raw, &estimators, &seeds)?;
     // Provenance (issue 12): code revision, rustc, command line, inputs.
     let mut inputs: Vec<&Path> = vec![args.log.as_path()];
@@ -269,7 +354,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let first_run = &ex.runs[0];
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
     if !params.outages_s.is_empty() {
-        for r in outage::containment(traces, &ex.first.reference, &params.outages_s) {
+        for r in outage::containment(traces, &ex.reference, &params.outages_s) {
             println!(
                 "outage (seed {}): {} inside its 3σ on {:.1} % of {} estimates, max error {:.2} m",
                 seeds[0],
@@ -281,7 +366,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         }
     }
     if args.plot {
-        let written = plot_first_seed(&out_dir, &log_name, &ex.first, &first_run.gnss, traces)?;
+        let written = plot_first_seed(&out_dir, &log_name, &ex.reference, &first_run.gnss, traces)?;
         println!(
             "drew {written} figures in {}",
             out_dir.join("figures").display()
@@ -309,10 +394,19 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             heading: args.heading,
             grade: args.grade,
             warmup_s: args.warmup,
+            coverage: ex.coverage,
+            oracle: replay::oracle_options(&params),
+            with_zupt: estimators
+                .iter()
+                .filter(
+                    |e| matches!(&e.config, vdbench_estimator::EstimatorConfig::EsIns(p) if p.zupt),
+                )
+                .map(|e| e.name.clone())
+                .collect(),
         };
         let mut text = markdown_report(&ctx);
         if !params.outages_s.is_empty() {
-            let rows = outage::containment(traces, &ex.first.reference, &params.outages_s);
+            let rows = outage::containment(traces, &ex.reference, &params.outages_s);
             text.push_str(&outage::containment_markdown(
                 &rows,
                 &params.outages_s,
@@ -373,6 +467,12 @@ fn estimators_of(args: &ReplayArgs) -> Result<Vec<NamedEstimator>> {
         .unwrap_or_else(|| ESTIMATOR_NAMES.iter().map(|s| s.to_string()).collect());
     let mut estimators = resolve_estimators(&names, &base)?;
     apply_vehicle(&mut estimators, args.vehicle);
+    if let Some(yaml) = crate::receiver_input::imu_yaml(&args.log, args.imu_yaml.as_deref()) {
+        println!(
+            "{}",
+            crate::receiver_input::apply_imu_yaml(&mut estimators, &yaml)?
+        );
+    }
     Ok(estimators)
 }
 
@@ -421,11 +521,15 @@ fn write_first_seed(
     }
     files.push((
         out_dir.join("metrics.json"),
-        output::metrics_json(
-            log_name,
-            seeds[0],
-            first_run.result.gnss_rmse_m,
-            &first_run.result.per_estimator,
+        with_coverage(
+            &output::metrics_json(
+                log_name,
+                seeds[0],
+                first_run.result.gnss_rmse_m,
+                &first_run.result.per_estimator,
+            ),
+            &ex.reference,
+            traces,
         ),
     ));
     if seeds.len() > 1 {
@@ -442,6 +546,29 @@ fn write_first_seed(
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(files.len())
+}
+
+/// metrics.json with the coverage beside every estimator's metrics (issue
+/// 22): the share of the reference's span from that estimator's first
+/// estimate on.
+fn with_coverage(
+    metrics_json: &str,
+    reference: &[vdbench_types::TruthSample],
+    traces: &[(String, Vec<vdbench_types::Estimate>)],
+) -> String {
+    let Ok(mut v) = serde_json::from_str::<serde_json::Value>(metrics_json) else {
+        return metrics_json.to_string();
+    };
+    for (name, estimates) in traces {
+        let start = estimates.first().map_or(f64::INFINITY, |e| e.t_s);
+        let c = replay::coverage(reference, start);
+        if let Some(m) = v["estimators"].get_mut(name.as_str()) {
+            m["coverage"] = serde_json::json!(c.is_finite().then_some(c));
+        }
+    }
+    let mut text = format!("{v:#}");
+    text.push('\n');
+    text
 }
 
 /// The terminal output: front end, assumed noise, the first seed's table,
@@ -465,21 +592,38 @@ fn print_summary(
         writeln!(out, "  {n}")?;
     }
     writeln!(out, "  {}", facts_line(&ex.facts))?;
-    writeln!(
-        out,
-        "degraded GNSS: {}; {} fixes (seed {first_seed})",
-        gnss_description(&args.params()),
-        first_run.gnss.len()
-    )?;
+    match &first.gnss_source {
+        vdbench_replay::GnssSource::AsRecorded => writeln!(
+            out,
+            "GNSS as recorded: {} fixes fused",
+            first_run.gnss.len()
+        )?,
+        vdbench_replay::GnssSource::Degraded { .. } => writeln!(
+            out,
+            "degraded GNSS: {}; {} fixes (seed {first_seed})",
+            gnss_description(&args.params()),
+            first_run.gnss.len()
+        )?,
+    }
+    let oracle = replay::oracle_options(&args.params());
+    if !oracle.is_empty() {
+        writeln!(
+            out,
+            "ORACLE: {} read the reference; these results are not an online estimator's",
+            oracle.join(", ")
+        )?;
+    }
     writeln!(out, "estimators assume:")?;
     for p in &ex.assumed.provenance {
         writeln!(out, "  {p}")?;
     }
     writeln!(
         out,
-        "scored against the RTK reference interpolated to each estimate's time; {} IMU samples, {:.1} s{}",
+        "scored against the reference interpolated to each estimate's time; {} IMU samples from {:.2} s of {:.1} s (coverage {:.1} % of the reference span){}",
         first.imu.len(),
+        first.estimates_start_s,
         first.report.span_s,
+        100.0 * ex.coverage,
         if args.warmup > 0.0 {
             format!(", first {} s excluded", args.warmup)
         } else {

@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod bag_input;
+pub mod cmd_allan;
 pub mod cmd_calibrate;
 pub mod cmd_claims;
 pub mod cmd_replay;
@@ -21,6 +22,8 @@ pub mod cmd_sweep_shard;
 pub mod cmd_tune;
 pub mod progress;
 pub mod provenance;
+pub mod receiver_input;
+pub mod replay_outputs;
 pub mod run_files;
 pub mod sweep_failed;
 pub mod tune_replay;

@@ -117,6 +117,35 @@ pub fn window_speed_mps(track: &[TrackPoint], t_start: f64, t_end: f64) -> f64 {
     portable::hypot(slope(|p| p.x_m), slope(|p| p.y_m))
 }
 
+/// Three standard errors of [`window_speed_mps`]'s least-squares slope
+/// over [t_start, t_end] from the fixes' own σ (0 where the fixes carry a
+/// receiver velocity or no σ): a noisy receiver's speed over a short window
+/// is mostly its noise, so the static test asks for the speed beyond this.
+pub fn window_speed_noise_mps(track: &[TrackPoint], t_start: f64, t_end: f64) -> f64 {
+    let lo = track.partition_point(|p| p.t_s < t_start);
+    let hi = track.partition_point(|p| p.t_s <= t_end);
+    let w = &track[lo..hi];
+    if w.len() < 2
+        || w.iter()
+            .all(|p| p.vel_enu_mps[0].is_finite() && p.vel_enu_mps[1].is_finite())
+    {
+        return 0.0;
+    }
+    let n = w.len() as f64;
+    let tm = w.iter().map(|p| p.t_s).sum::<f64>() / n;
+    let stt: f64 = w.iter().map(|p| portable::sq(p.t_s - tm)).sum();
+    let sigma = w
+        .iter()
+        .map(|p| p.sigma_m)
+        .filter(|s| s.is_finite())
+        .fold(0.0, f64::max);
+    if stt <= 0.0 {
+        return 0.0;
+    }
+    // Two axes: the speed's noise is about √2 times one slope's.
+    3.0 * std::f64::consts::SQRT_2 * sigma / stt.sqrt()
+}
+
 /// The GNSS kinematics over an in-motion initialisation window.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GnssKinematics {
@@ -128,6 +157,10 @@ pub struct GnssKinematics {
     pub vel_mid_enu_mps: [f64; 3],
     /// ψ of the course at the window's middle \[rad\].
     pub course_psi_rad: f64,
+    /// The span the acceleration is the mean over \[s\] (the window, or
+    /// for line fits the span between the outer thirds' mean fix times):
+    /// the specific force must be averaged over the same span.
+    pub span_s: [f64; 2],
 }
 
 /// Velocity (east, north, up) of each fix: the receiver's where present,
@@ -221,6 +254,47 @@ pub fn gnss_kinematics(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<GnssK
         accel_body_level_mps2: [fwd, left, a_enu[2]],
         vel_mid_enu_mps: v_mid,
         course_psi_rad,
+        span_s: [t_a, t_b],
+    })
+}
+
+/// [`gnss_kinematics`] for fixes without receiver velocity (a low-cost
+/// receiver's, metres of noise): velocities are least-squares lines over
+/// the window's first and last thirds (a difference of two noisy fixes would
+/// read metres per second of noise), and the mean acceleration is taken in
+/// the vehicle frame directly — forward the rate of change of the speed,
+/// left the speed times the rate of change of the course — so a turn inside
+/// the window does not smear it. None when a third holds fewer than two
+/// fixes.
+pub fn gnss_kinematics_lsq(track: &[TrackPoint], t_a: f64, t_b: f64) -> Option<GnssKinematics> {
+    let third = (t_b - t_a) / 3.0;
+    let half = 0.5 * third;
+    // Each line's velocity belongs to the mean time of its fixes.
+    let mean_t = |a: f64, b: f64| {
+        let ts: Vec<f64> = track
+            .iter()
+            .map(|p| p.t_s)
+            .filter(|&t| t >= a - 1e-9 && t <= b + 1e-9)
+            .collect();
+        (ts.len() >= 2).then(|| ts.iter().sum::<f64>() / ts.len() as f64)
+    };
+    let (ca, cb) = (mean_t(t_a, t_a + third)?, mean_t(t_b - third, t_b)?);
+    let va = crate::align::window_velocity_min(track, t_a + half, half, 2)?;
+    let vb = crate::align::window_velocity_min(track, t_b - half, half, 2)?;
+    let vm = crate::align::window_velocity_min(track, 0.5 * (t_a + t_b), 1.5 * third, 2)?;
+    let dt = cb - ca;
+    if dt <= 0.0 {
+        return None;
+    }
+    let (sa, sb) = (portable::hypot(va[0], va[1]), portable::hypot(vb[0], vb[1]));
+    let speed = portable::hypot(vm[0], vm[1]);
+    let turn =
+        vdbench_types::wrap_angle(portable::atan2(vb[1], vb[0]) - portable::atan2(va[1], va[0]));
+    Some(GnssKinematics {
+        accel_body_level_mps2: [(sb - sa) / dt, speed * turn / dt, 0.0],
+        vel_mid_enu_mps: [vm[0], vm[1], f64::NAN],
+        course_psi_rad: portable::atan2(vm[1], vm[0]),
+        span_s: [ca, cb],
     })
 }
 

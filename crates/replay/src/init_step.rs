@@ -3,8 +3,8 @@
 
 use crate::frontend::{find_static_window_checked, Levelling, StaticWindow};
 use crate::init::{
-    apply3, gnss_kinematics, imu3d_from_body, moving_levelling, window_speed_mps, InitUsed,
-    Initialisation,
+    apply3, gnss_kinematics, gnss_kinematics_lsq, imu3d_from_body, moving_levelling,
+    window_speed_mps, window_speed_noise_mps, InitUsed, Initialisation,
 };
 use crate::options::{AccelScale, FrontEndOptions, GyroBias, InitMode, LevelMode};
 use crate::process::GnssStream;
@@ -62,7 +62,11 @@ pub(crate) fn initialise(
     let needs = opts.level == LevelMode::FromStaticStart
         || opts.gyro_bias == GyroBias::StaticMean
         || opts.accel_scale == AccelScale::ToNormalGravity;
-    let speed = |a: f64, b: f64| window_speed_mps(&gnss.track, a, b);
+    // The IMU decides what is still; the GNSS is a second opinion that
+    // vetoes a window only when its speed is beyond its own noise.
+    let speed = |a: f64, b: f64| {
+        (window_speed_mps(&gnss.track, a, b) - window_speed_noise_mps(&gnss.track, a, b)).max(0.0)
+    };
     let found = match opts.init {
         _ if !needs => None,
         InitMode::Moving => None,
@@ -179,7 +183,18 @@ fn moving_init(
         option: "init",
         detail,
     };
-    let k = gnss_kinematics(&gnss.track, t_a, t_b).ok_or_else(|| {
+    // A receiver without velocity: line fits, not differences of fixes.
+    let has_vel = gnss
+        .track
+        .iter()
+        .filter(|p| p.t_s >= t_a && p.t_s <= t_b)
+        .all(|p| p.vel_enu_mps[0].is_finite() && p.vel_enu_mps[1].is_finite());
+    let k = if has_vel {
+        gnss_kinematics(&gnss.track, t_a, t_b)
+    } else {
+        gnss_kinematics_lsq(&gnss.track, t_a, t_b)
+    };
+    let k = k.ok_or_else(|| {
         unavailable(format!(
             "in-motion initialisation over {t_a:.2}–{t_b:.2} s needs GNSS fixes spanning it (--moving-init-window)"
         ))
@@ -189,7 +204,13 @@ fn moving_init(
             "in-motion initialisation: fewer than 2 IMU samples in {t_a:.2}–{t_b:.2} s"
         )));
     }
-    let f = mean3(&w, |s| s.accel_mps2);
+    // The force over the span the GNSS acceleration is the mean over.
+    let span: Vec<RawImuSample> = w
+        .iter()
+        .filter(|s| s.t_s >= k.span_s[0] && s.t_s <= k.span_s[1])
+        .copied()
+        .collect();
+    let f = mean3(if span.len() >= 2 { &span } else { &w }, |s| s.accel_mps2);
     let rp =
         [0, 1].map(|i| w.iter().map(|s| s.ahrs_roll_pitch_rad[i]).sum::<f64>() / w.len() as f64);
     let a = k.accel_body_level_mps2;

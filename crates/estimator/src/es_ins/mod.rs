@@ -42,7 +42,10 @@
 //! # Initialisation
 //!
 //! At the first IMU sample at or after the first fix: position = that fix;
-//! velocity = its receiver velocity, else 0 with `init_vel_sigma_mps`;
+//! velocity = its receiver velocity; else on planar streams 0 with
+//! `init_vel_sigma_mps`, on 3D streams (real logs, which may start in
+//! motion) the velocity of a line through the first three fixes (an outlier
+//! among them is dropped and the start waits for another);
 //! heading = the sample's ψ (the front end's AHRS, or its gyro heading
 //! seeded from the GNSS course — for an in-motion start that is the GNSS
 //! course), else the course of the receiver velocity above 1 m/s, else
@@ -68,11 +71,24 @@ use vdbench_types::wrap_angle;
 use crate::ins_ekf::body_velocity_and_cov;
 use crate::pending::{buffer_fix, PENDING_CAPACITY};
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
-use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, N, P, TH, V};
+use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, MOUNT, N, P, TH, V};
 
 /// NHC is held off while the heading σ exceeds this [rad] (its rows are
 /// linearised in the heading).
 const NHC_MAX_HEADING_SIGMA_RAD: f64 = 0.26;
+/// Initial σ of the residual mount yaw and pitch \[rad\]: what the front
+/// end's in-motion alignment and static levelling leave (a few degrees; the
+/// levelling on a sloped parking spot puts the slope into the pitch).
+const MOUNT_INIT_SIGMA_RAD: f64 = 0.05;
+/// A heading σ above this means "unknown": a later first finite ψ of a 3D
+/// stream initialises the yaw \[rad\].
+const UNKNOWN_HEADING_SIGMA_RAD: f64 = 0.5;
+/// Fixes a 3D stream without receiver velocity starts from: the velocity
+/// of a line through them (three, so that one outlier shows).
+const START_FIXES: usize = 3;
+/// Shortest time spanned by the fixes a 3D stream's starting velocity is
+/// taken from \[s\].
+const MIN_START_BASELINE_S: f64 = 0.5;
 /// A fix whose innovation exceeds this χ² (2 dof, 99 %) ends a stop.
 const STOP_BREAK_CHI2: f64 = 9.21;
 
@@ -151,6 +167,13 @@ pub struct EsIns {
     nv: NoiseVars,
     running: Option<Box<Running>>,
     pending: Vec<GnssFix>,
+    /// The first fixes of a 3D stream without receiver velocity, held until
+    /// [`START_FIXES`] of them give the starting velocity.
+    early: [GnssFix; START_FIXES],
+    /// Fixes held in `early`.
+    early_len: usize,
+    /// That starting velocity's variance per axis [m²/s²] (NaN: none).
+    first_fix_vel_var: f64,
     /// GNSS updates rejected by the gate so far.
     rejected: usize,
     /// Position resets after sustained rejection so far.
@@ -177,6 +200,15 @@ impl EsIns {
             nv,
             running: None,
             pending: Vec::with_capacity(PENDING_CAPACITY),
+            early: [GnssFix {
+                t_s: f64::NAN,
+                x_m: 0.0,
+                y_m: 0.0,
+                vel_enu_mps: None,
+                sigma_m: None,
+            }; START_FIXES],
+            early_len: 0,
+            first_fix_vel_var: f64::NAN,
             rejected: 0,
             resets: 0,
         })
@@ -262,6 +294,69 @@ impl EsIns {
         }
     }
 
+    /// The fix to start from: `fix` itself when it has a velocity or the
+    /// stream is planar; else, on a 3D stream (a real log, which may start
+    /// in motion), None until [`START_FIXES`] fixes spanning at least
+    /// [`MIN_START_BASELINE_S`] lie on a line within 4σ; the last then
+    /// carries the line's velocity (its σ² per axis, σ²/Σ(t − t̄)², goes
+    /// with it in `first_fix_vel_var`).
+    fn velocity_from_fixes(&mut self, imu: &ImuSample, fix: GnssFix) -> Option<GnssFix> {
+        let has_vel = fix
+            .vel_enu_mps
+            .is_some_and(|v| v.iter().all(|c| c.is_finite()));
+        if has_vel || !self.three_d_for(imu) {
+            return Some(fix);
+        }
+        let sigma = |f: &GnssFix| {
+            f.sigma_m
+                .filter(|s| s.is_finite() && *s > 0.0)
+                .unwrap_or(self.noise.gnss_sigma_m)
+        };
+        if self.early_len == START_FIXES {
+            self.early.copy_within(1.., 0);
+            self.early_len -= 1;
+        }
+        self.early[self.early_len] = fix;
+        self.early_len += 1;
+        let w = &self.early[..self.early_len];
+        if self.early_len < START_FIXES || w[w.len() - 1].t_s - w[0].t_s < MIN_START_BASELINE_S {
+            return None;
+        }
+        // A line through the first fixes; one that disagrees with it by more
+        // than 4σ (an outlier) is dropped and the start waits for another.
+        let n = w.len() as f64;
+        let tm = w.iter().map(|f| f.t_s).sum::<f64>() / n;
+        let stt: f64 = w.iter().map(|f| portable::sq(f.t_s - tm)).sum();
+        let line = |g: fn(&GnssFix) -> f64| {
+            let m = w.iter().map(g).sum::<f64>() / n;
+            (
+                m,
+                w.iter().map(|f| (f.t_s - tm) * (g(f) - m)).sum::<f64>() / stt,
+            )
+        };
+        let (lx, ly) = (line(|f| f.x_m), line(|f| f.y_m));
+        let worst = w
+            .iter()
+            .enumerate()
+            .map(|(k, f)| {
+                let dx = f.x_m - lx.0 - lx.1 * (f.t_s - tm);
+                let dy = f.y_m - ly.0 - ly.1 * (f.t_s - tm);
+                (k, portable::hypot(dx, dy) / sigma(f))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((k, _)) = worst.filter(|&(_, z)| z > 4.0) {
+            self.early.copy_within(k + 1.., k);
+            self.early_len -= 1;
+            return None;
+        }
+        let var = w.iter().map(|f| portable::sq(sigma(f))).fold(0.0, f64::max);
+        self.first_fix_vel_var = var / stt;
+        Some(GnssFix {
+            vel_enu_mps: Some([lx.1, ly.1]),
+            ..fix
+        })
+    }
+
     fn initialise(&self, imu: &ImuSample, fix: &GnssFix) -> Option<Box<Running>> {
         let pr = &self.params;
         let three_d = self.three_d_for(imu);
@@ -273,9 +368,14 @@ impl EsIns {
             }
         }
         if !pr.bias_states {
-            for a in active.iter_mut().skip(BA) {
+            for a in active.iter_mut().skip(BA).take(6) {
                 *a = false;
             }
+        }
+        // The residual mount is seen only through the NHC of a 3D stream.
+        if !(three_d && pr.nhc) {
+            active[MOUNT] = false;
+            active[MOUNT + 1] = false;
         }
         let gnss_sigma = fix.sigma_m.filter(|s| s.is_finite() && *s > 0.0);
         let gnss_var = portable::sq(gnss_sigma.unwrap_or(self.noise.gnss_sigma_m));
@@ -287,7 +387,11 @@ impl EsIns {
         let vv = match fix_vel {
             Some(fv) => {
                 v = Vector3::new(fv[0], fv[1], 0.0);
-                portable::sq(pr.gnss_vel_sigma_mps)
+                if self.first_fix_vel_var.is_finite() {
+                    self.first_fix_vel_var
+                } else {
+                    portable::sq(pr.gnss_vel_sigma_mps)
+                }
             }
             None => portable::sq(pr.init_vel_sigma_mps),
         };
@@ -299,7 +403,9 @@ impl EsIns {
                 wrap_angle(imu.psi_rad),
                 portable::sq(self.noise.heading_sigma_rad),
             )
-        } else if let Some(fv) = fix_vel.filter(|v| portable::hypot(v[0], v[1]) > 1.0) {
+        } else if let Some(fv) = fix_vel
+            .filter(|v| portable::hypot(v[0], v[1]) > 1.0 && !self.first_fix_vel_var.is_finite())
+        {
             (
                 portable::atan2(fv[1], fv[0]),
                 portable::sq(0.1 / portable::hypot(fv[0], fv[1])) + 0.01,
@@ -319,6 +425,9 @@ impl EsIns {
             p[(BA + i, BA + i)] = portable::sq(pr.accel_bias_init_sigma_mps2);
             p[(BG + i, BG + i)] = portable::sq(pr.gyro_bias_init_sigma_radps);
         }
+        for i in 0..2 {
+            p[(MOUNT + i, MOUNT + i)] = portable::sq(MOUNT_INIT_SIGMA_RAD);
+        }
         nav::apply_mask(&mut p, &active);
         let x = Nominal {
             p_m: Vector2::new(fix.x_m, fix.y_m),
@@ -326,6 +435,7 @@ impl EsIns {
             q: UnitQuaternion::from_euler_angles(0.0, 0.0, psi) * tilt,
             ba_mps2: Vector3::zeros(),
             bg_radps: bg,
+            mount_rad: Vector2::zeros(),
         };
         Some(Box::new(Running {
             x,
@@ -396,7 +506,12 @@ impl EsIns {
                 }
             }
         }
-        if nis > pr.gnss_gate_chi2 {
+        // The gate trusts the linearised innovation covariance, which a
+        // filter whose heading is still unknown does not have (its errors
+        // grow with the heading error, not as P says): open until σ_ψ is
+        // below the NHC's limit.
+        let heading_known = run.p[(TH + 2, TH + 2)] < portable::sq(NHC_MAX_HEADING_SIGMA_RAD);
+        if nis > pr.gnss_gate_chi2 && heading_known {
             self.rejected += 1;
             run.rejections += 1;
             if run.rejections >= pr.gnss_reset_min_rejections
@@ -473,6 +588,19 @@ impl EsIns {
     fn finish_update(&self, run: &mut Running, dx: &mut ErrVec) {
         nav::inject(&mut run.x, dx);
         nav::symmetrise(&mut run.p);
+    }
+
+    /// A 3D stream whose ψ arrives after the start (the front end seeds it
+    /// once the heading is known): the first finite ψ sets the yaw while the
+    /// filter's own heading is still unknown, as it would have at the start.
+    fn reinitialise_heading(&self, run: &mut Running, psi_rad: f64) {
+        let d = wrap_angle(psi_rad - nav::yaw_of(&run.x.q));
+        run.x.q = UnitQuaternion::from_euler_angles(0.0, 0.0, d) * run.x.q;
+        for j in 0..N {
+            run.p[(TH + 2, j)] = 0.0;
+            run.p[(j, TH + 2)] = 0.0;
+        }
+        run.p[(TH + 2, TH + 2)] = portable::sq(self.noise.heading_sigma_rad);
     }
 
     /// NHC and ZUPT at the constraint interval; the heading row per sample.
@@ -562,7 +690,12 @@ impl EsIns {
     fn estimate(&self, run: &Running, fresh_gnss: bool) -> Estimate {
         let x = &run.x;
         let p = &run.p;
-        let psi = nav::yaw_of(&x.q);
+        // The vehicle's heading: the body's plus the residual mount yaw (0,
+        // and not a state, unless the NHC of a 3D stream estimates it).
+        let psi = match x.mount_rad[0] {
+            0.0 => nav::yaw_of(&x.q),
+            m => wrap_angle(nav::yaw_of(&x.q) + m),
+        };
         let hj = nav::yaw_jacobian(&x.q);
         let mut j = SMatrix::<f64, 3, N>::zeros();
         j[(0, V)] = 1.0;
@@ -570,6 +703,7 @@ impl EsIns {
         for i in 0..3 {
             j[(2, TH + i)] = hj[i];
         }
+        j[(2, MOUNT)] = 1.0;
         let cov3: Matrix3<f64> = j * p * j.transpose();
         let (nu, vel_cov) = body_velocity_and_cov([x.v_mps[0], x.v_mps[1]], psi, &cov3);
         let r = x.q.to_rotation_matrix().into_inner();
@@ -654,16 +788,28 @@ fn zero_velocity(run: &mut Running, dx: &mut ErrVec, r_v: f64, r_w: f64) -> bool
 /// map-frame attitude error, row j of H is c_jᵀ on δv and (c_j × v̂)ᵀ on
 /// δθ, c_j = column j of R̂.
 fn nhc(run: &mut Running, r: &Matrix3<f64>, dx: &mut ErrVec, r_var: f64) -> bool {
+    // The vehicle's lateral and vertical axes in the map: the body's turned
+    // by the residual mount (yaw m_y about z, pitch m_p about y, small):
+    // y_v ≈ y_b − m_y x_b, z_v ≈ z_b + m_p x_b. The constraint v · axis = 0.
+    let (cx, v) = (r.column(0).into_owned(), run.x.v_mps);
+    let along = cx.dot(&v);
+    let m = run.x.mount_rad;
     let mut any = false;
     for j in 1..3 {
         let c = r.column(j).into_owned();
-        let h_th = c.cross(&run.x.v_mps);
+        let (axis, k, sign) = if j == 1 {
+            (c - cx * m[0], MOUNT, -1.0)
+        } else {
+            (c + cx * m[1], MOUNT + 1, 1.0)
+        };
+        let h_th = axis.cross(&v);
         let mut h = ErrVec::zeros();
         for i in 0..3 {
-            h[V + i] = c[i];
+            h[V + i] = axis[i];
             h[TH + i] = h_th[i];
         }
-        let y = -c.dot(&run.x.v_mps);
+        h[k] = sign * along;
+        let y = -axis.dot(&v);
         any |= nav::scalar_update(&mut run.p, dx, &h, y, r_var);
     }
     any
@@ -722,6 +868,11 @@ impl Estimator for EsIns {
                 .find(|f| f.t_s <= t + 1e-9)
                 .copied()?;
             self.pending.retain(|f| f.t_s > t + 1e-9);
+            // A 3D stream (a real log) may start in motion: without a
+            // receiver velocity, wait for a second fix and start from the
+            // velocity of the two (a planar stream keeps the prior, so the
+            // simulator's results are as before).
+            let fix = self.velocity_from_fixes(imu, fix)?;
             let run = self.initialise(imu, &fix)?;
             let est = self.estimate(&run, true);
             self.running = Some(run);
@@ -749,6 +900,12 @@ impl Estimator for EsIns {
             let w = (u.w_radps - run.x.bg_radps).norm();
             run.still
                 .push(&u.f_mps2, w, t - t_prev, self.params.zupt_window_s);
+        }
+        if run.three_d
+            && imu.psi_rad.is_finite()
+            && run.p[(TH + 2, TH + 2)] > portable::sq(UNKNOWN_HEADING_SIGMA_RAD)
+        {
+            self.reinitialise_heading(&mut run, imu.psi_rad);
         }
         self.update_constraints(&mut run, imu);
         let est = self.estimate(&run, fresh);

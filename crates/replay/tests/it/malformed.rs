@@ -238,11 +238,15 @@ fn rtklib_trio_errors() {
     let err = load_trio(&pos_back, RAW, &good_tag);
     assert!(err.to_string().contains("sol.pos:3:"), "{err}");
     assert!(matches!(err, ReplayError::TimeBackwards { line: 3, .. }));
-    // An empty capture.
-    assert!(matches!(
-        load_trio(POS, "", &good_tag),
-        ReplayError::EmptyFile { .. }
-    ));
+}
+
+#[test]
+fn rtklib_trio_empty_capture() {
+    let good_tag = tag(&[(10, 20), (50, 80)]);
+    match load_trio(POS, "", &good_tag) {
+        ReplayError::EmptyFile { file, .. } => assert_eq!(file_name(&file), "imu.csv"),
+        other => panic!("{other}"),
+    }
 }
 
 #[test]

@@ -152,7 +152,9 @@ pub fn heading_error_rms_rad(
     min_speed_mps: f64,
 ) -> f64 {
     rms(paired(imu, reference)
-        .filter(|(_, r)| portable::hypot(r.u_mps, r.v_mps) >= min_speed_mps)
+        .filter(|(s, r)| {
+            s.psi_rad.is_finite() && portable::hypot(r.u_mps, r.v_mps) >= min_speed_mps
+        })
         .map(|(s, r)| wrap_angle(s.psi_rad - r.psi_rad)))
 }
 
@@ -204,7 +206,8 @@ impl ImuFacts {
         );
         let stops = stop_mean(&data.imu, reference_at_imu, STOP_MAX_SPEED_MPS);
         Self {
-            static_noise: static_window_s.map(|w| static_imu_noise(&data.imu, w)),
+            // The static window lies before the estimators' start.
+            static_noise: static_window_s.map(|w| static_imu_noise(&data.imu_before_start, w)),
             static_window_s,
             residual: residual_imu_noise(&data.imu, reference_at_imu, RESIDUAL_MIN_SPEED_MPS),
             heading_error_rms_rad: heading_error_rms_rad(

@@ -290,14 +290,18 @@ fn report_is_built_from_the_numbers_and_survives_nan() {
         heading_used: HeadingSource::GyroSeededFromGnssCourse { min_speed_mps: 3.0 },
         heading_seed_t_s: 12.5,
         mount_yaw_rad: std::f64::consts::PI,
+        alignment: None,
         gnss_fixes: 4,
         gnss_not_fixed: 0,
         span_s: 3.0,
     };
     let data = ReplayData {
         imu: vec![],
-        reference: vec![],
-        rtk_fixes: vec![],
+        gnss: vec![],
+        imu_before_start: vec![],
+        gnss_source: vdbench_replay::GnssSource::AsRecorded,
+        origin: None,
+        estimates_start_s: 0.0,
         notes: vec!["a front-end note".into()],
         t0_s: 0.0,
         report,
@@ -334,12 +338,17 @@ fn report_is_built_from_the_numbers_and_survives_nan() {
         heading: HeadingChoice::Gyro,
         grade: GradeChoice::None,
         warmup_s: 0.0,
+        coverage: 0.9,
+        oracle: vec![],
+        with_zupt: vec![],
     };
     let md = markdown_report(&ctx);
     for needle in [
         "```\nvdbench replay LOG --seeds 2\n```",
-        "gyro z integrated, seeded from the GNSS course at 12.50 s",
-        "α = 180.00°",
+        "gyro z integrated, seeded from the fused GNSS course at 12.50 s",
+        // No alignment in the report's data and no oracle: the user's mount.
+        "| axis finding | the user's stated mount (no yaw fitted) |",
+        "Coverage: estimates from 0.00 s, 90.0 % of the reference span",
         "* a front-end note",
         "| ins-ekf | 1.500 [",
         // ins-ekf 1.5 m < 3 m GNSS; cascade 4.5 m is not.
