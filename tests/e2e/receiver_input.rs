@@ -104,3 +104,54 @@ fn an_allan_imu_yaml_sets_es_ins_noise() {
     assert!(stdout.contains("es-ins IMU noise from"), "{stdout}");
     assert!(stdout.contains("imu.yaml"), "{stdout}");
 }
+
+#[test]
+fn a_calibration_file_states_the_mount() {
+    let tmp = tempdir();
+    let drive = root().join("../shared/data/rtklibexplorer_drive_0708");
+    let cal = tmp.path().join("calibration.toml");
+    // The drive's IMU faces backwards (the in-motion alignment finds it).
+    std::fs::write(&cal, "imu_mount_rpy_deg = [0.0, 0.0, 180.0]\n").unwrap();
+    let r = vdbench([
+        "replay".as_ref(),
+        drive.as_os_str(),
+        "--calibration".as_ref(),
+        cal.as_os_str(),
+        "--estimators".as_ref(),
+        "es-ins".as_ref(),
+        "--vehicle".as_ref(),
+        "wheeled".as_ref(),
+        "--out".as_ref(),
+        tmp.path().join("r").as_os_str(),
+    ]);
+    let stdout = assert_ok(&r);
+    assert!(stdout.contains("calibration: "), "{stdout}");
+    assert!(
+        stdout.contains("mount yaw fixed by the user's axes/mount"),
+        "{stdout}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&read(&tmp.path().join("r/metrics.json"))).unwrap();
+    let (dr, gnss) = (
+        m["estimators"]["es-ins"]["dr_rmse_m"].as_f64().unwrap(),
+        m["gnss_rmse_m"].as_f64().unwrap(),
+    );
+    // Stated backwards, es-ins beats the fixes it fuses.
+    assert!(dr < gnss, "{dr} vs {gnss}");
+    // A key no estimator uses is refused, naming the file and the key.
+    std::fs::write(&cal, "lever_arm_m = [0.3, 0.0, 0.0]\n").unwrap();
+    let r = vdbench([
+        "replay".as_ref(),
+        drive.as_os_str(),
+        "--calibration".as_ref(),
+        cal.as_os_str(),
+        "--out".as_ref(),
+        tmp.path().join("r2").as_os_str(),
+    ]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("calibration.toml") && r.stderr.contains("lever_arm_m"),
+        "{}",
+        r.stderr
+    );
+}

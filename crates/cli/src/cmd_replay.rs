@@ -202,6 +202,11 @@ pub struct ReplayArgs {
     /// gnss.csv; the log's own track becomes the reference.
     #[arg(long, value_name = "FILE")]
     pub gnss_file: Option<PathBuf>,
+    /// The robot's calibration: `imu_mount_rpy_deg = [R, P, Y]` and
+    /// `imu_noise = "imu.yaml"` (a flag given here wins) [default:
+    /// calibration.toml beside the log, if there is one]
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<PathBuf>,
     /// es-ins's IMU noise densities and bias random walks from a Kalibr
     /// imu.yaml (what `vdbench allan` writes) [default: imu.yaml beside the
     /// log, if there is one]
@@ -306,7 +311,7 @@ pub fn validate_args(args: &ReplayArgs) -> std::result::Result<(), UsageError> {
 /// Runs the command.
 pub fn run(args: &ReplayArgs) -> Result<()> {
     validate_args(args)?;
-    let args = &with_config(args)?;
+    let args = &with_calibration(&with_config(args)?)?;
     let params = args.params();
     let log_name = log_name(&args.log);
     let out_dir = args.out.clone().unwrap_or_else(|| {
@@ -705,6 +710,22 @@ fn sim_comparisons(
             simulate_comparison(&sc.name, path, sc.run_spec(), estimators, seeds, jobs)
         })
         .collect()
+}
+
+/// `args` with the mount and IMU noise it leaves out taken from the
+/// robot's calibration file (`--calibration`, or calibration.toml beside
+/// the log).
+fn with_calibration(args: &ReplayArgs) -> Result<ReplayArgs> {
+    let mut a = args.clone();
+    if let Some((path, c)) =
+        crate::receiver_input::calibration(&args.log, args.calibration.as_deref())?
+    {
+        println!("calibration: {}", path.display());
+        a.bag.imu_mount_rpy_deg = a.bag.imu_mount_rpy_deg.or(c.imu_mount_rpy_deg);
+        a.imu_yaml = a.imu_yaml.or(c.imu_noise);
+    }
+    validate_args(&a)?;
+    Ok(a)
 }
 
 /// `args` with the front-end flags it leaves out taken from the `[replay]`
