@@ -160,7 +160,7 @@ fn process(
         "estimators start at {start_s:.2} s (the end of the alignment they need; no estimate before)"
     ));
     let (imu, imu_before_start): (Vec<ImuSample>, Vec<ImuSample>) =
-        assemble(&stream, &psi_out, &init, &|t| mount.yaw_at(t))
+        assemble(&stream, &psi_out, &init, mount.yaw_rad)
             .into_iter()
             .partition(|s| s.t_s >= start_s);
     let fixes: Vec<GnssFix> = gnss
@@ -989,30 +989,28 @@ fn heading(
 
 /// The output samples: planar channels as levelled, `imu3d` as measured in
 /// the IMU's vehicle axes (rotation M of [`imu3d_from_body`]).
-fn assemble(s: &Stream, psi: &[f64], init: &Init, alpha_at: &dyn Fn(f64) -> f64) -> Vec<ImuSample> {
-    let lev = init.levelling.unwrap_or(Levelling::NONE);
-    // M changes only where α is refined: rebuilt then, not per sample.
-    let mut m = (f64::NAN, imu3d_from_body(&lev, 0.0));
+/// The output samples: planar channels as levelled and turned by the mount
+/// yaw in force at each time (refined causally), `imu3d` as measured in the
+/// IMU's vehicle axes by the mount yaw at the start (rotation M of
+/// [`imu3d_from_body`]): a 3D estimator refines the residual mount itself
+/// (es-ins's mount states), and a stream whose axes jumped at each of the
+/// front end's refinements would jump its attitude with them.
+fn assemble(s: &Stream, psi: &[f64], init: &Init, mount_yaw_rad: f64) -> Vec<ImuSample> {
+    let m = imu3d_from_body(&init.levelling.unwrap_or(Levelling::NONE), mount_yaw_rad);
     s.t_s
         .iter()
         .zip(&s.v)
         .zip(psi)
-        .map(|((&t_s, v), &psi_rad)| {
-            let alpha = alpha_at(t_s);
-            if alpha.to_bits() != m.0.to_bits() {
-                m = (alpha, imu3d_from_body(&lev, alpha));
-            }
-            ImuSample {
-                t_s,
-                psi_rad,
-                r_radps: v[2],
-                ax_mps2: v[0],
-                ay_mps2: v[1],
-                imu3d: s.has_3d.then(|| Imu3d {
-                    f_mps2: apply3(&m.1, [v[5], v[6], v[7]]),
-                    w_radps: apply3(&m.1, [v[8], v[9], v[10]]),
-                }),
-            }
+        .map(|((&t_s, v), &psi_rad)| ImuSample {
+            t_s,
+            psi_rad,
+            r_radps: v[2],
+            ax_mps2: v[0],
+            ay_mps2: v[1],
+            imu3d: s.has_3d.then(|| Imu3d {
+                f_mps2: apply3(&m, [v[5], v[6], v[7]]),
+                w_radps: apply3(&m, [v[8], v[9], v[10]]),
+            }),
         })
         .collect()
 }

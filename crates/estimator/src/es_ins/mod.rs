@@ -76,9 +76,13 @@ use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, MOUNT, N, P, TH, V};
 /// NHC is held off while the heading σ exceeds this [rad] (its rows are
 /// linearised in the heading).
 const NHC_MAX_HEADING_SIGMA_RAD: f64 = 0.26;
-/// Initial σ of the residual mount yaw and pitch \[rad\]: what the front
-/// end's in-motion alignment and static levelling leave (a few degrees; the
-/// levelling on a sloped parking spot puts the slope into the pitch).
+/// Initial σ of the residual mount yaw and pitch \[rad\]: what the replay
+/// front end's alignment and levelling leave in the 3D stream (it turns the
+/// stream by the α at completion and leaves the refinement to these
+/// states; a levelling on a sloped parking spot leaves the slope in the
+/// pitch). Measured on the development drive (ESTIMATORS.md): 0.25 rad,
+/// the completion σ, gains 0.006 m/s of velocity RMSE on the drive but lets
+/// some seeds of its in-motion 10 Hz cut diverge; 0.05 does not.
 const MOUNT_INIT_SIGMA_RAD: f64 = 0.05;
 /// A heading σ above this means "unknown": a later first finite ψ of a 3D
 /// stream initialises the yaw \[rad\].
