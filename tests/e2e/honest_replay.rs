@@ -34,7 +34,8 @@ fn bag_csv_dir() -> PathBuf {
 
 const ONLINE: [&str; 4] = ["es-ins", "ins-ekf", "cascade", "naive-ca"];
 
-fn replay(log: &Path, out: &Path, extra: &[&str]) -> String {
+/// `vdbench replay LOG` with the online estimators and `--out OUT`.
+fn replay_args(log: &Path, out: &Path, extra: &[&str]) -> Vec<std::ffi::OsString> {
     let mut args: Vec<std::ffi::OsString> = vec!["replay".into(), log.into()];
     args.extend(
         [
@@ -47,7 +48,11 @@ fn replay(log: &Path, out: &Path, extra: &[&str]) -> String {
     );
     args.extend(extra.iter().map(Into::into));
     args.extend(["--out".into(), out.into()]);
-    assert_ok(&vdbench(args)).to_string()
+    args
+}
+
+fn replay(log: &Path, out: &Path, extra: &[&str]) -> String {
+    assert_ok(&vdbench(replay_args(log, out, extra))).to_string()
 }
 
 fn estimates(out: &Path, name: &str) -> String {
@@ -171,18 +176,7 @@ fn check_reference_changes(log: &Path, base_out: &Path, tmp: &Path, t_mid_rel: f
         .unwrap();
     for (name, dir) in changed_references(log, tmp, t0 + t_mid_rel) {
         let out = dir.join("out");
-        let mut args: Vec<std::ffi::OsString> = vec!["replay".into(), dir.clone().into()];
-        args.extend(
-            [
-                "--estimators",
-                "es-ins,ins-ekf,cascade,naive-ca",
-                "--vehicle",
-                "wheeled",
-            ]
-            .map(Into::into),
-        );
-        args.extend(["--out".into(), out.clone().into()]);
-        let r = vdbench(args);
+        let r = vdbench(replay_args(&dir, &out, &[]));
         if name.starts_with("cut") && r.code == Some(2) {
             assert!(r.stderr.contains("reference"), "{}", r.stderr);
             continue;

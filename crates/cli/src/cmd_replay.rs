@@ -513,17 +513,7 @@ fn write_first_seed(
         }),
     ];
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
-    for (name, estimates) in traces {
-        let cascade = estimates.iter().any(|e| e.cascade.is_some());
-        files.push((
-            est_dir.join(format!("{name}.csv")),
-            output::estimates_csv(estimates, cascade),
-        ));
-        files.push((
-            est_dir.join(format!("{name}.tum")),
-            output::estimates_tum(estimates),
-        ));
-    }
+    files.extend(crate::replay_outputs::estimate_files(&est_dir, traces));
     files.push((
         out_dir.join("metrics.json"),
         with_coverage(

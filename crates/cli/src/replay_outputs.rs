@@ -67,17 +67,7 @@ pub fn unscored(
             t
         }),
     ];
-    for (name, estimates) in &run.traces {
-        let cascade = estimates.iter().any(|e| e.cascade.is_some());
-        files.push((
-            est_dir.join(format!("{name}.csv")),
-            output::estimates_csv(estimates, cascade),
-        ));
-        files.push((
-            est_dir.join(format!("{name}.tum")),
-            output::estimates_tum(estimates),
-        ));
-    }
+    files.extend(estimate_files(&est_dir, &run.traces));
     let meta = serde_json::json!({
         "scored": false,
         "reason": "the log has no reference; score the estimates later with `vdbench score ESTIMATE --truth REFERENCE`",
@@ -110,4 +100,24 @@ pub fn unscored(
         out_dir.display()
     );
     Ok(())
+}
+
+/// `estimates/<name>.csv` and `.tum` of every estimator's trace.
+pub fn estimate_files(
+    est_dir: &Path,
+    traces: &[(String, Vec<vdbench_types::Estimate>)],
+) -> Vec<(PathBuf, String)> {
+    let mut files = Vec::with_capacity(2 * traces.len());
+    for (name, estimates) in traces {
+        let cascade = estimates.iter().any(|e| e.cascade.is_some());
+        files.push((
+            est_dir.join(format!("{name}.csv")),
+            output::estimates_csv(estimates, cascade),
+        ));
+        files.push((
+            est_dir.join(format!("{name}.tum")),
+            output::estimates_tum(estimates),
+        ));
+    }
+    files
 }
