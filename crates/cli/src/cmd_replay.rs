@@ -714,7 +714,6 @@ fn with_calibration(args: &ReplayArgs) -> Result<ReplayArgs> {
         a.bag.imu_mount_rpy_deg = a.bag.imu_mount_rpy_deg.or(c.imu_mount_rpy_deg);
         a.imu_yaml = a.imu_yaml.or(c.imu_noise);
     }
-    validate_args(&a)?;
     Ok(a)
 }
 

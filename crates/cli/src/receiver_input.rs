@@ -81,15 +81,18 @@ pub fn replace_gnss(raw: &mut RawDrive, file: &Path) -> Result<()> {
 
 /// The IMU noise file to use: `--imu-yaml`, else an `imu.yaml` beside the log.
 pub fn imu_yaml(log: &Path, flag: Option<&Path>) -> Option<PathBuf> {
-    if let Some(f) = flag {
-        return Some(f.to_path_buf());
-    }
+    flag.map(Path::to_path_buf)
+        .or_else(|| beside_log(log, "imu.yaml"))
+}
+
+/// The file `name` in the log's directory (a log file's parent), if it exists.
+fn beside_log(log: &Path, name: &str) -> Option<PathBuf> {
     let dir = if log.is_dir() {
         Some(log)
     } else {
         log.parent()
     };
-    dir.map(|d| d.join("imu.yaml")).filter(|p| p.is_file())
+    dir.map(|d| d.join(name)).filter(|p| p.is_file())
 }
 
 /// Sets every es-ins's white-noise densities and bias random walks from
@@ -136,22 +139,11 @@ pub struct Calibration {
 /// The calibration file to read: `--calibration`, else `calibration.toml`
 /// beside the log; None when neither exists.
 pub fn calibration(log: &Path, flag: Option<&Path>) -> Result<Option<(PathBuf, Calibration)>> {
-    let path = match flag {
-        Some(f) => f.to_path_buf(),
-        None => {
-            let dir = if log.is_dir() {
-                Some(log)
-            } else {
-                log.parent()
-            };
-            match dir
-                .map(|d| d.join(CALIBRATION_FILE))
-                .filter(|p| p.is_file())
-            {
-                Some(p) => p,
-                None => return Ok(None),
-            }
-        }
+    let Some(path) = flag
+        .map(Path::to_path_buf)
+        .or_else(|| beside_log(log, CALIBRATION_FILE))
+    else {
+        return Ok(None);
     };
     let text = std::fs::read_to_string(&path)
         .map_err(|e| UsageError(format!("{}: cannot read: {e}", path.display())))?;

@@ -253,15 +253,8 @@ fn line_slopes(w: &[TrackPoint], min_fixes: usize) -> Option<[f64; 2]> {
 fn min_speed_mps(gnss: &[TrackPoint], t: f64, h: f64, p: &AlignParams) -> f64 {
     let lo = gnss.partition_point(|q| q.t_s < t - h - 1e-9);
     let hi = gnss.partition_point(|q| q.t_s <= t + h + 1e-9);
-    let w = &gnss[lo..hi];
-    let sigma = w.iter().map(|q| q.sigma_m).fold(f64::NAN, f64::max);
-    if !(sigma.is_finite() && sigma > 0.0) || w.len() < 2 {
-        return p.min_speed_mps;
-    }
-    let n = w.len() as f64;
-    let tm = w.iter().map(|q| q.t_s).sum::<f64>() / n;
-    let stt: f64 = w.iter().map(|q| portable::sq(q.t_s - tm)).sum();
-    (3.0 * std::f64::consts::SQRT_2 * sigma / stt.sqrt()).max(MIN_SPEED_FLOOR_MPS)
+    crate::init::line_speed_sigmas_mps(&gnss[lo..hi], 3.0)
+        .map_or(p.min_speed_mps, |s| s.max(MIN_SPEED_FLOOR_MPS))
 }
 
 /// The lowest speed floor of the alignment's epochs [m/s]: below it a

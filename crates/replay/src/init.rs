@@ -131,19 +131,26 @@ pub fn window_speed_noise_mps(track: &[TrackPoint], t_start: f64, t_end: f64) ->
     {
         return 0.0;
     }
-    let n = w.len() as f64;
-    let tm = w.iter().map(|p| p.t_s).sum::<f64>() / n;
-    let stt: f64 = w.iter().map(|p| portable::sq(p.t_s - tm)).sum();
+    line_speed_sigmas_mps(w, 3.0).unwrap_or(0.0)
+}
+
+/// `k` standard errors of the speed of a least-squares line through the
+/// fixes `w` from their stated σ (the largest): k √2 σ / √Σ(t − t̄)² (two
+/// axes: about √2 times one slope's). None without a σ > 0 or without two
+/// distinct times.
+pub(crate) fn line_speed_sigmas_mps(w: &[TrackPoint], k: f64) -> Option<f64> {
     let sigma = w
         .iter()
         .map(|p| p.sigma_m)
         .filter(|s| s.is_finite())
         .fold(0.0, f64::max);
-    if stt <= 0.0 {
-        return 0.0;
+    if w.len() < 2 || sigma <= 0.0 {
+        return None;
     }
-    // Two axes: the speed's noise is about √2 times one slope's.
-    3.0 * std::f64::consts::SQRT_2 * sigma / stt.sqrt()
+    let n = w.len() as f64;
+    let tm = w.iter().map(|p| p.t_s).sum::<f64>() / n;
+    let stt: f64 = w.iter().map(|p| portable::sq(p.t_s - tm)).sum();
+    (stt > 0.0).then(|| k * std::f64::consts::SQRT_2 * sigma / stt.sqrt())
 }
 
 /// The GNSS kinematics over an in-motion initialisation window.

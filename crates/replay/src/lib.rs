@@ -10,11 +10,13 @@ pub mod frontend;
 pub mod geodesy;
 pub mod init;
 mod init_step;
+mod kalibr;
 pub mod logcsv;
 pub mod nmea;
 pub mod options;
 mod process;
 pub mod records;
+mod reference;
 pub mod rtklib;
 mod table;
 pub mod time;
@@ -33,6 +35,7 @@ pub use options::{
     AccelScale, FrontEndOptions, GradeCompensation, GyroBias, HeadingSource, ImuRate, InitMode,
     LevelMode, MountYaw, MovingInit, RepeatedRows,
 };
-pub use process::{process_drive, process_drive_oracle, reference_truth};
+pub use process::{process_drive, process_drive_oracle};
 pub use records::{FixQuality, Position, PositionRecord, RawImuSample, TrackPoint};
+pub use reference::reference_truth;
 pub use rtklib::ImuTimeBase;

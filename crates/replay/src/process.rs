@@ -13,7 +13,7 @@ use crate::degrade::noise_rng;
 use crate::drive::{DriveFormat, FrontEndReport, GnssSource, ReferenceTrack, ReplayData, RobotLog};
 use crate::frontend::{
     block_average, drop_repeats, fit_mount_yaw, integrate_yaw_rate, interpolate, interpolate_truth,
-    median_rate_hz, truth_from_track, unwrap_angles, Levelling, RepeatsDropped,
+    median_rate_hz, unwrap_angles, Levelling, RepeatsDropped,
 };
 use crate::geodesy::{normal_gravity_mps2, Geodetic, LocalTangentPlane};
 use crate::init::{apply3, imu3d_from_body, InitUsed};
@@ -22,6 +22,7 @@ use crate::options::{
     FrontEndOptions, GradeCompensation, HeadingSource, ImuRate, MountYaw, RepeatedRows,
 };
 use crate::records::{project, FixQuality, Position, PositionRecord, RawImuSample, TrackPoint};
+use crate::reference::reference_truth_in_span;
 use crate::rtklib::STANDARD_GRAVITY_MPS2;
 use crate::ReplayError;
 
@@ -32,9 +33,6 @@ const MAX_MOVING_PASSES: usize = 20;
 /// that the rate, and so the decimation, does not depend on what follows).
 const RATE_PREFIX: usize = 2000;
 
-/// The reference must cover at least this fraction of the replayed span.
-const MIN_REFERENCE_COVERAGE: f64 = 0.9;
-
 /// Channels carried through levelling and decimation: levelled a_x, a_y,
 /// r; the gyro-integrated ψ; the AHRS ψ; the body-axis specific force and
 /// angular rate as measured (for `imu3d`).
@@ -42,13 +40,13 @@ const CH: usize = 11;
 
 /// The common span, absolute times \[s\].
 #[derive(Debug, Clone, Copy)]
-struct Span {
-    t0: f64,
-    t_end: f64,
+pub(crate) struct Span {
+    pub(crate) t0: f64,
+    pub(crate) t_end: f64,
 }
 
 impl Span {
-    fn contains(&self, t: f64) -> bool {
+    pub(crate) fn contains(&self, t: f64) -> bool {
         t >= self.t0 - 1e-9 && t <= self.t_end + 1e-9
     }
 }
@@ -434,14 +432,14 @@ struct Tracks {
     gnss: Vec<TrackPoint>,
 }
 
-fn first_geodetic(records: &[PositionRecord]) -> Option<Geodetic> {
+pub(crate) fn first_geodetic(records: &[PositionRecord]) -> Option<Geodetic> {
     records.iter().find_map(|r| match r.position {
         Position::Geodetic(g) => Some(g),
         Position::Local { .. } => None,
     })
 }
 
-fn dedup_time(track: Vec<TrackPoint>) -> (Vec<TrackPoint>, usize) {
+pub(crate) fn dedup_time(track: Vec<TrackPoint>) -> (Vec<TrackPoint>, usize) {
     let n = track.len();
     let mut out: Vec<TrackPoint> = Vec::with_capacity(n);
     for p in track {
@@ -471,104 +469,6 @@ fn project_gnss(robot: &RobotLog, notes: &mut Vec<String>) -> Tracks {
         notes.push(format!("GNSS: {gnss_dups} rows at a repeated time dropped"));
     }
     Tracks { origin, gnss }
-}
-
-/// The reference as truth for the scorer: projected into the front end's
-/// map frame (`data.origin`), cut to its span, times relative to its t0.
-/// The front end itself never reads a reference outside an oracle option.
-pub fn reference_truth(
-    reference: &ReferenceTrack,
-    data: &ReplayData,
-    opts: &FrontEndOptions,
-) -> Result<Vec<TruthSample>, ReplayError> {
-    let geodetic_ref = first_geodetic(&reference.track).is_some();
-    if geodetic_ref != data.origin.is_some() {
-        let kind = |g: bool| if g { "geodetic (lat/lon)" } else { "local x/y" };
-        return Err(ReplayError::Unavailable {
-            option: "reference",
-            detail: format!(
-                "{}: the reference is {} but the GNSS is {}: both must be geodetic, or both in the same local frame",
-                reference.file.display(),
-                kind(geodetic_ref),
-                kind(data.origin.is_some()),
-            ),
-        });
-    }
-    let plane = data.origin.map(LocalTangentPlane::new);
-    let span = Span {
-        t0: data.t0_s,
-        t_end: data.t0_s + data.report.span_s,
-    };
-    reference_truth_in_span(reference, plane.as_ref(), span, opts, &mut Vec::new())
-}
-
-fn reference_truth_in_span(
-    reference: &ReferenceTrack,
-    plane: Option<&LocalTangentPlane>,
-    span: Span,
-    opts: &FrontEndOptions,
-    notes: &mut Vec<String>,
-) -> Result<Vec<TruthSample>, ReplayError> {
-    let track = dedup_time(project(&reference.track, plane)).0;
-    reference_stream(&reference.file, &track, span, opts, notes)
-}
-
-/// Reference → truth (computed on the whole track so the differences at
-/// the span's edges use real neighbours), cut to the span, with a sample
-/// interpolated at each edge of the span the track brackets (so every
-/// estimate inside the reference is scored, the last ones included), then
-/// shifted to t0. Refused when it covers < 90 % of the span.
-fn reference_stream(
-    file: &std::path::Path,
-    track: &[TrackPoint],
-    span: Span,
-    opts: &FrontEndOptions,
-    notes: &mut Vec<String>,
-) -> Result<Vec<TruthSample>, ReplayError> {
-    let full = truth_from_track(track, opts.reference_min_speed_mps);
-    let mut cut: Vec<TruthSample> = Vec::with_capacity(full.len() + 2);
-    let edge = |t: f64| interpolate_truth(&full, t);
-    cut.extend(full.iter().filter(|s| span.contains(s.t_s)).copied());
-    if let Some(s) = edge(span.t0).filter(|_| full.first().is_some_and(|f| f.t_s < span.t0)) {
-        if cut.first().map_or(true, |f| f.t_s > s.t_s + 1e-9) {
-            cut.insert(0, s);
-        }
-    }
-    if let Some(s) = edge(span.t_end).filter(|_| full.last().is_some_and(|l| l.t_s > span.t_end)) {
-        if cut.last().map_or(true, |l| l.t_s < s.t_s - 1e-9) {
-            cut.push(s);
-        }
-    }
-    for s in &mut cut {
-        s.t_s -= span.t0;
-    }
-    let len = span.t_end - span.t0;
-    let (a, b) = (
-        cut.first().map_or(f64::NAN, |s| s.t_s),
-        cut.last().map_or(f64::NAN, |s| s.t_s),
-    );
-    let covered = if a.is_finite() && b.is_finite() {
-        (b - a) / len
-    } else {
-        0.0
-    };
-    if covered.is_nan() || covered < MIN_REFERENCE_COVERAGE {
-        return Err(ReplayError::ReferenceCoverage {
-            file: file.to_path_buf(),
-            reference_start_s: a,
-            reference_end_s: b,
-            span_start_s: 0.0,
-            span_end_s: len,
-            percent: 100.0 * covered,
-        });
-    }
-    notes.push(format!(
-        "reference: {} samples over {a:.3}–{b:.3} s ({:.1} % of the span); ψ = course at ≥ {} m/s (held below), u,v = velocity in that heading, r and a from central differences",
-        cut.len(),
-        100.0 * covered,
-        opts.reference_min_speed_mps
-    ));
-    Ok(cut)
 }
 
 /// The GNSS stream in the span, times relative to t0.

@@ -413,9 +413,9 @@ pub struct SeedRun {
 struct SeedJob<'a> {
     raw: &'a RawDrive,
     reference: &'a ReferenceTrack,
-    /// The front end's output when it is the same for every seed (GNSS as
-    /// recorded, no seeded oracle heading).
-    shared: Option<&'a ReplayData>,
+    /// The front end's output and its truth when they are the same for
+    /// every seed (GNSS as recorded, no seeded oracle heading).
+    shared: Option<(&'a ReplayData, &'a [TruthSample])>,
     params: &'a ReplayParams,
     estimators: &'a [NamedEstimator],
     noise: &'a SensorNoise,
@@ -428,17 +428,19 @@ impl SeedJob<'_> {
     /// the replay's (the pipeline would call a second cascade `cascade#2`).
     fn run(&self, seed: u64, keep: bool) -> Result<SeedRun> {
         let own;
-        let data: &ReplayData = match self.shared {
-            Some(d) => d,
+        let (data, truth): (&ReplayData, &[TruthSample]) = match self.shared {
+            Some(shared) => shared,
             None => {
                 let robot = robot_for_seed(self.params, self.raw, seed).map_err(input_error)?;
-                own = front_end(self.params, &robot, Some(self.reference), seed)
+                let data = front_end(self.params, &robot, Some(self.reference), seed)
                     .map_err(input_error)?;
-                &own
+                let truth =
+                    reference_truth(self.reference, &data, &frontend_options(self.params, seed))
+                        .map_err(input_error)?;
+                own = (data, truth);
+                (&own.0, &own.1)
             }
         };
-        let truth = reference_truth(self.reference, data, &frontend_options(self.params, seed))
-            .map_err(input_error)?;
         let configs: Vec<EstimatorConfig> =
             self.estimators.iter().map(|e| e.config.clone()).collect();
         // External estimators get the seed in their protocol header.
@@ -447,7 +449,7 @@ impl SeedJob<'_> {
             seed: Some(seed),
         };
         let (mut result, traces) = vdbench_sweep::pipeline::score_streams_for_run(
-            &truth,
+            truth,
             &data.gnss,
             &data.imu,
             &configs,
@@ -533,7 +535,7 @@ pub fn experiment(
     let job = SeedJob {
         raw,
         reference: &reference,
-        shared: (!per_seed).then_some(&first),
+        shared: (!per_seed).then_some((&first, truth.as_slice())),
         params,
         estimators,
         noise: &assumed.noise,
@@ -706,10 +708,6 @@ pub fn in_pool<T: Send>(jobs: Option<u64>, work: impl FnOnce() -> Result<T> + Se
 
 /// The degraded-GNSS recipe, in words.
 pub fn gnss_description(params: &ReplayParams) -> String {
-    degrade_recipe(params)
-}
-
-fn degrade_recipe(params: &ReplayParams) -> String {
     let mut s = format!(
         "RTK track decimated to {} Hz + white N(0, {} m²) per axis",
         params.gnss_rate_hz,
