@@ -1,5 +1,5 @@
 //! `vdbench replay BAG.mcap` (issue 16): the committed fixture bag, written
-//! by an independent writer (PyPI mcap-ros2-support,
+//! by an independent writer (PyPI rosbags,
 //! tests/fixtures/rosbag/make_bags.py), replays to the same metrics as the
 //! same slice of the drive in the documented CSV format; `--list`; topic
 //! choice and bad-bag errors (exit 2, the listing, no panic); and the
@@ -14,7 +14,7 @@ use std::process::Command;
 use crate::common::{assert_fails, assert_ok, read, root, scenario, tempdir, vdbench};
 
 fn bag() -> PathBuf {
-    root().join("tests/fixtures/rosbag/drive_0708_slice.mcap")
+    root().join("tests/fixtures/rosbag/drive_0708_slice_mcap/drive_0708_slice_mcap.mcap")
 }
 
 fn csv_dir() -> PathBuf {
@@ -64,7 +64,7 @@ fn the_bag_replays_to_the_metrics_of_the_same_data_as_csv() {
     ]))
     .to_owned();
     assert!(
-        out.contains("format: ROS 2 bag drive_0708_slice.mcap"),
+        out.contains("format: ROS 2 bag (MCAP, CDR) drive_0708_slice_mcap.mcap"),
         "{out}"
     );
     assert_ok(&vdbench([
@@ -130,7 +130,7 @@ fn an_ambiguous_missing_or_wrong_topic_prints_the_listing_and_exits_2() {
         "/fix".as_ref(),
     ]);
     let e = assert_fails(&r, 2);
-    assert!(e.contains("--gnss-topic applies to a ROS 2 bag"), "{e}");
+    assert!(e.contains("--gnss-topic applies to a bag"), "{e}");
     let r = vdbench([
         "replay".as_ref(),
         b.as_os_str(),
@@ -148,7 +148,7 @@ fn a_truncated_or_corrupt_bag_is_a_clear_error() {
         ("cut.mcap", bytes[..bytes.len() / 2].to_vec()),
         ("flipped.mcap", {
             let mut b = bytes.clone();
-            b[bytes.len() / 4] ^= 0xFF;
+            b[2] ^= 0xFF; // the magic: its chunks are uncompressed, without CRCs
             b
         }),
         ("empty.mcap", Vec::new()),

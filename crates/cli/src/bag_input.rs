@@ -1,4 +1,4 @@
-//! `vdbench replay BAG.mcap`: the ROS 2 bag flags (`--imu-topic`,
+//! `vdbench replay BAG`: the bag flags (`--imu-topic`,
 //! `--gnss-topic`, `--reference-topic`, `--list`, `--imu-mount-rpy-deg`,
 //! `--mcap`) and the import of a log, bag or not, into a
 //! [`RawDrive`]. The reading is `vdbench_rosbag`'s; this file maps flags
@@ -9,25 +9,27 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use vdbench_replay::{detect_format, read_drive, FrontEndOptions, RawDrive};
-use vdbench_rosbag::{is_mcap, listing, Bag, BagSelection, ImuMount, RosbagError};
+use vdbench_rosbag::{is_bag, listing, Bag, BagSelection, ImuMount, RosbagError};
 use vdbench_study::replay::input_error;
 
 use crate::UsageError;
 
-/// The ROS 2 bag flags of `vdbench replay`, and `--mcap`.
+/// The bag flags of `vdbench replay` (ROS 2 .mcap, .db3 or bag directory;
+/// ROS 1 .bag), and `--mcap`.
 #[derive(Debug, Clone, Default, PartialEq, clap::Args)]
 pub struct BagFlags {
-    /// With a ROS 2 bag (LOG = BAG.mcap): the sensor_msgs/msg/Imu topic
-    /// [default: the bag's only Imu topic]
+    /// With a bag (LOG = a ROS 2 .mcap, .db3 or bag directory, or a ROS 1
+    /// .bag): the sensor_msgs Imu topic [default: the bag's only Imu topic]
     #[arg(long, value_name = "TOPIC")]
     pub imu_topic: Option<String>,
-    /// With a bag: the sensor_msgs/msg/NavSatFix topic of the GNSS
+    /// With a bag: the sensor_msgs NavSatFix topic of the GNSS
     /// [default: the bag's only NavSatFix topic]
     #[arg(long, value_name = "TOPIC")]
     pub gnss_topic: Option<String>,
-    /// With a bag: the reference (truth) topic: nav_msgs/msg/Odometry,
-    /// geometry_msgs/msg/PoseStamped (x east, y north in the map frame) or
-    /// a second NavSatFix (an RTK receiver) [default: the only candidate]
+    /// With a bag: the reference (truth) topic: nav_msgs Odometry or
+    /// geometry_msgs PoseStamped (a local map frame: see
+    /// --reference-origin), or a second NavSatFix (an RTK receiver)
+    /// [default: the only candidate]
     #[arg(long, value_name = "TOPIC")]
     pub reference_topic: Option<String>,
     /// With a bag: print its topics, types, message counts and rates, and exit.
@@ -94,9 +96,9 @@ pub fn list(log: &Path, flags: &BagFlags) -> Result<bool> {
     if !flags.list {
         return Ok(false);
     }
-    if !is_mcap(log) {
+    if !is_bag(log) {
         return Err(UsageError(format!(
-            "--list lists the topics of a ROS 2 bag: {} is not a .mcap file",
+            "--list lists the topics of a bag: {} is not a ROS 2 .mcap, .db3 or bag directory, nor a ROS 1 .bag",
             log.display()
         ))
         .into());
@@ -113,15 +115,16 @@ pub fn list(log: &Path, flags: &BagFlags) -> Result<bool> {
     Ok(true)
 }
 
-/// Reads the log: a ROS 2 bag (`.mcap`) through `vdbench_rosbag`, else a
-/// log directory as before (`detect_format` + `read_drive`).
+/// Reads the log: a bag (ROS 2 `.mcap`, `.db3` or bag directory, ROS 1
+/// `.bag`) through `vdbench_rosbag`, else a log directory as before
+/// (`detect_format` + `read_drive`).
 pub fn read_raw(log: &Path, flags: &BagFlags) -> Result<RawDrive> {
-    if is_mcap(log) {
+    if is_bag(log) {
         return vdbench_rosbag::read_drive_file(log, &flags.selection()).map_err(bag_error);
     }
     if let Some(flag) = flags.bag_only() {
         return Err(UsageError(format!(
-            "{flag} applies to a ROS 2 bag (a .mcap file), not to {}",
+            "{flag} applies to a bag (ROS 2 .mcap, .db3 or bag directory; ROS 1 .bag), not to {}",
             log.display()
         ))
         .into());
@@ -150,7 +153,7 @@ mod tests {
             ..BagFlags::default()
         };
         let e = read_raw(Path::new("some_dir"), &f).unwrap_err().to_string();
-        assert!(e.starts_with("--gnss-topic applies to a ROS 2 bag"), "{e}");
+        assert!(e.starts_with("--gnss-topic applies to a bag"), "{e}");
         let e = list(
             Path::new("x.csv"),
             &BagFlags {
@@ -160,6 +163,9 @@ mod tests {
         )
         .unwrap_err()
         .to_string();
-        assert!(e.contains("not a .mcap file"), "{e}");
+        assert!(
+            e.contains("is not a ROS 2 .mcap, .db3 or bag directory"),
+            "{e}"
+        );
     }
 }

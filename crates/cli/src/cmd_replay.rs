@@ -42,6 +42,15 @@ Writes into the output directory (created if needed; files replaced atomically):
   summary.json              with --seeds N: mean, std, median, 95 % CI per metric
   frontend.txt              the front end's notes
 
+Log formats (LOG):
+  DIR/ with gnss.csv, imu.csv [, reference.csv]   the documented CSV (README, Replay your own log)
+  DIR/ or FILE.pos with a raw IMU capture          RTKLIB .pos (+ the capture's .tag)
+  BAG.mcap, BAG.db3, or BAG_DIR/                   ROS 2 bag: MCAP, SQLite, or the bag directory
+                                                   rosbag2 writes (metadata.yaml + split files)
+  BAG.bag                                          ROS 1 bag (chunks uncompressed, bz2 or lz4)
+  --gnss-file RECEIVER.ubx|.nmea|gnss.csv          the GNSS from the receiver's own log (u-blox
+                                                   NAV-PVT; NMEA GGA/RMC/VTG/GST) beside any LOG
+
 Examples:
   vdbench replay ../shared/data/rtklibexplorer_drive_0708
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --max-duration 60 --estimators ins-ekf,cascade
@@ -56,6 +65,11 @@ Examples:
   vdbench replay my_log/ --init static --static-max-speed 0.2 --static-window 3
   vdbench replay robot.mcap --list
   vdbench replay robot.mcap --imu-topic /imu/data --gnss-topic /gnss/fix --reference-topic /rtk/fix
+  vdbench replay rosbag2_2026_12_22-10_00_00/ --list
+  vdbench replay robot.db3 --reference-topic /odom --reference-origin 40.0966,-105.1474,1600
+  vdbench replay kitti_2011_09_26_drive_0002.bag --imu-topic /kitti/oxts/imu --gnss-topic /kitti/oxts/gps/fix
+  vdbench replay ../shared/data/rtklibexplorer_walk_0827 --vehicle free \\
+      --gnss-file ../shared/data/rtklibexplorer_walk_0827/gnss_1730.ubx
   vdbench replay robot.mcap --imu-mount-rpy-deg 0,0,180 --mcap run.mcap   (open run.mcap in Foxglove)
 
 Exit status: 0 success, 2 invalid input (arguments, malformed log files), 1 other failures.";
@@ -66,7 +80,8 @@ Exit status: 0 success, 2 invalid input (arguments, malformed log files), 1 othe
 pub struct ReplayArgs {
     /// The log: a directory (or a file in it) holding gnss.csv + imu.csv
     /// [+ reference.csv], an RTKLIB .pos with a raw IMU capture and its .tag,
-    /// or a ROS 2 bag (BAG.mcap; see --list and the topic flags).
+    /// a ROS 2 bag (BAG.mcap, BAG.db3 or the bag directory), or a ROS 1
+    /// BAG.bag (see --list and the topic flags; "Log formats" below).
     #[arg(value_name = "LOG_DIR|FILE")]
     pub log: PathBuf,
     /// Output directory (default: results/runs/replay-NAME/, NAME = the log directory's name).
@@ -202,6 +217,13 @@ pub struct ReplayArgs {
     /// gnss.csv; the log's own track becomes the reference.
     #[arg(long, value_name = "FILE")]
     pub gnss_file: Option<PathBuf>,
+    /// For scoring only: a local-frame reference (Odometry, PoseStamped,
+    /// reference.csv in x/y) beside geodetic GNSS has its map frame as ENU
+    /// at LAT,LON (degrees), H (m), its x axis YAW degrees CCW from east
+    /// [default: YAW 0; without this flag the frame is fitted to the GNSS,
+    /// and the note says by how much; the estimators never see either]
+    #[arg(long, value_name = "LAT,LON,H[,YAW]", value_parser = parse_reference_origin, allow_hyphen_values = true)]
+    pub reference_origin: Option<[f64; 4]>,
     /// The robot's calibration: `imu_mount_rpy_deg = [R, P, Y]` and
     /// `imu_noise = "imu.yaml"` (a flag given here wins) [default:
     /// calibration.toml beside the log, if there is one]
@@ -215,7 +237,7 @@ pub struct ReplayArgs {
     /// The front end's IMU rate, initialisation and static-window thresholds.
     #[command(flatten)]
     pub frontend: vdbench_config::replay_table::FrontEndFlags,
-    /// ROS 2 bags (topics, --list, the IMU mount) and the --mcap export.
+    /// Bags (topics, --list, the IMU mount) and the --mcap export.
     #[command(flatten)]
     pub bag: crate::bag_input::BagFlags,
 }
@@ -242,13 +264,19 @@ impl ReplayArgs {
             frontend: {
                 let mut o = FrontEndOptions::default();
                 self.frontend.apply(&mut o);
+                if let Some([lat, lon, h, yaw]) = self.reference_origin {
+                    o.reference_frame = vdbench_replay::ReferenceFrame::Origin {
+                        origin: vdbench_replay::geodesy::Geodetic::from_degrees(lat, lon, h),
+                        yaw_rad: yaw.to_radians(),
+                    };
+                }
                 let mut align = vdbench_replay::AlignParams::default();
                 if let Some(d) = self.align_sigma_deg {
                     align.max_yaw_sigma_rad = d.to_radians();
                 }
                 let stated = self.bag.imu_mount_rpy_deg;
                 // A bag's reader turns the samples itself; other logs here.
-                if !vdbench_rosbag::is_mcap(&self.log) {
+                if !vdbench_rosbag::is_bag(&self.log) {
                     o.mount_rpy_rad = stated.map(|d| d.map(f64::to_radians));
                 }
                 // A free vehicle (no non-holonomic constraint) has no forward
@@ -325,7 +353,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         (None, s) => vec![s.unwrap_or(1)],
     };
 
-    // The log (a directory or a ROS 2 bag), read once; the front end per configuration.
+    // The log (a directory or a bag), read once; the front end per configuration.
     if crate::bag_input::list(&args.log, &args.bag)? {
         return Ok(());
     }
@@ -726,6 +754,30 @@ pub fn with_config(args: &ReplayArgs) -> Result<ReplayArgs, vdbench_config::Conf
         a.frontend.fill_from(&sc.file.replay);
     }
     Ok(a)
+}
+
+/// Parses `LAT,LON,H[,YAW]` (degrees, metres, degrees; YAW 0 if left out).
+fn parse_reference_origin(s: &str) -> std::result::Result<[f64; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>().ok().filter(|x| x.is_finite()))
+        .collect::<Option<Vec<f64>>>()
+        .ok_or_else(|| format!("expected finite numbers `LAT,LON,H[,YAW]`, got `{s}`"))?;
+    let [lat, lon, h, yaw] = match v.as_slice() {
+        [lat, lon, h] => [*lat, *lon, *h, 0.0],
+        [lat, lon, h, yaw] => [*lat, *lon, *h, *yaw],
+        _ => {
+            return Err(format!(
+                "expected 3 or 4 numbers `LAT,LON,H[,YAW]`, got `{s}`"
+            ))
+        }
+    };
+    if lat.abs() > 90.0 || lon.abs() > 360.0 || !(-1e4..=1e5).contains(&h) {
+        return Err(format!(
+            "`{s}`: allowed latitude in [−90, 90]°, longitude in [−360, 360]°, height in [−10 km, 100 km]"
+        ));
+    }
+    Ok([lat, lon, h, yaw])
 }
 
 #[cfg(test)]

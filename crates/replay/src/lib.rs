@@ -17,6 +17,7 @@ pub mod options;
 mod process;
 pub mod records;
 mod reference;
+mod reference_frame;
 pub mod rtklib;
 mod table;
 pub mod time;
@@ -37,5 +38,6 @@ pub use options::{
 };
 pub use process::{process_drive, process_drive_oracle};
 pub use records::{FixQuality, Position, PositionRecord, RawImuSample, TrackPoint};
-pub use reference::reference_truth;
+pub use reference::{reference_truth, reference_truth_noted};
+pub use reference_frame::ReferenceFrame;
 pub use rtklib::ImuTimeBase;

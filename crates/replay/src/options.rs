@@ -6,6 +6,7 @@
 
 use crate::align::AlignParams;
 use crate::frontend::{AxisMap, StaticDetect};
+use crate::reference_frame::ReferenceFrame;
 use crate::rtklib::ImuTimeBase;
 use crate::ReplayError;
 
@@ -226,6 +227,10 @@ pub struct FrontEndOptions {
     /// Reference heading is the course only at or above this speed [m/s];
     /// held below. Default 1.0.
     pub reference_min_speed_mps: f64,
+    /// How a reference in another frame than the GNSS (a local map frame
+    /// beside geodetic fixes) is placed in the map frame, for the scorer
+    /// only. Default [`ReferenceFrame::Auto`].
+    pub reference_frame: ReferenceFrame,
     /// Keep only the first this many seconds after t0 \[s\]. Default all.
     pub max_duration_s: Option<f64>,
 }
@@ -248,6 +253,7 @@ impl Default for FrontEndOptions {
             imu_time_base: ImuTimeBase::default(),
             repeated_rows: RepeatedRows::DropInRawCaptures,
             reference_min_speed_mps: 1.0,
+            reference_frame: ReferenceFrame::Auto,
             max_duration_s: None,
         }
     }

@@ -108,7 +108,9 @@ fn process(
     let tracks = project_gnss(robot, &mut notes);
     let plane = tracks.origin.map(LocalTangentPlane::new);
     let oracle_truth = oracle
-        .map(|r| reference_truth_in_span(r, plane.as_ref(), span, opts, &mut Vec::new()))
+        .map(|r| {
+            reference_truth_in_span(r, plane.as_ref(), &tracks.gnss, span, opts, &mut Vec::new())
+        })
         .transpose()?;
     let gnss = gnss_stream(&tracks.gnss, span, &mut notes);
     let imu_rel = imu_window(&imu_all, span, opts);

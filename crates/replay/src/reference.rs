@@ -9,50 +9,77 @@ use crate::drive::{ReferenceTrack, ReplayData};
 use crate::frontend::{interpolate_truth, truth_from_track};
 use crate::geodesy::LocalTangentPlane;
 use crate::options::FrontEndOptions;
-use crate::process::{dedup_time, first_geodetic, Span};
-use crate::records::{project, TrackPoint};
+use crate::process::{dedup_time, Span};
+use crate::records::TrackPoint;
+use crate::reference_frame::reference_in_map;
 use crate::ReplayError;
 
 /// The reference must cover at least this fraction of the replayed span.
 const MIN_REFERENCE_COVERAGE: f64 = 0.9;
 
-/// The reference as truth for the scorer: projected into the front end's
-/// map frame (`data.origin`), cut to its span, times relative to its t0.
-/// The front end itself never reads a reference outside an oracle option.
+/// The reference as truth for the scorer: placed in the front end's map
+/// frame (`data.origin`; a reference in another frame per
+/// [`FrontEndOptions::reference_frame`]), cut to its span, times relative
+/// to its t0. The front end itself never reads a reference outside an
+/// oracle option.
 pub fn reference_truth(
     reference: &ReferenceTrack,
     data: &ReplayData,
     opts: &FrontEndOptions,
 ) -> Result<Vec<TruthSample>, ReplayError> {
-    let geodetic_ref = first_geodetic(&reference.track).is_some();
-    if geodetic_ref != data.origin.is_some() {
-        let kind = |g: bool| if g { "geodetic (lat/lon)" } else { "local x/y" };
-        return Err(ReplayError::Unavailable {
-            option: "reference",
-            detail: format!(
-                "{}: the reference is {} but the GNSS is {}: both must be geodetic, or both in the same local frame",
-                reference.file.display(),
-                kind(geodetic_ref),
-                kind(data.origin.is_some()),
-            ),
-        });
-    }
+    reference_truth_noted(reference, data, opts).map(|(truth, _)| truth)
+}
+
+/// [`reference_truth`] and its notes (how the reference was placed in the
+/// map frame, its coverage).
+pub fn reference_truth_noted(
+    reference: &ReferenceTrack,
+    data: &ReplayData,
+    opts: &FrontEndOptions,
+) -> Result<(Vec<TruthSample>, Vec<String>), ReplayError> {
     let plane = data.origin.map(LocalTangentPlane::new);
     let span = Span {
         t0: data.t0_s,
         t_end: data.t0_s + data.report.span_s,
     };
-    reference_truth_in_span(reference, plane.as_ref(), span, opts, &mut Vec::new())
+    // The GNSS the estimators fused, in absolute time: only a fit of the
+    // reference's frame uses it.
+    let gnss: Vec<TrackPoint> = data
+        .gnss
+        .iter()
+        .map(|g| TrackPoint {
+            t_s: g.t_s + data.t0_s,
+            x_m: g.x_m,
+            y_m: g.y_m,
+            z_m: f64::NAN,
+            vel_enu_mps: [f64::NAN; 3],
+            psi_rad: f64::NAN,
+            sigma_m: f64::NAN,
+            quality: None,
+        })
+        .collect();
+    let mut notes = Vec::new();
+    let truth = reference_truth_in_span(reference, plane.as_ref(), &gnss, span, opts, &mut notes)?;
+    Ok((truth, notes))
 }
 
 pub(crate) fn reference_truth_in_span(
     reference: &ReferenceTrack,
     plane: Option<&LocalTangentPlane>,
+    gnss: &[TrackPoint],
     span: Span,
     opts: &FrontEndOptions,
     notes: &mut Vec<String>,
 ) -> Result<Vec<TruthSample>, ReplayError> {
-    let track = dedup_time(project(&reference.track, plane)).0;
+    let (track, note) = reference_in_map(
+        &reference.file,
+        &reference.track,
+        plane,
+        gnss,
+        &opts.reference_frame,
+    )?;
+    notes.extend(note);
+    let track = dedup_time(track).0;
     reference_stream(&reference.file, &track, span, opts, notes)
 }
 

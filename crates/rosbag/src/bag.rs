@@ -1,36 +1,26 @@
-//! Reading a rosbag2 MCAP file: the messages in file order, and the topic
-//! listing (`vdbench replay BAG.mcap --list`).
+//! [`Bag`]: one topic layer over every storage a robot's recorder writes —
+//! a ROS 2 bag as MCAP or SQLite `.db3` (a single file, or the bag
+//! directory rosbag2 writes: `metadata.yaml` and its split files), or a
+//! ROS 1 `.bag`. The converter ([`crate::read_drive`]) sees topics, types,
+//! encodings and messages, never the storage.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use mcap::read::ChannelAccumulator;
-use mcap::records::Record;
-use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-
+use crate::bagdir::BagDirectory;
+use crate::db3::{self, Db3File};
+use crate::mcap_file::{self, McapFile};
+use crate::ros1::{self, Ros1Bag};
 use crate::RosbagError;
-
-/// A bag read into memory (a 100 MB bag is read whole: the MCAP reader
-/// walks a byte slice).
-#[derive(Debug, Clone)]
-pub struct Bag {
-    path: PathBuf,
-    bytes: Vec<u8>,
-}
-
-/// The largest record (an uncompressed chunk) read \[bytes\]: rosbag2
-/// writes chunks of about 1 MiB; a corrupt length asks for at most this.
-const RECORD_LENGTH_LIMIT_BYTES: usize = 512 << 20;
 
 /// One topic of a bag, as [`Bag::topics`] lists it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TopicInfo {
     /// Topic name (`/imu/data`).
     pub topic: String,
-    /// ROS 2 type, the channel's schema name (`sensor_msgs/msg/Imu`);
-    /// empty when the channel has no schema.
+    /// The message type as the bag names it (`sensor_msgs/msg/Imu` in a
+    /// ROS 2 bag, `sensor_msgs/Imu` in a ROS 1 bag); empty when unknown.
     pub type_name: String,
-    /// The channel's message encoding (`cdr` for ROS 2).
+    /// The message encoding (`cdr` for ROS 2, `ros1` for ROS 1).
     pub encoding: String,
     /// Messages on it.
     pub count: usize,
@@ -50,186 +40,364 @@ impl TopicInfo {
     }
 }
 
-/// One message as the reader hands it over.
+/// A topic as a storage announces it before its first message.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TopicMeta {
+    /// Topic name.
+    pub topic: String,
+    /// Message type as the bag names it.
+    pub type_name: String,
+    /// Message encoding (`cdr`, `ros1`).
+    pub encoding: String,
+}
+
+/// One message as a storage hands it over.
 pub(crate) struct BagMessage<'b> {
-    /// The channel's id.
-    pub channel_id: u16,
-    /// Log time \[ns\].
+    /// The topic's id within the walk (as announced to `on_topic`).
+    pub topic_id: u32,
+    /// Log (receive) time \[ns\].
     pub log_time_ns: u64,
     /// The serialised payload.
     pub data: &'b [u8],
 }
 
-impl Bag {
-    /// Reads the file (any MCAP problem shows when its messages are read).
-    pub fn open(path: &Path) -> Result<Self, RosbagError> {
-        let bytes = std::fs::read(path).map_err(|source| RosbagError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
-        Ok(Self::from_bytes(path, bytes))
-    }
+/// The storage a bag is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Storage {
+    /// ROS 2, MCAP.
+    Mcap,
+    /// ROS 2, SQLite (`.db3`).
+    Sqlite3,
+    /// ROS 1 bag format 2.0.
+    Ros1,
+}
 
-    /// A bag already in memory; `path` names it in errors.
-    pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> Self {
-        Self {
-            path: path.to_path_buf(),
-            bytes,
+impl Storage {
+    /// How notes and errors name it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Mcap => "ROS 2 bag (MCAP, CDR)",
+            Self::Sqlite3 => "ROS 2 bag (SQLite .db3, CDR)",
+            Self::Ros1 => "ROS 1 bag (format 2.0)",
+        }
+    }
+}
+
+#[derive(Debug)]
+enum Part {
+    Mcap(McapFile),
+    Db3(Db3File),
+    Ros1(Ros1Bag),
+}
+
+impl Part {
+    fn len_bytes(&self) -> usize {
+        match self {
+            Self::Mcap(f) => f.len_bytes(),
+            Self::Db3(f) => f.len_bytes(),
+            Self::Ros1(f) => f.len_bytes(),
         }
     }
 
-    /// The file name used in errors.
+    fn walk(
+        &self,
+        on_topic: &mut dyn FnMut(u32, &TopicMeta) -> Result<(), RosbagError>,
+        on_message: &mut dyn FnMut(BagMessage) -> Result<(), RosbagError>,
+    ) -> Result<(), RosbagError> {
+        match self {
+            Self::Mcap(f) => f.walk(on_topic, on_message),
+            Self::Db3(f) => f.walk(on_topic, on_message),
+            Self::Ros1(f) => f.walk(
+                |id, c| {
+                    on_topic(
+                        id,
+                        &TopicMeta {
+                            topic: c.topic.clone(),
+                            type_name: c.type_name.clone(),
+                            encoding: ros1::ENCODING.into(),
+                        },
+                    )
+                },
+                |id, log_time_ns, data| {
+                    on_message(BagMessage {
+                        topic_id: id,
+                        log_time_ns,
+                        data,
+                    })
+                },
+            ),
+        }
+    }
+
+    /// The topics without a pass over the messages, where the storage can.
+    fn summary_topics(&self) -> Option<Vec<TopicInfo>> {
+        match self {
+            Self::Mcap(f) => f.summary_topics(),
+            Self::Db3(f) => f.topics().ok(),
+            Self::Ros1(f) => f.summary_topics(),
+        }
+    }
+}
+
+/// What a path's first bytes say it is.
+fn sniff(path: &Path) -> Result<Option<Storage>, RosbagError> {
+    use std::io::Read as _;
+    let mut head = [0u8; 16];
+    let mut f = std::fs::File::open(path).map_err(|source| RosbagError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    let mut n = 0;
+    while n < head.len() {
+        match f.read(&mut head[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(source) => {
+                return Err(RosbagError::Io {
+                    file: path.to_path_buf(),
+                    source,
+                })
+            }
+        }
+    }
+    let head = &head[..n];
+    Ok(if head.starts_with(mcap_file::MAGIC) {
+        Some(Storage::Mcap)
+    } else if head.starts_with(db3::MAGIC) {
+        Some(Storage::Sqlite3)
+    } else if head.starts_with(ros1::MAGIC) {
+        Some(Storage::Ros1)
+    } else {
+        None
+    })
+}
+
+/// The storage a file's extension names.
+fn by_extension(path: &Path) -> Option<Storage> {
+    let e = path.extension()?.to_str()?.to_ascii_lowercase();
+    match e.as_str() {
+        "mcap" => Some(Storage::Mcap),
+        "db3" => Some(Storage::Sqlite3),
+        "bag" => Some(Storage::Ros1),
+        _ => None,
+    }
+}
+
+/// Whether `path` is a bag [`Bag::open`] reads: a `.mcap`, `.db3` or
+/// `.bag` file (by extension or by its first bytes), or a rosbag2 bag
+/// directory (`metadata.yaml`, or `.mcap`/`.db3` files inside).
+pub fn is_bag(path: &Path) -> bool {
+    if path.is_dir() {
+        return BagDirectory::looks_like_bag(path);
+    }
+    by_extension(path).is_some() || matches!(sniff(path), Ok(Some(_)))
+}
+
+fn open_part(path: &Path, storage: Storage) -> Result<Part, RosbagError> {
+    Ok(match storage {
+        Storage::Mcap => Part::Mcap(McapFile::open(path)?),
+        Storage::Sqlite3 => Part::Db3(Db3File::open(path)?),
+        Storage::Ros1 => Part::Ros1(Ros1Bag::open(path)?),
+    })
+}
+
+/// A bag: one file or a bag directory's files, in recording order.
+#[derive(Debug)]
+pub struct Bag {
+    path: PathBuf,
+    storage: Storage,
+    parts: Vec<Part>,
+}
+
+impl Bag {
+    /// Opens a bag file (storage by its first bytes, else its extension)
+    /// or a rosbag2 bag directory (its `metadata.yaml`).
+    pub fn open(path: &Path) -> Result<Self, RosbagError> {
+        if path.is_dir() {
+            let dir = BagDirectory::read(path)?;
+            let parts = dir
+                .files
+                .iter()
+                .map(|f| open_part(f, dir.storage))
+                .collect::<Result<Vec<_>, _>>()?;
+            return Ok(Self {
+                path: path.to_path_buf(),
+                storage: dir.storage,
+                parts,
+            });
+        }
+        // By its first bytes; a file cut before its magic by its extension
+        // (the storage's reader then says what is wrong with it).
+        let Some(storage) = sniff(path)?.or_else(|| by_extension(path)) else {
+            return Err(RosbagError::NotABag {
+                file: path.to_path_buf(),
+                detail:
+                    "neither an MCAP, a SQLite nor a ROS 1 bag file by its first bytes or its name"
+                        .into(),
+            });
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            storage,
+            parts: vec![open_part(path, storage)?],
+        })
+    }
+
+    /// An MCAP bag already in memory; `path` names it in errors.
+    pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            storage: Storage::Mcap,
+            parts: vec![Part::Mcap(McapFile::from_bytes(path, bytes))],
+        }
+    }
+
+    /// A ROS 1 bag already in memory; `path` names it in errors.
+    pub fn from_ros1_bytes(path: &Path, bytes: Vec<u8>) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            storage: Storage::Ros1,
+            parts: vec![Part::Ros1(Ros1Bag::from_bytes(path, bytes))],
+        }
+    }
+
+    /// The file or directory name used in errors.
     pub fn path(&self) -> &Path {
         &self.path
     }
 
-    /// Its size \[bytes\].
+    /// Its storage.
+    pub fn storage(&self) -> Storage {
+        self.storage
+    }
+
+    /// The number of files (a split bag directory has several).
+    pub fn file_count(&self) -> usize {
+        self.parts.len()
+    }
+
+    /// Its size \[bytes\], all files together.
     pub fn len_bytes(&self) -> usize {
-        self.bytes.len()
+        self.parts.iter().map(Part::len_bytes).sum()
     }
 
-    fn mcap_error(&self, e: mcap::McapError) -> RosbagError {
-        RosbagError::Mcap {
-            file: self.path.clone(),
-            detail: e.to_string(),
-        }
-    }
-
-    /// Walks every message in file order; `on_channel` sees each channel
-    /// (topic, schema name, encoding) the first time one of its messages
-    /// appears, `on_message` every message. Stops at the first error.
+    /// Walks every message of every file in order; topics are one across
+    /// the files (by name: a topic whose type changes between files is an
+    /// error), announced once before their first message.
     pub(crate) fn walk(
         &self,
-        mut on_channel: impl FnMut(u16, &mcap::Channel) -> Result<(), RosbagError>,
-        mut on_message: impl FnMut(BagMessage) -> Result<(), RosbagError>,
+        on_topic: &mut dyn FnMut(u32, &TopicMeta) -> Result<(), RosbagError>,
+        on_message: &mut dyn FnMut(BagMessage) -> Result<(), RosbagError>,
     ) -> Result<(), RosbagError> {
-        // The sans-IO reader with a record length limit and chunk CRCs
-        // checked: the crate's `RawMessageStream` sets neither, and a
-        // corrupt length inside a chunk then asks for an allocation of
-        // petabytes (an abort, found by the mutation test).
-        let mut reader = LinearReader::new_with_options(
-            LinearReaderOptions::default()
-                .with_record_length_limit(RECORD_LENGTH_LIMIT_BYTES)
-                .with_validate_chunk_crcs(true),
-        );
-        let mut channels = ChannelAccumulator::default();
-        let mut seen: Vec<bool> = Vec::new();
-        let mut rest: &[u8] = &self.bytes;
-        while let Some(event) = reader.next_event() {
-            let (opcode, data) = match event.map_err(|e| self.mcap_error(e))? {
-                LinearReadEvent::ReadRequest(need) => {
-                    let n = need.min(rest.len());
-                    reader.insert(n).copy_from_slice(&rest[..n]);
-                    reader.notify_read(n);
-                    rest = &rest[n..];
-                    continue;
-                }
-                LinearReadEvent::Record { data, opcode } => (opcode, data),
-            };
-            match mcap::parse_record(opcode, data).map_err(|e| self.mcap_error(e))? {
-                Record::Schema { header, data } => channels
-                    .add_schema_from_slice(header, &data)
-                    .map_err(|e| self.mcap_error(e))?,
-                Record::Channel(ch) => channels.add_channel(ch).map_err(|e| self.mcap_error(e))?,
-                Record::Message { header, data } => {
-                    let id = header.channel_id;
-                    let idx = usize::from(id);
-                    if seen.get(idx) != Some(&true) {
-                        let channel: Arc<mcap::Channel> =
-                            channels.get(id).ok_or_else(|| RosbagError::Channel {
+        if let [one] = self.parts.as_slice() {
+            return one.walk(on_topic, on_message);
+        }
+        let mut global: Vec<TopicMeta> = Vec::new();
+        for part in &self.parts {
+            let mut local: Vec<Option<u32>> = Vec::new();
+            let local_cell = std::cell::RefCell::new(&mut local);
+            part.walk(
+                &mut |id, meta| {
+                    let g = match global.iter().position(|t| t.topic == meta.topic) {
+                        Some(g) if global[g] != *meta => {
+                            return Err(RosbagError::Channel {
                                 file: self.path.clone(),
-                                topic: format!("(channel id {id})"),
-                                detail: "a message before its channel record".into(),
-                            })?;
-                        on_channel(id, &channel)?;
-                        if seen.len() <= idx {
-                            seen.resize(idx + 1, false);
+                                topic: meta.topic.clone(),
+                                detail: format!(
+                                    "type {} ({}) in one file of the bag, {} ({}) in another",
+                                    global[g].type_name,
+                                    global[g].encoding,
+                                    meta.type_name,
+                                    meta.encoding
+                                ),
+                            })
                         }
-                        seen[idx] = true;
+                        Some(g) => g,
+                        None => {
+                            global.push(meta.clone());
+                            on_topic(global.len() as u32 - 1, meta)?;
+                            global.len() - 1
+                        }
+                    };
+                    let mut local = local_cell.borrow_mut();
+                    let i = id as usize;
+                    if local.len() <= i {
+                        local.resize(i + 1, None);
                     }
-                    on_message(BagMessage {
-                        channel_id: id,
-                        log_time_ns: header.log_time,
-                        data: &data,
-                    })?;
-                }
-                _ => {}
-            }
+                    local[i] = Some(g as u32);
+                    Ok(())
+                },
+                &mut |m| {
+                    let g = local_cell
+                        .borrow()
+                        .get(m.topic_id as usize)
+                        .copied()
+                        .flatten();
+                    match g {
+                        Some(topic_id) => on_message(BagMessage { topic_id, ..m }),
+                        None => Ok(()),
+                    }
+                },
+            )?;
         }
         Ok(())
     }
 
-    /// The topics as the file's summary section lists them (channels and
-    /// the statistics' per-channel counts; the log span is the whole
-    /// bag's), in channel-id order — `None` when the file has no usable
-    /// summary (a bag cut short by a crash has none). Reads only the end
-    /// of the file, so [`crate::read_drive`] can choose its topics without
-    /// a first pass over the messages.
+    /// The topics from the files' summaries (MCAP summary section, SQLite
+    /// aggregate, ROS 1 index), without a pass over the messages; `None`
+    /// when a file has no usable summary (a bag cut short by a crash).
     pub fn summary_topics(&self) -> Option<Vec<TopicInfo>> {
-        let summary = mcap::Summary::read(&self.bytes).ok()??;
-        let stats = summary.stats.as_ref()?;
-        let span = [
-            stats.message_start_time as f64 * 1e-9,
-            stats.message_end_time as f64 * 1e-9,
-        ];
-        let mut ids: Vec<&u16> = summary.channels.keys().collect();
-        ids.sort();
-        let topics: Vec<TopicInfo> = ids
-            .into_iter()
-            .filter_map(|id| {
-                let ch = &summary.channels[id];
-                let count = *stats.channel_message_counts.get(id)?;
-                (count > 0).then(|| TopicInfo {
-                    topic: ch.topic.clone(),
-                    type_name: ch
-                        .schema
-                        .as_ref()
-                        .map_or_else(String::new, |s| s.name.clone()),
-                    encoding: ch.message_encoding.clone(),
-                    count: usize::try_from(count).unwrap_or(usize::MAX),
-                    log_span_s: span,
-                })
-            })
-            .collect();
-        (!topics.is_empty()).then_some(topics)
+        let mut all: Vec<TopicInfo> = Vec::new();
+        for part in &self.parts {
+            for t in part.summary_topics()? {
+                match all.iter_mut().find(|a| a.topic == t.topic) {
+                    Some(a) => {
+                        a.count += t.count;
+                        a.log_span_s[0] = a.log_span_s[0].min(t.log_span_s[0]);
+                        a.log_span_s[1] = a.log_span_s[1].max(t.log_span_s[1]);
+                    }
+                    None => all.push(t),
+                }
+            }
+        }
+        (!all.is_empty()).then_some(all)
     }
 
-    /// Every topic with messages, in the order of their first message.
+    /// Every topic with messages, in the order of their first message,
+    /// from a pass over every message.
     pub fn topics(&self) -> Result<Vec<TopicInfo>, RosbagError> {
         let mut topics: Vec<TopicInfo> = Vec::new();
+        // Storage topic id → index in `topics` (ids are the storage's own:
+        // sparse, and several MCAP channels may share a topic name).
         let mut slot: Vec<Option<usize>> = Vec::new();
-        let slot_cell = std::cell::RefCell::new(&mut slot);
-        let topics_cell = std::cell::RefCell::new(&mut topics);
+        let cells = std::cell::RefCell::new((&mut topics, &mut slot));
         self.walk(
-            |id, ch| {
-                let mut topics = topics_cell.borrow_mut();
-                let found = topics.iter().position(|t| t.topic == ch.topic);
-                let at = found.unwrap_or_else(|| {
-                    topics.push(TopicInfo {
-                        topic: ch.topic.clone(),
-                        type_name: ch
-                            .schema
-                            .as_ref()
-                            .map_or_else(String::new, |s| s.name.clone()),
-                        encoding: ch.message_encoding.clone(),
-                        count: 0,
-                        log_span_s: [f64::INFINITY, f64::NEG_INFINITY],
-                    });
-                    topics.len() - 1
-                });
-                let mut slot = slot_cell.borrow_mut();
-                let idx = usize::from(id);
-                if slot.len() <= idx {
-                    slot.resize(idx + 1, None);
+            &mut |id, meta| {
+                let (topics, slot) = &mut *cells.borrow_mut();
+                let at = match topics.iter().position(|t| t.topic == meta.topic) {
+                    Some(at) => at,
+                    None => {
+                        topics.push(TopicInfo {
+                            topic: meta.topic.clone(),
+                            type_name: meta.type_name.clone(),
+                            encoding: meta.encoding.clone(),
+                            count: 0,
+                            log_span_s: [f64::INFINITY, f64::NEG_INFINITY],
+                        });
+                        topics.len() - 1
+                    }
+                };
+                let i = id as usize;
+                if slot.len() <= i {
+                    slot.resize(i + 1, None);
                 }
-                slot[idx] = Some(at);
+                slot[i] = Some(at);
                 Ok(())
             },
-            |m| {
-                let at = slot_cell.borrow()[usize::from(m.channel_id)];
-                if let Some(at) = at {
-                    let mut topics = topics_cell.borrow_mut();
-                    let t = &mut topics[at];
+            &mut |m| {
+                let (topics, slot) = &mut *cells.borrow_mut();
+                if let Some(Some(at)) = slot.get(m.topic_id as usize) {
+                    let t = &mut topics[*at];
                     let s = m.log_time_ns as f64 * 1e-9;
                     t.count += 1;
                     t.log_span_s[0] = t.log_span_s[0].min(s);

@@ -1,4 +1,5 @@
-//! A bag's chosen topics → the replay crate's [`RawDrive`]: header stamps,
+//! A bag's chosen topics → the replay crate's [`RawDrive`]: header stamps
+//! (integer nanoseconds, then seconds since the log's first stamp),
 //! REP 103 axes (ENU world, FLU body), the IMU mount rotation, NavSatFix
 //! status and covariance, Imu orientation only when its covariance says
 //! it is valid (REP 145).
@@ -6,11 +7,12 @@
 use std::path::Path;
 use vdbench_types::portable;
 
-use vdbench_replay::geodesy::Geodetic;
-use vdbench_replay::{DriveFormat, Position, PositionRecord, RawDrive, RawImuSample};
+use vdbench_replay::{DriveFormat, PositionRecord, RawDrive, RawImuSample};
 
-use crate::bag::{listing, Bag, TopicInfo};
-use crate::msgs::{type_name, yaw_of, DecodeError, Imu, NavSatFix, Odometry, PoseStamped};
+use crate::bag::{listing, Bag, TopicInfo, TopicMeta};
+use crate::checks::{describe_origin, origin_ns, At, StampCheck, Stamped};
+use crate::msgs::{type_name, NavSatFix};
+use crate::to_records::{fix_record, imu_sample, reference_record, ros2_type_name, Counts, Wire};
 use crate::RosbagError;
 
 /// Which topics to read, and how the IMU sits on the robot.
@@ -81,164 +83,6 @@ impl ImuMount {
     }
 }
 
-fn mul(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
-}
-
-/// R_body_imu · v, or v itself (bit for bit, −0.0 kept) without a mount rotation.
-fn to_body(mount: Option<&[[f64; 3]; 3]>, v: [f64; 3]) -> [f64; 3] {
-    mount.map_or(v, |m| mul(m, v))
-}
-
-fn mat_mul_bt(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    // a · bᵀ
-    [0, 1, 2].map(|i| [0, 1, 2].map(|j| (0..3).map(|k| a[i][k] * b[j][k]).sum()))
-}
-
-/// Rotation matrix of a unit quaternion (x, y, z, w), row-major.
-fn quat_matrix(q: [f64; 4]) -> [[f64; 3]; 3] {
-    let [x, y, z, w] = q;
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
-}
-
-/// Physical ranges (those of the documented CSV format, crate `replay`).
-mod range {
-    pub const ACCEL_MPS2: f64 = 1e3;
-    pub const GYRO_RADPS: f64 = 100.0;
-    pub const HEIGHT_M: (f64, f64) = (-1e4, 1e5);
-    pub const XY_M: f64 = 1e8;
-    pub const SIGMA_M: f64 = 1e4;
-    pub const VEL_MPS: f64 = 1e3;
-}
-
-/// What the converter needs to say about one message.
-struct At<'a> {
-    file: &'a Path,
-    topic: &'a str,
-    index: usize,
-}
-
-impl At<'_> {
-    fn value(&self, field: &str, value: impl std::fmt::Display, allowed: &str) -> RosbagError {
-        RosbagError::Value {
-            file: self.file.to_path_buf(),
-            topic: self.topic.to_owned(),
-            index: self.index,
-            field: field.to_owned(),
-            value: value.to_string(),
-            allowed: allowed.to_owned(),
-        }
-    }
-
-    fn decode(&self, e: DecodeError) -> RosbagError {
-        RosbagError::Decode {
-            file: self.file.to_path_buf(),
-            topic: self.topic.to_owned(),
-            index: self.index,
-            field: e.field.to_owned(),
-            detail: e.cdr.to_string(),
-        }
-    }
-
-    fn finite_within(
-        &self,
-        field: &str,
-        v: f64,
-        max_abs: f64,
-        allowed: &str,
-    ) -> Result<f64, RosbagError> {
-        if v.is_finite() && v.abs() <= max_abs {
-            Ok(v)
-        } else {
-            Err(self.value(field, v, allowed))
-        }
-    }
-
-    fn vec3(
-        &self,
-        field: &'static [&'static str; 3],
-        v: [f64; 3],
-        max_abs: f64,
-        allowed: &str,
-    ) -> Result<[f64; 3], RosbagError> {
-        Ok([
-            self.finite_within(field[0], v[0], max_abs, allowed)?,
-            self.finite_within(field[1], v[1], max_abs, allowed)?,
-            self.finite_within(field[2], v[2], max_abs, allowed)?,
-        ])
-    }
-
-    /// A unit quaternion (|q| within 1e-3 of 1), finite.
-    fn unit_quaternion(
-        &self,
-        field: &str,
-        q: [f64; 4],
-        why: &str,
-    ) -> Result<[f64; 4], RosbagError> {
-        let n = q.iter().map(|c| c * c).sum::<f64>().sqrt();
-        if n.is_finite() && (n - 1.0).abs() <= 1e-3 {
-            Ok(q.map(|c| c / n))
-        } else {
-            Err(self.value(
-                field,
-                format!("({}, {}, {}, {})", q[0], q[1], q[2], q[3]),
-                &format!("a finite unit quaternion (x, y, z, w){why}"),
-            ))
-        }
-    }
-}
-
-/// Stamps of one topic: never zero, never going backwards.
-struct StampCheck {
-    prev: Option<(i32, u32)>,
-}
-
-impl StampCheck {
-    fn check(&mut self, at: &At, sec: i32, nanosec: u32) -> Result<f64, RosbagError> {
-        let shown = format!("{sec}.{nanosec:09}");
-        if nanosec >= 1_000_000_000 {
-            return Err(at.value("header.stamp.nanosec", nanosec, "0..=999999999"));
-        }
-        if sec < 0 || (sec == 0 && nanosec == 0) {
-            return Err(at.value(
-                "header.stamp",
-                shown,
-                "a stamp after 1970 (a zero stamp means the driver did not stamp the message)",
-            ));
-        }
-        if let Some(p) = self.prev {
-            if (sec, nanosec) < p {
-                return Err(at.value(
-                    "header.stamp",
-                    shown,
-                    &format!(
-                        "a stamp at or after the previous message's {}.{:09} (stamps must not go backwards)",
-                        p.0, p.1
-                    ),
-                ));
-            }
-        }
-        self.prev = Some((sec, nanosec));
-        Ok(f64::from(sec) + f64::from(nanosec) * 1e-9)
-    }
-}
-
 /// The three roles a topic can play.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Role {
@@ -300,7 +144,10 @@ pub fn choose_topics(
                 listing: list(),
             });
         };
-        if role.types().contains(&t.type_name.as_str()) {
+        if role
+            .types()
+            .contains(&ros2_type_name(&t.type_name).as_ref())
+        {
             Ok(t.topic.clone())
         } else {
             Err(RosbagError::WrongType {
@@ -343,7 +190,7 @@ pub fn choose_topics(
     let of_type = |ty: &str| {
         topics
             .iter()
-            .filter(|t| t.type_name == ty)
+            .filter(|t| ros2_type_name(&t.type_name) == ty)
             .collect::<Vec<_>>()
     };
     let required = |role: Role, given: &Option<String>| -> Result<String, RosbagError> {
@@ -393,7 +240,7 @@ pub fn choose_topics(
             Role::Reference,
             topics
                 .iter()
-                .filter(|t| Role::Reference.types().contains(&t.type_name.as_str()))
+                .filter(|t| Role::Reference.types().contains(&ros2_type_name(&t.type_name).as_ref()))
                 .filter(|t| t.topic != gnss)
                 .collect(),
         )?,
@@ -412,18 +259,9 @@ pub fn choose_topics(
     })
 }
 
-/// What the conversion counted, for the notes.
-#[derive(Debug, Default)]
-struct Counts {
-    imu_frames: Vec<String>,
-    imu_orientation_used: usize,
-    gnss_no_fix: usize,
-    gnss_sigma_unknown: usize,
-    reference_no_fix: usize,
-}
-
-/// Reads the chosen topics of `bag` into a [`RawDrive`] (times absolute,
-/// the header stamps; IMU in body axes after the mount rotation).
+/// Reads the chosen topics of `bag` into a [`RawDrive`]: times in seconds
+/// since the log's first stamp (kept as integer nanoseconds until then),
+/// IMU in body axes after the mount rotation.
 pub fn read_drive(bag: &Bag, sel: &BagSelection) -> Result<RawDrive, RosbagError> {
     sel.mount.validate()?;
     // One pass over the messages when the summary names the topics; the
@@ -438,54 +276,61 @@ pub fn read_drive(bag: &Bag, sel: &BagSelection) -> Result<RawDrive, RosbagError
     drive_from_topics(bag, &topics, &chosen, &sel.mount)
 }
 
-/// The role of channel `ch` in the drive (`None`: a topic not chosen),
-/// checked: ROS 2 messages are CDR, and each role has its message type.
-fn channel_role(
+/// The role of topic `meta` in the drive (`None`: a topic not chosen) and
+/// its wire, checked: each role has its message type, and the encoding is
+/// one vdbench decodes (ROS 2 CDR, ROS 1).
+fn topic_role(
     file: &Path,
     topics: &[TopicInfo],
     chosen: &ChosenTopics,
-    ch: &mcap::Channel,
-) -> Result<Option<Role>, RosbagError> {
+    meta: &TopicMeta,
+) -> Result<Option<(Role, Wire)>, RosbagError> {
     let ref_name = chosen.reference.as_ref().map(|(n, _)| n.as_str());
     let ref_type = chosen.reference.as_ref().map_or("", |(_, t)| t.as_str());
-    let role = if ch.topic == chosen.imu {
-        Some(Role::Imu)
-    } else if ch.topic == chosen.gnss {
-        Some(Role::Gnss)
-    } else if Some(ch.topic.as_str()) == ref_name {
-        Some(Role::Reference)
+    let role = if meta.topic == chosen.imu {
+        Role::Imu
+    } else if meta.topic == chosen.gnss {
+        Role::Gnss
+    } else if Some(meta.topic.as_str()) == ref_name {
+        Role::Reference
     } else {
-        None
+        return Ok(None);
     };
-    if let Some(role) = role {
-        if ch.message_encoding != "cdr" {
-            return Err(RosbagError::Channel {
-                file: file.to_path_buf(),
-                topic: ch.topic.clone(),
-                detail: format!(
-                    "message encoding `{}`: ROS 2 bags are `cdr`",
-                    ch.message_encoding
-                ),
-            });
-        }
-        let ty = ch.schema.as_ref().map_or("", |s| s.name.as_str());
-        let want = match role {
-            Role::Imu => type_name::IMU,
-            Role::Gnss => type_name::NAV_SAT_FIX,
-            Role::Reference => ref_type,
-        };
-        if ty != want {
-            return Err(RosbagError::WrongType {
-                file: file.to_path_buf(),
-                topic: ch.topic.clone(),
-                role: role.flag(),
-                found: ty.to_owned(),
-                expected: want.to_owned(),
-                listing: listing(file, topics),
-            });
-        }
+    let Some(wire) = Wire::of(&meta.encoding) else {
+        return Err(RosbagError::Channel {
+            file: file.to_path_buf(),
+            topic: meta.topic.clone(),
+            detail: format!(
+                "message encoding `{}`: vdbench decodes ROS 2 `cdr` and ROS 1 messages",
+                meta.encoding
+            ),
+        });
+    };
+    let want = match role {
+        Role::Imu => type_name::IMU,
+        Role::Gnss => type_name::NAV_SAT_FIX,
+        Role::Reference => ref_type,
+    };
+    if ros2_type_name(&meta.type_name) != ros2_type_name(want) {
+        return Err(RosbagError::WrongType {
+            file: file.to_path_buf(),
+            topic: meta.topic.clone(),
+            role: role.flag(),
+            found: meta.type_name.clone(),
+            expected: want.to_owned(),
+            listing: listing(file, topics),
+        });
     }
-    Ok(role)
+    Ok(Some((role, wire)))
+}
+
+/// The chosen topics' records, stamped in nanoseconds, as the walk fills them.
+#[derive(Default)]
+struct Collected {
+    imu: Stamped<RawImuSample>,
+    gnss: Stamped<PositionRecord>,
+    reference: Stamped<PositionRecord>,
+    counts: Counts,
 }
 
 /// [`read_drive`] with the topics already chosen.
@@ -497,87 +342,95 @@ pub fn drive_from_topics(
 ) -> Result<RawDrive, RosbagError> {
     let file = bag.path().to_path_buf();
     let r_body_imu = mount.matrix();
-    let mut role_of: Vec<Option<Role>> = Vec::new();
+    let rotate = (!mount.is_identity()).then_some(&r_body_imu);
+    let mut role_of: Vec<Option<(Role, Wire)>> = Vec::new();
     let mut index = [0usize; 3];
-    let mut stamps = [
-        StampCheck { prev: None },
-        StampCheck { prev: None },
-        StampCheck { prev: None },
-    ];
-    let mut imu = Vec::new();
-    let mut gnss = Vec::new();
-    let mut reference = Vec::new();
-    let mut counts = Counts::default();
+    let mut stamps: [StampCheck; 3] = Default::default();
+    let mut c = Collected::default();
     let ref_name = chosen.reference.as_ref().map(|(n, _)| n.as_str());
     let ref_type = chosen.reference.as_ref().map_or("", |(_, t)| t.as_str());
-    let cells = std::cell::RefCell::new(&mut role_of);
+    let roles = std::cell::RefCell::new(&mut role_of);
     bag.walk(
-        |id, ch| {
-            let role = channel_role(&file, topics, chosen, ch)?;
-            let mut r = cells.borrow_mut();
-            let idx = usize::from(id);
+        &mut |id, meta| {
+            let role = topic_role(&file, topics, chosen, meta)?;
+            let mut r = roles.borrow_mut();
+            let idx = id as usize;
             if r.len() <= idx {
                 r.resize(idx + 1, None);
             }
             r[idx] = role;
             Ok(())
         },
-        |m| {
-            let Some(role) = cells.borrow()[usize::from(m.channel_id)] else {
+        &mut |m| {
+            let Some((role, wire)) = roles.borrow().get(m.topic_id as usize).copied().flatten()
+            else {
                 return Ok(());
             };
             let k = role as usize;
-            let topic = match role {
-                Role::Imu => chosen.imu.as_str(),
-                Role::Gnss => chosen.gnss.as_str(),
-                Role::Reference => ref_name.unwrap_or(""),
-            };
             let at = At {
                 file: &file,
-                topic,
+                topic: match role {
+                    Role::Imu => chosen.imu.as_str(),
+                    Role::Gnss => chosen.gnss.as_str(),
+                    Role::Reference => ref_name.unwrap_or(""),
+                },
                 index: index[k],
             };
             index[k] += 1;
             match role {
                 Role::Imu => {
-                    let msg = Imu::decode(m.data).map_err(|e| at.decode(e))?;
-                    let t_s = stamps[k].check(&at, msg.header.sec, msg.header.nanosec)?;
-                    let rotate = (!mount.is_identity()).then_some(&r_body_imu);
-                    imu.push(imu_sample(
-                        &at,
-                        &msg,
-                        t_s,
-                        &r_body_imu,
-                        &mut counts,
-                        rotate,
-                    )?);
+                    let msg = wire.imu(m.data).map_err(|e| at.decode(e))?;
+                    let ns = stamps[k].check(&at, i64::from(msg.header.sec), msg.header.nanosec)?;
+                    let s = imu_sample(&at, &msg, &r_body_imu, &mut c.counts, rotate)?;
+                    c.imu.push(ns, s);
                 }
                 Role::Gnss => {
-                    let msg = NavSatFix::decode(m.data).map_err(|e| at.decode(e))?;
-                    let t_s = stamps[k].check(&at, msg.header.sec, msg.header.nanosec)?;
+                    let msg = wire.nav_sat_fix(m.data).map_err(|e| at.decode(e))?;
+                    let ns = stamps[k].check(&at, i64::from(msg.header.sec), msg.header.nanosec)?;
                     if msg.status == NavSatFix::STATUS_NO_FIX {
-                        counts.gnss_no_fix += 1;
+                        c.counts.gnss_no_fix += 1;
                     } else {
-                        let rec = fix_record(&at, &msg, t_s)?;
-                        counts.gnss_sigma_unknown += usize::from(rec.sigma_m.is_nan());
-                        gnss.push(rec);
+                        let rec = fix_record(&at, &msg)?;
+                        c.counts.gnss_sigma_unknown += usize::from(rec.sigma_m.is_nan());
+                        c.gnss.push(ns, rec);
                     }
                 }
                 Role::Reference => {
-                    if let Some(rec) =
-                        reference_record(&at, ref_type, m.data, &mut stamps[k], &mut counts)?
-                    {
-                        reference.push(rec);
+                    let rec = reference_record(
+                        &at,
+                        ref_type,
+                        wire,
+                        m.data,
+                        &mut stamps[k],
+                        &mut c.counts,
+                    )?;
+                    if let Some((ns, rec)) = rec {
+                        c.reference.push(ns, rec);
                     }
                 }
             }
             Ok(())
         },
     )?;
+    finish(bag, chosen, mount, c)
+}
+
+/// Drops unstamped leads, checks the counts, and turns the stamps into
+/// seconds since the log's first stamp.
+fn finish(
+    bag: &Bag,
+    chosen: &ChosenTopics,
+    mount: &ImuMount,
+    mut c: Collected,
+) -> Result<RawDrive, RosbagError> {
+    let file = bag.path().to_path_buf();
+    c.counts.unstamped_dropped = c.imu.drop_unstamped_lead()
+        + c.gnss.drop_unstamped_lead()
+        + c.reference.drop_unstamped_lead();
     for (n, what, topic) in [
-        (imu.len(), "IMU messages", chosen.imu.as_str()),
+        (c.imu.len(), "IMU messages", chosen.imu.as_str()),
         (
-            gnss.len(),
+            c.gnss.len(),
             "GNSS fixes (status not NO_FIX)",
             chosen.gnss.as_str(),
         ),
@@ -590,27 +443,29 @@ pub fn drive_from_topics(
             });
         }
     }
-    let notes = notes(
-        bag,
-        chosen,
-        mount,
-        &counts,
-        imu.len(),
-        gnss.len(),
-        reference.len(),
-    );
-    let imu_lines_read = imu.len();
+    let origin = origin_ns([
+        c.imu.ns.first().copied(),
+        c.gnss.ns.first().copied(),
+        c.reference.ns.first().copied(),
+    ]);
+    let (n_imu, n_gnss, n_ref) = (c.imu.len(), c.gnss.len(), c.reference.len());
+    let mut notes = notes(bag, chosen, mount, &c.counts, n_imu, n_gnss, n_ref);
+    notes.insert(1, describe_origin(origin));
+    let ref_name = chosen.reference.as_ref().map(|(n, _)| n.clone());
     Ok(RawDrive {
         format: DriveFormat::Rosbag {
-            bag: file.clone(),
+            bag: file,
             imu_topic: chosen.imu.clone(),
             gnss_topic: chosen.gnss.clone(),
-            reference_topic: ref_name.map(str::to_owned),
+            reference_topic: ref_name,
         },
-        gnss,
-        reference: chosen.reference.as_ref().map(|_| reference),
-        imu,
-        imu_lines_read,
+        gnss: c.gnss.into_seconds(origin, |r, t| r.t_s = t),
+        reference: chosen
+            .reference
+            .as_ref()
+            .map(|_| c.reference.into_seconds(origin, |r, t| r.t_s = t)),
+        imu: c.imu.into_seconds(origin, |s, t| s.t_s = t),
+        imu_lines_read: n_imu,
         imu_boundary_lines_dropped: 0,
         notes,
     })
@@ -629,8 +484,13 @@ fn notes(
         .path()
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let files = match bag.file_count() {
+        1 => String::new(),
+        n => format!(", {n} files"),
+    };
     let mut notes = vec![format!(
-        "format: ROS 2 bag {name} (MCAP, CDR): IMU {} ({n_imu} messages, frame {}), GNSS {} ({n_gnss} fixes){}",
+        "format: {} {name}{files}: IMU {} ({n_imu} messages, frame {}), GNSS {} ({n_gnss} fixes){}",
+        bag.storage().describe(),
         chosen.imu,
         if counts.imu_frames.is_empty() {
             "-".to_string()
@@ -657,221 +517,26 @@ fn notes(
             counts.imu_orientation_used
         ));
     }
-    if counts.gnss_no_fix > 0 {
-        notes.push(format!(
-            "GNSS: {} NO_FIX messages dropped",
-            counts.gnss_no_fix
-        ));
-    }
-    if counts.gnss_sigma_unknown > 0 {
-        notes.push(format!(
+    for (n, what) in [
+        (counts.gnss_no_fix, "GNSS: {} NO_FIX messages dropped"),
+        (
+            counts.gnss_sigma_unknown,
             "GNSS: {} fixes with position_covariance_type UNKNOWN (σ not known)",
-            counts.gnss_sigma_unknown
-        ));
-    }
-    if counts.reference_no_fix > 0 {
-        notes.push(format!(
-            "reference: {} NO_FIX messages dropped",
-            counts.reference_no_fix
-        ));
+        ),
+        (counts.reference_no_fix, "reference: {} NO_FIX messages dropped"),
+        (
+            counts.unstamped_dropped,
+            "{} messages stamped 0 before the first wall-clock stamp dropped (published before the driver stamped them)",
+        ),
+    ] {
+        if n > 0 {
+            notes.push(what.replace("{}", &n.to_string()));
+        }
     }
     notes
-}
-
-/// One Imu message → a sample in body axes.
-fn imu_sample(
-    at: &At,
-    msg: &Imu,
-    t_s: f64,
-    r_body_imu: &[[f64; 3]; 3],
-    counts: &mut Counts,
-    mount: Option<&[[f64; 3]; 3]>,
-) -> Result<RawImuSample, RosbagError> {
-    let acc = at.vec3(
-        &[
-            "linear_acceleration.x",
-            "linear_acceleration.y",
-            "linear_acceleration.z",
-        ],
-        msg.linear_acceleration,
-        range::ACCEL_MPS2,
-        "a finite specific force within ±1000 m/s²",
-    )?;
-    let gyr = at.vec3(
-        &[
-            "angular_velocity.x",
-            "angular_velocity.y",
-            "angular_velocity.z",
-        ],
-        msg.angular_velocity,
-        range::GYRO_RADPS,
-        "a finite angular rate within ±100 rad/s",
-    )?;
-    if !counts.imu_frames.contains(&msg.header.frame_id) && counts.imu_frames.len() < 4 {
-        counts.imu_frames.push(msg.header.frame_id.clone());
-    }
-    let (mut psi, mut roll_pitch) = (f64::NAN, [f64::NAN; 2]);
-    // REP 145: orientation_covariance[0] = −1 says "no orientation".
-    let c0 = msg.orientation_covariance[0];
-    if c0.is_nan() {
-        return Err(at.value(
-            "orientation_covariance[0]",
-            c0,
-            "a number (−1: no orientation)",
-        ));
-    }
-    if c0 != -1.0 {
-        let q = at.unit_quaternion(
-            "orientation",
-            msg.orientation_xyzw,
-            " while orientation_covariance[0] ≠ −1 says it is valid (set it to −1 when the IMU has no orientation, REP 145)",
-        )?;
-        // R_world_body = R_world_imu · R_body_imuᵀ; ψ, θ, φ its ZYX angles.
-        let wb = mat_mul_bt(&quat_matrix(q), r_body_imu);
-        psi = portable::atan2(wb[1][0], wb[0][0]);
-        roll_pitch = [
-            portable::atan2(wb[2][1], wb[2][2]),
-            portable::asin((-wb[2][0]).clamp(-1.0, 1.0)),
-        ];
-        counts.imu_orientation_used += 1;
-    }
-    Ok(RawImuSample {
-        t_s,
-        accel_mps2: to_body(mount, acc),
-        gyro_radps: to_body(mount, gyr),
-        ahrs_psi_rad: psi,
-        ahrs_roll_pitch_rad: roll_pitch,
-    })
-}
-
-/// A NavSatFix with a fix → a geodetic record; σ from the covariance's
-/// east and north variances when its type is not UNKNOWN.
-fn fix_record(at: &At, msg: &NavSatFix, t_s: f64) -> Result<PositionRecord, RosbagError> {
-    let lat = at.finite_within(
-        "latitude",
-        msg.latitude_deg,
-        90.0,
-        "a latitude in [−90, 90]°",
-    )?;
-    let lon = at.finite_within(
-        "longitude",
-        msg.longitude_deg,
-        360.0,
-        "a longitude in [−360, 360]°",
-    )?;
-    let h = msg.altitude_m;
-    if !(h.is_finite() && (range::HEIGHT_M.0..=range::HEIGHT_M.1).contains(&h)) {
-        return Err(at.value("altitude", h, "a finite height in [−10 km, 100 km]"));
-    }
-    let sigma_m = if msg.position_covariance_type == NavSatFix::COVARIANCE_TYPE_UNKNOWN {
-        f64::NAN
-    } else {
-        let c = &msg.position_covariance;
-        let (ve, vn) = (c[0], c[4]);
-        for (field, v) in [
-            ("position_covariance[0]", ve),
-            ("position_covariance[4]", vn),
-        ] {
-            if !(v.is_finite() && (0.0..=range::SIGMA_M * range::SIGMA_M).contains(&v)) {
-                return Err(at.value(
-                    field,
-                    v,
-                    "a finite variance in [0, 1e8] m² (or position_covariance_type 0, unknown)",
-                ));
-            }
-        }
-        (0.5 * (ve + vn)).sqrt()
-    };
-    Ok(PositionRecord {
-        t_s,
-        position: Position::Geodetic(Geodetic::from_degrees(lat, lon, h)),
-        sigma_m,
-        quality: None,
-        vel_enu_mps: [f64::NAN; 3],
-        psi_rad: f64::NAN,
-    })
-}
-
-/// A reference message → a record (None for a NavSatFix without a fix).
-/// Odometry and PoseStamped positions are local ENU metres (REP 103:
-/// x east, y north), taken as the map frame's; Odometry's twist is in its
-/// child (body) frame and is rotated into ENU by the pose's orientation.
-fn reference_record(
-    at: &At,
-    ty: &str,
-    data: &[u8],
-    stamps: &mut StampCheck,
-    counts: &mut Counts,
-) -> Result<Option<PositionRecord>, RosbagError> {
-    let local = |at: &At, p: [f64; 3]| -> Result<Position, RosbagError> {
-        let xy = "a finite coordinate within ±1e8 m";
-        Ok(Position::Local {
-            x_m: at.finite_within("position.x", p[0], range::XY_M, xy)?,
-            y_m: at.finite_within("position.y", p[1], range::XY_M, xy)?,
-        })
-    };
-    match ty {
-        type_name::NAV_SAT_FIX => {
-            let msg = NavSatFix::decode(data).map_err(|e| at.decode(e))?;
-            let t_s = stamps.check(at, msg.header.sec, msg.header.nanosec)?;
-            if msg.status == NavSatFix::STATUS_NO_FIX {
-                counts.reference_no_fix += 1;
-                return Ok(None);
-            }
-            fix_record(at, &msg, t_s).map(Some)
-        }
-        type_name::ODOMETRY => {
-            let msg = Odometry::decode(data).map_err(|e| at.decode(e))?;
-            let t_s = stamps.check(at, msg.header.sec, msg.header.nanosec)?;
-            let q = at.unit_quaternion("pose.pose.orientation", msg.pose.orientation_xyzw, "")?;
-            let lin = at.vec3(
-                &[
-                    "twist.twist.linear.x",
-                    "twist.twist.linear.y",
-                    "twist.twist.linear.z",
-                ],
-                msg.twist_linear,
-                range::VEL_MPS,
-                "a finite velocity within ±1000 m/s",
-            )?;
-            let c = &msg.pose_covariance;
-            let sigma_m = if c[0] > 0.0 && c[7] > 0.0 && c[0].is_finite() && c[7].is_finite() {
-                (0.5 * (c[0] + c[7])).sqrt()
-            } else {
-                f64::NAN
-            };
-            Ok(Some(PositionRecord {
-                t_s,
-                position: local(at, msg.pose.position)?,
-                sigma_m,
-                quality: None,
-                vel_enu_mps: mul(&quat_matrix(q), lin),
-                psi_rad: yaw_of(q),
-            }))
-        }
-        _ => {
-            let msg = PoseStamped::decode(data).map_err(|e| at.decode(e))?;
-            let t_s = stamps.check(at, msg.header.sec, msg.header.nanosec)?;
-            let q = at.unit_quaternion("pose.orientation", msg.pose.orientation_xyzw, "")?;
-            Ok(Some(PositionRecord {
-                t_s,
-                position: local(at, msg.pose.position)?,
-                sigma_m: f64::NAN,
-                quality: None,
-                vel_enu_mps: [f64::NAN; 3],
-                psi_rad: yaw_of(q),
-            }))
-        }
-    }
 }
 
 /// Reads the bag at `path` ([`Bag::open`] + [`read_drive`]).
 pub fn read_drive_file(path: &Path, sel: &BagSelection) -> Result<RawDrive, RosbagError> {
     read_drive(&Bag::open(path)?, sel)
-}
-
-/// Whether `path` names an MCAP file (by its extension).
-pub fn is_mcap(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
 }

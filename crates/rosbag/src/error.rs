@@ -22,6 +22,37 @@ pub enum RosbagError {
         /// The MCAP library's reason.
         detail: String,
     },
+    /// Not a readable rosbag2 SQLite file (corrupt, truncated, or a SQLite
+    /// database without rosbag2's `topics` and `messages` tables).
+    #[error("{}: not a readable ROS 2 .db3 bag ({detail})", file.display())]
+    Sqlite {
+        /// The file.
+        file: PathBuf,
+        /// SQLite's reason.
+        detail: String,
+    },
+    /// A bag directory's `metadata.yaml` that cannot be used.
+    #[error("{}:{line}:{column}: key {key}: {detail}", file.display())]
+    Metadata {
+        /// The metadata file.
+        file: PathBuf,
+        /// 1-based line (0: unknown).
+        line: usize,
+        /// 1-based column (0: unknown).
+        column: usize,
+        /// The key.
+        key: String,
+        /// What is wrong and what is allowed.
+        detail: String,
+    },
+    /// A path that is no bag of any storage vdbench reads.
+    #[error("{}: not a bag: {detail} (vdbench reads ROS 2 bags as .mcap, .db3 or a bag directory, and ROS 1 .bag files)", file.display())]
+    NotABag {
+        /// The path.
+        file: PathBuf,
+        /// Why.
+        detail: String,
+    },
     /// An export that could not be written.
     #[error("{}: writing the MCAP export: {detail}", file.display())]
     Write {

@@ -1,8 +1,8 @@
 // std math is fine in tests: only production code must give the same bits
 // on every machine (issue 14, clippy.toml).
 #![allow(clippy::disallowed_methods)]
-//! The committed fixture bag (written by PyPI mcap-ros2-support) against
-//! the same data as documented CSV, and bad bags: each an error naming the
+//! The committed fixture bags (written by PyPI rosbags) against the same
+//! data as documented CSV, and bad bags: each an error naming the
 //! topic, message index and field, never a panic.
 
 use std::io::Cursor;
@@ -26,47 +26,60 @@ fn fixture_selection() -> BagSelection {
     }
 }
 
+/// The fixture's bags, one per storage, all written by PyPI `rosbags`
+/// from the same data (tests/fixtures/rosbag/make_bags.py).
+const SAME_DATA_BAGS: [&str; 4] = [
+    "drive_0708_slice_mcap",
+    "drive_0708_slice_mcap/drive_0708_slice_mcap.mcap",
+    "drive_0708_slice_db3",
+    "drive_0708_slice_db3/drive_0708_slice_db3.db3",
+];
+
+fn mcap_fixture() -> PathBuf {
+    fixtures().join(SAME_DATA_BAGS[1])
+}
+
 #[test]
-fn the_fixture_bag_holds_the_csv_numbers_bit_for_bit() {
-    let bag = Bag::open(&fixtures().join("drive_0708_slice.mcap")).unwrap();
+fn every_storage_holds_the_csv_numbers_bit_for_bit() {
+    for name in SAME_DATA_BAGS {
+        let bag = Bag::open(&fixtures().join(name)).unwrap();
+        check_against_csv(name, &bag);
+    }
+}
+
+fn check_against_csv(name: &str, bag: &Bag) {
     let topics = bag.topics().unwrap();
-    let names: Vec<(&str, &str, usize)> = topics
+    let mut names: Vec<(String, String, usize)> = topics
         .iter()
-        .map(|t| (t.topic.as_str(), t.type_name.as_str(), t.count))
+        .map(|t| (t.topic.clone(), ros2(&t.type_name), t.count))
         .collect();
+    names.sort();
     assert_eq!(
         names,
         [
-            ("/gnss/fix", type_name::NAV_SAT_FIX, 201),
-            ("/rtk/fix", type_name::NAV_SAT_FIX, 201),
-            ("/imu/data", type_name::IMU, 4999),
-        ]
+            ("/gnss/fix".into(), type_name::NAV_SAT_FIX.into(), 201),
+            ("/imu/data".into(), type_name::IMU.into(), 4999),
+            ("/rtk/fix".into(), type_name::NAV_SAT_FIX.into(), 201),
+        ],
+        "{name}"
     );
+    let imu_topic = topics.iter().find(|t| t.topic == "/imu/data").unwrap();
     assert!(
-        (topics[2].rate_hz() - 100.0).abs() < 1.0,
-        "{}",
-        topics[2].rate_hz()
+        (imu_topic.rate_hz() - 100.0).abs() < 1.0,
+        "{name}: {}",
+        imu_topic.rate_hz()
     );
-    // The summary section lists the same topics and counts (channel order).
+    // The summary (MCAP summary section, SQLite aggregate, ROS 1 index)
+    // lists the same topics and counts.
     let mut from_summary: Vec<(String, String, usize)> = bag
         .summary_topics()
         .unwrap()
         .into_iter()
-        .map(|t| (t.topic, t.type_name, t.count))
+        .map(|t| (t.topic, ros2(&t.type_name), t.count))
         .collect();
     from_summary.sort();
-    let mut walked: Vec<(String, String, usize)> = names
-        .iter()
-        .map(|(a, b, c)| (a.to_string(), b.to_string(), *c))
-        .collect();
-    walked.sort();
-    assert_eq!(from_summary, walked);
-    let cut = Bag::from_bytes(
-        Path::new("c.mcap"),
-        std::fs::read(bag.path()).unwrap()[..1000].to_vec(),
-    );
-    assert!(cut.summary_topics().is_none(), "a cut bag has no summary");
-    let raw = read_drive(&bag, &fixture_selection()).unwrap();
+    assert_eq!(from_summary, names, "{name}");
+    let raw = read_drive(bag, &fixture_selection()).unwrap();
     let dir = fixtures().join("drive_0708_slice_csv");
     let imu = logcsv::read_imu(&dir.join("imu.csv")).unwrap();
     let gnss = logcsv::read_positions(&dir.join("gnss.csv")).unwrap();
@@ -75,7 +88,13 @@ fn the_fixture_bag_holds_the_csv_numbers_bit_for_bit() {
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(raw.imu.len(), imu.len());
     for (a, b) in raw.imu.iter().zip(&imu) {
-        assert_eq!(a.t_s.to_bits(), b.t_s.to_bits());
+        assert_eq!(
+            a.t_s.to_bits(),
+            b.t_s.to_bits(),
+            "{name}: {} {}",
+            a.t_s,
+            b.t_s
+        );
         assert_eq!(bits(&a.accel_mps2), bits(&b.accel_mps2));
         assert_eq!(bits(&a.gyro_radps), bits(&b.gyro_radps));
         assert!(a.ahrs_psi_rad.is_nan() && b.ahrs_psi_rad.is_nan());
@@ -88,16 +107,39 @@ fn the_fixture_bag_holds_the_csv_numbers_bit_for_bit() {
         for (a, b) in bag_track.iter().zip(csv_track) {
             assert_eq!(
                 (a.t_s, a.position, a.sigma_m),
-                (b.t_s, b.position, b.sigma_m)
+                (b.t_s, b.position, b.sigma_m),
+                "{name}"
             );
         }
     }
     assert!(raw.notes[0].contains("/imu/data"), "{:?}", raw.notes);
+    assert!(
+        raw.notes[1].contains("1300000000.000000000 s UNIX time"),
+        "{:?}",
+        raw.notes
+    );
+}
+
+/// A ROS 1 type name in its ROS 2 form.
+fn ros2(ty: &str) -> String {
+    match ty.split_once('/') {
+        Some((pkg, rest)) if !rest.contains('/') => format!("{pkg}/msg/{rest}"),
+        _ => ty.to_owned(),
+    }
+}
+
+#[test]
+fn a_cut_mcap_has_no_summary() {
+    let cut = Bag::from_bytes(
+        Path::new("c.mcap"),
+        std::fs::read(mcap_fixture()).unwrap()[..1000].to_vec(),
+    );
+    assert!(cut.summary_topics().is_none(), "a cut bag has no summary");
 }
 
 #[test]
 fn topic_choices_that_are_ambiguous_missing_or_wrong_print_the_listing() {
-    let bag = Bag::open(&fixtures().join("drive_0708_slice.mcap")).unwrap();
+    let bag = Bag::open(&mcap_fixture()).unwrap();
     let e = read_drive(&bag, &BagSelection::default())
         .unwrap_err()
         .to_string();
@@ -433,7 +475,7 @@ fn a_wrong_type_on_a_named_topic_and_a_no_fix_gnss() {
 
 #[test]
 fn truncated_and_corrupt_files_are_mcap_errors() {
-    let bytes = std::fs::read(fixtures().join("drive_0708_slice.mcap")).unwrap();
+    let bytes = std::fs::read(mcap_fixture()).unwrap();
     for cut in [0, 7, 100, bytes.len() / 2, bytes.len() - 10] {
         let bag = Bag::from_bytes(Path::new("cut.mcap"), bytes[..cut].to_vec());
         let e = read_drive(&bag, &fixture_selection()).unwrap_err();
@@ -444,8 +486,10 @@ fn truncated_and_corrupt_files_are_mcap_errors() {
             "{e}"
         );
     }
+    // A corrupt magic (the fixture's chunks are uncompressed, without CRCs:
+    // a flipped payload byte reaches the message decoder instead).
     let mut b = bytes.clone();
-    b[bytes.len() / 3] ^= 0x5A;
+    b[2] ^= 0x5A;
     let e = read_drive(
         &Bag::from_bytes(Path::new("x.mcap"), b),
         &fixture_selection(),
@@ -462,7 +506,7 @@ proptest! {
     #[test]
     fn mutated_bags_never_panic(edits in prop::collection::vec((0.0f64..1.0, any::<u8>()), 1..8), cut in 0.5f64..1.0) {
         static BYTES: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
-        let bytes = BYTES.get_or_init(|| std::fs::read(fixtures().join("drive_0708_slice.mcap")).unwrap());
+        let bytes = BYTES.get_or_init(|| std::fs::read(mcap_fixture()).unwrap());
         let mut b = bytes.clone();
         for (at, v) in edits {
             let i = ((at * b.len() as f64) as usize).min(b.len() - 1);

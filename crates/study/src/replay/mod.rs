@@ -32,8 +32,8 @@ use std::path::{Path, PathBuf};
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 use vdbench_replay::{
     degrade_records, process_drive, process_drive_oracle, reference_at_imu_times, reference_truth,
-    DegradeParams, FrontEndOptions, GnssSource, GradeCompensation, HeadingSource, MountYaw,
-    RawDrive, ReferenceTrack, ReplayData, ReplayError, RobotLog,
+    reference_truth_noted, DegradeParams, FrontEndOptions, GnssSource, GradeCompensation,
+    HeadingSource, MountYaw, RawDrive, ReferenceTrack, ReplayData, ReplayError, RobotLog,
 };
 use vdbench_sweep::metrics::{MetricsConfig, RunResult};
 use vdbench_sweep::pipeline::EstimateTraces;
@@ -515,9 +515,15 @@ pub fn experiment(
     let first_seed = seeds[0];
     let reference = raw.reference_track().ok_or_else(|| no_reference(params))?;
     let robot = robot_for_seed(params, raw, first_seed).map_err(input_error)?;
-    let first = front_end(params, &robot, Some(&reference), first_seed).map_err(input_error)?;
-    let truth = reference_truth(&reference, &first, &frontend_options(params, first_seed))
-        .map_err(input_error)?;
+    let mut first = front_end(params, &robot, Some(&reference), first_seed).map_err(input_error)?;
+    let (truth, reference_notes) =
+        reference_truth_noted(&reference, &first, &frontend_options(params, first_seed))
+            .map_err(input_error)?;
+    // How the scorer placed the reference (a fitted frame says by how
+    // much), among the notes the report and frontend.txt print.
+    first
+        .notes
+        .extend(reference_notes.into_iter().map(|n| format!("scorer: {n}")));
     let reference_at_imu = reference_at_imu_times(&truth, &first.imu);
     let facts = ImuFacts::measure(&first, &reference_at_imu);
     let assumed = assumed_noise(params, &facts, first.report.imu_rate_hz)?;
