@@ -30,8 +30,8 @@ pub fn reference_truth(
     reference_truth_noted(reference, data, opts).map(|(truth, _)| truth)
 }
 
-/// [`reference_truth`] and its notes (how the reference was placed in the
-/// map frame, its coverage).
+/// [`reference_truth`] and its note of how the reference was placed in the
+/// map frame (none for a reference in the GNSS's own frame).
 pub fn reference_truth_noted(
     reference: &ReferenceTrack,
     data: &ReplayData,
@@ -80,7 +80,9 @@ pub(crate) fn reference_truth_in_span(
     )?;
     notes.extend(note);
     let track = dedup_time(track).0;
-    reference_stream(&reference.file, &track, span, opts, notes)
+    // Its coverage note stays the front end's business (the report has a
+    // coverage line of its own).
+    reference_stream(&reference.file, &track, span, opts, &mut Vec::new())
 }
 
 /// Reference → truth (computed on the whole track so the differences at
