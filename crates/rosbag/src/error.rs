@@ -22,6 +22,16 @@ pub enum RosbagError {
         /// The MCAP library's reason.
         detail: String,
     },
+    /// Not a readable ROS 1 bag (format 2.0): bad magic, a truncated record,
+    /// a bad record header field, an unknown compression, a chunk that does
+    /// not decompress, a message for a connection never defined.
+    #[error("{}: not a readable ROS 1 bag ({detail})", file.display())]
+    Ros1 {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong, and at which byte offset.
+        detail: String,
+    },
     /// An export that could not be written.
     #[error("{}: writing the MCAP export: {detail}", file.display())]
     Write {

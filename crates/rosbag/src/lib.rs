@@ -33,6 +33,7 @@ mod convert;
 mod error;
 pub mod export;
 pub mod msgs;
+pub mod ros1;
 pub mod write;
 
 pub use bag::{listing, Bag, TopicInfo};
