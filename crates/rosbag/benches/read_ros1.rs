@@ -8,10 +8,13 @@
 
 // `criterion_group!` generates an undocumented public fn.
 #![allow(missing_docs)]
+// The walk's callbacks return RosbagError, large as in the library (lib.rs).
+#![allow(clippy::result_large_err)]
 
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use rand::Rng;
 use vdbench_rosbag::msgs::{Header, Imu, NavSatFix};
 use vdbench_rosbag::ros1::msgs::{decode_imu, decode_nav_sat_fix, encode, type_name};
 use vdbench_rosbag::ros1::write::Ros1Writer;
@@ -21,24 +24,12 @@ use vdbench_rosbag::ros1::Ros1Bag;
 /// (21.7 min at 200 Hz).
 const IMU_MESSAGES: u32 = 260_000;
 
-/// A reproducible uniform in [−1, 1) (xorshift64*), so every run writes
-/// the same bytes.
-struct Noise(u64);
-
-impl Noise {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let v = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11;
-        v as f64 / (1u64 << 52) as f64 - 1.0
-    }
-}
-
-fn header(ns: u64, frame: &str) -> Header {
+/// A stamp `ns` after 1.3e9 s, in the shared header.
+fn stamp(ns: u64, frame: &str) -> Header {
+    let t = 1_300_000_000 * 1_000_000_000 + ns;
     Header {
-        sec: 1_300_000_000 + i32::try_from(ns / 1_000_000_000).unwrap_or(0),
-        nanosec: u32::try_from(ns % 1_000_000_000).unwrap_or(0),
+        sec: i32::try_from(t / 1_000_000_000).unwrap_or(i32::MAX),
+        nanosec: (t % 1_000_000_000) as u32,
         frame_id: frame.into(),
     }
 }
@@ -47,30 +38,32 @@ fn make_bag() -> Vec<u8> {
     let mut w = Ros1Writer::new();
     let imu = w.add_connection("/imu/data", type_name::IMU);
     let fix = w.add_connection("/gnss/fix", type_name::NAV_SAT_FIX);
-    let mut n = Noise(0x9E37_79B9_7F4A_7C15);
+    // A reproducible uniform in [−1, 1), so every run writes the same bytes.
+    let mut rng = vdbench_sim::rng::stream(23, "bench.read_ros1");
+    let mut n = move || rng.gen::<f64>() * 2.0 - 1.0;
     let t0_ns = 1_300_000_000u64 * 1_000_000_000;
     for k in 0..IMU_MESSAGES {
         let ns = u64::from(k) * 5_000_000;
         let mut cov = [0.0; 9];
         cov[0] = -1.0;
         let m = Imu {
-            header: header(ns, "imu_link"),
+            header: stamp(ns, "imu_link"),
             orientation_xyzw: [0.0, 0.0, 0.0, 1.0],
             orientation_covariance: cov,
-            angular_velocity: [0.01 * n.next(), 0.01 * n.next(), 0.3 * n.next()],
-            angular_velocity_covariance: [1e-4 * (1.0 + n.next()); 9],
-            linear_acceleration: [n.next(), 0.5 * n.next(), 9.81 + 0.1 * n.next()],
-            linear_acceleration_covariance: [1e-2 * (1.0 + n.next()); 9],
+            angular_velocity: [0.01 * n(), 0.01 * n(), 0.3 * n()],
+            angular_velocity_covariance: [1e-4 * (1.0 + n()); 9],
+            linear_acceleration: [n(), 0.5 * n(), 9.81 + 0.1 * n()],
+            linear_acceleration_covariance: [1e-2 * (1.0 + n()); 9],
         };
         w.write(imu, t0_ns + ns + 100_000, &encode::imu(k, &m));
         if k % 200 == 0 {
             let f = NavSatFix {
-                header: header(ns, "gnss"),
+                header: stamp(ns, "gnss"),
                 status: 0,
                 service: 1,
-                latitude_deg: 48.0 + 1e-4 * n.next(),
-                longitude_deg: 11.0 + 1e-4 * n.next(),
-                altitude_m: 500.0 + n.next(),
+                latitude_deg: 48.0 + 1e-4 * n(),
+                longitude_deg: 11.0 + 1e-4 * n(),
+                altitude_m: 500.0 + n(),
                 position_covariance: [4.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 9.0],
                 position_covariance_type: 2,
             };
@@ -83,18 +76,18 @@ fn make_bag() -> Vec<u8> {
 /// Walks the bag, decodes every message, returns (IMU count, a checksum
 /// of the values so nothing is optimised away).
 fn read(bag: &Ros1Bag) -> (usize, f64) {
-    let mut imu_id = None;
+    let imu_id = std::cell::Cell::new(None);
     let mut n = 0;
     let mut sum = 0.0;
     bag.walk(
         |id, c| {
             if c.type_name == type_name::IMU {
-                imu_id = Some(id);
+                imu_id.set(Some(id));
             }
             bag.check_connection(c)
         },
         |id, _, data| {
-            if Some(id) == imu_id {
+            if Some(id) == imu_id.get() {
                 let m = decode_imu(data).unwrap();
                 sum += m.linear_acceleration[2] + m.angular_velocity[2];
                 n += 1;

@@ -3,6 +3,8 @@
 //! value the script wrote, bit for bit; the index section lists what a walk
 //! counts; bad bags are errors naming the file and what is wrong, never a
 //! panic.
+// The walk's callbacks return RosbagError, large as in the library (lib.rs).
+#![allow(clippy::result_large_err)]
 
 use std::path::{Path, PathBuf};
 
@@ -332,27 +334,16 @@ fn a_message_without_its_connection_is_refused() {
 
 #[test]
 fn the_rust_writer_round_trips_and_an_unindexed_bag_is_walked() {
-    let mut w = Ros1Writer::with_chunk_threshold(2000);
-    let a = w.add_connection("/imu", type_name::IMU);
-    for k in 0..20u32 {
-        let m = imu(1_300_000_000 + i32::try_from(k).unwrap());
-        w.write(
-            a,
-            (1_300_000_000 + u64::from(k)) * 1_000_000_000,
-            &encode::imu(k, &m),
-        );
-    }
-    let mut w2 = Ros1Writer::with_chunk_threshold(2000);
-    let b = w2.add_connection("/imu", type_name::IMU);
-    for k in 0..20u32 {
-        let m = imu(1_300_000_000 + i32::try_from(k).unwrap());
-        w2.write(
-            b,
-            (1_300_000_000 + u64::from(k)) * 1_000_000_000,
-            &encode::imu(k, &m),
-        );
-    }
-    for (bytes, indexed) in [(w.finish(), true), (w2.finish_unindexed(), false)] {
+    let write = || {
+        let mut w = Ros1Writer::with_chunk_threshold(2000);
+        let a = w.add_connection("/imu", type_name::IMU);
+        for k in 0..20u32 {
+            let m = imu(1_300_000_000 + i32::try_from(k).unwrap());
+            w.write(a, (1_300_000_000 + u64::from(k)) * 1_000_000_000, &encode::imu(k, &m));
+        }
+        w
+    };
+    for (bytes, indexed) in [(write().finish(), true), (write().finish_unindexed(), false)] {
         let bag = Ros1Bag::from_bytes(Path::new("w.bag"), bytes);
         let mut secs = Vec::new();
         bag.walk(
