@@ -109,6 +109,7 @@ impl Part {
             Self::Db3(f) => f.walk(on_topic, on_message),
             Self::Ros1(f) => f.walk(
                 |id, c| {
+                    f.check_connection(c)?;
                     on_topic(
                         id,
                         &TopicMeta {

@@ -59,12 +59,10 @@ impl Wire {
     }
 }
 
-/// A type name in its ROS 2 form: ROS 1's `pkg/Type` is `pkg/msg/Type`.
+/// A type name in its ROS 2 form: ROS 1's `pkg/Type` is `pkg/msg/Type`;
+/// a ROS 2 name is kept.
 pub(crate) fn ros2_type_name(ty: &str) -> std::borrow::Cow<'_, str> {
-    match ty.split_once('/') {
-        Some((pkg, rest)) if !rest.contains('/') => format!("{pkg}/msg/{rest}").into(),
-        _ => ty.into(),
-    }
+    ros1::ros2_type_name(ty).map_or(ty.into(), Into::into)
 }
 
 /// What the conversion counted, for the notes.

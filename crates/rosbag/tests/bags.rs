@@ -28,11 +28,12 @@ fn fixture_selection() -> BagSelection {
 
 /// The fixture's bags, one per storage, all written by PyPI `rosbags`
 /// from the same data (tests/fixtures/rosbag/make_bags.py).
-const SAME_DATA_BAGS: [&str; 4] = [
+const SAME_DATA_BAGS: [&str; 5] = [
     "drive_0708_slice_mcap",
     "drive_0708_slice_mcap/drive_0708_slice_mcap.mcap",
     "drive_0708_slice_db3",
     "drive_0708_slice_db3/drive_0708_slice_db3.db3",
+    "drive_0708_slice.bag",
 ];
 
 fn mcap_fixture() -> PathBuf {
