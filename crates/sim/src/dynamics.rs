@@ -84,7 +84,9 @@ pub(crate) fn euler_step(p: &VehicleParams, f: Force, s: &mut State, h: f64) {
 ///
 /// Times within `tol` of a boundary count as on it, matching the event
 /// loop, which merges event times closer than `tol`. O(n) per query: the
-/// simulator uses [`ForcingCursor`]; the floor's variational pass uses this.
+/// simulator and the floor use [`ForcingCursor`]; the floor's reference
+/// algorithm and the tests use this.
+#[cfg(any(test, feature = "floor-reference"))]
 pub(crate) fn forcing_at(segments: &[ForcingSegment], t: f64, tol: f64) -> Force {
     let mut f = Force::default();
     for s in segments {

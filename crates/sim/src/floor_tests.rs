@@ -1,4 +1,5 @@
 use super::*;
+
 use crate::params::{ForcingSegment, GnssParams, InitialState, Outage, SimSettings, VehicleParams};
 use crate::{presets, simulate};
 use nalgebra::{Matrix3, Vector3};
@@ -256,14 +257,202 @@ fn the_smoothed_floor_uses_all_data_and_ends_at_the_causal_one() {
 
 #[test]
 fn both_floors_at_once_are_the_two_floors_bit_for_bit() {
-    // crb_floors runs an information-only pass, then both bound walks on two
-    // threads; it must give exactly what the two functions give alone
-    // (the committed crb.csv tables depend on these bits).
+    // crb_floors and floor_summaries share the walks; they must give
+    // exactly what the two functions give alone (the committed crb.csv
+    // tables depend on these bits).
     let sc = presets::circle();
     let inputs = FloorInputs::of(&sc);
     let (causal, smoothed) = crb_floors(&sc, &inputs).unwrap();
     assert_eq!(causal, crb_floor(&sc, &inputs).unwrap());
     assert_eq!(smoothed, crb_floor_smoothed(&sc, &inputs).unwrap());
-    assert_eq!(causal.info_final, smoothed.info_final);
     assert!(!causal.samples.is_empty());
+    let (c, s) = floor_summaries(&sc, &inputs, 3.0).unwrap();
+    assert_eq!(c, causal.summary(3.0));
+    assert_eq!(s, smoothed.summary(3.0));
+}
+
+/// Within `rel` of each other, or the same non-finite value.
+fn close_to(a: f64, b: f64, rel: f64) -> bool {
+    if a.is_finite() && b.is_finite() {
+        (a - b).abs() <= rel * b.abs().max(1e-300)
+    } else {
+        a == b || (a.is_nan() && b.is_nan())
+    }
+}
+
+/// The filter's floors against the one-matrix reference, sample by sample:
+/// equal to 1e-9 relative, or — where the reference's scaled J is so
+/// ill-conditioned (κ) that its own eigendecomposition is not that precise
+/// — to within 100 ε κ, its rounding (and, at κ ≥ 1e8, +∞ against a
+/// finite value: which one is within its rounding too). Returns how many samples needed the
+/// second and the largest κ among them.
+pub(crate) fn assert_equals_reference(
+    sc: &SimScenario,
+    inputs: &FloorInputs,
+    what: &str,
+) -> (usize, f64) {
+    let (causal, smoothed) = crb_floors(sc, inputs).unwrap();
+    reference::take_conds();
+    let want_c = reference::crb_floor(sc, inputs).unwrap();
+    let conds_c = reference::take_conds();
+    let want_s = reference::crb_floor_smoothed(sc, inputs).unwrap();
+    let conds_s = reference::take_conds();
+    let (mut loose, mut worst) = (0, 0.0f64);
+    for (got, want, conds, kind) in [
+        (&causal, &want_c, &conds_c, "causal"),
+        (&smoothed, &want_s, &conds_s, "smoothed"),
+    ] {
+        assert_eq!(got.n_unknowns, want.n_unknowns, "{what} {kind}");
+        assert_eq!(got.samples.len(), want.samples.len(), "{what} {kind}");
+        assert_eq!(conds.len(), want.samples.len(), "{what} {kind}");
+        assert_eq!(got.nominal, want.nominal, "{what} {kind}");
+        for ((g, w), &kappa) in got.samples.iter().zip(&want.samples).zip(conds) {
+            let q = |s: &FloorSample| {
+                [
+                    s.pos_var_m2[0],
+                    s.pos_var_m2[1],
+                    s.vel_var_m2ps2[0],
+                    s.vel_var_m2ps2[1],
+                    s.heading_var_rad2,
+                    s.yaw_rate_var_rad2ps2,
+                ]
+            };
+            assert_eq!(
+                (g.t_s, g.fresh_gnss),
+                (w.t_s, w.fresh_gnss),
+                "{what} {kind}"
+            );
+            let rounding = 100.0 * f64::EPSILON * kappa;
+            for (k, (a, b)) in q(g).into_iter().zip(q(w)).enumerate() {
+                if close_to(a, b, 1e-9) {
+                    continue;
+                }
+                loose += 1;
+                worst = worst.max(kappa);
+                if a.is_finite() != b.is_finite() && kappa >= 1e8 {
+                    // Identifiable or not is decided at the reference's
+                    // resolution here (its range test at κ ≥ 1e8): either
+                    // answer is within its rounding.
+                    continue;
+                }
+                assert!(
+                    close_to(a, b, rounding),
+                    "{what} {kind} t = {}: quantity {k}: {a:e} vs {b:e} (κ = {kappa:e})",
+                    g.t_s
+                );
+            }
+        }
+    }
+    eprintln!(
+        "{what}: {loose} values beyond 1e-9, within the reference's rounding (largest κ {worst:e})"
+    );
+    (loose, worst)
+}
+
+#[test]
+fn the_filter_equals_the_one_matrix_floor_on_the_presets() {
+    for (name, sc) in presets::thesis_scenarios() {
+        assert_equals_reference(&sc, &FloorInputs::of(&sc), name);
+        assert_equals_reference(&sc, &gnss_only(&sc), name);
+    }
+    let sc = constant_velocity();
+    assert_equals_reference(&sc, &gnss_only(&sc), "constant velocity");
+}
+
+/// Many short pieces off the grid, gaps, overlaps, zero-length pieces,
+/// an outage over most of the run, and pieces with no sample in them.
+fn choppy() -> SimScenario {
+    let mut sc = presets::circle();
+    sc.sim.duration_s = 12.0;
+    sc.sim.dt_s = 0.01;
+    sc.forcing = (0..37)
+        .map(|k| {
+            let t0 = 0.31 * f64::from(k) + 0.0037;
+            ForcingSegment {
+                t_start_s: t0,
+                t_end_s: t0
+                    + if k % 5 == 0 {
+                        0.02
+                    } else {
+                        0.27 + 0.05 * f64::from(k % 3)
+                    },
+                fx_n: 10.0 + f64::from(k % 7),
+                fy_n: f64::from(k % 3) - 1.0,
+                mz_nm: 0.3 * f64::from(k % 4) - 0.5,
+            }
+        })
+        .collect();
+    sc.forcing.push(ForcingSegment {
+        t_start_s: 5.0,
+        t_end_s: 5.0 + 1e-12,
+        fx_n: 1.0,
+        ..ForcingSegment::default()
+    });
+    sc.gnss.outages = vec![Outage {
+        t_start_s: 2.5,
+        t_end_s: 9.0,
+    }];
+    sc
+}
+
+#[test]
+fn the_filter_equals_the_one_matrix_floor_on_choppy_forcing() {
+    let sc = choppy();
+    assert_equals_reference(&sc, &FloorInputs::of(&sc), "choppy");
+    assert_equals_reference(&sc, &gnss_only(&sc), "choppy, GNSS only");
+    let mut no_gnss = sc.clone();
+    no_gnss.gnss.outages = vec![Outage {
+        t_start_s: -1.0,
+        t_end_s: 100.0,
+    }];
+    assert_equals_reference(&no_gnss, &FloorInputs::of(&no_gnss), "outage over the run");
+}
+
+#[test]
+fn the_filter_equals_the_one_matrix_floor_across_long_pieces() {
+    // Pieces of 200 and 150 time constants: the transition Φ over a piece
+    // is singular to double precision (the marginalisation's other route).
+    let mut sc = presets::forward_backward_forward();
+    sc.sim.dt_s = 0.01;
+    sc.sim.duration_s = 800.0;
+    sc.gnss.rate_hz = 0.2;
+    sc.imu.rate_hz = 1.0;
+    sc.forcing = vec![
+        ForcingSegment {
+            t_start_s: 0.0,
+            t_end_s: 400.0,
+            fx_n: 20.0,
+            mz_nm: 0.2,
+            ..ForcingSegment::default()
+        },
+        ForcingSegment {
+            t_start_s: 400.0,
+            t_end_s: 700.0,
+            fx_n: -10.0,
+            ..ForcingSegment::default()
+        },
+    ];
+    assert_equals_reference(&sc, &FloorInputs::of(&sc), "long pieces");
+}
+
+#[test]
+fn blocks_of_pieces_give_the_one_block_floor_bit_for_bit() {
+    // Blocks of 3 pieces: the smoothed floor runs the backward pass block
+    // by block from checkpoints; the same operations in the same order.
+    let sc = choppy();
+    let inputs = FloorInputs::of(&sc);
+    let plan = filter::Plan::new(&sc, &inputs);
+    let mut small = Tracks::default();
+    filter::run_blocks(&plan, true, true, 3, &mut small);
+    let (causal, smoothed) = crb_floors(&sc, &inputs).unwrap();
+    assert_eq!(small.causal.0, causal.samples);
+    assert_eq!(small.smoothed.0, smoothed.samples);
+    assert_eq!(small.smoothed.1, smoothed.nominal);
+    // And blocks that end exactly at the run's last piece.
+    let n_pieces = (plan.n_unknowns - 6) / 3;
+    for block in [1, 2, n_pieces - 1] {
+        let mut t = Tracks::default();
+        filter::run_blocks(&plan, false, true, block, &mut t);
+        assert_eq!(t.smoothed.0, smoothed.samples, "block {block}");
+    }
 }
