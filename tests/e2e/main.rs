@@ -25,6 +25,9 @@
 //! * [`golden`] — committed hashes of one run's CSVs (portable bits, issue 14).
 //! * [`rosbag`] — `replay BAG.mcap` matches the CSV replay, `--list`, bad
 //!   bags, and the `--mcap` export of `run` and `replay` read back.
+//! * [`newcomer`] — issue 26: the protocol's optional columns, `cwd`, exit
+//!   statuses; coverage in every table; nothing lost on failure; the MCAP
+//!   export of late estimators; help that pastes; sweep progress in a log.
 //! * [`allan`] — `vdbench allan`: IMU noise from the real drive's standstill,
 //!   its csv/png/yaml, bad windows and gaps.
 // std math is fine in tests: only production code must give the same bits
@@ -45,6 +48,7 @@ mod golden;
 mod honest_replay;
 mod issue11_corpus;
 mod keep_going;
+mod newcomer;
 mod published_numbers;
 mod receiver_input;
 mod replay;

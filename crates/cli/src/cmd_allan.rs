@@ -42,7 +42,8 @@ gyroscope_random_walk, update_rate; each the mean over the sensor's three axes).
 
 Examples:
   vdbench allan ../shared/data/rtklibexplorer_drive_0708 --static
-  vdbench allan ../shared/data/rtklibexplorer_drive_0708 --start 0 --end 30 --out /tmp/allan
+  vdbench allan ../shared/data/rtklibexplorer_drive_0708 --start 0 --end 30 \\
+      --out /tmp/allan
   vdbench allan my_log/imu.csv --out /tmp/allan
 
 Exit status: 0 success, 2 invalid input (arguments, malformed or gappy logs), 1 other failures.";

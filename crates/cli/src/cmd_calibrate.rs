@@ -28,7 +28,8 @@ thesis's 1.35. With --out DIR also writes DIR/calibration.csv and .json.
 
 Examples:
   vdbench calibrate-bias scenarios/forward_backward_forward.toml --jobs 2
-  vdbench calibrate-bias scenarios/straight.toml --runs 50 --set gnss.rate_hz=2")]
+  vdbench calibrate-bias scenarios/straight.toml --runs 50 \\
+      --set gnss.rate_hz=2")]
 pub struct CalibrateArgs {
     /// Scenario file (its cascade parameters are the starting point).
     #[arg(value_name = "SCENARIO")]

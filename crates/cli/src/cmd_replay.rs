@@ -44,21 +44,35 @@ Writes into the output directory (created if needed; files replaced atomically):
 
 Examples:
   vdbench replay ../shared/data/rtklibexplorer_drive_0708
-  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --max-duration 60 --estimators ins-ekf,cascade
-  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --estimators es-ins --vehicle wheeled --seeds 100
-  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --estimators es-ins --vehicle wheeled \
-      --outage 200,230 --outliers 0.05,30
-  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --seeds 50 --gauss-markov 1.5,30 --outage 200,215
+  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --max-duration 60 \\
+      --estimators ins-ekf,cascade
+  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --estimators es-ins \\
+      --vehicle wheeled --seeds 100
+  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --estimators es-ins \\
+      --vehicle wheeled --outage 200,230 --outliers 0.05,30
+  vdbench replay ../shared/data/rtklibexplorer_drive_0708 --seeds 50 \\
+      --gauss-markov 1.5,30 --outage 200,215
   vdbench replay ../shared/data/rtklibexplorer_drive_0708 --seeds 50 \\
       --estimators cascade,cascade-b1.35,naive-ca,ins-ekf,ins-rts \\
       --compare-sim scenarios/slalom.toml --report results/REAL_DATA.md
   vdbench replay my_log/ --init moving --imu-rate native
   vdbench replay my_log/ --init static --static-max-speed 0.2 --static-window 3
   vdbench replay robot.mcap --list
-  vdbench replay robot.mcap --imu-topic /imu/data --gnss-topic /gnss/fix --reference-topic /rtk/fix
-  vdbench replay robot.mcap --imu-mount-rpy-deg 0,0,180 --mcap run.mcap   (open run.mcap in Foxglove)
+  vdbench replay robot.mcap --imu-topic /imu/data --gnss-topic /gnss/fix \\
+      --reference-topic /rtk/fix
+  vdbench replay robot.mcap --imu-mount-rpy-deg 0,0,180 --mcap run.mcap
+      (then open run.mcap in Foxglove)
 
 Exit status: 0 success, 2 invalid input (arguments, malformed log files), 1 other failures.";
+
+/// The `--estimators` help, with the default list taken from the list
+/// `estimators_of` runs (issue 26: es-ins runs too).
+fn estimators_help() -> String {
+    format!(
+        "Comma-separated estimators to run (default: --config's estimators.run, else {})",
+        ESTIMATOR_NAMES.join(",")
+    )
+}
 
 /// Arguments of `vdbench replay`.
 #[derive(Debug, Clone, clap::Args)]
@@ -81,8 +95,14 @@ pub struct ReplayArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=100_000))]
     pub seeds: Option<u64>,
     /// Comma-separated estimators to run (default: --config's estimators.run,
-    /// else cascade,naive-ca,ins-ekf,ins-rts).
-    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    /// else every built-in estimator; the help names them from the code).
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        help = estimators_help(),
+        long_help = estimators_help()
+    )]
     pub estimators: Option<Vec<String>>,
     /// Take the estimator parameters (and estimators.run) from this scenario
     /// file's [estimators] table; the rest of the file is not used.
@@ -340,7 +360,20 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     if raw.reference_track().is_none() {
         return crate::replay_outputs::unscored(&params, &raw, &estimators, seeds[0], &out_dir);
     }
-    let ex = experiment(&params, &raw, &estimators, &seeds)?;
+    // An earlier replay's metrics.json / failed.csv go first (issue 26).
+    crate::run_report::clear_run_index(&out_dir)?;
+    let ex = match experiment(&params, &raw, &estimators, &seeds) {
+        Ok(ex) => ex,
+        Err(e) => {
+            crate::run_report::mark_run_failed(&out_dir, seeds[0], &e);
+            return Err(e);
+        }
+    };
+    let failures: Vec<(u64, vdbench_sweep::RunFailure)> = seeds
+        .iter()
+        .zip(&ex.runs)
+        .flat_map(|(&seed, r)| r.result.failures.iter().map(move |f| (seed, f.clone())))
+        .collect();
     // Provenance (issue 12): code revision, rustc, command line, inputs.
     let mut inputs: Vec<&Path> = vec![args.log.as_path()];
     if let Some(c) = &args.config {
@@ -348,7 +381,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
     let provenance = crate::provenance::block(&inputs, &[])
         .with_context(|| format!("hashing the inputs under {}", args.log.display()))?;
-    let files = write_first_seed(&ex, &out_dir, &log_name, &seeds, provenance)?;
+    let files = write_first_seed(&ex, &out_dir, &log_name, &seeds, provenance, args.warmup)?;
     let bound = vdbench_estimator::bound::steady_state_bound(&ex.assumed.noise);
     print_summary(args, &ex, &log_name, &seeds, &bound, files, &out_dir)?;
     if let Some(path) = &args.bag.mcap {
@@ -426,7 +459,11 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             .with_context(|| format!("writing {}", report_path.display()))?;
         println!("wrote report {}", report_path.display());
     }
-    Ok(())
+    crate::run_report::write_failed(&out_dir, &failures)?;
+    match crate::run_report::failures_error(&failures, &out_dir) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
 }
 
 /// `--cut-start` and `--imu-every` on the raw log: rows before the common
@@ -454,7 +491,7 @@ fn cut_raw(raw: &mut vdbench_replay::RawDrive, cut_start_s: Option<f64>, imu_eve
 }
 
 /// The estimators to run: `--estimators`, else `--config`'s
-/// `estimators.run`, else all four; parameters from `--config` or the
+/// `estimators.run`, else every name of `ESTIMATOR_NAMES`; parameters from `--config` or the
 /// estimator crates' defaults.
 fn estimators_of(args: &ReplayArgs) -> Result<Vec<NamedEstimator>> {
     let (base, file_run) = match &args.config {
@@ -489,6 +526,7 @@ fn write_first_seed(
     log_name: &str,
     seeds: &[u64],
     provenance: serde_json::Value,
+    warmup_s: f64,
 ) -> Result<usize> {
     let (first, mc) = (&ex.first, &ex.mc);
     let first_run = &ex.runs[0];
@@ -513,18 +551,27 @@ fn write_first_seed(
         }),
     ];
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
-    files.extend(crate::replay_outputs::estimate_files(&est_dir, traces));
+    // A failed estimator has no estimates: no files (failed.csv and
+    // metrics.json name it), and an earlier run's are removed.
+    let ok: Vec<(String, Vec<vdbench_types::Estimate>)> = traces
+        .iter()
+        .filter(|(n, _)| !first_run.result.failed(n))
+        .cloned()
+        .collect();
+    files.extend(crate::replay_outputs::estimate_files(&est_dir, &ok));
+    let produced: Vec<String> = ok.iter().map(|(n, _)| n.clone()).collect();
+    crate::run_report::remove_stale(&est_dir, &produced)?;
     files.push((
         out_dir.join("metrics.json"),
-        with_coverage(
+        crate::run_report::annotate_metrics(
             &output::metrics_json(
                 log_name,
                 seeds[0],
                 first_run.result.gnss_rmse_m,
                 &first_run.result.per_estimator,
             ),
-            &ex.reference,
-            traces,
+            &crate::replay_outputs::coverage_of_traces(ex, &ok, warmup_s),
+            &first_run.result.failures,
         ),
     ));
     if seeds.len() > 1 {
@@ -541,29 +588,6 @@ fn write_first_seed(
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(files.len())
-}
-
-/// metrics.json with the coverage beside every estimator's metrics (issue
-/// 22): the share of the reference's span from that estimator's first
-/// estimate on.
-fn with_coverage(
-    metrics_json: &str,
-    reference: &[vdbench_types::TruthSample],
-    traces: &[(String, Vec<vdbench_types::Estimate>)],
-) -> String {
-    let Ok(mut v) = serde_json::from_str::<serde_json::Value>(metrics_json) else {
-        return metrics_json.to_string();
-    };
-    for (name, estimates) in traces {
-        let start = estimates.first().map_or(f64::INFINITY, |e| e.t_s);
-        let c = replay::coverage(reference, start);
-        if let Some(m) = v["estimators"].get_mut(name.as_str()) {
-            m["coverage"] = serde_json::json!(c.is_finite().then_some(c));
-        }
-    }
-    let mut text = format!("{v:#}");
-    text.push('\n');
-    text
 }
 
 /// The terminal output: front end, assumed noise, the first seed's table,
@@ -631,6 +655,15 @@ fn print_summary(
         first_run.result.gnss_rmse_m
     )?;
     write!(out, "{}", metrics_table(&first_run.result.per_estimator))?;
+    let traces = first_run.traces.as_deref().unwrap_or(&[]);
+    let coverage = crate::replay_outputs::coverage_of_traces(ex, traces, args.warmup);
+    let t0 = coverage
+        .iter()
+        .find_map(|(_, c)| c.as_ref().map(|c| c.span_s.0))
+        .unwrap_or(0.0);
+    if let Some(note) = crate::run_report::unequal_coverage_note(&coverage, t0) {
+        writeln!(out, "{note}")?;
+    }
     match bound {
         Ok(b) => writeln!(
             out,

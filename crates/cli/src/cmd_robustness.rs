@@ -16,7 +16,7 @@ and an IMU bias step, for every estimator and the gated / outage-honest
 variants, and writes the Markdown report. Same seeds, same bytes, any --jobs.
 
 Examples:
-  vdbench robustness                          # 100 seeds -> results/ROBUSTNESS.md
+  vdbench robustness          # 100 seeds -> results/ROBUSTNESS.md
   vdbench robustness --seeds 5 --out /tmp/robustness.md --jobs 2")]
 pub struct RobustnessArgs {
     /// The report to write.

@@ -5,6 +5,8 @@ use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use vdbench_cli::run_files::RunFiles;
+use vdbench_cli::run_report;
+use vdbench_sweep::coverage::Coverage;
 use vdbench_cli::UsageError;
 use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
 use vdbench_rosbag::export::McapSink;
@@ -28,14 +30,19 @@ deterministic unknowns (initial pose and twist, each forcing piece's Fx, Fy, Mz)
 Examples:
   vdbench run scenarios/straight.toml
   vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf
-  vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --out /tmp/straight-4hz
-  vdbench run scenarios/circle.toml --set sim.duration_s=86400 --estimators cascade,ins-ekf --write-every 20
-  vdbench run scenarios/slalom.toml --mcap slalom.mcap      (open slalom.mcap in Foxglove)
+  vdbench run scenarios/straight.toml --set gnss.rate_hz=4 \\
+      --out /tmp/straight-4hz
+  vdbench run scenarios/circle.toml --set sim.duration_s=86400 \\
+      --estimators cascade,ins-ekf --write-every 20
+  vdbench run scenarios/slalom.toml --mcap slalom.mcap   # open it in Foxglove
 
 Memory does not grow with the run length: samples are written and scored as they are
 simulated (ins-rts, an offline smoother, keeps its history and has its own duration limit).
+Every estimator's metrics carry `coverage`: the share of the scored span it estimated
+(metrics.json lists the gaps); the table says so when the estimators' coverage differs.
 Exit status 1 when an estimator's state goes non-finite (its time and state are printed;
-the files are still written).")]
+the files are still written) or an external estimator fails: the others' files are
+written, failed.csv and metrics.json name the failed one.")]
 pub struct RunArgs {
     /// Scenario file (TOML; see scenarios/straight.toml for every key).
     #[arg(value_name = "SCENARIO")]
@@ -96,13 +103,20 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let spec = scenario.run_spec();
     let names = vdbench_sweep::output_names(&spec);
     let est_dir = out_dir.join("estimates");
+    // An earlier run's metrics.json / failed.csv go first: a run that stops
+    // half-way leaves a failed.csv, never the old metrics (issue 26).
+    run_report::clear_run_index(&out_dir)?;
     let mut sink = RunFiles::create(&out_dir, &names, args.write_every, args.plot)?;
     let mut mcap = args
         .mcap
         .as_deref()
-        .map(|p| McapSink::create(p, &names).map_err(anyhow::Error::from))
+        .map(|p| {
+            McapSink::create(p, &names, spec.noise.gnss_sigma_m).map_err(anyhow::Error::from)
+        })
         .transpose()?;
-    let run = vdbench_sweep::run_streamed(
+    // An estimator that fails (an external process) does not lose the
+    // others' results: its lane is marked and the run exits 1 at the end.
+    let run = match vdbench_sweep::stream::run_streamed_keep_going(
         &spec,
         args.seed,
         &mut Tee::new(
@@ -110,7 +124,26 @@ pub fn run(args: &RunArgs) -> Result<()> {
             mcap.as_mut().map(|m| m as &mut dyn vdbench_sweep::RunSink),
         ),
     )
-    .with_context(|| format!("running scenario {}", scenario.name))?;
+    .with_context(|| format!("running scenario {}", scenario.name))
+    {
+        Ok(run) => run,
+        Err(e) => {
+            run_report::mark_run_failed(&out_dir, args.seed, &e);
+            return Err(e);
+        }
+    };
+    let failures: Vec<(u64, vdbench_sweep::RunFailure)> = run
+        .result
+        .failures
+        .iter()
+        .map(|f| (args.seed, f.clone()))
+        .collect();
+    let failed_here: Vec<vdbench_sweep::RunFailure> = run.result.failures.clone();
+    let coverage: Vec<(String, Option<Coverage>)> = names
+        .iter()
+        .cloned()
+        .zip(run.lanes.iter().map(|l| l.coverage.clone()))
+        .collect();
     // The true floor (causal CRB of the run's deterministic unknowns). It
     // keeps every sample's sensitivities, so long runs skip it: the run
     // itself stays in constant memory (issue 11).
@@ -147,7 +180,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .with_context(|| format!("writing {}", meta_path.display()))?;
     files.push(meta_path);
     let metrics_path = out_dir.join("metrics.json");
-    let metrics = vdbench_sweep::floor_report::with_block(
+    let metrics = run_report::annotate_metrics(&vdbench_sweep::floor_report::with_block(
         &output::metrics_json(
             &scenario.name,
             args.seed,
@@ -159,11 +192,20 @@ pub fn run(args: &RunArgs) -> Result<()> {
             Some(f) => vdbench_sweep::floor_report::crb_json(f, &run.result.per_estimator),
             None => serde_json::json!({ "skipped": floor_skipped() }),
         },
-    );
+    ), &coverage, &failed_here);
     write_atomic(&metrics_path, metrics.as_bytes())
         .with_context(|| format!("writing {}", metrics_path.display()))?;
     files.push(metrics_path);
-    let removed = remove_stale(&est_dir, &names)?;
+    run_report::write_failed(&out_dir, &failures)?;
+    // A failed estimator's (empty) estimates are not kept: failed.csv and
+    // metrics.json say it failed.
+    let produced: Vec<String> = names
+        .iter()
+        .filter(|n| !run.result.failed(n))
+        .cloned()
+        .collect();
+    let removed = run_report::remove_stale(&est_dir, &produced)?;
+    files.retain(|f| f.exists());
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
@@ -177,6 +219,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         run.result.gnss_rmse_m
     )?;
     write_metrics_table(&mut out, &run.result.per_estimator)?;
+    if let Some(note) = run_report::unequal_coverage_note(&coverage, 0.0) {
+        writeln!(out, "{note}")?;
+    }
     // SPEC §4: ins-ekf's own model in steady state — a reference, not a limit
     // of this motion (the truth is not white-acceleration noise).
     match vdbench_estimator::bound::steady_state_bound(&scenario.noise) {
@@ -232,6 +277,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
             fig_dir.display()
         )?;
     }
+    if let Some(e) = run_report::failures_error(&failures, &out_dir) {
+        return Err(e);
+    }
     vdbench_cli::run_files::check_finite(&run)
 }
 
@@ -261,33 +309,13 @@ fn load(args: &RunArgs) -> Result<Scenario> {
     Ok(config::load_scenario_with_overrides(&src, &assignments)?)
 }
 
-/// Removes `estimates/<name>.{csv,tum}` of known estimators that this run did
-/// not produce, so that the directory describes one run. Files with other
-/// names are left alone.
-fn remove_stale(est_dir: &Path, produced: &[String]) -> Result<usize> {
-    let mut removed = 0;
-    for name in ESTIMATOR_NAMES {
-        if produced.iter().any(|n| n == name) {
-            continue;
-        }
-        for ext in ["csv", "tum"] {
-            let path = est_dir.join(format!("{name}.{ext}"));
-            match std::fs::remove_file(&path) {
-                Ok(()) => removed += 1,
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                Err(e) => return Err(e).with_context(|| format!("removing {}", path.display())),
-            }
-        }
-    }
-    Ok(removed)
-}
-
 /// The metrics table: one row per estimator.
 fn write_metrics_table(
     out: &mut impl Write,
     per_estimator: &[(String, vdbench_sweep::Metrics)],
 ) -> std::io::Result<()> {
-    const COLUMNS: [(&str, &str); 8] = [
+    const COLUMNS: [(&str, &str); 9] = [
+        ("coverage", "cover %"),
         ("pos_rmse_m", "pos m"),
         ("dr_rmse_m", "DR m"),
         ("vel_rmse_mps", "vel m/s"),
@@ -305,7 +333,13 @@ fn write_metrics_table(
     for (name, m) in per_estimator {
         write!(out, "{name:<10}")?;
         for (metric, _) in COLUMNS {
-            write!(out, " {:>9}", fmt3(m.get(metric).unwrap_or(f64::NAN)))?;
+            let v = m.get(metric).unwrap_or(f64::NAN);
+            let cell = if metric == "coverage" {
+                run_report::coverage_cell(v)
+            } else {
+                fmt3(v)
+            };
+            write!(out, " {cell:>9}")?;
         }
         writeln!(out)?;
     }

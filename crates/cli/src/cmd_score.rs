@@ -11,7 +11,7 @@ use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use vdbench_external::trajectory::{read_columns, read_estimates, read_truth, TrajectoryError};
-use vdbench_sweep::score::{score_trajectory, Association, ScoreOptions, ScoreReport};
+use vdbench_sweep::score::{score_trajectory_on_grid, Association, ScoreOptions, ScoreReport};
 use vdbench_sweep::{write_atomic, Metrics, MetricsConfig};
 use vdbench_types::GnssFix;
 
@@ -26,14 +26,17 @@ TRAJECTORY formats (by content; a .tum extension forces TUM):
 Without fresh_gnss the dead-reckoning iterations are derived from the GNSS fixes
 (a fix since the previous estimate makes an iteration fresh, as the driver does).
 
---truth is a run or replay output directory (truth.csv, and gnss.csv when present)
-or a truth CSV (header t_s,x_m,y_m[,psi_rad,u_mps,v_mps,r_radps,…]) or TUM file.
+--truth is a run or replay output directory (truth.csv, and gnss.csv and imu.csv when
+present: imu.csv's times are the samples an estimate was asked for, so that `coverage`
+counts withheld ones) or a truth CSV (header t_s,x_m,y_m[,psi_rad,u_mps,v_mps,r_radps,…]) or TUM file.
 
 Examples:
   vdbench run scenarios/straight.toml --out /tmp/s
-  vdbench score /tmp/s/estimates/ins-ekf.csv --truth /tmp/s --scenario scenarios/straight.toml
+  vdbench score /tmp/s/estimates/ins-ekf.csv --truth /tmp/s \\
+      --scenario scenarios/straight.toml
   vdbench score my_filter.tum --truth /tmp/s --associate interpolate --align
-  vdbench score out.csv --truth /tmp/replay --t-max-diff 0.02 --json /tmp/out.score.json
+  vdbench score out.csv --truth /tmp/replay --t-max-diff 0.02 \\
+      --json /tmp/out.score.json
 
 Exit status: 0 success, 2 invalid input (arguments, malformed files), 1 other failures.";
 
@@ -115,10 +118,13 @@ fn report_json(args: &ScoreArgs, name: &str, gnss: Option<&Path>, r: &ScoreRepor
         |a| serde_json::json!({"kind": "se2_umeyama", "theta_rad": a.theta_rad, "t_m": a.t_m}),
     );
     let mut estimators = serde_json::Map::new();
-    estimators.insert(
-        name.to_string(),
-        serde_json::to_value(r.metrics).unwrap_or_default(),
-    );
+    let mut metrics = serde_json::to_value(r.metrics).unwrap_or_default();
+    if let (Some(c), Some(m)) = (&r.coverage, metrics.as_object_mut()) {
+        if let Some(extra) = c.to_json().as_object() {
+            m.extend(extra.clone());
+        }
+    }
+    estimators.insert(name.to_string(), metrics);
     let v = serde_json::json!({
         "trajectory": args.trajectory.display().to_string(),
         "truth": args.truth.display().to_string(),
@@ -156,6 +162,16 @@ fn write_table(out: &mut impl Write, name: &str, r: &ScoreReport, m: &Metrics) -
         };
         writeln!(out, "  {metric:<20} {shown:>14}")?;
     }
+    if let Some(c) = &r.coverage {
+        let t0 = c.span_s.0;
+        writeln!(
+            out,
+            "  coverage of the scored span [{:.1}, {:.1}] s: {}",
+            c.span_s.0 - t0,
+            c.span_s.1 - t0,
+            c.describe(t0)
+        )?;
+    }
     Ok(())
 }
 
@@ -181,6 +197,20 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
         None => Vec::new(),
     };
     let (estimates, has_fresh) = read_estimates(&args.trajectory).map_err(usage)?;
+    // The coverage grid: the IMU times of a run or replay directory (every
+    // IMU sample asked for an estimate), else the estimates' own times.
+    let imu_csv = args.truth.join("imu.csv");
+    let grid: Option<Vec<f64>> = if args.truth.is_dir() && imu_csv.exists() {
+        Some(
+            read_columns(&imu_csv, &["t_s"], 1)
+                .map_err(usage)?
+                .into_iter()
+                .map(|r| r[0])
+                .collect(),
+        )
+    } else {
+        None
+    };
     let association = match args.associate {
         AssociateArg::Nearest => Association::Nearest {
             max_diff_s: args.t_max_diff,
@@ -193,7 +223,7 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
         metrics,
         derive_fresh_gnss: !has_fresh,
     };
-    let report = score_trajectory(&truth, &gnss, &estimates, &opts)
+    let report = score_trajectory_on_grid(&truth, &gnss, &estimates, grid.as_deref(), &opts)
         .map_err(|e| UsageError(format!("scoring {}: {e}", args.trajectory.display())))?;
     let name = args.name.clone().unwrap_or_else(|| {
         args.trajectory

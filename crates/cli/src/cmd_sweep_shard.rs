@@ -103,8 +103,10 @@ complete, then writes table.csv, table.md, paired.csv, axis_paired.csv, bound.cs
 meta.json and the plots, byte-identical to an unsharded `vdbench sweep` run.
 
 Examples:
-  vdbench sweep merge results/runs/shards/gnss_rate --out results/tables/gnss_rate
-  vdbench sweep merge /scratch/shards --out /tmp/table --sweep scenarios/sweeps/gnss_rate.toml")]
+  vdbench sweep merge results/runs/shards/gnss_rate \\
+      --out results/tables/gnss_rate
+  vdbench sweep merge /scratch/shards --out /tmp/table \\
+      --sweep scenarios/sweeps/gnss_rate.toml")]
 pub struct MergeArgs {
     /// Directory holding the shard files.
     #[arg(value_name = "SHARD_DIR")]

@@ -51,15 +51,19 @@ scenarios+seeds:K (both held out at once). With --replay, groups are the
 logs, or the time blocks of one log (--blocks K).
 
 Examples:
-  vdbench tune scenarios/straight.toml scenarios/circle.toml scenarios/slalom.toml \\
-      --estimator cascade --set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] \\
+  vdbench tune scenarios/straight.toml scenarios/circle.toml \\
+      scenarios/slalom.toml --estimator cascade \\
+      --set 'estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6]' \\
       --param 'body_q.jerk_psd[2]=log:1e-8..1e2:11' --runs 20 --seed 1000
-  vdbench tune scenarios/*.toml --estimator naive-ca --folds scenarios+seeds:2 \\
-      --set estimators.naive-ca.process_noise.jerk_psd=[0.003,0.003,1e-6] \\
+  vdbench tune scenarios/*.toml --estimator naive-ca \\
+      --folds scenarios+seeds:2 \\
+      --set 'estimators.naive-ca.process_noise.jerk_psd=[0.003,0.003,1e-6]' \\
       --param 'process_noise.jerk_psd[0],process_noise.jerk_psd[1]=log:1e-4..10:11' \\
-      --param 'process_noise.jerk_psd[2]=log:1e-8..1e2:11' --write-to /tmp/q.toml
-  vdbench tune --replay ../shared/data/rtklibexplorer_drive_0708 --blocks 4 --runs 5 \\
-      --estimator cascade --set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] \\
+      --param 'process_noise.jerk_psd[2]=log:1e-8..1e2:11' \\
+      --write-to /tmp/q.toml
+  vdbench tune --replay ../shared/data/rtklibexplorer_drive_0708 --blocks 4 \\
+      --runs 5 --estimator cascade \\
+      --set 'estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6]' \\
       --param 'body_q.jerk_psd[2]=log:1e-8..1e2:6'
 
 Exit status: 0 success, 2 invalid input, 1 other failures (or interrupted: resume with --resume).";

@@ -25,6 +25,7 @@ pub mod provenance;
 pub mod receiver_input;
 pub mod replay_outputs;
 pub mod run_files;
+pub mod run_report;
 pub mod sweep_failed;
 pub mod tune_replay;
 

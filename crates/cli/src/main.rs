@@ -18,13 +18,16 @@ const EXAMPLES: &str = "\
 Examples:
   vdbench check scenarios/*.toml
   vdbench run scenarios/straight.toml
-  vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf --out /tmp/circle
-  vdbench run scenarios/straight.toml --set gnss.rate_hz=4 --set estimators.cascade.beta=1.35
+  vdbench run scenarios/circle.toml --seed 7 --estimators cascade,ins-ekf \\
+      --out /tmp/circle
+  vdbench run scenarios/straight.toml --set gnss.rate_hz=4 \\
+      --set estimators.cascade.beta=1.35
   vdbench score my_filter.tum --truth results/runs/straight
-  vdbench run examples/external/cv_kf.toml      (an estimator in Python, docs/PROTOCOL.md)
-  vdbench allan ../shared/data/rtklibexplorer_drive_0708 --static   (IMU noise, Kalibr imu.yaml)
-  vdbench tune scenarios/slalom.toml scenarios/circle.toml --estimator cascade \
-      --set estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6] --param 'body_q.jerk_psd[2]=log:1e-8..1e2:11'
+  vdbench run examples/external/cv_kf.toml   # a Python estimator, docs/PROTOCOL.md
+  vdbench allan ../shared/data/rtklibexplorer_drive_0708 --static   # IMU noise
+  vdbench tune scenarios/slalom.toml scenarios/circle.toml --estimator cascade \\
+      --set 'estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6]' \\
+      --param 'body_q.jerk_psd[2]=log:1e-8..1e2:11'
 
 Exit status: 0 success, 2 invalid input (arguments, scenario files), 1 other failures.";
 

@@ -200,7 +200,9 @@ impl RunSink for RunFiles {
 
 /// Exit 0 means every number is finite (issue 11): a diverged estimator,
 /// or a scored metric that came out NaN, fails the run after its files
-/// and table were written.
+/// and table were written. A metric whose input the estimator never gave
+/// (a left-out column of an external estimator: docs/PROTOCOL.md) is null,
+/// not a failure; a failed estimator is reported by its own error.
 pub fn check_finite(run: &vdbench_sweep::StreamedRun) -> Result<()> {
     let mut problems: Vec<String> = run.diverged.iter().map(ToString::to_string).collect();
     if !run.result.gnss_rmse_m.is_finite() {
@@ -209,14 +211,18 @@ pub fn check_finite(run: &vdbench_sweep::StreamedRun) -> Result<()> {
             run.result.gnss_rmse_m
         ));
     }
-    for (name, m) in &run.result.per_estimator {
-        if run.diverged.iter().any(|d| &d.estimator == name) {
+    for (i, (name, m)) in run.result.per_estimator.iter().enumerate() {
+        if run.diverged.iter().any(|d| &d.estimator == name) || run.result.failed(name) {
             continue;
         }
+        let absent = run
+            .lanes
+            .get(i)
+            .map_or(&[][..], |l| l.not_estimated.as_slice());
         let bad: Vec<&str> = CORE_METRICS
             .iter()
             .copied()
-            .filter(|k| !m.get(k).is_some_and(f64::is_finite))
+            .filter(|k| !absent.contains(k) && !m.get(k).is_some_and(f64::is_finite))
             .collect();
         if !bad.is_empty() {
             problems.push(format!("estimator {name}: {} not finite", bad.join(", ")));

@@ -5,7 +5,8 @@
 //! [estimators.external.my-kf]
 //! command = ["python3", "examples/external/cv_kf.py"]  # program + arguments, no shell
 //! timeout_s = 60        # per run, start to exit (default 60)
-//! cwd = "."             # working directory (default: vdbench's own)
+//! cwd = "."             # working directory, relative to this file's directory
+//!                       # (default: vdbench's own)
 //! ```
 //!
 //! Once declared, `my-kf` is an estimator name like `cascade`: in
@@ -28,7 +29,8 @@ pub struct ExternalTable {
     /// Per-run timeout \[s\] (default [`DEFAULT_TIMEOUT_S`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timeout_s: Option<f64>,
-    /// Working directory of the process (default: vdbench's own).
+    /// Working directory of the process, relative to the scenario file's
+    /// directory (default: vdbench's own).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cwd: Option<String>,
 }
@@ -88,13 +90,27 @@ pub fn resolve(
         let spec = ExternalSpec {
             name: name.clone(),
             command: t.command.clone(),
-            cwd: t.cwd.as_ref().map(Into::into),
+            cwd: t.cwd.as_deref().map(|c| cwd_of(src, c)),
             timeout_s,
             scenario: scenario.to_string(),
         };
         out.push(CustomEstimator::new(name.clone(), spec));
     }
     Ok(out)
+}
+
+/// `cwd` as written, relative to the scenario file's directory (as a sweep
+/// file's `base` is to the sweep file): the same file works from any
+/// directory vdbench is started in (issue 26).
+fn cwd_of(src: &SourceDoc, cwd: &str) -> std::path::PathBuf {
+    let p = std::path::Path::new(cwd);
+    if p.is_absolute() {
+        return p.to_path_buf();
+    }
+    match std::path::Path::new(src.file()).parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir.join(p),
+        _ => p.to_path_buf(),
+    }
 }
 
 /// The external estimator names a scenario document declares, without

@@ -141,8 +141,11 @@ pub enum BoundError {
     },
     /// The GNSS and IMU periods have no common multiple within the search limit.
     #[error(
-        "no common period of imu_period_s = {imu_period_s} and gnss_period_s = {gnss_period_s} \
-         within {max_imu_steps} IMU steps"
+        "the IMU period ({} s) and the GNSS period ({} s) repeat together only after more \
+         than {max_imu_steps} IMU steps, so there is no periodic schedule to take a steady \
+         state of",
+        rounded(*imu_period_s),
+        rounded(*gnss_period_s)
     )]
     NoCommonPeriod {
         /// IMU period \[s\].
@@ -158,6 +161,31 @@ pub enum BoundError {
         /// Cycles iterated.
         cycles: usize,
     },
+}
+
+/// `v` with 6 significant digits and no trailing zeros, for a message
+/// (`0.10006199999997988` → `0.100062`, `1` → `1`).
+fn rounded(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    // Decimals for 6 significant digits: 5 − ⌊log10 |v|⌋.
+    let digits = 5 - vdbench_types::portable::log10(v.abs()).floor() as i32;
+    let text = format!("{:.*}", digits.clamp(0, 17) as usize, v);
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+#[cfg(test)]
+#[test]
+fn periods_in_messages_are_rounded() {
+    assert_eq!(rounded(0.10006199999997988), "0.100062");
+    assert_eq!(rounded(1.0), "1");
+    assert_eq!(rounded(0.05), "0.05");
+    assert_eq!(rounded(123.456789), "123.457");
 }
 
 /// The steady-state bound for `noise` (its nominal rates and true σ).

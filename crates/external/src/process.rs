@@ -35,8 +35,14 @@ pub const DEFAULT_TIMEOUT_S: f64 = 60.0;
 const CHUNK_BYTES: usize = 64 * 1024;
 /// How much of stderr is kept for error messages \[bytes\].
 const STDERR_TAIL_BYTES: usize = 2048;
-/// The estimate time must equal the IMU sample's time within this \[s\].
-const TIME_TOLERANCE_S: f64 = 1e-9;
+/// The estimate time must equal the IMU sample's time within this \[s\]
+/// (docs/PROTOCOL.md: echo `t_s` as received; 1 ns leaves room for a
+/// reader that does not round-trip doubles exactly).
+pub const TIME_TOLERANCE_S: f64 = 1e-9;
+/// The start of the message of a process that closed stdout without a header.
+const NO_HEADER: &str = "stdout ended before the header line of estimate columns";
+/// How long a process that closed stdout early is given to exit \[s\].
+const EXIT_GRACE: Duration = Duration::from_secs(2);
 
 /// An external estimator as declared in a scenario file
 /// (`[estimators.external.<name>]`): how to start it, where, and how long a
@@ -146,7 +152,7 @@ fn stdin_writer(mut stdin: ChildStdin, chunks: Receiver<Vec<u8>>) {
 fn stdout_reader(stdout: impl Read) -> Reply {
     let mut lines = BufReader::new(stdout).lines();
     let header = match lines.next() {
-        None => return Err("stdout ended before the header line of estimate columns".into()),
+        None => return Err(NO_HEADER.into()),
         Some(Err(e)) => return Err(format!("stdout line 1: {e}")),
         Some(Ok(h)) => h,
     };
@@ -282,10 +288,29 @@ impl ExternalEstimator {
             Err(RecvTimeoutError::Disconnected) => Err("the stdout reader stopped".into()),
         };
         // stdout is closed (or we give up): the process should exit now.
-        let status = if reply.is_ok() {
-            wait_until(&mut r.child, self.deadline)
-        } else {
-            None
+        let status = match &reply {
+            Ok(_) => wait_until(&mut r.child, self.deadline),
+            // It closed stdout without a header: it is exiting, and its exit
+            // status is most of the story (issue 26). A short wait only.
+            Err(e) if e.starts_with(NO_HEADER) => wait_until(
+                &mut r.child,
+                self.deadline.min(Instant::now() + EXIT_GRACE),
+            ),
+            Err(_) => None,
+        };
+        let reply = match (reply, status) {
+            (Err(e), Some(s)) if e.starts_with(NO_HEADER) => Err(format!(
+                "{e}; the process exited with {s}{}",
+                if s.success() {
+                    " (it wrote nothing on stdout)"
+                } else {
+                    ""
+                }
+            )),
+            (Err(e), None) if e.starts_with(NO_HEADER) => {
+                Err(format!("{e}; the process has not exited (killed)"))
+            }
+            (reply, _) => reply,
         };
         if status.is_none() {
             let _ = r.child.kill();

@@ -16,6 +16,13 @@
 //! | `/estimators/<name>/error` | `vdbench.Error` | against the truth at the same time: `pos_m, x_m, y_m, u_mps, v_mps, psi_deg, r_dps`, NEES `nees_pos` |
 //! | `/estimators/<name>/diagnostics` | `vdbench.CascadeDiagnostics` | the cascade's `v_fd_mps, v_tr_mps, z_v_mps, var_v, gain_gnss, gain_imu, body_pos_m, body_state, body_var` |
 //!
+//! A channel is created at its first message: a topic without data (the
+//! diagnostics of an estimator that has none) is not in the file. The error
+//! of every estimate is against the truth at its own time, also for an
+//! estimator that answers after the streams (`ins-rts`, an external
+//! process). `/gnss/fix.sigma_m` is the fix's own σ, else the σ the
+//! estimators assume.
+//!
 //! Log and header times are `t0 + t` in nanoseconds (t0 = 0 for a
 //! simulated run, the log's absolute start for a replay). NaN is written
 //! as `null` (JSON has no NaN; the Plot panel leaves a gap).
@@ -83,14 +90,33 @@ const STATE_FIELDS: [&str; 9] = [
     "speed_mps",
 ];
 
-/// Channel ids of one estimator.
-#[derive(Debug, Clone, Copy)]
+/// The channels of one estimator, each created at its first message (an
+/// estimator without diagnostics has no diagnostics channel, issue 26).
+#[derive(Debug, Clone)]
 struct EstimatorChannels {
+    name: String,
+    /// pose, state, covariance, error, diagnostics.
+    ids: [Option<u16>; 5],
+}
+
+/// The kinds of estimator channel: (topic suffix, index in `ids`).
+const POSE: usize = 0;
+const STATE: usize = 1;
+const COVARIANCE: usize = 2;
+const ERROR: usize = 3;
+const DIAGNOSTICS: usize = 4;
+const SUFFIXES: [&str; 5] = ["pose", "state", "covariance", "error", "diagnostics"];
+
+/// Schema ids, for channels created on first use.
+#[derive(Debug, Clone, Copy)]
+struct Schemas {
     pose: u16,
     state: u16,
-    covariance: u16,
-    error: u16,
-    diagnostics: u16,
+    fix: u16,
+    imu: u16,
+    cov: u16,
+    err: u16,
+    diag: u16,
 }
 
 /// An export being written: call the methods in time order (a truth sample
@@ -98,16 +124,14 @@ struct EstimatorChannels {
 pub struct Export<W: Write + Seek> {
     w: mcap::Writer<W>,
     t0_s: f64,
-    truth_pose: u16,
-    truth_state: u16,
-    gnss_pose: u16,
-    gnss_fix: u16,
-    imu: u16,
+    schemas: Schemas,
     estimators: Vec<EstimatorChannels>,
     sequence: u32,
     last_truth: Option<TruthSample>,
     counts: BTreeMap<u16, u64>,
     topics: BTreeMap<String, u16>,
+    /// σ of a fix that carries none (the σ the estimators assume).
+    gnss_sigma_m: Option<f64>,
 }
 
 fn num(v: f64) -> Value {
@@ -128,7 +152,6 @@ impl<W: Write + Seek> Export<W> {
             .library(concat!("vdbench-rosbag ", env!("CARGO_PKG_VERSION")))
             .compression(Some(mcap::Compression::Zstd))
             .create(out)?;
-        let meta = BTreeMap::new();
         let pose_schema = w.add_schema(
             schema_name::POSE_IN_FRAME,
             "jsonschema",
@@ -204,42 +227,61 @@ impl<W: Write + Seek> Export<W> {
             )
             .as_bytes(),
         )?;
-        let mut topics = BTreeMap::new();
-        let mut ch = |schema: u16, topic: &str| {
-            let id = w.add_channel(schema, topic, "json", &meta)?;
-            topics.insert(topic.to_owned(), id);
-            Ok::<u16, mcap::McapError>(id)
-        };
-        let truth_pose = ch(pose_schema, "/truth/pose")?;
-        let truth_state = ch(state_schema, "/truth/state")?;
-        let gnss_pose = ch(pose_schema, "/gnss/pose")?;
-        let gnss_fix = ch(fix_schema, "/gnss/fix")?;
-        let imu = ch(imu_schema, "/imu")?;
-        let mut estimators = Vec::with_capacity(names.len());
-        for n in names {
-            let t = |s: &str| format!("/estimators/{n}/{s}");
-            estimators.push(EstimatorChannels {
-                pose: ch(pose_schema, &t("pose"))?,
-                state: ch(state_schema, &t("state"))?,
-                covariance: ch(cov_schema, &t("covariance"))?,
-                error: ch(err_schema, &t("error"))?,
-                diagnostics: ch(diag_schema, &t("diagnostics"))?,
-            });
-        }
+        let estimators = names
+            .iter()
+            .map(|n| EstimatorChannels {
+                name: n.clone(),
+                ids: [None; 5],
+            })
+            .collect();
         Ok(Self {
             w,
             t0_s,
-            truth_pose,
-            truth_state,
-            gnss_pose,
-            gnss_fix,
-            imu,
+            schemas: Schemas {
+                pose: pose_schema,
+                state: state_schema,
+                fix: fix_schema,
+                imu: imu_schema,
+                cov: cov_schema,
+                err: err_schema,
+                diag: diag_schema,
+            },
             estimators,
             sequence: 0,
             last_truth: None,
             counts: BTreeMap::new(),
-            topics,
+            topics: BTreeMap::new(),
+            gnss_sigma_m: None,
         })
+    }
+
+    /// The σ written for a fix that carries none (`/gnss/fix.sigma_m`): the
+    /// σ the estimators assume for it.
+    pub fn set_gnss_sigma_m(&mut self, sigma_m: f64) {
+        self.gnss_sigma_m = sigma_m.is_finite().then_some(sigma_m);
+    }
+
+    /// The channel of `topic`, created at its first message.
+    fn channel(&mut self, schema: u16, topic: &str) -> Result<u16, mcap::McapError> {
+        if let Some(&id) = self.topics.get(topic) {
+            return Ok(id);
+        }
+        let id = self.w.add_channel(schema, topic, "json", &BTreeMap::new())?;
+        self.topics.insert(topic.to_owned(), id);
+        Ok(id)
+    }
+
+    /// Estimator `i`'s channel of kind `k` (POSE … DIAGNOSTICS).
+    fn estimator_channel(&mut self, i: usize, k: usize) -> Result<u16, mcap::McapError> {
+        if let Some(id) = self.estimators[i].ids[k] {
+            return Ok(id);
+        }
+        let s = self.schemas;
+        let schema = [s.pose, s.state, s.cov, s.err, s.diag][k];
+        let topic = format!("/estimators/{}/{}", self.estimators[i].name, SUFFIXES[k]);
+        let id = self.channel(schema, &topic)?;
+        self.estimators[i].ids[k] = Some(id);
+        Ok(id)
     }
 
     /// Nanoseconds of `t0 + t_s` (clamped at 0; NaN → 0).
@@ -312,11 +354,13 @@ impl<W: Write + Seek> Export<W> {
     /// A truth (or reference) sample.
     pub fn truth(&mut self, s: &TruthSample) -> Result<(), mcap::McapError> {
         let p = self.pose(s.t_s, s.x_m, s.y_m, s.psi_rad);
-        self.put(self.truth_pose, s.t_s, &p)?;
+        let ch = self.channel(self.schemas.pose, "/truth/pose")?;
+        self.put(ch, s.t_s, &p)?;
         let st = Value::Object(Self::state(
             s.t_s, s.x_m, s.y_m, s.psi_rad, s.u_mps, s.v_mps, s.r_radps,
         ));
-        self.put(self.truth_state, s.t_s, &st)?;
+        let ch = self.channel(self.schemas.state, "/truth/state")?;
+        self.put(ch, s.t_s, &st)?;
         self.last_truth = Some(*s);
         Ok(())
     }
@@ -324,9 +368,12 @@ impl<W: Write + Seek> Export<W> {
     /// A GNSS fix the estimators saw.
     pub fn gnss(&mut self, f: &GnssFix) -> Result<(), mcap::McapError> {
         let p = self.pose(f.t_s, f.x_m, f.y_m, 0.0);
-        self.put(self.gnss_pose, f.t_s, &p)?;
-        let v = json!({"t_s": num(f.t_s), "x_m": num(f.x_m), "y_m": num(f.y_m), "sigma_m": f.sigma_m.map_or(Value::Null, num)});
-        self.put(self.gnss_fix, f.t_s, &v)
+        let ch = self.channel(self.schemas.pose, "/gnss/pose")?;
+        self.put(ch, f.t_s, &p)?;
+        let sigma = f.sigma_m.or(self.gnss_sigma_m);
+        let v = json!({"t_s": num(f.t_s), "x_m": num(f.x_m), "y_m": num(f.y_m), "sigma_m": sigma.map_or(Value::Null, num)});
+        let ch = self.channel(self.schemas.fix, "/gnss/fix")?;
+        self.put(ch, f.t_s, &v)
     }
 
     /// An IMU sample.
@@ -335,21 +382,38 @@ impl<W: Write + Seek> Export<W> {
             "t_s": num(m.t_s), "ax_mps2": num(m.ax_mps2), "ay_mps2": num(m.ay_mps2),
             "r_radps": num(m.r_radps), "r_dps": num(m.r_radps.to_degrees()), "psi_rad": num(m.psi_rad),
         });
-        self.put(self.imu, m.t_s, &v)
+        let ch = self.channel(self.schemas.imu, "/imu")?;
+        self.put(ch, m.t_s, &v)
     }
 
     /// Estimate `e` of estimator number `i` (spec order): pose, state,
     /// covariance, the error against the last truth sample when it has the
     /// same time, and the cascade's diagnostics when it has them.
     pub fn estimate(&mut self, i: usize, e: &Estimate) -> Result<(), mcap::McapError> {
-        let Some(&ch) = self.estimators.get(i) else {
+        let truth = self.last_truth.filter(|t| (t.t_s - e.t_s).abs() <= 1e-9);
+        self.estimate_against(i, e, truth.as_ref())
+    }
+
+    /// [`Export::estimate`] with the error against `truth` (the truth at
+    /// the estimate's time, as the metrics score it; `None`: no error
+    /// message): for estimates that arrive after the streams (a smoother,
+    /// an external process), whose time is long past the last truth sample.
+    pub fn estimate_against(
+        &mut self,
+        i: usize,
+        e: &Estimate,
+        truth: Option<&TruthSample>,
+    ) -> Result<(), mcap::McapError> {
+        if i >= self.estimators.len() {
             return Ok(());
-        };
+        }
         let p = self.pose(e.t_s, e.x_m, e.y_m, e.psi_rad);
-        self.put(ch.pose, e.t_s, &p)?;
+        let ch = self.estimator_channel(i, POSE)?;
+        self.put(ch, e.t_s, &p)?;
         let mut st = Self::state(e.t_s, e.x_m, e.y_m, e.psi_rad, e.u_mps, e.v_mps, e.r_radps);
         st.insert("fresh_gnss".into(), json!(e.fresh_gnss));
-        self.put(ch.state, e.t_s, &Value::Object(st))?;
+        let ch = self.estimator_channel(i, STATE)?;
+        self.put(ch, e.t_s, &Value::Object(st))?;
         let sd = |v: f64| v.max(0.0).sqrt();
         let cov = json!({
             "t_s": num(e.t_s),
@@ -359,8 +423,9 @@ impl<W: Write + Seek> Export<W> {
             "sigma_u_mps": num(sd(e.vel_cov[0][0])), "sigma_v_mps": num(sd(e.vel_cov[1][1])),
             "sigma_psi_deg": num(sd(e.psi_var).to_degrees()), "sigma_r_dps": num(sd(e.r_var).to_degrees()),
         });
-        self.put(ch.covariance, e.t_s, &cov)?;
-        if let Some(t) = self.last_truth.filter(|t| (t.t_s - e.t_s).abs() <= 1e-9) {
+        let ch = self.estimator_channel(i, COVARIANCE)?;
+        self.put(ch, e.t_s, &cov)?;
+        if let Some(t) = truth {
             let (dx, dy) = (e.x_m - t.x_m, e.y_m - t.y_m);
             let [[a, b], [c, d]] = e.pos_cov;
             let det = a * d - b * c;
@@ -372,7 +437,8 @@ impl<W: Write + Seek> Export<W> {
                 "psi_deg": num(wrap_deg(e.psi_rad - t.psi_rad)),
                 "r_dps": num((e.r_radps - t.r_radps).to_degrees()), "nees_pos": num(nees),
             });
-            self.put(ch.error, e.t_s, &err)?;
+            let ch = self.estimator_channel(i, ERROR)?;
+            self.put(ch, e.t_s, &err)?;
         }
         if let Some(c) = &e.cascade {
             let d = json!({
@@ -381,7 +447,8 @@ impl<W: Write + Seek> Export<W> {
                 "gain_imu": num(c.gain_imu), "body_pos_m": c.body_pos_m.map(num),
                 "body_state": c.body_state.map(num), "body_var": c.body_var.map(num),
             });
-            self.put(ch.diagnostics, e.t_s, &d)?;
+            let ch = self.estimator_channel(i, DIAGNOSTICS)?;
+            self.put(ch, e.t_s, &d)?;
         }
         Ok(())
     }
@@ -493,9 +560,14 @@ pub struct McapSink {
 }
 
 impl McapSink {
-    /// Starts `path` for the estimators `names` (times from 0).
-    pub fn create(path: &Path, names: &[String]) -> Result<Self, RosbagError> {
-        let file = ExportFile::create(path, names, 0.0)?;
+    /// Starts `path` for the estimators `names` (times from 0); a fix
+    /// without its own σ is written with `gnss_sigma_m` (the scenario's).
+    pub fn create(path: &Path, names: &[String], gnss_sigma_m: f64) -> Result<Self, RosbagError> {
+        let mut file = ExportFile::create(path, names, 0.0)?;
+        file.with(|x| {
+            x.set_gnss_sigma_m(gnss_sigma_m);
+            Ok(())
+        });
         Ok(Self { file })
     }
 
@@ -521,5 +593,9 @@ impl vdbench_sweep::RunSink for McapSink {
 
     fn on_estimate(&mut self, estimator: usize, e: &Estimate) {
         self.file.with(|x| x.estimate(estimator, e));
+    }
+
+    fn on_scored_estimate(&mut self, estimator: usize, e: &Estimate, truth: Option<&TruthSample>) {
+        self.file.with(|x| x.estimate_against(estimator, e, truth));
     }
 }

@@ -132,15 +132,17 @@ pub enum EngineError {
         /// The pool builder's message.
         reason: String,
     },
-    /// One run failed (an invalid spec, an estimator error).
-    #[error("cell {cell}, seed {seed}: {source}")]
+    /// One run failed (an invalid spec, an estimator error). The runner's
+    /// error is in the message, not a `source()`: a chain printer (`{:#}`)
+    /// would print it twice (issue 26).
+    #[error("cell {cell}, seed {seed}: {error}")]
     Run {
         /// Cell index.
         cell: usize,
         /// The run's seed.
         seed: u64,
         /// The runner's error.
-        source: Box<dyn StdError + Send + Sync>,
+        error: Box<dyn StdError + Send + Sync>,
     },
     /// Reading or writing the resume store failed.
     #[error("resume store {}: {source}", path.display())]
@@ -577,7 +579,7 @@ where
                     fail(EngineError::Run {
                         cell,
                         seed,
-                        source: e.into(),
+                        error: e.into(),
                     });
                     break;
                 }

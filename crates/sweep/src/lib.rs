@@ -3,6 +3,8 @@
 //!
 //! * [`metrics`] — per-run metrics of SPEC §5, accumulated online in
 //!   constant memory ([`MetricsAccumulator`] → [`Metrics`]).
+//! * [`coverage`] — the share of the scored span an estimator estimated,
+//!   and its gaps (the `coverage` metric, issue 26).
 //! * [`pipeline`] — one run: simulate, drive every estimator, score against
 //!   truth ([`run_once`]); [`score_streams`] scores any truth/GNSS/IMU triple
 //!   (real-log replay uses it with its RTK reference).
@@ -28,6 +30,7 @@
 #![deny(missing_docs)]
 
 mod cell_file;
+pub mod coverage;
 pub mod diverged;
 pub mod engine;
 pub mod failed;

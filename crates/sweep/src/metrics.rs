@@ -13,6 +13,8 @@
 
 use vdbench_types::{wrap_angle, Estimate, GnssFix, TruthSample};
 
+use crate::coverage::{Coverage, CoverageAccumulator};
+
 /// Which part of a run is scored (SPEC §5 "an optional warm-up time excludes
 /// the start"; SPEC §7 steady-state windows).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,7 +85,7 @@ impl MetricsConfig {
 }
 
 /// Number of metrics in [`Metrics`].
-pub const METRIC_COUNT: usize = 12;
+pub const METRIC_COUNT: usize = 13;
 
 /// The metric names of SPEC §5, in the order of [`Metrics::iter`]; sweep
 /// files select metrics by these names.
@@ -100,6 +102,7 @@ pub const METRIC_NAMES: [&str; METRIC_COUNT] = [
     "nees_pos",
     "nees_vel",
     "gnss_rmse_m",
+    "coverage",
 ];
 
 /// The metrics of one estimator over one run (SPEC §5). A value that could
@@ -130,6 +133,9 @@ pub struct Metrics {
     pub nees_vel: f64,
     /// Raw GNSS position error RMSE, for reference \[m\].
     pub gnss_rmse_m: f64,
+    /// Share of the scored span with estimates, 0…1 ([`crate::coverage`]):
+    /// the other metrics are over this share only.
+    pub coverage: f64,
 }
 
 impl Metrics {
@@ -153,6 +159,7 @@ impl Metrics {
             self.nees_pos,
             self.nees_vel,
             self.gnss_rmse_m,
+            self.coverage,
         ]
     }
 
@@ -171,6 +178,7 @@ impl Metrics {
             nees_pos: v[9],
             nees_vel: v[10],
             gnss_rmse_m: v[11],
+            coverage: v[12],
         }
     }
 
@@ -289,6 +297,11 @@ pub struct MetricsAccumulator {
     nees_pos: Mean,
     nees_vel: Mean,
     gnss: Mean,
+    /// Scored samples with a finite heading, velocity and yaw rate.
+    given: [u64; 3],
+    coverage: CoverageAccumulator,
+    n_grid: u64,
+    span_end_s: Option<f64>,
 }
 
 impl MetricsAccumulator {
@@ -310,7 +323,69 @@ impl MetricsAccumulator {
             nees_pos: Mean::default(),
             nees_vel: Mean::default(),
             gnss: Mean::default(),
+            given: [0; 3],
+            coverage: CoverageAccumulator::new(t0_s + cfg.warmup_s),
+            n_grid: 0,
+            span_end_s: None,
         }
+    }
+
+    /// One IMU sample at `t_s` (time order), and whether the estimator gave
+    /// an estimate for it: the grid of `coverage` ([`crate::coverage`]).
+    pub fn sample(&mut self, t_s: f64, estimated: bool) {
+        self.coverage.sample(t_s, estimated);
+        self.n_grid += 1;
+    }
+
+    /// The end of the scored span (the truth's last time) for `coverage`;
+    /// without it the span ends at the last sample.
+    pub fn end_span(&mut self, t_s: f64) {
+        self.span_end_s = Some(t_s);
+    }
+
+    /// The coverage with its gaps; `None` without a sample grid.
+    pub fn coverage(&self) -> Option<Coverage> {
+        if self.n_grid == 0 {
+            return None;
+        }
+        let end = self
+            .span_end_s
+            .or(self.coverage.last_t_s())
+            .unwrap_or(f64::NAN);
+        Some(self.coverage.finish(end))
+    }
+
+    /// The metrics that are NaN because the estimator never gave their
+    /// input (a left-out column: heading, velocity, yaw rate, a covariance,
+    /// pseudo-measurements), not because a value went non-finite: `null` in
+    /// metrics.json, and no failure (docs/PROTOCOL.md).
+    pub fn not_estimated(&self) -> Vec<&'static str> {
+        let [psi, vel, r] = self.given;
+        let mut out = Vec::new();
+        if vel == 0 {
+            out.extend([
+                "vel_rmse_mps",
+                "vel_u_rmse_mps",
+                "vel_v_rmse_mps",
+                "vel_ss_ratio",
+            ]);
+        }
+        if psi == 0 {
+            out.push("heading_rmse_deg");
+        }
+        if r == 0 {
+            out.push("yaw_rate_rmse_dps");
+        }
+        if self.pseudo.n == 0 {
+            out.push("pseudo_vel_rmse_mps");
+        }
+        if self.nees_pos.n == 0 {
+            out.push("nees_pos");
+        }
+        if self.nees_vel.n == 0 {
+            out.push("nees_vel");
+        }
+        out
     }
 
     /// Scores one estimate against the truth at the estimate's time.
@@ -329,6 +404,13 @@ impl MetricsAccumulator {
         }
         if t_rel < self.cfg.warmup_s {
             return;
+        }
+        for (n, v) in self
+            .given
+            .iter_mut()
+            .zip([est.psi_rad, est.u_mps + est.v_mps, est.r_radps])
+        {
+            *n += u64::from(v.is_finite());
         }
         let e_p = [est.x_m - truth.x_m, est.y_m - truth.y_m];
         let e_p2 = e_p[0] * e_p[0] + e_p[1] * e_p[1];
@@ -388,6 +470,7 @@ impl MetricsAccumulator {
             nees_pos: self.nees_pos.mean(),
             nees_vel: self.nees_vel.mean(),
             gnss_rmse_m: self.gnss.rms(),
+            coverage: self.coverage().map_or(f64::NAN, |c| c.share),
         }
     }
 }

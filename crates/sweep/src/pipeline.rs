@@ -11,7 +11,7 @@ use vdbench_estimator::{Estimator, EstimatorConfig, ParamError, RunInfo, SensorN
 use vdbench_sim::{simulate, SimError, SimOutput, SimScenario};
 use vdbench_types::{wrap_angle, Estimate, GnssFix, ImuSample, TruthSample};
 
-use crate::metrics::{MetricsAccumulator, MetricsConfig, MetricsError, RunResult};
+use crate::metrics::{Metrics, MetricsAccumulator, MetricsConfig, MetricsError, RunResult};
 
 /// Everything one run needs besides its seed.
 #[derive(Debug, Clone, PartialEq)]
@@ -271,6 +271,7 @@ fn score_impl(
     let names = unique_names(base_names.iter().copied());
     let mut per_estimator = Vec::with_capacity(estimators.len());
     let mut traces = Vec::new();
+    let mut failures = Vec::new();
     for (est, name) in estimators.iter_mut().zip(names) {
         let mut acc = MetricsAccumulator::new(*metrics_cfg, t0_s);
         for (f, t) in &gnss_pairs {
@@ -278,10 +279,12 @@ fn score_impl(
         }
         let mut cursor = TruthCursor::new(truth);
         let mut trace = Vec::new();
+        let mut times = Vec::new();
         let mut sink = |e: &Estimate| {
             if let Some(t) = cursor.at(e.t_s) {
                 acc.push(e, &t);
             }
+            times.push(e.t_s);
             if keep_traces {
                 trace.push(*e);
             }
@@ -291,10 +294,25 @@ fn score_impl(
             source,
         })?;
         if let Some(message) = est.take_failure() {
-            return Err(PipelineError::EstimatorFailed {
-                estimator: name,
+            // Kept for the caller: the wrappers turn it into an error, the
+            // `keep_going` ones keep the others' results (issue 26).
+            failures.push(crate::metrics::RunFailure {
+                estimator: name.clone(),
                 message,
             });
+            per_estimator.push((name.clone(), Metrics::nan()));
+            if keep_traces {
+                traces.push((name, Vec::new()));
+            }
+            continue;
+        }
+        // Coverage on the IMU times (issue 26).
+        times.sort_by(f64::total_cmp);
+        crate::coverage::mark(imu.iter().map(|s| s.t_s), &times, |t, hit| {
+            acc.sample(t, hit);
+        });
+        if let Some(last) = truth.last() {
+            acc.end_span(last.t_s);
         }
         per_estimator.push((name.clone(), acc.finish()));
         if keep_traces {
@@ -305,10 +323,21 @@ fn score_impl(
         RunResult {
             gnss_rmse_m,
             per_estimator,
-            failures: Vec::new(),
+            failures,
         },
         traces,
     ))
+}
+
+/// The first failure of `r` as an error (the callers that do not keep going).
+fn first_failure_is_error<T>(r: (RunResult, T)) -> Result<(RunResult, T), PipelineError> {
+    match r.0.failures.first() {
+        Some(f) => Err(PipelineError::EstimatorFailed {
+            estimator: f.estimator.clone(),
+            message: f.message.clone(),
+        }),
+        None => Ok(r),
+    }
 }
 
 /// The names the configs give (the names used on the command line and in files).
@@ -348,7 +377,9 @@ pub fn score_estimators(
 ) -> Result<RunResult, PipelineError> {
     let names: Vec<String> = estimators.iter().map(|e| e.name().to_string()).collect();
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
-    score_impl(truth, gnss, imu, estimators, &names, metrics_cfg, false).map(|(r, _)| r)
+    score_impl(truth, gnss, imu, estimators, &names, metrics_cfg, false)
+        .and_then(first_failure_is_error)
+        .map(|(r, _)| r)
 }
 
 /// [`score_estimators`] that also returns every estimate of every estimator.
@@ -362,6 +393,7 @@ pub fn score_estimators_with_traces(
     let names: Vec<String> = estimators.iter().map(|e| e.name().to_string()).collect();
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
     score_impl(truth, gnss, imu, estimators, &names, metrics_cfg, true)
+        .and_then(first_failure_is_error)
 }
 
 /// Builds every estimator of `estimators` for `noise`, runs it on the given
@@ -413,6 +445,34 @@ pub fn score_streams_with_traces(
 /// its header). Without traces the second value is empty.
 #[allow(clippy::too_many_arguments)] // the inputs of score_streams plus two
 pub fn score_streams_for_run(
+    truth: &[TruthSample],
+    gnss: &[GnssFix],
+    imu: &[ImuSample],
+    estimators: &[EstimatorConfig],
+    noise: &SensorNoise,
+    metrics_cfg: &MetricsConfig,
+    run: &RunInfo,
+    keep_traces: bool,
+) -> Result<(RunResult, EstimateTraces), PipelineError> {
+    score_streams_for_run_keep_going(
+        truth,
+        gnss,
+        imu,
+        estimators,
+        noise,
+        metrics_cfg,
+        run,
+        keep_traces,
+    )
+    .and_then(first_failure_is_error)
+}
+
+/// [`score_streams_for_run`] that goes on past an estimator that fails its
+/// run (an external process): it gets all-NaN metrics, an empty trace and
+/// a [`crate::metrics::RunFailure`] in [`RunResult::failures`]; the others
+/// are scored as without it (`vdbench replay` writes them, issue 26).
+#[allow(clippy::too_many_arguments)] // the inputs of score_streams plus two
+pub fn score_streams_for_run_keep_going(
     truth: &[TruthSample],
     gnss: &[GnssFix],
     imu: &[ImuSample],

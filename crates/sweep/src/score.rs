@@ -66,6 +66,8 @@ pub struct ScoreReport {
     pub n_matched: usize,
     /// The alignment applied, if any.
     pub alignment: Option<Se2>,
+    /// Coverage and gaps on the sample grid (issue 26).
+    pub coverage: Option<crate::coverage::Coverage>,
 }
 
 /// Why a trajectory cannot be scored.
@@ -225,6 +227,20 @@ pub fn score_trajectory(
     estimates: &[Estimate],
     opts: &ScoreOptions,
 ) -> Result<ScoreReport, ScoreError> {
+    score_trajectory_on_grid(truth, gnss, estimates, None, opts)
+}
+
+/// [`score_trajectory`] with the sample grid of `coverage`: the IMU times
+/// the estimator was asked at (a run's imu.csv), so that withheld samples
+/// count as gaps. Without a grid the estimates' own times are the grid:
+/// only the span before the first estimate is a gap.
+pub fn score_trajectory_on_grid(
+    truth: &[TruthSample],
+    gnss: &[GnssFix],
+    estimates: &[Estimate],
+    grid: Option<&[f64]>,
+    opts: &ScoreOptions,
+) -> Result<ScoreReport, ScoreError> {
     opts.metrics.validate().map_err(PipelineError::from)?;
     check_truth(truth)?;
     if let Association::Nearest { max_diff_s } = opts.association {
@@ -284,11 +300,19 @@ pub fn score_trajectory(
         truth.first().map(|s| s.t_s),
         gnss.first().map(|f| f.t_s),
         est.first().map(|e| e.t_s),
+        grid.and_then(|g| g.first().copied()),
     ]
     .into_iter()
     .flatten()
     .fold(f64::INFINITY, f64::min);
     let mut acc = MetricsAccumulator::new(opts.metrics, t0_s);
+    let times: Vec<f64> = est.iter().map(|e| e.t_s).collect();
+    crate::coverage::mark(grid.unwrap_or(&times).iter().copied(), &times, |t, hit| {
+        acc.sample(t, hit);
+    });
+    if let Some(last) = truth.last() {
+        acc.end_span(last.t_s);
+    }
     let mut cursor = TruthCursor::new(truth);
     for f in gnss {
         if let Some(t) = cursor.at(f.t_s) {
@@ -305,6 +329,7 @@ pub fn score_trajectory(
         n_estimates: est.len(),
         n_matched: pairs.len(),
         alignment,
+        coverage: acc.coverage(),
     })
 }
 

@@ -26,6 +26,13 @@ pub trait RunSink {
     fn on_event(&mut self, event: &SimEvent);
     /// Estimate `e` of estimator number `estimator` (spec order).
     fn on_estimate(&mut self, estimator: usize, e: &Estimate);
+    /// [`RunSink::on_estimate`] with the truth it was scored against
+    /// (`None` outside the truth track): also right for an estimate that
+    /// arrives after the streams. By default the truth is not used.
+    fn on_scored_estimate(&mut self, estimator: usize, e: &Estimate, truth: Option<&TruthSample>) {
+        let _ = truth;
+        self.on_estimate(estimator, e);
+    }
 }
 
 /// A sink that drops everything (metrics only).
@@ -65,6 +72,13 @@ impl RunSink for Tee<'_> {
             s.on_estimate(estimator, e);
         }
     }
+
+    fn on_scored_estimate(&mut self, estimator: usize, e: &Estimate, truth: Option<&TruthSample>) {
+        self.first.on_scored_estimate(estimator, e, truth);
+        if let Some(s) = self.second.as_mut() {
+            s.on_scored_estimate(estimator, e, truth);
+        }
+    }
 }
 
 /// An estimator whose state went non-finite.
@@ -99,6 +113,19 @@ pub struct StreamedRun {
     pub diverged: Vec<Divergence>,
     /// Truth samples, GNSS fixes and IMU samples the simulation produced.
     pub counts: [usize; 3],
+    /// Per estimator (spec order): its coverage with the gaps, and the
+    /// metrics it never gave the input for.
+    pub lanes: Vec<LaneReport>,
+}
+
+/// What a streamed run knows of one estimator beyond its metrics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaneReport {
+    /// Coverage and gaps (`None` for a failed or diverged estimator).
+    pub coverage: Option<crate::coverage::Coverage>,
+    /// Metrics that are NaN because their input was never given
+    /// ([`MetricsAccumulator::not_estimated`]).
+    pub not_estimated: Vec<&'static str>,
 }
 
 /// The output names of a spec's estimators, in order (`cascade`, then
@@ -107,10 +134,19 @@ pub fn output_names(spec: &RunSpec) -> Vec<String> {
     crate::pipeline::unique_names(spec.estimators.iter().map(|c| c.name()))
 }
 
-/// The estimate's state if every component is finite, else the divergence.
-fn state_of(e: &Estimate) -> Result<(), [f64; 6]> {
+/// Checks the estimate's state against what the estimator gives: the
+/// position always, and every other component that was finite in its first
+/// estimate (a left-out column of an external estimator is NaN from the
+/// start: not estimated, not diverged, issue 26). `given` is set at the
+/// first estimate. An infinite value always diverges.
+fn state_of(e: &Estimate, given: &mut Option<[bool; 6]>) -> Result<(), [f64; 6]> {
     let s = [e.x_m, e.y_m, e.psi_rad, e.u_mps, e.v_mps, e.r_radps];
-    if s.iter().all(|v| v.is_finite()) {
+    let mask = *given.get_or_insert_with(|| {
+        let mut m = s.map(|v| !v.is_nan());
+        (m[0], m[1]) = (true, true);
+        m
+    });
+    if s.iter().zip(mask).all(|(v, m)| v.is_finite() || (!m && v.is_nan())) {
         Ok(())
     } else {
         Err(s)
@@ -154,6 +190,10 @@ struct Lane {
     name: String,
     acc: MetricsAccumulator,
     diverged: Option<Divergence>,
+    given: Option<[bool; 6]>,
+    /// Times of its online estimates, kept for an estimator that may also
+    /// answer late (its coverage is found at the end, on the IMU times).
+    online_times: Option<Vec<f64>>,
 }
 
 impl Lane {
@@ -162,7 +202,7 @@ impl Lane {
         if self.diverged.is_some() {
             return false;
         }
-        if let Err(state) = state_of(e) {
+        if let Err(state) = state_of(e, &mut self.given) {
             self.diverged = Some(Divergence {
                 estimator: self.name.clone(),
                 t_s: e.t_s,
@@ -231,6 +271,8 @@ fn run_streamed_impl(
                 name,
                 acc: MetricsAccumulator::new(spec.metrics, t0_s),
                 diverged: None,
+                given: None,
+                online_times: may_answer_late(c).then(Vec::new),
             })
         })
         .collect::<Result<_, PipelineError>>()?;
@@ -240,25 +282,17 @@ fn run_streamed_impl(
         cur: None,
     };
     let mut counts = [0usize; 3];
-    let mut kept: Option<Vec<TruthSample>> = spec
-        .estimators
-        .iter()
-        .any(|c| {
-            // Estimators that may emit late (at `finish`): the smoother, and
-            // estimators from outside the crate (an external process answers
-            // asynchronously), so their estimates are scored too.
-            matches!(
-                c,
-                vdbench_estimator::EstimatorConfig::InsRts(_)
-                    | vdbench_estimator::EstimatorConfig::Custom(_)
-            )
-        })
-        .then(Vec::new);
+    let mut kept: Option<Vec<TruthSample>> =
+        spec.estimators.iter().any(may_answer_late).then(Vec::new);
+    // The IMU times, the coverage grid of the estimators that answer late.
+    let mut imu_times: Option<Vec<f64>> = kept.as_ref().map(|_| Vec::new());
+    let mut last_truth_s = f64::NAN;
     for event in simulation {
         if !truth_is_finite(&event.truth) {
             return Err(PipelineError::TruthNotFinite { truth: event.truth });
         }
         truth.push(event.truth);
+        last_truth_s = event.truth.t_s;
         if let Some(k) = &mut kept {
             k.push(event.truth);
         }
@@ -278,19 +312,41 @@ fn run_streamed_impl(
         }
         if let Some(imu) = &event.imu {
             counts[2] += 1;
+            if let Some(times) = &mut imu_times {
+                times.push(imu.t_s);
+            }
             for (i, lane) in lanes.iter_mut().enumerate() {
                 if lane.diverged.is_some() {
                     continue;
                 }
+                let mut estimated = false;
                 if let Some(e) = lane.est.on_imu(imu) {
-                    if lane.take(&e, truth.at(e.t_s)) {
-                        sink.on_estimate(i, &e);
+                    let t = truth.at(e.t_s);
+                    if lane.take(&e, t) {
+                        sink.on_scored_estimate(i, &e, t.as_ref());
+                        estimated = true;
+                        if let Some(t) = &mut lane.online_times {
+                            t.push(e.t_s);
+                        }
                     }
+                }
+                if lane.online_times.is_none() {
+                    lane.acc.sample(imu.t_s, estimated);
                 }
             }
         }
     }
     finish_offline(kept.as_deref(), &mut lanes, sink);
+    for lane in &mut lanes {
+        if let Some(mut online) = lane.online_times.take() {
+            online.sort_by(f64::total_cmp);
+            let grid = imu_times.as_deref().unwrap_or(&[]);
+            crate::coverage::mark(grid.iter().copied(), &online, |t, hit| {
+                lane.acc.sample(t, hit);
+            });
+        }
+        lane.acc.end_span(last_truth_s);
+    }
     // An estimator that failed its run (an external process that crashed,
     // hung or answered garbage) fails the run: its numbers mean nothing.
     // With keep_going only its own lane is marked (NaN metrics, a failure).
@@ -319,7 +375,17 @@ fn run_streamed_impl(
     // vector for every run — 1.1 KiB more per run with two estimators
     // (issue 12; `retained_bytes_per_run_are_the_metric_payload`).
     let mut per_estimator = Vec::with_capacity(lanes.len());
+    let mut reports = Vec::with_capacity(lanes.len());
     for (lane, failed) in lanes.into_iter().zip(failed) {
+        let ok = !failed && lane.diverged.is_none();
+        reports.push(LaneReport {
+            coverage: lane.acc.coverage().filter(|_| ok),
+            not_estimated: if ok {
+                lane.acc.not_estimated()
+            } else {
+                Vec::new()
+            },
+        });
         per_estimator.push(match lane.diverged {
             _ if failed => (lane.name, Metrics::nan()),
             Some(d) => {
@@ -337,7 +403,18 @@ fn run_streamed_impl(
         },
         diverged,
         counts,
+        lanes: reports,
     })
+}
+
+/// Estimators that may emit late (at `finish`): the smoother, and
+/// estimators from outside the crate (an external process answers
+/// asynchronously), so their estimates are scored too.
+fn may_answer_late(c: &vdbench_estimator::EstimatorConfig) -> bool {
+    matches!(
+        c,
+        vdbench_estimator::EstimatorConfig::InsRts(_) | vdbench_estimator::EstimatorConfig::Custom(_)
+    )
 }
 
 /// Collects what offline estimators emit at the end of the streams and
@@ -360,7 +437,10 @@ fn finish_offline(kept: Option<&[TruthSample]>, lanes: &mut [Lane], sink: &mut d
         for e in &late {
             let t = cursor.at(e.t_s);
             if lane.take(e, t) {
-                sink.on_estimate(i, e);
+                sink.on_scored_estimate(i, e, t.as_ref());
+                if let Some(times) = &mut lane.online_times {
+                    times.push(e.t_s);
+                }
             } else {
                 break;
             }
@@ -396,6 +476,8 @@ mod tests {
             name: "blows".into(),
             acc: MetricsAccumulator::new(crate::MetricsConfig::default(), 0.0),
             diverged: None,
+            given: None,
+            online_times: None,
         };
         let truth = TruthSample::default();
         let mut taken = 0;

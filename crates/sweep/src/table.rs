@@ -294,7 +294,8 @@ const SUMMARY_HEADER: [&str; 8] = [
     "mean", "std", "median", "ci_low", "ci_high", "n", "n_nan", "n_failed",
 ];
 
-pub(crate) fn csv_line(fields: impl IntoIterator<Item = String>) -> String {
+/// One CSV line (quoted where a field needs it), with its line end.
+pub fn csv_line(fields: impl IntoIterator<Item = String>) -> String {
     let mut line = fields
         .into_iter()
         .map(|f| csv_field(&f))

@@ -18,6 +18,11 @@ pub fn write_mcap(path: &Path, ex: &Experiment) -> anyhow::Result<PathBuf> {
     let traces = run.traces.as_deref().unwrap_or(&[]);
     let names: Vec<String> = traces.iter().map(|(n, _)| n.clone()).collect();
     let mut file = ExportFile::create(path, &names, ex.first.t0_s)?;
+    // A fix without its own σ: the σ the estimators assume.
+    file.with(|x| {
+        x.set_gnss_sigma_m(ex.assumed.noise.gnss_sigma_m);
+        Ok(())
+    });
     // (time, kind, estimator, index): kind 0 reference, 1 GNSS, 2 IMU, 3 estimate.
     let mut events: Vec<(f64, u8, usize, usize)> = Vec::new();
     events.extend(

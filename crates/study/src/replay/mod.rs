@@ -448,7 +448,9 @@ impl SeedJob<'_> {
             scenario: "replay".to_string(),
             seed: Some(seed),
         };
-        let (mut result, traces) = vdbench_sweep::pipeline::score_streams_for_run(
+        // An estimator that fails (an external process) does not lose the
+        // others' results: `vdbench replay` writes them and marks it (issue 26).
+        let (mut result, traces) = vdbench_sweep::pipeline::score_streams_for_run_keep_going(
             truth,
             &data.gnss,
             &data.imu,
@@ -460,6 +462,11 @@ impl SeedJob<'_> {
         )
         .with_context(|| format!("replaying seed {seed}"))?;
         let mut traces = keep.then_some(traces);
+        for f in &mut result.failures {
+            if let Some(i) = result.per_estimator.iter().position(|(n, _)| *n == f.estimator) {
+                f.estimator.clone_from(&self.estimators[i].name);
+            }
+        }
         for ((name, _), e) in result.per_estimator.iter_mut().zip(self.estimators) {
             name.clone_from(&e.name);
         }

@@ -150,12 +150,15 @@ pub fn metrics_table(per_estimator: &[(String, Metrics)]) -> String {
         .unwrap_or(0)
         .max(9);
     let mut s = format!("{:<w$}", "estimator");
+    // Coverage first: the other columns are over that share of the span.
+    let _ = write!(s, " {:>9}", "cover %");
     for (_, title) in TABLE_COLUMNS {
         let _ = write!(s, " {title:>9}");
     }
     s.push('\n');
     for (name, m) in per_estimator {
         let _ = write!(s, "{name:<w$}");
+        let _ = write!(s, " {:>9}", vdbench_sweep::coverage::percent(m.coverage));
         for (metric, _) in TABLE_COLUMNS {
             let _ = write!(s, " {:>9}", fmt3(m.get(metric).unwrap_or(f64::NAN)));
         }

@@ -271,9 +271,9 @@ fn failing_run_stops_the_grid_with_its_cell_and_seed() {
     };
     let err = run_grid_with(&grid, 3, 10, 1, None, &cancel, &no_progress, &runner);
     match err {
-        Err(EngineError::Run { cell, seed, source }) => {
+        Err(EngineError::Run { cell, seed, error }) => {
             assert_eq!((cell, seed), (3, 12));
-            assert_eq!(source.to_string(), "estimator diverged");
+            assert_eq!(error.to_string(), "estimator diverged");
         }
         other => panic!("expected a run error, got {other:?}"),
     }

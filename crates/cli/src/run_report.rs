@@ -1,0 +1,187 @@
+//! What `vdbench run` and `vdbench replay` add to their metrics (issue 26):
+//! every estimator's coverage with its gaps in metrics.json, the note a
+//! table gets when the estimators' coverage differs, and the failed
+//! estimators: `failed.csv` (as a `--keep-going` sweep writes it), a
+//! `failed` entry in metrics.json, and one error for the exit status —
+//! after every estimator that succeeded has been written.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use vdbench_sweep::coverage::{percent, Coverage};
+use vdbench_sweep::table::csv_line;
+use vdbench_sweep::{write_atomic, RunFailure};
+
+/// The files a run directory holds about the run as a whole: removed when
+/// a new run starts in the directory, so that a run that stops half-way
+/// never leaves an earlier run's metrics looking like its own.
+pub const RUN_INDEX_FILES: [&str; 3] = ["metrics.json", "failed.csv", "summary.json"];
+
+/// Removes the previous run's index files (see [`RUN_INDEX_FILES`]).
+pub fn clear_run_index(out_dir: &Path) -> Result<()> {
+    for name in RUN_INDEX_FILES {
+        let path = out_dir.join(name);
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(e).with_context(|| format!("removing {}", path.display()))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// A whole run failed before anything was scored: when the directory holds
+/// an earlier run, `failed.csv` names the error (estimator `-`), so the
+/// earlier files are marked as not this run's.
+pub fn mark_run_failed(out_dir: &Path, seed: u64, error: &anyhow::Error) {
+    if !out_dir.is_dir() {
+        return;
+    }
+    let mut text = csv_line(["estimator", "seed", "message"].map(String::from));
+    text.push_str(&csv_line([
+        "-".to_string(),
+        seed.to_string(),
+        format!("{error:#}"),
+    ]));
+    // Best effort: the error itself is what the user sees.
+    let _ = write_atomic(&out_dir.join("failed.csv"), text.as_bytes());
+}
+
+/// metrics.json with every estimator's coverage gaps (the share is the
+/// `coverage` metric already) and, for a failed estimator, its message.
+pub fn annotate_metrics(
+    metrics_json: &str,
+    coverage: &[(String, Option<Coverage>)],
+    failures: &[RunFailure],
+) -> String {
+    let Ok(mut v) = serde_json::from_str::<serde_json::Value>(metrics_json) else {
+        return metrics_json.to_string();
+    };
+    for (name, c) in coverage {
+        let (Some(c), Some(m)) = (c, v["estimators"].get_mut(name.as_str())) else {
+            continue;
+        };
+        if let (Some(m), Some(extra)) = (m.as_object_mut(), c.to_json().as_object()) {
+            for (k, x) in extra {
+                if k != "coverage" {
+                    m.insert(k.clone(), x.clone());
+                }
+            }
+        }
+    }
+    for f in failures {
+        if let Some(m) = v["estimators"].get_mut(f.estimator.as_str()) {
+            m["failed"] = serde_json::json!(f.message);
+        }
+    }
+    if !failures.is_empty() {
+        v["failed"] = serde_json::json!(failures
+            .iter()
+            .map(|f| f.estimator.clone())
+            .collect::<Vec<_>>());
+    }
+    let mut text = format!("{v:#}");
+    text.push('\n');
+    text
+}
+
+/// Writes `failed.csv` (`estimator,seed,message`, one row per failed
+/// (seed, estimator)) when an estimator failed, removes a stale one otherwise.
+pub fn write_failed(out_dir: &Path, failures: &[(u64, RunFailure)]) -> Result<()> {
+    let path = out_dir.join("failed.csv");
+    if failures.is_empty() {
+        return match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(e).with_context(|| format!("removing a stale {}", path.display()))
+            }
+            _ => Ok(()),
+        };
+    }
+    let mut text = csv_line(["estimator", "seed", "message"].map(String::from));
+    for (seed, f) in failures {
+        text.push_str(&csv_line([
+            f.estimator.clone(),
+            seed.to_string(),
+            f.message.clone(),
+        ]));
+    }
+    write_atomic(&path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))
+}
+
+/// The error a run with failed estimators ends with (exit status 1), after
+/// the others were written: each message once (a message names its seed).
+pub fn failures_error(failures: &[(u64, RunFailure)], out_dir: &Path) -> Option<anyhow::Error> {
+    if failures.is_empty() {
+        return None;
+    }
+    let mut msg = format!(
+        "{} estimator run(s) failed; the other estimators' files are written, {} names the \
+         failed ones:",
+        failures.len(),
+        out_dir.join("failed.csv").display()
+    );
+    for (_, f) in failures {
+        msg.push_str(&format!("\n  estimator {}: {}", f.estimator, f.message));
+    }
+    Some(anyhow::anyhow!(msg))
+}
+
+/// The note under a metrics table whose estimators' coverage differs
+/// (their metrics are over different samples), `None` when all are equal.
+pub fn unequal_coverage_note(coverage: &[(String, Option<Coverage>)], t0_s: f64) -> Option<String> {
+    let shares: Vec<f64> = coverage
+        .iter()
+        .filter_map(|(_, c)| c.as_ref().map(|c| c.share))
+        .collect();
+    let equal = shares.windows(2).all(|w| w[0] == w[1]);
+    if equal {
+        return None;
+    }
+    let mut s = String::from(
+        "coverage differs, so these metrics are over different samples (a withheld sample \
+         is not scored):",
+    );
+    for (name, c) in coverage {
+        if let Some(c) = c {
+            s.push_str(&format!("\n  {name}: {}", c.describe(t0_s)));
+        }
+    }
+    Some(s)
+}
+
+/// A table cell for the coverage share (`100.0`, `83.3`, `-`).
+pub fn coverage_cell(share: f64) -> String {
+    percent(share)
+}
+
+/// Removes every `estimates/<name>.{csv,tum}` that this run did not produce
+/// (a built-in or external estimator of an earlier run, or one that failed
+/// in this one), so that the directory describes one run (issue 26). Files
+/// with other extensions are left alone.
+pub fn remove_stale(est_dir: &Path, produced: &[String]) -> Result<usize> {
+    let mut removed = 0;
+    let Ok(entries) = std::fs::read_dir(est_dir) else {
+        return Ok(0);
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let ours = path
+            .extension()
+            .is_some_and(|e| e == "csv" || e == "tum");
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if !ours || produced.iter().any(|n| *n == stem) {
+            continue;
+        }
+        match std::fs::remove_file(&path) {
+            Ok(()) => removed += 1,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(e).with_context(|| format!("removing {}", path.display())),
+        }
+    }
+    Ok(removed)
+}
+
