@@ -145,7 +145,13 @@ fn issue26_each_optional_column_left_out_nulls_its_metrics_only() {
         (&["psi_rad"], &["heading_rmse_deg"]),
         (
             &["u_mps", "v_mps"],
-            &["vel_rmse_mps", "vel_u_rmse_mps", "vel_v_rmse_mps", "vel_ss_ratio"],
+            &[
+                "vel_rmse_mps",
+                "vel_u_rmse_mps",
+                "vel_v_rmse_mps",
+                "vel_ss_ratio",
+                "nees_vel",
+            ],
         ),
         (&["r_radps"], &["yaw_rate_rmse_dps"]),
         (&["var_x_m2", "var_y_m2", "cov_xy_m2"], &["nees_pos"]),
@@ -451,24 +457,27 @@ fn issue26_help_examples_paste_and_replay_help_names_its_default_estimators() {
                 "{sub:?}: example line over 80 columns:\n{line}"
             );
             let is_command = line.starts_with("  vdbench ");
-            let is_continuation = line.starts_with("      ");
+            let is_continuation = line.starts_with("      ") && !line.trim().starts_with('#');
+            // A note is a shell comment, harmless when pasted.
+            let is_note = line.trim().starts_with('#');
             assert!(
-                is_command || is_continuation,
-                "{sub:?}: not a command or its continuation:\n{line}"
+                is_command || is_continuation || is_note,
+                "{sub:?}: not a command, its continuation or a # note:\n{line}"
             );
-            if continued {
-                assert!(is_continuation, "{sub:?}: a `\\` without a next line:\n{line}");
-            }
+            assert_eq!(
+                continued, is_continuation,
+                "{sub:?}: a continuation line without a `\\` before it (or the reverse):\n{line}"
+            );
             continued = line.trim_end().ends_with('\\');
         }
         assert!(!continued, "{sub:?}: the last example ends with `\\`");
     }
+    // The default of `replay --estimators` is the list the code runs.
     let r = vdbench(["replay", "--help"]);
-    let help = assert_ok(&r);
-    assert!(
-        help.contains("else cascade,naive-ca,ins-ekf,ins-rts,es-ins"),
-        "{help}"
-    );
+    let help = assert_ok(&r).split_whitespace().collect::<Vec<_>>().join(" ");
+    let default = vdbench_study::estimators::ESTIMATOR_NAMES.join(",");
+    assert!(default.contains("es-ins"), "{default}");
+    assert!(help.contains(&format!("else {default})")), "{help}");
 }
 
 #[test]
@@ -535,7 +544,7 @@ fn replay_ab(tmp: &Path, command: &str, out: &str) -> (crate::common::Run, PathB
         "--estimators",
         "ins-ekf,ab",
         "--max-duration",
-        "60",
+        "150",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -561,7 +570,8 @@ fn issue26_replay_shows_a_withheld_start_and_keeps_the_others_on_failure() {
         ekf["coverage_uncovered_s"].as_f64().unwrap(),
         ab["coverage_uncovered_s"].as_f64().unwrap(),
     );
-    assert!((u_ab - u_ekf - 10.0).abs() < 0.05, "{u_ekf} s vs {u_ab} s");
+    // (ins-ekf's first sample has no estimate: 9.95 s more, not 10.)
+    assert!((u_ab - u_ekf - 10.0).abs() < 0.1, "{u_ekf} s vs {u_ab} s");
     assert!(c_ab < c_ekf && c_ekf <= 1.0, "{c_ekf} vs {c_ab}");
     let row = stdout
         .lines()

@@ -61,7 +61,7 @@ Examples:
   vdbench replay robot.mcap --imu-topic /imu/data --gnss-topic /gnss/fix \\
       --reference-topic /rtk/fix
   vdbench replay robot.mcap --imu-mount-rpy-deg 0,0,180 --mcap run.mcap
-      (then open run.mcap in Foxglove)
+      # then open run.mcap in Foxglove
 
 Exit status: 0 success, 2 invalid input (arguments, malformed log files), 1 other failures.";
 

@@ -87,9 +87,9 @@ Examples:
   vdbench sweep scenarios/sweeps/beta_fbf.toml --runs 20 --out /tmp/beta
   vdbench sweep scenarios/sweeps/beta_fbf.toml --resume     # after Ctrl-C
   vdbench sweep examples/external/cv_kf_sweep.toml --keep-going --jobs 2
-      (failed runs are counted in n_failed)
+      # failed runs are counted in n_failed
   vdbench sweep scenarios/sweeps/gnss_rate.toml --shard 0/4 \\
-      --shard-dir /scratch/s          (then --shard 1/4, 2/4, 3/4)
+      --shard-dir /scratch/s   # then --shard 1/4, 2/4 and 3/4
   vdbench sweep merge /scratch/s --out results/tables/gnss_rate",
     args_conflicts_with_subcommands = true,
     subcommand_negates_reqs = true

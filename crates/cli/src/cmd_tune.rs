@@ -58,7 +58,8 @@ Examples:
   vdbench tune scenarios/*.toml --estimator naive-ca \\
       --folds scenarios+seeds:2 \\
       --set 'estimators.naive-ca.process_noise.jerk_psd=[0.003,0.003,1e-6]' \\
-      --param 'process_noise.jerk_psd[0],process_noise.jerk_psd[1]=log:1e-4..10:11' \\
+      --param \\
+      'process_noise.jerk_psd[0],process_noise.jerk_psd[1]=log:1e-4..10:11' \\
       --param 'process_noise.jerk_psd[2]=log:1e-8..1e2:11' \\
       --write-to /tmp/q.toml
   vdbench tune --replay ../shared/data/rtklibexplorer_drive_0708 --blocks 4 \\

@@ -23,7 +23,7 @@ Examples:
   vdbench run scenarios/straight.toml --set gnss.rate_hz=4 \\
       --set estimators.cascade.beta=1.35
   vdbench score my_filter.tum --truth results/runs/straight
-  vdbench run examples/external/cv_kf.toml   # a Python estimator, docs/PROTOCOL.md
+  vdbench run examples/external/cv_kf.toml   # Python, docs/PROTOCOL.md
   vdbench allan ../shared/data/rtklibexplorer_drive_0708 --static   # IMU noise
   vdbench tune scenarios/slalom.toml scenarios/circle.toml --estimator cascade \\
       --set 'estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6]' \\

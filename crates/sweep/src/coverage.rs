@@ -114,6 +114,11 @@ impl CoverageAccumulator {
     pub fn sample(&mut self, t_s: f64, estimated: bool) {
         if self.first_t_s.is_none() {
             self.first_t_s = Some(t_s);
+            // Before the first sample nothing was asked: a gap from the
+            // span's start (a replay's alignment), merged with what follows.
+            if t_s > self.span_start_s {
+                self.open_gap = Some(self.span_start_s);
+            }
         }
         if let Some((t_prev, est_prev)) = self.prev {
             if !est_prev && self.open_gap.is_none() {
@@ -149,50 +154,27 @@ impl CoverageAccumulator {
         let start = self.span_start_s;
         let span = span_end_s - start;
         let mut acc = self.clone();
-        // Before the first sample: uncovered (nothing was asked).
-        let mut lead = 0.0;
-        let mut lead_gap = None;
-        match acc.first_t_s {
-            Some(t) if t > start => {
-                lead = t.min(span_end_s) - start;
-                lead_gap = Some((start, t.min(span_end_s)));
-            }
-            None => {
-                lead = span.max(0.0);
-                lead_gap = Some((start, span_end_s));
-            }
-            _ => {}
-        }
-        // The last sample stands until the span's end.
-        if let Some((t_last, est_last)) = acc.prev {
-            let open = acc.open_gap.take().or((!est_last).then_some(t_last));
-            if let Some(from) = open {
-                acc.close_gap(from, span_end_s);
-            }
-        }
-        // Gaps that reach past the span's end are clipped there.
-        let mut uncovered = 0.0;
-        let mut gaps = Vec::new();
-        let mut n_gaps = 0;
-        if let Some(g) = lead_gap.filter(|(a, b)| b > a) {
-            gaps.push(g);
-            n_gaps += 1;
-            uncovered += lead;
-        }
-        for &(a, b) in &acc.gaps {
-            let b2 = b.min(span_end_s);
-            if b2 > a {
-                uncovered += b2 - a;
-                if gaps.len() < MAX_LISTED_GAPS {
-                    gaps.push((a, b2));
+        match acc.prev {
+            // The last sample stands until the span's end.
+            Some((t_last, est_last)) => {
+                if let Some(from) = acc.open_gap.take().or((!est_last).then_some(t_last)) {
+                    acc.close_gap(from, span_end_s.max(t_last));
                 }
             }
+            None => acc.close_gap(start, span_end_s),
         }
-        // Gaps past the listed ones: their clipped time is in the total.
-        let listed_raw: f64 = acc.gaps.iter().map(|&(a, b)| b - a).sum();
-        let unlisted = (acc.closed_uncovered_s - listed_raw).max(0.0);
-        uncovered += unlisted;
-        n_gaps += acc.n_gaps;
+        // Gaps past the span's end (an IMU stream longer than the truth)
+        // are clipped there; the total is of the clipped gaps.
+        let mut uncovered = acc.closed_uncovered_s;
+        let mut gaps = Vec::with_capacity(acc.gaps.len());
+        for &(a, b) in &acc.gaps {
+            let b2 = b.min(span_end_s);
+            uncovered -= b - b2.max(a);
+            if b2 > a {
+                gaps.push((a, b2));
+            }
+        }
+        let uncovered = uncovered.max(0.0);
         let share = if span > 0.0 && span.is_finite() {
             if uncovered > 0.0 {
                 (1.0 - uncovered / span).clamp(0.0, 1.0)
@@ -206,7 +188,7 @@ impl CoverageAccumulator {
             share,
             span_s: (start, span_end_s),
             gaps,
-            n_gaps,
+            n_gaps: acc.n_gaps,
             uncovered_s: uncovered,
         }
     }

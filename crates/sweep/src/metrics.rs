@@ -436,7 +436,8 @@ impl MetricsAccumulator {
         if let Some(q) = nees2(e_p, est.pos_cov) {
             self.nees_pos.add(q);
         }
-        if let Some(q) = nees2(e_v, est.vel_cov) {
+        // Without a velocity (a left-out column) there is no velocity NEES.
+        if let Some(q) = nees2(e_v, est.vel_cov).filter(|_| est.u_mps.is_finite() && est.v_mps.is_finite()) {
             self.nees_vel.add(q);
         }
     }
