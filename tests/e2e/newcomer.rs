@@ -75,7 +75,10 @@ fn scenario(dir: &Path, run: &str, command: &str, cwd: Option<&str>) -> PathBuf 
 fn estimator(dir: &Path, args: &[&str]) -> String {
     let py = dir.join("est.py");
     std::fs::write(&py, ESTIMATOR_PY).unwrap();
-    let mut parts = vec!["\"python3\"".to_string(), format!("{:?}", py.to_str().unwrap())];
+    let mut parts = vec![
+        "\"python3\"".to_string(),
+        format!("{:?}", py.to_str().unwrap()),
+    ];
     parts.extend(args.iter().map(|a| format!("{a:?}")));
     format!("[{}]", parts.join(", "))
 }
@@ -261,7 +264,9 @@ fn issue26_a_withheld_start_shows_in_run_score_and_sweep_tables() {
     let mean: f64 = row.split(',').nth(3).unwrap().parse().unwrap();
     assert!((mean - 50.0 / 60.0).abs() < 1e-9, "{row}");
     let md = read(&sw_out.join("table.md"));
-    assert!(md.contains("coverage"), "{md}");
+    for part in ["**Coverage differs**", "ins-ekf 100.0 %", "ab 83.3 %"] {
+        assert!(md.contains(part), "`{part}` missing:\n{md}");
+    }
 }
 
 #[test]
@@ -270,7 +275,12 @@ fn issue26_a_failing_external_estimator_leaves_the_others_files_and_failed_csv()
     let out = tmp.path().join("o");
     // First a good run with `ab`, then one where `ab` fails, in the same --out.
     let good = estimator(tmp.path(), &[ALL]);
-    let f = scenario(tmp.path(), "[\"ins-ekf\", \"cascade\", \"ab\"]", &good, None);
+    let f = scenario(
+        tmp.path(),
+        "[\"ins-ekf\", \"cascade\", \"ab\"]",
+        &good,
+        None,
+    );
     assert_ok(&vdbench([
         "run",
         f.to_str().unwrap(),
@@ -290,7 +300,10 @@ fn issue26_a_failing_external_estimator_leaves_the_others_files_and_failed_csv()
     ]);
     let err = assert_fails(&r, 1);
     assert_eq!(err.matches("my filter exploded").count(), 1, "{err}");
-    assert!(err.contains("estimator ab") && err.contains("seed 9"), "{err}");
+    assert!(
+        err.contains("estimator ab") && err.contains("seed 9"),
+        "{err}"
+    );
     for name in ["ins-ekf", "cascade"] {
         let csv = read(&out.join(format!("estimates/{name}.csv")));
         assert_eq!(csv.lines().count(), 1202, "{name}");
@@ -303,7 +316,10 @@ fn issue26_a_failing_external_estimator_leaves_the_others_files_and_failed_csv()
     let mut lines = failed.lines();
     assert_eq!(lines.next(), Some("estimator,seed,message"));
     let row = lines.next().unwrap_or_default();
-    assert!(row.starts_with("ab,9,") && row.contains("exit status: 7"), "{failed}");
+    assert!(
+        row.starts_with("ab,9,") && row.contains("exit status: 7"),
+        "{failed}"
+    );
     let m = metrics(&out);
     assert_eq!(m["seed"], 9);
     assert_eq!(m["failed"], serde_json::json!(["ab"]));
@@ -342,7 +358,12 @@ fn issue26_protocol_failures_say_the_exit_status_and_cwd_is_the_files_directory(
         "[\"sh\", \"-c\", \"cat > /dev/null; exit 3\"]",
         None,
     );
-    let r = vdbench(["run", f.to_str().unwrap(), "--out", tmp.path().join("o").to_str().unwrap()]);
+    let r = vdbench([
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        tmp.path().join("o").to_str().unwrap(),
+    ]);
     let err = assert_fails(&r, 1);
     assert!(
         err.contains("stdout ended before the header line")
@@ -369,7 +390,10 @@ fn issue26_protocol_failures_say_the_exit_status_and_cwd_is_the_files_directory(
     assert_ok(&r);
     let (r, _) = run_ab(tmp.path(), "[\"ab\"]", &["t_s,x_m,y_m", "0", "1e-6"], "o4");
     let err = assert_fails(&r, 1);
-    assert!(err.contains("stdout line 2: t_s = 0.000001 but IMU sample 1"), "{err}");
+    assert!(
+        err.contains("stdout line 2: t_s = 0.000001 but IMU sample 1"),
+        "{err}"
+    );
 }
 
 /// Messages per topic of an MCAP file, and its channels' topics.
@@ -385,7 +409,11 @@ fn mcap_topics(path: &Path) -> (std::collections::BTreeMap<String, usize>, Vec<S
         }
         *counts.entry(m.channel.topic.clone()).or_insert(0) += 1;
     }
-    assert_eq!(first_fix_sigma, Some(serde_json::json!(2.5)), "/gnss/fix sigma_m");
+    assert_eq!(
+        first_fix_sigma,
+        Some(serde_json::json!(2.5)),
+        "/gnss/fix sigma_m"
+    );
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
     let channels = summary.channels.values().map(|c| c.topic.clone()).collect();
     (counts, channels)
@@ -395,7 +423,12 @@ fn mcap_topics(path: &Path) -> (std::collections::BTreeMap<String, usize>, Vec<S
 fn issue26_the_mcap_export_scores_late_estimators_at_each_estimates_time() {
     let tmp = tempdir();
     let cmd = estimator(tmp.path(), &[ALL]);
-    let f = scenario(tmp.path(), "[\"cascade\", \"ins-ekf\", \"ins-rts\", \"ab\"]", &cmd, None);
+    let f = scenario(
+        tmp.path(),
+        "[\"cascade\", \"ins-ekf\", \"ins-rts\", \"ab\"]",
+        &cmd,
+        None,
+    );
     let mcap = tmp.path().join("run.mcap");
     assert_ok(&vdbench([
         "run",
@@ -414,11 +447,15 @@ fn issue26_the_mcap_export_scores_late_estimators_at_each_estimates_time() {
         assert_eq!(n, Some(1201), "{name}: {counts:?}");
     }
     // Channels only where there is data: diagnostics for the cascade only.
-    assert!(channels.iter().any(|t| t == "/estimators/cascade/diagnostics"));
+    assert!(channels
+        .iter()
+        .any(|t| t == "/estimators/cascade/diagnostics"));
     for t in &channels {
         assert!(counts.contains_key(t), "empty channel {t}");
     }
-    assert!(!channels.iter().any(|t| t == "/estimators/ins-ekf/diagnostics"));
+    assert!(!channels
+        .iter()
+        .any(|t| t == "/estimators/ins-ekf/diagnostics"));
 }
 
 #[test]
@@ -474,7 +511,10 @@ fn issue26_help_examples_paste_and_replay_help_names_its_default_estimators() {
     }
     // The default of `replay --estimators` is the list the code runs.
     let r = vdbench(["replay", "--help"]);
-    let help = assert_ok(&r).split_whitespace().collect::<Vec<_>>().join(" ");
+    let help = assert_ok(&r)
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
     let default = vdbench_study::estimators::ESTIMATOR_NAMES.join(",");
     assert!(default.contains("es-ins"), "{default}");
     assert!(help.contains(&format!("else {default})")), "{help}");
@@ -498,7 +538,13 @@ fn issue26_a_sweep_writing_to_a_log_shows_progress_while_it_runs() {
     .unwrap();
     let log = tmp.path().join("log");
     let mut child = Command::new(env!("CARGO_BIN_EXE_vdbench"))
-        .args(["sweep", sweep.to_str().unwrap(), "--no-plots", "--jobs", "1"])
+        .args([
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--no-plots",
+            "--jobs",
+            "1",
+        ])
         .args(["--out", tmp.path().join("o").to_str().unwrap()])
         .env("VDBENCH_PROGRESS_EVERY_S", "0.2")
         .stdout(Stdio::null())
@@ -524,11 +570,18 @@ fn issue26_a_sweep_writing_to_a_log_shows_progress_while_it_runs() {
     let status = child.wait().unwrap();
     let text = read(&log);
     assert!(status.success(), "{text}");
-    let line = seen_while_running.unwrap_or_else(|| panic!("no progress line while running:\n{text}"));
+    let line =
+        seen_while_running.unwrap_or_else(|| panic!("no progress line while running:\n{text}"));
     // "sweep progress: 12/120 runs, cells 0/3, 25.3 runs/s, ETA 4 s"
-    assert!(line.contains("/120 runs, cells ") && line.contains("runs/s, ETA "), "{line}");
+    assert!(
+        line.contains("/120 runs, cells ") && line.contains("runs/s, ETA "),
+        "{line}"
+    );
     assert!(text.contains("120/120 runs, cells 3/3, done in"), "{text}");
-    assert!(!text.contains('\r'), "no terminal control in a log:\n{text:?}");
+    assert!(
+        !text.contains('\r'),
+        "no terminal control in a log:\n{text:?}"
+    );
 }
 
 const DRIVE: &str = "../shared/data/rtklibexplorer_drive_0708";
@@ -578,7 +631,10 @@ fn issue26_replay_shows_a_withheld_start_and_keeps_the_others_on_failure() {
         .find(|l| l.starts_with("ab "))
         .unwrap_or_else(|| panic!("no ab row:\n{stdout}"));
     let shown: f64 = row.split_whitespace().nth(1).unwrap().parse().unwrap();
-    assert!(shown < 100.0 && (shown - 100.0 * c_ab).abs() < 0.11, "{row}");
+    assert!(
+        shown < 100.0 && (shown - 100.0 * c_ab).abs() < 0.11,
+        "{row}"
+    );
     assert!(stdout.contains("coverage differs"), "{stdout}");
 
     // The external estimator fails: ins-ekf's files are written, ab is marked.
@@ -589,7 +645,13 @@ fn issue26_replay_shows_a_withheld_start_and_keeps_the_others_on_failure() {
     assert!(read(&out.join("estimates/ins-ekf.csv")).lines().count() > 1000);
     assert!(!out.join("estimates/ab.csv").exists());
     let failed = read(&out.join("failed.csv"));
-    assert!(failed.lines().nth(1).is_some_and(|l| l.starts_with("ab,1,")), "{failed}");
+    assert!(
+        failed
+            .lines()
+            .nth(1)
+            .is_some_and(|l| l.starts_with("ab,1,")),
+        "{failed}"
+    );
     let m = metrics(&out);
     assert_eq!(m["failed"], serde_json::json!(["ab"]));
     assert!(m["estimators"]["ins-ekf"]["pos_rmse_m"].as_f64().is_some());

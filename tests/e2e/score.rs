@@ -31,7 +31,8 @@ fn score(traj: &Path, dir: &Path, extra: &[&str]) -> Value {
 fn close(a: &Value, b: &Value, tol: f64) -> bool {
     match (a.as_f64(), b.as_f64()) {
         (Some(x), Some(y)) => (x - y).abs() <= tol * y.abs().max(1.0),
-        (None, None) => a.is_null() && b.is_null(),
+        // Nulls, and the coverage's span and gap lists (issue 26): equal.
+        (None, None) => a == b,
         _ => false,
     }
 }

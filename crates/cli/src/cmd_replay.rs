@@ -563,15 +563,11 @@ fn write_first_seed(
     crate::run_report::remove_stale(&est_dir, &produced)?;
     files.push((
         out_dir.join("metrics.json"),
-        crate::run_report::annotate_metrics(
-            &output::metrics_json(
-                log_name,
-                seeds[0],
-                first_run.result.gnss_rmse_m,
-                &first_run.result.per_estimator,
-            ),
+        crate::run_report::metrics_json(
+            log_name,
+            seeds[0],
+            &first_run.result,
             &crate::replay_outputs::coverage_of_traces(ex, &ok, warmup_s),
-            &first_run.result.failures,
         ),
     ));
     if seeds.len() > 1 {

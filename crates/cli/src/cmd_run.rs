@@ -6,11 +6,10 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use vdbench_cli::run_files::RunFiles;
 use vdbench_cli::run_report;
-use vdbench_sweep::coverage::Coverage;
 use vdbench_cli::UsageError;
 use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
 use vdbench_rosbag::export::McapSink;
-use vdbench_sweep::files as output;
+use vdbench_sweep::coverage::Coverage;
 use vdbench_sweep::stream::Tee;
 use vdbench_sweep::write_atomic;
 
@@ -110,9 +109,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let mut mcap = args
         .mcap
         .as_deref()
-        .map(|p| {
-            McapSink::create(p, &names, spec.noise.gnss_sigma_m).map_err(anyhow::Error::from)
-        })
+        .map(|p| McapSink::create(p, &names, spec.noise.gnss_sigma_m).map_err(anyhow::Error::from))
         .transpose()?;
     // An estimator that fails (an external process) does not lose the
     // others' results: its lane is marked and the run exits 1 at the end.
@@ -138,7 +135,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .iter()
         .map(|f| (args.seed, f.clone()))
         .collect();
-    let failed_here: Vec<vdbench_sweep::RunFailure> = run.result.failures.clone();
     let coverage: Vec<(String, Option<Coverage>)> = names
         .iter()
         .cloned()
@@ -180,19 +176,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .with_context(|| format!("writing {}", meta_path.display()))?;
     files.push(meta_path);
     let metrics_path = out_dir.join("metrics.json");
-    let metrics = run_report::annotate_metrics(&vdbench_sweep::floor_report::with_block(
-        &output::metrics_json(
-            &scenario.name,
-            args.seed,
-            run.result.gnss_rmse_m,
-            &run.result.per_estimator,
-        ),
+    let metrics = vdbench_sweep::floor_report::with_block(
+        &run_report::metrics_json(&scenario.name, args.seed, &run.result, &coverage),
         "crb",
         &match &floor {
             Some(f) => vdbench_sweep::floor_report::crb_json(f, &run.result.per_estimator),
             None => serde_json::json!({ "skipped": floor_skipped() }),
         },
-    ), &coverage, &failed_here);
+    );
     write_atomic(&metrics_path, metrics.as_bytes())
         .with_context(|| format!("writing {}", metrics_path.display()))?;
     files.push(metrics_path);

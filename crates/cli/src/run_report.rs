@@ -19,6 +19,9 @@ pub const RUN_INDEX_FILES: [&str; 3] = ["metrics.json", "failed.csv", "summary.j
 
 /// Removes the previous run's index files (see [`RUN_INDEX_FILES`]).
 pub fn clear_run_index(out_dir: &Path) -> Result<()> {
+    if !out_dir.is_dir() {
+        return Ok(());
+    }
     for name in RUN_INDEX_FILES {
         let path = out_dir.join(name);
         match std::fs::remove_file(&path) {
@@ -48,42 +51,49 @@ pub fn mark_run_failed(out_dir: &Path, seed: u64, error: &anyhow::Error) {
     let _ = write_atomic(&out_dir.join("failed.csv"), text.as_bytes());
 }
 
-/// metrics.json with every estimator's coverage gaps (the share is the
-/// `coverage` metric already) and, for a failed estimator, its message.
-pub fn annotate_metrics(
-    metrics_json: &str,
+/// metrics.json (`vdbench_sweep::files::metrics_json_annotated`) with
+/// every estimator's coverage gaps (the share is the `coverage` metric
+/// already) and, for a failed estimator, its message; the top-level
+/// `failed` lists the failed names.
+pub fn metrics_json(
+    scenario: &str,
+    seed: u64,
+    result: &vdbench_sweep::RunResult,
     coverage: &[(String, Option<Coverage>)],
-    failures: &[RunFailure],
 ) -> String {
-    let Ok(mut v) = serde_json::from_str::<serde_json::Value>(metrics_json) else {
-        return metrics_json.to_string();
-    };
-    for (name, c) in coverage {
-        let (Some(c), Some(m)) = (c, v["estimators"].get_mut(name.as_str())) else {
-            continue;
-        };
-        if let (Some(m), Some(extra)) = (m.as_object_mut(), c.to_json().as_object()) {
-            for (k, x) in extra {
-                if k != "coverage" {
-                    m.insert(k.clone(), x.clone());
+    let extras: Vec<Option<serde_json::Value>> = result
+        .per_estimator
+        .iter()
+        .map(|(name, _)| {
+            let mut m = serde_json::Map::new();
+            if let Some((_, Some(c))) = coverage.iter().find(|(n, _)| n == name) {
+                if let Some(extra) = c.to_json().as_object() {
+                    for (k, x) in extra {
+                        if k != "coverage" {
+                            m.insert(k.clone(), x.clone());
+                        }
+                    }
                 }
             }
-        }
-    }
-    for f in failures {
-        if let Some(m) = v["estimators"].get_mut(f.estimator.as_str()) {
-            m["failed"] = serde_json::json!(f.message);
-        }
-    }
-    if !failures.is_empty() {
-        v["failed"] = serde_json::json!(failures
-            .iter()
-            .map(|f| f.estimator.clone())
-            .collect::<Vec<_>>());
-    }
-    let mut text = format!("{v:#}");
-    text.push('\n');
-    text
+            if let Some(f) = result.failures.iter().find(|f| &f.estimator == name) {
+                m.insert("failed".into(), serde_json::json!(f.message));
+            }
+            (!m.is_empty()).then_some(serde_json::Value::Object(m))
+        })
+        .collect();
+    let failed: Vec<String> = result
+        .failures
+        .iter()
+        .map(|f| f.estimator.clone())
+        .collect();
+    vdbench_sweep::files::metrics_json_annotated(
+        scenario,
+        seed,
+        result.gnss_rmse_m,
+        &result.per_estimator,
+        &extras,
+        &failed,
+    )
 }
 
 /// Writes `failed.csv` (`estimator,seed,message`, one row per failed
@@ -166,9 +176,7 @@ pub fn remove_stale(est_dir: &Path, produced: &[String]) -> Result<usize> {
     };
     for entry in entries.flatten() {
         let path = entry.path();
-        let ours = path
-            .extension()
-            .is_some_and(|e| e == "csv" || e == "tum");
+        let ours = path.extension().is_some_and(|e| e == "csv" || e == "tum");
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -184,4 +192,3 @@ pub fn remove_stale(est_dir: &Path, produced: &[String]) -> Result<usize> {
     }
     Ok(removed)
 }
-

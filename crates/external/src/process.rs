@@ -292,10 +292,9 @@ impl ExternalEstimator {
             Ok(_) => wait_until(&mut r.child, self.deadline),
             // It closed stdout without a header: it is exiting, and its exit
             // status is most of the story (issue 26). A short wait only.
-            Err(e) if e.starts_with(NO_HEADER) => wait_until(
-                &mut r.child,
-                self.deadline.min(Instant::now() + EXIT_GRACE),
-            ),
+            Err(e) if e.starts_with(NO_HEADER) => {
+                wait_until(&mut r.child, self.deadline.min(Instant::now() + EXIT_GRACE))
+            }
             Err(_) => None,
         };
         let reply = match (reply, status) {

@@ -266,7 +266,9 @@ impl<W: Write + Seek> Export<W> {
         if let Some(&id) = self.topics.get(topic) {
             return Ok(id);
         }
-        let id = self.w.add_channel(schema, topic, "json", &BTreeMap::new())?;
+        let id = self
+            .w
+            .add_channel(schema, topic, "json", &BTreeMap::new())?;
         self.topics.insert(topic.to_owned(), id);
         Ok(id)
     }

@@ -52,7 +52,11 @@ impl Coverage {
                 .take(3)
                 .map(|&(a, b)| format!("{}–{} s", round_s(a - t0_s), round_s(b - t0_s)))
                 .collect();
-            let more = if self.n_gaps > listed.len() { ", …" } else { "" };
+            let more = if self.n_gaps > listed.len() {
+                ", …"
+            } else {
+                ""
+            };
             let word = if self.n_gaps == 1 { "gap" } else { "gaps" };
             s.push_str(&format!(
                 " ({} {word}, {} s uncovered: {}{more})",
@@ -197,9 +201,16 @@ impl CoverageAccumulator {
 /// The coverage of estimates at `estimate_times` (time order) on the sample
 /// grid `grid` (IMU times, time order) over `[span_start_s, span_end_s]`: a
 /// sample is estimated when an estimate lies within 1 ns of it.
-pub fn of_times(grid: &[f64], estimate_times: &[f64], span_start_s: f64, span_end_s: f64) -> Coverage {
+pub fn of_times(
+    grid: &[f64],
+    estimate_times: &[f64],
+    span_start_s: f64,
+    span_end_s: f64,
+) -> Coverage {
     let mut acc = CoverageAccumulator::new(span_start_s);
-    mark(grid.iter().copied(), estimate_times, |t, hit| acc.sample(t, hit));
+    mark(grid.iter().copied(), estimate_times, |t, hit| {
+        acc.sample(t, hit)
+    });
     acc.finish(span_end_s)
 }
 
@@ -250,7 +261,10 @@ mod tests {
         assert_eq!(a, 0.0);
         assert!((b - 10.0).abs() < 1e-9, "{b}");
         assert!((c.share - 50.0 / 60.0).abs() < 1e-9, "{}", c.share);
-        assert_eq!(c.describe(0.0), "83.3 % (1 gap, 10.0 s uncovered: 0.0–10.0 s)");
+        assert_eq!(
+            c.describe(0.0),
+            "83.3 % (1 gap, 10.0 s uncovered: 0.0–10.0 s)"
+        );
     }
 
     #[test]

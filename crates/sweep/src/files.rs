@@ -203,13 +203,46 @@ pub fn metrics_json(
     gnss_rmse_m: f64,
     per_estimator: &[(String, crate::Metrics)],
 ) -> String {
+    metrics_json_annotated(scenario, seed, gnss_rmse_m, per_estimator, &[], &[])
+}
+
+/// [`metrics_json`] with, per estimator (run order), the fields of
+/// `extras[i]` (a JSON object: coverage gaps, a failure's message) after
+/// its metrics, and the names of the estimators that failed as a top-level
+/// `failed` list (left out when none failed). Key order is kept.
+pub fn metrics_json_annotated(
+    scenario: &str,
+    seed: u64,
+    gnss_rmse_m: f64,
+    per_estimator: &[(String, crate::Metrics)],
+    extras: &[Option<serde_json::Value>],
+    failed: &[String],
+) -> String {
     use serde::ser::{SerializeMap, Serializer};
-    struct Estimators<'a>(&'a [(String, crate::Metrics)]);
+    struct Entry<'a>(&'a crate::Metrics, Option<&'a serde_json::Value>);
+    impl serde::Serialize for Entry<'_> {
+        fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+            let extra = self.1.and_then(serde_json::Value::as_object);
+            let mut m = ser.serialize_map(None)?;
+            for (name, value) in self.0.iter() {
+                m.serialize_entry(name, &value.is_finite().then_some(value))?;
+            }
+            for (k, v) in extra.into_iter().flatten() {
+                m.serialize_entry(k, v)?;
+            }
+            m.end()
+        }
+    }
+    struct Estimators<'a>(
+        &'a [(String, crate::Metrics)],
+        &'a [Option<serde_json::Value>],
+    );
     impl serde::Serialize for Estimators<'_> {
         fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
             let mut m = ser.serialize_map(Some(self.0.len()))?;
-            for (name, metrics) in self.0 {
-                m.serialize_entry(name, metrics)?;
+            for (i, (name, metrics)) in self.0.iter().enumerate() {
+                let extra = self.1.get(i).and_then(Option::as_ref);
+                m.serialize_entry(name, &Entry(metrics, extra))?;
             }
             m.end()
         }
@@ -220,12 +253,15 @@ pub fn metrics_json(
         seed: u64,
         gnss_rmse_m: Option<f64>,
         estimators: Estimators<'a>,
+        #[serde(skip_serializing_if = "<[String]>::is_empty")]
+        failed: &'a [String],
     }
     let file = File {
         scenario,
         seed,
         gnss_rmse_m: gnss_rmse_m.is_finite().then_some(gnss_rmse_m),
-        estimators: Estimators(per_estimator),
+        estimators: Estimators(per_estimator, extras),
+        failed,
     };
     // Serialising plain numbers and strings cannot fail.
     let mut text = serde_json::to_string_pretty(&file).unwrap_or_default();

@@ -437,7 +437,9 @@ impl MetricsAccumulator {
             self.nees_pos.add(q);
         }
         // Without a velocity (a left-out column) there is no velocity NEES.
-        if let Some(q) = nees2(e_v, est.vel_cov).filter(|_| est.u_mps.is_finite() && est.v_mps.is_finite()) {
+        if let Some(q) =
+            nees2(e_v, est.vel_cov).filter(|_| est.u_mps.is_finite() && est.v_mps.is_finite())
+        {
             self.nees_vel.add(q);
         }
     }

@@ -146,7 +146,10 @@ fn state_of(e: &Estimate, given: &mut Option<[bool; 6]>) -> Result<(), [f64; 6]>
         (m[0], m[1]) = (true, true);
         m
     });
-    if s.iter().zip(mask).all(|(v, m)| v.is_finite() || (!m && v.is_nan())) {
+    if s.iter()
+        .zip(mask)
+        .all(|(v, m)| v.is_finite() || (!m && v.is_nan()))
+    {
         Ok(())
     } else {
         Err(s)
@@ -413,7 +416,8 @@ fn run_streamed_impl(
 fn may_answer_late(c: &vdbench_estimator::EstimatorConfig) -> bool {
     matches!(
         c,
-        vdbench_estimator::EstimatorConfig::InsRts(_) | vdbench_estimator::EstimatorConfig::Custom(_)
+        vdbench_estimator::EstimatorConfig::InsRts(_)
+            | vdbench_estimator::EstimatorConfig::Custom(_)
     )
 }
 

@@ -424,6 +424,7 @@ impl Table {
             })
             .collect();
         pivot(&mut out, lead, main);
+        out.push_str(&self.unequal_coverage_note());
         if let Some(reference) = &self.reference {
             out.push_str(&format!(
                 "\n## Paired differences (estimator − {reference}, same seeds)\n\n"
@@ -443,6 +444,46 @@ impl Table {
             pivot(&mut out, lead, paired);
         }
         out
+    }
+
+    /// The note under the Markdown pivot for cells whose estimators'
+    /// mean `coverage` differs (issue 26): their other metrics are over
+    /// different shares of the span, so the comparison is not like for
+    /// like. Empty when all are equal (or coverage is not tabulated).
+    fn unequal_coverage_note(&self) -> String {
+        let mut cells: Vec<(usize, &[String], Vec<(&str, f64)>)> = Vec::new();
+        for r in self.rows.iter().filter(|r| r.metric == "coverage") {
+            match cells.last_mut() {
+                Some((cell, _, v)) if *cell == r.cell => v.push((&r.estimator, r.summary.mean)),
+                _ => cells.push((r.cell, &r.params, vec![(&r.estimator, r.summary.mean)])),
+            }
+        }
+        let mut lines = Vec::new();
+        for (_, params, v) in &cells {
+            if v.windows(2).all(|w| w[0].1 == w[1].1) {
+                continue;
+            }
+            let shares: Vec<String> = v
+                .iter()
+                .map(|(e, m)| format!("{e} {} %", crate::coverage::percent(*m)))
+                .collect();
+            let at: Vec<String> = self
+                .param_names
+                .iter()
+                .zip(params.iter())
+                .map(|(k, val)| format!("{k} = {val}"))
+                .collect();
+            lines.push(format!("* {}: {}", at.join(", "), shares.join(", ")));
+        }
+        if lines.is_empty() {
+            return String::new();
+        }
+        format!(
+            "\n**Coverage differs** (mean share of the scored span with estimates): the \
+             metrics of these estimators are over different samples, so compare them with \
+             care.\n\n{}\n",
+            lines.join("\n")
+        )
     }
 
     /// Writes `table.csv`, `table.md` and, with a reference, `paired.csv`

@@ -463,7 +463,11 @@ impl SeedJob<'_> {
         .with_context(|| format!("replaying seed {seed}"))?;
         let mut traces = keep.then_some(traces);
         for f in &mut result.failures {
-            if let Some(i) = result.per_estimator.iter().position(|(n, _)| *n == f.estimator) {
+            if let Some(i) = result
+                .per_estimator
+                .iter()
+                .position(|(n, _)| *n == f.estimator)
+            {
                 f.estimator.clone_from(&self.estimators[i].name);
             }
         }
