@@ -9,6 +9,7 @@ use vdbench_cli::UsageError;
 use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
 use vdbench_rosbag::export::McapSink;
 use vdbench_sweep::files as output;
+use vdbench_sweep::floor::{floor_skipped, FLOOR_MAX_IMU_SAMPLES};
 use vdbench_sweep::stream::Tee;
 use vdbench_sweep::write_atomic;
 
@@ -66,17 +67,6 @@ pub struct RunArgs {
     /// Foxglove (docs/FOXGLOVE.md), streamed like the CSV files.
     #[arg(long, value_name = "OUT.mcap")]
     pub mcap: Option<PathBuf>,
-}
-
-/// Runs longer than this many IMU samples (50,000 s at 20 Hz) skip the
-/// floor, whose computation keeps every sample.
-const FLOOR_MAX_IMU_SAMPLES: f64 = 1e6;
-
-fn floor_skipped() -> String {
-    format!(
-        "not computed for runs over {FLOOR_MAX_IMU_SAMPLES:.0} IMU samples (it keeps every \
-         sample's sensitivities; the run itself streams in constant memory)"
-    )
 }
 
 /// Runs the command.

@@ -102,39 +102,6 @@ fn metrics_config(args: &ScoreArgs) -> Result<MetricsConfig> {
     Ok(cfg)
 }
 
-/// The JSON file: metrics.json's shape plus how the trajectory was scored.
-fn report_json(args: &ScoreArgs, name: &str, gnss: Option<&Path>, r: &ScoreReport) -> String {
-    let num = |v: f64| v.is_finite().then_some(v);
-    let association = match args.associate {
-        AssociateArg::Nearest => {
-            serde_json::json!({"kind": "nearest", "t_max_diff_s": args.t_max_diff})
-        }
-        AssociateArg::Interpolate => serde_json::json!({"kind": "interpolate"}),
-    };
-    let alignment = r.alignment.map(
-        |a| serde_json::json!({"kind": "se2_umeyama", "theta_rad": a.theta_rad, "t_m": a.t_m}),
-    );
-    let mut estimators = serde_json::Map::new();
-    estimators.insert(
-        name.to_string(),
-        serde_json::to_value(r.metrics).unwrap_or_default(),
-    );
-    let v = serde_json::json!({
-        "trajectory": args.trajectory.display().to_string(),
-        "truth": args.truth.display().to_string(),
-        "gnss": gnss.map(|g| g.display().to_string()),
-        "association": association,
-        "alignment": alignment,
-        "n_estimates": r.n_estimates,
-        "n_matched": r.n_matched,
-        "gnss_rmse_m": num(r.gnss_rmse_m),
-        "estimators": estimators,
-    });
-    let mut text = serde_json::to_string_pretty(&v).unwrap_or_default();
-    text.push('\n');
-    text
-}
-
 fn write_table(out: &mut impl Write, name: &str, r: &ScoreReport, m: &Metrics) -> Result<()> {
     writeln!(
         out,
@@ -205,7 +172,17 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
         p.push(".score.json");
         p.into()
     });
-    let text = report_json(args, &name, gnss_path.as_deref(), &report);
+    let text = vdbench_sweep::score::report_json(
+        &args.trajectory.display().to_string(),
+        &args.truth.display().to_string(),
+        gnss_path
+            .as_ref()
+            .map(|g| g.display().to_string())
+            .as_deref(),
+        association,
+        &name,
+        &report,
+    );
     write_atomic(&json_path, text.as_bytes())
         .with_context(|| format!("writing {}", json_path.display()))?;
     let mut out = std::io::stdout().lock();

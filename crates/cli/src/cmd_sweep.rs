@@ -281,7 +281,7 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         anyhow::bail!("interrupted (Ctrl-C) before sweep {} started", plan.name);
     }
     if !opts.resume {
-        clear_store(&opts.store_dir)?;
+        vdbench_sweep::clear_store(&opts.store_dir)?;
     }
     let grid = plan.grid();
     let cancel = AtomicBool::new(false);
@@ -370,39 +370,6 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         cells_loaded: result.cells_loaded,
         runs_computed,
     })
-}
-
-/// Deletes the engine's cell files (`cells/<index>-<16 hex>.json`) in
-/// `store`; nothing else is touched.
-fn clear_store(store: &Path) -> Result<()> {
-    let dir = store.join("cells");
-    let entries = match std::fs::read_dir(&dir) {
-        Ok(e) => e,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(e).with_context(|| format!("reading {}", dir.display())),
-    };
-    for entry in entries {
-        let entry = entry.with_context(|| format!("reading {}", dir.display()))?;
-        let name = entry.file_name().to_string_lossy().into_owned();
-        if is_cell_file(&name) {
-            std::fs::remove_file(entry.path())
-                .with_context(|| format!("removing {}", entry.path().display()))?;
-        }
-    }
-    Ok(())
-}
-
-fn is_cell_file(name: &str) -> bool {
-    let Some(stem) = name.strip_suffix(".json") else {
-        return false;
-    };
-    let Some((index, hash)) = stem.split_once('-') else {
-        return false;
-    };
-    !index.is_empty()
-        && index.bytes().all(|b| b.is_ascii_digit())
-        && hash.len() == 16
-        && hash.bytes().all(|b| b.is_ascii_hexdigit())
 }
 
 /// Per-seed differences `cell − baseline cell` along `plan.paired_axis`
@@ -975,16 +942,6 @@ pub fn reproduce_sweeps(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn only_engine_cell_files_are_cleared() {
-        assert!(is_cell_file("0-0123456789abcdef.json"));
-        assert!(is_cell_file("12-ffffffffffffffff.json"));
-        assert!(!is_cell_file("0-0123456789abcde.json"));
-        assert!(!is_cell_file("x-0123456789abcdef.json"));
-        assert!(!is_cell_file("0-0123456789abcdef.json.tmp"));
-        assert!(!is_cell_file("notes.json"));
-    }
 
     #[test]
     fn the_pivot_loses_only_its_heading() {

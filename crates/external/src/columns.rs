@@ -240,10 +240,59 @@ impl EstimateColumns {
     /// (a diverged estimator must not look good).
     pub fn parse_row(&self, line: &str, finite_state: bool) -> Result<Option<Estimate>, RowError> {
         let line = line.trim_end_matches(['\r', '\n']);
-        let n_fields = line.split(',').count();
-        if n_fields != self.fields.len() && n_fields != 1 {
+        let texts: Vec<&str> = line.split(',').map(str::trim).collect();
+        if texts.len() != self.fields.len() && texts.len() != 1 {
             return Err(RowError::FieldCount {
-                found: n_fields,
+                found: texts.len(),
+                expected: self.fields.len(),
+            });
+        }
+        let mut values = Vec::with_capacity(texts.len());
+        for (i, (&text, &field)) in texts.iter().zip(&self.fields).enumerate() {
+            values.push(match field {
+                // A cascade diagnostic no metric uses: not even parsed.
+                Field::Ignored => f64::NAN,
+                Field::Fresh => match text {
+                    "1" | "1.0" | "true" => 1.0,
+                    "0" | "0.0" | "false" => 0.0,
+                    _ => {
+                        return Err(RowError::NotABool {
+                            column: i + 1,
+                            text: text.to_string(),
+                        })
+                    }
+                },
+                _ => text.parse().map_err(|_| RowError::NotANumber {
+                    column: i + 1,
+                    name: self.names[i].clone(),
+                    text: text.to_string(),
+                })?,
+            });
+        }
+        // Errors quote the value as written.
+        self.from_values(&values, finite_state)
+            .map_err(|e| match e {
+                RowError::NonFinite { column, name, .. } => RowError::NonFinite {
+                    column,
+                    name,
+                    value: texts[column - 1].to_string(),
+                },
+                e => e,
+            })
+    }
+
+    /// [`EstimateColumns::parse_row`] for a row given as numbers, in header
+    /// order (the Python package's in-process estimators answer this way):
+    /// all the header's columns, or `t_s` alone (no estimate); `fresh_gnss`
+    /// is 1 or 0.
+    pub fn from_values(
+        &self,
+        values: &[f64],
+        finite_state: bool,
+    ) -> Result<Option<Estimate>, RowError> {
+        if values.len() != self.fields.len() && values.len() != 1 {
+            return Err(RowError::FieldCount {
+                found: values.len(),
                 expected: self.fields.len(),
             });
         }
@@ -251,29 +300,23 @@ impl EstimateColumns {
         let (mut zu, mut zv) = (f64::NAN, f64::NAN);
         let (mut cov_xy, mut cov_uv) = (0.0, 0.0);
         let mut has_z = false;
-        for (i, (text, &field)) in line.split(',').zip(&self.fields).enumerate() {
-            let text = text.trim();
+        for (i, (&v, &field)) in values.iter().zip(&self.fields).enumerate() {
             if field == Field::Ignored {
                 continue;
             }
             if field == Field::Fresh {
-                e.fresh_gnss = match text {
-                    "1" | "1.0" | "true" => true,
-                    "0" | "0.0" | "false" => false,
+                e.fresh_gnss = match v {
+                    1.0 => true,
+                    0.0 => false,
                     _ => {
                         return Err(RowError::NotABool {
                             column: i + 1,
-                            text: text.to_string(),
+                            text: v.to_string(),
                         })
                     }
                 };
                 continue;
             }
-            let v: f64 = text.parse().map_err(|_| RowError::NotANumber {
-                column: i + 1,
-                name: self.names[i].clone(),
-                text: text.to_string(),
-            })?;
             let state = matches!(
                 field,
                 Field::T
@@ -290,7 +333,7 @@ impl EstimateColumns {
                 return Err(RowError::NonFinite {
                     column: i + 1,
                     name: self.names[i].clone(),
-                    value: text.to_string(),
+                    value: v.to_string(),
                 });
             }
             match field {
@@ -322,7 +365,7 @@ impl EstimateColumns {
                 Field::Fresh | Field::Ignored => {}
             }
         }
-        if n_fields == 1 {
+        if values.len() == 1 {
             return Ok(None);
         }
         // A left-out cross term is 0 (a diagonal covariance), so that NEES is

@@ -195,6 +195,44 @@ fn cell_hash_for_code<S: std::fmt::Debug>(
     format!("{:016x}", fnv1a64(key.as_bytes()))
 }
 
+/// Deletes the cell files (`cells/<index>-<16 hex>.json`) of the store
+/// `store`, nothing else: a sweep that does not resume never reuses a cell
+/// computed by older code (the key does not cover uncommitted code outside
+/// a git tree). `vdbench sweep` without `--resume` and the Python package's
+/// `sweep(resume=False)` call it.
+pub fn clear_store(store: &Path) -> Result<(), EngineError> {
+    let dir = store.join("cells");
+    let io = |path: &Path, source| EngineError::StoreIo {
+        path: path.to_path_buf(),
+        source,
+    };
+    let entries = match std::fs::read_dir(&dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io(&dir, e)),
+    };
+    for entry in entries {
+        let entry = entry.map_err(|e| io(&dir, e))?;
+        if is_cell_file(&entry.file_name().to_string_lossy()) {
+            std::fs::remove_file(entry.path()).map_err(|e| io(&entry.path(), e))?;
+        }
+    }
+    Ok(())
+}
+
+fn is_cell_file(name: &str) -> bool {
+    let Some(stem) = name.strip_suffix(".json") else {
+        return false;
+    };
+    let Some((index, hash)) = stem.split_once('-') else {
+        return false;
+    };
+    !index.is_empty()
+        && index.bytes().all(|b| b.is_ascii_digit())
+        && hash.len() == 16
+        && hash.bytes().all(|b| b.is_ascii_hexdigit())
+}
+
 fn cell_path(store: &Path, index: usize, hash: &str) -> PathBuf {
     store.join("cells").join(format!("{index}-{hash}.json"))
 }
@@ -598,6 +636,16 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_engine_cell_files_are_cleared() {
+        assert!(is_cell_file("0-0123456789abcdef.json"));
+        assert!(is_cell_file("12-ffffffffffffffff.json"));
+        assert!(!is_cell_file("0-0123456789abcde.json"));
+        assert!(!is_cell_file("x-0123456789abcdef.json"));
+        assert!(!is_cell_file("0-0123456789abcdef.json.tmp"));
+        assert!(!is_cell_file("notes.json"));
+    }
 
     #[test]
     fn fnv1a_reference_values() {

@@ -103,8 +103,10 @@ pub fn estimates_csv(estimates: &[Estimate], cascade_columns: bool) -> String {
     s
 }
 
-/// One `estimates/<name>.csv` row.
-pub fn estimate_row(s: &mut String, e: &Estimate, cascade_columns: bool) {
+/// The values of one row of `estimates/<name>.csv`, in
+/// [`estimates_header`] order: 31 with the cascade's columns, else 18
+/// (`fresh_gnss` is 1 or 0). The Python package's DataFrames hold these.
+pub fn estimate_values(e: &Estimate, cascade_columns: bool) -> ([f64; 31], usize) {
     let mut values = [f64::NAN; 31];
     values[..16].copy_from_slice(&[
         e.t_s,
@@ -127,8 +129,7 @@ pub fn estimate_row(s: &mut String, e: &Estimate, cascade_columns: bool) {
     let cross = [e.pos_cov[0][1], e.vel_cov[0][1]];
     if !cascade_columns {
         values[16..18].copy_from_slice(&cross);
-        row(s, &values[..18]);
-        return;
+        return (values, 18);
     }
     values[29..].copy_from_slice(&cross);
     if let Some(c) = &e.cascade {
@@ -148,7 +149,13 @@ pub fn estimate_row(s: &mut String, e: &Estimate, cascade_columns: bool) {
             c.body_state[1],
         ]);
     }
-    row(s, &values);
+    (values, 31)
+}
+
+/// One `estimates/<name>.csv` row.
+pub fn estimate_row(s: &mut String, e: &Estimate, cascade_columns: bool) {
+    let (values, n) = estimate_values(e, cascade_columns);
+    row(s, &values[..n]);
 }
 
 /// A TUM trajectory (`t x y z qx qy qz qw`, z = 0, yaw-only quaternion

@@ -29,6 +29,20 @@ pub const FLOOR_METRICS: [&str; 5] = [
     "yaw_rate_rmse_dps",
 ];
 
+/// Runs longer than this many IMU samples (50,000 s at 20 Hz) skip the
+/// floor, whose computation keeps every sample (`vdbench run`, and `run`
+/// of the Python package).
+pub const FLOOR_MAX_IMU_SAMPLES: f64 = 1e6;
+
+/// Why a run over [`FLOOR_MAX_IMU_SAMPLES`] has no floor (metrics.json's
+/// `crb.skipped`).
+pub fn floor_skipped() -> String {
+    format!(
+        "not computed for runs over {FLOOR_MAX_IMU_SAMPLES:.0} IMU samples (it keeps every \
+         sample's sensitivities; the run itself streams in constant memory)"
+    )
+}
+
 /// The floor of one scenario: the RMS bound per metric and what it leaves out.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Floor {

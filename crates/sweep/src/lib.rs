@@ -45,7 +45,7 @@ pub mod table;
 pub mod tune;
 
 pub use engine::{
-    run_grid, run_grid_with, Cell, CellResult, EngineError, Grid, GridResult, Progress,
+    clear_store, run_grid, run_grid_with, Cell, CellResult, EngineError, Grid, GridResult, Progress,
 };
 pub use metrics::{
     Metrics, MetricsAccumulator, MetricsConfig, MetricsError, RunFailure, RunResult, METRIC_NAMES,

@@ -217,6 +217,48 @@ fn span(first: Option<f64>, last: Option<f64>) -> String {
     }
 }
 
+/// The JSON file of `vdbench score` (and the Python package's `score`):
+/// metrics.json's shape for the one estimator `name`, plus how the
+/// trajectory was scored (the files, association, alignment, counts).
+pub fn report_json(
+    trajectory: &str,
+    truth: &str,
+    gnss: Option<&str>,
+    association: Association,
+    name: &str,
+    r: &ScoreReport,
+) -> String {
+    let num = |v: f64| v.is_finite().then_some(v);
+    let association = match association {
+        Association::Nearest { max_diff_s } => {
+            serde_json::json!({"kind": "nearest", "t_max_diff_s": max_diff_s})
+        }
+        Association::Interpolate => serde_json::json!({"kind": "interpolate"}),
+    };
+    let alignment = r.alignment.map(
+        |a| serde_json::json!({"kind": "se2_umeyama", "theta_rad": a.theta_rad, "t_m": a.t_m}),
+    );
+    let mut estimators = serde_json::Map::new();
+    estimators.insert(
+        name.to_string(),
+        serde_json::to_value(r.metrics).unwrap_or_default(),
+    );
+    let v = serde_json::json!({
+        "trajectory": trajectory,
+        "truth": truth,
+        "gnss": gnss,
+        "association": association,
+        "alignment": alignment,
+        "n_estimates": r.n_estimates,
+        "n_matched": r.n_matched,
+        "gnss_rmse_m": num(r.gnss_rmse_m),
+        "estimators": estimators,
+    });
+    let mut text = serde_json::to_string_pretty(&v).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
 /// Scores `estimates` against `truth` (time-sorted) and the raw `gnss`
 /// fixes with the metrics of a run (see the [module docs](self)).
 pub fn score_trajectory(
