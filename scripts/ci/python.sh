@@ -4,9 +4,11 @@
 # suite (which also executes examples/python/quickstart.ipynb) against the
 # `vdbench` binary that `cargo test --workspace` built.
 #
-# Cheap on CI's two cores: the wheel is built in the test profile, into the
-# workspace's target/ (CARGO_TARGET_DIR), so it reuses the dependencies the
-# tests compiled; a user's `pip install ./crates/python` builds in release.
+# Cheap on CI's two cores: the wheel is built into the workspace's target/
+# (CARGO_TARGET_DIR) in the dev profile with the test profile's opt-level
+# (CARGO_PROFILE_DEV_OPT_LEVEL=1), so it reuses what `cargo test` compiled
+# (`maturin build --profile test` would build a test harness); a user's
+# `pip install ./crates/python` builds in release.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
@@ -17,7 +19,7 @@ python3 -m venv "$VENV"
 PY="$VENV/bin/python"
 "$PY" -m pip install --quiet --disable-pip-version-check \
     "maturin>=1.5,<2" numpy pandas pytest matplotlib nbclient nbformat ipykernel
-"$VENV/bin/maturin" build --quiet --profile test -m crates/python/Cargo.toml \
+CARGO_PROFILE_DEV_OPT_LEVEL=1 "$VENV/bin/maturin" build --quiet --profile dev -m crates/python/Cargo.toml \
     --interpreter "$PY" --out "$WHEELS"
 "$PY" -m pip install --quiet --disable-pip-version-check --no-deps "$WHEELS"/vdbench-*.whl
 export VDBENCH_BIN="${VDBENCH_BIN:-$CARGO_TARGET_DIR/debug/vdbench}"

@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 
 mod errors;
 mod pyest;
+mod replay;
 mod run;
 mod scenario;
 mod score;
@@ -23,6 +24,7 @@ fn _vdbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(score::score, m)?)?;
+    m.add_function(wrap_pyfunction!(replay::replay, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -41,6 +41,9 @@ pub struct PyFactory {
     pub name: String,
     factory: Py<PyAny>,
     describe: String,
+    /// Scenario name for the header when the run does not give one (as
+    /// `vdbench_external::ExternalSpec::scenario`).
+    scenario: String,
 }
 
 impl std::fmt::Debug for PyFactory {
@@ -53,7 +56,13 @@ impl PyFactory {
     /// `factory` named `name`. Its description (for a sweep's resume key)
     /// is the factory's module and qualified name, and `key` when given (a
     /// version or parameters the user wants the key to cover).
-    pub fn new(py: Python<'_>, name: String, factory: Py<PyAny>, key: Option<String>) -> Self {
+    pub fn new(
+        py: Python<'_>,
+        name: String,
+        factory: Py<PyAny>,
+        key: Option<String>,
+        scenario: &str,
+    ) -> Self {
         let f = factory.bind(py);
         let attr = |a: &str| {
             f.getattr(a)
@@ -69,14 +78,19 @@ impl PyFactory {
             name,
             factory,
             describe,
+            scenario: scenario.to_string(),
         }
     }
 }
 
 impl EstimatorFactory for PyFactory {
     fn build(&self, noise: &SensorNoise, run: &RunInfo) -> Box<dyn Estimator> {
+        let mut run = run.clone();
+        if run.scenario.is_empty() {
+            run.scenario.clone_from(&self.scenario);
+        }
         Box::new(Python::with_gil(|py| {
-            PyEstimator::start(py, self, noise, run)
+            PyEstimator::start(py, self, noise, &run)
         }))
     }
 
@@ -129,29 +143,30 @@ struct PyEstimator {
     failure: Option<String>,
 }
 
-/// The exception's type, message and traceback, as Python prints them.
-fn describe_exception(py: Python<'_>, e: &PyErr) -> String {
+/// What `call` raised, `at` where: "CALL raised TYPE: MESSAGE AT;
+/// traceback:" and the Python traceback, one `  | ` line each.
+fn raised(py: Python<'_>, call: &str, e: &PyErr, at: &str) -> String {
     if e.is_instance_of::<PyKeyboardInterrupt>(py) || e.is_instance_of::<PySystemExit>(py) {
         INTERRUPTED.store(true, Ordering::SeqCst);
     }
+    let mut msg = format!("{call} raised {e} {at}");
     let formatted = py
         .import("traceback")
-        .and_then(|tb| tb.call_method1("format_exception", (e.value(py),)))
-        .and_then(|lines| lines.extract::<Vec<String>>())
-        .map(|lines| lines.concat());
-    match formatted {
-        Ok(text) => {
-            let mut msg = String::from("; traceback:\n");
-            for line in text.trim_end().lines() {
-                msg.push_str("  | ");
-                msg.push_str(line);
-                msg.push('\n');
-            }
-            msg.pop();
-            format!("{e}{msg}")
+        .and_then(|tb| {
+            tb.call_method1(
+                "format_exception",
+                (e.get_type(py), e.value(py), e.traceback(py)),
+            )
+        })
+        .and_then(|lines| lines.extract::<Vec<String>>());
+    if let Ok(lines) = formatted {
+        msg.push_str("; traceback:");
+        for line in lines.concat().trim_end().lines() {
+            msg.push_str("\n  | ");
+            msg.push_str(line);
         }
-        Err(_) => e.to_string(),
     }
+    msg
 }
 
 impl PyEstimator {
@@ -178,12 +193,11 @@ impl PyEstimator {
         run: &RunInfo,
     ) -> Result<Bound3, String> {
         let header = header_dict(py, noise, run).map_err(|e| e.to_string())?;
-        let obj = f.factory.bind(py).call1((header,)).map_err(|e| {
-            format!(
-                "creating the estimator raised {}",
-                describe_exception(py, &e)
-            )
-        })?;
+        let obj = f
+            .factory
+            .bind(py)
+            .call1((header,))
+            .map_err(|e| raised(py, "creating the estimator", &e, "from its header"))?;
         let method = |name: &str| -> Result<Py<PyAny>, String> {
             obj.getattr(name)
                 .map(Bound::unbind)
@@ -229,7 +243,7 @@ impl PyEstimator {
             .on_imu
             .bind(py)
             .call1((imu.t_s, imu.psi_rad, imu.r_radps, imu.ax_mps2, imu.ay_mps2))
-            .map_err(|e| format!("on_imu raised {} at {}", describe_exception(py, &e), at()))?;
+            .map_err(|e| raised(py, "on_imu", &e, &format!("at {}", at())))?;
         if answer.is_none() {
             return Ok(None);
         }
@@ -274,10 +288,11 @@ impl Estimator for PyEstimator {
                 .call1((fix.t_s, fix.x_m, fix.y_m))
                 .map(|_| ())
                 .map_err(|e| {
-                    format!(
-                        "on_gnss raised {} at the fix at t = {} s",
-                        describe_exception(py, &e),
-                        fix.t_s
+                    raised(
+                        py,
+                        "on_gnss",
+                        &e,
+                        &format!("at the fix at t = {} s", fix.t_s),
                     )
                 })
         });
@@ -308,7 +323,7 @@ impl Estimator for PyEstimator {
             f.bind(py)
                 .call0()
                 .map(|_| ())
-                .map_err(|e| format!("finish raised {}", describe_exception(py, &e)))
+                .map_err(|e| raised(py, "finish", &e, "at the end of the streams"))
         });
         if let Err(what) = r {
             self.fail(&what);

@@ -53,7 +53,7 @@ pub fn spec_of(
         }
         let t = item.downcast::<PyTuple>()?;
         let (name, factory, key): (String, Py<PyAny>, Option<String>) = t.extract()?;
-        let f = PyFactory::new(py, name.clone(), factory, key);
+        let f = PyFactory::new(py, name.clone(), factory, key, &scenario.name);
         spec.estimators
             .push(EstimatorConfig::Custom(CustomEstimator::new(name, f)));
     }
@@ -126,6 +126,38 @@ pub(crate) fn write(path: &Path, text: &str) -> PyResult<PathBuf> {
 }
 
 impl RunData {
+    /// A replay's first seed as a run: the reference at the IMU times as
+    /// truth, the fused fixes, the IMU stream and every estimate.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn from_replay(
+        log_name: String,
+        seed: u64,
+        truth: Vec<TruthSample>,
+        gnss: Vec<GnssFix>,
+        imu: Vec<ImuSample>,
+        traces: Vec<(String, Vec<Estimate>)>,
+        metrics_json: String,
+        failures: Vec<(String, String)>,
+    ) -> Self {
+        let counts = [truth.len(), gnss.len(), imu.len()];
+        let (names, estimates) = traces.into_iter().unzip();
+        Self {
+            scenario: log_name,
+            seed,
+            names,
+            data: Collect {
+                truth,
+                gnss,
+                imu,
+                estimates,
+            },
+            metrics_json,
+            failures,
+            diverged: Vec::new(),
+            counts,
+        }
+    }
+
     /// The truth track and the fixes (for `score(truth=result)`).
     pub(crate) fn streams(&self) -> (&[TruthSample], &[GnssFix]) {
         (&self.data.truth, &self.data.gnss)

@@ -192,14 +192,27 @@ fn grid_of(
     extra: &[Bound<'_, PyAny>],
 ) -> PyResult<vdbench_sweep::Grid> {
     let mut grid = plan.grid();
-    let mut customs = Vec::with_capacity(extra.len());
+    let mut items = Vec::with_capacity(extra.len());
     for item in extra {
-        let (name, factory, key): (String, Py<PyAny>, Option<String>) = item.extract()?;
-        let f = PyFactory::new(py, name.clone(), factory, key);
-        customs.push(EstimatorConfig::Custom(CustomEstimator::new(name, f)));
+        let t: (String, Py<PyAny>, Option<String>) = item.extract()?;
+        items.push(t);
     }
-    for c in &mut grid.cells {
-        c.spec.estimators.extend(customs.iter().cloned());
+    for (c, cell) in grid.cells.iter_mut().zip(&plan.cells) {
+        for (name, factory, key) in &items {
+            let f = PyFactory::new(
+                py,
+                name.clone(),
+                factory.clone_ref(py),
+                key.clone(),
+                &cell.scenario.name,
+            );
+            c.spec
+                .estimators
+                .push(EstimatorConfig::Custom(CustomEstimator::new(
+                    name.clone(),
+                    f,
+                )));
+        }
     }
     Ok(grid)
 }

@@ -59,14 +59,18 @@ def test_header_is_the_protocols():
     assert seen["imu_columns"] == "t_s,psi_rad,r_radps,ax_mps2,ay_mps2"
 
 
+def still(t_s):
+    """A row of the default columns: at rest at the origin."""
+    return (t_s, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0)
+
+
 class Boom(vdbench.Estimator):
     name = "boom"
-    columns = ("t_s", "x_m", "y_m")
 
     def on_imu(self, t_s, psi_rad, r_radps, ax_mps2, ay_mps2):
         if t_s >= 1.0:
             raise ValueError("boom at one second")
-        return (t_s, 0.0, 0.0)
+        return still(t_s)
 
 
 def test_an_exception_fails_the_run_with_name_seed_and_traceback():
@@ -74,8 +78,8 @@ def test_an_exception_fails_the_run_with_name_seed_and_traceback():
         vdbench.run("scenarios/straight.toml", seed=3, estimators=["ins-ekf", Boom])
     assert (e.value.estimator, e.value.seed) == ("boom", 3)
     msg = str(e.value)
-    assert msg.startswith("estimator boom: seed 3: on_imu raised ValueError: boom at one second")
-    assert "Traceback" in msg and "in on_imu" in msg and "IMU sample 20 (t = 1 s)" in msg
+    assert msg.startswith("estimator boom: seed 3: on_imu raised ValueError: boom at one second at IMU sample 20 (t = 1 s); traceback:")
+    assert "Traceback" in msg and "in on_imu" in msg and "boom at one second" in msg.splitlines()[-1]
 
 
 def test_keep_going_records_the_failure_and_scores_the_others():
@@ -88,15 +92,14 @@ def test_keep_going_records_the_failure_and_scores_the_others():
 
 
 @pytest.mark.parametrize("row,words", [
-    (lambda t: (t, math.nan, 0.0), "column 2 `x_m`: NaN is not finite"),
-    (lambda t: (t, 0.0), "2 fields, expected 3"),
-    (lambda t: (t + 0.5, 0.0, 0.0), "rows are at their IMU sample's time"),
+    (lambda t: (t, math.nan) + still(t)[2:], "column 2 `x_m`: NaN is not finite"),
+    (lambda t: (t, 0.0), "2 fields, expected 15"),
+    (lambda t: (t + 0.5,) + still(t)[1:], "rows are at their IMU sample's time"),
     (lambda t: "no", "not None or a sequence of numbers"),
 ])
 def test_bad_rows_fail_the_run(row, words):
     class Bad(vdbench.Estimator):
         name = "bad"
-        columns = ("t_s", "x_m", "y_m")
 
         def on_imu(self, t_s, *rest):
             return row(t_s)

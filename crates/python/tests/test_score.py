@@ -29,9 +29,10 @@ def test_score_of_files_equals_the_clis_json(cli, tmp_path):
 def test_unreadable_trajectory_is_an_input_error(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("t_s,x_m,y_m\n0,1,2\n0.05,x,3\n")
+    vdbench.run("scenarios/straight.toml", estimators=["ins-ekf"]).to_files(tmp_path / "run")
     try:
-        vdbench.score(bad, "scenarios")
+        vdbench.score(bad, tmp_path / "run")
     except vdbench.InputError as e:
-        assert "bad.csv" in str(e)
+        assert "bad.csv:3: column 2 `x_m`" in str(e), str(e)
     else:
         raise AssertionError("no InputError")

@@ -2,6 +2,7 @@
 import _thread
 import math
 
+import pandas as pd
 import pytest
 
 import vdbench
@@ -72,7 +73,7 @@ def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path, small):
     # The finished cells' rows are the uninterrupted sweep's.
     full = small.table.set_index(["gnss.rate_hz", "estimator", "metric"])
     part = partial.table.set_index(["gnss.rate_hz", "estimator", "metric"])
-    assert (part == full.loc[part.index]).all().all()
+    pd.testing.assert_frame_equal(part, full.loc[part.index])
     done = vdbench.sweep(SWEEP, runs=3, jobs=2, store=store, resume=True, progress=False)
     assert done.cells_loaded == partial.cells_done
     assert done.table_csv == small.table_csv

@@ -1,0 +1,175 @@
+//! `replay`: a recorded log (a directory of CSV/UBX/NMEA files, or a ROS 2
+//! bag) through the replay front end and the estimators, scored against
+//! its reference — [`vdbench_study::replay::experiment`], what `vdbench
+//! replay` runs. The options are the experiment's parameters
+//! ([`ReplayParams`], defaults those of the CLI's flags) and the front-end
+//! flags ([`FrontEndFlags`]); the result is a `RunData` of the first seed
+//! (the reference at the IMU times as truth, the fused GNSS, the IMU
+//! stream, every estimate), metrics.json as `vdbench replay` writes it but
+//! for its per-estimator `coverage`.
+//!
+//! Not here (the CLI's own steps): `--config`'s `[replay]` table, the
+//! calibration.toml / imu.yaml found beside the log, `--gnss-file`,
+//! `--cut-start`, `--imu-every`, the bag's topic and mount flags, the
+//! report, plots and the MCAP export.
+
+use std::path::PathBuf;
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use vdbench_config::replay_table::FrontEndFlags;
+use vdbench_estimator::{CustomEstimator, EstimatorConfig};
+use vdbench_replay::FrontEndOptions;
+use vdbench_study::estimators::{default_estimator_params, resolve_estimators, NamedEstimator};
+use vdbench_study::replay::{experiment, ReplayParams};
+use vdbench_sweep::files as output;
+
+use crate::errors;
+use crate::pyest::PyFactory;
+use crate::run::RunData;
+
+/// The estimators of a replay: names (parameters from `config`'s scenario
+/// file, else the defaults) and Python `(name, factory, key)` tuples.
+fn estimators_of(
+    py: Python<'_>,
+    items: Option<&[Bound<'_, PyAny>]>,
+    config: Option<PathBuf>,
+) -> PyResult<Vec<NamedEstimator>> {
+    let (base, file_run) = match &config {
+        Some(path) => {
+            let sc = vdbench_config::load_scenario(path).map_err(|e| errors::config(py, &e))?;
+            (sc.estimator_params, Some(sc.file.estimators.run.clone()))
+        }
+        None => (default_estimator_params(), None),
+    };
+    let names: Vec<String> = match items {
+        Some(items) => items.iter().filter_map(|i| i.extract().ok()).collect(),
+        None => file_run.unwrap_or_else(|| {
+            vdbench_config::estimators::ESTIMATOR_NAMES
+                .iter()
+                .map(|s| s.to_string())
+                .collect()
+        }),
+    };
+    let mut out = if names.is_empty() {
+        Vec::new()
+    } else {
+        resolve_estimators(&names, &base)
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?
+    };
+    for item in items.unwrap_or(&[]) {
+        if item.extract::<String>().is_ok() {
+            continue;
+        }
+        let (name, factory, key): (String, Py<PyAny>, Option<String>) = item.extract()?;
+        let f = PyFactory::new(py, name.clone(), factory, key, "replay");
+        out.push(NamedEstimator {
+            name: name.clone(),
+            config: EstimatorConfig::Custom(CustomEstimator::new(name, f)),
+        });
+    }
+    Ok(out)
+}
+
+/// The experiment's parameters from keyword options (the CLI's flag names
+/// with `_` for `-`).
+fn params_of(log: &std::path::Path, o: Option<&Bound<'_, PyDict>>) -> PyResult<ReplayParams> {
+    let mut p = ReplayParams {
+        log: log.to_path_buf(),
+        ..ReplayParams::default()
+    };
+    let mut fe = FrontEndFlags::default();
+    if let Some(o) = o {
+        for (k, v) in o.iter() {
+            let key: String = k.extract()?;
+            let f = || v.extract::<f64>();
+            match key.as_str() {
+                "max_duration" => p.max_duration_s = Some(f()?),
+                "gnss_sigma" => p.gnss_sigma_m = f()?,
+                "gnss_rate" => p.gnss_rate_hz = f()?,
+                "heading_sigma_deg" => p.heading_sigma_deg = f()?,
+                "accel_sigma" => p.accel_sigma_mps2 = Some(f()?),
+                "gyro_sigma_dps" => p.gyro_sigma_dps = Some(f()?),
+                "warmup" => p.warmup_s = f()?,
+                "jobs" => p.jobs = Some(v.extract()?),
+                "oracle" => p.oracle = v.extract()?,
+                "outage" => p.outages_s = v.extract()?,
+                "gauss_markov" => p.gauss_markov = Some(v.extract()?),
+                "static_max_speed" => fe.static_max_speed = Some(f()?),
+                "static_window" => fe.static_window = Some(f()?),
+                "static_search" => fe.static_search = Some(f()?),
+                "static_max_accel_std" => fe.static_max_accel_std = Some(f()?),
+                "static_max_gyro_std" => fe.static_max_gyro_std = Some(f()?),
+                "moving_init_window" => fe.moving_init_window = Some(f()?),
+                other => {
+                    return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                        "replay() got an unknown option {other:?}; allowed: max_duration, \
+                         gnss_sigma, gnss_rate, heading_sigma_deg, accel_sigma, gyro_sigma_dps, \
+                         warmup, jobs, oracle, outage, gauss_markov, static_max_speed, \
+                         static_window, static_search, static_max_accel_std, \
+                         static_max_gyro_std, moving_init_window"
+                    )))
+                }
+            }
+        }
+    }
+    let mut frontend = FrontEndOptions::default();
+    fe.apply(&mut frontend);
+    p.frontend = frontend;
+    vdbench_study::replay::validate(&p)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    Ok(p)
+}
+
+/// Replays `log` (see the Python `replay`).
+#[pyfunction]
+#[pyo3(signature = (log, seed = 1, seeds = None, estimators = None, config = None, **options))]
+pub fn replay(
+    py: Python<'_>,
+    log: PathBuf,
+    seed: u64,
+    seeds: Option<u64>,
+    estimators: Option<Vec<Bound<'_, PyAny>>>,
+    config: Option<PathBuf>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<RunData> {
+    let params = params_of(&log, options)?;
+    let named = estimators_of(py, estimators.as_deref(), config)?;
+    let seeds: Vec<u64> = seeds.map_or_else(|| vec![seed], |n| (1..=n.max(1)).collect());
+    let log_name = log
+        .file_name()
+        .map_or_else(|| "log".into(), |s| s.to_string_lossy().into_owned());
+    let ex = py
+        .allow_threads(|| {
+            let raw = if vdbench_rosbag::is_mcap(&log) {
+                vdbench_rosbag::read_drive_file(&log, &Default::default())
+                    .map_err(anyhow::Error::from)?
+            } else {
+                let format = vdbench_replay::detect_format(&log)?;
+                vdbench_replay::read_drive(&format, FrontEndOptions::default().imu_time_base)?
+            };
+            experiment(&params, &raw, &named, &seeds)
+        })
+        .map_err(|e| errors::InputError::new_err(format!("{e:#}")))?;
+    let run = &ex.runs[0];
+    let metrics_json = output::metrics_json(
+        &log_name,
+        seeds[0],
+        run.result.gnss_rmse_m,
+        &run.result.per_estimator,
+    );
+    Ok(RunData::from_replay(
+        log_name,
+        seeds[0],
+        ex.reference_at_imu.clone(),
+        run.gnss.clone(),
+        ex.first.imu.clone(),
+        run.traces.clone().unwrap_or_default(),
+        metrics_json,
+        run.result
+            .failures
+            .iter()
+            .map(|f| (f.estimator.clone(), f.message.clone()))
+            .collect(),
+    ))
+}
