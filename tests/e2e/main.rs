@@ -38,6 +38,7 @@ mod common;
 
 mod allan;
 mod architecture;
+mod bag_formats;
 mod check_files;
 mod es_ins;
 mod external;

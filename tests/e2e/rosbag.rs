@@ -17,12 +17,12 @@ fn bag() -> PathBuf {
     root().join("tests/fixtures/rosbag/drive_0708_slice_mcap/drive_0708_slice_mcap.mcap")
 }
 
-fn csv_dir() -> PathBuf {
+pub(crate) fn csv_dir() -> PathBuf {
     root().join("tests/fixtures/rosbag/drive_0708_slice_csv")
 }
 
 /// Every number of a metrics.json, by its path (`estimators.cascade.pos_rmse_m`).
-fn numbers(v: &serde_json::Value, path: &str, out: &mut BTreeMap<String, Option<f64>>) {
+pub(crate) fn numbers(v: &serde_json::Value, path: &str, out: &mut BTreeMap<String, Option<f64>>) {
     match v {
         serde_json::Value::Object(m) => {
             for (k, x) in m {
@@ -39,7 +39,7 @@ fn numbers(v: &serde_json::Value, path: &str, out: &mut BTreeMap<String, Option<
     }
 }
 
-fn metrics(dir: &Path) -> BTreeMap<String, Option<f64>> {
+pub(crate) fn metrics(dir: &Path) -> BTreeMap<String, Option<f64>> {
     let v: serde_json::Value = serde_json::from_str(&read(&dir.join("metrics.json"))).unwrap();
     let mut out = BTreeMap::new();
     numbers(&v["estimators"], "estimators", &mut out);

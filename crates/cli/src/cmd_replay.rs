@@ -239,6 +239,18 @@ pub struct ReplayArgs {
     /// gnss.csv; the log's own track becomes the reference.
     #[arg(long, value_name = "FILE")]
     pub gnss_file: Option<PathBuf>,
+    /// How the --gnss-file's times relate to the log's clock: log time =
+    /// receiver GPST + SECONDS [default: none needed beside a GPST log
+    /// (RTKLIB .pos, a raw capture's .tag) or a bag on a wall clock (through
+    /// UTC and the first header stamp); needed for a bag in simulation time
+    /// or a CSV log]
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        requires = "gnss_file",
+        allow_hyphen_values = true
+    )]
+    pub gnss_time_offset: Option<f64>,
     /// For scoring only: a local-frame reference (Odometry, PoseStamped,
     /// reference.csv in x/y) beside geodetic GNSS has its map frame as ENU
     /// at LAT,LON (degrees), H (m), its x axis YAW degrees CCW from east
@@ -381,7 +393,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
     let mut raw = crate::bag_input::read_raw(&args.log, &args.bag)?;
     if let Some(f) = &args.gnss_file {
-        crate::receiver_input::replace_gnss(&mut raw, f)?;
+        crate::receiver_input::replace_gnss(&mut raw, f, args.gnss_time_offset)?;
     }
     cut_raw(&mut raw, args.cut_start, args.imu_every);
     if let Some(dir) = &args.export_log {

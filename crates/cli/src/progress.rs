@@ -215,6 +215,16 @@ impl RunProgress {
     }
 }
 
+/// The number of CPUs (1 if unknown).
+pub fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Whether Ctrl-C was pressed since the process started.
+pub fn ctrl_c_pressed() -> bool {
+    CTRL_C.load(Ordering::SeqCst)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -228,14 +238,4 @@ mod tests {
         assert_eq!(fmt_rate(3.4567), "3.5");
         assert_eq!(fmt_rate(123.4), "123");
     }
-}
-
-/// The number of CPUs (1 if unknown).
-pub fn default_jobs() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
-/// Whether Ctrl-C was pressed since the process started.
-pub fn ctrl_c_pressed() -> bool {
-    CTRL_C.load(Ordering::SeqCst)
 }

@@ -39,9 +39,18 @@ fn receiver_format(path: &Path) -> Result<ReceiverFormat> {
 /// NAV-PVT, NMEA GGA/RMC/VTG/GST, or the documented `gnss.csv` columns),
 /// read as recorded. The log's own track becomes the reference when it had
 /// no separate one (an RTKLIB `.pos` beside a receiver's raw stream).
-pub fn replace_gnss(raw: &mut RawDrive, file: &Path) -> Result<()> {
+///
+/// The receiver's times (GPST) go onto the log's clock ([`RawDrive::clock`]):
+/// as they are beside a GPST log, through UTC and the first header stamp
+/// for a bag recorded on a wall clock, or by the stated
+/// `time_offset_s` (log time = GPST + offset), which a log on a clock
+/// unrelated to GPS time (simulation time, a CSV's `t_s`) needs. A
+/// `gnss.csv` receiver file is on the log's clock already (plus the
+/// offset when one is stated).
+pub fn replace_gnss(raw: &mut RawDrive, file: &Path, time_offset_s: Option<f64>) -> Result<()> {
     let bad = |e: String| UsageError(format!("--gnss-file {}: {e}", file.display()));
-    let (records, notes) = match receiver_format(file)? {
+    let format = receiver_format(file)?;
+    let (mut records, mut notes) = match format {
         ReceiverFormat::Ubx => {
             let log =
                 ubx::read_ubx(file, &ubx::UbxOptions::default()).map_err(|e| bad(e.to_string()))?;
@@ -63,6 +72,8 @@ pub fn replace_gnss(raw: &mut RawDrive, file: &Path) -> Result<()> {
     if records.is_empty() {
         return Err(bad("no usable fix".into()).into());
     }
+    notes.push(onto_log_clock(&mut records, format, raw, time_offset_s).map_err(bad)?);
+    check_overlap(&records, raw, time_offset_s.is_some()).map_err(bad)?;
     let n = records.len();
     if raw.reference.is_none() {
         raw.reference = Some(std::mem::take(&mut raw.gnss));
@@ -77,6 +88,74 @@ pub fn replace_gnss(raw: &mut RawDrive, file: &Path) -> Result<()> {
         file.display()
     ));
     Ok(())
+}
+
+/// Moves the receiver's times onto the log's clock; returns the note.
+fn onto_log_clock(
+    records: &mut [vdbench_replay::PositionRecord],
+    format: ReceiverFormat,
+    raw: &RawDrive,
+    time_offset_s: Option<f64>,
+) -> Result<String, String> {
+    let shift = |records: &mut [vdbench_replay::PositionRecord], f: &dyn Fn(f64) -> f64| {
+        for r in records.iter_mut() {
+            r.t_s = f(r.t_s);
+        }
+    };
+    match (format, time_offset_s) {
+        (_, Some(offset_s)) => {
+            shift(records, &|t| t + offset_s);
+            Ok(format!(
+                "receiver times: + {offset_s} s (--gnss-time-offset) onto the log's clock, {}",
+                raw.clock.describe()
+            ))
+        }
+        (ReceiverFormat::Csv, None) => {
+            Ok("receiver times: the gnss.csv's t_s, on the log's clock as written".into())
+        }
+        (_, None) => {
+            let clock = raw.clock;
+            if clock.from_gpst_s(0.0).is_none() {
+                return Err(format!(
+                    "its times are GPST, and the log's clock is {}: state how they relate with --gnss-time-offset SECONDS (log time = GPST + SECONDS)",
+                    clock.describe()
+                ));
+            }
+            shift(records, &|t| clock.from_gpst_s(t).unwrap_or(t));
+            Ok(format!(
+                "receiver times: GPST onto the log's clock, {}",
+                clock.describe()
+            ))
+        }
+    }
+}
+
+/// The receiver's fixes must overlap the IMU's span, or the clocks were
+/// related wrongly.
+fn check_overlap(
+    records: &[vdbench_replay::PositionRecord],
+    raw: &RawDrive,
+    offset_stated: bool,
+) -> Result<(), String> {
+    let span = |t: &mut dyn Iterator<Item = f64>| {
+        t.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        })
+    };
+    let (g0, g1) = span(&mut records.iter().map(|r| r.t_s));
+    let (i0, i1) = span(&mut raw.imu.iter().map(|s| s.t_s));
+    if raw.imu.is_empty() || (g0 <= i1 && g1 >= i0) {
+        return Ok(());
+    }
+    let hint = if offset_stated {
+        "check --gnss-time-offset"
+    } else {
+        "state --gnss-time-offset SECONDS (log time = receiver time + SECONDS)"
+    };
+    Err(format!(
+        "its fixes span {g0:.3} … {g1:.3} s on the log's clock ({}), the IMU {i0:.3} … {i1:.3} s: they do not overlap; {hint}",
+        raw.clock.describe()
+    ))
 }
 
 /// The IMU noise file to use: `--imu-yaml`, else an `imu.yaml` beside the log.

@@ -181,7 +181,7 @@ pub fn remove_stale(est_dir: &Path, produced: &[String]) -> Result<usize> {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        if !ours || produced.iter().any(|n| *n == stem) {
+        if !ours || produced.contains(&stem) {
             continue;
         }
         match std::fs::remove_file(&path) {

@@ -184,6 +184,8 @@ pub struct RawDrive {
     pub imu_lines_read: usize,
     /// Boundary lines of a raw capture that were not parsed.
     pub imu_boundary_lines_dropped: usize,
+    /// The clock its times are on (how a receiver's GPST goes onto it).
+    pub clock: crate::time::LogClock,
     /// What the import did.
     pub notes: Vec<String>,
 }
@@ -224,6 +226,7 @@ pub fn read_drive(format: &DriveFormat, time_base: ImuTimeBase) -> Result<RawDri
                 imu_lines_read: i.len(),
                 imu: i,
                 imu_boundary_lines_dropped: 0,
+                clock: crate::time::LogClock::Unknown,
                 notes,
             })
         }
@@ -271,6 +274,7 @@ pub fn read_drive(format: &DriveFormat, time_base: ImuTimeBase) -> Result<RawDri
                 imu: samples,
                 imu_lines_read: log.lines_total,
                 imu_boundary_lines_dropped: log.boundary_lines_dropped,
+                clock: crate::time::LogClock::Gpst,
                 notes,
             })
         }

@@ -101,3 +101,82 @@ mod tests {
         assert!(parse_calendar("2025/07/08", "xx:34:18").is_none());
     }
 }
+
+/// The clock a log's times are on, so that a receiver's own fixes (GPST on
+/// this crate's scale: u-blox NAV-PVT, NMEA with the leap seconds stated)
+/// can be put on it (`vdbench replay --gnss-file`, issue 23).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogClock {
+    /// GPST on this crate's unix-epoch-style scale: an RTKLIB `.pos` and a
+    /// raw capture stamped through its `.tag`.
+    Gpst,
+    /// Seconds since the log's first header stamp, which was
+    /// `origin_unix_ns` UNIX time (UTC): a bag recorded on a wall clock.
+    SinceUnixStamp {
+        /// The first stamp \[ns since 1970-01-01 UTC\].
+        origin_unix_ns: i64,
+    },
+    /// Seconds on a clock with no known relation to GPS time: a bag in
+    /// simulation time, the documented CSV's `t_s`.
+    Unknown,
+}
+
+impl LogClock {
+    /// A GPST time \[s, this crate's scale\] on this clock; `None` when the
+    /// clock has no known relation to GPS time.
+    pub fn from_gpst_s(self, gpst_s: f64) -> Option<f64> {
+        match self {
+            Self::Gpst => Some(gpst_s),
+            Self::SinceUnixStamp { origin_unix_ns } => {
+                // GPST − UTC is looked up at the UTC time (one step early
+                // only within 18 s after a leap second).
+                let leap_s = crate::ubx::gps_minus_utc_s(gpst_s - 18.0);
+                // Whole seconds apart first: the difference of two 1e9 s
+                // numbers keeps its nanoseconds.
+                let (sec, nsec) = (
+                    origin_unix_ns.div_euclid(1_000_000_000),
+                    origin_unix_ns.rem_euclid(1_000_000_000),
+                );
+                Some((gpst_s - leap_s - sec as f64) - nsec as f64 / 1e9)
+            }
+            Self::Unknown => None,
+        }
+    }
+
+    /// The clock in words, for notes and errors.
+    pub fn describe(self) -> String {
+        match self {
+            Self::Gpst => "GPST (the log's own time tags)".into(),
+            Self::SinceUnixStamp { origin_unix_ns } => format!(
+                "seconds since the first header stamp, {}.{:09} s UNIX time (UTC)",
+                origin_unix_ns.div_euclid(1_000_000_000),
+                origin_unix_ns.rem_euclid(1_000_000_000)
+            ),
+            Self::Unknown => {
+                "a clock with no known relation to GPS time (simulation time, or a CSV's t_s)"
+                    .into()
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod clock_tests {
+    use super::*;
+
+    #[test]
+    fn gpst_goes_onto_a_bag_clock_through_utc() {
+        // 2025-07-08 19:34:18.5 GPST is 19:34:00.5 UTC (18 leap seconds);
+        // a bag whose first stamp was 19:34:00.0 UTC puts it at 0.5 s.
+        let gpst = seconds_from_calendar(2025, 7, 8, 19, 34, 18.5);
+        let utc_ns = (seconds_from_calendar(2025, 7, 8, 19, 34, 0.0) as i64) * 1_000_000_000;
+        let clock = LogClock::SinceUnixStamp {
+            origin_unix_ns: utc_ns,
+        };
+        let t = clock.from_gpst_s(gpst).unwrap();
+        assert!((t - 0.5).abs() < 1e-6, "{t}");
+        assert_eq!(LogClock::Gpst.from_gpst_s(gpst), Some(gpst));
+        assert_eq!(LogClock::Unknown.from_gpst_s(gpst), None);
+        assert!(clock.describe().contains("s UNIX time"));
+    }
+}

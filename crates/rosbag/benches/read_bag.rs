@@ -2,9 +2,11 @@
 //! listing pass, then decoding and converting every Imu and NavSatFix
 //! message into the replay crate's records) on a bag generated here with
 //! the Rust MCAP writer: 200 Hz IMU and 10 Hz GNSS, with noise in every
-//! value so compression does not shrink it away. Two bags: uncompressed
-//! chunks (rosbag2's default storage preset) and zstd chunks (its
-//! `zstd_fast` preset). Throughput is the file's size. Target ≥ 100 MB/s
+//! value so compression does not shrink it away. Three bags of the same
+//! messages: MCAP with uncompressed chunks (rosbag2's default storage
+//! preset), MCAP with zstd chunks (its `zstd_fast` preset), and the SQLite
+//! `.db3` of ROS 2 Humble (rosbag2's sqlite3 schema, written here with
+//! rusqlite). Throughput is the file's size. Target ≥ 100 MB/s
 //! (BENCHMARKS.md).
 //!
 //! `cargo bench -p vdbench-rosbag --bench read_bag -- --warm-up-time 1 --measurement-time 10`
@@ -45,10 +47,13 @@ fn header(ns: u64, frame: &str) -> Header {
     }
 }
 
-fn make_bag(compression: Option<mcap::Compression>) -> Vec<u8> {
-    let mut w = BagWriter::with_compression(Cursor::new(Vec::new()), compression).unwrap();
+/// One recorded message: topic, type, log time \[ns\], CDR bytes.
+type Message = (&'static str, &'static str, u64, Vec<u8>);
+
+fn messages() -> Vec<Message> {
     let mut n = Noise(0x9E37_79B9_7F4A_7C15);
     let t0_ns = 1_700_000_000u64 * 1_000_000_000;
+    let mut out = Vec::new();
     for k in 0..IMU_MESSAGES {
         let ns = u64::from(k) * 5_000_000;
         let mut cov = [0.0; 9];
@@ -62,8 +67,7 @@ fn make_bag(compression: Option<mcap::Compression>) -> Vec<u8> {
             linear_acceleration: [n.next(), 0.5 * n.next(), 9.81 + 0.1 * n.next()],
             linear_acceleration_covariance: [1e-2 * (1.0 + n.next()); 9],
         };
-        w.write("/imu/data", type_name::IMU, t0_ns + ns, &m.encode())
-            .unwrap();
+        out.push(("/imu/data", type_name::IMU, t0_ns + ns, m.encode()));
         if k % 20 == 0 {
             let f = NavSatFix {
                 header: header(ns, "gnss"),
@@ -75,11 +79,54 @@ fn make_bag(compression: Option<mcap::Compression>) -> Vec<u8> {
                 position_covariance: [4.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 9.0],
                 position_covariance_type: 2,
             };
-            w.write("/gnss/fix", type_name::NAV_SAT_FIX, t0_ns + ns, &f.encode())
+            out.push(("/gnss/fix", type_name::NAV_SAT_FIX, t0_ns + ns, f.encode()));
+        }
+    }
+    out
+}
+
+fn write_mcap(path: &Path, messages: &[Message], compression: Option<mcap::Compression>) {
+    let mut w = BagWriter::with_compression(Cursor::new(Vec::new()), compression).unwrap();
+    for (topic, ty, ns, data) in messages {
+        w.write(topic, ty, *ns, data).unwrap();
+    }
+    std::fs::write(path, w.finish().unwrap().into_inner()).unwrap();
+}
+
+/// rosbag2's sqlite3 storage schema (Humble), one transaction.
+fn write_db3(path: &Path, messages: &[Message]) {
+    let mut c = rusqlite::Connection::open(path).unwrap();
+    c.execute_batch(
+        "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+           serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
+         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
+           timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+         CREATE INDEX timestamp_idx ON messages (timestamp ASC);",
+    )
+    .unwrap();
+    let tx = c.transaction().unwrap();
+    for (id, (name, ty)) in [
+        (1, ("/imu/data", type_name::IMU)),
+        (2, ("/gnss/fix", type_name::NAV_SAT_FIX)),
+    ] {
+        tx.execute(
+            "INSERT INTO topics VALUES (?1, ?2, ?3, 'cdr', '')",
+            rusqlite::params![id, name, ty],
+        )
+        .unwrap();
+    }
+    {
+        let mut insert = tx
+            .prepare("INSERT INTO messages(topic_id, timestamp, data) VALUES (?1, ?2, ?3)")
+            .unwrap();
+        for (topic, _, ns, data) in messages {
+            let id = if *topic == "/imu/data" { 1 } else { 2 };
+            insert
+                .execute(rusqlite::params![id, i64::try_from(*ns).unwrap(), data])
                 .unwrap();
         }
     }
-    w.finish().unwrap().into_inner()
+    tx.commit().unwrap();
 }
 
 fn bench(c: &mut Criterion) {
@@ -88,12 +135,21 @@ fn bench(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
     let mut g = c.benchmark_group("read_bag");
     g.sample_size(10);
-    for (name, compression) in [
-        ("uncompressed", None),
-        ("zstd", Some(mcap::Compression::Zstd)),
-    ] {
-        let path = dir.path().join(format!("{name}.mcap"));
-        std::fs::write(&path, make_bag(compression)).unwrap();
+    let messages = messages();
+    for name in ["uncompressed", "zstd", "db3"] {
+        let path = match name {
+            "db3" => {
+                let path = dir.path().join("bag.db3");
+                write_db3(&path, &messages);
+                path
+            }
+            _ => {
+                let path = dir.path().join(format!("{name}.mcap"));
+                let zstd = (name == "zstd").then_some(mcap::Compression::Zstd);
+                write_mcap(&path, &messages, zstd);
+                path
+            }
+        };
         let bag = Bag::open(&path).unwrap();
         let size = bag.len_bytes();
         eprintln!("{name}: {size} bytes ({:.1} MB)", size as f64 / 1e6);

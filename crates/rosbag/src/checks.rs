@@ -202,6 +202,19 @@ pub(crate) fn origin_ns(first_stamps: impl IntoIterator<Item = Option<i64>>) -> 
     first_stamps.into_iter().flatten().min().unwrap_or(0)
 }
 
+/// The clock of a log whose t = 0 is the stamp `origin_ns`: UNIX time
+/// from a wall-clock stamp on, else simulation time (no relation to GPS
+/// time).
+pub(crate) fn log_clock(origin_ns: i64) -> vdbench_replay::time::LogClock {
+    if origin_ns >= WALL_CLOCK_NS {
+        vdbench_replay::time::LogClock::SinceUnixStamp {
+            origin_unix_ns: origin_ns,
+        }
+    } else {
+        vdbench_replay::time::LogClock::Unknown
+    }
+}
+
 /// How a note names the origin: wall-clock UNIX time or simulation time.
 pub(crate) fn describe_origin(origin_ns: i64) -> String {
     let s = format!(

@@ -467,6 +467,7 @@ fn finish(
         imu: c.imu.into_seconds(origin, |s, t| s.t_s = t),
         imu_lines_read: n_imu,
         imu_boundary_lines_dropped: 0,
+        clock: crate::checks::log_clock(origin),
         notes,
     })
 }

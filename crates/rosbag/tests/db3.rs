@@ -1,3 +1,5 @@
+// The reader's errors are RosbagError, large as in the library (lib.rs).
+#![allow(clippy::result_large_err)]
 // std math is fine in tests: only production code must give the same bits
 // on every machine (issue 14, clippy.toml).
 #![allow(clippy::disallowed_methods)]

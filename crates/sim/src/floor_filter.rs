@@ -701,7 +701,7 @@ pub(super) fn run_blocks(
                 }
                 info.end_piece(&w.sens);
                 w.new_piece();
-                if smoothed && w.piece % block == 0 {
+                if smoothed && w.piece.is_multiple_of(block) {
                     checkpoints.push(Checkpoint {
                         walker: w.clone(),
                         info: info.clone(),

@@ -451,7 +451,9 @@ impl Table {
     /// different shares of the span, so the comparison is not like for
     /// like. Empty when all are equal (or coverage is not tabulated).
     fn unequal_coverage_note(&self) -> String {
-        let mut cells: Vec<(usize, &[String], Vec<(&str, f64)>)> = Vec::new();
+        // Per cell: its index, its parameters, (estimator, mean coverage).
+        type CellCoverage<'a> = (usize, &'a [String], Vec<(&'a str, f64)>);
+        let mut cells: Vec<CellCoverage> = Vec::new();
         for r in self.rows.iter().filter(|r| r.metric == "coverage") {
             match cells.last_mut() {
                 Some((cell, _, v)) if *cell == r.cell => v.push((&r.estimator, r.summary.mean)),
