@@ -32,8 +32,8 @@ fn one_two_and_four_jobs_give_identical_tables() {
     let t1 = tables(&r1);
     assert_eq!(t1, tables(&r2));
     assert_eq!(t1, tables(&r4));
-    // 7 cells × 2 estimators × 12 metrics + header.
-    assert_eq!(t1.0.lines().count(), 7 * 2 * 12 + 1);
+    // 7 cells × 2 estimators × 13 metrics (coverage the 13th, issue 26) + header.
+    assert_eq!(t1.0.lines().count(), 7 * 2 * 13 + 1);
 }
 
 #[test]
