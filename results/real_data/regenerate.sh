@@ -36,3 +36,29 @@ $V replay $LOG --seeds 100 --vehicle wheeled --outage 300,330 \
 $V replay $WALK --seeds 100 --vehicle free \
   --estimators es-ins,ins-ekf,naive-ca,cascade,ins-rts \
   --out results/runs/real_data/walk --report results/real_data/walk.md
+# The walk from its raw files with the receiver's own NAV-PVT as the GNSS
+# (as recorded, issue 23); the .pos is then the reference. One seed: nothing
+# in this run is random (no GNSS noise is added).
+$V replay $WALK --gnss-file $WALK/gnss_1730.ubx --vehicle free \
+  --estimators es-ins,ins-ekf,naive-ca,cascade,ins-rts \
+  --out results/runs/real_data/walk_navpvt --report results/real_data/walk_navpvt.md
+# Both walks side by side, appended to REAL_DATA.md as a generated block.
+cat >> results/REAL_DATA.md <<'MD'
+
+## The walk, both ways (issue 23)
+
+The walk (`../shared/data/rtklibexplorer_walk_0827`) replayed from its
+`.pos` alone (its one position source, an RTK track, degraded into a
+low-cost receiver, 100 noise seeds) and from its raw files with the
+receiver's own NAV-PVT fused as recorded (the `.pos` then the reference;
+one run, nothing random); reports `results/real_data/walk.md` and
+`results/real_data/walk_navpvt.md`. The receiver's NAV-PVT is its RTK
+solution, the one the `.pos` was written from, so its fixes sit within a
+millimetre of the reference and no estimator can beat them there: that run
+shows the replay path works on a receiver's own log, not how good a
+low-cost receiver is.
+
+<!-- BEGIN generated: results/generated/real_data_walk.md -->
+<!-- END generated -->
+MD
+python3 scripts/docs/regen.py --run results/generated/real_data_walk.md

@@ -9,8 +9,11 @@ so every ratio, coverage and verdict is computed, not copied:
                   BEFORE_REV, whose front end fitted the mount to the
                   reference and seeded the heading from the RTK velocity)
                   beside today's
+  --walk          the walk both ways (issue 23): its .pos alone, degraded
+                  into a low-cost receiver, and its raw files with the
+                  receiver's own NAV-PVT as the GNSS, the .pos the reference
 
-Usage: python3 scripts/docs/real_data_targets.py --targets|--before-after
+Usage: python3 scripts/docs/real_data_targets.py --targets|--before-after|--walk
 (scripts/docs/commands.tsv; docs/GENERATED.md). Python standard library and
 git only.
 """
@@ -37,8 +40,11 @@ def parse(text, rel):
         row = {}
         for name, cell in zip(header[1:], cells[1:]):
             m = re.match(r"(-?[\d.]+) \[(-?[\d.]+), (-?[\d.]+)\]", cell)
+            one = re.fullmatch(r"(-?[\d.]+)", cell)
             if m:
                 row[name] = tuple(m.groups())
+            elif one:  # a report of one seed: the value alone
+                row[name] = (one.group(1),)
         results[cells[0]] = row
     raw = re.search(r"Raw GNSS RMSE \(the (?:degraded|fused) fixes against the reference[^)]*\): ([\d.]+)", text)
     cov = re.search(r"Coverage: estimates from ([\d.]+) s, ([\d.]+) % of the reference span", text)
@@ -65,7 +71,7 @@ def report_before(rel):
 
 
 def ci(t):
-    return f"{t[0]} [{t[1]}, {t[2]}]"
+    return t[0] if len(t) == 1 else f"{t[0]} [{t[1]}, {t[2]}]"
 
 
 def verdict(ok):
@@ -137,10 +143,37 @@ def before_after():
             )
 
 
+def walk():
+    runs = [
+        ("`.pos` alone, degraded (1 Hz, 2.5 m)", "results/real_data/walk.md"),
+        ("raw files, NAV-PVT as recorded (`--gnss-file gnss_1730.ubx`)",
+         "results/real_data/walk_navpvt.md"),
+    ]
+    print("| the walk's GNSS | raw GNSS RMSE (m) | estimator | position RMSE (m) "
+          "| DR RMSE (m) | DR × raw GNSS | velocity RMSE (m/s) | coverage |")
+    print("|---|---|---|---|---|---|---|---|")
+    for label, rel in runs:
+        res, raw, cov, _ = report(rel)
+        for est, row in res.items():
+            if "dr_rmse_m" not in row:
+                continue
+            # Fixes within centimetres of the reference are its own
+            # solution (the walk's NAV-PVT is the RTK fix the .pos was
+            # written from): a ratio to them says nothing.
+            ratio = (f"{float(row['dr_rmse_m'][0]) / float(raw):.3f}" if float(raw) >= 0.05
+                     else "— (the fixes are the reference's own solution)")
+            print(
+                f"| {label} | {raw} | {est} | {ci(row['pos_rmse_m'])} | {ci(row['dr_rmse_m'])} "
+                f"| {ratio} | {ci(row['vel_rmse_mps'])} | {cov[1]} % |"
+            )
+
+
 if __name__ == "__main__":
     if sys.argv[1:] == ["--targets"]:
         targets()
     elif sys.argv[1:] == ["--before-after"]:
         before_after()
+    elif sys.argv[1:] == ["--walk"]:
+        walk()
     else:
-        sys.exit("usage: real_data_targets.py --targets|--before-after")
+        sys.exit("usage: real_data_targets.py --targets|--before-after|--walk")
