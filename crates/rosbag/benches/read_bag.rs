@@ -2,11 +2,11 @@
 //! listing pass, then decoding and converting every Imu and NavSatFix
 //! message into the replay crate's records) on a bag generated here with
 //! the Rust MCAP writer: 200 Hz IMU and 10 Hz GNSS, with noise in every
-//! value so compression does not shrink it away. Three bags of the same
+//! value so compression does not shrink it away. Four bags of the same
 //! messages: MCAP with uncompressed chunks (rosbag2's default storage
-//! preset), MCAP with zstd chunks (its `zstd_fast` preset), and the SQLite
+//! preset), MCAP with zstd chunks (its `zstd_fast` preset), the SQLite
 //! `.db3` of ROS 2 Humble (rosbag2's sqlite3 schema, written here with
-//! rusqlite). Throughput is the file's size. Target ≥ 100 MB/s
+//! rusqlite), and a ROS 1 `.bag` (uncompressed chunks). Throughput is the file's size. Target ≥ 100 MB/s
 //! (BENCHMARKS.md).
 //!
 //! `cargo bench -p vdbench-rosbag --bench read_bag -- --warm-up-time 1 --measurement-time 10`
@@ -20,6 +20,8 @@ use std::path::Path;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use vdbench_rosbag::msgs::{type_name, Header, Imu, NavSatFix};
 use vdbench_rosbag::write::BagWriter;
+use vdbench_rosbag::ros1::msgs::{encode, type_name as ros1_type};
+use vdbench_rosbag::ros1::write::Ros1Writer;
 use vdbench_rosbag::{read_drive, Bag, BagSelection};
 
 /// IMU messages: 330 bytes each → ~100 MB at 300,000 (25 min at 200 Hz).
@@ -47,8 +49,27 @@ fn header(ns: u64, frame: &str) -> Header {
     }
 }
 
-/// One recorded message: topic, type, log time \[ns\], CDR bytes.
-type Message = (&'static str, &'static str, u64, Vec<u8>);
+/// One recorded message and its log time \[ns\].
+enum Message {
+    Imu(u64, Imu),
+    Fix(u64, NavSatFix),
+}
+
+impl Message {
+    fn topic_type_ns(&self) -> (&'static str, &'static str, u64) {
+        match self {
+            Self::Imu(ns, _) => ("/imu/data", type_name::IMU, *ns),
+            Self::Fix(ns, _) => ("/gnss/fix", type_name::NAV_SAT_FIX, *ns),
+        }
+    }
+
+    fn cdr(&self) -> Vec<u8> {
+        match self {
+            Self::Imu(_, m) => m.encode(),
+            Self::Fix(_, m) => m.encode(),
+        }
+    }
+}
 
 fn messages() -> Vec<Message> {
     let mut n = Noise(0x9E37_79B9_7F4A_7C15);
@@ -67,7 +88,7 @@ fn messages() -> Vec<Message> {
             linear_acceleration: [n.next(), 0.5 * n.next(), 9.81 + 0.1 * n.next()],
             linear_acceleration_covariance: [1e-2 * (1.0 + n.next()); 9],
         };
-        out.push(("/imu/data", type_name::IMU, t0_ns + ns, m.encode()));
+        out.push(Message::Imu(t0_ns + ns, m));
         if k % 20 == 0 {
             let f = NavSatFix {
                 header: header(ns, "gnss"),
@@ -79,7 +100,7 @@ fn messages() -> Vec<Message> {
                 position_covariance: [4.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 9.0],
                 position_covariance_type: 2,
             };
-            out.push(("/gnss/fix", type_name::NAV_SAT_FIX, t0_ns + ns, f.encode()));
+            out.push(Message::Fix(t0_ns + ns, f));
         }
     }
     out
@@ -87,8 +108,9 @@ fn messages() -> Vec<Message> {
 
 fn write_mcap(path: &Path, messages: &[Message], compression: Option<mcap::Compression>) {
     let mut w = BagWriter::with_compression(Cursor::new(Vec::new()), compression).unwrap();
-    for (topic, ty, ns, data) in messages {
-        w.write(topic, ty, *ns, data).unwrap();
+    for m in messages {
+        let (topic, ty, ns) = m.topic_type_ns();
+        w.write(topic, ty, ns, &m.cdr()).unwrap();
     }
     std::fs::write(path, w.finish().unwrap().into_inner()).unwrap();
 }
@@ -119,14 +141,31 @@ fn write_db3(path: &Path, messages: &[Message]) {
         let mut insert = tx
             .prepare("INSERT INTO messages(topic_id, timestamp, data) VALUES (?1, ?2, ?3)")
             .unwrap();
-        for (topic, _, ns, data) in messages {
-            let id = if *topic == "/imu/data" { 1 } else { 2 };
+        for m in messages {
+            let (topic, _, ns) = m.topic_type_ns();
+            let id = if topic == "/imu/data" { 1 } else { 2 };
             insert
-                .execute(rusqlite::params![id, i64::try_from(*ns).unwrap(), data])
+                .execute(rusqlite::params![id, i64::try_from(ns).unwrap(), m.cdr()])
                 .unwrap();
         }
     }
     tx.commit().unwrap();
+}
+
+/// A ROS 1 bag of the same messages in the ROS 1 serialisation
+/// (uncompressed chunks, `rosbag record`'s default; the test writer writes
+/// no compressed chunks).
+fn write_ros1(path: &Path, messages: &[Message]) {
+    let mut w = Ros1Writer::new();
+    let imu = w.add_connection("/imu/data", ros1_type::IMU);
+    let fix = w.add_connection("/gnss/fix", ros1_type::NAV_SAT_FIX);
+    for (seq, m) in (0u32..).zip(messages) {
+        match m {
+            Message::Imu(ns, m) => w.write(imu, *ns, &encode::imu(seq, m)),
+            Message::Fix(ns, m) => w.write(fix, *ns, &encode::nav_sat_fix(seq, m)),
+        }
+    }
+    std::fs::write(path, w.finish()).unwrap();
 }
 
 fn bench(c: &mut Criterion) {
@@ -136,11 +175,16 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("read_bag");
     g.sample_size(10);
     let messages = messages();
-    for name in ["uncompressed", "zstd", "db3"] {
+    for name in ["uncompressed", "zstd", "db3", "ros1"] {
         let path = match name {
             "db3" => {
                 let path = dir.path().join("bag.db3");
                 write_db3(&path, &messages);
+                path
+            }
+            "ros1" => {
+                let path = dir.path().join("bag.bag");
+                write_ros1(&path, &messages);
                 path
             }
             _ => {
