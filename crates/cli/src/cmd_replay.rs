@@ -605,11 +605,11 @@ fn write_first_seed(
     crate::run_report::remove_stale(&est_dir, &produced)?;
     files.push((
         out_dir.join("metrics.json"),
-        crate::run_report::metrics_json(
+        vdbench_sweep::files::run_metrics_json(
             log_name,
             seeds[0],
             &first_run.result,
-            &crate::replay_outputs::coverage_of_traces(ex, &ok, warmup_s),
+            &vdbench_study::replay::coverage_of_traces(ex, &ok, warmup_s),
         ),
     ));
     if seeds.len() > 1 {
@@ -694,7 +694,7 @@ fn print_summary(
     )?;
     write!(out, "{}", metrics_table(&first_run.result.per_estimator))?;
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
-    let coverage = crate::replay_outputs::coverage_of_traces(ex, traces, args.warmup);
+    let coverage = vdbench_study::replay::coverage_of_traces(ex, traces, args.warmup);
     let t0 = coverage
         .iter()
         .find_map(|(_, c)| c.as_ref().map(|c| c.span_s.0))

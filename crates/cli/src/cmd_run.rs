@@ -167,7 +167,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     files.push(meta_path);
     let metrics_path = out_dir.join("metrics.json");
     let metrics = vdbench_sweep::floor_report::with_block(
-        &run_report::metrics_json(&scenario.name, args.seed, &run.result, &coverage),
+        &vdbench_sweep::files::run_metrics_json(&scenario.name, args.seed, &run.result, &coverage),
         "crb",
         &match &floor {
             Some(f) => vdbench_sweep::floor_report::crb_json(f, &run.result.per_estimator),

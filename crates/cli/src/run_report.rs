@@ -51,51 +51,6 @@ pub fn mark_run_failed(out_dir: &Path, seed: u64, error: &anyhow::Error) {
     let _ = write_atomic(&out_dir.join("failed.csv"), text.as_bytes());
 }
 
-/// metrics.json (`vdbench_sweep::files::metrics_json_annotated`) with
-/// every estimator's coverage gaps (the share is the `coverage` metric
-/// already) and, for a failed estimator, its message; the top-level
-/// `failed` lists the failed names.
-pub fn metrics_json(
-    scenario: &str,
-    seed: u64,
-    result: &vdbench_sweep::RunResult,
-    coverage: &[(String, Option<Coverage>)],
-) -> String {
-    let extras: Vec<Option<serde_json::Value>> = result
-        .per_estimator
-        .iter()
-        .map(|(name, _)| {
-            let mut m = serde_json::Map::new();
-            if let Some((_, Some(c))) = coverage.iter().find(|(n, _)| n == name) {
-                if let Some(extra) = c.to_json().as_object() {
-                    for (k, x) in extra {
-                        if k != "coverage" {
-                            m.insert(k.clone(), x.clone());
-                        }
-                    }
-                }
-            }
-            if let Some(f) = result.failures.iter().find(|f| &f.estimator == name) {
-                m.insert("failed".into(), serde_json::json!(f.message));
-            }
-            (!m.is_empty()).then_some(serde_json::Value::Object(m))
-        })
-        .collect();
-    let failed: Vec<String> = result
-        .failures
-        .iter()
-        .map(|f| f.estimator.clone())
-        .collect();
-    vdbench_sweep::files::metrics_json_annotated(
-        scenario,
-        seed,
-        result.gnss_rmse_m,
-        &result.per_estimator,
-        &extras,
-        &failed,
-    )
-}
-
 /// Writes `failed.csv` (`estimator,seed,message`, one row per failed
 /// (seed, estimator)) when an estimator failed, removes a stale one otherwise.
 pub fn write_failed(out_dir: &Path, failures: &[(u64, RunFailure)]) -> Result<()> {

@@ -152,12 +152,17 @@ pub fn replay(
         })
         .map_err(|e| errors::InputError::new_err(format!("{e:#}")))?;
     let run = &ex.runs[0];
-    let metrics_json = output::metrics_json(
-        &log_name,
-        seeds[0],
-        run.result.gnss_rmse_m,
-        &run.result.per_estimator,
-    );
+    // As `vdbench replay` writes it: the failed estimators' traces left
+    // out of the coverage, every other's coverage and gaps.
+    let ok: Vec<(String, Vec<vdbench_types::Estimate>)> = run
+        .traces
+        .iter()
+        .flatten()
+        .filter(|(n, _)| !run.result.failed(n))
+        .cloned()
+        .collect();
+    let coverage = vdbench_study::replay::coverage_of_traces(&ex, &ok, params.warmup_s);
+    let metrics_json = output::run_metrics_json(&log_name, seeds[0], &run.result, &coverage);
     Ok(RunData::from_replay(
         log_name,
         seeds[0],

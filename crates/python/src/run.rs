@@ -324,13 +324,14 @@ pub fn run(
         }
         None => serde_json::json!({ "skipped": vdbench_sweep::floor::floor_skipped() }),
     };
+    // Every estimator's coverage and gaps, as `vdbench run` writes them.
+    let coverage: Vec<(String, Option<vdbench_sweep::coverage::Coverage>)> = names
+        .iter()
+        .cloned()
+        .zip(run.lanes.iter().map(|l| l.coverage.clone()))
+        .collect();
     let metrics_json = vdbench_sweep::floor_report::with_block(
-        &output::metrics_json(
-            &scenario.name,
-            seed,
-            run.result.gnss_rmse_m,
-            &run.result.per_estimator,
-        ),
+        &output::run_metrics_json(&scenario.name, seed, &run.result, &coverage),
         "crb",
         &crb,
     );

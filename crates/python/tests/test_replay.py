@@ -15,8 +15,6 @@ def test_replay_metrics_equal_the_clis(cli, tmp_path):
         "--gnss-sigma", 1.5, "--out", tmp_path)
     want = json.loads((tmp_path / "metrics.json").read_text())
     r = vdbench.replay(DRIVE, estimators=["ins-ekf", "cascade"], max_duration=120, gnss_sigma=1.5)
-    for m in want["estimators"].values():
-        m.pop("coverage", None)  # the CLI's addition (issue 22), not computed here
     close(r.metrics, want, 1e-12)
     assert len(r.truth) == len(r.imu) > 1000
 

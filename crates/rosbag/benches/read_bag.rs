@@ -19,9 +19,9 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use vdbench_rosbag::msgs::{type_name, Header, Imu, NavSatFix};
-use vdbench_rosbag::write::BagWriter;
 use vdbench_rosbag::ros1::msgs::{encode, type_name as ros1_type};
 use vdbench_rosbag::ros1::write::Ros1Writer;
+use vdbench_rosbag::write::BagWriter;
 use vdbench_rosbag::{read_drive, Bag, BagSelection};
 
 /// IMU messages: 330 bytes each → ~100 MB at 300,000 (25 min at 200 Hz).

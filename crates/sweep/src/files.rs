@@ -213,6 +213,51 @@ pub fn metrics_json(
     metrics_json_annotated(scenario, seed, gnss_rmse_m, per_estimator, &[], &[])
 }
 
+/// A run's metrics.json ([`metrics_json_annotated`]) with
+/// every estimator's coverage gaps (the share is the `coverage` metric
+/// already) and, for a failed estimator, its message; the top-level
+/// `failed` lists the failed names.
+pub fn run_metrics_json(
+    scenario: &str,
+    seed: u64,
+    result: &crate::RunResult,
+    coverage: &[(String, Option<crate::coverage::Coverage>)],
+) -> String {
+    let extras: Vec<Option<serde_json::Value>> = result
+        .per_estimator
+        .iter()
+        .map(|(name, _)| {
+            let mut m = serde_json::Map::new();
+            if let Some((_, Some(c))) = coverage.iter().find(|(n, _)| n == name) {
+                if let Some(extra) = c.to_json().as_object() {
+                    for (k, x) in extra {
+                        if k != "coverage" {
+                            m.insert(k.clone(), x.clone());
+                        }
+                    }
+                }
+            }
+            if let Some(f) = result.failures.iter().find(|f| &f.estimator == name) {
+                m.insert("failed".into(), serde_json::json!(f.message));
+            }
+            (!m.is_empty()).then_some(serde_json::Value::Object(m))
+        })
+        .collect();
+    let failed: Vec<String> = result
+        .failures
+        .iter()
+        .map(|f| f.estimator.clone())
+        .collect();
+    metrics_json_annotated(
+        scenario,
+        seed,
+        result.gnss_rmse_m,
+        &result.per_estimator,
+        &extras,
+        &failed,
+    )
+}
+
 /// [`metrics_json`] with, per estimator (run order), the fields of
 /// `extras[i]` (a JSON object: coverage gaps, a failure's message) after
 /// its metrics, and the names of the estimators that failed as a top-level

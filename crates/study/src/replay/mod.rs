@@ -808,3 +808,33 @@ pub fn simulate_comparison(
         mc: MonteCarlo::from_runs(seeds.to_vec(), &runs),
     })
 }
+
+/// Every estimator's coverage with its gaps (issue 26), on the IMU times of
+/// the first seed over the scored span, as the `coverage` metric measures
+/// it: from the earliest sample of any stream plus the warm-up to the
+/// reference's end (the part before the estimators start is a gap).
+pub fn coverage_of_traces(
+    ex: &Experiment,
+    traces: &[(String, Vec<vdbench_types::Estimate>)],
+    warmup_s: f64,
+) -> Vec<(String, Option<vdbench_sweep::coverage::Coverage>)> {
+    let gnss = &ex.runs[0].gnss;
+    let t0 = [
+        ex.reference.first().map(|s| s.t_s),
+        gnss.first().map(|f| f.t_s),
+        ex.first.imu.first().map(|s| s.t_s),
+    ]
+    .into_iter()
+    .flatten()
+    .fold(f64::INFINITY, f64::min);
+    let end = ex.reference.last().map_or(f64::NAN, |s| s.t_s);
+    let grid: Vec<f64> = ex.first.imu.iter().map(|s| s.t_s).collect();
+    traces
+        .iter()
+        .map(|(name, est)| {
+            let times: Vec<f64> = est.iter().map(|e| e.t_s).collect();
+            let c = vdbench_sweep::coverage::of_times(&grid, &times, t0 + warmup_s, end);
+            (name.clone(), Some(c))
+        })
+        .collect()
+}
