@@ -431,3 +431,22 @@ fn run_meta_records_provenance() {
     );
     assert_ne!(p["inputs_fnv1a64"], mb["provenance"]["inputs_fnv1a64"]);
 }
+
+#[test]
+fn no_floor_skips_the_floor_and_says_so() {
+    let tmp = tempdir();
+    let stdout = run_into(tmp.path(), &scenario("straight.toml"), &["--no-floor"]);
+    assert!(
+        stdout.contains("floor (CRB): not computed (--no-floor)"),
+        "{stdout}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&read(&tmp.path().join("metrics.json"))).unwrap();
+    assert_eq!(m["crb"]["skipped"], "not computed (--no-floor)");
+    // The estimators' metrics are those of a run with the floor.
+    let with = tempdir();
+    run_into(with.path(), &scenario("straight.toml"), &[]);
+    let w: serde_json::Value =
+        serde_json::from_str(&read(&with.path().join("metrics.json"))).unwrap();
+    assert_eq!(m["estimators"], w["estimators"]);
+}

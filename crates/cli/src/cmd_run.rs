@@ -64,6 +64,11 @@ pub struct RunArgs {
     /// Also draw the thesis-style figures of this run (keeps every sample in memory).
     #[arg(long)]
     pub plot: bool,
+    /// Do not compute the true floor (the causal Cramér–Rao bound;
+    /// metrics.json's `crb` then says it was skipped), e.g. to time a run
+    /// without it [default: computed up to 1e6 IMU samples]
+    #[arg(long)]
+    pub no_floor: bool,
     /// Write only every N-th row of each CSV and TUM file (1 = every row), for
     /// long runs; the metrics still use every sample.
     #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
@@ -134,7 +139,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // keeps every sample's sensitivities, so long runs skip it: the run
     // itself stays in constant memory (issue 11).
     let imu_samples = scenario.sim.sim.duration_s * scenario.sim.imu.rate_hz;
-    let floor = if imu_samples <= FLOOR_MAX_IMU_SAMPLES {
+    let floor = if !args.no_floor && imu_samples <= FLOOR_MAX_IMU_SAMPLES {
         Some(
             vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s)
                 .with_context(|| format!("computing the floor of scenario {}", scenario.name))?,
@@ -171,7 +176,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         "crb",
         &match &floor {
             Some(f) => vdbench_sweep::floor_report::crb_json(f, &run.result.per_estimator),
-            None => serde_json::json!({ "skipped": floor_skipped() }),
+            None => serde_json::json!({ "skipped": skip_note(args.no_floor) }),
         },
     );
     write_atomic(&metrics_path, metrics.as_bytes())
@@ -224,7 +229,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         Some(f) => {
             vdbench_sweep::floor_report::write_floor_rows(&mut out, f, &run.result.per_estimator)?
         }
-        None => writeln!(out, "floor (CRB): {}", floor_skipped())?,
+        None => writeln!(out, "floor (CRB): {}", skip_note(args.no_floor))?,
     }
     writeln!(out, "wrote {} files to {}", files.len(), out_dir.display())?;
     if removed > 0 {
@@ -332,5 +337,14 @@ fn fmt3(v: f64) -> String {
         format!("{v:.3}")
     } else {
         "-".to_string()
+    }
+}
+
+/// Why the run has no floor: asked (`--no-floor`) or too long.
+fn skip_note(asked: bool) -> String {
+    if asked {
+        "not computed (--no-floor)".into()
+    } else {
+        floor_skipped()
     }
 }
