@@ -45,11 +45,13 @@ fn es_ins_wheeled_beats_the_gnss_it_fuses_and_knows_its_error() {
     let dr = metric(&m, "es-ins", "dr_rmse_m");
     let nees = metric(&m, "es-ins", "nees_pos");
     let vel = metric(&m, "es-ins", "vel_rmse_mps");
-    // Targets on the whole drive, 100 seeds: DR ≤ 0.60 × GNSS, NEES in
-    // [1, 4]; here a margin for one seed and 200 s.
-    assert!(dr < 0.8 * gnss, "es-ins DR {dr} m vs raw GNSS {gnss} m");
-    assert!((0.5..6.0).contains(&nees), "es-ins position NEES {nees}");
-    assert!(vel < 0.8, "es-ins velocity RMSE {vel} m/s");
+    // Measured on this run (seed 1, 200 s; 2026-12-22): DR 2.141 m on
+    // 3.754 m of raw GNSS (0.570 ×), NEES 1.886, velocity 0.602 m/s. A 10 %
+    // regression of any of them fails (issue 25); the 100-seed targets on
+    // the whole drive are in results/REAL_DATA.md.
+    assert!(dr < 0.627 * gnss, "es-ins DR {dr} m vs raw GNSS {gnss} m");
+    assert!((1.70..2.07).contains(&nees), "es-ins position NEES {nees}");
+    assert!(vel < 0.662, "es-ins velocity RMSE {vel} m/s");
     // The level ablation (the planar model on the levelled channels) is
     // what 3D attitude is for: it loses on this hilly start.
     let dr_level = metric(&m, "es-ins-no3d", "dr_rmse_m");

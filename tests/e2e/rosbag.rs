@@ -185,21 +185,27 @@ fn csv_rows(path: &Path) -> usize {
     read(path).lines().count() - 1
 }
 
-/// The PyPI reader's check, skipped with a printed reason without python3 + mcap.
+/// The PyPI reader's check. In CI (`CI` set; `.ci/run` installs PyPI
+/// `mcap`) a missing python3 or module fails the test; elsewhere it is
+/// skipped with a printed reason.
 fn python_check(mcap: &Path, run_dir: &Path) {
     let script = root().join("tests/fixtures/rosbag/check_export.py");
+    let skip = |why: String| {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "the PyPI mcap check cannot run in CI: {why}"
+        );
+        println!("skipping the PyPI mcap check: {why}");
+    };
     match Command::new("python3")
         .arg(&script)
         .arg(mcap)
         .arg(run_dir)
         .output()
     {
-        Err(e) => println!("skipping the PyPI mcap check: python3 not runnable ({e})"),
+        Err(e) => skip(format!("python3 not runnable ({e})")),
         Ok(o) if o.status.code() == Some(3) => {
-            println!(
-                "skipping the PyPI mcap check: {}",
-                String::from_utf8_lossy(&o.stdout).trim()
-            )
+            skip(String::from_utf8_lossy(&o.stdout).trim().to_string())
         }
         Ok(o) => {
             let text = format!(

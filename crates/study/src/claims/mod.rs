@@ -519,7 +519,9 @@ pub fn claims_markdown(tables_dir: &Path) -> Result<String> {
         "Verdicts: **holds** (every part at the defaults); **holds only when …** (under each listed \
          condition every part holds); **holds in part** (some parts at the defaults, no single \
          condition makes all hold); **does not hold**; **not evaluated** (a table is missing). \
-         Thresholds were fixed before the sweeps ran.\n\n",
+         The thresholds and rules were written after the first sweep tables existed and \
+         revised since (their history: `git log crates/study/src/claims/`); they are not \
+         pre-registered.\n\n",
     );
     md.push_str(
         "Two process-noise choices (issue 17): the **default Q** (the cascade's and naive-ca's Q \

@@ -1,6 +1,7 @@
 //! The rules of every claim (see the module docs of [`super`]): which sweep
 //! tests it, the rule's text as CLAIMS.md states it, and the rule itself.
-//! The thresholds were fixed before the sweeps were run.
+//! The thresholds were written after the first sweep tables existed and
+//! revised since (`git log crates/study/src/claims/`): not pre-registered.
 
 use std::fmt::Write as _;
 use std::path::Path;
