@@ -36,8 +36,9 @@ def stamp(name):
     """'2026-12-16 20:21 UTC, load average 0.52 → 1.00' from a benches/stamp.sh header."""
     text = read(name)
     when = re.search(r"^measured (.+)$", text, re.M)
-    before = re.search(r"^load average before: (\S+)", text, re.M)
-    after = re.search(r"^load average after: (\S+)", text, re.M)
+    # The last pass's loads: stamp.sh reruns a pass that ended loaded.
+    before = ([m for m in re.finditer(r"^load average before: (\S+)", text, re.M)] or [None])[-1]
+    after = ([m for m in re.finditer(r"^load average after: (\S+)", text, re.M)] or [None])[-1]
     if not (when and before and after):
         sys.exit(f"{RAW}/{name}: no benches/stamp.sh header (measured …, load average before/after)")
     return f"{when.group(1)}, 1-minute load average {before.group(1)} → {after.group(1)}"

@@ -18,10 +18,13 @@
 //!   swept condition makes all of them hold;
 //! * **does not hold** — no part holds at the defaults and no condition
 //!   makes the claim hold;
-//! * **not resolved at N runs** — no part is refuted at the defaults but some
-//!   part can neither be confirmed nor refuted with the runs there are; the
-//!   verdict gives an estimate of the runs needed from the observed paired
-//!   standard deviation (80 % power at the Holm-corrected level);
+//! * **underpowered at N runs (needs ≈ M)** — no part is refuted at the
+//!   defaults but some part can neither be confirmed nor refuted with the
+//!   runs there are, and its observed effect has the claimed sign; M is
+//!   estimated from the observed paired standard deviation (80 % power at
+//!   the Holm-corrected level);
+//! * **not supported at N runs** — the same, but the observed effect goes
+//!   against the claim, so more runs would not resolve it in its favour;
 //!
 //! Trends ("decreases at every step") are judged on the per-seed paired
 //! differences between consecutive levels (`steps_paired.csv`), each step a
@@ -386,9 +389,11 @@ impl Eval {
         match (self.holds, self.unresolved) {
             (true, _) => "holds".to_string(),
             (false, None) => "does not hold".to_string(),
-            (false, Some(Some(n))) => format!("not resolved (≈ {n} runs per cell needed)"),
+            (false, Some(Some(n))) => format!("underpowered (needs ≈ {n} runs per cell)"),
             (false, Some(None)) => {
-                "not resolved (the observed effect goes against the claim)".to_string()
+                "not supported: the observed effect goes against the claim (more runs would not \
+                 resolve it)"
+                    .to_string()
             }
         }
     }
@@ -460,10 +465,18 @@ impl std::fmt::Display for Verdict {
                 needed,
             } => {
                 let at = runs.map_or_else(|| "these".to_string(), |r| r.to_string());
-                write!(f, "not resolved at {at} runs (part {}; ", parts.join(", "))?;
                 match needed {
-                    Some(n) => write!(f, "≈ {n} runs per cell needed)"),
-                    None => write!(f, "the observed effect goes against the claim)"),
+                    Some(n) => write!(
+                        f,
+                        "underpowered at {at} runs (part {}; needs ≈ {n} runs per cell)",
+                        parts.join(", ")
+                    ),
+                    None => write!(
+                        f,
+                        "not supported at {at} runs (part {}: the observed effect goes against \
+                         the claim, so more runs would not resolve it)",
+                        parts.join(", ")
+                    ),
                 }
             }
             Self::NotEvaluated(why) => write!(f, "not evaluated ({why})"),
@@ -518,7 +531,10 @@ pub fn claims_markdown(tables_dir: &Path) -> Result<String> {
     md.push_str(
         "Verdicts: **holds** (every part at the defaults); **holds only when …** (under each listed \
          condition every part holds); **holds in part** (some parts at the defaults, no single \
-         condition makes all hold); **does not hold**; **not evaluated** (a table is missing). \
+         condition makes all hold); **does not hold**; **underpowered** (nothing refuted, some part \
+         unresolved with its effect in the claimed direction: the runs it needs are given); \
+         **not supported** (unresolved with the effect against the claim: more runs would not \
+         help); **not evaluated** (a table is missing). \
          The thresholds and rules were written after the first sweep tables existed and \
          revised since (their history: `git log crates/study/src/claims/`); they are not \
          pre-registered.\n\n",
