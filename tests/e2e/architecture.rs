@@ -73,3 +73,45 @@ fn every_equation_function_is_in_its_file() {
     }
     assert!(rows >= 10, "only {rows} rows in the equation index");
 }
+
+/// Every `.rs` file under `dir`, recursively.
+fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            if p.file_name().is_some_and(|n| n != "target") {
+                rust_files(&p, out);
+            }
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// Determinism (issue 24): every proptest block runs a fixed seed's cases,
+/// so a failure reproduces on any machine and a pass means the same cases.
+#[test]
+fn every_proptest_block_has_a_fixed_seed() {
+    let mut files = Vec::new();
+    for dir in ["crates", "tests", "examples"] {
+        rust_files(&repo_root().join(dir), &mut files);
+    }
+    let mut unfixed = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let blocks = text.matches("proptest! {").count();
+        let seeds = text.matches("RngSeed::Fixed(").count();
+        if blocks > seeds && !f.ends_with("tests/e2e/architecture.rs") {
+            unfixed.push(format!(
+                "{}: {blocks} blocks, {seeds} fixed seeds",
+                f.display()
+            ));
+        }
+    }
+    assert!(files.len() > 100, "{} files read", files.len());
+    assert!(
+        unfixed.is_empty(),
+        "proptest blocks without RngSeed::Fixed:\n{}",
+        unfixed.join("\n")
+    );
+}

@@ -59,7 +59,7 @@ fn log_uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 1000, rng_seed: proptest::test_runner::RngSeed::Fixed(61), ..ProptestConfig::default() })]
 
     #[test]
     fn unit_row_joseph_keeps_p_spd(seed in any::<u64>(), p_scale in 0.1f64..100.0, q_on in any::<bool>()) {
@@ -86,7 +86,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 200, rng_seed: proptest::test_runner::RngSeed::Fixed(88), ..ProptestConfig::default() })]
 
     #[test]
     fn generic_sequential_joseph_keeps_p_spd(seed in any::<u64>(), p_scale in 0.1f64..100.0) {

@@ -548,6 +548,7 @@ mod properties {
             // PROPTEST_CASES raises it for a long local run.
             cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(24),
             failure_persistence: None,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(546),
             ..ProptestConfig::default()
         })]
 

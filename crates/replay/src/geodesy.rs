@@ -307,6 +307,10 @@ mod tests {
     }
 
     proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            rng_seed: proptest::test_runner::RngSeed::Fixed(309),
+            ..proptest::prelude::ProptestConfig::default()
+        })]
         #[test]
         fn ecef_geodetic_round_trip(lat in -89.9f64..89.9, lon in -180.0f64..180.0, h in -500.0f64..20_000.0) {
             let g = Geodetic::from_degrees(lat, lon, h);

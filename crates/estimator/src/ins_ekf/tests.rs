@@ -326,7 +326,11 @@ fn params_validate_names_the_field() {
 }
 
 proptest::proptest! {
-    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(32))]
+    #![proptest_config(proptest::prelude::ProptestConfig {
+        cases: 32,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(328),
+        ..proptest::prelude::ProptestConfig::default()
+    })]
     /// Smoothing never increases the variance, and the last smoothed
     /// estimate is the last filtered one (nothing comes after it).
     #[test]
