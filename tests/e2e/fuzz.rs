@@ -289,3 +289,104 @@ fn mutated_logs_load_or_refuse_without_panic() {
         })
         .unwrap();
 }
+
+/// The case kinds that found the floor's abort (issue 25), through the real
+/// binary with every built-in estimator: thousands to 100,000 forcing
+/// pieces, the shortest run the checks accept and a long one, a GNSS outage
+/// over all but two fixes. Each exits 0 with the floor computed and every
+/// metric finite or null (never an abort); an outage over the whole run is
+/// refused up front (exit 2, naming the key).
+#[test]
+fn many_forcing_pieces_extreme_durations_and_full_outages_run_with_the_floor() {
+    let base = std::fs::read_to_string(scenario("straight.toml")).unwrap();
+    let i = base.find("\n[[forcing]]\n").unwrap() + 1;
+    let j = base.find("\n[initial]").unwrap() + 1;
+    let pieces = |n: usize, duration_s: f64| -> String {
+        let seg: String = (0..n)
+            .map(|k| {
+                format!(
+                    "[[forcing]]\nt_start_s = {:?}\nt_end_s = {:?}\nfx_n = 20.0\n",
+                    duration_s * k as f64 / n as f64,
+                    duration_s * (k + 1) as f64 / n as f64
+                )
+            })
+            .collect();
+        format!("{}{seg}\n{}", &base[..i], &base[j..])
+    };
+    let tmp = tempdir();
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        ("2,000 pieces", pieces(2_000, 60.0), vec![]),
+        ("100,000 pieces", pieces(100_000, 60.0), vec![]),
+        (
+            "the shortest run the checks accept (one GNSS period)",
+            pieces(1, 1.0),
+            vec![
+                "--set",
+                "sim.duration_s=1",
+                "--set",
+                "metrics.steady_state_window_s=[0,1]",
+            ],
+        ),
+        (
+            "1,000 s",
+            pieces(3, 1000.0),
+            vec!["--set", "sim.duration_s=1000"],
+        ),
+        (
+            "an outage over all but the first two fixes",
+            format!(
+                "{}\n[[gnss.outages]]\nt_start_s = 1.5\nt_end_s = 61.0\n",
+                pieces(10, 60.0)
+            ),
+            vec![],
+        ),
+    ];
+    // An outage over the whole run is refused up front, naming the key.
+    let whole = tmp.path().join("whole_outage.toml");
+    std::fs::write(
+        &whole,
+        format!(
+            "{}\n[[gnss.outages]]\nt_start_s = 0.0\nt_end_s = 61.0\n",
+            pieces(10, 60.0)
+        ),
+    )
+    .unwrap();
+    let r = crate::common::vdbench([
+        "run".as_ref(),
+        whole.as_os_str(),
+        "--out".as_ref(),
+        tmp.path().join("whole").as_os_str(),
+    ]);
+    let e = crate::common::assert_fails(&r, 2);
+    assert!(
+        e.contains("gnss.outages[0].t_end_s") && e.contains("at least 2 GNSS fixes"),
+        "{e}"
+    );
+    for (k, (what, text, extra)) in cases.into_iter().enumerate() {
+        let file = tmp.path().join(format!("case_{k}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let out = tmp.path().join(format!("out_{k}"));
+        let mut args: Vec<std::ffi::OsString> = vec![
+            "run".into(),
+            file.clone().into(),
+            "--estimators".into(),
+            vdbench_study::estimators::ESTIMATOR_NAMES.join(",").into(),
+            "--out".into(),
+            out.clone().into(),
+        ];
+        args.extend(extra.iter().map(Into::into));
+        let r = crate::common::vdbench(args);
+        assert_eq!(r.code, Some(0), "{what}: {}", r.stderr);
+        let m: serde_json::Value =
+            serde_json::from_str(&crate::common::read(&out.join("metrics.json"))).unwrap();
+        assert!(m["crb"].get("skipped").is_none(), "{what}: {}", m["crb"]);
+        for (name, metrics) in m["estimators"].as_object().unwrap() {
+            for (key, v) in metrics.as_object().unwrap() {
+                assert!(
+                    v.is_null() || v.as_f64().is_some_and(f64::is_finite) || !v.is_number(),
+                    "{what}: {name}.{key} = {v}"
+                );
+            }
+        }
+    }
+}
