@@ -143,3 +143,36 @@ fn a_sweep_file_is_recognised_by_its_content() {
         assert!(err.contains("sweep"), "{err}");
     }
 }
+
+/// Issue 25: `check` ends a scenario's line with the estimated cost of its
+/// run, and refuses one estimated above 2048 MiB or 10 min unless
+/// `--allow-large`.
+#[test]
+fn check_states_the_cost_and_refuses_a_large_run_unless_allowed() {
+    let straight = scenario("straight.toml");
+    let r = vdbench(["check".as_ref(), straight.as_os_str()]);
+    let out = assert_ok(&r);
+    assert!(
+        out.contains("cost ≈ 10 MiB, ≈ 0.05 s on 2 cores (the floor included"),
+        "{out}"
+    );
+    // 50,000 s at dt = 50 µs with the floor: 1e9 steps, ≈ 880 s.
+    let large = [
+        "--set",
+        "sim.duration_s=50000",
+        "--set",
+        "sim.dt_s=0.00005",
+        "--set",
+        "estimators.run=[\"cascade\"]",
+    ];
+    let mut args: Vec<&std::ffi::OsStr> = vec!["check".as_ref(), straight.as_os_str()];
+    args.extend(large.iter().map(std::ffi::OsStr::new));
+    let e = assert_fails(&vdbench(&args), 2).to_owned();
+    assert!(
+        e.contains("estimated at 9 MiB and 880 s") && e.contains("--allow-large"),
+        "{e}"
+    );
+    args.push("--allow-large".as_ref());
+    let out = assert_ok(&vdbench(&args)).to_owned();
+    assert!(out.contains("≈ 15 min"), "{out}");
+}

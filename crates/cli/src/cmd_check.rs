@@ -11,11 +11,16 @@ use std::path::PathBuf;
 use vdbench_cli::UsageError;
 use vdbench_config::sweepfile;
 use vdbench_config::{self as config, SourceDoc};
+use vdbench_sweep::cost::{RunCost, LIMIT_MIB, LIMIT_S};
 
 /// Arguments of `vdbench check`.
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "Examples:\n  vdbench check scenarios/straight.toml\n  vdbench check scenarios/*.toml\n  vdbench check scenarios/straight.toml --set gnss.rate_hz=4"
+    after_help = "A scenario's line ends with the estimated cost of `vdbench run` (peak memory, wall time on \
+2 cores, from the measurements in BENCHMARKS.md); a run estimated above 2048 MiB or 10 min is refused \
+unless --allow-large.\n\nExamples:\n  vdbench check scenarios/straight.toml\n  vdbench check scenarios/*.toml\n  \
+vdbench check scenarios/straight.toml --set gnss.rate_hz=4\n  vdbench check scenarios/circle.toml \
+--set sim.duration_s=50000 \\\n      --set sim.dt_s=0.00005 --set 'estimators.run=[\"cascade\"]' --allow-large"
 )]
 pub struct CheckArgs {
     /// Scenario or sweep files to validate; every error names file, line, column and key.
@@ -24,6 +29,9 @@ pub struct CheckArgs {
     /// Override a scenario key before validation (repeatable), as for `run`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Accept a scenario whose run is estimated above 2048 MiB or 10 min.
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 /// What a configuration file is, read from its content.
@@ -49,13 +57,13 @@ pub fn file_kind(src: &SourceDoc) -> FileKind {
 pub fn run(args: &CheckArgs) -> Result<()> {
     let mut out = std::io::stdout().lock();
     if let [only] = args.files.as_slice() {
-        let line = check_one(only, &args.set)?;
+        let line = check_one(only, &args.set, args.allow_large)?;
         writeln!(out, "{line}")?;
         return Ok(());
     }
     let mut invalid = 0;
     for path in &args.files {
-        match check_one(path, &args.set) {
+        match check_one(path, &args.set, args.allow_large) {
             Ok(line) => writeln!(out, "{line}")?,
             Err(e) => {
                 // The exit status already says "invalid" if stderr fails too.
@@ -75,12 +83,34 @@ pub fn run(args: &CheckArgs) -> Result<()> {
     }
 }
 
-fn check_one(path: &std::path::Path, set: &[String]) -> Result<String> {
+fn check_one(path: &std::path::Path, set: &[String], allow_large: bool) -> Result<String> {
     let src = SourceDoc::read(path)?;
     match file_kind(&src) {
         FileKind::Scenario => {
             let s = config::load_scenario_with_overrides(&src, set)?;
-            Ok(format!("{}: ok: {}", src.file(), summary(&s)))
+            let keeps_whole_run = s
+                .estimators
+                .iter()
+                .any(|e| matches!(e, vdbench_estimator::EstimatorConfig::InsRts(_)));
+            let cost = RunCost::estimate(&s.sim, keeps_whole_run);
+            if cost.is_large() && !allow_large {
+                return Err(UsageError(format!(
+                    "{}: the run is estimated at {:.0} MiB and {:.0} s ({}), above the limit of \
+                     {LIMIT_MIB:.0} MiB or {LIMIT_S:.0} s: shorten sim.duration_s, raise sim.dt_s \
+                     or leave out ins-rts (it keeps the whole run), or pass --allow-large",
+                    src.file(),
+                    cost.peak_mib,
+                    cost.wall_s,
+                    cost.describe()
+                ))
+                .into());
+            }
+            Ok(format!(
+                "{}: ok: {}; {}",
+                src.file(),
+                summary(&s),
+                cost.describe()
+            ))
         }
         FileKind::Sweep => {
             if !set.is_empty() {

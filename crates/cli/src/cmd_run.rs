@@ -10,7 +10,7 @@ use vdbench_cli::UsageError;
 use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
 use vdbench_rosbag::export::McapSink;
 use vdbench_sweep::coverage::Coverage;
-use vdbench_sweep::floor::{floor_skipped, FLOOR_MAX_IMU_SAMPLES};
+use vdbench_sweep::floor::{floor_applies, floor_skipped};
 use vdbench_sweep::stream::Tee;
 use vdbench_sweep::write_atomic;
 
@@ -138,8 +138,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // The true floor (causal CRB of the run's deterministic unknowns). It
     // keeps every sample's sensitivities, so long runs skip it: the run
     // itself stays in constant memory (issue 11).
-    let imu_samples = scenario.sim.sim.duration_s * scenario.sim.imu.rate_hz;
-    let floor = if !args.no_floor && imu_samples <= FLOOR_MAX_IMU_SAMPLES {
+    let floor = if !args.no_floor && floor_applies(&scenario.sim) {
         Some(
             vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s)
                 .with_context(|| format!("computing the floor of scenario {}", scenario.name))?,

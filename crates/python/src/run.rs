@@ -303,8 +303,7 @@ pub fn run(
             vdbench_sweep::run_streamed(&spec, seed, &mut data)
         };
         // The true floor, as `vdbench run` computes it (long runs skip it).
-        let imu_samples = scenario.sim.sim.duration_s * scenario.sim.imu.rate_hz;
-        let floor = (imu_samples <= vdbench_sweep::floor::FLOOR_MAX_IMU_SAMPLES)
+        let floor = vdbench_sweep::floor::floor_applies(&scenario.sim)
             .then(|| vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s));
         (run, floor)
     });

@@ -34,6 +34,12 @@ pub const FLOOR_METRICS: [&str; 5] = [
 /// of the Python package).
 pub const FLOOR_MAX_IMU_SAMPLES: f64 = 1e6;
 
+/// Whether `vdbench run` computes the floor of `scenario`: its IMU samples
+/// (duration × rate) are at most [`FLOOR_MAX_IMU_SAMPLES`].
+pub fn floor_applies(scenario: &vdbench_sim::SimScenario) -> bool {
+    scenario.sim.duration_s * scenario.imu.rate_hz <= FLOOR_MAX_IMU_SAMPLES
+}
+
 /// Why a run over [`FLOOR_MAX_IMU_SAMPLES`] has no floor (metrics.json's
 /// `crb.skipped`).
 pub fn floor_skipped() -> String {

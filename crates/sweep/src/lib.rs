@@ -30,6 +30,7 @@
 #![deny(missing_docs)]
 
 mod cell_file;
+pub mod cost;
 pub mod coverage;
 pub mod diverged;
 pub mod engine;
