@@ -375,7 +375,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     validate_args(args)?;
     let args = &with_calibration(&with_config(args)?)?;
     let params = args.params();
-    let log_name = log_name(&args.log);
+    let log_name = vdbench_study::replay::log_name(&args.log);
     let out_dir = args.out.clone().unwrap_or_else(|| {
         Path::new("results")
             .join("runs")
@@ -725,22 +725,6 @@ fn print_summary(
     }
     writeln!(out, "wrote {} files to {}", files, out_dir.display())?;
     Ok(())
-}
-
-/// The name of a log: its directory's name (a file's parent directory).
-fn log_name(path: &Path) -> String {
-    let dir = if path.is_file() {
-        path.parent()
-    } else {
-        Some(path)
-    };
-    dir.and_then(|d| {
-        d.canonicalize()
-            .ok()
-            .and_then(|c| c.file_name().map(|n| n.to_string_lossy().into_owned()))
-    })
-    .filter(|n| !n.is_empty())
-    .unwrap_or_else(|| "log".to_string())
 }
 
 /// The command as typed, `vdbench` for the program.

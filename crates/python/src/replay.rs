@@ -73,12 +73,17 @@ fn estimators_of(
 
 /// The experiment's parameters from keyword options (the CLI's flag names
 /// with `_` for `-`).
-fn params_of(log: &std::path::Path, o: Option<&Bound<'_, PyDict>>) -> PyResult<ReplayParams> {
+fn params_of(
+    log: &std::path::Path,
+    o: Option<&Bound<'_, PyDict>>,
+    bag: &mut vdbench_rosbag::BagSelection,
+) -> PyResult<ReplayParams> {
     let mut p = ReplayParams {
         log: log.to_path_buf(),
         ..ReplayParams::default()
     };
     let mut fe = FrontEndFlags::default();
+    let mut origin: Option<Vec<f64>> = None;
     if let Some(o) = o {
         for (k, v) in o.iter() {
             let key: String = k.extract()?;
@@ -101,13 +106,20 @@ fn params_of(log: &std::path::Path, o: Option<&Bound<'_, PyDict>>) -> PyResult<R
                 "static_max_accel_std" => fe.static_max_accel_std = Some(f()?),
                 "static_max_gyro_std" => fe.static_max_gyro_std = Some(f()?),
                 "moving_init_window" => fe.moving_init_window = Some(f()?),
+                // A bag's topics (`--imu-topic` …) and a local reference's
+                // frame (`--reference-origin LAT,LON,H[,YAW]`), as the CLI's.
+                "imu_topic" => bag.imu_topic = Some(v.extract()?),
+                "gnss_topic" => bag.gnss_topic = Some(v.extract()?),
+                "reference_topic" => bag.reference_topic = Some(v.extract()?),
+                "reference_origin" => origin = Some(v.extract()?),
                 other => {
                     return Err(pyo3::exceptions::PyTypeError::new_err(format!(
                         "replay() got an unknown option {other:?}; allowed: max_duration, \
                          gnss_sigma, gnss_rate, heading_sigma_deg, accel_sigma, gyro_sigma_dps, \
                          warmup, jobs, oracle, outage, gauss_markov, static_max_speed, \
                          static_window, static_search, static_max_accel_std, \
-                         static_max_gyro_std, moving_init_window"
+                         static_max_gyro_std, moving_init_window, imu_topic, gnss_topic, \
+                         reference_topic, reference_origin"
                     )))
                 }
             }
@@ -115,6 +127,28 @@ fn params_of(log: &std::path::Path, o: Option<&Bound<'_, PyDict>>) -> PyResult<R
     }
     let mut frontend = FrontEndOptions::default();
     fe.apply(&mut frontend);
+    if let Some(o) = origin {
+        let (lat, lon, h, yaw) = match o.as_slice() {
+            [lat, lon, h] => (*lat, *lon, *h, 0.0),
+            [lat, lon, h, yaw] => (*lat, *lon, *h, *yaw),
+            _ => {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "reference_origin: (lat_deg, lon_deg, h_m[, yaw_deg]), got {} numbers",
+                    o.len()
+                )))
+            }
+        };
+        if !(lat.abs() <= 90.0 && lon.abs() <= 180.0 && h.is_finite() && yaw.is_finite()) {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "reference_origin: latitude {lat} in [-90, 90], longitude {lon} in [-180, 180], \
+                 finite height {h} and yaw {yaw}"
+            )));
+        }
+        frontend.reference_frame = vdbench_replay::ReferenceFrame::Origin {
+            origin: vdbench_replay::geodesy::Geodetic::from_degrees(lat, lon, h),
+            yaw_rad: yaw.to_radians(),
+        };
+    }
     p.frontend = frontend;
     vdbench_study::replay::validate(&p)
         .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
@@ -133,17 +167,24 @@ pub fn replay(
     config: Option<PathBuf>,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<RunData> {
-    let params = params_of(&log, options)?;
+    let mut bag = vdbench_rosbag::BagSelection::default();
+    let params = params_of(&log, options, &mut bag)?;
+    let topic_set =
+        bag.imu_topic.is_some() || bag.gnss_topic.is_some() || bag.reference_topic.is_some();
+    if topic_set && !vdbench_rosbag::is_bag(&log) {
+        return Err(errors::InputError::new_err(format!(
+            "imu_topic, gnss_topic and reference_topic apply to a bag (ROS 2 .mcap, .db3 or bag \
+             directory; ROS 1 .bag), not to {}",
+            log.display()
+        )));
+    }
     let named = estimators_of(py, estimators.as_deref(), config)?;
     let seeds: Vec<u64> = seeds.map_or_else(|| vec![seed], |n| (1..=n.max(1)).collect());
-    let log_name = log
-        .file_name()
-        .map_or_else(|| "log".into(), |s| s.to_string_lossy().into_owned());
+    let log_name = vdbench_study::replay::log_name(&log);
     let ex = py
         .allow_threads(|| {
             let raw = if vdbench_rosbag::is_bag(&log) {
-                vdbench_rosbag::read_drive_file(&log, &Default::default())
-                    .map_err(anyhow::Error::from)?
+                vdbench_rosbag::read_drive_file(&log, &bag).map_err(anyhow::Error::from)?
             } else {
                 let format = vdbench_replay::detect_format(&log)?;
                 vdbench_replay::read_drive(&format, FrontEndOptions::default().imu_time_base)?

@@ -495,16 +495,19 @@ def replay(log: PathLike, seed: int = 1, seeds: Optional[int] = None,
     the front end, the estimators (names, with parameters from the scenario
     file `config`, and Python estimator classes), scored like a run.
     Returns the first seed as a :class:`RunResult` (``truth`` is the
-    reference at the IMU times; ``metrics`` is metrics.json without the
-    per-estimator coverage). `seeds=N` runs seeds 1…N (the GNSS degradation
-    is seeded). `options` are the CLI's flags with ``_`` for ``-``:
+    reference at the IMU times; ``metrics`` is metrics.json, coverage and
+    its gaps included, as the CLI writes it). `seeds=N` runs seeds 1…N (the
+    GNSS degradation is seeded). `options` are the CLI's flags with ``_`` for ``-``:
     ``max_duration``, ``gnss_sigma``, ``gnss_rate``, ``heading_sigma_deg``,
     ``accel_sigma``, ``gyro_sigma_dps``, ``warmup``, ``jobs``, ``oracle``,
     ``outage=[(a, b)]``, ``gauss_markov=(sigma, tau)`` and the front end's
     ``static_max_speed``, ``static_window``, ``static_search``,
-    ``static_max_accel_std``, ``static_max_gyro_std``, ``moving_init_window``.
-    The CLI's calibration.toml / imu.yaml beside the log, ``--gnss-file``
-    and the bag's topic flags are not applied here."""
+    ``static_max_accel_std``, ``static_max_gyro_std``, ``moving_init_window``;
+    for a bag (ROS 2 .mcap, .db3 or bag directory; ROS 1 .bag)
+    ``imu_topic``, ``gnss_topic``, ``reference_topic``, and
+    ``reference_origin=(lat_deg, lon_deg, h_m[, yaw_deg])`` for a local-frame
+    reference. The CLI's calibration.toml / imu.yaml beside the log and
+    ``--gnss-file`` are not applied here."""
     data = _ext.replay(os.fspath(log), seed, seeds, _estimator_items(estimators),
                        None if config is None else os.fspath(config), **options)
     return RunResult(data)

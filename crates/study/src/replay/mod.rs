@@ -838,3 +838,27 @@ pub fn coverage_of_traces(
         })
         .collect()
 }
+
+/// The name a log goes by in reports, metrics.json and the default output
+/// directory: a bag file's stem (a bag file is a log of its own); for any
+/// other file, the directory it was read from (a `.pos` lies in its log's
+/// folder); a directory's own name.
+pub fn log_name(path: &Path) -> String {
+    if path.is_file() && vdbench_rosbag::is_bag(path) {
+        if let Some(stem) = path.file_stem() {
+            return stem.to_string_lossy().into_owned();
+        }
+    }
+    let dir = if path.is_file() {
+        path.parent()
+    } else {
+        Some(path)
+    };
+    dir.and_then(|d| {
+        d.canonicalize()
+            .ok()
+            .and_then(|c| c.file_name().map(|n| n.to_string_lossy().into_owned()))
+    })
+    .filter(|n| !n.is_empty())
+    .unwrap_or_else(|| "log".to_string())
+}
