@@ -79,3 +79,6 @@ def score(trajectory: Union[str, Columns], truth: Union[str, RunData], gnss: Opt
           scenario: Optional[Scenario] = None, warmup_s: Optional[float] = None,
           steady_state_window: Optional[tuple[float, float]] = None,
           name: Optional[str] = None) -> str: ...
+def replay(log: str, seed: int = 1, seeds: Optional[int] = None,
+           estimators: Optional[Sequence[EstimatorItem]] = None, config: Optional[str] = None,
+           **options: Any) -> RunData: ...
