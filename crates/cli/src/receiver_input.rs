@@ -97,14 +97,11 @@ fn onto_log_clock(
     raw: &RawDrive,
     time_offset_s: Option<f64>,
 ) -> Result<String, String> {
-    let shift = |records: &mut [vdbench_replay::PositionRecord], f: &dyn Fn(f64) -> f64| {
-        for r in records.iter_mut() {
-            r.t_s = f(r.t_s);
-        }
-    };
     match (format, time_offset_s) {
         (_, Some(offset_s)) => {
-            shift(records, &|t| t + offset_s);
+            for r in records.iter_mut() {
+                r.t_s += offset_s;
+            }
             Ok(format!(
                 "receiver times: + {offset_s} s (--gnss-time-offset) onto the log's clock, {}",
                 raw.clock.describe()
@@ -115,13 +112,14 @@ fn onto_log_clock(
         }
         (_, None) => {
             let clock = raw.clock;
-            if clock.from_gpst_s(0.0).is_none() {
-                return Err(format!(
-                    "its times are GPST, and the log's clock is {}: state how they relate with --gnss-time-offset SECONDS (log time = GPST + SECONDS)",
-                    clock.describe()
-                ));
+            for r in records.iter_mut() {
+                r.t_s = clock.from_gpst_s(r.t_s).ok_or_else(|| {
+                    format!(
+                        "its times are GPST, and the log's clock is {}: state how they relate with --gnss-time-offset SECONDS (log time = GPST + SECONDS)",
+                        clock.describe()
+                    )
+                })?;
             }
-            shift(records, &|t| clock.from_gpst_s(t).unwrap_or(t));
             Ok(format!(
                 "receiver times: GPST onto the log's clock, {}",
                 clock.describe()

@@ -121,6 +121,16 @@ pub enum LogClock {
     Unknown,
 }
 
+/// Integer nanoseconds as seconds with all nine digits (`1300000000.000000005`),
+/// as stamps are shown in notes and errors.
+pub fn ns_as_seconds(ns: i64) -> String {
+    format!(
+        "{}.{:09}",
+        ns.div_euclid(1_000_000_000),
+        ns.rem_euclid(1_000_000_000)
+    )
+}
+
 impl LogClock {
     /// A GPST time \[s, this crate's scale\] on this clock; `None` when the
     /// clock has no known relation to GPS time.
@@ -148,9 +158,8 @@ impl LogClock {
         match self {
             Self::Gpst => "GPST (the log's own time tags)".into(),
             Self::SinceUnixStamp { origin_unix_ns } => format!(
-                "seconds since the first header stamp, {}.{:09} s UNIX time (UTC)",
-                origin_unix_ns.div_euclid(1_000_000_000),
-                origin_unix_ns.rem_euclid(1_000_000_000)
+                "seconds since the first header stamp, {} s UNIX time (UTC)",
+                ns_as_seconds(origin_unix_ns)
             ),
             Self::Unknown => {
                 "a clock with no known relation to GPS time (simulation time, or a CSV's t_s)"

@@ -117,39 +117,15 @@ fn write_mcap(path: &Path, messages: &[Message], compression: Option<mcap::Compr
 
 /// rosbag2's sqlite3 storage schema (Humble), one transaction.
 fn write_db3(path: &Path, messages: &[Message]) {
-    let mut c = rusqlite::Connection::open(path).unwrap();
-    c.execute_batch(
-        "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
-           serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
-         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
-           timestamp INTEGER NOT NULL, data BLOB NOT NULL);
-         CREATE INDEX timestamp_idx ON messages (timestamp ASC);",
-    )
-    .unwrap();
-    let tx = c.transaction().unwrap();
-    for (id, (name, ty)) in [
-        (1, ("/imu/data", type_name::IMU)),
-        (2, ("/gnss/fix", type_name::NAV_SAT_FIX)),
-    ] {
-        tx.execute(
-            "INSERT INTO topics VALUES (?1, ?2, ?3, 'cdr', '')",
-            rusqlite::params![id, name, ty],
-        )
-        .unwrap();
-    }
-    {
-        let mut insert = tx
-            .prepare("INSERT INTO messages(topic_id, timestamp, data) VALUES (?1, ?2, ?3)")
-            .unwrap();
-        for m in messages {
-            let (topic, _, ns) = m.topic_type_ns();
-            let id = if topic == "/imu/data" { 1 } else { 2 };
-            insert
-                .execute(rusqlite::params![id, i64::try_from(ns).unwrap(), m.cdr()])
-                .unwrap();
-        }
-    }
-    tx.commit().unwrap();
+    let topics = [
+        ("/imu/data", type_name::IMU),
+        ("/gnss/fix", type_name::NAV_SAT_FIX),
+    ];
+    let rows = messages.iter().map(|m| {
+        let (topic, _, ns) = m.topic_type_ns();
+        (topic, i64::try_from(ns).unwrap(), m.cdr())
+    });
+    vdbench_rosbag::write::write_db3(path, &topics, rows).unwrap();
 }
 
 /// A ROS 1 bag of the same messages in the ROS 1 serialisation

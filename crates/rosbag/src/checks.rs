@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use vdbench_replay::time::{ns_as_seconds, LogClock};
+
 use crate::msgs::DecodeError;
 use crate::RosbagError;
 
@@ -132,9 +134,8 @@ impl StampCheck {
                     "header.stamp",
                     shown,
                     &format!(
-                        "a stamp at or after the previous message's {}.{:09} (stamps must not go backwards)",
-                        p.div_euclid(1_000_000_000),
-                        p.rem_euclid(1_000_000_000)
+                        "a stamp at or after the previous message's {} (stamps must not go backwards)",
+                        ns_as_seconds(p)
                     ),
                 ));
             }
@@ -205,29 +206,27 @@ pub(crate) fn origin_ns(first_stamps: impl IntoIterator<Item = Option<i64>>) -> 
 /// The clock of a log whose t = 0 is the stamp `origin_ns`: UNIX time
 /// from a wall-clock stamp on, else simulation time (no relation to GPS
 /// time).
-pub(crate) fn log_clock(origin_ns: i64) -> vdbench_replay::time::LogClock {
+pub(crate) fn log_clock(origin_ns: i64) -> LogClock {
     if origin_ns >= WALL_CLOCK_NS {
-        vdbench_replay::time::LogClock::SinceUnixStamp {
+        LogClock::SinceUnixStamp {
             origin_unix_ns: origin_ns,
         }
     } else {
-        vdbench_replay::time::LogClock::Unknown
+        LogClock::Unknown
     }
 }
 
-/// How a note names the origin: wall-clock UNIX time or simulation time.
+/// How a note names the origin: wall-clock UNIX time or simulation time
+/// (as [`log_clock`] tells them apart).
 pub(crate) fn describe_origin(origin_ns: i64) -> String {
-    let s = format!(
-        "{}.{:09} s",
-        origin_ns.div_euclid(1_000_000_000),
-        origin_ns.rem_euclid(1_000_000_000)
-    );
-    if origin_ns >= WALL_CLOCK_NS {
-        format!("times: header stamps (integer ns), t = 0 at the first stamp, {s} UNIX time")
-    } else {
-        format!(
-            "times: header stamps (integer ns) in simulation time, t = 0 at the first stamp, {s}"
-        )
+    let s = ns_as_seconds(origin_ns);
+    match log_clock(origin_ns) {
+        LogClock::SinceUnixStamp { .. } => {
+            format!("times: header stamps (integer ns), t = 0 at the first stamp, {s} s UNIX time")
+        }
+        _ => format!(
+            "times: header stamps (integer ns) in simulation time, t = 0 at the first stamp, {s} s"
+        ),
     }
 }
 

@@ -1,4 +1,5 @@
-//! [`BagWriter`]: writes a ROS 2 bag (MCAP, `ros2` profile, CDR channels).
+//! [`BagWriter`]: writes a ROS 2 bag (MCAP, `ros2` profile, CDR channels);
+//! [`write_db3`]: the same as rosbag2's SQLite `.db3`.
 //! vdbench never writes bags of its own data; the bench, the tests and the
 //! bad-bag cases make bags with it (the committed fixture comes from an
 //! independent Python writer, tests/fixtures/rosbag/make_bags.py).
@@ -109,4 +110,47 @@ impl<W: Write + Seek> BagWriter<W> {
         self.w.finish()?;
         Ok(self.w.into_inner())
     }
+}
+
+/// Writes a ROS 2 SQLite bag (`.db3`: the schema of rosbag2's sqlite3
+/// storage plugin, Humble) of CDR `messages` (topic, log time \[ns\],
+/// bytes), in one transaction; `topics` (name, type) get ids 1, 2, … in
+/// their order. A message on a topic not listed is an error.
+pub fn write_db3<S: AsRef<str>, D: AsRef<[u8]>>(
+    path: &std::path::Path,
+    topics: &[(&str, &str)],
+    messages: impl IntoIterator<Item = (S, i64, D)>,
+) -> rusqlite::Result<()> {
+    let mut c = rusqlite::Connection::open(path)?;
+    c.execute_batch(
+        "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+           serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
+         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
+           timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+         CREATE INDEX timestamp_idx ON messages (timestamp ASC);",
+    )?;
+    let tx = c.transaction()?;
+    for (id, (name, ty)) in (1i64..).zip(topics) {
+        tx.execute(
+            "INSERT INTO topics(id, name, type, serialization_format, offered_qos_profiles) \
+             VALUES (?1, ?2, ?3, 'cdr', '')",
+            rusqlite::params![id, name, ty],
+        )?;
+    }
+    {
+        let mut insert =
+            tx.prepare("INSERT INTO messages(topic_id, timestamp, data) VALUES (?1, ?2, ?3)")?;
+        for (topic, ns, data) in messages {
+            let topic = topic.as_ref();
+            let id = (1i64..)
+                .zip(topics)
+                .find(|(_, (name, _))| *name == topic)
+                .map(|(id, _)| id)
+                .ok_or_else(|| {
+                    rusqlite::Error::InvalidParameterName(format!("topic {topic}: not in `topics`"))
+                })?;
+            insert.execute(rusqlite::params![id, ns, data.as_ref()])?;
+        }
+    }
+    tx.commit()
 }

@@ -80,33 +80,10 @@ fn messages(
     out
 }
 
-/// Writes `messages` as a rosbag2 SQLite file (the schema of rosbag2's
-/// sqlite3 storage plugin, Humble).
+/// Writes `messages` as a rosbag2 SQLite file (the library's test writer).
 fn write_db3(path: &Path, topics: &[(&str, &str)], messages: &[(&str, i64, Vec<u8>)]) {
-    let c = Connection::open(path).unwrap();
-    c.execute_batch(
-        "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
-           serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
-         CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
-           timestamp INTEGER NOT NULL, data BLOB NOT NULL);
-         CREATE INDEX timestamp_idx ON messages (timestamp ASC);",
-    )
-    .unwrap();
-    for (i, (name, ty)) in topics.iter().enumerate() {
-        c.execute(
-            "INSERT INTO topics(id, name, type, serialization_format, offered_qos_profiles) VALUES (?1, ?2, ?3, 'cdr', '')",
-            rusqlite::params![i as i64 + 1, name, ty],
-        )
+    vdbench_rosbag::write::write_db3(path, topics, messages.iter().map(|(t, ns, d)| (t, *ns, d)))
         .unwrap();
-    }
-    for (topic, t, data) in messages {
-        let id = topics.iter().position(|(n, _)| n == topic).unwrap() as i64 + 1;
-        c.execute(
-            "INSERT INTO messages(topic_id, timestamp, data) VALUES (?1, ?2, ?3)",
-            rusqlite::params![id, t, data],
-        )
-        .unwrap();
-    }
 }
 
 const TOPICS: [(&str, &str); 2] = [("/imu", type_name::IMU), ("/fix", type_name::NAV_SAT_FIX)];
