@@ -106,18 +106,33 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .as_deref()
         .map(|p| McapSink::create(p, &names, spec.noise.gnss_sigma_m).map_err(anyhow::Error::from))
         .transpose()?;
-    // An estimator that fails (an external process) does not lose the
-    // others' results: its lane is marked and the run exits 1 at the end.
-    let run = match vdbench_sweep::stream::run_streamed_keep_going(
-        &spec,
-        args.seed,
-        &mut Tee::new(
-            &mut sink,
-            mcap.as_mut().map(|m| m as &mut dyn vdbench_sweep::RunSink),
-        ),
-    )
-    .with_context(|| format!("running scenario {}", scenario.name))
-    {
+    // The true floor (causal CRB of the run's deterministic unknowns) is a
+    // function of the scenario alone: it is computed on its own thread while
+    // the run streams (the run itself is one thread), so it adds little wall
+    // time (issue 25). Its summaries are accumulated as the bounds come, so
+    // its memory does not grow with the run.
+    let want_floor = !args.no_floor && floor_applies(&scenario.sim);
+    let (run, floor) = std::thread::scope(|scope| {
+        let floor_job = want_floor.then(|| {
+            scope.spawn(|| vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s))
+        });
+        // An estimator that fails (an external process) does not lose the
+        // others' results: its lane is marked and the run exits 1 at the end.
+        let run = vdbench_sweep::stream::run_streamed_keep_going(
+            &spec,
+            args.seed,
+            &mut Tee::new(
+                &mut sink,
+                mcap.as_mut().map(|m| m as &mut dyn vdbench_sweep::RunSink),
+            ),
+        );
+        let floor = floor_job.map(|job| {
+            job.join()
+                .map_err(|_| anyhow::anyhow!("the floor's computation panicked"))
+        });
+        (run, floor)
+    });
+    let run = match run.with_context(|| format!("running scenario {}", scenario.name)) {
         Ok(run) => run,
         Err(e) => {
             run_report::mark_run_failed(&out_dir, args.seed, &e);
@@ -135,17 +150,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .cloned()
         .zip(run.lanes.iter().map(|l| l.coverage.clone()))
         .collect();
-    // The true floor (causal CRB of the run's deterministic unknowns). It
-    // keeps every sample's sensitivities, so long runs skip it: the run
-    // itself stays in constant memory (issue 11).
-    let floor = if !args.no_floor && floor_applies(&scenario.sim) {
-        Some(
-            vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s)
-                .with_context(|| format!("computing the floor of scenario {}", scenario.name))?,
-        )
-    } else {
-        None
-    };
+    let floor = floor
+        .transpose()?
+        .transpose()
+        .with_context(|| format!("computing the floor of scenario {}", scenario.name))?;
     let (mut files, collected) = sink.commit()?;
     files.extend(mcap.map(McapSink::commit).transpose()?);
     // Provenance (issue 12): code revision, rustc, command line, inputs.

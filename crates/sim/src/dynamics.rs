@@ -62,6 +62,21 @@ pub(crate) fn specific_force(p: &VehicleParams, f: Force, s: &State) -> [f64; 2]
 /// m (u̇ − r v) = Fx − bx u,  m (v̇ + r u) = Fy − by v,  I ṙ = Mz − bψ r,
 /// ṗ = R(ψ) (u, v),  ψ̇ = r.
 pub(crate) fn euler_step(p: &VehicleParams, f: Force, s: &mut State, h: f64) {
+    let (sin, cos) = portable::sin_cos(s.psi);
+    euler_step_trig(p, f, s, h, sin, cos);
+}
+
+/// [`euler_step`] with sin ψ and cos ψ of the old state given: the floor's
+/// walk needs them for the variational equations of the same step too, and
+/// computes them once (the same bits).
+pub(crate) fn euler_step_trig(
+    p: &VehicleParams,
+    f: Force,
+    s: &mut State,
+    h: f64,
+    sin: f64,
+    cos: f64,
+) {
     let [ax, ay] = specific_force(p, f, s);
     let r_dot = (f.mz - p.damping_yaw_nmsprad * s.r) / p.inertia_kgm2;
     let (u_dot, v_dot) = if p.coriolis {
@@ -69,7 +84,6 @@ pub(crate) fn euler_step(p: &VehicleParams, f: Force, s: &mut State, h: f64) {
     } else {
         (ax, ay)
     };
-    let (sin, cos) = portable::sin_cos(s.psi);
     let x_dot = cos * s.u - sin * s.v;
     let y_dot = sin * s.u + cos * s.v;
     s.x += h * x_dot;

@@ -34,7 +34,7 @@ use vdbench_types::portable;
 
 use super::{FloorInputs, FloorSample, EIGEN_REL_TOL, RANGE_REL_TOL};
 use super::{N_STATE, PSI, R, U, V, X, Y};
-use crate::dynamics::{euler_step, forcing_boundaries, Force, ForcingCursor, State};
+use crate::dynamics::{euler_step_trig, forcing_boundaries, Force, ForcingCursor, State};
 use crate::params::SimScenario;
 use crate::simulate::sample_count;
 
@@ -208,8 +208,9 @@ impl Walker {
             } else {
                 t_to - self.t_cur
             };
-            self.step_sens(plan.sc, h);
-            euler_step(&plan.sc.vehicle, self.force, &mut self.s, h);
+            let (sin, cos) = portable::sin_cos(self.s.psi);
+            self.step_sens(plan.sc, h, sin, cos);
+            euler_step_trig(&plan.sc.vehicle, self.force, &mut self.s, h, sin, cos);
             if to_grid {
                 self.k_grid += 1;
             }
@@ -274,12 +275,12 @@ impl Walker {
     }
 
     /// The variational equations of [`euler_step`] (same derivatives, old
-    /// state), column by column in the operation order of the one-matrix
-    /// form, so a one-piece run gives the same bits.
-    fn step_sens(&mut self, sc: &SimScenario, h: f64) {
+    /// state, whose sin ψ and cos ψ are given), column by column in the
+    /// operation order of the one-matrix form, so a one-piece run gives the
+    /// same bits.
+    fn step_sens(&mut self, sc: &SimScenario, h: f64, sin: f64, cos: f64) {
         let p = &sc.vehicle;
         let s = &self.s;
-        let (sin, cos) = portable::sin_cos(s.psi);
         let cor = if p.coriolis { 1.0 } else { 0.0 };
         let psi_to_x = -sin * s.u - cos * s.v;
         let psi_to_y = cos * s.u - sin * s.v;
@@ -822,15 +823,17 @@ fn smooth_block(
     visit: &mut impl Visit,
 ) {
     let (after, _) = backward(recs, b_end);
-    let bounders: Vec<Bounder> = recs
-        .iter()
-        .zip(&after)
-        .map(|(r, b)| {
-            let mut y = r.y + r.s.transpose() * b * r.s;
-            y.fixed_view_mut::<6, 6>(0, 0).add_assign(&r.q);
-            Bounder::new(&y)
-        })
-        .collect();
+    // A piece's factorisation is made when its first sample comes (the
+    // samples come in piece order): a piece shorter than the sample
+    // interval has none and needs none (with thousands of such pieces the
+    // factorisations dominated, issue 25).
+    let mut current: Option<(usize, Bounder)> = None;
+    let bounder_of = |k: usize| {
+        let (r, b) = (&recs[k], &after[k]);
+        let mut y = r.y + r.s.transpose() * b * r.s;
+        y.fixed_view_mut::<6, 6>(0, 0).add_assign(&r.q);
+        Bounder::new(&y)
+    };
     let mut w = ckpt.walker.clone();
     let first = w.piece;
     loop {
@@ -838,7 +841,11 @@ fn smooth_block(
             Event::Sample {
                 t_s, fresh_gnss, ..
             } => {
-                let b = &bounders[w.piece - first];
+                let k = w.piece - first;
+                if current.as_ref().is_some_and(|c| c.0 != k) {
+                    current = None;
+                }
+                let (_, b) = current.get_or_insert_with(|| (k, bounder_of(k)));
                 visit.smoothed(&b.sample(&w.sens, t_s, fresh_gnss), w.nominal());
             }
             Event::Boundary => {

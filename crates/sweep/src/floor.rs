@@ -14,7 +14,7 @@
 //! bias that happens to point at the truth; in a single run, noise alone can
 //! also do it.
 
-use vdbench_sim::floor::{crb_floors, FloorInputs, FloorSummary};
+use vdbench_sim::floor::{floor_summaries, FloorInputs, FloorSummary};
 use vdbench_sim::SimError;
 use vdbench_types::portable;
 
@@ -30,8 +30,11 @@ pub const FLOOR_METRICS: [&str; 5] = [
 ];
 
 /// Runs longer than this many IMU samples (50,000 s at 20 Hz) skip the
-/// floor, whose computation keeps every sample (`vdbench run`, and `run`
-/// of the Python package).
+/// floor (`vdbench run`, and `run` of the Python package). Its memory no
+/// longer grows with the run (summaries accumulate as the bounds come, the
+/// smoothed pass walks fixed blocks), but its time does, at about the run's
+/// own cost per sample: past this length it would double a run that is
+/// already long (BENCHMARKS.md, "The floor's cost").
 pub const FLOOR_MAX_IMU_SAMPLES: f64 = 1e6;
 
 /// Whether `vdbench run` computes the floor of `scenario`: its IMU samples
@@ -44,8 +47,8 @@ pub fn floor_applies(scenario: &vdbench_sim::SimScenario) -> bool {
 /// `crb.skipped`).
 pub fn floor_skipped() -> String {
     format!(
-        "not computed for runs over {FLOOR_MAX_IMU_SAMPLES:.0} IMU samples (it keeps every \
-         sample's sensitivities; the run itself streams in constant memory)"
+        "not computed for runs over {FLOOR_MAX_IMU_SAMPLES:.0} IMU samples (its time grows \
+         with the run's length at about the run's own cost per sample)"
     )
 }
 
@@ -95,12 +98,16 @@ impl Floor {
 }
 
 /// The floor of a simulated scenario scored after `warmup_s` (SPEC §5 warm-up).
+///
+/// Summarised as the bounds come ([`floor_summaries`], bit for bit the
+/// summaries of the tracks): no track is kept, so the memory does not grow
+/// with the run's length.
 pub fn floor_of(scenario: &vdbench_sim::SimScenario, warmup_s: f64) -> Result<Floor, SimError> {
     let inputs = FloorInputs::of(scenario);
-    let (track, smoothed) = crb_floors(scenario, &inputs)?;
+    let (summary, smoothed) = floor_summaries(scenario, &inputs, warmup_s)?;
     Ok(Floor {
-        summary: track.summary(warmup_s),
-        smoothed: smoothed.summary(warmup_s),
+        summary,
+        smoothed,
         ignored: inputs.ignored,
     })
 }
