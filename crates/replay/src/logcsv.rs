@@ -253,13 +253,7 @@ pub fn positions_csv(records: &[PositionRecord]) -> Result<String, ReplayError> 
     } else {
         "t_s,x_m,y_m,sigma_m,fix_quality,ve_mps,vn_mps,vu_mps,psi_rad\n"
     });
-    let opt = |v: f64| {
-        if v.is_finite() {
-            format!("{v}")
-        } else {
-            String::new()
-        }
-    };
+    let opt = finite_or_empty;
     for r in records {
         match (r.position, geodetic) {
             (Position::Geodetic(g), true) => {
@@ -296,6 +290,16 @@ pub fn positions_csv(records: &[PositionRecord]) -> Result<String, ReplayError> 
     Ok(s)
 }
 
+/// A number as the CSV writers write it: shortest round-trip text, or an
+/// empty field where the value is absent (NaN, which the readers map back).
+fn finite_or_empty(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
 /// Writes raw IMU samples as `imu.csv` text in the documented format
 /// (shortest round-trip numbers; absent axes and AHRS columns empty), so
 /// [`parse_imu`] reads back the same bits.
@@ -304,13 +308,7 @@ pub fn imu_csv(samples: &[RawImuSample]) -> String {
     let mut s = String::from(
         "t_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps,psi_rad,roll_rad,pitch_rad\n",
     );
-    let opt = |v: f64| {
-        if v.is_finite() {
-            format!("{v}")
-        } else {
-            String::new()
-        }
-    };
+    let opt = finite_or_empty;
     for r in samples {
         let _ = writeln!(
             s,

@@ -66,19 +66,7 @@ impl McapFile {
         on_message: &mut dyn FnMut(BagMessage) -> Result<(), RosbagError>,
     ) -> Result<(), RosbagError> {
         self.walk_channels(
-            |id, ch| {
-                on_channel(
-                    u32::from(id),
-                    &TopicMeta {
-                        topic: ch.topic.clone(),
-                        type_name: ch
-                            .schema
-                            .as_ref()
-                            .map_or_else(String::new, |s| s.name.clone()),
-                        encoding: ch.message_encoding.clone(),
-                    },
-                )
-            },
+            |id, ch| on_channel(u32::from(id), &channel_meta(ch)),
             on_message,
         )
     }
@@ -164,18 +152,29 @@ impl McapFile {
             .filter_map(|id| {
                 let ch = &summary.channels[id];
                 let count = *stats.channel_message_counts.get(id)?;
+                let meta = channel_meta(ch);
                 (count > 0).then(|| TopicInfo {
-                    topic: ch.topic.clone(),
-                    type_name: ch
-                        .schema
-                        .as_ref()
-                        .map_or_else(String::new, |s| s.name.clone()),
-                    encoding: ch.message_encoding.clone(),
+                    topic: meta.topic,
+                    type_name: meta.type_name,
+                    encoding: meta.encoding,
                     count: usize::try_from(count).unwrap_or(usize::MAX),
                     log_span_s: span,
                 })
             })
             .collect();
         (!topics.is_empty()).then_some(topics)
+    }
+}
+
+/// What the topic layer knows of an MCAP channel: its topic, its schema's
+/// name (the message type; empty without a schema) and its encoding.
+fn channel_meta(ch: &mcap::Channel) -> TopicMeta {
+    TopicMeta {
+        topic: ch.topic.clone(),
+        type_name: ch
+            .schema
+            .as_ref()
+            .map_or_else(String::new, |s| s.name.clone()),
+        encoding: ch.message_encoding.clone(),
     }
 }

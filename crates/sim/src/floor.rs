@@ -247,8 +247,9 @@ impl FloorTrack {
     }
 }
 
-/// Validates the scenario and the σ of `inputs`.
-fn check(scenario: &SimScenario, inputs: &FloorInputs) -> Result<(), SimError> {
+/// Validates the scenario and the σ of `inputs` (both floors, the
+/// reference's too).
+pub(crate) fn check(scenario: &SimScenario, inputs: &FloorInputs) -> Result<(), SimError> {
     scenario.validate()?;
     for (field, v) in [
         ("floor.gnss_sigma_m", inputs.gnss_sigma_m),

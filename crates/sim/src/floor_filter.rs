@@ -34,9 +34,9 @@ use vdbench_types::portable;
 
 use super::{FloorInputs, FloorSample, EIGEN_REL_TOL, RANGE_REL_TOL};
 use super::{N_STATE, PSI, R, U, V, X, Y};
-use crate::dynamics::{euler_step_trig, forcing_boundaries, Force, ForcingCursor, State};
+use crate::dynamics::{euler_step_trig, Force, ForcingCursor, State};
 use crate::params::SimScenario;
-use crate::simulate::sample_count;
+use crate::simulate::EventGrid;
 
 /// 6 × 6.
 pub(super) type M6 = Matrix6<f64>;
@@ -76,22 +76,18 @@ pub(super) struct Plan<'a> {
 impl<'a> Plan<'a> {
     /// The plan of a validated scenario.
     pub fn new(sc: &'a SimScenario, inputs: &'a FloorInputs) -> Self {
-        let dt = sc.sim.dt_s;
-        let duration = sc.sim.duration_s;
-        let tol = (1e-6 * dt).min(1e-9);
-        let boundaries = forcing_boundaries(&sc.forcing, tol);
-        let bi = boundaries.partition_point(|&b| b <= tol);
-        let n_pieces = 1 + boundaries.len() - bi;
+        let grid = EventGrid::of(sc);
+        let n_pieces = 1 + grid.boundaries.len() - grid.bi;
         Self {
             sc,
             inputs,
-            tol,
-            dt,
-            rate_g: sc.gnss.rate_hz,
-            rate_i: sc.imu.rate_hz,
-            n_g: sample_count(sc.gnss.rate_hz, duration),
-            n_i: sample_count(sc.imu.rate_hz, duration),
-            boundaries,
+            tol: grid.tol,
+            dt: grid.dt,
+            rate_g: grid.rate_g,
+            rate_i: grid.rate_i,
+            n_g: grid.n_g,
+            n_i: grid.n_i,
+            boundaries: grid.boundaries,
             n_unknowns: N_STATE + 3 * n_pieces,
         }
     }
@@ -366,15 +362,7 @@ enum Kind {
 impl Bounder {
     /// Factors `y` (symmetric, positive semi-definite).
     pub fn new(y: &M9) -> Self {
-        let d = V9::from_fn(|i, _| {
-            let v = y[(i, i)];
-            if v > 0.0 {
-                v.sqrt()
-            } else {
-                1.0
-            }
-        });
-        let scaled = M9::from_fn(|i, j| y[(i, j)] / (d[i] * d[j]));
+        let (d, scaled) = jacobi_scaled(y);
         if let Some(ch) = scaled.cholesky() {
             if let Some(linv) = ch.l().solve_lower_triangular(&M9::identity()) {
                 // λmax ≤ trace = 9 and 1/λmin ≤ ‖L⁻¹‖_F².
@@ -475,6 +463,24 @@ fn pinv3(m: &Matrix3<f64>) -> Matrix3<f64> {
     Matrix3::from_fn(|i, j| inv_scaled[(i, j)] / (d[i] * d[j]))
 }
 
+/// The Jacobi scaling of a symmetric positive semi-definite `y`: the
+/// diagonal's square roots `d` (1 where a diagonal entry is not positive,
+/// an empty direction) and `y` scaled to unit diagonal, `y_ij / (d_i d_j)`,
+/// so the eigen and Cholesky thresholds are relative to each unknown's own
+/// scale.
+fn jacobi_scaled(y: &M9) -> (V9, M9) {
+    let d = V9::from_fn(|i, _| {
+        let v = y[(i, i)];
+        if v > 0.0 {
+            v.sqrt()
+        } else {
+            1.0
+        }
+    });
+    let scaled = M9::from_fn(|i, j| y[(i, j)] / (d[i] * d[j]));
+    (d, scaled)
+}
+
 /// The information about w left when the force (the last three unknowns)
 /// is marginalised: Y_ww − Y_wF Y_FF⁺ Y_Fw, symmetrised.
 ///
@@ -485,15 +491,7 @@ fn pinv3(m: &Matrix3<f64>) -> Matrix3<f64> {
 /// one-matrix form never forms this difference; its threshold drops the
 /// same directions).
 pub(super) fn schur_f(y: &M9) -> M6 {
-    let d = V9::from_fn(|i, _| {
-        let v = y[(i, i)];
-        if v > 0.0 {
-            v.sqrt()
-        } else {
-            1.0
-        }
-    });
-    let ys = M9::from_fn(|i, j| y[(i, j)] / (d[i] * d[j]));
+    let (d, ys) = jacobi_scaled(y);
     let yff: Matrix3<f64> = ys.fixed_view::<3, 3>(6, 6).into_owned();
     let ywf: SMatrix<f64, 6, 3> = ys.fixed_view::<6, 3>(0, 6).into_owned();
     let q = ys.fixed_view::<6, 6>(0, 0).into_owned() - ywf * pinv3(&yff) * ywf.transpose();
@@ -557,15 +555,7 @@ pub(super) fn marginalise(y: &M9, s: &S69) -> M6 {
             // piece's start velocities are pinned far better than the
             // state at its end), and the transform would mix them before
             // the Schur complement scales.
-            let d = V9::from_fn(|i, _| {
-                let v = y[(i, i)];
-                if v > 0.0 {
-                    v.sqrt()
-                } else {
-                    1.0
-                }
-            });
-            let ys = M9::from_fn(|i, j| y[(i, j)] / (d[i] * d[j]));
+            let (d, ys) = jacobi_scaled(y);
             let ss = S69::from_fn(|i, j| s[(i, j)] / d[j]);
             let m = range_null_basis(&ss);
             return schur_f(&(m.transpose() * ys * m));

@@ -9,10 +9,10 @@ use vdbench_types::portable;
 
 use super::{FloorInputs, FloorSample, FloorTrack, EIGEN_REL_TOL, RANGE_REL_TOL};
 use super::{N_STATE, PSI, R, U, V, X, Y};
-use crate::dynamics::{euler_step, forcing_at, forcing_boundaries, Force, State};
+use crate::dynamics::{euler_step, forcing_at, Force, State};
 use crate::error::SimError;
 use crate::params::SimScenario;
-use crate::simulate::sample_count;
+use crate::simulate::EventGrid;
 
 /// Sensitivities ∂(x, y, ψ, u, v, r)/∂θ and the Fisher information J.
 struct Variational {
@@ -222,28 +222,18 @@ fn walk(
     inputs: &FloorInputs,
     mode: Bounds,
 ) -> Result<(FloorTrack, DMatrix<f64>), SimError> {
-    scenario.validate()?;
-    for (field, v) in [
-        ("floor.gnss_sigma_m", inputs.gnss_sigma_m),
-        ("floor.heading_sigma_rad", inputs.heading_sigma_rad),
-        ("floor.gyro_sigma_radps", inputs.gyro_sigma_radps),
-        ("floor.accel_sigma_mps2", inputs.accel_sigma_mps2),
-    ] {
-        if let Some(s) = v {
-            if !(s.is_finite() && s > 0.0) {
-                return Err(SimError::invalid(field, s, "> 0 and finite"));
-            }
-        }
-    }
+    super::check(scenario, inputs)?;
     let p = &scenario.vehicle;
-    let dt = scenario.sim.dt_s;
-    let duration = scenario.sim.duration_s;
-    let tol = (1e-6 * dt).min(1e-9);
-    let (rate_g, rate_i) = (scenario.gnss.rate_hz, scenario.imu.rate_hz);
-    let n_g = sample_count(rate_g, duration);
-    let n_i = sample_count(rate_i, duration);
-    let boundaries = forcing_boundaries(&scenario.forcing, tol);
-    let mut bi = boundaries.partition_point(|&b| b <= tol);
+    let EventGrid {
+        dt,
+        tol,
+        rate_g,
+        rate_i,
+        n_g,
+        n_i,
+        boundaries,
+        mut bi,
+    } = EventGrid::of(scenario);
     let n_pieces = 1 + boundaries.len() - bi;
     let n_theta = N_STATE + 3 * n_pieces;
     let mut force: Force = forcing_at(&scenario.forcing, 0.0, tol);

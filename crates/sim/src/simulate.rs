@@ -45,6 +45,44 @@ impl SimOutput {
     }
 }
 
+/// The event grid of a scenario: the integration step, the time tolerance
+/// of its events, each sensor's rate and sample count, and the forcing
+/// boundaries (`bi` is the first after t = 0; those at t = 0 are taken care
+/// of by the initial forcing). The simulator and both floors walk this one
+/// grid, so they split time at the same instants.
+pub(crate) struct EventGrid {
+    pub dt: f64,
+    pub tol: f64,
+    pub rate_g: f64,
+    pub rate_i: f64,
+    pub n_g: usize,
+    pub n_i: usize,
+    pub boundaries: Vec<f64>,
+    pub bi: usize,
+}
+
+impl EventGrid {
+    /// The grid of `scenario` (validated by the caller).
+    pub fn of(scenario: &SimScenario) -> Self {
+        let dt = scenario.sim.dt_s;
+        let duration = scenario.sim.duration_s;
+        let tol = (1e-6 * dt).min(1e-9);
+        let (rate_g, rate_i) = (scenario.gnss.rate_hz, scenario.imu.rate_hz);
+        let boundaries = forcing_boundaries(&scenario.forcing, tol);
+        let bi = boundaries.partition_point(|&b| b <= tol);
+        Self {
+            dt,
+            tol,
+            rate_g,
+            rate_i,
+            n_g: sample_count(rate_g, duration),
+            n_i: sample_count(rate_i, duration),
+            boundaries,
+            bi,
+        }
+    }
+}
+
 /// Number of sample times k / rate (k = 0, 1, …) with k / rate <= duration,
 /// each time computed from its integer k as the contract requires.
 pub(crate) fn sample_count(rate_hz: f64, duration_s: f64) -> usize {
@@ -121,15 +159,16 @@ impl<'a> Simulation<'a> {
     /// Validates `scenario` and sets up its run with noise seed `seed`.
     pub fn new(scenario: &'a SimScenario, seed: u64) -> Result<Self, SimError> {
         scenario.validate()?;
-        let dt = scenario.sim.dt_s;
-        let duration = scenario.sim.duration_s;
-        let tol = (1e-6 * dt).min(1e-9);
-        let (rate_g, rate_i) = (scenario.gnss.rate_hz, scenario.imu.rate_hz);
-        let n_g = sample_count(rate_g, duration);
-        let n_i = sample_count(rate_i, duration);
-        let boundaries = forcing_boundaries(&scenario.forcing, tol);
-        // Boundaries at t = 0 are taken care of by the initial forcing.
-        let bi = boundaries.partition_point(|&b| b <= tol);
+        let EventGrid {
+            dt,
+            tol,
+            rate_g,
+            rate_i,
+            n_g,
+            n_i,
+            boundaries,
+            bi,
+        } = EventGrid::of(scenario);
         let mut cursor = ForcingCursor::new(&scenario.forcing, tol);
         let force = cursor.at(&scenario.forcing, 0.0);
         Ok(Self {

@@ -694,6 +694,20 @@ fn cell_area<DB: DrawingBackend>(
     root.clone().shrink((x, y), (w, h))
 }
 
+/// A one-panel figure's start: the white page, the header, and the frame of
+/// its one panel in `cell`, ready for the series.
+fn draw_page_and_frame<'a, DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    target: Target,
+    header: &Header<Sample>,
+    cell: Rect,
+    frame: &FramePlan,
+) -> Result<Chart<'a, DB>, PlotError> {
+    root.fill(&WHITE).map_err(draw_err)?;
+    draw_header(root, target, header)?;
+    draw_frame(&cell_area(root, cell), frame)
+}
+
 impl Figure for GridFigure<'_> {
     fn draw<DB: DrawingBackend>(
         &self,
@@ -764,9 +778,7 @@ impl Figure for SingleFigure<'_> {
         root: &DrawingArea<DB, Shift>,
         target: Target,
     ) -> Result<(), PlotError> {
-        root.fill(&WHITE).map_err(draw_err)?;
-        draw_header(root, target, &self.header)?;
-        let chart = draw_frame(&cell_area(root, self.cell), &self.frame)?;
+        let chart = draw_page_and_frame(root, target, &self.header, self.cell, &self.frame)?;
         draw_series(root, target, &chart, &self.panel.series)?;
         draw_no_data(&chart, &self.notes)
     }

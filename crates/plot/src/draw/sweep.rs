@@ -164,9 +164,7 @@ impl Figure for SweepFigure {
         root: &DrawingArea<DB, Shift>,
         target: Target,
     ) -> Result<(), PlotError> {
-        root.fill(&WHITE).map_err(draw_err)?;
-        draw_header(root, target, &self.header)?;
-        let chart = draw_frame(&cell_area(root, self.cell), &self.frame)?;
+        let chart = draw_page_and_frame(root, target, &self.header, self.cell, &self.frame)?;
         let (x0, x1) = self.frame.x.range;
         if let Some(y) = self.reference {
             let a = chart.backend_coord(&(x0, y));
