@@ -8,7 +8,7 @@ use vdbench_cli::run_files::RunFiles;
 use vdbench_cli::run_report;
 use vdbench_cli::UsageError;
 use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
-use vdbench_rosbag::export::McapSink;
+use vdbench_study::run_mcap::McapSink;
 use vdbench_sweep::coverage::Coverage;
 use vdbench_sweep::floor::{floor_applies, floor_skipped};
 use vdbench_sweep::stream::Tee;

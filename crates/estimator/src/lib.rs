@@ -10,6 +10,8 @@
 //! * [`es_ins`] — an error-state INS/GNSS filter for real robots (3D
 //!   attitude, biases, gated GNSS, NHC and ZUPT).
 //! * [`driver`] — feeds time-ordered GNSS/IMU streams to any [`Estimator`].
+//! * [`resolved`] — the built-in estimator names and every estimator's
+//!   parameters at once ([`resolved::ResolvedEstimators`]).
 //!
 //! Architecture invariant: estimators consume sensor streams only. They never
 //! see ground truth, never read files, and know nothing of TOML.
@@ -27,6 +29,7 @@ pub mod kalman;
 pub mod naive_ca;
 mod param_error;
 mod pending;
+pub mod resolved;
 
 pub use param_error::ParamError;
 

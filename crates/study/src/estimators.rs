@@ -10,39 +10,7 @@ use vdbench_estimator::EstimatorConfig;
 
 use crate::UsageError;
 
-/// The estimator names `estimators.run` and `--estimators` accept.
-pub const ESTIMATOR_NAMES: [&str; 5] = ["cascade", "naive-ca", "ins-ekf", "ins-rts", "es-ins"];
-
-/// The estimator parameters of a scenario, resolved and validated.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ResolvedEstimators {
-    /// `[estimators.cascade]`.
-    pub cascade: CascadeParams,
-    /// `[estimators.naive-ca]`.
-    pub naive_ca: NaiveCaParams,
-    /// `[estimators.ins-ekf]` (also `ins-rts`).
-    pub ins_ekf: InsEkfParams,
-    /// `[estimators.external.<name>]` (processes speaking docs/PROTOCOL.md), in name order.
-    pub external: Vec<vdbench_estimator::CustomEstimator>,
-    /// `[estimators.es-ins]`.
-    pub es_ins: EsInsParams,
-}
-
-impl ResolvedEstimators {
-    /// The configuration of the estimator called `name`, if it exists.
-    pub fn config(&self, name: &str) -> Option<EstimatorConfig> {
-        Some(match name {
-            "cascade" => EstimatorConfig::Cascade(self.cascade.clone()),
-            "naive-ca" => EstimatorConfig::NaiveCa(self.naive_ca.clone()),
-            "ins-ekf" => EstimatorConfig::InsEkf(self.ins_ekf.clone()),
-            "ins-rts" => EstimatorConfig::InsRts(self.ins_ekf.clone()),
-            "es-ins" => EstimatorConfig::EsIns(self.es_ins.clone()),
-            other => {
-                EstimatorConfig::Custom(self.external.iter().find(|e| e.name == other)?.clone())
-            }
-        })
-    }
-}
+pub use vdbench_estimator::resolved::{ResolvedEstimators, ESTIMATOR_NAMES};
 
 /// One estimator of a replay: its output name and configuration.
 #[derive(Debug, Clone, PartialEq)]

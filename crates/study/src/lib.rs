@@ -11,7 +11,9 @@
 //!   table that says how each is made;
 //! * [`estimators`]: estimator names and the parameters they resolve to;
 //! * [`robustness`]: every estimator and its gated / outage-honest variants
-//!   under GNSS and IMU faults (`results/ROBUSTNESS.md`).
+//!   under GNSS and IMU faults (`results/ROBUSTNESS.md`);
+//! * [`run_mcap`]: `vdbench run --mcap`, the streamed MCAP export of a
+//!   simulated run.
 //!
 //! Architecture invariant: no command-line flags, no TOML, no progress
 //! bars. The `vdbench` binary (crates/cli) parses and validates those and
@@ -26,6 +28,7 @@ pub mod figures;
 pub mod replay;
 pub mod reproduce;
 pub mod robustness;
+pub mod run_mcap;
 
 /// An error in what the user asked for (command-line arguments, input
 /// files) rather than in the machine: `vdbench` exits with status 2.

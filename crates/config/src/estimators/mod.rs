@@ -27,7 +27,7 @@ use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
 use vdbench_estimator::naive_ca::NaiveCaParams;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 
-pub use vdbench_study::estimators::{ResolvedEstimators, ESTIMATOR_NAMES};
+pub use vdbench_estimator::resolved::{ResolvedEstimators, ESTIMATOR_NAMES};
 
 mod tables;
 pub use tables::*;
