@@ -10,7 +10,8 @@
 //!   errors), `calibrate-bias` and `claims` on tiny sweeps;
 //! * [`shards`] — `sweep --shard K/N` + `sweep merge` equal one run;
 //! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
-//! * [`architecture`] — the paths and functions ARCHITECTURE.md names exist;
+//! * [`architecture`] — the paths and functions ARCHITECTURE.md names exist,
+//!   the crate graph it draws is `cargo metadata`'s, no import loop in a crate;
 //! * [`issue11_corpus`] — each finding of issue 11 as a regression test;
 //! * [`fuzz`] — bounded mutation fuzzing of scenario, sweep and log files;
 //! * [`faults_report`] — `vdbench robustness` (the fault study, one seed);
@@ -49,6 +50,7 @@ mod golden;
 mod honest_replay;
 mod issue11_corpus;
 mod keep_going;
+mod module_graph;
 mod newcomer;
 mod published_numbers;
 mod receiver_input;

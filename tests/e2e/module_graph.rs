@@ -270,7 +270,11 @@ fn mod_decls(code: &str) -> Vec<(String, Option<String>, Option<(usize, usize)>)
             continue;
         }
         let rest = &code[at + 4..];
-        let name: String = rest.trim_start().chars().take_while(|&c| is_ident(c)).collect();
+        let name: String = rest
+            .trim_start()
+            .chars()
+            .take_while(|&c| is_ident(c))
+            .collect();
         if name.is_empty() {
             continue;
         }
@@ -400,9 +404,15 @@ impl ModuleGraph {
     }
 
     /// Adds the module in `file` and, recursively, its children.
-    fn add_file(&mut self, file: PathBuf, path: Vec<String>, parent: Option<usize>, owns_dir: bool) -> usize {
-        let text = std::fs::read_to_string(&file)
-            .unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    fn add_file(
+        &mut self,
+        file: PathBuf,
+        path: Vec<String>,
+        parent: Option<usize>,
+        owns_dir: bool,
+    ) -> usize {
+        let text =
+            std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
         let no_comments = drop_test_items(&strip_comments(&text));
         let code = strip_strings(&no_comments);
         let fi = self.files.len();
@@ -631,35 +641,6 @@ impl ModuleGraph {
         self.why = why;
     }
 
-    /// Whether module `a` is `b` or an ancestor of it.
-    pub fn is_ancestor(&self, a: usize, b: usize) -> bool {
-        let mut cur = Some(b);
-        while let Some(c) = cur {
-            if c == a {
-                return true;
-            }
-            cur = self.modules[c].parent;
-        }
-        false
-    }
-
-    /// Drops the edges between a file and the files of its ancestors
-    /// (a parent and its child modules), keeping the edges between modules
-    /// neither of which contains the other.
-    pub fn without_ancestor_edges(&mut self) {
-        let file_module = |f: usize| self.files[f].module;
-        let keep: BTreeSet<(usize, usize)> = self
-            .edges
-            .iter()
-            .copied()
-            .filter(|&(a, b)| {
-                let (ma, mb) = (file_module(a), file_module(b));
-                !self.is_ancestor(ma, mb) && !self.is_ancestor(mb, ma)
-            })
-            .collect();
-        self.edges = keep;
-    }
-
     /// The edges between sibling modules: an edge between files whose
     /// modules are not nested is lifted to the two children of their
     /// deepest common ancestor that contain them (so `a → b::c` and
@@ -699,110 +680,99 @@ impl ModuleGraph {
         p.strip_prefix(base).unwrap_or(p).display().to_string()
     }
 
-    /// The strongly connected components with more than one file (each an
-    /// import loop), every component's files sorted.
-    pub fn loops(&self) -> Vec<Vec<usize>> {
-        let n = self.files.len();
-        let mut adj = vec![Vec::new(); n];
-        for &(a, b) in &self.edges {
+    /// The import loops: the strongly connected components (more than one
+    /// module) of the sibling edges ([`ModuleGraph::sibling_edges`]), each
+    /// sorted by module path.
+    pub fn sibling_loops(&self) -> Vec<Vec<usize>> {
+        let mut adj = vec![Vec::new(); self.modules.len()];
+        for (a, b) in self.sibling_edges() {
             adj[a].push(b);
         }
-        // Tarjan's algorithm, iterative.
-        let mut index = vec![usize::MAX; n];
-        let mut low = vec![0; n];
-        let mut on = vec![false; n];
-        let mut stack = Vec::new();
-        let mut next = 0;
-        let mut out = Vec::new();
-        for s in 0..n {
-            if index[s] != usize::MAX {
-                continue;
-            }
-            let mut call: Vec<(usize, usize)> = vec![(s, 0)];
-            index[s] = next;
-            low[s] = next;
-            next += 1;
-            stack.push(s);
-            on[s] = true;
-            while let Some(&mut (v, ref mut k)) = call.last_mut() {
-                if *k < adj[v].len() {
-                    let w = adj[v][*k];
-                    *k += 1;
-                    if index[w] == usize::MAX {
-                        index[w] = next;
-                        low[w] = next;
-                        next += 1;
-                        stack.push(w);
-                        on[w] = true;
-                        call.push((w, 0));
-                    } else if on[w] {
-                        low[v] = low[v].min(index[w]);
-                    }
-                } else {
-                    call.pop();
-                    if let Some(&(u, _)) = call.last() {
-                        low[u] = low[u].min(low[v]);
-                    }
-                    if low[v] == index[v] {
-                        let mut comp = Vec::new();
-                        while let Some(w) = stack.pop() {
-                            on[w] = false;
-                            comp.push(w);
-                            if w == v {
-                                break;
-                            }
-                        }
-                        if comp.len() > 1 {
-                            comp.sort_unstable();
-                            out.push(comp);
-                        }
-                    }
-                }
-            }
-        }
-        out.sort();
+        let mut out: Vec<Vec<usize>> = strong_components(&adj)
+            .into_iter()
+            .filter(|c| c.len() > 1)
+            .map(|mut c| {
+                c.sort_by_key(|&m| self.modules[m].path.clone());
+                c
+            })
+            .collect();
+        out.sort_by_key(|c| self.modules[c[0]].path.clone());
         out
     }
 
-    /// The elementary cycles through the edges (each once, from its
-    /// smallest file), up to `limit` of them.
-    pub fn cycles(&self, limit: usize) -> Vec<Vec<usize>> {
-        let n = self.files.len();
-        let mut adj = vec![Vec::new(); n];
-        for &(a, b) in &self.edges {
-            adj[a].push(b);
+    /// The file edges (with the path that made each) that close loop `l`.
+    pub fn loop_evidence(&self, l: &[usize]) -> Vec<(usize, usize, String)> {
+        let inside = |f: usize| {
+            let mut m = Some(self.files[f].module);
+            while let Some(x) = m {
+                if l.contains(&x) {
+                    return Some(x);
+                }
+                m = self.modules[x].parent;
+            }
+            None
+        };
+        self.why
+            .iter()
+            .filter_map(|(&(a, b), p)| match (inside(a), inside(b)) {
+                (Some(x), Some(y)) if x != y => Some((a, b, p.clone())),
+                _ => None,
+            })
+            .collect()
+    }
+}
+
+/// Tarjan's strongly connected components of the graph `adj` (iterative).
+fn strong_components(adj: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    let n = adj.len();
+    let mut index = vec![usize::MAX; n];
+    let mut low = vec![0; n];
+    let mut on = vec![false; n];
+    let mut stack = Vec::new();
+    let mut next = 0;
+    let mut out = Vec::new();
+    for s in 0..n {
+        if index[s] != usize::MAX {
+            continue;
         }
-        let mut out = Vec::new();
-        for s in 0..n {
-            let mut path = vec![s];
-            let mut on = vec![false; n];
-            on[s] = true;
-            fn dfs(
-                adj: &[Vec<usize>],
-                s: usize,
-                v: usize,
-                path: &mut Vec<usize>,
-                on: &mut [bool],
-                out: &mut Vec<Vec<usize>>,
-                limit: usize,
-            ) {
-                for &w in &adj[v] {
-                    if out.len() >= limit {
-                        return;
-                    }
-                    if w == s {
-                        out.push(path.clone());
-                    } else if w > s && !on[w] {
-                        on[w] = true;
-                        path.push(w);
-                        dfs(adj, s, w, path, on, out, limit);
-                        path.pop();
+        let mut call: Vec<(usize, usize)> = vec![(s, 0)];
+        index[s] = next;
+        low[s] = next;
+        next += 1;
+        stack.push(s);
+        on[s] = true;
+        while let Some(&mut (v, ref mut k)) = call.last_mut() {
+            if *k < adj[v].len() {
+                let w = adj[v][*k];
+                *k += 1;
+                if index[w] == usize::MAX {
+                    index[w] = next;
+                    low[w] = next;
+                    next += 1;
+                    stack.push(w);
+                    on[w] = true;
+                    call.push((w, 0));
+                } else if on[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+            } else {
+                call.pop();
+                if let Some(&(u, _)) = call.last() {
+                    low[u] = low[u].min(low[v]);
+                }
+                if low[v] == index[v] {
+                    let mut comp = Vec::new();
+                    while let Some(w) = stack.pop() {
                         on[w] = false;
+                        comp.push(w);
+                        if w == v {
+                            break;
+                        }
                     }
+                    out.push(comp);
                 }
             }
-            dfs(&adj, s, s, &mut path, &mut on, &mut out, limit);
         }
-        out
     }
+    out
 }

@@ -192,3 +192,45 @@ impl ConfigError {
         }
     }
 }
+
+/// The unit of a file key, read from its suffix (SI units in key names), for
+/// error messages: `vehicle.mass_kg` → `kg`. `None` for unitless keys.
+pub fn unit_of_key(key: &str) -> Option<&'static str> {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    let last = last.split('[').next().unwrap_or(last);
+    // Longest suffixes first: `_nmsprad` before `_rad`, `_mps2` before `_s`.
+    const UNITS: [(&str, &str); 19] = [
+        ("_mps2_per_sqrt_s", "m/s²/√s"),
+        ("_radps2", "rad/s²"),
+        ("_dps2", "°/s²"),
+        ("_dps_per_sqrt_s", "°/s/√s"),
+        ("_nmsprad", "N·m·s/rad"),
+        ("_nspm", "N·s/m"),
+        ("_kgm2", "kg·m²"),
+        ("_mps2", "m/s²"),
+        ("_mps", "m/s"),
+        ("_dps", "°/s"),
+        ("_deg", "°"),
+        ("_rad", "rad"),
+        ("_hz", "Hz"),
+        ("_kg", "kg"),
+        ("_nm", "N·m"),
+        ("_n", "N"),
+        ("_m", "m"),
+        ("_s", "s"),
+        ("_m2", "m²"),
+    ];
+    UNITS
+        .iter()
+        .find(|(suffix, _)| last.ends_with(suffix))
+        .map(|(_, unit)| *unit)
+}
+
+/// "`allowed` (unit)" for a key with a unit, else `allowed`.
+pub fn with_unit(key: &str, allowed: &str) -> String {
+    match unit_of_key(key) {
+        // An allowed text that ends in a parenthesis already gives its unit.
+        Some(u) if !allowed.ends_with(')') => format!("{allowed} ({u})"),
+        _ => allowed.to_string(),
+    }
+}

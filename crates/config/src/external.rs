@@ -13,10 +13,10 @@
 //! `estimators.run`, `--estimators`, sweep files and replay's `--config`.
 
 use super::error::ConfigError;
-use super::estimators::ESTIMATOR_NAMES;
 use super::source::SourceDoc;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use vdbench_estimator::resolved::ESTIMATOR_NAMES;
 use vdbench_estimator::CustomEstimator;
 use vdbench_external::{ExternalSpec, DEFAULT_TIMEOUT_S};
 

@@ -249,11 +249,30 @@ fn line_slopes(w: &[TrackPoint], min_fixes: usize) -> Option<[f64; 2]> {
     None
 }
 
+/// `k` standard errors of the speed of a least-squares line through the
+/// fixes `w` from their stated σ (the largest): k √2 σ / √Σ(t − t̄)² (two
+/// axes: about √2 times one slope's). None without a σ > 0 or without two
+/// distinct times.
+pub(crate) fn line_speed_sigmas_mps(w: &[TrackPoint], k: f64) -> Option<f64> {
+    let sigma = w
+        .iter()
+        .map(|p| p.sigma_m)
+        .filter(|s| s.is_finite())
+        .fold(0.0, f64::max);
+    if w.len() < 2 || sigma <= 0.0 {
+        return None;
+    }
+    let n = w.len() as f64;
+    let tm = w.iter().map(|p| p.t_s).sum::<f64>() / n;
+    let stt: f64 = w.iter().map(|p| portable::sq(p.t_s - tm)).sum();
+    (stt > 0.0).then(|| k * std::f64::consts::SQRT_2 * sigma / stt.sqrt())
+}
+
 /// The slowest speed an epoch at `t` may have (see [`AlignParams::min_speed_mps`]).
 fn min_speed_mps(gnss: &[TrackPoint], t: f64, h: f64, p: &AlignParams) -> f64 {
     let lo = gnss.partition_point(|q| q.t_s < t - h - 1e-9);
     let hi = gnss.partition_point(|q| q.t_s <= t + h + 1e-9);
-    crate::init::line_speed_sigmas_mps(&gnss[lo..hi], 3.0)
+    line_speed_sigmas_mps(&gnss[lo..hi], 3.0)
         .map_or(p.min_speed_mps, |s| s.max(MIN_SPEED_FLOOR_MPS))
 }
 

@@ -748,7 +748,8 @@ impl PrefixStats {
     }
 }
 
-pub use crate::kalibr::{
+mod kalibr;
+pub use kalibr::{
     format_kalibr_yaml, parse_kalibr_yaml, read_kalibr_yaml, KalibrNoise, KALIBR_KEYS,
 };
 

@@ -1,5 +1,6 @@
-//! `load_drive`: format detection and import; the front end itself is
-//! [`crate::process_drive`] (src/process.rs), its options [`crate::options`].
+//! Format detection and import ([`read_drive`]); the front end itself is
+//! [`crate::process_drive`] (src/process.rs), its options [`crate::options`],
+//! and [`crate::load_drive`] (src/process.rs) does both.
 
 use std::path::{Path, PathBuf};
 
@@ -8,8 +9,7 @@ use vdbench_types::{GnssFix, ImuSample, TruthSample};
 use crate::frontend::{interpolate_truth, Levelling};
 use crate::geodesy::Geodetic;
 use crate::init::Initialisation;
-use crate::options::{FrontEndOptions, HeadingSource};
-use crate::process::process_drive;
+use crate::options::HeadingSource;
 use crate::records::{FixQuality, PositionRecord, RawImuSample};
 use crate::rtklib::{
     imu_times_s, read_pos, read_raw_imu, read_time_tag, ImuTimeBase, STANDARD_GRAVITY_MPS2,
@@ -497,19 +497,4 @@ pub fn reference_at_imu_times(reference: &[TruthSample], imu: &[ImuSample]) -> V
     imu.iter()
         .filter_map(|s| interpolate_truth(reference, s.t_s))
         .collect()
-}
-
-/// Loads a drive from `path` (a directory, or a file in it): detects the
-/// format, imports it and runs the front end on the robot's data with its
-/// GNSS as recorded; the reference (if any) comes back beside it, for the
-/// scorer. See the crate docs.
-pub fn load_drive(
-    path: &Path,
-    opts: &FrontEndOptions,
-) -> Result<(ReplayData, Option<ReferenceTrack>), ReplayError> {
-    opts.validate()?;
-    let format = detect_format(path)?;
-    let raw = read_drive(&format, opts.imu_time_base)?;
-    let data = process_drive(&raw.robot_as_recorded(), opts)?;
-    Ok((data, raw.reference_track()))
 }

@@ -14,6 +14,7 @@ use nalgebra::{Matrix3, Vector3};
 use vdbench_types::body_from_map;
 use vdbench_types::portable;
 
+use crate::align::line_speed_sigmas_mps;
 use crate::frontend::{interpolate, Levelling};
 use crate::records::TrackPoint;
 use crate::ReplayError;
@@ -132,25 +133,6 @@ pub fn window_speed_noise_mps(track: &[TrackPoint], t_start: f64, t_end: f64) ->
         return 0.0;
     }
     line_speed_sigmas_mps(w, 3.0).unwrap_or(0.0)
-}
-
-/// `k` standard errors of the speed of a least-squares line through the
-/// fixes `w` from their stated σ (the largest): k √2 σ / √Σ(t − t̄)² (two
-/// axes: about √2 times one slope's). None without a σ > 0 or without two
-/// distinct times.
-pub(crate) fn line_speed_sigmas_mps(w: &[TrackPoint], k: f64) -> Option<f64> {
-    let sigma = w
-        .iter()
-        .map(|p| p.sigma_m)
-        .filter(|s| s.is_finite())
-        .fold(0.0, f64::max);
-    if w.len() < 2 || sigma <= 0.0 {
-        return None;
-    }
-    let n = w.len() as f64;
-    let tm = w.iter().map(|p| p.t_s).sum::<f64>() / n;
-    let stt: f64 = w.iter().map(|p| portable::sq(p.t_s - tm)).sum();
-    (stt > 0.0).then(|| k * std::f64::consts::SQRT_2 * sigma / stt.sqrt())
 }
 
 /// The GNSS kinematics over an in-motion initialisation window.

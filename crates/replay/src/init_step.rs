@@ -7,10 +7,18 @@ use crate::init::{
     window_speed_mps, window_speed_noise_mps, InitUsed, Initialisation,
 };
 use crate::options::{AccelScale, FrontEndOptions, GyroBias, InitMode, LevelMode};
-use crate::process::GnssStream;
-use crate::records::RawImuSample;
+use crate::records::{RawImuSample, TrackPoint};
 use crate::ReplayError;
 use vdbench_types::portable;
+use vdbench_types::GnssFix;
+
+/// The GNSS stream in the span, times relative to t0.
+pub(crate) struct GnssStream {
+    /// The track in the span, relative times.
+    pub(crate) track: Vec<TrackPoint>,
+    pub(crate) fixes: Vec<GnssFix>,
+    pub(crate) not_fixed: usize,
+}
 
 /// The front end's initialisation, internal form.
 #[derive(Debug, Clone, Copy)]

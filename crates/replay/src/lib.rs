@@ -10,7 +10,6 @@ pub mod frontend;
 pub mod geodesy;
 pub mod init;
 mod init_step;
-mod kalibr;
 pub mod logcsv;
 pub mod nmea;
 pub mod options;
@@ -26,8 +25,8 @@ pub mod ubx;
 pub use align::{AlignParams, Alignment};
 pub use degrade::{degrade, degrade_records, DegradeParams, PlanarPosition};
 pub use drive::{
-    detect_format, load_drive, read_drive, reference_at, reference_at_imu_times, reference_file,
-    DriveFormat, FrontEndReport, GnssSource, RawDrive, ReferenceTrack, ReplayData, RobotLog,
+    detect_format, read_drive, reference_at, reference_at_imu_times, reference_file, DriveFormat,
+    FrontEndReport, GnssSource, RawDrive, ReferenceTrack, ReplayData, RobotLog,
 };
 pub use error::ReplayError;
 pub use frontend::{interpolate_truth, AxisMap, Levelling, SensorAxis, StaticDetect};
@@ -36,7 +35,7 @@ pub use options::{
     AccelScale, FrontEndOptions, GradeCompensation, GyroBias, HeadingSource, ImuRate, InitMode,
     LevelMode, MountYaw, MovingInit, RepeatedRows,
 };
-pub use process::{process_drive, process_drive_oracle};
+pub use process::{load_drive, process_drive, process_drive_oracle};
 pub use records::{FixQuality, Position, PositionRecord, RawImuSample, TrackPoint};
 pub use reference::{reference_truth, reference_truth_noted};
 pub use reference_frame::ReferenceFrame;

@@ -1,6 +1,8 @@
 //! [`process_drive`]: the front end, one step per function (crate README,
-//! "The front end"). Each step's maths is tested in [`crate::frontend`] and
+//! "The front end"), and [`load_drive`]: import, then the front end. Each step's maths is tested in [`crate::frontend`] and
 //! [`crate::init`]; this file wires them and writes the notes.
+
+use std::path::Path;
 
 use vdbench_types::portable;
 
@@ -10,18 +12,23 @@ use vdbench_types::{map_from_body, wrap_angle, GnssFix, Imu3d, ImuSample, TruthS
 
 use crate::align::{align_in_motion, AlignParams, Alignment, LevelledImu};
 use crate::degrade::noise_rng;
-use crate::drive::{DriveFormat, FrontEndReport, GnssSource, ReferenceTrack, ReplayData, RobotLog};
+use crate::drive::{
+    detect_format, read_drive, DriveFormat, FrontEndReport, GnssSource, ReferenceTrack, ReplayData,
+    RobotLog,
+};
 use crate::frontend::{
     block_average, drop_repeats, fit_mount_yaw, integrate_yaw_rate, interpolate, interpolate_truth,
     median_rate_hz, unwrap_angles, Levelling, RepeatsDropped,
 };
 use crate::geodesy::{normal_gravity_mps2, Geodetic, LocalTangentPlane};
 use crate::init::{apply3, imu3d_from_body, InitUsed};
-use crate::init_step::{initialise, Init};
+use crate::init_step::{initialise, GnssStream, Init};
 use crate::options::{
     FrontEndOptions, GradeCompensation, HeadingSource, ImuRate, MountYaw, RepeatedRows,
 };
-use crate::records::{project, FixQuality, Position, PositionRecord, RawImuSample, TrackPoint};
+use crate::records::{
+    dedup_time, project, FixQuality, Position, PositionRecord, RawImuSample, Span, TrackPoint,
+};
 use crate::reference::reference_truth_in_span;
 use crate::rtklib::STANDARD_GRAVITY_MPS2;
 use crate::ReplayError;
@@ -38,17 +45,19 @@ const RATE_PREFIX: usize = 2000;
 /// angular rate as measured (for `imu3d`).
 const CH: usize = 11;
 
-/// The common span, absolute times \[s\].
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Span {
-    pub(crate) t0: f64,
-    pub(crate) t_end: f64,
-}
-
-impl Span {
-    pub(crate) fn contains(&self, t: f64) -> bool {
-        t >= self.t0 - 1e-9 && t <= self.t_end + 1e-9
-    }
+/// Loads a drive from `path` (a directory, or a file in it): detects the
+/// format, imports it and runs the front end on the robot's data with its
+/// GNSS as recorded; the reference (if any) comes back beside it, for the
+/// scorer. See the crate docs.
+pub fn load_drive(
+    path: &Path,
+    opts: &FrontEndOptions,
+) -> Result<(ReplayData, Option<ReferenceTrack>), ReplayError> {
+    opts.validate()?;
+    let format = detect_format(path)?;
+    let raw = read_drive(&format, opts.imu_time_base)?;
+    let data = process_drive(&raw.robot_as_recorded(), opts)?;
+    Ok((data, raw.reference_track()))
 }
 
 /// Runs the front end on the robot's data (the second half of
@@ -441,19 +450,6 @@ pub(crate) fn first_geodetic(records: &[PositionRecord]) -> Option<Geodetic> {
     })
 }
 
-pub(crate) fn dedup_time(track: Vec<TrackPoint>) -> (Vec<TrackPoint>, usize) {
-    let n = track.len();
-    let mut out: Vec<TrackPoint> = Vec::with_capacity(n);
-    for p in track {
-        if out.last().is_some_and(|l| l.t_s == p.t_s) {
-            continue;
-        }
-        out.push(p);
-    }
-    let d = n - out.len();
-    (out, d)
-}
-
 /// Map frame: ENU at the first geodetic GNSS fix (local-x/y GNSS: its own frame).
 fn project_gnss(robot: &RobotLog, notes: &mut Vec<String>) -> Tracks {
     let origin = first_geodetic(&robot.gnss);
@@ -471,14 +467,6 @@ fn project_gnss(robot: &RobotLog, notes: &mut Vec<String>) -> Tracks {
         notes.push(format!("GNSS: {gnss_dups} rows at a repeated time dropped"));
     }
     Tracks { origin, gnss }
-}
-
-/// The GNSS stream in the span, times relative to t0.
-pub(crate) struct GnssStream {
-    /// The track in the span, relative times.
-    pub(crate) track: Vec<TrackPoint>,
-    pub(crate) fixes: Vec<GnssFix>,
-    pub(crate) not_fixed: usize,
 }
 
 fn gnss_stream(track: &[TrackPoint], span: Span, notes: &mut Vec<String>) -> GnssStream {

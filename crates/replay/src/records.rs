@@ -150,3 +150,29 @@ pub fn project(records: &[PositionRecord], plane: Option<&LocalTangentPlane>) ->
         })
         .collect()
 }
+
+/// The common span, absolute times \[s\].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Span {
+    pub(crate) t0: f64,
+    pub(crate) t_end: f64,
+}
+
+impl Span {
+    pub(crate) fn contains(&self, t: f64) -> bool {
+        t >= self.t0 - 1e-9 && t <= self.t_end + 1e-9
+    }
+}
+
+pub(crate) fn dedup_time(track: Vec<TrackPoint>) -> (Vec<TrackPoint>, usize) {
+    let n = track.len();
+    let mut out: Vec<TrackPoint> = Vec::with_capacity(n);
+    for p in track {
+        if out.last().is_some_and(|l| l.t_s == p.t_s) {
+            continue;
+        }
+        out.push(p);
+    }
+    let d = n - out.len();
+    (out, d)
+}

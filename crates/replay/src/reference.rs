@@ -9,8 +9,7 @@ use crate::drive::{ReferenceTrack, ReplayData};
 use crate::frontend::{interpolate_truth, truth_from_track};
 use crate::geodesy::LocalTangentPlane;
 use crate::options::FrontEndOptions;
-use crate::process::{dedup_time, Span};
-use crate::records::TrackPoint;
+use crate::records::{dedup_time, Span, TrackPoint};
 use crate::reference_frame::reference_in_map;
 use crate::ReplayError;
 

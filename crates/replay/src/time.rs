@@ -65,6 +65,44 @@ pub fn parse_calendar(date: &str, clock: &str) -> Option<f64> {
     ))
 }
 
+/// UTC dates from which GPS − UTC took each value (IERS Bulletin C; the
+/// last, 18 s from 2017-01-01, still holds in 2025).
+const LEAP_STEPS: [(i64, u32, f64); 18] = [
+    (1981, 7, 1.0),
+    (1982, 7, 2.0),
+    (1983, 7, 3.0),
+    (1985, 7, 4.0),
+    (1988, 1, 5.0),
+    (1990, 1, 6.0),
+    (1991, 1, 7.0),
+    (1992, 7, 8.0),
+    (1993, 7, 9.0),
+    (1994, 7, 10.0),
+    (1996, 1, 11.0),
+    (1997, 7, 12.0),
+    (1999, 1, 13.0),
+    (2006, 1, 14.0),
+    (2009, 1, 15.0),
+    (2012, 7, 16.0),
+    (2015, 7, 17.0),
+    (2017, 1, 18.0),
+];
+
+/// GPS − UTC \[s\] at UTC time `utc_s` (unix-epoch seconds): 0 before
+/// 1981-07-01, 18 from 2017-01-01 on.
+pub fn gps_minus_utc_s(utc_s: f64) -> f64 {
+    LEAP_STEPS
+        .iter()
+        .rev()
+        .find(|(y, m, _)| utc_s >= (days_from_civil(*y, *m, 1) * 86_400) as f64)
+        .map_or(0.0, |s| s.2)
+}
+
+/// UTC (unix-epoch seconds) → the crate's GPST scale \[s\]: adds [`gps_minus_utc_s`].
+pub fn gpst_from_utc_s(utc_s: f64) -> f64 {
+    utc_s + gps_minus_utc_s(utc_s)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -140,7 +178,7 @@ impl LogClock {
             Self::SinceUnixStamp { origin_unix_ns } => {
                 // GPST − UTC is looked up at the UTC time (one step early
                 // only within 18 s after a leap second).
-                let leap_s = crate::ubx::gps_minus_utc_s(gpst_s - 18.0);
+                let leap_s = gps_minus_utc_s(gpst_s - 18.0);
                 // Whole seconds apart first: the difference of two 1e9 s
                 // numbers keeps its nanoseconds.
                 let (sec, nsec) = (

@@ -57,7 +57,7 @@ use std::path::{Path, PathBuf};
 
 use crate::geodesy::Geodetic;
 use crate::records::{FixQuality, Position, PositionRecord};
-use crate::time::{days_from_civil, seconds_from_calendar, GPS_EPOCH_S, SECONDS_PER_WEEK};
+use crate::time::{seconds_from_calendar, GPS_EPOCH_S, SECONDS_PER_WEEK};
 
 /// The UBX sync word.
 pub const SYNC: [u8; 2] = [0xB5, 0x62];
@@ -513,43 +513,8 @@ impl NavPvt {
 
 // -------------------------------------------------------- leap seconds ----
 
-/// UTC dates from which GPS − UTC took each value (IERS Bulletin C; the
-/// last, 18 s from 2017-01-01, still holds in 2025).
-const LEAP_STEPS: [(i64, u32, f64); 18] = [
-    (1981, 7, 1.0),
-    (1982, 7, 2.0),
-    (1983, 7, 3.0),
-    (1985, 7, 4.0),
-    (1988, 1, 5.0),
-    (1990, 1, 6.0),
-    (1991, 1, 7.0),
-    (1992, 7, 8.0),
-    (1993, 7, 9.0),
-    (1994, 7, 10.0),
-    (1996, 1, 11.0),
-    (1997, 7, 12.0),
-    (1999, 1, 13.0),
-    (2006, 1, 14.0),
-    (2009, 1, 15.0),
-    (2012, 7, 16.0),
-    (2015, 7, 17.0),
-    (2017, 1, 18.0),
-];
-
-/// GPS − UTC \[s\] at UTC time `utc_s` (unix-epoch seconds): 0 before
-/// 1981-07-01, 18 from 2017-01-01 on.
-pub fn gps_minus_utc_s(utc_s: f64) -> f64 {
-    LEAP_STEPS
-        .iter()
-        .rev()
-        .find(|(y, m, _)| utc_s >= (days_from_civil(*y, *m, 1) * 86_400) as f64)
-        .map_or(0.0, |s| s.2)
-}
-
-/// UTC (unix-epoch seconds) → the crate's GPST scale \[s\]: adds [`gps_minus_utc_s`].
-pub fn gpst_from_utc_s(utc_s: f64) -> f64 {
-    utc_s + gps_minus_utc_s(utc_s)
-}
+/// GPS − UTC and UTC → GPST live with the time scale ([`crate::time`]).
+pub use crate::time::{gps_minus_utc_s, gpst_from_utc_s};
 
 // --------------------------------------------------------------- reader ----
 
@@ -1026,7 +991,7 @@ mod tests {
 
     #[test]
     fn leap_seconds() {
-        let at = |y, m, d| (days_from_civil(y, m, d) * 86_400) as f64;
+        let at = |y, m, d| (crate::time::days_from_civil(y, m, d) * 86_400) as f64;
         assert_eq!(gps_minus_utc_s(at(1980, 1, 6)), 0.0);
         assert_eq!(gps_minus_utc_s(at(2016, 12, 31)), 17.0);
         assert_eq!(gps_minus_utc_s(at(2017, 1, 1)), 18.0);

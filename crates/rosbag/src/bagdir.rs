@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::bag::Storage;
+use crate::topics::Storage;
 use crate::RosbagError;
 
 /// The file rosbag2 writes beside the storage files.

@@ -9,10 +9,11 @@ use vdbench_types::portable;
 
 use vdbench_replay::{DriveFormat, PositionRecord, RawDrive, RawImuSample};
 
-use crate::bag::{listing, Bag, TopicInfo, TopicMeta};
+use crate::bag::{listing, Bag};
 use crate::checks::{describe_origin, origin_ns, At, StampCheck, Stamped};
 use crate::msgs::{type_name, NavSatFix};
 use crate::to_records::{fix_record, imu_sample, reference_record, ros2_type_name, Counts, Wire};
+use crate::topics::{TopicInfo, TopicMeta};
 use crate::RosbagError;
 
 /// Which topics to read, and how the IMU sits on the robot.

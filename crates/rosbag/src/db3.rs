@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use rusqlite::{Connection, OpenFlags};
 
-use crate::bag::{BagMessage, TopicInfo, TopicMeta};
+use crate::topics::{BagMessage, TopicInfo, TopicMeta};
 use crate::RosbagError;
 
 /// The SQLite magic: the first 16 bytes of every SQLite 3 database.

@@ -43,9 +43,12 @@ mod mcap_file;
 pub mod msgs;
 pub mod ros1;
 mod to_records;
+mod topics;
 pub mod write;
 
-pub use bag::{is_bag, listing, Bag, Storage, TopicInfo, TopicMeta};
+pub use topics::{Storage, TopicInfo, TopicMeta};
+
+pub use bag::{is_bag, listing, Bag};
 pub use convert::{
     choose_topics, drive_from_topics, read_drive, read_drive_file, BagSelection, ChosenTopics,
     ImuMount,

@@ -8,7 +8,7 @@ use mcap::read::ChannelAccumulator;
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
-use crate::bag::{BagMessage, TopicInfo, TopicMeta};
+use crate::topics::{BagMessage, TopicInfo, TopicMeta};
 use crate::RosbagError;
 
 /// An MCAP file read into memory (a 100 MB bag is read whole: the MCAP

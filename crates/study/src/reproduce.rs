@@ -24,49 +24,9 @@ use vdbench_estimator::SensorNoise;
 use vdbench_plot::FigureFiles;
 use vdbench_sweep::pipeline::RunTraces;
 
-use crate::figures::{self, FigureError, RunView};
+use crate::figures::{self, FigureError, RunView, FBF, STRAIGHT};
+pub use crate::figures::{FigureKind, FigureSpec};
 
-/// What a figure draws.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum FigureKind {
-    /// [`figures::map_view`].
-    Map,
-    /// [`figures::body_states`].
-    Body,
-    /// [`figures::hybrid_states`].
-    Hybrid,
-    /// [`figures::gain_profile`] of the scenario's cascade GNSS profile.
-    Gain,
-    /// [`figures::staircase`] over `[t_start_s, t_end_s]`.
-    Staircase {
-        /// Window start \[s\].
-        t_start_s: f64,
-        /// Window end \[s\].
-        t_end_s: f64,
-    },
-}
-
-/// One thesis figure: where it comes from and what it is called.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FigureSpec {
-    /// The thesis figure number.
-    pub number: u32,
-    /// File stem in `<out>/figures/` (`.png` and `.svg` are appended).
-    pub stem: &'static str,
-    /// Scenario file name in the scenarios directory.
-    pub scenario_file: &'static str,
-    /// `KEY=VALUE` overrides applied to the loaded file (as `--set`).
-    pub overrides: &'static [&'static str],
-    /// What is drawn.
-    pub kind: FigureKind,
-    /// What the figure shows, for its caption.
-    pub shows: &'static str,
-}
-
-/// The straight-line scenario file.
-pub(crate) const STRAIGHT: &str = "straight.toml";
-/// The forward-backward-forward scenario file.
-pub(crate) const FBF: &str = "forward_backward_forward.toml";
 const CIRCLE: &str = "circle.toml";
 const BETA: &str = "estimators.cascade.beta=1.35";
 /// The staircase window: steady surge (2 m/s after ~10 s), ten fixes.

@@ -11,11 +11,10 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 use serde::de::{DeserializeSeed, Error as _, IgnoredAny, MapAccess, SeqAccess, Visitor};
-use serde_json::Value;
+use serde_json::{json, Value};
 use vdbench_atomicfile::AtomicWriter;
 
-use crate::engine::{decode_run, encode_run};
-use crate::metrics::RunResult;
+use crate::metrics::{Metrics, RunFailure, RunResult, METRIC_COUNT, METRIC_NAMES};
 
 /// Writes a finished cell to the store atomically, run by run: the bytes of
 /// `encode_cell(..).to_string()` (serde_json's maps are sorted: format,
@@ -189,6 +188,112 @@ impl<'de> Visitor<'de> for RunsSeed {
             Err(RunsError::Count(self.expected + extra))
         })
     }
+}
+
+/// JSON has no NaN or ∞: finite → number, NaN → null, ±∞ → "inf"/"-inf", so
+/// a loaded cell gives back the very bits it stored.
+pub(crate) fn encode_f64(x: f64) -> Value {
+    match serde_json::Number::from_f64(x) {
+        Some(n) => Value::Number(n),
+        None if x.is_nan() => Value::Null,
+        None if x > 0.0 => Value::String("inf".into()),
+        None => Value::String("-inf".into()),
+    }
+}
+
+pub(crate) fn decode_f64(v: &Value) -> Option<f64> {
+    match v {
+        Value::Null => Some(f64::NAN),
+        Value::Number(n) => n.as_f64(),
+        Value::String(s) if s == "inf" => Some(f64::INFINITY),
+        Value::String(s) if s == "-inf" => Some(f64::NEG_INFINITY),
+        _ => None,
+    }
+}
+
+/// One run's metrics as JSON (exact: see [`encode_f64`]); shared by the
+/// resume store and sweep shards.
+pub(crate) fn encode_run(r: &RunResult) -> Value {
+    let ests: Vec<Value> = r
+        .per_estimator
+        .iter()
+        .map(|(name, m)| {
+            let metrics: serde_json::Map<String, Value> = m
+                .iter()
+                .map(|(k, v)| (k.to_string(), encode_f64(v)))
+                .collect();
+            json!({ "name": name, "metrics": metrics })
+        })
+        .collect();
+    let mut v = json!({ "gnss_rmse_m": encode_f64(r.gnss_rmse_m), "estimators": ests });
+    // Only a --keep-going run has failures; without them the bytes are those
+    // of the format before failures were recorded.
+    if !r.failures.is_empty() {
+        let failures: Vec<Value> = r
+            .failures
+            .iter()
+            .map(|f| json!({ "estimator": f.estimator, "message": f.message }))
+            .collect();
+        v["failures"] = Value::Array(failures);
+    }
+    v
+}
+
+/// The inverse of [`encode_run`]; `i` names the run in errors.
+pub(crate) fn decode_run(r: &Value, i: usize) -> Result<RunResult, String> {
+    let gnss_rmse_m = r
+        .get("gnss_rmse_m")
+        .and_then(decode_f64)
+        .ok_or_else(|| format!("run {i}: bad gnss_rmse_m"))?;
+    let ests = r
+        .get("estimators")
+        .and_then(Value::as_array)
+        .ok_or_else(|| format!("run {i}: no estimators array"))?;
+    let mut per_estimator = Vec::with_capacity(ests.len());
+    for e in ests {
+        let name = e
+            .get("name")
+            .and_then(Value::as_str)
+            .ok_or_else(|| format!("run {i}: estimator without a name"))?;
+        let mut vals = [f64::NAN; METRIC_COUNT];
+        for (slot, metric) in vals.iter_mut().zip(METRIC_NAMES) {
+            *slot = e
+                .get("metrics")
+                .and_then(|m| m.get(metric))
+                .and_then(decode_f64)
+                .ok_or_else(|| format!("run {i}, {name}: bad or missing {metric}"))?;
+        }
+        per_estimator.push((name.to_string(), Metrics::from_values(vals)));
+    }
+    let mut failures = Vec::new();
+    if let Some(list) = r.get("failures") {
+        for f in list
+            .as_array()
+            .ok_or_else(|| format!("run {i}: failures is not an array"))?
+        {
+            let text = |key: &str| {
+                f.get(key)
+                    .and_then(Value::as_str)
+                    .map(String::from)
+                    .ok_or_else(|| format!("run {i}: a failure without {key}"))
+            };
+            let estimator = text("estimator")?;
+            if !per_estimator.iter().any(|(n, _)| *n == estimator) {
+                return Err(format!(
+                    "run {i}: failure of unknown estimator {estimator:?}"
+                ));
+            }
+            failures.push(RunFailure {
+                estimator,
+                message: text("message")?,
+            });
+        }
+    }
+    Ok(RunResult {
+        gnss_rmse_m,
+        per_estimator,
+        failures,
+    })
 }
 
 #[cfg(test)]

@@ -38,10 +38,14 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 use std::time::Instant;
 
-use serde_json::{json, Value};
-
-use crate::metrics::{Metrics, RunFailure, RunResult, METRIC_COUNT, METRIC_NAMES};
+#[cfg(test)]
+use crate::cell_file::{decode_f64, decode_run, encode_f64, encode_run};
+#[cfg(test)]
+use crate::metrics::{Metrics, RunFailure};
+use crate::metrics::{RunResult, METRIC_NAMES};
 use crate::pipeline::{run_once, RunSpec};
+#[cfg(test)]
+use serde_json::{json, Value};
 
 /// One cell of a sweep: its axis values and the spec they produce.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,6 +61,11 @@ pub struct Cell<S = RunSpec> {
 pub struct Grid<S = RunSpec> {
     /// The cells.
     pub cells: Vec<Cell<S>>,
+}
+
+/// Runs of `cell` in which the estimator called `name` failed.
+pub fn n_failed(cell: &CellResult, name: &str) -> usize {
+    cell.runs.iter().filter(|r| r.failed(name)).count()
 }
 
 /// A snapshot of the engine's progress, passed to the progress callback at
@@ -239,55 +248,6 @@ fn cell_path(store: &Path, index: usize, hash: &str) -> PathBuf {
     store.join("cells").join(format!("{index}-{hash}.json"))
 }
 
-/// JSON has no NaN or ∞: finite → number, NaN → null, ±∞ → "inf"/"-inf", so
-/// a loaded cell gives back the very bits it stored.
-fn encode_f64(x: f64) -> Value {
-    match serde_json::Number::from_f64(x) {
-        Some(n) => Value::Number(n),
-        None if x.is_nan() => Value::Null,
-        None if x > 0.0 => Value::String("inf".into()),
-        None => Value::String("-inf".into()),
-    }
-}
-
-fn decode_f64(v: &Value) -> Option<f64> {
-    match v {
-        Value::Null => Some(f64::NAN),
-        Value::Number(n) => n.as_f64(),
-        Value::String(s) if s == "inf" => Some(f64::INFINITY),
-        Value::String(s) if s == "-inf" => Some(f64::NEG_INFINITY),
-        _ => None,
-    }
-}
-
-/// One run's metrics as JSON (exact: see [`encode_f64`]); shared by the
-/// resume store and sweep shards.
-pub(crate) fn encode_run(r: &RunResult) -> Value {
-    let ests: Vec<Value> = r
-        .per_estimator
-        .iter()
-        .map(|(name, m)| {
-            let metrics: serde_json::Map<String, Value> = m
-                .iter()
-                .map(|(k, v)| (k.to_string(), encode_f64(v)))
-                .collect();
-            json!({ "name": name, "metrics": metrics })
-        })
-        .collect();
-    let mut v = json!({ "gnss_rmse_m": encode_f64(r.gnss_rmse_m), "estimators": ests });
-    // Only a --keep-going run has failures; without them the bytes are those
-    // of the format before failures were recorded.
-    if !r.failures.is_empty() {
-        let failures: Vec<Value> = r
-            .failures
-            .iter()
-            .map(|f| json!({ "estimator": f.estimator, "message": f.message }))
-            .collect();
-        v["failures"] = Value::Array(failures);
-    }
-    v
-}
-
 /// The stored cell as one JSON tree (the format
 /// [`crate::cell_file::write_cell`] streams).
 #[cfg(test)]
@@ -301,63 +261,6 @@ fn encode_cell(cell: &CellResult, hash: &str, runs: usize, seed0: u64) -> Value 
         "seed0": seed0,
         "params": cell.params,
         "results": results,
-    })
-}
-
-/// The inverse of [`encode_run`]; `i` names the run in errors.
-pub(crate) fn decode_run(r: &Value, i: usize) -> Result<RunResult, String> {
-    let gnss_rmse_m = r
-        .get("gnss_rmse_m")
-        .and_then(decode_f64)
-        .ok_or_else(|| format!("run {i}: bad gnss_rmse_m"))?;
-    let ests = r
-        .get("estimators")
-        .and_then(Value::as_array)
-        .ok_or_else(|| format!("run {i}: no estimators array"))?;
-    let mut per_estimator = Vec::with_capacity(ests.len());
-    for e in ests {
-        let name = e
-            .get("name")
-            .and_then(Value::as_str)
-            .ok_or_else(|| format!("run {i}: estimator without a name"))?;
-        let mut vals = [f64::NAN; METRIC_COUNT];
-        for (slot, metric) in vals.iter_mut().zip(METRIC_NAMES) {
-            *slot = e
-                .get("metrics")
-                .and_then(|m| m.get(metric))
-                .and_then(decode_f64)
-                .ok_or_else(|| format!("run {i}, {name}: bad or missing {metric}"))?;
-        }
-        per_estimator.push((name.to_string(), Metrics::from_values(vals)));
-    }
-    let mut failures = Vec::new();
-    if let Some(list) = r.get("failures") {
-        for f in list
-            .as_array()
-            .ok_or_else(|| format!("run {i}: failures is not an array"))?
-        {
-            let text = |key: &str| {
-                f.get(key)
-                    .and_then(Value::as_str)
-                    .map(String::from)
-                    .ok_or_else(|| format!("run {i}: a failure without {key}"))
-            };
-            let estimator = text("estimator")?;
-            if !per_estimator.iter().any(|(n, _)| *n == estimator) {
-                return Err(format!(
-                    "run {i}: failure of unknown estimator {estimator:?}"
-                ));
-            }
-            failures.push(RunFailure {
-                estimator,
-                message: text("message")?,
-            });
-        }
-    }
-    Ok(RunResult {
-        gnss_rmse_m,
-        per_estimator,
-        failures,
     })
 }
 

@@ -11,13 +11,11 @@
 //! resume store and shard files, so a resumed or merged sweep reports the
 //! same.
 
-use crate::engine::{CellResult, GridResult};
+use crate::engine::GridResult;
 use crate::table::csv_line;
 
-/// Runs of `cell` in which the estimator called `name` failed.
-pub fn n_failed(cell: &CellResult, name: &str) -> usize {
-    cell.runs.iter().filter(|r| r.failed(name)).count()
-}
+/// Runs of a cell in which an estimator failed (with the cell's results, [`crate::engine`]).
+pub use crate::engine::n_failed;
 
 /// One failure located in the grid.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -109,6 +107,7 @@ pub fn summary(result: &GridResult) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::CellResult;
     use crate::metrics::{Metrics, RunFailure, RunResult};
 
     fn run(failed: &[&str]) -> RunResult {

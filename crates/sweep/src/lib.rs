@@ -43,6 +43,7 @@ pub mod pipeline;
 pub mod provenance;
 pub mod score;
 pub mod shard;
+mod spec;
 pub mod stats;
 pub mod stream;
 pub mod table;

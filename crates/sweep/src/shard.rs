@@ -33,11 +33,11 @@ use std::time::Instant;
 use serde::de::{DeserializeSeed, IgnoredAny, MapAccess, Visitor};
 use serde_json::{json, Value};
 
-use crate::cell_file::{RunsError, RunsSeed};
+use crate::cell_file::{encode_run, RunsError, RunsSeed};
 
 use crate::engine::{
-    cell_hash, check_grid_args, encode_run, fnv1a64, run_tasks, CellResult, EngineError, Grid,
-    GridResult, Progress,
+    cell_hash, check_grid_args, fnv1a64, run_tasks, CellResult, EngineError, Grid, GridResult,
+    Progress,
 };
 use crate::metrics::{RunResult, METRIC_NAMES};
 use vdbench_atomicfile::AtomicWriter;

@@ -17,7 +17,7 @@ use vdbench_sim::{SimEvent, Simulation};
 use vdbench_types::{Estimate, TruthSample};
 
 use crate::metrics::{Metrics, MetricsAccumulator, RunResult};
-use crate::pipeline::{PipelineError, RunSpec};
+use crate::spec::{PipelineError, RunSpec};
 
 /// Receives a streamed run's samples in time order (all of one event's
 /// estimates after the event itself).
@@ -131,7 +131,7 @@ pub struct LaneReport {
 /// The output names of a spec's estimators, in order (`cascade`, then
 /// `cascade#2` for a repeat), as [`StreamedRun::result`] names them.
 pub fn output_names(spec: &RunSpec) -> Vec<String> {
-    crate::pipeline::unique_names(spec.estimators.iter().map(|c| c.name()))
+    crate::spec::unique_names(spec.estimators.iter().map(|c| c.name()))
 }
 
 /// Checks the estimate's state against what the estimator gives: the
@@ -183,7 +183,7 @@ impl StreamTruth {
             return Some(cur);
         }
         let prev = self.prev?;
-        (prev.t_s < t_s && t_s < cur.t_s).then(|| crate::pipeline::interpolate(&prev, &cur, t_s))
+        (prev.t_s < t_s && t_s < cur.t_s).then(|| crate::spec::interpolate(&prev, &cur, t_s))
     }
 }
 
@@ -257,7 +257,7 @@ fn run_streamed_impl(
     let names = output_names(spec);
     // The simulation starts at t = 0 with a truth sample: the metrics' origin.
     let t0_s = 0.0;
-    let run = crate::pipeline::seeded(seed);
+    let run = crate::spec::seeded(seed);
     let mut lanes: Vec<Lane> = spec
         .estimators
         .iter()
@@ -437,7 +437,7 @@ fn finish_offline(kept: Option<&[TruthSample]>, lanes: &mut [Lane], sink: &mut d
         // kept; anything else would stay unscored (NaN metrics, which
         // `vdbench run` refuses to call a success).
         let track = kept.unwrap_or(&[]);
-        let mut cursor = crate::pipeline::TruthCursor::new(track);
+        let mut cursor = crate::spec::TruthCursor::new(track);
         for e in &late {
             let t = cursor.at(e.t_s);
             if lane.take(e, t) {

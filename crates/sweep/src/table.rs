@@ -179,7 +179,7 @@ pub fn build_table(result: &GridResult, opts: &TableOptions) -> Result<Table, Ta
                 .collect()
         };
         for (e, est) in estimators.iter().enumerate() {
-            let n_failed = crate::failed::n_failed(cell, est);
+            let n_failed = crate::engine::n_failed(cell, est);
             for &metric in &metrics {
                 rows.push(Row {
                     cell: cell.index,

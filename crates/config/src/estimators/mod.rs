@@ -11,10 +11,9 @@
 //! `ins-rts` smooths the `ins-ekf` filter, so both use `[estimators.ins-ekf]`.
 
 use super::defaults as d;
-use super::error::ConfigError;
+use super::error::{unit_of_key, with_unit, ConfigError};
 use super::gate::{resolve_gate, GateTable};
 use super::source::SourceDoc;
-use super::validate::{unit_of_key, with_unit};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use vdbench_estimator::cascade::{
     self, BodyFrame, BodyModel, BodyProcessNoise, CascadeParams, Combination, HybridModel,

@@ -26,7 +26,8 @@ pub mod write;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-use crate::{RosbagError, TopicInfo};
+use crate::topics::TopicInfo;
+use crate::RosbagError;
 use record::{op, read_bag_header, read_record, Header, Problem, Record};
 
 pub use msgs::{

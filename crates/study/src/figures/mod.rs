@@ -905,5 +905,46 @@ pub fn png_size(bytes: &[u8]) -> Option<(u32, u32)> {
     Some((be(16), be(20)))
 }
 
+/// What a figure draws.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FigureKind {
+    /// [`map_view`].
+    Map,
+    /// [`body_states`].
+    Body,
+    /// [`hybrid_states`].
+    Hybrid,
+    /// [`gain_profile`] of the scenario's cascade GNSS profile.
+    Gain,
+    /// [`staircase`] over `[t_start_s, t_end_s]`.
+    Staircase {
+        /// Window start \[s\].
+        t_start_s: f64,
+        /// Window end \[s\].
+        t_end_s: f64,
+    },
+}
+
+/// One thesis figure: where it comes from and what it is called.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FigureSpec {
+    /// The thesis figure number.
+    pub number: u32,
+    /// File stem in `<out>/figures/` (`.png` and `.svg` are appended).
+    pub stem: &'static str,
+    /// Scenario file name in the scenarios directory.
+    pub scenario_file: &'static str,
+    /// `KEY=VALUE` overrides applied to the loaded file (as `--set`).
+    pub overrides: &'static [&'static str],
+    /// What is drawn.
+    pub kind: FigureKind,
+    /// What the figure shows, for its caption.
+    pub shows: &'static str,
+}
+
+/// The straight-line scenario file.
+pub(crate) const STRAIGHT: &str = "straight.toml";
+/// The forward-backward-forward scenario file.
+pub(crate) const FBF: &str = "forward_backward_forward.toml";
 #[cfg(test)]
 mod tests;

@@ -23,7 +23,7 @@ use vdbench_estimator::cascade::body;
 use vdbench_types::{Estimate, TruthSample};
 
 use super::{find, truth_body_positions, RunView, PRIMARY_ESTIMATOR, SAME_TIME_S};
-use crate::reproduce::{FigureKind, FigureSpec};
+use super::{FigureKind, FigureSpec, FBF, STRAIGHT};
 
 /// A field of the truth or of an estimator's output ([`Estimate`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -836,8 +836,8 @@ fn body_circle() -> Vec<Stat> {
 /// The statistics figure `spec` gets (none for the gain figure, which has
 /// no run). The same list for every figure of one kind and scenario.
 pub fn plan(spec: &FigureSpec) -> Vec<Stat> {
-    let straight = spec.scenario_file == crate::reproduce::STRAIGHT;
-    let fbf = spec.scenario_file == crate::reproduce::FBF;
+    let straight = spec.scenario_file == STRAIGHT;
+    let fbf = spec.scenario_file == FBF;
     let u_out = |name| Series::Output(name, Field::U);
     match spec.kind {
         FigureKind::Gain => Vec::new(),

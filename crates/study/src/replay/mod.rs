@@ -42,7 +42,6 @@ use vdbench_types::{GnssFix, TruthSample};
 use crate::estimators::NamedEstimator;
 use crate::UsageError;
 
-mod commentary;
 pub mod mcap;
 pub mod noise;
 pub mod outage;

@@ -3,7 +3,9 @@
 
 use std::fmt::Write as _;
 
-use super::commentary::commentary;
+mod commentary;
+use commentary::commentary;
+
 use super::noise::{
     AssumedNoise, ImuFacts, HEADING_CHECK_MIN_SPEED_MPS, RESIDUAL_MIN_SPEED_MPS,
     STOP_MAX_SPEED_MPS, STRAIGHT_MIN_SPEED_MPS,

@@ -3,8 +3,8 @@
 
 use std::fmt::Write as _;
 
-use super::report::ReportContext;
-use super::{GradeChoice, HeadingChoice};
+use super::ReportContext;
+use crate::replay::{GradeChoice, HeadingChoice};
 
 /// The report's commentary: fixed caveats of the method, and statements
 /// computed from the numbers.
