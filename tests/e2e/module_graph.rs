@@ -257,9 +257,17 @@ fn drop_test_items(code: &str) -> String {
     String::from_utf8(bytes).expect("ASCII blanks keep UTF-8")
 }
 
-/// `mod name;` declarations (with their `#[path]`) and inline `mod name {`
-/// blocks of comment-free `code`: (name, path attribute, inline span).
-fn mod_decls(code: &str) -> Vec<(String, Option<String>, Option<(usize, usize)>)> {
+/// A `mod name;` declaration or an inline `mod name { … }` block.
+struct ModDecl {
+    name: String,
+    /// Its `#[path = "…"]`, if any.
+    path: Option<String>,
+    /// The byte span of an inline module's block.
+    inline: Option<(usize, usize)>,
+}
+
+/// The module declarations of comment-free `code`.
+fn mod_decls(code: &str) -> Vec<ModDecl> {
     let bytes = code.as_bytes();
     let mut out = Vec::new();
     let mut from = 0;
@@ -281,9 +289,7 @@ fn mod_decls(code: &str) -> Vec<(String, Option<String>, Option<(usize, usize)>)
         let after = rest.trim_start()[name.len()..].trim_start();
         // The attributes just before: a #[path = "…"] among them.
         let before = &code[..at];
-        let line_start = before
-            .rfind(|c: char| c == ';' || c == '}' || c == '{')
-            .map_or(0, |p| p + 1);
+        let line_start = before.rfind([';', '}', '{']).map_or(0, |p| p + 1);
         let attrs = &code[line_start..at];
         let path = attrs.find("#[path").and_then(|p| {
             let s = &attrs[p..];
@@ -292,11 +298,19 @@ fn mod_decls(code: &str) -> Vec<(String, Option<String>, Option<(usize, usize)>)
             Some(s[q1 + 1..q1 + 1 + q2].to_string())
         });
         if after.starts_with(';') {
-            out.push((name, path, None));
+            out.push(ModDecl {
+                name,
+                path,
+                inline: None,
+            });
         } else if after.starts_with('{') {
             let open = at + 4 + (rest.len() - after.len());
             let end = item_end(bytes, open);
-            out.push((name, None, Some((open, end))));
+            out.push(ModDecl {
+                name,
+                path: None,
+                inline: Some((open, end)),
+            });
         }
     }
     out
@@ -439,16 +453,18 @@ impl ModuleGraph {
         } else {
             file.with_extension("")
         };
-        // Inline modules: nested spans, innermost last; their `mod x;`
-        // declarations would need their own directory (none in this tree).
-        let decls = mod_decls(&no_comments);
-        let mut inline_stack: Vec<(usize, usize, usize)> = Vec::new();
-        for (name, attr, span) in decls {
-            // The module this declaration sits in: the innermost inline
-            // span around it, else the file's.
-            let here = self.inline_at(fi, span.map_or(0, |s| s.0).saturating_sub(1), mi);
-            let _ = &mut inline_stack;
-            if let Some((open, end)) = span {
+        // Inline modules, outermost first (a `mod x;` inside one would need
+        // a directory of its own; there is none in this tree).
+        for ModDecl {
+            name,
+            path: attr,
+            inline,
+        } in mod_decls(&no_comments)
+        {
+            // The module an inline block sits in: the innermost inline span
+            // around it, else the file's.
+            let here = self.inline_at(fi, inline.map_or(0, |s| s.0).saturating_sub(1), mi);
+            if let Some((open, end)) = inline {
                 let parent_path = self.modules[here].path.clone();
                 let im = self.modules.len();
                 let mut p = parent_path;

@@ -22,7 +22,7 @@ use vdbench_sweep::{
 
 use crate::cmd_sweep::{default_jobs, print_tables, write_outputs, ExecOptions};
 use crate::progress::RunProgress;
-use crate::provenance::{code_revision, fnv1a64_hex};
+use crate::provenance::{code_identity, parts_hash};
 use crate::sweep_failed::{warn_failed, write_failed};
 use crate::UsageError;
 use vdbench_config::sweepfile::{self, LoadOptions, SweepPlan};
@@ -126,7 +126,7 @@ pub struct MergeArgs {
 fn input_hash(sweep_file: &Path, plan: &SweepPlan) -> Result<String> {
     let read = |p: &Path| std::fs::read(p).with_context(|| format!("reading {}", p.display()));
     let (sweep, base) = (read(sweep_file)?, read(&plan.base)?);
-    Ok(fnv1a64_hex(&[&sweep, &base]))
+    Ok(parts_hash(&[&sweep, &base]))
 }
 
 /// Runs one shard of `plan` and writes its file; returns the path. With
@@ -149,7 +149,7 @@ pub fn run_shard(
     let identity = ShardIdentity {
         sweep_name: plan.name.clone(),
         input_hash: input_hash(sweep_file, plan)?,
-        code_revision: code_revision(),
+        code_revision: code_identity(),
         extra: json!({ "sweep_file": plan.file }),
     };
     let grid = plan.grid();

@@ -21,7 +21,6 @@ pub mod cmd_sweep;
 pub mod cmd_sweep_shard;
 pub mod cmd_tune;
 pub mod progress;
-pub mod provenance;
 pub mod receiver_input;
 pub mod replay_outputs;
 pub mod run_files;
@@ -30,3 +29,5 @@ pub mod sweep_failed;
 pub mod tune_replay;
 
 pub use vdbench_study::UsageError;
+/// The provenance block of meta.json (one home: `vdbench_sweep::provenance`).
+pub use vdbench_sweep::provenance;

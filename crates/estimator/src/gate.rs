@@ -1,5 +1,6 @@
 //! Innovation gating: a χ² test on the normalised innovation squared (NIS)
-//! with a reset after sustained rejection, shared by every online estimator.
+//! with a reset after sustained rejection, shared by `cascade`, `naive-ca`
+//! and `ins-ekf` (`es-ins` gates its GNSS with its own test and reset).
 //!
 //! A measurement z with prediction ẑ = H x̂ and innovation covariance
 //! S = H P Hᵀ + R has, when the filter is consistent, a NIS

@@ -3,6 +3,9 @@
 //! [`RunSink`] beside the run's CSV files (`sweep::stream::Tee`) and
 //! written atomically. The replay's export is [`crate::replay::mcap`].
 
+// The errors are vdbench_rosbag's, as large as that crate allows them.
+#![allow(clippy::result_large_err)]
+
 use std::path::{Path, PathBuf};
 
 use vdbench_rosbag::export::ExportFile;
