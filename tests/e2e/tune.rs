@@ -170,3 +170,62 @@ fn tune_folds_over_time_blocks_of_a_real_log() {
     ]);
     assert!(assert_fails(&r, 2).contains("--blocks K (K >= 2) splits exactly one --replay log"));
 }
+
+/// `tune --replay` opens its logs as `vdbench replay` does
+/// (`vdbench_study::replay::open_log`), with the same log flags: a ROS 2
+/// `.db3` bag (its topics chosen by `--gnss-topic` / `--reference-topic`)
+/// gives the report of the equivalent documented-CSV log, number for number.
+#[test]
+fn tune_replay_reads_a_ros2_db3_bag_like_its_csv() {
+    let dir = tempdir();
+    let fixtures = root().join("tests/fixtures/rosbag");
+    let tune_on = |log: &std::path::Path, store: &str, extra: &[&str]| -> String {
+        let mut a: Vec<String> = vec!["tune".into(), "--replay".into(), log.display().to_string()];
+        a.extend(
+            [
+                "--blocks",
+                "2",
+                "--runs",
+                "2",
+                "--estimator",
+                "cascade",
+                "--set",
+                "estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6]",
+                "--param",
+                "body_q.jerk_psd[2]=log:1e-6..1e-2:3",
+                "--jobs",
+                "2",
+                "--store",
+            ]
+            .map(String::from),
+        );
+        a.push(dir.path().join(store).display().to_string());
+        a.extend(extra.iter().map(|s| s.to_string()));
+        assert_ok(&vdbench(&a)).to_owned()
+    };
+    let csv = tune_on(&fixtures.join("drive_0708_slice_csv"), "csv", &[]);
+    let bag = tune_on(
+        &fixtures.join("drive_0708_slice_db3/drive_0708_slice_db3.db3"),
+        "db3",
+        &["--gnss-topic", "/gnss/fix", "--reference-topic", "/rtk/fix"],
+    );
+    assert!(csv.contains("| drive_0708_slice_csv block 1/2 | "), "{csv}");
+    assert!(csv.contains("(every run once, n = 4)"), "{csv}");
+    assert_eq!(
+        bag.replace("drive_0708_slice_db3", "drive_0708_slice_csv"),
+        csv
+    );
+    // A bag's topic flag on a log that is no bag is refused, as by replay.
+    let r = vdbench([
+        "tune",
+        "--replay",
+        fixtures.join("drive_0708_slice_csv").to_str().unwrap(),
+        "--gnss-topic",
+        "/gnss/fix",
+        "--estimator",
+        "cascade",
+        "--param",
+        "beta=lin:1..2:3",
+    ]);
+    assert!(assert_fails(&r, 2).contains("--gnss-topic applies to a bag"));
+}

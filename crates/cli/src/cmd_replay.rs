@@ -10,7 +10,8 @@
 use anyhow::{Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use vdbench_replay::{FrontEndOptions, MountYaw};
+use crate::log_flags::LogFlags;
+use vdbench_study::replay::open_log;
 use vdbench_study::estimators::{
     apply_vehicle, default_estimator_params, resolve_estimators, NamedEstimator, VehicleChoice,
     ESTIMATOR_NAMES,
@@ -188,15 +189,6 @@ pub struct ReplayArgs {
     /// Also draw the path (map) and the body velocities of the first seed.
     #[arg(long)]
     pub plot: bool,
-    /// Experiment (a) of issue 10: drop the log's first S seconds (after
-    /// the common start) before the front end, so the log starts where the
-    /// drive is (e.g. in motion).
-    #[arg(long = "cut-start", value_name = "S")]
-    pub cut_start: Option<f64>,
-    /// Keep only every N-th row of the raw IMU log before the front end
-    /// (a lower-rate IMU made from this one: 100 Hz with N = 10 → 10 Hz).
-    #[arg(long = "imu-every", value_name = "N", value_parser = clap::value_parser!(u64).range(1..=1000))]
-    pub imu_every: Option<u64>,
     /// The vehicle, for `es-ins`: `wheeled` switches its non-holonomic
     /// constraint and zero-velocity updates on, `free` off (the default of
     /// `[estimators.es-ins]`); left out, `--config`'s values hold.
@@ -215,18 +207,6 @@ pub struct ReplayArgs {
     /// --mount-yaw oracle); every file and line they touch says ORACLE.
     #[arg(long)]
     pub oracle: bool,
-    /// How the IMU's yaw on the vehicle is found: `auto`, the in-motion
-    /// alignment from the fused GNSS (any yaw; the estimators start once it
-    /// is certain); `fixed`, as --imu-mount-rpy-deg states it (else the
-    /// identity); `oracle`, fitted to the reference (needs --oracle)
-    /// [default: auto; fixed with --imu-mount-rpy-deg or --vehicle free]
-    #[arg(long, value_enum)]
-    pub mount_yaw: Option<MountYawChoice>,
-    /// The in-motion alignment is complete (and the estimators start) once
-    /// the mount yaw's standard error is at most DEG; it is refined after
-    /// [default: 15]
-    #[arg(long, value_name = "DEG")]
-    pub align_sigma_deg: Option<f64>,
     /// Also write the robot's view of the first seed as a documented-CSV log
     /// in DIR: gnss.csv (the fixes the estimators fused, as recorded or
     /// degraded), imu.csv (the raw IMU, repeats dropped as the front end
@@ -234,46 +214,22 @@ pub struct ReplayArgs {
     /// gives the same estimates, bit for bit.
     #[arg(long, value_name = "DIR")]
     pub export_log: Option<PathBuf>,
-    /// The robot's own receiver log to fuse instead of the log's GNSS, as
-    /// recorded: u-blox UBX (NAV-PVT), NMEA (GGA, RMC, VTG, GST) or a
-    /// gnss.csv; the log's own track becomes the reference.
-    #[arg(long, value_name = "FILE")]
-    pub gnss_file: Option<PathBuf>,
-    /// How the --gnss-file's times relate to the log's clock: log time =
-    /// receiver GPST + SECONDS [default: none needed beside a GPST log
-    /// (RTKLIB .pos, a raw capture's .tag) or a bag on a wall clock (through
-    /// UTC and the first header stamp); needed for a bag in simulation time
-    /// or a CSV log]
-    #[arg(
-        long,
-        value_name = "SECONDS",
-        requires = "gnss_file",
-        allow_hyphen_values = true
-    )]
-    pub gnss_time_offset: Option<f64>,
-    /// For scoring only: a local-frame reference (Odometry, PoseStamped,
-    /// reference.csv in x/y) beside geodetic GNSS has its map frame as ENU
-    /// at LAT,LON (degrees), H (m), its x axis YAW degrees CCW from east
-    /// [default: YAW 0; without this flag the frame is fitted to the GNSS,
-    /// and the note says by how much; the estimators never see either]
-    #[arg(long, value_name = "LAT,LON,H[,YAW]", value_parser = parse_reference_origin, allow_hyphen_values = true)]
-    pub reference_origin: Option<[f64; 4]>,
-    /// The robot's calibration: `imu_mount_rpy_deg = [R, P, Y]` and
-    /// `imu_noise = "imu.yaml"` (a flag given here wins) [default:
-    /// calibration.toml beside the log, if there is one]
-    #[arg(long, value_name = "FILE")]
-    pub calibration: Option<PathBuf>,
     /// es-ins's IMU noise densities and bias random walks from a Kalibr
     /// imu.yaml (what `vdbench allan` writes) [default: imu.yaml beside the
     /// log, if there is one]
     #[arg(long, value_name = "FILE")]
     pub imu_yaml: Option<PathBuf>,
-    /// The front end's IMU rate, initialisation and static-window thresholds.
+    /// How the log is read and its front end (shared with `vdbench tune --replay`).
     #[command(flatten)]
-    pub frontend: vdbench_config::replay_table::FrontEndFlags,
-    /// Bags (topics, --list, the IMU mount) and the --mcap export.
-    #[command(flatten)]
-    pub bag: crate::bag_input::BagFlags,
+    pub log_flags: LogFlags,
+    /// With a bag: print its topics, types, message counts and rates, and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// Also write the first seed's run (reference, GNSS, IMU, every
+    /// estimator's pose, twist, covariance and error, the cascade's
+    /// diagnostics) as an MCAP file for Foxglove (docs/FOXGLOVE.md).
+    #[arg(long, value_name = "OUT.mcap")]
+    pub mcap: Option<PathBuf>,
 }
 
 impl ReplayArgs {
@@ -295,53 +251,13 @@ impl ReplayArgs {
             grade: self.grade,
             warmup_s: self.warmup,
             jobs: self.jobs,
-            frontend: {
-                let mut o = FrontEndOptions::default();
-                self.frontend.apply(&mut o);
-                if let Some([lat, lon, h, yaw]) = self.reference_origin {
-                    o.reference_frame = vdbench_replay::ReferenceFrame::Origin {
-                        origin: vdbench_replay::geodesy::Geodetic::from_degrees(lat, lon, h),
-                        yaw_rad: yaw.to_radians(),
-                    };
-                }
-                let mut align = vdbench_replay::AlignParams::default();
-                if let Some(d) = self.align_sigma_deg {
-                    align.max_yaw_sigma_rad = d.to_radians();
-                }
-                let stated = self.bag.imu_mount_rpy_deg;
-                // A bag's reader turns the samples itself; other logs here.
-                if !vdbench_rosbag::is_bag(&self.log) {
-                    o.mount_rpy_rad = stated.map(|d| d.map(f64::to_radians));
-                }
-                // A free vehicle (no non-holonomic constraint) has no forward
-                // axis its IMU must be aligned to: unless told otherwise its
-                // mount is the IMU's own axes (es-ins then finds the heading).
-                let free = self.vehicle == Some(VehicleChoice::Free);
-                o.mount_yaw = match (self.mount_yaw, stated) {
-                    (None, None) if free => MountYaw::Fixed(align),
-                    (Some(MountYawChoice::Auto), _) | (None, None) => MountYaw::Auto(align),
-                    (Some(MountYawChoice::Fixed), _) | (None, Some(_)) => MountYaw::Fixed(align),
-                    (Some(MountYawChoice::Oracle), _) => {
-                        MountYaw::OracleFitToReference { min_speed_mps: 2.0 }
-                    }
-                };
-                o
-            },
+            frontend: self
+                .log_flags
+                .frontend_options(&self.log, self.vehicle == Some(VehicleChoice::Free)),
             gnss: self.gnss,
             oracle: self.oracle,
         }
     }
-}
-
-/// `--mount-yaw`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum MountYawChoice {
-    /// The in-motion alignment from the fused GNSS.
-    Auto,
-    /// As --imu-mount-rpy-deg states it (else the identity).
-    Fixed,
-    /// ORACLE: fitted to the reference over the whole log (needs --oracle).
-    Oracle,
 }
 
 /// Parses `A,B` into two finite numbers (for `--gauss-markov`, `--outage`).
@@ -361,12 +277,7 @@ pub fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {
 
 /// Checks the numeric arguments clap cannot; errors name the flag.
 pub fn validate_args(args: &ReplayArgs) -> std::result::Result<(), UsageError> {
-    if let Some(c) = args.cut_start.filter(|c| !(c.is_finite() && *c >= 0.0)) {
-        return Err(UsageError(format!(
-            "--cut-start {c}: allowed a finite time ≥ 0 s"
-        )));
-    }
-    args.frontend.validate().map_err(UsageError)?;
+    args.log_flags.validate()?;
     validate(&args.params())
 }
 
@@ -388,14 +299,18 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     };
 
     // The log (a directory or a bag), read once; the front end per configuration.
-    if crate::bag_input::list(&args.log, &args.bag)? {
+    if args.list {
+        let text = vdbench_study::replay::list_topics(&args.log)?;
+        let mut out = std::io::stdout().lock();
+        write!(out, "{text}")?;
+        writeln!(
+            out,
+            "replay it with: vdbench replay {} --imu-topic TOPIC --gnss-topic TOPIC --reference-topic TOPIC",
+            args.log.display()
+        )?;
         return Ok(());
     }
-    let mut raw = crate::bag_input::read_raw(&args.log, &args.bag)?;
-    if let Some(f) = &args.gnss_file {
-        crate::receiver_input::replace_gnss(&mut raw, f, args.gnss_time_offset)?;
-    }
-    cut_raw(&mut raw, args.cut_start, args.imu_every);
+    let raw = open_log(&args.log, &args.log_flags.log_options())?;
     if let Some(dir) = &args.export_log {
         crate::replay_outputs::export_log(dir, &params, &raw, seeds[0])?;
     }
@@ -426,7 +341,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let files = write_first_seed(&ex, &out_dir, &log_name, &seeds, provenance, args.warmup)?;
     let bound = vdbench_estimator::bound::steady_state_bound(&ex.assumed.noise);
     print_summary(args, &ex, &log_name, &seeds, &bound, files, &out_dir)?;
-    if let Some(path) = &args.bag.mcap {
+    if let Some(path) = &args.mcap {
         let p = vdbench_study::replay::mcap::write_mcap(path, &ex)?;
         println!("wrote {} (Foxglove: docs/FOXGLOVE.md)", p.display());
     }
@@ -508,30 +423,6 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
 }
 
-/// `--cut-start` and `--imu-every` on the raw log: rows before the common
-/// start + S dropped (IMU, GNSS, reference), then every N-th IMU row kept.
-fn cut_raw(raw: &mut vdbench_replay::RawDrive, cut_start_s: Option<f64>, imu_every: Option<u64>) {
-    if let Some(s) = cut_start_s {
-        let t0 = match (raw.imu.first(), raw.gnss.first()) {
-            (Some(i), Some(g)) => i.t_s.max(g.t_s),
-            _ => return,
-        };
-        let t_cut = t0 + s;
-        raw.imu.retain(|r| r.t_s >= t_cut);
-        raw.gnss.retain(|r| r.t_s >= t_cut);
-        if let Some(r) = raw.reference.as_mut() {
-            r.retain(|p| p.t_s >= t_cut);
-        }
-    }
-    if let Some(n) = imu_every.filter(|&n| n > 1) {
-        let n = usize::try_from(n).unwrap_or(1);
-        raw.imu = std::mem::take(&mut raw.imu)
-            .into_iter()
-            .step_by(n)
-            .collect();
-    }
-}
-
 /// The estimators to run: `--estimators`, else `--config`'s
 /// `estimators.run`, else every name of `ESTIMATOR_NAMES`; parameters from `--config` or the
 /// estimator crates' defaults.
@@ -551,10 +442,10 @@ fn estimators_of(args: &ReplayArgs) -> Result<Vec<NamedEstimator>> {
         .unwrap_or_else(|| ESTIMATOR_NAMES.iter().map(|s| s.to_string()).collect());
     let mut estimators = resolve_estimators(&names, &base)?;
     apply_vehicle(&mut estimators, args.vehicle);
-    if let Some(yaml) = crate::receiver_input::imu_yaml(&args.log, args.imu_yaml.as_deref()) {
+    if let Some(yaml) = vdbench_study::replay::receiver::imu_yaml(&args.log, args.imu_yaml.as_deref()) {
         println!(
             "{}",
-            crate::receiver_input::apply_imu_yaml(&mut estimators, &yaml)?
+            vdbench_study::replay::receiver::apply_imu_yaml(&mut estimators, &yaml)?
         );
     }
     Ok(estimators)
@@ -762,13 +653,9 @@ fn sim_comparisons(
 /// the log).
 fn with_calibration(args: &ReplayArgs) -> Result<ReplayArgs> {
     let mut a = args.clone();
-    if let Some((path, c)) =
-        crate::receiver_input::calibration(&args.log, args.calibration.as_deref())?
-    {
-        println!("calibration: {}", path.display());
-        a.bag.imu_mount_rpy_deg = a.bag.imu_mount_rpy_deg.or(c.imu_mount_rpy_deg);
-        a.imu_yaml = a.imu_yaml.or(c.imu_noise);
-    }
+    let (log_flags, imu_noise) = args.log_flags.with_calibration(&args.log)?;
+    a.log_flags = log_flags;
+    a.imu_yaml = a.imu_yaml.or(imu_noise);
     Ok(a)
 }
 
@@ -776,35 +663,8 @@ fn with_calibration(args: &ReplayArgs) -> Result<ReplayArgs> {
 /// table of its `--config` file (when there is one).
 pub fn with_config(args: &ReplayArgs) -> Result<ReplayArgs, vdbench_config::ConfigError> {
     let mut a = args.clone();
-    if let Some(path) = &args.config {
-        let sc = vdbench_config::load_scenario(path)?;
-        a.frontend.fill_from(&sc.file.replay);
-    }
+    a.log_flags = args.log_flags.with_config(args.config.as_deref())?;
     Ok(a)
-}
-
-/// Parses `LAT,LON,H[,YAW]` (degrees, metres, degrees; YAW 0 if left out).
-fn parse_reference_origin(s: &str) -> std::result::Result<[f64; 4], String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|t| t.trim().parse::<f64>().ok().filter(|x| x.is_finite()))
-        .collect::<Option<Vec<f64>>>()
-        .ok_or_else(|| format!("expected finite numbers `LAT,LON,H[,YAW]`, got `{s}`"))?;
-    let [lat, lon, h, yaw] = match v.as_slice() {
-        [lat, lon, h] => [*lat, *lon, *h, 0.0],
-        [lat, lon, h, yaw] => [*lat, *lon, *h, *yaw],
-        _ => {
-            return Err(format!(
-                "expected 3 or 4 numbers `LAT,LON,H[,YAW]`, got `{s}`"
-            ))
-        }
-    };
-    if lat.abs() > 90.0 || lon.abs() > 360.0 || !(-1e4..=1e5).contains(&h) {
-        return Err(format!(
-            "`{s}`: allowed latitude in [−90, 90]°, longitude in [−360, 360]°, height in [−10 km, 100 km]"
-        ));
-    }
-    Ok([lat, lon, h, yaw])
 }
 
 #[cfg(test)]

@@ -4,7 +4,9 @@
 //! parameters are dotted paths under `[estimators.NAME]`, set with the
 //! `--set` machinery ([`vdbench_config::apply_override`]); the data are
 //! scenario files (simulated once per seed) or replay logs with a
-//! reference ([`crate::tune_replay`]).
+//! reference (opened as `vdbench replay` opens them, with its log flags:
+//! [`vdbench_study::tune`], which also holds the groups, the problem and
+//! the orchestration).
 //!
 //! Output: a Markdown report on stdout (per fold: tuned values, training
 //! and held-out objective with 95 % CIs, the paired held-out change from the
@@ -18,18 +20,14 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
 use toml_edit::{DocumentMut, Value};
-use vdbench_estimator::{EstimatorConfig, SensorNoise};
-use vdbench_sim::SimOutput;
-use vdbench_sweep::metrics::MetricsConfig;
-use vdbench_sweep::tune::{
-    ci, report_markdown, tune, FoldPlan, Item, Objective, ReportHeader, TuneError, TuneOptions,
-    TuneParam, TuneProgress, TuneReport, TuneTarget,
-};
+use vdbench_estimator::EstimatorConfig;
+use vdbench_study::replay::ReplayParams;
+use vdbench_study::tune::{self, TuneGroup};
+use vdbench_sweep::tune::{ci, FoldPlan, Objective, TuneParam, TuneProgress, TuneReport};
 use vdbench_sweep::write_atomic;
-use vdbench_types::{GnssFix, ImuSample, TruthSample};
 
+use crate::log_flags::LogFlags;
 use crate::progress::{ctrl_c_pressed, default_jobs, install_ctrl_c};
 use crate::UsageError;
 use vdbench_config::{self as config, apply_override, get_value, load_scenario_doc, SourceDoc};
@@ -124,6 +122,10 @@ pub struct TuneArgs {
     /// Testing aid: stop (as Ctrl-C does) after this many evaluations.
     #[arg(long, value_name = "K", hide = true)]
     pub stop_after_evals: Option<usize>,
+    /// With --replay: how each log is read and its front end (the flags
+    /// of `vdbench replay`).
+    #[command(flatten)]
+    pub log_flags: LogFlags,
 }
 
 /// One `--param`: its paths, grid and start.
@@ -211,83 +213,12 @@ pub fn parse_param(text: &str, name: &str) -> Result<ParamSpec, UsageError> {
     })
 }
 
-/// Parses `--folds`.
-pub fn parse_folds(text: &str) -> Result<FoldPlan, UsageError> {
-    let bad = || {
-        UsageError(format!(
-            "--folds `{text}`: expected scenarios, seeds:K or scenarios+seeds:K (K >= 2)"
-        ))
-    };
-    let k = |s: &str| s.parse::<usize>().ok().filter(|&k| k >= 2).ok_or_else(bad);
-    match text.trim() {
-        "scenarios" | "groups" => Ok(FoldPlan {
-            by_group: true,
-            seed_folds: 1,
-        }),
-        t => {
-            if let Some(rest) = t.strip_prefix("seeds:") {
-                Ok(FoldPlan {
-                    by_group: false,
-                    seed_folds: k(rest)?,
-                })
-            } else if let Some(rest) = t
-                .strip_prefix("scenarios+seeds:")
-                .or_else(|| t.strip_prefix("groups+seeds:"))
-            {
-                Ok(FoldPlan {
-                    by_group: true,
-                    seed_folds: k(rest)?,
-                })
-            } else {
-                Err(bad())
-            }
-        }
-    }
-}
-
-/// The data of one group: its runs' streams, and how they are scored.
-pub struct Group {
-    /// Name in reports.
-    pub name: String,
-    /// The edited document every candidate starts from (scenarios), or the
-    /// estimator base config (replay).
+/// A group's scenario document: every candidate starts from it.
+pub struct GroupDoc {
+    /// The edited document (scenarios), or the estimator base config (replay).
     pub doc: DocumentMut,
     /// Label of `doc` in error messages.
     pub label: String,
-    /// What the estimator is told about its sensors.
-    pub noise: SensorNoise,
-    /// What is scored.
-    pub metrics: MetricsConfig,
-    /// `(truth, gnss, imu)` per run.
-    pub runs: Vec<Streams>,
-}
-
-/// One run's streams.
-pub struct Streams {
-    /// Truth or reference.
-    pub truth: Vec<TruthSample>,
-    /// GNSS fixes.
-    pub gnss: Vec<GnssFix>,
-    /// IMU samples.
-    pub imu: Vec<ImuSample>,
-}
-
-impl From<SimOutput> for Streams {
-    fn from(s: SimOutput) -> Self {
-        Self {
-            truth: s.truth,
-            gnss: s.gnss,
-            imu: s.imu,
-        }
-    }
-}
-
-/// The problem as [`vdbench_sweep::tune`] sees it.
-struct Target<'a> {
-    groups: &'a [Group],
-    specs: &'a [ParamSpec],
-    estimator: &'a str,
-    objective: &'a Objective,
 }
 
 /// A candidate's estimator configuration for a group's document.
@@ -310,41 +241,6 @@ pub fn configure(
     sc.estimator_params
         .config(estimator)
         .ok_or_else(|| UsageError(format!("unknown estimator `{estimator}`")).into())
-}
-
-impl TuneTarget for Target<'_> {
-    type Prepared = Vec<EstimatorConfig>;
-
-    fn prepare(
-        &self,
-        values: &[f64],
-    ) -> Result<Self::Prepared, Box<dyn std::error::Error + Send + Sync>> {
-        self.groups
-            .iter()
-            .map(|g| {
-                configure(&g.doc, &g.label, self.specs, values, self.estimator)
-                    .map_err(|e| format!("{e:#}").into())
-            })
-            .collect()
-    }
-
-    fn evaluate(
-        &self,
-        configs: &Self::Prepared,
-        item: Item,
-    ) -> Result<f64, Box<dyn std::error::Error + Send + Sync>> {
-        let g = &self.groups[item.group];
-        let s = &g.runs[item.run];
-        let r = vdbench_sweep::pipeline::score_streams(
-            &s.truth,
-            &s.gnss,
-            &s.imu,
-            std::slice::from_ref(&configs[item.group]),
-            &g.noise,
-            &g.metrics,
-        )?;
-        Ok(self.objective.value(&r.per_estimator[0].1))
-    }
 }
 
 /// The start value of `spec` in `doc`: `@START`, else the document's value
@@ -376,87 +272,91 @@ fn start_value(spec: &ParamSpec, doc: &DocumentMut, label: &str) -> Result<f64, 
 }
 
 /// Reads the scenario files, applies `--set`, simulates every (scenario, seed).
-fn scenario_groups(args: &TuneArgs, jobs: usize) -> Result<Vec<Group>> {
-    let mut groups = Vec::new();
+fn scenario_groups(args: &TuneArgs, jobs: usize) -> Result<(Vec<TuneGroup>, Vec<GroupDoc>)> {
+    let (mut groups, mut docs) = (Vec::new(), Vec::new());
+    let seeds: Vec<u64> = (0..args.runs as u64).map(|i| args.seed + i).collect();
     for path in &args.scenarios {
         let src = SourceDoc::read(path)?;
-        let mut doc = src.to_mut();
-        for a in &args.set {
-            let (k, v) = config::parse_override(a)?;
-            apply_override(&mut doc, &k, v)?;
-        }
-        let label = if args.set.is_empty() {
-            src.file().to_string()
-        } else {
-            format!("{} (with {})", src.file(), args.set.join(", "))
-        };
+        let (doc, label) = edited(&src, &args.set)?;
         let sc = load_scenario_doc(&doc, &label)?;
+        groups.push(
+            tune::simulated_group(&sc.name, &sc.sim, sc.noise, sc.metrics, &seeds, jobs)
+                .with_context(|| format!("simulating {}", path.display()))?,
+        );
+        docs.push(GroupDoc { doc, label });
+    }
+    Ok((groups, docs))
+}
+
+/// `src` with the `--set` edits, and its label in messages.
+fn edited(src: &SourceDoc, set: &[String]) -> Result<(DocumentMut, String)> {
+    let mut doc = src.to_mut();
+    for a in set {
+        let (k, v) = config::parse_override(a)?;
+        apply_override(&mut doc, &k, v)?;
+    }
+    let label = if set.is_empty() {
+        src.file().to_string()
+    } else {
+        format!("{} (with {})", src.file(), set.join(", "))
+    };
+    Ok((doc, label))
+}
+
+/// The groups of `--replay`: the logs opened as `vdbench replay` opens
+/// them, with its log flags ([`vdbench_study::tune::replay_groups`]); the
+/// estimator base is `--config`'s [estimators] table (or the defaults),
+/// with `--set`.
+fn replay_groups(args: &TuneArgs, jobs: usize) -> Result<(Vec<TuneGroup>, Vec<GroupDoc>)> {
+    let src = match &args.config {
+        Some(p) => SourceDoc::read(p)?,
+        None => SourceDoc::parse("name = \"replay\"\n", "(replay: default estimators)")?,
+    };
+    let mut doc = src.to_mut();
+    for a in &args.set {
+        let (k, v) = config::parse_override(a)?;
+        apply_override(&mut doc, &k, v)?;
+    }
+    let label = format!("{} (with {})", src.file(), args.set.join(", "));
+    load_scenario_doc(&doc, &label)?;
+    if args.blocks == 0 || (args.blocks > 1 && args.replay.len() != 1) {
+        return Err(UsageError("--blocks K (K >= 2) splits exactly one --replay log; several logs are the groups themselves".into()).into());
+    }
+    let flags = args.log_flags.with_config(args.config.as_deref())?;
+    flags.validate()?;
+    let mut groups = Vec::new();
+    for log in &args.replay {
+        let (flags, _) = flags.with_calibration(log)?;
+        let params = |log: &Path| ReplayParams {
+            log: log.to_path_buf(),
+            frontend: flags.frontend_options(log, false),
+            ..ReplayParams::default()
+        };
         let seeds: Vec<u64> = (0..args.runs as u64).map(|i| args.seed + i).collect();
-        let sim = &sc.sim;
-        let runs: Vec<Streams> = in_pool(jobs, || {
-            seeds
-                .par_iter()
-                .map(|&s| vdbench_sim::simulate(sim, s).map(Streams::from))
-                .collect::<std::result::Result<Vec<_>, _>>()
-        })?
-        .with_context(|| format!("simulating {}", path.display()))?;
-        groups.push(Group {
-            name: sc.name.clone(),
-            doc,
-            label,
-            noise: sc.noise,
-            metrics: sc.metrics,
-            runs,
-        });
+        groups.extend(tune::replay_groups(&tune::ReplayGroups {
+            logs: std::slice::from_ref(log),
+            log_options: &flags.log_options(),
+            params: &params,
+            seeds: &seeds,
+            blocks: args.blocks,
+            jobs,
+        })?);
     }
-    Ok(groups)
-}
-
-/// Runs `f` on a local pool of `jobs` threads.
-fn in_pool<T: Send>(jobs: usize, f: impl FnOnce() -> T + Send) -> Result<T> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .map_err(|e| anyhow::anyhow!("cannot start {jobs} worker threads: {e}"))?;
-    Ok(pool.install(f))
-}
-
-/// FNV-1a over the problem's text: the store's fingerprint.
-fn fingerprint(args: &TuneArgs, groups: &[Group], params: &[TuneParam]) -> String {
-    let mut text = format!(
-        "vdbench tune v1 {}\nestimator={}\nobjective={}\nruns={} seed={} folds={} passes={}\nparams={:?}\n",
-        env!("CARGO_PKG_VERSION"),
-        args.estimator,
-        args.objective,
-        args.runs,
-        args.seed,
-        args.folds,
-        args.passes,
-        params
-    );
-    for g in groups {
-        let _ = write!(
-            text,
-            "group {} {:?} {:?}\n{}\n",
-            g.name, g.noise, g.metrics, g.doc
-        );
-        let _ = writeln!(
-            text,
-            "streams {}",
-            g.runs
-                .iter()
-                .map(|r| r.imu.len() + r.gnss.len())
-                .sum::<usize>()
-        );
-    }
-    format!("{:016x}", vdbench_sim::rng::fnv1a_64(text.as_bytes()))
+    let docs = groups
+        .iter()
+        .map(|_| GroupDoc {
+            doc: doc.clone(),
+            label: label.clone(),
+        })
+        .collect();
+    Ok((groups, docs))
 }
 
 /// The TOML fragment of the values tuned on all data: every tuned path's
 /// table key under `[estimators.NAME]`, whole arrays where a path indexes one.
 pub fn toml_fragment(
     args: &TuneArgs,
-    group: &Group,
+    group: &GroupDoc,
     specs: &[ParamSpec],
     r: &TuneReport,
 ) -> Result<String> {
@@ -510,6 +410,21 @@ struct Bar {
 }
 
 impl Bar {
+    fn new(stop_after: Option<usize>) -> Self {
+        let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
+        let style = ProgressStyle::with_template(
+            "tune [{bar:30}] {pos}/{len} runs, {msg}, {per_sec}, ETA {eta}",
+        )
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+        bar.set_style(style);
+        Self {
+            bar,
+            highest: AtomicU64::new(0),
+            stop_after,
+        }
+    }
+
     fn update(&self, p: &TuneProgress, cancel: &AtomicBool) {
         self.bar.set_length(p.evals_planned as u64);
         let pos = self
@@ -524,11 +439,11 @@ impl Bar {
     }
 }
 
-/// Runs the command.
-pub fn run(args: &TuneArgs) -> Result<()> {
+/// Checks the flags clap cannot.
+fn check_args(args: &TuneArgs) -> Result<(Objective, FoldPlan, Vec<ParamSpec>, usize)> {
     let objective = Objective::from_str(&args.objective).map_err(|e| UsageError(e.to_string()))?;
-    let plan = parse_folds(&args.folds)?;
-    if !["cascade", "naive-ca", "ins-ekf"].contains(&args.estimator.as_str()) {
+    let plan = tune::parse_folds(&args.folds)?;
+    if !tune::TUNABLE.contains(&args.estimator.as_str()) {
         return Err(UsageError(format!(
             "--estimator `{}`: expected cascade, naive-ca or ins-ekf (ins-rts shares ins-ekf's parameters)",
             args.estimator
@@ -547,11 +462,18 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     if jobs == 0 {
         return Err(UsageError("--jobs 0: at least one worker thread is needed".into()).into());
     }
-    let groups = if args.replay.is_empty() {
+    Ok((objective, plan, specs, jobs))
+}
+
+/// Runs the command.
+pub fn run(args: &TuneArgs) -> Result<()> {
+    let (objective, folds, specs, jobs) = check_args(args)?;
+    let (groups, docs) = if args.replay.is_empty() {
         scenario_groups(args, jobs)?
     } else {
-        crate::tune_replay::replay_groups(args, jobs)?
+        replay_groups(args, jobs)?
     };
+    let prefix = format!("estimators.{}.", args.estimator);
     let params: Vec<TuneParam> = specs
         .iter()
         .map(|s| {
@@ -559,95 +481,50 @@ pub fn run(args: &TuneArgs) -> Result<()> {
                 name: s
                     .paths
                     .iter()
-                    .map(|p| p.trim_start_matches(&format!("estimators.{}.", args.estimator)))
+                    .map(|p| p.trim_start_matches(&prefix))
                     .collect::<Vec<_>>()
                     .join(","),
                 grid: s.grid.clone(),
-                default: start_value(s, &groups[0].doc, &groups[0].label)?,
+                default: start_value(s, &docs[0].doc, &docs[0].label)?,
             })
         })
         .collect::<std::result::Result<_, UsageError>>()?;
-    // Every grid value must give a valid configuration in every group:
-    // checked now, so a bad range fails before any run.
-    for (i, p) in params.iter().enumerate() {
-        for &v in p.grid.iter().chain([&p.default]) {
-            let mut values: Vec<f64> = params.iter().map(|q| q.default).collect();
-            values[i] = v;
-            for g in &groups {
-                configure(&g.doc, &g.label, &specs, &values, &args.estimator).map_err(|e| {
-                    UsageError(format!("--param {}: value {v:e}: {e:#}", args.params[i]))
-                })?;
-            }
-        }
-    }
-    let store = args.store.clone().unwrap_or_else(|| {
-        Path::new("results")
-            .join("runs")
-            .join("tune")
-            .join(&args.estimator)
-    });
-    let options = TuneOptions {
-        max_passes: args.passes,
-        jobs,
-        folds: plan,
-        store: Some(store.clone()),
-        resume: args.resume,
-        fingerprint: fingerprint(args, &groups, &params),
-    };
-    install_ctrl_c();
-    let bar = Bar {
-        bar: ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr()),
-        highest: AtomicU64::new(0),
-        stop_after: args.stop_after_evals,
-    };
-    let style = ProgressStyle::with_template(
-        "tune [{bar:30}] {pos}/{len} runs, {msg}, {per_sec}, ETA {eta}",
-    )
-    .map(|s| s.progress_chars("=> "))
-    .unwrap_or_else(|_| ProgressStyle::default_bar());
-    bar.bar.set_style(style);
-    let cancel = AtomicBool::new(false);
-    let target = Target {
-        groups: &groups,
-        specs: &specs,
+    let setup = tune::TuneSetup {
         estimator: &args.estimator,
-        objective: &objective,
-    };
-    let names: Vec<String> = groups.iter().map(|g| g.name.clone()).collect();
-    let result = tune(
-        &target,
-        &params,
-        &names,
-        args.runs,
-        &options,
-        &cancel,
-        &|p| bar.update(&p, &cancel),
-    );
-    bar.bar.finish_and_clear();
-    let report = match result {
-        Ok(r) => r,
-        Err(TuneError::Interrupted { done }) => {
-            anyhow::bail!(
-                "tune interrupted after {done} evaluations (kept in {}); resume with the same command and --resume",
-                store.display()
-            )
-        }
-        Err(e @ (TuneError::Invalid(_) | TuneError::Folds(_))) => {
-            return Err(UsageError(e.to_string()).into())
-        }
-        Err(e) => return Err(e.into()),
-    };
-    let header = ReportHeader {
-        estimator: &args.estimator,
-        objective: &args.objective,
-        group_names: groups.iter().map(|g| g.name.as_str()).collect(),
+        objective_text: &args.objective,
+        objective,
+        folds_text: &args.folds,
+        folds,
         runs: args.runs,
         seed: args.seed,
-        folds: &args.folds,
         passes: args.passes,
+        jobs,
+        store: args.store.clone().unwrap_or_else(|| {
+            Path::new("results")
+                .join("runs")
+                .join("tune")
+                .join(&args.estimator)
+        }),
+        resume: args.resume,
+        params,
     };
-    let md = report_markdown(&header, &report);
-    let fragment = toml_fragment(args, &groups[0], &specs, &report)?;
+    let configure = |g: usize, values: &[f64]| {
+        let d = &docs[g];
+        configure(&d.doc, &d.label, &specs, values, &args.estimator).map_err(|e| format!("{e:#}"))
+    };
+    tune::check_grids(&setup, groups.len(), &configure, &|i| args.params[i].clone())?;
+    let texts: Vec<String> = docs.iter().map(|d| d.doc.to_string()).collect();
+    let fingerprint = tune::fingerprint(&setup, &groups, &texts);
+    install_ctrl_c();
+    let bar = Bar::new(args.stop_after_evals);
+    let cancel = AtomicBool::new(false);
+    let result = tune::run_tune(&setup, &groups, &configure, fingerprint, &cancel, &|p| {
+        bar.update(&p, &cancel)
+    });
+    bar.bar.finish_and_clear();
+    let report = result?;
+    let md = tune::markdown(&setup, &groups, &report);
+    let fragment = toml_fragment(args, &docs[0], &specs, &report)?;
     print!("{md}\n```toml\n{fragment}```\n");
     if let Some(path) = &args.write_to {
         write_atomic(path, fragment.as_bytes())
@@ -696,32 +573,5 @@ mod tests {
             let e = parse_param(bad, "cascade").unwrap_err();
             assert!(e.0.contains(why), "{bad}: {e}");
         }
-    }
-
-    #[test]
-    fn folds_parse() {
-        assert_eq!(
-            parse_folds("scenarios").unwrap(),
-            FoldPlan {
-                by_group: true,
-                seed_folds: 1
-            }
-        );
-        assert_eq!(
-            parse_folds("seeds:4").unwrap(),
-            FoldPlan {
-                by_group: false,
-                seed_folds: 4
-            }
-        );
-        assert_eq!(
-            parse_folds("scenarios+seeds:2").unwrap(),
-            FoldPlan {
-                by_group: true,
-                seed_folds: 2
-            }
-        );
-        assert!(parse_folds("seeds:1").is_err());
-        assert!(parse_folds("drives").is_err());
     }
 }

@@ -9,7 +9,6 @@
 //! parameter structs.
 #![warn(missing_docs)]
 
-pub mod bag_input;
 pub mod cmd_allan;
 pub mod cmd_calibrate;
 pub mod cmd_claims;
@@ -20,13 +19,12 @@ pub mod cmd_score;
 pub mod cmd_sweep;
 pub mod cmd_sweep_shard;
 pub mod cmd_tune;
+pub mod log_flags;
 pub mod progress;
 pub mod provenance;
-pub mod receiver_input;
 pub mod replay_outputs;
 pub mod run_files;
 pub mod run_report;
 pub mod sweep_failed;
-pub mod tune_replay;
 
 pub use vdbench_study::UsageError;

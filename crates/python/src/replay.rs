@@ -128,26 +128,11 @@ fn params_of(
     let mut frontend = FrontEndOptions::default();
     fe.apply(&mut frontend);
     if let Some(o) = origin {
-        let (lat, lon, h, yaw) = match o.as_slice() {
-            [lat, lon, h] => (*lat, *lon, *h, 0.0),
-            [lat, lon, h, yaw] => (*lat, *lon, *h, *yaw),
-            _ => {
-                return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                    "reference_origin: (lat_deg, lon_deg, h_m[, yaw_deg]), got {} numbers",
-                    o.len()
-                )))
-            }
-        };
-        if !(lat.abs() <= 90.0 && lon.abs() <= 180.0 && h.is_finite() && yaw.is_finite()) {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "reference_origin: latitude {lat} in [-90, 90], longitude {lon} in [-180, 180], \
-                 finite height {h} and yaw {yaw}"
-            )));
-        }
-        frontend.reference_frame = vdbench_replay::ReferenceFrame::Origin {
-            origin: vdbench_replay::geodesy::Geodetic::from_degrees(lat, lon, h),
-            yaw_rad: yaw.to_radians(),
-        };
+        // The library's one constructor (the CLI's --reference-origin too).
+        frontend.reference_frame = vdbench_replay::ReferenceFrame::origin_from_degrees(&o)
+            .map_err(|e| {
+                pyo3::exceptions::PyValueError::new_err(format!("reference_origin: {e}"))
+            })?;
     }
     p.frontend = frontend;
     vdbench_study::replay::validate(&p)
@@ -169,26 +154,17 @@ pub fn replay(
 ) -> PyResult<RunData> {
     let mut bag = vdbench_rosbag::BagSelection::default();
     let params = params_of(&log, options, &mut bag)?;
-    let topic_set =
-        bag.imu_topic.is_some() || bag.gnss_topic.is_some() || bag.reference_topic.is_some();
-    if topic_set && !vdbench_rosbag::is_bag(&log) {
-        return Err(errors::InputError::new_err(format!(
-            "imu_topic, gnss_topic and reference_topic apply to a bag (ROS 2 .mcap, .db3 or bag \
-             directory; ROS 1 .bag), not to {}",
-            log.display()
-        )));
-    }
     let named = estimators_of(py, estimators.as_deref(), config)?;
     let seeds: Vec<u64> = seeds.map_or_else(|| vec![seed], |n| (1..=n.max(1)).collect());
     let log_name = vdbench_study::replay::log_name(&log);
     let ex = py
         .allow_threads(|| {
-            let raw = if vdbench_rosbag::is_bag(&log) {
-                vdbench_rosbag::read_drive_file(&log, &bag).map_err(anyhow::Error::from)?
-            } else {
-                let format = vdbench_replay::detect_format(&log)?;
-                vdbench_replay::read_drive(&format, FrontEndOptions::default().imu_time_base)?
+            // The one way in of every log (the CLI's replay and tune too).
+            let options = vdbench_study::replay::LogOptions {
+                bag,
+                ..Default::default()
             };
+            let raw = vdbench_study::replay::open_log(&log, &options)?;
             experiment(&params, &raw, &named, &seeds)
         })
         .map_err(|e| errors::InputError::new_err(format!("{e:#}")))?;

@@ -50,5 +50,5 @@ def test_replay_of_an_odometry_bag_with_its_origin_equals_the_clis(cli, tmp_path
 
 
 def test_topics_on_a_directory_log_are_refused():
-    with pytest.raises(vdbench.InputError, match="apply to a bag"):
+    with pytest.raises(vdbench.InputError, match="applies to a bag"):
         vdbench.replay(BAGS / "drive_0708_slice_csv", gnss_topic="/gnss/fix")

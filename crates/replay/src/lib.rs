@@ -39,5 +39,5 @@ pub use options::{
 pub use process::{process_drive, process_drive_oracle};
 pub use records::{FixQuality, Position, PositionRecord, RawImuSample, TrackPoint};
 pub use reference::{reference_truth, reference_truth_noted};
-pub use reference_frame::ReferenceFrame;
+pub use reference_frame::{ReferenceFrame, REFERENCE_ORIGIN_RANGES};
 pub use rtklib::ImuTimeBase;

@@ -34,24 +34,67 @@ pub enum ReferenceFrame {
     Fit,
 }
 
+/// The ranges a stated map-frame origin must lie in (`--reference-origin`,
+/// Python's `reference_origin`): latitude in [−90, 90]°, longitude in
+/// [−180, 180]°, height in [−10 km, 100 km], a finite yaw.
+pub const REFERENCE_ORIGIN_RANGES: &str =
+    "latitude in [−90, 90]°, longitude in [−180, 180]°, height in [−10 km, 100 km], a finite yaw in degrees";
+
 impl ReferenceFrame {
-    /// Checks an [`ReferenceFrame::Origin`] (latitude, longitude, height, yaw).
+    /// The one constructor of a stated origin: `[LAT, LON, H]` or
+    /// `[LAT, LON, H, YAW]` (degrees, metres, degrees; YAW 0 if left out),
+    /// each in [`REFERENCE_ORIGIN_RANGES`]. The CLI's `--reference-origin`
+    /// and Python's `reference_origin` both come here.
+    pub fn origin_from_degrees(values: &[f64]) -> Result<Self, String> {
+        let [lat, lon, h, yaw] = match values {
+            [lat, lon, h] => [*lat, *lon, *h, 0.0],
+            [lat, lon, h, yaw] => [*lat, *lon, *h, *yaw],
+            _ => {
+                return Err(format!(
+                    "expected 3 or 4 numbers LAT,LON,H[,YAW], got {}",
+                    values.len()
+                ))
+            }
+        };
+        let frame = Self::Origin {
+            origin: Geodetic::from_degrees(lat, lon, h),
+            yaw_rad: yaw.to_radians(),
+        };
+        let ok = lat.abs() <= 90.0
+            && lon.abs() <= 180.0
+            && (-1e4..=1e5).contains(&h)
+            && yaw.is_finite();
+        if ok {
+            Ok(frame)
+        } else {
+            Err(format!(
+                "{lat},{lon},{h},{yaw}: allowed {REFERENCE_ORIGIN_RANGES}"
+            ))
+        }
+    }
+
+    /// Checks an [`ReferenceFrame::Origin`] against
+    /// [`REFERENCE_ORIGIN_RANGES`] (as [`ReferenceFrame::origin_from_degrees`]
+    /// does).
     pub fn validate(&self) -> Result<(), ReplayError> {
         if let Self::Origin { origin, yaw_rad } = self {
-            let ok = origin.lat_rad.abs() <= std::f64::consts::FRAC_PI_2
-                && origin.lon_rad.abs() <= 2.0 * std::f64::consts::PI
+            let values = [
+                origin.lat_rad.to_degrees(),
+                origin.lon_rad.to_degrees(),
+                origin.height_m,
+                yaw_rad.to_degrees(),
+            ];
+            let inside = origin.lat_rad.abs() <= std::f64::consts::FRAC_PI_2
+                && origin.lon_rad.abs() <= std::f64::consts::PI
                 && (-1e4..=1e5).contains(&origin.height_m)
                 && yaw_rad.is_finite();
-            if !ok {
+            if !inside {
+                let detail = Self::origin_from_degrees(&values)
+                    .err()
+                    .unwrap_or_else(|| format!("allowed {REFERENCE_ORIGIN_RANGES}"));
                 return Err(ReplayError::Unavailable {
                     option: "--reference-origin",
-                    detail: format!(
-                        "{},{},{},{}: allowed LAT,LON,H[,YAW] with latitude in [−90, 90]°, longitude in [−360, 360]°, height in [−10 km, 100 km], a finite yaw in degrees",
-                        origin.lat_rad.to_degrees(),
-                        origin.lon_rad.to_degrees(),
-                        origin.height_m,
-                        yaw_rad.to_degrees()
-                    ),
+                    detail,
                 });
             }
         }

@@ -26,6 +26,7 @@ pub mod figures;
 pub mod replay;
 pub mod reproduce;
 pub mod robustness;
+pub mod tune;
 
 /// An error in what the user asked for (command-line arguments, input
 /// files) rather than in the machine: `vdbench` exits with status 2.

@@ -45,13 +45,16 @@ use crate::UsageError;
 mod commentary;
 pub mod mcap;
 pub mod noise;
+pub mod open;
 pub mod outage;
 pub mod plot;
+pub mod receiver;
 pub mod report;
 pub mod tables;
 #[cfg(test)]
 mod tests;
 
+pub use open::{list_topics, open_log, LogOptions};
 pub use noise::{assumed_noise, AssumedNoise, ImuFacts, ImuNoiseEstimate};
 use noise::{HEADING_CHECK_MIN_SPEED_MPS, RESIDUAL_MIN_SPEED_MPS};
 pub use plot::plot_first_seed;
@@ -369,7 +372,7 @@ pub fn input_error(e: ReplayError) -> anyhow::Error {
 }
 
 /// The front-end options of a replay with this heading seed.
-fn frontend_options(params: &ReplayParams, seed: u64) -> FrontEndOptions {
+pub(crate) fn frontend_options(params: &ReplayParams, seed: u64) -> FrontEndOptions {
     let heading = match params.heading {
         HeadingChoice::Gyro => FrontEndOptions::default().heading,
         HeadingChoice::Reference => HeadingSource::OracleReference {

@@ -1,14 +1,14 @@
-//! `vdbench replay --gnss-file FILE` and `--imu-yaml FILE`: the robot's own
-//! receiver log in place of the log's GNSS, and the IMU's measured noise
-//! (a Kalibr `imu.yaml`, as `vdbench allan` writes it) for es-ins.
+//! The robot's own receiver log in place of a log's GNSS (`--gnss-file`,
+//! read by [`super::open_log`]) and the IMU's measured noise (a Kalibr
+//! `imu.yaml`, as `vdbench allan` writes it) for es-ins.
 
 use anyhow::Result;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 use vdbench_replay::allan::{read_kalibr_yaml, KalibrNoise};
 use vdbench_replay::{logcsv, nmea, ubx, RawDrive};
-use vdbench_study::estimators::NamedEstimator;
 
+use crate::estimators::NamedEstimator;
 use crate::UsageError;
 
 /// What a receiver file holds, by its content.
@@ -163,7 +163,7 @@ pub fn imu_yaml(log: &Path, flag: Option<&Path>) -> Option<PathBuf> {
 }
 
 /// The file `name` in the log's directory (a log file's parent), if it exists.
-fn beside_log(log: &Path, name: &str) -> Option<PathBuf> {
+pub fn beside_log(log: &Path, name: &str) -> Option<PathBuf> {
     let dir = if log.is_dir() {
         Some(log)
     } else {
@@ -193,86 +193,4 @@ pub fn apply_imu_yaml(estimators: &mut [NamedEstimator], path: &Path) -> Result<
         k.gyroscope_noise_density_radps_rthz,
         k.gyroscope_random_walk_radps2_rthz
     ))
-}
-
-/// The name of the calibration file `vdbench replay` reads beside a log.
-pub const CALIBRATION_FILE: &str = "calibration.toml";
-
-/// A robot's calibration as its user states it (`calibration.toml` beside
-/// the log, or `--calibration FILE`); every key optional, a flag given on
-/// the command line wins. The IMU's lever arm is not a key: no estimator
-/// here models one, so stating it would change nothing.
-#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Calibration {
-    /// The IMU's orientation on the vehicle, roll, pitch, yaw [°]
-    /// (`--imu-mount-rpy-deg`).
-    pub imu_mount_rpy_deg: Option<[f64; 3]>,
-    /// A Kalibr `imu.yaml` with the IMU's noise (`--imu-yaml`), relative to
-    /// the calibration file.
-    pub imu_noise: Option<PathBuf>,
-}
-
-/// The calibration file to read: `--calibration`, else `calibration.toml`
-/// beside the log; None when neither exists.
-pub fn calibration(log: &Path, flag: Option<&Path>) -> Result<Option<(PathBuf, Calibration)>> {
-    let Some(path) = flag
-        .map(Path::to_path_buf)
-        .or_else(|| beside_log(log, CALIBRATION_FILE))
-    else {
-        return Ok(None);
-    };
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| UsageError(format!("{}: cannot read: {e}", path.display())))?;
-    let mut c: Calibration =
-        toml::from_str(&text).map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
-    if let Some(rpy) = c.imu_mount_rpy_deg {
-        if let Some(v) = rpy.iter().find(|v| !(v.is_finite() && v.abs() <= 360.0)) {
-            return Err(UsageError(format!(
-                "{}: imu_mount_rpy_deg: {v} is not an angle in [−360, 360]°",
-                path.display()
-            ))
-            .into());
-        }
-    }
-    if let Some(n) = c.imu_noise.take() {
-        let base = path.parent().unwrap_or_else(|| Path::new("."));
-        c.imu_noise = Some(if n.is_absolute() { n } else { base.join(n) });
-    }
-    Ok(Some((path, c)))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn calibration_keys_and_errors() {
-        let dir = tempfile::tempdir().unwrap();
-        let f = dir.path().join(CALIBRATION_FILE);
-        std::fs::write(
-            &f,
-            "imu_mount_rpy_deg = [0.0, 0.0, 180.0]\nimu_noise = \"imu.yaml\"\n",
-        )
-        .unwrap();
-        let (p, c) = calibration(dir.path(), None).unwrap().unwrap();
-        assert_eq!(p, f);
-        assert_eq!(c.imu_mount_rpy_deg, Some([0.0, 0.0, 180.0]));
-        assert_eq!(c.imu_noise, Some(dir.path().join("imu.yaml")));
-        std::fs::write(&f, "lever_arm_m = [0.1, 0.0, 0.0]\n").unwrap();
-        let e = calibration(dir.path(), None).unwrap_err().to_string();
-        assert!(
-            e.contains("calibration.toml") && e.contains("lever_arm_m"),
-            "{e}"
-        );
-        assert!(e.contains("line 1"), "{e}");
-        std::fs::write(&f, "imu_mount_rpy_deg = [0.0, 0.0, 1e9]\n").unwrap();
-        let e = calibration(dir.path(), None).unwrap_err().to_string();
-        assert!(
-            e.contains("imu_mount_rpy_deg") && e.contains("1000000000"),
-            "{e}"
-        );
-        let empty = tempfile::tempdir().unwrap();
-        assert!(calibration(empty.path(), None).unwrap().is_none());
-    }
 }
