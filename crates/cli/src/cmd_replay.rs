@@ -7,15 +7,15 @@
 //! module parses the flags, resolves the estimators (`--config`,
 //! `--estimators`), reads the log, writes the files and prints the tables.
 
+use crate::log_flags::LogFlags;
 use anyhow::{Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use crate::log_flags::LogFlags;
-use vdbench_study::replay::open_log;
 use vdbench_study::estimators::{
     apply_vehicle, default_estimator_params, resolve_estimators, NamedEstimator, VehicleChoice,
     ESTIMATOR_NAMES,
 };
+use vdbench_study::replay::open_log;
 use vdbench_study::replay::{
     self, ablations, experiment, facts_line, gnss_description, markdown_report, metrics_table,
     outage, plot_first_seed, simulate_comparison, summary_table, validate, Experiment,
@@ -442,7 +442,9 @@ fn estimators_of(args: &ReplayArgs) -> Result<Vec<NamedEstimator>> {
         .unwrap_or_else(|| ESTIMATOR_NAMES.iter().map(|s| s.to_string()).collect());
     let mut estimators = resolve_estimators(&names, &base)?;
     apply_vehicle(&mut estimators, args.vehicle);
-    if let Some(yaml) = vdbench_study::replay::receiver::imu_yaml(&args.log, args.imu_yaml.as_deref()) {
+    if let Some(yaml) =
+        vdbench_study::replay::receiver::imu_yaml(&args.log, args.imu_yaml.as_deref())
+    {
         println!(
             "{}",
             vdbench_study::replay::receiver::apply_imu_yaml(&mut estimators, &yaml)?

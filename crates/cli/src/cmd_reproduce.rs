@@ -1,250 +1,52 @@
 //! `vdbench reproduce`: every thesis figure of SPEC §8 from the bundled
 //! scenarios, with one command.
 //!
-//! The table of figures and their drawing are in [`vdbench_study::reproduce`]
-//! ([`FIGURES`](vdbench_study::reproduce::FIGURES), [`draw`]); this module loads each figure's variant — the
-//! scenario file edited through the config API
-//! ([`config::load_scenario_with_overrides`]), so it is validated exactly as
-//! a user's `vdbench run --set …` would be — runs it, and prints one progress
-//! line per figure. Figures land in `<out>/figures/<stem>.png` and `.svg`.
+//! The table of figures, their drawing and the sequence (figures, then
+//! the sweep step with its constants) are in [`vdbench_study::reproduce`]
+//! ([`FIGURES`](vdbench_study::reproduce::FIGURES),
+//! [`sequence`](vdbench_study::reproduce::sequence)); this module parses
+//! the flags and loads each figure's variant — the scenario file edited
+//! through the config API ([`config::load_scenario_with_overrides`]), so it
+//! is validated exactly as a user's `vdbench run --set …` would be ([`load`]).
+//! Figures land in `<out>/figures/<stem>.png` and `.svg`.
 //!
 //! `reproduce` has a second step: the sweep tables, sweep plots and
-//! CLAIMS.md ([`crate::cmd_sweep::reproduce_sweeps`]). It is a [`SweepStep`]
-//! passed to [`run_with`], so the figures can be drawn without it (tests,
-//! `--part figures`).
+//! CLAIMS.md ([`vdbench_study::reproduce::sequence::sweep_step`], the
+//! binary's sweeps through [`crate::cmd_sweep::ReproduceHost`]). It is a
+//! [`SweepStep`] passed to [`run_with`], so the figures can be drawn
+//! without it (tests, `--part figures`).
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-use vdbench_plot::FigureFiles;
-use vdbench_study::figures::readings;
-use vdbench_study::figures::FigureError;
-use vdbench_study::reproduce::{
-    draw, FigureKind, FigureSource, FigureSpec, UnknownFigure, RUN_ESTIMATORS,
-};
-use vdbench_sweep::pipeline::{run_once_with_traces, PipelineError, RunTraces};
+use vdbench_study::reproduce::sequence::{reproduce, FigureScenario, ReproduceOptions};
+use vdbench_study::reproduce::{select, FigureSpec, RUN_ESTIMATORS};
 
 use crate::UsageError;
-use vdbench_config::{self as config, ConfigError, Scenario, SourceDoc};
+use vdbench_config::{self as config, SourceDoc};
 
-/// Where `reproduce` reads from and what it draws.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ReproduceOptions {
-    /// Directory with the bundled scenario files (default `scenarios`).
-    pub scenarios_dir: PathBuf,
-    /// Seed of every run (default 1).
-    pub seed: u64,
-    /// Only these thesis figure numbers (`None`: all of [`FIGURES`](vdbench_study::reproduce::FIGURES)).
-    pub only: Option<Vec<u32>>,
-}
-
-impl Default for ReproduceOptions {
-    fn default() -> Self {
-        Self {
-            scenarios_dir: PathBuf::from("scenarios"),
-            seed: 1,
-            only: None,
-        }
-    }
-}
-
-/// Why a figure could not be reproduced. Each variant names the figure.
-///
-/// Large (it carries a [`ConfigError`] by value), and deliberately not
-/// boxed: `main` finds the [`ConfigError`] in the error chain by downcasting
-/// to choose exit status 2, which a `Box<ConfigError>` source would hide.
-/// The error path runs once per command, so the size costs nothing.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ReproduceError {
-    /// `only` asked for a figure number that is not in [`FIGURES`](vdbench_study::reproduce::FIGURES).
-    #[error(transparent)]
-    UnknownFigure(#[from] UnknownFigure),
-    /// The scenario file (with the figure's overrides) did not load.
-    #[error("fig {number} ({stem})")]
-    Config {
-        /// Thesis figure number.
-        number: u32,
-        /// File stem.
-        stem: &'static str,
-        /// The loader's error (file, line, column, key).
-        #[source]
-        source: ConfigError,
-    },
-    /// Simulating or running the estimators failed.
-    #[error("fig {number} ({stem}): running scenario {scenario}")]
-    Run {
-        /// Thesis figure number.
-        number: u32,
-        /// File stem.
-        stem: &'static str,
-        /// Scenario name.
-        scenario: String,
-        /// The pipeline's error.
-        #[source]
-        source: PipelineError,
-    },
-    /// Drawing the figure failed.
-    #[error("fig {number} ({stem}): drawing")]
-    Figure {
-        /// Thesis figure number.
-        number: u32,
-        /// File stem.
-        stem: &'static str,
-        /// The figure module's error.
-        #[source]
-        source: FigureError,
-    },
-    /// The output directory could not be created, or `readings.md` not
-    /// written.
-    #[error("writing {path:?}")]
-    Io {
-        /// The directory.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
-}
-
-/// The run a figure comes from (figures with equal keys share one run).
-#[derive(Debug, Clone, PartialEq, Eq)]
-struct RunKey {
-    scenario_file: &'static str,
-    overrides: &'static [&'static str],
-}
-
-/// A loaded scenario and, except for the gain figure, its run.
-struct Loaded {
-    key: RunKey,
-    scenario: Scenario,
-    traces: Option<RunTraces>,
-}
-
-/// The specs `only` selects, in table order; an unknown number is an error.
-#[allow(clippy::result_large_err)] // see ReproduceError
-pub fn select(only: Option<&[u32]>) -> Result<Vec<&'static FigureSpec>, ReproduceError> {
-    Ok(vdbench_study::reproduce::select(only)?)
-}
-
-#[allow(clippy::result_large_err)] // see ReproduceError
-fn load(spec: &'static FigureSpec, opts: &ReproduceOptions) -> Result<Scenario, ReproduceError> {
-    let cfg_err = |source| ReproduceError::Config {
-        number: spec.number,
-        stem: spec.stem,
-        source,
-    };
-    let src = SourceDoc::read(&opts.scenarios_dir.join(spec.scenario_file)).map_err(cfg_err)?;
+/// Loads a figure's variant through the config API: its scenario file
+/// with the figure's overrides and [`RUN_ESTIMATORS`].
+pub fn load(
+    spec: &'static FigureSpec,
+    scenarios_dir: &Path,
+) -> Result<FigureScenario, Box<dyn std::error::Error + Send + Sync>> {
+    let src = SourceDoc::read(&scenarios_dir.join(spec.scenario_file))?;
     let mut assignments: Vec<String> = spec.overrides.iter().map(|s| s.to_string()).collect();
     assignments.push(RUN_ESTIMATORS.to_string());
-    config::load_scenario_with_overrides(&src, &assignments).map_err(cfg_err)
-}
-
-/// Regenerates the thesis figures of SPEC §8 ([`FIGURES`](vdbench_study::reproduce::FIGURES), or those in
-/// `opts.only`) into `<out>/figures/` as PNG + SVG, calling `progress` with
-/// one line per figure, then writes the numbers read off them
-/// ([`readings`]) to `<out>/figures/readings.md` (atomically). Returns the
-/// figure files written, in table order.
-///
-/// Deterministic: the same seed and scenario files give the same figures
-/// and the same readings.md bytes.
-#[allow(clippy::result_large_err)] // see ReproduceError
-pub fn reproduce(
-    out: &Path,
-    opts: &ReproduceOptions,
-    progress: &mut dyn FnMut(&str),
-) -> Result<Vec<FigureFiles>, ReproduceError> {
-    let specs = select(opts.only.as_deref())?;
-    let dir = out.join("figures");
-    std::fs::create_dir_all(&dir).map_err(|source| ReproduceError::Io {
-        path: dir.clone(),
-        source,
-    })?;
-    let mut written = Vec::with_capacity(specs.len());
-    let mut table = Vec::new();
-    let mut current: Option<Loaded> = None;
-    for (i, spec) in specs.iter().enumerate() {
-        let started = Instant::now();
-        let key = RunKey {
-            scenario_file: spec.scenario_file,
-            overrides: spec.overrides,
-        };
-        let needs_run = spec.kind != FigureKind::Gain;
-        let reuse = current
-            .as_ref()
-            .is_some_and(|c| c.key == key && (c.traces.is_some() || !needs_run));
-        if !reuse {
-            let scenario = load(spec, opts)?;
-            let traces = if needs_run {
-                Some(
-                    run_once_with_traces(&scenario.run_spec(), opts.seed).map_err(|source| {
-                        ReproduceError::Run {
-                            number: spec.number,
-                            stem: spec.stem,
-                            scenario: scenario.name.clone(),
-                            source,
-                        }
-                    })?,
-                )
-            } else {
-                None
-            };
-            current = Some(Loaded {
-                key,
-                scenario,
-                traces,
-            });
-        }
-        let loaded = current.as_ref().expect("loaded above");
-        let src = FigureSource {
-            scenario_name: &loaded.scenario.name,
-            cascade: &loaded.scenario.estimator_params.cascade,
-            noise: &loaded.scenario.noise,
-            traces: loaded.traces.as_ref(),
-        };
-        let files = draw(spec, &src, &dir.join(spec.stem), opts.seed).map_err(|source| {
-            ReproduceError::Figure {
-                number: spec.number,
-                stem: spec.stem,
-                source,
-            }
-        })?;
-        table.extend(vdbench_study::reproduce::readings(spec, &src));
-        progress(&format!(
-            "[{:>2}/{}] fig {:>2}: {} (.png, .svg) — {}, seed {} ({:.1} s)",
-            i + 1,
-            specs.len(),
-            spec.number,
-            files.png.with_extension("").display(),
-            loaded.scenario.name,
-            opts.seed,
-            started.elapsed().as_secs_f64()
-        ));
-        written.push(files);
-    }
-    let command = readings::command(opts.seed, opts.only.as_deref());
-    let path = dir.join("readings.md");
-    vdbench_sweep::write_atomic(
-        &path,
-        readings::markdown(&table, &command, opts.seed).as_bytes(),
-    )
-    .map_err(|source| ReproduceError::Io {
-        path: path.clone(),
-        source,
-    })?;
-    progress(&format!(
-        "readings: {} ({} readings of the figures)",
-        path.display(),
-        table.len()
-    ));
-    Ok(written)
+    let sc = config::load_scenario_with_overrides(&src, &assignments)?;
+    Ok(FigureScenario {
+        name: sc.name.clone(),
+        cascade: sc.estimator_params.cascade.clone(),
+        noise: sc.noise.clone(),
+        run: sc.run_spec(),
+    })
 }
 
 /// The second step of `reproduce`: sweep tables, sweep plots and CLAIMS.md.
 /// It gets the output root (`--out`) and a progress sink (one line per
 /// item, printed on stderr). [`run`] passes
-/// [`crate::cmd_sweep::reproduce_sweeps`] over `<scenarios>/sweeps/`.
+/// [`vdbench_study::reproduce::sequence::sweep_step`] over `<scenarios>/sweeps/`.
 pub type SweepStep<'a> = &'a dyn Fn(&Path, &mut dyn FnMut(&str)) -> anyhow::Result<()>;
 
 /// Which steps `reproduce` runs.
@@ -305,7 +107,7 @@ pub struct ReproduceArgs {
 }
 
 /// Runs the command: the figures, then the sweep step of the sweep
-/// module ([`crate::cmd_sweep::reproduce_sweeps`]).
+/// module ([`vdbench_study::reproduce::sequence::sweep_step`]).
 pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
     let jobs = args.jobs.unwrap_or_else(crate::progress::default_jobs);
     if jobs == 0 {
@@ -313,7 +115,13 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
     }
     let sweeps_dir = args.scenarios.join("sweeps");
     let step = move |out: &Path, progress: &mut dyn FnMut(&str)| {
-        crate::cmd_sweep::reproduce_sweeps(&sweeps_dir, out, jobs, progress)
+        vdbench_study::reproduce::sequence::sweep_step(
+            &sweeps_dir,
+            out,
+            jobs,
+            &crate::cmd_sweep::ReproduceHost { jobs },
+            progress,
+        )
     };
     run_with(args, Some(&step))
 }
@@ -341,7 +149,7 @@ pub fn run_with(args: &ReproduceArgs, sweeps: Option<SweepStep>) -> anyhow::Resu
             seed: args.seed,
             only: args.only.clone(),
         };
-        let files = reproduce(&args.out, &opts, &mut progress)?;
+        let files = reproduce(&args.out, &opts, &load, &mut progress)?;
         writeln!(
             std::io::stdout(),
             "wrote {} figures ({} files) to {}",
@@ -374,12 +182,14 @@ mod tests {
     fn every_variant_loads_with_its_setting() {
         use vdbench_estimator::cascade::IterationRate;
         use vdbench_estimator::gain::ProfileKind;
-        let opts = ReproduceOptions {
-            scenarios_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios"),
-            ..Default::default()
-        };
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
         for spec in vdbench_study::reproduce::FIGURES {
-            let sc = load(spec, &opts).unwrap_or_else(|e| panic!("{}: {e:#?}", spec.stem));
+            let src = SourceDoc::read(&dir.join(spec.scenario_file)).unwrap();
+            let mut set: Vec<String> = spec.overrides.iter().map(|s| s.to_string()).collect();
+            set.push(RUN_ESTIMATORS.to_string());
+            let sc = config::load_scenario_with_overrides(&src, &set)
+                .unwrap_or_else(|e| panic!("{}: {e:#?}", spec.stem));
+            assert!(load(spec, &dir).is_ok(), "{}", spec.stem);
             let names: Vec<&str> = sc.estimators.iter().map(|e| e.name()).collect();
             assert_eq!(names, ["cascade", "ins-ekf"], "{}", spec.stem);
             let c = &sc.estimator_params.cascade;
@@ -413,21 +223,5 @@ mod tests {
             };
             assert_eq!(c.rate, expect_iter, "{}", spec.stem);
         }
-    }
-
-    #[test]
-    fn a_missing_scenario_directory_is_a_config_error_naming_the_figure() {
-        let dir = tempfile::tempdir().expect("tempdir");
-        let opts = ReproduceOptions {
-            scenarios_dir: dir.path().join("nowhere"),
-            only: Some(vec![12]),
-            ..Default::default()
-        };
-        let err = reproduce(dir.path(), &opts, &mut |_| {}).unwrap_err();
-        assert!(
-            matches!(err, ReproduceError::Config { number: 12, .. }),
-            "{err:?}"
-        );
-        assert!(err.to_string().contains("fig12_straight_body"), "{err}");
     }
 }

@@ -512,7 +512,9 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         let d = &docs[g];
         configure(&d.doc, &d.label, &specs, values, &args.estimator).map_err(|e| format!("{e:#}"))
     };
-    tune::check_grids(&setup, groups.len(), &configure, &|i| args.params[i].clone())?;
+    tune::check_grids(&setup, groups.len(), &configure, &|i| {
+        args.params[i].clone()
+    })?;
     let texts: Vec<String> = docs.iter().map(|d| d.doc.to_string()).collect();
     let fingerprint = tune::fingerprint(&setup, &groups, &texts);
     install_ctrl_c();

@@ -108,9 +108,8 @@ pub struct LogFlags {
 
 /// Parses `R,P,Y` (three finite numbers).
 pub fn parse_rpy(s: &str) -> std::result::Result<[f64; 3], String> {
-    let v = numbers(s).ok_or_else(|| {
-        format!("expected three finite numbers `R,P,Y` in degrees, got `{s}`")
-    })?;
+    let v = numbers(s)
+        .ok_or_else(|| format!("expected three finite numbers `R,P,Y` in degrees, got `{s}`"))?;
     <[f64; 3]>::try_from(v)
         .map_err(|_| format!("expected three numbers `R,P,Y` in degrees, got `{s}`"))
 }

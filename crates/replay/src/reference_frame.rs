@@ -60,10 +60,8 @@ impl ReferenceFrame {
             origin: Geodetic::from_degrees(lat, lon, h),
             yaw_rad: yaw.to_radians(),
         };
-        let ok = lat.abs() <= 90.0
-            && lon.abs() <= 180.0
-            && (-1e4..=1e5).contains(&h)
-            && yaw.is_finite();
+        let ok =
+            lat.abs() <= 90.0 && lon.abs() <= 180.0 && (-1e4..=1e5).contains(&h) && yaw.is_finite();
         if ok {
             Ok(frame)
         } else {

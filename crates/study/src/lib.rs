@@ -26,6 +26,7 @@ pub mod figures;
 pub mod replay;
 pub mod reproduce;
 pub mod robustness;
+pub mod sweep_report;
 pub mod tune;
 
 /// An error in what the user asked for (command-line arguments, input

@@ -19,6 +19,8 @@
 
 use std::path::Path;
 
+pub mod sequence;
+
 use vdbench_estimator::cascade::CascadeParams;
 use vdbench_estimator::SensorNoise;
 use vdbench_plot::FigureFiles;

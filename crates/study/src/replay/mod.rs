@@ -54,9 +54,9 @@ pub mod tables;
 #[cfg(test)]
 mod tests;
 
-pub use open::{list_topics, open_log, LogOptions};
 pub use noise::{assumed_noise, AssumedNoise, ImuFacts, ImuNoiseEstimate};
 use noise::{HEADING_CHECK_MIN_SPEED_MPS, RESIDUAL_MIN_SPEED_MPS};
+pub use open::{list_topics, open_log, LogOptions};
 pub use plot::plot_first_seed;
 pub use report::{
     markdown_report, verdict, ReportContext, THESIS_DR_RANGE_M, THESIS_VEL_RANGE_MPS,
