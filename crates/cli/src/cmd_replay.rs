@@ -312,17 +312,17 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
     let raw = open_log(&args.log, &args.log_flags.log_options())?;
     if let Some(dir) = &args.export_log {
-        crate::replay_outputs::export_log(dir, &params, &raw, seeds[0])?;
+        vdbench_study::replay::outputs::export_log(dir, &params, &raw, seeds[0])?;
     }
     if raw.reference_track().is_none() {
-        return crate::replay_outputs::unscored(&params, &raw, &estimators, seeds[0], &out_dir);
+        return vdbench_study::replay::outputs::unscored(&params, &raw, &estimators, seeds[0], &out_dir);
     }
     // An earlier replay's metrics.json / failed.csv go first (issue 26).
-    crate::run_report::clear_run_index(&out_dir)?;
+    vdbench_study::run_report::clear_run_index(&out_dir)?;
     let ex = match experiment(&params, &raw, &estimators, &seeds) {
         Ok(ex) => ex,
         Err(e) => {
-            crate::run_report::mark_run_failed(&out_dir, seeds[0], &e);
+            vdbench_study::run_report::mark_run_failed(&out_dir, seeds[0], &e);
             return Err(e);
         }
     };
@@ -416,8 +416,8 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
             .with_context(|| format!("writing {}", report_path.display()))?;
         println!("wrote report {}", report_path.display());
     }
-    crate::run_report::write_failed(&out_dir, &failures)?;
-    match crate::run_report::failures_error(&failures, &out_dir) {
+    vdbench_study::run_report::write_failed(&out_dir, &failures)?;
+    match vdbench_study::run_report::failures_error(&failures, &out_dir) {
         Some(e) => Err(e),
         None => Ok(()),
     }
@@ -493,9 +493,9 @@ fn write_first_seed(
         .filter(|(n, _)| !first_run.result.failed(n))
         .cloned()
         .collect();
-    files.extend(crate::replay_outputs::estimate_files(&est_dir, &ok));
+    files.extend(vdbench_study::replay::outputs::estimate_files(&est_dir, &ok));
     let produced: Vec<String> = ok.iter().map(|(n, _)| n.clone()).collect();
-    crate::run_report::remove_stale(&est_dir, &produced)?;
+    vdbench_study::run_report::remove_stale(&est_dir, &produced)?;
     files.push((
         out_dir.join("metrics.json"),
         vdbench_sweep::files::run_metrics_json(
@@ -592,7 +592,7 @@ fn print_summary(
         .iter()
         .find_map(|(_, c)| c.as_ref().map(|c| c.span_s.0))
         .unwrap_or(0.0);
-    if let Some(note) = crate::run_report::unequal_coverage_note(&coverage, t0) {
+    if let Some(note) = vdbench_study::run_report::unequal_coverage_note(&coverage, t0) {
         writeln!(out, "{note}")?;
     }
     match bound {

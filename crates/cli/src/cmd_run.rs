@@ -4,8 +4,8 @@
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use vdbench_cli::run_files::RunFiles;
-use vdbench_cli::run_report;
+use vdbench_study::run_files::RunFiles;
+use vdbench_study::run_report;
 use vdbench_cli::UsageError;
 use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
 use vdbench_rosbag::export::McapSink;
@@ -265,7 +265,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if let Some(e) = run_report::failures_error(&failures, &out_dir) {
         return Err(e);
     }
-    vdbench_cli::run_files::check_finite(&run)
+    vdbench_study::run_files::check_finite(&run)
 }
 
 /// Loads the scenario, applying `--set` and then `--estimators` (as an

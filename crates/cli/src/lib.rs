@@ -22,9 +22,6 @@ pub mod cmd_tune;
 pub mod log_flags;
 pub mod progress;
 pub mod provenance;
-pub mod replay_outputs;
-pub mod run_files;
-pub mod run_report;
 pub mod sweep_failed;
 
 pub use vdbench_study::UsageError;

@@ -19,6 +19,7 @@
 //! atomically.
 #![warn(missing_docs)]
 
+pub mod allan;
 pub mod calibrate;
 pub mod claims;
 pub mod estimators;
@@ -26,6 +27,8 @@ pub mod figures;
 pub mod replay;
 pub mod reproduce;
 pub mod robustness;
+pub mod run_files;
+pub mod run_report;
 pub mod sweep_report;
 pub mod tune;
 

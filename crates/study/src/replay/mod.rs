@@ -47,6 +47,7 @@ pub mod mcap;
 pub mod noise;
 pub mod open;
 pub mod outage;
+pub mod outputs;
 pub mod plot;
 pub mod receiver;
 pub mod report;

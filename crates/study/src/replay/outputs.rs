@@ -6,8 +6,8 @@ use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use vdbench_replay::frontend::drop_repeats;
 use vdbench_replay::{logcsv, DriveFormat, RawDrive};
-use vdbench_study::estimators::NamedEstimator;
-use vdbench_study::replay::{self, input_error, ReplayParams};
+use crate::estimators::NamedEstimator;
+use crate::replay::{self, input_error, ReplayParams};
 use vdbench_sweep::files as output;
 use vdbench_sweep::write_atomic;
 
