@@ -192,51 +192,22 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let removed = run_report::remove_stale(&est_dir, &produced)?;
     files.retain(|f| f.exists());
     let mut out = std::io::stdout().lock();
-    writeln!(
-        out,
-        "scenario {} (seed {}): {} s, {} truth samples, {} GNSS fixes, {} IMU samples; GNSS RMSE {:.3} m",
-        scenario.name,
-        args.seed,
-        scenario.sim.sim.duration_s,
-        run.counts[0],
-        run.counts[1],
-        run.counts[2],
-        run.result.gnss_rmse_m
+    vdbench_study::run_report::write_summary(
+        &mut out,
+        &vdbench_study::run_report::RunSummary {
+            scenario: &scenario.name,
+            seed: args.seed,
+            duration_s: scenario.sim.sim.duration_s,
+            run: &run,
+            coverage: &coverage,
+            noise: &scenario.noise,
+            floor: floor.as_ref(),
+            floor_skipped: skip_note(args.no_floor),
+            files: files.len(),
+            out_dir: &out_dir,
+            removed,
+        },
     )?;
-    write_metrics_table(&mut out, &run.result.per_estimator)?;
-    if let Some(note) = run_report::unequal_coverage_note(&coverage, 0.0) {
-        writeln!(out, "{note}")?;
-    }
-    // SPEC §4: ins-ekf's own model in steady state — a reference, not a limit
-    // of this motion (the truth is not white-acceleration noise).
-    match vdbench_estimator::bound::steady_state_bound(&scenario.noise) {
-        Ok(b) => {
-            write!(out, "{:<10}", "ekf model")?;
-            for v in [b.pos_rmse_m, b.dr_pos_rmse_m, b.vel_rmse_mps] {
-                write!(out, " {:>9}", fmt3(v))?;
-            }
-            writeln!(
-                out,
-                "   (ins-ekf model steady state: the best any estimator could do if the motion were \
-                 ins-ekf's white-acceleration process; settles after {:.1} s)",
-                b.settling_time_s
-            )?;
-        }
-        Err(e) => writeln!(out, "ins-ekf model steady state: not available ({e})")?,
-    }
-    match &floor {
-        Some(f) => {
-            vdbench_sweep::floor_report::write_floor_rows(&mut out, f, &run.result.per_estimator)?
-        }
-        None => writeln!(out, "floor (CRB): {}", skip_note(args.no_floor))?,
-    }
-    writeln!(out, "wrote {} files to {}", files.len(), out_dir.display())?;
-    if removed > 0 {
-        writeln!(
-            out,
-            "removed {removed} stale estimates file(s) of estimators not in this run"
-        )?;
-    }
     if let Some(c) = &collected {
         let fig_dir = out_dir.join("figures");
         let caption = vdbench_study::figures::caption(
@@ -292,51 +263,6 @@ fn load(args: &RunArgs) -> Result<Scenario> {
         assignments.push(format!("estimators.run=[{}]", quoted.join(", ")));
     }
     Ok(config::load_scenario_with_overrides(&src, &assignments)?)
-}
-
-/// The metrics table: one row per estimator.
-fn write_metrics_table(
-    out: &mut impl Write,
-    per_estimator: &[(String, vdbench_sweep::Metrics)],
-) -> std::io::Result<()> {
-    const COLUMNS: [(&str, &str); 9] = [
-        ("coverage", "cover %"),
-        ("pos_rmse_m", "pos m"),
-        ("dr_rmse_m", "DR m"),
-        ("vel_rmse_mps", "vel m/s"),
-        ("heading_rmse_deg", "ψ °"),
-        ("yaw_rate_rmse_dps", "r °/s"),
-        ("vel_ss_ratio", "ss ratio"),
-        ("nees_pos", "NEES pos"),
-        ("nees_vel", "NEES vel"),
-    ];
-    write!(out, "{:<10}", "estimator")?;
-    for (_, title) in COLUMNS {
-        write!(out, " {title:>9}")?;
-    }
-    writeln!(out)?;
-    for (name, m) in per_estimator {
-        write!(out, "{name:<10}")?;
-        for (metric, _) in COLUMNS {
-            let v = m.get(metric).unwrap_or(f64::NAN);
-            let cell = if metric == "coverage" {
-                run_report::coverage_cell(v)
-            } else {
-                fmt3(v)
-            };
-            write!(out, " {cell:>9}")?;
-        }
-        writeln!(out)?;
-    }
-    Ok(())
-}
-
-fn fmt3(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.3}")
-    } else {
-        "-".to_string()
-    }
 }
 
 /// Why the run has no floor: asked (`--no-floor`) or too long.

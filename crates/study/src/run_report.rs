@@ -147,3 +147,128 @@ pub fn remove_stale(est_dir: &Path, produced: &[String]) -> Result<usize> {
     }
     Ok(removed)
 }
+
+/// What `vdbench run` prints after its files are written.
+pub struct RunSummary<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// The run's seed.
+    pub seed: u64,
+    /// Simulated duration \[s\].
+    pub duration_s: f64,
+    /// The streamed run.
+    pub run: &'a vdbench_sweep::StreamedRun,
+    /// Each estimator's coverage.
+    pub coverage: &'a [(String, Option<Coverage>)],
+    /// What the estimators assume (the `ins-ekf` model steady state).
+    pub noise: &'a vdbench_estimator::SensorNoise,
+    /// The true floor, when computed.
+    pub floor: Option<&'a vdbench_sweep::floor::Floor>,
+    /// Why the floor was not computed (printed without one).
+    pub floor_skipped: String,
+    /// Files written.
+    pub files: usize,
+    /// The output directory.
+    pub out_dir: &'a Path,
+    /// Stale estimates files removed.
+    pub removed: usize,
+}
+
+/// The terminal summary of `vdbench run`: counts, the metrics table, the
+/// unequal-coverage note, the `ins-ekf` model steady state, the floor and
+/// what was written.
+pub fn write_summary(out: &mut impl std::io::Write, r: &RunSummary<'_>) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "scenario {} (seed {}): {} s, {} truth samples, {} GNSS fixes, {} IMU samples; GNSS RMSE {:.3} m",
+        r.scenario,
+        r.seed,
+        r.duration_s,
+        r.run.counts[0],
+        r.run.counts[1],
+        r.run.counts[2],
+        r.run.result.gnss_rmse_m
+    )?;
+    write_metrics_table(out, &r.run.result.per_estimator)?;
+    if let Some(note) = unequal_coverage_note(r.coverage, 0.0) {
+        writeln!(out, "{note}")?;
+    }
+    // SPEC §4: ins-ekf's own model in steady state — a reference, not a limit
+    // of this motion (the truth is not white-acceleration noise).
+    match vdbench_estimator::bound::steady_state_bound(r.noise) {
+        Ok(b) => {
+            write!(out, "{:<10}", "ekf model")?;
+            for v in [b.pos_rmse_m, b.dr_pos_rmse_m, b.vel_rmse_mps] {
+                write!(out, " {:>9}", fmt3(v))?;
+            }
+            writeln!(
+                out,
+                "   (ins-ekf model steady state: the best any estimator could do if the motion were \
+                 ins-ekf's white-acceleration process; settles after {:.1} s)",
+                b.settling_time_s
+            )?;
+        }
+        Err(e) => writeln!(out, "ins-ekf model steady state: not available ({e})")?,
+    }
+    match r.floor {
+        Some(f) => {
+            vdbench_sweep::floor_report::write_floor_rows(out, f, &r.run.result.per_estimator)?
+        }
+        None => writeln!(out, "floor (CRB): {}", r.floor_skipped)?,
+    }
+    writeln!(out, "wrote {} files to {}", r.files, r.out_dir.display())?;
+    if r.removed > 0 {
+        writeln!(
+            out,
+            "removed {} stale estimates file(s) of estimators not in this run",
+            r.removed
+        )?;
+    }
+    Ok(())
+}
+
+/// The metrics table: one row per estimator.
+pub fn write_metrics_table(
+    out: &mut impl std::io::Write,
+    per_estimator: &[(String, vdbench_sweep::Metrics)],
+) -> std::io::Result<()> {
+    const COLUMNS: [(&str, &str); 9] = [
+        ("coverage", "cover %"),
+        ("pos_rmse_m", "pos m"),
+        ("dr_rmse_m", "DR m"),
+        ("vel_rmse_mps", "vel m/s"),
+        ("heading_rmse_deg", "ψ °"),
+        ("yaw_rate_rmse_dps", "r °/s"),
+        ("vel_ss_ratio", "ss ratio"),
+        ("nees_pos", "NEES pos"),
+        ("nees_vel", "NEES vel"),
+    ];
+    write!(out, "{:<10}", "estimator")?;
+    for (_, title) in COLUMNS {
+        write!(out, " {title:>9}")?;
+    }
+    writeln!(out)?;
+    for (name, m) in per_estimator {
+        write!(out, "{name:<10}")?;
+        for (metric, _) in COLUMNS {
+            let v = m.get(metric).unwrap_or(f64::NAN);
+            let cell = if metric == "coverage" {
+                coverage_cell(v)
+            } else {
+                fmt3(v)
+            };
+            write!(out, " {cell:>9}")?;
+        }
+        writeln!(out)?;
+    }
+    Ok(())
+}
+
+fn fmt3(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3}")
+    } else {
+        "-".to_string()
+    }
+}
+

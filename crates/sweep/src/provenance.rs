@@ -3,6 +3,7 @@
 //! meta.json of every run, sweep and replay, and the resume store's key.
 
 use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
 
 /// The git revision the binary was built from, or "unknown" (no `.git`, no
 /// `git`; `VDBENCH_GIT_REVISION` at build time overrides).
@@ -58,6 +59,53 @@ pub fn block(command_line: &[String], inputs: &[String], inputs_hash: &str) -> V
     })
 }
 
+/// Every file under `path` (itself if a file), sorted, so a directory hashes
+/// the same whatever order the file system lists it in.
+fn files_under(path: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    if path.is_dir() {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(path)?
+            .map(|e| e.map(|e| e.path()))
+            .collect::<Result<_, _>>()?;
+        entries.sort();
+        for e in entries {
+            files_under(&e, out)?;
+        }
+    } else {
+        out.push(path.to_path_buf());
+    }
+    Ok(())
+}
+
+/// The provenance block (of the command `command_line`) for a result made from `inputs` (files or
+/// directories, read whole; `extra` are further inputs that are not files,
+/// e.g. `--set` overrides, as `(name, text)`).
+pub fn files_block(
+    command_line: &[String],
+    inputs: &[&Path],
+    extra: &[(String, String)],
+) -> std::io::Result<Value> {
+    let mut files = Vec::new();
+    for p in inputs {
+        files_under(p, &mut files)?;
+    }
+    let contents: Vec<(String, Vec<u8>)> = files
+        .iter()
+        .map(|f| Ok((f.display().to_string(), std::fs::read(f)?)))
+        .collect::<std::io::Result<_>>()?;
+    let names: Vec<String> = contents
+        .iter()
+        .map(|(n, _)| n.clone())
+        .chain(extra.iter().map(|(n, _)| n.clone()))
+        .collect();
+    let hash = inputs_hash(
+        contents
+            .iter()
+            .map(|(n, b)| (n.as_str(), b.as_slice()))
+            .chain(extra.iter().map(|(n, t)| (n.as_str(), t.as_bytes()))),
+    );
+    Ok(block(command_line, &names, &hash))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -79,5 +127,23 @@ mod tests {
         let b = block(&["vdbench".into(), "run".into()], &["x.toml".into()], "00");
         assert_eq!(b["command_line"][1], "run");
         assert_eq!(b["git_revision"], GIT_REVISION);
+    }
+
+    #[test]
+    fn a_directory_hashes_its_files_in_sorted_order_and_content_matters() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("b.txt"), "2").unwrap();
+        std::fs::write(dir.path().join("a.txt"), "1").unwrap();
+        let b1 = files_block(&[], &[dir.path()], &[]).unwrap();
+        let names = b1["inputs"].as_array().unwrap();
+        assert!(names[0].as_str().unwrap().ends_with("a.txt"));
+        assert!(names[1].as_str().unwrap().ends_with("b.txt"));
+        std::fs::write(dir.path().join("b.txt"), "3").unwrap();
+        let b2 = files_block(&[], &[dir.path()], &[]).unwrap();
+        assert_ne!(b1["inputs_fnv1a64"], b2["inputs_fnv1a64"]);
+        let b3 = files_block(&[], &[dir.path()], &[("--set".into(), "x=1".into())]).unwrap();
+        assert_ne!(b2["inputs_fnv1a64"], b3["inputs_fnv1a64"]);
+        assert!(b3["git_revision"].is_string() && b3["rustc"].is_string());
+        assert!(files_block(&[], &[std::path::Path::new("/no/such/file")], &[]).is_err());
     }
 }
