@@ -21,6 +21,7 @@
 //! atomically.
 #![warn(missing_docs)]
 
+pub mod allan;
 pub mod calibrate;
 pub mod claims;
 pub mod estimators;
@@ -29,6 +30,10 @@ pub mod replay;
 pub mod reproduce;
 pub mod robustness;
 pub mod run_mcap;
+pub mod run_files;
+pub mod run_report;
+pub mod sweep_report;
+pub mod tune;
 
 /// An error in what the user asked for (command-line arguments, input
 /// files) rather than in the machine: `vdbench` exits with status 2.
