@@ -340,10 +340,7 @@ fn crate_roots() -> Vec<std::path::PathBuf> {
 /// test fails when one of them is gone, so that it leaves this list too.
 /// The binary's two are left to the change that moves sweep reporting and
 /// tune orchestration out of crates/cli (issue 24, "thin").
-const KNOWN_LOOPS: [&str; 2] = [
-    "crates/cli/src/lib.rs: cmd_sweep, cmd_sweep_shard",
-    "crates/cli/src/lib.rs: cmd_tune, tune_replay",
-];
+const KNOWN_LOOPS: [&str; 1] = ["crates/cli/src/lib.rs: cmd_sweep, cmd_sweep_shard"];
 
 /// No import loop inside a crate (issue 24): the sibling modules of every
 /// crate form no cycle (ARCHITECTURE.md, "Crate graph").
