@@ -84,7 +84,7 @@ def monte_carlo():
 
 
 def issue11():
-    """{label: peak RSS KiB} of issue11.txt (benches/issue11/run.sh)."""
+    """{label: peak RSS KiB} of issue11.txt (benches/long_runs/run.sh)."""
     return {label.strip(): int(kib) for label, kib in re.findall(r"^(\S.*?)\s+peak RSS\s+(\d+) KiB", read("issue11.txt"), re.M)}
 
 

@@ -338,9 +338,9 @@ fn crate_roots() -> Vec<std::path::PathBuf> {
 /// Import loops that are known and left to another change, as
 /// `crate root: module, module` (the loop's sibling modules, sorted). The
 /// test fails when one of them is gone, so that it leaves this list too.
-/// The binary's two are left to the change that moves sweep reporting and
-/// tune orchestration out of crates/cli (issue 24, "thin").
-const KNOWN_LOOPS: [&str; 1] = ["crates/cli/src/lib.rs: cmd_sweep, cmd_sweep_shard"];
+/// Empty since issue 24 ("thin2"): what `sweep` and `sweep merge` share
+/// moved below both (cli's sweep_outputs), tune's replay groups into study.
+const KNOWN_LOOPS: [&str; 0] = [];
 
 /// No import loop inside a crate (issue 24): the sibling modules of every
 /// crate form no cycle (ARCHITECTURE.md, "Crate graph").

@@ -16,8 +16,8 @@ use std::time::Duration;
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use vdbench_study::run_files::CORE_METRICS;
 use vdbench_config::SourceDoc;
+use vdbench_study::run_files::CORE_METRICS;
 use vdbench_sweep::{run_streamed, NoSink};
 
 use crate::common::{root, scenario, tempdir};

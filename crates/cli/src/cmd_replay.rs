@@ -16,11 +16,10 @@ use vdbench_study::estimators::{
     ESTIMATOR_NAMES,
 };
 use vdbench_study::replay::{
-    self, ablations, experiment, gnss_description, markdown_report, open_log, outage, outputs,
-    plot_first_seed, simulate_comparison, validate, ReplayParams, ReportContext, SimComparison,
+    self, ablations, experiment, gnss_description, open_log, outputs, plot_first_seed,
+    simulate_comparison, validate, ReplayParams, ReportContext, SimComparison,
 };
 pub use vdbench_study::replay::{GnssChoice, GradeChoice, HeadingChoice, ImuNoiseChoice};
-use vdbench_sweep::write_atomic;
 
 use crate::UsageError;
 
@@ -312,7 +311,13 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         vdbench_study::replay::outputs::export_log(dir, &params, &raw, seeds[0])?;
     }
     if raw.reference_track().is_none() {
-        return vdbench_study::replay::outputs::unscored(&params, &raw, &estimators, seeds[0], &out_dir);
+        return vdbench_study::replay::outputs::unscored(
+            &params,
+            &raw,
+            &estimators,
+            seeds[0],
+            &out_dir,
+        );
     }
     // An earlier replay's metrics.json / failed.csv go first (issue 26).
     vdbench_study::run_report::clear_run_index(&out_dir)?;
@@ -335,7 +340,8 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
     let provenance = crate::provenance::block(&inputs, &[])
         .with_context(|| format!("hashing the inputs under {}", args.log.display()))?;
-    let files = outputs::write_first_seed(&ex, &out_dir, &log_name, &seeds, provenance, args.warmup)?;
+    let files =
+        outputs::write_first_seed(&ex, &out_dir, &log_name, &seeds, provenance, args.warmup)?;
     let bound = vdbench_estimator::bound::steady_state_bound(&ex.assumed.noise);
     outputs::print_summary(&params, &ex, &log_name, &seeds, &bound, files, &out_dir)?;
     if let Some(path) = &args.mcap {
@@ -343,20 +349,9 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         println!("wrote {} (Foxglove: docs/FOXGLOVE.md)", p.display());
     }
 
+    outputs::print_outages(&ex, &params.outages_s, seeds[0]);
     let first_run = &ex.runs[0];
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
-    if !params.outages_s.is_empty() {
-        for r in outage::containment(traces, &ex.reference, &params.outages_s) {
-            println!(
-                "outage (seed {}): {} inside its 3σ on {:.1} % of {} estimates, max error {:.2} m",
-                seeds[0],
-                r.estimator,
-                100.0 * r.inside,
-                r.n,
-                r.max_error_m
-            );
-        }
-    }
     if args.plot {
         let written = plot_first_seed(&out_dir, &log_name, &ex.reference, &first_run.gnss, traces)?;
         println!(
@@ -366,58 +361,76 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     }
 
     if let Some(report_path) = &args.report {
-        let sims = sim_comparisons(&args.compare_sim, &estimators, &seeds, args.jobs)?;
-        let ablation = if args.ablation {
-            ablations(&params, &raw, &estimators, &seeds)?
-        } else {
-            Vec::new()
+        let run = Replayed {
+            params: &params,
+            raw: &raw,
+            ex: &ex,
+            estimators: &estimators,
+            seeds: &seeds,
         };
-        let ctx = ReportContext {
-            command: command_line(),
-            log_name: &log_name,
-            data: &ex.first,
-            facts: &ex.facts,
-            assumed: &ex.assumed,
-            gnss_desc: &gnss_description(&params),
-            mc: &ex.mc,
-            bound: bound.ok(),
-            sims: &sims,
-            ablation: &ablation,
-            heading: args.heading,
-            grade: args.grade,
-            warmup_s: args.warmup,
-            coverage: ex.coverage,
-            oracle: replay::oracle_options(&params),
-            with_zupt: estimators
-                .iter()
-                .filter(
-                    |e| matches!(&e.config, vdbench_estimator::EstimatorConfig::EsIns(p) if p.zupt),
-                )
-                .map(|e| e.name.clone())
-                .collect(),
-        };
-        let mut text = markdown_report(&ctx);
-        if !params.outages_s.is_empty() {
-            let rows = outage::containment(traces, &ex.reference, &params.outages_s);
-            text.push_str(&outage::containment_markdown(
-                &rows,
-                &params.outages_s,
-                seeds[0],
-            ));
-        }
-        if let Some(parent) = report_path.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent)
-                .with_context(|| format!("creating {}", parent.display()))?;
-        }
-        write_atomic(report_path, text.as_bytes())
-            .with_context(|| format!("writing {}", report_path.display()))?;
-        println!("wrote report {}", report_path.display());
+        report(args, &run, &log_name, bound.ok(), report_path)?;
     }
     vdbench_study::run_report::write_failed(&out_dir, &failures)?;
     match vdbench_study::run_report::failures_error(&failures, &out_dir) {
         Some(e) => Err(e),
         None => Ok(()),
     }
+}
+
+/// What one replay ran, for the report.
+struct Replayed<'a> {
+    params: &'a ReplayParams,
+    raw: &'a vdbench_replay::RawDrive,
+    ex: &'a vdbench_study::replay::Experiment,
+    estimators: &'a [NamedEstimator],
+    seeds: &'a [u64],
+}
+
+/// `--report`: the simulated comparisons and ablations it asks for, then
+/// the Markdown report ([`outputs::write_report`]).
+fn report(
+    args: &ReplayArgs,
+    run: &Replayed<'_>,
+    log_name: &str,
+    bound: Option<vdbench_estimator::bound::Bound>,
+    report_path: &Path,
+) -> Result<()> {
+    let sims = sim_comparisons(&args.compare_sim, run.estimators, run.seeds, args.jobs)?;
+    let ablation = if args.ablation {
+        ablations(run.params, run.raw, run.estimators, run.seeds)?
+    } else {
+        Vec::new()
+    };
+    let ctx = ReportContext {
+        command: crate::provenance::shell_command_line(),
+        log_name,
+        data: &run.ex.first,
+        facts: &run.ex.facts,
+        assumed: &run.ex.assumed,
+        gnss_desc: &gnss_description(run.params),
+        mc: &run.ex.mc,
+        bound,
+        sims: &sims,
+        ablation: &ablation,
+        heading: args.heading,
+        grade: args.grade,
+        warmup_s: args.warmup,
+        coverage: run.ex.coverage,
+        oracle: replay::oracle_options(run.params),
+        with_zupt: run
+            .estimators
+            .iter()
+            .filter(|e| matches!(&e.config, vdbench_estimator::EstimatorConfig::EsIns(p) if p.zupt))
+            .map(|e| e.name.clone())
+            .collect(),
+    };
+    outputs::write_report(
+        report_path,
+        &ctx,
+        run.ex,
+        &run.params.outages_s,
+        run.seeds[0],
+    )
 }
 
 /// The estimators to run: `--estimators`, else `--config`'s
@@ -448,21 +461,6 @@ fn estimators_of(args: &ReplayArgs) -> Result<Vec<NamedEstimator>> {
         );
     }
     Ok(estimators)
-}
-
-/// The command as typed, `vdbench` for the program.
-fn command_line() -> String {
-    let mut parts = vec!["vdbench".to_string()];
-    parts.extend(std::env::args().skip(1).map(|a| {
-        if a.chars()
-            .all(|c| c.is_ascii_alphanumeric() || "-_./,=+:".contains(c))
-        {
-            a
-        } else {
-            format!("'{}'", a.replace('\'', r"'\''"))
-        }
-    }));
-    parts.join(" ")
 }
 
 fn sim_comparisons(

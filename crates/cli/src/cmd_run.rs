@@ -4,15 +4,14 @@
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use vdbench_study::run_files::RunFiles;
-use vdbench_study::run_report;
 use vdbench_cli::UsageError;
 use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
+use vdbench_study::run_files::{Collected, RunFiles};
 use vdbench_study::run_mcap::McapSink;
+use vdbench_study::run_report;
 use vdbench_sweep::coverage::Coverage;
-use vdbench_sweep::floor::{floor_applies, floor_skipped};
+use vdbench_sweep::floor::{floor_applies, floor_skipped, Floor};
 use vdbench_sweep::stream::Tee;
-use vdbench_sweep::write_atomic;
 
 /// Arguments of `vdbench run`.
 #[derive(Debug, clap::Args)]
@@ -138,49 +137,22 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // The true floor (causal CRB of the run's deterministic unknowns). It
     // keeps every sample's sensitivities, so long runs skip it: the run
     // itself stays in constant memory (issue 11).
-    let floor = if !args.no_floor && floor_applies(&scenario.sim) {
-        Some(
-            vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s)
-                .with_context(|| format!("computing the floor of scenario {}", scenario.name))?,
-        )
-    } else {
-        None
-    };
+    let floor = true_floor(args, &scenario)?;
     let (mut files, collected) = sink.commit()?;
     files.extend(mcap.map(McapSink::commit).transpose()?);
     // Provenance (issue 12): code revision, rustc, command line, inputs.
-    let overrides: Vec<(String, String)> = args
-        .set
-        .iter()
-        .map(|s| ("--set".to_string(), s.clone()))
-        .chain(
-            args.estimators
-                .iter()
-                .map(|e| ("--estimators".to_string(), e.join(","))),
-        )
-        .collect();
-    let meta = serde_json::json!({
-        "scenario": scenario.name,
-        "seed": args.seed,
-        "provenance": vdbench_cli::provenance::block(&[args.scenario.as_path()], &overrides)
-            .with_context(|| format!("hashing {}", args.scenario.display()))?,
-    });
-    let meta_path = out_dir.join("meta.json");
-    write_atomic(&meta_path, format!("{meta:#}\n").as_bytes())
-        .with_context(|| format!("writing {}", meta_path.display()))?;
-    files.push(meta_path);
-    let metrics_path = out_dir.join("metrics.json");
-    let metrics = vdbench_sweep::floor_report::with_block(
-        &vdbench_sweep::files::run_metrics_json(&scenario.name, args.seed, &run.result, &coverage),
-        "crb",
-        &match &floor {
-            Some(f) => vdbench_sweep::floor_report::crb_json(f, &run.result.per_estimator),
-            None => serde_json::json!({ "skipped": skip_note(args.no_floor) }),
-        },
-    );
-    write_atomic(&metrics_path, metrics.as_bytes())
-        .with_context(|| format!("writing {}", metrics_path.display()))?;
-    files.push(metrics_path);
+    let provenance = vdbench_cli::provenance::block(&[args.scenario.as_path()], &overrides(args))
+        .with_context(|| format!("hashing {}", args.scenario.display()))?;
+    let index = run_report::RunIndex {
+        scenario: &scenario.name,
+        seed: args.seed,
+        provenance,
+        run: &run,
+        coverage: &coverage,
+        floor: floor.as_ref(),
+        floor_skipped: skip_note(args.no_floor),
+    };
+    run_report::write_run_index(&out_dir, &index, &mut files)?;
     run_report::write_failed(&out_dir, &failures)?;
     // A failed estimator's (empty) estimates are not kept: failed.csv and
     // metrics.json say it failed.
@@ -209,34 +181,74 @@ pub fn run(args: &RunArgs) -> Result<()> {
         },
     )?;
     if let Some(c) = &collected {
-        let fig_dir = out_dir.join("figures");
-        let caption = vdbench_study::figures::caption(
-            &format!("vdbench run {}", args.scenario.display()),
-            &scenario.name,
-            &scenario.estimator_params.cascade,
-            &scenario.noise,
-            args.seed,
-        );
-        let view = vdbench_study::figures::RunView {
-            truth: &c.truth,
-            gnss: &c.gnss,
-            imu: &c.imu,
-            estimates: &c.estimates,
-            caption: &caption,
-        };
-        let figs = vdbench_study::figures::run_figures(&fig_dir, &view)
-            .with_context(|| format!("drawing figures into {}", fig_dir.display()))?;
-        writeln!(
-            out,
-            "drew {} figures (PNG + SVG) in {}",
-            figs.len(),
-            fig_dir.display()
-        )?;
+        draw_figures(args, &scenario, c, &out_dir, &mut out)?;
     }
     if let Some(e) = run_report::failures_error(&failures, &out_dir) {
         return Err(e);
     }
     vdbench_study::run_files::check_finite(&run)
+}
+
+/// The provenance's overrides: every `--set` and `--estimators`, as typed.
+fn overrides(args: &RunArgs) -> Vec<(String, String)> {
+    args.set
+        .iter()
+        .map(|s| ("--set".to_string(), s.clone()))
+        .chain(
+            args.estimators
+                .iter()
+                .map(|e| ("--estimators".to_string(), e.join(","))),
+        )
+        .collect()
+}
+
+/// The true floor (causal CRB of the run's deterministic unknowns). It
+/// keeps every sample's sensitivities, so long runs skip it: the run
+/// itself stays in constant memory (issue 11).
+fn true_floor(args: &RunArgs, scenario: &Scenario) -> Result<Option<Floor>> {
+    Ok(if !args.no_floor && floor_applies(&scenario.sim) {
+        Some(
+            vdbench_sweep::floor::floor_of(&scenario.sim, scenario.metrics.warmup_s)
+                .with_context(|| format!("computing the floor of scenario {}", scenario.name))?,
+        )
+    } else {
+        None
+    })
+}
+
+/// `--plot`: the cascade's figures of the collected streams, and a line
+/// saying where they went.
+fn draw_figures(
+    args: &RunArgs,
+    scenario: &Scenario,
+    c: &Collected,
+    out_dir: &Path,
+    out: &mut impl Write,
+) -> Result<()> {
+    let fig_dir = out_dir.join("figures");
+    let caption = vdbench_study::figures::caption(
+        &format!("vdbench run {}", args.scenario.display()),
+        &scenario.name,
+        &scenario.estimator_params.cascade,
+        &scenario.noise,
+        args.seed,
+    );
+    let view = vdbench_study::figures::RunView {
+        truth: &c.truth,
+        gnss: &c.gnss,
+        imu: &c.imu,
+        estimates: &c.estimates,
+        caption: &caption,
+    };
+    let figs = vdbench_study::figures::run_figures(&fig_dir, &view)
+        .with_context(|| format!("drawing figures into {}", fig_dir.display()))?;
+    writeln!(
+        out,
+        "drew {} figures (PNG + SVG) in {}",
+        figs.len(),
+        fig_dir.display()
+    )?;
+    Ok(())
 }
 
 /// Loads the scenario, applying `--set` and then `--estimators` (as an

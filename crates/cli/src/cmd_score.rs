@@ -10,10 +10,11 @@
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::PathBuf;
-use vdbench_external::trajectory::{read_columns, read_estimates, read_truth, TrajectoryError};
-use vdbench_sweep::score::{score_trajectory_on_grid, Association, ScoreOptions, ScoreReport};
-use vdbench_sweep::{write_atomic, Metrics, MetricsConfig};
-use vdbench_types::GnssFix;
+use vdbench_external::trajectory::{
+    imu_times, read_estimates, read_gnss_positions, read_truth, TrajectoryError,
+};
+use vdbench_sweep::score::{score_trajectory_on_grid, Association, ScoreOptions};
+use vdbench_sweep::{write_atomic, MetricsConfig};
 
 use crate::UsageError;
 
@@ -105,40 +106,6 @@ fn metrics_config(args: &ScoreArgs) -> Result<MetricsConfig> {
     Ok(cfg)
 }
 
-fn write_table(out: &mut impl Write, name: &str, r: &ScoreReport, m: &Metrics) -> Result<()> {
-    writeln!(
-        out,
-        "{name}: {} of {} estimates matched{}",
-        r.n_matched,
-        r.n_estimates,
-        r.alignment.map_or(String::new(), |a| format!(
-            "; aligned by θ = {:.4}°, t = ({:.3}, {:.3}) m",
-            a.theta_rad.to_degrees(),
-            a.t_m[0],
-            a.t_m[1]
-        ))
-    )?;
-    for (metric, v) in m.iter() {
-        let shown = if v.is_finite() {
-            format!("{v:.6}")
-        } else {
-            "-".into()
-        };
-        writeln!(out, "  {metric:<20} {shown:>14}")?;
-    }
-    if let Some(c) = &r.coverage {
-        let t0 = c.span_s.0;
-        writeln!(
-            out,
-            "  coverage of the scored span [{:.1}, {:.1}] s: {}",
-            c.span_s.0 - t0,
-            c.span_s.1 - t0,
-            c.describe(t0)
-        )?;
-    }
-    Ok(())
-}
-
 /// A malformed file is the user's input (exit status 2); an unreadable one is not.
 fn usage(e: TrajectoryError) -> anyhow::Error {
     match e {
@@ -152,29 +119,14 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
     let metrics = metrics_config(args)?;
     let (truth, gnss_beside) = read_truth(&args.truth).map_err(usage)?;
     let gnss_path = args.gnss.clone().or(gnss_beside);
-    let gnss: Vec<GnssFix> = match &gnss_path {
-        Some(p) => read_columns(p, &["t_s", "x_m", "y_m"], 3)
-            .map_err(usage)?
-            .into_iter()
-            .map(|r| GnssFix::position(r[0], r[1], r[2]))
-            .collect(),
+    let gnss = match &gnss_path {
+        Some(p) => read_gnss_positions(p).map_err(usage)?,
         None => Vec::new(),
     };
     let (estimates, has_fresh) = read_estimates(&args.trajectory).map_err(usage)?;
     // The coverage grid: the IMU times of a run or replay directory (every
     // IMU sample asked for an estimate), else the estimates' own times.
-    let imu_csv = args.truth.join("imu.csv");
-    let grid: Option<Vec<f64>> = if args.truth.is_dir() && imu_csv.exists() {
-        Some(
-            read_columns(&imu_csv, &["t_s"], 1)
-                .map_err(usage)?
-                .into_iter()
-                .map(|r| r[0])
-                .collect(),
-        )
-    } else {
-        None
-    };
+    let grid = imu_times(&args.truth).map_err(usage)?;
     let association = match args.associate {
         AssociateArg::Nearest => Association::Nearest {
             max_diff_s: args.t_max_diff,
@@ -213,7 +165,7 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
     write_atomic(&json_path, text.as_bytes())
         .with_context(|| format!("writing {}", json_path.display()))?;
     let mut out = std::io::stdout().lock();
-    write_table(&mut out, &name, &report, &report.metrics)?;
+    vdbench_sweep::score::write_text_table(&mut out, &name, &report)?;
     writeln!(out, "wrote {}", json_path.display())?;
     Ok(())
 }

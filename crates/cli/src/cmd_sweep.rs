@@ -52,17 +52,18 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use vdbench_study::sweep_report::{AxisLayout, CellLayout, SweepLayout};
-use vdbench_sweep::{
-    run_grid_with, run_once, run_once_keep_going, write_atomic, GridResult, Progress,
+use vdbench_study::sweep_report::failed::{
+    refuse_stored_failures, warn_failed, write_diverged, write_failed,
 };
+use vdbench_sweep::{run_grid_with, run_once, run_once_keep_going, Progress};
 
 use crate::cmd_sweep_shard::{run_merge, run_shard, MergeArgs, ShardFlags};
 pub use crate::progress::default_jobs;
 use crate::progress::{ctrl_c_pressed, install_ctrl_c, RunProgress};
-use crate::sweep_failed::{refuse_stored_failures, warn_failed, write_failed};
+pub use crate::sweep_outputs::layout;
+use crate::sweep_outputs::{print_tables, write_outputs};
 use crate::UsageError;
-use vdbench_config::sweepfile::{self, AxisScale, LoadOptions, SweepPlan};
+use vdbench_config::sweepfile::{self, LoadOptions, SweepPlan};
 
 /// Arguments of `vdbench sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -260,15 +261,6 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     print_tables(&outcome.markdown, outcome.files.len(), &opts.out_dir)
 }
 
-/// Prints a sweep's Markdown tables and where its files went (stdout), as
-/// `vdbench sweep` and `vdbench sweep merge` both end.
-pub(crate) fn print_tables(markdown: &str, files: usize, out_dir: &Path) -> Result<()> {
-    let mut out = std::io::stdout().lock();
-    out.write_all(markdown.as_bytes())?;
-    writeln!(out, "\nwrote {files} files to {}", out_dir.display())?;
-    Ok(())
-}
-
 /// Runs every cell of `plan` (or loads it with `resume`), then writes the
 /// tables and plots into `opts.out_dir`. A progress bar goes to stderr when
 /// it is a terminal; one summary line always does. After an interruption
@@ -325,15 +317,9 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
     }
     // Tables and plots first: a summary line that cannot be written (a full
     // or closed stderr) must not cost the results (issue 11).
-    let (markdown, mut files) = write_outputs(plan, &result, opts)?;
+    let (markdown, mut files) = write_outputs(plan, &result, &opts.out_dir, opts.plots)?;
     let failed = write_failed(&result, &opts.out_dir, &mut files)?;
-    let diverged = vdbench_sweep::diverged::diverged_csv(&result);
-    if let Some((csv, _)) = &diverged {
-        let path = opts.out_dir.join("diverged.csv");
-        write_atomic(&path, csv.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
-        files.push(path);
-    }
+    let diverged = write_diverged(&result, &opts.out_dir, &mut files)?;
     writeln!(
         std::io::stderr(),
         "sweep {}: {} cells × {} runs: {} computed, {} cells loaded from {}; {:.1} s ({:.0} runs/s, {} jobs)",
@@ -353,7 +339,7 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
     }
     // Exit 0 means every number is finite (issue 11): the tables are written,
     // but a sweep with diverged runs is not a success.
-    if let Some((_, n)) = diverged {
+    if let Some(n) = diverged {
         anyhow::bail!(
             "{n} of {} runs had an estimator whose state went non-finite; its metrics \
              for those runs are NaN (left out of the means, counted in n_nan); per cell \
@@ -369,70 +355,6 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         cells_loaded: result.cells_loaded,
         runs_computed,
     })
-}
-
-/// The report's view of a loaded sweep file.
-pub fn layout(plan: &SweepPlan) -> SweepLayout<'_> {
-    SweepLayout {
-        name: plan.name.clone(),
-        description: plan.description.clone(),
-        file: plan.file.clone(),
-        base: plan.base.clone(),
-        runs: plan.runs,
-        seed: plan.seed,
-        estimators: plan.estimators.clone(),
-        metrics: plan.metrics.clone(),
-        references: plan.references.clone(),
-        paired_axis: plan.paired_axis,
-        plot_estimators: plan.plot_estimators.clone(),
-        axes: plan
-            .axes
-            .iter()
-            .map(|a| AxisLayout {
-                column: a.column.clone(),
-                label: a.label.clone(),
-                values: a.values.clone(),
-                numeric: a.numeric.clone(),
-                log_scale: a.scale == AxisScale::Log,
-            })
-            .collect(),
-        cells: plan
-            .cells
-            .iter()
-            .map(|c| CellLayout {
-                coords: c.coords.clone(),
-                params: c.params.clone(),
-                noise: &c.scenario.noise,
-                sim: &c.scenario.sim,
-                warmup_s: c.scenario.metrics.warmup_s,
-            })
-            .collect(),
-    }
-}
-
-/// Builds every table and writes the output files
-/// ([`vdbench_study::sweep_report::write_outputs`], with meta.json's
-/// provenance of the sweep file and its base); returns the Markdown.
-pub(crate) fn write_outputs(
-    plan: &SweepPlan,
-    result: &GridResult,
-    opts: &ExecOptions,
-) -> Result<(String, Vec<PathBuf>)> {
-    let provenance = crate::provenance::block(&[Path::new(&plan.file), plan.base.as_path()], &[])
-        .with_context(|| {
-        format!(
-            "hashing the inputs {} and {}",
-            plan.file,
-            plan.base.display()
-        )
-    })?;
-    vdbench_study::sweep_report::write_outputs(
-        &layout(plan),
-        result,
-        &opts.out_dir,
-        opts.plots,
-        &provenance,
-    )
 }
 
 /// What the sweep step of `vdbench reproduce`

@@ -20,12 +20,12 @@ use vdbench_sweep::{
     Progress, ShardIdentity, ShardSpec,
 };
 
-use crate::cmd_sweep::{default_jobs, print_tables, write_outputs, ExecOptions};
 use crate::progress::RunProgress;
-use crate::provenance::{code_identity, parts_hash};
-use crate::sweep_failed::{warn_failed, write_failed};
+use crate::provenance::code_identity;
+use crate::sweep_outputs::{print_tables, write_outputs};
 use crate::UsageError;
-use vdbench_config::sweepfile::{self, LoadOptions, SweepPlan};
+use vdbench_config::sweepfile::{self, shards, LoadOptions, SweepPlan};
+use vdbench_study::sweep_report::failed::{warn_failed, write_failed};
 
 /// Where the shard index comes from (`--shard-from`).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -122,13 +122,6 @@ pub struct MergeArgs {
     pub no_plots: bool,
 }
 
-/// The hash of what a sweep reads: the sweep file and its base scenario.
-fn input_hash(sweep_file: &Path, plan: &SweepPlan) -> Result<String> {
-    let read = |p: &Path| std::fs::read(p).with_context(|| format!("reading {}", p.display()));
-    let (sweep, base) = (read(sweep_file)?, read(&plan.base)?);
-    Ok(parts_hash(&[&sweep, &base]))
-}
-
 /// Runs one shard of `plan` and writes its file; returns the path. With
 /// `keep_going` a failed (run, estimator) is recorded in the shard (the
 /// merge tabulates it in n_failed) instead of failing the shard.
@@ -148,7 +141,7 @@ pub fn run_shard(
     });
     let identity = ShardIdentity {
         sweep_name: plan.name.clone(),
-        input_hash: input_hash(sweep_file, plan)?,
+        input_hash: shards::input_hash(sweep_file, plan)?,
         code_revision: code_identity(),
         extra: json!({ "sweep_file": plan.file }),
     };
@@ -233,44 +226,22 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
         },
     )
     .map_err(sweepfile::SweepError::into_anyhow)?;
-    let now = input_hash(&sweep_file, &plan)?;
-    if now != first.identity.input_hash {
-        return Err(UsageError(format!(
-            "{} or its base scenario {} changed since the shards were made (hash {now}, shards {}): \
-             rerun the shards or restore the files",
-            sweep_file.display(),
-            plan.base.display(),
-            first.identity.input_hash
-        ))
-        .into());
-    }
-    let grid_hash = vdbench_sweep::shard::grid_hash(&plan.grid(), plan.runs, plan.seed);
-    if grid_hash != first.grid_hash {
-        return Err(UsageError(format!(
-            "{} resolves to another grid than the shards' (hash {grid_hash} vs {})",
-            sweep_file.display(),
-            first.grid_hash
-        ))
-        .into());
-    }
+    shards::check_against(
+        &sweep_file,
+        &plan,
+        &first.identity.input_hash,
+        &first.grid_hash,
+    )?;
     let out_dir = args
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join("tables").join(&plan.name));
-    let opts = ExecOptions {
-        out_dir,
-        store_dir: args.shard_dir.clone(),
-        jobs: default_jobs(),
-        resume: false,
-        plots: !args.no_plots,
-        keep_going: false, // a merge runs nothing; the shards' failures are tabulated
-        stop_after_cells: None,
-        resume_hint: String::new(),
-    };
-    let (markdown, mut files) = write_outputs(&plan, &result, &opts)?;
+    // A merge runs nothing: it writes the shards' results (their failures
+    // tabulated) as an unsharded sweep would.
+    let (markdown, mut files) = write_outputs(&plan, &result, &out_dir, !args.no_plots)?;
     // Shards made with --keep-going carry their failures: the same
     // failed.csv and warning as the unsharded sweep.
-    let failed = write_failed(&result, &opts.out_dir, &mut files)?;
+    let failed = write_failed(&result, &out_dir, &mut files)?;
     std::io::Write::write_fmt(
         &mut std::io::stderr(),
         format_args!(
@@ -280,9 +251,9 @@ pub fn run_merge(args: &MergeArgs) -> Result<()> {
     )
     .context("writing the merge summary to stderr (the tables were written)")?;
     if let Some(warning) = failed {
-        warn_failed(&warning, &opts.out_dir)?;
+        warn_failed(&warning, &out_dir)?;
     }
-    print_tables(&markdown, files.len(), &opts.out_dir)
+    print_tables(&markdown, files.len(), &out_dir)
 }
 
 #[cfg(test)]

@@ -1,8 +1,8 @@
 //! `vdbench tune`: choose an estimator's noise parameters by coordinate
 //! search with cross-validation over scenarios and seeds (issue 17; method
 //! in [`vdbench_sweep::tune`]). This file parses flags and wires: the
-//! parameters are dotted paths under `[estimators.NAME]`, set with the
-//! `--set` machinery ([`vdbench_config::apply_override`]); the data are
+//! parameters are dotted paths under `[estimators.NAME]`, parsed and set in
+//! the scenario document by [`vdbench_config::tune`]; the data are
 //! scenario files (simulated once per seed) or replay logs with a
 //! reference (opened as `vdbench replay` opens them, with its log flags:
 //! [`vdbench_study::tune`], which also holds the groups, the problem and
@@ -13,24 +13,24 @@
 //! defaults; then the pooled held-out result and the values tuned on all
 //! data) and a TOML fragment to paste (`--write-to FILE` writes it).
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use toml_edit::{DocumentMut, Value};
-use vdbench_estimator::EstimatorConfig;
 use vdbench_study::replay::ReplayParams;
 use vdbench_study::tune::{self, TuneGroup};
-use vdbench_sweep::tune::{ci, FoldPlan, Objective, TuneParam, TuneProgress, TuneReport};
+use vdbench_sweep::tune::{FoldPlan, Objective, TuneProgress};
 use vdbench_sweep::write_atomic;
 
 use crate::log_flags::LogFlags;
 use crate::progress::{ctrl_c_pressed, default_jobs, install_ctrl_c};
 use crate::UsageError;
-use vdbench_config::{self as config, apply_override, get_value, load_scenario_doc, SourceDoc};
+use vdbench_config::tune::{
+    configure, parse_param, toml_fragment, tune_params, FragmentHead, GroupDoc, ParamSpec,
+};
+use vdbench_config::{load_scenario_doc, SourceDoc};
 
 const AFTER_HELP: &str = "\
 PARAM is PATHS=SCALE:MIN..MAX:STEPS[@START]: PATHS are dotted paths under
@@ -128,179 +128,20 @@ pub struct TuneArgs {
     pub log_flags: LogFlags,
 }
 
-/// One `--param`: its paths, grid and start.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParamSpec {
-    /// Full dotted paths (`estimators.NAME.` prefixed), sharing one value.
-    pub paths: Vec<String>,
-    /// The grid.
-    pub grid: Vec<f64>,
-    /// `@START`, if given.
-    pub start: Option<f64>,
-}
-
-/// Parses `PATHS=SCALE:MIN..MAX:STEPS[@START]` for estimator `name`.
-pub fn parse_param(text: &str, name: &str) -> Result<ParamSpec, UsageError> {
-    let bad = |why: &str| {
-        UsageError(format!(
-            "--param `{text}`: {why} (form: PATHS=SCALE:MIN..MAX:STEPS[@START], e.g. body_q.jerk_psd[2]=log:1e-8..1e2:11)"
-        ))
-    };
-    let (paths, spec) = text.split_once('=').ok_or_else(|| bad("no `=`"))?;
-    let prefix = format!("estimators.{name}.");
-    let paths: Vec<String> = paths
-        .split(',')
-        .map(str::trim)
-        .map(|p| {
-            if p.starts_with("estimators.") {
-                p.to_string()
-            } else {
-                format!("{prefix}{p}")
-            }
-        })
-        .collect();
-    if let Some(p) = paths
-        .iter()
-        .find(|p| !p.starts_with(&prefix) || p.len() == prefix.len())
-    {
-        return Err(bad(&format!(
-            "`{p}` is not a path under [estimators.{name}]"
-        )));
-    }
-    let (spec, start) = match spec.split_once('@') {
-        Some((s, st)) => {
-            let v: f64 = st
-                .trim()
-                .parse()
-                .map_err(|_| bad("START is not a number"))?;
-            (s, Some(v))
-        }
-        None => (spec, None),
-    };
-    let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
-    let [scale, range, steps] = parts[..] else {
-        return Err(bad("expected SCALE:MIN..MAX:STEPS"));
-    };
-    let log = match scale {
-        "log" => true,
-        "lin" => false,
-        _ => return Err(bad("SCALE must be log or lin")),
-    };
-    let (lo, hi) = range
-        .split_once("..")
-        .ok_or_else(|| bad("expected MIN..MAX"))?;
-    let lo: f64 = lo.trim().parse().map_err(|_| bad("MIN is not a number"))?;
-    let hi: f64 = hi.trim().parse().map_err(|_| bad("MAX is not a number"))?;
-    let steps: usize = steps
-        .parse()
-        .map_err(|_| bad("STEPS is not a whole number"))?;
-    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        return Err(bad("need finite MIN < MAX"));
-    }
-    if log && lo <= 0.0 {
-        return Err(bad("a log grid needs MIN > 0"));
-    }
-    if !(2..=1000).contains(&steps) {
-        return Err(bad("STEPS must be in [2, 1000]"));
-    }
-    if start.is_some_and(|s| !s.is_finite()) {
-        return Err(bad("START must be finite"));
-    }
-    Ok(ParamSpec {
-        paths,
-        grid: TuneParam::grid(lo, hi, steps, log),
-        start,
-    })
-}
-
-/// A group's scenario document: every candidate starts from it.
-pub struct GroupDoc {
-    /// The edited document (scenarios), or the estimator base config (replay).
-    pub doc: DocumentMut,
-    /// Label of `doc` in error messages.
-    pub label: String,
-}
-
-/// A candidate's estimator configuration for a group's document.
-pub fn configure(
-    doc: &DocumentMut,
-    label: &str,
-    specs: &[ParamSpec],
-    values: &[f64],
-    estimator: &str,
-) -> Result<EstimatorConfig> {
-    let mut doc = doc.clone();
-    let mut shown = Vec::new();
-    for (s, v) in specs.iter().zip(values) {
-        for p in &s.paths {
-            apply_override(&mut doc, p, Value::from(*v))?;
-            shown.push(format!("{p} = {v:e}"));
-        }
-    }
-    let sc = load_scenario_doc(&doc, &format!("{label} (with {})", shown.join(", ")))?;
-    sc.estimator_params
-        .config(estimator)
-        .ok_or_else(|| UsageError(format!("unknown estimator `{estimator}`")).into())
-}
-
-/// The start value of `spec` in `doc`: `@START`, else the document's value
-/// at its first path (all paths must agree).
-fn start_value(spec: &ParamSpec, doc: &DocumentMut, label: &str) -> Result<f64, UsageError> {
-    if let Some(s) = spec.start {
-        return Ok(s);
-    }
-    let mut found = None;
-    for p in &spec.paths {
-        let v = get_value(doc, p)
-            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
-        let Some(v) = v else {
-            let parent = p.rsplit_once('[').map_or(p.as_str(), |(a, _)| a);
-            return Err(UsageError(format!(
-                "{label}: `{p}` has no value to start from; give @START in --param, or set it (an indexed \
-                 path needs its whole array: --set {parent}=[…]; the crate defaults are in \
-                 crates/estimator/README.md)"
-            )));
-        };
-        if found.is_some_and(|f: f64| f != v) {
-            return Err(UsageError(format!(
-                "{label}: the paths of one --param start from different values ({p} = {v}); give @START"
-            )));
-        }
-        found = Some(v);
-    }
-    found.ok_or_else(|| UsageError("a --param without paths".into()))
-}
-
 /// Reads the scenario files, applies `--set`, simulates every (scenario, seed).
 fn scenario_groups(args: &TuneArgs, jobs: usize) -> Result<(Vec<TuneGroup>, Vec<GroupDoc>)> {
     let (mut groups, mut docs) = (Vec::new(), Vec::new());
     let seeds: Vec<u64> = (0..args.runs as u64).map(|i| args.seed + i).collect();
     for path in &args.scenarios {
-        let src = SourceDoc::read(path)?;
-        let (doc, label) = edited(&src, &args.set)?;
-        let sc = load_scenario_doc(&doc, &label)?;
+        let group = GroupDoc::edited(&SourceDoc::read(path)?, &args.set, false)?;
+        let sc = load_scenario_doc(&group.doc, &group.label)?;
         groups.push(
             tune::simulated_group(&sc.name, &sc.sim, sc.noise, sc.metrics, &seeds, jobs)
                 .with_context(|| format!("simulating {}", path.display()))?,
         );
-        docs.push(GroupDoc { doc, label });
+        docs.push(group);
     }
     Ok((groups, docs))
-}
-
-/// `src` with the `--set` edits, and its label in messages.
-fn edited(src: &SourceDoc, set: &[String]) -> Result<(DocumentMut, String)> {
-    let mut doc = src.to_mut();
-    for a in set {
-        let (k, v) = config::parse_override(a)?;
-        apply_override(&mut doc, &k, v)?;
-    }
-    let label = if set.is_empty() {
-        src.file().to_string()
-    } else {
-        format!("{} (with {})", src.file(), set.join(", "))
-    };
-    Ok((doc, label))
 }
 
 /// The groups of `--replay`: the logs opened as `vdbench replay` opens
@@ -312,13 +153,8 @@ fn replay_groups(args: &TuneArgs, jobs: usize) -> Result<(Vec<TuneGroup>, Vec<Gr
         Some(p) => SourceDoc::read(p)?,
         None => SourceDoc::parse("name = \"replay\"\n", "(replay: default estimators)")?,
     };
-    let mut doc = src.to_mut();
-    for a in &args.set {
-        let (k, v) = config::parse_override(a)?;
-        apply_override(&mut doc, &k, v)?;
-    }
-    let label = format!("{} (with {})", src.file(), args.set.join(", "));
-    load_scenario_doc(&doc, &label)?;
+    let base = GroupDoc::edited(&src, &args.set, true)?;
+    load_scenario_doc(&base.doc, &base.label)?;
     if args.blocks == 0 || (args.blocks > 1 && args.replay.len() != 1) {
         return Err(UsageError("--blocks K (K >= 2) splits exactly one --replay log; several logs are the groups themselves".into()).into());
     }
@@ -342,64 +178,8 @@ fn replay_groups(args: &TuneArgs, jobs: usize) -> Result<(Vec<TuneGroup>, Vec<Gr
             jobs,
         })?);
     }
-    let docs = groups
-        .iter()
-        .map(|_| GroupDoc {
-            doc: doc.clone(),
-            label: label.clone(),
-        })
-        .collect();
+    let docs = groups.iter().map(|_| base.clone()).collect();
     Ok((groups, docs))
-}
-
-/// The TOML fragment of the values tuned on all data: every tuned path's
-/// table key under `[estimators.NAME]`, whole arrays where a path indexes one.
-pub fn toml_fragment(
-    args: &TuneArgs,
-    group: &GroupDoc,
-    specs: &[ParamSpec],
-    r: &TuneReport,
-) -> Result<String> {
-    let mut doc = group.doc.clone();
-    for (s, v) in specs.iter().zip(&r.final_values) {
-        for p in &s.paths {
-            apply_override(&mut doc, p, Value::from(*v))?;
-        }
-    }
-    let prefix = format!("estimators.{}.", args.estimator);
-    let mut keys: Vec<String> = Vec::new();
-    for s in specs {
-        for p in &s.paths {
-            let key = p
-                .rsplit_once('[')
-                .map_or(p.as_str(), |(a, _)| a)
-                .to_string();
-            if !keys.contains(&key) {
-                keys.push(key);
-            }
-        }
-    }
-    let mut out = format!(
-        "# vdbench tune --estimator {} --objective '{}' --folds {} ({} groups x {} runs, seeds from {}):\n\
-         # held-out change {} of defaults {}\n[estimators.{}]\n",
-        args.estimator,
-        args.objective,
-        args.folds,
-        r.folds.iter().filter_map(|f| f.fold.group).max().map_or(1, |g| g + 1),
-        args.runs,
-        args.seed,
-        ci(&r.held_out_change),
-        ci(&r.held_out_default),
-        args.estimator
-    );
-    for k in keys {
-        let v = get_value(&doc, &k)
-            .ok_or_else(|| anyhow::anyhow!("internal: `{k}` vanished from the document"))?;
-        let mut v = v.clone();
-        v.decor_mut().clear();
-        let _ = writeln!(out, "{} = {}", k.trim_start_matches(&prefix), v);
-    }
-    Ok(out)
 }
 
 /// A progress bar over evaluations; also turns Ctrl-C into the cancel flag.
@@ -473,22 +253,7 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     } else {
         replay_groups(args, jobs)?
     };
-    let prefix = format!("estimators.{}.", args.estimator);
-    let params: Vec<TuneParam> = specs
-        .iter()
-        .map(|s| {
-            Ok(TuneParam {
-                name: s
-                    .paths
-                    .iter()
-                    .map(|p| p.trim_start_matches(&prefix))
-                    .collect::<Vec<_>>()
-                    .join(","),
-                grid: s.grid.clone(),
-                default: start_value(s, &docs[0].doc, &docs[0].label)?,
-            })
-        })
-        .collect::<std::result::Result<_, UsageError>>()?;
+    let params = tune_params(&specs, &args.estimator, &docs[0])?;
     let setup = tune::TuneSetup {
         estimator: &args.estimator,
         objective_text: &args.objective,
@@ -526,7 +291,14 @@ pub fn run(args: &TuneArgs) -> Result<()> {
     bar.bar.finish_and_clear();
     let report = result?;
     let md = tune::markdown(&setup, &groups, &report);
-    let fragment = toml_fragment(args, &docs[0], &specs, &report)?;
+    let head = FragmentHead {
+        estimator: &args.estimator,
+        objective: &args.objective,
+        folds: &args.folds,
+        runs: args.runs,
+        seed: args.seed,
+    };
+    let fragment = toml_fragment(&head, &docs[0], &specs, &report)?;
     print!("{md}\n```toml\n{fragment}```\n");
     if let Some(path) = &args.write_to {
         write_atomic(path, fragment.as_bytes())
@@ -534,46 +306,4 @@ pub fn run(args: &TuneArgs) -> Result<()> {
         eprintln!("wrote {}", path.display());
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn params_parse_with_prefix_ties_and_start() {
-        let p = parse_param(
-            "body_q.jerk_psd[0],body_q.jerk_psd[1]=log:1e-4..1:5@0.003",
-            "cascade",
-        )
-        .unwrap();
-        assert_eq!(
-            p.paths,
-            vec![
-                "estimators.cascade.body_q.jerk_psd[0]",
-                "estimators.cascade.body_q.jerk_psd[1]"
-            ]
-        );
-        assert_eq!(p.grid.len(), 5);
-        assert_eq!((p.grid[0], p.grid[4]), (1e-4, 1.0));
-        assert!((p.grid[2] / 1e-2 - 1.0).abs() < 1e-12);
-        assert_eq!(p.start, Some(0.003));
-        let p = parse_param("estimators.cascade.beta=lin:1..2:3", "cascade").unwrap();
-        assert_eq!(p.grid, vec![1.0, 1.5, 2.0]);
-        for (bad, why) in [
-            ("beta", "no `=`"),
-            (
-                "estimators.ins-ekf.x=lin:1..2:3",
-                "not a path under [estimators.cascade]",
-            ),
-            ("beta=cube:1..2:3", "SCALE must be log or lin"),
-            ("beta=log:0..2:3", "MIN > 0"),
-            ("beta=lin:2..1:3", "MIN < MAX"),
-            ("beta=lin:1..2:1", "STEPS must be in [2, 1000]"),
-            ("beta=lin:1..2:3@x", "START is not a number"),
-        ] {
-            let e = parse_param(bad, "cascade").unwrap_err();
-            assert!(e.0.contains(why), "{bad}: {e}");
-        }
-    }
 }

@@ -21,7 +21,7 @@ pub mod cmd_sweep_shard;
 pub mod cmd_tune;
 pub mod log_flags;
 pub mod progress;
-pub mod sweep_failed;
+pub mod sweep_outputs;
 
 pub use vdbench_study::UsageError;
 /// The provenance block of meta.json (one home: `vdbench_sweep::provenance`).

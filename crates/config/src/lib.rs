@@ -22,6 +22,7 @@
 //! estimators' in their `validate` methods; this layer only maps their
 //! errors to positions and adds the rules no library owns.
 
+pub mod calibration;
 pub mod defaults;
 pub mod error;
 pub mod estimators;
@@ -33,6 +34,7 @@ pub mod schema;
 pub mod source;
 pub mod spans;
 pub mod sweepfile;
+pub mod tune;
 pub mod validate;
 
 pub use error::ConfigError;

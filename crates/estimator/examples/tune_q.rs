@@ -140,21 +140,8 @@ fn same_form(a: Axis) -> Axis {
     }
 }
 
-fn main() {
-    let noise = SensorNoise::default();
-    let seeds = 1000u64..1020; // 20 seeds per scenario (data[20·k..] below)
-    let mut data = Vec::new();
-    for (name, sc) in scenarios() {
-        for seed in seeds.clone() {
-            data.push(simulate(&sc, seed).unwrap_or_else(|e| panic!("{name} seed {seed}: {e}")));
-        }
-    }
-    println!(
-        "data: 3 scenarios x seeds {seeds:?} = {} runs\n",
-        data.len()
-    );
-    let base = CascadeParams::default();
-
+/// Stage 1 of the tuning: the linear axes (x, y) of the body Q.
+fn stage_linear(base: &CascadeParams, data: &[SimOutput], noise: SensorNoise) -> Axis {
     // Stage 1: linear axes by velocity RMSE.
     println!("stage 1: linear axes (x, y), mean vel_rmse_mps");
     let mut best_lin: Option<(Axis, f64)> = None;
@@ -178,7 +165,16 @@ fn main() {
     }
     let (lin, lin_vel) = best_lin.expect("non-empty grid");
     println!("=> linear: {lin:?} (vel_rmse {lin_vel:.4})\n");
+    lin
+}
 
+/// Stage 2: the heading axis, for the chosen linear axes; returns the body Q.
+fn stage_heading(
+    base: &CascadeParams,
+    data: &[SimOutput],
+    noise: SensorNoise,
+    lin: Axis,
+) -> BodyProcessNoise {
     // Stage 2: heading axis, same form. The heading RMSE falls monotonically
     // as the yaw process noise goes to zero on these scenarios (one yaw
     // transient in three runs), so it cannot choose; consistency can: take the
@@ -207,7 +203,16 @@ fn main() {
     let (head, _) = best_h.expect("non-empty grid");
     let chosen_q = body_q(lin, head).expect("same form");
     println!("=> heading: {head:?}\n=> body_q = {chosen_q:?}\n");
+    chosen_q
+}
 
+/// Stage 3: the hybrid filter's position density, for the chosen body Q.
+fn stage_hybrid(
+    base: &CascadeParams,
+    data: &[SimOutput],
+    noise: SensorNoise,
+    chosen_q: BodyProcessNoise,
+) -> f64 {
     // Stage 3: hybrid position density by position RMSE. The curve is flat
     // towards zero, so take the largest density within 0.1 % of the best
     // RMSE (some process noise for motion the model misses, at no cost here).
@@ -238,34 +243,14 @@ fn main() {
         .rfind(|t| t.1 <= best_pos * 1.001)
         .expect("non-empty grid");
     println!("=> hybrid position density {qp:e} (pos_rmse {pos:.5} m, best {best_pos:.5} m)\n");
+    qp
+}
 
-    let tuned = CascadeParams {
-        body_q: chosen_q,
-        hybrid_q: HybridProcessNoise {
-            density: [qp, qp, 1e6, 1e6, 1e6, 1e6],
-        },
-        ..base.clone()
-    };
-    let s = mean_scores(&tuned, &data, noise);
-    println!(
-        "tuned: vel {:.4} m/s  pos {:.4} m  heading {:.4} deg",
-        s.vel_rmse_mps, s.pos_rmse_m, s.heading_rmse_deg
-    );
-    for (k, (name, _)) in scenarios().iter().enumerate() {
-        let s = mean_scores(&tuned, &data[20 * k..20 * (k + 1)], noise);
-        println!(
-            "  {name}: vel {:.4} m/s  pos {:.4} m  heading {:.4} deg",
-            s.vel_rmse_mps, s.pos_rmse_m, s.heading_rmse_deg
-        );
-    }
-    let up_to_date =
-        tuned.body_q == BodyProcessNoise::TUNED && tuned.hybrid_q == HybridProcessNoise::TUNED;
-    println!("defaults in cascade/params.rs match: {up_to_date}\n");
-
+/// Nanoseconds per iteration of each update path on one data set.
+fn timing(tuned: &CascadeParams, out: &SimOutput, noise: SensorNoise) {
     // Timing: one iteration per IMU sample on each path, the first data set
     // replayed; the fastest of 10 passes of 20 runs (a shared machine's load
     // only ever adds time).
-    let out = &data[0];
     for path in [
         UpdatePath::Dense,
         UpdatePath::Sequential,
@@ -298,4 +283,48 @@ fn main() {
         }
         println!("{path:?}: {best_ns:.0} ns per iteration (checksum {checksum:.3})");
     }
+}
+
+fn main() {
+    let noise = SensorNoise::default();
+    let seeds = 1000u64..1020; // 20 seeds per scenario (data[20·k..] below)
+    let mut data = Vec::new();
+    for (name, sc) in scenarios() {
+        for seed in seeds.clone() {
+            data.push(simulate(&sc, seed).unwrap_or_else(|e| panic!("{name} seed {seed}: {e}")));
+        }
+    }
+    println!(
+        "data: 3 scenarios x seeds {seeds:?} = {} runs\n",
+        data.len()
+    );
+    let base = CascadeParams::default();
+
+    let lin = stage_linear(&base, &data, noise);
+    let chosen_q = stage_heading(&base, &data, noise, lin);
+    let qp = stage_hybrid(&base, &data, noise, chosen_q);
+    let tuned = CascadeParams {
+        body_q: chosen_q,
+        hybrid_q: HybridProcessNoise {
+            density: [qp, qp, 1e6, 1e6, 1e6, 1e6],
+        },
+        ..base.clone()
+    };
+    let s = mean_scores(&tuned, &data, noise);
+    println!(
+        "tuned: vel {:.4} m/s  pos {:.4} m  heading {:.4} deg",
+        s.vel_rmse_mps, s.pos_rmse_m, s.heading_rmse_deg
+    );
+    for (k, (name, _)) in scenarios().iter().enumerate() {
+        let s = mean_scores(&tuned, &data[20 * k..20 * (k + 1)], noise);
+        println!(
+            "  {name}: vel {:.4} m/s  pos {:.4} m  heading {:.4} deg",
+            s.vel_rmse_mps, s.pos_rmse_m, s.heading_rmse_deg
+        );
+    }
+    let up_to_date =
+        tuned.body_q == BodyProcessNoise::TUNED && tuned.hybrid_q == HybridProcessNoise::TUNED;
+    println!("defaults in cascade/params.rs match: {up_to_date}\n");
+
+    timing(&tuned, &data[0], noise);
 }

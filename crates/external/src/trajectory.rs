@@ -240,6 +240,31 @@ pub fn read_truth(path: &Path) -> Result<(Vec<TruthSample>, Option<PathBuf>)> {
     Ok((truth, gnss))
 }
 
+/// The GNSS fixes of a run's or replay's `gnss.csv` (`t_s,x_m,y_m`), as
+/// position-only fixes: what `vdbench score` derives fresh iterations from.
+pub fn read_gnss_positions(path: &Path) -> Result<Vec<vdbench_types::GnssFix>> {
+    Ok(read_columns(path, &["t_s", "x_m", "y_m"], 3)?
+        .into_iter()
+        .map(|r| vdbench_types::GnssFix::position(r[0], r[1], r[2]))
+        .collect())
+}
+
+/// The IMU sample times of a run or replay directory (its `imu.csv`: every
+/// sample asked for an estimate), the grid coverage is judged on; `None`
+/// when `dir` is not a directory or has no `imu.csv`.
+pub fn imu_times(dir: &Path) -> Result<Option<Vec<f64>>> {
+    let imu_csv = dir.join("imu.csv");
+    if !(dir.is_dir() && imu_csv.exists()) {
+        return Ok(None);
+    }
+    Ok(Some(
+        read_columns(&imu_csv, &["t_s"], 1)?
+            .into_iter()
+            .map(|r| r[0])
+            .collect(),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -289,6 +289,19 @@ fn main() -> Result<(), Box<dyn Error>> {
         MAP_SIZE_PX,
     )?);
 
+    synthetic_figures(&out)?;
+    sweep_figures(&out)?;
+    missing_data_figure(&out)?;
+    check_dir(&out)
+}
+
+/// Prints where a figure went.
+fn show(f: &vdbench_plot::FigureFiles) {
+    println!("{}  {}", f.png.display(), f.svg.display());
+}
+
+/// Figs 7/8 and 9: the staircase and the gain profile, synthetic.
+fn synthetic_figures(out: &Path) -> Result<(), Box<dyn Error>> {
     // Fig 9: sliding gain over one GNSS interval.
     let gain = Panel {
         title: "sliding covariance gain over one GNSS interval".into(),
@@ -315,8 +328,8 @@ fn main() -> Result<(), Box<dyn Error>> {
             ),
         ],
     };
-    report(&line_figure(
-        &at("gain_profile"),
+    show(&line_figure(
+        &out.join("gain_profile"),
         "Fig 9 | synthetic",
         &gain,
         LINE_SIZE_PX,
@@ -342,13 +355,17 @@ fn main() -> Result<(), Box<dyn Error>> {
             ),
         ],
     };
-    report(&line_figure(
-        &at("staircase"),
+    show(&line_figure(
+        &out.join("staircase"),
         "Figs 7/8 | synthetic",
         &stairs,
         LINE_SIZE_PX,
     )?);
+    Ok(())
+}
 
+/// The sweep figures: log, linear and categorical axes.
+fn sweep_figures(out: &Path) -> Result<(), Box<dyn Error>> {
     // Sweeps.
     let rates = [1.0, 2.0, 4.0, 8.0];
     let lines = [
@@ -356,8 +373,8 @@ fn main() -> Result<(), Box<dyn Error>> {
         sweep_line("naive-ca", &rates, |f| 1.0 - 0.5 / f, 0.05, 2),
         sweep_line("ins-ekf", &rates, |f| 1.0 - 0.1 / f, 0.02, 3),
     ];
-    report(&sweep_figure(
-        &at("sweep_gnss_rate"),
+    show(&sweep_figure(
+        &out.join("sweep_gnss_rate"),
         "claim 1: steady-state velocity ratio vs GNSS rate | straight | 200 runs, 95 % CI",
         "GNSS rate [Hz]",
         "vel_ss_ratio [-]",
@@ -383,8 +400,8 @@ fn main() -> Result<(), Box<dyn Error>> {
             5,
         ),
     ];
-    report(&sweep_figure(
-        &at("sweep_beta"),
+    show(&sweep_figure(
+        &out.join("sweep_beta"),
         "claim 3: velocity RMSE vs β | 1 Hz GNSS, 20 Hz IMU",
         "β [-]",
         "velocity RMSE [m/s]",
@@ -398,8 +415,8 @@ fn main() -> Result<(), Box<dyn Error>> {
         sweep_line("cascade", &[0.0, 1.0], |p| 0.4 + 0.1 * p, 0.02, 6),
         sweep_line("naive-ca", &[0.0, 1.0], |p| 0.6 + 0.02 * p, 0.03, 7),
     ];
-    report(&sweep_figure(
-        &at("sweep_profile"),
+    show(&sweep_figure(
+        &out.join("sweep_profile"),
         "claim 4: circle, velocity RMSE by gain profile",
         "gain profile",
         "velocity RMSE [m/s]",
@@ -408,7 +425,11 @@ fn main() -> Result<(), Box<dyn Error>> {
         &SweepAxis::Categorical(cats),
         SWEEP_SIZE_PX,
     )?);
+    Ok(())
+}
 
+/// Missing data: an all-NaN series, an empty series and an empty panel.
+fn missing_data_figure(out: &Path) -> Result<(), Box<dyn Error>> {
     // Missing data: an all-NaN series, an empty series and an empty panel.
     let mut panels = body_panels();
     panels[1].series[1]
@@ -419,15 +440,15 @@ fn main() -> Result<(), Box<dyn Error>> {
     panels[8]
         .series
         .push(Series::new("diagnostics", vec![], SeriesStyle::Secondary));
-    report(&grid_figure(
-        &at("missing_data"),
+    show(&grid_figure(
+        &out.join("missing_data"),
         "missing data | NaN and empty series",
         3,
         3,
         &panels,
         GRID_SIZE_PX,
     )?);
-    check_dir(&out)
+    Ok(())
 }
 
 fn check_dir(out: &Path) -> Result<(), Box<dyn Error>> {

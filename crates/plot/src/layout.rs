@@ -263,13 +263,9 @@ fn plan_x(
     Ok(last.unwrap_or_else(|| axis(range, scale::nice_ticks(range.0, range.1, 2))))
 }
 
-/// Lay out one panel: title, tick labels and axis descriptions get the room
-/// their measured text needs; for [`Aspect::Equal`] the ranges are widened
-/// for the exact plotting area that results (iterated, since wider tick
-/// labels shrink the area and the area sets the ranges).
-pub(crate) fn plan_frame(req: &FrameRequest<'_>) -> Result<FramePlan, PlotError> {
-    // Values near ±f64::MAX overflow once padded; nothing sensible can be
-    // printed or mapped then.
+/// Refuses a range that cannot be plotted: values near ±f64::MAX overflow
+/// once padded, and nothing sensible can be printed or mapped then.
+fn check_ranges(req: &FrameRequest<'_>) -> Result<(), PlotError> {
     for (axis, (lo, hi)) in [("x", req.x_range), ("y", req.y_range)] {
         if !(lo.is_finite() && hi.is_finite() && (hi - lo).is_finite() && lo < hi) {
             return Err(PlotError::UnplottableRange {
@@ -280,6 +276,15 @@ pub(crate) fn plan_frame(req: &FrameRequest<'_>) -> Result<FramePlan, PlotError>
             });
         }
     }
+    Ok(())
+}
+
+/// Lay out one panel: title, tick labels and axis descriptions get the room
+/// their measured text needs; for [`Aspect::Equal`] the ranges are widened
+/// for the exact plotting area that results (iterated, since wider tick
+/// labels shrink the area and the area sets the ranges).
+pub(crate) fn plan_frame(req: &FrameRequest<'_>) -> Result<FramePlan, PlotError> {
+    check_ranges(req)?;
     let (cell_w, cell_h) = req.cell_px;
     let title_font = font::bold(TITLE_EM);
     let tick_font = font::regular(TICK_EM);

@@ -40,3 +40,15 @@ pub use records::{FixQuality, Position, PositionRecord, RawImuSample, TrackPoint
 pub use reference::{reference_truth, reference_truth_noted};
 pub use reference_frame::{ReferenceFrame, REFERENCE_ORIGIN_RANGES};
 pub use rtklib::ImuTimeBase;
+
+/// The file `name` in the log's directory (a log file's parent), if it
+/// exists: where the files that belong to a log (`imu.yaml`, the robot's
+/// `calibration.toml`) are looked for, by study and config alike.
+pub fn beside_log(log: &std::path::Path, name: &str) -> Option<std::path::PathBuf> {
+    let dir = if log.is_dir() {
+        Some(log)
+    } else {
+        log.parent()
+    };
+    dir.map(|d| d.join(name)).filter(|p| p.is_file())
+}

@@ -60,6 +60,57 @@ struct PosColumns {
     vel: [Option<usize>; 3],
 }
 
+/// The column header, if this `%` line (`rest`, after the `%`) is it: the
+/// `%` line whose first word is a time system followed by column names
+/// (`%  GPST  latitude(deg) …`). Only GPST matches the IMU time tag.
+fn header(
+    file: &Path,
+    line: u64,
+    rest: &str,
+) -> Result<Option<(Vec<String>, PosColumns)>, ReplayError> {
+    let toks: Vec<&str> = rest.split_whitespace().collect();
+    let is_header = toks.len() > 2
+        && toks.iter().any(|t| {
+            t.starts_with("latitude(") || t.starts_with("x-ecef(") || t.starts_with("e-baseline(")
+        });
+    if !is_header {
+        return Ok(None);
+    }
+    if toks[0] != "GPST" {
+        return Err(ReplayError::UnsupportedPos {
+            file: file.to_path_buf(),
+            line,
+            detail: format!(
+                "time system `{}` (only GPST matches the IMU time tag)",
+                toks[0]
+            ),
+        });
+    }
+    let names: Vec<String> = toks[1..].iter().map(|t| (*t).to_owned()).collect();
+    let c = pos_columns(file, line, &names)?;
+    Ok(Some((names, c)))
+}
+
+/// A data row's GPST time from its first two fields: `YYYY/MM/DD
+/// hh:mm:ss.sss` or `week tow`.
+fn row_time(file: &Path, line: u64, a: &str, b: &str) -> Result<f64, ReplayError> {
+    let bad = || ReplayError::NonNumeric {
+        file: file.to_path_buf(),
+        line,
+        column: "GPST".into(),
+        cell: format!("{a} {b}"),
+    };
+    if a.contains('/') {
+        return parse_calendar(a, b).ok_or_else(bad);
+    }
+    let week = a.parse::<u32>().ok();
+    let tow = b.parse::<f64>().ok().filter(|v| v.is_finite());
+    match (week, tow) {
+        (Some(w), Some(t)) => Ok(seconds_from_week_tow(w, t)),
+        _ => Err(bad()),
+    }
+}
+
 /// Parses `.pos` text (see [`read_pos`]); `path` only names the file in errors.
 pub fn parse_pos(path: &Path, text: &str) -> Result<Vec<PositionRecord>, ReplayError> {
     let file: PathBuf = path.to_path_buf();
@@ -73,30 +124,7 @@ pub fn parse_pos(path: &Path, text: &str) -> Result<Vec<PositionRecord>, ReplayE
             continue;
         }
         if let Some(rest) = s.strip_prefix('%') {
-            let toks: Vec<&str> = rest.split_whitespace().collect();
-            // The column header is the `%` line whose first word is a time
-            // system followed by column names (`%  GPST  latitude(deg) …`).
-            if toks.len() > 2
-                && toks.iter().any(|t| {
-                    t.starts_with("latitude(")
-                        || t.starts_with("x-ecef(")
-                        || t.starts_with("e-baseline(")
-                })
-            {
-                match toks[0] {
-                    "GPST" => {}
-                    other => {
-                        return Err(ReplayError::UnsupportedPos {
-                            file,
-                            line,
-                            detail: format!(
-                                "time system `{other}` (only GPST matches the IMU time tag)"
-                            ),
-                        })
-                    }
-                }
-                let names: Vec<String> = toks[1..].iter().map(|t| (*t).to_owned()).collect();
-                let c = pos_columns(&file, line, &names)?;
+            if let Some((names, c)) = header(&file, line, rest)? {
                 cols = Some((line, names, c));
             }
             continue;
@@ -120,28 +148,7 @@ pub fn parse_pos(path: &Path, text: &str) -> Result<Vec<PositionRecord>, ReplayE
                 ),
             });
         }
-        let t_s = if toks[0].contains('/') {
-            parse_calendar(toks[0], toks[1]).ok_or_else(|| ReplayError::NonNumeric {
-                file: file.clone(),
-                line,
-                column: "GPST".into(),
-                cell: format!("{} {}", toks[0], toks[1]),
-            })?
-        } else {
-            let week = toks[0].parse::<u32>().ok();
-            let tow = toks[1].parse::<f64>().ok().filter(|v| v.is_finite());
-            match (week, tow) {
-                (Some(w), Some(t)) => seconds_from_week_tow(w, t),
-                _ => {
-                    return Err(ReplayError::NonNumeric {
-                        file,
-                        line,
-                        column: "GPST".into(),
-                        cell: format!("{} {}", toks[0], toks[1]),
-                    })
-                }
-            }
-        };
+        let t_s = row_time(&file, line, toks[0], toks[1])?;
         check_time_order(&file, line, t_s, prev_t)?;
         prev_t = t_s;
         let vals = &toks[2..];

@@ -125,6 +125,75 @@ pub struct ChosenTopics {
     pub reference: Option<(String, String)>,
 }
 
+/// The named topic `name` for `role`: it must exist with an allowed type.
+fn named_topic(
+    file: &Path,
+    topics: &[TopicInfo],
+    role: Role,
+    name: &str,
+) -> Result<String, RosbagError> {
+    let Some(t) = topics.iter().find(|t| t.topic == name) else {
+        return Err(RosbagError::TopicChoice {
+            file: file.to_path_buf(),
+            detail: format!(
+                "{} {name}: no such topic with messages in the bag",
+                role.flag()
+            ),
+            listing: listing(file, topics),
+        });
+    };
+    if role
+        .types()
+        .contains(&ros2_type_name(&t.type_name).as_ref())
+    {
+        Ok(t.topic.clone())
+    } else {
+        Err(RosbagError::WrongType {
+            file: file.to_path_buf(),
+            topic: name.to_owned(),
+            role: role.flag(),
+            found: if t.type_name.is_empty() {
+                "(no schema)".into()
+            } else {
+                t.type_name.clone()
+            },
+            expected: role.types().join(" or "),
+            listing: listing(file, topics),
+        })
+    }
+}
+
+/// The one candidate topic for a left-out `role` (`None` without any);
+/// several are an error that asks for the flag.
+fn unique_topic(
+    file: &Path,
+    topics: &[TopicInfo],
+    role: Role,
+    candidates: &[&TopicInfo],
+) -> Result<Option<String>, RosbagError> {
+    match candidates {
+        [] => Ok(None),
+        [one] => Ok(Some(one.topic.clone())),
+        many => Err(RosbagError::TopicChoice {
+            file: file.to_path_buf(),
+            detail: format!(
+                "several topics could be the {} input ({}): choose one with {}",
+                match role {
+                    Role::Imu => "IMU",
+                    Role::Gnss => "GNSS",
+                    Role::Reference => "reference",
+                },
+                many.iter()
+                    .map(|t| t.topic.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                role.flag()
+            ),
+            listing: listing(file, topics),
+        }),
+    }
+}
+
 /// Resolves the selection against the bag's topics: a named topic must
 /// exist with an allowed type; a left-out one must be unique. Errors carry
 /// the listing.
@@ -134,60 +203,9 @@ pub fn choose_topics(
     sel: &BagSelection,
 ) -> Result<ChosenTopics, RosbagError> {
     let list = || listing(file, topics);
-    let named = |role: Role, name: &str| -> Result<String, RosbagError> {
-        let Some(t) = topics.iter().find(|t| t.topic == name) else {
-            return Err(RosbagError::TopicChoice {
-                file: file.to_path_buf(),
-                detail: format!(
-                    "{} {name}: no such topic with messages in the bag",
-                    role.flag()
-                ),
-                listing: list(),
-            });
-        };
-        if role
-            .types()
-            .contains(&ros2_type_name(&t.type_name).as_ref())
-        {
-            Ok(t.topic.clone())
-        } else {
-            Err(RosbagError::WrongType {
-                file: file.to_path_buf(),
-                topic: name.to_owned(),
-                role: role.flag(),
-                found: if t.type_name.is_empty() {
-                    "(no schema)".into()
-                } else {
-                    t.type_name.clone()
-                },
-                expected: role.types().join(" or "),
-                listing: list(),
-            })
-        }
-    };
-    let unique = |role: Role, candidates: Vec<&TopicInfo>| -> Result<Option<String>, RosbagError> {
-        match candidates.as_slice() {
-            [] => Ok(None),
-            [one] => Ok(Some(one.topic.clone())),
-            many => Err(RosbagError::TopicChoice {
-                file: file.to_path_buf(),
-                detail: format!(
-                    "several topics could be the {} input ({}): choose one with {}",
-                    match role {
-                        Role::Imu => "IMU",
-                        Role::Gnss => "GNSS",
-                        Role::Reference => "reference",
-                    },
-                    many.iter()
-                        .map(|t| t.topic.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    role.flag()
-                ),
-                listing: list(),
-            }),
-        }
-    };
+    let named = |role: Role, name: &str| named_topic(file, topics, role, name);
+    let unique =
+        |role: Role, candidates: Vec<&TopicInfo>| unique_topic(file, topics, role, &candidates);
     let of_type = |ty: &str| {
         topics
             .iter()

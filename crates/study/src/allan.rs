@@ -362,4 +362,3 @@ pub fn allan_error(log: &Path, e: AllanError) -> anyhow::Error {
     };
     UsageError(format!("{}: {e}{hint}", log.display())).into()
 }
-

@@ -29,14 +29,12 @@ pub mod figures;
 pub mod replay;
 pub mod reproduce;
 pub mod robustness;
-pub mod run_mcap;
 pub mod run_files;
+pub mod run_mcap;
 pub mod run_report;
 pub mod sweep_report;
 pub mod tune;
 
-/// An error in what the user asked for (command-line arguments, input
-/// files) rather than in the machine: `vdbench` exits with status 2.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
+/// An error in what the user asked for: `vdbench` exits with status 2
+/// (defined in `vdbench-types`, below config and study, which both raise it).
+pub use vdbench_types::UsageError;

@@ -5,7 +5,7 @@
 //! `failed` entry in metrics.json, and one error for the exit status —
 //! after every estimator that succeeded has been written.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use vdbench_sweep::coverage::{percent, Coverage};
@@ -148,6 +148,54 @@ pub fn remove_stale(est_dir: &Path, produced: &[String]) -> Result<usize> {
     Ok(removed)
 }
 
+/// What `vdbench run` records about the run as a whole (meta.json and
+/// metrics.json).
+pub struct RunIndex<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// The run's seed.
+    pub seed: u64,
+    /// meta.json's `provenance` block.
+    pub provenance: serde_json::Value,
+    /// The streamed run.
+    pub run: &'a vdbench_sweep::StreamedRun,
+    /// Each estimator's coverage.
+    pub coverage: &'a [(String, Option<Coverage>)],
+    /// The true floor, when computed.
+    pub floor: Option<&'a vdbench_sweep::floor::Floor>,
+    /// Why the floor was not computed (metrics.json's `crb.skipped`).
+    pub floor_skipped: String,
+}
+
+/// Writes meta.json (scenario, seed, provenance) and metrics.json (the
+/// metrics, coverage and failures, with the floor's `crb` block or why it
+/// was skipped) into `out_dir`; adds both to `files`.
+pub fn write_run_index(out_dir: &Path, r: &RunIndex<'_>, files: &mut Vec<PathBuf>) -> Result<()> {
+    let meta = serde_json::json!({
+        "scenario": r.scenario,
+        "seed": r.seed,
+        "provenance": r.provenance,
+    });
+    let meta_path = out_dir.join("meta.json");
+    write_atomic(&meta_path, format!("{meta:#}\n").as_bytes())
+        .with_context(|| format!("writing {}", meta_path.display()))?;
+    files.push(meta_path);
+    let metrics_path = out_dir.join("metrics.json");
+    let result = &r.run.result;
+    let metrics = vdbench_sweep::floor_report::with_block(
+        &vdbench_sweep::files::run_metrics_json(r.scenario, r.seed, result, r.coverage),
+        "crb",
+        &match r.floor {
+            Some(f) => vdbench_sweep::floor_report::crb_json(f, &result.per_estimator),
+            None => serde_json::json!({ "skipped": r.floor_skipped }),
+        },
+    );
+    write_atomic(&metrics_path, metrics.as_bytes())
+        .with_context(|| format!("writing {}", metrics_path.display()))?;
+    files.push(metrics_path);
+    Ok(())
+}
+
 /// What `vdbench run` prints after its files are written.
 pub struct RunSummary<'a> {
     /// Scenario name.
@@ -271,4 +319,3 @@ fn fmt3(v: f64) -> String {
         "-".to_string()
     }
 }
-

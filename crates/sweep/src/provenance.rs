@@ -78,6 +78,27 @@ pub fn command_line() -> Vec<String> {
         .collect()
 }
 
+/// The command as typed, one string a shell reads back: [`command_line`]
+/// with every argument outside `[A-Za-z0-9-_./,=+:]` single-quoted (the
+/// replay report's "how it was made" line).
+pub fn shell_command_line() -> String {
+    command_line()
+        .into_iter()
+        .enumerate()
+        .map(|(i, a)| {
+            if i == 0
+                || a.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_./,=+:".contains(c))
+            {
+                a
+            } else {
+                format!("'{}'", a.replace('\'', r"'\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// The provenance block of a meta.json for a result made from `inputs`
 /// (files or directories, read whole; `extra` are further inputs that are
 /// not files, e.g. `--set` overrides, as `(name, text)`), with this

@@ -219,6 +219,46 @@ fn span(first: Option<f64>, last: Option<f64>) -> String {
     }
 }
 
+/// The terminal table of `vdbench score`: matched estimates and the
+/// alignment, one line per metric (`-` where not finite), the coverage.
+pub fn write_text_table(
+    out: &mut impl std::io::Write,
+    name: &str,
+    r: &ScoreReport,
+) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "{name}: {} of {} estimates matched{}",
+        r.n_matched,
+        r.n_estimates,
+        r.alignment.map_or(String::new(), |a| format!(
+            "; aligned by θ = {:.4}°, t = ({:.3}, {:.3}) m",
+            a.theta_rad.to_degrees(),
+            a.t_m[0],
+            a.t_m[1]
+        ))
+    )?;
+    for (metric, v) in r.metrics.iter() {
+        let shown = if v.is_finite() {
+            format!("{v:.6}")
+        } else {
+            "-".into()
+        };
+        writeln!(out, "  {metric:<20} {shown:>14}")?;
+    }
+    if let Some(c) = &r.coverage {
+        let t0 = c.span_s.0;
+        writeln!(
+            out,
+            "  coverage of the scored span [{:.1}, {:.1}] s: {}",
+            c.span_s.0 - t0,
+            c.span_s.1 - t0,
+            c.describe(t0)
+        )?;
+    }
+    Ok(())
+}
+
 /// The JSON file of `vdbench score` (and the Python package's `score`):
 /// metrics.json's shape for the one estimator `name`, plus how the
 /// trajectory was scored (the files, association, alignment, counts).

@@ -245,26 +245,20 @@ pub fn run_streamed_keep_going(
     run_streamed_impl(spec, seed, sink, true)
 }
 
-fn run_streamed_impl(
+/// One lane per estimator, built for this run (`run`: the seeded
+/// context every estimator draws its randomness from).
+fn build_lanes(
     spec: &RunSpec,
-    seed: u64,
-    sink: &mut dyn RunSink,
-    keep_going: bool,
-) -> Result<StreamedRun, PipelineError> {
-    // The scenario first, then the metrics: the batch pipeline's order.
-    let simulation = Simulation::new(&spec.scenario, seed)?;
-    spec.metrics.validate()?;
-    let names = output_names(spec);
-    // The simulation starts at t = 0 with a truth sample: the metrics' origin.
-    let t0_s = 0.0;
-    let run = crate::spec::seeded(seed);
-    let mut lanes: Vec<Lane> = spec
-        .estimators
+    names: Vec<String>,
+    run: &vdbench_estimator::RunInfo,
+    t0_s: f64,
+) -> Result<Vec<Lane>, PipelineError> {
+    spec.estimators
         .iter()
         .zip(names)
         .map(|(c, name)| {
             let est =
-                c.try_build_for_run(&spec.noise, &run)
+                c.try_build_for_run(&spec.noise, run)
                     .map_err(|source| PipelineError::Params {
                         estimator: c.name().to_string(),
                         source,
@@ -278,7 +272,67 @@ fn run_streamed_impl(
                 online_times: may_answer_late(c).then(Vec::new),
             })
         })
-        .collect::<Result<_, PipelineError>>()?;
+        .collect()
+}
+
+/// The coverage of the lanes that answer late, judged on the IMU times
+/// (`grid`) once every estimate is in; then every lane's span ends at the
+/// last truth sample.
+fn end_coverage(lanes: &mut [Lane], grid: Option<&[f64]>, last_truth_s: f64) {
+    for lane in lanes {
+        if let Some(mut online) = lane.online_times.take() {
+            online.sort_by(f64::total_cmp);
+            let grid = grid.unwrap_or(&[]);
+            crate::coverage::mark(grid.iter().copied(), &online, |t, hit| {
+                lane.acc.sample(t, hit);
+            });
+        }
+        lane.acc.end_span(last_truth_s);
+    }
+}
+
+/// An estimator that failed its run (an external process that crashed,
+/// hung or answered garbage) fails the run: its numbers mean nothing.
+/// With `keep_going` only its own lane is marked: the failures, and which
+/// lanes failed.
+fn take_failures(
+    lanes: &mut [Lane],
+    keep_going: bool,
+) -> Result<(Vec<crate::metrics::RunFailure>, Vec<bool>), PipelineError> {
+    let mut failures = Vec::new();
+    let mut failed = vec![false; lanes.len()];
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let Some(message) = lane.est.take_failure() {
+            if !keep_going {
+                return Err(PipelineError::EstimatorFailed {
+                    estimator: lane.name.clone(),
+                    message,
+                });
+            }
+            failed[i] = true;
+            failures.push(crate::metrics::RunFailure {
+                estimator: lane.name.clone(),
+                message,
+            });
+        }
+    }
+    Ok((failures, failed))
+}
+
+fn run_streamed_impl(
+    spec: &RunSpec,
+    seed: u64,
+    sink: &mut dyn RunSink,
+    keep_going: bool,
+) -> Result<StreamedRun, PipelineError> {
+    // The scenario first, then the metrics: the batch pipeline's order.
+    let simulation = Simulation::new(&spec.scenario, seed)?;
+    spec.metrics.validate()?;
+    let names = output_names(spec);
+    // The simulation starts at t = 0 with a truth sample: the metrics' origin.
+    let t0_s = 0.0;
+    let run = crate::spec::seeded(seed);
+    let mut lanes = build_lanes(spec, names, &run, t0_s)?;
     let mut gnss_acc = MetricsAccumulator::new(spec.metrics, t0_s);
     let mut truth = StreamTruth {
         prev: None,
@@ -340,36 +394,11 @@ fn run_streamed_impl(
         }
     }
     finish_offline(kept.as_deref(), &mut lanes, sink);
-    for lane in &mut lanes {
-        if let Some(mut online) = lane.online_times.take() {
-            online.sort_by(f64::total_cmp);
-            let grid = imu_times.as_deref().unwrap_or(&[]);
-            crate::coverage::mark(grid.iter().copied(), &online, |t, hit| {
-                lane.acc.sample(t, hit);
-            });
-        }
-        lane.acc.end_span(last_truth_s);
-    }
+    end_coverage(&mut lanes, imu_times.as_deref(), last_truth_s);
     // An estimator that failed its run (an external process that crashed,
     // hung or answered garbage) fails the run: its numbers mean nothing.
     // With keep_going only its own lane is marked (NaN metrics, a failure).
-    let mut failures = Vec::new();
-    let mut failed = vec![false; lanes.len()];
-    for (i, lane) in lanes.iter_mut().enumerate() {
-        if let Some(message) = lane.est.take_failure() {
-            if !keep_going {
-                return Err(PipelineError::EstimatorFailed {
-                    estimator: lane.name.clone(),
-                    message,
-                });
-            }
-            failed[i] = true;
-            failures.push(crate::metrics::RunFailure {
-                estimator: lane.name.clone(),
-                message,
-            });
-        }
-    }
+    let (failures, failed) = take_failures(&mut lanes, keep_going)?;
     let gnss_rmse_m = gnss_acc.finish().gnss_rmse_m;
     let mut diverged = Vec::new();
     // A fresh vector of exactly the lanes' length, not `lanes.into_iter()

@@ -16,6 +16,21 @@ pub mod portable;
 
 pub use normal::{PortableNormal, ZigguratTable, ZIGGURAT_R, ZIGGURAT_V};
 
+/// An error in what the user asked for (command-line arguments, input
+/// files) rather than in the machine: `vdbench` exits with status 2. It
+/// lives in the lowest crate so that every layer that checks input (config,
+/// study) raises the one type the binary maps to status 2.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
 /// One GNSS position fix in the map frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GnssFix {

@@ -57,6 +57,7 @@ use vdbench_sweep::{Cell, Grid, RunSpec, METRIC_NAMES};
 
 mod axis;
 mod doc;
+pub mod shards;
 #[cfg(test)]
 mod tests;
 
@@ -330,25 +331,13 @@ pub fn load_sweep(path: &Path, opts: &LoadOptions) -> Result<SweepPlan, SweepErr
     load_sweep_source(&src, dir, &stem, opts)
 }
 
-/// Validates a parsed sweep file; `dir` is the folder `base` is relative
-/// to and `stem` the default name.
-pub fn load_sweep_source(
+/// The runs per cell (`--runs` or the file's) and the seed of run 0,
+/// checked: 1..=MAX_RUNS runs, and seed + runs − 1 within 64 bits.
+fn runs_and_seed(
     src: &SourceDoc,
-    dir: &Path,
-    stem: &str,
+    file: &SweepToml,
     opts: &LoadOptions,
-) -> Result<SweepPlan, SweepError> {
-    let file: SweepToml = src.deserialize()?;
-    let name = file.name.clone().unwrap_or_else(|| stem.to_string());
-    if !is_safe_name(&name) {
-        return Err(src
-            .invalid_value(
-                "name",
-                format!("{name:?}"),
-                "a non-empty name of letters, digits, `_` and `-` (it names the output folder)",
-            )
-            .into());
-    }
+) -> Result<(usize, u64), SweepError> {
     let runs = match opts.runs {
         Some(r) => r,
         None => usize::try_from(file.runs).unwrap_or(usize::MAX),
@@ -378,6 +367,54 @@ pub fn load_sweep_source(
             )
             .into());
     }
+    Ok((runs, seed))
+}
+
+/// Every `reference` must be one of the sweep's estimators (as loaded).
+fn check_references(
+    src: &SourceDoc,
+    file: &SweepToml,
+    references: &[String],
+    estimators: &[String],
+) -> Result<(), SweepError> {
+    for (i, r) in references.iter().enumerate() {
+        if !estimators.contains(r) {
+            let key = match &file.reference {
+                Some(OneOrMany::Many(_)) => format!("reference[{i}]"),
+                _ => "reference".to_string(),
+            };
+            return Err(src
+                .invalid_value(
+                    &key,
+                    format!("{r:?}"),
+                    format!("one of the sweep's estimators: {}", estimators.join(", ")),
+                )
+                .into());
+        }
+    }
+    Ok(())
+}
+
+/// Validates a parsed sweep file; `dir` is the folder `base` is relative
+/// to and `stem` the default name.
+pub fn load_sweep_source(
+    src: &SourceDoc,
+    dir: &Path,
+    stem: &str,
+    opts: &LoadOptions,
+) -> Result<SweepPlan, SweepError> {
+    let file: SweepToml = src.deserialize()?;
+    let name = file.name.clone().unwrap_or_else(|| stem.to_string());
+    if !is_safe_name(&name) {
+        return Err(src
+            .invalid_value(
+                "name",
+                format!("{name:?}"),
+                "a non-empty name of letters, digits, `_` and `-` (it names the output folder)",
+            )
+            .into());
+    }
+    let (runs, seed) = runs_and_seed(src, &file, opts)?;
 
     let metrics = checked_metrics(src, &file, dir)?;
     let (base, base_doc, fixed) = base_with_fixed(src, dir, &file)?;
@@ -432,21 +469,7 @@ pub fn load_sweep_source(
                 .collect()
         })
         .unwrap_or_default();
-    for (i, r) in references.iter().enumerate() {
-        if !estimators.contains(r) {
-            let key = match &file.reference {
-                Some(OneOrMany::Many(_)) => format!("reference[{i}]"),
-                _ => "reference".to_string(),
-            };
-            return Err(src
-                .invalid_value(
-                    &key,
-                    format!("{r:?}"),
-                    format!("one of the sweep's estimators: {}", estimators.join(", ")),
-                )
-                .into());
-        }
-    }
+    check_references(src, &file, &references, &estimators)?;
 
     let plot_estimators = match &file.plot_estimators {
         None => estimators.clone(),

@@ -291,6 +291,70 @@ fn screen_pseudo(
     }
 }
 
+/// Step 2 of [`iterate`]: a fresh fix into the discrete-time body frame
+/// (§3.2) and the forward difference (§3.3); the body frame restarts at
+/// the fix after a `reset`.
+fn take_fix(
+    p: &CascadeParams,
+    nz: &SensorNoise,
+    run: &mut Running,
+    fix: &GnssFix,
+    imu_psi_rad: f64,
+    reset: bool,
+) {
+    let psi_ref = reference_heading(p.psi_ref, run, imu_psi_rad);
+    let db = pseudo::body_increment(psi_ref, run.fix_map_m, [fix.x_m, fix.y_m]);
+    run.b_m = [run.b_m[0] + db[0], run.b_m[1] + db[1]];
+    run.ring.push(fix.t_s, run.b_m);
+    if let Some((v, span)) = run.ring.forward_difference(p.n) {
+        run.v_fd_mps = [p.beta * v[0], p.beta * v[1]];
+        run.fd_span_s = span;
+    }
+    run.fix_map_m = [fix.x_m, fix.y_m];
+    run.fix_t_s = fix.t_s;
+    run.psi_at_fix_imu_rad = imu_psi_rad;
+    if reset {
+        reset_body_frame(nz, run, fix.t_s);
+    }
+}
+
+/// Step 6 of [`iterate`]: the hybrid filter's update from the last fix and
+/// the body filter's heading and twist (§3.7, eq 51); `var_gpr` are the
+/// variances of the fix, the heading and the yaw rate.
+fn hybrid_step(
+    p: &CascadeParams,
+    periods: Periods,
+    run: &mut Running,
+    var_v: [f64; 2],
+    var_gpr: [f64; 3],
+    t_s: f64,
+    dt: f64,
+) {
+    let [var_g, var_psi, var_r] = var_gpr;
+    let bf = &run.body;
+    let zh = HybridState::from_column_slice(&[
+        run.fix_map_m[0],
+        run.fix_map_m[1],
+        bf.get(body::PSI),
+        bf.get(body::U),
+        bf.get(body::V),
+        bf.get(body::R),
+    ]);
+    let var_twist = hybrid::twist_variance(
+        p.hybrid_twist_variance,
+        var_v,
+        [
+            bf.cov_entry(body::U, body::U),
+            bf.cov_entry(body::V, body::V),
+        ],
+        twist_window_s(p.hybrid_twist_variance, periods.gnss_s, t_s - run.fix_t_s),
+        dt,
+    );
+    let rh =
+        HybridState::from_column_slice(&[var_g, var_g, var_psi, var_twist[0], var_twist[1], var_r]);
+    run.hybrid.update(&zh, &rh, p.update_path);
+}
+
 /// One cascade iteration at IMU sample `imu` (steps 1–6 of the module docs).
 fn iterate(
     p: &CascadeParams,
@@ -318,20 +382,7 @@ fn iterate(
 
     // 2. A fresh fix into the discrete-time body frame (§3.2) and the forward difference (§3.3).
     if let Some(fix) = fresh {
-        let psi_ref = reference_heading(p.psi_ref, run, imu.psi_rad);
-        let db = pseudo::body_increment(psi_ref, run.fix_map_m, [fix.x_m, fix.y_m]);
-        run.b_m = [run.b_m[0] + db[0], run.b_m[1] + db[1]];
-        run.ring.push(fix.t_s, run.b_m);
-        if let Some((v, span)) = run.ring.forward_difference(p.n) {
-            run.v_fd_mps = [p.beta * v[0], p.beta * v[1]];
-            run.fd_span_s = span;
-        }
-        run.fix_map_m = [fix.x_m, fix.y_m];
-        run.fix_t_s = fix.t_s;
-        run.psi_at_fix_imu_rad = imu.psi_rad;
-        if reset {
-            reset_body_frame(nz, run, fix.t_s);
-        }
+        take_fix(p, nz, run, &fix, imu.psi_rad, reset);
     }
 
     // 3. Covariance gains (§3.1).
@@ -396,32 +447,7 @@ fn iterate(
     run.body.update(&zb, &rb, p.update_path);
 
     // 6. Hybrid filter update (§3.7, eq 51).
-    let bf = &run.body;
-    let zh = HybridState::from_column_slice(&[
-        run.fix_map_m[0],
-        run.fix_map_m[1],
-        bf.get(body::PSI),
-        bf.get(body::U),
-        bf.get(body::V),
-        bf.get(body::R),
-    ]);
-    let var_twist = hybrid::twist_variance(
-        p.hybrid_twist_variance,
-        var_v,
-        [
-            bf.cov_entry(body::U, body::U),
-            bf.cov_entry(body::V, body::V),
-        ],
-        twist_window_s(
-            p.hybrid_twist_variance,
-            periods.gnss_s,
-            imu.t_s - run.fix_t_s,
-        ),
-        dt,
-    );
-    let rh =
-        HybridState::from_column_slice(&[var_g, var_g, var_psi, var_twist[0], var_twist[1], var_r]);
-    run.hybrid.update(&zh, &rh, p.update_path);
+    hybrid_step(p, periods, run, var_v, [var_g, var_psi, var_r], imu.t_s, dt);
 
     if fresh.is_some() {
         run.psi_at_fix_est_rad = run.body.get(body::PSI);

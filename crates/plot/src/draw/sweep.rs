@@ -45,38 +45,7 @@ impl SweepFigure {
             }
         }
         let log = matches!(x_axis, SweepAxis::Log10);
-        let mut plot_lines = Vec::with_capacity(lines.len());
-        for (i, line) in lines.iter().enumerate() {
-            let mut points = Vec::with_capacity(line.points.len());
-            for &(x, mean, lo, hi) in &line.points {
-                if lo.is_finite() && hi.is_finite() && lo > hi {
-                    return Err(PlotError::CiOutOfOrder {
-                        line: line.label.clone(),
-                        x,
-                        ci_low: lo,
-                        ci_high: hi,
-                    });
-                }
-                if log && x.is_finite() && x <= 0.0 {
-                    return Err(PlotError::NonPositiveLogX {
-                        line: line.label.clone(),
-                        x,
-                    });
-                }
-                if !(x.is_finite() && mean.is_finite()) {
-                    continue;
-                }
-                let xp = if log { portable::log10(x) } else { x };
-                let ci = (lo.is_finite() && hi.is_finite()).then_some((lo, hi));
-                points.push((xp, mean, ci));
-            }
-            points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            plot_lines.push(PlotLine {
-                color: SWEEP_RGB[i % SWEEP_RGB.len()],
-                shape: SWEEP_SHAPES[i % SWEEP_SHAPES.len()],
-                points,
-            });
-        }
+        let plot_lines = plot_lines(lines, log)?;
         let reference_y = reference.map(|r| r.1).filter(|y| y.is_finite());
 
         let all = || plot_lines.iter().flat_map(|l| l.points.iter());
@@ -156,6 +125,45 @@ impl SweepFigure {
             notes,
         })
     }
+}
+
+/// The lines in plot coordinates (log10 x on a log axis), sorted by x:
+/// points without a finite x and mean are left out, a CI only kept when
+/// finite; a reversed CI or a non-positive x on a log axis is an error.
+fn plot_lines(lines: &[SweepLine], log: bool) -> Result<Vec<PlotLine>, PlotError> {
+    let mut plot_lines = Vec::with_capacity(lines.len());
+    for (i, line) in lines.iter().enumerate() {
+        let mut points = Vec::with_capacity(line.points.len());
+        for &(x, mean, lo, hi) in &line.points {
+            if lo.is_finite() && hi.is_finite() && lo > hi {
+                return Err(PlotError::CiOutOfOrder {
+                    line: line.label.clone(),
+                    x,
+                    ci_low: lo,
+                    ci_high: hi,
+                });
+            }
+            if log && x.is_finite() && x <= 0.0 {
+                return Err(PlotError::NonPositiveLogX {
+                    line: line.label.clone(),
+                    x,
+                });
+            }
+            if !(x.is_finite() && mean.is_finite()) {
+                continue;
+            }
+            let xp = if log { portable::log10(x) } else { x };
+            let ci = (lo.is_finite() && hi.is_finite()).then_some((lo, hi));
+            points.push((xp, mean, ci));
+        }
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        plot_lines.push(PlotLine {
+            color: SWEEP_RGB[i % SWEEP_RGB.len()],
+            shape: SWEEP_SHAPES[i % SWEEP_SHAPES.len()],
+            points,
+        });
+    }
+    Ok(plot_lines)
 }
 
 impl Figure for SweepFigure {

@@ -2,13 +2,13 @@
 //! view written out as a documented-CSV log (`--export-log`), and the
 //! replay of a log without a reference ("not scored").
 
+use crate::estimators::NamedEstimator;
+use crate::replay::{self, input_error, outage, Experiment, ReplayParams, ReportContext};
 use anyhow::{Context, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use vdbench_replay::frontend::drop_repeats;
 use vdbench_replay::{logcsv, DriveFormat, RawDrive};
-use crate::estimators::NamedEstimator;
-use crate::replay::{self, input_error, Experiment, ReplayParams};
 use vdbench_sweep::files as output;
 use vdbench_sweep::write_atomic;
 
@@ -255,7 +255,11 @@ pub fn print_summary(
         "seed {first_seed}: raw GNSS RMSE {:.3} m",
         first_run.result.gnss_rmse_m
     )?;
-    write!(out, "{}", replay::metrics_table(&first_run.result.per_estimator))?;
+    write!(
+        out,
+        "{}",
+        replay::metrics_table(&first_run.result.per_estimator)
+    )?;
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
     let coverage = replay::coverage_of_traces(ex, traces, params.warmup_s);
     let t0 = coverage
@@ -290,3 +294,48 @@ pub fn print_summary(
     Ok(())
 }
 
+/// The first seed's traces (empty when the run kept none).
+fn first_traces(ex: &Experiment) -> &[(String, Vec<vdbench_types::Estimate>)] {
+    ex.runs[0].traces.as_deref().unwrap_or(&[])
+}
+
+/// The first seed's 3σ containment through the `--outage` spans on stdout,
+/// one line per estimator (nothing without outages).
+pub fn print_outages(ex: &Experiment, outages_s: &[(f64, f64)], seed: u64) {
+    if outages_s.is_empty() {
+        return;
+    }
+    for r in outage::containment(first_traces(ex), &ex.reference, outages_s) {
+        println!(
+            "outage (seed {seed}): {} inside its 3σ on {:.1} % of {} estimates, max error {:.2} m",
+            r.estimator,
+            100.0 * r.inside,
+            r.n,
+            r.max_error_m
+        );
+    }
+}
+
+/// Writes the Markdown report (`--report`) to `path`, its folder created:
+/// [`replay::markdown_report`] with the outage containment table appended
+/// when there are outages.
+pub fn write_report(
+    path: &Path,
+    ctx: &ReportContext<'_>,
+    ex: &Experiment,
+    outages_s: &[(f64, f64)],
+    seed: u64,
+) -> Result<()> {
+    let mut text = replay::markdown_report(ctx);
+    if !outages_s.is_empty() {
+        let rows = outage::containment(first_traces(ex), &ex.reference, outages_s);
+        text.push_str(&outage::containment_markdown(&rows, outages_s, seed));
+    }
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("creating {}", parent.display()))?;
+    }
+    write_atomic(path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+    println!("wrote report {}", path.display());
+    Ok(())
+}

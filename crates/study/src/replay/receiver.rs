@@ -162,15 +162,7 @@ pub fn imu_yaml(log: &Path, flag: Option<&Path>) -> Option<PathBuf> {
         .or_else(|| beside_log(log, "imu.yaml"))
 }
 
-/// The file `name` in the log's directory (a log file's parent), if it exists.
-pub fn beside_log(log: &Path, name: &str) -> Option<PathBuf> {
-    let dir = if log.is_dir() {
-        Some(log)
-    } else {
-        log.parent()
-    };
-    dir.map(|d| d.join(name)).filter(|p| p.is_file())
-}
+pub use vdbench_replay::beside_log;
 
 /// Sets every es-ins's white-noise densities and bias random walks from
 /// the Kalibr file; returns the provenance line.

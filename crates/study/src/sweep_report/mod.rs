@@ -17,6 +17,7 @@ use vdbench_sweep::{
     build_table, paired_difference, write_atomic, GridResult, Table, TableOptions,
 };
 
+pub mod failed;
 pub mod plot;
 
 /// One axis of a sweep.

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Issue 14: the CPU cost of sharding. Runs a sweep once unsharded and once as
+# The CPU cost of sharding (issue 14). Runs a sweep once unsharded and once as
 # N shards plus the merge, and prints the total CPU time (user + sys, from
 # /usr/bin/time) of each and their ratio. Plots are off in both (they are the
 # same work either way).
 #
-#   bash benches/issue14/shard_overhead.sh [SWEEP] [N] [RUNS]
+#   bash benches/shard_overhead/shard_overhead.sh [SWEEP] [N] [RUNS]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 SWEEP=${1:-scenarios/sweeps/gnss_rate.toml}

@@ -1,6 +1,8 @@
-//! The `--keep-going` side of `vdbench sweep` and `sweep merge` (issue 13):
-//! `failed.csv`, the warning on stderr, and the refusal of stored failures
-//! without the flag. The counting is [`vdbench_sweep::failed`]'s.
+//! The `--keep-going` side of a finished sweep (issue 13) and its diverged
+//! runs (issue 11), written next to the tables by `vdbench sweep` and
+//! `sweep merge`: `failed.csv`, the warning on stderr, the refusal of stored
+//! failures without the flag, and `diverged.csv`. The counting is
+//! [`vdbench_sweep::failed`]'s and [`vdbench_sweep::diverged`]'s.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -10,7 +12,7 @@ use vdbench_sweep::{write_atomic, GridResult};
 
 /// Cells a `--keep-going` call stored may hold failures: without the flag
 /// they fail the sweep as a fresh failure would.
-pub(crate) fn refuse_stored_failures(name: &str, result: &GridResult) -> Result<()> {
+pub fn refuse_stored_failures(name: &str, result: &GridResult) -> Result<()> {
     if let Some(f) = vdbench_sweep::failed::failures(result).first() {
         anyhow::bail!(
             "sweep {name}: a stored cell has a failed run: estimator {}, seed {}: {} \
@@ -26,7 +28,7 @@ pub(crate) fn refuse_stored_failures(name: &str, result: &GridResult) -> Result<
 /// Writes `failed.csv` when some (run, estimator) failed (`--keep-going`) and
 /// returns the warning to print; removes a stale `failed.csv` otherwise, so
 /// the directory never names failures its tables do not have.
-pub(crate) fn write_failed(
+pub fn write_failed(
     result: &GridResult,
     out_dir: &Path,
     files: &mut Vec<PathBuf>,
@@ -53,11 +55,27 @@ pub(crate) fn write_failed(
 
 /// The `--keep-going` warning on stderr (the sweep still exits 0: the user
 /// asked to go on, and the tables say n_failed).
-pub(crate) fn warn_failed(warning: &str, out_dir: &Path) -> Result<()> {
+pub fn warn_failed(warning: &str, out_dir: &Path) -> Result<()> {
     writeln!(
         std::io::stderr(),
         "warning: {warning}\nevery failure: {}",
         out_dir.join("failed.csv").display()
     )
     .context("writing the failure warning to stderr (the tables were written)")
+}
+
+/// Writes `diverged.csv` when some run had an estimator whose state went
+/// non-finite and returns how many runs did; nothing otherwise.
+pub fn write_diverged(
+    result: &GridResult,
+    out_dir: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<Option<usize>> {
+    let Some((csv, n)) = vdbench_sweep::diverged::diverged_csv(result) else {
+        return Ok(None);
+    };
+    let path = out_dir.join("diverged.csv");
+    write_atomic(&path, csv.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+    files.push(path);
+    Ok(Some(n))
 }

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Issue 11 measurements: peak memory of long `vdbench run`s (the "Maximum
-# resident set size" of /usr/bin/time -v) with wall time and output size.
+# Long runs: peak memory of long `vdbench run`s (the "Maximum resident set
+# size" of /usr/bin/time -v) with wall time and output size (issue 11).
 # BENCHMARKS.md ("Memory and long runs") quotes its lines. The cost of many
 # forcing segments is the criterion bench
 #   cargo bench -p vdbench-sim --bench simulate -- forcing
 #
-#   cargo build --release --bin vdbench && benches/issue11/run.sh [BIN]
+#   cargo build --release --bin vdbench && benches/long_runs/run.sh [BIN]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BIN=${1:-target/release/vdbench}
