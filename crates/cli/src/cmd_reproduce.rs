@@ -38,7 +38,7 @@ pub fn load(
     Ok(FigureScenario {
         name: sc.name.clone(),
         cascade: sc.estimator_params.cascade.clone(),
-        noise: sc.noise.clone(),
+        noise: sc.noise,
         run: sc.run_spec(),
     })
 }

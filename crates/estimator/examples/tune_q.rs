@@ -152,7 +152,7 @@ fn stage_linear(base: &CascadeParams, data: &[SimOutput], noise: SensorNoise) ->
                 body_q: q,
                 ..base.clone()
             },
-            &data,
+            data,
             noise,
         );
         println!(
@@ -188,7 +188,7 @@ fn stage_heading(
                 body_q: q,
                 ..base.clone()
             },
-            &data,
+            data,
             noise,
         );
         println!(
@@ -228,7 +228,7 @@ fn stage_hybrid(
                 hybrid_q: hq,
                 ..base.clone()
             },
-            &data,
+            data,
             noise,
         );
         println!(

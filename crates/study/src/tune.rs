@@ -133,13 +133,16 @@ pub fn replay_groups(g: &ReplayGroups<'_>) -> Result<Vec<TuneGroup>> {
     Ok(groups)
 }
 
+/// One seed's front-end output and the reference as its truth.
+type SeedStreams = (ReplayData, Vec<TruthSample>);
+
 /// One log's streams per seed (front end and reference as truth), and what
 /// its estimators are told.
 fn log_streams(
     g: &ReplayGroups<'_>,
     log: &Path,
     params: &ReplayParams,
-) -> Result<(Vec<(ReplayData, Vec<TruthSample>)>, SensorNoise)> {
+) -> Result<(Vec<SeedStreams>, SensorNoise)> {
     let bad = |e: vdbench_replay::ReplayError| UsageError(format!("{}: {e}", log.display()));
     let raw = open_log(log, g.log_options)?;
     let reference = raw.reference_track().ok_or_else(|| {
@@ -215,7 +218,7 @@ fn log_groups(g: &ReplayGroups<'_>, log: &Path) -> Result<Vec<TuneGroup>> {
             } else {
                 name.clone()
             },
-            noise: noise.clone(),
+            noise,
             metrics: MetricsConfig {
                 warmup_s: params.warmup_s,
                 steady_state_window_s: None,
