@@ -4,15 +4,14 @@
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use vdbench_cli::run_files::RunFiles;
-use vdbench_cli::run_report;
 use vdbench_cli::UsageError;
 use vdbench_config::{self as config, estimators::ESTIMATOR_NAMES, Scenario, SourceDoc};
-use vdbench_rosbag::export::McapSink;
+use vdbench_study::run_files::{Collected, RunFiles};
+use vdbench_study::run_mcap::McapSink;
+use vdbench_study::run_report;
 use vdbench_sweep::coverage::Coverage;
-use vdbench_sweep::floor::{floor_applies, floor_skipped};
+use vdbench_sweep::floor::{floor_applies, floor_skipped, Floor};
 use vdbench_sweep::stream::Tee;
-use vdbench_sweep::write_atomic;
 
 /// Arguments of `vdbench run`.
 #[derive(Debug, clap::Args)]
@@ -106,32 +105,26 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .as_deref()
         .map(|p| McapSink::create(p, &names, spec.noise.gnss_sigma_m).map_err(anyhow::Error::from))
         .transpose()?;
-    // The true floor (causal CRB of the run's deterministic unknowns) is a
-    // function of the scenario alone: it is computed on its own thread while
-    // the run streams (the run itself is one thread), so it adds little wall
-    // time (issue 25). Its summaries are accumulated as the bounds come, so
-    // its memory does not grow with the run.
+    // The true floor (causal CRB of the run's deterministic unknowns),
+    // computed beside the streamed run. An estimator that fails (an
+    // external process) does not lose the others' results: its lane is
+    // marked and the run exits 1 at the end.
     let want_floor = !args.no_floor && floor_applies(&scenario.sim);
-    let (run, floor) = std::thread::scope(|scope| {
-        let floor_job = want_floor.then(|| {
-            scope.spawn(|| vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s))
-        });
-        // An estimator that fails (an external process) does not lose the
-        // others' results: its lane is marked and the run exits 1 at the end.
-        let run = vdbench_sweep::stream::run_streamed_keep_going(
-            &spec,
-            args.seed,
-            &mut Tee::new(
-                &mut sink,
-                mcap.as_mut().map(|m| m as &mut dyn vdbench_sweep::RunSink),
-            ),
-        );
-        let floor = floor_job.map(|job| {
-            job.join()
-                .map_err(|_| anyhow::anyhow!("the floor's computation panicked"))
-        });
-        (run, floor)
-    });
+    let (run, floor) = vdbench_sweep::floor::with_floor_beside(
+        &spec.scenario,
+        spec.metrics.warmup_s,
+        want_floor,
+        || {
+            vdbench_sweep::stream::run_streamed_keep_going(
+                &spec,
+                args.seed,
+                &mut Tee::new(
+                    &mut sink,
+                    mcap.as_mut().map(|m| m as &mut dyn vdbench_sweep::RunSink),
+                ),
+            )
+        },
+    );
     let run = match run.with_context(|| format!("running scenario {}", scenario.name)) {
         Ok(run) => run,
         Err(e) => {
@@ -151,44 +144,23 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .zip(run.lanes.iter().map(|l| l.coverage.clone()))
         .collect();
     let floor = floor
-        .transpose()?
         .transpose()
         .with_context(|| format!("computing the floor of scenario {}", scenario.name))?;
     let (mut files, collected) = sink.commit()?;
     files.extend(mcap.map(McapSink::commit).transpose()?);
     // Provenance (issue 12): code revision, rustc, command line, inputs.
-    let overrides: Vec<(String, String)> = args
-        .set
-        .iter()
-        .map(|s| ("--set".to_string(), s.clone()))
-        .chain(
-            args.estimators
-                .iter()
-                .map(|e| ("--estimators".to_string(), e.join(","))),
-        )
-        .collect();
-    let meta = serde_json::json!({
-        "scenario": scenario.name,
-        "seed": args.seed,
-        "provenance": vdbench_cli::provenance::block(&[args.scenario.as_path()], &overrides)
-            .with_context(|| format!("hashing {}", args.scenario.display()))?,
-    });
-    let meta_path = out_dir.join("meta.json");
-    write_atomic(&meta_path, format!("{meta:#}\n").as_bytes())
-        .with_context(|| format!("writing {}", meta_path.display()))?;
-    files.push(meta_path);
-    let metrics_path = out_dir.join("metrics.json");
-    let metrics = vdbench_sweep::floor_report::with_block(
-        &vdbench_sweep::files::run_metrics_json(&scenario.name, args.seed, &run.result, &coverage),
-        "crb",
-        &match &floor {
-            Some(f) => vdbench_sweep::floor_report::crb_json(f, &run.result.per_estimator),
-            None => serde_json::json!({ "skipped": skip_note(args.no_floor) }),
-        },
-    );
-    write_atomic(&metrics_path, metrics.as_bytes())
-        .with_context(|| format!("writing {}", metrics_path.display()))?;
-    files.push(metrics_path);
+    let provenance = vdbench_cli::provenance::block(&[args.scenario.as_path()], &overrides(args))
+        .with_context(|| format!("hashing {}", args.scenario.display()))?;
+    let index = run_report::RunIndex {
+        scenario: &scenario.name,
+        seed: args.seed,
+        provenance,
+        run: &run,
+        coverage: &coverage,
+        floor: floor.as_ref(),
+        floor_skipped: skip_note(args.no_floor),
+    };
+    run_report::write_run_index(&out_dir, &index, &mut files)?;
     run_report::write_failed(&out_dir, &failures)?;
     // A failed estimator's (empty) estimates are not kept: failed.csv and
     // metrics.json say it failed.
@@ -200,80 +172,77 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let removed = run_report::remove_stale(&est_dir, &produced)?;
     files.retain(|f| f.exists());
     let mut out = std::io::stdout().lock();
-    writeln!(
-        out,
-        "scenario {} (seed {}): {} s, {} truth samples, {} GNSS fixes, {} IMU samples; GNSS RMSE {:.3} m",
-        scenario.name,
-        args.seed,
-        scenario.sim.sim.duration_s,
-        run.counts[0],
-        run.counts[1],
-        run.counts[2],
-        run.result.gnss_rmse_m
+    vdbench_study::run_report::write_summary(
+        &mut out,
+        &vdbench_study::run_report::RunSummary {
+            scenario: &scenario.name,
+            seed: args.seed,
+            duration_s: scenario.sim.sim.duration_s,
+            run: &run,
+            coverage: &coverage,
+            noise: &scenario.noise,
+            floor: floor.as_ref(),
+            floor_skipped: skip_note(args.no_floor),
+            files: files.len(),
+            out_dir: &out_dir,
+            removed,
+        },
     )?;
-    write_metrics_table(&mut out, &run.result.per_estimator)?;
-    if let Some(note) = run_report::unequal_coverage_note(&coverage, 0.0) {
-        writeln!(out, "{note}")?;
-    }
-    // SPEC §4: ins-ekf's own model in steady state — a reference, not a limit
-    // of this motion (the truth is not white-acceleration noise).
-    match vdbench_estimator::bound::steady_state_bound(&scenario.noise) {
-        Ok(b) => {
-            write!(out, "{:<10}", "ekf model")?;
-            for v in [b.pos_rmse_m, b.dr_pos_rmse_m, b.vel_rmse_mps] {
-                write!(out, " {:>9}", fmt3(v))?;
-            }
-            writeln!(
-                out,
-                "   (ins-ekf model steady state: the best any estimator could do if the motion were \
-                 ins-ekf's white-acceleration process; settles after {:.1} s)",
-                b.settling_time_s
-            )?;
-        }
-        Err(e) => writeln!(out, "ins-ekf model steady state: not available ({e})")?,
-    }
-    match &floor {
-        Some(f) => {
-            vdbench_sweep::floor_report::write_floor_rows(&mut out, f, &run.result.per_estimator)?
-        }
-        None => writeln!(out, "floor (CRB): {}", skip_note(args.no_floor))?,
-    }
-    writeln!(out, "wrote {} files to {}", files.len(), out_dir.display())?;
-    if removed > 0 {
-        writeln!(
-            out,
-            "removed {removed} stale estimates file(s) of estimators not in this run"
-        )?;
-    }
     if let Some(c) = &collected {
-        let fig_dir = out_dir.join("figures");
-        let caption = vdbench_study::figures::caption(
-            &format!("vdbench run {}", args.scenario.display()),
-            &scenario.name,
-            &scenario.estimator_params.cascade,
-            &scenario.noise,
-            args.seed,
-        );
-        let view = vdbench_study::figures::RunView {
-            truth: &c.truth,
-            gnss: &c.gnss,
-            imu: &c.imu,
-            estimates: &c.estimates,
-            caption: &caption,
-        };
-        let figs = vdbench_study::figures::run_figures(&fig_dir, &view)
-            .with_context(|| format!("drawing figures into {}", fig_dir.display()))?;
-        writeln!(
-            out,
-            "drew {} figures (PNG + SVG) in {}",
-            figs.len(),
-            fig_dir.display()
-        )?;
+        draw_figures(args, &scenario, c, &out_dir, &mut out)?;
     }
     if let Some(e) = run_report::failures_error(&failures, &out_dir) {
         return Err(e);
     }
-    vdbench_cli::run_files::check_finite(&run)
+    vdbench_study::run_files::check_finite(&run)
+}
+
+/// The provenance's overrides: every `--set` and `--estimators`, as typed.
+fn overrides(args: &RunArgs) -> Vec<(String, String)> {
+    args.set
+        .iter()
+        .map(|s| ("--set".to_string(), s.clone()))
+        .chain(
+            args.estimators
+                .iter()
+                .map(|e| ("--estimators".to_string(), e.join(","))),
+        )
+        .collect()
+}
+
+/// `--plot`: the cascade's figures of the collected streams, and a line
+/// saying where they went.
+fn draw_figures(
+    args: &RunArgs,
+    scenario: &Scenario,
+    c: &Collected,
+    out_dir: &Path,
+    out: &mut impl Write,
+) -> Result<()> {
+    let fig_dir = out_dir.join("figures");
+    let caption = vdbench_study::figures::caption(
+        &format!("vdbench run {}", args.scenario.display()),
+        &scenario.name,
+        &scenario.estimator_params.cascade,
+        &scenario.noise,
+        args.seed,
+    );
+    let view = vdbench_study::figures::RunView {
+        truth: &c.truth,
+        gnss: &c.gnss,
+        imu: &c.imu,
+        estimates: &c.estimates,
+        caption: &caption,
+    };
+    let figs = vdbench_study::figures::run_figures(&fig_dir, &view)
+        .with_context(|| format!("drawing figures into {}", fig_dir.display()))?;
+    writeln!(
+        out,
+        "drew {} figures (PNG + SVG) in {}",
+        figs.len(),
+        fig_dir.display()
+    )?;
+    Ok(())
 }
 
 /// Loads the scenario, applying `--set` and then `--estimators` (as an
@@ -300,51 +269,6 @@ fn load(args: &RunArgs) -> Result<Scenario> {
         assignments.push(format!("estimators.run=[{}]", quoted.join(", ")));
     }
     Ok(config::load_scenario_with_overrides(&src, &assignments)?)
-}
-
-/// The metrics table: one row per estimator.
-fn write_metrics_table(
-    out: &mut impl Write,
-    per_estimator: &[(String, vdbench_sweep::Metrics)],
-) -> std::io::Result<()> {
-    const COLUMNS: [(&str, &str); 9] = [
-        ("coverage", "cover %"),
-        ("pos_rmse_m", "pos m"),
-        ("dr_rmse_m", "DR m"),
-        ("vel_rmse_mps", "vel m/s"),
-        ("heading_rmse_deg", "ψ °"),
-        ("yaw_rate_rmse_dps", "r °/s"),
-        ("vel_ss_ratio", "ss ratio"),
-        ("nees_pos", "NEES pos"),
-        ("nees_vel", "NEES vel"),
-    ];
-    write!(out, "{:<10}", "estimator")?;
-    for (_, title) in COLUMNS {
-        write!(out, " {title:>9}")?;
-    }
-    writeln!(out)?;
-    for (name, m) in per_estimator {
-        write!(out, "{name:<10}")?;
-        for (metric, _) in COLUMNS {
-            let v = m.get(metric).unwrap_or(f64::NAN);
-            let cell = if metric == "coverage" {
-                run_report::coverage_cell(v)
-            } else {
-                fmt3(v)
-            };
-            write!(out, " {cell:>9}")?;
-        }
-        writeln!(out)?;
-    }
-    Ok(())
-}
-
-fn fmt3(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.3}")
-    } else {
-        "-".to_string()
-    }
 }
 
 /// Why the run has no floor: asked (`--no-floor`) or too long.

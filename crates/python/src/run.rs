@@ -297,15 +297,21 @@ pub fn run(
     };
     INTERRUPTED.store(false, Ordering::SeqCst);
     let streamed = py.allow_threads(|| {
-        let run = if keep_going {
-            vdbench_sweep::run_streamed_keep_going(&spec, seed, &mut data)
-        } else {
-            vdbench_sweep::run_streamed(&spec, seed, &mut data)
-        };
-        // The true floor, as `vdbench run` computes it (long runs skip it).
-        let floor = vdbench_sweep::floor::floor_applies(&scenario.sim)
-            .then(|| vdbench_sweep::floor::floor_of(&spec.scenario, spec.metrics.warmup_s));
-        (run, floor)
+        // The true floor, as `vdbench run` computes it (beside the run;
+        // long runs skip it).
+        let compute = vdbench_sweep::floor::floor_applies(&scenario.sim);
+        vdbench_sweep::floor::with_floor_beside(
+            &spec.scenario,
+            spec.metrics.warmup_s,
+            compute,
+            || {
+                if keep_going {
+                    vdbench_sweep::run_streamed_keep_going(&spec, seed, &mut data)
+                } else {
+                    vdbench_sweep::run_streamed(&spec, seed, &mut data)
+                }
+            },
+        )
     });
     if INTERRUPTED.swap(false, Ordering::SeqCst) {
         return Err(PyKeyboardInterrupt::new_err("run interrupted"));

@@ -11,7 +11,9 @@
 //!   table that says how each is made;
 //! * [`estimators`]: estimator names and the parameters they resolve to;
 //! * [`robustness`]: every estimator and its gated / outage-honest variants
-//!   under GNSS and IMU faults (`results/ROBUSTNESS.md`).
+//!   under GNSS and IMU faults (`results/ROBUSTNESS.md`);
+//! * [`run_mcap`]: `vdbench run --mcap`, the streamed MCAP export of a
+//!   simulated run.
 //!
 //! Architecture invariant: no command-line flags, no TOML, no progress
 //! bars. The `vdbench` binary (crates/cli) parses and validates those and
@@ -19,6 +21,7 @@
 //! atomically.
 #![warn(missing_docs)]
 
+pub mod allan;
 pub mod calibrate;
 pub mod claims;
 pub mod estimators;
@@ -26,9 +29,12 @@ pub mod figures;
 pub mod replay;
 pub mod reproduce;
 pub mod robustness;
+pub mod run_files;
+pub mod run_mcap;
+pub mod run_report;
+pub mod sweep_report;
+pub mod tune;
 
-/// An error in what the user asked for (command-line arguments, input
-/// files) rather than in the machine: `vdbench` exits with status 2.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
+/// An error in what the user asked for: `vdbench` exits with status 2
+/// (defined in `vdbench-types`, below config and study, which both raise it).
+pub use vdbench_types::UsageError;

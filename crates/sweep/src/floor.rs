@@ -97,6 +97,26 @@ impl Floor {
     }
 }
 
+/// `run` on this thread with the floor of `scenario` (when `compute`)
+/// computed beside it on a thread of its own: the floor is a function of
+/// the scenario alone and a run streams on one thread, so the floor adds
+/// CPU time but little wall time where a second core is free (issue 25;
+/// BENCHMARKS.md, "The floor's cost"). A panic of the floor's thread is
+/// resumed here, as if the floor had been computed in line.
+pub fn with_floor_beside<R>(
+    scenario: &vdbench_sim::SimScenario,
+    warmup_s: f64,
+    compute: bool,
+    run: impl FnOnce() -> R,
+) -> (R, Option<Result<Floor, SimError>>) {
+    std::thread::scope(|scope| {
+        let job = compute.then(|| scope.spawn(|| floor_of(scenario, warmup_s)));
+        let out = run();
+        let floor = job.map(|j| j.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        (out, floor)
+    })
+}
+
 /// The floor of a simulated scenario scored after `warmup_s` (SPEC §5 warm-up).
 ///
 /// Summarised as the bounds come ([`floor_summaries`], bit for bit the

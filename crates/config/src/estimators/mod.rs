@@ -11,10 +11,9 @@
 //! `ins-rts` smooths the `ins-ekf` filter, so both use `[estimators.ins-ekf]`.
 
 use super::defaults as d;
-use super::error::ConfigError;
+use super::error::{unit_of_key, with_unit, ConfigError};
 use super::gate::{resolve_gate, GateTable};
 use super::source::SourceDoc;
-use super::validate::{unit_of_key, with_unit};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use vdbench_estimator::cascade::{
     self, BodyFrame, BodyModel, BodyProcessNoise, CascadeParams, Combination, HybridModel,
@@ -27,7 +26,7 @@ use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
 use vdbench_estimator::naive_ca::NaiveCaParams;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 
-pub use vdbench_study::estimators::{ResolvedEstimators, ESTIMATOR_NAMES};
+pub use vdbench_estimator::resolved::{ResolvedEstimators, ESTIMATOR_NAMES};
 
 mod tables;
 pub use tables::*;
