@@ -82,7 +82,11 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<Calibration> {
     let spec_for = |beta: f64| -> Result<(String, vdbench_sweep::RunSpec)> {
         let mut set = args.set.clone();
         set.push("estimators.run=[\"cascade\"]".into());
-        set.push(format!("estimators.cascade.beta={}", format_f64(beta)));
+        set.push(format!(
+            "{}={}",
+            vdbench_estimator::registry::CASCADE_BETA_KEY,
+            format_f64(beta)
+        ));
         let sc = config::load_scenario_with_overrides(&src, &set)?;
         Ok((sc.name.clone(), sc.run_spec()))
     };

@@ -88,10 +88,7 @@ fn check_one(path: &std::path::Path, set: &[String], allow_large: bool) -> Resul
     match file_kind(&src) {
         FileKind::Scenario => {
             let s = config::load_scenario_with_overrides(&src, set)?;
-            let keeps_whole_run = s
-                .estimators
-                .iter()
-                .any(|e| matches!(e, vdbench_estimator::EstimatorConfig::InsRts(_)));
+            let keeps_whole_run = s.estimators.iter().any(|e| e.is_offline());
             let cost = RunCost::estimate(&s.sim, keeps_whole_run);
             if cost.is_large() && !allow_large {
                 return Err(UsageError(format!(

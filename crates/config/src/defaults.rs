@@ -63,5 +63,6 @@ pub const WARMUP_S: f64 = 0.0;
 /// (`null` in metrics.json). The thesis scenarios set it (SPEC §7).
 pub const STEADY_STATE_WINDOW_S: Option<[f64; 2]> = None;
 
-/// `estimators.run`: all four estimators, in this order.
-pub const ESTIMATORS_RUN: [&str; 4] = ["cascade", "naive-ca", "ins-ekf", "ins-rts"];
+/// `estimators.run`: all four estimators, in this order (the registry's
+/// entries with `default_run`; written down there, not here).
+pub const ESTIMATORS_RUN: [&str; 4] = vdbench_estimator::resolved::DEFAULT_RUN;

@@ -42,6 +42,7 @@ pub use source::SourceDoc;
 use schema::ScenarioFile;
 use std::path::Path;
 use toml_edit::DocumentMut;
+use vdbench_estimator::registry::Registry;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 use vdbench_sim::{
     ForceNoiseParams, ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams,
@@ -127,6 +128,24 @@ pub fn load_scenario_with_overrides(
 
 /// Validates a parsed scenario document.
 pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
+    load_scenario_source_in(src, &Registry::builtin())
+}
+
+/// [`load_scenario_str`] with the estimators of `registry` (the built-in
+/// ones and any extra entries, e.g. a test's own estimator).
+pub fn load_scenario_str_in(
+    text: &str,
+    file_name: &str,
+    registry: &Registry,
+) -> Result<Scenario, ConfigError> {
+    load_scenario_source_in(&SourceDoc::parse(text, file_name)?, registry)
+}
+
+/// [`load_scenario_source`] with the estimators of `registry`.
+pub fn load_scenario_source_in(
+    src: &SourceDoc,
+    registry: &Registry,
+) -> Result<Scenario, ConfigError> {
     let file: ScenarioFile = src.deserialize()?;
     // Order: the name, then the simulator's rules, then the rules that
     // relate other keys to a (by then valid) duration.
@@ -148,7 +167,7 @@ pub fn load_scenario_source(src: &SourceDoc) -> Result<Scenario, ConfigError> {
         .map_err(|e| validate::from_metrics_error(src, &e))?;
     let noise = vdbench_sweep::pipeline::noise_of(&sim);
     let (estimator_params, estimators) =
-        estimators::resolve(src, &file.estimators, &noise, &file.name)?;
+        estimators::resolve(src, &file.estimators, &noise, &file.name, registry)?;
     validate::check_smoother_length(src, &sim, &estimators)?;
     crate::replay_table::check_table(src, &file.replay)?;
     Ok(Scenario {

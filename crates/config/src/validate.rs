@@ -166,9 +166,7 @@ pub fn check_smoother_length(
     sim: &vdbench_sim::SimScenario,
     estimators: &[vdbench_estimator::EstimatorConfig],
 ) -> Result<(), ConfigError> {
-    let smoothed = estimators
-        .iter()
-        .any(|e| matches!(e, vdbench_estimator::EstimatorConfig::InsRts(_)));
+    let smoothed = estimators.iter().any(|e| e.is_offline());
     let samples = sim.sim.duration_s * sim.imu.rate_hz;
     if smoothed && samples > MAX_SMOOTHER_IMU_SAMPLES {
         let limit = MAX_SMOOTHER_IMU_SAMPLES / sim.imu.rate_hz;

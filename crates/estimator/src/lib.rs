@@ -12,6 +12,8 @@
 //! * [`driver`] — feeds time-ordered GNSS/IMU streams to any [`Estimator`].
 //! * [`resolved`] — the built-in estimator names and every estimator's
 //!   parameters at once ([`resolved::ResolvedEstimators`]).
+//! * [`registry`] — which estimators exist: name, online/offline, parameter
+//!   table, named variants; the built-in entries are [`BUILTINS`] below.
 //!
 //! Architecture invariant: estimators consume sensor streams only. They never
 //! see ground truth, never read files, and know nothing of TOML.
@@ -29,7 +31,67 @@ pub mod kalman;
 pub mod naive_ca;
 mod param_error;
 mod pending;
+pub mod registry;
 pub mod resolved;
+mod variants;
+
+pub use variants::ES_INS_ABLATIONS;
+
+use registry::{EstimatorEntry, Timing};
+
+/// The built-in estimators, in listing order (`ESTIMATOR_NAMES`, the
+/// "allowed" lists of errors). A new built-in estimator is its module (a
+/// `mod` line above) plus one row here: ARCHITECTURE.md, "Adding an
+/// estimator".
+pub const BUILTINS: &[EstimatorEntry] = &[
+    EstimatorEntry {
+        name: "cascade",
+        timing: Timing::Online,
+        default_run: true,
+        table: Some("cascade"),
+        config: |r| EstimatorConfig::Cascade(r.cascade.clone()),
+        variants: Some(variants::cascade_beta),
+        variants_doc: "cascade-b<β>",
+    },
+    EstimatorEntry {
+        name: "naive-ca",
+        timing: Timing::Online,
+        default_run: true,
+        table: Some("naive-ca"),
+        config: |r| EstimatorConfig::NaiveCa(r.naive_ca.clone()),
+        variants: None,
+        variants_doc: "",
+    },
+    EstimatorEntry {
+        name: "ins-ekf",
+        timing: Timing::Online,
+        default_run: true,
+        table: Some("ins-ekf"),
+        config: |r| EstimatorConfig::InsEkf(r.ins_ekf.clone()),
+        // Claims every `…-bias` name, `ins-rts-bias` included.
+        variants: Some(variants::ins_bias),
+        variants_doc: "ins-ekf-bias",
+    },
+    EstimatorEntry {
+        name: "ins-rts",
+        timing: Timing::Offline,
+        default_run: true,
+        table: Some("ins-ekf"),
+        config: |r| EstimatorConfig::InsRts(r.ins_ekf.clone()),
+        // `ins-rts-bias` is resolved by ins-ekf's rule (one `-bias` rule).
+        variants: None,
+        variants_doc: "ins-rts-bias",
+    },
+    EstimatorEntry {
+        name: "es-ins",
+        timing: Timing::Online,
+        default_run: false,
+        table: Some("es-ins"),
+        config: |r| EstimatorConfig::EsIns(r.es_ins.clone()),
+        variants: Some(variants::es_ins_ablation),
+        variants_doc: "es-ins{-no3d,-nobias,-nonhc,-nozupt,-nogate}",
+    },
+];
 
 pub use param_error::ParamError;
 
@@ -202,6 +264,16 @@ impl EstimatorConfig {
         }
     }
 
+    /// Whether it is a built-in offline estimator (its [`BUILTINS`] entry
+    /// says [`Timing::Offline`]): it emits at `finish` and keeps the whole
+    /// run. By name, so a built-in held as [`Self::Custom`] counts too
+    /// (external estimators cannot take a built-in name).
+    pub fn is_offline(&self) -> bool {
+        BUILTINS
+            .iter()
+            .any(|e| e.name == self.name() && e.timing == Timing::Offline)
+    }
+
     /// Checks the parameters and the sensor description once, into a
     /// configuration that always builds a working estimator.
     pub fn check(&self, noise: &SensorNoise) -> Result<CheckedEstimatorConfig, ParamError> {
@@ -268,7 +340,7 @@ impl CheckedEstimatorConfig {
         let noise = self.noise;
         match &self.config {
             EstimatorConfig::Cascade(p) => {
-                Box::new(cascade::Cascade::new(p.clone(), noise).expect(invalid))
+                Box::new(cascade::Cascade::from_checked(p.clone(), noise))
             }
             EstimatorConfig::NaiveCa(p) => {
                 Box::new(naive_ca::NaiveCa::new(p.clone(), noise).expect(invalid))

@@ -9,7 +9,14 @@ use crate::naive_ca::NaiveCaParams;
 use crate::{CustomEstimator, EstimatorConfig};
 
 /// The estimator names `estimators.run` and `--estimators` accept.
-pub const ESTIMATOR_NAMES: [&str; 5] = ["cascade", "naive-ca", "ins-ekf", "ins-rts", "es-ins"];
+/// Derived from the registry ([`crate::BUILTINS`]).
+pub const ESTIMATOR_NAMES: [&str; crate::BUILTINS.len()] =
+    crate::registry::names_of(crate::BUILTINS);
+
+/// The names `estimators.run` lists when a scenario leaves it out
+/// (the entries with `default_run`).
+pub const DEFAULT_RUN: [&str; crate::registry::default_run_len(crate::BUILTINS)] =
+    crate::registry::default_run_of(crate::BUILTINS);
 
 /// The estimator parameters of a scenario, resolved and validated.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,17 +34,23 @@ pub struct ResolvedEstimators {
 }
 
 impl ResolvedEstimators {
-    /// The configuration of the estimator called `name`, if it exists.
+    /// The configuration of the estimator called `name`, if it exists
+    /// (a built-in entry or an external estimator; no named variants).
     pub fn config(&self, name: &str) -> Option<EstimatorConfig> {
-        Some(match name {
-            "cascade" => EstimatorConfig::Cascade(self.cascade.clone()),
-            "naive-ca" => EstimatorConfig::NaiveCa(self.naive_ca.clone()),
-            "ins-ekf" => EstimatorConfig::InsEkf(self.ins_ekf.clone()),
-            "ins-rts" => EstimatorConfig::InsRts(self.ins_ekf.clone()),
-            "es-ins" => EstimatorConfig::EsIns(self.es_ins.clone()),
-            other => {
-                EstimatorConfig::Custom(self.external.iter().find(|e| e.name == other)?.clone())
-            }
-        })
+        crate::registry::Registry::builtin().config(name, self)
+    }
+}
+
+impl Default for ResolvedEstimators {
+    /// Every estimator's own defaults and no external estimator (what
+    /// replay uses without `--config`).
+    fn default() -> Self {
+        Self {
+            cascade: CascadeParams::default(),
+            naive_ca: NaiveCaParams::default(),
+            ins_ekf: InsEkfParams::default(),
+            external: Vec::new(),
+            es_ins: EsInsParams::default(),
+        }
     }
 }

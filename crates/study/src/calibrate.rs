@@ -35,6 +35,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result};
 use serde_json::json;
+use vdbench_estimator::registry::CASCADE_BETA_KEY;
 use vdbench_sweep::stats::{quantile_sorted, SplitMix64};
 use vdbench_sweep::table::format_f64;
 use vdbench_sweep::{paired_difference, run_grid, write_atomic, Cell, Grid, RunSpec, Summary};
@@ -283,7 +284,7 @@ pub fn calibrate(
             .iter()
             .map(|&b| {
                 spec_for(b).map(|(_, spec)| Cell {
-                    params: vec![("estimators.cascade.beta".into(), format_f64(b))],
+                    params: vec![(CASCADE_BETA_KEY.into(), format_f64(b))],
                     spec,
                 })
             })
@@ -334,7 +335,7 @@ pub fn calibrate(
         let (_, spec) = spec_for(beta)?;
         let g = Grid {
             cells: vec![Cell {
-                params: vec![("estimators.cascade.beta".into(), format_f64(beta))],
+                params: vec![(CASCADE_BETA_KEY.into(), format_f64(beta))],
                 spec,
             }],
         };

@@ -2,10 +2,7 @@
 //! replay's variants (`cascade-b<β>`, `ins-ekf-bias`, `ins-rts-bias`), `es-ins`
 //! and its ablation names (`es-ins-no3d`, …).
 
-use vdbench_estimator::cascade::CascadeParams;
-use vdbench_estimator::es_ins::{Attitude, EsInsParams};
-use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
-use vdbench_estimator::naive_ca::NaiveCaParams;
+use vdbench_estimator::registry::{Registry, VariantError};
 use vdbench_estimator::EstimatorConfig;
 
 use crate::UsageError;
@@ -24,13 +21,7 @@ pub struct NamedEstimator {
 /// The estimator parameters used when no `--config` is given: every
 /// estimator crate's own defaults.
 pub fn default_estimator_params() -> ResolvedEstimators {
-    ResolvedEstimators {
-        cascade: CascadeParams::default(),
-        naive_ca: NaiveCaParams::default(),
-        ins_ekf: InsEkfParams::default(),
-        external: Vec::new(),
-        es_ins: EsInsParams::default(),
-    }
+    ResolvedEstimators::default()
 }
 
 /// The vehicle of `--vehicle`.
@@ -43,18 +34,8 @@ pub enum VehicleChoice {
     Free,
 }
 
-/// `es-ins` ablation names: each switches one part off
-/// (`--estimators es-ins,es-ins-no3d,…`).
-pub const ES_INS_ABLATIONS: [(&str, &str); 5] = [
-    (
-        "-no3d",
-        "level attitude from the planar channels (no 3D attitude)",
-    ),
-    ("-nobias", "no bias states"),
-    ("-nonhc", "no non-holonomic constraint"),
-    ("-nozupt", "no zero-velocity updates"),
-    ("-nogate", "no GNSS innovation gate (and so no reset)"),
-];
+/// `es-ins` ablation names (the registry's; re-exported where they were).
+pub use vdbench_estimator::ES_INS_ABLATIONS;
 
 /// Applies `--vehicle` to every `es-ins` configuration: `wheeled` switches
 /// NHC and ZUPT on (except where an ablation name switched one off), `free`
@@ -70,11 +51,11 @@ pub fn apply_vehicle(estimators: &mut [NamedEstimator], vehicle: Option<VehicleC
     }
 }
 
-/// Resolves output names to configurations: a name of [`ESTIMATOR_NAMES`]
-/// takes `base`'s parameters; `cascade-b<β>` is `base`'s cascade with
-/// `beta = β` (finite, > 0); `ins-ekf-bias` / `ins-rts-bias` are `base`'s
-/// ins-ekf / ins-rts with accelerometer and gyro bias states (their
-/// initial σ and random walks from `base`). Names must be unique.
+/// Resolves output names to configurations through the estimator
+/// registry ([`Registry::resolve`]): a name of [`ESTIMATOR_NAMES`] takes
+/// `base`'s parameters; the named variants (`cascade-b<β>`, `ins-ekf-bias`,
+/// `ins-rts-bias`, the `es-ins` ablations) are the registry's. Names must be
+/// unique.
 pub fn resolve_estimators(
     names: &[String],
     base: &ResolvedEstimators,
@@ -82,13 +63,7 @@ pub fn resolve_estimators(
     if names.is_empty() {
         return Err(UsageError("--estimators: the list is empty".into()));
     }
-    let unknown = |name: &str| {
-        UsageError(format!(
-            "--estimators: unknown estimator `{name}`; allowed: {}, cascade-b<β>, ins-ekf-bias, ins-rts-bias, es-ins{{{}}}",
-            ESTIMATOR_NAMES.join(", "),
-            ES_INS_ABLATIONS.map(|(s, _)| s).join(",")
-        ))
-    };
+    let registry = Registry::builtin();
     let mut out: Vec<NamedEstimator> = Vec::with_capacity(names.len());
     for name in names {
         if out.iter().any(|e| &e.name == name) {
@@ -96,44 +71,14 @@ pub fn resolve_estimators(
                 "--estimators: `{name}` is listed twice (each estimator runs once)"
             )));
         }
-        let config = if let Some(beta) = name.strip_prefix("cascade-b") {
-            let beta: f64 = beta
-                .parse()
-                .ok()
-                .filter(|b: &f64| b.is_finite() && *b > 0.0)
-                .ok_or_else(|| {
-                    UsageError(format!(
-                        "--estimators: `{name}`: β must be a finite number > 0, e.g. cascade-b1.35"
-                    ))
-                })?;
-            EstimatorConfig::Cascade(CascadeParams {
-                beta,
-                ..base.cascade.clone()
-            })
-        } else if let Some(suffix) = name.strip_prefix("es-ins").filter(|s| !s.is_empty()) {
-            let mut p = base.es_ins.clone();
-            match ES_INS_ABLATIONS.iter().position(|(s, _)| *s == suffix) {
-                Some(0) => p.attitude = Attitude::Level,
-                Some(1) => p.bias_states = false,
-                Some(2) => p.nhc = false,
-                Some(3) => p.zupt = false,
-                Some(4) => p.gnss_gate_chi2 = f64::INFINITY,
-                _ => return Err(unknown(name)),
-            }
-            EstimatorConfig::EsIns(p)
-        } else if let Some(plain) = name.strip_suffix("-bias") {
-            let ins = InsEkfParams {
-                bias_states: BiasStates::AccelAndGyro,
-                ..base.ins_ekf.clone()
-            };
-            match plain {
-                "ins-ekf" => EstimatorConfig::InsEkf(ins),
-                "ins-rts" => EstimatorConfig::InsRts(ins),
-                _ => return Err(unknown(name)),
-            }
-        } else {
-            base.config(name).ok_or_else(|| unknown(name))?
-        };
+        let config = registry.resolve(name, base).map_err(|e| match e {
+            VariantError::Invalid(why) => UsageError(format!("--estimators: {why}")),
+            VariantError::Unknown => UsageError(format!(
+                "--estimators: unknown estimator `{name}`; allowed: {}, {}",
+                registry.names().join(", "),
+                registry.variants_doc().join(", ")
+            )),
+        })?;
         out.push(NamedEstimator {
             name: name.clone(),
             config,
@@ -145,6 +90,7 @@ pub fn resolve_estimators(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use vdbench_estimator::ins_ekf::BiasStates;
 
     #[test]
     fn estimator_names_resolve_with_beta_variants() {

@@ -28,7 +28,7 @@ use crate::figures::{self, FigureError, RunView, FBF, STRAIGHT};
 pub use crate::figures::{FigureKind, FigureSpec};
 
 const CIRCLE: &str = "circle.toml";
-const BETA: &str = "estimators.cascade.beta=1.35";
+const BETA: &str = concat!(vdbench_estimator::cascade_beta_key!(), "=1.35");
 /// The staircase window: steady surge (2 m/s after ~10 s), ten fixes.
 const STAIRS: (f64, f64) = (20.0, 30.0);
 

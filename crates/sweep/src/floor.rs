@@ -105,9 +105,12 @@ pub fn floor_of(scenario: &vdbench_sim::SimScenario, warmup_s: f64) -> Result<Fl
     })
 }
 
-/// Whether output name `name` is an offline smoother (looks ahead in time).
+/// Whether output name `name` (`ins-rts`, also `ins-rts#2`) is an offline
+/// smoother (looks ahead in time): an offline entry of the registry.
 pub fn is_smoother(name: &str) -> bool {
-    name.split('#').next() == Some("ins-rts")
+    name.split('#')
+        .next()
+        .is_some_and(|base| vdbench_estimator::registry::Registry::builtin().is_offline(base))
 }
 
 /// floor² / MSE; NaN when either is missing, and +∞ for a zero MSE.

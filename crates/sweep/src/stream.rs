@@ -410,15 +410,11 @@ fn run_streamed_impl(
     })
 }
 
-/// Estimators that may emit late (at `finish`): the smoother, and
-/// estimators from outside the crate (an external process answers
-/// asynchronously), so their estimates are scored too.
+/// Estimators that may emit late (at `finish`): the offline ones (the
+/// registry says which), and estimators from outside the crate (an external
+/// process answers asynchronously), so their estimates are scored too.
 fn may_answer_late(c: &vdbench_estimator::EstimatorConfig) -> bool {
-    matches!(
-        c,
-        vdbench_estimator::EstimatorConfig::InsRts(_)
-            | vdbench_estimator::EstimatorConfig::Custom(_)
-    )
+    c.is_offline() || matches!(c, vdbench_estimator::EstimatorConfig::Custom(_))
 }
 
 /// Collects what offline estimators emit at the end of the streams and

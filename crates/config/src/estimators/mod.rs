@@ -24,6 +24,7 @@ use vdbench_estimator::es_ins::{Attitude, EsInsParams, HeadingUpdates, ImuNoise}
 use vdbench_estimator::gain::{GainProfile, ProfileKind};
 use vdbench_estimator::ins_ekf::{BiasStates, InsEkfParams};
 use vdbench_estimator::naive_ca::NaiveCaParams;
+use vdbench_estimator::registry::Registry;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
 
 pub use vdbench_estimator::resolved::{ResolvedEstimators, ESTIMATOR_NAMES};
@@ -424,12 +425,13 @@ fn check_noise(src: &SourceDoc, noise: &SensorNoise) -> Result<(), ConfigError> 
 /// Resolves and validates every estimator table (used or not, so that
 /// `check` finds a typo in a table that `--estimators` might select later),
 /// checks `estimators.run` (known names, no repeats, not empty) and returns
-/// the configurations in run order.
+/// the configurations in run order. The names are `registry`'s.
 pub fn resolve(
     src: &SourceDoc,
     t: &EstimatorsTable,
     noise: &SensorNoise,
     scenario_name: &str,
+    registry: &Registry,
 ) -> Result<(ResolvedEstimators, Vec<EstimatorConfig>), ConfigError> {
     let cascade = resolve_cascade(src, &t.cascade)?;
     cascade
@@ -462,7 +464,7 @@ pub fn resolve(
             "[]",
             format!(
                 "a non-empty array of estimator names from {}",
-                ESTIMATOR_NAMES.join(", ")
+                registry.names().join(", ")
             ),
         ));
     }
@@ -476,8 +478,8 @@ pub fn resolve(
                 "a name not already listed (each estimator runs once)",
             ));
         }
-        out.push(resolved.config(name).ok_or_else(|| {
-            let mut allowed: Vec<&str> = ESTIMATOR_NAMES.to_vec();
+        out.push(registry.config(name, &resolved).ok_or_else(|| {
+            let mut allowed: Vec<&str> = registry.names();
             allowed.extend(resolved.external.iter().map(|e| e.name.as_str()));
             src.invalid_value(
                 &key,

@@ -141,3 +141,97 @@ fn gain_tables_start_from_their_kind() {
     );
     assert_eq!(gain(&None, GainProfile::none()), GainProfile::none());
 }
+
+/// A test-only estimator added the way a built-in one is (its code plus one
+/// registry entry, ARCHITECTURE.md "Adding an estimator"): it holds the last
+/// fix. Config, the pipeline and the driver take it without a line changed.
+mod added_estimator {
+    use crate::{load_scenario_str, load_scenario_str_in};
+    use vdbench_estimator::registry::{EstimatorEntry, Registry, Timing};
+    use vdbench_estimator::{
+        CustomEstimator, Estimate, Estimator, EstimatorConfig, EstimatorFactory, GnssFix,
+        ImuSample, RunInfo, SensorNoise,
+    };
+
+    #[derive(Debug)]
+    struct HoldFixFactory;
+
+    struct HoldFix(Option<GnssFix>);
+
+    impl EstimatorFactory for HoldFixFactory {
+        fn build(&self, _: &SensorNoise, _: &RunInfo) -> Box<dyn Estimator> {
+            Box::new(HoldFix(None))
+        }
+        fn describe(&self) -> String {
+            "hold-fix".into()
+        }
+    }
+
+    impl Estimator for HoldFix {
+        fn name(&self) -> &str {
+            "hold-fix"
+        }
+        fn on_gnss(&mut self, fix: &GnssFix) {
+            self.0 = Some(*fix);
+        }
+        fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
+            let fix = self.0?;
+            Some(Estimate {
+                x_m: fix.x_m,
+                y_m: fix.y_m,
+                ..Estimate::nan(imu.t_s)
+            })
+        }
+    }
+
+    const HOLD_FIX: EstimatorEntry = EstimatorEntry {
+        name: "hold-fix",
+        timing: Timing::Online,
+        default_run: false,
+        table: None,
+        config: |_| EstimatorConfig::Custom(CustomEstimator::new("hold-fix", HoldFixFactory)),
+        variants: None,
+        variants_doc: "",
+    };
+
+    fn straight_running(run: &str) -> String {
+        let text = include_str!("../../../../scenarios/straight.toml");
+        let line = r#"run = ["cascade", "naive-ca", "ins-ekf", "ins-rts"]"#;
+        assert!(text.contains(line));
+        text.replace(line, &format!("run = {run}"))
+    }
+
+    #[test]
+    fn a_registered_estimator_validates_from_toml_and_runs_through_the_driver() {
+        let text = straight_running(r#"["hold-fix", "cascade"]"#);
+        let registry = Registry::builtin().with(HOLD_FIX);
+        let s = load_scenario_str_in(&text, "straight.toml", &registry).unwrap();
+        let names: Vec<&str> = s.estimators.iter().map(|e| e.name()).collect();
+        assert_eq!(names, ["hold-fix", "cascade"]);
+        let traces = vdbench_sweep::pipeline::run_once_with_traces(&s.run_spec(), 7).unwrap();
+        let (name, estimates) = &traces.estimates[0];
+        assert_eq!(name, "hold-fix");
+        let fixes = &traces.sim.gnss;
+        assert!(!estimates.is_empty());
+        let last = estimates.last().unwrap();
+        let fix = fixes.iter().rev().find(|f| f.t_s <= last.t_s).unwrap();
+        assert_eq!((last.x_m, last.y_m), (fix.x_m, fix.y_m));
+    }
+
+    #[test]
+    fn without_its_entry_the_name_is_refused_with_the_registry_names() {
+        let text = straight_running(r#"["hold-fix"]"#);
+        let err = load_scenario_str(&text, "straight.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("one of cascade, naive-ca, ins-ekf, ins-rts, es-ins"),
+            "{err}"
+        );
+        let registry = Registry::builtin().with(HOLD_FIX);
+        let err = load_scenario_str_in(&straight_running(r#"["nope"]"#), "s.toml", &registry)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("es-ins, hold-fix"), "{err}");
+    }
+}

@@ -109,7 +109,14 @@ impl Cascade {
     pub fn new(params: CascadeParams, noise: SensorNoise) -> Result<Self, ParamError> {
         params.validate()?;
         noise.validate()?;
-        Ok(Self {
+        Ok(Self::from_checked(params, noise))
+    }
+
+    /// [`Cascade::new`] for parameters and noise already checked by
+    /// [`crate::EstimatorConfig::check`], so a configuration is validated
+    /// once on its way to the filter, not again per build.
+    pub(crate) fn from_checked(params: CascadeParams, noise: SensorNoise) -> Self {
+        Self {
             gnss_period_s: 1.0 / noise.gnss_rate_hz,
             imu_period_s: 1.0 / noise.imu_rate_hz,
             params,
@@ -118,7 +125,7 @@ impl Cascade {
             last_fix_t_s: f64::NAN,
             init_candidate: None,
             run: None,
-        })
+        }
     }
 
     /// The parameters it was built with.
