@@ -37,7 +37,8 @@ mod variants;
 
 pub use variants::ES_INS_ABLATIONS;
 
-use registry::{EstimatorEntry, Timing};
+pub use registry::EstimatorEntry;
+use registry::Timing;
 
 /// The built-in estimators, in listing order (`ESTIMATOR_NAMES`, the
 /// "allowed" lists of errors). A new built-in estimator is its module (a
@@ -96,6 +97,51 @@ pub const BUILTINS: &[EstimatorEntry] = &[
 pub use param_error::ParamError;
 
 pub use vdbench_types::{Estimate, GnssFix, ImuSample};
+
+/// The estimator names `estimators.run` and `--estimators` accept
+/// (re-exported by [`resolved`]). Derived from the registry's built-in entries ([`crate::BUILTINS`]).
+pub const ESTIMATOR_NAMES: [&str; crate::BUILTINS.len()] = names_of(crate::BUILTINS);
+
+/// The names `estimators.run` lists when a scenario leaves it out
+/// (the entries with `default_run`).
+pub const DEFAULT_RUN: [&str; default_run_len(crate::BUILTINS)] = default_run_of(crate::BUILTINS);
+
+// Computed here, next to the table, so that neither `registry` (which
+// reads `ResolvedEstimators`) nor `resolved` imports the other both ways.
+const fn names_of<const N: usize>(entries: &[EstimatorEntry]) -> [&'static str; N] {
+    let mut out = [""; N];
+    let mut i = 0;
+    while i < N {
+        out[i] = entries[i].name;
+        i += 1;
+    }
+    out
+}
+
+const fn default_run_len(entries: &[EstimatorEntry]) -> usize {
+    let mut n = 0;
+    let mut i = 0;
+    while i < entries.len() {
+        if entries[i].default_run {
+            n += 1;
+        }
+        i += 1;
+    }
+    n
+}
+
+const fn default_run_of<const N: usize>(entries: &[EstimatorEntry]) -> [&'static str; N] {
+    let mut out = [""; N];
+    let (mut i, mut k) = (0, 0);
+    while i < entries.len() {
+        if entries[i].default_run {
+            out[k] = entries[i].name;
+            k += 1;
+        }
+        i += 1;
+    }
+    out
+}
 
 /// What the estimator believes about its sensors: noise standard deviations
 /// and nominal rates. By default these are the simulator's true values.

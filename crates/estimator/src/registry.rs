@@ -119,11 +119,9 @@ impl Registry {
     pub fn config(&self, name: &str, base: &ResolvedEstimators) -> Option<EstimatorConfig> {
         match self.get(name) {
             Some(e) => Some((e.config)(base)),
-            None => base
-                .external
-                .iter()
-                .find(|e| e.name == name)
-                .map(|c| EstimatorConfig::Custom(c.clone())),
+            // Every registry holds the built-ins, so only an external
+            // estimator is left to have the name.
+            None => base.config(name),
         }
     }
 
@@ -146,44 +144,6 @@ impl Registry {
             .filter(|d| !d.is_empty())
             .collect()
     }
-}
-
-/// The names of `entries`, as a constant (for [`crate::resolved::ESTIMATOR_NAMES`]).
-pub const fn names_of<const N: usize>(entries: &[EstimatorEntry]) -> [&'static str; N] {
-    let mut out = [""; N];
-    let mut i = 0;
-    while i < N {
-        out[i] = entries[i].name;
-        i += 1;
-    }
-    out
-}
-
-/// How many of `entries` run by default.
-pub const fn default_run_len(entries: &[EstimatorEntry]) -> usize {
-    let mut n = 0;
-    let mut i = 0;
-    while i < entries.len() {
-        if entries[i].default_run {
-            n += 1;
-        }
-        i += 1;
-    }
-    n
-}
-
-/// The names of `entries` that run by default, in order.
-pub const fn default_run_of<const N: usize>(entries: &[EstimatorEntry]) -> [&'static str; N] {
-    let mut out = [""; N];
-    let (mut i, mut k) = (0, 0);
-    while i < entries.len() {
-        if entries[i].default_run {
-            out[k] = entries[i].name;
-            k += 1;
-        }
-        i += 1;
-    }
-    out
 }
 
 /// The dotted scenario key of the cascade's β, the one parameter the

@@ -8,15 +8,7 @@ use crate::ins_ekf::InsEkfParams;
 use crate::naive_ca::NaiveCaParams;
 use crate::{CustomEstimator, EstimatorConfig};
 
-/// The estimator names `estimators.run` and `--estimators` accept.
-/// Derived from the registry ([`crate::BUILTINS`]).
-pub const ESTIMATOR_NAMES: [&str; crate::BUILTINS.len()] =
-    crate::registry::names_of(crate::BUILTINS);
-
-/// The names `estimators.run` lists when a scenario leaves it out
-/// (the entries with `default_run`).
-pub const DEFAULT_RUN: [&str; crate::registry::default_run_len(crate::BUILTINS)] =
-    crate::registry::default_run_of(crate::BUILTINS);
+pub use crate::{DEFAULT_RUN, ESTIMATOR_NAMES};
 
 /// The estimator parameters of a scenario, resolved and validated.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,7 +29,14 @@ impl ResolvedEstimators {
     /// The configuration of the estimator called `name`, if it exists
     /// (a built-in entry or an external estimator; no named variants).
     pub fn config(&self, name: &str) -> Option<EstimatorConfig> {
-        crate::registry::Registry::builtin().config(name, self)
+        match crate::BUILTINS.iter().find(|e| e.name == name) {
+            Some(e) => Some((e.config)(self)),
+            None => self
+                .external
+                .iter()
+                .find(|e| e.name == name)
+                .map(|c| EstimatorConfig::Custom(c.clone())),
+        }
     }
 }
 
