@@ -10,7 +10,7 @@ use vdbench_study::run_files::{Collected, RunFiles};
 use vdbench_study::run_mcap::McapSink;
 use vdbench_study::run_report;
 use vdbench_sweep::coverage::Coverage;
-use vdbench_sweep::floor::{floor_applies, floor_skipped, Floor};
+use vdbench_sweep::floor::{floor_applies, floor_skipped};
 use vdbench_sweep::stream::Tee;
 
 /// Arguments of `vdbench run`.
