@@ -9,6 +9,9 @@ Usage (from anywhere; paths are relative to the repository root):
   python3 scripts/docs/regen.py --splice           # splice only
   python3 scripts/docs/regen.py --check            # verify every block; exit 1 with a diff
   python3 scripts/docs/regen.py --list             # the entries and their cost
+  python3 scripts/docs/regen.py --ci [--vdbench PATH] [--cargo-profile NAME]
+      # CI: rerun every cheap command except raw timings (benches/raw/) in place,
+      # splice, and exit 1 if any committed file changed (git diff)
 
 scripts/docs/commands.tsv lists PATH<TAB>COMMAND[<TAB>COST]. A COMMAND that
 names PATH writes it itself; otherwise its stdout becomes PATH (written
@@ -27,6 +30,7 @@ Python standard library only.
 """
 import argparse
 import difflib
+import time
 import glob
 import os
 import subprocess
@@ -80,14 +84,22 @@ def write_atomically(path, data):
         raise
 
 
-def run(selected):
-    if any("target/release/vdbench" in cmd for _, cmd, _ in selected):
+def run(selected, vdbench=None, cargo_profile=None):
+    """Runs the commands of `selected`. With `vdbench`, that binary stands for
+    target/release/vdbench (no release build); with `cargo_profile`,
+    `cargo run --release` becomes `cargo run --profile NAME`."""
+    if vdbench is None and any("target/release/vdbench" in cmd for _, cmd, _ in selected):
         print("regen: cargo build --release -p vdbench", file=sys.stderr)
         subprocess.run(["cargo", "build", "--release", "-q", "-p", "vdbench"], cwd=ROOT, check=True)
     for path, command, cost in selected:
         if command.lstrip().startswith("#"):
             continue
+        if vdbench is not None:
+            command = command.replace("target/release/vdbench", vdbench)
+        if cargo_profile is not None:
+            command = command.replace("cargo run --release", f"cargo run --profile {cargo_profile}")
         print(f"regen: {path} ({cost}): {command}", file=sys.stderr)
+        started = time.monotonic()
         # The command writes PATH itself when PATH is a directory (the
         # commands.tsv header: "a PATH ending in / is a directory the command
         # writes whole") or appears in the command; otherwise its stdout is PATH.
@@ -100,6 +112,22 @@ def run(selected):
             if done.returncode != 0:
                 sys.exit(f"regen: {path}: command failed with exit {done.returncode}; {path} kept")
             write_atomically(os.path.join(ROOT, path), done.stdout)
+        print(f"regen: {path}: {time.monotonic() - started:.1f} s", file=sys.stderr)
+
+
+def ci_rows(table):
+    """The rows CI reruns: every cheap one but raw bench output (benches/raw/
+    holds timings of one machine at one time, which no rerun reproduces)."""
+    return [e for e in table if e[2] == "cheap" and not e[0].startswith("benches/raw/")]
+
+
+def changed(paths):
+    """The files under `paths` that differ from HEAD, and new ones (not ignored)."""
+    out = subprocess.run(
+        ["git", "status", "--porcelain", "--untracked-files=all", "--", *paths],
+        cwd=ROOT, check=True, stdout=subprocess.PIPE, text=True,
+    ).stdout
+    return [line for line in out.splitlines() if line.strip()]
 
 
 def spliced(doc, text):
@@ -169,13 +197,31 @@ def main():
     mode.add_argument("--splice", action="store_true", help="splice the current files into the docs")
     mode.add_argument("--check", action="store_true", help="verify the blocks; exit 1 with a diff")
     mode.add_argument("--list", action="store_true", help="print the entries")
+    mode.add_argument("--ci", action="store_true", help="rerun the cheap commands (not benches/raw/), splice, fail on any change")
     parser.add_argument("--heavy", action="store_true", help="with --run and no PATH: include heavy entries")
+    parser.add_argument("--vdbench", metavar="PATH", help="run this binary for target/release/vdbench (no release build)")
+    parser.add_argument("--cargo-profile", metavar="NAME", help="cargo run --profile NAME for cargo run --release")
     parser.add_argument("paths", nargs="*", metavar="PATH")
     args = parser.parse_args()
     table = entries()
     if args.list:
         for path, command, cost in table:
             print(f"{cost}\t{path}\t{command}")
+        return
+    if args.ci:
+        rows = ci_rows(table)
+        paths = ["."]  # a command may write beside its PATH (reproduce redraws the figures)
+        before = changed(paths)
+        if before:
+            sys.exit("regen --ci: uncommitted changes to generated files or docs; commit or stash first:\n" + "\n".join(before))
+        started = time.monotonic()
+        run(rows, args.vdbench, args.cargo_profile)
+        splice(check=False)
+        after = changed(paths)
+        print(f"regen --ci: {len(rows)} commands in {time.monotonic() - started:.1f} s", file=sys.stderr)
+        if after:
+            subprocess.run(["git", "--no-pager", "diff", "--stat", "--", *paths], cwd=ROOT)
+            sys.exit("regen --ci: a rerun changed committed files (regenerate them and commit):\n" + "\n".join(after))
         return
     if args.run:
         if args.paths:
