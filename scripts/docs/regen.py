@@ -209,6 +209,7 @@ def main():
             print(f"{cost}\t{path}\t{command}")
         return
     if args.ci:
+        os.environ["PYTHONDONTWRITEBYTECODE"] = "1"  # no __pycache__ in the tree
         rows = ci_rows(table)
         paths = ["."]  # a command may write beside its PATH (reproduce redraws the figures)
         before = changed(paths)
