@@ -307,7 +307,7 @@ pub(super) fn suggestions(
             out.push((score, b));
         }
     }
-    out.sort_by(|a, b| b.0.cmp(&a.0));
+    out.sort_by_key(|s| std::cmp::Reverse(s.0));
     out
 }
 

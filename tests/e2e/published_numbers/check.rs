@@ -7,8 +7,8 @@ use super::bindings::{line_comments, parse_binding, resolve_file, suggestions, C
 use super::docs::{blocks, declared, is_generated, prose_only};
 use super::scan::{numbers, numbers_anywhere, Num};
 
-/// What one doc's check found: the checked prose numbers (bound or inputs)
-/// and the numbers skipped as structural.
+/// What one doc's check found: the checked prose numbers (bound or inputs),
+/// one listing row each, and how many were bound and how many inputs.
 pub(super) struct Checked {
     pub(super) numbers: Vec<Num>,
     /// `doc:line<TAB>number<TAB>binding or "input"<TAB>source value`, one
@@ -178,5 +178,64 @@ pub(super) fn check_text(
         Ok(checked)
     } else {
         Err(errors)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rules on a made-up doc whose source is a made-up stand-in for a
+    /// generated file (any path commands.tsv lists will do: the check reads
+    /// it through the context, which holds the stand-in).
+    #[test]
+    fn each_number_is_its_lines_input_or_its_bound_source_value() {
+        let ctx = Ctx::new();
+        let src = "results/generated/variants.md";
+        ctx.files.borrow_mut().insert(
+            src.into(),
+            Ok("| straight | 0.674 | 12 runs |\n".to_string()),
+        );
+        let head = format!("<!-- sources: {src} -->\n");
+        let check = |body: &str| check_text(&ctx, "d.md", &format!("{head}{body}"), None);
+        let ok = check("RMSE 0.674 m/s over 12 runs at 20 Hz <!-- input: 20 --> <!-- = variants.md:| straight#1; variants.md:| straight#2 -->\n")
+            .expect("every number accounted for");
+        assert_eq!((ok.bound, ok.inputs, ok.numbers.len()), (2, 1, 3));
+        let fails = |body: &str, needle: &str| {
+            let errors = check(body).err().unwrap_or_default();
+            assert!(
+                errors.iter().any(|e| e.contains(needle)),
+                "{body:?}: expected an error with {needle:?}, got {errors:?}"
+            );
+        };
+        // A digit off, a result integer left unbound, an input the line does
+        // not use, a doc-wide input list, a binding past the source's numbers.
+        fails(
+            "RMSE 0.675 m/s <!-- = variants.md:| straight#1 -->\n",
+            "0.675 but",
+        );
+        fails(
+            "over 13 runs <!-- = variants.md:| straight#2 -->\n",
+            "13 but",
+        );
+        fails("over 12 runs\n", "1 numbers to bind (12), 0 bindings");
+        fails(
+            "over 12 runs <!-- input: 12 5 --> \n",
+            "input 5 is not a number of its line",
+        );
+        fails(
+            "<!-- inputs: 12 -->\nover 12 runs <!-- input: 12 -->\n",
+            "doc-wide",
+        );
+        fails(
+            "over 12 runs <!-- = variants.md:| straight#3 -->\n",
+            "fewer than 3 numbers",
+        );
+        // An input is scoped to its line: declared on the line above, it
+        // neither covers this line's number nor is used by its own line.
+        fails(
+            "see below <!-- input: 12 -->\nover 12 runs\n",
+            "input 12 is not a number of its line",
+        );
     }
 }
