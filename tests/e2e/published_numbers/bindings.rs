@@ -287,7 +287,9 @@ pub(super) fn suggestions(
         let Ok(text) = ctx.file(src) else { continue };
         let short = shortest_name(sources, src);
         for cand in numbers_anywhere(&text) {
-            // The same digits, or an integer that rounds a source's fraction.
+            // The same digits, or an integer that rounds a source's fraction:
+            // prose quotes a timing or a size to the unit (403 ns for 403.36),
+            // which the check accepts, so the proposals must offer it too.
             let rounded = n.decimals == 0 && !n.exponent && !cand.exponent && n.is(cand.value);
             if !n.same_as(&cand) && !rounded {
                 continue;
