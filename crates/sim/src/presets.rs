@@ -7,7 +7,7 @@
 use crate::{ForcingSegment, SimScenario, SimSettings};
 
 /// A body-frame forcing segment with no sway force.
-fn surge_and_yaw(t_start_s: f64, t_end_s: f64, fx_n: f64, mz_nm: f64) -> ForcingSegment {
+pub fn surge_and_yaw(t_start_s: f64, t_end_s: f64, fx_n: f64, mz_nm: f64) -> ForcingSegment {
     ForcingSegment {
         t_start_s,
         t_end_s,
@@ -20,6 +20,17 @@ fn surge_and_yaw(t_start_s: f64, t_end_s: f64, fx_n: f64, mz_nm: f64) -> Forcing
 /// Straight: Fx = 20 N on [0, 60) s, 60 s (the [`SimScenario`] default).
 pub fn straight() -> SimScenario {
     SimScenario::default()
+}
+
+/// Straight's 20 N surge held over a whole run of `duration_s`,
+/// integrated at `dt_s`: the short or finely stepped straight runs of
+/// tests, memory probes and benchmarks.
+pub fn straight_for(duration_s: f64, dt_s: f64) -> SimScenario {
+    SimScenario {
+        forcing: vec![surge_and_yaw(0.0, duration_s, 20.0, 0.0)],
+        sim: SimSettings { dt_s, duration_s },
+        ..SimScenario::default()
+    }
 }
 
 /// Forward-backward-forward: Fx = +20, −20, +20 N over 0–15, 15–30, 30–45 s;

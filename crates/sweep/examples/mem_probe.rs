@@ -23,7 +23,6 @@ use std::time::Instant;
 use stats_alloc::{StatsAlloc, INSTRUMENTED_SYSTEM};
 
 use vdbench_estimator::EstimatorConfig;
-use vdbench_sim::{ForcingSegment, SimScenario, SimSettings};
 use vdbench_sweep::engine::{run_grid, Cell, Grid, Progress};
 use vdbench_sweep::{build_table, MetricsConfig, RunSpec, TableOptions};
 
@@ -58,20 +57,7 @@ fn main() {
         })
     });
     let duration_s = 10.0;
-    let scenario = SimScenario {
-        forcing: vec![ForcingSegment {
-            t_start_s: 0.0,
-            t_end_s: duration_s,
-            fx_n: 20.0,
-            fy_n: 0.0,
-            mz_nm: 0.0,
-        }],
-        sim: SimSettings {
-            dt_s: 0.001,
-            duration_s,
-        },
-        ..SimScenario::default()
-    };
+    let scenario = vdbench_sim::presets::straight_for(duration_s, 0.001);
     let mut estimators = vec![
         EstimatorConfig::InsEkf(Default::default()),
         EstimatorConfig::NaiveCa(Default::default()),

@@ -19,7 +19,6 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use stats_alloc::{StatsAlloc, INSTRUMENTED_SYSTEM};
 use vdbench_estimator::EstimatorConfig;
-use vdbench_sim::{ForcingSegment, SimScenario, SimSettings};
 use vdbench_sweep::engine::{run_grid, Cell, Grid, GridResult, Progress};
 use vdbench_sweep::metrics::METRIC_COUNT;
 use vdbench_sweep::{Metrics, MetricsConfig, RunResult, RunSpec};
@@ -50,20 +49,7 @@ fn settle() {
 
 fn grid() -> Grid {
     let duration_s = 5.0;
-    let scenario = SimScenario {
-        forcing: vec![ForcingSegment {
-            t_start_s: 0.0,
-            t_end_s: duration_s,
-            fx_n: 20.0,
-            fy_n: 0.0,
-            mz_nm: 0.0,
-        }],
-        sim: SimSettings {
-            dt_s: 0.01,
-            duration_s,
-        },
-        ..SimScenario::default()
-    };
+    let scenario = vdbench_sim::presets::straight_for(duration_s, 0.01);
     let spec = RunSpec::matched(
         scenario,
         vec![

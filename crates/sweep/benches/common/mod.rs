@@ -7,15 +7,7 @@ use vdbench_sim::{ForcingSegment, SimScenario, SimSettings};
 use vdbench_sweep::engine::{Cell, Grid};
 use vdbench_sweep::{MetricsConfig, RunSpec};
 
-fn segment(t_start_s: f64, t_end_s: f64, fx_n: f64, mz_nm: f64) -> ForcingSegment {
-    ForcingSegment {
-        t_start_s,
-        t_end_s,
-        fx_n,
-        fy_n: 0.0,
-        mz_nm,
-    }
-}
+use vdbench_sim::presets::surge_and_yaw as segment;
 
 /// `(name, forcing, duration [s], steady-state window [s])` of one scenario.
 type ScenarioRow = (&'static str, Vec<ForcingSegment>, f64, (f64, f64));

@@ -2,7 +2,7 @@
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use vdbench_sweep::engine::{run_grid_with, EngineError, GridResult, Progress};
+use vdbench_sweep::engine::{run_grid_with, EngineError, Grid, GridResult, Progress};
 use vdbench_sweep::{build_table, TableOptions};
 
 use crate::common::{fake_grid, fake_run, FakeSpec};
@@ -16,6 +16,26 @@ fn tables(r: &GridResult) -> (String, String, String) {
     };
     let t = build_table(r, &opts).expect("table");
     (t.to_csv(), t.paired_to_csv(), t.to_markdown())
+}
+
+/// One job, no progress, never cancelled, the results kept in `store`.
+fn stored(
+    grid: &Grid<FakeSpec>,
+    runs: usize,
+    seed0: u64,
+    store: &std::path::Path,
+) -> Result<GridResult, EngineError> {
+    let cancel = AtomicBool::new(false);
+    run_grid_with(
+        grid,
+        runs,
+        seed0,
+        1,
+        Some(store),
+        &cancel,
+        &no_progress,
+        &fake_run,
+    )
 }
 
 #[test]
@@ -166,75 +186,23 @@ fn interrupt_then_resume_equals_uninterrupted() {
 #[test]
 fn changed_spec_runs_or_seed_is_recomputed() {
     let store = tempfile::tempdir().expect("temp dir");
-    let cancel = AtomicBool::new(false);
     let grid = fake_grid(2, 0);
-    run_grid_with(
-        &grid,
-        3,
-        1,
-        1,
-        Some(store.path()),
-        &cancel,
-        &no_progress,
-        &fake_run,
-    )
-    .expect("runs");
+    stored(&grid, 3, 1, store.path()).expect("runs");
     let mut changed = grid.clone();
     changed.cells[1].spec.offset += 1e-12;
-    let r = run_grid_with(
-        &changed,
-        3,
-        1,
-        1,
-        Some(store.path()),
-        &cancel,
-        &no_progress,
-        &fake_run,
-    )
-    .expect("runs");
+    let r = stored(&changed, 3, 1, store.path()).expect("runs");
     assert_eq!(r.cells_loaded, 1, "only the unchanged cell is reused");
-    let r = run_grid_with(
-        &grid,
-        4,
-        1,
-        1,
-        Some(store.path()),
-        &cancel,
-        &no_progress,
-        &fake_run,
-    )
-    .expect("runs");
+    let r = stored(&grid, 4, 1, store.path()).expect("runs");
     assert_eq!(r.cells_loaded, 0, "runs is part of the key");
-    let r = run_grid_with(
-        &grid,
-        3,
-        2,
-        1,
-        Some(store.path()),
-        &cancel,
-        &no_progress,
-        &fake_run,
-    )
-    .expect("runs");
+    let r = stored(&grid, 3, 2, store.path()).expect("runs");
     assert_eq!(r.cells_loaded, 0, "seed0 is part of the key");
 }
 
 #[test]
 fn corrupt_store_file_is_a_typed_error() {
     let store = tempfile::tempdir().expect("temp dir");
-    let cancel = AtomicBool::new(false);
     let grid = fake_grid(1, 0);
-    run_grid_with(
-        &grid,
-        2,
-        1,
-        1,
-        Some(store.path()),
-        &cancel,
-        &no_progress,
-        &fake_run,
-    )
-    .expect("runs");
+    stored(&grid, 2, 1, store.path()).expect("runs");
     let file = std::fs::read_dir(store.path().join("cells"))
         .expect("cells dir")
         .flatten()
@@ -242,16 +210,7 @@ fn corrupt_store_file_is_a_typed_error() {
         .expect("one file")
         .path();
     std::fs::write(&file, "{\"hash\": 1").expect("overwrite");
-    let err = run_grid_with(
-        &grid,
-        2,
-        1,
-        1,
-        Some(store.path()),
-        &cancel,
-        &no_progress,
-        &fake_run,
-    );
+    let err = stored(&grid, 2, 1, store.path());
     assert!(
         matches!(err, Err(EngineError::StoreCorrupt { ref path, .. }) if *path == file),
         "{err:?}"

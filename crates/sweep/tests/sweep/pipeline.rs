@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use approx::assert_relative_eq;
 use vdbench_estimator::{Estimator, EstimatorConfig};
-use vdbench_sim::{ForcingSegment, SimScenario, SimSettings};
+use vdbench_sim::SimScenario;
 use vdbench_sweep::engine::{run_grid, Cell, Grid, Progress};
 use vdbench_sweep::pipeline::score_estimators;
 use vdbench_sweep::{
@@ -130,20 +130,7 @@ fn interpolated_truth_makes_an_exact_estimator_score_zero() {
 }
 
 fn short_scenario(duration_s: f64) -> SimScenario {
-    SimScenario {
-        forcing: vec![ForcingSegment {
-            t_start_s: 0.0,
-            t_end_s: duration_s,
-            fx_n: 20.0,
-            fy_n: 0.0,
-            mz_nm: 0.0,
-        }],
-        sim: SimSettings {
-            dt_s: 0.001,
-            duration_s,
-        },
-        ..SimScenario::default()
-    }
+    vdbench_sim::presets::straight_for(duration_s, 0.001)
 }
 
 fn estimators() -> Vec<EstimatorConfig> {
