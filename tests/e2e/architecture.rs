@@ -439,3 +439,63 @@ fn the_module_graph_reader_sees_paths_in_use_trees_and_code() {
         "a test module's use is no edge"
     );
 }
+
+/// Longest a function may be outside tests (STYLE: "no function over
+/// ~120 lines"; issue 24).
+const MAX_FUNCTION_LINES: usize = 120;
+
+/// No function over [`MAX_FUNCTION_LINES`] lines in the workspace's code
+/// (tests, test-only files and benches aside), counted from `fn` to the
+/// closing brace of its body.
+#[test]
+fn no_function_is_longer_than_the_style_allows() {
+    let mut files = Vec::new();
+    for dir in ["crates", "examples"] {
+        rust_files(&repo_root().join(dir), &mut files);
+    }
+    let code_files: Vec<_> = files
+        .into_iter()
+        .filter(|p| {
+            let rel = p.strip_prefix(repo_root()).unwrap_or(p);
+            let in_tests = rel
+                .components()
+                .any(|c| matches!(c.as_os_str().to_str(), Some("tests" | "benches")));
+            let test_file = rel
+                .file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.ends_with("tests.rs"));
+            !(in_tests || test_file)
+        })
+        .collect();
+    assert!(
+        code_files.len() > 150,
+        "only {} files read",
+        code_files.len()
+    );
+    let mut long = Vec::new();
+    for p in &code_files {
+        let text = std::fs::read_to_string(p).unwrap();
+        for (name, line, n) in crate::module_graph::long_functions(&text, MAX_FUNCTION_LINES) {
+            long.push(format!("{}:{line}: fn {name}: {n} lines", p.display()));
+        }
+    }
+    assert!(
+        long.is_empty(),
+        "functions over {MAX_FUNCTION_LINES} lines (split them into named steps):\n{}",
+        long.join("\n")
+    );
+}
+
+/// The function-length scan counts a body from `fn` to its closing brace,
+/// skips braces in strings and comments, and leaves test items out.
+#[test]
+fn the_function_length_scan_counts_bodies_not_strings() {
+    let body = "    let x = 1;\n".repeat(5);
+    let text = format!(
+        "fn short() {{\n    let y = 2;\n}}\n\nfn tricky(a: [u8; 4]) -> u8 {{\n    let s = \"}}}}\"; // }}\n{body}    a[0]\n}}\n\
+         #[cfg(test)]\nmod tests {{\n    fn long() {{\n{body}{body}    }}\n}}\n"
+    );
+    let long = crate::module_graph::long_functions(&text, 6);
+    assert_eq!(long, vec![("tricky".to_string(), 5, 9)], "{text}");
+    assert!(crate::module_graph::long_functions(&text, 9).is_empty());
+}

@@ -792,3 +792,53 @@ fn strong_components(adj: &[Vec<usize>]) -> Vec<Vec<usize>> {
     }
     out
 }
+
+/// The functions of a source file `text` longer than `limit` lines, outside
+/// `#[cfg(test)]` items, as `(name, first line, lines)`: from the line of
+/// `fn` to the line of the body's closing brace (comments and strings do
+/// not count as braces).
+pub fn long_functions(text: &str, limit: usize) -> Vec<(String, usize, usize)> {
+    let code = strip_strings(&drop_test_items(&strip_comments(text)));
+    let b = code.as_bytes();
+    let line_of = |i: usize| 1 + b[..i].iter().filter(|&&c| c == b'\n').count();
+    let mut out = Vec::new();
+    let mut from = 0;
+    while let Some(off) = code[from..].find("fn ") {
+        let at = from + off;
+        from = at + 3;
+        if at > 0 && is_ident(b[at - 1] as char) {
+            continue;
+        }
+        let name: String = code[at + 3..]
+            .trim_start()
+            .chars()
+            .take_while(|&c| is_ident(c))
+            .collect();
+        if name.is_empty() {
+            continue; // `fn(` of a function pointer type
+        }
+        // The body starts at the first `{` outside the signature's
+        // parentheses and brackets (`[u8; 4]` holds a `;`); a `;` there
+        // ends a body-less declaration.
+        let mut depth = 0i32;
+        let mut body = None;
+        for (i, &c) in b.iter().enumerate().skip(at) {
+            match c {
+                b'(' | b'[' => depth += 1,
+                b')' | b']' => depth -= 1,
+                b'{' if depth == 0 => {
+                    body = Some(i);
+                    break;
+                }
+                b';' if depth == 0 => break,
+                _ => {}
+            }
+        }
+        let Some(open) = body else { continue };
+        let (first, last) = (line_of(at), line_of(item_end(b, open) - 1));
+        if last - first + 1 > limit {
+            out.push((name, first, last - first + 1));
+        }
+    }
+    out
+}
