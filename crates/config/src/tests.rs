@@ -260,7 +260,7 @@ fn es_ins_keys_map_and_bad_values_name_the_key() {
     assert_eq!(p.attitude, Attitude::Level);
     assert!(p.nhc && !p.zupt);
     assert_eq!(p.nhc_sigma_mps, 0.5);
-    assert_eq!(p.gnss_gate_chi2, f64::INFINITY);
+    assert_eq!(p.gate.chi2, f64::INFINITY);
     assert_eq!(p.heading_updates, HeadingUpdates::Never);
     assert!((p.zupt_max_gyro_radps - PI).abs() < 1e-12);
     let e = load_scenario_str(
@@ -281,6 +281,59 @@ fn es_ins_keys_map_and_bad_values_name_the_key() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("f.toml:3:"), "{e}");
+}
+
+#[test]
+fn es_ins_gate_old_and_new_spellings_give_the_same_filter() {
+    use vdbench_estimator::es_ins::ES_INS_GATE;
+    use vdbench_estimator::gate::GateParams;
+    let load = |keys: &str| {
+        load_scenario_str(
+            &format!("name = \"x\"\n[estimators]\nrun = [\"es-ins\"]\n[estimators.es-ins]\n{keys}"),
+            "f.toml",
+        )
+    };
+    let old =
+        load("gnss_gate_chi2 = 9.21\ngnss_reset_timeout_s = 2.5\ngnss_reset_min_rejections = 4\n")
+            .unwrap();
+    let new = load("gate = { chi2 = 9.21, reset_after_s = 2.5, min_rejections = 4 }\n").unwrap();
+    let want = GateParams {
+        chi2: 9.21,
+        reset_after_s: 2.5,
+        min_rejections: 4,
+        ..ES_INS_GATE
+    };
+    assert_eq!(old.estimator_params.es_ins.gate, want);
+    assert_eq!(old.estimator_params.es_ins, new.estimator_params.es_ins);
+    assert_eq!(old.estimators, new.estimators);
+    // Left-out keys take es-ins' own gate, not the shared default.
+    let part = load("gate = { chi2 = 9.21 }\n").unwrap();
+    assert_eq!(
+        part.estimator_params.es_ins.gate,
+        GateParams {
+            chi2: 9.21,
+            ..ES_INS_GATE
+        }
+    );
+    // A parameter given both ways: an error on the old key, with its line.
+    let e = load("gate = { chi2 = 9.21 }\ngnss_gate_chi2 = 13.8\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("f.toml:6:18: estimators.es-ins.gnss_gate_chi2 = 13.8"),
+        "{e}"
+    );
+    assert!(e.contains("estimators.es-ins.gate.chi2"), "{e}");
+    // A bad value names the key as the file spells it.
+    let e = load("gate = { min_rejections = 0 }\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("estimators.es-ins.gate.min_rejections"), "{e}");
+    let e = load("gnss_gate_chi2 = -1\n").unwrap_err().to_string();
+    assert!(
+        e.starts_with("f.toml:5:18: estimators.es-ins.gnss_gate_chi2 = -1"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -1,6 +1,6 @@
 //! Innovation gating: a χ² test on the normalised innovation squared (NIS)
-//! with a reset after sustained rejection, shared by `cascade`, `naive-ca`
-//! and `ins-ekf` (`es-ins` gates its GNSS with its own test and reset).
+//! with a reset after sustained rejection, shared by every online estimator
+//! (`cascade`, `naive-ca`, `ins-ekf` and `es-ins`).
 //!
 //! A measurement z with prediction ẑ = H x̂ and innovation covariance
 //! S = H P Hᵀ + R has, when the filter is consistent, a NIS
@@ -20,6 +20,14 @@
 //! ([`reset_unit_rows`]). Before any measurement has passed the gate (the
 //! state rests on the single fix it was initialised on, which may itself be
 //! the outlier) or after a reset, a rejection resets at once.
+//!
+//! `es-ins` keeps PX4's own clock ([`ResetClock::SinceLastAccept`]): the
+//! timeout runs from the last accepted measurement (or the start, or the
+//! last reset), a reset also needs [`GateParams::min_rejections`]
+//! rejections in a row (so that one outlier after an outage cannot capture
+//! the filter), and nothing resets at once. The defaults of
+//! [`GateParams`] (one rejection, [`ResetClock::SinceFirstRejection`]) are
+//! the rule above, unchanged.
 //!
 //! A filter is initialised on a single fix, which may itself be the outlier;
 //! then every good fix after it fails the test. So a gated filter
@@ -58,6 +66,20 @@ use crate::ParamError;
 /// The 0.999 quantile of χ² with 2 degrees of freedom, −2 ln(0.001).
 pub const CHI2_2DOF_P999: f64 = 13.815_510_557_964_274;
 
+/// Where the reset timeout [`GateParams::reset_after_s`] is counted from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ResetClock {
+    /// From the first rejection of the current run of rejections; before
+    /// any measurement has passed (or after a reset) a rejection resets at
+    /// once. The rule of `cascade`, `naive-ca` and `ins-ekf`.
+    #[default]
+    SinceFirstRejection,
+    /// From the last accepted measurement, the last reset, or the time the
+    /// state was created at ([`GateState::accepted_at`]); never at once.
+    /// The rule of `es-ins` (PX4 EKF2 counts from the last fused fix).
+    SinceLastAccept,
+}
+
 /// Parameters of a χ² innovation gate with reset.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GateParams {
@@ -69,6 +91,12 @@ pub struct GateParams {
     /// measurement resets the measured states to it. Default 5 s (PX4 EKF2
     /// resets GNSS position after a comparable timeout). `inf`: never reset.
     pub reset_after_s: f64,
+    /// Rejections in a row a reset needs besides the timeout (≥ 1). Default
+    /// 1: the timeout alone decides.
+    pub min_rejections: u32,
+    /// Where the timeout counts from. Default
+    /// [`ResetClock::SinceFirstRejection`]; the estimator's, not a file key.
+    pub clock: ResetClock,
 }
 
 impl Default for GateParams {
@@ -76,20 +104,30 @@ impl Default for GateParams {
         Self {
             chi2: CHI2_2DOF_P999,
             reset_after_s: 5.0,
+            min_rejections: 1,
+            clock: ResetClock::SinceFirstRejection,
         }
     }
 }
 
 impl GateParams {
-    /// Checks the fields: `chi2` finite and > 0, `reset_after_s` ≥ 0 (`inf`
-    /// allowed). `field` prefixes the names in the error (`"gate"` gives
-    /// `"gate.chi2"`).
+    /// Checks the fields: `chi2` > 0 (`inf`: nothing is rejected),
+    /// `reset_after_s` ≥ 0 (`inf` allowed), `min_rejections` ≥ 1. `field`
+    /// prefixes the names in the error (`"gate"` gives `"gate.chi2"`).
     pub fn validate(&self, field: &str) -> Result<(), ParamError> {
-        if !(self.chi2.is_finite() && self.chi2 > 0.0) {
+        if self.chi2.is_nan() || self.chi2 <= 0.0 {
             return Err(ParamError::OutOfRange {
                 field: format!("{field}.chi2"),
                 value: self.chi2,
-                allowed: "finite and > 0 (e.g. 13.82, the 0.999 quantile of chi-square with 2 dof)",
+                allowed:
+                    "> 0 (e.g. 13.82, the 0.999 quantile of chi-square with 2 dof; inf: no gate)",
+            });
+        }
+        if self.min_rejections == 0 {
+            return Err(ParamError::OutOfRange {
+                field: format!("{field}.min_rejections"),
+                value: 0.0,
+                allowed: "an integer >= 1",
             });
         }
         if self.reset_after_s.is_nan() || self.reset_after_s < 0.0 {
@@ -115,12 +153,19 @@ pub enum GateDecision {
     Reset,
 }
 
-/// The gate's memory: when the current run of rejections began.
+/// The gate's memory: when the current run of rejections began, how long
+/// it is, and when a measurement last passed.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct GateState {
     rejecting_since_s: Option<f64>,
     /// Whether a measurement has passed since the start or the last reset.
     verified: bool,
+    /// Rejections in the current run.
+    run: u32,
+    /// When a measurement last passed (or the state was reset or created
+    /// by [`GateState::accepted_at`]): the origin of
+    /// [`ResetClock::SinceLastAccept`].
+    last_accept_s: Option<f64>,
     rejected: u64,
     resets: u64,
 }
@@ -136,23 +181,52 @@ impl GateState {
         }
     }
 
+    /// A verified gate whose [`ResetClock::SinceLastAccept`] clock starts at
+    /// `t_s` (the fix a filter was initialised on counts as accepted).
+    pub fn accepted_at(t_s: f64) -> Self {
+        Self {
+            last_accept_s: Some(t_s),
+            ..Self::verified()
+        }
+    }
+
+    /// Records a measurement taken without a test (the gate is open, e.g.
+    /// `es-ins` while its heading is unknown): as an accepted one.
+    pub fn accept(&mut self, t_s: f64) {
+        self.rejecting_since_s = None;
+        self.verified = true;
+        self.run = 0;
+        self.last_accept_s = Some(t_s);
+    }
+
     /// Decides on a measurement at time `t_s` with NIS `nis` (a NaN NIS is
     /// rejected like a large one; [`screen`] does not gate unusable rows).
     ///
-    /// Until one measurement has passed since the start (the filter was
-    /// initialised on a single, unchecked fix) or since the last reset, a
-    /// failed test cannot be blamed on the new measurement rather than on the
-    /// state: it resets at once instead of waiting for the timeout.
+    /// A reset needs [`GateParams::min_rejections`] rejections in a row and
+    /// the timeout on the gate's [`ResetClock`]. With
+    /// [`ResetClock::SinceFirstRejection`], until one measurement has passed
+    /// since the start (the filter was initialised on a single, unchecked
+    /// fix) or since the last reset, a failed test cannot be blamed on the
+    /// new measurement rather than on the state: it resets at once instead
+    /// of waiting for the timeout.
     pub fn check(&mut self, gate: &GateParams, nis: f64, t_s: f64) -> GateDecision {
         if nis <= gate.chi2 {
-            self.rejecting_since_s = None;
-            self.verified = true;
+            self.accept(t_s);
             return GateDecision::Accept;
         }
         let since = *self.rejecting_since_s.get_or_insert(t_s);
-        if !self.verified || t_s - since >= gate.reset_after_s {
+        self.run = self.run.saturating_add(1);
+        let due = match gate.clock {
+            ResetClock::SinceFirstRejection => !self.verified || t_s - since >= gate.reset_after_s,
+            ResetClock::SinceLastAccept => {
+                t_s - self.last_accept_s.unwrap_or(since) >= gate.reset_after_s
+            }
+        };
+        if self.run >= gate.min_rejections && due {
             self.rejecting_since_s = None;
             self.verified = false;
+            self.run = 0;
+            self.last_accept_s = Some(t_s);
             self.resets += 1;
             GateDecision::Reset
         } else {
@@ -169,6 +243,12 @@ impl GateState {
     /// Resets so far.
     pub fn resets(&self) -> u64 {
         self.resets
+    }
+
+    /// When a measurement last passed, the state was reset, or created by
+    /// [`GateState::accepted_at`] (None: none of these yet).
+    pub fn last_accept_s(&self) -> Option<f64> {
+        self.last_accept_s
     }
 }
 
@@ -330,6 +410,7 @@ mod tests {
         let gate = GateParams {
             chi2: 10.0,
             reset_after_s: 3.0,
+            ..GateParams::default()
         };
         let mut st = GateState::default();
         // Unverified (nothing passed yet): the first rejection resets.
@@ -352,6 +433,41 @@ mod tests {
             ..gate
         };
         assert_eq!(st.check(&never, 50.0, 1e9), GateDecision::Reject);
+    }
+
+    #[test]
+    fn es_ins_clock_counts_from_the_last_accept_and_needs_a_run() {
+        // es-ins' rule: 5 s since the last accepted fix and 3 rejections in a row.
+        let gate = GateParams {
+            chi2: 10.0,
+            reset_after_s: 5.0,
+            min_rejections: 3,
+            clock: ResetClock::SinceLastAccept,
+        };
+        let mut st = GateState::accepted_at(0.0);
+        // Never at once, and not before 3 in a row.
+        assert_eq!(st.check(&gate, 50.0, 1.0), GateDecision::Reject);
+        assert_eq!(st.check(&gate, 50.0, 5.0), GateDecision::Reject);
+        // 3 in a row and 6 s since the last accept (0 s): reset.
+        assert_eq!(st.check(&gate, 50.0, 6.0), GateDecision::Reset);
+        // The clock restarts at the reset (6 s), the run at 0.
+        assert_eq!(st.check(&gate, 50.0, 7.0), GateDecision::Reject);
+        assert_eq!(st.check(&gate, 50.0, 8.0), GateDecision::Reject);
+        assert_eq!(st.check(&gate, 50.0, 9.0), GateDecision::Reject);
+        assert_eq!(st.check(&gate, 50.0, 11.0), GateDecision::Reset);
+        // An untested measurement counts as accepted.
+        st.accept(12.0);
+        assert_eq!(st.check(&gate, 50.0, 13.0), GateDecision::Reject);
+        assert_eq!(st.check(&gate, 1.0, 14.0), GateDecision::Accept);
+        assert_eq!((st.rejected(), st.resets()), (6, 2));
+        // The default rule with min_rejections 2: the unverified reset waits for the run.
+        let two = GateParams {
+            min_rejections: 2,
+            ..GateParams::default()
+        };
+        let mut st = GateState::default();
+        assert_eq!(st.check(&two, 50.0, 0.0), GateDecision::Reject);
+        assert_eq!(st.check(&two, 50.0, 0.1), GateDecision::Reset);
     }
 
     #[test]
@@ -401,5 +517,16 @@ mod tests {
         };
         assert!(matches!(bad.validate("gate"),
             Err(ParamError::OutOfRange { field, .. }) if field == "gate.reset_after_s"));
+        let bad = GateParams {
+            min_rejections: 0,
+            ..GateParams::default()
+        };
+        assert!(matches!(bad.validate("gate"),
+            Err(ParamError::OutOfRange { field, .. }) if field == "gate.min_rejections"));
+        let off = GateParams {
+            chi2: f64::INFINITY,
+            ..GateParams::default()
+        };
+        assert!(off.validate("gate").is_ok());
     }
 }

@@ -71,7 +71,7 @@ pub(crate) fn es_ins_ablation(name: &str, base: &ResolvedEstimators) -> Option<V
         Some(1) => p.bias_states = false,
         Some(2) => p.nhc = false,
         Some(3) => p.zupt = false,
-        Some(4) => p.gnss_gate_chi2 = f64::INFINITY,
+        Some(4) => p.gate.chi2 = f64::INFINITY,
         _ => return Some(Err(VariantError::Unknown)),
     }
     Some(Ok(EstimatorConfig::EsIns(p)))

@@ -12,7 +12,9 @@
 
 use super::defaults as d;
 use super::error::{unit_of_key, with_unit, ConfigError};
-use super::gate::{resolve_gate, GateTable};
+use super::gate::{
+    es_ins_gate_field, resolve_es_ins_gate, resolve_gate, EsInsGateAliases, GateTable,
+};
 use super::source::SourceDoc;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use vdbench_estimator::cascade::{
@@ -46,6 +48,7 @@ impl EstimatorsTable {
             Some(GateTable {
                 chi2: Some(13.8),
                 reset_after_s: Some(5.0),
+                min_rejections: Some(1),
             })
         };
         let q = || ProcessNoiseTable {
@@ -118,6 +121,11 @@ impl EstimatorsTable {
                 init_tilt_sigma_deg: Some(2.0),
                 unknown_heading_sigma_deg: Some(180.0),
                 gnss_vel_sigma_mps: Some(0.2),
+                gate: Some(GateTable {
+                    chi2: Some(13.8),
+                    reset_after_s: Some(5.0),
+                    min_rejections: Some(3),
+                }),
                 gnss_gate_chi2: Some(13.8),
                 gnss_reset_timeout_s: Some(5.0),
                 gnss_reset_min_rejections: Some(3),
@@ -307,11 +315,27 @@ fn resolve_ins_ekf(t: &InsEkfTable) -> InsEkfParams {
     }
 }
 
-fn resolve_es_ins(t: &EsInsTable) -> EsInsParams {
+/// The old `es-ins` gate keys of a table.
+fn es_ins_aliases(t: &EsInsTable) -> EsInsGateAliases {
+    EsInsGateAliases {
+        gnss_gate_chi2: t.gnss_gate_chi2,
+        gnss_reset_timeout_s: t.gnss_reset_timeout_s,
+        gnss_reset_min_rejections: t.gnss_reset_min_rejections,
+    }
+}
+
+fn resolve_es_ins(src: &SourceDoc, t: &EsInsTable) -> Result<EsInsParams, ConfigError> {
     let d = EsInsParams::default();
+    let gate = resolve_es_ins_gate(
+        src,
+        "estimators.es-ins",
+        &t.gate,
+        &es_ins_aliases(t),
+        d.gate,
+    )?;
     let rad = std::f64::consts::PI / 180.0;
     let deg = |v: Option<f64>, dflt: f64| v.map_or(dflt, |v| v * rad);
-    EsInsParams {
+    Ok(EsInsParams {
         attitude: t.attitude.map_or(d.attitude, Into::into),
         imu_noise: t.imu_noise.map_or(d.imu_noise, Into::into),
         accel_noise_density_mps2_per_sqrt_hz: t
@@ -337,11 +361,7 @@ fn resolve_es_ins(t: &EsInsTable) -> EsInsParams {
         init_tilt_sigma_rad: deg(t.init_tilt_sigma_deg, d.init_tilt_sigma_rad),
         unknown_heading_sigma_rad: deg(t.unknown_heading_sigma_deg, d.unknown_heading_sigma_rad),
         gnss_vel_sigma_mps: t.gnss_vel_sigma_mps.unwrap_or(d.gnss_vel_sigma_mps),
-        gnss_gate_chi2: t.gnss_gate_chi2.unwrap_or(d.gnss_gate_chi2),
-        gnss_reset_timeout_s: t.gnss_reset_timeout_s.unwrap_or(d.gnss_reset_timeout_s),
-        gnss_reset_min_rejections: t
-            .gnss_reset_min_rejections
-            .unwrap_or(d.gnss_reset_min_rejections),
+        gate,
         nhc: t.nhc.unwrap_or(d.nhc),
         nhc_sigma_mps: t.nhc_sigma_mps.unwrap_or(d.nhc_sigma_mps),
         constraint_interval_s: t.constraint_interval_s.unwrap_or(d.constraint_interval_s),
@@ -356,7 +376,7 @@ fn resolve_es_ins(t: &EsInsTable) -> EsInsParams {
         vertical_vel_sigma_mps: t.vertical_vel_sigma_mps.unwrap_or(d.vertical_vel_sigma_mps),
         heading_updates: t.heading_updates.map_or(d.heading_updates, Into::into),
         gravity_mps2: t.gravity_mps2.unwrap_or(d.gravity_mps2),
-    }
+    })
 }
 
 /// The file key of an estimator's own field name (`p0.heading_sigma_rad` →
@@ -446,10 +466,23 @@ pub fn resolve(
         .validate()
         .map_err(|e| from_param_error(src, "estimators.ins-ekf", &e))?;
     let external = super::external::resolve(src, &t.external, scenario_name)?;
-    let es_ins = resolve_es_ins(&t.es_ins);
-    es_ins
-        .validate()
-        .map_err(|e| from_param_error(src, "estimators.es-ins", &e))?;
+    let es_ins = resolve_es_ins(src, &t.es_ins)?;
+    es_ins.validate().map_err(|e| {
+        let aliases = es_ins_aliases(&t.es_ins);
+        let e = match e {
+            ParamError::OutOfRange {
+                field,
+                value,
+                allowed,
+            } => ParamError::OutOfRange {
+                field: es_ins_gate_field(&field, &aliases).to_string(),
+                value,
+                allowed,
+            },
+            other => other,
+        };
+        from_param_error(src, "estimators.es-ins", &e)
+    })?;
     let resolved = ResolvedEstimators {
         cascade,
         naive_ca,

@@ -279,13 +279,18 @@ pub struct EsInsTable {
     /// Receiver-velocity σ per axis \[m/s\] (default 0.2).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_vel_sigma_mps: Option<f64>,
-    /// χ² gate of the GNSS update, 2 degrees of freedom (default 13.8; inf = off).
+    /// χ² innovation gate of the GNSS update, the shared `gate = { chi2,
+    /// reset_after_s, min_rejections }` (default: χ² 13.8, inf = off; reset
+    /// after 5 s without an accepted fix and 3 rejections in a row).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<GateTable>,
+    /// Old spelling of `gate.chi2` (still accepted; not both).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_gate_chi2: Option<f64>,
-    /// Reset after this long without an accepted fix \[s\] (default 5).
+    /// Old spelling of `gate.reset_after_s` \[s\] (still accepted; not both).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_reset_timeout_s: Option<f64>,
-    /// … and this many rejections in a row (default 3).
+    /// Old spelling of `gate.min_rejections` (still accepted; not both).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_reset_min_rejections: Option<u32>,
     /// Non-holonomic constraint (default false).

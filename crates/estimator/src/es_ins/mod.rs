@@ -24,10 +24,12 @@
 //!   they take neither noise nor corrections). It is then the 5-state
 //!   `ins-ekf` plus three bias states, and sweeps like it.
 //! * **GNSS position** (σ per fix when the fix has one, else
-//!   `SensorNoise::gnss_sigma_m`) with a χ² innovation gate; after
-//!   `gnss_reset_timeout_s` without an accepted fix and
-//!   `gnss_reset_min_rejections` rejections in a row, the position is reset
-//!   to the fix (PX4 EKF2). **GNSS velocity** when the fix has one.
+//!   `SensorNoise::gnss_sigma_m`) with the shared χ² innovation gate
+//!   ([`crate::gate`], `gate = { chi2, reset_after_s, min_rejections }`):
+//!   after `reset_after_s` without an accepted fix and `min_rejections`
+//!   rejections in a row ([`crate::gate::ResetClock::SinceLastAccept`]),
+//!   the position is reset to the fix (PX4 EKF2). **GNSS velocity** when
+//!   the fix has one.
 //! * **NHC** (wheeled): body lateral and vertical velocity 0 ± σ, every
 //!   `constraint_interval_s`. Without NHC a weak v_up ≈ 0 row at each fix
 //!   bounds the vertical channel (nothing else observes it).
@@ -62,12 +64,13 @@
 pub mod nav;
 mod params;
 
-pub use params::{Attitude, EsInsParams, HeadingUpdates, ImuNoise};
+pub use params::{Attitude, EsInsParams, HeadingUpdates, ImuNoise, ES_INS_GATE};
 
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector2, Vector3};
 use vdbench_types::portable;
 use vdbench_types::wrap_angle;
 
+use crate::gate::{GateDecision, GateState};
 use crate::ins_ekf::body_velocity_and_cov;
 use crate::pending::{buffer_fix, PENDING_CAPACITY};
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
@@ -153,8 +156,8 @@ struct Running {
     still: Stillness,
     /// Latest receiver speed and its time (for the stillness test).
     gnss_speed: (f64, f64),
-    last_accept_t_s: f64,
-    rejections: u32,
+    /// The GNSS gate's memory (its clock starts at the first fix).
+    gate: GateState,
     /// The noise of this stream's mechanisation (level: no a_z, g_x, g_y noise).
     nv: NoiseVars,
     /// Whether the white noise is measured from the samples (density mode).
@@ -178,10 +181,6 @@ pub struct EsIns {
     early_len: usize,
     /// That starting velocity's variance per axis [m²/s²] (NaN: none).
     first_fix_vel_var: f64,
-    /// GNSS updates rejected by the gate so far.
-    rejected: usize,
-    /// Position resets after sustained rejection so far.
-    resets: usize,
 }
 
 impl EsIns {
@@ -213,19 +212,21 @@ impl EsIns {
             }; START_FIXES],
             early_len: 0,
             first_fix_vel_var: f64::NAN,
-            rejected: 0,
-            resets: 0,
         })
     }
 
-    /// GNSS fixes the gate rejected so far.
+    /// GNSS fixes the gate rejected so far (those that reset included).
     pub fn rejected_fixes(&self) -> usize {
-        self.rejected
+        self.running.as_ref().map_or(0, |r| {
+            usize::try_from(r.gate.rejected() + r.gate.resets()).unwrap_or(usize::MAX)
+        })
     }
 
     /// Position resets after sustained rejection so far.
     pub fn position_resets(&self) -> usize {
-        self.resets
+        self.running.as_ref().map_or(0, |r| {
+            usize::try_from(r.gate.resets()).unwrap_or(usize::MAX)
+        })
     }
 
     /// The current nominal roll and pitch [rad] (None before initialisation).
@@ -453,8 +454,7 @@ impl EsIns {
             gnss_speed: fix_vel.map_or((f64::NAN, f64::NAN), |fv| {
                 (portable::hypot(fv[0], fv[1]), fix.t_s)
             }),
-            last_accept_t_s: fix.t_s,
-            rejections: 0,
+            gate: GateState::accepted_at(fix.t_s),
             nv: self.stream_noise(three_d),
             measure_noise: self.density_mode(three_d),
             nv_floor: self.stream_noise(three_d),
@@ -515,18 +515,22 @@ impl EsIns {
         // grow with the heading error, not as P says): open until σ_ψ is
         // below the NHC's limit.
         let heading_known = run.p[(TH + 2, TH + 2)] < portable::sq(NHC_MAX_HEADING_SIGMA_RAD);
-        if nis > pr.gnss_gate_chi2 && heading_known {
-            self.rejected += 1;
-            run.rejections += 1;
-            if run.rejections >= pr.gnss_reset_min_rejections
-                && fix.t_s - run.last_accept_t_s >= pr.gnss_reset_timeout_s
-            {
+        // The previous accept: the Δt of a reset's velocity variance.
+        let last_accept_t_s = run.gate.last_accept_s().unwrap_or(fix.t_s);
+        let decision = if heading_known && !nis.is_nan() {
+            run.gate.check(&pr.gate, nis, fix.t_s)
+        } else {
+            run.gate.accept(fix.t_s);
+            GateDecision::Accept
+        };
+        if decision != GateDecision::Accept {
+            if decision == GateDecision::Reset {
                 // Reset (PX4 EKF2): position to the fix with covariance R and
                 // no correlations; the horizontal velocity's variance is raised
                 // to what the innovation implies (the error accumulated since
                 // the last accepted fix: |y| / Δt), so the next fixes can
                 // correct the velocity that carried the filter away.
-                let dt = (fix.t_s - run.last_accept_t_s).max(1e-3);
+                let dt = (fix.t_s - last_accept_t_s).max(1e-3);
                 let v_var = portable::sq(y.norm() / dt).max(portable::sq(pr.init_vel_sigma_mps));
                 run.x.p_m = Vector2::new(fix.x_m, fix.y_m);
                 for i in 0..2 {
@@ -544,14 +548,9 @@ impl EsIns {
                     }
                 }
                 nav::apply_mask(&mut run.p, &run.active);
-                run.last_accept_t_s = fix.t_s;
-                run.rejections = 0;
-                self.resets += 1;
             }
             return;
         }
-        run.rejections = 0;
-        run.last_accept_t_s = fix.t_s;
         let mut dx = ErrVec::zeros();
         for i in 0..2 {
             let h = unit(P + i);
@@ -569,7 +568,7 @@ impl EsIns {
             let nis_v = sv
                 .try_inverse()
                 .map_or(f64::INFINITY, |si| (yv.transpose() * si * yv)[0]);
-            if nis_v <= pr.gnss_gate_chi2 {
+            if nis_v <= pr.gate.chi2 {
                 for i in 0..2 {
                     nav::scalar_update(&mut run.p, &mut dx, &unit(V + i), yv[i], rv);
                 }

@@ -1,6 +1,18 @@
 //! Parameters of `es-ins` (every field: unit and default) and their checks.
 
+use crate::gate::{GateParams, ResetClock};
 use crate::ParamError;
+
+/// The gate `es-ins` starts with: χ² 13.8 (2 dof, 99.9 %), a reset to the
+/// fix after 5 s without an accepted one and 3 rejections in a row (so
+/// that one outlier after an outage cannot capture the filter), counted
+/// from the last accepted fix (PX4 EKF2).
+pub const ES_INS_GATE: GateParams = GateParams {
+    chi2: 13.8,
+    reset_after_s: 5.0,
+    min_rejections: 3,
+    clock: ResetClock::SinceLastAccept,
+};
 
 /// How the attitude is mechanised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -88,18 +100,13 @@ pub struct EsInsParams {
     pub unknown_heading_sigma_rad: f64,
     /// Receiver-velocity σ per axis [m/s] for fixes that carry one. Default 0.2.
     pub gnss_vel_sigma_mps: f64,
-    /// Gate of the GNSS position (and velocity) update: the innovation's
-    /// normalised squared length yᵀS⁻¹y (χ², 2 degrees of freedom) above
-    /// this rejects the fix; `f64::INFINITY` switches gating off.
-    /// Default 13.8 (the 99.9 % point: 1 false rejection in 1000 fixes).
-    pub gnss_gate_chi2: f64,
-    /// After this long without an accepted fix [s], and `gnss_reset_min_rejections`
-    /// rejections in a row, the position is reset to the latest fix (PX4
-    /// EKF2's reset after sustained rejection). Default 5.
-    pub gnss_reset_timeout_s: f64,
-    /// Rejections in a row needed for a reset (so that one outlier after an
-    /// outage cannot capture the filter). Default 3.
-    pub gnss_reset_min_rejections: u32,
+    /// Gate of the GNSS position (and velocity) update
+    /// ([`crate::gate`]): the innovation's normalised squared length yᵀS⁻¹y
+    /// (χ², 2 degrees of freedom) above `gate.chi2` rejects the fix
+    /// (`f64::INFINITY` switches gating off); after `gate.reset_after_s`
+    /// without an accepted fix and `gate.min_rejections` rejections in a
+    /// row the position is reset to the fix. Default [`ES_INS_GATE`].
+    pub gate: GateParams,
     /// Non-holonomic constraint (wheeled vehicles): body lateral and vertical
     /// velocity ≈ 0. Default off.
     pub nhc: bool,
@@ -155,9 +162,7 @@ impl Default for EsInsParams {
             init_tilt_sigma_rad: 2f64.to_radians(),
             unknown_heading_sigma_rad: std::f64::consts::PI,
             gnss_vel_sigma_mps: 0.2,
-            gnss_gate_chi2: 13.8,
-            gnss_reset_timeout_s: 5.0,
-            gnss_reset_min_rejections: 3,
+            gate: ES_INS_GATE,
             nhc: false,
             nhc_sigma_mps: 0.3,
             constraint_interval_s: 0.1,
@@ -185,7 +190,7 @@ impl EsInsParams {
     }
 
     /// Checks every field (σ's and times finite and > 0, random walks ≥ 0,
-    /// the gate > 0 or infinite).
+    /// the gate as [`GateParams::validate`]: χ² > 0 or infinite).
     pub fn validate(&self) -> Result<(), ParamError> {
         let positive = [
             (
@@ -208,7 +213,6 @@ impl EsInsParams {
             ("init_tilt_sigma_rad", self.init_tilt_sigma_rad),
             ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
             ("gnss_vel_sigma_mps", self.gnss_vel_sigma_mps),
-            ("gnss_reset_timeout_s", self.gnss_reset_timeout_s),
             ("nhc_sigma_mps", self.nhc_sigma_mps),
             ("constraint_interval_s", self.constraint_interval_s),
             ("zupt_sigma_mps", self.zupt_sigma_mps),
@@ -246,20 +250,7 @@ impl EsInsParams {
                 });
             }
         }
-        if self.gnss_gate_chi2.is_nan() || self.gnss_gate_chi2 <= 0.0 {
-            return Err(ParamError::OutOfRange {
-                field: "gnss_gate_chi2".into(),
-                value: self.gnss_gate_chi2,
-                allowed: "> 0 (infinity: no gate)",
-            });
-        }
-        if self.gnss_reset_min_rejections == 0 {
-            return Err(ParamError::OutOfRange {
-                field: "gnss_reset_min_rejections".into(),
-                value: 0.0,
-                allowed: "an integer >= 1",
-            });
-        }
+        self.gate.validate("gate")?;
         Ok(())
     }
 }
@@ -296,12 +287,18 @@ mod tests {
             Err(ParamError::OutOfRange { field, .. }) if field == "nhc_sigma_mps"
         ));
         let bad = EsInsParams {
-            gnss_gate_chi2: f64::NAN,
+            gate: GateParams {
+                chi2: f64::NAN,
+                ..ES_INS_GATE
+            },
             ..EsInsParams::default()
         };
         assert!(bad.validate().is_err());
         let off = EsInsParams {
-            gnss_gate_chi2: f64::INFINITY,
+            gate: GateParams {
+                chi2: f64::INFINITY,
+                ..ES_INS_GATE
+            },
             ..EsInsParams::default()
         };
         assert_eq!(off.validate(), Ok(()));

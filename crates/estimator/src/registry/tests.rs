@@ -66,7 +66,7 @@ fn variants_resolve_and_refuse_like_before() {
     ));
     assert!(matches!(
         r.resolve("es-ins-nogate", &base),
-        Ok(EstimatorConfig::EsIns(p)) if p.gnss_gate_chi2 == f64::INFINITY
+        Ok(EstimatorConfig::EsIns(p)) if p.gate.chi2 == f64::INFINITY
     ));
 }
 
