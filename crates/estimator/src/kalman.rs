@@ -155,6 +155,45 @@ pub fn propagate_covariance<const N: usize>(
     symmetrise(p);
 }
 
+/// One scalar measurement row on an error state, in Joseph form in O(N²)
+/// (the update of `es-ins`, whose rows — NHC, heading, ZUPT — have general
+/// H): innovation `y` against the nominal state, row `h`, variance `r`. The
+/// correction accumulates in `dx` (the innovation is taken against it, as
+/// sequential rows need); with ph = P h, s = hᵀph + r, k = ph/s,
+/// P' = P − k phᵀ − c kᵀ + r k kᵀ, c = ph − k (s − r), entry by entry as
+/// P_ab + ((−k_a ph_b − c_a k_b) + (r k_a) k_b). P is not symmetrised here
+/// (the caller does it once after its rows). Returns false (and changes
+/// nothing) for a non-finite y or r, r ≤ 0, or s ≤ 0.
+///
+/// The other paths ([`update_sequential`], [`update_unit_rows`]) give the
+/// same result up to rounding, but not bit for bit: they form the innovation
+/// against x, and sum the Joseph terms in another order.
+pub fn update_error_row<const N: usize>(
+    p: &mut SMatrix<f64, N, N>,
+    dx: &mut SVector<f64, N>,
+    h: &SVector<f64, N>,
+    y: f64,
+    r: f64,
+) -> bool {
+    if !(y.is_finite() && r.is_finite() && r > 0.0) {
+        return false;
+    }
+    let ph = *p * h;
+    let s = h.dot(&ph) + r;
+    if !(s.is_finite() && s > 0.0) {
+        return false;
+    }
+    let k = ph / s;
+    *dx += k * (y - h.dot(dx));
+    let c = ph - k * (s - r);
+    for b in 0..N {
+        for a in 0..N {
+            p[(a, b)] += -k[a] * ph[b] - c[a] * k[b] + r * k[a] * k[b];
+        }
+    }
+    true
+}
+
 /// Sequential scalar Joseph updates for rows that each measure one state
 /// directly: row i has H = e_{`state_index[i]`}ᵀ (a selection matrix, as in
 /// every vdbench filter: the cascade's H = [I₈ | 0] and H = I₆).

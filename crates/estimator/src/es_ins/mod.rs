@@ -59,7 +59,8 @@
 //! the rest 0 with `gyro_bias_init_sigma_radps`.
 //!
 //! Allocation free per iteration: static 14-state matrices, scalar Joseph
-//! updates in O(N²) ([`nav::scalar_update`]), a fixed-capacity fix buffer.
+//! updates in O(N²) (the shared core's [`crate::kalman::update_error_row`],
+//! through [`nav::scalar_update`]), a fixed-capacity fix buffer.
 
 pub mod nav;
 mod params;

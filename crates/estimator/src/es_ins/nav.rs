@@ -1,6 +1,7 @@
 //! The error-state mechanisation of `es-ins`: nominal state, strapdown
-//! propagation, the error-state transition F and noise Q, the O(N²) scalar
-//! Joseph update and the error injection. Module docs of [`super`] give
+//! propagation, the error-state transition F and noise Q, and the error
+//! injection; the O(N²) scalar Joseph update is the shared core's
+//! ([`crate::kalman::update_error_row`]). Module docs of [`super`] give
 //! the equations.
 
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
@@ -182,30 +183,13 @@ pub fn apply_mask(p: &mut Cov, active: &[bool; N]) {
     }
 }
 
-/// One scalar measurement row on the error state: innovation `y` (against
-/// the nominal state), row `h`, variance `r`. The correction accumulates in
-/// `dx` (the innovation is taken against it, as sequential rows need);
-/// P gets the Joseph form in O(N²): with ph = P h, s = hᵀph + r, k = ph/s,
-/// P' = P − k phᵀ − c kᵀ + r k kᵀ, c = ph − k (s − r). Returns false (and
-/// changes nothing) for a non-finite row or s ≤ 0.
+/// One scalar measurement row on the error state: the shared core's
+/// [`crate::kalman::update_error_row`] (innovation `y` against the nominal
+/// state, row `h`, variance `r`; the correction accumulates in `dx`; P gets
+/// the Joseph form in O(N²)). Returns false (and changes nothing) for a
+/// non-finite row or s ≤ 0.
 pub fn scalar_update(p: &mut Cov, dx: &mut ErrVec, h: &ErrVec, y: f64, r: f64) -> bool {
-    if !(y.is_finite() && r.is_finite() && r > 0.0) {
-        return false;
-    }
-    let ph = *p * h;
-    let s = h.dot(&ph) + r;
-    if !(s.is_finite() && s > 0.0) {
-        return false;
-    }
-    let k = ph / s;
-    *dx += k * (y - h.dot(dx));
-    let c = ph - k * (s - r);
-    for b in 0..N {
-        for a in 0..N {
-            p[(a, b)] += -k[a] * ph[b] - c[a] * k[b] + r * k[a] * k[b];
-        }
-    }
-    true
+    crate::kalman::update_error_row(p, dx, h, y, r)
 }
 
 /// Symmetrises P in place.
