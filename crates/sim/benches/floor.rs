@@ -9,24 +9,8 @@
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use vdbench_sim::floor::{floor_summaries, FloorInputs};
-use vdbench_sim::{ForcingSegment, SimScenario};
-
-/// The default (straight, 60 s) scenario over `duration_s`, its forcing
-/// (20 N surge) cut into `n` equal segments.
-fn straight(duration_s: f64, n: usize) -> SimScenario {
-    let mut scenario = SimScenario::default();
-    scenario.sim.duration_s = duration_s;
-    let len_s = duration_s / n as f64;
-    scenario.forcing = (0..n)
-        .map(|k| ForcingSegment {
-            t_start_s: k as f64 * len_s,
-            t_end_s: (k + 1) as f64 * len_s,
-            fx_n: 20.0,
-            ..ForcingSegment::default()
-        })
-        .collect();
-    scenario
-}
+/// The straight run over a duration, its 20 N surge cut into equal segments.
+use vdbench_sim::presets::straight_in_segments as straight;
 
 fn bench_floor(c: &mut Criterion) {
     let mut group = c.benchmark_group("floor");

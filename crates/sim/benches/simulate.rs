@@ -8,7 +8,7 @@
 #![allow(missing_docs)]
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
-use vdbench_sim::{simulate, ForcingSegment, SimScenario};
+use vdbench_sim::{simulate, SimScenario};
 
 fn bench_simulate(c: &mut Criterion) {
     let scenario = SimScenario::default();
@@ -25,17 +25,7 @@ fn bench_forcing_segments(c: &mut Criterion) {
     let mut group = c.benchmark_group("forcing");
     group.sample_size(10);
     for n in [1usize, 100_000] {
-        let mut scenario = SimScenario::default();
-        scenario.sim.duration_s = 1000.0;
-        let len_s = 1000.0 / n as f64;
-        scenario.forcing = (0..n)
-            .map(|k| ForcingSegment {
-                t_start_s: k as f64 * len_s,
-                t_end_s: (k + 1) as f64 * len_s,
-                fx_n: 20.0,
-                ..ForcingSegment::default()
-            })
-            .collect();
+        let scenario = vdbench_sim::presets::straight_in_segments(1000.0, n);
         group.bench_with_input(
             BenchmarkId::new("straight_1000s_segments", n),
             &scenario,

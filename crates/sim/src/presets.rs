@@ -33,6 +33,20 @@ pub fn straight_for(duration_s: f64, dt_s: f64) -> SimScenario {
     }
 }
 
+/// Straight's 20 N surge over a run of `duration_s` cut into `n` equal
+/// forcing segments (segment k on [k·len, (k+1)·len), len = duration / n):
+/// the same motion as one segment, with `n − 1` boundaries to walk, for the
+/// benchmarks of the simulator's and the floor's cost per piece.
+pub fn straight_in_segments(duration_s: f64, n: usize) -> SimScenario {
+    let len_s = duration_s / n as f64;
+    let mut scenario = SimScenario::default();
+    scenario.sim.duration_s = duration_s;
+    scenario.forcing = (0..n)
+        .map(|k| surge_and_yaw(k as f64 * len_s, (k + 1) as f64 * len_s, 20.0, 0.0))
+        .collect();
+    scenario
+}
+
 /// Forward-backward-forward: Fx = +20, −20, +20 N over 0–15, 15–30, 30–45 s;
 /// 45 s (the forcing ends there and the thesis describes no coasting).
 pub fn forward_backward_forward() -> SimScenario {
