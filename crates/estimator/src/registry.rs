@@ -160,5 +160,7 @@ macro_rules! cascade_beta_key {
 /// [`cascade_beta_key!`] as a constant.
 pub const CASCADE_BETA_KEY: &str = cascade_beta_key!();
 
+#[cfg(any(test, feature = "test-estimator"))]
+pub mod testing;
 #[cfg(test)]
 mod tests;

@@ -129,13 +129,8 @@ pub struct SimEvent {
 /// trajectory, and the other sensor's output, bit-identical.
 pub struct Simulation<'a> {
     scenario: &'a SimScenario,
-    dt: f64,
-    tol: f64,
-    rate_g: f64,
-    rate_i: f64,
-    n_g: usize,
-    n_i: usize,
-    boundaries: Vec<f64>,
+    grid: EventGrid,
+    /// The next forcing boundary (`grid.boundaries[bi]`) not yet passed.
     bi: usize,
     cursor: ForcingCursor,
     force: Force,
@@ -159,31 +154,15 @@ impl<'a> Simulation<'a> {
     /// Validates `scenario` and sets up its run with noise seed `seed`.
     pub fn new(scenario: &'a SimScenario, seed: u64) -> Result<Self, SimError> {
         scenario.validate()?;
-        let EventGrid {
-            dt,
-            tol,
-            rate_g,
-            rate_i,
-            n_g,
-            n_i,
-            boundaries,
-            bi,
-        } = EventGrid::of(scenario);
-        let mut cursor = ForcingCursor::new(&scenario.forcing, tol);
+        let grid = EventGrid::of(scenario);
+        let mut cursor = ForcingCursor::new(&scenario.forcing, grid.tol);
         let force = cursor.at(&scenario.forcing, 0.0);
         Ok(Self {
             scenario,
-            dt,
-            tol,
-            rate_g,
-            rate_i,
-            n_g,
-            n_i,
-            boundaries,
-            bi,
+            bi: grid.bi,
             cursor,
             force,
-            disturbance: Disturbance::new(scenario.vehicle.force_noise.as_ref(), dt, seed),
+            disturbance: Disturbance::new(scenario.vehicle.force_noise.as_ref(), grid.dt, seed),
             gnss: GnssModel::new(&scenario.gnss, seed),
             imu: ImuModel::new(&scenario.imu, seed),
             s: State::from(&scenario.initial),
@@ -192,21 +171,22 @@ impl<'a> Simulation<'a> {
             at_grid: true,
             gi: 0,
             ii: 0,
-            t_g: sample_time(0, n_g, rate_g),
-            t_i: sample_time(0, n_i, rate_i),
+            t_g: sample_time(0, grid.n_g, grid.rate_g),
+            t_i: sample_time(0, grid.n_i, grid.rate_i),
+            grid,
             done: false,
         })
     }
 
     /// Nominal (GNSS fix times, IMU samples) of the run, outage fixes included.
     pub fn sample_counts(&self) -> (usize, usize) {
-        (self.n_g, self.n_i)
+        (self.grid.n_g, self.grid.n_i)
     }
 
     /// The event at the current time, if a sensor samples now.
     fn sample_if_due(&mut self) -> Option<SimEvent> {
-        let gnss_now = self.t_g <= self.t_cur + self.tol;
-        let imu_now = self.t_i <= self.t_cur + self.tol;
+        let gnss_now = self.t_g <= self.t_cur + self.grid.tol;
+        let imu_now = self.t_i <= self.t_cur + self.grid.tol;
         if !(gnss_now || imu_now) {
             return None;
         }
@@ -232,12 +212,12 @@ impl<'a> Simulation<'a> {
         if gnss_now {
             event.gnss = self.gnss.measure(self.t_g, &truth);
             self.gi += 1;
-            self.t_g = sample_time(self.gi, self.n_g, self.rate_g);
+            self.t_g = sample_time(self.gi, self.grid.n_g, self.grid.rate_g);
         }
         if imu_now {
             event.imu = Some(self.imu.measure(self.t_i, &truth));
             self.ii += 1;
-            self.t_i = sample_time(self.ii, self.n_i, self.rate_i);
+            self.t_i = sample_time(self.ii, self.grid.n_i, self.grid.rate_i);
         }
         Some(event)
     }
@@ -245,16 +225,17 @@ impl<'a> Simulation<'a> {
     /// One integration step onto the next grid point or event time.
     fn step(&mut self) {
         let t_b = self
+            .grid
             .boundaries
             .get(self.bi)
             .copied()
             .unwrap_or(f64::INFINITY);
         let t_event = self.t_g.min(self.t_i).min(t_b);
-        let t_grid = (self.k_grid + 1) as f64 * self.dt;
-        let to_grid = t_grid <= t_event + self.tol;
+        let t_grid = (self.k_grid + 1) as f64 * self.grid.dt;
+        let to_grid = t_grid <= t_event + self.grid.tol;
         let t_to = if to_grid { t_grid } else { t_event };
         let h = if self.at_grid && to_grid {
-            self.dt
+            self.grid.dt
         } else {
             t_to - self.t_cur
         };
@@ -268,7 +249,9 @@ impl<'a> Simulation<'a> {
         self.at_grid = to_grid;
 
         let mut crossed = false;
-        while self.bi < self.boundaries.len() && self.boundaries[self.bi] <= self.t_cur + self.tol {
+        while self.bi < self.grid.boundaries.len()
+            && self.grid.boundaries[self.bi] <= self.t_cur + self.grid.tol
+        {
             self.bi += 1;
             crossed = true;
         }
@@ -297,7 +280,7 @@ impl Iterator for Simulation<'_> {
                 return None;
             }
             let event = self.sample_if_due();
-            if self.gi >= self.n_g && self.ii >= self.n_i {
+            if self.gi >= self.grid.n_g && self.ii >= self.grid.n_i {
                 self.done = true;
             } else {
                 self.step();

@@ -147,53 +147,8 @@ fn gain_tables_start_from_their_kind() {
 /// fix. Config, the pipeline and the driver take it without a line changed.
 mod added_estimator {
     use crate::{load_scenario_str, load_scenario_str_in};
-    use vdbench_estimator::registry::{EstimatorEntry, Registry, Timing};
-    use vdbench_estimator::{
-        CustomEstimator, Estimate, Estimator, EstimatorConfig, EstimatorFactory, GnssFix,
-        ImuSample, RunInfo, SensorNoise,
-    };
-
-    #[derive(Debug)]
-    struct HoldFixFactory;
-
-    struct HoldFix(Option<GnssFix>);
-
-    impl EstimatorFactory for HoldFixFactory {
-        fn build(&self, _: &SensorNoise, _: &RunInfo) -> Box<dyn Estimator> {
-            Box::new(HoldFix(None))
-        }
-        fn describe(&self) -> String {
-            "hold-fix".into()
-        }
-    }
-
-    impl Estimator for HoldFix {
-        fn name(&self) -> &str {
-            "hold-fix"
-        }
-        fn on_gnss(&mut self, fix: &GnssFix) {
-            self.0 = Some(*fix);
-        }
-        fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
-            let fix = self.0?;
-            Some(Estimate {
-                x_m: fix.x_m,
-                y_m: fix.y_m,
-                ..Estimate::nan(imu.t_s)
-            })
-        }
-    }
-
-    const HOLD_FIX: EstimatorEntry = EstimatorEntry {
-        name: "hold-fix",
-        timing: Timing::Online,
-        default_run: false,
-        table: None,
-        config: |_| EstimatorConfig::Custom(CustomEstimator::new("hold-fix", HoldFixFactory)),
-        variants: None,
-        variants_doc: "",
-    };
-
+    use vdbench_estimator::registry::testing::HOLD_FIX;
+    use vdbench_estimator::registry::Registry;
     fn straight_running(run: &str) -> String {
         let text = include_str!("../../../../scenarios/straight.toml");
         let line = r#"run = ["cascade", "naive-ca", "ins-ekf", "ins-rts"]"#;

@@ -1,9 +1,6 @@
 use super::*;
 use crate::resolved::{DEFAULT_RUN, ESTIMATOR_NAMES};
-use crate::{
-    driver, CustomEstimator, Estimate, Estimator, EstimatorFactory, GnssFix, ImuSample, RunInfo,
-    SensorNoise,
-};
+use crate::{driver, GnssFix, ImuSample, SensorNoise};
 
 #[test]
 fn names_and_defaults_come_from_the_entries() {
@@ -70,48 +67,7 @@ fn variants_resolve_and_refuse_like_before() {
     ));
 }
 
-/// A test-only estimator, written as a new built-in one would be: its own
-/// code (here: hold the last fix) plus one [`EstimatorEntry`].
-#[derive(Debug)]
-struct HoldFixFactory;
-
-struct HoldFix(Option<GnssFix>);
-
-impl EstimatorFactory for HoldFixFactory {
-    fn build(&self, _: &SensorNoise, _: &RunInfo) -> Box<dyn Estimator> {
-        Box::new(HoldFix(None))
-    }
-    fn describe(&self) -> String {
-        "hold-fix".into()
-    }
-}
-
-impl Estimator for HoldFix {
-    fn name(&self) -> &str {
-        "hold-fix"
-    }
-    fn on_gnss(&mut self, fix: &GnssFix) {
-        self.0 = Some(*fix);
-    }
-    fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate> {
-        let fix = self.0?;
-        Some(Estimate {
-            x_m: fix.x_m,
-            y_m: fix.y_m,
-            ..Estimate::nan(imu.t_s)
-        })
-    }
-}
-
-const HOLD_FIX: EstimatorEntry = EstimatorEntry {
-    name: "hold-fix",
-    timing: Timing::Online,
-    default_run: false,
-    table: None,
-    config: |_| EstimatorConfig::Custom(CustomEstimator::new("hold-fix", HoldFixFactory)),
-    variants: None,
-    variants_doc: "",
-};
+use super::testing::HOLD_FIX;
 
 #[test]
 fn a_registered_entry_resolves_by_name_and_runs_through_the_driver() {
