@@ -16,6 +16,7 @@
 //! * [`fuzz`] — bounded mutation fuzzing of scenario, sweep and log files;
 //! * [`faults_report`] — `vdbench robustness` (the fault study, one seed);
 //! * [`score`] — `vdbench score` reproduces a run's metrics.json from its files;
+//! * [`score_log`] — `vdbench score --log LOG` equals scoring the replay's directory;
 //! * [`external`] — the Python example estimator through `run` and `sweep --jobs 2`;
 //! * [`keep_going`] — `sweep --keep-going`: failed runs in n_failed, through
 //!   resume, shards and merge; without it the first failure stops the sweep;
@@ -61,6 +62,7 @@ mod robustness;
 mod rosbag;
 mod run_outputs;
 mod score;
+mod score_log;
 mod shards;
 mod sweep;
 mod tune;

@@ -1,6 +1,9 @@
 //! `vdbench score TRAJECTORY --truth DIR`: score any trajectory file against
 //! a run's truth or a replay's reference with the metrics of `metrics.json`
-//! (the same accumulator, `vdbench_sweep::score`).
+//! (the same accumulator, `vdbench_sweep::score`); `--log LOG` takes the
+//! reference from a raw log instead, read by the replay's `open_log` with
+//! the replay's log flags and placed as `vdbench replay` places it
+//! (`vdbench_study::replay::score_log`).
 //!
 //! Inputs: TUM (`t x y z qx qy qz qw`, `#` comments, as evo reads it; the
 //! heading is the quaternion's yaw), vdbench's `estimates/<name>.csv`, or any
@@ -16,7 +19,9 @@ use vdbench_external::trajectory::{
 use vdbench_sweep::score::{score_trajectory_on_grid, Association, ScoreOptions};
 use vdbench_sweep::{write_atomic, MetricsConfig};
 
+use crate::log_flags::LogFlags;
 use crate::UsageError;
+use vdbench_study::estimators::VehicleChoice;
 
 const AFTER_HELP: &str = "\
 TRAJECTORY formats (by content; a .tum extension forces TUM):
@@ -30,6 +35,9 @@ Without fresh_gnss the dead-reckoning iterations are derived from the GNSS fixes
 --truth is a run or replay output directory (truth.csv, and gnss.csv and imu.csv when
 present: imu.csv's times are the samples an estimate was asked for, so that `coverage`
 counts withheld ones) or a truth CSV (header t_s,x_m,y_m[,psi_rad,u_mps,v_mps,r_radps,…]) or TUM file.
+--log is any log `vdbench replay` reads (bag, CSV log, RTKLIB + IMU), read with the same
+flags: its reference, fixes and IMU times are placed as `vdbench replay LOG --out DIR`
+writes them, so `score --log LOG` gives the numbers of `score --truth DIR`.
 
 Examples:
   vdbench run scenarios/straight.toml --out /tmp/s
@@ -38,6 +46,8 @@ Examples:
   vdbench score my_filter.tum --truth /tmp/s --associate interpolate --align
   vdbench score out.csv --truth /tmp/replay --t-max-diff 0.02 \\
       --json /tmp/out.score.json
+  vdbench score my_filter.tum --log drive.db3 --reference-topic /ground_truth \\
+      --trajectory-clock log --align
 
 Exit status: 0 success, 2 invalid input (arguments, malformed files), 1 other failures.";
 
@@ -50,6 +60,15 @@ pub enum AssociateArg {
     Interpolate,
 }
 
+/// Which clock a trajectory scored against `--log` is stamped on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TrajectoryClock {
+    /// Seconds since the log's start, as `vdbench replay` writes estimates.
+    Replay,
+    /// The log's own time stamps (a bag's header stamps, a receiver's GPST).
+    Log,
+}
+
 /// Arguments of `vdbench score`.
 #[derive(Debug, Clone, clap::Args)]
 #[command(after_help = AFTER_HELP)]
@@ -58,8 +77,24 @@ pub struct ScoreArgs {
     #[arg(value_name = "TRAJECTORY")]
     pub trajectory: PathBuf,
     /// Run/replay output directory, or a truth CSV or TUM file.
-    #[arg(long, value_name = "DIR|FILE")]
-    pub truth: PathBuf,
+    #[arg(long, value_name = "DIR|FILE", required_unless_present = "log")]
+    pub truth: Option<PathBuf>,
+    /// Score against this raw log's reference instead (a ROS 2 .mcap, .db3
+    /// or bag directory, a ROS 1 .bag, a CSV log, an RTKLIB log), placed as
+    /// `vdbench replay LOG` places it; the log flags below apply.
+    #[arg(long, value_name = "LOG", conflicts_with = "truth")]
+    pub log: Option<PathBuf>,
+    /// With --log: the clock the trajectory's times are on.
+    #[arg(long, value_enum, default_value_t = TrajectoryClock::Replay, requires = "log")]
+    pub trajectory_clock: TrajectoryClock,
+    /// With --log: the vehicle, as `vdbench replay --vehicle` (`free`: no
+    /// mount-yaw alignment, so the grid starts where the replay's does).
+    #[arg(long, value_enum, value_name = "KIND", requires = "log")]
+    pub vehicle: Option<VehicleChoice>,
+    /// With --log: the noise seed of the degraded GNSS of an RTK-only log,
+    /// as `vdbench replay --seed` (default 1).
+    #[arg(long, value_name = "N", requires = "log")]
+    pub seed: Option<u64>,
     /// GNSS fixes (t_s,x_m,y_m) for gnss_rmse_m and derived fresh_gnss
     /// (default: gnss.csv beside the truth, if there is one).
     #[arg(long, value_name = "FILE")]
@@ -88,6 +123,90 @@ pub struct ScoreArgs {
     /// Where to write the JSON (default: TRAJECTORY with `.score.json` appended).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// How --log is read, as `vdbench replay` reads it.
+    #[command(
+        flatten,
+        next_help_heading = "Reading --log (the flags of vdbench replay)"
+    )]
+    pub log_flags: LogFlags,
+}
+
+/// What a trajectory is scored against, from --truth or --log.
+struct Against {
+    truth: Vec<vdbench_types::TruthSample>,
+    gnss: Vec<vdbench_types::GnssFix>,
+    /// Where the fixes came from (the JSON's `gnss`).
+    gnss_label: Option<String>,
+    grid: Option<Vec<f64>>,
+    /// The log's start on its own clock, when the trajectory is stamped on
+    /// it (--trajectory-clock log).
+    log_clock_t0_s: Option<f64>,
+    label: String,
+}
+
+fn against_truth(args: &ScoreArgs, truth_path: &std::path::Path) -> Result<Against> {
+    if args.log_flags != LogFlags::default() {
+        return Err(UsageError(
+            "the log flags (--imu-topic, --gnss-file, --cut-start, …) apply to --log, not to --truth"
+                .into(),
+        )
+        .into());
+    }
+    let (truth, gnss_beside) = read_truth(truth_path).map_err(usage)?;
+    let gnss_path = args.gnss.clone().or(gnss_beside);
+    let gnss = match &gnss_path {
+        Some(p) => read_gnss_positions(p).map_err(usage)?,
+        None => Vec::new(),
+    };
+    // The coverage grid: the IMU times of a run or replay directory (every
+    // IMU sample asked for an estimate), else the estimates' own times.
+    let grid = imu_times(truth_path).map_err(usage)?;
+    Ok(Against {
+        truth,
+        gnss,
+        gnss_label: gnss_path.map(|p| p.display().to_string()),
+        grid,
+        log_clock_t0_s: None,
+        label: truth_path.display().to_string(),
+    })
+}
+
+fn against_log(args: &ScoreArgs, log: &std::path::Path) -> Result<Against> {
+    use vdbench_study::replay::{open_log, score_log, ReplayParams};
+    let flags = args.log_flags.with_config(args.scenario.as_deref())?;
+    flags.validate()?;
+    let (flags, _) = flags.with_calibration(log)?;
+    let raw = open_log(log, &flags.log_options())?;
+    let params = ReplayParams {
+        log: log.to_path_buf(),
+        // The vehicle decides the mount-yaw alignment, which decides where
+        // the estimates (and so the IMU times of the grid) start.
+        frontend: flags.frontend_options(log, args.vehicle == Some(VehicleChoice::Free)),
+        ..ReplayParams::default()
+    };
+    let placed = score_log::log_truth(&params, &raw, args.seed.unwrap_or(1))?;
+    let mut out = std::io::stdout().lock();
+    for note in &placed.notes {
+        writeln!(out, "log: {note}")?;
+    }
+    let (gnss, gnss_label) = match &args.gnss {
+        Some(p) => (
+            read_gnss_positions(p).map_err(usage)?,
+            p.display().to_string(),
+        ),
+        None => (
+            placed.gnss,
+            format!("{} (the fixes replay fuses)", log.display()),
+        ),
+    };
+    Ok(Against {
+        truth: placed.truth,
+        gnss,
+        gnss_label: Some(gnss_label),
+        grid: Some(placed.imu_times_s),
+        log_clock_t0_s: (args.trajectory_clock == TrajectoryClock::Log).then_some(placed.t0_s),
+        label: log.display().to_string(),
+    })
 }
 
 fn metrics_config(args: &ScoreArgs) -> Result<MetricsConfig> {
@@ -117,16 +236,17 @@ fn usage(e: TrajectoryError) -> anyhow::Error {
 /// Runs the command.
 pub fn run(args: &ScoreArgs) -> Result<()> {
     let metrics = metrics_config(args)?;
-    let (truth, gnss_beside) = read_truth(&args.truth).map_err(usage)?;
-    let gnss_path = args.gnss.clone().or(gnss_beside);
-    let gnss = match &gnss_path {
-        Some(p) => read_gnss_positions(p).map_err(usage)?,
-        None => Vec::new(),
+    let against = match (&args.truth, &args.log) {
+        (Some(t), _) => against_truth(args, t)?,
+        (None, Some(log)) => against_log(args, log)?,
+        (None, None) => return Err(UsageError("give --truth DIR|FILE or --log LOG".into()).into()),
     };
-    let (estimates, has_fresh) = read_estimates(&args.trajectory).map_err(usage)?;
-    // The coverage grid: the IMU times of a run or replay directory (every
-    // IMU sample asked for an estimate), else the estimates' own times.
-    let grid = imu_times(&args.truth).map_err(usage)?;
+    let (mut estimates, has_fresh) = read_estimates(&args.trajectory).map_err(usage)?;
+    if let (Some(t0_s), Some(grid)) = (against.log_clock_t0_s, &against.grid) {
+        for e in &mut estimates {
+            e.t_s = vdbench_study::replay::score_log::onto_replay_clock(e.t_s, t0_s, grid);
+        }
+    }
     let association = match args.associate {
         AssociateArg::Nearest => Association::Nearest {
             max_diff_s: args.t_max_diff,
@@ -139,8 +259,21 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
         metrics,
         derive_fresh_gnss: !has_fresh,
     };
-    let report = score_trajectory_on_grid(&truth, &gnss, &estimates, grid.as_deref(), &opts)
-        .map_err(|e| UsageError(format!("scoring {}: {e}", args.trajectory.display())))?;
+    let report = score_trajectory_on_grid(
+        &against.truth,
+        &against.gnss,
+        &estimates,
+        against.grid.as_deref(),
+        &opts,
+    )
+    .map_err(|e| {
+        let hint = if args.log.is_some() && args.trajectory_clock == TrajectoryClock::Replay {
+            " (if its times are the log's own stamps, pass --trajectory-clock log)"
+        } else {
+            ""
+        };
+        UsageError(format!("scoring {}: {e}{hint}", args.trajectory.display()))
+    })?;
     let name = args.name.clone().unwrap_or_else(|| {
         args.trajectory
             .file_stem()
@@ -153,11 +286,8 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
     });
     let text = vdbench_sweep::score::report_json(
         &args.trajectory.display().to_string(),
-        &args.truth.display().to_string(),
-        gnss_path
-            .as_ref()
-            .map(|g| g.display().to_string())
-            .as_deref(),
+        &against.label,
+        against.gnss_label.as_deref(),
         association,
         &name,
         &report,

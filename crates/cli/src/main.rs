@@ -62,7 +62,7 @@ enum Command {
     /// Write results/ROBUSTNESS.md: every estimator under GNSS outages, outliers, GNSS drift and an IMU bias step.
     Robustness(vdbench_cli::cmd_robustness::RobustnessArgs),
     /// Score any trajectory (TUM or CSV) against a run's truth or a replay's reference.
-    Score(vdbench_cli::cmd_score::ScoreArgs),
+    Score(Box<vdbench_cli::cmd_score::ScoreArgs>),
     /// Tune an estimator's noise parameters by coordinate search with cross-validation.
     Tune(Box<vdbench_cli::cmd_tune::TuneArgs>),
     /// IMU noise from data: Allan deviation per axis, white noise, bias instability, random walk, a Kalibr imu.yaml.

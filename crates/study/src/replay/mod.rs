@@ -50,6 +50,7 @@ pub mod outputs;
 pub mod plot;
 pub mod receiver;
 pub mod report;
+pub mod score_log;
 pub mod tables;
 #[cfg(test)]
 mod tests;
