@@ -108,9 +108,16 @@ impl Registry {
         self.entries.iter().map(|e| e.name).collect()
     }
 
-    /// Whether the entry called `name` exists and is offline.
+    /// Whether `name`, an entry or one of the named variants (`ins-rts-bias`
+    /// is ins-rts with bias states), is offline. A variant's timing is its
+    /// base filter's, whatever the parameters, so the defaults resolve it.
     pub fn is_offline(&self, name: &str) -> bool {
-        self.get(name).is_some_and(|e| e.timing == Timing::Offline)
+        match self.get(name) {
+            Some(e) => e.timing == Timing::Offline,
+            None => self
+                .resolve(name, &ResolvedEstimators::default())
+                .is_ok_and(|c| c.is_offline()),
+        }
     }
 
     /// The configuration of `name` from `base`: an entry's own, else the

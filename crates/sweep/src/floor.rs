@@ -250,6 +250,9 @@ mod tests {
         let e = efficiencies(&floor, "ins-rts#2", [&a, &b]);
         assert_eq!(e.values[0], ("pos_rmse_m", 0.05));
         assert!(is_smoother("ins-rts") && !is_smoother("ins-ekf"));
+        // The smoother with bias states is held to the smoothed floor too.
+        assert!(is_smoother("ins-rts-bias") && is_smoother("ins-rts-bias#2"));
+        assert!(!is_smoother("ins-ekf-bias"));
     }
 
     #[test]

@@ -12,6 +12,9 @@ fn names_and_defaults_come_from_the_entries() {
     );
     assert_eq!(DEFAULT_RUN, ["cascade", "naive-ca", "ins-ekf", "ins-rts"]);
     assert!(r.is_offline("ins-rts") && !r.is_offline("ins-ekf") && !r.is_offline("x"));
+    // A named variant has its base filter's timing.
+    assert!(r.is_offline("ins-rts-bias") && !r.is_offline("ins-ekf-bias"));
+    assert!(!r.is_offline("cascade-b1.35") && !r.is_offline("es-ins-nozupt"));
     let base = ResolvedEstimators::default();
     for e in r.entries() {
         // Every entry's configuration carries its name, and names its table.
