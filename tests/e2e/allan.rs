@@ -202,3 +202,46 @@ fn a_plain_imu_csv_with_a_gap_is_refused_naming_the_file_and_the_gap() {
     assert!(stdout.contains("format: plain imu.csv"), "{stdout}");
     assert!(out.join("imu.yaml").is_file());
 }
+
+/// A bag is read by the replay's `open_log` with the replay's log flags:
+/// the MCAP slice gives the Allan table of its documented-CSV twin, byte
+/// for byte; a flag with no meaning for the IMU alone is refused by name.
+#[test]
+fn a_bag_reads_with_the_replays_flags_like_its_csv_twin() {
+    let fixtures = root().join("tests/fixtures/rosbag");
+    let out = tempdir();
+    let allan = |log: &str, extra: &[&str], dir: &str| {
+        let mut a: Vec<String> = vec!["allan".into(), fixtures.join(log).display().to_string()];
+        a.extend(["--start", "0", "--end", "5", "--out"].map(String::from));
+        a.push(out.path().join(dir).display().to_string());
+        a.extend(extra.iter().map(|s| s.to_string()));
+        vdbench(a)
+    };
+    // Two NavSatFix topics: the bag opens once one is chosen, as for replay.
+    let r = allan("drive_0708_slice_mcap", &[], "none");
+    assert!(assert_fails(&r, 2).contains("choose one with --gnss-topic"));
+    assert_ok(&allan(
+        "drive_0708_slice_mcap",
+        &["--gnss-topic", "/gnss/fix", "--imu-topic", "/imu/data"],
+        "bag",
+    ));
+    assert_ok(&allan("drive_0708_slice_csv", &[], "csv"));
+    let csv = read(&out.path().join("csv/allan.csv"));
+    assert!(csv.lines().count() > 10, "{csv}");
+    assert_eq!(read(&out.path().join("bag/allan.csv")), csv);
+    // Thinning applies (a 50 Hz IMU from the 100 Hz one: τ0 doubles).
+    let r = allan("drive_0708_slice_csv", &["--imu-every", "2"], "thin");
+    assert!(assert_ok(&r).contains("τ0 = 0.02000 s"), "{}", r.stdout);
+    for (flag, value) in [
+        ("--gnss-file", "x.ubx"),
+        ("--imu-mount-rpy-deg", "0,0,180"),
+        ("--imu-rate", "native"),
+    ] {
+        let r = allan("drive_0708_slice_csv", &[flag, value], "refused");
+        let err = assert_fails(&r, 2);
+        assert!(
+            err.contains(flag) && err.contains("reads the IMU alone"),
+            "{err}"
+        );
+    }
+}

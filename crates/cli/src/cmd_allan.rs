@@ -15,10 +15,13 @@ use vdbench_study::allan::{
 };
 use vdbench_sweep::write_atomic;
 
+use crate::log_flags::LogFlags;
+
 const AFTER_HELP: &str = "\
-IMU_LOG is a log directory (or a file in it) as `vdbench replay` takes it (documented
-CSV, RTKLIB .pos + raw IMU + .tag), or a plain imu.csv in the documented format
-(t_s,ax_mps2,ay_mps2[,az_mps2],gx_radps,gy_radps,gz_radps). Repeated rows are dropped
+IMU_LOG is a log as `vdbench replay` takes it (a log directory or a file in it:
+documented CSV, RTKLIB .pos + raw IMU + .tag; a ROS 2 .mcap, .db3 or bag directory or
+a ROS 1 .bag, its topics chosen as replay chooses them), or a plain imu.csv in the
+documented format (t_s,ax_mps2,ay_mps2[,az_mps2],gx_radps,gy_radps,gz_radps). Repeated rows are dropped
 as the replay front end drops them. The samples are taken as uniform at their median
 interval τ0 (nothing is resampled); a window with a gap over 5 τ0 is refused.
 
@@ -37,6 +40,7 @@ Examples:
   vdbench allan ../shared/data/rtklibexplorer_drive_0708 --start 0 --end 30 \\
       --out /tmp/allan
   vdbench allan my_log/imu.csv --out /tmp/allan
+  vdbench allan robot.mcap --imu-topic /imu/data --gnss-topic /gnss/fix --static
 
 Exit status: 0 success, 2 invalid input (arguments, malformed or gappy logs), 1 other failures.";
 
@@ -56,19 +60,27 @@ pub struct AllanArgs {
     /// Use the longest static stretch of the log (the front end's static test,
     /// 5 s windows over the whole log, and the GNSS speed where the log has it).
     #[arg(long = "static", conflicts_with_all = ["start", "end"])]
-    pub static_window: bool,
+    pub static_stretch: bool,
     /// Output directory (default results/allan/<log name>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// How the log is read, as `vdbench replay` reads it (here only the
+    /// topics, --cut-start and --imu-every apply).
+    #[command(
+        flatten,
+        next_help_heading = "Reading the log (the flags of vdbench replay)"
+    )]
+    pub log_flags: LogFlags,
 }
 
 /// Runs the command.
 pub fn run(args: &AllanArgs) -> Result<()> {
-    let log = load(&args.log)?;
+    args.log_flags.only_imu_reading("allan")?;
+    let log = load(&args.log, &args.log_flags.log_options())?;
     let w = Window {
         start_s: args.start,
         end_s: args.end,
-        static_window: args.static_window,
+        static_window: args.static_stretch,
     };
     let (window, desc) = select_window(&w, &log)?;
     let report =

@@ -185,6 +185,32 @@ impl LogFlags {
         o
     }
 
+    /// For a command that reads only the IMU (`allan`): the flags about the
+    /// fused GNSS, the reference's frame, the mount and the front end are
+    /// refused by name rather than silently ignored; the topics (a bag is
+    /// opened by choosing them), the cut and the thinning apply.
+    pub fn only_imu_reading(&self, command: &str) -> std::result::Result<(), UsageError> {
+        let set: [(&str, bool); 7] = [
+            ("--imu-mount-rpy-deg", self.imu_mount_rpy_deg.is_some()),
+            ("--gnss-file", self.gnss_file.is_some()),
+            ("--reference-origin", self.reference_origin.is_some()),
+            ("--mount-yaw", self.mount_yaw.is_some()),
+            ("--align-sigma-deg", self.align_sigma_deg.is_some()),
+            ("--calibration", self.calibration.is_some()),
+            (
+                "the front end's flags (--imu-rate, --init, --static-…)",
+                self.frontend != FrontEndFlags::default(),
+            ),
+        ];
+        match set.iter().find(|(_, on)| *on) {
+            Some((flag, _)) => Err(UsageError(format!(
+                "{flag}: `vdbench {command}` reads the IMU alone, in its own axes \
+                 (the topics, --cut-start and --imu-every apply)"
+            ))),
+            None => self.validate(),
+        }
+    }
+
     /// Checks the numbers clap cannot; errors name the flag.
     pub fn validate(&self) -> std::result::Result<(), UsageError> {
         self.log_options().validate()?;

@@ -54,19 +54,27 @@ fn is_plain_imu_csv(path: &Path) -> bool {
 }
 
 /// Reads the IMU log at `path`: a plain imu.csv, or any log `vdbench
-/// replay` reads ([`open_log`], bags included), repeats dropped as the
-/// front end drops them.
-pub fn load(path: &Path) -> Result<Loaded> {
+/// replay` reads ([`open_log`] with `options`, bags included), repeats
+/// dropped as the front end drops them.
+pub fn load(path: &Path, options: &LogOptions) -> Result<Loaded> {
     let usage = |e: vdbench_replay::ReplayError| anyhow::Error::from(UsageError(e.to_string()));
     if !path.exists() {
         return Err(UsageError(format!("{}: no such file or directory", path.display())).into());
     }
-    let (raw, gnss, imu_file, drop_identical, mut notes) = if is_plain_imu_csv(path) {
+    let plain = is_plain_imu_csv(path);
+    if plain && *options != LogOptions::default() {
+        return Err(UsageError(format!(
+            "{}: a plain imu.csv is read as it is (--imu-topic, --cut-start and --imu-every apply to a log or a bag; --start and --end choose the window)",
+            path.display()
+        ))
+        .into());
+    }
+    let (raw, gnss, imu_file, drop_identical, mut notes) = if plain {
         let imu = logcsv::read_imu(path).map_err(usage)?;
         let notes = vec![format!("format: plain imu.csv ({})", path.display())];
         (imu, Vec::new(), path.to_path_buf(), false, notes)
     } else {
-        let drive = open_log(path, &LogOptions::default())?;
+        let drive = open_log(path, options)?;
         let (imu_file, raw_capture) = match &drive.format {
             DriveFormat::DocumentedCsv { imu, .. } => (imu.clone(), false),
             DriveFormat::RtklibTrio { imu, .. } => (imu.clone(), true),
