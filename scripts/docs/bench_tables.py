@@ -83,9 +83,9 @@ def monte_carlo():
     return m, hwm
 
 
-def issue11():
-    """{label: peak RSS KiB} of issue11.txt (benches/long_runs/run.sh)."""
-    return {label.strip(): int(kib) for label, kib in re.findall(r"^(\S.*?)\s+peak RSS\s+(\d+) KiB", read("issue11.txt"), re.M)}
+def long_runs_rss():
+    """{label: peak RSS KiB} of long_runs.txt (benches/long_runs/run.sh)."""
+    return {label.strip(): int(kib) for label, kib in re.findall(r"^(\S.*?)\s+peak RSS\s+(\d+) KiB", read("long_runs.txt"), re.M)}
 
 
 def fmt_ns(ns):
@@ -231,7 +231,7 @@ def part_targets():
             f"{rate / 1e6:.2f} M lines/s (criterion median; 95 % CI {pipe[3] / (pipe[2] * 1e-9) / 1e6:.2f}–{pipe[3] / (pipe[1] * 1e-9) / 1e6:.2f})",
             rate >= 1e6,
         ))
-    long_runs = issue11()
+    long_runs = long_runs_rss()
     if long_runs:
         day = long_runs.get("24 h circle, --write-every 20")
         longest = [v for k, v in long_runs.items() if k.startswith("500,000 s")]

@@ -12,7 +12,7 @@
 //! * [`robustness`] — bad input of every kind exits 1 or 2, never panics;
 //! * [`architecture`] — the paths and functions ARCHITECTURE.md names exist,
 //!   the crate graph it draws is `cargo metadata`'s, no import loop in a crate;
-//! * [`issue11_corpus`] — each finding of issue 11 as a regression test;
+//! * [`findings_corpus`] — each finding of issue 11 as a regression test;
 //! * [`fuzz`] — bounded mutation fuzzing of scenario, sweep and log files;
 //! * [`faults_report`] — `vdbench robustness` (the fault study, one seed);
 //! * [`score`] — `vdbench score` reproduces a run's metrics.json from its files;
@@ -50,7 +50,7 @@ mod figures;
 mod fuzz;
 mod golden;
 mod honest_replay;
-mod issue11_corpus;
+mod findings_corpus;
 mod keep_going;
 mod module_graph;
 mod newcomer;
