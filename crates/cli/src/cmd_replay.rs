@@ -346,7 +346,11 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     outputs::print_summary(&params, &ex, &log_name, &seeds, &bound, files, &out_dir)?;
     if let Some(path) = &args.mcap {
         let p = vdbench_study::replay::mcap::write_mcap(path, &ex)?;
-        println!("wrote {} (Foxglove: docs/FOXGLOVE.md)", p.display());
+        writeln!(
+            std::io::stdout(),
+            "wrote {} (Foxglove: docs/FOXGLOVE.md)",
+            p.display()
+        )?;
     }
 
     outputs::print_outages(&ex, &params.outages_s, seeds[0]);
@@ -354,10 +358,11 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
     if args.plot {
         let written = plot_first_seed(&out_dir, &log_name, &ex.reference, &first_run.gnss, traces)?;
-        println!(
+        writeln!(
+            std::io::stdout(),
             "drew {written} figures in {}",
             out_dir.join("figures").display()
-        );
+        )?;
     }
 
     if let Some(report_path) = &args.report {
@@ -455,10 +460,11 @@ fn estimators_of(args: &ReplayArgs) -> Result<Vec<NamedEstimator>> {
     if let Some(yaml) =
         vdbench_study::replay::receiver::imu_yaml(&args.log, args.imu_yaml.as_deref())
     {
-        println!(
+        writeln!(
+            std::io::stdout(),
             "{}",
             vdbench_study::replay::receiver::apply_imu_yaml(&mut estimators, &yaml)?
-        );
+        )?;
     }
     Ok(estimators)
 }

@@ -2,6 +2,7 @@
 //! its gated / outage-honest variants under GNSS and IMU faults
 //! ([`vdbench_study::robustness`]).
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
@@ -61,6 +62,6 @@ pub fn run(args: &RobustnessArgs) -> Result<()> {
         command += &format!(" --first-seed {}", args.first_seed);
     }
     write_report(&cfg, &args.out, &command)?;
-    println!("wrote {}", args.out.display());
+    writeln!(std::io::stdout(), "wrote {}", args.out.display())?;
     Ok(())
 }

@@ -7,6 +7,7 @@
 //! [`LogOptions`] (read by [`vdbench_study::replay::open_log`]) and
 //! [`FrontEndOptions`]; the reading is the library's, this file maps flags.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
@@ -238,7 +239,7 @@ impl LogFlags {
         let mut a = self.clone();
         let mut imu_noise = None;
         if let Some((path, c)) = calibration(log, self.calibration.as_deref())? {
-            println!("calibration: {}", path.display());
+            writeln!(std::io::stdout(), "calibration: {}", path.display())?;
             a.imu_mount_rpy_deg = a.imu_mount_rpy_deg.or(c.imu_mount_rpy_deg);
             imu_noise = c.imu_noise;
         }
