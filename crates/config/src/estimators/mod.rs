@@ -38,7 +38,7 @@ impl EstimatorsTable {
     /// Every optional sub-table and key present (for [`super::scenario_paths`]).
     pub fn full_example() -> Self {
         let gain = || GainTable {
-            kind: Some(ProfileKindName::Sliding),
+            kind: Some(ProfileKind::Sliding),
             g_max: Some(GMax(10.0)),
             c_smooth: Some(0.15),
             c_scale: Some(0.1),
@@ -60,17 +60,17 @@ impl EstimatorsTable {
             cascade: CascadeTable {
                 gnss_gain: Some(gain()),
                 imu_gain: Some(gain()),
-                psi_ref: Some(PsiRefName::ImuAtPreviousFix),
+                psi_ref: Some(PsiRef::ImuAtPreviousFix),
                 n: Some(2),
                 beta: Some(1.0),
-                trapezoid_frame: Some(TrapezoidFrameName::Body),
-                combination: Some(CombinationName::Mean),
-                body_model: Some(ModelName::Thesis),
-                body_frame: Some(BodyFrameName::Thesis),
-                velocity_gain: Some(VelocityGainName::SameAsGnss),
-                hybrid_twist_variance: Some(HybridTwistVarianceName::PseudoMeasurement),
-                hybrid_model: Some(HybridModelName::Thesis),
-                rate: Some(RateName::Imu),
+                trapezoid_frame: Some(TrapezoidFrame::Body),
+                combination: Some(Combination::Mean),
+                body_model: Some(BodyModel::Thesis),
+                body_frame: Some(BodyFrame::Thesis),
+                velocity_gain: Some(VelocityGain::SameAsGnss),
+                hybrid_twist_variance: Some(HybridTwistVariance::PseudoMeasurement),
+                hybrid_model: Some(HybridModel::Thesis),
+                rate: Some(IterationRate::Imu),
                 body_q: Some(q()),
                 hybrid_q: Some(HybridQTable {
                     density: Some(vec![1.0; 6]),
@@ -83,11 +83,11 @@ impl EstimatorsTable {
                     accel_sigma_mps2: Some(SigmaOrSensor::Sensor),
                     yaw_accel_sigma_dps2: Some(1.0),
                 }),
-                update_path: Some(UpdatePathName::Structured),
+                update_path: Some(UpdatePath::Structured),
                 gate: gate(),
             },
             naive_ca: NaiveCaTable {
-                model: Some(ModelName::Thesis),
+                model: Some(BodyModel::Thesis),
                 process_noise: Some(q()),
                 gnss_gain: Some(gain()),
                 imu_gain: Some(gain()),
@@ -97,7 +97,7 @@ impl EstimatorsTable {
                 gate: gate(),
             },
             ins_ekf: InsEkfTable {
-                bias_states: Some(BiasStatesName::None),
+                bias_states: Some(BiasStates::None),
                 init_vel_sigma_mps: Some(1.0),
                 unknown_heading_sigma_deg: Some(180.0),
                 accel_bias_init_sigma_mps2: Some(0.1),
@@ -108,8 +108,8 @@ impl EstimatorsTable {
             },
             external: Default::default(),
             es_ins: EsInsTable {
-                attitude: Some(AttitudeName::ThreeD),
-                imu_noise: Some(ImuNoiseName::Auto),
+                attitude: Some(Attitude::ThreeD),
+                imu_noise: Some(ImuNoise::Auto),
                 accel_noise_density_mps2_per_sqrt_hz: Some(0.05),
                 gyro_noise_density_dps_per_sqrt_hz: Some(0.1),
                 bias_states: Some(true),
@@ -139,7 +139,7 @@ impl EstimatorsTable {
                 zupt_max_gyro_dps: Some(2.0),
                 zupt_max_speed_mps: Some(0.5),
                 vertical_vel_sigma_mps: Some(1.0),
-                heading_updates: Some(HeadingUpdatesName::Auto),
+                heading_updates: Some(HeadingUpdates::Auto),
                 gravity_mps2: Some(9.80665),
             },
         }
@@ -152,9 +152,9 @@ fn gain(t: &Option<GainTable>, default: GainProfile) -> GainProfile {
     };
     let mut g = match t.kind {
         None => default,
-        Some(ProfileKindName::Sliding) => GainProfile::sliding_default(),
-        Some(ProfileKindName::Binary) => GainProfile::binary_default(),
-        Some(ProfileKindName::None) => GainProfile::none(),
+        Some(ProfileKind::Sliding) => GainProfile::sliding_default(),
+        Some(ProfileKind::Binary) => GainProfile::binary_default(),
+        Some(ProfileKind::None) => GainProfile::none(),
     };
     if let Some(v) = t.g_max {
         g.g_max = v.0;
@@ -242,26 +242,26 @@ fn resolve_cascade(src: &SourceDoc, t: &CascadeTable) -> Result<CascadeParams, C
     Ok(CascadeParams {
         gnss_gain: gain(&t.gnss_gain, dflt.gnss_gain),
         imu_gain: gain(&t.imu_gain, dflt.imu_gain),
-        psi_ref: t.psi_ref.map_or(dflt.psi_ref, Into::into),
+        psi_ref: t.psi_ref.unwrap_or(dflt.psi_ref),
         // u32 → usize cannot truncate on the 32/64-bit targets Rust supports
         // for this crate; an absurd n is refused by validate (1..=64).
         n: t.n
             .map_or(dflt.n, |n| usize::try_from(n).unwrap_or(usize::MAX)),
         beta: t.beta.unwrap_or(dflt.beta),
-        trapezoid_frame: t.trapezoid_frame.map_or(dflt.trapezoid_frame, Into::into),
-        combination: t.combination.map_or(dflt.combination, Into::into),
-        body_model: t.body_model.map_or(dflt.body_model, Into::into),
-        body_frame: t.body_frame.map_or(dflt.body_frame, Into::into),
-        velocity_gain: t.velocity_gain.map_or(dflt.velocity_gain, Into::into),
+        trapezoid_frame: t.trapezoid_frame.unwrap_or(dflt.trapezoid_frame),
+        combination: t.combination.unwrap_or(dflt.combination),
+        body_model: t.body_model.unwrap_or(dflt.body_model),
+        body_frame: t.body_frame.unwrap_or(dflt.body_frame),
+        velocity_gain: t.velocity_gain.unwrap_or(dflt.velocity_gain),
         hybrid_twist_variance: t
             .hybrid_twist_variance
-            .map_or(dflt.hybrid_twist_variance, Into::into),
-        hybrid_model: t.hybrid_model.map_or(dflt.hybrid_model, Into::into),
-        rate: t.rate.map_or(dflt.rate, Into::into),
+            .unwrap_or(dflt.hybrid_twist_variance),
+        hybrid_model: t.hybrid_model.unwrap_or(dflt.hybrid_model),
+        rate: t.rate.unwrap_or(dflt.rate),
         body_q: process_noise(src, "estimators.cascade.body_q", &t.body_q, dflt.body_q)?,
         hybrid_q,
         p0,
-        update_path: t.update_path.map_or(dflt.update_path, Into::into),
+        update_path: t.update_path.unwrap_or(dflt.update_path),
         gate: resolve_gate(&t.gate),
     })
 }
@@ -270,7 +270,7 @@ fn resolve_naive_ca(src: &SourceDoc, t: &NaiveCaTable) -> Result<NaiveCaParams, 
     let dflt = NaiveCaParams::default();
     let rad = std::f64::consts::PI / 180.0;
     Ok(NaiveCaParams {
-        model: t.model.map_or(dflt.model, Into::into),
+        model: t.model.unwrap_or(dflt.model),
         process_noise: process_noise(
             src,
             "estimators.naive-ca.process_noise",
@@ -294,7 +294,7 @@ fn resolve_ins_ekf(t: &InsEkfTable) -> InsEkfParams {
     let dflt = InsEkfParams::default();
     let rad = std::f64::consts::PI / 180.0;
     InsEkfParams {
-        bias_states: t.bias_states.map_or(dflt.bias_states, Into::into),
+        bias_states: t.bias_states.unwrap_or(dflt.bias_states),
         init_vel_sigma_mps: t.init_vel_sigma_mps.unwrap_or(dflt.init_vel_sigma_mps),
         unknown_heading_sigma_rad: t
             .unknown_heading_sigma_deg
@@ -336,8 +336,8 @@ fn resolve_es_ins(src: &SourceDoc, t: &EsInsTable) -> Result<EsInsParams, Config
     let rad = std::f64::consts::PI / 180.0;
     let deg = |v: Option<f64>, dflt: f64| v.map_or(dflt, |v| v * rad);
     Ok(EsInsParams {
-        attitude: t.attitude.map_or(d.attitude, Into::into),
-        imu_noise: t.imu_noise.map_or(d.imu_noise, Into::into),
+        attitude: t.attitude.unwrap_or(d.attitude),
+        imu_noise: t.imu_noise.unwrap_or(d.imu_noise),
         accel_noise_density_mps2_per_sqrt_hz: t
             .accel_noise_density_mps2_per_sqrt_hz
             .unwrap_or(d.accel_noise_density_mps2_per_sqrt_hz),
@@ -374,7 +374,7 @@ fn resolve_es_ins(src: &SourceDoc, t: &EsInsTable) -> Result<EsInsParams, Config
         zupt_max_gyro_radps: deg(t.zupt_max_gyro_dps, d.zupt_max_gyro_radps),
         zupt_max_speed_mps: t.zupt_max_speed_mps.unwrap_or(d.zupt_max_speed_mps),
         vertical_vel_sigma_mps: t.vertical_vel_sigma_mps.unwrap_or(d.vertical_vel_sigma_mps),
-        heading_updates: t.heading_updates.map_or(d.heading_updates, Into::into),
+        heading_updates: t.heading_updates.unwrap_or(d.heading_updates),
         gravity_mps2: t.gravity_mps2.unwrap_or(d.gravity_mps2),
     })
 }

@@ -1,5 +1,7 @@
 //! The `[estimators]` table as written: serde structs with the documented
-//! defaults (`deny_unknown_fields`, so a typo is an error).
+//! defaults (`deny_unknown_fields`, so a typo is an error). The variant
+//! keys hold the estimator's own enums (their serde derives, feature
+//! `serde` of vdbench-estimator, spell them as the file does).
 
 use super::*;
 
@@ -54,7 +56,7 @@ pub struct CascadeTable {
     pub imu_gain: Option<GainTable>,
     /// Reference heading of the GNSS body-frame transform (SPEC §3.2).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub psi_ref: Option<PsiRefName>,
+    pub psi_ref: Option<PsiRef>,
     /// Moving-mean length n of the forward difference (SPEC §3.3).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub n: Option<u32>,
@@ -63,29 +65,29 @@ pub struct CascadeTable {
     pub beta: Option<f64>,
     /// Frame of the trapezoidal integration (SPEC §3.4).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub trapezoid_frame: Option<TrapezoidFrameName>,
+    pub trapezoid_frame: Option<TrapezoidFrame>,
     /// Combination of the two velocity pseudo-measurements (SPEC §3.5).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub combination: Option<CombinationName>,
+    pub combination: Option<Combination>,
     /// Body filter transition model (SPEC §3.6).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub body_model: Option<ModelName>,
+    pub body_model: Option<BodyModel>,
     /// Rotating-frame terms in the body filter (improvement variant; crate
     /// README of vdbench-estimator, "Variants").
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub body_frame: Option<BodyFrameName>,
+    pub body_frame: Option<BodyFrame>,
     /// Weighting of the held v_fd between fixes (improvement variant).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub velocity_gain: Option<VelocityGainName>,
+    pub velocity_gain: Option<VelocityGain>,
     /// Variance of the hybrid filter's twist rows (improvement variant).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub hybrid_twist_variance: Option<HybridTwistVarianceName>,
+    pub hybrid_twist_variance: Option<HybridTwistVariance>,
     /// Hybrid filter covariance propagation (SPEC §3.7).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub hybrid_model: Option<HybridModelName>,
+    pub hybrid_model: Option<HybridModel>,
     /// Iterate per IMU sample or per GNSS fix (SPEC §3.1).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub rate: Option<RateName>,
+    pub rate: Option<IterationRate>,
     /// Body filter process noise (SPEC §3.6).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub body_q: Option<ProcessNoiseTable>,
@@ -97,7 +99,7 @@ pub struct CascadeTable {
     pub p0: Option<P0Table>,
     /// Kalman-core path (identical output, different cost).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub update_path: Option<UpdatePathName>,
+    pub update_path: Option<UpdatePath>,
     /// χ² innovation gate on fixes and pseudo-measurements (default: none).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gate: Option<GateTable>,
@@ -111,7 +113,7 @@ pub struct CascadeTable {
 pub struct GainTable {
     /// `"sliding"`, `"binary"` or `"none"`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub kind: Option<ProfileKindName>,
+    pub kind: Option<ProfileKind>,
     /// G_max ≥ 1, or `"inf"` (rows in the rejected region are dropped).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub g_max: Option<GMax>,
@@ -180,7 +182,7 @@ pub struct P0Table {
 pub struct NaiveCaTable {
     /// Transition model.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub model: Option<ModelName>,
+    pub model: Option<BodyModel>,
     /// Process noise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub process_noise: Option<ProcessNoiseTable>,
@@ -210,7 +212,7 @@ pub struct NaiveCaTable {
 pub struct InsEkfTable {
     /// `"none"` or `"accel_and_gyro"`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub bias_states: Option<BiasStatesName>,
+    pub bias_states: Option<BiasStates>,
     /// Initial velocity σ per axis \[m/s\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub init_vel_sigma_mps: Option<f64>,
@@ -241,11 +243,11 @@ pub struct InsEkfTable {
 pub struct EsInsTable {
     /// `"3d"` (default) or `"level"`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub attitude: Option<AttitudeName>,
+    pub attitude: Option<Attitude>,
     /// `"auto"` (default: the densities below on 3D streams, the sensor σ on
     /// planar ones), `"sensor"` or `"density"`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub imu_noise: Option<ImuNoiseName>,
+    pub imu_noise: Option<ImuNoise>,
     /// Accelerometer white-noise density \[m/s²/√Hz\] (default 0.05).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_noise_density_mps2_per_sqrt_hz: Option<f64>,
@@ -325,184 +327,11 @@ pub struct EsInsTable {
     pub vertical_vel_sigma_mps: Option<f64>,
     /// `"auto"` (default), `"always"` or `"never"`: when ψ is fused.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub heading_updates: Option<HeadingUpdatesName>,
+    pub heading_updates: Option<HeadingUpdates>,
     /// Gravity magnitude \[m/s²\] (default 9.80665).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gravity_mps2: Option<f64>,
 }
-
-macro_rules! names {
-    ($(#[$doc:meta])* $name:ident => $target:ty { $($(#[$vdoc:meta])* $variant:ident = $value:expr),+ $(,)? }) => {
-        $(#[$doc])*
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
-        #[serde(rename_all = "snake_case")]
-        pub enum $name {
-            $($(#[$vdoc])* $variant),+
-        }
-        impl From<$name> for $target {
-            fn from(n: $name) -> Self {
-                match n {
-                    $($name::$variant => $value),+
-                }
-            }
-        }
-    };
-}
-
-names!(
-    /// `kind` of a gain profile.
-    ProfileKindName => ProfileKind {
-        /// Eq 25: smoothing, scaling, rejected regions.
-        Sliding = ProfileKind::Sliding,
-        /// G = 1 on a fresh sample, G_max otherwise.
-        Binary = ProfileKind::Binary,
-        /// G = 1 always.
-        None = ProfileKind::None,
-    }
-);
-names!(
-    /// `psi_ref` values.
-    PsiRefName => PsiRef {
-        /// The IMU heading at the previous fix (SPEC decision, default).
-        ImuAtPreviousFix = PsiRef::ImuAtPreviousFix,
-        /// The body filter's heading estimate at the previous fix.
-        BodyFilterEstimate = PsiRef::BodyFilterEstimate,
-        /// The midpoint heading of the interval.
-        Midpoint = PsiRef::Midpoint,
-    }
-);
-names!(
-    /// `trapezoid_frame` values.
-    TrapezoidFrameName => TrapezoidFrame {
-        /// Thesis eq 39 (default).
-        Body = TrapezoidFrame::Body,
-        /// With the rotating-frame terms.
-        Rotating = TrapezoidFrame::Rotating,
-    }
-);
-names!(
-    /// `combination` values.
-    CombinationName => Combination {
-        /// Thesis eqs 43–44 (default).
-        Mean = Combination::Mean,
-        /// Eqs 41–42.
-        InverseVariance = Combination::InverseVariance,
-    }
-);
-names!(
-    /// `body_model` / `model` values.
-    ModelName => BodyModel {
-        /// Eq 12 as printed (default).
-        Thesis = BodyModel::Thesis,
-        /// With the ½dt² terms.
-        SecondOrder = BodyModel::SecondOrder,
-    }
-);
-names!(
-    /// `body_frame` values.
-    BodyFrameName => BodyFrame {
-        /// Eq 12: u̇ = a_x, v̇ = a_y (default).
-        Thesis = BodyFrame::Thesis,
-        /// u̇ = a_x + r v, v̇ = a_y − r u (EKF Jacobian).
-        Rotating = BodyFrame::Rotating,
-    }
-);
-names!(
-    /// `velocity_gain` values.
-    VelocityGainName => VelocityGain {
-        /// var_fd follows the GNSS rows' gain (thesis, default).
-        SameAsGnss = VelocityGain::SameAsGnss,
-        /// v_fd once per fix at G = 1, no velocity rows in between.
-        FreshOnly = VelocityGain::FreshOnly,
-        /// v_fd once per fix, v_tr alone in between.
-        FreshThenTrapezoid = VelocityGain::FreshThenTrapezoid,
-        /// No velocity pseudo-measurement.
-        Never = VelocityGain::Never,
-    }
-);
-names!(
-    /// `hybrid_twist_variance` values.
-    HybridTwistVarianceName => HybridTwistVariance {
-        /// var_v of the pseudo-measurement (eq 51, default).
-        PseudoMeasurement = HybridTwistVariance::PseudoMeasurement,
-        /// The body filter's posterior P_uu, P_vv.
-        BodyPosterior = HybridTwistVariance::BodyPosterior,
-        /// That posterior times max(T_gnss/dt, 1).
-        BodyPosteriorPerFix = HybridTwistVariance::BodyPosteriorPerFix,
-        /// That posterior times max(max(T_gnss, time since the fix)/dt, 1).
-        BodyPosteriorSinceFix = HybridTwistVariance::BodyPosteriorSinceFix,
-    }
-);
-names!(
-    /// `hybrid_model` values.
-    HybridModelName => HybridModel {
-        /// F at the current ψ̂ (default).
-        Thesis = HybridModel::Thesis,
-        /// With the EKF Jacobian terms.
-        EkfJacobian = HybridModel::EkfJacobian,
-    }
-);
-names!(
-    /// `rate` values.
-    RateName => IterationRate {
-        /// Once per IMU sample (default).
-        Imu = IterationRate::Imu,
-        /// Only when a GNSS fix arrives (thesis Fig. 8).
-        Gnss = IterationRate::Gnss,
-    }
-);
-names!(
-    /// `update_path` values.
-    UpdatePathName => UpdatePath {
-        /// Structure-exploiting (default, fastest).
-        Structured = UpdatePath::Structured,
-        /// Full matrices, batch update.
-        Dense = UpdatePath::Dense,
-        /// Full matrices, sequential scalar updates.
-        Sequential = UpdatePath::Sequential,
-    }
-);
-names!(
-    /// `attitude` values of `[estimators.es-ins]`.
-    AttitudeName => Attitude {
-        /// 3D attitude from the 3D IMU reading when the stream has one (default).
-        #[serde(rename = "3d")]
-        ThreeD = Attitude::ThreeD,
-        /// Always level (the planar channels).
-        Level = Attitude::Level,
-    }
-);
-names!(
-    /// `imu_noise` values of `[estimators.es-ins]`.
-    ImuNoiseName => ImuNoise {
-        /// Densities on 3D streams, sensor σ on planar ones (default).
-        Auto = ImuNoise::Auto,
-        /// Always the sensor σ.
-        Sensor = ImuNoise::Sensor,
-        /// Always the densities.
-        Density = ImuNoise::Density,
-    }
-);
-names!(
-    /// `heading_updates` values of `[estimators.es-ins]`.
-    HeadingUpdatesName => HeadingUpdates {
-        /// Fused on planar streams only (default).
-        Auto = HeadingUpdates::Auto,
-        /// Always fused.
-        Always = HeadingUpdates::Always,
-        /// Only the initial heading.
-        Never = HeadingUpdates::Never,
-    }
-);
-names!(
-    /// `bias_states` values.
-    BiasStatesName => BiasStates {
-        /// No bias states (default).
-        None = BiasStates::None,
-        /// Accelerometer and gyro biases.
-        AccelAndGyro = BiasStates::AccelAndGyro,
-    }
-);
 
 /// G_max: a number, or the string `"inf"` (TOML's `inf` float works too).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -115,7 +115,7 @@ fn improved_scenario_files_are_the_preset() {
 #[test]
 fn gain_tables_start_from_their_kind() {
     let t = GainTable {
-        kind: Some(ProfileKindName::Binary),
+        kind: Some(ProfileKind::Binary),
         g_max: Some(GMax(f64::INFINITY)),
         ..Default::default()
     };
