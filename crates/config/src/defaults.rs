@@ -1,23 +1,27 @@
-//! The default of every scenario key — the one place they are written down
-//! (SPEC §2; `scenarios/straight.toml` repeats them as comments).
+//! The default of every scenario key, by key (SPEC §2;
+//! `scenarios/straight.toml` repeats them as comments).
 //!
 //! A key left out of a scenario file takes the value here. Units are the
-//! file's units (angles in degrees). A unit test checks that these agree with
-//! the simulator's own `Default` impls, so the file and the library cannot
-//! drift apart.
+//! file's units (angles in degrees). The numbers themselves are the
+//! libraries' (`vdbench_sim::VehicleParams::DEFAULT`,
+//! `SimSettings::DEFAULT`, `vdbench_types::spec_gnss` and `spec_imu`), named
+//! here per key; a unit test checks that `straight.toml` states the same.
+
+/// The simulator's default vehicle.
+const V: vdbench_sim::VehicleParams = vdbench_sim::VehicleParams::DEFAULT;
 
 /// `vehicle.mass_kg`: 20 kg (SPEC §2: no thesis value; gives a 2 s surge time constant).
-pub const MASS_KG: f64 = 20.0;
+pub const MASS_KG: f64 = V.mass_kg;
 /// `vehicle.inertia_kgm2`: 5 kg·m².
-pub const INERTIA_KGM2: f64 = 5.0;
+pub const INERTIA_KGM2: f64 = V.inertia_kgm2;
 /// `vehicle.damping_surge_nspm`: 10 N·s/m (Fx = 20 N → 2 m/s steady surge).
-pub const DAMPING_SURGE_NSPM: f64 = 10.0;
+pub const DAMPING_SURGE_NSPM: f64 = V.damping_surge_nspm;
 /// `vehicle.damping_sway_nspm`: 40 N·s/m.
-pub const DAMPING_SWAY_NSPM: f64 = 40.0;
+pub const DAMPING_SWAY_NSPM: f64 = V.damping_sway_nspm;
 /// `vehicle.damping_yaw_nmsprad`: 5 N·m·s/rad (Mz = 1 N·m → r = 0.2 rad/s).
-pub const DAMPING_YAW_NMSPRAD: f64 = 5.0;
+pub const DAMPING_YAW_NMSPRAD: f64 = V.damping_yaw_nmsprad;
 /// `vehicle.coriolis`: true (SPEC §2 Decision: rotating-frame terms included).
-pub const CORIOLIS: bool = true;
+pub const CORIOLIS: bool = V.coriolis;
 
 /// `[[forcing]]`: none — without forcing segments the vehicle stays at rest.
 /// Inside a segment `fx_n`, `fy_n`, `mz_nm` default to 0; `t_start_s` and
@@ -28,9 +32,9 @@ pub const FORCE_N: f64 = 0.0;
 pub const INITIAL: f64 = 0.0;
 
 /// `sim.dt_s`: 0.001 s integration step (SPEC §2).
-pub const DT_S: f64 = 0.001;
+pub const DT_S: f64 = vdbench_sim::SimSettings::DEFAULT.dt_s;
 /// `sim.duration_s`: 60 s.
-pub const DURATION_S: f64 = 60.0;
+pub const DURATION_S: f64 = vdbench_sim::SimSettings::DEFAULT.duration_s;
 
 /// `gnss.rate_hz`: 1 Hz (thesis Table 3).
 pub const GNSS_RATE_HZ: f64 = vdbench_types::spec_gnss::RATE_HZ;
@@ -45,13 +49,13 @@ pub const GNSS_OUTAGES: usize = 0;
 pub const GNSS_OUTLIERS: Option<(f64, f64)> = None;
 
 /// `imu.rate_hz`: 20 Hz (Table 3; the cascade iterates once per IMU sample).
-pub const IMU_RATE_HZ: f64 = 20.0;
+pub const IMU_RATE_HZ: f64 = vdbench_types::spec_imu::RATE_HZ;
 /// `imu.heading_sigma_deg`: 5°.
-pub const HEADING_SIGMA_DEG: f64 = 5.0;
+pub const HEADING_SIGMA_DEG: f64 = vdbench_types::spec_imu::HEADING_SIGMA_DEG;
 /// `imu.gyro_sigma_dps`: 5 °/s.
-pub const GYRO_SIGMA_DPS: f64 = 5.0;
+pub const GYRO_SIGMA_DPS: f64 = vdbench_types::spec_imu::GYRO_SIGMA_DPS;
 /// `imu.accel_sigma_mps2`: 0.6 m/s² per axis.
-pub const ACCEL_SIGMA_MPS2: f64 = 0.6;
+pub const ACCEL_SIGMA_MPS2: f64 = vdbench_types::spec_imu::ACCEL_SIGMA_MPS2;
 /// `[imu.bias]`: absent — no bias. Inside the table every key
 /// (`accel_x_mps2`, `accel_y_mps2`, `gyro_dps`, `accel_rw_mps2_per_sqrt_s`,
 /// `gyro_rw_dps_per_sqrt_s`) defaults to 0.

@@ -162,15 +162,16 @@ pub struct SensorNoise {
 }
 
 impl Default for SensorNoise {
-    /// SPEC §2 Table 3: 2.5 m at 1 Hz, 5°, 5 °/s, 0.6 m/s² at 20 Hz.
+    /// SPEC §2 Table 3 ([`vdbench_types::spec_gnss`], [`vdbench_types::spec_imu`]).
     fn default() -> Self {
+        use vdbench_types::spec_imu;
         Self {
             gnss_sigma_m: vdbench_types::spec_gnss::SIGMA_M,
             gnss_rate_hz: vdbench_types::spec_gnss::RATE_HZ,
-            heading_sigma_rad: 5f64.to_radians(),
-            gyro_sigma_radps: 5f64.to_radians(),
-            accel_sigma_mps2: 0.6,
-            imu_rate_hz: 20.0,
+            heading_sigma_rad: spec_imu::HEADING_SIGMA_DEG.to_radians(),
+            gyro_sigma_radps: spec_imu::GYRO_SIGMA_DPS.to_radians(),
+            accel_sigma_mps2: spec_imu::ACCEL_SIGMA_MPS2,
+            imu_rate_hz: spec_imu::RATE_HZ,
         }
     }
 }

@@ -64,17 +64,24 @@ pub struct ForceNoiseParams {
     pub mz_rw_nm_per_sqrt_s: f64,
 }
 
+impl VehicleParams {
+    /// The default, as a constant: the one place these values are written
+    /// (the scenario file's defaults read it too).
+    pub const DEFAULT: Self = Self {
+        mass_kg: 20.0,
+        inertia_kgm2: 5.0,
+        damping_surge_nspm: 10.0,
+        damping_sway_nspm: 40.0,
+        damping_yaw_nmsprad: 5.0,
+        coriolis: true,
+        force_noise: None,
+    };
+}
+
 impl Default for VehicleParams {
+    /// [`VehicleParams::DEFAULT`].
     fn default() -> Self {
-        Self {
-            mass_kg: 20.0,
-            inertia_kgm2: 5.0,
-            damping_surge_nspm: 10.0,
-            damping_sway_nspm: 40.0,
-            damping_yaw_nmsprad: 5.0,
-            coriolis: true,
-            force_noise: None,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -225,12 +232,14 @@ pub struct ImuParams {
 }
 
 impl Default for ImuParams {
+    /// SPEC §2 Table 3 ([`vdbench_types::spec_imu`]), no bias.
     fn default() -> Self {
+        use vdbench_types::spec_imu;
         Self {
-            rate_hz: 20.0,
-            heading_sigma_rad: 5f64.to_radians(),
-            gyro_sigma_radps: 5f64.to_radians(),
-            accel_sigma_mps2: 0.6,
+            rate_hz: spec_imu::RATE_HZ,
+            heading_sigma_rad: spec_imu::HEADING_SIGMA_DEG.to_radians(),
+            gyro_sigma_radps: spec_imu::GYRO_SIGMA_DPS.to_radians(),
+            accel_sigma_mps2: spec_imu::ACCEL_SIGMA_MPS2,
             bias: None,
         }
     }
@@ -245,12 +254,18 @@ pub struct SimSettings {
     pub duration_s: f64,
 }
 
+impl SimSettings {
+    /// The default, as a constant (the scenario file's defaults read it too).
+    pub const DEFAULT: Self = Self {
+        dt_s: 0.001,
+        duration_s: 60.0,
+    };
+}
+
 impl Default for SimSettings {
+    /// [`SimSettings::DEFAULT`].
     fn default() -> Self {
-        Self {
-            dt_s: 0.001,
-            duration_s: 60.0,
-        }
+        Self::DEFAULT
     }
 }
 

@@ -269,3 +269,17 @@ pub mod spec_gnss {
     /// GNSS white noise per axis \[m\] (Table 3's "variance" column read as σ).
     pub const SIGMA_M: f64 = 2.5;
 }
+
+/// The IMU of SPEC §2 Table 3, written once (as [`spec_gnss`]): the
+/// simulator's default sensor, the estimators' default assumption and the
+/// scenario file's defaults (in the file's degrees) take it from here.
+pub mod spec_imu {
+    /// IMU rate \[Hz\] (the cascade iterates once per sample).
+    pub const RATE_HZ: f64 = 20.0;
+    /// AHRS heading σ \[°\].
+    pub const HEADING_SIGMA_DEG: f64 = 5.0;
+    /// Gyro yaw-rate σ \[°/s\].
+    pub const GYRO_SIGMA_DPS: f64 = 5.0;
+    /// Accelerometer σ per axis \[m/s²\].
+    pub const ACCEL_SIGMA_MPS2: f64 = 0.6;
+}
