@@ -216,103 +216,112 @@ fn sigma(v: &Option<SigmaOrSensor>, factor: f64, default: InitialSigma) -> Initi
     }
 }
 
+/// Degrees (the file) to radians (the estimators).
+const RAD: f64 = std::f64::consts::PI / 180.0;
+
+/// Writes each key the table `t` gives over the parameters `p` (which hold
+/// the defaults): the first list keeps its name and unit, the second is
+/// `file_key => field` with the key in degrees and the field in radians.
+macro_rules! overlay {
+    ($p:ident, $t:expr, [$($same:ident),* $(,)?], [$($deg:ident => $rad:ident),* $(,)?]) => {{
+        $(if let Some(v) = $t.$same {
+            $p.$same = v;
+        })*
+        $(if let Some(v) = $t.$deg {
+            $p.$rad = v * RAD;
+        })*
+    }};
+}
+
 fn resolve_cascade(src: &SourceDoc, t: &CascadeTable) -> Result<CascadeParams, ConfigError> {
-    let dflt = CascadeParams::default();
-    let rad = std::f64::consts::PI / 180.0;
-    let p0d = dflt.p0;
+    let d = CascadeParams::default();
     let p0 = match &t.p0 {
-        None => p0d,
-        Some(p) => cascade::InitialCovariance {
-            position_sigma_m: sigma(&p.position_sigma_m, 1.0, p0d.position_sigma_m),
-            heading_sigma_rad: sigma(&p.heading_sigma_deg, rad, p0d.heading_sigma_rad),
-            velocity_sigma_mps: p.velocity_sigma_mps.unwrap_or(p0d.velocity_sigma_mps),
-            yaw_rate_sigma_radps: sigma(&p.yaw_rate_sigma_dps, rad, p0d.yaw_rate_sigma_radps),
-            accel_sigma_mps2: sigma(&p.accel_sigma_mps2, 1.0, p0d.accel_sigma_mps2),
-            yaw_accel_sigma_radps2: p
-                .yaw_accel_sigma_dps2
-                .map_or(p0d.yaw_accel_sigma_radps2, |v| v * rad),
-        },
+        None => d.p0,
+        Some(p) => {
+            let mut p0 = cascade::InitialCovariance {
+                position_sigma_m: sigma(&p.position_sigma_m, 1.0, d.p0.position_sigma_m),
+                heading_sigma_rad: sigma(&p.heading_sigma_deg, RAD, d.p0.heading_sigma_rad),
+                yaw_rate_sigma_radps: sigma(&p.yaw_rate_sigma_dps, RAD, d.p0.yaw_rate_sigma_radps),
+                accel_sigma_mps2: sigma(&p.accel_sigma_mps2, 1.0, d.p0.accel_sigma_mps2),
+                ..d.p0
+            };
+            overlay! { p0, p,
+                [velocity_sigma_mps],
+                [yaw_accel_sigma_dps2 => yaw_accel_sigma_radps2]
+            }
+            p0
+        }
     };
     let hybrid_q = match t.hybrid_q.as_ref().and_then(|h| h.density.as_ref()) {
-        None => dflt.hybrid_q,
+        None => d.hybrid_q,
         Some(dn) => HybridProcessNoise {
             density: fixed::<6>(src, "estimators.cascade.hybrid_q.density", dn)?,
         },
     };
-    Ok(CascadeParams {
-        gnss_gain: gain(&t.gnss_gain, dflt.gnss_gain),
-        imu_gain: gain(&t.imu_gain, dflt.imu_gain),
-        psi_ref: t.psi_ref.unwrap_or(dflt.psi_ref),
+    let mut p = CascadeParams {
+        gnss_gain: gain(&t.gnss_gain, d.gnss_gain),
+        imu_gain: gain(&t.imu_gain, d.imu_gain),
         // u32 → usize cannot truncate on the 32/64-bit targets Rust supports
         // for this crate; an absurd n is refused by validate (1..=64).
         n: t.n
-            .map_or(dflt.n, |n| usize::try_from(n).unwrap_or(usize::MAX)),
-        beta: t.beta.unwrap_or(dflt.beta),
-        trapezoid_frame: t.trapezoid_frame.unwrap_or(dflt.trapezoid_frame),
-        combination: t.combination.unwrap_or(dflt.combination),
-        body_model: t.body_model.unwrap_or(dflt.body_model),
-        body_frame: t.body_frame.unwrap_or(dflt.body_frame),
-        velocity_gain: t.velocity_gain.unwrap_or(dflt.velocity_gain),
-        hybrid_twist_variance: t
-            .hybrid_twist_variance
-            .unwrap_or(dflt.hybrid_twist_variance),
-        hybrid_model: t.hybrid_model.unwrap_or(dflt.hybrid_model),
-        rate: t.rate.unwrap_or(dflt.rate),
-        body_q: process_noise(src, "estimators.cascade.body_q", &t.body_q, dflt.body_q)?,
+            .map_or(d.n, |n| usize::try_from(n).unwrap_or(usize::MAX)),
+        body_q: process_noise(src, "estimators.cascade.body_q", &t.body_q, d.body_q)?,
         hybrid_q,
         p0,
-        update_path: t.update_path.unwrap_or(dflt.update_path),
         gate: resolve_gate(&t.gate),
-    })
+        ..d
+    };
+    overlay! { p, t,
+        [
+            psi_ref, beta, trapezoid_frame, combination, body_model, body_frame, velocity_gain,
+            hybrid_twist_variance, hybrid_model, rate, update_path
+        ],
+        []
+    }
+    Ok(p)
 }
 
 fn resolve_naive_ca(src: &SourceDoc, t: &NaiveCaTable) -> Result<NaiveCaParams, ConfigError> {
-    let dflt = NaiveCaParams::default();
-    let rad = std::f64::consts::PI / 180.0;
-    Ok(NaiveCaParams {
-        model: t.model.unwrap_or(dflt.model),
+    let d = NaiveCaParams::default();
+    let mut p = NaiveCaParams {
         process_noise: process_noise(
             src,
             "estimators.naive-ca.process_noise",
             &t.process_noise,
-            dflt.process_noise,
+            d.process_noise,
         )?,
-        gnss_gain: gain(&t.gnss_gain, dflt.gnss_gain),
-        imu_gain: gain(&t.imu_gain, dflt.imu_gain),
-        init_vel_sigma_mps: t.init_vel_sigma_mps.unwrap_or(dflt.init_vel_sigma_mps),
-        init_yaw_accel_sigma_radps2: t
-            .init_yaw_accel_sigma_dps2
-            .map_or(dflt.init_yaw_accel_sigma_radps2, |v| v * rad),
-        unknown_heading_sigma_rad: t
-            .unknown_heading_sigma_deg
-            .map_or(dflt.unknown_heading_sigma_rad, |v| v * rad),
+        gnss_gain: gain(&t.gnss_gain, d.gnss_gain),
+        imu_gain: gain(&t.imu_gain, d.imu_gain),
         gate: resolve_gate(&t.gate),
-    })
+        ..d
+    };
+    overlay! { p, t,
+        [model, init_vel_sigma_mps],
+        [
+            init_yaw_accel_sigma_dps2 => init_yaw_accel_sigma_radps2,
+            unknown_heading_sigma_deg => unknown_heading_sigma_rad,
+        ]
+    }
+    Ok(p)
 }
 
 fn resolve_ins_ekf(t: &InsEkfTable) -> InsEkfParams {
-    let dflt = InsEkfParams::default();
-    let rad = std::f64::consts::PI / 180.0;
-    InsEkfParams {
-        bias_states: t.bias_states.unwrap_or(dflt.bias_states),
-        init_vel_sigma_mps: t.init_vel_sigma_mps.unwrap_or(dflt.init_vel_sigma_mps),
-        unknown_heading_sigma_rad: t
-            .unknown_heading_sigma_deg
-            .map_or(dflt.unknown_heading_sigma_rad, |v| v * rad),
-        accel_bias_init_sigma_mps2: t
-            .accel_bias_init_sigma_mps2
-            .unwrap_or(dflt.accel_bias_init_sigma_mps2),
-        gyro_bias_init_sigma_radps: t
-            .gyro_bias_init_sigma_dps
-            .map_or(dflt.gyro_bias_init_sigma_radps, |v| v * rad),
-        accel_bias_rw_mps2_per_sqrt_s: t
-            .accel_bias_rw_mps2_per_sqrt_s
-            .unwrap_or(dflt.accel_bias_rw_mps2_per_sqrt_s),
-        gyro_bias_rw_radps_per_sqrt_s: t
-            .gyro_bias_rw_dps_per_sqrt_s
-            .map_or(dflt.gyro_bias_rw_radps_per_sqrt_s, |v| v * rad),
+    let mut p = InsEkfParams {
         gate: resolve_gate(&t.gate),
+        ..InsEkfParams::default()
+    };
+    overlay! { p, t,
+        [
+            bias_states, init_vel_sigma_mps, accel_bias_init_sigma_mps2,
+            accel_bias_rw_mps2_per_sqrt_s
+        ],
+        [
+            unknown_heading_sigma_deg => unknown_heading_sigma_rad,
+            gyro_bias_init_sigma_dps => gyro_bias_init_sigma_radps,
+            gyro_bias_rw_dps_per_sqrt_s => gyro_bias_rw_radps_per_sqrt_s,
+        ]
     }
+    p
 }
 
 /// The old `es-ins` gate keys of a table.
@@ -333,50 +342,25 @@ fn resolve_es_ins(src: &SourceDoc, t: &EsInsTable) -> Result<EsInsParams, Config
         &es_ins_aliases(t),
         d.gate,
     )?;
-    let rad = std::f64::consts::PI / 180.0;
-    let deg = |v: Option<f64>, dflt: f64| v.map_or(dflt, |v| v * rad);
-    Ok(EsInsParams {
-        attitude: t.attitude.unwrap_or(d.attitude),
-        imu_noise: t.imu_noise.unwrap_or(d.imu_noise),
-        accel_noise_density_mps2_per_sqrt_hz: t
-            .accel_noise_density_mps2_per_sqrt_hz
-            .unwrap_or(d.accel_noise_density_mps2_per_sqrt_hz),
-        gyro_noise_density_radps_per_sqrt_hz: deg(
-            t.gyro_noise_density_dps_per_sqrt_hz,
-            d.gyro_noise_density_radps_per_sqrt_hz,
-        ),
-        bias_states: t.bias_states.unwrap_or(d.bias_states),
-        accel_bias_init_sigma_mps2: t
-            .accel_bias_init_sigma_mps2
-            .unwrap_or(d.accel_bias_init_sigma_mps2),
-        gyro_bias_init_sigma_radps: deg(t.gyro_bias_init_sigma_dps, d.gyro_bias_init_sigma_radps),
-        accel_bias_rw_mps2_per_sqrt_s: t
-            .accel_bias_rw_mps2_per_sqrt_s
-            .unwrap_or(d.accel_bias_rw_mps2_per_sqrt_s),
-        gyro_bias_rw_radps_per_sqrt_s: deg(
-            t.gyro_bias_rw_dps_per_sqrt_s,
-            d.gyro_bias_rw_radps_per_sqrt_s,
-        ),
-        init_vel_sigma_mps: t.init_vel_sigma_mps.unwrap_or(d.init_vel_sigma_mps),
-        init_tilt_sigma_rad: deg(t.init_tilt_sigma_deg, d.init_tilt_sigma_rad),
-        unknown_heading_sigma_rad: deg(t.unknown_heading_sigma_deg, d.unknown_heading_sigma_rad),
-        gnss_vel_sigma_mps: t.gnss_vel_sigma_mps.unwrap_or(d.gnss_vel_sigma_mps),
-        gate,
-        nhc: t.nhc.unwrap_or(d.nhc),
-        nhc_sigma_mps: t.nhc_sigma_mps.unwrap_or(d.nhc_sigma_mps),
-        constraint_interval_s: t.constraint_interval_s.unwrap_or(d.constraint_interval_s),
-        zupt: t.zupt.unwrap_or(d.zupt),
-        zupt_sigma_mps: t.zupt_sigma_mps.unwrap_or(d.zupt_sigma_mps),
-        zupt_window_s: t.zupt_window_s.unwrap_or(d.zupt_window_s),
-        zupt_max_accel_std_mps2: t
-            .zupt_max_accel_std_mps2
-            .unwrap_or(d.zupt_max_accel_std_mps2),
-        zupt_max_gyro_radps: deg(t.zupt_max_gyro_dps, d.zupt_max_gyro_radps),
-        zupt_max_speed_mps: t.zupt_max_speed_mps.unwrap_or(d.zupt_max_speed_mps),
-        vertical_vel_sigma_mps: t.vertical_vel_sigma_mps.unwrap_or(d.vertical_vel_sigma_mps),
-        heading_updates: t.heading_updates.unwrap_or(d.heading_updates),
-        gravity_mps2: t.gravity_mps2.unwrap_or(d.gravity_mps2),
-    })
+    let mut p = EsInsParams { gate, ..d };
+    overlay! { p, t,
+        [
+            attitude, imu_noise, accel_noise_density_mps2_per_sqrt_hz, bias_states,
+            accel_bias_init_sigma_mps2, accel_bias_rw_mps2_per_sqrt_s, init_vel_sigma_mps,
+            gnss_vel_sigma_mps, nhc, nhc_sigma_mps, constraint_interval_s, zupt, zupt_sigma_mps,
+            zupt_window_s, zupt_max_accel_std_mps2, zupt_max_speed_mps, vertical_vel_sigma_mps,
+            heading_updates, gravity_mps2
+        ],
+        [
+            gyro_noise_density_dps_per_sqrt_hz => gyro_noise_density_radps_per_sqrt_hz,
+            gyro_bias_init_sigma_dps => gyro_bias_init_sigma_radps,
+            gyro_bias_rw_dps_per_sqrt_s => gyro_bias_rw_radps_per_sqrt_s,
+            init_tilt_sigma_deg => init_tilt_sigma_rad,
+            unknown_heading_sigma_deg => unknown_heading_sigma_rad,
+            zupt_max_gyro_dps => zupt_max_gyro_radps,
+        ]
+    }
+    Ok(p)
 }
 
 /// The file key of an estimator's own field name (`p0.heading_sigma_rad` →
