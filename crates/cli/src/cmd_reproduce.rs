@@ -194,7 +194,7 @@ mod tests {
             assert_eq!(names, ["cascade", "ins-ekf"], "{}", spec.stem);
             let c = &sc.estimator_params.cascade;
             let expect_beta = if spec.number >= 23 { 1.35 } else { 1.0 };
-            assert_eq!(c.beta, expect_beta, "{}", spec.stem);
+            assert_eq!(c.beta.get(), expect_beta, "{}", spec.stem);
             let expect_n = match spec.number {
                 17 => 4,
                 18 => 8,

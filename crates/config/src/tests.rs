@@ -346,7 +346,7 @@ fn estimator_keys_map_into_the_params() {
     )
     .unwrap();
     let p = &s.estimator_params.cascade;
-    assert_eq!(p.beta, 1.35);
+    assert_eq!(p.beta.get(), 1.35);
     assert_eq!(p.n, 4);
     assert_eq!(p.combination, Combination::InverseVariance);
     assert_eq!(p.rate, IterationRate::Gnss);

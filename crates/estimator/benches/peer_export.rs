@@ -114,7 +114,7 @@ fn params_text(p: &CascadeParams, nz: &SensorNoise) -> String {
     gain(&mut kv, "gnss_gain", &p.gnss_gain);
     gain(&mut kv, "imu_gain", &p.imu_gain);
     kv("n", p.n.to_string());
-    kv("beta", p.beta.to_string());
+    kv("beta", p.beta.get().to_string());
     kv("psi_ref", format!("{:?}", p.psi_ref));
     kv("trapezoid_frame", format!("{:?}", p.trapezoid_frame));
     kv("combination", format!("{:?}", p.combination));

@@ -3,7 +3,7 @@
 //! `ins-rts-bias` and the `es-ins` ablations. Each rule is here once, so
 //! `--estimators`, the Python binding and the tests resolve a name alike.
 
-use crate::cascade::CascadeParams;
+use crate::cascade::{Beta, CascadeParams};
 use crate::es_ins::Attitude;
 use crate::ins_ekf::{BiasStates, InsEkfParams};
 use crate::registry::{VariantError, VariantResult};
@@ -23,24 +23,24 @@ pub const ES_INS_ABLATIONS: [(&str, &str); 5] = [
     ("-nogate", "no GNSS innovation gate (and so no reset)"),
 ];
 
-/// `cascade-b<β>`: the base cascade with `beta = β`. β is checked by the
-/// cascade's own rule for `beta` ([`CascadeParams::validate`]), so the name
-/// and the scenario key accept the same values.
+/// `cascade-b<β>`: the base cascade with `beta = β`. β is checked by
+/// [`Beta::new`], the one rule for β, so the name and the scenario key
+/// accept the same values.
 pub(crate) fn cascade_beta(name: &str, base: &ResolvedEstimators) -> Option<VariantResult> {
     let beta = name.strip_prefix("cascade-b")?;
-    let params = beta.parse().ok().map(|beta| CascadeParams {
-        beta,
-        ..base.cascade.clone()
-    });
+    let beta = beta.parse().ok().and_then(|b| Beta::new(b).ok());
     Some(
-        params
-            .filter(|p| p.validate().is_ok())
-            .map(EstimatorConfig::Cascade)
-            .ok_or_else(|| {
-                VariantError::Invalid(format!(
-                    "`{name}`: β must be a finite number > 0, e.g. cascade-b1.35"
-                ))
-            }),
+        beta.map(|beta| {
+            EstimatorConfig::Cascade(CascadeParams {
+                beta,
+                ..base.cascade.clone()
+            })
+        })
+        .ok_or_else(|| {
+            VariantError::Invalid(format!(
+                "`{name}`: β must be a finite number > 0, e.g. cascade-b1.35"
+            ))
+        }),
     )
 }
 

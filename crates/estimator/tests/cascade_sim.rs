@@ -64,7 +64,7 @@ fn dense_sequential_and_structured_paths_agree_to_1e9() {
             },
             psi_ref: PsiRef::BodyFilterEstimate,
             n: 4,
-            beta: 1.35,
+            beta: vdbench_estimator::cascade::Beta::new(1.35).unwrap(),
             ..Default::default()
         },
         CascadeParams {

@@ -104,8 +104,8 @@ mod tests {
         assert_eq!(e[0].config.name(), "ins-ekf");
         match (&e[1].config, &e[2].config) {
             (EstimatorConfig::Cascade(a), EstimatorConfig::Cascade(b)) => {
-                assert_eq!(a.beta, 1.0);
-                assert_eq!(b.beta, 1.35);
+                assert_eq!(a.beta.get(), 1.0);
+                assert_eq!(b.beta.get(), 1.35);
                 assert_eq!(b.n, a.n, "other parameters from the base");
             }
             other => panic!("{other:?}"),

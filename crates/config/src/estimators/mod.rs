@@ -18,7 +18,7 @@ use super::gate::{
 use super::source::SourceDoc;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use vdbench_estimator::cascade::{
-    self, BodyFrame, BodyModel, BodyProcessNoise, CascadeParams, Combination, HybridModel,
+    self, Beta, BodyFrame, BodyModel, BodyProcessNoise, CascadeParams, Combination, HybridModel,
     HybridProcessNoise, HybridTwistVariance, InitialSigma, IterationRate, ParamError, PsiRef,
     TrapezoidFrame, UpdatePath, VelocityGain,
 };
@@ -273,10 +273,14 @@ fn resolve_cascade(src: &SourceDoc, t: &CascadeTable) -> Result<CascadeParams, C
     };
     overlay! { p, t,
         [
-            psi_ref, beta, trapezoid_frame, combination, body_model, body_frame, velocity_gain,
+            psi_ref, trapezoid_frame, combination, body_model, body_frame, velocity_gain,
             hybrid_twist_variance, hybrid_model, rate, update_path
         ],
         []
+    }
+    if let Some(b) = t.beta {
+        // Checked here, once: a `Beta` is valid by construction.
+        p.beta = Beta::new(b).map_err(|e| from_param_error(src, "estimators.cascade", &e))?;
     }
     Ok(p)
 }

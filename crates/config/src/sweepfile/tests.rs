@@ -48,7 +48,10 @@ fn ranges_are_exact_decimals_without_drift() {
     // Accumulating 0.05 would have drifted: 1.0 + 0.05·7 summed ≠ 1.35.
     let drift = (0..7).fold(1.0f64, |x, _| x + 0.05);
     assert_ne!(drift.to_bits(), 1.35f64.to_bits());
-    assert_eq!(p.cells[7].scenario.estimator_params.cascade.beta, 1.35);
+    assert_eq!(
+        p.cells[7].scenario.estimator_params.cascade.beta.get(),
+        1.35
+    );
 }
 
 #[test]

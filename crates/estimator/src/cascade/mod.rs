@@ -39,7 +39,7 @@ mod params;
 pub mod pseudo;
 
 pub use params::{
-    validate_noise, BodyFrame, BodyModel, BodyProcessNoise, CascadeParams, Combination,
+    validate_noise, Beta, BodyFrame, BodyModel, BodyProcessNoise, CascadeParams, Combination,
     HybridModel, HybridProcessNoise, HybridTwistVariance, InitialCovariance, InitialSigma,
     IterationRate, ParamError, PsiRef, TrapezoidFrame, UpdatePath, VelocityGain, MAX_WINDOW_N,
 };
@@ -314,7 +314,8 @@ fn take_fix(
     run.b_m = [run.b_m[0] + db[0], run.b_m[1] + db[1]];
     run.ring.push(fix.t_s, run.b_m);
     if let Some((v, span)) = run.ring.forward_difference(p.n) {
-        run.v_fd_mps = [p.beta * v[0], p.beta * v[1]];
+        let beta = p.beta.get();
+        run.v_fd_mps = [beta * v[0], beta * v[1]];
         run.fd_span_s = span;
     }
     run.fix_map_m = [fix.x_m, fix.y_m];

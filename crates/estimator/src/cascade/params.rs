@@ -231,6 +231,37 @@ pub enum UpdatePath {
     Sequential,
 }
 
+/// The open-loop velocity bias factor β multiplying v_fd (SPEC §3.3),
+/// checked once where it is made ([`Beta::new`]: finite and > 0), so the
+/// cascade, its `cascade-b<β>` names and the scenario key share one rule
+/// and nothing downstream checks it again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Beta(f64);
+
+impl Beta {
+    /// β = 1: no bias correction (the default; the thesis uses 1.35 from its
+    /// Figure 23 on).
+    pub const ONE: Self = Self(1.0);
+
+    /// `value` if it is finite and > 0 (field name `beta` in the error).
+    pub fn new(value: f64) -> Result<Self, ParamError> {
+        check_positive("beta", value)?;
+        Ok(Self(value))
+    }
+
+    /// The factor.
+    pub const fn get(self) -> f64 {
+        self.0
+    }
+}
+
+impl Default for Beta {
+    /// [`Beta::ONE`].
+    fn default() -> Self {
+        Self::ONE
+    }
+}
+
 /// Process noise of the 6-state hybrid filter: Q = diag(density)·dt in the
 /// state order [x_m, y_m, ψ, u, v, r] (SPEC §3.7).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -350,8 +381,9 @@ pub struct CascadeParams {
     /// (default 2, the thesis minimum; SPEC §3.3).
     pub n: usize,
     /// Open-loop velocity bias factor β multiplying v_fd (default 1.0; the
-    /// thesis uses 1.35 from its Figure 23 on; SPEC §3.3).
-    pub beta: f64,
+    /// thesis uses 1.35 from its Figure 23 on; SPEC §3.3), checked on
+    /// construction.
+    pub beta: Beta,
     /// Frame of the trapezoidal integration (SPEC §3.4).
     pub trapezoid_frame: TrapezoidFrame,
     /// Combination rule of the pseudo-measurements (SPEC §3.5).
@@ -393,7 +425,7 @@ impl Default for CascadeParams {
             imu_gain: GainProfile::binary_default(),
             psi_ref: PsiRef::default(),
             n: 2,
-            beta: 1.0,
+            beta: Beta::ONE,
             trapezoid_frame: TrapezoidFrame::default(),
             combination: Combination::default(),
             body_model: BodyModel::default(),
@@ -462,15 +494,14 @@ impl CascadeParams {
 use crate::param_error::{check_nonneg, check_positive, out_of_range};
 
 impl CascadeParams {
-    /// Checks every field; the error names the first offending field and its
-    /// allowed range.
+    /// Checks every field but β (a [`Beta`] is checked when made); the error
+    /// names the first offending field and its allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.gnss_gain.validate("gnss_gain")?;
         self.imu_gain.validate("imu_gain")?;
         if !(1..=MAX_WINDOW_N).contains(&self.n) {
             return Err(out_of_range("n", self.n as f64, "an integer in 1..=64"));
         }
-        check_positive("beta", self.beta)?;
         match self.body_q {
             BodyProcessNoise::Diagonal { density } => {
                 for (i, q) in density.iter().enumerate() {
@@ -521,7 +552,7 @@ mod tests {
         let p = CascadeParams::default();
         assert_eq!(p.validate(), Ok(()));
         assert_eq!(p.n, 2);
-        assert_eq!(p.beta, 1.0);
+        assert_eq!(p.beta.get(), 1.0);
         assert_eq!(p.gnss_gain, GainProfile::sliding_default());
         assert_eq!(p.imu_gain, GainProfile::binary_default());
         assert_eq!(p.psi_ref, PsiRef::ImuAtPreviousFix);
@@ -558,13 +589,13 @@ mod tests {
         }
         .validate()
         .is_ok());
-        assert_eq!(
-            err(CascadeParams {
-                beta: 0.0,
-                ..Default::default()
-            }),
-            ("beta".into(), 0.0)
-        );
+        for bad in [0.0, -1.0, f64::INFINITY] {
+            assert!(
+                matches!(Beta::new(bad), Err(ParamError::OutOfRange { field, value, .. }) if field == "beta" && value == bad)
+            );
+        }
+        assert!(Beta::new(f64::NAN).is_err());
+        assert_eq!(Beta::new(1.35).map(Beta::get), Ok(1.35));
         let q = BodyProcessNoise::Diagonal {
             density: [0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         };

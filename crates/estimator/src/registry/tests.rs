@@ -36,7 +36,7 @@ fn variants_resolve_and_refuse_like_before() {
     let r = Registry::builtin();
     let base = ResolvedEstimators::default();
     match r.resolve("cascade-b1.35", &base) {
-        Ok(EstimatorConfig::Cascade(p)) => assert_eq!(p.beta, 1.35),
+        Ok(EstimatorConfig::Cascade(p)) => assert_eq!(p.beta.get(), 1.35),
         other => panic!("{other:?}"),
     }
     for bad in [

@@ -189,7 +189,7 @@ pub fn cascade_settings(p: &CascadeParams, noise: &SensorNoise) -> String {
     format!(
         "cascade n = {}, β = {}, GNSS gain {}, IMU gain {}, {rate}",
         p.n,
-        num(p.beta),
+        num(p.beta.get()),
         profile_name(&p.gnss_gain),
         profile_name(&p.imu_gain),
     )

@@ -146,7 +146,7 @@ fn gain_curve_matches_the_worked_values() {
 #[test]
 fn captions_name_the_settings_and_seed() {
     let p = CascadeParams {
-        beta: 1.35,
+        beta: vdbench_estimator::cascade::Beta::new(1.35).unwrap(),
         n: 4,
         rate: IterationRate::Gnss,
         gnss_gain: GainProfile::none(),
