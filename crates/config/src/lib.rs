@@ -46,10 +46,7 @@ use std::path::Path;
 use toml_edit::DocumentMut;
 use vdbench_estimator::registry::Registry;
 use vdbench_estimator::{EstimatorConfig, SensorNoise};
-use vdbench_sim::{
-    ForceNoiseParams, ForcingSegment, GaussMarkovParams, GnssParams, ImuBiasParams, ImuParams,
-    InitialState, Outage, OutlierParams, SimScenario, SimSettings, VehicleParams,
-};
+use vdbench_sim::{ImuBiasParams, ImuParams, InitialState, SimScenario};
 use vdbench_sweep::metrics::MetricsConfig;
 use vdbench_sweep::pipeline::RunSpec;
 
@@ -184,35 +181,14 @@ pub fn load_scenario_source_in(
     })
 }
 
-/// Converts the file's units (degrees) into the simulator's (radians).
-/// No checks here: `SimScenario::validate` owns the simulator's rules.
+/// Converts the file's units (degrees) into the simulator's (radians); the
+/// tables already in its units are its own structs. No checks here:
+/// `SimScenario::validate` owns the simulator's rules.
 fn to_sim(f: &ScenarioFile) -> SimScenario {
     let rad = f64::to_radians;
     SimScenario {
-        vehicle: VehicleParams {
-            mass_kg: f.vehicle.mass_kg,
-            inertia_kgm2: f.vehicle.inertia_kgm2,
-            damping_surge_nspm: f.vehicle.damping_surge_nspm,
-            damping_sway_nspm: f.vehicle.damping_sway_nspm,
-            damping_yaw_nmsprad: f.vehicle.damping_yaw_nmsprad,
-            coriolis: f.vehicle.coriolis,
-            force_noise: f.vehicle.force_noise.as_ref().map(|n| ForceNoiseParams {
-                fx_rw_n_per_sqrt_s: n.fx_rw_n_per_sqrt_s,
-                fy_rw_n_per_sqrt_s: n.fy_rw_n_per_sqrt_s,
-                mz_rw_nm_per_sqrt_s: n.mz_rw_nm_per_sqrt_s,
-            }),
-        },
-        forcing: f
-            .forcing
-            .iter()
-            .map(|s| ForcingSegment {
-                t_start_s: s.t_start_s,
-                t_end_s: s.t_end_s,
-                fx_n: s.fx_n,
-                fy_n: s.fy_n,
-                mz_nm: s.mz_nm,
-            })
-            .collect(),
+        vehicle: f.vehicle.clone(),
+        forcing: f.forcing.clone(),
         initial: InitialState {
             x_m: f.initial.x_m,
             y_m: f.initial.y_m,
@@ -221,27 +197,7 @@ fn to_sim(f: &ScenarioFile) -> SimScenario {
             v_mps: f.initial.v_mps,
             r_radps: rad(f.initial.r_dps),
         },
-        gnss: GnssParams {
-            rate_hz: f.gnss.rate_hz,
-            sigma_m: f.gnss.sigma_m,
-            gauss_markov: f.gnss.gauss_markov.as_ref().map(|g| GaussMarkovParams {
-                sigma_m: g.sigma_m,
-                tau_s: g.tau_s,
-            }),
-            outages: f
-                .gnss
-                .outages
-                .iter()
-                .map(|o| Outage {
-                    t_start_s: o.t_start_s,
-                    t_end_s: o.t_end_s,
-                })
-                .collect(),
-            outliers: f.gnss.outliers.as_ref().map(|o| OutlierParams {
-                probability: o.probability,
-                magnitude_m: o.magnitude_m,
-            }),
-        },
+        gnss: f.gnss.clone(),
         imu: ImuParams {
             rate_hz: f.imu.rate_hz,
             heading_sigma_rad: rad(f.imu.heading_sigma_deg),
@@ -254,10 +210,7 @@ fn to_sim(f: &ScenarioFile) -> SimScenario {
                 gyro_bias_rw_radps_per_sqrt_s: rad(b.gyro_rw_dps_per_sqrt_s),
             }),
         },
-        sim: SimSettings {
-            dt_s: f.sim.dt_s,
-            duration_s: f.sim.duration_s,
-        },
+        sim: f.sim.clone(),
     }
 }
 

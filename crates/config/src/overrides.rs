@@ -6,13 +6,11 @@
 //! result, so it always matches the serde structs of [`super::schema`].
 
 use super::error::ConfigError;
-use super::schema::{
-    ForceNoiseTable, ForcingTable, GaussMarkovTable, ImuBiasTable, OutageTable, OutliersTable,
-    ScenarioFile,
-};
+use super::schema::{ImuBiasTable, ScenarioFile};
 use super::spans::{parse_path, template_of, Segment};
 use std::str::FromStr;
 use toml_edit::{DocumentMut, InlineTable, Item, Table, TableLike, Value};
+use vdbench_sim::{ForceNoiseParams, ForcingSegment, GaussMarkovParams, Outage, OutlierParams};
 
 /// A scenario with every optional table and one entry in every array, so
 /// that serialising it mentions every key of the schema.
@@ -21,7 +19,7 @@ fn full_example() -> ScenarioFile {
         name: "example".into(),
         description: String::new(),
         vehicle: Default::default(),
-        forcing: vec![ForcingTable {
+        forcing: vec![ForcingSegment {
             t_start_s: 0.0,
             t_end_s: 1.0,
             fx_n: 0.0,
@@ -36,20 +34,20 @@ fn full_example() -> ScenarioFile {
         estimators: super::estimators::EstimatorsTable::full_example(),
         replay: crate::replay_table::ReplayTable::full_example(),
     };
-    f.gnss.gauss_markov = Some(GaussMarkovTable {
+    f.gnss.gauss_markov = Some(GaussMarkovParams {
         sigma_m: 1.0,
         tau_s: 1.0,
     });
-    f.gnss.outages = vec![OutageTable {
+    f.gnss.outages = vec![Outage {
         t_start_s: 0.0,
         t_end_s: 1.0,
     }];
-    f.gnss.outliers = Some(OutliersTable {
+    f.gnss.outliers = Some(OutlierParams {
         probability: 0.0,
         magnitude_m: 0.0,
     });
     f.imu.bias = Some(ImuBiasTable::default());
-    f.vehicle.force_noise = Some(ForceNoiseTable::default());
+    f.vehicle.force_noise = Some(ForceNoiseParams::default());
     f.metrics.steady_state_window_s = Some(vec![0.0, 1.0]);
     f
 }

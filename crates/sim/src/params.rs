@@ -26,6 +26,11 @@ pub const MIN_FIXES: usize = 2;
 /// behaviour: Fx = 20 N gives a 2 m/s steady surge with a 2 s time constant,
 /// Mz = 1 N·m a 0.2 rad/s yaw rate.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct VehicleParams {
     /// Mass m (kg). Default 20.
     pub mass_kg: f64,
@@ -42,6 +47,7 @@ pub struct VehicleParams {
     pub coriolis: bool,
     /// Process noise: a random-walk disturbance force added to the forcing
     /// (wind, waves, terrain). Default `None` (the thesis has none).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub force_noise: Option<ForceNoiseParams>,
 }
 
@@ -55,6 +61,11 @@ pub struct VehicleParams {
 ///
 /// Default: all zero (no disturbance).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct ForceNoiseParams {
     /// Surge force random-walk intensity σ (N/√s).
     pub fx_rw_n_per_sqrt_s: f64,
@@ -90,16 +101,24 @@ impl Default for VehicleParams {
 ///
 /// Default: all zero (an empty, invalid segment — set the times).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
 pub struct ForcingSegment {
     /// Start time (s), inclusive.
     pub t_start_s: f64,
     /// End time (s), exclusive.
     pub t_end_s: f64,
     /// Surge force Fx (N).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub fx_n: f64,
     /// Sway force Fy (N).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub fy_n: f64,
     /// Yaw moment Mz (N·m).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub mz_nm: f64,
 }
 
@@ -125,6 +144,11 @@ pub struct InitialState {
 ///
 /// Default (not from the SPEC): σ = 1 m, τ = 100 s.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
 pub struct GaussMarkovParams {
     /// Stationary standard deviation σ per axis (m).
     pub sigma_m: f64,
@@ -145,6 +169,11 @@ impl Default for GaussMarkovParams {
 ///
 /// Default: all zero (an empty, invalid outage — set the times).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Outage {
     /// Start time (s), inclusive.
     pub t_start_s: f64,
@@ -157,6 +186,11 @@ pub struct Outage {
 ///
 /// Default (not from the SPEC): 1 % of fixes, 20 m.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
 pub struct OutlierParams {
     /// Probability per fix, in [0, 1].
     pub probability: f64,
@@ -175,16 +209,23 @@ impl Default for OutlierParams {
 
 /// GNSS receiver model (SPEC §2, thesis Table 3).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct GnssParams {
     /// Fix rate (Hz). Default 1.
     pub rate_hz: f64,
     /// White-noise standard deviation per map axis (m). Default 2.5.
     pub sigma_m: f64,
     /// Optional time-correlated error added to the white noise. Default off.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub gauss_markov: Option<GaussMarkovParams>,
     /// Outages; may overlap. Default none.
     pub outages: Vec<Outage>,
     /// Optional outliers. Default off.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub outliers: Option<OutlierParams>,
 }
 
@@ -247,6 +288,11 @@ impl Default for ImuParams {
 
 /// Integration settings.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct SimSettings {
     /// Explicit-Euler step (s); at most the shortest sensor period. Default 0.001.
     pub dt_s: f64,
