@@ -7,11 +7,8 @@ use nalgebra::{Matrix3, SMatrix, Vector3};
 
 /// The body filter's state-transition model (SPEC §3.6, eq 12).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum BodyModel {
     /// Eq 12 as printed: F = [[I, dt·I, 0], [0, I, dt·I], [0, 0, I]] (no ½dt² terms).
     #[default]

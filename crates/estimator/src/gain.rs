@@ -36,11 +36,8 @@ use vdbench_types::portable;
 
 /// Which covariance-gain curve a sensor's rows follow (SPEC §3.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum ProfileKind {
     /// Eq 25: smoothing, scaling and rejected regions.
     Sliding,

@@ -1,7 +1,9 @@
 //! The `[estimators]` table as written: serde structs with the documented
 //! defaults (`deny_unknown_fields`, so a typo is an error). The variant
 //! keys hold the estimator's own enums (their serde derives, feature
-//! `serde` of vdbench-estimator, spell them as the file does).
+//! `serde` of vdbench-estimator, spell them as the file does). A key left
+//! out is `None`, and toml_edit leaves `None` out when it writes a table
+//! (`scenario_paths` writes one), so no field needs `skip_serializing_if`.
 
 use super::*;
 
@@ -49,59 +51,41 @@ pub(super) fn default_run() -> Vec<String> {
 #[serde(default, deny_unknown_fields)]
 pub struct CascadeTable {
     /// Covariance-gain profile of the GNSS rows (default: thesis sliding).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_gain: Option<GainTable>,
     /// Covariance-gain profile of the IMU rows (default: thesis binary).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub imu_gain: Option<GainTable>,
     /// Reference heading of the GNSS body-frame transform (SPEC §3.2).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub psi_ref: Option<PsiRef>,
     /// Moving-mean length n of the forward difference (SPEC §3.3).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub n: Option<u32>,
     /// Open-loop velocity bias factor β (SPEC §3.3).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub beta: Option<f64>,
     /// Frame of the trapezoidal integration (SPEC §3.4).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub trapezoid_frame: Option<TrapezoidFrame>,
     /// Combination of the two velocity pseudo-measurements (SPEC §3.5).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub combination: Option<Combination>,
     /// Body filter transition model (SPEC §3.6).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub body_model: Option<BodyModel>,
     /// Rotating-frame terms in the body filter (improvement variant; crate
     /// README of vdbench-estimator, "Variants").
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub body_frame: Option<BodyFrame>,
     /// Weighting of the held v_fd between fixes (improvement variant).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub velocity_gain: Option<VelocityGain>,
     /// Variance of the hybrid filter's twist rows (improvement variant).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub hybrid_twist_variance: Option<HybridTwistVariance>,
     /// Hybrid filter covariance propagation (SPEC §3.7).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub hybrid_model: Option<HybridModel>,
     /// Iterate per IMU sample or per GNSS fix (SPEC §3.1).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub rate: Option<IterationRate>,
     /// Body filter process noise (SPEC §3.6).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub body_q: Option<ProcessNoiseTable>,
     /// Hybrid filter process noise (SPEC §3.7).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub hybrid_q: Option<HybridQTable>,
     /// Initial covariance (SPEC §3.8).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub p0: Option<P0Table>,
     /// Kalman-core path (identical output, different cost).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub update_path: Option<UpdatePath>,
     /// χ² innovation gate on fixes and pseudo-measurements (default: none).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gate: Option<GateTable>,
 }
 
@@ -112,19 +96,14 @@ pub struct CascadeTable {
 #[serde(default, deny_unknown_fields)]
 pub struct GainTable {
     /// `"sliding"`, `"binary"` or `"none"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub kind: Option<ProfileKind>,
     /// G_max ≥ 1, or `"inf"` (rows in the rejected region are dropped).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub g_max: Option<GMax>,
     /// Smoothing region length / sensor period.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub c_smooth: Option<f64>,
     /// Scaling region length / sensor period.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub c_scale: Option<f64>,
     /// Ramp half life / region length.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub c_half: Option<f64>,
 }
 
@@ -135,10 +114,8 @@ pub struct GainTable {
 #[serde(default, deny_unknown_fields)]
 pub struct ProcessNoiseTable {
     /// Jerk spectral densities of the x, y, ψ axes \[m²/s⁵, m²/s⁵, rad²/s⁵\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub jerk_psd: Option<Vec<f64>>,
     /// Per-state spectral densities (nine values).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub density: Option<Vec<f64>>,
 }
 
@@ -147,7 +124,6 @@ pub struct ProcessNoiseTable {
 #[serde(default, deny_unknown_fields)]
 pub struct HybridQTable {
     /// Per-state spectral densities, state order x_m, y_m, ψ, u, v, r (six values).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub density: Option<Vec<f64>>,
 }
 
@@ -157,22 +133,16 @@ pub struct HybridQTable {
 #[serde(default, deny_unknown_fields)]
 pub struct P0Table {
     /// Position σ \[m\] or `"sensor"` (σ_g).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub position_sigma_m: Option<SigmaOrSensor>,
     /// Heading σ \[°\] or `"sensor"` (σ_ψ).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub heading_sigma_deg: Option<SigmaOrSensor>,
     /// Velocity σ \[m/s\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub velocity_sigma_mps: Option<f64>,
     /// Yaw-rate σ \[°/s\] or `"sensor"` (σ_r).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub yaw_rate_sigma_dps: Option<SigmaOrSensor>,
     /// Acceleration σ \[m/s²\] or `"sensor"` (σ_a).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_sigma_mps2: Option<SigmaOrSensor>,
     /// Yaw-acceleration σ \[°/s²\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub yaw_accel_sigma_dps2: Option<f64>,
 }
 
@@ -181,28 +151,20 @@ pub struct P0Table {
 #[serde(default, deny_unknown_fields)]
 pub struct NaiveCaTable {
     /// Transition model.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub model: Option<BodyModel>,
     /// Process noise.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub process_noise: Option<ProcessNoiseTable>,
     /// Gain profile of the GNSS rows.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_gain: Option<GainTable>,
     /// Gain profile of the IMU rows.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub imu_gain: Option<GainTable>,
     /// Initial velocity σ per axis \[m/s\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub init_vel_sigma_mps: Option<f64>,
     /// Initial yaw-acceleration σ \[°/s²\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub init_yaw_accel_sigma_dps2: Option<f64>,
     /// Initial heading σ when the first AHRS heading is missing \[°\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub unknown_heading_sigma_deg: Option<f64>,
     /// χ² innovation gate on GNSS fixes (default: none).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gate: Option<GateTable>,
 }
 
@@ -211,28 +173,20 @@ pub struct NaiveCaTable {
 #[serde(default, deny_unknown_fields)]
 pub struct InsEkfTable {
     /// `"none"` or `"accel_and_gyro"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub bias_states: Option<BiasStates>,
     /// Initial velocity σ per axis \[m/s\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub init_vel_sigma_mps: Option<f64>,
     /// Initial heading σ when the first AHRS heading is missing \[°\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub unknown_heading_sigma_deg: Option<f64>,
     /// Initial accelerometer-bias σ per axis \[m/s²\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_bias_init_sigma_mps2: Option<f64>,
     /// Initial gyro-bias σ \[°/s\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_bias_init_sigma_dps: Option<f64>,
     /// Accelerometer-bias random walk \[m/s²/√s\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_bias_rw_mps2_per_sqrt_s: Option<f64>,
     /// Gyro-bias random walk \[°/s/√s\].
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_bias_rw_dps_per_sqrt_s: Option<f64>,
     /// χ² innovation gate on GNSS fixes (default: none).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gate: Option<GateTable>,
 }
 
@@ -242,94 +196,65 @@ pub struct InsEkfTable {
 #[serde(default, deny_unknown_fields)]
 pub struct EsInsTable {
     /// `"3d"` (default) or `"level"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub attitude: Option<Attitude>,
     /// `"auto"` (default: the densities below on 3D streams, the sensor σ on
     /// planar ones), `"sensor"` or `"density"`.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub imu_noise: Option<ImuNoise>,
     /// Accelerometer white-noise density \[m/s²/√Hz\] (default 0.05).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_noise_density_mps2_per_sqrt_hz: Option<f64>,
     /// Gyro white-noise density \[°/s/√Hz\] (default 0.1).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_noise_density_dps_per_sqrt_hz: Option<f64>,
     /// Estimate accelerometer and gyro biases (default true).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub bias_states: Option<bool>,
     /// Initial accelerometer-bias σ per axis \[m/s²\] (default 0.05).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_bias_init_sigma_mps2: Option<f64>,
     /// Initial gyro-bias σ per axis \[°/s\] (default 0.2).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_bias_init_sigma_dps: Option<f64>,
     /// Accelerometer-bias random walk \[m/s²/√s\] (default 1e-4).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub accel_bias_rw_mps2_per_sqrt_s: Option<f64>,
     /// Gyro-bias random walk \[°/s/√s\] (default 1e-5 rad/s/√s).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gyro_bias_rw_dps_per_sqrt_s: Option<f64>,
     /// Initial velocity σ per axis without a receiver velocity \[m/s\] (default 1).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub init_vel_sigma_mps: Option<f64>,
     /// Initial roll/pitch σ \[°\] (default 2).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub init_tilt_sigma_deg: Option<f64>,
     /// Initial heading σ when no heading is known \[°\] (default 180).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub unknown_heading_sigma_deg: Option<f64>,
     /// Receiver-velocity σ per axis \[m/s\] (default 0.2).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_vel_sigma_mps: Option<f64>,
     /// χ² innovation gate of the GNSS update, the shared `gate = { chi2,
     /// reset_after_s, min_rejections }` (default: χ² 13.8, inf = off; reset
     /// after 5 s without an accepted fix and 3 rejections in a row).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gate: Option<GateTable>,
     /// Old spelling of `gate.chi2` (still accepted; not both).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_gate_chi2: Option<f64>,
     /// Old spelling of `gate.reset_after_s` \[s\] (still accepted; not both).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_reset_timeout_s: Option<f64>,
     /// Old spelling of `gate.min_rejections` (still accepted; not both).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gnss_reset_min_rejections: Option<u32>,
     /// Non-holonomic constraint (default false).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub nhc: Option<bool>,
     /// NHC σ of the lateral and vertical body velocity \[m/s\] (default 0.3).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub nhc_sigma_mps: Option<f64>,
     /// Interval of the NHC and ZUPT updates \[s\] (default 0.1).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub constraint_interval_s: Option<f64>,
     /// Zero-velocity updates (default false).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub zupt: Option<bool>,
     /// ZUPT σ per axis \[m/s\] (default 0.05).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub zupt_sigma_mps: Option<f64>,
     /// Stillness detector time constant \[s\] (default 0.5).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub zupt_window_s: Option<f64>,
     /// Largest specific-force std while still \[m/s²\] (default 0.3).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub zupt_max_accel_std_mps2: Option<f64>,
     /// Largest mean angular rate while still \[°/s\] (default 2.86 = 0.05 rad/s).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub zupt_max_gyro_dps: Option<f64>,
     /// Largest speed while still \[m/s\] (default 0.5).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub zupt_max_speed_mps: Option<f64>,
     /// σ of v_up ≈ 0 at each fix when the NHC is off \[m/s\] (default 1).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub vertical_vel_sigma_mps: Option<f64>,
     /// `"auto"` (default), `"always"` or `"never"`: when ψ is fused.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub heading_updates: Option<HeadingUpdates>,
     /// Gravity magnitude \[m/s²\] (default 9.80665).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub gravity_mps2: Option<f64>,
 }
 

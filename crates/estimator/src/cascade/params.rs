@@ -14,11 +14,8 @@ pub use crate::ParamError;
 /// Which heading rotates a GNSS increment into the discrete-time body frame
 /// (SPEC §3.2, ψ_ref of eqs 15–19).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum PsiRef {
     /// SPEC decision: the IMU heading measurement of the iteration in which the
     /// previous fix arrived (the body frame "at k−1"). If that sample had no
@@ -38,11 +35,8 @@ pub enum PsiRef {
 
 /// The frame of the trapezoidal integration of acceleration (SPEC §3.4, eq 39).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum TrapezoidFrame {
     /// Thesis eq 39: v_tr = v̂_{k−1} + ½(a_{k−1} + a_k)·dt (rotating-frame terms omitted).
     #[default]
@@ -54,11 +48,8 @@ pub enum TrapezoidFrame {
 
 /// How the two velocity pseudo-measurements are combined (SPEC §3.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Combination {
     /// Thesis eqs 43–44: z_v = ½(v_fd + v_tr), var_v = ½·var_fd.
     #[default]
@@ -76,11 +67,8 @@ pub enum Combination {
 /// not turn (v̇ = a_y), so on a steady turn the centripetal term r·u drives the
 /// sway estimate away from the truth.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum BodyFrame {
     /// Thesis eq 12: u̇ = a_x, v̇ = a_y — three decoupled axes.
     #[default]
@@ -104,11 +92,8 @@ pub enum BodyFrame {
 /// gain, G = 1 for Δt in [0.05, 0.2] s: the same v_fd enters four times at
 /// full weight, as if it were four independent measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum VelocityGain {
     /// Thesis: var_fd = 2σ_g²·G_g/span² with the GNSS rows' gain G_g, every
     /// iteration (combined with v_tr by [`Combination`]).
@@ -138,11 +123,8 @@ pub enum VelocityGain {
 /// The variance of the hybrid filter's û, v̂ rows (an improvement variant,
 /// crate README "Variants"; SPEC §3.7, eq 51).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum HybridTwistVariance {
     /// Eq 51: the combined pseudo-measurement variance var_v (the rows are
     /// skipped on iterations without a pseudo-measurement).
@@ -177,11 +159,8 @@ pub enum HybridTwistVariance {
 
 /// The hybrid filter's covariance propagation (SPEC §3.7, eq 49).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum HybridModel {
     /// F evaluated at the current ψ̂, no derivative terms in ψ (thesis).
     #[default]
@@ -193,11 +172,8 @@ pub enum HybridModel {
 
 /// When the cascade iterates (SPEC §3, §3.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum IterationRate {
     /// Once per IMU sample (thesis default).
     #[default]
@@ -213,11 +189,8 @@ pub enum IterationRate {
 /// rounding (a test checks 1e-9 over a whole run); they differ in cost.
 /// Variant order is the order a scenario file's error lists them in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum UpdatePath {
     /// The structure exploited (default, the fastest): the body filter is three
     /// decoupled 3-state axes (x, y, ψ — F, Q, P0 and H never couple them, so

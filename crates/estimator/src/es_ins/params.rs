@@ -16,11 +16,8 @@ pub const ES_INS_GATE: GateParams = GateParams {
 
 /// How the attitude is mechanised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Attitude {
     /// Full 3D attitude from the unlevelled 3D IMU reading
     /// ([`vdbench_types::Imu3d`]) when the stream carries one; level (roll =
@@ -35,11 +32,8 @@ pub enum Attitude {
 
 /// When the AHRS heading `ImuSample::psi_rad` is fused as a measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum HeadingUpdates {
     /// On planar streams (no 3D reading: the simulator's independent AHRS);
     /// off when the stream has a 3D reading, whose ψ the replay front end
@@ -56,11 +50,8 @@ pub enum HeadingUpdates {
 
 /// Where the white IMU noise of the mechanisation comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum ImuNoise {
     /// The densities below on 3D streams (real logs: the σ of
     /// [`crate::SensorNoise`] describe the planar channels, by default SPEC

@@ -76,11 +76,8 @@ pub const N_BIASED: usize = 8;
 /// Which IMU bias states the filter carries (each variant has its own static
 /// state size, so neither allocates).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Deserialize, serde::Serialize),
-    serde(rename_all = "snake_case")
-)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum BiasStates {
     /// `[x, y, v_x, v_y, ψ]` only (5 states). The simulator's IMU is unbiased
     /// by default, so this is the default.
