@@ -31,6 +31,7 @@
 //! thesis's worked values require (a fresh fix enters at G_max and is trusted
 //! fully only from the next iteration on).
 
+use crate::param_error::check_nonneg;
 use crate::ParamError;
 use vdbench_types::portable;
 
@@ -188,13 +189,7 @@ impl GainProfile {
             ("c_scale", self.c_scale),
             ("c_half", self.c_half),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: format!("{field}.{name}"),
-                    value: v,
-                    allowed: "finite and >= 0",
-                });
-            }
+            check_nonneg(format!("{field}.{name}"), v)?;
         }
         Ok(())
     }

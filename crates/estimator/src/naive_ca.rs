@@ -144,26 +144,16 @@ impl NaiveCaParams {
     /// Checks every field (densities ≥ 0, gain profiles, initial σ > 0);
     /// the error names the field.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let nonneg = |field: String, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(ParamError::OutOfRange {
-                    field,
-                    value: v,
-                    allowed: "finite and >= 0",
-                })
-            }
-        };
+        use crate::param_error::{check_nonneg, check_positive};
         match self.process_noise {
             BodyProcessNoise::Diagonal { density } => {
                 for (i, q) in density.iter().enumerate() {
-                    nonneg(format!("process_noise.density[{i}]"), *q)?;
+                    check_nonneg(format!("process_noise.density[{i}]"), *q)?;
                 }
             }
             BodyProcessNoise::WhiteJerk { jerk_psd } => {
                 for (i, q) in jerk_psd.iter().enumerate() {
-                    nonneg(format!("process_noise.jerk_psd[{i}]"), *q)?;
+                    check_nonneg(format!("process_noise.jerk_psd[{i}]"), *q)?;
                 }
             }
         }
@@ -180,13 +170,7 @@ impl NaiveCaParams {
             ),
             ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value: v,
-                    allowed: "finite and > 0",
-                });
-            }
+            check_positive(field, v)?;
         }
         Ok(())
     }

@@ -1,6 +1,7 @@
 //! Parameters of `es-ins` (every field: unit and default) and their checks.
 
 use crate::gate::{GateParams, ResetClock};
+use crate::param_error::{check_nonneg, check_positive};
 use crate::ParamError;
 
 /// The gate `es-ins` starts with: χ² 13.8 (2 dof, 99.9 %), a reset to the
@@ -231,13 +232,7 @@ impl EsInsParams {
             ("gravity_mps2", self.gravity_mps2),
         ];
         for (field, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and > 0",
-                });
-            }
+            check_positive(field, value)?;
         }
         for (field, value) in [
             (
@@ -249,13 +244,7 @@ impl EsInsParams {
                 self.gyro_bias_rw_radps_per_sqrt_s,
             ),
         ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and >= 0",
-                });
-            }
+            check_nonneg(field, value)?;
         }
         self.gate.validate("gate")?;
         Ok(())

@@ -129,6 +129,7 @@ impl Default for InsEkfParams {
 impl InsEkfParams {
     /// Checks every field: initial σ finite and > 0, random walks finite and ≥ 0.
     pub fn validate(&self) -> Result<(), ParamError> {
+        use crate::param_error::{check_nonneg, check_positive};
         let positive = [
             ("init_vel_sigma_mps", self.init_vel_sigma_mps),
             ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
@@ -142,13 +143,7 @@ impl InsEkfParams {
             ),
         ];
         for (field, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and > 0",
-                });
-            }
+            check_positive(field, value)?;
         }
         let non_negative = [
             (
@@ -161,13 +156,7 @@ impl InsEkfParams {
             ),
         ];
         for (field, value) in non_negative {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and >= 0",
-                });
-            }
+            check_nonneg(field, value)?;
         }
         if let Some(g) = &self.gate {
             g.validate("gate")?;
