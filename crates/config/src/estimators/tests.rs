@@ -145,6 +145,93 @@ fn gain_tables_start_from_their_kind() {
 /// A test-only estimator added the way a built-in one is (its code plus one
 /// registry entry, ARCHITECTURE.md "Adding an estimator"): it holds the last
 /// fix. Config, the pipeline and the driver take it without a line changed.
+/// The top-level fields of a `{:#?}` rendering, each with its text.
+fn debug_fields(pretty: &str) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    for line in pretty.lines().skip(1) {
+        match line.strip_prefix("    ") {
+            Some(rest) if !rest.starts_with(' ') && rest.contains(": ") => {
+                let (k, v) = rest.split_once(": ").unwrap_or((rest, ""));
+                out.push((k.to_string(), v.to_string()));
+            }
+            _ => {
+                if let Some(last) = out.last_mut() {
+                    last.1.push_str(line);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The fields of `got` equal to those of `default` (none, when every key
+/// reached its field).
+fn unset_fields<T: std::fmt::Debug>(got: &T, default: &T) -> Vec<String> {
+    let d = debug_fields(&format!("{default:#?}"));
+    let g = debug_fields(&format!("{got:#?}"));
+    assert_eq!(d.len(), g.len());
+    d.iter()
+        .zip(&g)
+        .filter(|(a, b)| a == b)
+        .map(|(a, _)| a.0.clone())
+        .collect()
+}
+
+/// `resolve_*` start from the estimator's `Default` and write the keys over
+/// it, so a key missing from an `overlay!` list would silently keep its
+/// default: every key set to a value that is not its default must change
+/// every field.
+#[test]
+fn every_key_reaches_its_field() {
+    let text = "name = \"x\"\n\
+        [estimators.cascade]\n\
+        gnss_gain = { kind = \"binary\", g_max = 7 }\n\
+        imu_gain = { kind = \"sliding\", g_max = 7 }\n\
+        psi_ref = \"midpoint\"\nn = 3\nbeta = 1.2\ntrapezoid_frame = \"rotating\"\n\
+        combination = \"inverse_variance\"\nbody_model = \"second_order\"\n\
+        body_frame = \"rotating\"\nvelocity_gain = \"never\"\n\
+        hybrid_twist_variance = \"body_posterior\"\nhybrid_model = \"ekf_jacobian\"\n\
+        rate = \"gnss\"\nbody_q = { density = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5] }\n\
+        hybrid_q = { density = [0.5, 0.5, 0.5, 0.5, 0.5, 0.5] }\n\
+        p0 = { position_sigma_m = 1.5, heading_sigma_deg = 3, velocity_sigma_mps = 2, \
+               yaw_rate_sigma_dps = 4, accel_sigma_mps2 = 0.5, yaw_accel_sigma_dps2 = 7 }\n\
+        update_path = \"dense\"\ngate = { chi2 = 9 }\n\
+        [estimators.naive-ca]\n\
+        model = \"second_order\"\n\
+        process_noise = { jerk_psd = [0.5, 0.5, 0.5] }\n\
+        gnss_gain = { kind = \"binary\", g_max = 7 }\n\
+        imu_gain = { kind = \"sliding\", g_max = 7 }\n\
+        init_vel_sigma_mps = 3.3\ninit_yaw_accel_sigma_dps2 = 3.3\n\
+        unknown_heading_sigma_deg = 33\ngate = { chi2 = 9 }\n\
+        [estimators.ins-ekf]\n\
+        bias_states = \"accel_and_gyro\"\ninit_vel_sigma_mps = 3.3\n\
+        unknown_heading_sigma_deg = 33\naccel_bias_init_sigma_mps2 = 0.33\n\
+        gyro_bias_init_sigma_dps = 3.3\naccel_bias_rw_mps2_per_sqrt_s = 0.033\n\
+        gyro_bias_rw_dps_per_sqrt_s = 0.033\ngate = { chi2 = 9 }\n\
+        [estimators.es-ins]\n\
+        attitude = \"level\"\nimu_noise = \"sensor\"\n\
+        accel_noise_density_mps2_per_sqrt_hz = 0.033\ngyro_noise_density_dps_per_sqrt_hz = 0.33\n\
+        bias_states = false\naccel_bias_init_sigma_mps2 = 0.033\ngyro_bias_init_sigma_dps = 0.33\n\
+        accel_bias_rw_mps2_per_sqrt_s = 0.0033\ngyro_bias_rw_dps_per_sqrt_s = 0.0033\n\
+        init_vel_sigma_mps = 3.3\ninit_tilt_sigma_deg = 3.3\nunknown_heading_sigma_deg = 33\n\
+        gnss_vel_sigma_mps = 0.33\ngate = { chi2 = 9 }\nnhc = true\nnhc_sigma_mps = 0.33\n\
+        constraint_interval_s = 0.33\nzupt = true\nzupt_sigma_mps = 0.033\nzupt_window_s = 0.33\n\
+        zupt_max_accel_std_mps2 = 0.033\nzupt_max_gyro_dps = 3.3\nzupt_max_speed_mps = 0.33\n\
+        vertical_vel_sigma_mps = 3.3\nheading_updates = \"always\"\ngravity_mps2 = 9.81\n";
+    let p = crate::load_scenario_str(text, "f.toml")
+        .unwrap()
+        .estimator_params;
+    let d = ResolvedEstimators::default();
+    assert_eq!(unset_fields(&p.cascade, &d.cascade), Vec::<String>::new());
+    assert_eq!(
+        unset_fields(&p.cascade.p0, &d.cascade.p0),
+        Vec::<String>::new()
+    );
+    assert_eq!(unset_fields(&p.naive_ca, &d.naive_ca), Vec::<String>::new());
+    assert_eq!(unset_fields(&p.ins_ekf, &d.ins_ekf), Vec::<String>::new());
+    assert_eq!(unset_fields(&p.es_ins, &d.es_ins), Vec::<String>::new());
+}
+
 mod added_estimator {
     use crate::{load_scenario_str, load_scenario_str_in};
     use vdbench_estimator::registry::testing::HOLD_FIX;
