@@ -31,11 +31,14 @@
 //! thesis's worked values require (a fresh fix enters at G_max and is trusted
 //! fully only from the next iteration on).
 
+use crate::param_error::check_nonneg;
 use crate::ParamError;
 use vdbench_types::portable;
 
 /// Which covariance-gain curve a sensor's rows follow (SPEC §3.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum ProfileKind {
     /// Eq 25: smoothing, scaling and rejected regions.
     Sliding,
@@ -186,13 +189,7 @@ impl GainProfile {
             ("c_scale", self.c_scale),
             ("c_half", self.c_half),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: format!("{field}.{name}"),
-                    value: v,
-                    allowed: "finite and >= 0",
-                });
-            }
+            check_nonneg(format!("{field}.{name}"), v)?;
         }
         Ok(())
     }

@@ -26,6 +26,11 @@ pub const MIN_FIXES: usize = 2;
 /// behaviour: Fx = 20 N gives a 2 m/s steady surge with a 2 s time constant,
 /// Mz = 1 N·m a 0.2 rad/s yaw rate.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct VehicleParams {
     /// Mass m (kg). Default 20.
     pub mass_kg: f64,
@@ -42,6 +47,7 @@ pub struct VehicleParams {
     pub coriolis: bool,
     /// Process noise: a random-walk disturbance force added to the forcing
     /// (wind, waves, terrain). Default `None` (the thesis has none).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub force_noise: Option<ForceNoiseParams>,
 }
 
@@ -55,6 +61,11 @@ pub struct VehicleParams {
 ///
 /// Default: all zero (no disturbance).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct ForceNoiseParams {
     /// Surge force random-walk intensity σ (N/√s).
     pub fx_rw_n_per_sqrt_s: f64,
@@ -64,17 +75,24 @@ pub struct ForceNoiseParams {
     pub mz_rw_nm_per_sqrt_s: f64,
 }
 
+impl VehicleParams {
+    /// The default, as a constant: the one place these values are written
+    /// (the scenario file's defaults read it too).
+    pub const DEFAULT: Self = Self {
+        mass_kg: 20.0,
+        inertia_kgm2: 5.0,
+        damping_surge_nspm: 10.0,
+        damping_sway_nspm: 40.0,
+        damping_yaw_nmsprad: 5.0,
+        coriolis: true,
+        force_noise: None,
+    };
+}
+
 impl Default for VehicleParams {
+    /// [`VehicleParams::DEFAULT`].
     fn default() -> Self {
-        Self {
-            mass_kg: 20.0,
-            inertia_kgm2: 5.0,
-            damping_surge_nspm: 10.0,
-            damping_sway_nspm: 40.0,
-            damping_yaw_nmsprad: 5.0,
-            coriolis: true,
-            force_noise: None,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -83,16 +101,24 @@ impl Default for VehicleParams {
 ///
 /// Default: all zero (an empty, invalid segment — set the times).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
 pub struct ForcingSegment {
     /// Start time (s), inclusive.
     pub t_start_s: f64,
     /// End time (s), exclusive.
     pub t_end_s: f64,
     /// Surge force Fx (N).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub fx_n: f64,
     /// Sway force Fy (N).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub fy_n: f64,
     /// Yaw moment Mz (N·m).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub mz_nm: f64,
 }
 
@@ -118,6 +144,11 @@ pub struct InitialState {
 ///
 /// Default (not from the SPEC): σ = 1 m, τ = 100 s.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
 pub struct GaussMarkovParams {
     /// Stationary standard deviation σ per axis (m).
     pub sigma_m: f64,
@@ -138,6 +169,11 @@ impl Default for GaussMarkovParams {
 ///
 /// Default: all zero (an empty, invalid outage — set the times).
 #[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Outage {
     /// Start time (s), inclusive.
     pub t_start_s: f64,
@@ -150,6 +186,11 @@ pub struct Outage {
 ///
 /// Default (not from the SPEC): 1 % of fixes, 20 m.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(deny_unknown_fields)
+)]
 pub struct OutlierParams {
     /// Probability per fix, in [0, 1].
     pub probability: f64,
@@ -168,16 +209,23 @@ impl Default for OutlierParams {
 
 /// GNSS receiver model (SPEC §2, thesis Table 3).
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct GnssParams {
     /// Fix rate (Hz). Default 1.
     pub rate_hz: f64,
     /// White-noise standard deviation per map axis (m). Default 2.5.
     pub sigma_m: f64,
     /// Optional time-correlated error added to the white noise. Default off.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub gauss_markov: Option<GaussMarkovParams>,
     /// Outages; may overlap. Default none.
     pub outages: Vec<Outage>,
     /// Optional outliers. Default off.
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
     pub outliers: Option<OutlierParams>,
 }
 
@@ -225,12 +273,14 @@ pub struct ImuParams {
 }
 
 impl Default for ImuParams {
+    /// SPEC §2 Table 3 ([`vdbench_types::spec_imu`]), no bias.
     fn default() -> Self {
+        use vdbench_types::spec_imu;
         Self {
-            rate_hz: 20.0,
-            heading_sigma_rad: 5f64.to_radians(),
-            gyro_sigma_radps: 5f64.to_radians(),
-            accel_sigma_mps2: 0.6,
+            rate_hz: spec_imu::RATE_HZ,
+            heading_sigma_rad: spec_imu::HEADING_SIGMA_DEG.to_radians(),
+            gyro_sigma_radps: spec_imu::GYRO_SIGMA_DPS.to_radians(),
+            accel_sigma_mps2: spec_imu::ACCEL_SIGMA_MPS2,
             bias: None,
         }
     }
@@ -238,6 +288,11 @@ impl Default for ImuParams {
 
 /// Integration settings.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize, serde::Serialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct SimSettings {
     /// Explicit-Euler step (s); at most the shortest sensor period. Default 0.001.
     pub dt_s: f64,
@@ -245,12 +300,18 @@ pub struct SimSettings {
     pub duration_s: f64,
 }
 
+impl SimSettings {
+    /// The default, as a constant (the scenario file's defaults read it too).
+    pub const DEFAULT: Self = Self {
+        dt_s: 0.001,
+        duration_s: 60.0,
+    };
+}
+
 impl Default for SimSettings {
+    /// [`SimSettings::DEFAULT`].
     fn default() -> Self {
-        Self {
-            dt_s: 0.001,
-            duration_s: 60.0,
-        }
+        Self::DEFAULT
     }
 }
 

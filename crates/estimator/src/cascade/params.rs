@@ -14,6 +14,8 @@ pub use crate::ParamError;
 /// Which heading rotates a GNSS increment into the discrete-time body frame
 /// (SPEC §3.2, ψ_ref of eqs 15–19).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum PsiRef {
     /// SPEC decision: the IMU heading measurement of the iteration in which the
     /// previous fix arrived (the body frame "at k−1"). If that sample had no
@@ -33,6 +35,8 @@ pub enum PsiRef {
 
 /// The frame of the trapezoidal integration of acceleration (SPEC §3.4, eq 39).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum TrapezoidFrame {
     /// Thesis eq 39: v_tr = v̂_{k−1} + ½(a_{k−1} + a_k)·dt (rotating-frame terms omitted).
     #[default]
@@ -44,6 +48,8 @@ pub enum TrapezoidFrame {
 
 /// How the two velocity pseudo-measurements are combined (SPEC §3.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Combination {
     /// Thesis eqs 43–44: z_v = ½(v_fd + v_tr), var_v = ½·var_fd.
     #[default]
@@ -61,6 +67,8 @@ pub enum Combination {
 /// not turn (v̇ = a_y), so on a steady turn the centripetal term r·u drives the
 /// sway estimate away from the truth.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum BodyFrame {
     /// Thesis eq 12: u̇ = a_x, v̇ = a_y — three decoupled axes.
     #[default]
@@ -84,6 +92,8 @@ pub enum BodyFrame {
 /// gain, G = 1 for Δt in [0.05, 0.2] s: the same v_fd enters four times at
 /// full weight, as if it were four independent measurements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum VelocityGain {
     /// Thesis: var_fd = 2σ_g²·G_g/span² with the GNSS rows' gain G_g, every
     /// iteration (combined with v_tr by [`Combination`]).
@@ -113,6 +123,8 @@ pub enum VelocityGain {
 /// The variance of the hybrid filter's û, v̂ rows (an improvement variant,
 /// crate README "Variants"; SPEC §3.7, eq 51).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum HybridTwistVariance {
     /// Eq 51: the combined pseudo-measurement variance var_v (the rows are
     /// skipped on iterations without a pseudo-measurement).
@@ -147,6 +159,8 @@ pub enum HybridTwistVariance {
 
 /// The hybrid filter's covariance propagation (SPEC §3.7, eq 49).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum HybridModel {
     /// F evaluated at the current ψ̂, no derivative terms in ψ (thesis).
     #[default]
@@ -158,6 +172,8 @@ pub enum HybridModel {
 
 /// When the cascade iterates (SPEC §3, §3.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum IterationRate {
     /// Once per IMU sample (thesis default).
     #[default]
@@ -171,18 +187,52 @@ pub enum IterationRate {
 
 /// Which Kalman-core path the filters use. All give the same output up to
 /// rounding (a test checks 1e-9 over a whole run); they differ in cost.
+/// Variant order is the order a scenario file's error lists them in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum UpdatePath {
-    /// Full matrices: `kalman::predict` and the batch `kalman::update_dense`.
-    Dense,
-    /// Full-matrix predict, `kalman::update_sequential` (one scalar row at a time).
-    Sequential,
     /// The structure exploited (default, the fastest): the body filter is three
     /// decoupled 3-state axes (x, y, ψ — F, Q, P0 and H never couple them, so
     /// P stays block diagonal), and every row of both filters measures one
     /// state directly (`kalman::update_unit_rows`, O(N²) per row).
     #[default]
     Structured,
+    /// Full matrices: `kalman::predict` and the batch `kalman::update_dense`.
+    Dense,
+    /// Full-matrix predict, `kalman::update_sequential` (one scalar row at a time).
+    Sequential,
+}
+
+/// The open-loop velocity bias factor β multiplying v_fd (SPEC §3.3),
+/// checked once where it is made ([`Beta::new`]: finite and > 0), so the
+/// cascade, its `cascade-b<β>` names and the scenario key share one rule
+/// and nothing downstream checks it again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Beta(f64);
+
+impl Beta {
+    /// β = 1: no bias correction (the default; the thesis uses 1.35 from its
+    /// Figure 23 on).
+    pub const ONE: Self = Self(1.0);
+
+    /// `value` if it is finite and > 0 (field name `beta` in the error).
+    pub fn new(value: f64) -> Result<Self, ParamError> {
+        check_positive("beta", value)?;
+        Ok(Self(value))
+    }
+
+    /// The factor.
+    pub const fn get(self) -> f64 {
+        self.0
+    }
+}
+
+impl Default for Beta {
+    /// [`Beta::ONE`].
+    fn default() -> Self {
+        Self::ONE
+    }
 }
 
 /// Process noise of the 6-state hybrid filter: Q = diag(density)·dt in the
@@ -304,8 +354,9 @@ pub struct CascadeParams {
     /// (default 2, the thesis minimum; SPEC §3.3).
     pub n: usize,
     /// Open-loop velocity bias factor β multiplying v_fd (default 1.0; the
-    /// thesis uses 1.35 from its Figure 23 on; SPEC §3.3).
-    pub beta: f64,
+    /// thesis uses 1.35 from its Figure 23 on; SPEC §3.3), checked on
+    /// construction.
+    pub beta: Beta,
     /// Frame of the trapezoidal integration (SPEC §3.4).
     pub trapezoid_frame: TrapezoidFrame,
     /// Combination rule of the pseudo-measurements (SPEC §3.5).
@@ -347,7 +398,7 @@ impl Default for CascadeParams {
             imu_gain: GainProfile::binary_default(),
             psi_ref: PsiRef::default(),
             n: 2,
-            beta: 1.0,
+            beta: Beta::ONE,
             trapezoid_frame: TrapezoidFrame::default(),
             combination: Combination::default(),
             body_model: BodyModel::default(),
@@ -416,15 +467,14 @@ impl CascadeParams {
 use crate::param_error::{check_nonneg, check_positive, out_of_range};
 
 impl CascadeParams {
-    /// Checks every field; the error names the first offending field and its
-    /// allowed range.
+    /// Checks every field but β (a [`Beta`] is checked when made); the error
+    /// names the first offending field and its allowed range.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.gnss_gain.validate("gnss_gain")?;
         self.imu_gain.validate("imu_gain")?;
         if !(1..=MAX_WINDOW_N).contains(&self.n) {
             return Err(out_of_range("n", self.n as f64, "an integer in 1..=64"));
         }
-        check_positive("beta", self.beta)?;
         match self.body_q {
             BodyProcessNoise::Diagonal { density } => {
                 for (i, q) in density.iter().enumerate() {
@@ -475,7 +525,7 @@ mod tests {
         let p = CascadeParams::default();
         assert_eq!(p.validate(), Ok(()));
         assert_eq!(p.n, 2);
-        assert_eq!(p.beta, 1.0);
+        assert_eq!(p.beta.get(), 1.0);
         assert_eq!(p.gnss_gain, GainProfile::sliding_default());
         assert_eq!(p.imu_gain, GainProfile::binary_default());
         assert_eq!(p.psi_ref, PsiRef::ImuAtPreviousFix);
@@ -512,13 +562,13 @@ mod tests {
         }
         .validate()
         .is_ok());
-        assert_eq!(
-            err(CascadeParams {
-                beta: 0.0,
-                ..Default::default()
-            }),
-            ("beta".into(), 0.0)
-        );
+        for bad in [0.0, -1.0, f64::INFINITY] {
+            assert!(
+                matches!(Beta::new(bad), Err(ParamError::OutOfRange { field, value, .. }) if field == "beta" && value == bad)
+            );
+        }
+        assert!(Beta::new(f64::NAN).is_err());
+        assert_eq!(Beta::new(1.35).map(Beta::get), Ok(1.35));
         let q = BodyProcessNoise::Diagonal {
             density: [0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         };

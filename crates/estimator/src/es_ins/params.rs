@@ -1,6 +1,7 @@
 //! Parameters of `es-ins` (every field: unit and default) and their checks.
 
 use crate::gate::{GateParams, ResetClock};
+use crate::param_error::{check_nonneg, check_positive};
 use crate::ParamError;
 
 /// The gate `es-ins` starts with: χ² 13.8 (2 dof, 99.9 %), a reset to the
@@ -16,11 +17,14 @@ pub const ES_INS_GATE: GateParams = GateParams {
 
 /// How the attitude is mechanised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Attitude {
     /// Full 3D attitude from the unlevelled 3D IMU reading
     /// ([`vdbench_types::Imu3d`]) when the stream carries one; level (roll =
     /// pitch = 0, from the planar channels) when it does not (the simulator).
     #[default]
+    #[cfg_attr(feature = "serde", serde(rename = "3d"))]
     ThreeD,
     /// Always level, from the front end's levelled planar channels (a_x, a_y,
     /// r) — the planar model of the other estimators (the ablation of 3D attitude).
@@ -29,6 +33,8 @@ pub enum Attitude {
 
 /// When the AHRS heading `ImuSample::psi_rad` is fused as a measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum HeadingUpdates {
     /// On planar streams (no 3D reading: the simulator's independent AHRS);
     /// off when the stream has a 3D reading, whose ψ the replay front end
@@ -45,6 +51,8 @@ pub enum HeadingUpdates {
 
 /// Where the white IMU noise of the mechanisation comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum ImuNoise {
     /// The densities below on 3D streams (real logs: the σ of
     /// [`crate::SensorNoise`] describe the planar channels, by default SPEC
@@ -224,13 +232,7 @@ impl EsInsParams {
             ("gravity_mps2", self.gravity_mps2),
         ];
         for (field, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and > 0",
-                });
-            }
+            check_positive(field, value)?;
         }
         for (field, value) in [
             (
@@ -242,13 +244,7 @@ impl EsInsParams {
                 self.gyro_bias_rw_radps_per_sqrt_s,
             ),
         ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and >= 0",
-                });
-            }
+            check_nonneg(field, value)?;
         }
         self.gate.validate("gate")?;
         Ok(())
