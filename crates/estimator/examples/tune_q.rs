@@ -93,6 +93,20 @@ fn mean_scores(params: &CascadeParams, data: &[SimOutput], noise: SensorNoise) -
     }
 }
 
+/// [`mean_scores`] of `base` with its body Q replaced by `body_q`.
+fn mean_scores_with_body_q(
+    base: &CascadeParams,
+    body_q: BodyProcessNoise,
+    data: &[SimOutput],
+    noise: SensorNoise,
+) -> Scores {
+    let params = CascadeParams {
+        body_q,
+        ..base.clone()
+    };
+    mean_scores(&params, data, noise)
+}
+
 const JERK_GRID: [f64; 17] = [
     1e-7, 1e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0,
     100.0,
@@ -147,14 +161,7 @@ fn stage_linear(base: &CascadeParams, data: &[SimOutput], noise: SensorNoise) ->
     let mut best_lin: Option<(Axis, f64)> = None;
     for cand in grid() {
         let q = body_q(cand, same_form(cand)).expect("same form");
-        let s = mean_scores(
-            &CascadeParams {
-                body_q: q,
-                ..base.clone()
-            },
-            data,
-            noise,
-        );
+        let s = mean_scores_with_body_q(base, q, data, noise);
         println!(
             "  {cand:?}: vel {:.4}  pos {:.4}",
             s.vel_rmse_mps, s.pos_rmse_m
@@ -183,14 +190,7 @@ fn stage_heading(
     let mut best_h: Option<(Axis, f64)> = None;
     for cand in grid().into_iter().filter(|c| body_q(lin, *c).is_some()) {
         let q = body_q(lin, cand).expect("same form");
-        let s = mean_scores(
-            &CascadeParams {
-                body_q: q,
-                ..base.clone()
-            },
-            data,
-            noise,
-        );
+        let s = mean_scores_with_body_q(base, q, data, noise);
         println!(
             "  {cand:?}: nees {:.3}  heading {:.4} deg  yaw rate {:.4} dps  pos {:.4}  vel {:.4}",
             s.nees_heading, s.heading_rmse_deg, s.yaw_rate_rmse_dps, s.pos_rmse_m, s.vel_rmse_mps
@@ -251,11 +251,7 @@ fn timing(tuned: &CascadeParams, out: &SimOutput, noise: SensorNoise) {
     // Timing: one iteration per IMU sample on each path, the first data set
     // replayed; the fastest of 10 passes of 20 runs (a shared machine's load
     // only ever adds time).
-    for path in [
-        UpdatePath::Dense,
-        UpdatePath::Sequential,
-        UpdatePath::Structured,
-    ] {
+    for path in UpdatePath::ALL {
         let p = CascadeParams {
             update_path: path,
             ..tuned.clone()

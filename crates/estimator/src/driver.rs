@@ -122,6 +122,20 @@ pub fn run_streams(
     Ok(report)
 }
 
+/// A sample of a level IMU at rest facing map x (zero heading, yaw rate and
+/// specific force): what the crate's tests feed where only the fixes matter.
+#[cfg(test)]
+pub(crate) fn still_imu(t_s: f64) -> ImuSample {
+    ImuSample {
+        t_s,
+        psi_rad: 0.0,
+        r_radps: 0.0,
+        ax_mps2: 0.0,
+        ay_mps2: 0.0,
+        imu3d: None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,16 +176,7 @@ mod tests {
         }
     }
 
-    fn imu(t_s: f64) -> ImuSample {
-        ImuSample {
-            t_s,
-            psi_rad: 0.0,
-            r_radps: 0.0,
-            ax_mps2: 0.0,
-            ay_mps2: 0.0,
-            imu3d: None,
-        }
-    }
+    use super::still_imu as imu;
 
     fn run(
         gnss: &[GnssFix],

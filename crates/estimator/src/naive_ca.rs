@@ -48,6 +48,7 @@ use crate::gain::GainProfile;
 use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::ins_ekf::{body_velocity_and_cov, velocity_heading_cov};
 use crate::kalman;
+use crate::param_error::check_positive;
 use crate::ParamError;
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 
@@ -180,13 +181,7 @@ impl NaiveCaParams {
             ),
             ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value: v,
-                    allowed: "finite and > 0",
-                });
-            }
+            check_positive(field, v)?;
         }
         Ok(())
     }
@@ -512,29 +507,28 @@ mod tests {
         assert_relative_eq!(x2[X], 0.1025, epsilon = 1e-15);
     }
 
-    #[test]
-    fn measurement_rows_rotate_with_the_measured_heading_and_apply_gains() {
-        let params = NaiveCaParams::default();
-        let noise = SensorNoise::default();
+    /// The measurement rows at `t_s` with default parameters and noise, a
+    /// held (not fresh) fix at (1, 2) taken at `fix_t_s`, the IMU reading
+    /// ψ = `psi_imu`, r = 0.1 and a forward 1 m/s², the predicted ψ 0.
+    fn rows_with_fix(fix_t_s: f64, t_s: f64, psi_imu: f64) -> Rows {
         let held = HeldFix {
-            fix: GnssFix {
-                t_s: 1.0,
-                x_m: 1.0,
-                y_m: 2.0,
-                vel_enu_mps: None,
-                sigma_m: None,
-            },
+            fix: GnssFix::position(fix_t_s, 1.0, 2.0),
             fresh: false,
         };
-        // ψ_imu = 90°: a body-forward 1 m/s² is map +y.
-        let rows = measurement_rows(
-            1.05,
+        measurement_rows(
+            t_s,
             Some(&held),
-            &imu(1.05, FRAC_PI_2, 0.1, 1.0),
+            &imu(t_s, psi_imu, 0.1, 1.0),
             0.0,
-            &params,
-            &noise,
-        );
+            &NaiveCaParams::default(),
+            &SensorNoise::default(),
+        )
+    }
+
+    #[test]
+    fn measurement_rows_rotate_with_the_measured_heading_and_apply_gains() {
+        // ψ_imu = 90°: a body-forward 1 m/s² is map +y.
+        let rows = rows_with_fix(1.0, 1.05, FRAC_PI_2);
         assert_relative_eq!(rows.z[4], 0.0, epsilon = 1e-15);
         assert_relative_eq!(rows.z[5], 1.0, epsilon = 1e-15);
         // Sliding profile at age 0.05 s: G = 1 (SPEC §3.1 worked values).
@@ -542,24 +536,10 @@ mod tests {
         assert_relative_eq!(rows.r_var[0], 6.25);
         assert_relative_eq!(rows.r_var[4], 0.36, epsilon = 1e-15);
         // Age 0.5 s: rejected region, G = 10.
-        let rows = measurement_rows(
-            1.5,
-            Some(&held),
-            &imu(1.5, FRAC_PI_2, 0.1, 1.0),
-            0.0,
-            &params,
-            &noise,
-        );
+        let rows = rows_with_fix(1.0, 1.5, FRAC_PI_2);
         assert_relative_eq!(rows.r_var[0], 62.5, epsilon = 1e-12);
         // NaN heading: the predicted heading (here 0) rotates; the ψ row is NaN (skipped).
-        let rows = measurement_rows(
-            1.5,
-            Some(&held),
-            &imu(1.5, f64::NAN, 0.1, 1.0),
-            0.0,
-            &params,
-            &noise,
-        );
+        let rows = rows_with_fix(1.0, 1.5, f64::NAN);
         assert_eq!((rows.z[4], rows.z[5]), (1.0, 0.0));
         assert!(rows.z[2].is_nan());
     }
@@ -570,26 +550,7 @@ mod tests {
         // x = 0: every used row has K = 0.5 and the rows are independent.
         // fix (1, 2), G = 1 → x = 0.5, y = 1, P_xx = 3.125; ψ_imu = 90° → ψ = 45°;
         // r = 0.1 → 0.05; a_map = (0, 1) → a_y = 0.5. Velocity untouched.
-        let params = NaiveCaParams::default();
-        let noise = SensorNoise::default();
-        let held = HeldFix {
-            fix: GnssFix {
-                t_s: 0.0,
-                x_m: 1.0,
-                y_m: 2.0,
-                vel_enu_mps: None,
-                sigma_m: None,
-            },
-            fresh: false,
-        };
-        let rows = measurement_rows(
-            0.05,
-            Some(&held),
-            &imu(0.05, FRAC_PI_2, 0.1, 1.0),
-            0.0,
-            &params,
-            &noise,
-        );
+        let rows = rows_with_fix(0.0, 0.05, FRAC_PI_2);
         let mut x = NaiveState::zeros();
         let mut p = NaiveCov::identity();
         for (row, &s) in MEASURED.iter().enumerate() {

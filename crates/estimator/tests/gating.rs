@@ -19,14 +19,14 @@ fn fix(t_s: f64, x_m: f64) -> GnssFix {
     }
 }
 
-/// 20 Hz IMU at rest for `duration_s`, 1 Hz fixes at x = `x_of(t)`; the
-/// last estimate.
-fn run(cfg: &EstimatorConfig, duration_s: f64, x_of: &dyn Fn(f64) -> f64) -> Estimate {
+/// 20 Hz IMU at rest for `duration_s`, 1 Hz fixes at x = `x_of(t)`; every
+/// estimate, in order.
+fn estimates(cfg: &EstimatorConfig, duration_s: f64, x_of: &dyn Fn(f64) -> f64) -> Vec<Estimate> {
     let mut est = cfg
         .try_build(&SensorNoise::default())
         .expect("valid parameters");
-    let mut last = None;
     let n = (duration_s * 20.0).round() as usize;
+    let mut out = Vec::new();
     for k in 0..=n {
         let t = k as f64 / 20.0;
         if k % 20 == 0 {
@@ -40,11 +40,14 @@ fn run(cfg: &EstimatorConfig, duration_s: f64, x_of: &dyn Fn(f64) -> f64) -> Est
             ay_mps2: 0.0,
             imu3d: None,
         };
-        if let Some(e) = est.on_imu(&imu) {
-            last = Some(e);
-        }
+        out.extend(est.on_imu(&imu));
     }
-    last.expect("estimates")
+    out
+}
+
+/// The last of [`estimates`].
+fn run(cfg: &EstimatorConfig, duration_s: f64, x_of: &dyn Fn(f64) -> f64) -> Estimate {
+    *estimates(cfg, duration_s, x_of).last().expect("estimates")
 }
 
 fn configs(gate: Option<GateParams>) -> Vec<EstimatorConfig> {
@@ -113,28 +116,7 @@ fn gated_filters_do_not_initialise_on_a_fix_that_disagrees_with_the_next() {
     // fixes at t = 1 and 2 s, so their first estimate is at t = 2 s near 0.
     let x_of = |t: f64| if t < 0.5 { 50.0 } else { 0.0 };
     for cfg in configs(Some(GateParams::default())) {
-        let mut est = cfg
-            .try_build(&SensorNoise::default())
-            .expect("valid parameters");
-        let mut first = None;
-        for k in 0..=60 {
-            let t = k as f64 / 20.0;
-            if k % 20 == 0 {
-                est.on_gnss(&fix(t, x_of(t)));
-            }
-            let imu = ImuSample {
-                t_s: t,
-                psi_rad: 0.0,
-                r_radps: 0.0,
-                ax_mps2: 0.0,
-                ay_mps2: 0.0,
-                imu3d: None,
-            };
-            if let Some(e) = est.on_imu(&imu) {
-                first.get_or_insert(e);
-            }
-        }
-        let e = first.expect("initialised");
+        let e = *estimates(&cfg, 3.0, &x_of).first().expect("initialised");
         assert_eq!(e.t_s, 2.0, "{}", cfg.name());
         assert!(e.x_m.abs() < 1e-9, "{}: {e:?}", cfg.name());
     }

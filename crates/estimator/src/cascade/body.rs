@@ -358,11 +358,7 @@ mod tests {
     #[test]
     fn predict_by_hand_all_paths() {
         let q = BodyProcessNoise::Diagonal { density: [0.1; 9] };
-        for path in [
-            UpdatePath::Dense,
-            UpdatePath::Sequential,
-            UpdatePath::Structured,
-        ] {
+        for path in UpdatePath::ALL {
             let mut f = filter();
             f.predict(0.1, BodyModel::Thesis, &q, path);
             assert_relative_eq!(f.get(X_R), 1.05, epsilon = 1e-15);
@@ -416,11 +412,7 @@ mod tests {
         let z = BodyMeas::from_column_slice(&[1.5, 0.0, -pi + 0.05, 0.8, 0.0, 0.0, 0.0, 0.0]);
         let inf = f64::INFINITY;
         let r = BodyMeas::from_column_slice(&[1.0, inf, 0.01, 0.25, f64::NAN, inf, inf, inf]);
-        for path in [
-            UpdatePath::Dense,
-            UpdatePath::Sequential,
-            UpdatePath::Structured,
-        ] {
+        for path in UpdatePath::ALL {
             let mut f = filter();
             let used = f.update(&z, &r, path);
             assert_eq!(used, 3, "{path:?}");
@@ -449,11 +441,7 @@ mod tests {
         let nan = f64::NAN;
         let z = BodyMeas::from_column_slice(&[1.5, nan, nan, nan, nan, nan, nan, nan]);
         let r = BodyMeas::from_column_slice(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]);
-        for path in [
-            UpdatePath::Dense,
-            UpdatePath::Sequential,
-            UpdatePath::Structured,
-        ] {
+        for path in UpdatePath::ALL {
             let mut f = filter();
             f.predict(0.1, BodyModel::Thesis, &q, path);
             f.update(&z, &r, path);
@@ -520,11 +508,7 @@ mod tests {
     fn rotating_covariance_couples_the_axes_all_paths() {
         let q = BodyProcessNoise::Diagonal { density: [0.0; 9] };
         let nan = f64::NAN;
-        for path in [
-            UpdatePath::Dense,
-            UpdatePath::Sequential,
-            UpdatePath::Structured,
-        ] {
+        for path in UpdatePath::ALL {
             let mut f = filter();
             assert!(!f.is_coupled());
             f.predict_in_frame(0.1, BodyModel::Thesis, BodyFrame::Rotating, &q, path);
@@ -555,11 +539,7 @@ mod tests {
     #[test]
     fn thesis_frame_stays_decoupled() {
         let q = BodyProcessNoise::Diagonal { density: [0.1; 9] };
-        for path in [
-            UpdatePath::Dense,
-            UpdatePath::Sequential,
-            UpdatePath::Structured,
-        ] {
+        for path in UpdatePath::ALL {
             let (mut a, mut b) = (filter(), filter());
             a.predict(0.1, BodyModel::Thesis, &q, path);
             b.predict_in_frame(0.1, BodyModel::Thesis, BodyFrame::Thesis, &q, path);

@@ -185,11 +185,7 @@ mod tests {
     /// P_yu = dt·P_uu = 0.004; Q = diag(0.01, 0.01, 1e6…)·dt adds 0.001 and 1e5.
     #[test]
     fn predict_quarter_turn_by_hand() {
-        for path in [
-            UpdatePath::Dense,
-            UpdatePath::Sequential,
-            UpdatePath::Structured,
-        ] {
+        for path in UpdatePath::ALL {
             predict_quarter_turn(path);
         }
     }
@@ -225,11 +221,7 @@ mod tests {
     fn update_by_hand_all_paths() {
         let z = HybridState::from_column_slice(&[11.0, 19.0, 0.2, 2.1, 0.5, 0.1]);
         let r = HybridState::from_column_slice(&[1.0, 3.0, 0.01, 0.04, f64::INFINITY, f64::NAN]);
-        for path in [
-            UpdatePath::Dense,
-            UpdatePath::Sequential,
-            UpdatePath::Structured,
-        ] {
+        for path in UpdatePath::ALL {
             let mut f = filter(0.0);
             assert_eq!(f.update(&z, &r, path), 4);
             assert_relative_eq!(f.x[XM], 10.5, epsilon = 1e-14);

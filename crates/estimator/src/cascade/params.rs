@@ -214,6 +214,12 @@ impl Default for HybridProcessNoise {
     }
 }
 
+impl UpdatePath {
+    /// Every path, for the tests and benches that run each (the output must
+    /// agree across them).
+    pub const ALL: [Self; 3] = [Self::Dense, Self::Sequential, Self::Structured];
+}
+
 /// A standard deviation of the initial covariance: the matching sensor's σ
 /// (SPEC §3.8) or an explicit value.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -269,26 +269,11 @@ mod tests {
     /// v subtracts 0.2·1·0.05 = 0.01 → (1.025, 0.48).
     #[test]
     fn trapezoid_by_hand_both_frames() {
-        let body = trapezoid(
-            TrapezoidFrame::Body,
-            [1.0, 0.5],
-            [0.2, -0.4],
-            [0.6, 0.0],
-            0.1,
-            0.3,
-            0.05,
-        );
+        let step = |frame| trapezoid(frame, [1.0, 0.5], [0.2, -0.4], [0.6, 0.0], 0.1, 0.3, 0.05);
+        let body = step(TrapezoidFrame::Body);
         assert_relative_eq!(body[0], 1.02, epsilon = 1e-15);
         assert_relative_eq!(body[1], 0.49, epsilon = 1e-15);
-        let rot = trapezoid(
-            TrapezoidFrame::Rotating,
-            [1.0, 0.5],
-            [0.2, -0.4],
-            [0.6, 0.0],
-            0.1,
-            0.3,
-            0.05,
-        );
+        let rot = step(TrapezoidFrame::Rotating);
         assert_relative_eq!(rot[0], 1.025, epsilon = 1e-15);
         assert_relative_eq!(rot[1], 0.48, epsilon = 1e-15);
         // var_tr = 0.04 + ½·0.05²·0.6² = 0.04 + 0.00045.

@@ -73,7 +73,7 @@ use vdbench_types::wrap_angle;
 
 use crate::gate::{GateDecision, GateState};
 use crate::ins_ekf::body_velocity_and_cov;
-use crate::pending::{buffer_fix, PENDING_CAPACITY};
+use crate::pending::{buffer_fix, take_start_fix, PENDING_CAPACITY};
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 use nav::{Control, Cov, ErrVec, NoiseVars, Nominal, BA, BG, MOUNT, N, P, TH, V};
 
@@ -865,13 +865,7 @@ impl Estimator for EsIns {
         }
         let t = imu.t_s;
         let Some(mut run) = self.running.take() else {
-            let fix = self
-                .pending
-                .iter()
-                .rev()
-                .find(|f| f.t_s <= t + 1e-9)
-                .copied()?;
-            self.pending.retain(|f| f.t_s > t + 1e-9);
+            let fix = take_start_fix(&mut self.pending, t)?;
             // A 3D stream (a real log) may start in motion: without a
             // receiver velocity, wait for a second fix and start from the
             // velocity of the two (a planar stream keeps the prior, so the

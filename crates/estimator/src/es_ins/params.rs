@@ -224,13 +224,7 @@ impl EsInsParams {
             ("gravity_mps2", self.gravity_mps2),
         ];
         for (field, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and > 0",
-                });
-            }
+            crate::param_error::check_positive(field, value)?;
         }
         for (field, value) in [
             (
@@ -242,13 +236,7 @@ impl EsInsParams {
                 self.gyro_bias_rw_radps_per_sqrt_s,
             ),
         ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and >= 0",
-                });
-            }
+            crate::param_error::check_nonneg(field, value)?;
         }
         self.gate.validate("gate")?;
         Ok(())

@@ -1,7 +1,7 @@
 //! Hand-made streams with known answers for `es-ins`.
 
 use super::*;
-use crate::driver::run_streams;
+use crate::driver::{run_streams, still_imu};
 use vdbench_types::Imu3d;
 
 const G: f64 = 9.806_65;
@@ -81,16 +81,7 @@ fn tilted_mount_at_rest_initialises_level_and_stays_put() {
 #[test]
 fn planar_stream_runs_level_and_tracks_a_constant_velocity() {
     // 2 m/s east, ψ = 0, no forces: the AHRS heading is exact, fixes exact.
-    let imu: Vec<ImuSample> = (0..=600)
-        .map(|k| ImuSample {
-            t_s: k as f64 * 0.05,
-            psi_rad: 0.0,
-            r_radps: 0.0,
-            ax_mps2: 0.0,
-            ay_mps2: 0.0,
-            imu3d: None,
-        })
-        .collect();
+    let imu: Vec<ImuSample> = (0..=600).map(|k| still_imu(k as f64 * 0.05)).collect();
     let gnss = fixes(31, |t| (2.0 * t, 0.0));
     let mut est = EsIns::new(EsInsParams::default(), noise()).expect("valid parameters");
     let out = run(&mut est, &gnss, &imu);
@@ -102,16 +93,7 @@ fn planar_stream_runs_level_and_tracks_a_constant_velocity() {
 
 #[test]
 fn an_outlier_is_gated_and_a_sustained_jump_resets() {
-    let imu: Vec<ImuSample> = (0..=1200)
-        .map(|k| ImuSample {
-            t_s: k as f64 * 0.05,
-            psi_rad: 0.0,
-            r_radps: 0.0,
-            ax_mps2: 0.0,
-            ay_mps2: 0.0,
-            imu3d: None,
-        })
-        .collect();
+    let imu: Vec<ImuSample> = (0..=1200).map(|k| still_imu(k as f64 * 0.05)).collect();
     // Standing at the origin; a 30 m outlier at 20 s; from 40 s on the
     // fixes (truly) say 100 m east.
     let gnss = fixes(61, |t| {

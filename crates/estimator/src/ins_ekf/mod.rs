@@ -48,7 +48,8 @@ use vdbench_types::{body_from_map, wrap_angle};
 
 use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::kalman;
-use crate::pending::{buffer_fix, PENDING_CAPACITY};
+use crate::param_error::{check_nonneg, check_positive};
+use crate::pending::{buffer_fix, take_start_fix, PENDING_CAPACITY};
 use crate::{Estimate, Estimator, GnssFix, ImuSample, ParamError, SensorNoise};
 
 /// Map x \[m\].
@@ -140,13 +141,7 @@ impl InsEkfParams {
             ),
         ];
         for (field, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and > 0",
-                });
-            }
+            check_positive(field, value)?;
         }
         let non_negative = [
             (
@@ -159,13 +154,7 @@ impl InsEkfParams {
             ),
         ];
         for (field, value) in non_negative {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(ParamError::OutOfRange {
-                    field: field.into(),
-                    value,
-                    allowed: "finite and >= 0",
-                });
-            }
+            check_nonneg(field, value)?;
         }
         if let Some(g) = &self.gate {
             g.validate("gate")?;
@@ -584,13 +573,7 @@ impl<const N: usize> Filter<N> {
         };
         let Some(mut run) = self.running.take() else {
             // Initialise on the latest fix at or before this sample.
-            let fix = self
-                .pending
-                .iter()
-                .rev()
-                .find(|f| f.t_s <= t + 1e-9)
-                .copied()?;
-            self.pending.retain(|f| f.t_s > t + 1e-9);
+            let fix = take_start_fix(&mut self.pending, t)?;
             if !self.init_fix_agrees(fix) {
                 return None;
             }

@@ -79,14 +79,7 @@ fn a_registered_entry_resolves_by_name_and_runs_through_the_driver() {
     let mut est = config.try_build(&SensorNoise::default()).unwrap();
     let fix = |t_s: f64, x_m: f64| GnssFix::position(t_s, x_m, -x_m);
     let imu: Vec<ImuSample> = (0..40)
-        .map(|i| ImuSample {
-            t_s: 0.05 * f64::from(i),
-            psi_rad: 0.0,
-            r_radps: 0.0,
-            ax_mps2: 0.0,
-            ay_mps2: 0.0,
-            imu3d: None,
-        })
+        .map(|i| driver::still_imu(0.05 * f64::from(i)))
         .collect();
     let mut out = Vec::new();
     driver::run_streams(&mut *est, &[fix(0.0, 1.0), fix(1.0, 2.0)], &imu, &mut |e| {
