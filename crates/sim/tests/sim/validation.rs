@@ -44,136 +44,106 @@ fn bias(s: &mut SimScenario) -> &mut ImuBiasParams {
     s.imu.bias.as_mut().unwrap()
 }
 
-/// (field, mutation, bad values, allowed text).
+/// The fields that must be > 0 and finite.
+fn positive() -> Vec<(&'static str, Mutation)> {
+    vec![
+        ("vehicle.mass_kg", |s, v| s.vehicle.mass_kg = v),
+        ("vehicle.inertia_kgm2", |s, v| s.vehicle.inertia_kgm2 = v),
+        ("gnss.rate_hz", |s, v| s.gnss.rate_hz = v),
+        ("gnss.gauss_markov.tau_s", |s, v| gm(s).tau_s = v),
+        ("imu.rate_hz", |s, v| s.imu.rate_hz = v),
+        ("sim.dt_s", |s, v| s.sim.dt_s = v),
+        ("sim.duration_s", |s, v| s.sim.duration_s = v),
+    ]
+}
+
+/// The fields that must be >= 0 and finite.
+fn non_negative() -> Vec<(&'static str, Mutation)> {
+    vec![
+        ("vehicle.damping_surge_nspm", |s, v| {
+            s.vehicle.damping_surge_nspm = v
+        }),
+        ("vehicle.damping_sway_nspm", |s, v| {
+            s.vehicle.damping_sway_nspm = v
+        }),
+        ("vehicle.damping_yaw_nmsprad", |s, v| {
+            s.vehicle.damping_yaw_nmsprad = v
+        }),
+        ("forcing[1].t_start_s", |s, v| s.forcing[1].t_start_s = v),
+        ("gnss.sigma_m", |s, v| s.gnss.sigma_m = v),
+        ("gnss.gauss_markov.sigma_m", |s, v| gm(s).sigma_m = v),
+        ("gnss.outliers.magnitude_m", |s, v| ol(s).magnitude_m = v),
+        ("imu.heading_sigma_rad", |s, v| s.imu.heading_sigma_rad = v),
+        ("imu.gyro_sigma_radps", |s, v| s.imu.gyro_sigma_radps = v),
+        ("imu.accel_sigma_mps2", |s, v| s.imu.accel_sigma_mps2 = v),
+        ("imu.bias.accel_bias_rw_mps2_per_sqrt_s", |s, v| {
+            bias(s).accel_bias_rw_mps2_per_sqrt_s = v
+        }),
+        ("imu.bias.gyro_bias_rw_radps_per_sqrt_s", |s, v| {
+            bias(s).gyro_bias_rw_radps_per_sqrt_s = v
+        }),
+    ]
+}
+
+/// The fields that take any finite value.
+fn finite() -> Vec<(&'static str, Mutation)> {
+    vec![
+        ("forcing[0].fx_n", |s, v| s.forcing[0].fx_n = v),
+        ("forcing[0].fy_n", |s, v| s.forcing[0].fy_n = v),
+        ("forcing[1].mz_nm", |s, v| s.forcing[1].mz_nm = v),
+        ("initial.x_m", |s, v| s.initial.x_m = v),
+        ("initial.y_m", |s, v| s.initial.y_m = v),
+        ("initial.psi_rad", |s, v| s.initial.psi_rad = v),
+        ("initial.u_mps", |s, v| s.initial.u_mps = v),
+        ("initial.v_mps", |s, v| s.initial.v_mps = v),
+        ("initial.r_radps", |s, v| s.initial.r_radps = v),
+        ("gnss.outages[0].t_start_s", |s, v| {
+            s.gnss.outages[0].t_start_s = v
+        }),
+        ("imu.bias.accel_bias_mps2[0]", |s, v| {
+            bias(s).accel_bias_mps2[0] = v
+        }),
+        ("imu.bias.accel_bias_mps2[1]", |s, v| {
+            bias(s).accel_bias_mps2[1] = v
+        }),
+        ("imu.bias.gyro_bias_radps", |s, v| {
+            bias(s).gyro_bias_radps = v
+        }),
+    ]
+}
+
+/// (field, mutation, bad values, allowed text): each field of a class above
+/// with that class's bad values, then the rules with bounds of their own.
 fn rules() -> Vec<(&'static str, Mutation, Vec<f64>, String)> {
     let nan = f64::NAN;
     let inf = f64::INFINITY;
+    let classes = [
+        (positive(), vec![0.0, -1.0, nan, inf, -inf], POS),
+        (non_negative(), vec![-0.1, nan, inf, -inf], NONNEG),
+        (finite(), vec![nan, inf, -inf], FIN),
+    ];
+    let mut rules: Vec<_> = classes
+        .into_iter()
+        .flat_map(|(fields, bad, allowed)| {
+            fields
+                .into_iter()
+                .map(move |(field, mutate)| (field, mutate, bad.clone(), allowed.to_string()))
+        })
+        .collect();
+    rules.extend(own_bounds());
+    rules
+}
+
+/// The rules whose allowed range is not one of the classes'.
+fn own_bounds() -> Vec<(&'static str, Mutation, Vec<f64>, String)> {
+    let nan = f64::NAN;
+    let inf = f64::INFINITY;
     vec![
-        (
-            "vehicle.mass_kg",
-            |s, v| s.vehicle.mass_kg = v,
-            vec![0.0, -1.0, nan, inf],
-            POS.into(),
-        ),
-        (
-            "vehicle.inertia_kgm2",
-            |s, v| s.vehicle.inertia_kgm2 = v,
-            vec![0.0, -5.0, nan],
-            POS.into(),
-        ),
-        (
-            "vehicle.damping_surge_nspm",
-            |s, v| s.vehicle.damping_surge_nspm = v,
-            vec![-0.1, nan, inf],
-            NONNEG.into(),
-        ),
-        (
-            "vehicle.damping_sway_nspm",
-            |s, v| s.vehicle.damping_sway_nspm = v,
-            vec![-0.1, nan],
-            NONNEG.into(),
-        ),
-        (
-            "vehicle.damping_yaw_nmsprad",
-            |s, v| s.vehicle.damping_yaw_nmsprad = v,
-            vec![-0.1, -inf],
-            NONNEG.into(),
-        ),
-        (
-            "forcing[1].t_start_s",
-            |s, v| s.forcing[1].t_start_s = v,
-            vec![-1.0, nan, -inf],
-            NONNEG.into(),
-        ),
         (
             "forcing[1].t_end_s",
             |s, v| s.forcing[1].t_end_s = v,
             vec![5.0, 4.0, nan, inf],
             "> forcing[1].t_start_s (= 5) and finite".into(),
-        ),
-        (
-            "forcing[0].fx_n",
-            |s, v| s.forcing[0].fx_n = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "forcing[0].fy_n",
-            |s, v| s.forcing[0].fy_n = v,
-            vec![nan, -inf],
-            FIN.into(),
-        ),
-        (
-            "forcing[1].mz_nm",
-            |s, v| s.forcing[1].mz_nm = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "initial.x_m",
-            |s, v| s.initial.x_m = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "initial.y_m",
-            |s, v| s.initial.y_m = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "initial.psi_rad",
-            |s, v| s.initial.psi_rad = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "initial.u_mps",
-            |s, v| s.initial.u_mps = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "initial.v_mps",
-            |s, v| s.initial.v_mps = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "initial.r_radps",
-            |s, v| s.initial.r_radps = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "gnss.rate_hz",
-            |s, v| s.gnss.rate_hz = v,
-            vec![0.0, -1.0, nan, inf],
-            POS.into(),
-        ),
-        (
-            "gnss.sigma_m",
-            |s, v| s.gnss.sigma_m = v,
-            vec![-2.5, nan, inf],
-            NONNEG.into(),
-        ),
-        (
-            "gnss.gauss_markov.sigma_m",
-            |s, v| gm(s).sigma_m = v,
-            vec![-1.0, nan],
-            NONNEG.into(),
-        ),
-        (
-            "gnss.gauss_markov.tau_s",
-            |s, v| gm(s).tau_s = v,
-            vec![0.0, -1.0, nan, inf],
-            POS.into(),
-        ),
-        (
-            "gnss.outages[0].t_start_s",
-            |s, v| s.gnss.outages[0].t_start_s = v,
-            vec![nan, -inf],
-            FIN.into(),
         ),
         (
             "gnss.outages[0].t_end_s",
@@ -186,78 +156,6 @@ fn rules() -> Vec<(&'static str, Mutation, Vec<f64>, String)> {
             |s, v| ol(s).probability = v,
             vec![-0.1, 1.5, nan, inf],
             PROB.into(),
-        ),
-        (
-            "gnss.outliers.magnitude_m",
-            |s, v| ol(s).magnitude_m = v,
-            vec![-1.0, nan, inf],
-            NONNEG.into(),
-        ),
-        (
-            "imu.rate_hz",
-            |s, v| s.imu.rate_hz = v,
-            vec![0.0, -20.0, nan, inf],
-            POS.into(),
-        ),
-        (
-            "imu.heading_sigma_rad",
-            |s, v| s.imu.heading_sigma_rad = v,
-            vec![-0.1, nan],
-            NONNEG.into(),
-        ),
-        (
-            "imu.gyro_sigma_radps",
-            |s, v| s.imu.gyro_sigma_radps = v,
-            vec![-0.1, inf],
-            NONNEG.into(),
-        ),
-        (
-            "imu.accel_sigma_mps2",
-            |s, v| s.imu.accel_sigma_mps2 = v,
-            vec![-0.6, nan],
-            NONNEG.into(),
-        ),
-        (
-            "imu.bias.accel_bias_mps2[0]",
-            |s, v| bias(s).accel_bias_mps2[0] = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "imu.bias.accel_bias_mps2[1]",
-            |s, v| bias(s).accel_bias_mps2[1] = v,
-            vec![nan, -inf],
-            FIN.into(),
-        ),
-        (
-            "imu.bias.gyro_bias_radps",
-            |s, v| bias(s).gyro_bias_radps = v,
-            vec![nan, inf],
-            FIN.into(),
-        ),
-        (
-            "imu.bias.accel_bias_rw_mps2_per_sqrt_s",
-            |s, v| bias(s).accel_bias_rw_mps2_per_sqrt_s = v,
-            vec![-1e-3, nan, inf],
-            NONNEG.into(),
-        ),
-        (
-            "imu.bias.gyro_bias_rw_radps_per_sqrt_s",
-            |s, v| bias(s).gyro_bias_rw_radps_per_sqrt_s = v,
-            vec![-1e-3, nan, inf],
-            NONNEG.into(),
-        ),
-        (
-            "sim.dt_s",
-            |s, v| s.sim.dt_s = v,
-            vec![0.0, -0.001, nan, inf],
-            POS.into(),
-        ),
-        (
-            "sim.duration_s",
-            |s, v| s.sim.duration_s = v,
-            vec![0.0, -60.0, nan, inf],
-            POS.into(),
         ),
         // Cross-field rules.
         (
