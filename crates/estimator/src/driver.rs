@@ -136,6 +136,29 @@ pub(crate) fn still_imu(t_s: f64) -> ImuSample {
     }
 }
 
+/// Checks estimate `e` of iteration `k` of a stream without an AHRS heading
+/// (ψ NaN): the filter starts at ψ = 0 with variance π² (the heading
+/// unknown) and its state stays finite.
+#[cfg(test)]
+pub(crate) fn assert_nan_heading_estimate(k: usize, e: &Estimate) {
+    if k == 0 {
+        assert_eq!(e.psi_rad, 0.0);
+        approx::assert_relative_eq!(e.psi_var, std::f64::consts::PI * std::f64::consts::PI);
+    }
+    for v in [
+        e.x_m,
+        e.y_m,
+        e.psi_rad,
+        e.u_mps,
+        e.v_mps,
+        e.ax_mps2,
+        e.psi_var,
+        e.vel_cov[1][1],
+    ] {
+        assert!(v.is_finite(), "k = {k}: {e:?}");
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -621,21 +621,7 @@ mod tests {
                 });
             }
             let e = ca.on_imu(&imu(t, f64::NAN, 0.0, 0.1)).unwrap();
-            if k == 0 {
-                assert_eq!(e.psi_rad, 0.0);
-                assert_relative_eq!(e.psi_var, portable::sq(std::f64::consts::PI));
-            }
-            for v in [
-                e.x_m,
-                e.y_m,
-                e.psi_rad,
-                e.u_mps,
-                e.v_mps,
-                e.ax_mps2,
-                e.vel_cov[1][1],
-            ] {
-                assert!(v.is_finite(), "k = {k}: {e:?}");
-            }
+            crate::driver::assert_nan_heading_estimate(k, &e);
             last = Some(e);
         }
         // The accelerations were rotated with ψ̂ ≈ 0, so they stay forward.

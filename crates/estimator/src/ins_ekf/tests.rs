@@ -215,21 +215,7 @@ fn nan_heading_initialises_with_large_variance_and_stays_finite() {
         }
         last = ekf.on_imu(&imu(t, f64::NAN, 0.1));
         let e = last.expect("initialised at the first sample");
-        if k == 0 {
-            assert_eq!(e.psi_rad, 0.0);
-            assert_relative_eq!(e.psi_var, PI * PI);
-        }
-        for v in [
-            e.x_m,
-            e.y_m,
-            e.psi_rad,
-            e.u_mps,
-            e.v_mps,
-            e.psi_var,
-            e.vel_cov[1][1],
-        ] {
-            assert!(v.is_finite(), "k = {k}: {e:?}");
-        }
+        crate::driver::assert_nan_heading_estimate(k, &e);
         t += 0.05;
     }
     // Without an AHRS the heading is only weakly observable: its variance
