@@ -198,15 +198,7 @@ pub(crate) fn forcing_boundaries(segments: &[ForcingSegment], tol: f64) -> Vec<f
 mod tests {
     use super::*;
 
-    fn seg(t0: f64, t1: f64, fx: f64, fy: f64, mz: f64) -> ForcingSegment {
-        ForcingSegment {
-            t_start_s: t0,
-            t_end_s: t1,
-            fx_n: fx,
-            fy_n: fy,
-            mz_nm: mz,
-        }
-    }
+    use crate::presets::segment as seg;
 
     #[test]
     fn one_euler_step_by_hand() {

@@ -6,15 +6,21 @@
 //! these values).
 use crate::{ForcingSegment, SimScenario, SimSettings};
 
-/// A body-frame forcing segment with no sway force.
-pub fn surge_and_yaw(t_start_s: f64, t_end_s: f64, fx_n: f64, mz_nm: f64) -> ForcingSegment {
+/// A body-frame forcing segment: surge and sway force, yaw moment on
+/// [`t_start_s`, `t_end_s`).
+pub fn segment(t_start_s: f64, t_end_s: f64, fx_n: f64, fy_n: f64, mz_nm: f64) -> ForcingSegment {
     ForcingSegment {
         t_start_s,
         t_end_s,
         fx_n,
-        fy_n: 0.0,
+        fy_n,
         mz_nm,
     }
+}
+
+/// A body-frame forcing segment with no sway force.
+pub fn surge_and_yaw(t_start_s: f64, t_end_s: f64, fx_n: f64, mz_nm: f64) -> ForcingSegment {
+    segment(t_start_s, t_end_s, fx_n, 0.0, mz_nm)
 }
 
 /// Straight: Fx = 20 N on [0, 60) s, 60 s (the [`SimScenario`] default).

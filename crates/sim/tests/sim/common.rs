@@ -1,17 +1,8 @@
 //! Shared helpers: scenarios, statistics, bit patterns.
 
-use vdbench_sim::{ForcingSegment, SimOutput, SimScenario};
+use vdbench_sim::{SimOutput, SimScenario};
 
-/// A forcing segment.
-pub fn seg(t0: f64, t1: f64, fx: f64, fy: f64, mz: f64) -> ForcingSegment {
-    ForcingSegment {
-        t_start_s: t0,
-        t_end_s: t1,
-        fx_n: fx,
-        fy_n: fy,
-        mz_nm: mz,
-    }
-}
+pub use vdbench_sim::presets::segment as seg;
 
 /// The thesis circle: Fx = 20 N and Mz = 1 N·m from t = 0, 60 s.
 pub fn circle() -> SimScenario {
