@@ -23,41 +23,22 @@ pub fn print_tables(markdown: &str, files: usize, out_dir: &Path) -> Result<()> 
 
 /// The report's view of a loaded sweep file.
 pub fn layout(plan: &SweepPlan) -> SweepLayout<'_> {
-    SweepLayout {
-        name: plan.name.clone(),
-        description: plan.description.clone(),
-        file: plan.file.clone(),
-        base: plan.base.clone(),
-        runs: plan.runs,
-        seed: plan.seed,
-        estimators: plan.estimators.clone(),
-        metrics: plan.metrics.clone(),
-        references: plan.references.clone(),
-        paired_axis: plan.paired_axis,
-        plot_estimators: plan.plot_estimators.clone(),
-        axes: plan
-            .axes
-            .iter()
-            .map(|a| AxisLayout {
-                column: a.column.clone(),
-                label: a.label.clone(),
-                values: a.values.clone(),
-                numeric: a.numeric.clone(),
-                log_scale: a.scale == AxisScale::Log,
-            })
-            .collect(),
-        cells: plan
-            .cells
-            .iter()
-            .map(|c| CellLayout {
-                coords: c.coords.clone(),
-                params: c.params.clone(),
-                noise: &c.scenario.noise,
-                sim: &c.scenario.sim,
-                warmup_s: c.scenario.metrics.warmup_s,
-            })
-            .collect(),
-    }
+    plan.view(
+        |a| AxisLayout {
+            column: a.column.clone(),
+            label: a.label.clone(),
+            values: a.values.clone(),
+            numeric: a.numeric.clone(),
+            log_scale: a.scale == AxisScale::Log,
+        },
+        |c| CellLayout {
+            coords: c.coords.clone(),
+            params: c.params.clone(),
+            noise: &c.scenario.noise,
+            sim: &c.scenario.sim,
+            warmup_s: c.scenario.metrics.warmup_s,
+        },
+    )
 }
 
 /// Builds every table and writes the output files

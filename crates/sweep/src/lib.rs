@@ -8,6 +8,8 @@
 //! * [`pipeline`] — one run: simulate, drive every estimator, score against
 //!   truth ([`run_once`]); [`score_streams`] scores any truth/GNSS/IMU triple
 //!   (real-log replay uses it with its RTK reference).
+//! * [`plan`] — a validated sweep's runs, outputs, axes and cells
+//!   ([`plan::SweepPlan`]), shared by the sweep file's loader and the report.
 //! * [`score`] — a finished trajectory (a file) against truth: evo-style time
 //!   association, optional SE(2) alignment, the same metrics
 //!   ([`score_trajectory`]).
@@ -40,6 +42,7 @@ pub mod floor;
 pub mod floor_report;
 pub mod metrics;
 pub mod pipeline;
+pub mod plan;
 pub mod provenance;
 pub mod score;
 pub mod shard;

@@ -52,8 +52,9 @@ use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::{Component, Path, PathBuf};
 use toml_edit::{DocumentMut, Item, TableLike, Value};
+use vdbench_sweep::plan::{PlanAxis, PlanCell};
 use vdbench_sweep::table::format_f64;
-use vdbench_sweep::{Cell, Grid, RunSpec, METRIC_NAMES};
+use vdbench_sweep::{Cell, RunSpec, METRIC_NAMES};
 
 mod axis;
 mod doc;
@@ -258,58 +259,25 @@ pub struct CellPlan {
     pub scenario: Scenario,
 }
 
-/// A validated sweep: everything `vdbench sweep` needs to run it.
-#[derive(Debug, Clone)]
-pub struct SweepPlan {
-    /// Sweep name (a safe directory name).
-    pub name: String,
-    /// Free-text description.
-    pub description: String,
-    /// The sweep file as named in messages.
-    pub file: String,
-    /// The base scenario file (resolved against the sweep file's folder).
-    pub base: PathBuf,
-    /// Runs per cell.
-    pub runs: usize,
-    /// Seed of run 0 (run i uses `seed + i`).
-    pub seed: u64,
-    /// Estimator names, in output order.
-    pub estimators: Vec<String>,
-    /// Metrics of the tables, in column order.
-    pub metrics: Vec<String>,
-    /// Reference estimators of the paired differences (may be empty).
-    pub references: Vec<String>,
-    /// Axis whose first value every other value is compared with, per seed.
-    pub paired_axis: Option<usize>,
-    /// Estimators drawn on the plots (all by default).
-    pub plot_estimators: Vec<String>,
-    /// The axes, outermost first.
-    pub axes: Vec<AxisPlan>,
-    /// The cells, first axis outermost.
-    pub cells: Vec<CellPlan>,
+/// A validated sweep: everything `vdbench sweep` needs to run it (the
+/// shared [`vdbench_sweep::plan::SweepPlan`], its axes with their overrides,
+/// its cells with their scenarios).
+pub type SweepPlan = vdbench_sweep::plan::SweepPlan<AxisPlan, CellPlan>;
+
+impl PlanAxis for AxisPlan {
+    fn n_values(&self) -> usize {
+        self.values.len()
+    }
 }
 
-impl SweepPlan {
-    /// The engine's grid: one [`Cell`] per cell, its spec the cell's scenario.
-    pub fn grid(&self) -> Grid<RunSpec> {
-        Grid {
-            cells: self
-                .cells
-                .iter()
-                .map(|c| Cell {
-                    params: c.params.clone(),
-                    spec: c.scenario.run_spec(),
-                })
-                .collect(),
+impl PlanCell for CellPlan {
+    type Spec = RunSpec;
+    /// Its scenario's run.
+    fn grid_cell(&self) -> Cell<RunSpec> {
+        Cell {
+            params: self.params.clone(),
+            spec: self.scenario.run_spec(),
         }
-    }
-
-    /// The index of the cell at `coords` (first axis outermost).
-    pub fn cell_index(&self, coords: &[usize]) -> usize {
-        coords
-            .iter()
-            .zip(&self.axes)
-            .fold(0, |acc, (&c, a)| acc * a.values.len() + c)
     }
 }
 

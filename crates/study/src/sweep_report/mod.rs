@@ -12,6 +12,7 @@ use anyhow::{Context, Result};
 use serde_json::json;
 use vdbench_estimator::SensorNoise;
 use vdbench_sim::SimScenario;
+use vdbench_sweep::plan::{PlanAxis, SweepPlan};
 use vdbench_sweep::table::{format_f64, Row};
 use vdbench_sweep::{
     build_table, paired_difference, write_atomic, GridResult, Table, TableOptions,
@@ -50,44 +51,13 @@ pub struct CellLayout<'a> {
     pub warmup_s: f64,
 }
 
-/// What a sweep's report needs of the sweep file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweepLayout<'a> {
-    /// Sweep name.
-    pub name: String,
-    /// Free-text description.
-    pub description: String,
-    /// The sweep file as named in messages.
-    pub file: String,
-    /// The base scenario file.
-    pub base: PathBuf,
-    /// Runs per cell.
-    pub runs: usize,
-    /// Seed of run 0.
-    pub seed: u64,
-    /// Estimator names, in output order.
-    pub estimators: Vec<String>,
-    /// Metrics of the tables, in column order.
-    pub metrics: Vec<String>,
-    /// Reference estimators of the paired differences (may be empty).
-    pub references: Vec<String>,
-    /// Axis whose first value every other value is compared with, per seed.
-    pub paired_axis: Option<usize>,
-    /// Estimators drawn on the plots.
-    pub plot_estimators: Vec<String>,
-    /// The axes, outermost first.
-    pub axes: Vec<AxisLayout>,
-    /// The cells, first axis outermost.
-    pub cells: Vec<CellLayout<'a>>,
-}
+/// What a sweep's report needs of the sweep file: the shared plan, seen
+/// through plain axes and cells.
+pub type SweepLayout<'a> = SweepPlan<AxisLayout, CellLayout<'a>>;
 
-impl SweepLayout<'_> {
-    /// The index of the cell at `coords` (first axis outermost).
-    pub fn cell_index(&self, coords: &[usize]) -> usize {
-        coords
-            .iter()
-            .zip(&self.axes)
-            .fold(0, |acc, (&c, a)| acc * a.values.len() + c)
+impl PlanAxis for AxisLayout {
+    fn n_values(&self) -> usize {
+        self.values.len()
     }
 }
 
