@@ -154,10 +154,7 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
     let text = vdbench_sweep::score::report_json(
         &args.trajectory.display().to_string(),
         &args.truth.display().to_string(),
-        gnss_path
-            .as_ref()
-            .map(|g| g.display().to_string())
-            .as_deref(),
+        gnss_path.as_deref(),
         association,
         &name,
         &report,

@@ -138,10 +138,7 @@ pub fn score(
     Ok(vdbench_sweep::score::report_json(
         &label,
         &truth_label,
-        gnss_path
-            .as_ref()
-            .map(|g| g.display().to_string())
-            .as_deref(),
+        gnss_path.as_deref(),
         association,
         &name,
         &report,

@@ -261,11 +261,12 @@ pub fn write_text_table(
 
 /// The JSON file of `vdbench score` (and the Python package's `score`):
 /// metrics.json's shape for the one estimator `name`, plus how the
-/// trajectory was scored (the files, association, alignment, counts).
+/// trajectory was scored (the files, association, alignment, counts);
+/// `gnss` is the GNSS file scored against, if any.
 pub fn report_json(
     trajectory: &str,
     truth: &str,
-    gnss: Option<&str>,
+    gnss: Option<&std::path::Path>,
     association: Association,
     name: &str,
     r: &ScoreReport,
@@ -291,7 +292,7 @@ pub fn report_json(
     let v = serde_json::json!({
         "trajectory": trajectory,
         "truth": truth,
-        "gnss": gnss,
+        "gnss": gnss.map(|g| g.display().to_string()),
         "association": association,
         "alignment": alignment,
         "n_estimates": r.n_estimates,
@@ -447,6 +448,13 @@ mod tests {
         }
     }
 
+    /// `es` scored against `tr` (no fixes), each truth pose paired with the
+    /// nearest estimate within 0.01 s.
+    fn score_nearest(tr: &[TruthSample], es: &[Estimate]) -> ScoreReport {
+        let nearest = opts(Association::Nearest { max_diff_s: 0.01 });
+        score_trajectory(tr, &[], es, &nearest).unwrap()
+    }
+
     #[test]
     fn nearest_within_tolerance_like_evo() {
         let tr = [
@@ -456,13 +464,7 @@ mod tests {
         ];
         // 0.995 → truth 1.0 (error 1 m); 1.5 is 0.5 s from both: dropped.
         let es = [est(0.995, 11.0, 0.0), est(1.5, 99.0, 0.0)];
-        let r = score_trajectory(
-            &tr,
-            &[],
-            &es,
-            &opts(Association::Nearest { max_diff_s: 0.01 }),
-        )
-        .unwrap();
+        let r = score_nearest(&tr, &es);
         assert_eq!(r.n_matched, 1);
         assert_relative_eq!(r.metrics.pos_rmse_m, 1.0, epsilon = 1e-12);
         // Interpolation scores both: 0.995 → x 9.95 (1.05 m), 1.5 → 15 (84 m).
@@ -478,13 +480,7 @@ mod tests {
         // pose with its nearest estimate (0 and 1 s exactly).
         let tr = [truth(0.0, 0.0, 0.0), truth(1.0, 1.0, 0.0)];
         let es: Vec<Estimate> = (0..5).map(|i| est(i as f64 * 0.25, 3.0, 4.0)).collect();
-        let r = score_trajectory(
-            &tr,
-            &[],
-            &es,
-            &opts(Association::Nearest { max_diff_s: 0.01 }),
-        )
-        .unwrap();
+        let r = score_nearest(&tr, &es);
         assert_eq!(r.n_matched, 2);
         // errors (3, 4) = 5 and (2, 4) = √20: rms √((25 + 20)/2)
         assert_relative_eq!(r.metrics.pos_rmse_m, 22.5f64.sqrt(), epsilon = 1e-12);

@@ -307,6 +307,29 @@ pub fn csv_line(fields: impl IntoIterator<Item = String>) -> String {
 
 /// The cell of a Markdown pivot: `mean [ci_low, ci_high]`, plus `(n=k)` when
 /// some runs gave NaN.
+/// The keys (parameters, estimator, n_failed if `failed`) and the metric
+/// cells of the Markdown pivot, one row per `group` rows (a cell ×
+/// estimator's metrics); `view` reads a row's parameters, estimator,
+/// failures and summary ([`Row`] and [`PairedRow`] alike).
+fn pivot_rows<R>(
+    rows: &[R],
+    group: usize,
+    failed: bool,
+    view: impl Fn(&R) -> (&Vec<String>, &String, usize, &Summary),
+) -> Vec<(Vec<String>, Vec<String>)> {
+    rows.chunks(group)
+        .map(|chunk| {
+            let (params, estimator, n_failed, _) = view(&chunk[0]);
+            let mut keys = params.clone();
+            keys.push(estimator.clone());
+            if failed {
+                keys.push(n_failed.to_string());
+            }
+            (keys, chunk.iter().map(|r| md_cell(view(r).3)).collect())
+        })
+        .collect()
+}
+
 fn md_cell(s: &Summary) -> String {
     let mut text = format!(
         "{} [{}, {}]",
@@ -411,36 +434,18 @@ impl Table {
         } else {
             &["estimator"]
         };
-        let main: Vec<(Vec<String>, Vec<String>)> = self
-            .rows
-            .chunks(group)
-            .map(|chunk| {
-                let mut keys = chunk[0].params.clone();
-                keys.push(chunk[0].estimator.clone());
-                if failed {
-                    keys.push(chunk[0].n_failed.to_string());
-                }
-                (keys, chunk.iter().map(|r| md_cell(&r.summary)).collect())
-            })
-            .collect();
+        let main = pivot_rows(&self.rows, group, failed, |r| {
+            (&r.params, &r.estimator, r.n_failed, &r.summary)
+        });
         pivot(&mut out, lead, main);
         out.push_str(&self.unequal_coverage_note());
         if let Some(reference) = &self.reference {
             out.push_str(&format!(
                 "\n## Paired differences (estimator − {reference}, same seeds)\n\n"
             ));
-            let paired: Vec<(Vec<String>, Vec<String>)> = self
-                .paired
-                .chunks(group)
-                .map(|chunk| {
-                    let mut keys = chunk[0].params.clone();
-                    keys.push(chunk[0].estimator.clone());
-                    if failed {
-                        keys.push(chunk[0].n_failed.to_string());
-                    }
-                    (keys, chunk.iter().map(|r| md_cell(&r.summary)).collect())
-                })
-                .collect();
+            let paired = pivot_rows(&self.paired, group, failed, |r| {
+                (&r.params, &r.estimator, r.n_failed, &r.summary)
+            });
             pivot(&mut out, lead, paired);
         }
         out
