@@ -35,6 +35,26 @@ fn svg_size(path: &Path) -> (u32, u32) {
     (attr("width"), attr("height"))
 }
 
+/// A sweep figure `s` in `dir` with axes labelled x and y, no reference
+/// line, at the default size.
+fn xy_sweep(
+    dir: &Path,
+    caption: &str,
+    lines: &[SweepLine],
+    axis: &SweepAxis,
+) -> Result<FigureFiles, PlotError> {
+    sweep_figure(
+        &dir.join("s"),
+        caption,
+        "x",
+        "y",
+        lines,
+        None,
+        axis,
+        SWEEP_SIZE_PX,
+    )
+}
+
 fn assert_files(f: &FigureFiles, size: (u32, u32)) {
     assert_eq!(png_size(&f.png), size);
     assert_eq!(svg_size(&f.svg), size);
@@ -251,17 +271,7 @@ mod missing_data {
     #[test]
     fn a_sweep_without_lines_draws_an_empty_panel() {
         let dir = tempfile::tempdir().unwrap();
-        let f = sweep_figure(
-            &dir.path().join("s"),
-            "c",
-            "x",
-            "y",
-            &[],
-            None,
-            &SweepAxis::Log10,
-            SWEEP_SIZE_PX,
-        )
-        .unwrap();
+        let f = xy_sweep(dir.path(), "c", &[], &SweepAxis::Log10).unwrap();
         assert_files(&f, SWEEP_SIZE_PX);
     }
 
@@ -275,17 +285,7 @@ mod missing_data {
                 (2.0, 0.6, f64::NAN, f64::NAN),
             ],
         }];
-        let f = sweep_figure(
-            &dir.path().join("s"),
-            "c",
-            "x",
-            "y",
-            &lines,
-            None,
-            &SweepAxis::Linear,
-            SWEEP_SIZE_PX,
-        )
-        .unwrap();
+        let f = xy_sweep(dir.path(), "c", &lines, &SweepAxis::Linear).unwrap();
         assert_files(&f, SWEEP_SIZE_PX);
     }
 }
@@ -356,34 +356,14 @@ mod errors {
         let dir = tempfile::tempdir().unwrap();
         let mut lines = sweep_lines();
         lines[1].points[0].0 = -2.0;
-        let e = sweep_figure(
-            &dir.path().join("s"),
-            "",
-            "x",
-            "y",
-            &lines,
-            None,
-            &SweepAxis::Log10,
-            SWEEP_SIZE_PX,
-        )
-        .unwrap_err();
+        let e = xy_sweep(dir.path(), "", &lines, &SweepAxis::Log10).unwrap_err();
         assert!(
             matches!(&e, PlotError::NonPositiveLogX { line, x } if line == "naive-ca" && *x == -2.0),
             "{e}"
         );
         let mut lines = sweep_lines();
         lines[0].points[2].2 = 5.0;
-        let e = sweep_figure(
-            &dir.path().join("s"),
-            "",
-            "x",
-            "y",
-            &lines,
-            None,
-            &SweepAxis::Linear,
-            SWEEP_SIZE_PX,
-        )
-        .unwrap_err();
+        let e = xy_sweep(dir.path(), "", &lines, &SweepAxis::Linear).unwrap_err();
         assert!(
             matches!(e, PlotError::CiOutOfOrder { x, .. } if x == 4.0),
             "{e}"
