@@ -5,7 +5,7 @@ use std::path::Path;
 
 use crate::geodesy::Geodetic;
 use crate::records::{FixQuality, Position, PositionRecord, RawImuSample};
-use crate::table::{check_time_order, Table};
+use crate::table::Table;
 use crate::ReplayError;
 
 /// Physical ranges of the columns: a value outside is an error naming the
@@ -68,9 +68,7 @@ fn positions_from_table(t: &Table) -> Result<Vec<PositionRecord>, ReplayError> {
     let mut out = Vec::with_capacity(t.len());
     let mut prev = f64::NAN;
     for row in 0..t.len() {
-        let t_s = t.num(row, t_col)?;
-        check_time_order(&t.file, t.line(row), t_s, prev)?;
-        prev = t_s;
+        let t_s = t.ordered_time(row, t_col, &mut prev)?;
         let position = match layout {
             Layout::Geodetic(la, lo, h) => {
                 let height_m = match h {
@@ -189,9 +187,7 @@ fn imu_from_table(t: &Table) -> Result<Vec<RawImuSample>, ReplayError> {
     let mut out = Vec::with_capacity(t.len());
     let mut prev = f64::NAN;
     for row in 0..t.len() {
-        let t_s = t.num(row, t_col)?;
-        check_time_order(&t.file, t.line(row), t_s, prev)?;
-        prev = t_s;
+        let t_s = t.ordered_time(row, t_col, &mut prev)?;
         let req = |c: Option<usize>, r: (f64, f64), allowed: &'static str| {
             let v = c.map_or(Ok(f64::NAN), |c| t.num(row, c))?;
             t.check_range(row, c, v, r, allowed)

@@ -172,6 +172,21 @@ impl Table {
         }
     }
 
+    /// The time in `col` of `row` ([`Table::num`]), checked not to go back
+    /// from `*prev` (the previous row's; NaN before the first row), which it
+    /// then becomes.
+    pub(crate) fn ordered_time(
+        &self,
+        row: usize,
+        col: usize,
+        prev: &mut f64,
+    ) -> Result<f64, ReplayError> {
+        let t_s = self.num(row, col)?;
+        check_time_order(&self.file, self.line(row), t_s, *prev)?;
+        *prev = t_s;
+        Ok(t_s)
+    }
+
     /// An optional number: an absent column or an empty cell reads as NaN
     /// (absent); a cell that is present must be finite (`nan`, `inf` are
     /// errors, not "absent").
