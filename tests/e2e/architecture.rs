@@ -245,29 +245,19 @@ fn crate_dependencies_are_the_layers_architecture_md_draws() {
             ));
             continue;
         };
-        for d in deps.difference(&row.deps) {
-            problems.push(format!(
-                "{} depends on {d}: not in the crate graph",
-                row.name
-            ));
-        }
-        for d in row.deps.difference(deps) {
-            problems.push(format!(
-                "{} does not depend on {d}, which the crate graph lists",
-                row.name
-            ));
-        }
-        for d in dev.difference(&row.dev) {
-            problems.push(format!(
-                "{} dev-depends on {d}: not in the crate graph",
-                row.name
-            ));
-        }
-        for d in row.dev.difference(dev) {
-            problems.push(format!(
-                "{} does not dev-depend on {d}, which the crate graph lists",
-                row.name
-            ));
+        for (verb, found, listed) in [("depend", deps, &row.deps), ("dev-depend", dev, &row.dev)] {
+            for d in found.difference(listed) {
+                problems.push(format!(
+                    "{} {verb}s on {d}: not in the crate graph",
+                    row.name
+                ));
+            }
+            for d in listed.difference(found) {
+                problems.push(format!(
+                    "{} does not {verb} on {d}, which the crate graph lists",
+                    row.name
+                ));
+            }
         }
         for d in &row.deps {
             if layer.get(d.as_str()).is_some_and(|&l| l >= row.layer) {

@@ -89,6 +89,18 @@ pub fn assert_ok(r: &Run) -> &str {
     &r.stdout
 }
 
+/// `vdbench run SCENARIO --seed SEED --out OUT`.
+pub fn run_seeded(scenario: &Path, seed: u64, out: &Path) -> Run {
+    vdbench([
+        "run".as_ref(),
+        scenario.as_os_str(),
+        "--seed".as_ref(),
+        seed.to_string().as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ])
+}
+
 /// The output directory of `vdbench run scenarios/straight.toml --seed 1`,
 /// produced once and shared by the tests that only read it.
 pub fn straight_seed1() -> &'static Path {

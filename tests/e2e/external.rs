@@ -3,7 +3,7 @@
 //! numbers as the same filter in Rust (examples/custom-estimator); a process
 //! that fails makes the run fail with its name, seed and stderr.
 
-use crate::common::{assert_fails, assert_ok, read, root, tempdir, vdbench};
+use crate::common::{assert_fails, assert_ok, read, root, run_seeded, tempdir, vdbench};
 use serde_json::Value;
 use vdbench_estimator::{CustomEstimator, EstimatorConfig};
 use vdbench_example_custom::{CvKfFactory, DEFAULT_Q_ACCEL_M2PS3};
@@ -125,14 +125,7 @@ fn a_crashing_estimator_fails_the_run_with_its_name_seed_and_stderr() {
     assert_ne!(text, base);
     let f = tmp.path().join("bad.toml");
     std::fs::write(&f, text).unwrap();
-    let r = vdbench([
-        "run",
-        f.to_str().unwrap(),
-        "--seed",
-        "9",
-        "--out",
-        tmp.path().join("o").to_str().unwrap(),
-    ]);
+    let r = run_seeded(&f, 9, &tmp.path().join("o"));
     let err = assert_fails(&r, 1);
     for part in ["cv-kf", "seed 9", "my filter exploded"] {
         assert!(err.contains(part), "`{part}` missing: {err}");

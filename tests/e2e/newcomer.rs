@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::common::{assert_fails, assert_ok, read, root, tempdir, vdbench};
+use crate::common::{assert_fails, assert_ok, read, root, run_seeded, tempdir, vdbench};
 use serde_json::Value;
 
 /// A configurable external estimator: `est.py COLUMNS [WITHHOLD_S [T_OFFSET_S]]`
@@ -87,18 +87,34 @@ fn metrics(out: &Path) -> Value {
     serde_json::from_str(&read(&out.join("metrics.json"))).expect("metrics.json parses")
 }
 
+/// `sw.toml` in `tmp`: a sweep called `name` of `runs` runs of ins-ekf and
+/// ab (its reference ins-ekf) on `ab.toml`, one cell (GNSS at 1 Hz).
+fn one_cell_sweep(tmp: &Path, name: &str, runs: usize) -> PathBuf {
+    let sweep = tmp.join("sw.toml");
+    let text = format!(
+        "name = \"{name}\"\nbase = \"ab.toml\"\nestimators = [\"ins-ekf\", \"ab\"]\n\
+         runs = {runs}\nseed = 1\nreference = \"ins-ekf\"\n\n[[axis]]\npath = \"gnss.rate_hz\"\nvalues = [1]\n"
+    );
+    std::fs::write(&sweep, text).unwrap();
+    sweep
+}
+
+/// `vdbench sweep FILE --no-plots --out OUT`.
+fn sweep_no_plots(file: &Path, out: &Path) -> crate::common::Run {
+    vdbench([
+        "sweep".as_ref(),
+        file.as_os_str(),
+        "--no-plots".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ])
+}
+
 fn run_ab(tmp: &Path, run: &str, args: &[&str], out: &str) -> (crate::common::Run, PathBuf) {
     let cmd = estimator(tmp, args);
     let f = scenario(tmp, run, &cmd, None);
     let out = tmp.join(out);
-    let r = vdbench([
-        "run",
-        f.to_str().unwrap(),
-        "--seed",
-        "3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let r = run_seeded(&f, 3, &out);
     (r, out)
 }
 
@@ -241,21 +257,9 @@ fn issue26_a_withheld_start_shows_in_run_score_and_sweep_tables() {
     assert!((sc - cov).abs() < 1e-12, "score {sc} vs run {cov}");
 
     // A sweep's tables carry the coverage metric (2 runs, one cell).
-    let sweep = tmp.path().join("sw.toml");
-    std::fs::write(
-        &sweep,
-        "name = \"withheld\"\nbase = \"ab.toml\"\nestimators = [\"ins-ekf\", \"ab\"]\n\
-         runs = 2\nseed = 1\nreference = \"ins-ekf\"\n\n[[axis]]\npath = \"gnss.rate_hz\"\nvalues = [1]\n",
-    )
-    .unwrap();
+    let sweep = one_cell_sweep(tmp.path(), "withheld", 2);
     let sw_out = tmp.path().join("sweep");
-    assert_ok(&vdbench([
-        "sweep",
-        sweep.to_str().unwrap(),
-        "--no-plots",
-        "--out",
-        sw_out.to_str().unwrap(),
-    ]));
+    assert_ok(&sweep_no_plots(&sweep, &sw_out));
     let table = read(&sw_out.join("table.csv"));
     let row = table
         .lines()
@@ -290,14 +294,7 @@ fn issue26_a_failing_external_estimator_leaves_the_others_files_and_failed_csv()
     assert!(out.join("estimates/ab.csv").exists());
     let bad = "[\"sh\", \"-c\", \"echo 'my filter exploded' >&2; exit 7\"]";
     let f = scenario(tmp.path(), "[\"ins-ekf\", \"cascade\", \"ab\"]", bad, None);
-    let r = vdbench([
-        "run",
-        f.to_str().unwrap(),
-        "--seed",
-        "9",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let r = run_seeded(&f, 9, &out);
     let err = assert_fails(&r, 1);
     assert_eq!(err.matches("my filter exploded").count(), 1, "{err}");
     assert!(
@@ -329,20 +326,8 @@ fn issue26_a_failing_external_estimator_leaves_the_others_files_and_failed_csv()
     assert!(m["estimators"]["ins-ekf"]["pos_rmse_m"].as_f64().is_some());
 
     // A sweep prints the message (and the stderr tail) once.
-    let sweep = tmp.path().join("sw.toml");
-    std::fs::write(
-        &sweep,
-        "name = \"fails\"\nbase = \"ab.toml\"\nestimators = [\"ins-ekf\", \"ab\"]\n\
-         runs = 1\nseed = 1\nreference = \"ins-ekf\"\n\n[[axis]]\npath = \"gnss.rate_hz\"\nvalues = [1]\n",
-    )
-    .unwrap();
-    let r = vdbench([
-        "sweep",
-        sweep.to_str().unwrap(),
-        "--no-plots",
-        "--out",
-        tmp.path().join("sw").to_str().unwrap(),
-    ]);
+    let sweep = one_cell_sweep(tmp.path(), "fails", 1);
+    let r = sweep_no_plots(&sweep, &tmp.path().join("sw"));
     let err = assert_fails(&r, 1);
     assert_eq!(err.matches("my filter exploded").count(), 1, "{err}");
     assert_eq!(err.matches("exit status: 7").count(), 1, "{err}");

@@ -3,7 +3,7 @@
 //! the shared walk and drive.
 
 use crate::common::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn walk_dir() -> PathBuf {
     let p = root().join("../shared/data/rtklibexplorer_walk_0827");
@@ -13,6 +13,23 @@ fn walk_dir() -> PathBuf {
         p.display()
     );
     p
+}
+
+/// `vdbench replay DRIVE FLAG FILE` with es-ins on a wheeled vehicle, out
+/// to `out`.
+fn replay_es_ins_wheeled(drive: &Path, flag: &str, file: &Path, out: &Path) -> Run {
+    vdbench([
+        "replay".as_ref(),
+        drive.as_os_str(),
+        flag.as_ref(),
+        file.as_os_str(),
+        "--estimators".as_ref(),
+        "es-ins".as_ref(),
+        "--vehicle".as_ref(),
+        "wheeled".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ])
 }
 
 #[test]
@@ -88,18 +105,7 @@ fn an_allan_imu_yaml_sets_es_ins_noise() {
         allan_out.as_os_str(),
     ]));
     let yaml = allan_out.join("imu.yaml");
-    let r = vdbench([
-        "replay".as_ref(),
-        drive.as_os_str(),
-        "--imu-yaml".as_ref(),
-        yaml.as_os_str(),
-        "--estimators".as_ref(),
-        "es-ins".as_ref(),
-        "--vehicle".as_ref(),
-        "wheeled".as_ref(),
-        "--out".as_ref(),
-        tmp.path().join("r").as_os_str(),
-    ]);
+    let r = replay_es_ins_wheeled(&drive, "--imu-yaml", &yaml, &tmp.path().join("r"));
     let stdout = assert_ok(&r);
     assert!(stdout.contains("es-ins IMU noise from"), "{stdout}");
     assert!(stdout.contains("imu.yaml"), "{stdout}");
@@ -112,18 +118,7 @@ fn a_calibration_file_states_the_mount() {
     let cal = tmp.path().join("calibration.toml");
     // The drive's IMU faces backwards (the in-motion alignment finds it).
     std::fs::write(&cal, "imu_mount_rpy_deg = [0.0, 0.0, 180.0]\n").unwrap();
-    let r = vdbench([
-        "replay".as_ref(),
-        drive.as_os_str(),
-        "--calibration".as_ref(),
-        cal.as_os_str(),
-        "--estimators".as_ref(),
-        "es-ins".as_ref(),
-        "--vehicle".as_ref(),
-        "wheeled".as_ref(),
-        "--out".as_ref(),
-        tmp.path().join("r").as_os_str(),
-    ]);
+    let r = replay_es_ins_wheeled(&drive, "--calibration", &cal, &tmp.path().join("r"));
     let stdout = assert_ok(&r);
     assert!(stdout.contains("calibration: "), "{stdout}");
     assert!(

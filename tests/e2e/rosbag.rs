@@ -8,13 +8,30 @@
 //! (tests/fixtures/rosbag/check_export.py).
 
 use std::collections::BTreeMap;
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::common::{assert_fails, assert_ok, read, root, scenario, tempdir, vdbench};
+use crate::common::{assert_fails, assert_ok, read, root, scenario, tempdir, vdbench, Run};
 
 fn bag() -> PathBuf {
     root().join("tests/fixtures/rosbag/drive_0708_slice_mcap/drive_0708_slice_mcap.mcap")
+}
+
+/// `vdbench replay` of the fixture bag with its GNSS and reference topics
+/// named (its two NavSatFix topics could each be either), then `more`.
+fn replay_bag(more: &[&OsStr]) -> Run {
+    let b = bag();
+    let mut args: Vec<&OsStr> = vec![
+        "replay".as_ref(),
+        b.as_os_str(),
+        "--gnss-topic".as_ref(),
+        "/gnss/fix".as_ref(),
+        "--reference-topic".as_ref(),
+        "/rtk/fix".as_ref(),
+    ];
+    args.extend(more);
+    vdbench(args)
 }
 
 pub(crate) fn csv_dir() -> PathBuf {
@@ -51,18 +68,7 @@ pub(crate) fn metrics(dir: &Path) -> BTreeMap<String, Option<f64>> {
 fn the_bag_replays_to_the_metrics_of_the_same_data_as_csv() {
     let tmp = tempdir();
     let (from_bag, from_csv) = (tmp.path().join("bag"), tmp.path().join("csv"));
-    let b = bag();
-    let out = assert_ok(&vdbench([
-        "replay".as_ref(),
-        b.as_os_str(),
-        "--gnss-topic".as_ref(),
-        "/gnss/fix".as_ref(),
-        "--reference-topic".as_ref(),
-        "/rtk/fix".as_ref(),
-        "--out".as_ref(),
-        from_bag.as_os_str(),
-    ]))
-    .to_owned();
+    let out = assert_ok(&replay_bag(&["--out".as_ref(), from_bag.as_os_str()])).to_owned();
     assert!(
         out.contains("format: ROS 2 bag (MCAP, CDR) drive_0708_slice_mcap.mcap"),
         "{out}"
@@ -115,29 +121,22 @@ fn an_ambiguous_missing_or_wrong_topic_prints_the_listing_and_exits_2() {
         e.contains("/imu/data  sensor_msgs/msg/Imu"),
         "the listing: {e}"
     );
-    let r = vdbench([
-        "replay".as_ref(),
-        b.as_os_str(),
-        "--imu-topic".as_ref(),
-        "/gnss/fix".as_ref(),
-    ]);
-    let e = assert_fails(&r, 2);
-    assert!(e.contains("topic /gnss/fix has type sensor_msgs/msg/NavSatFix; --imu-topic needs sensor_msgs/msg/Imu"), "{e}");
-    let r = vdbench([
-        "replay".as_ref(),
-        csv_dir().as_os_str(),
-        "--gnss-topic".as_ref(),
-        "/fix".as_ref(),
-    ]);
-    let e = assert_fails(&r, 2);
-    assert!(e.contains("--gnss-topic applies to a bag"), "{e}");
-    let r = vdbench([
-        "replay".as_ref(),
-        b.as_os_str(),
-        "--imu-mount-rpy-deg".as_ref(),
-        "0,0".as_ref(),
-    ]);
-    assert_fails(&r, 2);
+    // (log, flag, value, what the error says; "" for only the exit status).
+    let csv = csv_dir();
+    for (log, flag, value, says) in [
+        (&b, "--imu-topic", "/gnss/fix", "topic /gnss/fix has type sensor_msgs/msg/NavSatFix; --imu-topic needs sensor_msgs/msg/Imu"),
+        (&csv, "--gnss-topic", "/fix", "--gnss-topic applies to a bag"),
+        (&b, "--imu-mount-rpy-deg", "0,0", ""),
+    ] {
+        let r = vdbench([
+            "replay".as_ref(),
+            log.as_os_str(),
+            flag.as_ref(),
+            value.as_ref(),
+        ]);
+        let e = assert_fails(&r, 2);
+        assert!(e.contains(says), "{flag} {value}: {e}");
+    }
 }
 
 #[test]
@@ -264,14 +263,7 @@ fn run_mcap_reads_back_with_the_counts_of_the_csv_files() {
 fn replay_mcap_reads_back_with_the_first_seeds_files() {
     let tmp = tempdir();
     let (dir, file) = (tmp.path().join("replay"), tmp.path().join("replay.mcap"));
-    let b = bag();
-    assert_ok(&vdbench([
-        "replay".as_ref(),
-        b.as_os_str(),
-        "--gnss-topic".as_ref(),
-        "/gnss/fix".as_ref(),
-        "--reference-topic".as_ref(),
-        "/rtk/fix".as_ref(),
+    assert_ok(&replay_bag(&[
         "--estimators".as_ref(),
         "cascade,es-ins".as_ref(),
         "--out".as_ref(),

@@ -122,10 +122,21 @@ fn tune_input_errors_exit_2_and_say_why() {
     assert!(assert_fails(&vdbench(&a), 2).contains("--folds `seeds:1`"));
 }
 
+/// Tunes the cascade's heading jerk density over three values, the linear
+/// axes' fixed: the tuning the real-log tests run.
+const HEADING_JERK_TUNING: [&str; 6] = [
+    "--estimator",
+    "cascade",
+    "--set",
+    "estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6]",
+    "--param",
+    "body_q.jerk_psd[2]=log:1e-6..1e-2:3",
+];
+
 #[test]
 fn tune_folds_over_time_blocks_of_a_real_log() {
     let dir = tempdir();
-    let r = vdbench([
+    let mut a = vec![
         "tune",
         "--replay",
         "../shared/data/rtklibexplorer_drive_0708",
@@ -133,17 +144,15 @@ fn tune_folds_over_time_blocks_of_a_real_log() {
         "2",
         "--runs",
         "1",
-        "--estimator",
-        "cascade",
-        "--set",
-        "estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6]",
-        "--param",
-        "body_q.jerk_psd[2]=log:1e-6..1e-2:3",
+    ];
+    a.extend(HEADING_JERK_TUNING);
+    a.extend([
         "--objective",
         "heading_rmse_deg",
         "--store",
         dir.path().to_str().unwrap(),
     ]);
+    let r = vdbench(&a);
     let out = assert_ok(&r);
     assert!(
         out.contains("| rtklibexplorer_drive_0708 block 1/2 | "),
@@ -181,24 +190,9 @@ fn tune_replay_reads_a_ros2_db3_bag_like_its_csv() {
     let fixtures = root().join("tests/fixtures/rosbag");
     let tune_on = |log: &std::path::Path, store: &str, extra: &[&str]| -> String {
         let mut a: Vec<String> = vec!["tune".into(), "--replay".into(), log.display().to_string()];
-        a.extend(
-            [
-                "--blocks",
-                "2",
-                "--runs",
-                "2",
-                "--estimator",
-                "cascade",
-                "--set",
-                "estimators.cascade.body_q.jerk_psd=[0.003,0.003,1e-6]",
-                "--param",
-                "body_q.jerk_psd[2]=log:1e-6..1e-2:3",
-                "--jobs",
-                "2",
-                "--store",
-            ]
-            .map(String::from),
-        );
+        a.extend(["--blocks", "2", "--runs", "2"].map(String::from));
+        a.extend(HEADING_JERK_TUNING.map(String::from));
+        a.extend(["--jobs", "2", "--store"].map(String::from));
         a.push(dir.path().join(store).display().to_string());
         a.extend(extra.iter().map(|s| s.to_string()));
         assert_ok(&vdbench(&a)).to_owned()

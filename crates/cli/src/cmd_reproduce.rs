@@ -195,19 +195,17 @@ mod tests {
             let c = &sc.estimator_params.cascade;
             let expect_beta = if spec.number >= 23 { 1.35 } else { 1.0 };
             assert_eq!(c.beta, expect_beta, "{}", spec.stem);
-            let expect_n = match spec.number {
-                17 => 4,
-                18 => 8,
-                19 => 16,
-                _ => 2,
+            // Figures 14–16 vary the GNSS rate, 17–19 the ring length n.
+            let (expect_rate, expect_n) = match spec.number {
+                14 => (2.0, 2),
+                15 => (4.0, 2),
+                16 => (8.0, 2),
+                17 => (1.0, 4),
+                18 => (1.0, 8),
+                19 => (1.0, 16),
+                _ => (1.0, 2),
             };
             assert_eq!(c.n, expect_n, "{}", spec.stem);
-            let expect_rate = match spec.number {
-                14 => 2.0,
-                15 => 4.0,
-                16 => 8.0,
-                _ => 1.0,
-            };
             assert_eq!(sc.sim.gnss.rate_hz, expect_rate, "{}", spec.stem);
             assert_eq!(sc.noise.gnss_rate_hz, expect_rate, "{}", spec.stem);
             let expect_kind = match spec.number {
