@@ -287,7 +287,7 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
     let text = vdbench_sweep::score::report_json(
         &args.trajectory.display().to_string(),
         &against.label,
-        against.gnss_label.as_deref(),
+        against.gnss_label.as_deref().map(std::path::Path::new),
         association,
         &name,
         &report,

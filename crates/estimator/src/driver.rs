@@ -122,6 +122,43 @@ pub fn run_streams(
     Ok(report)
 }
 
+/// A sample of a level IMU at rest facing map x (zero heading, yaw rate and
+/// specific force): what the crate's tests feed where only the fixes matter.
+#[cfg(test)]
+pub(crate) fn still_imu(t_s: f64) -> ImuSample {
+    ImuSample {
+        t_s,
+        psi_rad: 0.0,
+        r_radps: 0.0,
+        ax_mps2: 0.0,
+        ay_mps2: 0.0,
+        imu3d: None,
+    }
+}
+
+/// Checks estimate `e` of iteration `k` of a stream without an AHRS heading
+/// (ψ NaN): the filter starts at ψ = 0 with variance π² (the heading
+/// unknown) and its state stays finite.
+#[cfg(test)]
+pub(crate) fn assert_nan_heading_estimate(k: usize, e: &Estimate) {
+    if k == 0 {
+        assert_eq!(e.psi_rad, 0.0);
+        approx::assert_relative_eq!(e.psi_var, std::f64::consts::PI * std::f64::consts::PI);
+    }
+    for v in [
+        e.x_m,
+        e.y_m,
+        e.psi_rad,
+        e.u_mps,
+        e.v_mps,
+        e.ax_mps2,
+        e.psi_var,
+        e.vel_cov[1][1],
+    ] {
+        assert!(v.is_finite(), "k = {k}: {e:?}");
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,16 +199,7 @@ mod tests {
         }
     }
 
-    fn imu(t_s: f64) -> ImuSample {
-        ImuSample {
-            t_s,
-            psi_rad: 0.0,
-            r_radps: 0.0,
-            ax_mps2: 0.0,
-            ay_mps2: 0.0,
-            imu3d: None,
-        }
-    }
+    use super::still_imu as imu;
 
     fn run(
         gnss: &[GnssFix],

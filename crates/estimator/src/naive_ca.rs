@@ -48,6 +48,7 @@ use crate::gain::GainProfile;
 use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::ins_ekf::{body_velocity_and_cov, velocity_heading_cov};
 use crate::kalman;
+use crate::param_error::{check_nonneg, check_positive};
 use crate::ParamError;
 use crate::{Estimate, Estimator, GnssFix, ImuSample, SensorNoise};
 
@@ -144,7 +145,6 @@ impl NaiveCaParams {
     /// Checks every field (densities ≥ 0, gain profiles, initial σ > 0);
     /// the error names the field.
     pub fn validate(&self) -> Result<(), ParamError> {
-        use crate::param_error::{check_nonneg, check_positive};
         match self.process_noise {
             BodyProcessNoise::Diagonal { density } => {
                 for (i, q) in density.iter().enumerate() {
@@ -496,29 +496,28 @@ mod tests {
         assert_relative_eq!(x2[X], 0.1025, epsilon = 1e-15);
     }
 
-    #[test]
-    fn measurement_rows_rotate_with_the_measured_heading_and_apply_gains() {
-        let params = NaiveCaParams::default();
-        let noise = SensorNoise::default();
+    /// The measurement rows at `t_s` with default parameters and noise, a
+    /// held (not fresh) fix at (1, 2) taken at `fix_t_s`, the IMU reading
+    /// ψ = `psi_imu`, r = 0.1 and a forward 1 m/s², the predicted ψ 0.
+    fn rows_with_fix(fix_t_s: f64, t_s: f64, psi_imu: f64) -> Rows {
         let held = HeldFix {
-            fix: GnssFix {
-                t_s: 1.0,
-                x_m: 1.0,
-                y_m: 2.0,
-                vel_enu_mps: None,
-                sigma_m: None,
-            },
+            fix: GnssFix::position(fix_t_s, 1.0, 2.0),
             fresh: false,
         };
-        // ψ_imu = 90°: a body-forward 1 m/s² is map +y.
-        let rows = measurement_rows(
-            1.05,
+        measurement_rows(
+            t_s,
             Some(&held),
-            &imu(1.05, FRAC_PI_2, 0.1, 1.0),
+            &imu(t_s, psi_imu, 0.1, 1.0),
             0.0,
-            &params,
-            &noise,
-        );
+            &NaiveCaParams::default(),
+            &SensorNoise::default(),
+        )
+    }
+
+    #[test]
+    fn measurement_rows_rotate_with_the_measured_heading_and_apply_gains() {
+        // ψ_imu = 90°: a body-forward 1 m/s² is map +y.
+        let rows = rows_with_fix(1.0, 1.05, FRAC_PI_2);
         assert_relative_eq!(rows.z[4], 0.0, epsilon = 1e-15);
         assert_relative_eq!(rows.z[5], 1.0, epsilon = 1e-15);
         // Sliding profile at age 0.05 s: G = 1 (SPEC §3.1 worked values).
@@ -526,24 +525,10 @@ mod tests {
         assert_relative_eq!(rows.r_var[0], 6.25);
         assert_relative_eq!(rows.r_var[4], 0.36, epsilon = 1e-15);
         // Age 0.5 s: rejected region, G = 10.
-        let rows = measurement_rows(
-            1.5,
-            Some(&held),
-            &imu(1.5, FRAC_PI_2, 0.1, 1.0),
-            0.0,
-            &params,
-            &noise,
-        );
+        let rows = rows_with_fix(1.0, 1.5, FRAC_PI_2);
         assert_relative_eq!(rows.r_var[0], 62.5, epsilon = 1e-12);
         // NaN heading: the predicted heading (here 0) rotates; the ψ row is NaN (skipped).
-        let rows = measurement_rows(
-            1.5,
-            Some(&held),
-            &imu(1.5, f64::NAN, 0.1, 1.0),
-            0.0,
-            &params,
-            &noise,
-        );
+        let rows = rows_with_fix(1.0, 1.5, f64::NAN);
         assert_eq!((rows.z[4], rows.z[5]), (1.0, 0.0));
         assert!(rows.z[2].is_nan());
     }
@@ -554,26 +539,7 @@ mod tests {
         // x = 0: every used row has K = 0.5 and the rows are independent.
         // fix (1, 2), G = 1 → x = 0.5, y = 1, P_xx = 3.125; ψ_imu = 90° → ψ = 45°;
         // r = 0.1 → 0.05; a_map = (0, 1) → a_y = 0.5. Velocity untouched.
-        let params = NaiveCaParams::default();
-        let noise = SensorNoise::default();
-        let held = HeldFix {
-            fix: GnssFix {
-                t_s: 0.0,
-                x_m: 1.0,
-                y_m: 2.0,
-                vel_enu_mps: None,
-                sigma_m: None,
-            },
-            fresh: false,
-        };
-        let rows = measurement_rows(
-            0.05,
-            Some(&held),
-            &imu(0.05, FRAC_PI_2, 0.1, 1.0),
-            0.0,
-            &params,
-            &noise,
-        );
+        let rows = rows_with_fix(0.0, 0.05, FRAC_PI_2);
         let mut x = NaiveState::zeros();
         let mut p = NaiveCov::identity();
         for (row, &s) in MEASURED.iter().enumerate() {
@@ -644,21 +610,7 @@ mod tests {
                 });
             }
             let e = ca.on_imu(&imu(t, f64::NAN, 0.0, 0.1)).unwrap();
-            if k == 0 {
-                assert_eq!(e.psi_rad, 0.0);
-                assert_relative_eq!(e.psi_var, portable::sq(std::f64::consts::PI));
-            }
-            for v in [
-                e.x_m,
-                e.y_m,
-                e.psi_rad,
-                e.u_mps,
-                e.v_mps,
-                e.ax_mps2,
-                e.vel_cov[1][1],
-            ] {
-                assert!(v.is_finite(), "k = {k}: {e:?}");
-            }
+            crate::driver::assert_nan_heading_estimate(k, &e);
             last = Some(e);
         }
         // The accelerations were rotated with ψ̂ ≈ 0, so they stay forward.

@@ -48,7 +48,8 @@ use vdbench_types::{body_from_map, wrap_angle};
 
 use crate::gate::{self, GateDecision, GateParams, GateState};
 use crate::kalman;
-use crate::pending::{buffer_fix, PENDING_CAPACITY};
+use crate::param_error::{check_nonneg, check_positive};
+use crate::pending::{buffer_fix, take_start_fix, PENDING_CAPACITY};
 use crate::{Estimate, Estimator, GnssFix, ImuSample, ParamError, SensorNoise};
 
 /// Map x \[m\].
@@ -129,7 +130,6 @@ impl Default for InsEkfParams {
 impl InsEkfParams {
     /// Checks every field: initial σ finite and > 0, random walks finite and ≥ 0.
     pub fn validate(&self) -> Result<(), ParamError> {
-        use crate::param_error::{check_nonneg, check_positive};
         let positive = [
             ("init_vel_sigma_mps", self.init_vel_sigma_mps),
             ("unknown_heading_sigma_rad", self.unknown_heading_sigma_rad),
@@ -575,13 +575,7 @@ impl<const N: usize> Filter<N> {
         };
         let Some(mut run) = self.running.take() else {
             // Initialise on the latest fix at or before this sample.
-            let fix = self
-                .pending
-                .iter()
-                .rev()
-                .find(|f| f.t_s <= t + 1e-9)
-                .copied()?;
-            self.pending.retain(|f| f.t_s > t + 1e-9);
+            let fix = take_start_fix(&mut self.pending, t)?;
             if !self.init_fix_agrees(fix) {
                 return None;
             }
