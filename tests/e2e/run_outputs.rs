@@ -183,19 +183,8 @@ fn metrics_json_has_the_spec_shape() {
         let m = v["estimators"][e]
             .as_object()
             .unwrap_or_else(|| panic!("{e}"));
-        for key in [
-            "pos_rmse_m",
-            "dr_rmse_m",
-            "vel_rmse_mps",
-            "vel_u_rmse_mps",
-            "vel_v_rmse_mps",
-            "heading_rmse_deg",
-            "yaw_rate_rmse_dps",
-            "vel_ss_ratio",
-            "pseudo_vel_rmse_mps",
-            "nees_pos",
-            "nees_vel",
-        ] {
+        // Every metric of SPEC §5 but the last two (gnss_rmse_m, coverage).
+        for &key in &vdbench_sweep::METRIC_NAMES[..11] {
             let x = &m[key];
             assert!(x.is_number() || x.is_null(), "{e}.{key} = {x}");
         }

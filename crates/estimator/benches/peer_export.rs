@@ -27,10 +27,11 @@ use std::time::Instant;
 use vdbench_estimator::cascade::{
     BodyProcessNoise, Cascade, CascadeParams, InitialSigma, UpdatePath,
 };
-use vdbench_estimator::driver::run_streams;
+use vdbench_estimator::driver::{run_streams, run_streams_diagnosed};
 use vdbench_estimator::gain::GainProfile;
-use vdbench_estimator::{Estimate, SensorNoise};
-use vdbench_sim::{simulate, ForcingSegment, SimOutput, SimScenario};
+use vdbench_estimator::{SensorNoise, Trace};
+use vdbench_sim::presets::{circle, straight};
+use vdbench_sim::{simulate, SimOutput, SimScenario};
 
 struct Args {
     out: Option<PathBuf>,
@@ -66,27 +67,18 @@ fn parse_args() -> Result<Args, String> {
 }
 
 fn scenario(name: &str) -> Result<SimScenario, String> {
-    let mz_nm = match name {
-        "straight" => 0.0,
-        "circle" => 1.0,
-        other => return Err(format!("unknown scenario {other:?} (straight or circle)")),
-    };
-    Ok(SimScenario {
-        forcing: vec![ForcingSegment {
-            t_start_s: 0.0,
-            t_end_s: 60.0,
-            fx_n: 20.0,
-            fy_n: 0.0,
-            mz_nm,
-        }],
-        ..SimScenario::default()
-    })
+    match name {
+        "straight" => Ok(straight()),
+        "circle" => Ok(circle()),
+        other => Err(format!("unknown scenario {other:?} (straight or circle)")),
+    }
 }
 
-fn estimates(sim: &SimOutput, noise: SensorNoise) -> Vec<Estimate> {
+fn estimates(sim: &SimOutput, noise: SensorNoise) -> Trace {
     let mut est = Cascade::new(CascadeParams::default(), noise).expect("valid parameters");
-    let mut out = Vec::with_capacity(sim.imu.len());
-    run_streams(&mut est, &sim.gnss, &sim.imu, &mut |e| out.push(*e)).expect("ordered streams");
+    let mut out = Trace::default();
+    run_streams_diagnosed(&mut est, &sim.gnss, &sim.imu, &mut |e, d| out.push(e, d))
+        .expect("ordered streams");
     out
 }
 
@@ -141,31 +133,32 @@ fn params_text(p: &CascadeParams, nz: &SensorNoise) -> String {
         InitialSigma::Value(v) => v,
     };
     let p0 = &p.p0;
-    kv(
-        "p0.position_sigma_m",
-        resolve(p0.position_sigma_m, nz.gnss_sigma_m).to_string(),
-    );
-    kv(
-        "p0.heading_sigma_rad",
-        resolve(p0.heading_sigma_rad, nz.heading_sigma_rad).to_string(),
-    );
-    kv("p0.velocity_sigma_mps", p0.velocity_sigma_mps.to_string());
-    kv(
-        "p0.yaw_rate_sigma_radps",
-        resolve(p0.yaw_rate_sigma_radps, nz.gyro_sigma_radps).to_string(),
-    );
-    kv(
-        "p0.accel_sigma_mps2",
-        resolve(p0.accel_sigma_mps2, nz.accel_sigma_mps2).to_string(),
-    );
-    kv(
-        "p0.yaw_accel_sigma_radps2",
-        p0.yaw_accel_sigma_radps2.to_string(),
-    );
+    for (k, v) in [
+        (
+            "p0.position_sigma_m",
+            resolve(p0.position_sigma_m, nz.gnss_sigma_m),
+        ),
+        (
+            "p0.heading_sigma_rad",
+            resolve(p0.heading_sigma_rad, nz.heading_sigma_rad),
+        ),
+        ("p0.velocity_sigma_mps", p0.velocity_sigma_mps),
+        (
+            "p0.yaw_rate_sigma_radps",
+            resolve(p0.yaw_rate_sigma_radps, nz.gyro_sigma_radps),
+        ),
+        (
+            "p0.accel_sigma_mps2",
+            resolve(p0.accel_sigma_mps2, nz.accel_sigma_mps2),
+        ),
+        ("p0.yaw_accel_sigma_radps2", p0.yaw_accel_sigma_radps2),
+    ] {
+        kv(k, v.to_string());
+    }
     s
 }
 
-fn write_csvs(dir: &std::path::Path, sim: &SimOutput, est: &[Estimate]) -> std::io::Result<()> {
+fn write_csvs(dir: &std::path::Path, sim: &SimOutput, est: &Trace) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let mut s = String::from("t_s,x_m,y_m\n");
     for f in &sim.gnss {
@@ -183,15 +176,13 @@ fn write_csvs(dir: &std::path::Path, sim: &SimOutput, est: &[Estimate]) -> std::
     std::fs::write(dir.join("imu.csv"), s)?;
     // Body state and variances (9 + 9), hybrid position and its variances.
     let mut s = String::from("t_s");
-    for n in ["x_r", "y_r", "psi", "u", "v", "r", "a_x", "a_y", "alpha"] {
-        let _ = write!(s, ",b_{n}");
-    }
-    for n in ["x_r", "y_r", "psi", "u", "v", "r", "a_x", "a_y", "alpha"] {
-        let _ = write!(s, ",bvar_{n}");
+    for prefix in ["b", "bvar"] {
+        for n in ["x_r", "y_r", "psi", "u", "v", "r", "a_x", "a_y", "alpha"] {
+            let _ = write!(s, ",{prefix}_{n}");
+        }
     }
     s.push_str(",h_x_m,h_y_m,hvar_x,hvar_y,z_vx,z_vy\n");
-    for e in est {
-        let Some(d) = e.cascade else { continue };
+    for (e, d) in est.diagnosed() {
         let _ = write!(s, "{}", e.t_s);
         for v in d.body_state.iter().chain(d.body_var.iter()) {
             let _ = write!(s, ",{v}");

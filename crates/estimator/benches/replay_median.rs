@@ -22,7 +22,8 @@ use vdbench_estimator::es_ins::{EsIns, EsInsParams};
 use vdbench_estimator::ins_ekf::{InsEkf, InsEkfParams, InsRts};
 use vdbench_estimator::naive_ca::{NaiveCa, NaiveCaParams};
 use vdbench_estimator::{Estimate, Estimator, SensorNoise};
-use vdbench_sim::{simulate, ForcingSegment, SimOutput, SimScenario};
+use vdbench_sim::presets::{circle, straight};
+use vdbench_sim::{simulate, SimOutput};
 
 /// Median and minimum of `reps` timings of `f` [ns].
 fn time_reps(reps: usize, mut f: impl FnMut() -> f64) -> (f64, f64) {
@@ -116,18 +117,8 @@ fn main() {
     ];
     println!("| bench | median | min |");
     println!("|---|---|---|");
-    let straight = SimScenario::default();
-    for (scenario, mz_nm) in [("straight_60s", 0.0), ("circle_60s", 1.0)] {
-        let sc = SimScenario {
-            forcing: vec![ForcingSegment {
-                t_start_s: 0.0,
-                t_end_s: 60.0,
-                fx_n: 20.0,
-                fy_n: 0.0,
-                mz_nm,
-            }],
-            ..SimScenario::default()
-        };
+    let straight = straight();
+    for (scenario, sc) in [("straight_60s", straight.clone()), ("circle_60s", circle())] {
         let sim = simulate(&sc, 1).expect("valid scenario");
         let iters = sim.imu.len() as f64;
         for (name, make) in &estimators {

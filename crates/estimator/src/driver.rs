@@ -8,7 +8,7 @@
 //! streams are checked *before* anything is delivered: a time going backwards
 //! or a non-finite time is an error and the estimator sees nothing.
 
-use crate::{Estimate, Estimator, GnssFix, ImuSample};
+use crate::{CascadeDiagnostics, Estimate, Estimator, GnssFix, ImuSample};
 
 /// What [`run_streams`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -82,6 +82,17 @@ pub fn run_streams(
     imu: &[ImuSample],
     sink: &mut dyn FnMut(&Estimate),
 ) -> Result<StreamReport, StreamError> {
+    run_streams_diagnosed(est, gnss, imu, &mut |e, _| sink(e))
+}
+
+/// [`run_streams`] passing every estimate's diagnostics beside it
+/// ([`Estimator::diagnostics`], [`Estimator::take_finish_diagnostics`]).
+pub fn run_streams_diagnosed(
+    est: &mut dyn Estimator,
+    gnss: &[GnssFix],
+    imu: &[ImuSample],
+    sink: &mut dyn FnMut(&Estimate, Option<&CascadeDiagnostics>),
+) -> Result<StreamReport, StreamError> {
     check_times("gnss", gnss.iter().map(|f| f.t_s))?;
     check_times("imu", imu.iter().map(|s| s.t_s))?;
     let mut report = StreamReport::default();
@@ -108,15 +119,17 @@ pub fn run_streams(
         }
         report.iterations += 1;
         if let Some(e) = est.on_imu(sample) {
-            sink(&e);
+            sink(&e, est.diagnostics());
             report.estimates += 1;
         }
     }
     for fix in &gnss[g..] {
         deliver_gnss(est, fix, &mut report);
     }
-    for e in est.finish() {
-        sink(&e);
+    let finished = est.finish();
+    let diags = est.take_finish_diagnostics();
+    for (i, e) in finished.iter().enumerate() {
+        sink(e, diags.get(i));
         report.estimates += 1;
     }
     Ok(report)

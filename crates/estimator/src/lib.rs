@@ -96,7 +96,7 @@ pub const BUILTINS: &[EstimatorEntry] = &[
 
 pub use param_error::ParamError;
 
-pub use vdbench_types::{Estimate, GnssFix, ImuSample};
+pub use vdbench_types::{CascadeDiagnostics, Estimate, GnssFix, ImuSample, Trace};
 
 /// The estimator names `estimators.run` and `--estimators` accept
 /// (re-exported by [`resolved`]). Derived from the registry's built-in entries ([`crate::BUILTINS`]).
@@ -205,8 +205,20 @@ pub trait Estimator: Send {
     fn on_gnss(&mut self, fix: &GnssFix);
     /// An IMU sample arrived: run one iteration; `None` before initialisation.
     fn on_imu(&mut self, imu: &ImuSample) -> Option<Estimate>;
+    /// The diagnostics of the estimate that [`Estimator::on_imu`] returned
+    /// last (a side channel, so that estimates stay small): `None` for an
+    /// estimator without them (the default; only the cascade has them).
+    fn diagnostics(&self) -> Option<&CascadeDiagnostics> {
+        None
+    }
     /// End of the streams: offline estimators emit their whole history here.
     fn finish(&mut self) -> Vec<Estimate> {
+        Vec::new()
+    }
+    /// After [`Estimator::finish`]: the diagnostics of the estimates it
+    /// returned, one each in order, or none (the default). An external
+    /// estimator reports the `z_v_*` columns of its rows here.
+    fn take_finish_diagnostics(&mut self) -> Vec<CascadeDiagnostics> {
         Vec::new()
     }
     /// After [`Estimator::finish`]: why this run's estimates cannot be

@@ -385,7 +385,6 @@ impl NaiveCa {
             psi_var: p[(PSI, PSI)],
             r_var: p[(R, R)],
             fresh_gnss,
-            cascade: None,
         }
     }
 }

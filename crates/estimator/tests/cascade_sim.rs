@@ -7,33 +7,23 @@
 // on every machine (issue 14, clippy.toml).
 #![allow(clippy::disallowed_methods)]
 
+mod common;
+
+use common::{on_every_path, run, state_numbers};
 use vdbench_estimator::cascade::{
     BodyModel, Cascade, CascadeParams, Combination, HybridModel, IterationRate, ParamError, PsiRef,
-    TrapezoidFrame, UpdatePath,
+    TrapezoidFrame,
 };
-use vdbench_estimator::driver::run_streams;
 use vdbench_estimator::gain::GainProfile;
-use vdbench_estimator::{Estimate, EstimatorConfig, SensorNoise};
+use vdbench_estimator::{CascadeDiagnostics, Estimate, EstimatorConfig, SensorNoise};
 use vdbench_sim::{simulate, SimOutput};
 
 use vdbench_sim::presets::{circle, forward_backward_forward, straight};
 
-fn run(params: &CascadeParams, out: &SimOutput) -> Vec<Estimate> {
-    let mut est = Cascade::new(params.clone(), SensorNoise::default()).expect("valid params");
-    let mut v = Vec::new();
-    run_streams(&mut est, &out.gnss, &out.imu, &mut |e| v.push(*e)).expect("ordered streams");
-    v
-}
-
-/// Every number of an estimate, for comparisons.
-fn numbers(e: &Estimate) -> Vec<f64> {
-    let mut v = vec![
-        e.t_s, e.x_m, e.y_m, e.psi_rad, e.u_mps, e.v_mps, e.r_radps, e.ax_mps2, e.ay_mps2,
-    ];
-    v.extend(e.pos_cov.iter().flatten());
-    v.extend(e.vel_cov.iter().flatten());
-    v.extend([e.psi_var, e.r_var]);
-    if let Some(d) = e.cascade {
+/// Every number of an estimate and of its diagnostics, for comparisons.
+fn numbers(e: &Estimate, d: Option<&CascadeDiagnostics>) -> Vec<f64> {
+    let mut v = state_numbers(e);
+    if let Some(d) = d {
         v.extend(d.v_fd_mps);
         v.extend(d.v_tr_mps);
         v.extend(d.z_v_mps);
@@ -81,26 +71,11 @@ fn dense_sequential_and_structured_paths_agree_to_1e9() {
     ] {
         let out = simulate(&sc, 3).unwrap();
         for (vi, base) in variants.iter().enumerate() {
-            let runs: Vec<Vec<Estimate>> = [
-                UpdatePath::Dense,
-                UpdatePath::Sequential,
-                UpdatePath::Structured,
-            ]
-            .iter()
-            .map(|&update_path| {
-                run(
-                    &CascadeParams {
-                        update_path,
-                        ..base.clone()
-                    },
-                    &out,
-                )
-            })
-            .collect();
+            let runs = on_every_path(base, &out);
             for other in &runs[1..] {
                 assert_eq!(runs[0].len(), other.len());
-                for (a, b) in runs[0].iter().zip(other) {
-                    for (x, y) in numbers(a).iter().zip(numbers(b)) {
+                for ((a, da), (b, db)) in runs[0].iter_diagnosed().zip(other.iter_diagnosed()) {
+                    for (x, y) in numbers(a, da).iter().zip(numbers(b, db)) {
                         if x.is_nan() || y.is_nan() {
                             assert!(
                                 x.is_nan() && y.is_nan(),
@@ -142,12 +117,12 @@ fn pseudo_measurement_tracks_true_surge_on_straight() {
     let (mut n, mut sum, mut sum2) = (0usize, 0.0, 0.0);
     for seed in 1..=10 {
         let out = simulate(&straight(), seed).unwrap();
-        for e in run(&CascadeParams::default(), &out) {
+        for (e, diag) in run(&CascadeParams::default(), &out).diagnosed() {
             if e.t_s < 20.0 {
                 continue;
             }
             let truth = out.truth_at(e.t_s).unwrap();
-            let d = e.cascade.unwrap().z_v_mps[0] - truth.u_mps;
+            let d = diag.z_v_mps[0] - truth.u_mps;
             n += 1;
             sum += d;
             sum2 += d * d;
@@ -173,10 +148,10 @@ fn pseudo_measurement_follows_reversals() {
         let (mut n, mut zs, mut us) = (0usize, 0.0, 0.0);
         for seed in 1..=10 {
             let out = simulate(&forward_backward_forward(), seed).unwrap();
-            for e in run(&CascadeParams::default(), &out) {
+            for (e, d) in run(&CascadeParams::default(), &out).diagnosed() {
                 if e.t_s >= t0 && e.t_s < t1 {
                     n += 1;
-                    zs += e.cascade.unwrap().z_v_mps[0];
+                    zs += d.z_v_mps[0];
                     us += out.truth_at(e.t_s).unwrap().u_mps;
                 }
             }
@@ -244,14 +219,13 @@ fn hybrid_position_beats_raw_gnss() {
 #[test]
 fn same_input_same_bits() {
     let out = simulate(&circle(), 5).unwrap();
-    let a: Vec<Vec<u64>> = run(&CascadeParams::default(), &out)
-        .iter()
-        .map(|e| numbers(e).iter().map(|x| x.to_bits()).collect())
-        .collect();
-    let b: Vec<Vec<u64>> = run(&CascadeParams::default(), &out)
-        .iter()
-        .map(|e| numbers(e).iter().map(|x| x.to_bits()).collect())
-        .collect();
+    let bits = || -> Vec<Vec<u64>> {
+        run(&CascadeParams::default(), &out)
+            .iter_diagnosed()
+            .map(|(e, d)| numbers(e, d).iter().map(|x| x.to_bits()).collect())
+            .collect()
+    };
+    let (a, b) = (bits(), bits());
     assert_eq!(a, b);
 }
 
@@ -289,15 +263,12 @@ fn real_timestamps_fix_between_samples_and_irregular_dt() {
     for (k, s) in out.imu.iter_mut().enumerate() {
         s.t_s += [0.0, 0.004, -0.003, 0.002][k % 4]; // monotonic, uneven dt
     }
-    let mut est =
-        Cascade::new(CascadeParams::default(), SensorNoise::default()).expect("valid parameters");
-    let mut rows = Vec::new();
-    run_streams(&mut est, &out.gnss, &out.imu, &mut |e| rows.push(*e)).unwrap();
+    let rows = run(&CascadeParams::default(), &out);
     let profile = GainProfile::sliding_default();
     let mut last_fix_t = f64::NAN;
-    for e in &rows {
+    for (e, d) in rows.diagnosed() {
         assert!(
-            numbers(e)
+            numbers(e, Some(d))
                 .iter()
                 .filter(|x| !x.is_nan())
                 .all(|x| x.is_finite()),
@@ -311,11 +282,11 @@ fn real_timestamps_fix_between_samples_and_irregular_dt() {
                 "fresh only once per fix"
             );
             last_fix_t = latest.t_s;
-            assert_eq!(e.cascade.unwrap().gain_gnss, 10.0, "G(0) = G_max");
+            assert_eq!(d.gain_gnss, 10.0, "G(0) = G_max");
         } else {
             assert_eq!(latest.t_s, last_fix_t);
             let want = profile.gain(e.t_s - latest.t_s, 1.0, false);
-            assert_eq!(e.cascade.unwrap().gain_gnss, want, "t {}", e.t_s);
+            assert_eq!(d.gain_gnss, want, "t {}", e.t_s);
         }
     }
     // The fix at 60.013 s comes after the last sample (60.0 s): never used.
@@ -403,10 +374,16 @@ fn infinite_g_max_drops_stale_rows() {
         ..Default::default()
     };
     let est = run(&p, &out);
-    let at = |t: f64| est.iter().find(|e| (e.t_s - t).abs() < 1e-9).unwrap();
-    assert_eq!(at(10.0).cascade.unwrap().gain_gnss, 1.0);
-    assert_eq!(at(10.1).cascade.unwrap().gain_gnss, 1.0);
-    assert_eq!(at(10.5).cascade.unwrap().gain_gnss, f64::INFINITY);
+    let gain_at = |t: f64| {
+        let (_, d) = est
+            .diagnosed()
+            .find(|(e, _)| (e.t_s - t).abs() < 1e-9)
+            .unwrap();
+        d.gain_gnss
+    };
+    assert_eq!(gain_at(10.0), 1.0);
+    assert_eq!(gain_at(10.1), 1.0);
+    assert_eq!(gain_at(10.5), f64::INFINITY);
     assert!(est
         .iter()
         .all(|e| e.x_m.is_finite() && e.u_mps.is_finite() && e.pos_cov[0][0].is_finite()));

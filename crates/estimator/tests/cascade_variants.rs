@@ -7,25 +7,20 @@
 //! Seeds 1–10, as `cascade_sim.rs` (2000+ are the README table's, 1000–1019
 //! the Q tuning's).
 
+mod common;
+
+use common::{on_every_path, run, state_numbers};
 use vdbench_estimator::cascade::{
-    BodyFrame, Cascade, CascadeParams, Combination, HybridTwistVariance, PsiRef, TrapezoidFrame,
-    UpdatePath, VelocityGain,
+    BodyFrame, CascadeParams, Combination, HybridTwistVariance, PsiRef, TrapezoidFrame,
+    VelocityGain,
 };
-use vdbench_estimator::driver::run_streams;
 use vdbench_estimator::gain::GainProfile;
-use vdbench_estimator::{Estimate, SensorNoise};
+use vdbench_estimator::Estimate;
 use vdbench_sim::{simulate, SimOutput, SimScenario};
 
 const SEEDS: std::ops::RangeInclusive<u64> = 1..=10;
 
 use vdbench_sim::presets::{circle, thesis_scenarios as scenarios};
-
-fn run(params: &CascadeParams, out: &SimOutput) -> Vec<Estimate> {
-    let mut est = Cascade::new(params.clone(), SensorNoise::default()).expect("valid params");
-    let mut v = Vec::new();
-    run_streams(&mut est, &out.gnss, &out.imu, &mut |e| v.push(*e)).expect("ordered streams");
-    v
-}
 
 /// Mean sway error mean(v̂ − v) over 20–60 s (the steady turn).
 fn mean_sway_error(est: &[Estimate], out: &SimOutput) -> f64 {
@@ -114,17 +109,6 @@ fn improved_preset_beats_the_faithful_default() {
     }
 }
 
-/// Every number of an estimate's state and covariances (not the diagnostics).
-fn state_numbers(e: &Estimate) -> Vec<f64> {
-    let mut v = vec![
-        e.t_s, e.x_m, e.y_m, e.psi_rad, e.u_mps, e.v_mps, e.r_radps, e.ax_mps2, e.ay_mps2,
-    ];
-    v.extend(e.pos_cov.iter().flatten());
-    v.extend(e.vel_cov.iter().flatten());
-    v.extend([e.psi_var, e.r_var]);
-    v
-}
-
 /// Once the rotating frame couples the axes, every path runs on the full
 /// 9×9 covariance; they still agree to 1e-9 over whole runs.
 #[test]
@@ -132,22 +116,7 @@ fn coupled_paths_agree_to_1e9() {
     let mut worst: f64 = 0.0;
     for (_, sc) in scenarios() {
         let out = simulate(&sc, 3).unwrap();
-        let runs: Vec<Vec<Estimate>> = [
-            UpdatePath::Dense,
-            UpdatePath::Sequential,
-            UpdatePath::Structured,
-        ]
-        .iter()
-        .map(|&update_path| {
-            run(
-                &CascadeParams {
-                    update_path,
-                    ..CascadeParams::improved()
-                },
-                &out,
-            )
-        })
-        .collect();
+        let runs = on_every_path(&CascadeParams::improved(), &out);
         for other in &runs[1..] {
             assert_eq!(other.len(), runs[0].len());
             for (a, b) in runs[0].iter().zip(other) {
@@ -224,7 +193,7 @@ fn defaults_stay_decoupled() {
     assert_eq!(explicit, CascadeParams::default());
     for (_, sc) in scenarios() {
         let out = simulate(&sc, 5).unwrap();
-        for e in run(&CascadeParams::default(), &out) {
+        for e in &run(&CascadeParams::default(), &out) {
             assert_eq!(e.vel_cov[0][1].to_bits(), 0f64.to_bits());
             assert_eq!(e.vel_cov[1][0].to_bits(), 0f64.to_bits());
         }
@@ -245,8 +214,8 @@ fn never_has_no_pseudo_measurement() {
         &out,
     );
     assert!(est.len() > 1000);
-    for e in &est {
-        let d = e.cascade.expect("cascade diagnostics");
+    assert_eq!(est.diagnostics.len(), est.len(), "cascade diagnostics");
+    for (e, d) in est.diagnosed() {
         assert!(d.z_v_mps.iter().all(|z| z.is_nan()) && d.var_v.is_nan());
         assert!(e.u_mps.is_finite() && e.x_m.is_finite() && e.vel_cov[0][0] > 0.0);
     }

@@ -8,9 +8,13 @@
 //! the caller learns from [`EstimateColumns::has_fresh_gnss`] (and derives
 //! from the GNSS stream). A row with only its first field (`t_s`) says "no
 //! estimate for this sample", like [`vdbench_estimator::Estimator::on_imu`]
-//! returning `None`.
+//! returning `None`. The `z_v_*` columns are the cascade's diagnostics: a
+//! row gives them beside its estimate, never in it.
 
 use vdbench_types::{CascadeDiagnostics, Estimate};
+
+/// One parsed row: the estimate and its diagnostics, if the header has any.
+pub type Row = (Estimate, Option<CascadeDiagnostics>);
 
 /// Columns every header must have.
 pub const REQUIRED_COLUMNS: [&str; 3] = ["t_s", "x_m", "y_m"];
@@ -232,13 +236,14 @@ impl EstimateColumns {
         self.fields.contains(&Field::U) && self.fields.contains(&Field::V)
     }
 
-    /// Parses one row: `Ok(None)` for a row with `t_s` alone (no estimate
-    /// at that time; the time is still checked). With `finite_state`, the
+    /// Parses one row: the estimate, with its diagnostics when the header
+    /// has a `z_v_*` column (the others NaN); `Ok(None)` for a row with
+    /// `t_s` alone (no estimate at that time; the time is still checked). With `finite_state`, the
     /// state columns (t, position, heading, velocity, yaw rate, acceleration)
     /// must be finite; variances, cross terms and diagnostics may always be
     /// `nan` ("not known"). Without it NaN passes through into the metrics
     /// (a diverged estimator must not look good).
-    pub fn parse_row(&self, line: &str, finite_state: bool) -> Result<Option<Estimate>, RowError> {
+    pub fn parse_row(&self, line: &str, finite_state: bool) -> Result<Option<Row>, RowError> {
         let line = line.trim_end_matches(['\r', '\n']);
         let texts: Vec<&str> = line.split(',').map(str::trim).collect();
         if texts.len() != self.fields.len() && texts.len() != 1 {
@@ -285,11 +290,7 @@ impl EstimateColumns {
     /// order (the Python package's in-process estimators answer this way):
     /// all the header's columns, or `t_s` alone (no estimate); `fresh_gnss`
     /// is 1 or 0.
-    pub fn from_values(
-        &self,
-        values: &[f64],
-        finite_state: bool,
-    ) -> Result<Option<Estimate>, RowError> {
+    pub fn from_values(&self, values: &[f64], finite_state: bool) -> Result<Option<Row>, RowError> {
         if values.len() != self.fields.len() && values.len() != 1 {
             return Err(RowError::FieldCount {
                 found: values.len(),
@@ -374,21 +375,11 @@ impl EstimateColumns {
         e.pos_cov[1][0] = cov_xy;
         e.vel_cov[0][1] = cov_uv;
         e.vel_cov[1][0] = cov_uv;
-        if has_z {
-            let n = f64::NAN;
-            e.cascade = Some(CascadeDiagnostics {
-                v_fd_mps: [n; 2],
-                v_tr_mps: [n; 2],
-                z_v_mps: [zu, zv],
-                var_v: n,
-                gain_gnss: n,
-                gain_imu: n,
-                body_pos_m: [n; 2],
-                body_state: [n; 9],
-                body_var: [n; 9],
-            });
-        }
-        Ok(Some(e))
+        let diag = has_z.then(|| CascadeDiagnostics {
+            z_v_mps: [zu, zv],
+            ..CascadeDiagnostics::nan()
+        });
+        Ok(Some((e, diag)))
     }
 }
 
@@ -401,10 +392,10 @@ mod tests {
         let c = EstimateColumns::parse("t_s,x_m,y_m").unwrap();
         assert_eq!(c.len(), 3);
         assert!(!c.has_fresh_gnss() && !c.has_velocity());
-        let e = c.parse_row("0.5,1.25,-2\n", true).unwrap().unwrap();
+        let (e, diag) = c.parse_row("0.5,1.25,-2\n", true).unwrap().unwrap();
         assert_eq!((e.t_s, e.x_m, e.y_m), (0.5, 1.25, -2.0));
         assert!(e.psi_rad.is_nan() && e.u_mps.is_nan() && !e.fresh_gnss);
-        assert!(e.cascade.is_none());
+        assert!(diag.is_none());
         // t_s alone: no estimate.
         assert_eq!(c.parse_row("0.55", true).unwrap(), None);
     }
@@ -415,7 +406,7 @@ mod tests {
             "t_s,y_m,x_m,var_x_m2,var_y_m2,cov_xy_m2,fresh_gnss,z_v_u_mps,z_v_v_mps,gain_imu",
         )
         .unwrap();
-        let e = c
+        let (e, diag) = c
             .parse_row("1,2,3,4,5,0.5,1,0.25,NaN,7", true)
             .unwrap()
             .unwrap();
@@ -423,7 +414,7 @@ mod tests {
         assert_eq!(e.pos_cov, [[4.0, 0.5], [0.5, 5.0]]);
         assert_eq!(e.vel_cov[0][1], 0.0, "left-out cross term is 0");
         assert!(e.fresh_gnss);
-        let z = e.cascade.unwrap().z_v_mps;
+        let z = diag.unwrap().z_v_mps;
         assert_eq!(z[0], 0.25);
         assert!(z[1].is_nan());
     }
@@ -474,7 +465,7 @@ mod tests {
             Err(RowError::NotABool { column: 4, .. })
         ));
         // Without the finiteness rule NaN passes through, but never in t_s.
-        let e = c.parse_row("1,NaN,2,0", false).unwrap().unwrap();
+        let (e, _) = c.parse_row("1,NaN,2,0", false).unwrap().unwrap();
         assert!(e.x_m.is_nan());
         assert!(matches!(
             c.parse_row("nan,1,2,0", false),

@@ -21,6 +21,6 @@ pub mod process;
 pub mod protocol;
 pub mod trajectory;
 
-pub use columns::{ColumnsError, EstimateColumns, RowError};
+pub use columns::{ColumnsError, EstimateColumns, Row, RowError};
 pub use process::{ExternalEstimator, ExternalSpec, DEFAULT_TIMEOUT_S};
 pub use protocol::PROTOCOL_VERSION;

@@ -21,9 +21,9 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use vdbench_estimator::{Estimator, EstimatorFactory, RunInfo, SensorNoise};
-use vdbench_types::{Estimate, GnssFix, ImuSample};
+use vdbench_types::{CascadeDiagnostics, Estimate, GnssFix, ImuSample, Trace};
 
-use crate::columns::EstimateColumns;
+use crate::columns::{EstimateColumns, Row};
 use crate::protocol;
 
 /// Default per-run timeout \[s\]: generous for a Python filter on a
@@ -97,7 +97,7 @@ impl EstimatorFactory for ExternalSpec {
 
 /// What the reader thread found on stdout: every row (`None` = no estimate
 /// for that sample) or the first bad line.
-type Reply = Result<Vec<Option<Estimate>>, String>;
+type Reply = Result<Vec<Option<Row>>, String>;
 
 /// A running process and its three helper threads.
 struct Running {
@@ -125,6 +125,8 @@ pub struct ExternalEstimator {
     imu_sent: Vec<(f64, bool)>,
     fix_since_imu: bool,
     failure: Option<String>,
+    /// The diagnostics of what `finish` returned (`z_v_*` columns), until taken.
+    finish_diagnostics: Vec<CascadeDiagnostics>,
 }
 
 impl std::fmt::Debug for ExternalEstimator {
@@ -212,6 +214,7 @@ impl ExternalEstimator {
             imu_sent: Vec::new(),
             fix_since_imu: false,
             failure: None,
+            finish_diagnostics: Vec::new(),
         }
     }
 
@@ -268,7 +271,7 @@ impl ExternalEstimator {
     }
 
     /// Closes stdin, waits for the reply and the exit, and checks both.
-    fn collect(&mut self) -> Result<Vec<Estimate>, String> {
+    fn collect(&mut self) -> Result<Trace, String> {
         self.send_chunk(true);
         let Some(mut r) = self.running.take() else {
             return Err("the process is not running".into());
@@ -341,7 +344,7 @@ impl ExternalEstimator {
 
     /// One row per IMU sample, at its time; fills `fresh_gnss` when the
     /// process did not (the driver's rule: a fix arrived since the last sample).
-    fn check_rows(&self, rows: Vec<Option<Estimate>>) -> Result<Vec<Estimate>, String> {
+    fn check_rows(&self, rows: Vec<Option<Row>>) -> Result<Trace, String> {
         let n_imu = self.imu_sent.len();
         if rows.len() < n_imu {
             return Err(format!(
@@ -359,9 +362,10 @@ impl ExternalEstimator {
                 n_imu + 2
             ));
         }
-        let mut out = Vec::with_capacity(n_imu);
+        let mut out = Trace::default();
+        out.estimates.reserve(n_imu);
         for (i, (row, &(t_imu, fresh))) in rows.into_iter().zip(&self.imu_sent).enumerate() {
-            let Some(mut e) = row else { continue };
+            let Some((mut e, diag)) = row else { continue };
             if (e.t_s - t_imu).abs() > TIME_TOLERANCE_S {
                 return Err(format!(
                     "stdout line {}: t_s = {} but IMU sample {} was at t = {t_imu} s (rows must \
@@ -373,7 +377,7 @@ impl ExternalEstimator {
             }
             e.t_s = t_imu;
             e.fresh_gnss |= fresh;
-            out.push(e);
+            out.push(&e, diag.as_ref());
         }
         Ok(out)
     }
@@ -480,7 +484,10 @@ impl Estimator for ExternalEstimator {
             return Vec::new();
         }
         match self.collect() {
-            Ok(estimates) => estimates,
+            Ok(trace) => {
+                self.finish_diagnostics = trace.diagnostics;
+                trace.estimates
+            }
             Err(msg) => {
                 self.failure = Some(msg);
                 Vec::new()
@@ -490,6 +497,10 @@ impl Estimator for ExternalEstimator {
 
     fn take_failure(&mut self) -> Option<String> {
         self.failure.take()
+    }
+
+    fn take_finish_diagnostics(&mut self) -> Vec<CascadeDiagnostics> {
+        std::mem::take(&mut self.finish_diagnostics)
     }
 }
 

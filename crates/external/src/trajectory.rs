@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use vdbench_types::portable;
-use vdbench_types::{Estimate, TruthSample};
+use vdbench_types::{Estimate, Trace, TruthSample};
 
 use crate::EstimateColumns;
 
@@ -102,8 +102,9 @@ pub fn parse_tum(path: &Path, text: &str) -> Result<Vec<(f64, f64, f64, f64)>> {
 }
 
 /// The estimates of a trajectory file (TUM, vdbench's estimate CSV or a
-/// minimal CSV), and whether it said which iterations were fresh.
-pub fn read_estimates(path: &Path) -> Result<(Vec<Estimate>, bool)> {
+/// minimal CSV) with their diagnostics (`z_v_*` columns), and whether it
+/// said which iterations were fresh.
+pub fn read_estimates(path: &Path) -> Result<(Trace, bool)> {
     let text = read(path)?;
     let tum = path.extension().is_some_and(|e| e == "tum") || looks_like_tum(&text);
     if tum {
@@ -115,25 +116,25 @@ pub fn read_estimates(path: &Path) -> Result<(Vec<Estimate>, bool)> {
                 (e.x_m, e.y_m, e.psi_rad) = (x, y, psi);
                 e
             })
-            .collect();
-        return Ok((est, false));
+            .collect::<Vec<_>>();
+        return Ok((est.into(), false));
     }
     let mut lines = text.lines().enumerate();
     let (_, header) = lines
         .next()
         .ok_or_else(|| bad(path, 1, "the file is empty"))?;
     let cols = EstimateColumns::parse(header).map_err(|e| bad(path, 1, e))?;
-    let mut out = Vec::new();
+    let mut out = Trace::default();
     for (i, line) in lines {
         if line.trim().is_empty() {
             continue;
         }
         // NaN passes through (a diverged estimator must not look good).
-        if let Some(e) = cols
+        if let Some((e, d)) = cols
             .parse_row(line, false)
             .map_err(|e| bad(path, i + 1, e))?
         {
-            out.push(e);
+            out.push(&e, d.as_ref());
         }
     }
     Ok((out, cols.has_fresh_gnss()))

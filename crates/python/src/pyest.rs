@@ -23,8 +23,8 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PySystemExit};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use vdbench_estimator::{Estimator, EstimatorFactory, RunInfo, SensorNoise};
-use vdbench_external::EstimateColumns;
-use vdbench_types::{Estimate, GnssFix, ImuSample};
+use vdbench_external::{EstimateColumns, Row};
+use vdbench_types::{CascadeDiagnostics, Estimate, GnssFix, ImuSample};
 
 /// The estimate time must equal the IMU sample's time within this \[s\]
 /// (as for a process's rows).
@@ -141,6 +141,8 @@ struct PyEstimator {
     imu_count: usize,
     fix_since_imu: bool,
     failure: Option<String>,
+    /// The diagnostics (`z_v_*` columns) of the latest row with an estimate.
+    diag: Option<CascadeDiagnostics>,
 }
 
 /// What `call` raised, `at` where: "CALL raised TYPE: MESSAGE AT;
@@ -178,6 +180,7 @@ impl PyEstimator {
             imu_count: 0,
             fix_since_imu: false,
             failure: None,
+            diag: None,
         };
         match Self::bind(py, f, noise, run) {
             Ok(m) => est.methods = Some(m),
@@ -236,7 +239,7 @@ impl PyEstimator {
     }
 
     /// The row `on_imu` returned for IMU sample `imu`, checked.
-    fn row(&self, py: Python<'_>, m: &Bound3, imu: &ImuSample) -> Result<Option<Estimate>, String> {
+    fn row(&self, py: Python<'_>, m: &Bound3, imu: &ImuSample) -> Result<Option<Row>, String> {
         let k = self.imu_count;
         let at = || format!("IMU sample {k} (t = {} s)", imu.t_s);
         let answer = m
@@ -254,7 +257,7 @@ impl PyEstimator {
                 answer.repr().map_or_else(|_| "?".into(), |r| r.to_string())
             )
         })?;
-        let Some(mut e) = m
+        let Some((mut e, diag)) = m
             .columns
             .from_values(&values, true)
             .map_err(|err| format!("on_imu row for {}: {err}", at()))?
@@ -270,7 +273,7 @@ impl PyEstimator {
         }
         e.t_s = imu.t_s;
         e.fresh_gnss |= self.fix_since_imu;
-        Ok(Some(e))
+        Ok(Some((e, diag)))
     }
 }
 
@@ -307,12 +310,20 @@ impl Estimator for PyEstimator {
         self.imu_count += 1;
         self.fix_since_imu = false;
         match r {
-            Ok(e) => e,
+            Ok(Some((e, diag))) => {
+                self.diag = diag;
+                Some(e)
+            }
+            Ok(None) => None,
             Err(what) => {
                 self.fail(&what);
                 None
             }
         }
+    }
+
+    fn diagnostics(&self) -> Option<&CascadeDiagnostics> {
+        self.diag.as_ref()
     }
 
     fn finish(&mut self) -> Vec<Estimate> {

@@ -171,7 +171,7 @@ pub fn replay(
     let run = &ex.runs[0];
     // As `vdbench replay` writes it: the failed estimators' traces left
     // out of the coverage, every other's coverage and gaps.
-    let ok: Vec<(String, Vec<vdbench_types::Estimate>)> = run
+    let ok: Vec<(String, vdbench_types::Trace)> = run
         .traces
         .iter()
         .flatten()

@@ -16,7 +16,7 @@ use vdbench_estimator::{CustomEstimator, EstimatorConfig};
 use vdbench_sim::SimEvent;
 use vdbench_sweep::files as output;
 use vdbench_sweep::{RunSink, RunSpec};
-use vdbench_types::{Estimate, GnssFix, ImuSample, TruthSample};
+use vdbench_types::{CascadeDiagnostics, Estimate, GnssFix, ImuSample, Trace, TruthSample};
 
 use crate::errors;
 use crate::pyest::{PyFactory, INTERRUPTED};
@@ -66,7 +66,7 @@ struct Collect {
     truth: Vec<TruthSample>,
     gnss: Vec<GnssFix>,
     imu: Vec<ImuSample>,
-    estimates: Vec<Vec<Estimate>>,
+    estimates: Vec<Trace>,
 }
 
 impl RunSink for Collect {
@@ -76,9 +76,9 @@ impl RunSink for Collect {
         self.imu.extend(event.imu);
     }
 
-    fn on_estimate(&mut self, estimator: usize, e: &Estimate) {
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate, diag: Option<&CascadeDiagnostics>) {
         if let Some(v) = self.estimates.get_mut(estimator) {
-            v.push(*e);
+            v.push(e, diag);
         }
     }
 }
@@ -135,7 +135,7 @@ impl RunData {
         truth: Vec<TruthSample>,
         gnss: Vec<GnssFix>,
         imu: Vec<ImuSample>,
-        traces: Vec<(String, Vec<Estimate>)>,
+        traces: Vec<(String, Trace)>,
         metrics_json: String,
         failures: Vec<(String, String)>,
     ) -> Self {
@@ -239,8 +239,8 @@ impl RunData {
         let est = &self.data.estimates[i];
         let cascade = name == "cascade";
         let rows: Vec<[f64; 31]> = est
-            .iter()
-            .map(|e| output::estimate_values(e, cascade).0)
+            .iter_diagnosed()
+            .map(|(e, d)| output::estimate_values(e, d, cascade).0)
             .collect();
         columns(
             py,
@@ -292,7 +292,7 @@ pub fn run(
     let (scenario, spec) = spec_of(py, scenario, estimators.as_deref())?;
     let names = vdbench_sweep::output_names(&spec);
     let mut data = Collect {
-        estimates: vec![Vec::new(); names.len()],
+        estimates: vec![Trace::default(); names.len()],
         ..Collect::default()
     };
     INTERRUPTED.store(false, Ordering::SeqCst);

@@ -11,9 +11,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vdbench_external::trajectory::{read_columns, read_estimates, read_truth};
 use vdbench_external::EstimateColumns;
-use vdbench_sweep::score::{score_trajectory, Association, ScoreOptions};
+use vdbench_sweep::score::{score_trajectory_on_grid, Association, ScoreOptions};
 use vdbench_sweep::MetricsConfig;
-use vdbench_types::{Estimate, GnssFix, TruthSample};
+use vdbench_types::{GnssFix, Trace, TruthSample};
 
 use crate::errors;
 use crate::run::RunData;
@@ -25,7 +25,7 @@ fn input(e: &dyn std::error::Error) -> PyErr {
 
 /// Estimates from `{column: array}` (estimate CSV column names), checked
 /// row by row like a CSV's rows; also whether `fresh_gnss` was given.
-fn estimates_of(cols: &Bound<'_, PyDict>) -> PyResult<(Vec<Estimate>, bool)> {
+fn estimates_of(cols: &Bound<'_, PyDict>) -> PyResult<(Trace, bool)> {
     let mut names = Vec::new();
     let mut arrays: Vec<Vec<f64>> = Vec::new();
     for (k, v) in cols.iter() {
@@ -36,18 +36,19 @@ fn estimates_of(cols: &Bound<'_, PyDict>) -> PyResult<(Vec<Estimate>, bool)> {
     let columns = EstimateColumns::parse(&names.join(","))
         .map_err(|e| errors::InputError::new_err(format!("trajectory columns: {e}")))?;
     let n = arrays.first().map_or(0, Vec::len);
-    let mut out = Vec::with_capacity(n);
+    let mut out = Trace::default();
+    out.estimates.reserve(n);
     let mut row = vec![0.0; names.len()];
     for i in 0..n {
         for (r, a) in row.iter_mut().zip(&arrays) {
             *r = a[i];
         }
         // A CSV row may hold NaN states (a diverged filter is scored as NaN).
-        if let Some(e) = columns
+        if let Some((e, d)) = columns
             .from_values(&row, false)
             .map_err(|e| errors::InputError::new_err(format!("trajectory row {i}: {e}")))?
         {
-            out.push(e);
+            out.push(&e, d.as_ref());
         }
     }
     Ok((out, columns.has_fresh_gnss()))
@@ -130,7 +131,7 @@ pub fn score(
         derive_fresh_gnss: !has_fresh,
     };
     let report = py
-        .allow_threads(|| score_trajectory(&truth_s, &gnss_s, &estimates, &opts))
+        .allow_threads(|| score_trajectory_on_grid(&truth_s, &gnss_s, &estimates, None, &opts))
         .map_err(|e| {
             errors::InputError::new_err(format!("scoring {label}: {}", errors::chain(&e)))
         })?;

@@ -35,7 +35,7 @@ use vdbench_types::portable;
 
 use mcap::records::MessageHeader;
 use serde_json::{json, Value};
-use vdbench_types::{Estimate, GnssFix, ImuSample, TruthSample};
+use vdbench_types::{CascadeDiagnostics, Estimate, GnssFix, ImuSample, TruthSample};
 
 use crate::RosbagError;
 
@@ -390,10 +390,15 @@ impl<W: Write + Seek> Export<W> {
 
     /// Estimate `e` of estimator number `i` (spec order): pose, state,
     /// covariance, the error against the last truth sample when it has the
-    /// same time, and the cascade's diagnostics when it has them.
-    pub fn estimate(&mut self, i: usize, e: &Estimate) -> Result<(), mcap::McapError> {
+    /// same time, and the cascade's diagnostics `diag` when it has them.
+    pub fn estimate(
+        &mut self,
+        i: usize,
+        e: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
+    ) -> Result<(), mcap::McapError> {
         let truth = self.last_truth.filter(|t| (t.t_s - e.t_s).abs() <= 1e-9);
-        self.estimate_against(i, e, truth.as_ref())
+        self.estimate_against(i, e, diag, truth.as_ref())
     }
 
     /// [`Export::estimate`] with the error against `truth` (the truth at
@@ -404,6 +409,7 @@ impl<W: Write + Seek> Export<W> {
         &mut self,
         i: usize,
         e: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
         truth: Option<&TruthSample>,
     ) -> Result<(), mcap::McapError> {
         if i >= self.estimators.len() {
@@ -442,7 +448,7 @@ impl<W: Write + Seek> Export<W> {
             let ch = self.estimator_channel(i, ERROR)?;
             self.put(ch, e.t_s, &err)?;
         }
-        if let Some(c) = &e.cascade {
+        if let Some(c) = diag {
             let d = json!({
                 "t_s": num(e.t_s), "v_fd_mps": c.v_fd_mps.map(num), "v_tr_mps": c.v_tr_mps.map(num),
                 "z_v_mps": c.z_v_mps.map(num), "var_v": num(c.var_v), "gain_gnss": num(c.gain_gnss),

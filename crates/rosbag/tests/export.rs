@@ -21,7 +21,7 @@ fn truth(t_s: f64) -> TruthSample {
     }
 }
 
-fn estimate(t_s: f64, cascade: bool) -> Estimate {
+fn estimate(t_s: f64) -> Estimate {
     Estimate {
         x_m: t_s + 0.3,
         y_m: 2.4,
@@ -34,20 +34,21 @@ fn estimate(t_s: f64, cascade: bool) -> Estimate {
         psi_var: 1e-4,
         r_var: 1e-6,
         fresh_gnss: true,
-        cascade: cascade.then_some(CascadeDiagnostics {
-            v_fd_mps: [1.0, 0.0],
-            v_tr_mps: [1.2, 0.0],
-            z_v_mps: [1.1, 0.0],
-            var_v: 0.01,
-            gain_gnss: 2.0,
-            gain_imu: 0.5,
-            body_pos_m: [0.0; 2],
-            body_state: [0.0; 9],
-            body_var: [f64::NAN; 9],
-        }),
         ..Estimate::nan(t_s)
     }
 }
+
+const DIAGNOSTICS: CascadeDiagnostics = CascadeDiagnostics {
+    v_fd_mps: [1.0, 0.0],
+    v_tr_mps: [1.2, 0.0],
+    z_v_mps: [1.1, 0.0],
+    var_v: 0.01,
+    gain_gnss: 2.0,
+    gain_imu: 0.5,
+    body_pos_m: [0.0; 2],
+    body_state: [0.0; 9],
+    body_var: [f64::NAN; 9],
+};
 
 fn write(ex: &mut Export<Cursor<Vec<u8>>>) {
     for k in 0..50 {
@@ -65,8 +66,8 @@ fn write(ex: &mut Export<Cursor<Vec<u8>>>) {
         if k % 10 == 0 {
             ex.gnss(&GnssFix::position(t, t, 2.0)).unwrap();
         }
-        ex.estimate(0, &estimate(t, true)).unwrap();
-        ex.estimate(1, &estimate(t, false)).unwrap();
+        ex.estimate(0, &estimate(t), Some(&DIAGNOSTICS)).unwrap();
+        ex.estimate(1, &estimate(t), None).unwrap();
     }
 }
 
@@ -162,7 +163,7 @@ fn an_export_file_is_renamed_into_place_only_when_committed() {
     );
     let mut f = ExportFile::create(&path, &names, 0.0).unwrap();
     f.with(|e| e.truth(&truth(0.0)));
-    f.with(|e| e.estimate(0, &estimate(0.0, true)));
+    f.with(|e| e.estimate(0, &estimate(0.0), Some(&DIAGNOSTICS)));
     assert_eq!(f.commit().unwrap(), path);
     let bytes = std::fs::read(&path).unwrap();
     let n = mcap::MessageStream::new(&bytes).unwrap().count();

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use vdbench_sim::SimEvent;
 use vdbench_sweep::{AtomicWriter, RunSink};
-use vdbench_types::{Estimate, GnssFix, ImuSample, TruthSample};
+use vdbench_types::{CascadeDiagnostics, Estimate, GnssFix, ImuSample, Trace, TruthSample};
 
 use vdbench_sweep::files as output;
 
@@ -54,7 +54,7 @@ pub struct Collected {
     /// Every IMU sample.
     pub imu: Vec<ImuSample>,
     /// `(name, estimates)` per estimator.
-    pub estimates: Vec<(String, Vec<Estimate>)>,
+    pub estimates: Vec<(String, Trace)>,
 }
 
 /// The files of one run, as a [`RunSink`]. The first write error is kept
@@ -104,7 +104,10 @@ impl RunFiles {
             imu: Stream::create(&out_dir.join("imu.csv"), &header(output::IMU_HEADER))?,
             estimates,
             collected: collect.then(|| Collected {
-                estimates: names.iter().map(|n| (n.clone(), Vec::new())).collect(),
+                estimates: names
+                    .iter()
+                    .map(|n| (n.clone(), Trace::default()))
+                    .collect(),
                 ..Collected::default()
             }),
             error: None,
@@ -178,10 +181,10 @@ impl RunSink for RunFiles {
         }
     }
 
-    fn on_estimate(&mut self, estimator: usize, e: &Estimate) {
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate, diag: Option<&CascadeDiagnostics>) {
         if let Some(c) = &mut self.collected {
             if let Some((_, v)) = c.estimates.get_mut(estimator) {
-                v.push(*e);
+                v.push(e, diag);
             }
         }
         let every = self.every;
@@ -191,7 +194,7 @@ impl RunSink for RunFiles {
         if self.error.is_some() || !f.csv.due(every) {
             return;
         }
-        output::estimate_row(&mut self.line, e, f.cascade_columns);
+        output::estimate_row(&mut self.line, e, diag, f.cascade_columns);
         Self::put(&mut self.line, &mut f.csv, &mut self.error);
         output::tum_row(&mut self.line, e.t_s, e.x_m, e.y_m, e.psi_rad);
         Self::put(&mut self.line, &mut f.tum, &mut self.error);

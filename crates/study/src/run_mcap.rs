@@ -12,7 +12,7 @@ use vdbench_rosbag::export::ExportFile;
 use vdbench_rosbag::RosbagError;
 use vdbench_sim::SimEvent;
 use vdbench_sweep::RunSink;
-use vdbench_types::{Estimate, TruthSample};
+use vdbench_types::{CascadeDiagnostics, Estimate, TruthSample};
 
 /// The export of a simulated run, as a [`RunSink`] (constant memory: the
 /// MCAP writer compresses and flushes chunk by chunk).
@@ -52,11 +52,18 @@ impl RunSink for McapSink {
         });
     }
 
-    fn on_estimate(&mut self, estimator: usize, e: &Estimate) {
-        self.file.with(|x| x.estimate(estimator, e));
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate, diag: Option<&CascadeDiagnostics>) {
+        self.file.with(|x| x.estimate(estimator, e, diag));
     }
 
-    fn on_scored_estimate(&mut self, estimator: usize, e: &Estimate, truth: Option<&TruthSample>) {
-        self.file.with(|x| x.estimate_against(estimator, e, truth));
+    fn on_scored_estimate(
+        &mut self,
+        estimator: usize,
+        e: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
+        truth: Option<&TruthSample>,
+    ) {
+        self.file
+            .with(|x| x.estimate_against(estimator, e, diag, truth));
     }
 }

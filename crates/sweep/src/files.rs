@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 use vdbench_types::portable;
-use vdbench_types::{Estimate, GnssFix, ImuSample, TruthSample};
+use vdbench_types::{CascadeDiagnostics, Estimate, GnssFix, ImuSample, Trace, TruthSample};
 
 /// Header of `truth.csv`.
 pub const TRUTH_HEADER: &str = "t_s,x_m,y_m,psi_rad,u_mps,v_mps,r_radps,ax_mps2,ay_mps2";
@@ -91,22 +91,27 @@ pub fn estimates_header(cascade_columns: bool) -> String {
 }
 
 /// `estimates/<name>.csv`. With `cascade_columns` the [`CASCADE_HEADER`]
-/// columns follow (NaN where an estimate carries no diagnostics).
+/// columns follow, from the trace's diagnostics (NaN where it has none).
 /// `fresh_gnss` is written 1 or 0 so that the file is all numbers. The
 /// [`COVARIANCE_CROSS_HEADER`] columns close every row.
-pub fn estimates_csv(estimates: &[Estimate], cascade_columns: bool) -> String {
-    let mut s = String::with_capacity(256 * (estimates.len() + 1));
+pub fn estimates_csv(trace: &Trace, cascade_columns: bool) -> String {
+    let mut s = String::with_capacity(256 * (trace.len() + 1));
     s.push_str(&estimates_header(cascade_columns));
-    estimates
-        .iter()
-        .for_each(|e| estimate_row(&mut s, e, cascade_columns));
+    for (e, d) in trace.iter_diagnosed() {
+        estimate_row(&mut s, e, d, cascade_columns);
+    }
     s
 }
 
 /// The values of one row of `estimates/<name>.csv`, in
-/// [`estimates_header`] order: 31 with the cascade's columns, else 18
-/// (`fresh_gnss` is 1 or 0). The Python package's DataFrames hold these.
-pub fn estimate_values(e: &Estimate, cascade_columns: bool) -> ([f64; 31], usize) {
+/// [`estimates_header`] order: 31 with the cascade's columns (from `diag`,
+/// NaN without), else 18 (`fresh_gnss` is 1 or 0). The Python package's
+/// DataFrames hold these.
+pub fn estimate_values(
+    e: &Estimate,
+    diag: Option<&CascadeDiagnostics>,
+    cascade_columns: bool,
+) -> ([f64; 31], usize) {
     let mut values = [f64::NAN; 31];
     values[..16].copy_from_slice(&[
         e.t_s,
@@ -132,7 +137,7 @@ pub fn estimate_values(e: &Estimate, cascade_columns: bool) -> ([f64; 31], usize
         return (values, 18);
     }
     values[29..].copy_from_slice(&cross);
-    if let Some(c) = &e.cascade {
+    if let Some(c) = diag {
         values[16..29].copy_from_slice(&[
             c.v_fd_mps[0],
             c.v_fd_mps[1],
@@ -153,8 +158,13 @@ pub fn estimate_values(e: &Estimate, cascade_columns: bool) -> ([f64; 31], usize
 }
 
 /// One `estimates/<name>.csv` row.
-pub fn estimate_row(s: &mut String, e: &Estimate, cascade_columns: bool) {
-    let (values, n) = estimate_values(e, cascade_columns);
+pub fn estimate_row(
+    s: &mut String,
+    e: &Estimate,
+    diag: Option<&CascadeDiagnostics>,
+    cascade_columns: bool,
+) {
+    let (values, n) = estimate_values(e, diag, cascade_columns);
     row(s, &values[..n]);
 }
 
@@ -374,7 +384,8 @@ mod tests {
     fn estimate_rows_carry_cascade_columns_or_nan() {
         let mut e = Estimate::nan(0.5);
         e.fresh_gnss = true;
-        let text = estimates_csv(&[e], true);
+        let no_diagnostics = Trace::from(vec![e]);
+        let text = estimates_csv(&no_diagnostics, true);
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
         let row: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -386,7 +397,7 @@ mod tests {
         assert_eq!(header[16], "v_fd_u_mps");
         assert_eq!(row[16], "NaN");
         assert_eq!(
-            estimates_csv(&[e], false)
+            estimates_csv(&no_diagnostics, false)
                 .lines()
                 .nth(1)
                 .unwrap()
@@ -394,6 +405,22 @@ mod tests {
                 .count(),
             18
         );
+    }
+
+    #[test]
+    fn estimate_rows_take_the_cascade_columns_from_the_diagnostics() {
+        let mut t = Trace::default();
+        let d = CascadeDiagnostics {
+            v_fd_mps: [1.5, -2.0],
+            body_state: [0.25; 9],
+            ..CascadeDiagnostics::nan()
+        };
+        t.push(&Estimate::nan(0.5), Some(&d));
+        let text = estimates_csv(&t, true);
+        let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+        // v_fd (16, 17) … body_state x_r, y_r (27, 28), then the cross terms.
+        assert_eq!((row[16], row[17], row[18]), ("1.5", "-2", "NaN"));
+        assert_eq!((row[27], row[28], row[29]), ("0.25", "0.25", "NaN"));
     }
 
     #[test]

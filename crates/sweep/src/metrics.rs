@@ -11,7 +11,7 @@
 //! `t0_s` given to [`MetricsAccumulator::new`]; the simulator starts at
 //! t = 0), so the same config scores a real log whose clock is an epoch time.
 
-use vdbench_types::{wrap_angle, Estimate, GnssFix, TruthSample};
+use vdbench_types::{wrap_angle, CascadeDiagnostics, Estimate, GnssFix, TruthSample};
 
 use crate::coverage::{Coverage, CoverageAccumulator};
 
@@ -30,9 +30,16 @@ pub struct MetricsConfig {
 
 impl Default for MetricsConfig {
     fn default() -> Self {
+        Self::new(0.0, None)
+    }
+}
+
+impl MetricsConfig {
+    /// The configuration with `warmup_s` and `steady_state_window_s`.
+    pub const fn new(warmup_s: f64, steady_state_window_s: Option<(f64, f64)>) -> Self {
         Self {
-            warmup_s: 0.0,
-            steady_state_window_s: None,
+            warmup_s,
+            steady_state_window_s,
         }
     }
 }
@@ -392,9 +399,21 @@ impl MetricsAccumulator {
     ///
     /// A NaN in a scored quantity propagates into its metric (a diverged
     /// estimator must not look good); NaN covariances only drop that sample
-    /// from the NEES mean, and absent or non-finite cascade diagnostics drop it
-    /// from `pseudo_vel_rmse_mps`.
+    /// from the NEES mean. Without diagnostics the sample is not in
+    /// `pseudo_vel_rmse_mps` ([`MetricsAccumulator::push_diagnosed`]).
     pub fn push(&mut self, est: &Estimate, truth: &TruthSample) {
+        self.push_diagnosed(est, None, truth);
+    }
+
+    /// [`MetricsAccumulator::push`] with the estimate's cascade diagnostics,
+    /// whose z_v scores `pseudo_vel_rmse_mps` (absent or non-finite: the
+    /// sample is dropped from it).
+    pub fn push_diagnosed(
+        &mut self,
+        est: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
+        truth: &TruthSample,
+    ) {
         let t_rel = est.t_s - self.t0_s;
         if let Some((start, end)) = self.cfg.steady_state_window_s {
             if start <= t_rel && t_rel <= end {
@@ -426,7 +445,7 @@ impl MetricsAccumulator {
         self.heading.add(e_psi_deg * e_psi_deg);
         let e_r_dps = (est.r_radps - truth.r_radps).to_degrees();
         self.yaw_rate.add(e_r_dps * e_r_dps);
-        if let Some(diag) = &est.cascade {
+        if let Some(diag) = diag {
             let [zu, zv] = diag.z_v_mps;
             if zu.is_finite() && zv.is_finite() {
                 let (du, dv) = (zu - truth.u_mps, zv - truth.v_mps);
@@ -482,7 +501,6 @@ impl MetricsAccumulator {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
-    use vdbench_types::CascadeDiagnostics;
 
     fn est(t_s: f64) -> Estimate {
         let mut e = Estimate::nan(t_s);
@@ -584,11 +602,7 @@ mod tests {
     fn steady_state_ratio_uses_only_the_window() {
         // Window [1, 2]: samples at 1.0 (û 1.5, u 2) and 2.0 (û 1.7, u 2);
         // 0.5 and 2.5 fall outside. Ratio = 1.6 / 2 = 0.8.
-        let cfg = MetricsConfig {
-            warmup_s: 0.0,
-            steady_state_window_s: Some((1.0, 2.0)),
-        };
-        let mut acc = MetricsAccumulator::new(cfg, 0.0);
+        let mut acc = MetricsAccumulator::new(MetricsConfig::new(0.0, Some((1.0, 2.0))), 0.0);
         for (t, u_hat, u) in [
             (0.5, 9.0, 1.0),
             (1.0, 1.5, 2.0),
@@ -610,10 +624,7 @@ mod tests {
 
     #[test]
     fn window_and_warmup_are_relative_to_t0() {
-        let cfg = MetricsConfig {
-            warmup_s: 1.0,
-            steady_state_window_s: Some((0.0, 0.5)),
-        };
+        let cfg = MetricsConfig::new(1.0, Some((0.0, 0.5)));
         let mut acc = MetricsAccumulator::new(cfg, 1000.0);
         let mut a = est(1000.2); // in the window, inside the warm-up
         a.u_mps = 1.0;
@@ -631,32 +642,23 @@ mod tests {
 
     #[test]
     fn pseudo_velocity_only_with_finite_diagnostics() {
-        let diag = |z: [f64; 2]| CascadeDiagnostics {
-            v_fd_mps: [0.0; 2],
-            v_tr_mps: [0.0; 2],
-            z_v_mps: z,
-            var_v: 1.0,
-            gain_gnss: 1.0,
-            gain_imu: 1.0,
-            body_pos_m: [0.0; 2],
-            body_state: [0.0; 9],
-            body_var: [0.0; 9],
+        // Only z_v is scored: the other diagnostics stay NaN.
+        let diag = |z_v_mps: [f64; 2]| CascadeDiagnostics {
+            z_v_mps,
+            ..CascadeDiagnostics::nan()
         };
         let mut acc = MetricsAccumulator::new(MetricsConfig::default(), 0.0);
         acc.push(&est(0.0), &truth(0.0)); // no diagnostics: skipped
         assert!(acc.finish().pseudo_vel_rmse_mps.is_nan());
-        let mut a = est(0.05);
-        a.cascade = Some(diag([f64::NAN, f64::NAN])); // before n+1 fixes: skipped
-        acc.push(&a, &truth(0.05));
-        let mut b = est(0.1);
-        b.cascade = Some(diag([2.5, 0.5])); // vs (2, 0.5): error 0.5
+        let nan = diag([f64::NAN, f64::NAN]); // before n+1 fixes: skipped
+        acc.push_diagnosed(&est(0.05), Some(&nan), &truth(0.05));
         let mut tb = truth(0.1);
         tb.u_mps = 2.0;
         tb.v_mps = 0.5;
-        acc.push(&b, &tb);
-        let mut c = est(0.15);
-        c.cascade = Some(diag([0.0, 1.5])); // vs (0, 0): error 1.5
-        acc.push(&c, &truth(0.15));
+        let b = diag([2.5, 0.5]); // vs (2, 0.5): error 0.5
+        acc.push_diagnosed(&est(0.1), Some(&b), &tb);
+        let c = diag([0.0, 1.5]); // vs (0, 0): error 1.5
+        acc.push_diagnosed(&est(0.15), Some(&c), &truth(0.15));
         // sqrt((0.25 + 2.25) / 2) = sqrt(1.25)
         assert_relative_eq!(
             acc.finish().pseudo_vel_rmse_mps,
@@ -694,11 +696,7 @@ mod tests {
 
     #[test]
     fn gnss_rmse_and_warmup() {
-        let cfg = MetricsConfig {
-            warmup_s: 1.0,
-            steady_state_window_s: None,
-        };
-        let mut acc = MetricsAccumulator::new(cfg, 0.0);
+        let mut acc = MetricsAccumulator::new(MetricsConfig::new(1.0, None), 0.0);
         let fix = |t_s, x_m, y_m| GnssFix {
             t_s,
             x_m,

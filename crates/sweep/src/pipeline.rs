@@ -6,10 +6,10 @@
 //! reference with the very same code ([`run_once`] calls it with the
 //! simulator's output).
 
-use vdbench_estimator::driver::run_streams;
+use vdbench_estimator::driver::run_streams_diagnosed;
 use vdbench_estimator::{Estimator, EstimatorConfig, RunInfo, SensorNoise};
 use vdbench_sim::simulate;
-use vdbench_types::{Estimate, GnssFix, ImuSample, TruthSample};
+use vdbench_types::{CascadeDiagnostics, Estimate, GnssFix, ImuSample, Trace, TruthSample};
 
 use crate::metrics::{Metrics, MetricsAccumulator, MetricsConfig, RunResult};
 pub use crate::spec::{
@@ -61,20 +61,22 @@ fn score_impl(
             acc.push_gnss(f, t);
         }
         let mut cursor = TruthCursor::new(truth);
-        let mut trace = Vec::new();
+        let mut trace = Trace::default();
         let mut times = Vec::new();
-        let mut sink = |e: &Estimate| {
+        let mut sink = |e: &Estimate, d: Option<&CascadeDiagnostics>| {
             if let Some(t) = cursor.at(e.t_s) {
-                acc.push(e, &t);
+                acc.push_diagnosed(e, d, &t);
             }
             times.push(e.t_s);
             if keep_traces {
-                trace.push(*e);
+                trace.push(e, d);
             }
         };
-        run_streams(&mut **est, gnss, imu, &mut sink).map_err(|source| PipelineError::Stream {
-            estimator: name.clone(),
-            source,
+        run_streams_diagnosed(&mut **est, gnss, imu, &mut sink).map_err(|source| {
+            PipelineError::Stream {
+                estimator: name.clone(),
+                source,
+            }
         })?;
         if let Some(message) = est.take_failure() {
             // Kept for the caller: the wrappers turn it into an error, the
@@ -85,7 +87,7 @@ fn score_impl(
             });
             per_estimator.push((name.clone(), Metrics::nan()));
             if keep_traces {
-                traces.push((name, Vec::new()));
+                traces.push((name, Trace::default()));
             }
             continue;
         }
@@ -295,8 +297,8 @@ pub fn estimate_streams_for_run(
     let names = unique_names(config_names(estimators).iter().copied());
     let mut traces = Vec::with_capacity(built.len());
     for (est, name) in built.iter_mut().zip(names) {
-        let mut trace = Vec::new();
-        run_streams(&mut **est, gnss, imu, &mut |e: &Estimate| trace.push(*e)).map_err(
+        let mut trace = Trace::default();
+        run_streams_diagnosed(&mut **est, gnss, imu, &mut |e, d| trace.push(e, d)).map_err(
             |source| PipelineError::Stream {
                 estimator: name.clone(),
                 source,

@@ -12,7 +12,7 @@
 //! `--align` restricted to the plane).
 
 use vdbench_types::portable;
-use vdbench_types::{wrap_angle, Estimate, GnssFix, TruthSample};
+use vdbench_types::{wrap_angle, Estimate, GnssFix, Trace, TruthSample};
 
 use crate::metrics::{Metrics, MetricsAccumulator, MetricsConfig};
 use crate::pipeline::{check_truth, PipelineError, TruthCursor};
@@ -304,25 +304,28 @@ pub fn report_json(
     text
 }
 
-/// Scores `estimates` against `truth` (time-sorted) and the raw `gnss`
-/// fixes with the metrics of a run (see the [module docs](self)).
+/// Scores `estimates` (without diagnostics) against `truth` (time-sorted)
+/// and the raw `gnss` fixes with the metrics of a run (see the
+/// [module docs](self)).
 pub fn score_trajectory(
     truth: &[TruthSample],
     gnss: &[GnssFix],
     estimates: &[Estimate],
     opts: &ScoreOptions,
 ) -> Result<ScoreReport, ScoreError> {
-    score_trajectory_on_grid(truth, gnss, estimates, None, opts)
+    let trace = Trace::from(estimates.to_vec());
+    score_trajectory_on_grid(truth, gnss, &trace, None, opts)
 }
 
 /// [`score_trajectory`] with the sample grid of `coverage`: the IMU times
 /// the estimator was asked at (a run's imu.csv), so that withheld samples
 /// count as gaps. Without a grid the estimates' own times are the grid:
-/// only the span before the first estimate is a gap.
+/// only the span before the first estimate is a gap. The trace's
+/// diagnostics (`z_v_*` columns) score `pseudo_vel_rmse_mps`.
 pub fn score_trajectory_on_grid(
     truth: &[TruthSample],
     gnss: &[GnssFix],
-    estimates: &[Estimate],
+    estimates: &Trace,
     grid: Option<&[f64]>,
     opts: &ScoreOptions,
 ) -> Result<ScoreReport, ScoreError> {
@@ -405,7 +408,7 @@ pub fn score_trajectory_on_grid(
         }
     }
     for (i, t) in &pairs {
-        acc.push(&est[*i], t);
+        acc.push_diagnosed(&est[*i], estimates.diagnostics_of(*i), t);
     }
     let metrics = acc.finish();
     Ok(ScoreReport {

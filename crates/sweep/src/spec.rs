@@ -6,7 +6,7 @@
 use vdbench_estimator::driver::StreamError;
 use vdbench_estimator::{EstimatorConfig, ParamError, RunInfo, SensorNoise};
 use vdbench_sim::{SimError, SimOutput, SimScenario};
-use vdbench_types::{wrap_angle, Estimate, TruthSample};
+use vdbench_types::{wrap_angle, Trace, TruthSample};
 
 use crate::metrics::{MetricsConfig, MetricsError, RunResult};
 
@@ -116,8 +116,9 @@ pub enum PipelineError {
     },
 }
 
-/// `(estimator name, every estimate in output order)` per estimator.
-pub type EstimateTraces = Vec<(String, Vec<Estimate>)>;
+/// `(estimator name, every estimate in output order with its diagnostics)`
+/// per estimator.
+pub type EstimateTraces = Vec<(String, Trace)>;
 
 /// Everything a single run produced, for the CLI's `run` command and plots.
 #[derive(Debug, Clone)]

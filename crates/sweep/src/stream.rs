@@ -14,7 +14,7 @@
 
 use vdbench_estimator::Estimator;
 use vdbench_sim::{SimEvent, Simulation};
-use vdbench_types::{Estimate, TruthSample};
+use vdbench_types::{CascadeDiagnostics, Estimate, TruthSample};
 
 use crate::metrics::{Metrics, MetricsAccumulator, RunResult};
 use crate::spec::{PipelineError, RunSpec};
@@ -24,14 +24,21 @@ use crate::spec::{PipelineError, RunSpec};
 pub trait RunSink {
     /// A sample time of the simulation: truth, and the fix / IMU sample taken.
     fn on_event(&mut self, event: &SimEvent);
-    /// Estimate `e` of estimator number `estimator` (spec order).
-    fn on_estimate(&mut self, estimator: usize, e: &Estimate);
+    /// Estimate `e` of estimator number `estimator` (spec order), with its
+    /// diagnostics when the estimator has them.
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate, diag: Option<&CascadeDiagnostics>);
     /// [`RunSink::on_estimate`] with the truth it was scored against
     /// (`None` outside the truth track): also right for an estimate that
     /// arrives after the streams. By default the truth is not used.
-    fn on_scored_estimate(&mut self, estimator: usize, e: &Estimate, truth: Option<&TruthSample>) {
+    fn on_scored_estimate(
+        &mut self,
+        estimator: usize,
+        e: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
+        truth: Option<&TruthSample>,
+    ) {
         let _ = truth;
-        self.on_estimate(estimator, e);
+        self.on_estimate(estimator, e, diag);
     }
 }
 
@@ -41,7 +48,7 @@ pub struct NoSink;
 
 impl RunSink for NoSink {
     fn on_event(&mut self, _: &SimEvent) {}
-    fn on_estimate(&mut self, _: usize, _: &Estimate) {}
+    fn on_estimate(&mut self, _: usize, _: &Estimate, _: Option<&CascadeDiagnostics>) {}
 }
 
 /// Two sinks fed the same samples (`vdbench run`'s CSV files and its
@@ -66,17 +73,23 @@ impl RunSink for Tee<'_> {
         }
     }
 
-    fn on_estimate(&mut self, estimator: usize, e: &Estimate) {
-        self.first.on_estimate(estimator, e);
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate, diag: Option<&CascadeDiagnostics>) {
+        self.first.on_estimate(estimator, e, diag);
         if let Some(s) = self.second.as_mut() {
-            s.on_estimate(estimator, e);
+            s.on_estimate(estimator, e, diag);
         }
     }
 
-    fn on_scored_estimate(&mut self, estimator: usize, e: &Estimate, truth: Option<&TruthSample>) {
-        self.first.on_scored_estimate(estimator, e, truth);
+    fn on_scored_estimate(
+        &mut self,
+        estimator: usize,
+        e: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
+        truth: Option<&TruthSample>,
+    ) {
+        self.first.on_scored_estimate(estimator, e, diag, truth);
         if let Some(s) = self.second.as_mut() {
-            s.on_scored_estimate(estimator, e, truth);
+            s.on_scored_estimate(estimator, e, diag, truth);
         }
     }
 }
@@ -201,7 +214,12 @@ struct Lane {
 
 impl Lane {
     /// Scores (and forwards) one estimate; stops the lane at a non-finite state.
-    fn take(&mut self, e: &Estimate, truth: Option<TruthSample>) -> bool {
+    fn take(
+        &mut self,
+        e: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
+        truth: Option<TruthSample>,
+    ) -> bool {
         if self.diverged.is_some() {
             return false;
         }
@@ -214,7 +232,7 @@ impl Lane {
             return false;
         }
         if let Some(t) = truth {
-            self.acc.push(e, &t);
+            self.acc.push_diagnosed(e, diag, &t);
         }
         true
     }
@@ -379,8 +397,10 @@ fn run_streamed_impl(
                 let mut estimated = false;
                 if let Some(e) = lane.est.on_imu(imu) {
                     let t = truth.at(e.t_s);
-                    if lane.take(&e, t) {
-                        sink.on_scored_estimate(i, &e, t.as_ref());
+                    // Copied out: `take` borrows the lane mutably.
+                    let diag = lane.est.diagnostics().copied();
+                    if lane.take(&e, diag.as_ref(), t) {
+                        sink.on_scored_estimate(i, &e, diag.as_ref(), t.as_ref());
                         estimated = true;
                         if let Some(t) = &mut lane.online_times {
                             t.push(e.t_s);
@@ -458,15 +478,16 @@ fn finish_offline(kept: Option<&[TruthSample]>, lanes: &mut [Lane], sink: &mut d
         if late.is_empty() {
             continue;
         }
+        let diags = lane.est.take_finish_diagnostics();
         // Only ins-rts and custom estimators emit late, and their truth is
         // kept; anything else would stay unscored (NaN metrics, which
         // `vdbench run` refuses to call a success).
         let track = kept.unwrap_or(&[]);
         let mut cursor = crate::spec::TruthCursor::new(track);
-        for e in &late {
+        for (k, e) in late.iter().enumerate() {
             let t = cursor.at(e.t_s);
-            if lane.take(e, t) {
-                sink.on_scored_estimate(i, e, t.as_ref());
+            if lane.take(e, diags.get(k), t) {
+                sink.on_scored_estimate(i, e, diags.get(k), t.as_ref());
                 if let Some(times) = &mut lane.online_times {
                     times.push(e.t_s);
                 }
@@ -520,7 +541,7 @@ mod tests {
                 imu3d: None,
             };
             if let Some(e) = lane.est.on_imu(&imu) {
-                taken += usize::from(lane.take(&e, Some(truth)));
+                taken += usize::from(lane.take(&e, None, Some(truth)));
             }
         }
         assert_eq!(taken, 20, "t = 0 … 0.95 s are scored, nothing after");

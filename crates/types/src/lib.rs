@@ -116,7 +116,9 @@ pub struct TruthSample {
 }
 
 /// Diagnostics that only the cascade produces (SPEC §3.3–§3.5): the velocity
-/// pseudo-measurements and the covariance gains of this iteration.
+/// pseudo-measurements and the covariance gains of this iteration. They come
+/// beside an [`Estimate`], not in it (an estimator without them pays
+/// nothing): `Estimator::diagnostics`, and [`Trace`] where they are kept.
 ///
 /// Components that do not exist yet (before n+1 fixes) are NaN.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -179,8 +181,6 @@ pub struct Estimate {
     pub r_var: f64,
     /// Whether a fresh GNSS fix entered this iteration (false = dead reckoning).
     pub fresh_gnss: bool,
-    /// Cascade-only diagnostics.
-    pub cascade: Option<CascadeDiagnostics>,
 }
 
 impl Estimate {
@@ -202,8 +202,93 @@ impl Estimate {
             psi_var: n,
             r_var: n,
             fresh_gnss: false,
-            cascade: None,
         }
+    }
+}
+
+impl CascadeDiagnostics {
+    /// Every value NaN: the diagnostics of an estimate that came without
+    /// them, in a [`Trace`] whose other estimates have them.
+    pub fn nan() -> Self {
+        let n = f64::NAN;
+        Self {
+            v_fd_mps: [n; 2],
+            v_tr_mps: [n; 2],
+            z_v_mps: [n; 2],
+            var_v: n,
+            gain_gnss: n,
+            gain_imu: n,
+            body_pos_m: [n; 2],
+            body_state: [n; 9],
+            body_var: [n; 9],
+        }
+    }
+}
+
+/// One estimator's estimates in order, with its diagnostics beside them when
+/// it reports any. Reads as the slice of its estimates (`Deref`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    /// Every estimate.
+    pub estimates: Vec<Estimate>,
+    /// Empty for an estimator without diagnostics, else one per estimate
+    /// (NaN ones for estimates that came without).
+    pub diagnostics: Vec<CascadeDiagnostics>,
+}
+
+impl Trace {
+    /// Appends `e` with its diagnostics `d`.
+    pub fn push(&mut self, e: &Estimate, d: Option<&CascadeDiagnostics>) {
+        if let Some(d) = d {
+            let n = self.estimates.len();
+            self.diagnostics.resize(n, CascadeDiagnostics::nan());
+            self.diagnostics.push(*d);
+        } else if !self.diagnostics.is_empty() {
+            self.diagnostics.push(CascadeDiagnostics::nan());
+        }
+        self.estimates.push(*e);
+    }
+
+    /// The diagnostics of estimate `i`, if the trace has diagnostics.
+    pub fn diagnostics_of(&self, i: usize) -> Option<&CascadeDiagnostics> {
+        self.diagnostics.get(i)
+    }
+
+    /// Every estimate with its diagnostics.
+    pub fn iter_diagnosed(
+        &self,
+    ) -> impl Iterator<Item = (&Estimate, Option<&CascadeDiagnostics>)> + '_ {
+        (0..self.estimates.len()).map(|i| (&self.estimates[i], self.diagnostics_of(i)))
+    }
+
+    /// `(estimate, diagnostics)` of the estimates that have diagnostics.
+    pub fn diagnosed(&self) -> impl Iterator<Item = (&Estimate, &CascadeDiagnostics)> + '_ {
+        self.estimates.iter().zip(&self.diagnostics)
+    }
+}
+
+impl From<Vec<Estimate>> for Trace {
+    /// A trace without diagnostics.
+    fn from(estimates: Vec<Estimate>) -> Self {
+        Self {
+            estimates,
+            diagnostics: Vec::new(),
+        }
+    }
+}
+
+impl std::ops::Deref for Trace {
+    type Target = [Estimate];
+    fn deref(&self) -> &[Estimate] {
+        &self.estimates
+    }
+}
+
+impl<'a> IntoIterator for &'a Trace {
+    type Item = &'a Estimate;
+    type IntoIter = std::slice::Iter<'a, Estimate>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.estimates.iter()
     }
 }
 
@@ -257,6 +342,31 @@ mod tests {
             b[0].abs() < 1e-15 && (b[1] + 1.0).abs() < 1e-15,
             "east is to the right"
         );
+    }
+
+    #[test]
+    fn a_trace_keeps_its_diagnostics_aligned_with_its_estimates() {
+        let d = CascadeDiagnostics {
+            gain_gnss: 2.0,
+            ..CascadeDiagnostics::nan()
+        };
+        let mut plain = Trace::default();
+        plain.push(&Estimate::nan(0.0), None);
+        plain.push(&Estimate::nan(0.1), None);
+        assert!(plain.diagnostics.is_empty(), "no diagnostics: nothing kept");
+        assert_eq!(plain.diagnostics_of(1), None);
+        // Diagnostics from the third estimate on: the first two get NaN ones.
+        let mut t = plain.clone();
+        t.push(&Estimate::nan(0.2), Some(&d));
+        t.push(&Estimate::nan(0.3), None);
+        assert_eq!(t.len(), 4);
+        assert_eq!(t.diagnostics.len(), 4);
+        let gains: Vec<f64> = t.diagnosed().map(|(_, d)| d.gain_gnss).collect();
+        assert!(gains[0].is_nan() && gains[1].is_nan() && gains[3].is_nan());
+        assert_eq!(gains[2], 2.0);
+        assert_eq!(t.iter_diagnosed().nth(2).map(|(e, _)| e.t_s), Some(0.2));
+        // The estimate is small: the 29 diagnostics are not in it.
+        assert_eq!(std::mem::size_of::<Estimate>(), 160);
     }
 }
 

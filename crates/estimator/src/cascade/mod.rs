@@ -100,6 +100,8 @@ pub struct Cascade {
     /// With a gate: the previous fix, which the initialising fix must agree with.
     init_candidate: Option<GnssFix>,
     run: Option<Running>,
+    /// The diagnostics of the latest estimate ([`Estimator::diagnostics`]).
+    diag: Option<CascadeDiagnostics>,
 }
 
 impl Cascade {
@@ -125,6 +127,7 @@ impl Cascade {
             last_fix_t_s: f64::NAN,
             init_candidate: None,
             run: None,
+            diag: None,
         }
     }
 
@@ -370,7 +373,7 @@ fn iterate(
     run: &mut Running,
     fresh: Option<GnssFix>,
     imu: &ImuSample,
-) -> Estimate {
+) -> (Estimate, CascadeDiagnostics) {
     let dt = imu.t_s - run.t_prev_s;
 
     // The body filter's previous velocity estimate anchors the trapezoid (§3.4).
@@ -480,8 +483,14 @@ fn iterate(
 }
 
 /// The filters' state as an estimate (SPEC §3.9): map position from the
-/// hybrid filter, everything else from the body filter.
-fn output(t_s: f64, run: &Running, fresh_gnss: bool, mut diag: CascadeDiagnostics) -> Estimate {
+/// hybrid filter, everything else from the body filter; and `diag` completed
+/// with the body filter's state.
+fn output(
+    t_s: f64,
+    run: &Running,
+    fresh_gnss: bool,
+    mut diag: CascadeDiagnostics,
+) -> (Estimate, CascadeDiagnostics) {
     let b = &run.body;
     let (hx, hp) = (&run.hybrid.x, &run.hybrid.p);
     for i in 0..9 {
@@ -489,7 +498,7 @@ fn output(t_s: f64, run: &Running, fresh_gnss: bool, mut diag: CascadeDiagnostic
         diag.body_var[i] = b.cov_entry(i, i);
     }
     let (u, v) = (body::U, body::V);
-    Estimate {
+    let e = Estimate {
         t_s,
         x_m: hx[hybrid::XM],
         y_m: hx[hybrid::YM],
@@ -507,8 +516,8 @@ fn output(t_s: f64, run: &Running, fresh_gnss: bool, mut diag: CascadeDiagnostic
         psi_var: b.cov_entry(body::PSI, body::PSI),
         r_var: b.cov_entry(body::R, body::R),
         fresh_gnss,
-        cascade: Some(diag),
-    }
+    };
+    (e, diag)
 }
 
 impl Estimator for Cascade {
@@ -565,8 +574,9 @@ impl Estimator for Cascade {
                     body_state: [0.0; 9],
                     body_var: [0.0; 9],
                 };
-                let est = output(imu.t_s, &run, true, diag);
+                let (est, diag) = output(imu.t_s, &run, true, diag);
                 self.run = Some(run);
+                self.diag = Some(diag);
                 Some(est)
             }
             Some(run) => {
@@ -582,8 +592,14 @@ impl Estimator for Cascade {
                     imu_s: self.imu_period_s,
                 };
                 let run = self.run.as_mut()?;
-                Some(iterate(&self.params, &self.noise, periods, run, fresh, imu))
+                let (est, diag) = iterate(&self.params, &self.noise, periods, run, fresh, imu);
+                self.diag = Some(diag);
+                Some(est)
             }
         }
+    }
+
+    fn diagnostics(&self) -> Option<&CascadeDiagnostics> {
+        self.diag.as_ref()
     }
 }

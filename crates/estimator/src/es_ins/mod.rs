@@ -733,7 +733,6 @@ impl EsIns {
             psi_var: cov3[(2, 2)],
             r_var: run.nv.gyro_var[2] + (rz.transpose() * pbg * rz)[0],
             fresh_gnss,
-            cascade: None,
         }
     }
 }

@@ -407,7 +407,6 @@ fn make_estimate<const N: usize>(
         psi_var: p[(PSI, PSI)],
         r_var: nv.gyro_var + bg_var,
         fresh_gnss: out.fresh_gnss,
-        cascade: None,
     }
 }
 

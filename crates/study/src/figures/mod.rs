@@ -51,7 +51,8 @@ use vdbench_plot::{
     break_at_jumps, grid_figure, line_figure, map_figure, step_points, FigureFiles, Mark, Panel,
     PlotError, Series, SeriesStyle, GRID_SIZE_PX, LINE_SIZE_PX, MAP_SIZE_PX,
 };
-use vdbench_types::{body_from_map, Estimate, GnssFix, ImuSample, TruthSample};
+use vdbench_types::TruthSample;
+use vdbench_types::{body_from_map, CascadeDiagnostics, Estimate, GnssFix, ImuSample, Trace};
 
 /// The estimator drawn as the estimate under test (green line).
 pub const PRIMARY_ESTIMATOR: &str = "cascade";
@@ -97,9 +98,10 @@ pub struct RunView<'a> {
     pub gnss: &'a [GnssFix],
     /// The IMU samples the estimators saw.
     pub imu: &'a [ImuSample],
-    /// `(estimator name, its estimates)`; [`PRIMARY_ESTIMATOR`] must be
-    /// among them, [`SECONDARY_ESTIMATOR`] is drawn where present.
-    pub estimates: &'a [(String, Vec<Estimate>)],
+    /// `(estimator name, its estimates and diagnostics)`;
+    /// [`PRIMARY_ESTIMATOR`] must be among them, [`SECONDARY_ESTIMATOR`] is
+    /// drawn where present.
+    pub estimates: &'a [(String, Trace)],
     /// Caption above the panels: scenario, estimator settings and seed
     /// (see [`caption`]).
     pub caption: &'a str,
@@ -224,15 +226,15 @@ fn num(v: f64) -> String {
 }
 
 /// The estimates of `name`, if the run has them.
-fn find<'a>(run: &RunView<'a>, name: &str) -> Option<&'a [Estimate]> {
+fn find<'a>(run: &RunView<'a>, name: &str) -> Option<&'a Trace> {
     run.estimates
         .iter()
         .find(|(n, _)| n == name)
-        .map(|(_, e)| e.as_slice())
+        .map(|(_, e)| e)
 }
 
 /// The primary estimator's estimates, non-empty.
-fn primary<'a>(run: &RunView<'a>) -> Result<&'a [Estimate], FigureError> {
+fn primary<'a>(run: &RunView<'a>) -> Result<&'a Trace, FigureError> {
     let est = find(run, PRIMARY_ESTIMATOR).ok_or_else(|| FigureError::MissingEstimator {
         needed: PRIMARY_ESTIMATOR,
         available: run.estimates.iter().map(|(n, _)| n.clone()).collect(),
@@ -420,10 +422,7 @@ pub fn map_size_for(truth: &[TruthSample]) -> (u32, u32) {
 /// measured); black dashed: truth (module docs). Size [`BODY_SIZE_PX`].
 pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureError> {
     let est = primary(run)?;
-    let diag: Vec<(f64, vdbench_types::CascadeDiagnostics)> = est
-        .iter()
-        .filter_map(|e| e.cascade.map(|d| (e.t_s, d)))
-        .collect();
+    let diag: Vec<(f64, &CascadeDiagnostics)> = est.diagnosed().map(|(e, d)| (e.t_s, d)).collect();
     if diag.is_empty() {
         return Err(FigureError::NoDiagnostics {
             estimator: PRIMARY_ESTIMATOR.to_string(),
@@ -432,9 +431,9 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
     let state =
         |i: usize| -> Vec<(f64, f64)> { diag.iter().map(|(t, d)| (*t, d.body_state[i])).collect() };
     let b_meas = |axis: usize| -> Vec<(f64, f64)> {
-        est.iter()
-            .filter(|e| e.fresh_gnss)
-            .filter_map(|e| e.cascade.map(|d| (e.t_s, d.body_pos_m[axis])))
+        est.diagnosed()
+            .filter(|(e, _)| e.fresh_gnss)
+            .map(|(e, d)| (e.t_s, d.body_pos_m[axis]))
             .collect()
     };
     let z_v = |axis: usize| -> Vec<(f64, f64)> {
@@ -540,11 +539,11 @@ pub fn body_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureErro
 /// input). Size [`HYBRID_SIZE_PX`].
 pub fn hybrid_states(base: &Path, run: &RunView) -> Result<FigureFiles, FigureError> {
     let est = primary(run)?;
-    let sec = find(run, SECONDARY_ESTIMATOR);
+    let sec = find(run, SECONDARY_ESTIMATOR).map(|t| &t.estimates[..]);
     let (truth, imu) = (run.truth, run.imu);
     let z_v = |axis: usize| -> Vec<(f64, f64)> {
-        est.iter()
-            .filter_map(|e| e.cascade.map(|d| (e.t_s, d.z_v_mps[axis])))
+        est.diagnosed()
+            .map(|(e, d)| (e.t_s, d.z_v_mps[axis]))
             .collect()
     };
     // One panel: measurements, the cascade, ins-ekf (if given) and truth.
@@ -785,7 +784,7 @@ pub fn staircase(
             t_end_s: t1,
         });
     }
-    let est = primary(run)?;
+    let trace = primary(run)?;
     let inside = |t: f64| t >= t0 - SAME_TIME_S && t <= t1 + SAME_TIME_S;
     let truth: Vec<TruthSample> = run
         .truth
@@ -793,16 +792,17 @@ pub fn staircase(
         .filter(|s| inside(s.t_s))
         .copied()
         .collect();
-    let est: Vec<Estimate> = est.iter().filter(|e| inside(e.t_s)).copied().collect();
+    let est: Vec<Estimate> = trace.iter().filter(|e| inside(e.t_s)).copied().collect();
     let gnss: Vec<(f64, f64)> = run
         .gnss
         .iter()
         .filter(|g| inside(g.t_s))
         .map(|g| (g.t_s, g.x_m))
         .collect();
-    let z_v: Vec<(f64, f64)> = est
-        .iter()
-        .filter_map(|e| e.cascade.map(|d| (e.t_s, d.z_v_mps[0])))
+    let z_v: Vec<(f64, f64)> = trace
+        .diagnosed()
+        .filter(|(e, _)| inside(e.t_s))
+        .map(|(e, d)| (e.t_s, d.z_v_mps[0]))
         .collect();
     // The latest fix held to the next one (and the last to the window's end):
     // what an iteration between fixes is given.

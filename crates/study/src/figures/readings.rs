@@ -202,13 +202,8 @@ impl Series {
 
     /// The series' points in `run`; `None` if the run lacks the estimator.
     pub fn points(self, run: &RunView) -> Option<Vec<(f64, f64)>> {
-        let cascade_diag = || {
-            find(run, PRIMARY_ESTIMATOR).map(|est| {
-                est.iter()
-                    .filter_map(|e| e.cascade.map(|d| (e, d)))
-                    .collect::<Vec<_>>()
-            })
-        };
+        let cascade_diag =
+            || find(run, PRIMARY_ESTIMATOR).map(|est| est.diagnosed().collect::<Vec<_>>());
         Some(match self {
             Self::Truth(f) => run.truth.iter().map(|s| (s.t_s, f.of_truth(s))).collect(),
             Self::TruthBody(a) => truth_body_positions(run.truth, run.gnss)

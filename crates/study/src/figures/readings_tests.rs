@@ -3,7 +3,7 @@
 
 use super::*;
 use approx::assert_relative_eq;
-use vdbench_types::{portable, CascadeDiagnostics, GnssFix, ImuSample};
+use vdbench_types::{portable, CascadeDiagnostics, GnssFix, ImuSample, Trace};
 
 /// v = 2 t at t = 0, 1, …, 10, with a NaN at t = 3.
 fn ramp() -> Vec<(f64, f64)> {
@@ -150,32 +150,33 @@ fn truth(t_s: f64, x_m: f64, u_mps: f64) -> TruthSample {
 }
 
 /// A cascade estimate whose body filter's û is `u_body` and whose output
-/// x̂_m is `x_m`.
-fn estimate(t_s: f64, x_m: f64, u_body: f64, fresh: bool) -> Estimate {
+/// x̂_m is `x_m`, with its diagnostics.
+fn estimate(t_s: f64, x_m: f64, u_body: f64, fresh: bool) -> (Estimate, CascadeDiagnostics) {
     let mut body_state = [0.0; 9];
     body_state[body::U] = u_body;
-    Estimate {
+    let e = Estimate {
         x_m,
         u_mps: u_body,
         fresh_gnss: fresh,
-        cascade: Some(CascadeDiagnostics {
-            v_fd_mps: [f64::NAN; 2],
-            v_tr_mps: [0.0; 2],
-            z_v_mps: [if t_s >= 1.0 { 2.0 * t_s } else { f64::NAN }, 0.0],
-            var_v: 1.0,
-            gain_gnss: 1.0,
-            gain_imu: 1.0,
-            body_pos_m: [x_m, 0.0],
-            body_state,
-            body_var: [1.0; 9],
-        }),
         ..Estimate::nan(t_s)
-    }
+    };
+    let d = CascadeDiagnostics {
+        v_fd_mps: [f64::NAN; 2],
+        v_tr_mps: [0.0; 2],
+        z_v_mps: [if t_s >= 1.0 { 2.0 * t_s } else { f64::NAN }, 0.0],
+        var_v: 1.0,
+        gain_gnss: 1.0,
+        gain_imu: 1.0,
+        body_pos_m: [x_m, 0.0],
+        body_state,
+        body_var: [1.0; 9],
+    };
+    (e, d)
 }
 
 /// A straight run of 0–3 s: truth x = t, u = 1; the cascade's x̂ = t + 0.5
 /// and û = 1 + 0.1 t; GNSS at 0 and 2 s on the truth; no ins-ekf.
-type Traces = (Vec<TruthSample>, Vec<GnssFix>, Vec<(String, Vec<Estimate>)>);
+type Traces = (Vec<TruthSample>, Vec<GnssFix>, Vec<(String, Trace)>);
 
 fn tiny_run() -> Traces {
     let times = [0.0, 1.0, 2.0, 3.0];
@@ -184,10 +185,11 @@ fn tiny_run() -> Traces {
         GnssFix::position(0.0, 0.0, 0.0),
         GnssFix::position(2.0, 2.0, 0.0),
     ];
-    let est = times
-        .iter()
-        .map(|&t| estimate(t, t + 0.5, 1.0 + 0.1 * t, t == 0.0 || t == 2.0))
-        .collect();
+    let mut est = Trace::default();
+    for &t in &times {
+        let (e, d) = estimate(t, t + 0.5, 1.0 + 0.1 * t, t == 0.0 || t == 2.0);
+        est.push(&e, Some(&d));
+    }
     (truth, gnss, vec![(PRIMARY_ESTIMATOR.to_string(), est)])
 }
 

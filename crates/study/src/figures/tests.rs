@@ -212,7 +212,7 @@ fn png_size_reads_the_header() {
 /// figure kind: each writes a PNG of the documented size and an SVG.
 #[test]
 fn every_figure_kind_writes_png_and_svg_of_the_documented_size() {
-    use vdbench_estimator::driver::run_streams;
+    use vdbench_estimator::driver::run_streams_diagnosed;
     use vdbench_estimator::ins_ekf::InsEkfParams;
     use vdbench_estimator::EstimatorConfig;
     let scenario = vdbench_sim::SimScenario {
@@ -228,12 +228,12 @@ fn every_figure_kind_writes_png_and_svg_of_the_documented_size() {
         EstimatorConfig::Cascade(CascadeParams::default()),
         EstimatorConfig::InsEkf(InsEkfParams::default()),
     ];
-    let estimates: Vec<(String, Vec<Estimate>)> = configs
+    let estimates: Vec<(String, Trace)> = configs
         .iter()
         .map(|c| {
             let mut e = c.try_build(&noise).expect("valid parameters");
-            let mut out = Vec::new();
-            run_streams(e.as_mut(), &sim.gnss, &sim.imu, &mut |x| out.push(*x))
+            let mut out = Trace::default();
+            run_streams_diagnosed(e.as_mut(), &sim.gnss, &sim.imu, &mut |x, d| out.push(x, d))
                 .expect("sorted streams");
             (c.name().to_string(), out)
         })
@@ -286,7 +286,7 @@ fn every_figure_kind_writes_png_and_svg_of_the_documented_size() {
 #[test]
 fn missing_inputs_are_typed_errors() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let only_ekf = vec![("ins-ekf".to_string(), vec![Estimate::nan(0.0)])];
+    let only_ekf = vec![("ins-ekf".to_string(), Trace::from(vec![Estimate::nan(0.0)]))];
     let run = RunView {
         truth: &[],
         gnss: &[],
@@ -301,7 +301,7 @@ fn missing_inputs_are_typed_errors() {
         }
         other => panic!("expected MissingEstimator, got {other:?}"),
     }
-    let no_diag = vec![("cascade".to_string(), vec![Estimate::nan(0.0)])];
+    let no_diag = vec![("cascade".to_string(), Trace::from(vec![Estimate::nan(0.0)]))];
     let run = RunView {
         estimates: &no_diag,
         ..run
@@ -310,7 +310,7 @@ fn missing_inputs_are_typed_errors() {
         body_states(&dir.path().join("b"), &run),
         Err(FigureError::NoDiagnostics { .. })
     ));
-    let empty = vec![("cascade".to_string(), Vec::new())];
+    let empty = vec![("cascade".to_string(), Trace::default())];
     let run = RunView {
         estimates: &empty,
         ..run

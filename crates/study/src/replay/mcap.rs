@@ -48,7 +48,7 @@ pub fn write_mcap(path: &Path, ex: &Experiment) -> anyhow::Result<PathBuf> {
             0 => x.truth(&ex.reference_at_imu[i]),
             1 => x.gnss(&run.gnss[i]),
             2 => x.imu(&ex.first.imu[i]),
-            _ => x.estimate(k, &traces[k].1[i]),
+            _ => x.estimate(k, &traces[k].1[i], traces[k].1.diagnostics_of(i)),
         });
     }
     file.commit()

@@ -818,7 +818,7 @@ pub fn simulate_comparison(
 /// reference's end (the part before the estimators start is a gap).
 pub fn coverage_of_traces(
     ex: &Experiment,
-    traces: &[(String, Vec<vdbench_types::Estimate>)],
+    traces: &[(String, vdbench_types::Trace)],
     warmup_s: f64,
 ) -> Vec<(String, Option<vdbench_sweep::coverage::Coverage>)> {
     let gnss = &ex.runs[0].gnss;

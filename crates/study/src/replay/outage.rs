@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 use vdbench_types::portable;
-use vdbench_types::{Estimate, TruthSample};
+use vdbench_types::{Trace, TruthSample};
 
 use vdbench_replay::interpolate_truth as interpolate_reference;
 
@@ -24,7 +24,7 @@ pub struct Containment {
 /// The containment of every estimator of `traces` over `outages_s`
 /// ([t0, t1) seconds), against `reference`; k = 3σ.
 pub fn containment(
-    traces: &[(String, Vec<Estimate>)],
+    traces: &[(String, Trace)],
     reference: &[TruthSample],
     outages_s: &[(f64, f64)],
 ) -> Vec<Containment> {
@@ -93,6 +93,7 @@ pub fn containment_markdown(rows: &[Containment], outages_s: &[(f64, f64)], seed
 #[cfg(test)]
 mod tests {
     use super::*;
+    use vdbench_types::Estimate;
 
     #[test]
     fn counts_only_outage_estimates_against_their_own_ellipse() {
@@ -113,7 +114,7 @@ mod tests {
             ..e
         };
         let est = vec![mk(1.0, 2.0, 0.0), mk(2.0, 0.0, 7.0), mk(8.0, 100.0, 0.0)];
-        let r = containment(&[("f".into(), est)], &truth, &[(0.5, 5.0)]);
+        let r = containment(&[("f".into(), est.into())], &truth, &[(0.5, 5.0)]);
         assert_eq!(r[0].n, 2);
         assert_eq!(r[0].inside, 0.5);
         assert_eq!(r[0].max_error_m, 7.0);

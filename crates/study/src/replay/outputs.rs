@@ -106,11 +106,12 @@ pub fn unscored(
 /// `estimates/<name>.csv` and `.tum` of every estimator's trace.
 pub fn estimate_files(
     est_dir: &Path,
-    traces: &[(String, Vec<vdbench_types::Estimate>)],
+    traces: &[(String, vdbench_types::Trace)],
 ) -> Vec<(PathBuf, String)> {
     let mut files = Vec::with_capacity(2 * traces.len());
     for (name, estimates) in traces {
-        let cascade = estimates.iter().any(|e| e.cascade.is_some());
+        // The cascade's columns for an estimator with diagnostics.
+        let cascade = !estimates.diagnostics.is_empty();
         files.push((
             est_dir.join(format!("{name}.csv")),
             output::estimates_csv(estimates, cascade),
@@ -158,7 +159,7 @@ pub fn write_first_seed(
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
     // A failed estimator has no estimates: no files (failed.csv and
     // metrics.json name it), and an earlier run's are removed.
-    let ok: Vec<(String, Vec<vdbench_types::Estimate>)> = traces
+    let ok: Vec<(String, vdbench_types::Trace)> = traces
         .iter()
         .filter(|(n, _)| !first_run.result.failed(n))
         .cloned()
@@ -295,7 +296,7 @@ pub fn print_summary(
 }
 
 /// The first seed's traces (empty when the run kept none).
-fn first_traces(ex: &Experiment) -> &[(String, Vec<vdbench_types::Estimate>)] {
+fn first_traces(ex: &Experiment) -> &[(String, vdbench_types::Trace)] {
     ex.runs[0].traces.as_deref().unwrap_or(&[])
 }
 

@@ -13,7 +13,7 @@ pub fn plot_first_seed(
     log_name: &str,
     reference: &[TruthSample],
     gnss: &[GnssFix],
-    traces: &[(String, Vec<vdbench_types::Estimate>)],
+    traces: &[(String, vdbench_types::Trace)],
 ) -> Result<usize> {
     use vdbench_plot::{Mark, Panel, Series, SeriesStyle};
     let dir = out_dir.join("figures");

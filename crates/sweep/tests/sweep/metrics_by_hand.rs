@@ -4,17 +4,11 @@ use approx::assert_relative_eq;
 use vdbench_sweep::{MetricsAccumulator, MetricsConfig};
 use vdbench_types::{CascadeDiagnostics, Estimate, GnssFix, TruthSample};
 
+/// Diagnostics with z_v = `z` (the only one a metric reads; the others NaN).
 fn diag(z: [f64; 2]) -> CascadeDiagnostics {
     CascadeDiagnostics {
-        v_fd_mps: [0.0; 2],
-        v_tr_mps: [0.0; 2],
         z_v_mps: z,
-        var_v: 0.1,
-        gain_gnss: 1.0,
-        gain_imu: 1.0,
-        body_pos_m: [0.0; 2],
-        body_state: [0.0; 9],
-        body_var: [0.0; 9],
+        ..CascadeDiagnostics::nan()
     }
 }
 
@@ -38,11 +32,7 @@ fn truth(t_s: f64, u: f64, psi: f64, r: f64) -> TruthSample {
 
 #[test]
 fn all_metrics_on_three_iterations() {
-    let cfg = MetricsConfig {
-        warmup_s: 0.0,
-        steady_state_window_s: Some((0.05, 0.1)),
-    };
-    let mut acc = MetricsAccumulator::new(cfg, 0.0);
+    let mut acc = MetricsAccumulator::new(MetricsConfig::new(0.0, Some((0.05, 0.1))), 0.0);
     let deg = f64::to_radians;
 
     // A (fresh fix): e_p = (1, 2) → 5; e_ν = (0.5, 0.1); e_ψ = −2°; e_r = +1 °/s;
@@ -51,8 +41,8 @@ fn all_metrics_on_three_iterations() {
     let mut a = est(0.0, [1.0, 2.0], [2.5, 0.1], 0.1, 0.2, true);
     a.pos_cov = [[1.0, 0.0], [0.0, 4.0]];
     a.vel_cov = [[0.25, 0.0], [0.0, 0.01]];
-    a.cascade = Some(diag([2.2, 0.0]));
-    acc.push(&a, &truth(0.0, 2.0, 0.1 + deg(2.0), 0.2 - deg(1.0)));
+    let truth_a = truth(0.0, 2.0, 0.1 + deg(2.0), 0.2 - deg(1.0));
+    acc.push_diagnosed(&a, Some(&diag([2.2, 0.0])), &truth_a);
 
     // B (dead reckoning): e_p = (3, 0) → 9; e_ν = 0; e_ψ = +4° across ±180°;
     // e_r = −3 °/s; P_pos = [[2, 1], [1, 2]] → 2·9/3 = 6; P_vel = I → 0; no diagnostics.
@@ -68,8 +58,8 @@ fn all_metrics_on_three_iterations() {
     // P_pos NaN → no NEES; P_vel = diag(0.5, 0.09) → 0.5 + 1 = 1.5; z_v NaN → skipped.
     let mut c = est(0.1, [0.0, 1.0], [1.5, 0.3], 0.3, 0.1, false);
     c.vel_cov = [[0.5, 0.0], [0.0, 0.09]];
-    c.cascade = Some(diag([f64::NAN, f64::NAN]));
-    acc.push(&c, &truth(0.1, 2.0, 0.3, 0.1));
+    let nan = diag([f64::NAN, f64::NAN]);
+    acc.push_diagnosed(&c, Some(&nan), &truth(0.1, 2.0, 0.3, 0.1));
 
     // GNSS: errors (3, 4) → 25 and (1, 1) → 2.
     acc.push_gnss(

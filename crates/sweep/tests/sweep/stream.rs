@@ -4,24 +4,24 @@
 use vdbench_estimator::EstimatorConfig;
 use vdbench_sim::{presets, simulate, GaussMarkovParams, Outage, OutlierParams, SimEvent};
 use vdbench_sweep::{run_once_with_traces, run_streamed, MetricsConfig, RunSink, RunSpec};
-use vdbench_types::Estimate;
+use vdbench_types::{CascadeDiagnostics, Estimate, Trace};
 
 /// Records everything a streamed run hands out.
 #[derive(Default)]
 struct Recorder {
     events: Vec<SimEvent>,
-    estimates: Vec<Vec<Estimate>>,
+    estimates: Vec<Trace>,
 }
 
 impl RunSink for Recorder {
     fn on_event(&mut self, event: &SimEvent) {
         self.events.push(*event);
     }
-    fn on_estimate(&mut self, estimator: usize, e: &Estimate) {
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate, d: Option<&CascadeDiagnostics>) {
         if self.estimates.len() <= estimator {
-            self.estimates.resize(estimator + 1, Vec::new());
+            self.estimates.resize(estimator + 1, Trace::default());
         }
-        self.estimates[estimator].push(*e);
+        self.estimates[estimator].push(e, d);
     }
 }
 
