@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 use vdbench_rosbag::export::ExportFile;
 use vdbench_rosbag::RosbagError;
 use vdbench_sim::SimEvent;
-use vdbench_sweep::RunSink;
-use vdbench_types::{CascadeDiagnostics, Estimate, TruthSample};
+use vdbench_sweep::{RunSink, Scored};
+use vdbench_types::{CascadeDiagnostics, Estimate};
 
 /// The export of a simulated run, as a [`RunSink`] (constant memory: the
 /// MCAP writer compresses and flushes chunk by chunk).
@@ -56,14 +56,8 @@ impl RunSink for McapSink {
         self.file.with(|x| x.estimate(estimator, e, diag));
     }
 
-    fn on_scored_estimate(
-        &mut self,
-        estimator: usize,
-        e: &Estimate,
-        diag: Option<&CascadeDiagnostics>,
-        truth: Option<&TruthSample>,
-    ) {
+    fn on_scored_estimate(&mut self, estimator: usize, s: Scored<'_>) {
         self.file
-            .with(|x| x.estimate_against(estimator, e, diag, truth));
+            .with(|x| x.estimate_against(estimator, s.estimate, s.diagnostics, s.truth));
     }
 }

@@ -67,7 +67,8 @@ pub use shard::{
 };
 pub use stats::{paired_difference, Summary};
 pub use stream::{
-    output_names, run_streamed, run_streamed_keep_going, Divergence, NoSink, RunSink, StreamedRun,
+    output_names, run_streamed, run_streamed_keep_going, Divergence, NoSink, RunSink, Scored,
+    StreamedRun,
 };
 pub use table::{build_table, write_atomic, Table, TableError, TableOptions};
 pub use vdbench_atomicfile::{clean_stale_temps, AtomicWriter};

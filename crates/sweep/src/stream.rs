@@ -28,18 +28,22 @@ pub trait RunSink {
     /// diagnostics when the estimator has them.
     fn on_estimate(&mut self, estimator: usize, e: &Estimate, diag: Option<&CascadeDiagnostics>);
     /// [`RunSink::on_estimate`] with the truth it was scored against
-    /// (`None` outside the truth track): also right for an estimate that
-    /// arrives after the streams. By default the truth is not used.
-    fn on_scored_estimate(
-        &mut self,
-        estimator: usize,
-        e: &Estimate,
-        diag: Option<&CascadeDiagnostics>,
-        truth: Option<&TruthSample>,
-    ) {
-        let _ = truth;
-        self.on_estimate(estimator, e, diag);
+    /// ([`Scored::truth`]): also right for an estimate that arrives after
+    /// the streams. By default the truth is not used.
+    fn on_scored_estimate(&mut self, estimator: usize, s: Scored<'_>) {
+        self.on_estimate(estimator, s.estimate, s.diagnostics);
     }
+}
+
+/// A scored estimate as a [`RunSink`] receives it.
+#[derive(Debug, Clone, Copy)]
+pub struct Scored<'a> {
+    /// The estimate.
+    pub estimate: &'a Estimate,
+    /// Its diagnostics, when the estimator has them.
+    pub diagnostics: Option<&'a CascadeDiagnostics>,
+    /// The truth it was scored against (`None` outside the truth track).
+    pub truth: Option<&'a TruthSample>,
 }
 
 /// A sink that drops everything (metrics only).
@@ -80,16 +84,10 @@ impl RunSink for Tee<'_> {
         }
     }
 
-    fn on_scored_estimate(
-        &mut self,
-        estimator: usize,
-        e: &Estimate,
-        diag: Option<&CascadeDiagnostics>,
-        truth: Option<&TruthSample>,
-    ) {
-        self.first.on_scored_estimate(estimator, e, diag, truth);
-        if let Some(s) = self.second.as_mut() {
-            s.on_scored_estimate(estimator, e, diag, truth);
+    fn on_scored_estimate(&mut self, estimator: usize, s: Scored<'_>) {
+        self.first.on_scored_estimate(estimator, s);
+        if let Some(second) = self.second.as_mut() {
+            second.on_scored_estimate(estimator, s);
         }
     }
 }
@@ -233,6 +231,31 @@ impl Lane {
         }
         if let Some(t) = truth {
             self.acc.push_diagnosed(e, diag, &t);
+        }
+        true
+    }
+
+    /// [`Lane::take`], and what it takes goes on to `sink` (as estimator
+    /// `i`) and to the online times.
+    fn take_into(
+        &mut self,
+        i: usize,
+        e: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
+        truth: Option<TruthSample>,
+        sink: &mut dyn RunSink,
+    ) -> bool {
+        if !self.take(e, diag, truth) {
+            return false;
+        }
+        let s = Scored {
+            estimate: e,
+            diagnostics: diag,
+            truth: truth.as_ref(),
+        };
+        sink.on_scored_estimate(i, s);
+        if let Some(t) = &mut self.online_times {
+            t.push(e.t_s);
         }
         true
     }
@@ -396,16 +419,10 @@ fn run_streamed_impl(
                 }
                 let mut estimated = false;
                 if let Some(e) = lane.est.on_imu(imu) {
-                    let t = truth.at(e.t_s);
-                    // Copied out: `take` borrows the lane mutably.
+                    // Copied out: `take_into` borrows the lane mutably.
                     let diag = lane.est.diagnostics().copied();
-                    if lane.take(&e, diag.as_ref(), t) {
-                        sink.on_scored_estimate(i, &e, diag.as_ref(), t.as_ref());
-                        estimated = true;
-                        if let Some(t) = &mut lane.online_times {
-                            t.push(e.t_s);
-                        }
-                    }
+                    let t = truth.at(e.t_s);
+                    estimated = lane.take_into(i, &e, diag.as_ref(), t, sink);
                 }
                 if lane.online_times.is_none() {
                     lane.acc.sample(imu.t_s, estimated);
@@ -485,13 +502,7 @@ fn finish_offline(kept: Option<&[TruthSample]>, lanes: &mut [Lane], sink: &mut d
         let track = kept.unwrap_or(&[]);
         let mut cursor = crate::spec::TruthCursor::new(track);
         for (k, e) in late.iter().enumerate() {
-            let t = cursor.at(e.t_s);
-            if lane.take(e, diags.get(k), t) {
-                sink.on_scored_estimate(i, e, diags.get(k), t.as_ref());
-                if let Some(times) = &mut lane.online_times {
-                    times.push(e.t_s);
-                }
-            } else {
+            if !lane.take_into(i, e, diags.get(k), cursor.at(e.t_s), sink) {
                 break;
             }
         }

@@ -562,17 +562,12 @@ impl Estimator for Cascade {
                 let run = self.initialise(imu, &fix);
                 let g_g = self.params.gnss_gain.gain(0.0, self.gnss_period_s, true);
                 let g_i = self.params.imu_gain.gain(0.0, self.imu_period_s, true);
-                let nan2 = [f64::NAN; 2];
+                // No pseudo-measurement yet; `output` fills the body filter's part.
                 let diag = CascadeDiagnostics {
-                    v_fd_mps: nan2,
-                    v_tr_mps: nan2,
-                    z_v_mps: nan2,
-                    var_v: f64::NAN,
                     gain_gnss: g_g,
                     gain_imu: g_i,
                     body_pos_m: run.b_m,
-                    body_state: [0.0; 9],
-                    body_var: [0.0; 9],
+                    ..CascadeDiagnostics::nan()
                 };
                 let (est, diag) = output(imu.t_s, &run, true, diag);
                 self.run = Some(run);
