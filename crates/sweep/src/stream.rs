@@ -14,7 +14,7 @@
 
 use vdbench_estimator::Estimator;
 use vdbench_sim::{SimEvent, Simulation};
-use vdbench_types::{Estimate, TruthSample};
+use vdbench_types::{CascadeDiagnostics, Estimate, TruthSample};
 
 use crate::metrics::{Metrics, MetricsAccumulator, RunResult};
 use crate::spec::{PipelineError, RunSpec};
@@ -24,15 +24,26 @@ use crate::spec::{PipelineError, RunSpec};
 pub trait RunSink {
     /// A sample time of the simulation: truth, and the fix / IMU sample taken.
     fn on_event(&mut self, event: &SimEvent);
-    /// Estimate `e` of estimator number `estimator` (spec order).
-    fn on_estimate(&mut self, estimator: usize, e: &Estimate);
+    /// Estimate `e` of estimator number `estimator` (spec order), with its
+    /// diagnostics when the estimator has them.
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate, diag: Option<&CascadeDiagnostics>);
     /// [`RunSink::on_estimate`] with the truth it was scored against
-    /// (`None` outside the truth track): also right for an estimate that
-    /// arrives after the streams. By default the truth is not used.
-    fn on_scored_estimate(&mut self, estimator: usize, e: &Estimate, truth: Option<&TruthSample>) {
-        let _ = truth;
-        self.on_estimate(estimator, e);
+    /// ([`Scored::truth`]): also right for an estimate that arrives after
+    /// the streams. By default the truth is not used.
+    fn on_scored_estimate(&mut self, estimator: usize, s: Scored<'_>) {
+        self.on_estimate(estimator, s.estimate, s.diagnostics);
     }
+}
+
+/// A scored estimate as a [`RunSink`] receives it.
+#[derive(Debug, Clone, Copy)]
+pub struct Scored<'a> {
+    /// The estimate.
+    pub estimate: &'a Estimate,
+    /// Its diagnostics, when the estimator has them.
+    pub diagnostics: Option<&'a CascadeDiagnostics>,
+    /// The truth it was scored against (`None` outside the truth track).
+    pub truth: Option<&'a TruthSample>,
 }
 
 /// A sink that drops everything (metrics only).
@@ -41,7 +52,7 @@ pub struct NoSink;
 
 impl RunSink for NoSink {
     fn on_event(&mut self, _: &SimEvent) {}
-    fn on_estimate(&mut self, _: usize, _: &Estimate) {}
+    fn on_estimate(&mut self, _: usize, _: &Estimate, _: Option<&CascadeDiagnostics>) {}
 }
 
 /// Two sinks fed the same samples (`vdbench run`'s CSV files and its
@@ -66,17 +77,17 @@ impl RunSink for Tee<'_> {
         }
     }
 
-    fn on_estimate(&mut self, estimator: usize, e: &Estimate) {
-        self.first.on_estimate(estimator, e);
+    fn on_estimate(&mut self, estimator: usize, e: &Estimate, diag: Option<&CascadeDiagnostics>) {
+        self.first.on_estimate(estimator, e, diag);
         if let Some(s) = self.second.as_mut() {
-            s.on_estimate(estimator, e);
+            s.on_estimate(estimator, e, diag);
         }
     }
 
-    fn on_scored_estimate(&mut self, estimator: usize, e: &Estimate, truth: Option<&TruthSample>) {
-        self.first.on_scored_estimate(estimator, e, truth);
-        if let Some(s) = self.second.as_mut() {
-            s.on_scored_estimate(estimator, e, truth);
+    fn on_scored_estimate(&mut self, estimator: usize, s: Scored<'_>) {
+        self.first.on_scored_estimate(estimator, s);
+        if let Some(second) = self.second.as_mut() {
+            second.on_scored_estimate(estimator, s);
         }
     }
 }
@@ -201,7 +212,12 @@ struct Lane {
 
 impl Lane {
     /// Scores (and forwards) one estimate; stops the lane at a non-finite state.
-    fn take(&mut self, e: &Estimate, truth: Option<TruthSample>) -> bool {
+    fn take(
+        &mut self,
+        e: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
+        truth: Option<TruthSample>,
+    ) -> bool {
         if self.diverged.is_some() {
             return false;
         }
@@ -214,7 +230,32 @@ impl Lane {
             return false;
         }
         if let Some(t) = truth {
-            self.acc.push(e, &t);
+            self.acc.push_diagnosed(e, diag, &t);
+        }
+        true
+    }
+
+    /// [`Lane::take`], and what it takes goes on to `sink` (as estimator
+    /// `i`) and to the online times.
+    fn take_into(
+        &mut self,
+        i: usize,
+        e: &Estimate,
+        diag: Option<&CascadeDiagnostics>,
+        truth: Option<TruthSample>,
+        sink: &mut dyn RunSink,
+    ) -> bool {
+        if !self.take(e, diag, truth) {
+            return false;
+        }
+        let s = Scored {
+            estimate: e,
+            diagnostics: diag,
+            truth: truth.as_ref(),
+        };
+        sink.on_scored_estimate(i, s);
+        if let Some(t) = &mut self.online_times {
+            t.push(e.t_s);
         }
         true
     }
@@ -378,14 +419,10 @@ fn run_streamed_impl(
                 }
                 let mut estimated = false;
                 if let Some(e) = lane.est.on_imu(imu) {
+                    // Copied out: `take_into` borrows the lane mutably.
+                    let diag = lane.est.diagnostics().copied();
                     let t = truth.at(e.t_s);
-                    if lane.take(&e, t) {
-                        sink.on_scored_estimate(i, &e, t.as_ref());
-                        estimated = true;
-                        if let Some(t) = &mut lane.online_times {
-                            t.push(e.t_s);
-                        }
-                    }
+                    estimated = lane.take_into(i, &e, diag.as_ref(), t, sink);
                 }
                 if lane.online_times.is_none() {
                     lane.acc.sample(imu.t_s, estimated);
@@ -458,19 +495,14 @@ fn finish_offline(kept: Option<&[TruthSample]>, lanes: &mut [Lane], sink: &mut d
         if late.is_empty() {
             continue;
         }
+        let diags = lane.est.take_finish_diagnostics();
         // Only ins-rts and custom estimators emit late, and their truth is
         // kept; anything else would stay unscored (NaN metrics, which
         // `vdbench run` refuses to call a success).
         let track = kept.unwrap_or(&[]);
         let mut cursor = crate::spec::TruthCursor::new(track);
-        for e in &late {
-            let t = cursor.at(e.t_s);
-            if lane.take(e, t) {
-                sink.on_scored_estimate(i, e, t.as_ref());
-                if let Some(times) = &mut lane.online_times {
-                    times.push(e.t_s);
-                }
-            } else {
+        for (k, e) in late.iter().enumerate() {
+            if !lane.take_into(i, e, diags.get(k), cursor.at(e.t_s), sink) {
                 break;
             }
         }
@@ -520,7 +552,7 @@ mod tests {
                 imu3d: None,
             };
             if let Some(e) = lane.est.on_imu(&imu) {
-                taken += usize::from(lane.take(&e, Some(truth)));
+                taken += usize::from(lane.take(&e, None, Some(truth)));
             }
         }
         assert_eq!(taken, 20, "t = 0 … 0.95 s are scored, nothing after");

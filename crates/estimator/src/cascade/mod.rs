@@ -100,6 +100,8 @@ pub struct Cascade {
     /// With a gate: the previous fix, which the initialising fix must agree with.
     init_candidate: Option<GnssFix>,
     run: Option<Running>,
+    /// The diagnostics of the latest estimate ([`Estimator::diagnostics`]).
+    diag: Option<CascadeDiagnostics>,
 }
 
 impl Cascade {
@@ -125,6 +127,7 @@ impl Cascade {
             last_fix_t_s: f64::NAN,
             init_candidate: None,
             run: None,
+            diag: None,
         }
     }
 
@@ -371,7 +374,7 @@ fn iterate(
     run: &mut Running,
     fresh: Option<GnssFix>,
     imu: &ImuSample,
-) -> Estimate {
+) -> (Estimate, CascadeDiagnostics) {
     let dt = imu.t_s - run.t_prev_s;
 
     // The body filter's previous velocity estimate anchors the trapezoid (§3.4).
@@ -481,8 +484,14 @@ fn iterate(
 }
 
 /// The filters' state as an estimate (SPEC §3.9): map position from the
-/// hybrid filter, everything else from the body filter.
-fn output(t_s: f64, run: &Running, fresh_gnss: bool, mut diag: CascadeDiagnostics) -> Estimate {
+/// hybrid filter, everything else from the body filter; and `diag` completed
+/// with the body filter's state.
+fn output(
+    t_s: f64,
+    run: &Running,
+    fresh_gnss: bool,
+    mut diag: CascadeDiagnostics,
+) -> (Estimate, CascadeDiagnostics) {
     let b = &run.body;
     let (hx, hp) = (&run.hybrid.x, &run.hybrid.p);
     for i in 0..9 {
@@ -490,7 +499,7 @@ fn output(t_s: f64, run: &Running, fresh_gnss: bool, mut diag: CascadeDiagnostic
         diag.body_var[i] = b.cov_entry(i, i);
     }
     let (u, v) = (body::U, body::V);
-    Estimate {
+    let e = Estimate {
         t_s,
         x_m: hx[hybrid::XM],
         y_m: hx[hybrid::YM],
@@ -508,8 +517,8 @@ fn output(t_s: f64, run: &Running, fresh_gnss: bool, mut diag: CascadeDiagnostic
         psi_var: b.cov_entry(body::PSI, body::PSI),
         r_var: b.cov_entry(body::R, body::R),
         fresh_gnss,
-        cascade: Some(diag),
-    }
+    };
+    (e, diag)
 }
 
 impl Estimator for Cascade {
@@ -554,20 +563,16 @@ impl Estimator for Cascade {
                 let run = self.initialise(imu, &fix);
                 let g_g = self.params.gnss_gain.gain(0.0, self.gnss_period_s, true);
                 let g_i = self.params.imu_gain.gain(0.0, self.imu_period_s, true);
-                let nan2 = [f64::NAN; 2];
+                // No pseudo-measurement yet; `output` fills the body filter's part.
                 let diag = CascadeDiagnostics {
-                    v_fd_mps: nan2,
-                    v_tr_mps: nan2,
-                    z_v_mps: nan2,
-                    var_v: f64::NAN,
                     gain_gnss: g_g,
                     gain_imu: g_i,
                     body_pos_m: run.b_m,
-                    body_state: [0.0; 9],
-                    body_var: [0.0; 9],
+                    ..CascadeDiagnostics::nan()
                 };
-                let est = output(imu.t_s, &run, true, diag);
+                let (est, diag) = output(imu.t_s, &run, true, diag);
                 self.run = Some(run);
+                self.diag = Some(diag);
                 Some(est)
             }
             Some(run) => {
@@ -583,8 +588,14 @@ impl Estimator for Cascade {
                     imu_s: self.imu_period_s,
                 };
                 let run = self.run.as_mut()?;
-                Some(iterate(&self.params, &self.noise, periods, run, fresh, imu))
+                let (est, diag) = iterate(&self.params, &self.noise, periods, run, fresh, imu);
+                self.diag = Some(diag);
+                Some(est)
             }
         }
+    }
+
+    fn diagnostics(&self) -> Option<&CascadeDiagnostics> {
+        self.diag.as_ref()
     }
 }
