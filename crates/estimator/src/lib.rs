@@ -382,25 +382,18 @@ impl CheckedEstimatorConfig {
 
     /// Builds the estimator for one identified run.
     pub fn build_for_run(&self, run: &RunInfo) -> Box<dyn Estimator> {
-        // Checked in `EstimatorConfig::check`: every constructor succeeds.
-        let invalid = "parameters checked by EstimatorConfig::check";
+        // Checked in `EstimatorConfig::check`: no constructor validates again.
         let noise = self.noise;
         match &self.config {
             EstimatorConfig::Cascade(p) => {
                 Box::new(cascade::Cascade::from_checked(p.clone(), noise))
             }
             EstimatorConfig::NaiveCa(p) => {
-                Box::new(naive_ca::NaiveCa::new(p.clone(), noise).expect(invalid))
+                Box::new(naive_ca::NaiveCa::from_checked(p.clone(), noise))
             }
-            EstimatorConfig::InsEkf(p) => {
-                Box::new(ins_ekf::InsEkf::new(p.clone(), noise).expect(invalid))
-            }
-            EstimatorConfig::InsRts(p) => {
-                Box::new(ins_ekf::InsRts::new(p.clone(), noise).expect(invalid))
-            }
-            EstimatorConfig::EsIns(p) => {
-                Box::new(es_ins::EsIns::new(p.clone(), noise).expect(invalid))
-            }
+            EstimatorConfig::InsEkf(p) => Box::new(ins_ekf::InsEkf::from_checked(p.clone(), noise)),
+            EstimatorConfig::InsRts(p) => Box::new(ins_ekf::InsRts::from_checked(p.clone(), noise)),
+            EstimatorConfig::EsIns(p) => Box::new(es_ins::EsIns::from_checked(p.clone(), noise)),
             EstimatorConfig::Custom(c) => c.factory.build(&noise, run),
         }
     }

@@ -274,7 +274,14 @@ impl NaiveCa {
     pub fn new(params: NaiveCaParams, noise: SensorNoise) -> Result<Self, ParamError> {
         params.validate()?;
         noise.validate()?;
-        Ok(Self {
+        Ok(Self::from_checked(params, noise))
+    }
+
+    /// [`NaiveCa::new`] for parameters and noise already checked by
+    /// [`crate::EstimatorConfig::check`], so a configuration is validated
+    /// once on its way to the filter, not again per build.
+    pub(crate) fn from_checked(params: NaiveCaParams, noise: SensorNoise) -> Self {
+        Self {
             params,
             noise,
             h: measurement_matrix(),
@@ -282,7 +289,7 @@ impl NaiveCa {
             accepted: None,
             gate: GateState::default(),
             running: None,
-        })
+        }
     }
 
     fn initialise(&self, imu: &ImuSample, fix: &GnssFix) -> Running {

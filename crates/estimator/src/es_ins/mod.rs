@@ -190,6 +190,13 @@ impl EsIns {
     pub fn new(params: EsInsParams, noise: SensorNoise) -> Result<Self, crate::ParamError> {
         params.validate()?;
         noise.validate()?;
+        Ok(Self::from_checked(params, noise))
+    }
+
+    /// [`EsIns::new`] for parameters and noise already checked by
+    /// [`crate::EstimatorConfig::check`], so a configuration is validated
+    /// once on its way to the filter, not again per build.
+    pub(crate) fn from_checked(params: EsInsParams, noise: SensorNoise) -> Self {
         let a = portable::sq(noise.accel_sigma_mps2);
         let g = portable::sq(noise.gyro_sigma_radps);
         let nv = NoiseVars {
@@ -198,7 +205,7 @@ impl EsIns {
             accel_bias_rw_var_per_s: portable::sq(params.accel_bias_rw_mps2_per_sqrt_s),
             gyro_bias_rw_var_per_s: portable::sq(params.gyro_bias_rw_radps_per_sqrt_s),
         };
-        Ok(Self {
+        Self {
             params,
             noise,
             nv,
@@ -213,7 +220,7 @@ impl EsIns {
             }; START_FIXES],
             early_len: 0,
             first_fix_vel_var: f64::NAN,
-        })
+        }
     }
 
     /// GNSS fixes the gate rejected so far (those that reset included).

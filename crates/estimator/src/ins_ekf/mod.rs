@@ -751,9 +751,16 @@ impl InsEkf {
     pub fn new(params: InsEkfParams, noise: SensorNoise) -> Result<Self, ParamError> {
         params.validate()?;
         noise.validate()?;
-        Ok(Self {
+        Ok(Self::from_checked(params, noise))
+    }
+
+    /// [`InsEkf::new`] for parameters and noise already checked by
+    /// [`crate::EstimatorConfig::check`], so a configuration is validated
+    /// once on its way to the filter, not again per build.
+    pub(crate) fn from_checked(params: InsEkfParams, noise: SensorNoise) -> Self {
+        Self {
             core: Core::new(params, &noise, false),
-        })
+        }
     }
 }
 
@@ -785,9 +792,16 @@ impl InsRts {
     pub fn new(params: InsEkfParams, noise: SensorNoise) -> Result<Self, ParamError> {
         params.validate()?;
         noise.validate()?;
-        Ok(Self {
+        Ok(Self::from_checked(params, noise))
+    }
+
+    /// [`InsRts::new`] for parameters and noise already checked by
+    /// [`crate::EstimatorConfig::check`], so a configuration is validated
+    /// once on its way to the filter, not again per build.
+    pub(crate) fn from_checked(params: InsEkfParams, noise: SensorNoise) -> Self {
+        Self {
             core: Core::new(params, &noise, true),
-        })
+        }
     }
 }
 
