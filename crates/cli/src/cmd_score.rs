@@ -243,7 +243,7 @@ pub fn run(args: &ScoreArgs) -> Result<()> {
     };
     let (mut estimates, has_fresh) = read_estimates(&args.trajectory).map_err(usage)?;
     if let (Some(t0_s), Some(grid)) = (against.log_clock_t0_s, &against.grid) {
-        for e in &mut estimates {
+        for e in &mut estimates.estimates {
             e.t_s = vdbench_study::replay::score_log::onto_replay_clock(e.t_s, t0_s, grid);
         }
     }
