@@ -194,3 +194,42 @@ fn help_has_examples() {
         "{out}"
     );
 }
+
+/// `vdbench … | head`: a reader that closes the pipe early ends the
+/// command quietly (exit 0, no panic message): replay and allan, which
+/// print lines on their way.
+#[test]
+fn a_closed_stdout_pipe_is_no_panic() {
+    use std::process::{Command, Stdio};
+    let dir = tempdir();
+    let csv_log = root().join("tests/fixtures/rosbag/drive_0708_slice_csv");
+    let out = dir.path().join("r");
+    let cases: Vec<Vec<String>> = vec![
+        vec![
+            "replay".into(),
+            csv_log.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+        ],
+        vec![
+            "allan".into(),
+            csv_log.display().to_string(),
+            "--out".into(),
+            dir.path().join("a").display().to_string(),
+        ],
+    ];
+    for args in cases {
+        // stdout is a pipe whose read end is closed before the child writes.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_vdbench"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let done = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&done.stderr);
+        assert!(!stderr.contains("panicked"), "{args:?}:\n{stderr}");
+        assert_eq!(done.status.code(), Some(0), "{args:?}:\n{stderr}");
+    }
+}

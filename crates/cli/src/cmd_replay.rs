@@ -353,7 +353,7 @@ pub fn run(args: &ReplayArgs) -> Result<()> {
         )?;
     }
 
-    outputs::print_outages(&ex, &params.outages_s, seeds[0]);
+    outputs::print_outages(&ex, &params.outages_s, seeds[0])?;
     let first_run = &ex.runs[0];
     let traces = first_run.traces.as_deref().unwrap_or(&[]);
     if args.plot {

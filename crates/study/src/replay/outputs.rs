@@ -39,10 +39,11 @@ pub fn export_log(dir: &Path, params: &ReplayParams, raw: &RawDrive, seed: u64) 
         write_atomic(path, text.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    println!(
+    writeln!(
+        std::io::stdout(),
         "wrote the robot's view of seed {seed} as a log in {} (replay it with --gnss as-recorded)",
         dir.display()
-    );
+    )?;
     Ok(())
 }
 
@@ -82,24 +83,26 @@ pub fn unscored(
         write_atomic(path, text.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
     }
-    println!(
+    writeln!(
+        std::io::stdout(),
         "replay {}: not scored (the log has no reference)",
         params.log.display()
-    );
-    println!("front end:");
+    )?;
+    writeln!(std::io::stdout(), "front end:")?;
     for n in &run.data.notes {
-        println!("  {n}");
+        writeln!(std::io::stdout(), "  {n}")?;
     }
-    println!("estimators assume:");
+    writeln!(std::io::stdout(), "estimators assume:")?;
     for p in &run.assumed.provenance {
-        println!("  {p}");
+        writeln!(std::io::stdout(), "  {p}")?;
     }
-    println!(
+    writeln!(
+        std::io::stdout(),
         "wrote {} files to {} (score them with `vdbench score {}/estimates/NAME.tum --truth REFERENCE`)",
         files.len(),
         out_dir.display(),
         out_dir.display()
-    );
+    )?;
     Ok(())
 }
 
@@ -302,19 +305,21 @@ fn first_traces(ex: &Experiment) -> &[(String, vdbench_types::Trace)] {
 
 /// The first seed's 3σ containment through the `--outage` spans on stdout,
 /// one line per estimator (nothing without outages).
-pub fn print_outages(ex: &Experiment, outages_s: &[(f64, f64)], seed: u64) {
+pub fn print_outages(ex: &Experiment, outages_s: &[(f64, f64)], seed: u64) -> Result<()> {
     if outages_s.is_empty() {
-        return;
+        return Ok(());
     }
     for r in outage::containment(first_traces(ex), &ex.reference, outages_s) {
-        println!(
+        writeln!(
+            std::io::stdout(),
             "outage (seed {seed}): {} inside its 3σ on {:.1} % of {} estimates, max error {:.2} m",
             r.estimator,
             100.0 * r.inside,
             r.n,
             r.max_error_m
-        );
+        )?;
     }
+    Ok(())
 }
 
 /// Writes the Markdown report (`--report`) to `path`, its folder created:
@@ -337,6 +342,6 @@ pub fn write_report(
             .with_context(|| format!("creating {}", parent.display()))?;
     }
     write_atomic(path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
-    println!("wrote report {}", path.display());
+    writeln!(std::io::stdout(), "wrote report {}", path.display())?;
     Ok(())
 }
