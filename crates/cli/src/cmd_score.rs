@@ -12,10 +12,10 @@
 
 use anyhow::{Context, Result};
 use std::io::Write;
-use std::path::PathBuf;
-use vdbench_external::trajectory::{
-    imu_times, read_estimates, read_gnss_positions, read_truth, TrajectoryError,
-};
+use std::path::{Path, PathBuf};
+use vdbench_external::trajectory::read_estimates;
+use vdbench_study::replay::{open_log, ReplayParams};
+use vdbench_study::score_target::{self, ScoreTarget};
 use vdbench_sweep::score::{score_trajectory_on_grid, Association, ScoreOptions};
 use vdbench_sweep::{write_atomic, MetricsConfig};
 
@@ -131,48 +131,8 @@ pub struct ScoreArgs {
     pub log_flags: LogFlags,
 }
 
-/// What a trajectory is scored against, from --truth or --log.
-struct Against {
-    truth: Vec<vdbench_types::TruthSample>,
-    gnss: Vec<vdbench_types::GnssFix>,
-    /// Where the fixes came from (the JSON's `gnss`).
-    gnss_label: Option<String>,
-    grid: Option<Vec<f64>>,
-    /// The log's start on its own clock, when the trajectory is stamped on
-    /// it (--trajectory-clock log).
-    log_clock_t0_s: Option<f64>,
-    label: String,
-}
-
-fn against_truth(args: &ScoreArgs, truth_path: &std::path::Path) -> Result<Against> {
-    if args.log_flags != LogFlags::default() {
-        return Err(UsageError(
-            "the log flags (--imu-topic, --gnss-file, --cut-start, …) apply to --log, not to --truth"
-                .into(),
-        )
-        .into());
-    }
-    let (truth, gnss_beside) = read_truth(truth_path).map_err(usage)?;
-    let gnss_path = args.gnss.clone().or(gnss_beside);
-    let gnss = match &gnss_path {
-        Some(p) => read_gnss_positions(p).map_err(usage)?,
-        None => Vec::new(),
-    };
-    // The coverage grid: the IMU times of a run or replay directory (every
-    // IMU sample asked for an estimate), else the estimates' own times.
-    let grid = imu_times(truth_path).map_err(usage)?;
-    Ok(Against {
-        truth,
-        gnss,
-        gnss_label: gnss_path.map(|p| p.display().to_string()),
-        grid,
-        log_clock_t0_s: None,
-        label: truth_path.display().to_string(),
-    })
-}
-
-fn against_log(args: &ScoreArgs, log: &std::path::Path) -> Result<Against> {
-    use vdbench_study::replay::{open_log, score_log, ReplayParams};
+/// The truth of `--log LOG`, read with the replay's log flags.
+fn against_log(args: &ScoreArgs, log: &Path) -> Result<ScoreTarget> {
     let flags = args.log_flags.with_config(args.scenario.as_deref())?;
     flags.validate()?;
     let (flags, _) = flags.with_calibration(log)?;
@@ -184,29 +144,20 @@ fn against_log(args: &ScoreArgs, log: &std::path::Path) -> Result<Against> {
         frontend: flags.frontend_options(log, args.vehicle == Some(VehicleChoice::Free)),
         ..ReplayParams::default()
     };
-    let placed = score_log::log_truth(&params, &raw, args.seed.unwrap_or(1))?;
+    let on_log_clock = args.trajectory_clock == TrajectoryClock::Log;
+    let (target, notes) = score_target::of_log(
+        log,
+        &raw,
+        &params,
+        args.seed.unwrap_or(1),
+        args.gnss.as_deref(),
+        on_log_clock,
+    )?;
     let mut out = std::io::stdout().lock();
-    for note in &placed.notes {
+    for note in &notes {
         writeln!(out, "log: {note}")?;
     }
-    let (gnss, gnss_label) = match &args.gnss {
-        Some(p) => (
-            read_gnss_positions(p).map_err(usage)?,
-            p.display().to_string(),
-        ),
-        None => (
-            placed.gnss,
-            format!("{} (the fixes replay fuses)", log.display()),
-        ),
-    };
-    Ok(Against {
-        truth: placed.truth,
-        gnss,
-        gnss_label: Some(gnss_label),
-        grid: Some(placed.imu_times_s),
-        log_clock_t0_s: (args.trajectory_clock == TrajectoryClock::Log).then_some(placed.t0_s),
-        label: log.display().to_string(),
-    })
+    Ok(target)
 }
 
 fn metrics_config(args: &ScoreArgs) -> Result<MetricsConfig> {
@@ -225,28 +176,23 @@ fn metrics_config(args: &ScoreArgs) -> Result<MetricsConfig> {
     Ok(cfg)
 }
 
-/// A malformed file is the user's input (exit status 2); an unreadable one is not.
-fn usage(e: TrajectoryError) -> anyhow::Error {
-    match e {
-        TrajectoryError::Malformed { .. } => UsageError(e.to_string()).into(),
-        TrajectoryError::Io { .. } => e.into(),
-    }
-}
-
 /// Runs the command.
 pub fn run(args: &ScoreArgs) -> Result<()> {
     let metrics = metrics_config(args)?;
     let against = match (&args.truth, &args.log) {
-        (Some(t), _) => against_truth(args, t)?,
+        (Some(_), _) if args.log_flags != LogFlags::default() => {
+            return Err(UsageError(
+                "the log flags (--imu-topic, --gnss-file, --cut-start, …) apply to --log, not to --truth".into(),
+            )
+            .into())
+        }
+        (Some(t), _) => score_target::of_output(t, args.gnss.as_deref())?,
         (None, Some(log)) => against_log(args, log)?,
         (None, None) => return Err(UsageError("give --truth DIR|FILE or --log LOG".into()).into()),
     };
-    let (mut estimates, has_fresh) = read_estimates(&args.trajectory).map_err(usage)?;
-    if let (Some(t0_s), Some(grid)) = (against.log_clock_t0_s, &against.grid) {
-        for e in &mut estimates.estimates {
-            e.t_s = vdbench_study::replay::score_log::onto_replay_clock(e.t_s, t0_s, grid);
-        }
-    }
+    let (mut estimates, has_fresh) =
+        read_estimates(&args.trajectory).map_err(score_target::trajectory_error)?;
+    against.restamp(&mut estimates);
     let association = match args.associate {
         AssociateArg::Nearest => Association::Nearest {
             max_diff_s: args.t_max_diff,

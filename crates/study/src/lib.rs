@@ -32,6 +32,7 @@ pub mod robustness;
 pub mod run_files;
 pub mod run_mcap;
 pub mod run_report;
+pub mod score_target;
 pub mod sweep_report;
 pub mod tune;
 
