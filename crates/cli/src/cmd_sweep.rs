@@ -46,16 +46,13 @@
 //! prints how to resume and exits with status 1. A second Ctrl-C quits at
 //! once.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
-use std::time::Instant;
 
-use anyhow::{Context, Result};
-use vdbench_study::sweep_report::failed::{
-    refuse_stored_failures, warn_failed, write_diverged, write_failed,
-};
-use vdbench_sweep::{run_grid_with, run_once, run_once_keep_going, Progress};
+use anyhow::Result;
+use vdbench_study::sweep_report::exec;
+pub use vdbench_study::sweep_report::exec::{ExecOptions, Interrupted, SweepOutcome};
+use vdbench_sweep::Progress;
 
 use crate::cmd_sweep_shard::{run_merge, run_shard, MergeArgs, ShardFlags};
 pub use crate::progress::default_jobs;
@@ -139,61 +136,6 @@ pub enum SweepAction {
     Merge(MergeArgs),
 }
 
-/// How a sweep is executed (what the command line decides besides the file).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ExecOptions {
-    /// Where the tables and plots go.
-    pub out_dir: PathBuf,
-    /// Where finished cells are kept for `--resume`.
-    pub store_dir: PathBuf,
-    /// Worker threads.
-    pub jobs: usize,
-    /// Load finished cells from the store instead of clearing it.
-    pub resume: bool,
-    /// Draw the plots.
-    pub plots: bool,
-    /// Record failed (run, estimator) pairs instead of stopping (`--keep-going`).
-    pub keep_going: bool,
-    /// Cancel once this many cells are complete (tests).
-    pub stop_after_cells: Option<usize>,
-    /// The command that resumes this sweep, printed after an interruption.
-    pub resume_hint: String,
-}
-
-/// What a finished sweep produced.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweepOutcome {
-    /// The Markdown report (`table.md`).
-    pub markdown: String,
-    /// Every file written.
-    pub files: Vec<PathBuf>,
-    /// Wall-clock time of the Monte Carlo part \[s\].
-    pub wall_s: f64,
-    /// Cells loaded from the store.
-    pub cells_loaded: usize,
-    /// Runs computed by this call.
-    pub runs_computed: usize,
-}
-
-/// The sweep stopped before every cell was complete.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error(
-    "sweep {name} interrupted: {done} of {total} cells complete (kept in {}); resume with:\n  {hint}",
-    store.display()
-)]
-pub struct Interrupted {
-    /// Sweep name.
-    pub name: String,
-    /// Complete cells.
-    pub done: usize,
-    /// Cells in the sweep.
-    pub total: usize,
-    /// The resume store.
-    pub store: PathBuf,
-    /// The command to resume.
-    pub hint: String,
-}
-
 /// Runs the command.
 pub fn run(args: &SweepArgs) -> Result<()> {
     if let Some(SweepAction::Merge(m)) = &args.action {
@@ -262,17 +204,12 @@ pub fn run(args: &SweepArgs) -> Result<()> {
 }
 
 /// Runs every cell of `plan` (or loads it with `resume`), then writes the
-/// tables and plots into `opts.out_dir`. A progress bar goes to stderr when
-/// it is a terminal; one summary line always does. After an interruption
-/// (Ctrl-C, `stop_after_cells`) nothing is written to `out_dir` and the
-/// error is [`Interrupted`].
+/// tables and plots into `opts.out_dir` ([`exec::execute_grid`]), with a
+/// progress display on stderr and Ctrl-C as its cancel flag.
 pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
     install_ctrl_c();
     if ctrl_c_pressed() {
         anyhow::bail!("interrupted (Ctrl-C) before sweep {} started", plan.name);
-    }
-    if !opts.resume {
-        vdbench_sweep::clear_store(&opts.store_dir)?;
     }
     let grid = plan.grid();
     let cancel = AtomicBool::new(false);
@@ -282,79 +219,20 @@ pub fn execute(plan: &SweepPlan, opts: &ExecOptions) -> Result<SweepOutcome> {
         opts.stop_after_cells,
     );
     let progress = |p: Progress| display.update(p, &cancel);
-    let start = Instant::now();
-    let runner = if opts.keep_going {
-        run_once_keep_going
-    } else {
-        run_once
+    let sweep = exec::SweepRun {
+        name: &plan.name,
+        grid: &grid,
+        runs: plan.runs,
+        seed: plan.seed,
     };
-    let result = run_grid_with(
-        &grid,
-        plan.runs,
-        plan.seed,
-        opts.jobs,
-        Some(&opts.store_dir),
+    exec::execute_grid(
+        &sweep,
+        opts,
         &cancel,
         &progress,
-        &runner,
-    );
-    display.finish();
-    let result = result.with_context(|| format!("sweep {}", plan.name))?;
-    if !opts.keep_going {
-        refuse_stored_failures(&plan.name, &result)?;
-    }
-    let wall_s = start.elapsed().as_secs_f64();
-    let runs_computed = (result.cells.len() - result.cells_loaded) * plan.runs;
-    if result.interrupted {
-        return Err(Interrupted {
-            name: plan.name.clone(),
-            done: result.cells.len(),
-            total: result.cells_total,
-            store: opts.store_dir.clone(),
-            hint: opts.resume_hint.clone(),
-        }
-        .into());
-    }
-    // Tables and plots first: a summary line that cannot be written (a full
-    // or closed stderr) must not cost the results (issue 11).
-    let (markdown, mut files) = write_outputs(plan, &result, &opts.out_dir, opts.plots)?;
-    let failed = write_failed(&result, &opts.out_dir, &mut files)?;
-    let diverged = write_diverged(&result, &opts.out_dir, &mut files)?;
-    writeln!(
-        std::io::stderr(),
-        "sweep {}: {} cells × {} runs: {} computed, {} cells loaded from {}; {:.1} s ({:.0} runs/s, {} jobs)",
-        plan.name,
-        result.cells_total,
-        plan.runs,
-        runs_computed,
-        result.cells_loaded,
-        opts.store_dir.display(),
-        wall_s,
-        runs_computed as f64 / wall_s.max(1e-9),
-        opts.jobs
+        || display.finish(),
+        |result| write_outputs(plan, result, &opts.out_dir, opts.plots),
     )
-    .context("writing the sweep summary to stderr (the tables were written)")?;
-    if let Some(warning) = failed {
-        warn_failed(&warning, &opts.out_dir)?;
-    }
-    // Exit 0 means every number is finite (issue 11): the tables are written,
-    // but a sweep with diverged runs is not a success.
-    if let Some(n) = diverged {
-        anyhow::bail!(
-            "{n} of {} runs had an estimator whose state went non-finite; its metrics \
-             for those runs are NaN (left out of the means, counted in n_nan); per cell \
-             and estimator in {}",
-            result.cells.len() * plan.runs,
-            opts.out_dir.join("diverged.csv").display()
-        );
-    }
-    Ok(SweepOutcome {
-        markdown,
-        files,
-        wall_s,
-        cells_loaded: result.cells_loaded,
-        runs_computed,
-    })
 }
 
 /// What the sweep step of `vdbench reproduce`

@@ -18,6 +18,7 @@ use vdbench_sweep::{
     build_table, paired_difference, write_atomic, GridResult, Table, TableOptions,
 };
 
+pub mod exec;
 pub mod failed;
 pub mod plot;
 
