@@ -520,6 +520,27 @@ pub fn no_reference(params: &ReplayParams) -> anyhow::Error {
     .into()
 }
 
+/// The front end on the robot's data for `seed`, and the log's reference
+/// placed in its map frame as the scorer places it: the reference track,
+/// the front end's output (its notes end with how the scorer placed the
+/// reference, a fitted frame saying by how much) and the reference as
+/// truth. What `experiment` and `score --log` ([`score_log`]) start from.
+pub(crate) fn placed_reference(
+    params: &ReplayParams,
+    raw: &RawDrive,
+    seed: u64,
+) -> Result<(ReferenceTrack, ReplayData, Vec<TruthSample>)> {
+    let reference = raw.reference_track().ok_or_else(|| no_reference(params))?;
+    let robot = robot_for_seed(params, raw, seed).map_err(input_error)?;
+    let mut data = front_end(params, &robot, Some(&reference), seed).map_err(input_error)?;
+    let (truth, reference_notes) =
+        reference_truth_noted(&reference, &data, &frontend_options(params, seed))
+            .map_err(input_error)?;
+    data.notes
+        .extend(reference_notes.into_iter().map(|n| format!("scorer: {n}")));
+    Ok((reference, data, truth))
+}
+
 /// Runs the front end and every seed for `params` (on `raw`, read once).
 pub fn experiment(
     params: &ReplayParams,
@@ -528,17 +549,7 @@ pub fn experiment(
     seeds: &[u64],
 ) -> Result<Experiment> {
     let first_seed = seeds[0];
-    let reference = raw.reference_track().ok_or_else(|| no_reference(params))?;
-    let robot = robot_for_seed(params, raw, first_seed).map_err(input_error)?;
-    let mut first = front_end(params, &robot, Some(&reference), first_seed).map_err(input_error)?;
-    let (truth, reference_notes) =
-        reference_truth_noted(&reference, &first, &frontend_options(params, first_seed))
-            .map_err(input_error)?;
-    // How the scorer placed the reference (a fitted frame says by how
-    // much), among the notes the report and frontend.txt print.
-    first
-        .notes
-        .extend(reference_notes.into_iter().map(|n| format!("scorer: {n}")));
+    let (reference, first, truth) = placed_reference(params, raw, first_seed)?;
     let reference_at_imu = reference_at_imu_times(&truth, &first.imu);
     let facts = ImuFacts::measure(&first, &reference_at_imu);
     let assumed = assumed_noise(params, &facts, first.report.imu_rate_hz)?;

@@ -7,10 +7,10 @@
 //! first. The reference only scores: nothing here feeds an estimator.
 
 use anyhow::Result;
-use vdbench_replay::{reference_at_imu_times, reference_truth_noted, RawDrive};
+use vdbench_replay::{reference_at_imu_times, RawDrive};
 use vdbench_types::{GnssFix, TruthSample};
 
-use super::{front_end, frontend_options, input_error, no_reference, robot_for_seed, ReplayParams};
+use super::{placed_reference, ReplayParams};
 
 /// The scoring side of a raw log, on the replay's map frame and clock
 /// (seconds since the log's common start `t0_s`).
@@ -33,20 +33,13 @@ pub struct LogTruth {
 /// and `seed` places them (the seed matters only where the GNSS is
 /// degraded: an RTK-only log).
 pub fn log_truth(params: &ReplayParams, raw: &RawDrive, seed: u64) -> Result<LogTruth> {
-    let reference = raw.reference_track().ok_or_else(|| no_reference(params))?;
-    let robot = robot_for_seed(params, raw, seed).map_err(input_error)?;
-    let data = front_end(params, &robot, Some(&reference), seed).map_err(input_error)?;
-    let (truth, reference_notes) =
-        reference_truth_noted(&reference, &data, &frontend_options(params, seed))
-            .map_err(input_error)?;
-    let mut notes = data.notes.clone();
-    notes.extend(reference_notes.into_iter().map(|n| format!("scorer: {n}")));
+    let (_, data, truth) = placed_reference(params, raw, seed)?;
     Ok(LogTruth {
         truth: reference_at_imu_times(&truth, &data.imu),
         imu_times_s: data.imu.iter().map(|s| s.t_s).collect(),
         gnss: data.gnss,
         t0_s: data.t0_s,
-        notes,
+        notes: data.notes,
     })
 }
 
